@@ -1,0 +1,22 @@
+# Thin command-line front end: parse arguments, read files, call the libraries, print.
+file(GLOB OMNITUNE_APP_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cc")
+add_library(omnitune_app STATIC common.cc ${OMNITUNE_APP_SOURCES})
+target_include_directories(omnitune_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(omnitune_app PUBLIC OMNITUNE_VERSION="${PROJECT_VERSION}")
+target_link_libraries(omnitune_app PUBLIC
+  omnitune::control omnitune::ident omnitune::tuning omnitune::plant
+  CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json yaml-cpp)
+omnitune_set_warnings(omnitune_app)
+
+add_executable(omnitune main.cc)
+target_link_libraries(omnitune PRIVATE omnitune_app)
+omnitune_set_warnings(omnitune)
+install(TARGETS omnitune RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+if(OMNITUNE_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  file(GLOB OMNITUNE_BENCH_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cc")
+  add_executable(omnitune_bench ${OMNITUNE_BENCH_SOURCES})
+  target_link_libraries(omnitune_bench PRIVATE omnitune_app benchmark::benchmark benchmark::benchmark_main)
+  omnitune_set_warnings(omnitune_bench)
+endif()

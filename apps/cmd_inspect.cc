@@ -1,0 +1,99 @@
+// omnitune inspect DATASET.yaml: what a manifest resolves to.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <iostream>
+#include <numeric>
+
+#include "common.h"
+
+namespace omnitune::app {
+
+namespace {
+
+nlohmann::json Summarise(const LoadedDataset& data) {
+  nlohmann::json doc;
+  doc["format"] = "omnitune-inspect/1";
+  doc["manifest"] = data.dataset.path;
+  doc["name"] = data.dataset.name;
+  if (data.dataset.robot) {
+    const auto& r = *data.dataset.robot;
+    doc["robot"] = {{"kinematics", r.kinematics}, {"wheel_angles", r.wheel_angles_deg},
+                    {"wheel_distance", r.wheel_distance}, {"wheel_diameter", r.wheel_diameter},
+                    {"wheel_signs", r.wheel_signs}};
+  }
+  doc["experiments"] = nlohmann::json::array();
+  for (std::size_t i = 0; i < data.logs.size(); ++i) {
+    const auto& x = data.dataset.experiments[i];
+    const auto& log = data.logs[i];
+    const double period = log.MedianPeriod();
+    nlohmann::json e = {{"index", i},
+                        {"kind", ident::ToString(x.kind)},
+                        {"motion", ident::ToString(x.motion)},
+                        {"file", x.file},
+                        {"path", x.path},
+                        {"rows", log.size()},
+                        {"t_start", log.time().front()},
+                        {"t_end", log.time().back()},
+                        {"sample_period", period},
+                        {"sample_rate", period > 0 ? 1.0 / period : 0.0},
+                        {"input", x.input},
+                        {"output", x.output}};
+    if (x.window) e["window"] = {x.window->first, x.window->second};
+    e["channels"] = nlohmann::json::array();
+    for (const auto& name : log.channel_names()) {
+      const auto& v = log.Channel(name);
+      const auto [mn, mx] = std::minmax_element(v.begin(), v.end());
+      const double mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+      e["channels"].push_back({{"name", name}, {"min", *mn}, {"max", *mx}, {"mean", mean}});
+    }
+    doc["experiments"].push_back(e);
+  }
+  return doc;
+}
+
+void PrintTable(const nlohmann::json& doc) {
+  std::cout << fmt::format("dataset '{}' ({})\n", doc["name"].get<std::string>(),
+                           doc["manifest"].get<std::string>());
+  if (doc.contains("robot")) {
+    const auto& r = doc["robot"];
+    std::cout << fmt::format("robot: {} with {} wheels, l = {} m, D = {} m, signs {}\n",
+                             r["kinematics"].get<std::string>(), r["wheel_angles"].size(),
+                             r["wheel_distance"].dump(), r["wheel_diameter"].dump(),
+                             r["wheel_signs"].dump());
+  }
+  for (const auto& e : doc["experiments"]) {
+    std::cout << fmt::format(
+        "\n[{}] {} ({}) {}\n    {} rows, t = {:.3f} .. {:.3f} s, {:.1f} Hz; input {} -> output {}\n",
+        e["index"].get<int>(), e["kind"].get<std::string>(), e["motion"].get<std::string>(),
+        e["file"].get<std::string>(), e["rows"].get<std::size_t>(), e["t_start"].get<double>(),
+        e["t_end"].get<double>(), e["sample_rate"].get<double>(), e["input"].dump(),
+        e["output"].dump());
+    std::cout << fmt::format("    {:<24} {:>14} {:>14} {:>14}\n", "channel", "min", "max", "mean");
+    for (const auto& c : e["channels"]) {
+      std::cout << fmt::format("    {:<24} {:>14.6g} {:>14.6g} {:>14.6g}\n", c["name"].get<std::string>(),
+                               c["min"].get<double>(), c["max"].get<double>(), c["mean"].get<double>());
+    }
+  }
+}
+
+}  // namespace
+
+void RegisterInspect(CLI::App& app, Registry& reg) {
+  auto* sub = app.add_subcommand("inspect", "Show what a dataset manifest resolves to: experiments, rows, "
+                                            "time span, sample rate, every channel and its range");
+  auto manifest = std::make_shared<std::string>();
+  sub->add_option("dataset", *manifest, "Dataset manifest (omnitune-dataset/1 YAML)")->required();
+  reg.Add(sub, [manifest, &reg]() {
+    const LoadedDataset data = LoadDataset(*manifest, reg.global);
+    const nlohmann::json doc = Summarise(data);
+    if (reg.global.json) {
+      PrintJson(doc);
+    } else {
+      PrintTable(doc);
+    }
+    return kExitOk;
+  });
+}
+
+}  // namespace omnitune::app

@@ -1,0 +1,132 @@
+#include "common.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <random>
+#include <system_error>
+
+#include <unistd.h>
+
+namespace omnitune::app {
+
+namespace fs = std::filesystem;
+
+void WriteFileAtomic(const std::string& path, const std::string& content) {
+  const fs::path target(path);
+  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  if (!fs::is_directory(dir)) {
+    throw std::invalid_argument(path + ": cannot write, folder '" + dir.string() + "' does not exist");
+  }
+  std::random_device rd;
+  const fs::path tmp = dir / ("." + target.filename().string() + ".tmp" + std::to_string(rd()));
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::invalid_argument(path + ": cannot write (permission denied?)");
+    out << content;
+    out.flush();
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw std::runtime_error(path + ": write failed (disk full?)");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw std::invalid_argument(path + ": cannot replace the file: " + ec.message());
+  }
+}
+
+void Note(const GlobalOptions& g, const std::string& message) {
+  if (!g.quiet) std::cerr << message << '\n';
+}
+
+void Warn(const std::string& message) { std::cerr << "omnitune: warning: " << message << '\n'; }
+
+void PrintJson(const nlohmann::json& doc) { std::cout << doc.dump(2) << '\n'; }
+
+int Main(int argc, char** argv) {
+  CLI::App app{"omnitune: from logged step experiments of an omnidirectional robot to validated "
+               "controller gains (IMC PI wheel loops, Bessel PD + feed-forward pose loops)",
+               "omnitune"};
+  app.set_version_flag("--version", std::string("omnitune ") + OMNITUNE_VERSION);
+  app.require_subcommand(1);
+  app.fallthrough();
+  Registry reg;
+  app.add_flag("--json", reg.global.json, "Print the result document as JSON on stdout");
+  app.add_flag("-q,--quiet", reg.global.quiet, "No progress messages on stderr");
+
+  RegisterInspect(app, reg);
+  RegisterIdent(app, reg);
+  RegisterDeadzone(app, reg);
+  RegisterTune(app, reg);
+  RegisterSimulate(app, reg);
+  RegisterValidate(app, reg);
+  RegisterSweep(app, reg);
+  RegisterAutotune(app, reg);
+  RegisterExport(app, reg);
+  RegisterPipeline(app, reg);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "omnitune: error: " << e.what() << "\n(run 'omnitune --help' for usage)\n";
+    return kExitBadInput;
+  }
+  for (auto& [sub, fn] : reg.commands) {
+    if (!sub->parsed()) continue;
+    try {
+      return fn();
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "omnitune " << sub->get_name() << ": error: " << e.what() << '\n';
+      return kExitBadInput;
+    } catch (const NotBuiltError& e) {
+      std::cerr << "omnitune " << sub->get_name() << ": not available yet: " << e.what() << '\n';
+      return kExitInternal;
+    } catch (const std::exception& e) {
+      std::cerr << "omnitune " << sub->get_name() << ": internal error: " << e.what() << '\n';
+      return kExitInternal;
+    }
+  }
+  std::cerr << "omnitune: error: no command given\n";
+  return kExitBadInput;
+}
+
+}  // namespace omnitune::app
+
+namespace omnitune::app {
+
+LoadedDataset LoadDataset(const std::string& manifest, const GlobalOptions& g) {
+  LoadedDataset out;
+  out.dataset = ident::LoadManifest(manifest);
+  for (const auto& x : out.dataset.experiments) {
+    out.logs.push_back(ident::LoadExperiment(out.dataset, x));
+    Note(g, "loaded " + x.file + " (" + std::to_string(out.logs.back().size()) + " samples)");
+  }
+  return out;
+}
+
+void RequireFile(const std::string& path, const std::string& option) {
+  if (!fs::is_regular_file(path)) throw std::invalid_argument(option + ": file '" + path + "' not found");
+}
+
+nlohmann::json ReadJsonFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument(path + ": cannot open file");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw std::invalid_argument(path + ": not valid JSON: " + e.what());
+  }
+}
+
+}  // namespace omnitune::app

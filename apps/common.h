@@ -1,0 +1,89 @@
+#pragma once
+// Shared plumbing of the command line: exit codes, output documents, atomic files.
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace omnitune::app {
+
+/// Exit codes of INTERFACES.md.
+enum ExitCode : int {
+  kExitOk = 0,          ///< done
+  kExitRejected = 1,    ///< ran, but the result fails its own acceptance
+  kExitBadInput = 2,    ///< bad usage or bad input (std::invalid_argument)
+  kExitInternal = 3,    ///< internal error, or a capability not built yet
+};
+
+/// Thrown by a command whose capability does not exist yet (exit 3).
+class NotBuiltError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Options every command sees.
+struct GlobalOptions {
+  bool json = false;     ///< print the result document as JSON on stdout
+  bool quiet = false;    ///< no progress on stderr
+};
+
+/// A command's body: returns an exit code; throws std::invalid_argument for bad input.
+using CommandFn = std::function<int()>;
+
+/// Each cmd_*.cc registers its subcommand and sets `run` to its body when selected.
+struct Registry {
+  GlobalOptions global;
+  std::vector<std::pair<CLI::App*, CommandFn>> commands;
+  void Add(CLI::App* sub, CommandFn fn) { commands.emplace_back(sub, std::move(fn)); }
+};
+
+void RegisterInspect(CLI::App& app, Registry& reg);
+void RegisterIdent(CLI::App& app, Registry& reg);
+void RegisterDeadzone(CLI::App& app, Registry& reg);
+void RegisterTune(CLI::App& app, Registry& reg);
+void RegisterSimulate(CLI::App& app, Registry& reg);
+void RegisterValidate(CLI::App& app, Registry& reg);
+void RegisterSweep(CLI::App& app, Registry& reg);
+void RegisterAutotune(CLI::App& app, Registry& reg);
+void RegisterExport(CLI::App& app, Registry& reg);
+void RegisterPipeline(CLI::App& app, Registry& reg);
+
+/// Writes `content` to `path` atomically: a temporary file in the same folder, flushed, then
+/// renamed over the target. A failure leaves no partial file and keeps the old one.
+void WriteFileAtomic(const std::string& path, const std::string& content);
+
+/// Progress and diagnostics on stderr (silenced by --quiet).
+void Note(const GlobalOptions& g, const std::string& message);
+/// Warnings always go to stderr.
+void Warn(const std::string& message);
+
+/// Prints `doc` as JSON on stdout (for --json).
+void PrintJson(const nlohmann::json& doc);
+
+/// Runs the whole command line; returns the process exit code.
+int Main(int argc, char** argv);
+
+}  // namespace omnitune::app
+
+#include "omnitune/ident/dataset.h"
+
+namespace omnitune::app {
+
+/// Loads a manifest and every experiment's log (throws std::invalid_argument on bad input).
+struct LoadedDataset {
+  ident::Dataset dataset;
+  std::vector<ident::TimeSeries> logs;  ///< one per experiment, in manifest order
+};
+[[nodiscard]] LoadedDataset LoadDataset(const std::string& manifest, const GlobalOptions& g);
+
+/// Throws std::invalid_argument "<option>: file '<path>' not found" unless the file exists.
+void RequireFile(const std::string& path, const std::string& option);
+
+/// Reads a whole JSON document, with the file and position in any parse error.
+[[nodiscard]] nlohmann::json ReadJsonFile(const std::string& path);
+
+}  // namespace omnitune::app

@@ -1,0 +1,39 @@
+#pragma once
+/// Numeric CSV logs, with or without a header row.
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace omnitune::ident {
+
+struct CsvOptions {
+  /// True: the first non-empty line names the columns.
+  bool header = true;
+  /// Column names for a headerless file, in order (empty: col1, col2, ...).
+  std::vector<std::string> columns;
+  /// Field separator.
+  char delimiter = ',';
+};
+
+/// A numeric table. Every cell is a finite number; every row has the same width.
+struct CsvTable {
+  std::string path;
+  /// Names of the columns as written in the header (or given), col1.. otherwise.
+  std::vector<std::string> names;
+  /// columns[c][r]: value of column c in data row r.
+  std::vector<std::vector<double>> columns;
+  /// 1-based file line of every data row, for messages.
+  std::vector<std::size_t> lines;
+
+  [[nodiscard]] std::size_t rows() const noexcept { return lines.size(); }
+};
+
+/// Reads the file. Throws std::invalid_argument "path:line:column: what, expected ..." on a
+/// missing file, a non-numeric, empty, NaN or infinite cell, or a row of the wrong width.
+[[nodiscard]] CsvTable ReadCsv(const std::string& path, const CsvOptions& options);
+
+/// True if `name` is a valid expression identifier ([A-Za-z_][A-Za-z0-9_]*).
+[[nodiscard]] bool IsIdentifier(const std::string& name);
+
+}  // namespace omnitune::ident

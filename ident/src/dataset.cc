@@ -1,0 +1,649 @@
+#include "omnitune/ident/dataset.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <muParser.h>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <unordered_map>
+
+namespace omnitune::ident {
+
+namespace fs = std::filesystem;
+
+const char* ToString(ExperimentKind kind) noexcept {
+  switch (kind) {
+    case ExperimentKind::kWheelStep: return "wheel_step";
+    case ExperimentKind::kBodyStep: return "body_step";
+    case ExperimentKind::kDeadzone: return "deadzone";
+  }
+  return "?";
+}
+
+const char* ToString(Motion motion) noexcept {
+  switch (motion) {
+    case Motion::kV: return "v";
+    case Motion::kVn: return "vn";
+    case Motion::kW: return "w";
+  }
+  return "?";
+}
+
+std::optional<Motion> ParseMotion(const std::string& text) noexcept {
+  if (text == "v") return Motion::kV;
+  if (text == "vn") return Motion::kVn;
+  if (text == "w") return Motion::kW;
+  return std::nullopt;
+}
+
+control::OmniKinematicsParams RobotSpec::KinematicsParams() const {
+  control::OmniKinematicsParams p;
+  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  for (std::size_t i = 0; i < wheel_angles_deg.size(); ++i) {
+    p.wheels.push_back({wheel_angles_deg[i] * kDeg, wheel_distance[i], wheel_diameter[i],
+                        wheel_signs[i]});
+  }
+  return p;
+}
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Manifest parsing helpers: every message names the manifest, line, column and key.
+
+std::string Where(const std::string& path, const YAML::Node& node) {
+  const YAML::Mark mark = node.Mark();
+  if (mark.line < 0) return path;
+  return path + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1);
+}
+
+[[noreturn]] void Fail(const std::string& path, const YAML::Node& node, const std::string& key,
+                       const std::string& what) {
+  throw std::invalid_argument(Where(path, node) + ": " + key + ": " + what);
+}
+
+std::string Describe(const YAML::Node& node) {
+  switch (node.Type()) {
+    case YAML::NodeType::Null: return "nothing";
+    case YAML::NodeType::Scalar: return "'" + node.Scalar() + "'";
+    case YAML::NodeType::Sequence: return "a list";
+    case YAML::NodeType::Map: return "a mapping";
+    default: return "an undefined value";
+  }
+}
+
+void CheckKeys(const std::string& path, const YAML::Node& map, const std::string& prefix,
+               const std::set<std::string>& allowed) {
+  if (!map.IsMap()) Fail(path, map, prefix, "found " + Describe(map) + ", expected a mapping");
+  for (const auto& kv : map) {
+    const std::string key = kv.first.as<std::string>();
+    if (allowed.count(key) == 0) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      Fail(path, kv.first, prefix.empty() ? key : prefix + "." + key,
+           "unknown key, expected one of: " + list);
+    }
+  }
+}
+
+std::string GetString(const std::string& path, const YAML::Node& node, const std::string& key) {
+  if (!node.IsScalar()) Fail(path, node, key, "found " + Describe(node) + ", expected a string");
+  return node.Scalar();
+}
+
+double GetDouble(const std::string& path, const YAML::Node& node, const std::string& key) {
+  if (!node.IsScalar()) Fail(path, node, key, "found " + Describe(node) + ", expected a number");
+  double value = 0.0;
+  try {
+    value = node.as<double>();
+  } catch (const YAML::Exception&) {
+    Fail(path, node, key, "found " + Describe(node) + ", expected a number");
+  }
+  if (!std::isfinite(value)) Fail(path, node, key, "found " + Describe(node) + ", expected a finite number");
+  return value;
+}
+
+bool GetBool(const std::string& path, const YAML::Node& node, const std::string& key) {
+  try {
+    return node.as<bool>();
+  } catch (const YAML::Exception&) {
+    Fail(path, node, key, "found " + Describe(node) + ", expected true or false");
+  }
+}
+
+// A string or a list of strings.
+std::vector<std::string> GetNames(const std::string& path, const YAML::Node& node,
+                                  const std::string& key) {
+  std::vector<std::string> out;
+  if (node.IsScalar()) {
+    out.push_back(node.Scalar());
+  } else if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      out.push_back(GetString(path, node[i], key + "[" + std::to_string(i) + "]"));
+    }
+  } else {
+    Fail(path, node, key, "found " + Describe(node) + ", expected a name or a list of names");
+  }
+  if (out.empty()) Fail(path, node, key, "the list is empty, expected at least one name");
+  return out;
+}
+
+// A number or a list of n numbers, expanded to n entries.
+std::vector<double> GetPerWheel(const std::string& path, const YAML::Node& node,
+                                const std::string& key, std::size_t n) {
+  std::vector<double> out;
+  if (node.IsSequence()) {
+    if (node.size() != n) {
+      Fail(path, node, key,
+           "has " + std::to_string(node.size()) + " entries, expected one per wheel (" +
+               std::to_string(n) + ")");
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      out.push_back(GetDouble(path, node[i], key + "[" + std::to_string(i) + "]"));
+    }
+  } else {
+    out.assign(n, GetDouble(path, node, key));
+  }
+  return out;
+}
+
+void ParseRead(const std::string& path, const YAML::Node& node, const std::string& prefix,
+               ReadSpec& read) {
+  CheckKeys(path, node, prefix, {"header", "columns", "delimiter", "time"});
+  if (node["header"]) read.csv.header = GetBool(path, node["header"], prefix + ".header");
+  if (node["columns"]) read.csv.columns = GetNames(path, node["columns"], prefix + ".columns");
+  if (node["delimiter"]) {
+    const std::string d = GetString(path, node["delimiter"], prefix + ".delimiter");
+    if (d == "\\t" || d == "tab") {
+      read.csv.delimiter = '\t';
+    } else if (d.size() == 1) {
+      read.csv.delimiter = d[0];
+    } else {
+      Fail(path, node["delimiter"], prefix + ".delimiter",
+           "found '" + d + "', expected a single character (or \\t)");
+    }
+  }
+  if (node["time"]) read.time = GetString(path, node["time"], prefix + ".time");
+}
+
+void ParseChannels(const std::string& path, const YAML::Node& node, const std::string& prefix,
+                   std::vector<ChannelDef>& channels) {
+  if (!node.IsMap()) Fail(path, node, prefix, "found " + Describe(node) + ", expected a mapping name: expression");
+  for (const auto& kv : node) {
+    const std::string name = kv.first.as<std::string>();
+    const std::string key = prefix + "." + name;
+    if (!IsIdentifier(name)) {
+      Fail(path, kv.first, key, "'" + name + "' is not a valid channel name, expected [A-Za-z_][A-Za-z0-9_]*");
+    }
+    ChannelDef def{name, "", Where(path, kv.second)};
+    if (kv.second.IsScalar()) {
+      def.expression = kv.second.Scalar();
+    } else {
+      Fail(path, kv.second, key, "found " + Describe(kv.second) + ", expected an expression");
+    }
+    auto it = std::find_if(channels.begin(), channels.end(),
+                           [&](const ChannelDef& c) { return c.name == name; });
+    if (it != channels.end()) {
+      *it = def;
+    } else {
+      channels.push_back(def);
+    }
+  }
+}
+
+RobotSpec ParseRobot(const std::string& path, const YAML::Node& node) {
+  CheckKeys(path, node, "robot",
+            {"kinematics", "wheel_distance", "wheel_diameter", "wheel_signs", "wheel_angles"});
+  RobotSpec robot;
+  if (node["kinematics"]) robot.kinematics = GetString(path, node["kinematics"], "robot.kinematics");
+  std::size_t n = 3;
+  if (robot.kinematics == "omni3") {
+    robot.wheel_angles_deg = {-60.0, 60.0, 180.0};
+    if (node["wheel_angles"]) {
+      robot.wheel_angles_deg = GetPerWheel(path, node["wheel_angles"], "robot.wheel_angles", 3);
+    }
+  } else if (robot.kinematics == "omni") {
+    if (!node["wheel_angles"] || !node["wheel_angles"].IsSequence()) {
+      Fail(path, node, "robot.wheel_angles", "missing: kinematics 'omni' needs the list of wheel mounting angles [deg]");
+    }
+    n = node["wheel_angles"].size();
+    robot.wheel_angles_deg = GetPerWheel(path, node["wheel_angles"], "robot.wheel_angles", n);
+  } else {
+    Fail(path, node["kinematics"], "robot.kinematics",
+         "unknown kinematics '" + robot.kinematics + "', expected omni3 or omni");
+  }
+  for (const char* key : {"wheel_distance", "wheel_diameter"}) {
+    if (!node[key]) Fail(path, node, std::string("robot.") + key, "missing, expected a length [m]");
+  }
+  robot.wheel_distance = GetPerWheel(path, node["wheel_distance"], "robot.wheel_distance", n);
+  robot.wheel_diameter = GetPerWheel(path, node["wheel_diameter"], "robot.wheel_diameter", n);
+  robot.wheel_signs = node["wheel_signs"]
+                          ? GetPerWheel(path, node["wheel_signs"], "robot.wheel_signs", n)
+                          : std::vector<double>(n, 1.0);
+  try {
+    robot.KinematicsParams().Validate();
+  } catch (const std::invalid_argument& e) {
+    Fail(path, node, "robot", e.what());
+  }
+  return robot;
+}
+
+}  // namespace
+
+Dataset LoadManifest(const std::string& path) {
+  if (!fs::exists(path)) throw std::invalid_argument(path + ": manifest not found");
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::ParserException& e) {
+    throw std::invalid_argument(path + ":" + std::to_string(e.mark.line + 1) + ":" +
+                                std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(path + ": cannot read manifest: " + e.what());
+  }
+  CheckKeys(path, root, "", {"format", "name", "robot", "read", "channels", "body_velocity", "experiments"});
+
+  if (!root["format"]) Fail(path, root, "format", "missing, expected 'omnitune-dataset/1'");
+  const std::string format = GetString(path, root["format"], "format");
+  if (format != "omnitune-dataset/1") {
+    Fail(path, root["format"], "format", "found '" + format + "', expected 'omnitune-dataset/1'");
+  }
+
+  Dataset ds;
+  ds.path = path;
+  if (root["name"]) ds.name = GetString(path, root["name"], "name");
+  if (root["robot"]) ds.robot = ParseRobot(path, root["robot"]);
+
+  ReadSpec read;
+  if (root["read"]) ParseRead(path, root["read"], "read", read);
+  std::vector<ChannelDef> channels;
+  if (root["channels"]) ParseChannels(path, root["channels"], "channels", channels);
+  for (auto& c : channels) c.optional = true;
+  std::vector<std::string> body;
+  if (root["body_velocity"]) body = GetNames(path, root["body_velocity"], "body_velocity");
+
+  const YAML::Node exps = root["experiments"];
+  if (!exps) Fail(path, root, "experiments", "missing, expected a list of experiments");
+  if (!exps.IsSequence() || exps.size() == 0) {
+    Fail(path, exps, "experiments", "found " + Describe(exps) + ", expected a non-empty list");
+  }
+  const fs::path base = fs::path(path).parent_path();
+  for (std::size_t i = 0; i < exps.size(); ++i) {
+    const YAML::Node e = exps[i];
+    const std::string prefix = "experiments[" + std::to_string(i) + "]";
+    CheckKeys(path, e, prefix,
+              {"kind", "motion", "file", "input", "output", "window", "read", "channels",
+               "body_velocity"});
+    ExperimentSpec x;
+    x.index = i;
+    x.where = Where(path, e);
+    for (const char* key : {"kind", "file", "input", "output"}) {
+      if (!e[key]) Fail(path, e, prefix + "." + key, "missing");
+    }
+    const std::string kind = GetString(path, e["kind"], prefix + ".kind");
+    if (kind == "wheel_step") {
+      x.kind = ExperimentKind::kWheelStep;
+    } else if (kind == "body_step") {
+      x.kind = ExperimentKind::kBodyStep;
+    } else if (kind == "deadzone") {
+      x.kind = ExperimentKind::kDeadzone;
+    } else {
+      Fail(path, e["kind"], prefix + ".kind",
+           "unknown kind '" + kind + "', expected wheel_step, body_step or deadzone");
+    }
+    if (e["motion"]) {
+      const std::string m = GetString(path, e["motion"], prefix + ".motion");
+      const auto motion = ParseMotion(m);
+      if (!motion) Fail(path, e["motion"], prefix + ".motion", "unknown motion '" + m + "', expected v, vn or w");
+      x.motion = *motion;
+    } else {
+      Fail(path, e, prefix + ".motion", "missing, expected v, vn or w");
+    }
+    x.file = GetString(path, e["file"], prefix + ".file");
+    const fs::path file(x.file);
+    x.path = file.is_absolute() ? file.string() : (base / file).lexically_normal().string();
+    if (!fs::exists(x.path)) {
+      Fail(path, e["file"], prefix + ".file", "log file '" + x.path + "' not found");
+    }
+    x.input = GetNames(path, e["input"], prefix + ".input");
+    x.output = GetNames(path, e["output"], prefix + ".output");
+    if (x.input.size() != x.output.size() && x.input.size() != 1) {
+      Fail(path, e["output"], prefix + ".output",
+           std::to_string(x.output.size()) + " outputs for " + std::to_string(x.input.size()) +
+               " inputs, expected them paired by position (or a single input)");
+    }
+    if (e["window"]) {
+      const YAML::Node w = e["window"];
+      if (!w.IsSequence() || w.size() != 2) {
+        Fail(path, w, prefix + ".window", "found " + Describe(w) + ", expected [t_start, t_end]");
+      }
+      const double t0 = GetDouble(path, w[0], prefix + ".window[0]");
+      const double t1 = GetDouble(path, w[1], prefix + ".window[1]");
+      if (!(t1 > t0)) Fail(path, w, prefix + ".window", "end must be after start");
+      x.window = std::make_pair(t0, t1);
+    }
+    x.read = read;
+    if (e["read"]) ParseRead(path, e["read"], prefix + ".read", x.read);
+    x.channels = channels;
+    if (e["channels"]) ParseChannels(path, e["channels"], prefix + ".channels", x.channels);
+    x.body_velocity = body;
+    if (e["body_velocity"]) x.body_velocity = GetNames(path, e["body_velocity"], prefix + ".body_velocity");
+    if (!x.body_velocity.empty()) {
+      if (!ds.robot) {
+        Fail(path, root["body_velocity"] ? root["body_velocity"] : e["body_velocity"],
+             "body_velocity", "needs the robot section (wheel geometry) to compute v, vn, w");
+      }
+      if (x.body_velocity.size() != ds.robot->wheel_angles_deg.size()) {
+        Fail(path, e, prefix + ".body_velocity",
+             std::to_string(x.body_velocity.size()) + " wheel-speed channels for a robot with " +
+                 std::to_string(ds.robot->wheel_angles_deg.size()) + " wheels");
+      }
+    }
+    ds.experiments.push_back(std::move(x));
+  }
+  return ds;
+}
+
+namespace {
+
+// Resolves names to column indices: exact header names, col1.., and the leading identifier
+// of a header like "t (s)" when it is unambiguous.
+class ColumnIndex {
+ public:
+  explicit ColumnIndex(const CsvTable& table) {
+    std::map<std::string, int> lead_count;
+    std::vector<std::string> leads(table.names.size());
+    for (std::size_t c = 0; c < table.names.size(); ++c) {
+      names_.emplace(table.names[c], c);
+      const std::string& n = table.names[c];
+      std::size_t k = 0;
+      while (k < n.size() && (std::isalnum(static_cast<unsigned char>(n[k])) || n[k] == '_')) ++k;
+      leads[c] = n.substr(0, k);
+      if (IsIdentifier(leads[c]) && leads[c] != n) ++lead_count[leads[c]];
+    }
+    for (std::size_t c = 0; c < table.names.size(); ++c) {
+      aliases_.emplace("col" + std::to_string(c + 1), c);
+      if (IsIdentifier(leads[c]) && leads[c] != table.names[c] && lead_count[leads[c]] == 1 &&
+          names_.count(leads[c]) == 0) {
+        aliases_.emplace(leads[c], c);
+      }
+    }
+  }
+  std::optional<std::size_t> Find(const std::string& name) const {
+    if (auto it = names_.find(name); it != names_.end()) return it->second;
+    if (auto it = aliases_.find(name); it != aliases_.end()) return it->second;
+    return std::nullopt;
+  }
+  // Every identifier usable in an expression.
+  std::vector<std::pair<std::string, std::size_t>> Identifiers() const {
+    std::vector<std::pair<std::string, std::size_t>> out;
+    for (const auto& [n, c] : names_) {
+      if (IsIdentifier(n)) out.emplace_back(n, c);
+    }
+    for (const auto& [n, c] : aliases_) {
+      if (names_.count(n) == 0) out.emplace_back(n, c);
+    }
+    return out;
+  }
+
+ private:
+  std::unordered_map<std::string, std::size_t> names_;
+  std::unordered_map<std::string, std::size_t> aliases_;
+};
+
+std::string ListColumns(const CsvTable& table) {
+  std::string s;
+  for (std::size_t c = 0; c < table.names.size(); ++c) {
+    s += (c ? ", " : "") + std::string("col") + std::to_string(c + 1) + "='" + table.names[c] + "'";
+  }
+  return s;
+}
+
+}  // namespace
+
+TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
+  const std::string prefix = "experiments[" + std::to_string(x.index) + "]";
+  const CsvTable table = ReadCsv(x.path, x.read.csv);
+  const ColumnIndex columns(table);
+  const std::size_t rows = table.rows();
+
+  // Time column, strictly increasing.
+  const auto time_col = columns.Find(x.read.time);
+  if (!time_col) {
+    throw std::invalid_argument(x.where + ": " + prefix + ".read.time: time column '" + x.read.time +
+                                "' not found in " + x.path + "; columns are: " + ListColumns(table));
+  }
+  const std::vector<double>& t = table.columns[*time_col];
+  for (std::size_t r = 1; r < rows; ++r) {
+    if (!(t[r] > t[r - 1])) {
+      std::ostringstream os;
+      os.precision(12);
+      os << x.path << ":" << table.lines[r] << ":" << (*time_col + 1) << ": time is not strictly increasing: t = "
+         << t[r] << " s follows t = " << t[r - 1] << " s (line " << table.lines[r - 1] << ")";
+      throw std::invalid_argument(os.str());
+    }
+  }
+
+  TimeSeries series(x.path);
+  series.set_time(t);
+  for (std::size_t c = 0; c < table.names.size(); ++c) series.SetChannel(table.names[c], table.columns[c]);
+
+  // Derived values by name: channels and the body velocity; they shadow columns.
+  std::unordered_map<std::string, std::vector<double>> derived;
+  std::unordered_map<std::string, std::size_t> def_index;
+  for (std::size_t i = 0; i < x.channels.size(); ++i) def_index.emplace(x.channels[i].name, i);
+  const bool want_body = !x.body_velocity.empty();
+  const std::vector<std::string> body_names = {"v", "vn", "w"};
+  auto is_body = [&](const std::string& n) {
+    return want_body && std::find(body_names.begin(), body_names.end(), n) != body_names.end();
+  };
+
+  // Dependencies of each channel (and of the body-velocity node, named "@body").
+  std::vector<std::unique_ptr<mu::Parser>> parsers(x.channels.size());
+  std::vector<std::vector<std::string>> deps(x.channels.size());
+  for (std::size_t i = 0; i < x.channels.size(); ++i) {
+    const ChannelDef& def = x.channels[i];
+    auto parser = std::make_unique<mu::Parser>();
+    try {
+      parser->SetExpr(def.expression);
+      for (const auto& [var, ptr] : parser->GetUsedVar()) {
+        (void)ptr;
+        deps[i].push_back(var);
+      }
+    } catch (const mu::Parser::exception_type& e) {
+      throw std::invalid_argument(def.where + ": channels." + def.name + ": expression '" +
+                                  def.expression + "' does not parse: " + e.GetMsg());
+    }
+    parsers[i] = std::move(parser);
+  }
+  // Manifest-wide channels this log cannot provide are dropped (to a fixpoint).
+  std::vector<bool> dropped(x.channels.size(), false);
+  std::vector<std::string> dropped_reason(x.channels.size());
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (std::size_t i = 0; i < x.channels.size(); ++i) {
+      if (dropped[i] || !x.channels[i].optional) continue;
+      for (const std::string& var : deps[i]) {
+        const auto d = def_index.find(var);
+        const bool missing = (d == def_index.end() && !is_body(var) && !columns.Find(var)) ||
+                             (d != def_index.end() && dropped[d->second]);
+        if (missing) {
+          dropped[i] = changed = true;
+          dropped_reason[i] = var;
+          break;
+        }
+      }
+    }
+  }
+  for (std::size_t i = 0; i < x.channels.size(); ++i) {
+    if (dropped[i]) def_index.erase(x.channels[i].name);
+  }
+  for (std::size_t i = 0; i < x.channels.size(); ++i) {
+    if (dropped[i]) continue;
+    for (const std::string& var : deps[i]) {
+      const auto d = def_index.find(var);
+      if (d == def_index.end() && !is_body(var) && !columns.Find(var)) {
+        const ChannelDef& def = x.channels[i];
+        std::string why = "'" + var + "' is neither a column of " + x.path + " nor a channel";
+        for (std::size_t j = 0; j < x.channels.size(); ++j) {
+          if (dropped[j] && x.channels[j].name == var) {
+            why = "channel '" + var + "' cannot be computed for " + x.path + ": it refers to '" +
+                  dropped_reason[j] + "', which this log lacks";
+          }
+        }
+        throw std::invalid_argument(def.where + ": channels." + def.name + ": " + why +
+                                    "; columns are: " + ListColumns(table));
+      }
+    }
+  }
+  for (const std::string& wheel : x.body_velocity) {
+    if (def_index.count(wheel) == 0 && !columns.Find(wheel)) {
+      throw std::invalid_argument(x.where + ": body_velocity: wheel-speed channel '" + wheel +
+                                  "' is neither a column of " + x.path + " nor a channel");
+    }
+  }
+
+  // Depth-first evaluation in dependency order, with cycle detection.
+  enum class Mark { kNone, kActive, kDone };
+  std::vector<Mark> marks(x.channels.size(), Mark::kNone);
+  Mark body_mark = Mark::kNone;
+  std::vector<std::string> stack;
+  auto source = [&](const std::string& name) -> const std::vector<double>& {
+    if (auto it = derived.find(name); it != derived.end()) return it->second;
+    return table.columns[*columns.Find(name)];
+  };
+  std::function<void(const std::string&)> visit;
+  auto cycle_error = [&](const std::string& name, const std::string& where) {
+    std::string chain;
+    auto it = std::find(stack.begin(), stack.end(), name);
+    for (; it != stack.end(); ++it) chain += *it + " -> ";
+    throw std::invalid_argument(where + ": channels." + stack.back() +
+                                ": expression refers to itself through " + chain + name);
+  };
+  auto eval_body = [&]() {
+    if (body_mark == Mark::kDone) return;
+    if (body_mark == Mark::kActive) cycle_error("v", x.where);
+    body_mark = Mark::kActive;
+    stack.push_back("body_velocity");
+    for (const auto& wheel : x.body_velocity) visit(wheel);
+    stack.pop_back();
+    const control::OmniKinematics kin(dataset.robot->KinematicsParams());
+    std::vector<double> v(rows), vn(rows), w(rows);
+    control::WheelVector speeds(static_cast<int>(x.body_velocity.size()));
+    std::vector<const std::vector<double>*> src;
+    for (const auto& wheel : x.body_velocity) src.push_back(&source(wheel));
+    for (std::size_t r = 0; r < rows; ++r) {
+      for (std::size_t k = 0; k < src.size(); ++k) speeds[static_cast<int>(k)] = (*src[k])[r];
+      const control::BodyVelocity b = kin.BodyFromWheels(speeds);
+      v[r] = b.v;
+      vn[r] = b.vn;
+      w[r] = b.w;
+    }
+    derived["v"] = std::move(v);
+    derived["vn"] = std::move(vn);
+    derived["w"] = std::move(w);
+    body_mark = Mark::kDone;
+  };
+  visit = [&](const std::string& name) {
+    if (is_body(name) && def_index.count(name) == 0) {
+      eval_body();
+      return;
+    }
+    const auto it = def_index.find(name);
+    if (it == def_index.end()) return;  // a column
+    const std::size_t i = it->second;
+    const ChannelDef& def = x.channels[i];
+    if (marks[i] == Mark::kDone) return;
+    if (marks[i] == Mark::kActive) cycle_error(name, def.where);
+    marks[i] = Mark::kActive;
+    stack.push_back(name);
+    for (const auto& dep : deps[i]) {
+      if (dep == name) cycle_error(name, def.where);
+      visit(dep);
+    }
+    stack.pop_back();
+    // Bind every variable to a slot refreshed per row.
+    std::vector<double> slots(deps[i].size(), 0.0);
+    std::vector<const std::vector<double>*> src;
+    mu::Parser& p = *parsers[i];
+    for (std::size_t k = 0; k < deps[i].size(); ++k) {
+      src.push_back(&source(deps[i][k]));
+      p.DefineVar(deps[i][k], &slots[k]);
+    }
+    std::vector<double> out(rows);
+    try {
+      for (std::size_t r = 0; r < rows; ++r) {
+        for (std::size_t k = 0; k < src.size(); ++k) slots[k] = (*src[k])[r];
+        out[r] = p.Eval();
+        if (!std::isfinite(out[r])) {
+          std::ostringstream os;
+          os << def.where << ": channels." << def.name << ": '" << def.expression
+             << "' is not finite at t = " << t[r] << " s (" << x.path << ":" << table.lines[r]
+             << "), expected finite values";
+          throw std::invalid_argument(os.str());
+        }
+      }
+    } catch (const mu::Parser::exception_type& e) {
+      throw std::invalid_argument(def.where + ": channels." + def.name + ": cannot evaluate '" +
+                                  def.expression + "': " + e.GetMsg());
+    }
+    derived[name] = std::move(out);
+    marks[i] = Mark::kDone;
+  };
+  for (const auto& def : x.channels) {
+    if (def_index.count(def.name) != 0) visit(def.name);
+  }
+  if (want_body) eval_body();
+  for (const auto& def : x.channels) {
+    if (def_index.count(def.name) != 0) series.SetChannel(def.name, derived.at(def.name));
+  }
+  if (want_body) {
+    for (const auto& n : body_names) {
+      if (def_index.count(n) == 0) series.SetChannel(n, derived.at(n));
+    }
+  }
+
+  // Inputs and outputs must resolve; aliases (col3, t) become channels of their own.
+  auto require = [&](const std::vector<std::string>& names, const char* key) {
+    for (const auto& n : names) {
+      if (series.HasChannel(n)) continue;
+      const auto c = columns.Find(n);
+      if (!c) {
+        throw std::invalid_argument(x.where + ": " + prefix + "." + key + ": channel '" + n +
+                                    "' is neither a column of " + x.path +
+                                    " nor a channel; columns are: " + ListColumns(table));
+      }
+      series.SetChannel(n, table.columns[*c]);
+    }
+  };
+  require(x.input, "input");
+  require(x.output, "output");
+
+  if (x.window) {
+    const auto [t0, t1] = *x.window;
+    const double half = 0.5 * series.MedianPeriod();
+    if (t0 < t.front() - half || t1 > t.back() + half) {
+      std::ostringstream os;
+      os << x.where << ": " << prefix << ".window: [" << t0 << ", " << t1
+         << "] s is outside the log's time span [" << t.front() << ", " << t.back() << "] s of "
+         << x.path;
+      throw std::invalid_argument(os.str());
+    }
+    series = series.Slice(t0, t1);
+  }
+  if (series.size() < kMinSamples) {
+    throw std::invalid_argument(x.where + ": " + prefix + ": only " + std::to_string(series.size()) +
+                                " samples in " + x.path + (x.window ? " within the window" : "") +
+                                ", expected at least " + std::to_string(kMinSamples));
+  }
+  return series;
+}
+
+}  // namespace omnitune::ident

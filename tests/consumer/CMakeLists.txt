@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.20)
+project(omnitune_consumer LANGUAGES CXX)
+find_package(omnitune REQUIRED)
+add_executable(consumer main.cc)
+target_link_libraries(consumer PRIVATE omnitune::control)

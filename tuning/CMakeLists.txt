@@ -1,0 +1,10 @@
+# omnitune::tuning
+file(GLOB OMNITUNE_TUNING_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc")
+add_library(omnitune_tuning STATIC ${OMNITUNE_TUNING_SOURCES})
+add_library(omnitune::tuning ALIAS omnitune_tuning)
+target_include_directories(omnitune_tuning PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+omnitune_set_warnings(omnitune_tuning)
+target_link_libraries(omnitune_tuning
+  PUBLIC omnitune::control omnitune::ident
+  PRIVATE NLopt::nlopt yaml-cpp nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
