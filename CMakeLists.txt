@@ -40,6 +40,8 @@ if(NOT OMNITUNE_CONTROL_ONLY)
   find_package(muparser REQUIRED)
   find_package(CLI11 REQUIRED)
   include(OmnituneBullet)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)  # plots (cairo driver: pngcairo, svg)
 
   add_subdirectory(ident)
   add_subdirectory(tuning)

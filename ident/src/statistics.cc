@@ -1,0 +1,26 @@
+#include "omnitune/ident/statistics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace omnitune::ident {
+
+SummaryStatistics Summarise(std::vector<double> values) {
+  SummaryStatistics s;
+  s.n = values.size();
+  if (values.empty()) return s;
+  std::sort(values.begin(), values.end());
+  const double n = static_cast<double>(s.n);
+  s.mean = std::accumulate(values.begin(), values.end(), 0.0) / n;
+  double ss = 0.0;
+  for (double v : values) ss += (v - s.mean) * (v - s.mean);
+  s.std = s.n > 1 ? std::sqrt(ss / (n - 1.0)) : 0.0;
+  const std::size_t mid = s.n / 2;
+  s.median = (s.n % 2 == 1) ? values[mid] : 0.5 * (values[mid - 1] + values[mid]);
+  s.min = values.front();
+  s.max = values.back();
+  return s;
+}
+
+}  // namespace omnitune::ident
