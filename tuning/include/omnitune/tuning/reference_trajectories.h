@@ -1,0 +1,54 @@
+#pragma once
+/// The paper's reference trajectories, generated (section 5): a 2 x 2 m square
+/// (0,0)-(2,0)-(2,2)-(0,2)-(0,0) with constant heading; the same square with the heading
+/// 0, -30, 0, +30, 0 degrees at its corners, varying linearly along the sides; and an 8 of two
+/// circles of radius 1 m centred at (1,0) and (3,0). Points are one `dt` apart in time at the
+/// nominal speed. The speed profile keeps |v| continuous: start at `start_speed`, accelerate at
+/// `acceleration` up to `nominal_speed`, corners at full speed, decelerate once near the end
+/// and hold `final_speed` over the last `final_distance`.
+
+#include <string>
+#include <vector>
+
+namespace omnitune::tuning {
+
+/// A pose in the world frame: x, y [m], theta [rad].
+struct PathPose {
+  double x = 0.0;
+  double y = 0.0;
+  double theta = 0.0;
+};
+
+enum class ReferenceShape {
+  kSquare,               ///< "square"
+  kSquareVaryingHeading, ///< "square-th"
+  kEight,                ///< "eight"
+};
+
+struct SpeedProfile {
+  /// Cruise speed [m/s] (> 0); the trajectory files are written at the nominal 1 m/s and
+  /// played at other speeds with a speed scale.
+  double nominal_speed = 1.0;
+  /// Speed of the first step [m/s] (> 0).
+  double start_speed = 0.04;
+  /// Acceleration and deceleration [m/s^2] (> 0).
+  double acceleration = 1.0;
+  /// Speed held over the last `final_distance` [m/s] (> 0, <= nominal_speed).
+  double final_speed = 0.1;
+  /// Length of the slow approach to the goal [m] (>= 0).
+  double final_distance = 0.10;
+  /// Time between points [s] (> 0).
+  double dt = 0.04;
+
+  void Validate() const;
+};
+
+/// Parses "square", "square-th", "eight" (throws std::invalid_argument otherwise).
+[[nodiscard]] ReferenceShape ParseReferenceShape(const std::string& name);
+[[nodiscard]] const char* ToString(ReferenceShape shape) noexcept;
+
+/// The trajectory, one pose every profile.dt seconds, first pose at the start, last at the goal.
+[[nodiscard]] std::vector<PathPose> GenerateReferenceTrajectory(ReferenceShape shape,
+                                                                 const SpeedProfile& profile = {});
+
+}  // namespace omnitune::tuning
