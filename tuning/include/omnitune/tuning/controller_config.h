@@ -1,0 +1,117 @@
+#pragma once
+/// The controller configuration document (`format: omnitune-controller/1`, INTERFACES.md):
+/// everything the robot runtime needs (wheel PI, dead-zone compensation, pose PD, feed-forward),
+/// written by `tune` as YAML (or JSON with --json), read by `export`, `validate` and others.
+///
+///   format: omnitune-controller/1
+///   robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}
+///   wheel_pi:   {K: 2.7374, tau: 0.2087, L: 0.0, tau_cl: 0.1392, Kc: 0.5480, Ti: 0.2087, period: 0.01, v_max: 24.0}
+///   dead_zone:  {V0: 1.3030, Vd: 0.5212}
+///   pose:
+///     period: 0.04
+///     settling_time: 0.7
+///     v:  {K: 1.0, tau: 0.1212, Kc: 5.4176, Td: 0.0745}
+///     vn: {K: 1.0, tau: 0.1057, Kc: 4.7225, Td: 0.0473}
+///     w:  {K: 1.0, tau: 0.0908, Kc: 4.0598, Td: 0.0128}
+///   feedforward: {mode: full, time_window: 0.40, point_spacing: 0.04,
+///                 window_sizes: [{speed: 0.5, M: 5}, {speed: 0.75, M: 8}, {speed: 1.0, M: 10}]}
+///   margins: {max_ms: 2.0, wheel_pi: {stable: true, gain_margin: .., ...}, v: {...}, vn: {...}, w: {...}}
+///
+/// Extensions beyond INTERFACES.md (all optional when read): robot.wheel_angles (kinematics
+/// omni), feedforward.point_spacing [m] and window_sizes (M per speed), and `margins` (what
+/// `tune` computed; informational). Units: SI (s, V, rad/s, m).
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "omnitune/ident/dataset.h"
+
+namespace omnitune::tuning {
+
+inline constexpr const char* kControllerFormat = "omnitune-controller/1";
+
+struct WheelPiConfig {
+  double K = 0.0;       ///< wheel model gain [rad/s/V]
+  double tau = 0.0;     ///< wheel model time constant [s]
+  double L = 0.0;       ///< wheel model dead time [s]
+  double tau_cl = 0.0;  ///< requested closed-loop time constant [s]
+  double Kc = 0.0;      ///< PI proportional gain [V/(rad/s)]
+  double Ti = 0.0;      ///< PI integral time [s]
+  double period = 0.01; ///< wheel loop period [s]
+  double v_max = 24.0;  ///< voltage saturation [V]
+};
+
+struct DeadZoneConfig {
+  double V0 = 0.0;  ///< motor dead zone [V] (0: no compensation)
+  double Vd = 0.0;  ///< reduced dead zone after compensation [V]
+};
+
+struct PoseAxisConfig {
+  double K = 1.0;    ///< body model gain used by the design
+  double tau = 0.0;  ///< body model time constant [s]
+  double Kc = 0.0;   ///< PD proportional gain [1/s]
+  double Td = 0.0;   ///< PD derivative time [s]
+};
+
+struct PoseConfig {
+  double period = 0.04;        ///< pose loop period [s]
+  double settling_time = 0.7;  ///< design settling time [s]
+  std::array<PoseAxisConfig, 3> axes;  ///< v, vn, w
+};
+
+struct WindowSize {
+  double speed = 0.0;  ///< nominal speed [m/s]
+  int M = 0;           ///< future-window size [points]
+};
+
+struct FeedforwardConfig {
+  std::string mode = "full";     ///< full | velocity | none | paper
+  double time_window = 0.40;     ///< future window [s]
+  double point_spacing = 0.04;   ///< trajectory point spacing at the nominal speed [m]
+  std::vector<WindowSize> window_sizes;  ///< M for each speed (may be empty)
+};
+
+/// Margin figures of one loop (infinite values mean "no crossover").
+struct MarginFigures {
+  bool stable = false;
+  double gain_margin = 0.0;       ///< factor
+  double phase_margin_deg = 0.0;  ///< [deg]
+  double delay_margin = 0.0;      ///< [s]
+  double Ms = 0.0;                ///< peak sensitivity
+  double bandwidth = 0.0;         ///< closed-loop bandwidth [rad/s]
+  double worst_Ms = 0.0;          ///< largest Ms over the fitted spread (0: not computed)
+  bool stable_over_spread = true; ///< every corner of the spread is stable
+};
+
+struct MarginsConfig {
+  double max_ms = 2.0;  ///< acceptance bound on Ms
+  MarginFigures wheel_pi;
+  std::array<MarginFigures, 3> pose;  ///< v, vn, w
+};
+
+struct ControllerConfig {
+  ident::RobotSpec robot;
+  WheelPiConfig wheel_pi;
+  DeadZoneConfig dead_zone;
+  PoseConfig pose;
+  FeedforwardConfig feedforward;
+  std::optional<MarginsConfig> margins;
+};
+
+/// The document as YAML (flow mappings per block, shortest round-trip numbers).
+[[nodiscard]] std::string WriteControllerYaml(const ControllerConfig& config);
+/// The same document as JSON text (2-space indent).
+[[nodiscard]] std::string WriteControllerJson(const ControllerConfig& config);
+
+/// Reads a controller configuration (YAML, or JSON, which is YAML too) strictly: unknown or
+/// missing keys, wrong types, a wrong format and invalid values throw std::invalid_argument
+/// "file:line:col: key: found ..., expected ...".
+[[nodiscard]] ControllerConfig ReadControllerConfig(const std::string& path);
+
+/// Checks the values (gains finite, periods and time constants > 0, 0 <= Vd <= V0, a known
+/// feed-forward mode, a valid robot); throws std::invalid_argument naming the key.
+void ValidateControllerConfig(const ControllerConfig& config);
+
+}  // namespace omnitune::tuning

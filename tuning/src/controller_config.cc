@@ -1,0 +1,425 @@
+#include "omnitune/tuning/controller_config.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <set>
+#include <stdexcept>
+
+#include "omnitune/tuning/feedforward.h"
+
+namespace omnitune::tuning {
+
+namespace {
+
+constexpr std::array<const char*, 3> kAxes = {"v", "vn", "w"};
+
+// Shortest round-trip text of a double, always with a '.' or an exponent so that a reader
+// typing by syntax (ROS 2 parameters) sees a double.
+std::string Num(double x) {
+  if (std::isinf(x)) return x > 0 ? ".inf" : "-.inf";
+  if (std::isnan(x)) return ".nan";
+  std::string s = fmt::format("{}", x);
+  if (s.find_first_of(".eE") == std::string::npos) s += ".0";
+  return s;
+}
+
+bool AllEqual(const std::vector<double>& v) {
+  return std::all_of(v.begin(), v.end(), [&](double x) { return x == v.front(); });
+}
+
+std::string List(const std::vector<double>& v) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + Num(v[i]);
+  return s + "]";
+}
+
+std::string ScalarOrList(const std::vector<double>& v) { return !v.empty() && AllEqual(v) ? Num(v.front()) : List(v); }
+
+std::string MarginYaml(const MarginFigures& m) {
+  return fmt::format("{{stable: {}, gain_margin: {}, phase_margin_deg: {}, delay_margin: {}, Ms: {}, bandwidth: {}, "
+                     "worst_Ms: {}, stable_over_spread: {}}}",
+                     m.stable ? "true" : "false", Num(m.gain_margin), Num(m.phase_margin_deg), Num(m.delay_margin),
+                     Num(m.Ms), Num(m.bandwidth), Num(m.worst_Ms), m.stable_over_spread ? "true" : "false");
+}
+
+nlohmann::json JsonNum(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+
+nlohmann::json MarginJson(const MarginFigures& m) {
+  return {{"stable", m.stable},          {"gain_margin", JsonNum(m.gain_margin)},
+          {"phase_margin_deg", JsonNum(m.phase_margin_deg)}, {"delay_margin", JsonNum(m.delay_margin)},
+          {"Ms", JsonNum(m.Ms)},         {"bandwidth", JsonNum(m.bandwidth)},
+          {"worst_Ms", JsonNum(m.worst_Ms)}, {"stable_over_spread", m.stable_over_spread}};
+}
+
+// ---- strict reader ----
+
+struct Reader {
+  std::string path;
+
+  [[noreturn]] void Fail(const YAML::Node& node, const std::string& key, const std::string& what) const {
+    const YAML::Mark m = node.Mark();
+    if (m.line >= 0) {
+      throw std::invalid_argument(fmt::format("{}:{}:{}: {}: {}", path, m.line + 1, m.column + 1, key, what));
+    }
+    throw std::invalid_argument(fmt::format("{}: {}: {}", path, key, what));
+  }
+
+  static std::string Describe(const YAML::Node& n) {
+    if (n.IsMap()) return "a mapping";
+    if (n.IsSequence()) return "a list";
+    if (n.IsNull()) return "nothing";
+    return "'" + n.Scalar() + "'";
+  }
+
+  void Map(const YAML::Node& node, const std::string& key, std::initializer_list<const char*> required,
+           std::initializer_list<const char*> optional = {}) const {
+    if (!node.IsMap()) Fail(node, key, "found " + Describe(node) + ", expected a mapping");
+    std::set<std::string> known;
+    std::string list;
+    for (const char* k : required) {
+      known.insert(k);
+      list += (list.empty() ? "" : ", ") + std::string(k);
+    }
+    for (const char* k : optional) {
+      known.insert(k);
+      list += (list.empty() ? "" : ", ") + std::string(k);
+    }
+    for (const auto& kv : node) {
+      const std::string k = kv.first.as<std::string>();
+      if (!known.count(k)) Fail(kv.first, Join(key, k), "unknown key, expected one of " + list);
+    }
+    for (const char* k : required) {
+      if (!node[k]) Fail(node, Join(key, k), "missing");
+    }
+  }
+
+  static std::string Join(const std::string& a, const std::string& b) { return a.empty() ? b : a + "." + b; }
+
+  double Double(const YAML::Node& parent, const std::string& key, const char* name, bool allow_inf = false) const {
+    const YAML::Node n = parent[name];
+    const std::string k = Join(key, name);
+    if (allow_inf && n.IsNull()) return std::numeric_limits<double>::infinity();
+    if (!n.IsScalar()) Fail(n, k, "found " + Describe(n) + ", expected a number");
+    double v = 0.0;
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      Fail(n, k, "found " + Describe(n) + ", expected a number");
+    }
+    if (std::isnan(v) || (!allow_inf && std::isinf(v))) Fail(n, k, "found " + Describe(n) + ", expected a finite number");
+    return v;
+  }
+
+  double Positive(const YAML::Node& parent, const std::string& key, const char* name) const {
+    const double v = Double(parent, key, name);
+    if (v <= 0.0) Fail(parent[name], Join(key, name), fmt::format("found {}, expected a value > 0", v));
+    return v;
+  }
+
+  bool Bool(const YAML::Node& parent, const std::string& key, const char* name) const {
+    const YAML::Node n = parent[name];
+    try {
+      return n.as<bool>();
+    } catch (const YAML::Exception&) {
+      Fail(n, Join(key, name), "found " + Describe(n) + ", expected true or false");
+    }
+  }
+
+  std::string String(const YAML::Node& parent, const std::string& key, const char* name) const {
+    const YAML::Node n = parent[name];
+    if (!n.IsScalar()) Fail(n, Join(key, name), "found " + Describe(n) + ", expected a string");
+    return n.Scalar();
+  }
+
+  std::vector<double> PerWheel(const YAML::Node& parent, const std::string& key, const char* name,
+                               std::size_t n) const {
+    const YAML::Node node = parent[name];
+    const std::string k = Join(key, name);
+    if (node.IsScalar()) return std::vector<double>(n, Double(parent, key, name));
+    if (!node.IsSequence() || node.size() != n) {
+      Fail(node, k, fmt::format("found {}, expected a number or a list of {} numbers", Describe(node), n));
+    }
+    std::vector<double> out;
+    for (std::size_t i = 0; i < n; ++i) {
+      const YAML::Node e = node[i];
+      try {
+        out.push_back(e.as<double>());
+      } catch (const YAML::Exception&) {
+        Fail(e, fmt::format("{}[{}]", k, i), "found " + Describe(e) + ", expected a number");
+      }
+    }
+    return out;
+  }
+
+  MarginFigures Margin(const YAML::Node& node, const std::string& key) const {
+    Map(node, key, {"stable", "gain_margin", "phase_margin_deg", "delay_margin", "Ms", "bandwidth"},
+        {"worst_Ms", "stable_over_spread"});
+    MarginFigures m;
+    m.stable = Bool(node, key, "stable");
+    m.gain_margin = Double(node, key, "gain_margin", true);
+    m.phase_margin_deg = Double(node, key, "phase_margin_deg", true);
+    m.delay_margin = Double(node, key, "delay_margin", true);
+    m.Ms = Double(node, key, "Ms", true);
+    m.bandwidth = Double(node, key, "bandwidth", true);
+    if (node["worst_Ms"]) m.worst_Ms = Double(node, key, "worst_Ms", true);
+    if (node["stable_over_spread"]) m.stable_over_spread = Bool(node, key, "stable_over_spread");
+    return m;
+  }
+};
+
+}  // namespace
+
+std::string WriteControllerYaml(const ControllerConfig& c) {
+  std::string s = fmt::format("format: {}\n", kControllerFormat);
+  const auto& r = c.robot;
+  s += fmt::format("robot: {{kinematics: {}", r.kinematics);
+  if (r.kinematics != "omni3") s += ", wheel_angles: " + List(r.wheel_angles_deg);
+  s += fmt::format(", wheel_distance: {}, wheel_diameter: {}, wheel_signs: {}}}\n", ScalarOrList(r.wheel_distance),
+                   ScalarOrList(r.wheel_diameter), List(r.wheel_signs));
+  const auto& pi = c.wheel_pi;
+  s += fmt::format("wheel_pi: {{K: {}, tau: {}, L: {}, tau_cl: {}, Kc: {}, Ti: {}, period: {}, v_max: {}}}\n",
+                   Num(pi.K), Num(pi.tau), Num(pi.L), Num(pi.tau_cl), Num(pi.Kc), Num(pi.Ti), Num(pi.period),
+                   Num(pi.v_max));
+  s += fmt::format("dead_zone: {{V0: {}, Vd: {}}}\n", Num(c.dead_zone.V0), Num(c.dead_zone.Vd));
+  s += fmt::format("pose:\n  period: {}\n  settling_time: {}\n", Num(c.pose.period), Num(c.pose.settling_time));
+  for (std::size_t a = 0; a < 3; ++a) {
+    const auto& x = c.pose.axes[a];
+    s += fmt::format("  {}: {{K: {}, tau: {}, Kc: {}, Td: {}}}\n", kAxes[a], Num(x.K), Num(x.tau), Num(x.Kc), Num(x.Td));
+  }
+  const auto& ff = c.feedforward;
+  s += fmt::format("feedforward: {{mode: {}, time_window: {}, point_spacing: {}, window_sizes: [", ff.mode,
+                   Num(ff.time_window), Num(ff.point_spacing));
+  for (std::size_t i = 0; i < ff.window_sizes.size(); ++i) {
+    s += fmt::format("{}{{speed: {}, M: {}}}", i ? ", " : "", Num(ff.window_sizes[i].speed), ff.window_sizes[i].M);
+  }
+  s += "]}\n";
+  if (c.margins) {
+    const auto& m = *c.margins;
+    s += fmt::format("margins:\n  max_ms: {}\n  wheel_pi: {}\n", Num(m.max_ms), MarginYaml(m.wheel_pi));
+    for (std::size_t a = 0; a < 3; ++a) s += fmt::format("  {}: {}\n", kAxes[a], MarginYaml(m.pose[a]));
+  }
+  return s;
+}
+
+std::string WriteControllerJson(const ControllerConfig& c) {
+  nlohmann::ordered_json doc;
+  doc["format"] = kControllerFormat;
+  const auto& r = c.robot;
+  nlohmann::ordered_json robot;
+  robot["kinematics"] = r.kinematics;
+  if (r.kinematics != "omni3") robot["wheel_angles"] = r.wheel_angles_deg;
+  const auto scalar_or_list = [](const std::vector<double>& v) {
+    return !v.empty() && AllEqual(v) ? nlohmann::ordered_json(v.front()) : nlohmann::ordered_json(v);
+  };
+  robot["wheel_distance"] = scalar_or_list(r.wheel_distance);
+  robot["wheel_diameter"] = scalar_or_list(r.wheel_diameter);
+  robot["wheel_signs"] = r.wheel_signs;
+  doc["robot"] = robot;
+  const auto& pi = c.wheel_pi;
+  doc["wheel_pi"] = {{"K", pi.K},   {"tau", pi.tau},       {"L", pi.L},          {"tau_cl", pi.tau_cl},
+                     {"Kc", pi.Kc}, {"Ti", pi.Ti},         {"period", pi.period}, {"v_max", pi.v_max}};
+  doc["dead_zone"] = {{"V0", c.dead_zone.V0}, {"Vd", c.dead_zone.Vd}};
+  nlohmann::ordered_json pose;
+  pose["period"] = c.pose.period;
+  pose["settling_time"] = c.pose.settling_time;
+  for (std::size_t a = 0; a < 3; ++a) {
+    const auto& x = c.pose.axes[a];
+    pose[kAxes[a]] = {{"K", x.K}, {"tau", x.tau}, {"Kc", x.Kc}, {"Td", x.Td}};
+  }
+  doc["pose"] = pose;
+  nlohmann::ordered_json ff;
+  ff["mode"] = c.feedforward.mode;
+  ff["time_window"] = c.feedforward.time_window;
+  ff["point_spacing"] = c.feedforward.point_spacing;
+  ff["window_sizes"] = nlohmann::ordered_json::array();
+  for (const auto& w : c.feedforward.window_sizes) ff["window_sizes"].push_back({{"speed", w.speed}, {"M", w.M}});
+  doc["feedforward"] = ff;
+  if (c.margins) {
+    nlohmann::ordered_json m;
+    m["max_ms"] = c.margins->max_ms;
+    m["wheel_pi"] = MarginJson(c.margins->wheel_pi);
+    for (std::size_t a = 0; a < 3; ++a) m[kAxes[a]] = MarginJson(c.margins->pose[a]);
+    doc["margins"] = m;
+  }
+  return doc.dump(2) + "\n";
+}
+
+void ValidateControllerConfig(const ControllerConfig& c) {
+  const auto positive = [](double v, const std::string& key) {
+    if (!std::isfinite(v) || v <= 0.0) throw std::invalid_argument(fmt::format("{}: found {}, expected a value > 0", key, v));
+  };
+  const auto finite = [](double v, const std::string& key) {
+    if (!std::isfinite(v)) throw std::invalid_argument(fmt::format("{}: found {}, expected a finite number", key, v));
+  };
+  try {
+    c.robot.KinematicsParams().Validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("robot: ") + e.what());
+  }
+  positive(c.wheel_pi.Kc, "wheel_pi.Kc");
+  positive(c.wheel_pi.Ti, "wheel_pi.Ti");
+  positive(c.wheel_pi.period, "wheel_pi.period");
+  positive(c.wheel_pi.v_max, "wheel_pi.v_max");
+  finite(c.wheel_pi.K, "wheel_pi.K");
+  finite(c.wheel_pi.tau, "wheel_pi.tau");
+  finite(c.wheel_pi.L, "wheel_pi.L");
+  finite(c.wheel_pi.tau_cl, "wheel_pi.tau_cl");
+  if (!(c.dead_zone.V0 >= 0.0) || !std::isfinite(c.dead_zone.V0)) {
+    throw std::invalid_argument(fmt::format("dead_zone.V0: found {}, expected a voltage >= 0", c.dead_zone.V0));
+  }
+  if (!(c.dead_zone.Vd >= 0.0 && c.dead_zone.Vd <= c.dead_zone.V0)) {
+    throw std::invalid_argument(fmt::format("dead_zone.Vd: found {}, expected 0 <= Vd <= V0 = {}", c.dead_zone.Vd, c.dead_zone.V0));
+  }
+  positive(c.pose.period, "pose.period");
+  positive(c.pose.settling_time, "pose.settling_time");
+  for (std::size_t a = 0; a < 3; ++a) {
+    const std::string k = std::string("pose.") + kAxes[a];
+    positive(c.pose.axes[a].K, k + ".K");
+    positive(c.pose.axes[a].tau, k + ".tau");
+    positive(c.pose.axes[a].Kc, k + ".Kc");
+    if (!(c.pose.axes[a].Td >= 0.0) || !std::isfinite(c.pose.axes[a].Td)) {
+      throw std::invalid_argument(fmt::format("{}.Td: found {}, expected a derivative time >= 0 s", k, c.pose.axes[a].Td));
+    }
+  }
+  if (!IsFeedforwardMode(c.feedforward.mode)) {
+    throw std::invalid_argument("feedforward.mode: found '" + c.feedforward.mode + "', expected full, velocity, none or paper");
+  }
+  positive(c.feedforward.time_window, "feedforward.time_window");
+  positive(c.feedforward.point_spacing, "feedforward.point_spacing");
+  for (std::size_t i = 0; i < c.feedforward.window_sizes.size(); ++i) {
+    const auto& w = c.feedforward.window_sizes[i];
+    positive(w.speed, fmt::format("feedforward.window_sizes[{}].speed", i));
+    if (w.M < kMinWindowSize) {
+      throw std::invalid_argument(fmt::format("feedforward.window_sizes[{}].M: found {}, expected >= {}", i, w.M, kMinWindowSize));
+    }
+  }
+}
+
+ControllerConfig ReadControllerConfig(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) throw std::invalid_argument(path + ": controller configuration not found");
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::ParserException& e) {
+    throw std::invalid_argument(fmt::format("{}:{}:{}: YAML syntax error: {}", path, e.mark.line + 1, e.mark.column + 1, e.msg));
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(path + ": cannot read: " + e.what());
+  }
+  const Reader rd{path};
+  rd.Map(root, "", {"format", "robot", "wheel_pi", "dead_zone", "pose", "feedforward"}, {"margins"});
+  if (rd.String(root, "", "format") != kControllerFormat) {
+    rd.Fail(root["format"], "format", fmt::format("found '{}', expected {}", root["format"].Scalar(), kControllerFormat));
+  }
+  ControllerConfig c;
+  {
+    const YAML::Node n = root["robot"];
+    rd.Map(n, "robot", {"kinematics", "wheel_distance", "wheel_diameter", "wheel_signs"}, {"wheel_angles"});
+    auto& r = c.robot;
+    r.kinematics = rd.String(n, "robot", "kinematics");
+    std::size_t count = 3;
+    if (r.kinematics == "omni3") {
+      r.wheel_angles_deg = n["wheel_angles"] ? rd.PerWheel(n, "robot", "wheel_angles", 3) : std::vector<double>{-60.0, 60.0, 180.0};
+    } else if (r.kinematics == "omni") {
+      if (!n["wheel_angles"] || !n["wheel_angles"].IsSequence()) {
+        rd.Fail(n, "robot.wheel_angles", "missing: kinematics 'omni' needs the list of wheel angles [deg]");
+      }
+      count = n["wheel_angles"].size();
+      r.wheel_angles_deg = rd.PerWheel(n, "robot", "wheel_angles", count);
+    } else {
+      rd.Fail(n["kinematics"], "robot.kinematics", "found '" + r.kinematics + "', expected omni3 or omni");
+    }
+    r.wheel_distance = rd.PerWheel(n, "robot", "wheel_distance", count);
+    r.wheel_diameter = rd.PerWheel(n, "robot", "wheel_diameter", count);
+    r.wheel_signs = rd.PerWheel(n, "robot", "wheel_signs", count);
+    try {
+      r.KinematicsParams().Validate();
+    } catch (const std::invalid_argument& e) {
+      rd.Fail(n, "robot", e.what());
+    }
+  }
+  {
+    const YAML::Node n = root["wheel_pi"];
+    rd.Map(n, "wheel_pi", {"K", "tau", "L", "tau_cl", "Kc", "Ti", "period", "v_max"});
+    auto& p = c.wheel_pi;
+    p.K = rd.Double(n, "wheel_pi", "K");
+    p.tau = rd.Double(n, "wheel_pi", "tau");
+    p.L = rd.Double(n, "wheel_pi", "L");
+    p.tau_cl = rd.Double(n, "wheel_pi", "tau_cl");
+    p.Kc = rd.Positive(n, "wheel_pi", "Kc");
+    p.Ti = rd.Positive(n, "wheel_pi", "Ti");
+    p.period = rd.Positive(n, "wheel_pi", "period");
+    p.v_max = rd.Positive(n, "wheel_pi", "v_max");
+  }
+  {
+    const YAML::Node n = root["dead_zone"];
+    rd.Map(n, "dead_zone", {"V0", "Vd"});
+    c.dead_zone.V0 = rd.Double(n, "dead_zone", "V0");
+    c.dead_zone.Vd = rd.Double(n, "dead_zone", "Vd");
+    if (c.dead_zone.V0 < 0.0) rd.Fail(n["V0"], "dead_zone.V0", fmt::format("found {}, expected >= 0 V", c.dead_zone.V0));
+    if (c.dead_zone.Vd < 0.0 || c.dead_zone.Vd > c.dead_zone.V0) {
+      rd.Fail(n["Vd"], "dead_zone.Vd", fmt::format("found {}, expected 0 <= Vd <= V0 = {}", c.dead_zone.Vd, c.dead_zone.V0));
+    }
+  }
+  {
+    const YAML::Node n = root["pose"];
+    rd.Map(n, "pose", {"period", "settling_time", "v", "vn", "w"});
+    c.pose.period = rd.Positive(n, "pose", "period");
+    c.pose.settling_time = rd.Positive(n, "pose", "settling_time");
+    for (std::size_t a = 0; a < 3; ++a) {
+      const std::string k = std::string("pose.") + kAxes[a];
+      const YAML::Node x = n[kAxes[a]];
+      rd.Map(x, k, {"K", "tau", "Kc", "Td"});
+      c.pose.axes[a].K = rd.Positive(x, k, "K");
+      c.pose.axes[a].tau = rd.Positive(x, k, "tau");
+      c.pose.axes[a].Kc = rd.Positive(x, k, "Kc");
+      c.pose.axes[a].Td = rd.Double(x, k, "Td");
+      if (c.pose.axes[a].Td < 0.0) rd.Fail(x["Td"], k + ".Td", fmt::format("found {}, expected >= 0 s", c.pose.axes[a].Td));
+    }
+  }
+  {
+    const YAML::Node n = root["feedforward"];
+    rd.Map(n, "feedforward", {"mode", "time_window"}, {"point_spacing", "window_sizes"});
+    c.feedforward.mode = rd.String(n, "feedforward", "mode");
+    if (!IsFeedforwardMode(c.feedforward.mode)) {
+      rd.Fail(n["mode"], "feedforward.mode", "found '" + c.feedforward.mode + "', expected full, velocity, none or paper");
+    }
+    c.feedforward.time_window = rd.Positive(n, "feedforward", "time_window");
+    if (n["point_spacing"]) c.feedforward.point_spacing = rd.Positive(n, "feedforward", "point_spacing");
+    if (n["window_sizes"]) {
+      const YAML::Node list = n["window_sizes"];
+      if (!list.IsSequence()) rd.Fail(list, "feedforward.window_sizes", "found " + Reader::Describe(list) + ", expected a list of {speed, M}");
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        const std::string k = fmt::format("feedforward.window_sizes[{}]", i);
+        const YAML::Node e = list[i];
+        rd.Map(e, k, {"speed", "M"});
+        WindowSize w;
+        w.speed = rd.Positive(e, k, "speed");
+        const double m = rd.Double(e, k, "M");
+        if (m != std::floor(m) || m < kMinWindowSize || m > 1e6) {
+          rd.Fail(e["M"], k + ".M", fmt::format("found {}, expected a whole number >= {}", m, kMinWindowSize));
+        }
+        w.M = static_cast<int>(m);
+        c.feedforward.window_sizes.push_back(w);
+      }
+    }
+  }
+  if (root["margins"]) {
+    const YAML::Node n = root["margins"];
+    rd.Map(n, "margins", {"max_ms", "wheel_pi", "v", "vn", "w"});
+    MarginsConfig m;
+    m.max_ms = rd.Positive(n, "margins", "max_ms");
+    m.wheel_pi = rd.Margin(n["wheel_pi"], "margins.wheel_pi");
+    for (std::size_t a = 0; a < 3; ++a) m.pose[a] = rd.Margin(n[kAxes[a]], std::string("margins.") + kAxes[a]);
+    c.margins = m;
+  }
+  ValidateControllerConfig(c);
+  return c;
+}
+
+}  // namespace omnitune::tuning

@@ -1,0 +1,186 @@
+#include "omnitune/tuning/inputs.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <stdexcept>
+
+namespace omnitune::tuning {
+
+namespace {
+
+using nlohmann::json;
+
+[[noreturn]] void Fail(const std::string& path, const std::string& key, const std::string& what) {
+  throw std::invalid_argument(fmt::format("{}: {}: {}", path, key, what));
+}
+
+json Load(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument(path + ": cannot open file");
+  try {
+    return json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw std::invalid_argument(path + ": not valid JSON: " + e.what());
+  }
+}
+
+void CheckFormat(const std::string& path, const json& doc, const std::string& format) {
+  if (!doc.is_object()) Fail(path, "(document)", "found " + std::string(doc.type_name()) + ", expected an object");
+  if (!doc.contains("format")) Fail(path, "format", "missing, expected \"" + format + "\"");
+  if (!doc["format"].is_string() || doc["format"].get<std::string>() != format) {
+    Fail(path, "format", "found " + doc["format"].dump() + ", expected \"" + format + "\"");
+  }
+}
+
+const json& Child(const std::string& path, const json& node, const std::string& key, const std::string& name) {
+  if (!node.is_object()) Fail(path, key, "found " + std::string(node.type_name()) + ", expected an object");
+  if (!node.contains(name)) Fail(path, key + (key.empty() ? "" : ".") + name, "missing");
+  return node.at(name);
+}
+
+double Number(const std::string& path, const json& node, const std::string& key) {
+  if (!node.is_number()) Fail(path, key, "found " + node.dump() + ", expected a number");
+  const double v = node.get<double>();
+  if (!std::isfinite(v)) Fail(path, key, "found a non-finite number");
+  return v;
+}
+
+FirstOrderModel ReadModel(const std::string& path, const json& node, const std::string& key) {
+  if (!node.is_object()) Fail(path, key, "found " + std::string(node.type_name()) + ", expected {K, tau, L}");
+  FirstOrderModel m;
+  m.K = Number(path, Child(path, node, key, "K"), key + ".K");
+  m.tau = Number(path, Child(path, node, key, "tau"), key + ".tau");
+  m.L = node.contains("L") ? Number(path, node["L"], key + ".L") : 0.0;
+  if (m.K <= 0.0) Fail(path, key + ".K", fmt::format("found {}, expected a gain > 0", m.K));
+  if (m.tau <= 0.0) Fail(path, key + ".tau", fmt::format("found {}, expected a time constant > 0 s", m.tau));
+  if (m.L < 0.0) Fail(path, key + ".L", fmt::format("found {}, expected a dead time >= 0 s", m.L));
+  return m;
+}
+
+// statistics.<...>: {K: {min, max, ...}, tau: {...}, L: {...}}; L optional.
+std::optional<ParameterSpread> ReadSpread(const std::string& path, const json& node, const std::string& key) {
+  if (!node.is_object()) Fail(path, key, "found " + std::string(node.type_name()) + ", expected an object");
+  if (!node.contains("K") || !node.contains("tau")) return std::nullopt;
+  const auto range = [&](const char* p, double& lo, double& hi) {
+    const std::string k = key + "." + p;
+    const json& s = node.at(p);
+    if (!s.is_object()) Fail(path, k, "found " + s.dump() + ", expected {n, mean, std, median, min, max}");
+    if (s.contains("n") && s["n"].is_number() && s["n"].get<double>() == 0.0) return false;
+    lo = Number(path, Child(path, s, k, "min"), k + ".min");
+    hi = Number(path, Child(path, s, k, "max"), k + ".max");
+    if (lo > hi) Fail(path, k, fmt::format("min {} > max {}", lo, hi));
+    return true;
+  };
+  ParameterSpread sp;
+  if (!range("K", sp.K_min, sp.K_max) || !range("tau", sp.tau_min, sp.tau_max)) return std::nullopt;
+  if (node.contains("L") && !range("L", sp.L_min, sp.L_max)) sp.L_min = sp.L_max = 0.0;
+  if (sp.K_min <= 0.0 || sp.tau_min <= 0.0 || sp.L_min < 0.0) {
+    Fail(path, key, "spread has a non-positive K or tau or a negative L");
+  }
+  return sp;
+}
+
+std::vector<double> PerWheel(const std::string& path, const json& node, const std::string& key, std::size_t n) {
+  if (node.is_number()) return std::vector<double>(n, Number(path, node, key));
+  if (!node.is_array() || node.size() != n) {
+    Fail(path, key, fmt::format("found {}, expected a number or a list of {} numbers", node.dump(), n));
+  }
+  std::vector<double> out;
+  for (std::size_t i = 0; i < n; ++i) out.push_back(Number(path, node[i], fmt::format("{}[{}]", key, i)));
+  return out;
+}
+
+}  // namespace
+
+namespace {
+
+ident::RobotSpec ReadRobotJson(const std::string& path, const nlohmann::json& node, const std::string& key) {
+  if (!node.is_object()) Fail(path, key, "found " + std::string(node.type_name()) + ", expected an object");
+  for (const auto& [k, v] : node.items()) {
+    (void)v;
+    if (k != "kinematics" && k != "wheel_distance" && k != "wheel_diameter" && k != "wheel_signs" &&
+        k != "wheel_angles") {
+      Fail(path, key + "." + k,
+           "unknown key, expected kinematics, wheel_distance, wheel_diameter, wheel_signs or wheel_angles");
+    }
+  }
+  ident::RobotSpec r;
+  if (node.contains("kinematics")) {
+    if (!node["kinematics"].is_string()) Fail(path, key + ".kinematics", "found " + node["kinematics"].dump() + ", expected omni3 or omni");
+    r.kinematics = node["kinematics"].get<std::string>();
+  }
+  std::size_t n = 3;
+  if (r.kinematics == "omni3") {
+    r.wheel_angles_deg = {-60.0, 60.0, 180.0};
+    if (node.contains("wheel_angles")) r.wheel_angles_deg = PerWheel(path, node["wheel_angles"], key + ".wheel_angles", 3);
+  } else if (r.kinematics == "omni") {
+    if (!node.contains("wheel_angles") || !node["wheel_angles"].is_array()) {
+      Fail(path, key + ".wheel_angles", "missing: kinematics 'omni' needs the list of wheel angles [deg]");
+    }
+    n = node["wheel_angles"].size();
+    r.wheel_angles_deg = PerWheel(path, node["wheel_angles"], key + ".wheel_angles", n);
+  } else {
+    Fail(path, key + ".kinematics", "found '" + r.kinematics + "', expected omni3 or omni");
+  }
+  r.wheel_distance = PerWheel(path, Child(path, node, key, "wheel_distance"), key + ".wheel_distance", n);
+  r.wheel_diameter = PerWheel(path, Child(path, node, key, "wheel_diameter"), key + ".wheel_diameter", n);
+  r.wheel_signs = node.contains("wheel_signs") ? PerWheel(path, node["wheel_signs"], key + ".wheel_signs", n)
+                                               : std::vector<double>(n, 1.0);
+  try {
+    r.KinematicsParams().Validate();
+  } catch (const std::invalid_argument& e) {
+    Fail(path, key, e.what());
+  }
+  return r;
+}
+
+}  // namespace
+
+ModelsInput ReadModels(const std::string& path) {
+  const json doc = Load(path);
+  CheckFormat(path, doc, "omnitune-models/1");
+  ModelsInput in;
+  in.path = path;
+  const json& model = Child(path, doc, "", "model");
+  in.wheel = ReadModel(path, Child(path, model, "model", "wheel"), "model.wheel");
+  const json& body = Child(path, model, "model", "body");
+  for (std::size_t a = 0; a < 3; ++a) {
+    in.body[a] = ReadModel(path, Child(path, body, "model.body", kAxisNames[a]), std::string("model.body.") + kAxisNames[a]);
+  }
+  if (doc.contains("statistics")) {
+    const json& st = doc["statistics"];
+    if (!st.is_object()) Fail(path, "statistics", "found " + st.dump() + ", expected an object");
+    if (st.contains("wheel") && st["wheel"].is_object() && st["wheel"].contains("all")) {
+      in.wheel_spread = ReadSpread(path, st["wheel"]["all"], "statistics.wheel.all");
+    }
+    if (st.contains("body") && st["body"].is_object()) {
+      for (std::size_t a = 0; a < 3; ++a) {
+        if (st["body"].contains(kAxisNames[a])) {
+          in.body_spread[a] = ReadSpread(path, st["body"][kAxisNames[a]], std::string("statistics.body.") + kAxisNames[a]);
+        }
+      }
+    }
+  }
+  if (doc.contains("robot") && !doc["robot"].is_null()) in.robot = ReadRobotJson(path, doc["robot"], "robot");
+  return in;
+}
+
+DeadzoneInput ReadDeadzone(const std::string& path) {
+  const json doc = Load(path);
+  CheckFormat(path, doc, "omnitune-deadzone/1");
+  DeadzoneInput in;
+  in.path = path;
+  const json& c = Child(path, doc, "", "compensation");
+  in.V0 = Number(path, Child(path, c, "compensation", "V0"), "compensation.V0");
+  in.Vd = Number(path, Child(path, c, "compensation", "Vd"), "compensation.Vd");
+  if (in.V0 < 0.0) Fail(path, "compensation.V0", fmt::format("found {}, expected a voltage >= 0 V", in.V0));
+  if (in.Vd < 0.0 || in.Vd > in.V0) {
+    Fail(path, "compensation.Vd", fmt::format("found {}, expected 0 <= Vd <= V0 = {}", in.Vd, in.V0));
+  }
+  return in;
+}
+
+}  // namespace omnitune::tuning
