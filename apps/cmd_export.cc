@@ -1,21 +1,45 @@
 // omnitune export --controller controller.yaml --format ros2|ros1|header|json [-o FILE]
+#include <iostream>
+
 #include "common.h"
+#include "omnitune/tuning/controller_config.h"
+#include "omnitune/tuning/export.h"
 
 namespace omnitune::app {
 
 void RegisterExport(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand("export", "Write the robot runtime's configuration from a controller configuration");
   struct Opts {
-    std::string controller, format, output;
+    std::string controller, format, output, node = "omni_controller", ns, prefix = "omnitune";
+    bool ns_set = false;
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("--controller", o->controller, "Controller configuration (omnitune-controller/1 YAML)")->required();
-  sub->add_option("--format", o->format, "Output format")->required()->check(CLI::IsMember({"ros2", "ros1", "header", "json"}));
+  sub->add_option("--format", o->format, "Output format: ros2 (parameter file), ros1 (rosparam YAML), header (C/C++), json")
+      ->required()->check(CLI::IsMember({"ros2", "ros1", "header", "json"}));
   sub->add_option("-o,--output", o->output, "Output file (stdout if omitted)");
-  (void)reg;
-  reg.Add(sub, [o]() -> int {
+  sub->add_option("--node", o->node, "ROS 2 node name")->capture_default_str();
+  auto* ns = sub->add_option("--namespace", o->ns, "ROS 1 parameter namespace (default: the --node name; \"\" for none)");
+  sub->add_option("--prefix", o->prefix, "Identifier prefix of the header's constants")->capture_default_str();
+  reg.Add(sub, [o, ns]() -> int {
     RequireFile(o->controller, "--controller");
-    throw NotBuiltError("export needs the controller configuration reader (issue 5)");
+    const tuning::ControllerConfig c = tuning::ReadControllerConfig(o->controller);
+    std::string text;
+    if (o->format == "ros2") {
+      text = tuning::ExportRos2(c, o->node);
+    } else if (o->format == "ros1") {
+      text = tuning::ExportRos1(c, ns->count() > 0 ? o->ns : o->node);
+    } else if (o->format == "header") {
+      text = tuning::ExportHeader(c, o->prefix);
+    } else {
+      text = tuning::WriteControllerJson(c);
+    }
+    if (o->output.empty()) {
+      std::cout << text;
+    } else {
+      WriteFileAtomic(o->output, text);
+    }
+    return kExitOk;
   });
 }
 

@@ -1,21 +1,181 @@
 // omnitune tune --models models.json [--deadzone deadzone.json] [-o controller.yaml]
+#include <fmt/format.h>
+
+#include <cmath>
+#include <iostream>
+
 #include "common.h"
+#include "omnitune/tuning/tune.h"
 
 namespace omnitune::app {
 
+namespace {
+
+struct TuneCli {
+  std::string models, deadzone, output = "controller.yaml", dataset;
+  std::string body_gain = "unit", poles = "table";
+  std::string robot_kinematics = "omni3";
+  std::vector<double> robot_distance, robot_diameter, robot_signs, robot_angles;
+  bool force = false;
+  tuning::TuneOptions opts;
+};
+
+std::string G(double x) { return std::isinf(x) ? "inf" : fmt::format("{:.4g}", x); }
+
+ident::RobotSpec RobotFrom(const TuneCli& o, const tuning::ModelsInput& models, const GlobalOptions& g) {
+  if (!o.robot_distance.empty() || !o.robot_diameter.empty()) {
+    if (o.robot_distance.empty() || o.robot_diameter.empty()) {
+      throw std::invalid_argument("--robot-wheel-distance and --robot-wheel-diameter go together");
+    }
+    ident::RobotSpec r;
+    r.kinematics = o.robot_kinematics;
+    std::size_t n = 3;
+    if (r.kinematics == "omni3") {
+      r.wheel_angles_deg = o.robot_angles.empty() ? std::vector<double>{-60.0, 60.0, 180.0} : o.robot_angles;
+    } else if (r.kinematics == "omni") {
+      if (o.robot_angles.empty()) throw std::invalid_argument("--robot-wheel-angles: required for --robot-kinematics omni");
+      r.wheel_angles_deg = o.robot_angles;
+      n = o.robot_angles.size();
+    } else {
+      throw std::invalid_argument("--robot-kinematics: found '" + r.kinematics + "', expected omni3 or omni");
+    }
+    const auto per_wheel = [n](const std::vector<double>& v, const char* opt, double def) {
+      if (v.empty()) return std::vector<double>(n, def);
+      if (v.size() == 1) return std::vector<double>(n, v.front());
+      if (v.size() != n) throw std::invalid_argument(fmt::format("{}: found {} values, expected 1 or {}", opt, v.size(), n));
+      return v;
+    };
+    r.wheel_angles_deg = per_wheel(r.wheel_angles_deg, "--robot-wheel-angles", 0.0);
+    r.wheel_distance = per_wheel(o.robot_distance, "--robot-wheel-distance", 0.0);
+    r.wheel_diameter = per_wheel(o.robot_diameter, "--robot-wheel-diameter", 0.0);
+    r.wheel_signs = per_wheel(o.robot_signs, "--robot-wheel-signs", 1.0);
+    try {
+      r.KinematicsParams().Validate();
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("--robot-*: ") + e.what());
+    }
+    return r;
+  }
+  if (!o.dataset.empty()) {
+    const ident::Dataset ds = ident::LoadManifest(o.dataset);
+    if (!ds.robot) throw std::invalid_argument(o.dataset + ": robot: missing, tuning needs the robot geometry");
+    Note(g, "robot geometry from " + o.dataset);
+    return *ds.robot;
+  }
+  if (models.robot) return *models.robot;
+  throw std::invalid_argument(models.path +
+                              ": robot: missing (ident writes it from the manifest); give --dataset DATASET.yaml or "
+                              "--robot-wheel-distance and --robot-wheel-diameter");
+}
+
+void PrintMargins(const tuning::LoopReport& r, double max_ms) {
+  const auto& m = r.nominal;
+  std::cout << fmt::format("  {:<9} {:>6} {:>9} {:>9} {:>9} {:>7} {:>10}", r.name, m.stable ? "yes" : "NO",
+                           G(m.gain_margin), G(m.phase_margin_deg), G(m.delay_margin), G(m.peak_sensitivity),
+                           G(m.bandwidth));
+  if (!r.corners.empty()) {
+    std::cout << fmt::format("   {:>8} {:>7}{}", r.spread_stable ? "yes" : "NO", G(r.worst_ms),
+                             r.worst_ms > max_ms ? " (> max)" : "");
+  }
+  std::cout << '\n';
+}
+
+void PrintTable(const tuning::TuneResult& res, const TuneCli& o) {
+  const auto& c = res.config;
+  std::cout << fmt::format("wheel PI (IMC, eq. 5): K = {:.6g} rad/s/V, tau = {:.6g} s, L = {:.6g} s\n", c.wheel_pi.K,
+                           c.wheel_pi.tau, c.wheel_pi.L);
+  std::cout << fmt::format("  tau_cl = {:.6g} s  Kc = {:.6g} V/(rad/s)  Ti = {:.6g} s  (period {} s, |V| <= {} V)\n",
+                           c.wheel_pi.tau_cl, c.wheel_pi.Kc, c.wheel_pi.Ti, c.wheel_pi.period, c.wheel_pi.v_max);
+  std::cout << fmt::format("dead zone: V0 = {:.6g} V, Vd = {:.6g} V\n", c.dead_zone.V0, c.dead_zone.Vd);
+  std::cout << fmt::format("pose PD (Bessel poles, eqs. 6-8): T_sett = {} s, body gain {}, period {} s\n",
+                           c.pose.settling_time, o.body_gain, c.pose.period);
+  std::cout << fmt::format("  {:<4} {:>9} {:>10} {:>10} {:>10}   {}\n", "axis", "K", "tau [s]", "Kc [1/s]", "Td [s]",
+                           "feasible T_sett [s]");
+  for (std::size_t a = 0; a < 3; ++a) {
+    const auto& x = c.pose.axes[a];
+    std::cout << fmt::format("  {:<4} {:>9.6g} {:>10.6g} {:>10.6g} {:>10.6g}   {:.4g} .. {:.4g}\n",
+                             tuning::kAxisNames[a], x.K, x.tau, x.Kc, x.Td, res.pd[a].min_settling_time,
+                             res.pd[a].max_settling_time);
+  }
+  std::cout << fmt::format("feed-forward: mode {}, window {} s, points {} m apart;", c.feedforward.mode,
+                           c.feedforward.time_window, c.feedforward.point_spacing);
+  for (const auto& w : c.feedforward.window_sizes) std::cout << fmt::format(" M = {} at {} m/s;", w.M, w.speed);
+  std::cout << '\n';
+  if (res.status == tuning::TuneResult::Status::kInfeasible) return;
+  std::cout << fmt::format("margins (discrete, wheel at {} s with ZOH and dead time, pose at {} s):\n",
+                           c.wheel_pi.period, c.pose.period);
+  std::cout << fmt::format("  {:<9} {:>6} {:>9} {:>9} {:>9} {:>7} {:>10}   {:>8} {:>7}\n", "loop", "stable", "GM",
+                           "PM [deg]", "DM [s]", "Ms", "BW [rad/s]", "spread", "worst Ms");
+  PrintMargins(res.wheel, o.opts.max_ms);
+  for (const auto& p : res.pose) PrintMargins(p, o.opts.max_ms);
+}
+
+}  // namespace
+
 void RegisterTune(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand("tune", "IMC PI wheel gains, Bessel-pole PD pose gains and feed-forward from identified models");
-  struct Opts {
-    std::string models, deadzone, output = "controller.yaml";
-  };
-  auto o = std::make_shared<Opts>();
+  auto o = std::make_shared<TuneCli>();
+  auto& t = o->opts;
   sub->add_option("--models", o->models, "ident output (omnitune-models/1 JSON)")->required();
-  sub->add_option("--deadzone", o->deadzone, "deadzone output (omnitune-deadzone/1 JSON)");
-  sub->add_option("-o,--output", o->output, "Controller configuration (omnitune-controller/1 YAML)");
-  reg.Add(sub, [o]() -> int {
-    (void)ReadJsonFile(o->models);
-    if (!o->deadzone.empty()) (void)ReadJsonFile(o->deadzone);
-    throw NotBuiltError("controller tuning is not built yet (issue 5)");
+  sub->add_option("--deadzone", o->deadzone, "deadzone output (omnitune-deadzone/1 JSON); without it no compensation");
+  sub->add_option("-o,--output", o->output, "Controller configuration (omnitune-controller/1 YAML)")->capture_default_str();
+  sub->add_option("--pi-speedup", t.pi.speedup, "Wheel PI: tau_cl = tau / speed-up")->capture_default_str();
+  sub->add_option("--tau-cl", t.pi.tau_cl, "Wheel PI: closed-loop time constant [s] (overrides --pi-speedup)");
+  sub->add_option("--settling-time", t.pd.settling_time, "Pose PD: settling time T_sett [s]")->capture_default_str();
+  sub->add_option("--body-gain", o->body_gain, "Pose PD body gain: unit (K = 1, the paper) or fitted (median K)")
+      ->check(CLI::IsMember({"unit", "fitted"}))->capture_default_str();
+  sub->add_option("--bessel-poles", o->poles, "Bessel poles: table (printed, 4 digits) or computed (polynomial)")
+      ->check(CLI::IsMember({"table", "computed"}))->capture_default_str();
+  sub->add_option("--time-window", t.time_window, "Feed-forward future window [s]")->capture_default_str();
+  sub->add_option("--speeds", t.speeds, "Nominal speeds [m/s] for the table of window sizes M")->capture_default_str();
+  sub->add_option("--point-spacing", t.point_spacing, "Trajectory point spacing at the nominal speed [m]")->capture_default_str();
+  sub->add_option("--feedforward", t.feedforward_mode, "Feed-forward mode: full, velocity, none or paper")
+      ->check(CLI::IsMember({"full", "velocity", "none", "paper"}))->capture_default_str();
+  sub->add_option("--wheel-period", t.wheel_period, "Wheel PI loop period [s]")->capture_default_str();
+  sub->add_option("--pose-period", t.pd.period, "Pose loop period [s]")->capture_default_str();
+  sub->add_option("--v-max", t.v_max, "Wheel voltage saturation [V]")->capture_default_str();
+  sub->add_option("--max-ms", t.max_ms, "Largest acceptable peak sensitivity Ms")->capture_default_str();
+  auto* nominal_only = sub->add_flag("--nominal-only", "Check the margins of the nominal models only, not over the fitted spread");
+  sub->add_flag("--force", o->force, "Write the configuration even when the margins fail (exit code stays 1)");
+  sub->add_option("--dataset", o->dataset, "Take the robot geometry from this manifest (omnitune-dataset/1)");
+  sub->add_option("--robot-kinematics", o->robot_kinematics, "Robot kinematics: omni3 or omni")->capture_default_str();
+  sub->add_option("--robot-wheel-distance", o->robot_distance, "Wheel distance l [m] (one value or one per wheel)");
+  sub->add_option("--robot-wheel-diameter", o->robot_diameter, "Wheel diameter D [m] (one value or one per wheel)");
+  sub->add_option("--robot-wheel-signs", o->robot_signs, "Measured wheel-speed signs (one value or one per wheel)");
+  sub->add_option("--robot-wheel-angles", o->robot_angles, "Wheel mounting angles [deg] (kinematics omni)");
+  reg.Add(sub, [o, &reg, nominal_only]() -> int {
+    const GlobalOptions& g = reg.global;
+    o->opts.check_spread = nominal_only->count() == 0;
+    RequireFile(o->models, "--models");
+    if (!o->deadzone.empty()) RequireFile(o->deadzone, "--deadzone");
+    o->opts.body_gain = o->body_gain == "fitted" ? tuning::BodyGain::kFitted : tuning::BodyGain::kUnit;
+    o->opts.pd.poles = o->poles == "computed" ? tuning::BesselSource::kComputed : tuning::BesselSource::kTable;
+    const tuning::ModelsInput models = tuning::ReadModels(o->models);
+    std::optional<tuning::DeadzoneInput> dz;
+    if (!o->deadzone.empty()) dz = tuning::ReadDeadzone(o->deadzone);
+    const ident::RobotSpec robot = RobotFrom(*o, models, g);
+    const tuning::TuneResult res = tuning::Tune(models, dz, robot, o->opts);
+    for (const auto& n : res.notes) Note(g, "note: " + n);
+    if (res.status == tuning::TuneResult::Status::kInfeasible) {
+      if (!g.json) PrintTable(res, *o);
+      std::string msg = "infeasible tuning request, no configuration written:";
+      for (const auto& m : res.messages) msg += "\n  " + m;
+      throw std::invalid_argument(msg);
+    }
+    for (const auto& m : res.messages) Warn(m);
+    const bool ok = res.status == tuning::TuneResult::Status::kOk;
+    if (g.json) {
+      PrintJson(nlohmann::json::parse(tuning::WriteControllerJson(res.config)));
+    } else {
+      PrintTable(res, *o);
+    }
+    if (ok || o->force) {
+      WriteFileAtomic(o->output, tuning::WriteControllerYaml(res.config));
+      Note(g, "wrote " + o->output);
+    } else {
+      Warn("margins fail their acceptance: " + o->output + " not written (use --force to write it anyway)");
+    }
+    return ok ? kExitOk : kExitRejected;
   });
 }
 

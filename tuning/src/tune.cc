@@ -145,10 +145,10 @@ TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& d
                                          r->nominal.peak_sensitivity, options.max_ms));
     }
     if (!r->corners.empty() && (!r->spread_stable || r->worst_ms > options.max_ms)) {
-      if (options.strict_spread) res.status = TuneResult::Status::kMarginsFailed;
+      if (options.check_spread) res.status = TuneResult::Status::kMarginsFailed;
       res.messages.push_back(fmt::format("{} over the fitted spread: {}, worst Ms = {:.3f} (bound {:.3g}){}", what,
                                          r->spread_stable ? "stable" : "UNSTABLE at a corner", r->worst_ms,
-                                         options.max_ms, options.strict_spread ? "" : " (warning)"));
+                                         options.max_ms, options.check_spread ? "" : " (not checked: --nominal-only)"));
     }
   }
   return res;

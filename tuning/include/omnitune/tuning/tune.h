@@ -33,8 +33,8 @@ struct TuneOptions {
   double point_spacing = 0.04;         ///< trajectory point spacing at nominal speed [m], > 0
   std::vector<double> speeds = {0.5, 0.75, 1.0};  ///< speeds for the table of M [m/s]
   double max_ms = 2.0;                 ///< acceptance bound on Ms (--max-ms), > 1
-  /// Also fail (not only warn) when a corner of the fitted spread is unstable or exceeds max_ms.
-  bool strict_spread = false;
+  /// Fail (not only warn) also when a corner of the fitted spread is unstable or exceeds max_ms.
+  bool check_spread = true;
 
   /// Throws std::invalid_argument naming the option.
   void Validate() const;
