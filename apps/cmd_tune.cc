@@ -165,7 +165,7 @@ void RegisterTune(CLI::App& app, Registry& reg) {
     for (const auto& m : res.messages) Warn(m);
     const bool ok = res.status == tuning::TuneResult::Status::kOk;
     if (g.json) {
-      PrintJson(nlohmann::json::parse(tuning::WriteControllerJson(res.config)));
+      std::cout << tuning::WriteControllerJson(res.config);  // key order of the document
     } else {
       PrintTable(res, *o);
     }

@@ -1,0 +1,226 @@
+// The tuning pipeline on the paper's fixtures, the controller document's writers and strict
+// reader, the readers of models.json / deadzone.json, and the export formats.
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+
+#include "omnitune/tuning/controller_config.h"
+#include "omnitune/tuning/export.h"
+#include "omnitune/tuning/inputs.h"
+#include "omnitune/tuning/tune.h"
+#include "testing/test_util.h"
+#include "tuning/paper_fixtures.h"
+
+namespace omnitune::tuning {
+namespace {
+
+using omnitune::testing::kPaperDeadzoneJson;
+using omnitune::testing::kPaperModelsJson;
+using omnitune::testing::Replace;
+using omnitune::testing::TempDir;
+using omnitune::testing::WriteFile;
+
+constexpr double kPrinted4 = 0.5e-4;
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+struct Fixture : ::testing::Test {
+  TempDir dir;
+  std::string models = dir / "models.json";
+  std::string deadzone = dir / "deadzone.json";
+  void SetUp() override {
+    WriteFile(models, kPaperModelsJson);
+    WriteFile(deadzone, kPaperDeadzoneJson);
+  }
+  TuneResult Run(const TuneOptions& o = {}) {
+    const ModelsInput m = ReadModels(models);
+    return Tune(m, ReadDeadzone(deadzone), *m.robot, o);
+  }
+};
+
+TEST_F(Fixture, TunesThePapersNumbers) {
+  const TuneResult r = Run();
+  ASSERT_EQ(r.status, TuneResult::Status::kOk) << (r.messages.empty() ? "" : r.messages[0]);
+  const ControllerConfig& c = r.config;
+  EXPECT_NEAR(c.wheel_pi.Kc, 0.547957, 1e-6);
+  EXPECT_NEAR(c.wheel_pi.Ti, 0.208736, 1e-12);
+  EXPECT_NEAR(c.dead_zone.V0, 1.3030, kPrinted4);
+  EXPECT_NEAR(c.dead_zone.Vd, 0.5212, kPrinted4);
+  const double kc[3] = {5.4176, 4.7225, 4.0598};
+  const double td[3] = {0.0745, 0.0473, 0.0128};
+  for (std::size_t a = 0; a < 3; ++a) {
+    EXPECT_EQ(c.pose.axes[a].K, 1.0);
+    EXPECT_NEAR(c.pose.axes[a].Kc, kc[a], kPrinted4);
+    EXPECT_NEAR(c.pose.axes[a].Td, td[a], kPrinted4);
+    EXPECT_EQ(r.pose[a].corners.size(), 8u);
+    EXPECT_TRUE(r.pose[a].nominal.stable);
+  }
+  EXPECT_EQ(r.wheel.corners.size(), 8u);
+  ASSERT_EQ(c.feedforward.window_sizes.size(), 3u);
+  EXPECT_EQ(c.feedforward.window_sizes[0].M, 5);
+  EXPECT_EQ(c.feedforward.window_sizes[1].M, 8);
+  EXPECT_EQ(c.feedforward.window_sizes[2].M, 10);
+  ASSERT_TRUE(c.margins.has_value());
+  EXPECT_LT(c.margins->wheel_pi.Ms, 2.0);
+}
+
+TEST_F(Fixture, FittedBodyGain) {
+  TuneOptions o;
+  o.body_gain = BodyGain::kFitted;
+  const TuneResult r = Run(o);
+  const double kc[3] = {5.31322, 4.57866, 4.14804};
+  for (std::size_t a = 0; a < 3; ++a) EXPECT_NEAR(r.config.pose.axes[a].Kc, kc[a], 1e-5 * kc[a]);
+}
+
+TEST_F(Fixture, RealWindowOf064Seconds) {
+  TuneOptions o;
+  o.time_window = 0.64;
+  const TuneResult r = Run(o);
+  EXPECT_EQ(r.config.feedforward.window_sizes[0].M, 8);
+  EXPECT_EQ(r.config.feedforward.window_sizes[1].M, 12);
+  EXPECT_EQ(r.config.feedforward.window_sizes[2].M, 16);
+}
+
+TEST_F(Fixture, InfeasibleSettlingTimeWritesNoGains) {
+  TuneOptions o;
+  o.pd.settling_time = 0.8;  // > 8.106 x 0.090826 = 0.736 s for axis w
+  const TuneResult r = Run(o);
+  EXPECT_EQ(r.status, TuneResult::Status::kInfeasible);
+  ASSERT_FALSE(r.messages.empty());
+  EXPECT_NE(r.messages[0].find("--settling-time"), std::string::npos) << r.messages[0];
+  EXPECT_NE(r.messages[0].find("axis w"), std::string::npos) << r.messages[0];
+}
+
+TEST_F(Fixture, TightMsBoundFailsMargins) {
+  TuneOptions o;
+  o.max_ms = 1.05;
+  EXPECT_EQ(Run(o).status, TuneResult::Status::kMarginsFailed);
+}
+
+TEST_F(Fixture, YamlAndJsonRoundTrip) {
+  const ControllerConfig c = Run().config;
+  for (const std::string& text : {WriteControllerYaml(c), WriteControllerJson(c)}) {
+    const std::string path = dir / "controller.yaml";
+    WriteFile(path, text);
+    const ControllerConfig back = ReadControllerConfig(path);
+    EXPECT_EQ(back.robot.wheel_distance, c.robot.wheel_distance);
+    EXPECT_EQ(back.robot.wheel_signs, c.robot.wheel_signs);
+    EXPECT_EQ(back.wheel_pi.Kc, c.wheel_pi.Kc);  // shortest round-trip text: exact
+    EXPECT_EQ(back.wheel_pi.tau_cl, c.wheel_pi.tau_cl);
+    EXPECT_EQ(back.dead_zone.V0, c.dead_zone.V0);
+    for (std::size_t a = 0; a < 3; ++a) {
+      EXPECT_EQ(back.pose.axes[a].Kc, c.pose.axes[a].Kc);
+      EXPECT_EQ(back.pose.axes[a].Td, c.pose.axes[a].Td);
+    }
+    EXPECT_EQ(back.feedforward.mode, "full");
+    EXPECT_EQ(back.feedforward.window_sizes.size(), 3u);
+    ASSERT_TRUE(back.margins.has_value());
+    EXPECT_EQ(back.margins->pose[2].Ms, c.margins->pose[2].Ms);
+  }
+}
+
+TEST_F(Fixture, InterfacesExampleIsReadable) {
+  const std::string path = dir / "c.yaml";
+  WriteFile(path, R"(format: omnitune-controller/1
+robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}
+wheel_pi:   {K: 2.7374, tau: 0.2087, L: 0.0, tau_cl: 0.1392, Kc: 0.5480, Ti: 0.2087, period: 0.01, v_max: 24.0}
+dead_zone:  {V0: 1.3030, Vd: 0.5212}
+pose:
+  period: 0.04
+  settling_time: 0.7
+  v:  {K: 1.0, tau: 0.1212, Kc: 5.4176, Td: 0.0745}
+  vn: {K: 1.0, tau: 0.1057, Kc: 4.7225, Td: 0.0473}
+  w:  {K: 1.0, tau: 0.0908, Kc: 4.0598, Td: 0.0128}
+feedforward: {mode: full, time_window: 0.40}   # full | velocity | none | paper
+)");
+  const ControllerConfig c = ReadControllerConfig(path);
+  EXPECT_EQ(c.pose.axes[1].Kc, 4.7225);
+  EXPECT_EQ(c.robot.wheel_signs, std::vector<double>({-1, -1, -1}));
+  EXPECT_FALSE(c.margins.has_value());
+}
+
+TEST_F(Fixture, StrictReaderNamesFileLineColumnAndKey) {
+  const std::string good = WriteControllerYaml(Run().config);
+  const std::string path = dir / "bad.yaml";
+  const auto err = [&](const std::string& text) {
+    WriteFile(path, text);
+    return ErrorOf([&] { (void)ReadControllerConfig(path); });
+  };
+  std::string e = err(Replace(good, "dead_zone: {V0:", "dead_zone: {V00: 1, V0:"));
+  EXPECT_NE(e.find(path + ":4:"), std::string::npos) << e;
+  EXPECT_NE(e.find("dead_zone.V00: unknown key"), std::string::npos) << e;
+  e = err(Replace(good, "Ti: ", "Tx: "));
+  EXPECT_NE(e.find("wheel_pi.Tx: unknown key"), std::string::npos) << e;
+  e = err(Replace(good, "  settling_time: 0.7\n", ""));
+  EXPECT_NE(e.find("pose.settling_time: missing"), std::string::npos) << e;
+  e = err(Replace(good, "omnitune-controller/1", "omnitune-controller/9"));
+  EXPECT_NE(e.find(":1:9: format"), std::string::npos) << e;
+  e = err(Replace(good, "mode: full", "mode: turbo"));
+  EXPECT_NE(e.find("feedforward.mode"), std::string::npos) << e;
+  e = err(Replace(good, "Kc: 0.5", "Kc: abc0.5"));
+  EXPECT_NE(e.find("wheel_pi.Kc: found 'abc0.5"), std::string::npos) << e;
+  e = err(Replace(good, "wheel_signs: [-1.0, -1.0, -1.0]", "wheel_signs: [-1.0, -1.0]"));
+  EXPECT_NE(e.find("robot.wheel_signs"), std::string::npos) << e;
+  e = err("format: [unclosed\n");
+  EXPECT_NE(e.find("YAML syntax error"), std::string::npos) << e;
+  e = ErrorOf([&] { (void)ReadControllerConfig(dir / "nope.yaml"); });
+  EXPECT_NE(e.find("not found"), std::string::npos) << e;
+}
+
+TEST_F(Fixture, ModelsReaderErrorsNameTheKey) {
+  const auto err = [&](const std::string& text) {
+    WriteFile(models, text);
+    return ErrorOf([&] { (void)ReadModels(models); });
+  };
+  EXPECT_NE(err(Replace(kPaperModelsJson, R"("vn": {"K": 1.031418, "tau": 0.105652, "L": 0.0},)", ""))
+                .find("model.body.vn: missing"),
+            std::string::npos);
+  EXPECT_NE(err(Replace(kPaperModelsJson, R"("tau": 0.090826, "L")", R"("tau": -0.1, "L")")).find("model.body.w.tau"),
+            std::string::npos);
+  EXPECT_NE(err(Replace(kPaperModelsJson, R"("K": 2.737442)", R"("K": 0)")).find("model.wheel.K"), std::string::npos);
+  EXPECT_NE(err(Replace(kPaperModelsJson, "omnitune-models/1", "omnitune-models/2")).find("format"), std::string::npos);
+  EXPECT_NE(err("{ not json").find("not valid JSON"), std::string::npos);
+  EXPECT_NE(err(Replace(kPaperModelsJson, R"("wheel_distance": 0.191367)", R"("wheel_distance": -1)")).find("robot"),
+            std::string::npos);
+  WriteFile(deadzone, Replace(kPaperDeadzoneJson, R"("Vd": 0.521216)", R"("Vd": 2.0)"));
+  EXPECT_NE(ErrorOf([&] { (void)ReadDeadzone(deadzone); }).find("compensation.Vd"), std::string::npos);
+}
+
+TEST_F(Fixture, Ros2ExportParsesAndCarriesTheGains) {
+  const ControllerConfig c = Run().config;
+  const YAML::Node doc = YAML::Load(ExportRos2(c, "omni_controller"));
+  const YAML::Node p = doc["omni_controller"]["ros__parameters"];
+  ASSERT_TRUE(p.IsMap());
+  EXPECT_EQ(p["wheel_pi"]["Kc"].as<double>(), c.wheel_pi.Kc);
+  EXPECT_EQ(p["wheel_pi"]["Ti"].as<double>(), c.wheel_pi.Ti);
+  EXPECT_EQ(p["dead_zone"]["V0"].as<double>(), c.dead_zone.V0);
+  for (const char* axis : {"v", "vn", "w"}) EXPECT_TRUE(p["pose"][axis]["Kc"].IsScalar()) << axis;
+  EXPECT_EQ(p["pose"]["w"]["Td"].as<double>(), c.pose.axes[2].Td);
+  EXPECT_EQ(p["feedforward"]["window_M"][2].as<int>(), 10);
+  // ROS 2 types by syntax: every real value must carry a decimal point.
+  EXPECT_EQ(p["wheel_pi"]["v_max"].Scalar(), "24.0");
+  EXPECT_EQ(p["robot"]["wheel_signs"][0].Scalar(), "-1.0");
+  EXPECT_THROW((void)ExportRos2(c, "bad name"), std::invalid_argument);
+}
+
+TEST_F(Fixture, Ros1AndHeaderExports) {
+  const ControllerConfig c = Run().config;
+  const YAML::Node ros1 = YAML::Load(ExportRos1(c, "robot1"));
+  EXPECT_EQ(ros1["robot1"]["pose"]["v"]["Kc"].as<double>(), c.pose.axes[0].Kc);
+  EXPECT_EQ(YAML::Load(ExportRos1(c, ""))["wheel_pi"]["Kc"].as<double>(), c.wheel_pi.Kc);
+  const std::string h = ExportHeader(c, "omni");
+  EXPECT_NE(h.find("#ifndef OMNI_CONTROLLER_CONFIG_H_"), std::string::npos);
+  EXPECT_NE(h.find("double omni_wheel_pi_Kc = 0.54795"), std::string::npos) << h;
+  EXPECT_NE(h.find("omni_window_M[3] = {5, 8, 10}"), std::string::npos) << h;
+}
+
+}  // namespace
+}  // namespace omnitune::tuning
