@@ -4,6 +4,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <limits>
 
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/tuning/export.h"
@@ -125,6 +126,30 @@ TEST_F(Fixture, YamlAndJsonRoundTrip) {
     ASSERT_TRUE(back.margins.has_value());
     EXPECT_EQ(back.margins->pose[2].Ms, c.margins->pose[2].Ms);
   }
+}
+
+TEST_F(Fixture, InfiniteMarginsRoundTrip) {
+  ControllerConfig c = Run().config;
+  c.margins->pose[0].gain_margin = std::numeric_limits<double>::infinity();
+  for (const std::string& text : {WriteControllerYaml(c), WriteControllerJson(c)}) {
+    const std::string path = dir / "controller.yaml";
+    WriteFile(path, text);
+    EXPECT_TRUE(std::isinf(ReadControllerConfig(path).margins->pose[0].gain_margin));
+  }
+}
+
+TEST_F(Fixture, WheelSpreadFromPerMotionStatistics) {
+  // Without statistics.wheel.all the spread is the envelope over the motions.
+  WriteFile(models, Replace(kPaperModelsJson, R"("wheel": { "all": {)",
+                            R"("wheel": { "v": { "K": {"min": 2.6, "max": 2.8}, "tau": {"min": 0.22, "max": 0.31} },
+                                          "w": { "K": {"min": 2.7, "max": 3.0}, "tau": {"min": 0.09, "max": 0.15} },
+                                          "unused": {)"));
+  const ModelsInput m = ReadModels(models);
+  ASSERT_TRUE(m.wheel_spread.has_value());
+  EXPECT_EQ(m.wheel_spread->K_min, 2.6);
+  EXPECT_EQ(m.wheel_spread->K_max, 3.0);
+  EXPECT_EQ(m.wheel_spread->tau_min, 0.09);
+  EXPECT_EQ(m.wheel_spread->tau_max, 0.31);
 }
 
 TEST_F(Fixture, InterfacesExampleIsReadable) {

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <stdexcept>
@@ -153,8 +154,29 @@ ModelsInput ReadModels(const std::string& path) {
   if (doc.contains("statistics")) {
     const json& st = doc["statistics"];
     if (!st.is_object()) Fail(path, "statistics", "found " + st.dump() + ", expected an object");
-    if (st.contains("wheel") && st["wheel"].is_object() && st["wheel"].contains("all")) {
-      in.wheel_spread = ReadSpread(path, st["wheel"]["all"], "statistics.wheel.all");
+    if (st.contains("wheel") && st["wheel"].is_object()) {
+      const json& wheel = st["wheel"];
+      if (wheel.contains("all")) {
+        in.wheel_spread = ReadSpread(path, wheel["all"], "statistics.wheel.all");
+      } else {
+        // No pooled statistics: the envelope of the per-motion spreads.
+        for (const char* motion : kAxisNames) {
+          if (!wheel.contains(motion)) continue;
+          const auto sp = ReadSpread(path, wheel[motion], std::string("statistics.wheel.") + motion);
+          if (!sp) continue;
+          if (!in.wheel_spread) {
+            in.wheel_spread = sp;
+            continue;
+          }
+          auto& w = *in.wheel_spread;
+          w.K_min = std::min(w.K_min, sp->K_min);
+          w.K_max = std::max(w.K_max, sp->K_max);
+          w.tau_min = std::min(w.tau_min, sp->tau_min);
+          w.tau_max = std::max(w.tau_max, sp->tau_max);
+          w.L_min = std::min(w.L_min, sp->L_min);
+          w.L_max = std::max(w.L_max, sp->L_max);
+        }
+      }
     }
     if (st.contains("body") && st["body"].is_object()) {
       for (std::size_t a = 0; a < 3; ++a) {

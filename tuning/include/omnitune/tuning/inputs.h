@@ -30,7 +30,7 @@ struct ModelsInput {
   std::string path;
   FirstOrderModel wheel;                      ///< model.wheel
   std::array<FirstOrderModel, 3> body;        ///< model.body.{v, vn, w}
-  std::optional<ParameterSpread> wheel_spread;             ///< statistics.wheel.all
+  std::optional<ParameterSpread> wheel_spread;  ///< statistics.wheel.all (else the envelope of v, vn, w)
   std::array<std::optional<ParameterSpread>, 3> body_spread;  ///< statistics.body.{v, vn, w}
   std::optional<ident::RobotSpec> robot;      ///< top-level "robot" object, when present
 };
