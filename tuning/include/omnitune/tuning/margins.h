@@ -18,6 +18,8 @@
 
 #include <Eigen/Core>
 
+#include <complex>
+
 #include "omnitune/tuning/first_order.h"
 
 namespace omnitune::tuning {
