@@ -12,6 +12,10 @@ namespace omnitune::control::internal {
 // Shortest round-trip formatting of a double for error messages ("0.5212", "inf", "nan").
 inline std::string FormatValue(double value) {
   char buffer[32];
+  if (std::isfinite(value) && value == std::floor(value) && std::abs(value) < 1e15) {
+    std::snprintf(buffer, sizeof(buffer), "%.0f", value);  // integers in full: "100", not "1e+02"
+    return buffer;
+  }
   std::snprintf(buffer, sizeof(buffer), "%.17g", value);
   // Trim to the shortest representation that still round-trips.
   for (int precision = 1; precision <= 17; ++precision) {
