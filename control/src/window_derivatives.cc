@@ -72,19 +72,39 @@ void WindowDifferentiator::Gather(const Pose* poses, int count, int index,
 
 WindowDerivatives WindowDifferentiator::Compute(const Pose* poses, int count, int index,
                                                 double frac) const noexcept {
-  WindowMatrix w;
-  Gather(poses, count, index, &w);
-  const Eigen::Matrix3d c = rows_ * w;  // row i: coefficient i for (x, y, theta)
+  // One pass over the window: gather (padding, unwrapping) fused with the product rows_ * W,
+  // so no M x 3 buffer is written and read back. Same rules as Gather.
+  const int m = window_;
+  const int last = count - 1;
+  int k = std::clamp(index, 0, last);
+  double theta = poses[k].theta;
+  double c[3][3] = {{0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}};
+  double first[3] = {0.0, 0.0, 0.0};
+  double second[3] = {0.0, 0.0, 0.0};
+  const double* r = rows_.data();  // column-major 3 x M: column j holds the three weights
+  for (int j = 0; j < m; ++j) {
+    const int next = std::max(std::min(index + j, last), 0);
+    const Pose& p = poses[next];
+    if (j > 0) theta += WrapAngle(p.theta - poses[k].theta);
+    k = next;
+    const double value[3] = {p.x, p.y, theta};
+    if (j == 0) std::copy(value, value + 3, first);
+    if (j == 1) std::copy(value, value + 3, second);
+    for (int i = 0; i < 3; ++i) {
+      const double weight = r[3 * j + i];
+      for (int h = 0; h < 3; ++h) c[i][h] += weight * value[h];
+    }
+  }
   WindowDerivatives d;
-  if (estimator_ == WindowEstimator::kQuadratic) {
-    d.velocity = (c.row(1) + frac * c.row(2)).transpose();
-    d.acceleration = c.row(2).transpose();
-  } else {
-    d.velocity = c.row(0).transpose();
-    // a2 = sum_j w_j (P_j - P_0 - a1 j), a1 = P_1 - P_0 (eq. 12), expanded over the precomputed sums.
-    const Eigen::RowVector3d p0 = w.row(0);
-    const Eigen::RowVector3d a1 = w.row(1) - w.row(0);
-    d.acceleration = (c.row(1) - paper_sum_w_ * p0 - paper_sum_wj_ * a1).transpose();
+  for (int h = 0; h < 3; ++h) {
+    if (estimator_ == WindowEstimator::kQuadratic) {
+      d.velocity[h] = c[1][h] + frac * c[2][h];
+      d.acceleration[h] = c[2][h];
+    } else {
+      // a2 = sum_j w_j (P_j - P_0 - a1 j), a1 = P_1 - P_0 (eq. 12), over the precomputed sums.
+      d.velocity[h] = c[0][h];
+      d.acceleration[h] = c[1][h] - paper_sum_w_ * first[h] - paper_sum_wj_ * (second[h] - first[h]);
+    }
   }
   return d;
 }

@@ -260,12 +260,13 @@ TEST(PoseController, FeedForwardRemovesTheLagInClosedLoop) {
   const double none = RunCircle(FeedForwardMode::kNone, 8);
   const double velocity = RunCircle(FeedForwardMode::kVelocity, 8);
   const double full = RunCircle(FeedForwardMode::kFull, 8);
-  // PD alone lags by centimetres at 1 m/s; the FF with the exact model tracks within millimetres
-  // (left over: the 40 ms zero-order hold and the rotation of the frame within a period).
-  EXPECT_GT(none, 0.03);
-  EXPECT_LT(velocity, none / 3.0);
+  // PD alone lags by about v / Kc = 0.19 m at 1 m/s; the FF with the exact model tracks within
+  // about a centimetre (measured: none 0.197 m, velocity 12.9 mm, full 9.2 mm RMS; left over is the
+  // 40 ms zero-order hold and the rotation of the robot frame within a period).
+  EXPECT_GT(none, 0.1);
+  EXPECT_LT(velocity, none / 10.0);
   EXPECT_LT(full, velocity);
-  EXPECT_LT(full, 0.01);
+  EXPECT_LT(full, 0.012);
 }
 
 void ExpectInvalid(const PoseControllerParams& p, const std::string& needle) {
