@@ -1,14 +1,44 @@
-// A robot runtime linking only omnitune::control.
+// A robot runtime linking only omnitune::control: kinematics, the wheel PI and the pose
+// controller through the installed package.
 #include <cmath>
 #include <cstdio>
 
 #include "omnitune/control/kinematics.h"
+#include "omnitune/control/pose_controller.h"
+#include "omnitune/control/wheel_pi.h"
 
 int main() {
-  const omnitune::control::OmniKinematics kin(
-      omnitune::control::OmniKinematicsParams::Omni3(0.191367, 0.098566));
+  namespace oc = omnitune::control;
+  const oc::OmniKinematics kin(oc::OmniKinematicsParams::Omni3(0.191367, 0.098566));
   const auto speeds = kin.WheelSpeeds({0.5, 0.0, 0.0});
   const auto body = kin.BodyFromWheels(speeds);
   std::printf("v = %.6f\n", body.v);
-  return std::abs(body.v - 0.5) < 1e-12 ? 0 : 1;
+  if (std::abs(body.v - 0.5) > 1e-12) return 1;
+
+  // The paper's wheel PI (eq. 5 gains) with the dead-zone compensation of Algorithm 1.
+  oc::WheelPiParams pi_params;
+  pi_params.Kc = 0.5480;
+  pi_params.Ti = 0.2087;
+  pi_params.dead_zone = {1.3030, 0.5212};
+  oc::WheelPi pi(pi_params);
+  const oc::WheelPiCommand cmd = pi.Update(10.0, 0.0);
+  // e = 10: I = 0.548 * 0.01 / 0.2087 * 10, V_mot = 5.48 + I, V = V_mot - Vd + V0.
+  const double expected = 5.48 + 0.548 * 0.01 / 0.2087 * 10.0 - 0.5212 + 1.3030;
+  std::printf("V = %.6f (expected %.6f), pwm = %d\n", cmd.voltage, expected,
+              oc::VoltageToPwm(cmd.voltage, 24.0));
+  if (std::abs(cmd.voltage - expected) > 1e-9 || cmd.saturated) return 1;
+
+  // A pose controller on a straight line: the feed-forward gives the line's speed.
+  oc::PoseControllerParams pose;
+  pose.v = {1.0, 0.1212, 5.4176, 0.0745};
+  pose.vn = {1.0, 0.1057, 4.7225, 0.0473};
+  pose.w = {1.0, 0.0908, 4.0598, 0.0128};
+  pose.kinematics = oc::OmniKinematicsParams::Omni3(0.191367, 0.098566);
+  oc::PoseController controller(pose);
+  oc::Trajectory line;
+  for (int k = 0; k < 50; ++k) line.poses.push_back({0.04 * k, 0.0, 0.0});
+  controller.Start(line, 0.0);
+  const oc::PoseControlCommand c = controller.Update({0.4, 0.0, 0.0}, 0.4);
+  std::printf("body v = %.6f\n", c.body.v);
+  return std::abs(c.body.v - 1.0) < 1e-9 ? 0 : 1;
 }
