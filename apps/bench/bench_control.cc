@@ -65,7 +65,9 @@ void RunPoseBench(benchmark::State& state, FeedForwardMode mode) {
   state.SetItemsProcessed(state.iterations());
 }
 
-void BM_PoseControllerUpdate(benchmark::State& state) { RunPoseBench(state, FeedForwardMode::kFull); }
+void BM_PoseControllerUpdate(benchmark::State& state) {
+  RunPoseBench(state, FeedForwardMode::kFull);
+}
 BENCHMARK(BM_PoseControllerUpdate)->Arg(3)->Arg(8)->Arg(16)->Arg(24);
 
 void BM_PoseControllerUpdatePaper(benchmark::State& state) {

@@ -34,7 +34,8 @@ inline std::string FormatValue(double value) {
 }
 
 inline void RequirePositive(const std::string& where, const std::string& field, double value) {
-  if (!(value > 0.0) || !std::isfinite(value)) ThrowInvalid(where, field, value, "a finite value > 0");
+  if (!(value > 0.0) || !std::isfinite(value))
+    ThrowInvalid(where, field, value, "a finite value > 0");
 }
 
 inline void RequireNonNegative(const std::string& where, const std::string& field, double value) {

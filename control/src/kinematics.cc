@@ -31,7 +31,8 @@ void OmniKinematicsParams::Validate() const {
   for (std::size_t i = 0; i < n; ++i) {
     const OmniWheel& w = wheels[i];
     const std::string where = "kinematics: wheel " + std::to_string(i + 1) + ": ";
-    if (!std::isfinite(w.mount_angle)) throw std::invalid_argument(where + "mount_angle is not finite");
+    if (!std::isfinite(w.mount_angle))
+      throw std::invalid_argument(where + "mount_angle is not finite");
     if (!(w.distance > 0.0) || !std::isfinite(w.distance)) {
       throw std::invalid_argument(where + "distance = " + std::to_string(w.distance) +
                                   " m, expected a finite value > 0");

@@ -55,9 +55,9 @@ void PoseControllerParams::Validate() const {
                  "one of full, velocity, none, paper");
   }
   if (window < kMinWindow || window > kMaxWindow) {
-    ThrowInvalid("feedforward", "window", static_cast<double>(window),
-                 "an integer in [" + std::to_string(kMinWindow) + ", " +
-                     std::to_string(kMaxWindow) + "]");
+    ThrowInvalid(
+        "feedforward", "window", static_cast<double>(window),
+        "an integer in [" + std::to_string(kMinWindow) + ", " + std::to_string(kMaxWindow) + "]");
   }
   RequireNonNegative("pose", "derivative_filter_tau", derivative_filter_tau);
   kinematics.Validate();

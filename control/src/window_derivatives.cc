@@ -11,9 +11,9 @@ namespace omnitune::control {
 namespace {
 int CheckedWindow(int window) {
   if (window < kMinWindow || window > kMaxWindow) {
-    internal::ThrowInvalid("feedforward", "window", static_cast<double>(window),
-                           "an integer in [" + std::to_string(kMinWindow) + ", " +
-                               std::to_string(kMaxWindow) + "]");
+    internal::ThrowInvalid(
+        "feedforward", "window", static_cast<double>(window),
+        "an integer in [" + std::to_string(kMinWindow) + ", " + std::to_string(kMaxWindow) + "]");
   }
   return window;
 }
@@ -103,7 +103,8 @@ WindowDerivatives WindowDifferentiator::Compute(const Pose* poses, int count, in
     } else {
       // a2 = sum_j w_j (P_j - P_0 - a1 j), a1 = P_1 - P_0 (eq. 12), over the precomputed sums.
       d.velocity[h] = c[0][h];
-      d.acceleration[h] = c[1][h] - paper_sum_w_ * first[h] - paper_sum_wj_ * (second[h] - first[h]);
+      d.acceleration[h] =
+          c[1][h] - paper_sum_w_ * first[h] - paper_sum_wj_ * (second[h] - first[h]);
     }
   }
   return d;

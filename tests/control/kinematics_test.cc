@@ -70,8 +70,8 @@ TEST(OmniKinematics, RoundTripsThreeWheels) {
 OmniKinematicsParams FourWheels() {
   OmniKinematicsParams p;
   for (int i = 0; i < 4; ++i) {
-    p.wheels.push_back({kPi / 4.0 + i * kPi / 2.0, 0.2 + 0.01 * i, 0.1 - 0.005 * i,
-                        i % 2 == 0 ? 1.0 : -1.0});
+    p.wheels.push_back(
+        {kPi / 4.0 + i * kPi / 2.0, 0.2 + 0.01 * i, 0.1 - 0.005 * i, i % 2 == 0 ? 1.0 : -1.0});
   }
   return p;
 }
@@ -89,8 +89,7 @@ TEST(OmniKinematics, FourWheelInverseIsLeastSquares) {
   WheelVector measured(4);
   measured << 3.0, -1.0, 2.5, 0.7;
   const BodyVelocity b = kin.BodyFromWheels(measured);
-  const Eigen::Vector4d residual =
-      measured - kin.jacobian() * Eigen::Vector3d(b.v, b.vn, b.w);
+  const Eigen::Vector4d residual = measured - kin.jacobian() * Eigen::Vector3d(b.v, b.vn, b.w);
   EXPECT_GT(residual.norm(), 0.1);  // really inconsistent
   EXPECT_LT((kin.jacobian().transpose() * residual).norm(), 1e-12);
   const Eigen::MatrixXd j = kin.jacobian();

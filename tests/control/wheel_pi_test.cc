@@ -64,12 +64,12 @@ TEST(WheelPi, MatchesHandComputedSequence) {
   };
   // Worked by hand: e = r - y; I += 0.05 e; V_mot = 0.5 e + I; V = DZ(V_mot); clamp to 3 V.
   const Step steps[] = {
-      {2.0, 0.0, 1.7, 0.1, false, false},        // V_mot = 1.1 -> 1.1 - 0.4 + 1.0
-      {2.0, 1.5, 0.9375, 0.125, false, true},    // V_mot = 0.375 -> x 2.5 in the band
-      {2.0, 2.5, -0.375, 0.1, false, true},      // V_mot = -0.15 -> x 2.5
-      {2.0, 4.0, -1.6, 0.0, false, false},       // V_mot = -1.0 -> -1.0 + 0.4 - 1.0
-      {10.0, 0.0, 3.0, 0.0, true, false},        // V = 6.1 saturates: increment discarded
-      {0.0, 1.0, -1.15, -0.05, false, false},    // ref 0 clears I first; V_mot = -0.55
+      {2.0, 0.0, 1.7, 0.1, false, false},      // V_mot = 1.1 -> 1.1 - 0.4 + 1.0
+      {2.0, 1.5, 0.9375, 0.125, false, true},  // V_mot = 0.375 -> x 2.5 in the band
+      {2.0, 2.5, -0.375, 0.1, false, true},    // V_mot = -0.15 -> x 2.5
+      {2.0, 4.0, -1.6, 0.0, false, false},     // V_mot = -1.0 -> -1.0 + 0.4 - 1.0
+      {10.0, 0.0, 3.0, 0.0, true, false},      // V = 6.1 saturates: increment discarded
+      {0.0, 1.0, -1.15, -0.05, false, false},  // ref 0 clears I first; V_mot = -0.55
   };
   int k = 0;
   for (const Step& s : steps) {

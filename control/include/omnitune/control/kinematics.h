@@ -51,8 +51,9 @@ struct OmniKinematicsParams {
   std::vector<OmniWheel> wheels;
 
   /// The paper's three-wheeled layout (alpha = -60, 60, 180 deg), common l and D, given signs.
-  [[nodiscard]] static OmniKinematicsParams Omni3(double wheel_distance, double wheel_diameter,
-                                                  const Eigen::Vector3d& signs = Eigen::Vector3d::Ones());
+  [[nodiscard]] static OmniKinematicsParams Omni3(
+      double wheel_distance, double wheel_diameter,
+      const Eigen::Vector3d& signs = Eigen::Vector3d::Ones());
 
   /// Throws std::invalid_argument naming the wheel and field at fault.
   void Validate() const;

@@ -11,10 +11,10 @@
 ///   difference over `period`, optionally low-pass filtered (time constant derivative_filter_tau),
 ///   initialised at the first sample after Start/Reset so a new trajectory gives no kick.
 /// - feed-forward, eq. 9: H_j(s) = tau_j / K_j s^2 + 1 / K_j s, the inverse of the first-order
-///   body model K_j / (tau_j s + 1) followed by the integrator from velocity to pose. Applied to the
-///   reference, ff_j = (d_j + tau_j a_j) / K_j with d, a the reference velocity and acceleration
-///   [m/s, m/s^2, rad/s, rad/s^2] from the window of M points (WindowDifferentiator), scaled by
-///   K_T and K_T^2 and rotated into the robot frame with the measured heading.
+///   body model K_j / (tau_j s + 1) followed by the integrator from velocity to pose. Applied to
+///   the reference, ff_j = (d_j + tau_j a_j) / K_j with d, a the reference velocity and
+///   acceleration [m/s, m/s^2, rad/s, rad/s^2] from the window of M points (WindowDifferentiator),
+///   scaled by K_T and K_T^2 and rotated into the robot frame with the measured heading.
 /// - body velocity reference = PD + FF (robot frame), and the wheel speeds by kinematics (eq. 3-4).
 ///
 /// Feed-forward modes:

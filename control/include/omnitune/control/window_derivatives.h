@@ -53,7 +53,8 @@ struct WindowDerivatives {
 class WindowDifferentiator {
  public:
   /// M in [kMinWindow, kMaxWindow]; throws std::invalid_argument otherwise.
-  explicit WindowDifferentiator(int window, WindowEstimator estimator = WindowEstimator::kQuadratic);
+  explicit WindowDifferentiator(int window,
+                                WindowEstimator estimator = WindowEstimator::kQuadratic);
 
   [[nodiscard]] int window() const noexcept { return window_; }
   [[nodiscard]] WindowEstimator estimator() const noexcept { return estimator_; }
