@@ -54,6 +54,12 @@ void PoseControllerParams::Validate() const {
     ThrowInvalid("feedforward", "mode", static_cast<double>(feedforward),
                  "one of full, velocity, none, paper");
   }
+  if (paper_acceleration_scale != PaperAccelerationScale::kTimeScaleSquaredOver25 &&
+      paper_acceleration_scale != PaperAccelerationScale::kTimeScale) {
+    ThrowInvalid("feedforward", "paper_acceleration_scale",
+                 static_cast<double>(paper_acceleration_scale),
+                 "kTimeScaleSquaredOver25 or kTimeScale");
+  }
   if (window < kMinWindow || window > kMaxWindow) {
     ThrowInvalid(
         "feedforward", "window", static_cast<double>(window),
@@ -166,7 +172,10 @@ PoseControlCommand PoseController::Update(const Pose& measured, double t) noexce
     if (params_.feedforward == FeedForwardMode::kFull) {
       acc_W = (k_t_ * k_t_) * d.acceleration;
     } else if (params_.feedforward == FeedForwardMode::kPaper) {
-      acc_W = (k_t_ * k_t_ / kPaperAccelerationDivisor) * d.acceleration;
+      const double scale = params_.paper_acceleration_scale == PaperAccelerationScale::kTimeScale
+                               ? k_t_
+                               : k_t_ * k_t_ / kPaperAccelerationDivisor;
+      acc_W = scale * d.acceleration;
     }
     const Eigen::Vector3d vel_R(c * vel_W[0] + s * vel_W[1], -s * vel_W[0] + c * vel_W[1],
                                 vel_W[2]);

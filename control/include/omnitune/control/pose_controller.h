@@ -22,7 +22,9 @@
 /// - kVelocity: the velocity term only (a = 0).
 /// - kNone: PD only.
 /// - kPaper: the authors' code, to reproduce their results: line slope (window-centre velocity)
-///   and the constrained acceleration of eqs. 11-13 scaled by K_T^2 / 25 instead of K_T^2.
+///   and the constrained acceleration of eqs. 11-13 scaled by K_T^2 / 25 instead of K_T^2
+///   (or by K_T, paper_acceleration_scale, which is what the authors' real-robot logs show; the
+///   two agree at the nominal speed).
 ///
 /// Sousa, Costa, Sobreira, Moreira, "A Feed Forward Trajectory Control Algorithm for
 /// Omnidirectional Robots", eqs. 1-2, 6-15.
@@ -46,6 +48,16 @@ enum class FeedForwardMode { kFull, kVelocity, kNone, kPaper };
 /// The authors' acceleration scale divisor in kPaper mode (their K_T^2 / 25).
 inline constexpr double kPaperAccelerationDivisor = 25.0;
 
+/// How kPaper scales the window acceleration a2 [per point^2] to time [per s^2]. The correct scale
+/// is K_T^2; the authors' code used less.
+enum class PaperAccelerationScale {
+  /// K_T^2 / 25 (NOTES.md; equal to K_T at the nominal speed, K_T = 25 points/s).
+  kTimeScaleSquaredOver25,
+  /// K_T: what the authors' ROS node logged on the real robot at every speed
+  /// (trajectories/real-logs: px_r_2deriv = K_T a2 at 0.5, 0.75 and 1.0 m/s).
+  kTimeScale,
+};
+
 /// One axis (v, vn or w): the first-order body model and the PD gains (eqs. 6-8).
 struct PoseAxisParams {
   /// K [-]: gain of the body-velocity model, finite and > 0 (the paper uses 1).
@@ -67,6 +79,8 @@ struct PoseControllerParams {
   FeedForwardMode feedforward = FeedForwardMode::kFull;
   /// M: number of future points in the window, in [kMinWindow, kMaxWindow].
   int window = 10;
+  /// kPaper only: the acceleration scale of the authors' code.
+  PaperAccelerationScale paper_acceleration_scale = PaperAccelerationScale::kTimeScaleSquaredOver25;
   /// Time constant [s] of the first-order filter on the PD derivative, finite and >= 0;
   /// 0 is the raw backward difference (the authors').
   double derivative_filter_tau = 0.0;
