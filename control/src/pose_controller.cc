@@ -179,8 +179,12 @@ PoseControlCommand PoseController::Update(const Pose& measured, double t) noexce
     }
     const Eigen::Vector3d vel_R(c * vel_W[0] + s * vel_W[1], -s * vel_W[0] + c * vel_W[1],
                                 vel_W[2]);
-    const Eigen::Vector3d acc_R(c * acc_W[0] + s * acc_W[1], -s * acc_W[0] + c * acc_W[1],
-                                acc_W[2]);
+    Eigen::Vector3d acc_R(c * acc_W[0] + s * acc_W[1], -s * acc_W[0] + c * acc_W[1], acc_W[2]);
+    if (params_.feedforward == FeedForwardMode::kFull && params_.frame_rotation_term) {
+      // d/dt (R^-1 v_W) = R^-1 a_W - w J v_R: the robot frame turns at the reference yaw rate.
+      acc_R[0] += vel_W[2] * vel_R[1];
+      acc_R[1] -= vel_W[2] * vel_R[0];
+    }
     for (int i = 0; i < 3; ++i) ff[i] = (vel_R[i] + axes[i]->tau * acc_R[i]) / axes[i]->K;
   }
 

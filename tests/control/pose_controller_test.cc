@@ -217,8 +217,9 @@ TEST(PoseController, SetWindowRecomputesThePseudoInverses) {
 // Closed loop with the body model the FF inverts: per axis K / (tau s + 1) from the velocity
 // reference to the body velocity, integrated to the world pose, on a 1 m circle at 1 m/s with
 // the heading turning too. With the exact model the full FF removes the PD's lag.
-double RunCircle(FeedForwardMode mode, int window) {
-  const PoseControllerParams p = Params(mode, window);
+double RunCircle(FeedForwardMode mode, int window, bool frame_rotation_term = true) {
+  PoseControllerParams p = Params(mode, window);
+  p.frame_rotation_term = frame_rotation_term;
   PoseController pc(p);
   Trajectory circle;
   const int n = 250;
@@ -259,14 +260,39 @@ double RunCircle(FeedForwardMode mode, int window) {
 TEST(PoseController, FeedForwardRemovesTheLagInClosedLoop) {
   const double none = RunCircle(FeedForwardMode::kNone, 8);
   const double velocity = RunCircle(FeedForwardMode::kVelocity, 8);
+  const double full_paper_rotation = RunCircle(FeedForwardMode::kFull, 8, false);
   const double full = RunCircle(FeedForwardMode::kFull, 8);
-  // PD alone lags by about v / Kc = 0.19 m at 1 m/s; the FF with the exact model tracks within
-  // about a centimetre (measured: none 0.197 m, velocity 12.9 mm, full 9.2 mm RMS; left over is the
-  // 40 ms zero-order hold and the rotation of the robot frame within a period).
+  // PD alone lags by about v / Kc = 0.19 m at 1 m/s. Measured RMS: none 197 mm, velocity 12.9 mm,
+  // full with a_W rotated only (the paper) 9.2 mm, full with the turning-frame term 2.6 mm; what
+  // is left is the 40 ms zero-order hold.
   EXPECT_GT(none, 0.1);
   EXPECT_LT(velocity, none / 10.0);
-  EXPECT_LT(full, velocity);
-  EXPECT_LT(full, 0.012);
+  EXPECT_LT(full_paper_rotation, velocity);
+  EXPECT_GT(full_paper_rotation, 0.006);
+  EXPECT_LT(full, full_paper_rotation / 2.5);
+  EXPECT_LT(full, 0.004);
+}
+
+TEST(PoseController, FullModeAddsTheTurningFrameTerm) {
+  // Constant world velocity 1 m/s along x while the heading turns at 0.5 rad/s: a_W = 0, but the
+  // robot-frame velocity v_R = (cos th, -sin th) turns, d v_R / dt = w (vn_R, -v_R).
+  Trajectory t;
+  for (int k = 0; k < 100; ++k) t.poses.push_back({0.04 * k, 0.0, 0.02 * k});
+  const double th = 0.5;  // at t = 1 s
+  const Pose on_track{1.0, 0.0, th};
+  const PoseAxisParams v = Params().v, vn = Params().vn;
+  PoseController full(Params(FeedForwardMode::kFull));
+  full.Start(t, 0.0);
+  const PoseControlCommand c = full.Update(on_track, 1.0);
+  EXPECT_NEAR(c.feedforward.v, (std::cos(th) + v.tau * 0.5 * -std::sin(th)) / v.K, kTol);
+  EXPECT_NEAR(c.feedforward.vn, (-std::sin(th) - vn.tau * 0.5 * std::cos(th)) / vn.K, kTol);
+  PoseControllerParams p = Params(FeedForwardMode::kFull);
+  p.frame_rotation_term = false;
+  PoseController rotated_only(p);
+  rotated_only.Start(t, 0.0);
+  const PoseControlCommand r = rotated_only.Update(on_track, 1.0);
+  EXPECT_NEAR(r.feedforward.v, std::cos(th) / v.K, kTol);
+  EXPECT_NEAR(r.feedforward.vn, -std::sin(th) / vn.K, kTol);
 }
 
 void ExpectInvalid(const PoseControllerParams& p, const std::string& needle) {

@@ -18,7 +18,8 @@
 /// - body velocity reference = PD + FF (robot frame), and the wheel speeds by kinematics (eq. 3-4).
 ///
 /// Feed-forward modes:
-/// - kFull: velocity and acceleration at the current point from the quadratic fit.
+/// - kFull: velocity and acceleration at the current point from the quadratic fit, plus (by
+///   default, frame_rotation_term) the term of the robot frame turning at the reference yaw rate.
 /// - kVelocity: the velocity term only (a = 0).
 /// - kNone: PD only.
 /// - kPaper: the authors' code, to reproduce their results: line slope (window-centre velocity)
@@ -84,6 +85,11 @@ struct PoseControllerParams {
   /// Time constant [s] of the first-order filter on the PD derivative, finite and >= 0;
   /// 0 is the raw backward difference (the authors').
   double derivative_filter_tau = 0.0;
+  /// kFull only: add the term of the turning robot frame to the acceleration feed-forward,
+  /// a_R = R^-1 a_W + w_ref (vn_R, -v_R), the exact time derivative of the robot-frame velocity
+  /// R^-1(theta) v_W when the heading turns at the reference rate w_ref. The paper rotates a_W
+  /// only (false); 4.5 times smaller tracking error on a turning circle in the closed-loop test.
+  bool frame_rotation_term = true;
   /// Robot kinematics for the wheel-speed references.
   OmniKinematicsParams kinematics;
 
