@@ -17,7 +17,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 TEST(TrackingMetrics, ConstantOffsetAndHeadingError) {
-  std::vector<PathPose> path, robot;
+  std::vector<control::Pose> path, robot;
   for (int i = 0; i <= 100; ++i) path.push_back({0.02 * i, 0.0, 0.0});
   for (const auto& p : path) robot.push_back({p.x, 0.01, 1.0 * kPi / 180.0});
   const TrackingMetrics m = ComputeTrackingMetrics(robot, path, path);
@@ -34,23 +34,23 @@ TEST(TrackingMetrics, ConstantOffsetAndHeadingError) {
 
 TEST(TrackingMetrics, PathDistanceIsBetweenPoints) {
   // A robot half-way between two points 0.04 m apart, on the path: e_t = 0, point distance 0.02.
-  const std::vector<PathPose> path = {{0.0, 0.0, 0.0}, {0.04, 0.0, 0.0}};
-  const std::vector<PathPose> robot = {{0.02, 0.0, 0.0}};
-  const std::vector<PathPose> ref = {{0.02, 0.0, 0.0}};
+  const std::vector<control::Pose> path = {{0.0, 0.0, 0.0}, {0.04, 0.0, 0.0}};
+  const std::vector<control::Pose> robot = {{0.02, 0.0, 0.0}};
+  const std::vector<control::Pose> ref = {{0.02, 0.0, 0.0}};
   const TrackingMetrics m = ComputeTrackingMetrics(robot, ref, path);
   EXPECT_NEAR(m.e_t_avg, 0.0, 1e-12);
   EXPECT_NEAR(m.e_t_point_avg, 0.02, 1e-12);
 }
 
 TEST(TrackingMetrics, HeadingErrorWrapsAroundPi) {
-  const std::vector<PathPose> path = {{0.0, 0.0, kPi - 0.01}};
-  const std::vector<PathPose> robot = {{0.0, 0.0, -kPi + 0.01}};
+  const std::vector<control::Pose> path = {{0.0, 0.0, kPi - 0.01}};
+  const std::vector<control::Pose> robot = {{0.0, 0.0, -kPi + 0.01}};
   const TrackingMetrics m = ComputeTrackingMetrics(robot, path, path);
   EXPECT_NEAR(m.e_theta_max_deg, 0.02 * 180.0 / kPi, 1e-9);
 }
 
 TEST(TrackingMetrics, RejectsMismatchedRuns) {
-  const std::vector<PathPose> a(3), b(2);
+  const std::vector<control::Pose> a(3), b(2);
   EXPECT_THROW((void)ComputeTrackingMetrics(a, b, a), std::invalid_argument);
   EXPECT_THROW((void)ComputeTrackingMetrics({}, {}, a), std::invalid_argument);
 }
@@ -80,13 +80,13 @@ TEST(ReferenceTrajectories, ProfileAndShapes) {
 
 // ---- against the authors' files (skipped when absent) -------------------------------------
 
-std::vector<PathPose> ReadReference(const std::filesystem::path& file) {
-  std::vector<PathPose> out;
+std::vector<control::Pose> ReadReference(const std::filesystem::path& file) {
+  std::vector<control::Pose> out;
   std::ifstream in(file);
   std::string line;
   while (std::getline(in, line)) {
     if (line.empty()) continue;
-    PathPose p;
+    control::Pose p;
     char c1 = 0, c2 = 0;
     std::istringstream ls(line);
     ls >> p.x >> c1 >> p.y >> c2 >> p.theta;
@@ -124,7 +124,7 @@ TEST(ReferenceTrajectories, MatchTheAuthorsFiles) {
 }
 
 struct RealRun {
-  std::vector<PathPose> robot, reference;
+  std::vector<control::Pose> robot, reference;
 };
 
 // The authors' real-robot logs: 11 metadata lines, a 47-column header with the first data row

@@ -15,7 +15,7 @@ constexpr double kDeg = kPi / 180.0;
 // A path parametrised by arc length s in [0, length].
 struct Path {
   double length = 0.0;
-  std::function<PathPose(double)> at;
+  std::function<control::Pose(double)> at;
 };
 
 Path SquarePath(bool varying_heading) {
@@ -29,7 +29,7 @@ Path SquarePath(bool varying_heading) {
     s = std::clamp(s, 0.0, 8.0);
     const int side = std::min(3, static_cast<int>(s / 2.0));
     const double f = (s - 2.0 * side) / 2.0;
-    PathPose pose;
+    control::Pose pose;
     pose.x = cx[side] + f * (cx[side + 1] - cx[side]);
     pose.y = cy[side] + f * (cy[side + 1] - cy[side]);
     pose.theta = varying_heading ? corner_heading[side] + f * (corner_heading[side + 1] - corner_heading[side]) : 0.0;
@@ -46,7 +46,7 @@ Path EightPath() {
   p.length = 4.0 * kPi;
   p.at = [](double s) {
     s = std::clamp(s, 0.0, 4.0 * kPi);
-    PathPose pose;
+    control::Pose pose;
     if (s <= kPi) {
       const double a = kPi - s;  // 180 deg -> 0 deg, clockwise
       pose.x = 1.0 + std::cos(a);
@@ -101,12 +101,12 @@ const char* ToString(ReferenceShape shape) noexcept {
   return "?";
 }
 
-std::vector<PathPose> GenerateReferenceTrajectory(ReferenceShape shape, const SpeedProfile& profile) {
+std::vector<control::Pose> GenerateReferenceTrajectory(ReferenceShape shape, const SpeedProfile& profile) {
   profile.Validate();
   const Path path = shape == ReferenceShape::kEight ? EightPath()
                                                     : SquarePath(shape == ReferenceShape::kSquareVaryingHeading);
   const double dv = profile.acceleration * profile.dt;
-  std::vector<PathPose> out{path.at(0.0)};
+  std::vector<control::Pose> out{path.at(0.0)};
   double s = 0.0;
   double v = 0.0;
   bool braking = false;

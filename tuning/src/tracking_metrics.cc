@@ -13,9 +13,9 @@ constexpr double kPi = 3.14159265358979323846;
 double Wrap(double a) { return std::remainder(a, 2.0 * kPi); }
 }  // namespace
 
-TrackingMetrics ComputeTrackingMetrics(const std::vector<PathPose>& robot,
-                                       const std::vector<PathPose>& reference,
-                                       const std::vector<PathPose>& path,
+TrackingMetrics ComputeTrackingMetrics(const std::vector<control::Pose>& robot,
+                                       const std::vector<control::Pose>& reference,
+                                       const std::vector<control::Pose>& path,
                                        const TrackingTolerances& tol) {
   if (robot.empty() || robot.size() != reference.size()) {
     throw std::invalid_argument("tracking metrics: " + std::to_string(robot.size()) + " robot poses and " +
@@ -29,7 +29,7 @@ TrackingMetrics ComputeTrackingMetrics(const std::vector<PathPose>& robot,
   m.samples = robot.size();
   double th_avg_rad = 0.0, th_max_rad = 0.0;
   for (std::size_t k = 0; k < robot.size(); ++k) {
-    const PathPose& p = robot[k];
+    const control::Pose& p = robot[k];
     const double ed = std::hypot(p.x - reference[k].x, p.y - reference[k].y);
     const double eth = std::abs(Wrap(p.theta - reference[k].theta));
     double et_point = std::numeric_limits<double>::infinity();

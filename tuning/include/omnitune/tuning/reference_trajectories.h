@@ -10,14 +10,10 @@
 #include <string>
 #include <vector>
 
+#include "omnitune/control/trajectory.h"
+
 namespace omnitune::tuning {
 
-/// A pose in the world frame: x, y [m], theta [rad].
-struct PathPose {
-  double x = 0.0;
-  double y = 0.0;
-  double theta = 0.0;
-};
 
 enum class ReferenceShape {
   kSquare,               ///< "square"
@@ -48,7 +44,7 @@ struct SpeedProfile {
 [[nodiscard]] const char* ToString(ReferenceShape shape) noexcept;
 
 /// The trajectory, one pose every profile.dt seconds, first pose at the start, last at the goal.
-[[nodiscard]] std::vector<PathPose> GenerateReferenceTrajectory(ReferenceShape shape,
+[[nodiscard]] std::vector<control::Pose> GenerateReferenceTrajectory(ReferenceShape shape,
                                                                  const SpeedProfile& profile = {});
 
 }  // namespace omnitune::tuning

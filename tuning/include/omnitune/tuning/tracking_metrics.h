@@ -39,9 +39,9 @@ struct TrackingMetrics {
 
 /// `robot[k]` and `reference[k]` are the measured and reference poses at the same instants;
 /// `path` is the trajectory T. Throws std::invalid_argument when the sizes differ or are empty.
-[[nodiscard]] TrackingMetrics ComputeTrackingMetrics(const std::vector<PathPose>& robot,
-                                                     const std::vector<PathPose>& reference,
-                                                     const std::vector<PathPose>& path,
+[[nodiscard]] TrackingMetrics ComputeTrackingMetrics(const std::vector<control::Pose>& robot,
+                                                     const std::vector<control::Pose>& reference,
+                                                     const std::vector<control::Pose>& path,
                                                      const TrackingTolerances& tolerances = {});
 
 }  // namespace omnitune::tuning
