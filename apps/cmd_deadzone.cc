@@ -1,23 +1,252 @@
-// omnitune deadzone DATASET.yaml [-o deadzone.json]: dead-zone analysis of staircase logs.
+// omnitune deadzone [DATASET.yaml] [--table trials.csv] [-o deadzone.json]: dead-zone trials,
+// their statistics per motion (paper Table 2) and the compensation block's V0 and Vd.
+#include <fmt/format.h>
+
+#include <iostream>
+#include <limits>
+#include <memory>
+
 #include "common.h"
+#include "omnitune/ident/deadzone.h"
+#include "omnitune/ident/deadzone_table.h"
 
 namespace omnitune::app {
 
+namespace {
+
+struct Opts {
+  std::string manifest;
+  std::string table;
+  std::string output = "deadzone.json";
+  std::string plots;
+  ident::CompensationOptions compensation;
+  ident::DeadzoneOptions analysis;
+  bool skip_invalid = false;
+};
+
+// Runs a Validate() and names the command-line option in its message.
+template <typename T>
+void ValidateOption(const T& options, const std::string& what) {
+  try {
+    options.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(what + ": " + e.what());
+  }
+}
+
+nlohmann::json Number(double v, bool present) { return present ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+nlohmann::json TrialJson(std::size_t experiment, const ident::ExperimentSpec& x, const ident::DeadzoneTrialResult& r) {
+  nlohmann::json t = {{"experiment", experiment},
+                      {"source", "log"},
+                      {"file", x.file},
+                      {"motion", ident::ToString(x.motion)},
+                      {"channel", r.channel},
+                      {"input", r.input},
+                      {"dead_zone", Number(r.dead_zone, r.ok())},
+                      {"breakaway", Number(r.breakaway, r.ok())},
+                      {"direction", r.direction},
+                      {"valid", r.ok()},
+                      {"status", ident::ToString(r.status)},
+                      {"reason", r.ok() ? "" : r.message},
+                      {"notes", r.ok() ? r.message : ""},
+                      {"errors", r.errors}};
+  t["noise"] = nlohmann::json::array();
+  for (const auto& n : r.noise) {
+    t["noise"].push_back({{"input", n.input}, {"output", n.output}, {"offset", n.offset}, {"sigma", n.sigma},
+                          {"quantum", n.quantum}, {"band", n.band}, {"samples", n.samples}});
+  }
+  t["directions"] = nlohmann::json::array();
+  for (const auto& d : r.directions) {
+    const bool ok = d.status == ident::DeadzoneStatus::kOk;
+    t["directions"].push_back({{"sign", d.sign},
+                               {"status", ident::ToString(d.status)},
+                               {"message", d.message},
+                               {"channel", ok ? x.output[d.channel] : ""},
+                               {"dead_zone", Number(d.dead_zone, ok)},
+                               {"breakaway", Number(d.breakaway, ok)},
+                               {"used", d.used},
+                               {"errors", d.errors}});
+  }
+  t["holds"] = nlohmann::json::array();
+  for (const auto& h : r.holds) {
+    t["holds"].push_back({{"t_start", h.t_start},
+                          {"t_end", h.t_end},
+                          {"level", h.level},
+                          {"response", h.response},
+                          {"moving", h.moving},
+                          {"zero", h.zero},
+                          {"direction", h.direction},
+                          {"from_rest", h.from_rest},
+                          {"used", h.used},
+                          {"moved", h.moved},
+                          {"disagrees", h.disagrees}});
+  }
+  return t;
+}
+
+nlohmann::json StatsJson(const ident::SummaryStatistics& s) {
+  return {{"n", s.n}, {"mean", s.mean}, {"std", s.std}, {"median", s.median}, {"min", s.min}, {"max", s.max}};
+}
+
+void PrintTables(const nlohmann::json& doc) {
+  std::cout << "dead-zone trials [V]\n";
+  std::cout << fmt::format("  {:>3} {:<6} {:<40} {:<8} {:>10} {:>10}  {}\n", "#", "motion", "file", "channel",
+                           "dead zone", "breakaway", "notes");
+  std::size_t row = 0;
+  for (const auto& t : doc["trials"]) {
+    const std::string dz = t["dead_zone"].is_number() ? fmt::format("{:.4f}", t["dead_zone"].get<double>()) : "-";
+    const std::string ba = t["breakaway"].is_number() ? fmt::format("{:.4f}", t["breakaway"].get<double>()) : "-";
+    std::string notes;
+    if (!t["valid"].get<bool>()) {
+      notes = "INVALID: " + t["reason"].get<std::string>();
+    } else if (t.contains("notes")) {
+      notes = t["notes"].get<std::string>();
+    }
+    std::string file = t["file"].get<std::string>();
+    if (t["source"] == "table") file += ":" + std::to_string(t["line"].get<std::size_t>());
+    if (file.size() > 40) file = "..." + file.substr(file.size() - 37);
+    std::cout << fmt::format("  {:>3} {:<6} {:<40} {:<8} {:>10} {:>10}  {}\n", row++, t["motion"].get<std::string>(),
+                             file, t["channel"].get<std::string>(), dz, ba, notes);
+  }
+  std::cout << "\nstatistics per motion [V] (paper Table 2)\n";
+  std::cout << fmt::format("  {:<6} {:>3} {:>8} {:>8} {:>8} {:>8} {:>8}\n", "motion", "n", "mean", "std", "median",
+                           "min", "max");
+  for (const auto& [motion, s] : doc["statistics"].items()) {
+    std::cout << fmt::format("  {:<6} {:>3} {:>8.4f} {:>8.4f} {:>8.4f} {:>8.4f} {:>8.4f}\n", motion,
+                             s["n"].get<std::size_t>(), s["mean"].get<double>(), s["std"].get<double>(),
+                             s["median"].get<double>(), s["min"].get<double>(), s["max"].get<double>());
+  }
+  if (doc.contains("compensation")) {
+    const auto& c = doc["compensation"];
+    std::cout << fmt::format(
+        "\ncompensation (paper Algorithm 1)\n  V0 = {} x {:.4f} V (median of {}) = {:.4f} V\n"
+        "  Vd = V0 x (1 - {}) = {:.4f} V\n",
+        c["v0_ratio"].get<double>(), c["median"].get<double>(), c["from_motion"].get<std::string>(),
+        c["V0"].get<double>(), c["reduction"].get<double>(), c["Vd"].get<double>());
+  }
+}
+
+int Run(const Opts& o, const GlobalOptions& g) {
+  ValidateOption(o.compensation, "--v0-ratio/--reduction");
+  ValidateOption(o.analysis, "--settle-time/--min-hold/--level-tolerance/--noise-sigmas");
+  if (o.manifest.empty() && o.table.empty()) {
+    throw std::invalid_argument("give a dataset manifest, a --table of hand-read trials, or both");
+  }
+  nlohmann::json doc;
+  doc["format"] = "omnitune-deadzone/1";
+  doc["trials"] = nlohmann::json::array();
+  std::vector<std::pair<ident::Motion, double>> dead_zones;
+  std::vector<std::string> failures;
+
+  if (!o.manifest.empty()) {
+    const ident::Dataset dataset = ident::LoadManifest(o.manifest);
+    std::size_t n = 0;
+    for (const auto& x : dataset.experiments) {
+      if (x.kind != ident::ExperimentKind::kDeadzone) continue;
+      ++n;
+      const ident::TimeSeries log = ident::LoadExperiment(dataset, x);
+      Note(g, "loaded " + x.file + " (" + std::to_string(log.size()) + " samples)");
+      const ident::DeadzoneTrialResult r = ident::AnalyseDeadzone(log, x.input, x.output, o.analysis);
+      doc["trials"].push_back(TrialJson(x.index, x, r));
+      if (r.ok()) {
+        dead_zones.emplace_back(x.motion, r.dead_zone);
+      } else {
+        failures.push_back(fmt::format("experiment {} ({}): {} [{}]", x.index, x.where, r.message,
+                                       ident::ToString(r.status)));
+      }
+    }
+    if (n == 0 && o.table.empty()) {
+      throw std::invalid_argument(o.manifest + ": experiments: no experiment of kind deadzone, expected at least one "
+                                               "(or give --table)");
+    }
+  }
+  if (!o.table.empty()) {
+    RequireFile(o.table, "--table");
+    for (const auto& row : ident::ReadDeadzoneTable(o.table)) {
+      doc["trials"].push_back({{"experiment", nullptr},
+                               {"source", "table"},
+                               {"file", o.table},
+                               {"line", row.line},
+                               {"trial", row.trial},
+                               {"motion", ident::ToString(row.motion)},
+                               {"channel", ""},
+                               {"dead_zone", row.voltage},
+                               {"breakaway", nullptr},
+                               {"valid", true},
+                               {"status", "ok"},
+                               {"reason", ""}});
+      dead_zones.emplace_back(row.motion, row.voltage);
+    }
+  }
+
+  const auto stats = ident::SummariseDeadzones(dead_zones);
+  doc["statistics"] = nlohmann::json::object();
+  for (const auto& [motion, s] : stats) doc["statistics"][ident::ToString(motion)] = StatsJson(s);
+  const ident::CompensationResult comp = ident::ComputeCompensation(stats, o.compensation);
+  if (comp.status != ident::CompensationStatus::kNoTrials) {
+    doc["compensation"] = {{"V0", comp.V0},
+                           {"Vd", comp.Vd},
+                           {"v0_ratio", o.compensation.v0_ratio},
+                           {"reduction", o.compensation.reduction},
+                           {"from_motion", ident::ToString(comp.from_motion)},
+                           {"median", comp.median},
+                           {"min_dead_zone", comp.min_dead_zone},
+                           {"below_all_trials", comp.status == ident::CompensationStatus::kOk}};
+  }
+
+  if (g.json) {
+    PrintJson(doc);
+  } else {
+    PrintTables(doc);
+  }
+  for (const auto& f : failures) std::cerr << "omnitune deadzone: " << f << '\n';
+  if (!failures.empty() && !o.skip_invalid) {
+    std::cerr << "omnitune deadzone: " << failures.size() << " trial(s) gave no dead zone; " << o.output
+              << " not written (--skip-invalid leaves them out of the statistics)\n";
+    return kExitRejected;
+  }
+  if (comp.status == ident::CompensationStatus::kNoTrials) {
+    std::cerr << "omnitune deadzone: " << comp.message << "; " << o.output << " not written\n";
+    return kExitRejected;
+  }
+  if (!failures.empty()) Warn(std::to_string(failures.size()) + " invalid trial(s) left out of the statistics");
+  if (comp.status == ident::CompensationStatus::kV0NotBelowAll) Warn(comp.message);
+  WriteFileAtomic(o.output, doc.dump(2) + "\n");
+  Note(g, "wrote " + o.output);
+  return kExitOk;
+}
+
+}  // namespace
+
 void RegisterDeadzone(CLI::App& app, Registry& reg) {
-  auto* sub = app.add_subcommand("deadzone", "Dead-zone statistics and compensation parameters from staircase experiments");
-  struct Opts {
-    std::string manifest, output = "deadzone.json";
-    double v0_ratio = 0.8, reduction = 0.6;
-  };
+  auto* sub = app.add_subcommand("deadzone",
+                                 "Dead-zone statistics and compensation parameters from staircase experiments "
+                                 "(kind: deadzone) and/or a table of hand-read trials");
   auto o = std::make_shared<Opts>();
-  sub->add_option("dataset", o->manifest, "Dataset manifest (omnitune-dataset/1 YAML)")->required();
-  sub->add_option("-o,--output", o->output, "Output file (omnitune-deadzone/1 JSON)");
-  sub->add_option("--v0-ratio", o->v0_ratio, "V0 = ratio x the smallest per-motion median dead zone");
-  sub->add_option("--reduction", o->reduction, "Vd = V0 x (1 - reduction)");
-  reg.Add(sub, [o, &reg]() -> int {
-    (void)LoadDataset(o->manifest, reg.global);
-    throw NotBuiltError("dead-zone analysis is not built yet (issue 4)");
-  });
+  sub->add_option("dataset", o->manifest, "Dataset manifest (omnitune-dataset/1 YAML); optional with --table");
+  sub->add_option("--table", o->table,
+                  "CSV of hand-read trials: columns motion,voltage (one row per trial) or trial,v_V,vn_V,w_V");
+  sub->add_option("-o,--output", o->output, "Output file (omnitune-deadzone/1 JSON)")->capture_default_str();
+  sub->add_option("--v0-ratio", o->compensation.v0_ratio,
+                  "V0 = ratio x the smallest per-motion median dead zone, in (0, 1]")
+      ->capture_default_str();
+  sub->add_option("--reduction", o->compensation.reduction, "Vd = V0 x (1 - reduction), in [0, 1)")
+      ->capture_default_str();
+  sub->add_option("--settle-time", o->analysis.settle_time,
+                  "Seconds skipped at the start of each hold before judging rest or motion")
+      ->capture_default_str();
+  sub->add_option("--min-hold", o->analysis.min_hold, "Shortest constant-input run that counts as a hold [s]")
+      ->capture_default_str();
+  sub->add_option("--level-tolerance", o->analysis.level_tolerance,
+                  "Relative tolerance for samples of one input level")
+      ->capture_default_str();
+  sub->add_option("--noise-sigmas", o->analysis.noise_sigmas,
+                  "At-rest band in robust standard deviations of the zero-input output (at least one quantum)")
+      ->capture_default_str();
+  sub->add_flag("--skip-invalid", o->skip_invalid,
+                "Leave trials that give no dead zone out of the statistics instead of failing (exit 1)");
+  reg.Add(sub, [o, &reg]() -> int { return Run(*o, reg.global); });
 }
 
 }  // namespace omnitune::app
