@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <random>
 #include <set>
 
 #include "ident/deadzone_sim.h"
@@ -158,6 +159,48 @@ TEST(Deadzone, StaircaseWithoutReturnToZero) {
   std::size_t not_from_rest = 0;
   for (const auto& h : r.holds) not_from_rest += !h.zero && !h.from_rest;
   EXPECT_EQ(not_from_rest, 2u);  // 1.84 and 1.98 V follow a moving level
+}
+
+TEST(Deadzone, BatteryRippleAndDriftStayWithinALevel) {
+  SimStaircase s;
+  s.levels = Ladder(1.0, 0.14, 8);
+  auto log = Simulate(s, {SimWheel{1.6}});
+  // V = pwm * vbatt / 1023 with a battery reading that ripples by +-0.2 % and sags 0.4 % per hold.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> ripple(-0.002, 0.002);
+  for (std::size_t k = 0; k < log.t.size(); ++k) {
+    const double sag = 0.004 * std::fmod(log.t[k] - log.t.front(), s.hold + s.rest) / (s.hold + s.rest);
+    log.V[0][k] *= 1.0 + ripple(rng) - sag;
+  }
+  const auto r = AnalyseDeadzone(ToTimeSeries(log), {"V1"}, {"w1"});
+  ASSERT_TRUE(r.ok()) << r.message;
+  std::size_t levels = 0;
+  for (const auto& h : r.holds) levels += !h.zero;
+  EXPECT_EQ(levels, s.levels.size());
+  EXPECT_NEAR(r.dead_zone, Expected(s.levels, 1.6).first, 0.01);
+}
+
+TEST(Deadzone, AHoldEnteredWhileTheRobotIsPushedIsNotUsed) {
+  SimStaircase s;
+  s.levels = Ladder(1.0, 0.14, 8);
+  auto log = Simulate(s, {SimWheel{1.6}});
+  // A push at the end of the zero hold before the third level (1.28 V).
+  const double t_third = log.t.front() + s.lead + 2 * (s.hold + s.rest);
+  for (std::size_t k = 0; k < log.t.size(); ++k) {
+    if (log.t[k] >= t_third - 0.4 && log.t[k] < t_third) log.y[0][k] = 5.0;
+  }
+  const auto r = AnalyseDeadzone(ToTimeSeries(log), {"V1"}, {"w1"});
+  ASSERT_TRUE(r.ok()) << r.message;
+  std::size_t excluded = 0;
+  for (const auto& h : r.holds) {
+    if (!h.zero && !h.from_rest) {
+      ++excluded;
+      EXPECT_NEAR(h.drive, 1.28, 1e-6);
+      EXPECT_FALSE(h.used);
+    }
+  }
+  EXPECT_EQ(excluded, 1u);
+  EXPECT_NEAR(r.dead_zone, Expected(s.levels, 1.6).first, kLevelFuzz);
 }
 
 TEST(Deadzone, RepeatedAndUnorderedLevels) {
