@@ -34,9 +34,12 @@ void ValidateOption(const T& options, const std::string& what) {
   }
 }
 
-nlohmann::json Number(double v, bool present) { return present ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json Number(double v, bool present) {
+  return present ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
 
-nlohmann::json TrialJson(std::size_t experiment, const ident::ExperimentSpec& x, const ident::DeadzoneTrialResult& r) {
+nlohmann::json TrialJson(std::size_t experiment, const ident::ExperimentSpec& x,
+                         const ident::DeadzoneTrialResult& r) {
   nlohmann::json t = {{"experiment", experiment},
                       {"source", "log"},
                       {"file", x.file},
@@ -53,8 +56,13 @@ nlohmann::json TrialJson(std::size_t experiment, const ident::ExperimentSpec& x,
                       {"errors", r.errors}};
   t["noise"] = nlohmann::json::array();
   for (const auto& n : r.noise) {
-    t["noise"].push_back({{"input", n.input}, {"output", n.output}, {"offset", n.offset}, {"sigma", n.sigma},
-                          {"quantum", n.quantum}, {"band", n.band}, {"samples", n.samples}});
+    t["noise"].push_back({{"input", n.input},
+                          {"output", n.output},
+                          {"offset", n.offset},
+                          {"sigma", n.sigma},
+                          {"quantum", n.quantum},
+                          {"band", n.band},
+                          {"samples", n.samples}});
   }
   t["directions"] = nlohmann::json::array();
   for (const auto& d : r.directions) {
@@ -86,17 +94,20 @@ nlohmann::json TrialJson(std::size_t experiment, const ident::ExperimentSpec& x,
 }
 
 nlohmann::json StatsJson(const ident::SummaryStatistics& s) {
-  return {{"n", s.n}, {"mean", s.mean}, {"std", s.std}, {"median", s.median}, {"min", s.min}, {"max", s.max}};
+  return {{"n", s.n},           {"mean", s.mean}, {"std", s.std},
+          {"median", s.median}, {"min", s.min},   {"max", s.max}};
 }
 
 void PrintTables(const nlohmann::json& doc) {
   std::cout << "dead-zone trials [V]\n";
-  std::cout << fmt::format("  {:>3} {:<6} {:<40} {:<8} {:>10} {:>10}  {}\n", "#", "motion", "file", "channel",
-                           "dead zone", "breakaway", "notes");
+  std::cout << fmt::format("  {:>3} {:<6} {:<40} {:<8} {:>10} {:>10}  {}\n", "#", "motion", "file",
+                           "channel", "dead zone", "breakaway", "notes");
   std::size_t row = 0;
   for (const auto& t : doc["trials"]) {
-    const std::string dz = t["dead_zone"].is_number() ? fmt::format("{:.4f}", t["dead_zone"].get<double>()) : "-";
-    const std::string ba = t["breakaway"].is_number() ? fmt::format("{:.4f}", t["breakaway"].get<double>()) : "-";
+    const std::string dz =
+        t["dead_zone"].is_number() ? fmt::format("{:.4f}", t["dead_zone"].get<double>()) : "-";
+    const std::string ba =
+        t["breakaway"].is_number() ? fmt::format("{:.4f}", t["breakaway"].get<double>()) : "-";
     std::string notes;
     if (!t["valid"].get<bool>()) {
       notes = "INVALID: " + t["reason"].get<std::string>();
@@ -106,16 +117,18 @@ void PrintTables(const nlohmann::json& doc) {
     std::string file = t["file"].get<std::string>();
     if (t["source"] == "table") file += ":" + std::to_string(t["line"].get<std::size_t>());
     if (file.size() > 40) file = "..." + file.substr(file.size() - 37);
-    std::cout << fmt::format("  {:>3} {:<6} {:<40} {:<8} {:>10} {:>10}  {}\n", row++, t["motion"].get<std::string>(),
-                             file, t["channel"].get<std::string>(), dz, ba, notes);
+    std::cout << fmt::format("  {:>3} {:<6} {:<40} {:<8} {:>10} {:>10}  {}\n", row++,
+                             t["motion"].get<std::string>(), file, t["channel"].get<std::string>(),
+                             dz, ba, notes);
   }
   std::cout << "\nstatistics per motion [V] (paper Table 2)\n";
-  std::cout << fmt::format("  {:<6} {:>3} {:>8} {:>8} {:>8} {:>8} {:>8}\n", "motion", "n", "mean", "std", "median",
-                           "min", "max");
+  std::cout << fmt::format("  {:<6} {:>3} {:>8} {:>8} {:>8} {:>8} {:>8}\n", "motion", "n", "mean",
+                           "std", "median", "min", "max");
   for (const auto& [motion, s] : doc["statistics"].items()) {
     std::cout << fmt::format("  {:<6} {:>3} {:>8.4f} {:>8.4f} {:>8.4f} {:>8.4f} {:>8.4f}\n", motion,
-                             s["n"].get<std::size_t>(), s["mean"].get<double>(), s["std"].get<double>(),
-                             s["median"].get<double>(), s["min"].get<double>(), s["max"].get<double>());
+                             s["n"].get<std::size_t>(), s["mean"].get<double>(),
+                             s["std"].get<double>(), s["median"].get<double>(),
+                             s["min"].get<double>(), s["max"].get<double>());
   }
   if (doc.contains("compensation")) {
     const auto& c = doc["compensation"];
@@ -147,7 +160,8 @@ int Run(const Opts& o, const GlobalOptions& g) {
       ++n;
       const ident::TimeSeries log = ident::LoadExperiment(dataset, x);
       Note(g, "loaded " + x.file + " (" + std::to_string(log.size()) + " samples)");
-      const ident::DeadzoneTrialResult r = ident::AnalyseDeadzone(log, x.input, x.output, o.analysis);
+      const ident::DeadzoneTrialResult r =
+          ident::AnalyseDeadzone(log, x.input, x.output, o.analysis);
       doc["trials"].push_back(TrialJson(x.index, x, r));
       if (r.ok()) {
         dead_zones.emplace_back(x.motion, r.dead_zone);
@@ -157,8 +171,10 @@ int Run(const Opts& o, const GlobalOptions& g) {
       }
     }
     if (n == 0 && o.table.empty()) {
-      throw std::invalid_argument(o.manifest + ": experiments: no experiment of kind deadzone, expected at least one "
-                                               "(or give --table)");
+      throw std::invalid_argument(
+          o.manifest +
+          ": experiments: no experiment of kind deadzone, expected at least one "
+          "(or give --table)");
     }
   }
   if (!o.table.empty()) {
@@ -202,15 +218,16 @@ int Run(const Opts& o, const GlobalOptions& g) {
   }
   for (const auto& f : failures) std::cerr << "omnitune deadzone: " << f << '\n';
   if (!failures.empty() && !o.skip_invalid) {
-    std::cerr << "omnitune deadzone: " << failures.size() << " trial(s) gave no dead zone; " << o.output
-              << " not written (--skip-invalid leaves them out of the statistics)\n";
+    std::cerr << "omnitune deadzone: " << failures.size() << " trial(s) gave no dead zone; "
+              << o.output << " not written (--skip-invalid leaves them out of the statistics)\n";
     return kExitRejected;
   }
   if (comp.status == ident::CompensationStatus::kNoTrials) {
     std::cerr << "omnitune deadzone: " << comp.message << "; " << o.output << " not written\n";
     return kExitRejected;
   }
-  if (!failures.empty()) Warn(std::to_string(failures.size()) + " invalid trial(s) left out of the statistics");
+  if (!failures.empty())
+    Warn(std::to_string(failures.size()) + " invalid trial(s) left out of the statistics");
   if (comp.status == ident::CompensationStatus::kV0NotBelowAll) Warn(comp.message);
   WriteFileAtomic(o.output, doc.dump(2) + "\n");
   Note(g, "wrote " + o.output);
@@ -220,14 +237,18 @@ int Run(const Opts& o, const GlobalOptions& g) {
 }  // namespace
 
 void RegisterDeadzone(CLI::App& app, Registry& reg) {
-  auto* sub = app.add_subcommand("deadzone",
-                                 "Dead-zone statistics and compensation parameters from staircase experiments "
-                                 "(kind: deadzone) and/or a table of hand-read trials");
+  auto* sub = app.add_subcommand(
+      "deadzone",
+      "Dead-zone statistics and compensation parameters from staircase experiments "
+      "(kind: deadzone) and/or a table of hand-read trials");
   auto o = std::make_shared<Opts>();
-  sub->add_option("dataset", o->manifest, "Dataset manifest (omnitune-dataset/1 YAML); optional with --table");
-  sub->add_option("--table", o->table,
-                  "CSV of hand-read trials: columns motion,voltage (one row per trial) or trial,v_V,vn_V,w_V");
-  sub->add_option("-o,--output", o->output, "Output file (omnitune-deadzone/1 JSON)")->capture_default_str();
+  sub->add_option("dataset", o->manifest,
+                  "Dataset manifest (omnitune-dataset/1 YAML); optional with --table");
+  sub->add_option(
+      "--table", o->table,
+      "CSV of hand-read trials: columns motion,voltage (one row per trial) or trial,v_V,vn_V,w_V");
+  sub->add_option("-o,--output", o->output, "Output file (omnitune-deadzone/1 JSON)")
+      ->capture_default_str();
   sub->add_option("--v0-ratio", o->compensation.v0_ratio,
                   "V0 = ratio x the smallest per-motion median dead zone, in (0, 1]")
       ->capture_default_str();
@@ -236,16 +257,19 @@ void RegisterDeadzone(CLI::App& app, Registry& reg) {
   sub->add_option("--settle-time", o->analysis.settle_time,
                   "Seconds skipped at the start of each hold before judging rest or motion")
       ->capture_default_str();
-  sub->add_option("--min-hold", o->analysis.min_hold, "Shortest constant-input run that counts as a hold [s]")
+  sub->add_option("--min-hold", o->analysis.min_hold,
+                  "Shortest constant-input run that counts as a hold [s]")
       ->capture_default_str();
   sub->add_option("--level-tolerance", o->analysis.level_tolerance,
                   "Relative tolerance for samples of one input level")
       ->capture_default_str();
   sub->add_option("--noise-sigmas", o->analysis.noise_sigmas,
-                  "At-rest band in robust standard deviations of the zero-input output (at least one quantum)")
+                  "At-rest band in robust standard deviations of the zero-input output (at least "
+                  "one quantum)")
       ->capture_default_str();
-  sub->add_flag("--skip-invalid", o->skip_invalid,
-                "Leave trials that give no dead zone out of the statistics instead of failing (exit 1)");
+  sub->add_flag(
+      "--skip-invalid", o->skip_invalid,
+      "Leave trials that give no dead zone out of the statistics instead of failing (exit 1)");
   reg.Add(sub, [o, &reg]() -> int { return Run(*o, reg.global); });
 }
 

@@ -29,7 +29,8 @@ double Median(std::vector<double> v) {
 }
 
 void Require(bool ok, const std::string& field, double value, const std::string& constraint) {
-  if (!ok) throw std::invalid_argument(fmt::format("{} = {}: expected {}", field, value, constraint));
+  if (!ok)
+    throw std::invalid_argument(fmt::format("{} = {}: expected {}", field, value, constraint));
 }
 
 // Smallest step between the distinct values of a channel (0 for fewer than two values).
@@ -71,25 +72,30 @@ class Analyser {
     const std::vector<Span> runs = FindHolds();
     for (const auto& run : runs) r.holds.push_back(MakeHold(run));
     holds_ = runs;
-    const bool any_level = std::any_of(r.holds.begin(), r.holds.end(), [](const DeadzoneHold& h) { return !h.zero; });
+    const bool any_level =
+        std::any_of(r.holds.begin(), r.holds.end(), [](const DeadzoneHold& h) { return !h.zero; });
     if (!any_level) {
       r.status = DeadzoneStatus::kNoStaircase;
-      r.message = fmt::format("{}: no staircase: the inputs [{}] never hold a non-zero level for {} s", log_.source(),
-                              fmt::join(inputs_, ", "), opt_.min_hold);
+      r.message =
+          fmt::format("{}: no staircase: the inputs [{}] never hold a non-zero level for {} s",
+                      log_.source(), fmt::join(inputs_, ", "), opt_.min_hold);
       return r;
     }
-    const bool any_zero = std::any_of(r.holds.begin(), r.holds.end(), [](const DeadzoneHold& h) { return h.zero; });
+    const bool any_zero =
+        std::any_of(r.holds.begin(), r.holds.end(), [](const DeadzoneHold& h) { return h.zero; });
     if (!any_zero) {
       r.status = DeadzoneStatus::kNoRestReference;
-      r.message = fmt::format("{}: no zero-input hold of at least {} s to measure the at-rest noise on", log_.source(),
-                              opt_.min_hold);
+      r.message =
+          fmt::format("{}: no zero-input hold of at least {} s to measure the at-rest noise on",
+                      log_.source(), opt_.min_hold);
       return r;
     }
     MeasureNoise(r);
     Classify(r);
     for (int sign : {1, -1}) {
-      const bool present = std::any_of(r.holds.begin(), r.holds.end(),
-                                       [sign](const DeadzoneHold& h) { return !h.zero && h.direction == sign; });
+      const bool present =
+          std::any_of(r.holds.begin(), r.holds.end(),
+                      [sign](const DeadzoneHold& h) { return !h.zero && h.direction == sign; });
       if (present) r.directions.push_back(AnalyseDirection(r, sign));
     }
     Summarise(r);
@@ -107,9 +113,7 @@ class Analyser {
     return true;
   }
 
-  double Duration(const Span& run) const {
-    return t_[run.end - 1] - t_[run.begin] + period_;
-  }
+  double Duration(const Span& run) const { return t_[run.end - 1] - t_[run.begin] + period_; }
 
   std::vector<Span> FindHolds() const {
     std::vector<Span> runs;
@@ -171,7 +175,8 @@ class Analyser {
       std::vector<double> rest;
       for (std::size_t i = 0; i < holds_.size(); ++i) {
         if (!r.holds[i].zero) continue;
-        for (std::size_t k = SettledBegin(holds_[i]); k < holds_[i].end; ++k) rest.push_back((*y_[c])[k]);
+        for (std::size_t k = SettledBegin(holds_[i]); k < holds_[i].end; ++k)
+          rest.push_back((*y_[c])[k]);
       }
       DeadzoneNoise noise;
       noise.input = inputs_[c];
@@ -192,7 +197,8 @@ class Analyser {
     return response > noise.band * (1.0 + kRelativeFuzz);
   }
 
-  double Response(std::size_t c, std::size_t begin, std::size_t end, const DeadzoneNoise& noise) const {
+  double Response(std::size_t c, std::size_t begin, std::size_t end,
+                  const DeadzoneNoise& noise) const {
     std::vector<double> v;
     v.reserve(end - begin);
     for (std::size_t k = begin; k < end; ++k) v.push_back((*y_[c])[k] - noise.offset);
@@ -214,7 +220,8 @@ class Analyser {
         const bool driven = Driven(h.level[c], c);
         h.moving.push_back(driven && Above(h.response.back(), noise));
         if (h.moving.back()) h.moved = true;
-        if (pre < run.begin && Above(Response(c, pre, run.begin, noise), noise)) h.from_rest = false;
+        if (pre < run.begin && Above(Response(c, pre, run.begin, noise), noise))
+          h.from_rest = false;
       }
       h.used = !h.zero && h.from_rest;
     }
@@ -247,21 +254,24 @@ class Analyser {
         std::count_if(used.begin(), used.end(), [&](std::size_t i) { return r.holds[i].moved; }));
     if (used.empty()) {
       d.status = DeadzoneStatus::kNeverRested;
-      d.message = fmt::format("{}: no {} hold started with every wheel at rest", log_.source(), dir);
+      d.message =
+          fmt::format("{}: no {} hold started with every wheel at rest", log_.source(), dir);
       return d;
     }
     if (n_moved == 0) {
       d.status = DeadzoneStatus::kNeverMoved;
-      d.message = fmt::format("{}: the wheels never moved in the {} direction (highest level {:.4f} V): the dead zone "
-                              "is above the staircase",
-                              log_.source(), dir, highest(false));
+      d.message = fmt::format(
+          "{}: the wheels never moved in the {} direction (highest level {:.4f} V): the dead zone "
+          "is above the staircase",
+          log_.source(), dir, highest(false));
       return d;
     }
     if (n_moved == used.size()) {
       d.status = DeadzoneStatus::kNeverRested;
-      d.message = fmt::format("{}: the wheels moved at every {} level (lowest {:.4f} V): the dead zone is below the "
-                              "staircase",
-                              log_.source(), dir, lowest(true));
+      d.message = fmt::format(
+          "{}: the wheels moved at every {} level (lowest {:.4f} V): the dead zone is below the "
+          "staircase",
+          log_.source(), dir, lowest(true));
       return d;
     }
     // Candidate thresholds lie between consecutive distinct drives; keep those with a rest hold
@@ -294,9 +304,10 @@ class Analyser {
     }
     if (!found) {
       d.status = DeadzoneStatus::kNoThreshold;
-      d.message = fmt::format("{}: in the {} direction every at-rest level ({:.4f} V and up) lies above every moving "
-                              "one: no dead zone fits",
-                              log_.source(), dir, lowest(false));
+      d.message = fmt::format(
+          "{}: in the {} direction every at-rest level ({:.4f} V and up) lies above every moving "
+          "one: no dead zone fits",
+          log_.source(), dir, lowest(false));
       return d;
     }
     d.errors = best_errors;
@@ -331,9 +342,10 @@ class Analyser {
     d.breakaway = std::abs(ba.level[d.channel]);
     d.status = DeadzoneStatus::kOk;
     if (d.errors > 0) {
-      d.message = fmt::format("{} of {} {} holds disagree with the rest/motion threshold (at rest above it or moving "
-                              "below it)",
-                              d.errors, d.used, dir);
+      d.message = fmt::format(
+          "{} of {} {} holds disagree with the rest/motion threshold (at rest above it or moving "
+          "below it)",
+          d.errors, d.used, dir);
     }
     return d;
   }
@@ -374,12 +386,18 @@ class Analyser {
 
 const char* ToString(DeadzoneStatus status) noexcept {
   switch (status) {
-    case DeadzoneStatus::kOk: return "ok";
-    case DeadzoneStatus::kNoStaircase: return "no_staircase";
-    case DeadzoneStatus::kNoRestReference: return "no_rest_reference";
-    case DeadzoneStatus::kNeverMoved: return "never_moved";
-    case DeadzoneStatus::kNeverRested: return "never_rested";
-    case DeadzoneStatus::kNoThreshold: return "no_threshold";
+    case DeadzoneStatus::kOk:
+      return "ok";
+    case DeadzoneStatus::kNoStaircase:
+      return "no_staircase";
+    case DeadzoneStatus::kNoRestReference:
+      return "no_rest_reference";
+    case DeadzoneStatus::kNeverMoved:
+      return "never_moved";
+    case DeadzoneStatus::kNeverRested:
+      return "never_rested";
+    case DeadzoneStatus::kNoThreshold:
+      return "no_threshold";
   }
   return "unknown";
 }
@@ -387,30 +405,36 @@ const char* ToString(DeadzoneStatus status) noexcept {
 void DeadzoneOptions::Validate() const {
   Require(std::isfinite(settle_time) && settle_time > 0.0, "settle_time", settle_time, "> 0 s");
   Require(std::isfinite(min_hold) && min_hold > 0.0, "min_hold", min_hold, "> 0 s");
-  Require(std::isfinite(level_tolerance) && level_tolerance > 0.0 && level_tolerance < 0.5, "level_tolerance",
-          level_tolerance, "in (0, 0.5)");
+  Require(std::isfinite(level_tolerance) && level_tolerance > 0.0 && level_tolerance < 0.5,
+          "level_tolerance", level_tolerance, "in (0, 0.5)");
   Require(std::isfinite(noise_sigmas) && noise_sigmas > 0.0, "noise_sigmas", noise_sigmas, "> 0");
 }
 
 void CompensationOptions::Validate() const {
-  Require(std::isfinite(v0_ratio) && v0_ratio > 0.0 && v0_ratio <= 1.0, "v0_ratio", v0_ratio, "in (0, 1]");
-  Require(std::isfinite(reduction) && reduction >= 0.0 && reduction < 1.0, "reduction", reduction, "in [0, 1)");
+  Require(std::isfinite(v0_ratio) && v0_ratio > 0.0 && v0_ratio <= 1.0, "v0_ratio", v0_ratio,
+          "in (0, 1]");
+  Require(std::isfinite(reduction) && reduction >= 0.0 && reduction < 1.0, "reduction", reduction,
+          "in [0, 1)");
 }
 
 DeadzoneTrialResult AnalyseDeadzone(const TimeSeries& log, const std::vector<std::string>& inputs,
-                                    const std::vector<std::string>& outputs, const DeadzoneOptions& options) {
+                                    const std::vector<std::string>& outputs,
+                                    const DeadzoneOptions& options) {
   options.Validate();
   if (inputs.empty() || inputs.size() != outputs.size()) {
-    throw std::invalid_argument(fmt::format("{}: dead-zone analysis needs one output per input, got {} inputs and {} "
-                                            "outputs",
-                                            log.source(), inputs.size(), outputs.size()));
+    throw std::invalid_argument(
+        fmt::format("{}: dead-zone analysis needs one output per input, got {} inputs and {} "
+                    "outputs",
+                    log.source(), inputs.size(), outputs.size()));
   }
-  if (log.size() < 2) throw std::invalid_argument(log.source() + ": too few samples for a dead-zone analysis");
+  if (log.size() < 2)
+    throw std::invalid_argument(log.source() + ": too few samples for a dead-zone analysis");
   Analyser analyser(log, inputs, outputs, options);
   return analyser.Analyse();
 }
 
-std::map<Motion, SummaryStatistics> SummariseDeadzones(const std::vector<std::pair<Motion, double>>& dead_zones) {
+std::map<Motion, SummaryStatistics> SummariseDeadzones(
+    const std::vector<std::pair<Motion, double>>& dead_zones) {
   std::map<Motion, std::vector<double>> by_motion;
   for (const auto& [motion, v] : dead_zones) by_motion[motion].push_back(v);
   std::map<Motion, SummaryStatistics> out;
@@ -446,9 +470,10 @@ CompensationResult ComputeCompensation(const std::map<Motion, SummaryStatistics>
     r.status = CompensationStatus::kOk;
   } else {
     r.status = CompensationStatus::kV0NotBelowAll;
-    r.message = fmt::format("V0 = {:.4f} V is not below every trial's dead zone (smallest: {:.4f} V, motion {}): the "
-                            "robot may not be able to stop there; lower --v0-ratio",
-                            r.V0, r.min_dead_zone, ToString(r.min_motion));
+    r.message = fmt::format(
+        "V0 = {:.4f} V is not below every trial's dead zone (smallest: {:.4f} V, motion {}): the "
+        "robot may not be able to stop there; lower --v0-ratio",
+        r.V0, r.min_dead_zone, ToString(r.min_motion));
   }
   return r;
 }

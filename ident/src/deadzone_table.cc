@@ -33,7 +33,8 @@ std::string Trim(const std::string& s) {
 }
 
 std::string Lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(s.begin(), s.end(), s.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return s;
 }
 
@@ -54,7 +55,8 @@ std::optional<double> ParseNumber(const std::string& text) {
   errno = 0;
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);
-  if (end != text.c_str() + text.size() || errno == ERANGE || !std::isfinite(v)) return std::nullopt;
+  if (end != text.c_str() + text.size() || errno == ERANGE || !std::isfinite(v))
+    return std::nullopt;
   return v;
 }
 
@@ -80,7 +82,8 @@ std::vector<DeadzoneTableRow> ReadDeadzoneTable(const std::string& path) {
     if (t.empty() || t.front() == '#') continue;
     header = Split(line);
   }
-  if (header.empty()) throw std::invalid_argument(path + ": empty trial table, expected a header row");
+  if (header.empty())
+    throw std::invalid_argument(path + ": empty trial table, expected a header row");
   const std::size_t header_line = line_no;
 
   std::optional<std::size_t> motion_col;
@@ -101,15 +104,16 @@ std::vector<DeadzoneTableRow> ReadDeadzoneTable(const std::string& path) {
   }
   const bool is_long = motion_col.has_value() || voltage_col.has_value();
   if (is_long && !(motion_col && voltage_col)) {
-    throw std::invalid_argument(fmt::format("{}:{}: header: found '{}' but not '{}', expected the columns motion and "
-                                            "voltage (long layout) or v_V, vn_V, w_V (wide layout)",
-                                            path, header_line, motion_col ? "motion" : "voltage",
-                                            motion_col ? "voltage" : "motion"));
+    throw std::invalid_argument(fmt::format(
+        "{}:{}: header: found '{}' but not '{}', expected the columns motion and "
+        "voltage (long layout) or v_V, vn_V, w_V (wide layout)",
+        path, header_line, motion_col ? "motion" : "voltage", motion_col ? "voltage" : "motion"));
   }
   if (!is_long && wide.empty()) {
-    throw std::invalid_argument(fmt::format("{}:{}: header: no column motion/voltage nor v_V/vn_V/w_V, expected "
-                                            "'motion,voltage' or 'trial,v_V,vn_V,w_V'",
-                                            path, header_line));
+    throw std::invalid_argument(
+        fmt::format("{}:{}: header: no column motion/voltage nor v_V/vn_V/w_V, expected "
+                    "'motion,voltage' or 'trial,v_V,vn_V,w_V'",
+                    path, header_line));
   }
 
   std::vector<DeadzoneTableRow> rows;
@@ -117,9 +121,10 @@ std::vector<DeadzoneTableRow> ReadDeadzoneTable(const std::string& path) {
   auto voltage_of = [&](const Cell& cell, const std::string& what) {
     const auto v = ParseNumber(cell.text);
     if (!v || *v <= 0.0) {
-      throw std::invalid_argument(fmt::format("{}:{}:{}: {}: '{}' is not a voltage, expected a positive number of "
-                                              "volts",
-                                              path, line_no, cell.column, what, cell.text));
+      throw std::invalid_argument(
+          fmt::format("{}:{}:{}: {}: '{}' is not a voltage, expected a positive number of "
+                      "volts",
+                      path, line_no, cell.column, what, cell.text));
     }
     return *v;
   };
@@ -131,16 +136,18 @@ std::vector<DeadzoneTableRow> ReadDeadzoneTable(const std::string& path) {
     ++data_row;
     const std::vector<Cell> cells = Split(line);
     if (cells.size() != header.size()) {
-      throw std::invalid_argument(fmt::format("{}:{}: {} cells, expected {} as in the header (line {})", path, line_no,
-                                              cells.size(), header.size(), header_line));
+      throw std::invalid_argument(
+          fmt::format("{}:{}: {} cells, expected {} as in the header (line {})", path, line_no,
+                      cells.size(), header.size(), header_line));
     }
     const std::string trial = trial_col ? cells[*trial_col].text : std::to_string(data_row);
     if (is_long) {
       const Cell& mc = cells[*motion_col];
       const auto motion = ParseMotion(Lower(mc.text));
       if (!motion) {
-        throw std::invalid_argument(fmt::format("{}:{}:{}: motion: unknown motion '{}', expected v, vn or w", path,
-                                                line_no, mc.column, mc.text));
+        throw std::invalid_argument(
+            fmt::format("{}:{}:{}: motion: unknown motion '{}', expected v, vn or w", path, line_no,
+                        mc.column, mc.text));
       }
       rows.push_back({*motion, voltage_of(cells[*voltage_col], "voltage"), trial, line_no});
     } else {
@@ -150,7 +157,8 @@ std::vector<DeadzoneTableRow> ReadDeadzoneTable(const std::string& path) {
       }
     }
   }
-  if (rows.empty()) throw std::invalid_argument(path + ": no trial in the table, expected at least one row");
+  if (rows.empty())
+    throw std::invalid_argument(path + ": no trial in the table, expected at least one row");
   return rows;
 }
 

@@ -32,8 +32,8 @@ std::string Trial(const TempDir& dir, const std::string& name, const TrialSpec& 
     in += (i ? ", V" : "V") + std::to_string(i + 1);
     out += (i ? ", w" : "w") + std::to_string(i + 1);
   }
-  return "  - kind: deadzone\n    motion: " + t.motion + "\n    file: " + name + "\n    input: [" + in +
-         "]\n    output: [" + out + "]\n";
+  return "  - kind: deadzone\n    motion: " + t.motion + "\n    file: " + name + "\n    input: [" +
+         in + "]\n    output: [" + out + "]\n";
 }
 
 const std::string kHead = "format: omnitune-dataset/1\nname: sim\nexperiments:\n";
@@ -66,8 +66,8 @@ TEST(DeadzoneCli, WritesTheDocumentAndTables) {
   EXPECT_EQ(doc["format"], "omnitune-deadzone/1");
   ASSERT_EQ(doc["trials"].size(), 6u);
   // Known dead zones, read on the staircase: the largest level not above V0.
-  const std::vector<std::pair<std::string, double>> expected = {{"w1", 3.36}, {"w1", 3.22}, {"w3", 3.22},
-                                                                {"w3", 3.36}, {"w1", 1.54}, {"w1", 1.40}};
+  const std::vector<std::pair<std::string, double>> expected = {
+      {"w1", 3.36}, {"w1", 3.22}, {"w3", 3.22}, {"w3", 3.36}, {"w1", 1.54}, {"w1", 1.40}};
   for (std::size_t i = 0; i < 6; ++i) {
     const auto& t = doc["trials"][i];
     EXPECT_EQ(t["experiment"], i);
@@ -101,7 +101,8 @@ TEST(DeadzoneCli, TableAloneReproducesThePaper) {
   // Trials whose medians are the paper's Table 2 medians.
   WriteFile(dir / "trials.csv",
             "motion,voltage\nv,3.40\nv,3.5162\nv,3.60\nvn,3.5010\nw,1.40\nw,1.6288\nw,1.90\n");
-  const auto r = RunCli("--json -q deadzone --table " + Q(dir / "trials.csv") + " -o " + Q(dir / "dz.json"));
+  const auto r =
+      RunCli("--json -q deadzone --table " + Q(dir / "trials.csv") + " -o " + Q(dir / "dz.json"));
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = nlohmann::json::parse(r.out);
   EXPECT_EQ(doc["trials"].size(), 7u);
@@ -116,8 +117,8 @@ TEST(DeadzoneCli, WideTableAndDatasetTogether) {
   const TempDir dir;
   const std::string manifest = WriteDataset(dir);
   WriteFile(dir / "wide.csv", "trial,v_V,vn_V,w_V\n1,3.6,3.0,1.7\n2,3.2,3.3,\n");
-  const auto r = RunCli("--json -q deadzone " + Q(manifest) + " --table " + Q(dir / "wide.csv") + " -o " +
-                        Q(dir / "dz.json"));
+  const auto r = RunCli("--json -q deadzone " + Q(manifest) + " --table " + Q(dir / "wide.csv") +
+                        " -o " + Q(dir / "dz.json"));
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = nlohmann::json::parse(r.out);
   EXPECT_EQ(doc["trials"].size(), 11u);
@@ -127,12 +128,15 @@ TEST(DeadzoneCli, WideTableAndDatasetTogether) {
 TEST(DeadzoneCli, WarnsWhenV0IsNotBelowEveryTrial) {
   const TempDir dir;
   WriteFile(dir / "trials.csv", "motion,voltage\nw,1.3\nw,1.6\nw,1.7\n");
-  const auto r = RunCli("-q deadzone --table " + Q(dir / "trials.csv") + " --v0-ratio 0.9 -o " + Q(dir / "dz.json"));
+  const auto r = RunCli("-q deadzone --table " + Q(dir / "trials.csv") + " --v0-ratio 0.9 -o " +
+                        Q(dir / "dz.json"));
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("warning: V0 = 1.4400 V is not below every trial's dead zone (smallest: 1.3000 V"),
-            std::string::npos)
+  EXPECT_NE(
+      r.err.find("warning: V0 = 1.4400 V is not below every trial's dead zone (smallest: 1.3000 V"),
+      std::string::npos)
       << r.err;
-  EXPECT_FALSE(nlohmann::json::parse(ReadFile(dir / "dz.json"))["compensation"]["below_all_trials"].get<bool>());
+  EXPECT_FALSE(nlohmann::json::parse(ReadFile(dir / "dz.json"))["compensation"]["below_all_trials"]
+                   .get<bool>());
 }
 
 void ExpectBadInput(const std::string& args, const std::string& fragment) {
@@ -145,26 +149,35 @@ TEST(DeadzoneCli, BadInputExitsTwo) {
   const TempDir dir;
   const std::string manifest = WriteDataset(dir);
   ExpectBadInput("deadzone", "give a dataset manifest, a --table of hand-read trials, or both");
-  ExpectBadInput("deadzone " + Q(manifest) + " --v0-ratio 1.5", "v0_ratio = 1.5: expected in (0, 1]");
+  ExpectBadInput("deadzone " + Q(manifest) + " --v0-ratio 1.5",
+                 "v0_ratio = 1.5: expected in (0, 1]");
   ExpectBadInput("deadzone " + Q(manifest) + " --reduction 1", "reduction = 1: expected in [0, 1)");
   ExpectBadInput("deadzone " + Q(manifest) + " --min-hold 0", "min_hold = 0: expected > 0 s");
   ExpectBadInput("deadzone --table " + Q(dir / "missing.csv"), "--table: file");
   WriteFile(dir / "bad.csv", "motion,voltage\nw,1.5\nq,1.2\n");
-  ExpectBadInput("deadzone --table " + Q(dir / "bad.csv"), "bad.csv:3:1: motion: unknown motion 'q'");
-  WriteFile(dir / "steps.yaml", kHead + "  - kind: wheel_step\n    motion: v\n    file: v1.csv\n    input: V1\n"
-                                        "    output: w1\n");
+  ExpectBadInput("deadzone --table " + Q(dir / "bad.csv"),
+                 "bad.csv:3:1: motion: unknown motion 'q'");
+  WriteFile(dir / "steps.yaml",
+            kHead +
+                "  - kind: wheel_step\n    motion: v\n    file: v1.csv\n    input: V1\n"
+                "    output: w1\n");
   ExpectBadInput("deadzone " + Q(dir / "steps.yaml"), "no experiment of kind deadzone");
-  WriteFile(dir / "wrong.yaml", kHead + "  - kind: deadzone\n    motion: v\n    file: v1.csv\n    input: [V1, V2]\n"
-                                        "    output: [w1, w9]\n");
+  WriteFile(dir / "wrong.yaml",
+            kHead +
+                "  - kind: deadzone\n    motion: v\n    file: v1.csv\n    input: [V1, V2]\n"
+                "    output: [w1, w9]\n");
   ExpectBadInput("deadzone " + Q(dir / "wrong.yaml"), "w9");
 }
 
 // A dataset of one trial that gives no dead zone, and a good one.
 std::string OneBadTrial(const TempDir& dir, const std::string& kind) {
-  std::string m = kHead + Trial(dir, "good.csv", {"w", 1.6, {1.0, 1.0, 1.0}, Ladder(1.12, 0.14, 6)}, 1);
+  std::string m =
+      kHead + Trial(dir, "good.csv", {"w", 1.6, {1.0, 1.0, 1.0}, Ladder(1.12, 0.14, 6)}, 1);
   if (kind == "no_staircase") m += Trial(dir, "bad.csv", {"w", 1.6, {1.0}, {}}, 2);
-  if (kind == "never_moved") m += Trial(dir, "bad.csv", {"w", 3.0, {1.0}, Ladder(1.12, 0.14, 6)}, 2);
-  if (kind == "never_rested") m += Trial(dir, "bad.csv", {"w", 0.5, {1.0}, Ladder(1.12, 0.14, 6)}, 2);
+  if (kind == "never_moved")
+    m += Trial(dir, "bad.csv", {"w", 3.0, {1.0}, Ladder(1.12, 0.14, 6)}, 2);
+  if (kind == "never_rested")
+    m += Trial(dir, "bad.csv", {"w", 0.5, {1.0}, Ladder(1.12, 0.14, 6)}, 2);
   WriteFile(dir / "dataset.yaml", m);
   return dir / "dataset.yaml";
 }
@@ -187,7 +200,8 @@ TEST(DeadzoneCli, TrialsWithoutDeadZoneExitOneAndWriteNothing) {
     EXPECT_NE(r.out.find("INVALID"), std::string::npos) << r.out;
 
     // --skip-invalid: the good trial alone sets V0.
-    const auto s = RunCli("--json -q deadzone " + Q(manifest) + " --skip-invalid -o " + Q(dir / "dz.json"));
+    const auto s =
+        RunCli("--json -q deadzone " + Q(manifest) + " --skip-invalid -o " + Q(dir / "dz.json"));
     ASSERT_EQ(s.code, 0) << kind << "\n" << s.err;
     EXPECT_NE(s.err.find("1 invalid trial(s) left out"), std::string::npos) << s.err;
     const auto doc = nlohmann::json::parse(ReadFile(dir / "dz.json"));
@@ -202,13 +216,16 @@ TEST(DeadzoneCli, RubberFloorTrials) {
   OMNITUNE_REQUIRE_REAL_DATA(real);
   const TempDir dir;
   std::string m =
-      "format: omnitune-dataset/1\nname: rubber\nread:\n  header: false\n  columns: [t, enc1, enc2, enc3, pwm1, "
-      "pwm2, pwm3, w_ref1, w_ref2, w_ref3, v_ref, vn_ref, w_ref, vbatt]\nchannels:\n  V1: pwm1 * vbatt / 1023\n"
+      "format: omnitune-dataset/1\nname: rubber\nread:\n  header: false\n  columns: [t, enc1, "
+      "enc2, enc3, pwm1, "
+      "pwm2, pwm3, w_ref1, w_ref2, w_ref3, v_ref, vn_ref, w_ref, vbatt]\nchannels:\n  V1: pwm1 * "
+      "vbatt / 1023\n"
       "  V2: pwm2 * vbatt / 1023\n  V3: pwm3 * vbatt / 1023\n  w1: enc1 * 2 * _pi / 12288 / 0.01\n"
       "  w2: enc2 * 2 * _pi / 12288 / 0.01\n  w3: enc3 * 2 * _pi / 12288 / 0.01\nexperiments:\n";
   for (const std::string motion : {"v", "vn", "w"}) {
     for (int n = 1; n <= 10; ++n) {
-      const auto file = real / "deadzone-rubber" / ("deadzone_floor-rubber_" + motion + "_" + std::to_string(n) + ".txt");
+      const auto file = real / "deadzone-rubber" /
+                        ("deadzone_floor-rubber_" + motion + "_" + std::to_string(n) + ".txt");
       m += "  - kind: deadzone\n    motion: " + motion + "\n    file: " + file.string() + "\n" +
            (motion == "v" ? "    input: [V1, V2]\n    output: [w1, w2]\n"
                           : "    input: [V1, V2, V3]\n    output: [w1, w2, w3]\n");

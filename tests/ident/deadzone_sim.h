@@ -17,9 +17,9 @@
 namespace omnitune::testing {
 
 struct SimWheel {
-  double v0 = 1.6;    ///< dead zone [V]
+  double v0 = 1.6;            ///< dead zone [V]
   double v0_negative = -1.0;  ///< dead zone for negative voltages [V] (< 0: same as v0)
-  double gain = 1.0;  ///< this wheel's voltage = gain * staircase level
+  double gain = 1.0;          ///< this wheel's voltage = gain * staircase level
 };
 
 struct SimStaircase {
@@ -115,8 +115,10 @@ inline SimLog Simulate(const SimStaircase& s, const std::vector<SimWheel>& wheel
 inline ident::TimeSeries ToTimeSeries(const SimLog& log, const std::string& source = "sim.csv") {
   ident::TimeSeries ts(source);
   ts.set_time(log.t);
-  for (std::size_t i = 0; i < log.V.size(); ++i) ts.SetChannel("V" + std::to_string(i + 1), log.V[i]);
-  for (std::size_t i = 0; i < log.y.size(); ++i) ts.SetChannel("w" + std::to_string(i + 1), log.y[i]);
+  for (std::size_t i = 0; i < log.V.size(); ++i)
+    ts.SetChannel("V" + std::to_string(i + 1), log.V[i]);
+  for (std::size_t i = 0; i < log.y.size(); ++i)
+    ts.SetChannel("w" + std::to_string(i + 1), log.y[i]);
   return ts;
 }
 

@@ -21,8 +21,8 @@ namespace {
 using testing::Ladder;
 using testing::Names;
 using testing::SimStaircase;
-using testing::SimWheel;
 using testing::Simulate;
+using testing::SimWheel;
 using testing::ToTimeSeries;
 
 DeadzoneTrialResult Analyse(const SimStaircase& s, const std::vector<SimWheel>& wheels,
@@ -32,7 +32,8 @@ DeadzoneTrialResult Analyse(const SimStaircase& s, const std::vector<SimWheel>& 
 }
 
 // Largest staircase level whose voltage (gain * level) does not exceed v0, and the next one.
-std::pair<double, double> Expected(const std::vector<double>& levels, double v0, double gain = 1.0) {
+std::pair<double, double> Expected(const std::vector<double>& levels, double v0,
+                                   double gain = 1.0) {
   double dz = 0.0, ba = 1e9;
   for (double l : levels) {
     const double v = std::abs(gain * l);
@@ -58,8 +59,8 @@ TEST(Deadzone, SimulatedStaircasesRecoverTheDeadZoneWithinOneLevel) {
           s.encoder = encoder;
           s.seed = seed;
           const auto r = Analyse(s, {SimWheel{v0}});
-          SCOPED_TRACE(::testing::Message() << "v0 " << v0 << " step " << step << " encoder " << encoder << " seed "
-                                            << seed << ": " << r.message);
+          SCOPED_TRACE(::testing::Message() << "v0 " << v0 << " step " << step << " encoder "
+                                            << encoder << " seed " << seed << ": " << r.message);
           ASSERT_TRUE(r.ok());
           const auto [dz, ba] = Expected(s.levels, v0);
           EXPECT_NEAR(r.dead_zone, dz, step + kLevelFuzz);
@@ -169,7 +170,8 @@ TEST(Deadzone, BatteryRippleAndDriftStayWithinALevel) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> ripple(-0.002, 0.002);
   for (std::size_t k = 0; k < log.t.size(); ++k) {
-    const double sag = 0.004 * std::fmod(log.t[k] - log.t.front(), s.hold + s.rest) / (s.hold + s.rest);
+    const double sag =
+        0.004 * std::fmod(log.t[k] - log.t.front(), s.hold + s.rest) / (s.hold + s.rest);
     log.V[0][k] *= 1.0 + ripple(rng) - sag;
   }
   const auto r = AnalyseDeadzone(ToTimeSeries(log), {"V1"}, {"w1"});
@@ -227,7 +229,8 @@ TEST(Deadzone, VnLikeTrialReportsTheDoubleVoltageWheel) {
   // vn: wheel 3 gets -2x the voltage of wheels 1 and 2 and moves first.
   SimStaircase s;
   s.levels = Ladder(1.2, 0.07, 10);
-  const auto r = Analyse(s, {SimWheel{3.2, -1.0, 1.0}, SimWheel{3.2, -1.0, 1.0}, SimWheel{3.2, -1.0, -2.0}});
+  const auto r =
+      Analyse(s, {SimWheel{3.2, -1.0, 1.0}, SimWheel{3.2, -1.0, 1.0}, SimWheel{3.2, -1.0, -2.0}});
   ASSERT_TRUE(r.ok()) << r.message;
   EXPECT_EQ(r.channel, "w3");
   const auto [dz, ba] = Expected(s.levels, 3.2, 2.0);
@@ -385,8 +388,11 @@ TEST(DeadzoneCompensation, WarnsWhenV0IsNotBelowEveryTrial) {
 }
 
 TEST(DeadzoneCompensation, FromTrials) {
-  const std::vector<std::pair<Motion, double>> trials = {
-      {Motion::kV, 3.5}, {Motion::kV, 3.6}, {Motion::kV, 3.4}, {Motion::kW, 1.7}, {Motion::kW, 1.5}};
+  const std::vector<std::pair<Motion, double>> trials = {{Motion::kV, 3.5},
+                                                         {Motion::kV, 3.6},
+                                                         {Motion::kV, 3.4},
+                                                         {Motion::kW, 1.7},
+                                                         {Motion::kW, 1.5}};
   const auto stats = SummariseDeadzones(trials);
   ASSERT_EQ(stats.size(), 2u);
   EXPECT_EQ(stats.at(Motion::kV).n, 3u);
@@ -449,7 +455,8 @@ void ExpectTableError(const std::string& content, const std::string& fragment) {
 }
 
 TEST(DeadzoneTable, BadTables) {
-  ExpectTableError("motion,voltage\nv,3.5\nx,2\n", "t.csv:3:1: motion: unknown motion 'x', expected v, vn or w");
+  ExpectTableError("motion,voltage\nv,3.5\nx,2\n",
+                   "t.csv:3:1: motion: unknown motion 'x', expected v, vn or w");
   ExpectTableError("motion,voltage\nv,abc\n", "t.csv:2:3: voltage: 'abc' is not a voltage");
   ExpectTableError("motion,voltage\nv,-1\n", "expected a positive number");
   ExpectTableError("motion,speed\nv,1\n", "expected the columns motion and voltage");
@@ -484,9 +491,12 @@ TEST(DeadzoneReal, RubberFloorTrialsAgainstTheAuthorsReading) {
   for (const char* m : {"v", "vn", "w"}) {
     for (int n = 1; n <= 10; ++n) {
       const bool v = std::string(m) == "v";  // v: wheels 1 and 2 only
-      manifest += std::string("  - kind: deadzone\n    motion: ") + m + "\n    file: " +
-                  (dir / ("deadzone_floor-rubber_" + std::string(m) + "_" + std::to_string(n) + ".txt")).string() +
-                  (v ? "\n    input: [V1, V2]\n    output: [w1, w2]\n" : "\n    input: [V1, V2, V3]\n    output: [w1, w2, w3]\n");
+      manifest +=
+          std::string("  - kind: deadzone\n    motion: ") + m + "\n    file: " +
+          (dir / ("deadzone_floor-rubber_" + std::string(m) + "_" + std::to_string(n) + ".txt"))
+              .string() +
+          (v ? "\n    input: [V1, V2]\n    output: [w1, w2]\n"
+             : "\n    input: [V1, V2, V3]\n    output: [w1, w2, w3]\n");
     }
   }
   testing::WriteFile(tmp / "dataset.yaml", manifest);
@@ -533,8 +543,9 @@ TEST(DeadzoneReal, RubberFloorTrialsAgainstTheAuthorsReading) {
     two_below += diff == -2;
     above += diff > 0;
     largest = std::max(largest, std::abs(r.dead_zone - a));
-    std::printf("  %-3s %2s  ours %.4f V (%s, breakaway %.4f V)  authors %.4f V  %+ld level(s)\n", ToString(x.motion),
-                trial.c_str(), r.dead_zone, r.channel.c_str(), r.breakaway, a, diff);
+    std::printf("  %-3s %2s  ours %.4f V (%s, breakaway %.4f V)  authors %.4f V  %+ld level(s)\n",
+                ToString(x.motion), trial.c_str(), r.dead_zone, r.channel.c_str(), r.breakaway, a,
+                diff);
     ours[x.motion].push_back(r.dead_zone);
     theirs[x.motion].push_back(a);
     trials.emplace_back(x.motion, r.dead_zone);
@@ -549,8 +560,10 @@ TEST(DeadzoneReal, RubberFloorTrialsAgainstTheAuthorsReading) {
       EXPECT_EQ(r.channel, "w3") << x.file;
     }
   }
-  std::printf("  same level %d / 30, one level lower %d, two lower %d, higher %d; largest difference %.4f V\n", same,
-              one_below, two_below, above, largest);
+  std::printf(
+      "  same level %d / 30, one level lower %d, two lower %d, higher %d; largest difference %.4f "
+      "V\n",
+      same, one_below, two_below, above, largest);
   EXPECT_EQ(same, 22);
   EXPECT_EQ(one_below, 7);
   EXPECT_EQ(two_below, 1);
@@ -563,7 +576,8 @@ TEST(DeadzoneReal, RubberFloorTrialsAgainstTheAuthorsReading) {
   for (const auto& [motion, values] : theirs) {
     const double their_median = Summarise(values).median;
     const double our_median = stats.at(motion).median;
-    std::printf("  %-3s median ours %.4f V, authors %.4f V\n", ToString(motion), our_median, their_median);
+    std::printf("  %-3s median ours %.4f V, authors %.4f V\n", ToString(motion), our_median,
+                their_median);
     EXPECT_LE(std::abs(our_median - their_median), 0.14) << ToString(motion);  // within one level
   }
   EXPECT_NEAR(stats.at(Motion::kV).median, Summarise(theirs[Motion::kV]).median, 1e-3);

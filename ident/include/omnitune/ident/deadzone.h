@@ -72,37 +72,37 @@ enum class DeadzoneStatus {
   kOk,               ///< dead zone and breakaway found
   kNoStaircase,      ///< the input never holds a non-zero level for min_hold
   kNoRestReference,  ///< no zero-input hold to measure the at-rest noise on
-  kNeverMoved,       ///< no hold entered from rest made any wheel move: dead zone above the staircase
-  kNeverRested,      ///< every hold entered from rest moved (or none was entered from rest)
-  kNoThreshold,      ///< every at-rest hold is above every moving one: no dead zone fits
+  kNeverMoved,   ///< no hold entered from rest made any wheel move: dead zone above the staircase
+  kNeverRested,  ///< every hold entered from rest moved (or none was entered from rest)
+  kNoThreshold,  ///< every at-rest hold is above every moving one: no dead zone fits
 };
 [[nodiscard]] const char* ToString(DeadzoneStatus status) noexcept;
 
 /// The at-rest band of one output channel.
 struct DeadzoneNoise {
-  std::string input;   ///< input channel name
-  std::string output;  ///< output channel name
-  double offset = 0.0;   ///< y0 [output units]
-  double sigma = 0.0;    ///< robust standard deviation at zero input
-  double quantum = 0.0;  ///< q, 0 if the channel takes fewer than two values
-  double band = 0.0;     ///< max(q, noise_sigmas * sigma)
+  std::string input;        ///< input channel name
+  std::string output;       ///< output channel name
+  double offset = 0.0;      ///< y0 [output units]
+  double sigma = 0.0;       ///< robust standard deviation at zero input
+  double quantum = 0.0;     ///< q, 0 if the channel takes fewer than two values
+  double band = 0.0;        ///< max(q, noise_sigmas * sigma)
   std::size_t samples = 0;  ///< zero-input samples used
 };
 
 /// One hold of a constant input level.
 struct DeadzoneHold {
-  double t_start = 0.0;  ///< first sample [s, log time base]
-  double t_end = 0.0;    ///< last sample [s]
+  double t_start = 0.0;          ///< first sample [s, log time base]
+  double t_end = 0.0;            ///< last sample [s]
   std::vector<double> level;     ///< median input per pair [V]
   std::vector<double> response;  ///< |median(y - y0)| over the settled part, per pair
   std::vector<bool> moving;      ///< response > band, per driven pair
-  bool zero = false;       ///< every input at 0 V
-  int direction = 0;       ///< sign of the first driven input (0 for a zero hold)
-  double drive = 0.0;      ///< s = max_i |level_i| [V]
-  bool moved = false;      ///< some driven wheel moved
-  bool from_rest = false;  ///< every wheel at rest just before the hold
-  bool used = false;       ///< counted in the rest/motion threshold
-  bool disagrees = false;  ///< used, and on the wrong side of the chosen threshold
+  bool zero = false;             ///< every input at 0 V
+  int direction = 0;             ///< sign of the first driven input (0 for a zero hold)
+  double drive = 0.0;            ///< s = max_i |level_i| [V]
+  bool moved = false;            ///< some driven wheel moved
+  bool from_rest = false;        ///< every wheel at rest just before the hold
+  bool used = false;             ///< counted in the rest/motion threshold
+  bool disagrees = false;        ///< used, and on the wrong side of the chosen threshold
 };
 
 /// The result for one direction of a staircase.
@@ -110,9 +110,9 @@ struct DeadzoneDirection {
   int sign = 1;
   DeadzoneStatus status = DeadzoneStatus::kNeverMoved;
   std::string message;
-  double dead_zone = 0.0;  ///< deciding wheel's |V| at the largest at-rest level [V]
-  double breakaway = 0.0;  ///< deciding wheel's |V| at the first moving level [V]
-  std::size_t channel = 0;  ///< index of the deciding pair
+  double dead_zone = 0.0;          ///< deciding wheel's |V| at the largest at-rest level [V]
+  double breakaway = 0.0;          ///< deciding wheel's |V| at the first moving level [V]
+  std::size_t channel = 0;         ///< index of the deciding pair
   std::size_t dead_zone_hold = 0;  ///< index into holds
   std::size_t breakaway_hold = 0;
   std::size_t used = 0;    ///< holds used for the threshold
@@ -121,13 +121,13 @@ struct DeadzoneDirection {
 
 struct DeadzoneTrialResult {
   DeadzoneStatus status = DeadzoneStatus::kNoStaircase;
-  std::string message;  ///< why it failed, or notes on an inconsistent staircase
-  double dead_zone = 0.0;  ///< of the reported direction [V]
-  double breakaway = 0.0;  ///< [V]
-  int direction = 1;       ///< the reported direction
-  std::string channel;     ///< deciding output channel
-  std::string input;       ///< its input channel
-  std::size_t errors = 0;  ///< holds that disagree with the threshold, reported direction
+  std::string message;               ///< why it failed, or notes on an inconsistent staircase
+  double dead_zone = 0.0;            ///< of the reported direction [V]
+  double breakaway = 0.0;            ///< [V]
+  int direction = 1;                 ///< the reported direction
+  std::string channel;               ///< deciding output channel
+  std::string input;                 ///< its input channel
+  std::size_t errors = 0;            ///< holds that disagree with the threshold, reported direction
   std::vector<DeadzoneNoise> noise;  ///< one per pair
   std::vector<DeadzoneHold> holds;   ///< every hold, in time order
   std::vector<DeadzoneDirection> directions;
@@ -162,16 +162,16 @@ struct CompensationOptions {
 };
 
 enum class CompensationStatus {
-  kOk,        ///< V0 and Vd computed, V0 below every trial's dead zone
+  kOk,             ///< V0 and Vd computed, V0 below every trial's dead zone
   kV0NotBelowAll,  ///< computed, but V0 >= some trial's dead zone: the robot may not stop there
-  kNoTrials,  ///< no dead zone to compute from
+  kNoTrials,       ///< no dead zone to compute from
 };
 
 struct CompensationResult {
   CompensationStatus status = CompensationStatus::kNoTrials;
   std::string message;
-  double V0 = 0.0;  ///< [V]
-  double Vd = 0.0;  ///< [V]
+  double V0 = 0.0;                  ///< [V]
+  double Vd = 0.0;                  ///< [V]
   Motion from_motion = Motion::kW;  ///< the motion with the smallest median
   double median = 0.0;              ///< that median [V]
   double min_dead_zone = 0.0;       ///< smallest trial dead zone over all motions [V]
@@ -181,7 +181,7 @@ struct CompensationResult {
 /// V0 and Vd from the per-motion statistics (SummariseDeadzones, or the paper's Table 2):
 /// the smallest median sets V0, the smallest `min` is checked against it. Throws
 /// std::invalid_argument on invalid options.
-[[nodiscard]] CompensationResult ComputeCompensation(const std::map<Motion, SummaryStatistics>& statistics,
-                                                     const CompensationOptions& options = {});
+[[nodiscard]] CompensationResult ComputeCompensation(
+    const std::map<Motion, SummaryStatistics>& statistics, const CompensationOptions& options = {});
 
 }  // namespace omnitune::ident
