@@ -1,0 +1,93 @@
+#pragma once
+/// Step-response identification of a whole dataset: segmentation and fit of every
+/// (input, output) pair of every step experiment, statistics per kind and motion (the paper's
+/// Tables 1 and 3) and the chosen models, written as `omnitune-models/1` (INTERFACES.md).
+///
+/// Model choice (Sousa et al., Sections 3 and 4):
+///   wheel, rule paper:  the mean over motions (v, vn, w) of the per-motion means (Table 1);
+///   wheel, rule mean / median: the pooled mean / median of all valid wheel segments;
+///   body,  rule paper / median: the per-motion median (Table 3); rule mean: per-motion mean.
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "omnitune/ident/dataset.h"
+#include "omnitune/ident/first_order.h"
+#include "omnitune/ident/statistics.h"
+#include "omnitune/ident/step_fit.h"
+#include "omnitune/ident/step_segment.h"
+#include "omnitune/ident/timeseries.h"
+
+namespace omnitune::ident {
+
+enum class ModelRule { kPaper, kMean, kMedian };
+
+[[nodiscard]] const char* ToString(ModelRule rule) noexcept;
+/// Parses "paper", "mean", "median"; std::nullopt otherwise.
+[[nodiscard]] std::optional<ModelRule> ParseModelRule(const std::string& text) noexcept;
+
+struct IdentOptions {
+  SegmentOptions segment;
+  StepFitOptions fit;
+  ModelRule wheel_rule = ModelRule::kPaper;
+  ModelRule body_rule = ModelRule::kPaper;
+
+  /// Throws std::invalid_argument naming the field at fault.
+  void Validate() const;
+};
+
+/// One step found in one (input, output) pair.
+struct SegmentReport {
+  std::size_t experiment = 0;
+  std::string file;  ///< as written in the manifest
+  ExperimentKind kind = ExperimentKind::kWheelStep;
+  Motion motion = Motion::kV;
+  std::string input;
+  std::string output;
+  StepSegment segment;
+  StepFitResult fit;
+  bool valid = false;  ///< segment and fit both valid
+  std::string reason;  ///< the first reason it is not ("" when valid)
+  /// Fit data kept for plots: time, input and output of the fit window.
+  StepFitData data;
+};
+
+struct ParameterStatistics {
+  SummaryStatistics K, tau, L;
+};
+
+/// statistics[kind]["v" | "vn" | "w" | "all"], kind "wheel" or "body"; valid segments only.
+using StatisticsTable = std::map<std::string, std::map<std::string, ParameterStatistics>>;
+
+struct IdentReport {
+  std::vector<SegmentReport> segments;
+  StatisticsTable statistics;
+  std::optional<FirstOrderModel> wheel_model;      ///< absent without valid wheel segments
+  std::map<std::string, FirstOrderModel> body_model;  ///< per motion with valid segments
+  IdentOptions options;
+  /// Experiments skipped (dead-zone staircases are not step experiments), with why.
+  std::vector<std::string> notes;
+
+  [[nodiscard]] std::size_t valid_count() const;
+};
+
+/// Segments and fits every wheel_step and body_step experiment of `dataset` (logs as loaded by
+/// LoadExperiment, in manifest order), then the statistics and models.
+[[nodiscard]] IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs,
+                                   const IdentOptions& options = {});
+
+/// The `omnitune-models/1` JSON document (INTERFACES.md), plus a top-level "robot" object
+/// copied from the manifest (scalars when all wheels agree, wheel_angles when not omni3).
+[[nodiscard]] std::string ModelsJson(const IdentReport& report, const Dataset& dataset);
+
+/// Draws every fitted segment (data, kept and rejected samples, model) to
+/// `dir/segment_<NNN>.png` and all of them to `dir/overview.png` (through plot.h). Returns
+/// the files written. Throws std::invalid_argument when `dir` is not a folder.
+std::vector<std::string> PlotSegments(const IdentReport& report, const std::string& dir);
+
+/// Human-readable tables: one line per segment, the statistics, the chosen models.
+[[nodiscard]] std::string ModelsTable(const IdentReport& report);
+
+}  // namespace omnitune::ident

@@ -1,0 +1,476 @@
+#include "omnitune/ident/step_fit.h"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+
+namespace omnitune::ident {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kZ95 = 1.959963984540054;  // two-sided 95 % normal quantile
+// RMS of a standard normal truncated at +/- 3.5 (the default band): sigma = RMS / this.
+constexpr double kTruncatedRms = 0.9935;
+// RMS of a standard normal truncated at +/- 3.
+constexpr double kTruncatedRms3 = 0.9866;
+
+[[noreturn]] void Bad(const std::string& field, double value, const std::string& constraint) {
+  throw std::invalid_argument("StepFitOptions." + field + " = " + std::to_string(value) +
+                              ": expected " + constraint);
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return kNaN;
+  const auto mid = static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  const double hi = v[static_cast<std::size_t>(mid)];
+  if (v.size() % 2 == 1) return hi;
+  return 0.5 * (*std::max_element(v.begin(), v.begin() + mid) + hi);
+}
+
+// Residuals of the kept samples (or all, when keep is empty) of the simulated model, divided
+// by a fixed scale. Parameters: p = {K, tau, y0}, l = {L}.
+class StepResidual {
+ public:
+  StepResidual(const StepFitData& data, double T, const std::vector<std::uint8_t>& keep, double scale,
+               bool cauchy)
+      : data_(data), T_(T), keep_(keep), inv_scale_(1.0 / scale), cauchy_(cauchy) {}
+
+  template <typename S>
+  bool operator()(const S* p, const S* l, S* r) const {
+    std::size_t j = 0;
+    const double* y = data_.y.data();
+    SimulateFirstOrder(p[0], p[1], l[0], p[2], T_, data_.u, data_.u_before, data_.u.size(),
+                       [&](std::size_t k, const S& yk) {
+                         if (!keep_.empty() && keep_[k] == 0) return;
+                         const S e = (y[k] - yk) * inv_scale_;
+                         if (!cauchy_) {
+                           r[j++] = e;
+                           return;
+                         }
+                         // Per-sample Cauchy loss: 0.5 r^2 = log(1 + e^2) (a loss function on
+                         // this one block would act on the sum of squares, not per sample).
+                         using std::log;
+                         using std::sqrt;
+                         const S q = e * e;
+                         const S g = ScalarValue(q) < 1e-8 ? S(1.0) - 0.5 * q : log(S(1.0) + q) / q;
+                         r[j++] = e * sqrt(2.0 * g);
+                       });
+    return true;
+  }
+
+ private:
+  const StepFitData& data_;
+  double T_;
+  const std::vector<std::uint8_t>& keep_;
+  double inv_scale_;
+  bool cauchy_;
+};
+
+struct Params {
+  double p[3];  // K, tau, y0
+  double l[1];  // L
+};
+
+struct Bounds {
+  double tau_min, tau_max, L_max;
+};
+
+// One solve; returns the summary. `keep` empty: all samples; `cauchy` > 0: Cauchy loss scale.
+ceres::Solver::Summary Solve(const StepFitData& data, double T, const std::vector<std::uint8_t>& keep,
+                             double scale, bool cauchy, const Bounds& bounds,
+                             const StepFitOptions& options, Params& x,
+                             std::unique_ptr<ceres::Problem>* keep_problem = nullptr) {
+  std::size_t m = data.y.size();
+  if (!keep.empty()) m = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), std::uint8_t{1}));
+  auto problem = std::make_unique<ceres::Problem>();
+  auto* cost = new ceres::AutoDiffCostFunction<StepResidual, ceres::DYNAMIC, 3, 1>(
+      new StepResidual(data, T, keep, scale, cauchy), static_cast<int>(m));
+  problem->AddResidualBlock(cost, nullptr, x.p, x.l);
+  problem->SetParameterLowerBound(x.p, 1, bounds.tau_min);
+  problem->SetParameterUpperBound(x.p, 1, bounds.tau_max);
+  if (options.fit_dead_time) {
+    problem->SetParameterLowerBound(x.l, 0, 0.0);
+    problem->SetParameterUpperBound(x.l, 0, bounds.L_max);
+  } else {
+    problem->SetParameterBlockConstant(x.l);
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = options.max_iterations;
+  so.function_tolerance = 1e-10;
+  so.gradient_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-10;
+  so.logging_type = ceres::SILENT;
+  so.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, problem.get(), &summary);
+  if (keep_problem != nullptr) *keep_problem = std::move(problem);
+  return summary;
+}
+
+std::vector<double> Model(const StepFitData& data, double T, const Params& x) {
+  std::vector<double> y(data.u.size());
+  SimulateFirstOrder(x.p[0], x.p[1], x.l[0], x.p[2], T, data.u, data.u_before, data.u.size(),
+                     [&y](std::size_t k, double v) { y[k] = v; });
+  return y;
+}
+
+// Running median of width 5, for the initial guess only.
+std::vector<double> Smooth(const std::vector<double>& v, std::size_t b, std::size_t e) {
+  std::vector<double> out;
+  for (std::size_t i = b; i < e; ++i) {
+    const std::size_t lo = i >= b + 2 ? i - 2 : b;
+    const std::size_t hi = std::min(e, i + 3);
+    out.push_back(Median(std::vector<double>(v.begin() + static_cast<std::ptrdiff_t>(lo),
+                                             v.begin() + static_cast<std::ptrdiff_t>(hi))));
+  }
+  return out;
+}
+
+std::string Format(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
+
+}  // namespace
+
+const char* ToString(GlitchModel model) noexcept {
+  switch (model) {
+    case GlitchModel::kAuto: return "auto";
+    case GlitchModel::kConserve: return "conserve";
+    case GlitchModel::kReject: return "reject";
+  }
+  return "?";
+}
+
+std::optional<GlitchModel> ParseGlitchModel(const std::string& text) noexcept {
+  if (text == "auto") return GlitchModel::kAuto;
+  if (text == "conserve") return GlitchModel::kConserve;
+  if (text == "reject") return GlitchModel::kReject;
+  return std::nullopt;
+}
+
+const char* ToString(StepFitStatus status) noexcept {
+  switch (status) {
+    case StepFitStatus::kOk: return "ok";
+    case StepFitStatus::kNoResponse: return "no response";
+    case StepFitStatus::kTooFew: return "too few samples";
+    case StepFitStatus::kNotConverged: return "not converged";
+  }
+  return "?";
+}
+
+void StepFitOptions::Validate() const {
+  if (!(dead_time_max > 0.0) || !std::isfinite(dead_time_max)) Bad("dead_time_max", dead_time_max, "> 0 [s]");
+  if (!(tau_min_periods > 0.0) || !std::isfinite(tau_min_periods)) Bad("tau_min_periods", tau_min_periods, "> 0");
+  if (!(tau_max_factor > 0.0) || !std::isfinite(tau_max_factor)) Bad("tau_max_factor", tau_max_factor, "> 0");
+  if (!(pre_window >= 0.0) || !std::isfinite(pre_window)) Bad("pre_window", pre_window, ">= 0 [s]");
+  if (!(outlier_threshold > 1.0) || !std::isfinite(outlier_threshold)) Bad("outlier_threshold", outlier_threshold, "> 1");
+  if (refits < 0) Bad("refits", refits, ">= 0");
+  if (!(excess_tolerance > 0.0) || !std::isfinite(excess_tolerance)) Bad("excess_tolerance", excess_tolerance, "> 0");
+  if (max_iterations < 1) Bad("max_iterations", max_iterations, ">= 1");
+  if (!(min_fit_percent < 100.0)) Bad("min_fit_percent", min_fit_percent, "< 100");
+  if (!(settle_taus >= 0.0) || !std::isfinite(settle_taus)) Bad("settle_taus", settle_taus, ">= 0");
+  if (!(max_outlier_fraction > 0.0 && max_outlier_fraction <= 1.0)) Bad("max_outlier_fraction", max_outlier_fraction, "in (0, 1]");
+  if (!(still_fraction >= 0.0 && still_fraction < 1.0)) Bad("still_fraction", still_fraction, "in [0, 1)");
+}
+
+StepFitData MakeStepFitData(const std::vector<double>& t, const std::vector<double>& u,
+                            const std::vector<double>& y, const StepSegment& segment, double pre_window) {
+  if (t.size() != u.size() || t.size() != y.size() || segment.end > t.size() ||
+      segment.begin >= segment.end || segment.level_begin > segment.begin) {
+    throw std::invalid_argument("MakeStepFitData: segment [" + std::to_string(segment.begin) + ", " +
+                                std::to_string(segment.end) + ") does not fit a log of " +
+                                std::to_string(t.size()) + " samples");
+  }
+  const std::size_t half = segment.level_begin + (segment.begin - segment.level_begin + 1) / 2;
+  std::size_t first = segment.begin;
+  while (first > half && t[segment.begin] - t[first - 1] <= pre_window + 1e-9) --first;
+  StepFitData d;
+  const auto b = static_cast<std::ptrdiff_t>(first);
+  const auto e = static_cast<std::ptrdiff_t>(segment.end);
+  d.t.assign(t.begin() + b, t.begin() + e);
+  d.u.assign(u.begin() + b, u.begin() + e);
+  d.y.assign(y.begin() + b, y.begin() + e);
+  d.step = segment.begin - first;
+  d.u_before = segment.u_before;
+  d.u_after = segment.u_after;
+  return d;
+}
+
+StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
+  options.Validate();
+  const std::size_t n = data.t.size();
+  if (data.u.size() != n || data.y.size() != n || data.step >= std::max<std::size_t>(n, 1)) {
+    throw std::invalid_argument("FitStep: t, u, y must have equal lengths and the step index must lie inside them");
+  }
+  StepFitResult res;
+  res.model = {kNaN, kNaN, kNaN};
+  res.K_ci95 = res.tau_ci95 = res.L_ci95 = {kNaN, kNaN};
+  res.samples = n;
+  const std::size_t s = data.step;
+  const double du = data.u_after - data.u_before;
+  if (n - s < 5 || !(std::abs(du) > 0.0)) {
+    res.status = StepFitStatus::kTooFew;
+    res.message = n - s < 5 ? "fewer than 5 samples after the step" : "the input does not change";
+    res.reason = res.message;
+    return res;
+  }
+  // Sample period and segment duration.
+  std::vector<double> dts;
+  for (std::size_t k = 1; k < n; ++k) dts.push_back(data.t[k] - data.t[k - 1]);
+  const double T = Median(dts);
+  res.sample_period = T;
+  const double duration = data.t[n - 1] - data.t[s] + T;
+
+  // 1. Initial guess from the data: the levels before and at the end of the segment.
+  const std::size_t tail_len = std::max<std::size_t>(5, (n - s) * 3 / 10);
+  const std::vector<double> tail(data.y.end() - static_cast<std::ptrdiff_t>(std::min(tail_len, n - s)), data.y.end());
+  const ClusterEstimate fin = ClusterLevel(tail);
+  const std::vector<double> pre =
+      s >= 5 ? std::vector<double>(data.y.begin(), data.y.begin() + static_cast<std::ptrdiff_t>(s))
+             : std::vector<double>(data.y.begin() + static_cast<std::ptrdiff_t>(s),
+                                   data.y.begin() + static_cast<std::ptrdiff_t>(s + 3));
+  const ClusterEstimate start = ClusterLevel(pre);
+  const double y_final = fin.level;
+  const double y_start = start.level;
+  double sigma0 = std::max(fin.sigma, s >= 5 ? start.sigma : 0.0);
+  const double dy = y_final - y_start;
+  const double still = std::max(3.0 * sigma0, options.still_fraction * data.output_scale);
+  if (std::abs(dy) <= still) {
+    res.status = StepFitStatus::kNoResponse;
+    res.message = "output does not move (change " + Format(dy) + " within " + Format(still) + ")";
+    res.reason = "output does not move (inside the dead zone)";
+    return res;
+  }
+  // Glitch model: conserved counts leave the mean at the level, excess reads push it away.
+  {
+    double mean_tail = 0.0;
+    for (double v : tail) mean_tail += v;
+    mean_tail /= static_cast<double>(tail.size());
+    res.excess = (std::abs(mean_tail) - std::abs(y_final)) / std::max(std::abs(y_final), std::abs(dy));
+  }
+  res.glitches = options.glitches;
+  if (res.glitches == GlitchModel::kAuto) {
+    res.glitches = res.excess > options.excess_tolerance ? GlitchModel::kReject : GlitchModel::kConserve;
+  }
+  const Bounds bounds{options.tau_min_periods * T, std::max(options.tau_max_factor * duration, 10.0 * T),
+                      std::min(options.dead_time_max, 0.5 * duration)};
+  double t10 = kNaN;
+  double t63 = kNaN;
+  {
+    const std::vector<double> z = Smooth(data.y, s, n);
+    for (std::size_t k = 0; k < z.size(); ++k) {
+      const double p = (z[k] - y_start) / dy;
+      const double tk = data.t[s + k] - data.t[s];
+      if (std::isnan(t10) && p >= 0.1) t10 = tk;
+      if (std::isnan(t63) && p >= 0.632) {
+        t63 = tk;
+        break;
+      }
+    }
+  }
+  if (std::isnan(t63)) t63 = 0.3 * duration;
+  if (std::isnan(t10)) t10 = 0.0;
+  Params x{};
+  double tau0 = t63;
+  double L0 = 0.0;
+  if (options.fit_dead_time) {
+    tau0 = (t63 - t10) / (1.0 - 0.1054);
+    L0 = std::clamp(t10 - 0.1054 * tau0, 0.0, 0.9 * bounds.L_max);
+  }
+  tau0 = std::clamp(tau0, 1.5 * bounds.tau_min, 0.9 * bounds.tau_max);
+  x.p[0] = dy / du;
+  x.p[1] = tau0;
+  x.p[2] = y_start;
+  x.l[0] = L0;
+  const double tiny = 1e-9 * std::max(1.0, std::abs(y_final) + std::abs(y_start));
+  sigma0 = std::max({sigma0, 1e-4 * std::abs(dy), tiny});
+
+  // 2. Mode-seeking pass over all samples (Cauchy loss at 1.5 noise deviations).
+  const std::vector<std::uint8_t> all;
+  ceres::Solver::Summary summary = Solve(data, T, all, 1.5 * sigma0, true, bounds, options, x);
+  res.iterations += static_cast<int>(summary.iterations.size());
+  if (std::getenv("OMNITUNE_DEBUG")) std::fprintf(stderr, "guess K %g tau %g y0 %g sigma0 %g; cauchy K %g tau %g y0 %g\n", dy / du, tau0, y_start, sigma0, x.p[0], x.p[1], x.p[2]);
+
+  // 3. Least squares: on all samples when counts are conserved, else on the samples within
+  //    the band of the current model, repeated until the kept set settles.
+  std::vector<std::uint8_t> keep(n, 1);
+  std::unique_ptr<ceres::Problem> problem;
+  double sigma = sigma0;
+  if (res.glitches == GlitchModel::kReject) {
+    for (int pass = 0; pass <= options.refits; ++pass) {
+      const std::vector<double> yh = Model(data, T, x);
+      std::vector<double> absr(n);
+      for (std::size_t k = 0; k < n; ++k) absr[k] = std::abs(data.y[k] - yh[k]);
+      // The deviation of the samples within 3 cluster deviations of the mode-seeking model, once:
+      // growing it further would let near glitch clusters (1.2x, 1.33x in vn) into the band.
+      if (pass == 0) {
+        double ss = 0.0;
+        double cnt = 0.0;
+        for (std::size_t k = 0; k < n; ++k) {
+          if (absr[k] > 3.0 * sigma0) continue;
+          ss += absr[k] * absr[k];
+          cnt += 1.0;
+        }
+        if (cnt >= 4.0) sigma = std::max(sigma0, std::sqrt(ss / cnt) / kTruncatedRms3);
+      }
+      std::vector<std::uint8_t> next(n, 0);
+      for (std::size_t k = 0; k < n; ++k) next[k] = absr[k] <= options.outlier_threshold * sigma ? 1 : 0;
+      const auto kept = static_cast<std::size_t>(std::count(next.begin(), next.end(), std::uint8_t{1}));
+      if (std::getenv("OMNITUNE_DEBUG")) std::fprintf(stderr, "pass %d sigma %g kept %zu K %g\n", pass, sigma, kept, x.p[0]);
+      if (kept < 8) break;
+      if (problem != nullptr && next == keep) break;
+      keep = next;
+      summary = Solve(data, T, keep, sigma, false, bounds, options, x, &problem);
+      res.iterations += static_cast<int>(summary.iterations.size());
+    }
+  }
+  if (problem == nullptr) {
+    std::fill(keep.begin(), keep.end(), std::uint8_t{1});
+    summary = Solve(data, T, keep, sigma, false, bounds, options, x, &problem);
+    res.iterations += static_cast<int>(summary.iterations.size());
+  }
+  // The samples the quality figures use: the fit's kept samples, and with conserved counts
+  // (all kept) those within the band of a deviation grown as above, so glitches that the fit
+  // averages out do not dominate the fit percent.
+  std::vector<std::uint8_t> good = keep;
+  if (res.glitches == GlitchModel::kConserve) {
+    const std::vector<double> yh = Model(data, T, x);
+    std::vector<double> absr(n);
+    for (std::size_t k = 0; k < n; ++k) absr[k] = std::abs(data.y[k] - yh[k]);
+    double sg = sigma0;
+    for (int it = 0; it < 8; ++it) {
+      double ss = 0.0;
+      double cnt = 0.0;
+      for (std::size_t k = 0; k < n; ++k) {
+        if (absr[k] > options.outlier_threshold * sg) continue;
+        ss += absr[k] * absr[k];
+        cnt += 1.0;
+      }
+      if (cnt < 4.0) break;
+      sg = std::max(std::sqrt(ss / cnt) / kTruncatedRms, tiny);
+    }
+    for (std::size_t k = 0; k < n; ++k) good[k] = absr[k] <= options.outlier_threshold * sg ? 1 : 0;
+  }
+
+  res.model = {x.p[0], x.p[1], x.l[0]};
+  res.y0 = x.p[2];
+  res.cost = summary.final_cost;
+  res.y_hat = Model(data, T, x);
+  res.inlier = good;
+  res.status = summary.termination_type == ceres::CONVERGENCE || summary.termination_type == ceres::USER_SUCCESS
+                   ? StepFitStatus::kOk
+                   : StepFitStatus::kNotConverged;
+  res.message = summary.message;
+  res.outliers = n - static_cast<std::size_t>(std::count(good.begin(), good.end(), std::uint8_t{1}));
+  res.status = summary.termination_type == ceres::CONVERGENCE || summary.termination_type == ceres::USER_SUCCESS
+                   ? StepFitStatus::kOk
+                   : StepFitStatus::kNotConverged;
+  res.message = summary.message;
+
+  // Quality over the kept samples from the step on.
+  {
+    double se = 0.0;
+    double sa = 0.0;
+    double mean = 0.0;
+    double cnt = 0.0;
+    for (std::size_t k = s; k < n; ++k) {
+      if (good[k] == 0) continue;
+      mean += data.y[k];
+      cnt += 1.0;
+    }
+    mean /= std::max(cnt, 1.0);
+    double sv = 0.0;
+    double ssr_all = 0.0;
+    double cnt_all = 0.0;
+    double ssr_fit = 0.0;
+    double cnt_fit = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (keep[k] == 0) continue;
+      const double e = (data.y[k] - res.y_hat[k]) / sigma;
+      ssr_fit += e * e;
+      cnt_fit += 1.0;
+    }
+    for (std::size_t k = 0; k < n; ++k) {
+      if (good[k] == 0) continue;
+      const double e = data.y[k] - res.y_hat[k];
+      ssr_all += e * e;
+      cnt_all += 1.0;
+      if (k < s) continue;
+      se += e * e;
+      sa += std::abs(e);
+      sv += (data.y[k] - mean) * (data.y[k] - mean);
+    }
+    res.fit_percent = sv > 0.0 ? 100.0 * (1.0 - std::sqrt(se / sv)) : 0.0;
+    const double step = std::abs(res.model.K * du);
+    const double final_level = std::abs(res.y0 + res.model.K * du);
+    res.mae_percent = step > 0.0 ? 100.0 * sa / std::max(cnt, 1.0) / step : kNaN;
+    res.mae_ss_percent = final_level > 0.0 ? 100.0 * sa / std::max(cnt, 1.0) / final_level : kNaN;
+    res.noise_sigma = std::sqrt(ssr_all / std::max(cnt_all, 1.0));
+
+    // Covariance of the last least-squares fit, scaled by its residual variance.
+    const double p = options.fit_dead_time ? 4.0 : 3.0;
+    const double s2 = ssr_fit / std::max(cnt_fit - p, 1.0);  // residuals were divided by sigma
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::DENSE_SVD;
+    co.null_space_rank = -1;
+    co.num_threads = 1;
+    ceres::Covariance cov(co);
+    std::vector<std::pair<const double*, const double*>> blocks{{x.p, x.p}};
+    if (options.fit_dead_time) blocks.emplace_back(x.l, x.l);
+    if (problem != nullptr && cov.Compute(blocks, problem.get())) {
+      double cp[9];
+      cov.GetCovarianceBlock(x.p, x.p, cp);
+      const double seK = std::sqrt(std::max(cp[0], 0.0) * s2);
+      const double seT = std::sqrt(std::max(cp[4], 0.0) * s2);
+      res.K_ci95 = {res.model.K - kZ95 * seK, res.model.K + kZ95 * seK};
+      res.tau_ci95 = {res.model.tau - kZ95 * seT, res.model.tau + kZ95 * seT};
+      if (options.fit_dead_time) {
+        double cl = 0.0;
+        cov.GetCovarianceBlock(x.l, x.l, &cl);
+        const double seL = std::sqrt(std::max(cl, 0.0) * s2);
+        res.L_ci95 = {std::max(0.0, res.model.L - kZ95 * seL), res.model.L + kZ95 * seL};
+      } else {
+        res.L_ci95 = {0.0, 0.0};
+      }
+    }
+  }
+
+  // Validity.
+  const double rel = 1e-6;
+  const auto& m = res.model;
+  if (res.status != StepFitStatus::kOk) {
+    res.reason = "fit did not converge";
+  } else if (m.tau <= bounds.tau_min * (1.0 + rel) || m.tau >= bounds.tau_max * (1.0 - rel)) {
+    res.reason = "tau at its bound";
+  } else if (options.fit_dead_time && m.L >= bounds.L_max * (1.0 - rel)) {
+    res.reason = "dead time at its bound";
+  } else if (std::isnan(res.K_ci95[0]) || std::isnan(res.tau_ci95[0])) {
+    res.reason = "covariance not available";
+  } else if (res.K_ci95[1] - res.K_ci95[0] > std::abs(m.K)) {
+    res.reason = "confidence interval of K wider than K";
+  } else if (res.tau_ci95[1] - res.tau_ci95[0] > m.tau) {
+    res.reason = "confidence interval of tau wider than tau";
+  } else if (static_cast<double>(res.outliers) > options.max_outlier_fraction * static_cast<double>(n)) {
+    res.reason = "too many outliers (" + std::to_string(res.outliers) + " of " + std::to_string(n) + ")";
+  } else if (res.fit_percent < options.min_fit_percent) {
+    res.reason = "poor fit (" + Format(res.fit_percent) + " %)";
+  } else if (duration < m.L + options.settle_taus * m.tau) {
+    res.reason = "too short to settle (" + Format(duration) + " s < L + " + Format(options.settle_taus) + " tau)";
+  }
+  res.valid = res.reason.empty();
+  return res;
+}
+
+}  // namespace omnitune::ident
