@@ -11,7 +11,7 @@ void RegisterIdent(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand("ident", "Fit first-order models (K, tau, L) to the step responses of a dataset");
   struct Opts {
     std::string manifest, output = "models.json", dead_time = "fit", wheel_rule = "paper",
-                          body_rule = "paper", plots;
+                          body_rule = "paper", plots, glitches = "auto";
     double input_limit = 0.0;
   };
   auto o = std::make_shared<Opts>();
@@ -27,6 +27,10 @@ void RegisterIdent(CLI::App& app, Registry& reg) {
   sub->add_option("--input-limit", o->input_limit,
                   "Input magnitude at which a step counts as saturated (0: no check)")
       ->check(CLI::NonNegativeNumber);
+  sub->add_option("--glitches", o->glitches,
+                  "Dropped/doubled encoder samples: conserve (late reads, counts add up: keep all), "
+                  "reject (excess reads: drop samples off the model), auto (decide per segment)")
+      ->check(CLI::IsMember({"auto", "conserve", "reject"}));
   sub->add_option("--plots", o->plots, "Folder for one plot per segment and an overview (PNG)");
   reg.Add(sub, [o, &reg]() -> int {
     if (!o->plots.empty()) {
@@ -42,6 +46,7 @@ void RegisterIdent(CLI::App& app, Registry& reg) {
     options.wheel_rule = *ident::ParseModelRule(o->wheel_rule);
     options.body_rule = *ident::ParseModelRule(o->body_rule);
     options.segment.input_limit = o->input_limit;
+    options.fit.glitches = *ident::ParseGlitchModel(o->glitches);
     const ident::IdentReport report = ident::Identify(data.dataset, data.logs, options);
     for (const auto& note : report.notes) Note(reg.global, note);
     const std::string doc = ident::ModelsJson(report, data.dataset);

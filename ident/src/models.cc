@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <stdexcept>
 
 namespace omnitune::ident {
@@ -114,9 +113,7 @@ IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs
         r.segment = s;
         r.data = MakeStepFitData(log.time(), u, y, s, options.fit.pre_window);
         r.data.output_scale = scale;
-        StepFitOptions fo = options.fit;
-        if (const char* g = std::getenv("OMNITUNE_GLITCHES")) fo.glitches = *ParseGlitchModel(g);
-        if (s.end - s.begin >= 5) r.fit = FitStep(r.data, fo);
+        if (s.end - s.begin >= 5) r.fit = FitStep(r.data, options.fit);
         if (!s.valid) {
           r.reason = s.reason;
         } else if (!r.fit.valid) {
@@ -228,6 +225,7 @@ std::string ModelsJson(const IdentReport& report, const Dataset& dataset) {
   }
   doc["model"] = model;
   doc["options"] = {{"dead_time", report.options.fit.fit_dead_time ? "fit" : "zero"},
+                    {"glitches", ToString(report.options.fit.glitches)},
                     {"wheel_rule", ToString(report.options.wheel_rule)},
                     {"body_rule", ToString(report.options.body_rule)}};
   return doc.dump(2) + "\n";

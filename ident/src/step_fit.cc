@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -84,11 +83,12 @@ struct Bounds {
   double tau_min, tau_max, L_max;
 };
 
-// One solve; returns the summary. `keep` empty: all samples; `cauchy` > 0: Cauchy loss scale.
+// One solve (none with `solve` false, to evaluate the covariance at x); returns the summary.
+// `keep` empty: all samples; `cauchy`: per-sample Cauchy loss at `scale`, else least squares.
 ceres::Solver::Summary Solve(const StepFitData& data, double T, const std::vector<std::uint8_t>& keep,
                              double scale, bool cauchy, const Bounds& bounds,
                              const StepFitOptions& options, Params& x,
-                             std::unique_ptr<ceres::Problem>* keep_problem = nullptr) {
+                             std::unique_ptr<ceres::Problem>* keep_problem = nullptr, bool solve = true) {
   std::size_t m = data.y.size();
   if (!keep.empty()) m = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), std::uint8_t{1}));
   auto problem = std::make_unique<ceres::Problem>();
@@ -112,7 +112,11 @@ ceres::Solver::Summary Solve(const StepFitData& data, double T, const std::vecto
   so.logging_type = ceres::SILENT;
   so.num_threads = 1;
   ceres::Solver::Summary summary;
-  ceres::Solve(so, problem.get(), &summary);
+  if (solve) {
+    ceres::Solve(so, problem.get(), &summary);
+  } else {
+    summary.termination_type = ceres::CONVERGENCE;
+  }
   if (keep_problem != nullptr) *keep_problem = std::move(problem);
   return summary;
 }
@@ -290,6 +294,36 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     L0 = std::clamp(t10 - 0.1054 * tau0, 0.0, 0.9 * bounds.L_max);
   }
   tau0 = std::clamp(tau0, 1.5 * bounds.tau_min, 0.9 * bounds.tau_max);
+  // The crossings of glitched data can be far off: keep the best of them and a coarse grid
+  // of tau (and L) by the Cauchy cost, so the mode-seeking pass starts in the right basin.
+  {
+    const double sc = 1.5 * std::max(sigma0, 1e-4 * std::abs(dy));
+    const auto cauchy_cost = [&](double tau, double L) {
+      double c = 0.0;
+      SimulateFirstOrder(dy / du, tau, L, y_start, T, data.u, data.u_before, n, [&](std::size_t k, double v) {
+        const double e = (data.y[k] - v) / sc;
+        c += std::log1p(e * e);
+      });
+      return c;
+    };
+    double best = cauchy_cost(tau0, L0);
+    const double lo = std::max(2.0 * bounds.tau_min, T);
+    const double hi = std::max(lo * 1.01, std::min(0.5 * bounds.tau_max, duration / 3.0));
+    const int kTau = 16;
+    const double Ls[] = {0.0, T, 2.0 * T, 4.0 * T, 8.0 * T};
+    for (int i = 0; i < kTau; ++i) {
+      const double tau = lo * std::pow(hi / lo, static_cast<double>(i) / (kTau - 1));
+      for (double L : Ls) {
+        if (L > 0.0 && (!options.fit_dead_time || L > 0.9 * bounds.L_max)) continue;
+        const double c = cauchy_cost(tau, L);
+        if (c < best) {
+          best = c;
+          tau0 = tau;
+          L0 = L;
+        }
+      }
+    }
+  }
   x.p[0] = dy / du;
   x.p[1] = tau0;
   x.p[2] = y_start;
@@ -301,7 +335,6 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
   const std::vector<std::uint8_t> all;
   ceres::Solver::Summary summary = Solve(data, T, all, 1.5 * sigma0, true, bounds, options, x);
   res.iterations += static_cast<int>(summary.iterations.size());
-  if (std::getenv("OMNITUNE_DEBUG")) std::fprintf(stderr, "guess K %g tau %g y0 %g sigma0 %g; cauchy K %g tau %g y0 %g\n", dy / du, tau0, y_start, sigma0, x.p[0], x.p[1], x.p[2]);
 
   // 3. Least squares: on all samples when counts are conserved, else on the samples within
   //    the band of the current model, repeated until the kept set settles.
@@ -309,12 +342,15 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
   std::unique_ptr<ceres::Problem> problem;
   double sigma = sigma0;
   if (res.glitches == GlitchModel::kReject) {
-    for (int pass = 0; pass <= options.refits; ++pass) {
+    // The deviation of the samples within 3 cluster deviations of the mode-seeking model (once:
+    // growing it further would let near glitch clusters, 1.2x and 1.33x in vn, into the band),
+    // a second mode-seeking pass at that scale, then the band of kept samples. The estimate is
+    // the redescending one: a least-squares refit on the band would be pulled by the skewed
+    // edge of the band (glitch clusters lie on one side), by 2-4 % on the 5DPO body logs.
+    for (int pass = 0; pass < 2; ++pass) {
       const std::vector<double> yh = Model(data, T, x);
       std::vector<double> absr(n);
       for (std::size_t k = 0; k < n; ++k) absr[k] = std::abs(data.y[k] - yh[k]);
-      // The deviation of the samples within 3 cluster deviations of the mode-seeking model, once:
-      // growing it further would let near glitch clusters (1.2x, 1.33x in vn) into the band.
       if (pass == 0) {
         double ss = 0.0;
         double cnt = 0.0;
@@ -324,19 +360,20 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
           cnt += 1.0;
         }
         if (cnt >= 4.0) sigma = std::max(sigma0, std::sqrt(ss / cnt) / kTruncatedRms3);
+        summary = Solve(data, T, all, 1.5 * sigma, true, bounds, options, x);
+        res.iterations += static_cast<int>(summary.iterations.size());
+        continue;
       }
-      std::vector<std::uint8_t> next(n, 0);
-      for (std::size_t k = 0; k < n; ++k) next[k] = absr[k] <= options.outlier_threshold * sigma ? 1 : 0;
-      const auto kept = static_cast<std::size_t>(std::count(next.begin(), next.end(), std::uint8_t{1}));
-      if (std::getenv("OMNITUNE_DEBUG")) std::fprintf(stderr, "pass %d sigma %g kept %zu K %g\n", pass, sigma, kept, x.p[0]);
-      if (kept < 8) break;
-      if (problem != nullptr && next == keep) break;
-      keep = next;
-      summary = Solve(data, T, keep, sigma, false, bounds, options, x, &problem);
-      res.iterations += static_cast<int>(summary.iterations.size());
+      for (std::size_t k = 0; k < n; ++k) keep[k] = absr[k] <= options.outlier_threshold * sigma ? 1 : 0;
+      const auto kept = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), std::uint8_t{1}));
+      if (kept >= 8) {
+        const ceres::Solver::Summary mode = summary;
+        (void)Solve(data, T, keep, sigma, false, bounds, options, x, &problem, false);
+        summary = mode;
+      }
     }
   }
-  if (problem == nullptr) {
+  if (problem == nullptr) {  // counts conserved (or too few kept): least squares on all samples
     std::fill(keep.begin(), keep.end(), std::uint8_t{1});
     summary = Solve(data, T, keep, sigma, false, bounds, options, x, &problem);
     res.iterations += static_cast<int>(summary.iterations.size());
@@ -396,12 +433,19 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     double cnt_all = 0.0;
     double ssr_fit = 0.0;
     double cnt_fit = 0.0;
+    // With conserved counts the glitch pairs cancel within a sample or two, so they add far
+    // less to the parameters' variance than their share of the residuals: the variance comes
+    // from the samples within the band.
+    const std::vector<std::uint8_t>& basis = res.glitches == GlitchModel::kConserve ? good : keep;
+    double cnt_basis = 0.0;
     for (std::size_t k = 0; k < n; ++k) {
-      if (keep[k] == 0) continue;
+      if (keep[k] != 0) cnt_fit += 1.0;
+      if (basis[k] == 0) continue;
       const double e = (data.y[k] - res.y_hat[k]) / sigma;
       ssr_fit += e * e;
-      cnt_fit += 1.0;
+      cnt_basis += 1.0;
     }
+    ssr_fit *= cnt_fit / std::max(cnt_basis, 1.0);
     for (std::size_t k = 0; k < n; ++k) {
       if (good[k] == 0) continue;
       const double e = data.y[k] - res.y_hat[k];
