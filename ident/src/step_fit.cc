@@ -251,22 +251,12 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
   double sigma0 = std::max(fin.sigma, s >= 5 ? start.sigma : 0.0);
   const double dy = y_final - y_start;
   const double still = std::max(3.0 * sigma0, options.still_fraction * data.output_scale);
+  // (sigma0 is floored below, after this test, so an exactly flat output still counts as still.)
   if (std::abs(dy) <= still) {
     res.status = StepFitStatus::kNoResponse;
     res.message = "output does not move (change " + Format(dy) + " within " + Format(still) + ")";
     res.reason = "output does not move (inside the dead zone)";
     return res;
-  }
-  // Glitch model: conserved counts leave the mean at the level, excess reads push it away.
-  {
-    double mean_tail = 0.0;
-    for (double v : tail) mean_tail += v;
-    mean_tail /= static_cast<double>(tail.size());
-    res.excess = (std::abs(mean_tail) - std::abs(y_final)) / std::max(std::abs(y_final), std::abs(dy));
-  }
-  res.glitches = options.glitches;
-  if (res.glitches == GlitchModel::kAuto) {
-    res.glitches = res.excess > options.excess_tolerance ? GlitchModel::kReject : GlitchModel::kConserve;
   }
   const Bounds bounds{options.tau_min_periods * T, std::max(options.tau_max_factor * duration, 10.0 * T),
                       std::min(options.dead_time_max, 0.5 * duration)};
@@ -329,12 +319,39 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
   x.p[2] = y_start;
   x.l[0] = L0;
   const double tiny = 1e-9 * std::max(1.0, std::abs(y_final) + std::abs(y_start));
-  sigma0 = std::max({sigma0, 1e-4 * std::abs(dy), tiny});
+  // Floor: quantised (or noise-free) data give a zero cluster deviation.
+  double quantum = std::numeric_limits<double>::infinity();
+  {
+    std::vector<double> sorted = tail;
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t k = 1; k < sorted.size(); ++k) {
+      const double gap = sorted[k] - sorted[k - 1];
+      if (gap > 1e-9 * (std::abs(sorted[k]) + 1e-300)) quantum = std::min(quantum, gap);
+    }
+    if (!std::isfinite(quantum)) quantum = 0.0;
+  }
+  sigma0 = std::max({sigma0, 0.01 * std::abs(dy), 0.5 * quantum, tiny});
 
   // 2. Mode-seeking pass over all samples (Cauchy loss at 1.5 noise deviations).
   const std::vector<std::uint8_t> all;
   ceres::Solver::Summary summary = Solve(data, T, all, 1.5 * sigma0, true, bounds, options, x);
   res.iterations += static_cast<int>(summary.iterations.size());
+  // Glitch model: conserved counts leave the mean residual of the mode-seeking model near zero
+  // (a short read cancels a long one), excess reads push it up by the doubled fraction.
+  {
+    const std::vector<double> yh = Model(data, T, x);
+    double sum_r = 0.0;
+    double sum_y = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      sum_r += (data.y[k] - yh[k]) * (yh[k] >= 0.0 ? 1.0 : -1.0);
+      sum_y += std::abs(yh[k]);
+    }
+    res.excess = sum_r / std::max(sum_y, static_cast<double>(n) * std::abs(dy));
+  }
+  res.glitches = options.glitches;
+  if (res.glitches == GlitchModel::kAuto) {
+    res.glitches = res.excess > options.excess_tolerance ? GlitchModel::kReject : GlitchModel::kConserve;
+  }
 
   // 3. Least squares: on all samples when counts are conserved, else on the samples within
   //    the band of the current model, repeated until the kept set settles.
@@ -373,19 +390,20 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
       }
     }
   }
-  if (problem == nullptr) {  // counts conserved (or too few kept): least squares on all samples
-    std::fill(keep.begin(), keep.end(), std::uint8_t{1});
-    summary = Solve(data, T, keep, sigma, false, bounds, options, x, &problem);
-    res.iterations += static_cast<int>(summary.iterations.size());
-  }
-  // The samples the quality figures use: the fit's kept samples, and with conserved counts
-  // (all kept) those within the band of a deviation grown as above, so glitches that the fit
-  // averages out do not dominate the fit percent.
+  // With conserved counts: the deviation of the samples within the band of the mode-seeking
+  // model (grown until consistent with the band), then late-read pairs merged: two samples off
+  // the band, of opposite sign, at most two apart, whose residuals cancel (a 0 next to a 2x)
+  // are replaced by their mean. Every sample is kept: least squares is then unbiased.
+  StepFitData work = data;
   std::vector<std::uint8_t> good = keep;
-  if (res.glitches == GlitchModel::kConserve) {
+  if (res.glitches == GlitchModel::kConserve || problem == nullptr) {
     const std::vector<double> yh = Model(data, T, x);
+    std::vector<double> r(n);
     std::vector<double> absr(n);
-    for (std::size_t k = 0; k < n; ++k) absr[k] = std::abs(data.y[k] - yh[k]);
+    for (std::size_t k = 0; k < n; ++k) {
+      r[k] = data.y[k] - yh[k];
+      absr[k] = std::abs(r[k]);
+    }
     double sg = sigma0;
     for (int it = 0; it < 8; ++it) {
       double ss = 0.0;
@@ -398,23 +416,34 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
       if (cnt < 4.0) break;
       sg = std::max(std::sqrt(ss / cnt) / kTruncatedRms, tiny);
     }
-    for (std::size_t k = 0; k < n; ++k) good[k] = absr[k] <= options.outlier_threshold * sg ? 1 : 0;
+    const double band = options.outlier_threshold * sg;
+    for (std::size_t k = 0; k < n; ++k) good[k] = absr[k] <= band ? 1 : 0;
+    for (std::size_t k = 0; k + 1 < n; ++k) {
+      if (good[k] != 0) continue;
+      for (std::size_t j = k + 1; j <= std::min(n - 1, k + 2); ++j) {
+        if (good[j] != 0 || (r[k] > 0.0) == (r[j] > 0.0) || std::abs(r[k] + r[j]) > band) continue;
+        work.y[k] = work.y[j] = 0.5 * (data.y[k] + data.y[j]);
+        good[k] = good[j] = 1;
+        ++res.merged;
+        break;
+      }
+    }
+    std::fill(keep.begin(), keep.end(), std::uint8_t{1});
+    sigma = sg;
+    summary = Solve(work, T, keep, sigma, false, bounds, options, x, &problem);
+    res.iterations += static_cast<int>(summary.iterations.size());
   }
 
   res.model = {x.p[0], x.p[1], x.l[0]};
   res.y0 = x.p[2];
   res.cost = summary.final_cost;
-  res.y_hat = Model(data, T, x);
+  res.y_hat = Model(work, T, x);
   res.inlier = good;
   res.status = summary.termination_type == ceres::CONVERGENCE || summary.termination_type == ceres::USER_SUCCESS
                    ? StepFitStatus::kOk
                    : StepFitStatus::kNotConverged;
   res.message = summary.message;
   res.outliers = n - static_cast<std::size_t>(std::count(good.begin(), good.end(), std::uint8_t{1}));
-  res.status = summary.termination_type == ceres::CONVERGENCE || summary.termination_type == ceres::USER_SUCCESS
-                   ? StepFitStatus::kOk
-                   : StepFitStatus::kNotConverged;
-  res.message = summary.message;
 
   // Quality over the kept samples from the step on.
   {
@@ -424,7 +453,7 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     double cnt = 0.0;
     for (std::size_t k = s; k < n; ++k) {
       if (good[k] == 0) continue;
-      mean += data.y[k];
+      mean += work.y[k];
       cnt += 1.0;
     }
     mean /= std::max(cnt, 1.0);
@@ -441,20 +470,20 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     for (std::size_t k = 0; k < n; ++k) {
       if (keep[k] != 0) cnt_fit += 1.0;
       if (basis[k] == 0) continue;
-      const double e = (data.y[k] - res.y_hat[k]) / sigma;
+      const double e = (work.y[k] - res.y_hat[k]) / sigma;
       ssr_fit += e * e;
       cnt_basis += 1.0;
     }
     ssr_fit *= cnt_fit / std::max(cnt_basis, 1.0);
     for (std::size_t k = 0; k < n; ++k) {
       if (good[k] == 0) continue;
-      const double e = data.y[k] - res.y_hat[k];
+      const double e = work.y[k] - res.y_hat[k];
       ssr_all += e * e;
       cnt_all += 1.0;
       if (k < s) continue;
       se += e * e;
       sa += std::abs(e);
-      sv += (data.y[k] - mean) * (data.y[k] - mean);
+      sv += (work.y[k] - mean) * (work.y[k] - mean);
     }
     res.fit_percent = sv > 0.0 ? 100.0 * (1.0 - std::sqrt(se / sv)) : 0.0;
     const double step = std::abs(res.model.K * du);

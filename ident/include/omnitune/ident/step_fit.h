@@ -72,7 +72,7 @@ struct StepFitOptions {
   GlitchModel glitches = GlitchModel::kAuto;
   /// kAuto: the glitches are excess reads when the mean of the settled output exceeds its level
   /// by more than this fraction of max(|level|, |step|), > 0.
-  double excess_tolerance = 0.15;
+  double excess_tolerance = 0.10;
   /// Most outlier-rejection refits, >= 0.
   int refits = 4;
   /// Most solver iterations per pass, >= 1.
@@ -132,7 +132,8 @@ struct StepFitResult {
   double noise_sigma = 0.0;    ///< RMS residual of the kept samples [y]
   double sample_period = 0.0;  ///< T used [s] (median period)
   std::size_t samples = 0;     ///< samples in the fit (with the pre-step window)
-  std::size_t outliers = 0;    ///< samples rejected as outliers
+  std::size_t outliers = 0;    ///< samples off the band of the model (dropped when kReject)
+  std::size_t merged = 0;      ///< late-read pairs merged (kConserve)
   GlitchModel glitches = GlitchModel::kAuto;  ///< the model used (kConserve or kReject)
   double excess = 0.0;         ///< (|mean| - |level|) / max(|level|, |step|) of the settled output
   int iterations = 0;          ///< solver iterations over all passes

@@ -1,0 +1,266 @@
+// Property tests of the first-order step fit: simulate logs from known K, tau, L (with noise,
+// encoder quantisation, dropped and doubled samples, a moving initial level and imperfect
+// steps), fit, and recover the parameters over a seeded grid.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "omnitune/ident/first_order.h"
+#include "omnitune/ident/step_fit.h"
+
+namespace omnitune::ident {
+namespace {
+
+constexpr double kT = 0.01;  // sample period [s] (the 5DPO logs: 100 Hz)
+
+// Exact response of tau x' + x = u(t - L) for a sampled, zero-order-held input, written
+// independently of the library: every instant at which the delayed input changes is an event,
+// and the state is propagated exactly from event to event.
+std::vector<double> Truth(const std::vector<double>& u, double u_before, double K, double tau, double L,
+                          double y0) {
+  std::vector<double> y(u.size());
+  double x = 0.0;
+  double t = 0.0;
+  for (std::size_t k = 0; k < u.size(); ++k) {
+    const double tk = static_cast<double>(k) * kT;
+    // Advance from t to tk through the switching instants j*T + L of the delayed input.
+    while (t < tk - 1e-12) {
+      // Delayed input active just after t: the input sample j with j*T + L <= t.
+      const double s = (t - L) / kT + 1e-9;
+      const auto j = static_cast<long>(std::floor(s));
+      const double uj = j < 0 ? u_before : u[static_cast<std::size_t>(std::min<long>(j, static_cast<long>(u.size()) - 1))];
+      const double next_switch = static_cast<double>(j + 1) * kT + L;
+      const double t_next = std::min(tk, next_switch);
+      const double a = std::exp(-(t_next - t) / tau);
+      x = a * x + (1.0 - a) * (uj - u_before);
+      t = t_next;
+    }
+    y[k] = y0 + K * x;
+  }
+  return y;
+}
+
+enum class Glitch { kNone, kLateReads, kExcessReads };
+
+struct Case {
+  double K, tau, L;
+  Glitch glitch;
+  bool imperfect;  // ramped step with input ripple
+};
+
+struct Log {
+  StepFitData data;
+  double y_step;  // |K du|
+};
+
+// A segment: 1 s at u_before (the system at rest there, moving: y0 != 0), then the step.
+Log MakeLog(const Case& c, std::mt19937& rng) {
+  const double u_before = 2.0;
+  const double u_after = 3.5;
+  const double duration = std::max(2.5, 10.0 * c.tau + c.L);
+  const auto pre = static_cast<std::size_t>(1.0 / kT);
+  const auto n = pre + static_cast<std::size_t>(duration / kT);
+  std::vector<double> u(n, u_before);
+  for (std::size_t k = pre; k < n; ++k) u[k] = u_after;
+  if (c.imperfect) {  // three-sample ramp and a 1 % ripple on the logged input
+    u[pre] = u_before + 0.3 * (u_after - u_before);
+    u[pre + 1] = u_before + 0.7 * (u_after - u_before);
+    for (std::size_t k = 0; k < n; ++k) u[k] *= 1.0 + 0.01 * std::sin(0.7 * static_cast<double>(k));
+  }
+  const double y0 = c.K * u_before;  // a wheel speed proportional to the voltage, moving
+  std::vector<double> y = Truth(u, u_before, c.K, c.tau, c.L, y0);
+  const double step = std::abs(c.K * (u_after - u_before));
+  std::normal_distribution<double> noise(0.0, 0.02 * step);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double tick = 2.0 * 3.14159265358979 / 12288 / 0.01;  // one encoder tick per 10 ms [rad/s]
+  for (auto& v : y) v = std::round((v + noise(rng)) / tick) * tick;
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    if (c.glitch == Glitch::kLateReads && unit(rng) < 0.05) {  // 0 then 2x: counts conserved
+      y[k + 1] += y[k];
+      y[k] = 0.0;
+      ++k;
+    } else if (c.glitch == Glitch::kExcessReads) {  // a third doubled, a few dropped
+      const double r = unit(rng);
+      if (r < 0.3) y[k] *= 2.0;
+      else if (r < 0.32) y[k] = 0.0;
+    }
+  }
+  Log log;
+  log.data.t.resize(n);
+  for (std::size_t k = 0; k < n; ++k) log.data.t[k] = 100.0 + static_cast<double>(k) * kT;
+  log.data.u = u;
+  log.data.y = y;
+  log.data.step = pre;
+  log.data.u_before = u_before;
+  log.data.u_after = u_after;
+  log.y_step = step;
+  return log;
+}
+
+// Tolerances. K: the noise (2 % of the step) over >= 250 samples gives a standard error near
+// 0.2 %, quantisation and glitch handling add well under 1 %: 3 % leaves room without hiding
+// a biased estimator (a plain mean with a third of doubled samples is 30 % off). tau and L:
+// only the transient (tau / T samples, 6 for the fastest case) informs them, and they trade
+// off against each other (a glitch pair inside a short transient moves both): tau within 10 %
+// or two sample periods, L within 0.6 T or a tenth of tau, and their sum (the 63 % time, which
+// the data pin down) within 6 %.
+constexpr double kKTol = 0.03;
+constexpr double kTauTol = 0.10;
+double TauTol(double tau) { return std::max(kTauTol, 2.0 * kT / tau); }
+double LTol(double tau) { return std::max(0.6 * kT, 0.1 * tau); }
+constexpr double kRiseTol = 0.06;
+
+TEST(StepFit, RecoversKnownParametersOverSeededGrid) {
+  std::mt19937 rng(20261214);
+  int cases = 0;
+  for (double K : {0.8, 2.7}) {
+    for (double tau : {0.06, 0.12, 0.30}) {
+      for (double L : {0.0, 0.013, 0.037}) {
+        for (Glitch g : {Glitch::kNone, Glitch::kLateReads, Glitch::kExcessReads}) {
+          for (bool imperfect : {false, true}) {
+            const Case c{K, tau, L, g, imperfect};
+            const Log log = MakeLog(c, rng);
+            const StepFitResult r = FitStep(log.data);
+            SCOPED_TRACE(::testing::Message() << "K=" << K << " tau=" << tau << " L=" << L << " glitch="
+                                              << static_cast<int>(g) << " imperfect=" << imperfect);
+            ASSERT_EQ(r.status, StepFitStatus::kOk) << r.message;
+            EXPECT_TRUE(r.valid) << r.reason;
+            EXPECT_NEAR(r.model.K / K, 1.0, kKTol);
+            EXPECT_NEAR(r.model.tau / tau, 1.0, TauTol(tau));
+            EXPECT_NEAR(r.model.L, L, LTol(tau));
+            EXPECT_NEAR((r.model.tau + r.model.L) / (tau + L), 1.0, kRiseTol);
+            EXPECT_NEAR(r.y0, K * 2.0, 0.03 * log.y_step);
+            // The intervals contain the truth for K (they are optimistic for tau and L with
+            // quantised, glitched data, so those are not asserted).
+            EXPECT_LE(r.K_ci95[0], r.model.K);
+            EXPECT_GE(r.K_ci95[1], r.model.K);
+            if (g == Glitch::kExcessReads) {
+              EXPECT_EQ(r.glitches, GlitchModel::kReject);
+              EXPECT_GT(r.outliers, log.data.t.size() / 5);
+            }
+            if (g == Glitch::kLateReads) {
+              EXPECT_EQ(r.glitches, GlitchModel::kConserve);
+            }
+            ++cases;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_EQ(cases, 108);
+}
+
+TEST(StepFit, DeadTimeZeroIsThePapersModel) {
+  std::mt19937 rng(7);
+  const Log log = MakeLog({2.7, 0.2, 0.0, Glitch::kLateReads, false}, rng);
+  StepFitOptions o;
+  o.fit_dead_time = false;
+  const StepFitResult r = FitStep(log.data, o);
+  ASSERT_TRUE(r.valid) << r.reason;
+  EXPECT_EQ(r.model.L, 0.0);
+  EXPECT_EQ(r.L_ci95[0], 0.0);
+  EXPECT_EQ(r.L_ci95[1], 0.0);
+  EXPECT_NEAR(r.model.K / 2.7, 1.0, kKTol);
+  EXPECT_NEAR(r.model.tau / 0.2, 1.0, kTauTol);
+}
+
+TEST(StepFit, NegativeStepAndNegativeLevels) {
+  std::mt19937 rng(11);
+  Log log = MakeLog({1.5, 0.1, 0.02, Glitch::kNone, false}, rng);
+  for (auto& v : log.data.u) v = -v;
+  for (auto& v : log.data.y) v = -v;
+  log.data.u_before = -log.data.u_before;
+  log.data.u_after = -log.data.u_after;
+  const StepFitResult r = FitStep(log.data);
+  ASSERT_TRUE(r.valid) << r.reason;
+  EXPECT_NEAR(r.model.K / 1.5, 1.0, kKTol);  // K = dy/du stays positive
+  EXPECT_NEAR(r.model.tau / 0.1, 1.0, kTauTol);
+}
+
+TEST(StepFit, PlainMeanWouldBeBiasedByExcessReads) {
+  // The guard that makes the robust path necessary: with a third of the samples doubled the
+  // final mean is about 30 % above the level, while the fit stays within tolerance.
+  std::mt19937 rng(3);
+  const Log log = MakeLog({1.0, 0.12, 0.0, Glitch::kExcessReads, false}, rng);
+  double mean = 0.0;
+  const std::size_t n = log.data.y.size();
+  for (std::size_t k = n - 100; k < n; ++k) mean += log.data.y[k];
+  mean /= 100.0;
+  EXPECT_GT(mean / 3.5, 1.2);
+  StepFitOptions o;
+  o.glitches = GlitchModel::kConserve;  // forcing the wrong model shows the bias
+  EXPECT_GT(FitStep(log.data, o).model.K, 1.15);
+  EXPECT_NEAR(FitStep(log.data).model.K, 1.0, kKTol);
+}
+
+TEST(StepFit, OutputThatDoesNotMoveIsNotFitted) {
+  StepFitData d;
+  for (int k = 0; k < 300; ++k) {
+    d.t.push_back(k * kT);
+    d.u.push_back(k < 100 ? 1.0 : 1.2);
+    d.y.push_back(0.0);
+  }
+  d.step = 100;
+  d.u_before = 1.0;
+  d.u_after = 1.2;
+  d.output_scale = 10.0;
+  const StepFitResult r = FitStep(d);
+  EXPECT_EQ(r.status, StepFitStatus::kNoResponse);
+  EXPECT_FALSE(r.valid);
+  EXPECT_NE(r.reason.find("dead zone"), std::string::npos);
+}
+
+TEST(StepFit, TooShortToSettleIsNotValid) {
+  std::mt19937 rng(5);
+  Log log = MakeLog({2.0, 0.3, 0.0, Glitch::kNone, false}, rng);
+  const std::size_t keep = log.data.step + 60;  // 0.6 s after the step: 2 tau
+  log.data.t.resize(keep);
+  log.data.u.resize(keep);
+  log.data.y.resize(keep);
+  const StepFitResult r = FitStep(log.data);
+  EXPECT_FALSE(r.valid);
+  EXPECT_NE(r.reason.find("settle"), std::string::npos) << r.reason;
+}
+
+TEST(StepFit, QualityFigures) {
+  std::mt19937 rng(9);
+  const Log log = MakeLog({2.0, 0.1, 0.0, Glitch::kNone, false}, rng);
+  const StepFitResult r = FitStep(log.data);
+  ASSERT_TRUE(r.valid);
+  // Noise 2 % of the step: the mean absolute error is about 0.8 * 2 % = 1.6 % of the step.
+  EXPECT_NEAR(r.mae_percent, 1.6, 0.5);
+  EXPECT_GT(r.fit_percent, 80.0);
+  EXPECT_LT(r.fit_percent, 100.0);
+  EXPECT_EQ(r.y_hat.size(), log.data.t.size());
+}
+
+TEST(StepFit, SimulateMatchesTheExactResponse) {
+  const std::vector<double> u = {1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 3, 3};
+  for (double L : {0.0, 0.004, 0.01, 0.023}) {
+    const auto y = Simulate(FirstOrderModel{1.7, 0.03, L}, 0.5, kT, u, 1.0);
+    const auto truth = Truth(u, 1.0, 1.7, 0.03, L, 0.5);
+    for (std::size_t k = 0; k < u.size(); ++k) EXPECT_NEAR(y[k], truth[k], 1e-12) << "L=" << L << " k=" << k;
+  }
+}
+
+TEST(StepFit, BadOptionsAndDataThrow) {
+  StepFitOptions o;
+  o.dead_time_max = -1.0;
+  try {
+    (void)FitStep(StepFitData{}, o);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("StepFitOptions.dead_time_max"), std::string::npos);
+  }
+  StepFitData d;
+  d.t = {0, 1};
+  d.u = {0};
+  d.y = {0, 1};
+  EXPECT_THROW((void)FitStep(d), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace omnitune::ident
