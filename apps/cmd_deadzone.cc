@@ -2,12 +2,14 @@
 // their statistics per motion (paper Table 2) and the compensation block's V0 and Vd.
 #include <fmt/format.h>
 
+#include <filesystem>
 #include <iostream>
 #include <limits>
 #include <memory>
 
 #include "common.h"
 #include "omnitune/ident/deadzone.h"
+#include "omnitune/ident/deadzone_plot.h"
 #include "omnitune/ident/deadzone_table.h"
 
 namespace omnitune::app {
@@ -154,7 +156,16 @@ int Run(const Opts& o, const GlobalOptions& g) {
 
   if (!o.manifest.empty()) {
     const ident::Dataset dataset = ident::LoadManifest(o.manifest);
+    if (!o.plots.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(o.plots, ec);
+      if (ec || !std::filesystem::is_directory(o.plots)) {
+        throw std::invalid_argument("--plots: cannot create folder '" + o.plots +
+                                    "': " + ec.message());
+      }
+    }
     std::size_t n = 0;
+    std::size_t plots = 0;
     for (const auto& x : dataset.experiments) {
       if (x.kind != ident::ExperimentKind::kDeadzone) continue;
       ++n;
@@ -163,6 +174,17 @@ int Run(const Opts& o, const GlobalOptions& g) {
       const ident::DeadzoneTrialResult r =
           ident::AnalyseDeadzone(log, x.input, x.output, o.analysis);
       doc["trials"].push_back(TrialJson(x.index, x, r));
+      if (!o.plots.empty()) {
+        const std::string stem = std::filesystem::path(x.file).stem().string();
+        const std::string png =
+            (std::filesystem::path(o.plots) /
+             fmt::format("deadzone_{:02}_{}_{}.png", x.index, ident::ToString(x.motion), stem))
+                .string();
+        ident::WriteDeadzonePlot(
+            png, fmt::format("#{} {} {}", x.index, ident::ToString(x.motion), x.file), log, x.input,
+            x.output, r);
+        ++plots;
+      }
       if (r.ok()) {
         dead_zones.emplace_back(x.motion, r.dead_zone);
       } else {
@@ -170,6 +192,7 @@ int Run(const Opts& o, const GlobalOptions& g) {
                                        ident::ToString(r.status)));
       }
     }
+    if (plots > 0) Note(g, "wrote " + std::to_string(plots) + " plots to " + o.plots);
     if (n == 0 && o.table.empty()) {
       throw std::invalid_argument(
           o.manifest +
@@ -267,6 +290,8 @@ void RegisterDeadzone(CLI::App& app, Registry& reg) {
                   "At-rest band in robust standard deviations of the zero-input output (at least "
                   "one quantum)")
       ->capture_default_str();
+  sub->add_option("--plots", o->plots,
+                  "Folder for one plot per trial: staircase, wheel speeds, detected levels (PNG)");
   sub->add_flag(
       "--skip-invalid", o->skip_invalid,
       "Leave trials that give no dead zone out of the statistics instead of failing (exit 1)");

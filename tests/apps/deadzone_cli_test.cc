@@ -96,6 +96,22 @@ TEST(DeadzoneCli, JsonOnStdoutIsTheFile) {
   EXPECT_EQ(nlohmann::json::parse(r.out), nlohmann::json::parse(ReadFile(dir / "dz.json")));
 }
 
+TEST(DeadzoneCli, PlotsOnePngPerTrial) {
+  const TempDir dir;
+  const std::string manifest = WriteDataset(dir);
+  const auto r = RunCli("-q deadzone " + Q(manifest) + " -o " + Q(dir / "dz.json") + " --plots " +
+                        Q(dir / "plots/sub"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::size_t pngs = 0;
+  for (const auto& e : fs::directory_iterator(dir / "plots/sub")) {
+    EXPECT_EQ(e.path().extension(), ".png");
+    EXPECT_GT(fs::file_size(e.path()), 1000u);
+    ++pngs;
+  }
+  EXPECT_EQ(pngs, 6u);
+  EXPECT_TRUE(fs::exists(dir / "plots/sub/deadzone_02_vn_vn1.png"));
+}
+
 TEST(DeadzoneCli, TableAloneReproducesThePaper) {
   const TempDir dir;
   // Trials whose medians are the paper's Table 2 medians.

@@ -1,0 +1,86 @@
+// Plot of one dead-zone trial (omnitune deadzone --plots).
+#include "omnitune/ident/deadzone_plot.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstddef>
+
+#include "omnitune/ident/plot.h"
+
+namespace omnitune::ident {
+
+namespace {
+
+// A horizontal line over the log's time span.
+PlotSeries Level(const TimeSeries& log, double y, const std::string& label, int color) {
+  return {{log.time().front(), log.time().back()}, {y, y}, label, PlotStyle::kLine, color};
+}
+
+}  // namespace
+
+void WriteDeadzonePlot(const std::string& path, const std::string& title, const TimeSeries& log,
+                       const std::vector<std::string>& inputs,
+                       const std::vector<std::string>& outputs, const DeadzoneTrialResult& r) {
+  // Colours of the channels: blue, orange, purple, black (cycled).
+  constexpr int kChannelColors[] = {2, 4, 5, 0};
+  auto channel_color = [&](std::size_t c) { return kChannelColors[c % 4]; };
+  const std::size_t decider = static_cast<std::size_t>(
+      std::find(outputs.begin(), outputs.end(), r.channel) - outputs.begin());
+  const bool ok = r.ok() && decider < outputs.size();
+
+  Plot top;
+  top.title = title + (ok ? fmt::format(": dead zone {:.4f} V, breakaway {:.4f} V ({})",
+                                        r.dead_zone, r.breakaway, r.channel)
+                          : fmt::format(": {}", ToString(r.status)));
+  top.x_label = "t [s]";
+  top.y_label = "input [V]";
+  for (std::size_t c = 0; c < inputs.size(); ++c) {
+    top.series.push_back(
+        {log.time(), log.Channel(inputs[c]), inputs[c], PlotStyle::kLine, channel_color(c)});
+  }
+  if (ok) {
+    // The deciding wheel's input sign, for vn-like trials where it is opposite to the first.
+    double s = r.direction;
+    for (const auto& h : r.holds) {
+      if (!h.zero && h.direction == r.direction && h.level[decider] != 0.0) {
+        s = h.level[decider] > 0 ? 1.0 : -1.0;
+        break;
+      }
+    }
+    top.series.push_back(Level(log, s * r.dead_zone, "dead zone", 3));
+    top.series.push_back(Level(log, s * r.breakaway, "breakaway", 1));
+  }
+
+  Plot bottom;
+  bottom.x_label = "t [s]";
+  bottom.y_label = "output";
+  bottom.title = "outputs; markers: |median| of each hold (green rest, red moving, grey not used)";
+  for (std::size_t c = 0; c < outputs.size(); ++c) {
+    bottom.series.push_back(
+        {log.time(), log.Channel(outputs[c]), outputs[c], PlotStyle::kLine, channel_color(c)});
+  }
+  const std::size_t shown = decider < outputs.size() ? decider : 0;
+  if (shown < r.noise.size()) {
+    const auto& n = r.noise[shown];
+    bottom.series.push_back(Level(log, n.offset + n.band, "at-rest band " + n.output, 6));
+    bottom.series.push_back(Level(log, n.offset - n.band, "", 6));
+  }
+  PlotSeries rest{{}, {}, "at rest", PlotStyle::kMarkers, 3};
+  PlotSeries moving{{}, {}, "moving", PlotStyle::kMarkers, 1};
+  PlotSeries unused{{}, {}, "not used", PlotStyle::kMarkers, 6};
+  for (const auto& h : r.holds) {
+    if (h.zero || shown >= h.response.size()) continue;
+    auto& target = !h.used ? unused : h.moved ? moving : rest;
+    target.x.push_back(0.5 * (h.t_start + h.t_end));
+    target.y.push_back(h.response[shown]);
+  }
+  for (auto* s : {&rest, &moving, &unused}) {
+    if (!s->x.empty()) bottom.series.push_back(*s);
+  }
+  PlotFileOptions size;
+  size.height = 900;
+  WritePlotGrid(path, {top, bottom}, 1, size);
+}
+
+}  // namespace omnitune::ident
