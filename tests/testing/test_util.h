@@ -8,6 +8,7 @@
 #include <fstream>
 #include <optional>
 #include <random>
+#include <sstream>
 #include <string>
 
 #include <sys/wait.h>
@@ -43,8 +44,11 @@ inline void WriteFile(const std::string& path, const std::string& content) {
 }
 
 inline std::string ReadFile(const std::string& path) {
+  // Through a stringstream: GCC 12 -O2 flags istreambuf_iterator with -Wnull-dereference.
   std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  std::ostringstream out;
+  if (in) out << in.rdbuf();
+  return out.str();
 }
 
 /// The folder of the real logs (`$OMNITUNE_REAL_DATA/5dpo-msl`), or nothing when absent.

@@ -1,0 +1,193 @@
+// omnitune ident through the command line: output document, options, exit codes, bad input.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <string>
+
+#include "testing/test_util.h"
+
+namespace {
+
+using omnitune::testing::ReadFile;
+using omnitune::testing::RunCli;
+using omnitune::testing::SourceDir;
+using omnitune::testing::TempDir;
+using omnitune::testing::WriteFile;
+
+std::string Q(const std::string& s) { return "'" + s + "'"; }
+
+// A wheel-step log: u steps 0 -> 2 -> 3.5 -> 0 V, y first order (K 2.5, tau 0.15 s), 100 Hz.
+std::string StepLog(bool with_steps) {
+  std::string csv = "t,u,y\n";
+  double x = 0.0;
+  const double a = std::exp(-0.01 / 0.15);
+  for (int k = 0; k < 800; ++k) {
+    double u = 0.0;
+    if (with_steps) u = k < 100 ? 0.0 : k < 400 ? 2.0 : k < 700 ? 3.5 : 0.0;
+    else u = 1.5;
+    csv += std::to_string(0.01 * k) + "," + std::to_string(u) + "," + std::to_string(2.5 * x + 0.01 * std::sin(k)) + "\n";
+    x = a * x + (1.0 - a) * u;
+  }
+  return csv;
+}
+
+std::string Manifest(const std::string& log, const std::string& extra_robot = "") {
+  return "format: omnitune-dataset/1\n" + extra_robot +
+         "experiments:\n"
+         "  - {kind: wheel_step, motion: w, file: " + log + ", input: u, output: y}\n";
+}
+
+TEST(IdentCli, ExampleDatasetWritesTheModelsDocument) {
+  const TempDir tmp;
+  const std::string out = tmp / "models.json";
+  const auto r = RunCli("ident " + Q(SourceDir() + "/datasets/example/dataset.yaml") + " -o " + Q(out));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("statistics (wheel"), std::string::npos);
+  const auto doc = nlohmann::json::parse(ReadFile(out));
+  EXPECT_EQ(doc["format"], "omnitune-models/1");
+  ASSERT_FALSE(doc["segments"].empty());
+  for (const char* key : {"experiment", "file", "kind", "motion", "input", "output", "t_step", "t_end", "u_before",
+                          "u_after", "y_before", "K", "tau", "L", "K_ci95", "tau_ci95", "fit_percent", "mae_percent",
+                          "valid", "reason"}) {
+    EXPECT_TRUE(doc["segments"][0].contains(key)) << key;
+  }
+  EXPECT_EQ(doc["segments"][0]["file"], "wheel_v.csv");  // as written in the manifest
+  // The example's wheel motors are K = 2.74, tau = 0.25 s; its body v tau = 0.12 s.
+  EXPECT_NEAR(doc["model"]["wheel"]["K"].get<double>() / 2.74, 1.0, 0.03);
+  EXPECT_NEAR(doc["model"]["body"]["v"]["tau"].get<double>() / 0.12, 1.0, 0.15);
+  EXPECT_GE(doc["statistics"]["wheel"]["v"]["K"]["n"].get<int>(), 2);
+  EXPECT_TRUE(doc["statistics"]["wheel"].contains("all"));
+  // The robot section for the tuning step: scalars when every wheel agrees, no angles for omni3.
+  EXPECT_EQ(doc["robot"]["kinematics"], "omni3");
+  EXPECT_DOUBLE_EQ(doc["robot"]["wheel_distance"].get<double>(), 0.191367);
+  EXPECT_DOUBLE_EQ(doc["robot"]["wheel_diameter"].get<double>(), 0.098566);
+  EXPECT_EQ(doc["robot"]["wheel_signs"], nlohmann::json::array({-1.0, -1.0, -1.0}));
+  EXPECT_FALSE(doc["robot"].contains("wheel_angles"));
+  // --json prints the same document.
+  const auto j = RunCli("--json ident " + Q(SourceDir() + "/datasets/example/dataset.yaml") + " -o " +
+                        Q(tmp / "again.json"));
+  ASSERT_EQ(j.code, 0) << j.err;
+  EXPECT_EQ(nlohmann::json::parse(j.out), doc);
+}
+
+TEST(IdentCli, DeadTimeZeroAndRules) {
+  const TempDir tmp;
+  const std::string ds = SourceDir() + "/datasets/example/dataset.yaml";
+  const auto r = RunCli("--json ident " + Q(ds) + " -o " + Q(tmp / "m.json") + " --dead-time zero --wheel-rule median");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(r.out);
+  for (const auto& s : doc["segments"]) {
+    if (!s["L"].is_null()) {
+      EXPECT_EQ(s["L"].get<double>(), 0.0);
+    }
+  }
+  EXPECT_DOUBLE_EQ(doc["model"]["wheel"]["K"].get<double>(),
+                   doc["statistics"]["wheel"]["all"]["K"]["median"].get<double>());
+  EXPECT_EQ(doc["options"]["dead_time"], "zero");
+  const auto m = RunCli("--json ident " + Q(ds) + " -o " + Q(tmp / "m2.json") + " --body-rule mean");
+  ASSERT_EQ(m.code, 0) << m.err;
+  const auto d2 = nlohmann::json::parse(m.out);
+  EXPECT_DOUBLE_EQ(d2["model"]["body"]["v"]["tau"].get<double>(),
+                   d2["statistics"]["body"]["v"]["tau"]["mean"].get<double>());
+}
+
+TEST(IdentCli, OmniRobotKeepsPerWheelValuesAndAngles) {
+  const TempDir tmp;
+  WriteFile(tmp / "log.csv", StepLog(true));
+  WriteFile(tmp / "d.yaml", Manifest("log.csv",
+                                     "robot: {kinematics: omni, wheel_angles: [45, 135, 225, 315], "
+                                     "wheel_distance: [0.2, 0.2, 0.2, 0.21], wheel_diameter: 0.1, "
+                                     "wheel_signs: [1, 1, 1, 1]}\n"));
+  const auto r = RunCli("--json ident " + Q(tmp / "d.yaml") + " -o " + Q(tmp / "m.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(r.out);
+  EXPECT_EQ(doc["robot"]["wheel_angles"].size(), 4u);
+  EXPECT_TRUE(doc["robot"]["wheel_distance"].is_array());
+  EXPECT_DOUBLE_EQ(doc["robot"]["wheel_diameter"].get<double>(), 0.1);
+  // The synthetic log: one valid step 2 -> 3.5 V (the others go from or to zero).
+  int valid = 0;
+  for (const auto& s : doc["segments"]) valid += s["valid"].get<bool>() ? 1 : 0;
+  EXPECT_EQ(valid, 1);
+  EXPECT_NEAR(doc["model"]["wheel"]["K"].get<double>(), 2.5, 0.05);
+  EXPECT_NEAR(doc["model"]["wheel"]["tau"].get<double>(), 0.15, 0.015);
+}
+
+TEST(IdentCli, LogWithoutAnyStepExitsOne) {
+  const TempDir tmp;
+  WriteFile(tmp / "flat.csv", StepLog(false));
+  WriteFile(tmp / "d.yaml", Manifest("flat.csv"));
+  const auto r = RunCli("ident " + Q(tmp / "d.yaml") + " -o " + Q(tmp / "m.json"));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("no step found"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(tmp / "m.json"));
+}
+
+TEST(IdentCli, NoValidStepExitsOneAndKeepsTheOldFile) {
+  const TempDir tmp;
+  // Steps only from and to zero.
+  std::string csv = "t,u,y\n";
+  for (int k = 0; k < 600; ++k) {
+    const double u = (k >= 100 && k < 400) ? 2.0 : 0.0;
+    csv += std::to_string(0.01 * k) + "," + std::to_string(u) + "," + std::to_string(u * 2.0) + "\n";
+  }
+  WriteFile(tmp / "zero.csv", csv);
+  WriteFile(tmp / "d.yaml", Manifest("zero.csv"));
+  WriteFile(tmp / "m.json", "old");
+  const auto r = RunCli("ident " + Q(tmp / "d.yaml") + " -o " + Q(tmp / "m.json"));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("no valid step"), std::string::npos) << r.err;
+  EXPECT_EQ(ReadFile(tmp / "m.json"), "old");
+}
+
+TEST(IdentCli, BadInputFailsCleanlyWithExitTwo) {
+  const TempDir tmp;
+  WriteFile(tmp / "log.csv", StepLog(true));
+  WriteFile(tmp / "m.json", "old");
+  {  // missing manifest
+    const auto r = RunCli("ident " + Q(tmp / "nope.yaml") + " -o " + Q(tmp / "m.json"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("nope.yaml"), std::string::npos) << r.err;
+  }
+  {  // unknown channel
+    WriteFile(tmp / "bad.yaml", "format: omnitune-dataset/1\nexperiments:\n"
+                                "  - {kind: wheel_step, motion: w, file: log.csv, input: V9, output: y}\n");
+    const auto r = RunCli("ident " + Q(tmp / "bad.yaml") + " -o " + Q(tmp / "m.json"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("V9"), std::string::npos) << r.err;
+  }
+  {  // a bad cell in the log
+    WriteFile(tmp / "broken.csv", "t,u,y\n0,1,2\n0.01,x,2\n");
+    WriteFile(tmp / "b.yaml", Manifest("broken.csv"));
+    const auto r = RunCli("ident " + Q(tmp / "b.yaml") + " -o " + Q(tmp / "m.json"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("broken.csv:3"), std::string::npos) << r.err;
+  }
+  {  // bad option values
+    WriteFile(tmp / "d.yaml", Manifest("log.csv"));
+    EXPECT_EQ(RunCli("ident " + Q(tmp / "d.yaml") + " --dead-time maybe").code, 2);
+    EXPECT_EQ(RunCli("ident " + Q(tmp / "d.yaml") + " --wheel-rule best").code, 2);
+    EXPECT_EQ(RunCli("ident " + Q(tmp / "d.yaml") + " --glitches some").code, 2);
+  }
+  {  // output folder missing
+    const auto r = RunCli("ident " + Q(tmp / "d.yaml") + " -o " + Q(tmp / "no/such/m.json"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
+  }
+  EXPECT_EQ(ReadFile(tmp / "m.json"), "old");
+}
+
+TEST(IdentCli, PlotsOnePerSegmentAndAnOverview) {
+  const TempDir tmp;
+  WriteFile(tmp / "log.csv", StepLog(true));
+  WriteFile(tmp / "d.yaml", Manifest("log.csv"));
+  const auto r = RunCli("ident " + Q(tmp / "d.yaml") + " -o " + Q(tmp / "m.json") + " --plots " + Q(tmp / "plots"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"segment_000.png", "segment_001.png", "segment_002.png", "overview.png"}) {
+    const std::string png = ReadFile(tmp / (std::string("plots/") + f));
+    ASSERT_GT(png.size(), 1000u) << f;
+    EXPECT_EQ(png.substr(1, 3), "PNG") << f;
+  }
+}
+
+}  // namespace
