@@ -104,11 +104,11 @@ ceres::Solver::Summary Solve(const StepFitData& data, double T, const std::vecto
     problem->SetParameterBlockConstant(x.l);
   }
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // n x 4: the normal equations are tiny
   so.max_num_iterations = options.max_iterations;
-  so.function_tolerance = 1e-10;
+  so.function_tolerance = 1e-9;
   so.gradient_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-10;
+  so.parameter_tolerance = 1e-9;
   so.logging_type = ceres::SILENT;
   so.num_threads = 1;
   ceres::Solver::Summary summary;
@@ -285,27 +285,28 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
   }
   tau0 = std::clamp(tau0, 1.5 * bounds.tau_min, 0.9 * bounds.tau_max);
   // The crossings of glitched data can be far off: keep the best of them and a coarse grid
-  // of tau (and L) by the Cauchy cost, so the mode-seeking pass starts in the right basin.
+  // of tau (and L) by a truncated quadratic cost (a cheap redescending stand-in for the
+  // Cauchy cost), so the mode-seeking pass starts in the right basin.
   {
-    const double sc = 1.5 * std::max(sigma0, 1e-4 * std::abs(dy));
-    const auto cauchy_cost = [&](double tau, double L) {
+    const double inv = 1.0 / (1.5 * std::max(sigma0, 1e-4 * std::abs(dy)));
+    const auto robust_cost = [&](double tau, double L) {
       double c = 0.0;
       SimulateFirstOrder(dy / du, tau, L, y_start, T, data.u, data.u_before, n, [&](std::size_t k, double v) {
-        const double e = (data.y[k] - v) / sc;
-        c += std::log1p(e * e);
+        const double e = (data.y[k] - v) * inv;
+        c += std::min(e * e, 9.0);
       });
       return c;
     };
-    double best = cauchy_cost(tau0, L0);
+    double best = robust_cost(tau0, L0);
     const double lo = std::max(2.0 * bounds.tau_min, T);
     const double hi = std::max(lo * 1.01, std::min(0.5 * bounds.tau_max, duration / 3.0));
-    const int kTau = 16;
-    const double Ls[] = {0.0, T, 2.0 * T, 4.0 * T, 8.0 * T};
+    constexpr int kTau = 12;
+    const double Ls[] = {0.0, 2.0 * T, 5.0 * T};
     for (int i = 0; i < kTau; ++i) {
       const double tau = lo * std::pow(hi / lo, static_cast<double>(i) / (kTau - 1));
       for (double L : Ls) {
         if (L > 0.0 && (!options.fit_dead_time || L > 0.9 * bounds.L_max)) continue;
-        const double c = cauchy_cost(tau, L);
+        const double c = robust_cost(tau, L);
         if (c < best) {
           best = c;
           tau0 = tau;
