@@ -180,7 +180,6 @@ void StepFitOptions::Validate() const {
   if (!(tau_max_factor > 0.0) || !std::isfinite(tau_max_factor)) Bad("tau_max_factor", tau_max_factor, "> 0");
   if (!(pre_window >= 0.0) || !std::isfinite(pre_window)) Bad("pre_window", pre_window, ">= 0 [s]");
   if (!(outlier_threshold > 1.0) || !std::isfinite(outlier_threshold)) Bad("outlier_threshold", outlier_threshold, "> 1");
-  if (refits < 0) Bad("refits", refits, ">= 0");
   if (!(excess_tolerance > 0.0) || !std::isfinite(excess_tolerance)) Bad("excess_tolerance", excess_tolerance, "> 0");
   if (max_iterations < 1) Bad("max_iterations", max_iterations, ">= 1");
   if (!(min_fit_percent < 100.0)) Bad("min_fit_percent", min_fit_percent, "< 100");

@@ -8,18 +8,22 @@
 ///
 /// Raw encoder speeds contain dropped (0) and doubled (2x, even 3x) samples; in the 5DPO
 /// body-step logs up to a third of the samples at speed, all on the same side of the truth,
-/// which biases a Huber or Cauchy fit with a scale near the noise. The fit therefore runs in
-/// passes (a mode-seeking fit, then outlier rejection and refits):
-///   1. initial guess from the data: levels by half-sample mode (RobustLevel), tau and L from
-///      the 10 % and 63 % crossings of the median-filtered response;
-///   2. Cauchy loss with a scale of 1.5 robust noise deviations over all samples;
-///   3. residuals of every sample against that model, sigma = robust scale of the residuals,
-///      samples with |r| > outlier_threshold * sigma rejected (a 0 or 2x sample is many sigma
-///      away), sigma re-estimated from the kept samples, then a plain least-squares refit on the
-///      kept samples; repeated until the kept set no longer changes (at most `refits` times).
-/// 95 % intervals are +/- 1.96 standard errors from ceres::Covariance of the last least-squares
-/// fit, scaled by its residual variance (they assume independent residuals and are therefore
-/// optimistic for coloured noise).
+/// which biases a Huber or Cauchy fit whose scale is near the noise, and a least-squares fit
+/// by 30 %. The fit therefore runs in passes:
+///   1. initial guess from the data: output levels by ClusterLevel (the densest cluster nearest
+///      zero), tau and L from the 10 % and 63 % crossings and a coarse grid of tau and L;
+///   2. a mode-seeking fit over all samples with a per-sample Cauchy loss at 1.5 robust
+///      deviations;
+///   3. the glitch model (GlitchModel; kAuto decides from the mean residual of step 2: late
+///      reads cancel, excess reads do not), then
+///      kConserve: late-read pairs (two off-band samples of opposite sign at most two apart
+///        whose residuals cancel) merged into their mean, least squares on every sample;
+///      kReject: a second mode-seeking pass at the deviation of the samples near the model; the
+///        redescending estimate is kept (a least-squares refit on the band is pulled by the
+///        glitch clusters at one edge of the band) and samples off the band are the outliers.
+/// 95 % intervals are +/- 1.96 standard errors from ceres::Covariance of the least-squares
+/// problem at the estimate (kept samples), scaled by the residual variance of the samples
+/// within the band; they assume independent residuals and are optimistic for coloured noise.
 ///
 /// Quality (over the kept samples from the step on): fit percent
 ///   100 (1 - ||y - y_hat|| / ||y - mean(y)||)      (System Identification Toolbox convention),
@@ -73,8 +77,6 @@ struct StepFitOptions {
   /// kAuto: the glitches are excess reads when the mean of the settled output exceeds its level
   /// by more than this fraction of max(|level|, |step|), > 0.
   double excess_tolerance = 0.10;
-  /// Most outlier-rejection refits, >= 0.
-  int refits = 4;
   /// Most solver iterations per pass, >= 1.
   int max_iterations = 100;
   /// Segment validity: fit percent below this is a poor fit [%], < 100.
