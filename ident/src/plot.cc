@@ -164,7 +164,7 @@ void WritePlotGrid(const std::string& path, const std::vector<Plot>& plots, int 
   const int cols = std::min(columns, n);
   const int rows = (n + cols - 1) / cols;
   Stream stream(path, options.width, options.height, cols, rows);
-  for (const auto& p : plots) Draw(p, 0.8);
+  for (const auto& p : plots) Draw(p, cols > 4 ? 0.6 : 0.8);
 }
 
 }  // namespace omnitune::ident

@@ -18,7 +18,7 @@ Plot SegmentPlot(const SegmentReport& s, std::size_t index, bool detailed) {
   const auto& f = s.fit;
   const double t0 = s.segment.t_step;
   PlotSeries kept{{}, {}, detailed ? "data" : "", PlotStyle::kMarkers, 2};
-  PlotSeries rejected{{}, {}, detailed ? "rejected (outliers)" : "", PlotStyle::kMarkers, 6};
+  PlotSeries rejected{{}, {}, detailed ? "off the model's band (glitches)" : "", PlotStyle::kMarkers, 6};
   for (std::size_t k = 0; k < d.t.size(); ++k) {
     const bool in = f.inlier.size() == d.t.size() ? f.inlier[k] != 0 : true;
     auto& target = in ? kept : rejected;
@@ -33,13 +33,14 @@ Plot SegmentPlot(const SegmentReport& s, std::size_t index, bool detailed) {
     p.series.push_back(model);
   }
   const bool fitted = std::isfinite(f.model.K);
-  p.title = fmt::format("#{} {} {} {}->{} t={:.2f}s{}", index, ToString(s.kind), ToString(s.motion), s.input,
-                        s.output, t0, s.valid ? "" : " (not valid)");
+  p.title = detailed ? fmt::format("#{} {} {} {}->{} t={:.2f}s{}", index, ToString(s.kind), ToString(s.motion),
+                                   s.input, s.output, t0, s.valid ? "" : " (not valid)")
+                     : fmt::format("#{} {} t={:.1f}{}", index, s.output, t0, s.valid ? "" : " (x)");
   if (detailed && fitted) {
     p.title += fmt::format(": K={:.4f} tau={:.4f}s L={:.4f}s fit {:.1f}%", f.model.K, f.model.tau, f.model.L,
                            f.fit_percent);
   }
-  p.x_label = "time after the step [s]";
+  p.x_label = detailed ? "time after the step [s]" : "t - t_step [s]";
   p.y_label = s.output;
   return p;
 }

@@ -80,6 +80,7 @@ std::string MotorManifest(const std::filesystem::path& dir) {
          "channels:\n"
          "  V1: pwm1 * vbatt / 1023\n  V2: pwm2 * vbatt / 1023\n  V3: pwm3 * vbatt / 1023\n"
          "  w1: o1 * 2 * _pi / 12288 / 0.01\n  w2: o2 * 2 * _pi / 12288 / 0.01\n  w3: o3 * 2 * _pi / 12288 / 0.01\n"
+         "  dw1: w1 - wWh1\n  dw2: w2 - wWh2\n  dw3: w3 - wWh3\n"
          "experiments:\n"
          "  - {kind: wheel_step, motion: w, file: \"" + m + "/run-1_pwm_w(1)_raw.csv\", input: [V1, V2, V3], output: [w1, w2, w3]}\n"
          "  - {kind: wheel_step, motion: v, file: \"" + m + "/run-2_pwm_v(1)_raw.csv\", input: [V1, V2, V3], output: [w1, w2, w3]}\n"
@@ -102,6 +103,12 @@ TEST(StepReal, WheelMotorStepsMatchTheAuthorsFits) {
   const TempDir tmp;
   WriteFile(tmp / "motors.yaml", MotorManifest(dir));
   const Loaded data = Load(tmp / "motors.yaml");
+  // The wheel speed from raw ticks agrees with the logged wWh columns (rad/s, wheel side).
+  for (const auto& log : data.logs) {
+    for (const char* c : {"dw1", "dw2", "dw3"}) {
+      for (double d : log.Channel(c)) ASSERT_LT(std::abs(d), 1e-6) << log.source() << " " << c;
+    }
+  }
   IdentOptions o;
   o.fit.fit_dead_time = false;  // the authors' model
   const IdentReport r = Identify(data.dataset, data.logs, o);
