@@ -205,6 +205,7 @@ std::string ModelsJson(const IdentReport& report, const Dataset& dataset) {
                                {"mae_ss_percent", Num(std::isfinite(f.model.K) ? f.mae_ss_percent : std::nan(""))},
                                {"samples", f.samples},
                                {"outliers", f.outliers},
+                               {"merged_pairs", f.merged},
                                {"glitches", ToString(f.glitches)},
                                {"excess", Num(f.excess)},
                                {"valid", s.valid},
@@ -249,7 +250,10 @@ std::string ModelsTable(const IdentReport& report) {
                        fitted ? fmt::format("{:.2f}", f.mae_percent) : "-", f.outliers,
                        s.valid ? std::string("yes") : "no: " + s.reason);
   }
-  for (const auto& [kind, table] : report.statistics) {
+  for (const char* kind : {"wheel", "body"}) {
+    const auto found = report.statistics.find(kind);
+    if (found == report.statistics.end()) continue;
+    const auto& table = found->second;
     out += fmt::format("\nstatistics ({}, valid segments)\n", kind);
     out += fmt::format("  {:<4} {:<4} {:>3} {:>9} {:>9} {:>9} {:>9} {:>9}\n", "mot", "par", "n", "mean", "std",
                        "median", "min", "max");
