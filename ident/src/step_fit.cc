@@ -257,6 +257,19 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     res.reason = "output does not move (inside the dead zone)";
     return res;
   }
+  // Floor: quantised (or noise-free) data give a zero cluster deviation.
+  const double tiny = 1e-9 * std::max(1.0, std::abs(y_final) + std::abs(y_start));
+  double quantum = std::numeric_limits<double>::infinity();
+  {
+    std::vector<double> sorted = tail;
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t k = 1; k < sorted.size(); ++k) {
+      const double gap = sorted[k] - sorted[k - 1];
+      if (gap > 1e-9 * (std::abs(sorted[k]) + 1e-300)) quantum = std::min(quantum, gap);
+    }
+    if (!std::isfinite(quantum)) quantum = 0.0;
+  }
+  sigma0 = std::max({sigma0, 0.01 * std::abs(dy), 0.5 * quantum, tiny});
   const Bounds bounds{options.tau_min_periods * T, std::max(options.tau_max_factor * duration, 10.0 * T),
                       std::min(options.dead_time_max, 0.5 * duration)};
   double t10 = kNaN;
@@ -318,19 +331,6 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
   x.p[1] = tau0;
   x.p[2] = y_start;
   x.l[0] = L0;
-  const double tiny = 1e-9 * std::max(1.0, std::abs(y_final) + std::abs(y_start));
-  // Floor: quantised (or noise-free) data give a zero cluster deviation.
-  double quantum = std::numeric_limits<double>::infinity();
-  {
-    std::vector<double> sorted = tail;
-    std::sort(sorted.begin(), sorted.end());
-    for (std::size_t k = 1; k < sorted.size(); ++k) {
-      const double gap = sorted[k] - sorted[k - 1];
-      if (gap > 1e-9 * (std::abs(sorted[k]) + 1e-300)) quantum = std::min(quantum, gap);
-    }
-    if (!std::isfinite(quantum)) quantum = 0.0;
-  }
-  sigma0 = std::max({sigma0, 0.01 * std::abs(dy), 0.5 * quantum, tiny});
 
   // 2. Mode-seeking pass over all samples (Cauchy loss at 1.5 noise deviations).
   const std::vector<std::uint8_t> all;
