@@ -74,6 +74,93 @@ class StepResidual {
   bool cauchy_;
 };
 
+// The same residuals with analytic derivatives: the state's sensitivities to tau and L are
+// propagated with it (forward sensitivity of the exact discretisation, first_order.h), which
+// is several times cheaper than automatic differentiation through the recursion. The whole-
+// sample part of the delay is piecewise constant in L, as in the templated version.
+class StepCost final : public ceres::CostFunction {
+ public:
+  StepCost(const StepFitData& data, double T, const std::vector<std::uint8_t>& keep, double scale, bool cauchy,
+           int residuals)
+      : data_(data), T_(T), keep_(keep), inv_scale_(1.0 / scale), cauchy_(cauchy) {
+    set_num_residuals(residuals);
+    mutable_parameter_block_sizes()->push_back(3);
+    mutable_parameter_block_sizes()->push_back(1);
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const double K = parameters[0][0];
+    const double tau = parameters[0][1];
+    const double y0 = parameters[0][2];
+    const double L = parameters[1][0];
+    const double delay = L / T_;
+    const double whole = std::floor(delay);
+    const double f = delay - whole;
+    const auto D = static_cast<std::ptrdiff_t>(whole);
+    const double a1 = std::exp(-f * T_ / tau);
+    const double a2 = std::exp(-(1.0 - f) * T_ / tau);
+    const double a1_tau = a1 * f * T_ / (tau * tau);
+    const double a2_tau = a2 * (1.0 - f) * T_ / (tau * tau);
+    const double a1_L = -a1 / tau;
+    const double a2_L = a2 / tau;
+    const std::vector<double>& u = data_.u;
+    const auto input = [&](std::ptrdiff_t k) { return k < 0 ? 0.0 : u[static_cast<std::size_t>(k)] - data_.u_before; };
+    double* jp = jacobians != nullptr ? jacobians[0] : nullptr;
+    double* jl = jacobians != nullptr ? jacobians[1] : nullptr;
+    double x = 0.0, xt = 0.0, xl = 0.0;
+    std::size_t j = 0;
+    const std::size_t n = u.size();
+    for (std::size_t k = 0; k < n; ++k) {
+      if (keep_.empty() || keep_[k] != 0) {
+        const double e = (data_.y[k] - (y0 + K * x)) * inv_scale_;
+        double r = e;
+        double dr = 1.0;  // dr/de
+        if (cauchy_) {
+          const double q = e * e;
+          double g, gq;  // g(q) = log(1 + q) / q and its derivative
+          if (q < 1e-8) {
+            g = 1.0 - 0.5 * q;
+            gq = -0.5 + q / 1.5;
+          } else {
+            const double lq = std::log1p(q);
+            g = lq / q;
+            gq = (q / (1.0 + q) - lq) / (q * q);
+          }
+          const double h = std::sqrt(2.0 * g);
+          r = e * h;
+          dr = h + 2.0 * q * gq / h;
+        }
+        residuals[j] = r;
+        const double c = -dr * inv_scale_;  // d r / d y_hat
+        if (jp != nullptr) {
+          jp[3 * j + 0] = c * x;
+          jp[3 * j + 1] = c * K * xt;
+          jp[3 * j + 2] = c;
+        }
+        if (jl != nullptr) jl[j] = c * K * xl;
+        ++j;
+      }
+      const auto kk = static_cast<std::ptrdiff_t>(k);
+      const double u1 = input(kk - D - 1);
+      const double u2 = input(kk - D);
+      const double xm = a1 * x + (1.0 - a1) * u1;
+      const double xmt = a1_tau * (x - u1) + a1 * xt;
+      const double xml = a1_L * (x - u1) + a1 * xl;
+      x = a2 * xm + (1.0 - a2) * u2;
+      xt = a2_tau * (xm - u2) + a2 * xmt;
+      xl = a2_L * (xm - u2) + a2 * xml;
+    }
+    return true;
+  }
+
+ private:
+  const StepFitData& data_;
+  double T_;
+  const std::vector<std::uint8_t>& keep_;
+  double inv_scale_;
+  bool cauchy_;
+};
+
 struct Params {
   double p[3];  // K, tau, y0
   double l[1];  // L
@@ -92,8 +179,13 @@ ceres::Solver::Summary Solve(const StepFitData& data, double T, const std::vecto
   std::size_t m = data.y.size();
   if (!keep.empty()) m = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), std::uint8_t{1}));
   auto problem = std::make_unique<ceres::Problem>();
-  auto* cost = new ceres::AutoDiffCostFunction<StepResidual, ceres::DYNAMIC, 3, 1>(
-      new StepResidual(data, T, keep, scale, cauchy), static_cast<int>(m));
+  ceres::CostFunction* cost = nullptr;
+  if (options.autodiff) {
+    cost = new ceres::AutoDiffCostFunction<StepResidual, ceres::DYNAMIC, 3, 1>(
+        new StepResidual(data, T, keep, scale, cauchy), static_cast<int>(m));
+  } else {
+    cost = new StepCost(data, T, keep, scale, cauchy, static_cast<int>(m));
+  }
   problem->AddResidualBlock(cost, nullptr, x.p, x.l);
   problem->SetParameterLowerBound(x.p, 1, bounds.tau_min);
   problem->SetParameterUpperBound(x.p, 1, bounds.tau_max);

@@ -153,6 +153,21 @@ TEST(StepFit, RecoversKnownParametersOverSeededGrid) {
   EXPECT_EQ(cases, 108);
 }
 
+TEST(StepFit, AnalyticDerivativesMatchAutomaticDifferentiation) {
+  std::mt19937 rng(13);
+  for (Glitch g : {Glitch::kLateReads, Glitch::kExcessReads}) {
+    const Log log = MakeLog({2.7, 0.12, 0.017, g, true}, rng);
+    StepFitOptions ad;
+    ad.autodiff = true;
+    const StepFitResult a = FitStep(log.data);
+    const StepFitResult b = FitStep(log.data, ad);
+    EXPECT_NEAR(a.model.K, b.model.K, 1e-6);
+    EXPECT_NEAR(a.model.tau, b.model.tau, 1e-6);
+    EXPECT_NEAR(a.model.L, b.model.L, 1e-6);
+    EXPECT_NEAR(a.K_ci95[1], b.K_ci95[1], 1e-6);
+  }
+}
+
 TEST(StepFit, DeadTimeZeroIsThePapersModel) {
   std::mt19937 rng(7);
   const Log log = MakeLog({2.7, 0.2, 0.0, Glitch::kLateReads, false}, rng);

@@ -77,6 +77,9 @@ struct StepFitOptions {
   /// kAuto: the glitches are excess reads when the mean of the settled output exceeds its level
   /// by more than this fraction of max(|level|, |step|), > 0.
   double excess_tolerance = 0.10;
+  /// Derivatives by automatic differentiation (ceres::Jet through the simulation) instead of
+  /// the analytic forward sensitivities; the same numbers, slower (kept as a cross-check).
+  bool autodiff = false;
   /// Most solver iterations per pass, >= 1.
   int max_iterations = 100;
   /// Segment validity: fit percent below this is a poor fit [%], < 100.
