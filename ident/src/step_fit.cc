@@ -74,6 +74,93 @@ class StepResidual {
   bool cauchy_;
 };
 
+// The same residuals with analytic derivatives: the state's sensitivities to tau and L are
+// propagated with it (forward sensitivity of the exact discretisation, first_order.h), which
+// is several times cheaper than automatic differentiation through the recursion. The whole-
+// sample part of the delay is piecewise constant in L, as in the templated version.
+class StepCost final : public ceres::CostFunction {
+ public:
+  StepCost(const StepFitData& data, double T, const std::vector<std::uint8_t>& keep, double scale, bool cauchy,
+           int residuals)
+      : data_(data), T_(T), keep_(keep), inv_scale_(1.0 / scale), cauchy_(cauchy) {
+    set_num_residuals(residuals);
+    mutable_parameter_block_sizes()->push_back(3);
+    mutable_parameter_block_sizes()->push_back(1);
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const double K = parameters[0][0];
+    const double tau = parameters[0][1];
+    const double y0 = parameters[0][2];
+    const double L = parameters[1][0];
+    const double delay = L / T_;
+    const double whole = std::floor(delay);
+    const double f = delay - whole;
+    const auto D = static_cast<std::ptrdiff_t>(whole);
+    const double a1 = std::exp(-f * T_ / tau);
+    const double a2 = std::exp(-(1.0 - f) * T_ / tau);
+    const double a1_tau = a1 * f * T_ / (tau * tau);
+    const double a2_tau = a2 * (1.0 - f) * T_ / (tau * tau);
+    const double a1_L = -a1 / tau;
+    const double a2_L = a2 / tau;
+    const std::vector<double>& u = data_.u;
+    const auto input = [&](std::ptrdiff_t k) { return k < 0 ? 0.0 : u[static_cast<std::size_t>(k)] - data_.u_before; };
+    double* jp = jacobians != nullptr ? jacobians[0] : nullptr;
+    double* jl = jacobians != nullptr ? jacobians[1] : nullptr;
+    double x = 0.0, xt = 0.0, xl = 0.0;
+    std::size_t j = 0;
+    const std::size_t n = u.size();
+    for (std::size_t k = 0; k < n; ++k) {
+      if (keep_.empty() || keep_[k] != 0) {
+        const double e = (data_.y[k] - (y0 + K * x)) * inv_scale_;
+        double r = e;
+        double dr = 1.0;  // dr/de
+        if (cauchy_) {
+          const double q = e * e;
+          double g, gq;  // g(q) = log(1 + q) / q and its derivative
+          if (q < 1e-8) {
+            g = 1.0 - 0.5 * q;
+            gq = -0.5 + q / 1.5;
+          } else {
+            const double lq = std::log1p(q);
+            g = lq / q;
+            gq = (q / (1.0 + q) - lq) / (q * q);
+          }
+          const double h = std::sqrt(2.0 * g);
+          r = e * h;
+          dr = h + 2.0 * q * gq / h;
+        }
+        residuals[j] = r;
+        const double c = -dr * inv_scale_;  // d r / d y_hat
+        if (jp != nullptr) {
+          jp[3 * j + 0] = c * x;
+          jp[3 * j + 1] = c * K * xt;
+          jp[3 * j + 2] = c;
+        }
+        if (jl != nullptr) jl[j] = c * K * xl;
+        ++j;
+      }
+      const auto kk = static_cast<std::ptrdiff_t>(k);
+      const double u1 = input(kk - D - 1);
+      const double u2 = input(kk - D);
+      const double xm = a1 * x + (1.0 - a1) * u1;
+      const double xmt = a1_tau * (x - u1) + a1 * xt;
+      const double xml = a1_L * (x - u1) + a1 * xl;
+      x = a2 * xm + (1.0 - a2) * u2;
+      xt = a2_tau * (xm - u2) + a2 * xmt;
+      xl = a2_L * (xm - u2) + a2 * xml;
+    }
+    return true;
+  }
+
+ private:
+  const StepFitData& data_;
+  double T_;
+  const std::vector<std::uint8_t>& keep_;
+  double inv_scale_;
+  bool cauchy_;
+};
+
 struct Params {
   double p[3];  // K, tau, y0
   double l[1];  // L
@@ -92,8 +179,13 @@ ceres::Solver::Summary Solve(const StepFitData& data, double T, const std::vecto
   std::size_t m = data.y.size();
   if (!keep.empty()) m = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), std::uint8_t{1}));
   auto problem = std::make_unique<ceres::Problem>();
-  auto* cost = new ceres::AutoDiffCostFunction<StepResidual, ceres::DYNAMIC, 3, 1>(
-      new StepResidual(data, T, keep, scale, cauchy), static_cast<int>(m));
+  ceres::CostFunction* cost = nullptr;
+  if (options.autodiff) {
+    cost = new ceres::AutoDiffCostFunction<StepResidual, ceres::DYNAMIC, 3, 1>(
+        new StepResidual(data, T, keep, scale, cauchy), static_cast<int>(m));
+  } else {
+    cost = new StepCost(data, T, keep, scale, cauchy, static_cast<int>(m));
+  }
   problem->AddResidualBlock(cost, nullptr, x.p, x.l);
   problem->SetParameterLowerBound(x.p, 1, bounds.tau_min);
   problem->SetParameterUpperBound(x.p, 1, bounds.tau_max);
@@ -104,11 +196,11 @@ ceres::Solver::Summary Solve(const StepFitData& data, double T, const std::vecto
     problem->SetParameterBlockConstant(x.l);
   }
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // n x 4: the normal equations are tiny
   so.max_num_iterations = options.max_iterations;
-  so.function_tolerance = 1e-10;
+  so.function_tolerance = 1e-9;
   so.gradient_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-10;
+  so.parameter_tolerance = 1e-9;
   so.logging_type = ceres::SILENT;
   so.num_threads = 1;
   ceres::Solver::Summary summary;
@@ -180,7 +272,6 @@ void StepFitOptions::Validate() const {
   if (!(tau_max_factor > 0.0) || !std::isfinite(tau_max_factor)) Bad("tau_max_factor", tau_max_factor, "> 0");
   if (!(pre_window >= 0.0) || !std::isfinite(pre_window)) Bad("pre_window", pre_window, ">= 0 [s]");
   if (!(outlier_threshold > 1.0) || !std::isfinite(outlier_threshold)) Bad("outlier_threshold", outlier_threshold, "> 1");
-  if (refits < 0) Bad("refits", refits, ">= 0");
   if (!(excess_tolerance > 0.0) || !std::isfinite(excess_tolerance)) Bad("excess_tolerance", excess_tolerance, "> 0");
   if (max_iterations < 1) Bad("max_iterations", max_iterations, ">= 1");
   if (!(min_fit_percent < 100.0)) Bad("min_fit_percent", min_fit_percent, "< 100");
@@ -258,6 +349,19 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     res.reason = "output does not move (inside the dead zone)";
     return res;
   }
+  // Floor: quantised (or noise-free) data give a zero cluster deviation.
+  const double tiny = 1e-9 * std::max(1.0, std::abs(y_final) + std::abs(y_start));
+  double quantum = std::numeric_limits<double>::infinity();
+  {
+    std::vector<double> sorted = tail;
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t k = 1; k < sorted.size(); ++k) {
+      const double gap = sorted[k] - sorted[k - 1];
+      if (gap > 1e-9 * (std::abs(sorted[k]) + 1e-300)) quantum = std::min(quantum, gap);
+    }
+    if (!std::isfinite(quantum)) quantum = 0.0;
+  }
+  sigma0 = std::max({sigma0, 0.01 * std::abs(dy), 0.5 * quantum, tiny});
   const Bounds bounds{options.tau_min_periods * T, std::max(options.tau_max_factor * duration, 10.0 * T),
                       std::min(options.dead_time_max, 0.5 * duration)};
   double t10 = kNaN;
@@ -285,27 +389,28 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
   }
   tau0 = std::clamp(tau0, 1.5 * bounds.tau_min, 0.9 * bounds.tau_max);
   // The crossings of glitched data can be far off: keep the best of them and a coarse grid
-  // of tau (and L) by the Cauchy cost, so the mode-seeking pass starts in the right basin.
+  // of tau (and L) by a truncated quadratic cost (a cheap redescending stand-in for the
+  // Cauchy cost), so the mode-seeking pass starts in the right basin.
   {
-    const double sc = 1.5 * std::max(sigma0, 1e-4 * std::abs(dy));
-    const auto cauchy_cost = [&](double tau, double L) {
+    const double inv = 1.0 / (1.5 * std::max(sigma0, 1e-4 * std::abs(dy)));
+    const auto robust_cost = [&](double tau, double L) {
       double c = 0.0;
       SimulateFirstOrder(dy / du, tau, L, y_start, T, data.u, data.u_before, n, [&](std::size_t k, double v) {
-        const double e = (data.y[k] - v) / sc;
-        c += std::log1p(e * e);
+        const double e = (data.y[k] - v) * inv;
+        c += std::min(e * e, 9.0);
       });
       return c;
     };
-    double best = cauchy_cost(tau0, L0);
+    double best = robust_cost(tau0, L0);
     const double lo = std::max(2.0 * bounds.tau_min, T);
     const double hi = std::max(lo * 1.01, std::min(0.5 * bounds.tau_max, duration / 3.0));
-    const int kTau = 16;
-    const double Ls[] = {0.0, T, 2.0 * T, 4.0 * T, 8.0 * T};
+    constexpr int kTau = 12;
+    const double Ls[] = {0.0, 2.0 * T, 5.0 * T};
     for (int i = 0; i < kTau; ++i) {
       const double tau = lo * std::pow(hi / lo, static_cast<double>(i) / (kTau - 1));
       for (double L : Ls) {
         if (L > 0.0 && (!options.fit_dead_time || L > 0.9 * bounds.L_max)) continue;
-        const double c = cauchy_cost(tau, L);
+        const double c = robust_cost(tau, L);
         if (c < best) {
           best = c;
           tau0 = tau;
@@ -318,19 +423,6 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
   x.p[1] = tau0;
   x.p[2] = y_start;
   x.l[0] = L0;
-  const double tiny = 1e-9 * std::max(1.0, std::abs(y_final) + std::abs(y_start));
-  // Floor: quantised (or noise-free) data give a zero cluster deviation.
-  double quantum = std::numeric_limits<double>::infinity();
-  {
-    std::vector<double> sorted = tail;
-    std::sort(sorted.begin(), sorted.end());
-    for (std::size_t k = 1; k < sorted.size(); ++k) {
-      const double gap = sorted[k] - sorted[k - 1];
-      if (gap > 1e-9 * (std::abs(sorted[k]) + 1e-300)) quantum = std::min(quantum, gap);
-    }
-    if (!std::isfinite(quantum)) quantum = 0.0;
-  }
-  sigma0 = std::max({sigma0, 0.01 * std::abs(dy), 0.5 * quantum, tiny});
 
   // 2. Mode-seeking pass over all samples (Cauchy loss at 1.5 noise deviations).
   const std::vector<std::uint8_t> all;
