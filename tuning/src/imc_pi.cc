@@ -9,18 +9,6 @@
 
 namespace omnitune::tuning {
 
-void FirstOrderModel::Validate(const std::string& what) const {
-  if (!std::isfinite(K) || K <= 0.0) {
-    throw std::invalid_argument(fmt::format("{}.K: found {}, expected a finite gain > 0", what, K));
-  }
-  if (!std::isfinite(tau) || tau <= 0.0) {
-    throw std::invalid_argument(fmt::format("{}.tau: found {}, expected a finite time constant > 0 s", what, tau));
-  }
-  if (!std::isfinite(L) || L < 0.0) {
-    throw std::invalid_argument(fmt::format("{}.L: found {}, expected a finite dead time >= 0 s", what, L));
-  }
-}
-
 void ImcPiOptions::Validate() const {
   if (!std::isfinite(tau_cl) || tau_cl < 0.0) {
     throw std::invalid_argument(fmt::format("--tau-cl: found {}, expected a closed-loop time constant > 0 s", tau_cl));

@@ -24,6 +24,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <string>
 #include <type_traits>
 #include <vector>
 
@@ -34,6 +35,10 @@ struct FirstOrderModel {
   double K = 1.0;    ///< static gain dy/du [output unit / input unit]
   double tau = 0.1;  ///< time constant [s], > 0
   double L = 0.0;    ///< dead time [s], >= 0
+
+  /// Throws std::invalid_argument "<what>.K: ..." naming the field, its value and the constraint
+  /// (K finite and > 0, tau finite and > 0, L finite and >= 0).
+  void Validate(const std::string& what) const;
 };
 
 /// The value of a scalar: itself for a number, the `.a` part of an automatic-differentiation
