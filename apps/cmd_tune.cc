@@ -157,7 +157,6 @@ void RegisterTune(CLI::App& app, Registry& reg) {
     const tuning::TuneResult res = tuning::Tune(models, dz, robot, o->opts);
     for (const auto& n : res.notes) Note(g, "note: " + n);
     if (res.status == tuning::TuneResult::Status::kInfeasible) {
-      if (!g.json) PrintTable(res, *o);
       std::string msg = "infeasible tuning request, no configuration written:";
       for (const auto& m : res.messages) msg += "\n  " + m;
       throw std::invalid_argument(msg);

@@ -7,6 +7,7 @@
 #include <random>
 #include <system_error>
 
+#include <fcntl.h>
 #include <unistd.h>
 
 namespace omnitune::app {
@@ -22,11 +23,19 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
   std::random_device rd;
   const fs::path tmp = dir / ("." + target.filename().string() + ".tmp" + std::to_string(rd()));
   {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::invalid_argument(path + ": cannot write (permission denied?)");
-    out << content;
-    out.flush();
-    if (!out) {
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) throw std::invalid_argument(path + ": cannot write (permission denied?)");
+    std::size_t written = 0;
+    bool ok = true;
+    while (ok && written < content.size()) {
+      const ssize_t n = ::write(fd, content.data() + written, content.size() - written);
+      ok = n > 0;
+      if (ok) written += static_cast<std::size_t>(n);
+    }
+    // On disk before the rename, so a crash leaves either the old file or the whole new one.
+    ok = ok && ::fsync(fd) == 0;
+    ok = (::close(fd) == 0) && ok;
+    if (!ok) {
       std::error_code ec;
       fs::remove(tmp, ec);
       throw std::runtime_error(path + ": write failed (disk full?)");
@@ -79,6 +88,10 @@ int Main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
+    if (argc > 1 && argv[1][0] != '-' && app.get_subcommands([&](const CLI::App* s) { return s->get_name() == argv[1]; }).empty()) {
+      std::cerr << "omnitune: error: unknown command '" << argv[1] << "'\n(run 'omnitune --help' for the commands)\n";
+      return kExitBadInput;
+    }
     std::cerr << "omnitune: error: " << e.what() << "\n(run 'omnitune --help' for usage)\n";
     return kExitBadInput;
   }

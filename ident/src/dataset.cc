@@ -616,6 +616,13 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
       if (series.HasChannel(n)) continue;
       const auto c = columns.Find(n);
       if (!c) {
+        for (std::size_t j = 0; j < x.channels.size(); ++j) {
+          if (dropped[j] && x.channels[j].name == n) {
+            throw std::invalid_argument(x.channels[j].where + ": channels." + n + ": needed by " + prefix +
+                                        "." + key + " but it refers to '" + dropped_reason[j] +
+                                        "', which " + x.path + " lacks; columns are: " + ListColumns(table));
+          }
+        }
         throw std::invalid_argument(x.where + ": " + prefix + "." + key + ": channel '" + n +
                                     "' is neither a column of " + x.path +
                                     " nor a channel; columns are: " + ListColumns(table));

@@ -92,7 +92,8 @@ TEST(Dataset, ManifestChannelsMissingColumnsAreSkippedUnlessNeeded) {
   EXPECT_FALSE(s.HasChannel("P"));
   const std::string err = LoadError(dir, Manifest("channels:\n  P: pwm1 * 2\n"
                                                   "experiments:\n  - {kind: wheel_step, motion: v, file: log.csv, input: P, output: y}\n"));
-  EXPECT_THAT(err, HasSubstr("input: channel 'P'"));
+  EXPECT_THAT(err, HasSubstr("channels.P: needed by experiments[0].input"));
+  EXPECT_THAT(err, HasSubstr("refers to 'pwm1'"));
 }
 
 TEST(Dataset, BodyVelocityInvertsEquations3And4) {

@@ -276,6 +276,10 @@ void ValidateControllerConfig(const ControllerConfig& c) {
   if (!(c.dead_zone.Vd >= 0.0 && c.dead_zone.Vd <= c.dead_zone.V0)) {
     throw std::invalid_argument(fmt::format("dead_zone.Vd: found {}, expected 0 <= Vd <= V0 = {}", c.dead_zone.Vd, c.dead_zone.V0));
   }
+  if (!(c.dead_zone.V0 < c.wheel_pi.v_max)) {
+    throw std::invalid_argument(fmt::format("dead_zone.V0: found {} V, expected below wheel_pi.v_max = {} V",
+                                            c.dead_zone.V0, c.wheel_pi.v_max));
+  }
   positive(c.pose.period, "pose.period");
   positive(c.pose.settling_time, "pose.settling_time");
   for (std::size_t a = 0; a < 3; ++a) {

@@ -10,7 +10,6 @@ namespace omnitune::tuning {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
-double Wrap(double a) { return std::remainder(a, 2.0 * kPi); }
 }  // namespace
 
 TrackingMetrics ComputeTrackingMetrics(const std::vector<control::Pose>& robot,
@@ -31,7 +30,7 @@ TrackingMetrics ComputeTrackingMetrics(const std::vector<control::Pose>& robot,
   for (std::size_t k = 0; k < robot.size(); ++k) {
     const control::Pose& p = robot[k];
     const double ed = std::hypot(p.x - reference[k].x, p.y - reference[k].y);
-    const double eth = std::abs(Wrap(p.theta - reference[k].theta));
+    const double eth = std::abs(control::WrapAngle(p.theta - reference[k].theta));
     double et_point = std::numeric_limits<double>::infinity();
     double et_path = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < path.size(); ++i) {
@@ -63,7 +62,7 @@ TrackingMetrics ComputeTrackingMetrics(const std::vector<control::Pose>& robot,
   m.e_h = (m.e_d_avg + m.e_t_avg + m.e_d_max + m.e_t_max) / tol.distance +
           (m.e_theta_avg_deg + m.e_theta_max_deg) / tol.orientation_deg;
   m.e_h_paper = (m.e_d_avg + m.e_t_point_avg + m.e_d_max + m.e_t_point_max) / tol.distance +
-                (th_avg_rad + th_max_rad) / 2.5;
+                (th_avg_rad + th_max_rad) / tol.orientation_deg;  // their radians over "2.5"
   return m;
 }
 

@@ -88,6 +88,10 @@ TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& d
 
   // Dead zone: carried from deadzone.json.
   if (deadzone) {
+    if (!(deadzone->V0 < options.v_max)) {
+      throw std::invalid_argument(fmt::format("--deadzone: compensation.V0 = {} V, expected below --v-max = {} V",
+                                              deadzone->V0, options.v_max));
+    }
     c.dead_zone = {deadzone->V0, deadzone->Vd};
   } else {
     res.notes.push_back("no --deadzone: dead_zone {V0: 0, Vd: 0}, i.e. no dead-zone compensation");
@@ -117,6 +121,7 @@ TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& d
     c.feedforward.window_sizes.push_back({s, FutureWindowSize(options.time_window, s, options.point_spacing)});
   }
   if (res.status == TuneResult::Status::kInfeasible) return res;
+  ValidateControllerConfig(c);  // what is written must load in the runtime
 
   // Margins at the loops' real rates.
   const double h_w = options.wheel_period;
