@@ -1,0 +1,106 @@
+#pragma once
+/// The robot description (`format: omnitune-robot/1`, YAML): everything the simulation of a
+/// three-wheeled (or N-wheeled) omnidirectional robot needs. See docs/plant.md for the format.
+///
+/// Wheel geometry follows control/kinematics.h (paper eq. 3-4): wheel i at mounting angle
+/// alpha_i and distance l_i, diameter D_i, direction sign s_i of its measured speed. The DC motor
+/// of every wheel (through a gearbox of ratio N) obeys, on the motor side,
+///
+///   i = (V - Ke * N * phi_dot) / R                          [A]     (no inductance)
+///   tau_wheel = N * (Kt * i - b * N * phi_dot) - N * tau_f  [N m]   at the wheel
+///
+/// with V [V] the applied voltage, phi_dot [rad/s] the wheel speed, R [ohm], Kt [N m/A],
+/// Ke [V s/rad], b [N m s/rad] the motor-side viscous friction and tau_f [N m] the motor-side
+/// dry friction: static (tau_s, while the wheel is at rest) or Coulomb (tau_c, while it turns).
+/// The passive rollers of each omni wheel slide along the wheel axle against a dry friction of
+/// coefficient mu_roller (static mu_roller_s) times the wheel's normal load.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "omnitune/control/kinematics.h"
+
+namespace omnitune::plant {
+
+/// Geometry of one wheel.
+struct WheelGeometry {
+  double angle_deg = 0.0;  ///< mounting angle alpha [deg] from the robot X axis
+  double distance = 0.0;   ///< l [m] from the robot centre to the wheel contact, > 0
+  double diameter = 0.0;   ///< D [m], > 0
+  double sign = 1.0;       ///< direction sign s of the measured wheel speed, +1 or -1
+};
+
+/// DC motor, motor side (before the gearbox).
+struct MotorParams {
+  double resistance = 0.0;         ///< R [ohm], > 0 (winding, driver and wiring)
+  double torque_constant = 0.0;    ///< Kt [N m/A], > 0
+  double back_emf_constant = 0.0;  ///< Ke [V s/rad], > 0
+  double rotor_inertia = 0.0;      ///< J_m [kg m^2], >= 0 (reflected N^2 J_m to the wheel)
+  double viscous_friction = 0.0;   ///< b [N m s/rad], >= 0
+  double coulomb_friction = 0.0;   ///< tau_c [N m] while turning, >= 0
+  double static_friction = 0.0;    ///< tau_s [N m] to break away, >= tau_c (gives the dead zone)
+};
+
+struct RobotDescription {
+  std::string path;  ///< the file it was read from (for messages), empty if built in code
+  std::string name;
+
+  std::vector<WheelGeometry> wheels;
+  double wheel_mass = 0.0;     ///< [kg] per wheel, > 0
+  double wheel_inertia = 0.0;  ///< [kg m^2] of one wheel about its axle, > 0
+
+  double chassis_mass = 0.0;         ///< [kg] without the wheels, > 0
+  double chassis_yaw_inertia = 0.0;  ///< [kg m^2] about the vertical axis through the centre, > 0
+  double chassis_tilt_inertia = 0.0; ///< [kg m^2] about the horizontal axes, > 0
+  double com_height = 0.0;           ///< [m] height of the chassis centre of mass, > 0
+
+  double gear_ratio = 1.0;  ///< N, motor turns per wheel turn, > 0
+  MotorParams motor;
+
+  double supply_voltage = 0.0;       ///< battery voltage [V], > 0
+  int pwm_max = 1023;                ///< PWM full scale (V = pwm / pwm_max * vbatt), > 0
+  double vbatt_resolution = 0.0;     ///< logged battery voltage quantum [V], >= 0 (0: exact)
+  double vbatt_noise = 0.0;          ///< std of the logged battery voltage [V], >= 0
+
+  int encoder_pulses = 1024;         ///< encoder ticks per motor revolution, > 0
+  double sample_period = 0.01;       ///< encoder read and wheel control period [s], > 0
+  double glitch_missed = 0.0;        ///< probability a read returns 0 (its ticks come in the next read)
+  double glitch_double = 0.0;        ///< probability a read returns twice the true count
+
+  double floor_friction = 0.8;       ///< wheel-floor friction along the rolling direction, > 0
+  double roller_friction = 0.0;      ///< roller (along the axle) Coulomb coefficient, >= 0
+  double roller_static_friction = 0.0;  ///< roller breakaway coefficient, >= roller_friction
+  double friction_spread = 0.0;      ///< relative std of the dry frictions between runs (seeded), [0, 0.5]
+
+  double physics_step = 0.001;       ///< fixed physics step [s], > 0, divides sample_period
+  int solver_iterations = 10;        ///< Bullet solver iterations per step, >= 1
+
+  /// Encoder ticks per wheel revolution: encoder_pulses * gear_ratio (12288 for the 5DPO robot).
+  [[nodiscard]] double TicksPerWheelRev() const noexcept { return encoder_pulses * gear_ratio; }
+  /// Total mass [kg] and yaw inertia [kg m^2] of chassis and wheels (wheels as point masses).
+  [[nodiscard]] double TotalMass() const noexcept;
+  [[nodiscard]] double TotalYawInertia() const noexcept;
+  /// Inertia about the axle of a wheel with its reflected rotor: wheel_inertia + N^2 J_m.
+  [[nodiscard]] double AxleInertia() const noexcept;
+  /// Steady-state gain [rad/s/V] of a free wheel: Kt / (N (Kt Ke + R b)).
+  [[nodiscard]] double WheelGain() const noexcept;
+  /// Physics steps per sample period.
+  [[nodiscard]] int StepsPerSample() const noexcept;
+
+  [[nodiscard]] control::OmniKinematicsParams KinematicsParams() const;
+  /// True when the layout is the paper's (three wheels at -60, 60, 180 deg).
+  [[nodiscard]] bool IsOmni3() const noexcept;
+
+  /// Throws std::invalid_argument naming the key, its value and the constraint.
+  void Validate() const;
+};
+
+/// Reads and validates an omnitune-robot/1 file. Throws std::invalid_argument
+/// "file:line:col: key: what, expected ..." on unknown or missing keys, bad types or values.
+[[nodiscard]] RobotDescription LoadRobot(const std::string& path);
+
+/// The calibrated 5DPO MSL robot (the content of plant/robots/5dpo-msl.yaml).
+[[nodiscard]] RobotDescription Default5dpoRobot();
+
+}  // namespace omnitune::plant

@@ -1,0 +1,82 @@
+#pragma once
+/// Simulated experiments: runs a plan (plan.h) on a plant (plant.h) and records logs in the layout
+/// of the real 5DPO logs, plus the omnitune-dataset/1 manifest that reads them.
+///
+/// The robot's firmware is modelled at the encoder sample period T (0.01 s): at t_k it reads the
+/// encoders (ticks of the last period, with the glitches of robot.encoder: a missed read returns 0
+/// and its ticks arrive with the next read; a doubled read returns twice the count), computes the
+/// wheel voltages (open loop, or the wheel PI on the wheel-speed references), converts them to
+/// PWM with the logged battery voltage, logs the row and holds the PWM until t_{k+1}.
+///
+/// Log layouts (N wheels; the real robot has N = 3):
+/// - wheel_step: a header row, then `t (s), vbatt (V), pwm1..N (max: pwm_max), filtO1..N (tk/cyc),
+///   o1..N (tk/cyc), filtWWh1..N (rad/s), wWh1..N (rad/s), filtVWh1..N (m/s), vWh1..N (m/s),
+///   filtV (m/s), filtVn (m/s), filtW (rad/s), v (m/s), vn (m/s), w (rad/s)`; filt* are the raw
+///   values through a centred 5-sample median (as the authors pre-filtered).
+/// - body_step and deadzone: no header, `t, enc1..N, pwm1..N, w_ref1..N, v_ref, vn_ref, w_ref,
+///   vbatt` (ticks per period, PWM counts, wheel and body references, battery voltage).
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "omnitune/control/kinematics.h"
+#include "omnitune/plant/plan.h"
+#include "omnitune/plant/plant.h"
+#include "omnitune/plant/robot.h"
+
+namespace omnitune::plant {
+
+enum class PlantKind { kBullet, kIdeal };
+
+/// One recorded experiment: what the log holds and the ground truth at every sample.
+struct ExperimentLog {
+  PlanKind kind = PlanKind::kWheelStep;
+  PlanMotion motion = PlanMotion::kV;
+  std::string file;  ///< relative path of the log
+  int trial = 1;
+  std::uint64_t seed = 0;
+  std::vector<int> driven;  ///< wheels (0-based) the motion drives: the experiment's channels
+
+  std::vector<double> t;                       ///< sample times [s]
+  std::vector<std::vector<std::int64_t>> counts;  ///< [k][i] ticks read at t_k (with glitches)
+  std::vector<std::vector<int>> pwm;           ///< [k][i] PWM held from t_k
+  std::vector<control::WheelVector> wheel_ref; ///< [k] wheel-speed references [rad/s] (0 open loop)
+  std::vector<control::BodyVelocity> body_ref; ///< [k] body references (0 open loop)
+  std::vector<double> vbatt;                   ///< [k] logged battery voltage [V]
+
+  std::vector<control::WheelVector> true_wheel_speed;  ///< [k] at t_k [rad/s]
+  std::vector<control::BodyVelocity> true_velocity;    ///< [k] at t_k, robot frame
+  std::vector<Pose2> true_pose;                        ///< [k] at t_k
+  std::vector<control::WheelVector> voltage;           ///< [k] applied from t_k [V]
+};
+
+/// The wheel pattern of a motion: wheel-speed direction of a unit motion, scaled so that the
+/// largest entry is +/-1 (for the 5DPO robot v: (1, -1, 0), vn: (0.5, 0.5, -1), w: (1, 1, 1)).
+[[nodiscard]] control::WheelVector MotionPattern(const RobotDescription& robot, PlanMotion motion);
+
+/// Seed of trial `trial` (1-based) of experiment `index` of a plan with seed `plan_seed`.
+[[nodiscard]] std::uint64_t TrialSeed(std::uint64_t plan_seed, std::size_t index, int trial) noexcept;
+
+/// Runs one trial. Throws std::invalid_argument if robot or experiment do not validate.
+[[nodiscard]] ExperimentLog RunExperiment(const RobotDescription& robot, const PlannedExperiment& experiment,
+                                          int trial, std::uint64_t seed, PlantKind plant = PlantKind::kBullet);
+
+/// The CSV text of a log (layout above).
+[[nodiscard]] std::string FormatLog(const RobotDescription& robot, const ExperimentLog& log);
+
+/// What `omnitune simulate` writes: (relative path, content), the manifest `dataset.yaml` last.
+struct SimulatedDataset {
+  std::vector<std::pair<std::string, std::string>> files;
+  std::vector<ExperimentLog> logs;
+};
+
+/// Runs every trial of the plan and formats the logs and the manifest. `robot_label` and
+/// `plan_label` go into the manifest's header comment.
+[[nodiscard]] SimulatedDataset SimulatePlan(const RobotDescription& robot, const Plan& plan,
+                                            PlantKind plant = PlantKind::kBullet,
+                                            const std::string& robot_label = "",
+                                            const std::string& plan_label = "");
+
+}  // namespace omnitune::plant

@@ -1,0 +1,328 @@
+// The Bullet plant: chassis and omni wheels as rigid bodies, passive rollers through the contact
+// friction directions, DC motors as torque impulses, motor dry friction as a bounded hinge motor.
+#include <btBulletDynamicsCommon.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include "omnitune/plant/plant.h"
+#include "random.h"
+
+namespace omnitune::plant {
+
+namespace {
+
+constexpr double kGravity = 9.81;
+// Below these the dry frictions act with their static (breakaway) value.
+constexpr double kWheelStickSpeed = 0.01;   // [rad/s] wheel relative to chassis
+constexpr double kRollerStickSpeed = 1e-3;  // [m/s] slip along the axle
+// Time the robot settles on its wheels at Reset before t = 0.
+constexpr double kSettleTime = 0.2;
+
+// Friction of one wheel's floor contact, refreshed before every physics step.
+struct ContactFriction {
+  btVector3 axle_W{1, 0, 0};  // unit axle direction in the world
+  double mu_roll = 0.8;       // along the rolling direction
+  double mu_axle = 0.0;       // along the axle (the passive rollers)
+};
+
+// Sets the wheel contacts' friction directions (rolling direction, axle) and their own
+// coefficients: Bullet gives both friction rows of a contact the same coefficient.
+class OmniWheelSolver : public btSequentialImpulseConstraintSolver {
+ public:
+  std::vector<ContactFriction> wheels;
+
+ protected:
+  btScalar solveGroupCacheFriendlySetup(btCollisionObject** bodies, int num_bodies,
+                                        btPersistentManifold** manifolds, int num_manifolds,
+                                        btTypedConstraint** constraints, int num_constraints,
+                                        const btContactSolverInfo& info, btIDebugDraw* debug) override {
+    for (int m = 0; m < num_manifolds; ++m) {
+      btPersistentManifold* manifold = manifolds[m];
+      const int i = WheelIndex(manifold->getBody0(), manifold->getBody1());
+      if (i < 0) continue;
+      for (int p = 0; p < manifold->getNumContacts(); ++p) {
+        btManifoldPoint& cp = manifold->getContactPoint(p);
+        const btVector3& n = cp.m_normalWorldOnB;
+        btVector3 axle = wheels[static_cast<std::size_t>(i)].axle_W;
+        axle -= n * n.dot(axle);
+        if (axle.length2() < 1e-12) continue;
+        axle.normalize();
+        cp.m_lateralFrictionDir1 = axle.cross(n).normalized();
+        cp.m_lateralFrictionDir2 = axle;
+        cp.m_contactPointFlags |= BT_CONTACT_FLAG_LATERAL_FRICTION_INITIALIZED;
+      }
+    }
+    const btScalar r = btSequentialImpulseConstraintSolver::solveGroupCacheFriendlySetup(
+        bodies, num_bodies, manifolds, num_manifolds, constraints, num_constraints, info, debug);
+    for (int k = 0; k < m_tmpSolverContactFrictionConstraintPool.size(); ++k) {
+      btSolverConstraint& fc = m_tmpSolverContactFrictionConstraintPool[k];
+      const btRigidBody* a = m_tmpSolverBodyPool[fc.m_solverBodyIdA].m_originalBody;
+      const btRigidBody* b = m_tmpSolverBodyPool[fc.m_solverBodyIdB].m_originalBody;
+      const int i = WheelIndex(a, b);
+      if (i < 0) continue;
+      const ContactFriction& f = wheels[static_cast<std::size_t>(i)];
+      const btVector3 dir = fc.m_contactNormal1.length2() > 0 ? fc.m_contactNormal1 : -fc.m_contactNormal2;
+      fc.m_friction = std::fabs(dir.dot(f.axle_W)) > 0.5 ? f.mu_axle : f.mu_roll;
+      fc.m_lowerLimit = -fc.m_friction;
+      fc.m_upperLimit = fc.m_friction;
+    }
+    return r;
+  }
+
+ private:
+  static int WheelIndex(const btCollisionObject* a, const btCollisionObject* b) {
+    if (a != nullptr && a->getUserIndex() >= 0) return a->getUserIndex();
+    if (b != nullptr && b->getUserIndex() >= 0) return b->getUserIndex();
+    return -1;
+  }
+};
+
+class BulletPlant final : public Plant {
+ public:
+  BulletPlant(const RobotDescription& robot, std::uint64_t seed) : robot_(robot) {
+    robot_.Validate();
+    const std::size_t n = robot_.wheels.size();
+    Random rng(MixSeed(seed));
+    auto factor = [&]() {
+      return robot_.friction_spread > 0 ? std::clamp(1.0 + robot_.friction_spread * rng.Normal(), 0.5, 1.5) : 1.0;
+    };
+    motor_factor_.resize(n);
+    roller_factor_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) motor_factor_[i] = factor();
+    for (std::size_t i = 0; i < n; ++i) roller_factor_[i] = factor();
+    ticks_per_rad_ = robot_.TicksPerWheelRev() / (2.0 * 3.14159265358979323846);
+    Reset(Pose2{});
+  }
+
+  void Reset(const Pose2& pose) override {
+    Build(pose);
+    const int settle = static_cast<int>(std::lround(kSettleTime / robot_.physics_step));
+    const control::WheelVector zero = control::WheelVector::Zero(num_wheels());
+    for (int k = 0; k < settle; ++k) PhysicsStep(zero);
+    state_ = PlantState{};
+    state_.wheel_speed = control::WheelVector::Zero(num_wheels());
+    state_.wheel_angle = control::WheelVector::Zero(num_wheels());
+    state_.voltage = zero;
+    theta_ = 0.0;
+    UpdateState(/*integrate=*/false);
+    state_.wheel_angle.setZero();
+    state_.encoder_ticks.fill(0);
+    state_.t = 0.0;
+  }
+
+  void Step(const control::WheelVector& voltages, double duration) override {
+    const int steps = std::max(1, static_cast<int>(std::lround(duration / robot_.physics_step)));
+    control::WheelVector v = voltages.head(num_wheels());
+    for (int i = 0; i < v.size(); ++i) v[i] = std::clamp(v[i], -robot_.supply_voltage, robot_.supply_voltage);
+    for (int k = 0; k < steps; ++k) {
+      PhysicsStep(v);
+      UpdateState(/*integrate=*/true);
+      state_.voltage = v;
+    }
+  }
+
+  const PlantState& state() const override { return state_; }
+  const RobotDescription& robot() const override { return robot_; }
+
+ private:
+  struct Wheel {
+    std::unique_ptr<btCollisionShape> shape;
+    std::unique_ptr<btDefaultMotionState> motion;
+    std::unique_ptr<btRigidBody> body;
+    std::unique_ptr<btHingeConstraint> hinge;
+    btVector3 axis_R;  // measured-positive rotation axis in the chassis frame
+    double radius = 0.0;
+  };
+
+  void Build(const Pose2& pose) {
+    // Tear down in reverse order of dependencies.
+    if (world_) {
+      for (auto& w : wheels_) {
+        world_->removeConstraint(w.hinge.get());
+        world_->removeRigidBody(w.body.get());
+      }
+      world_->removeRigidBody(chassis_.get());
+      world_->removeRigidBody(ground_.get());
+    }
+    wheels_.clear();
+    world_.reset();
+    solver_.reset();
+    broadphase_.reset();
+    dispatcher_.reset();
+    config_.reset();
+
+    config_ = std::make_unique<btDefaultCollisionConfiguration>();
+    dispatcher_ = std::make_unique<btCollisionDispatcher>(config_.get());
+    broadphase_ = std::make_unique<btDbvtBroadphase>();
+    solver_ = std::make_unique<OmniWheelSolver>();
+    world_ = std::make_unique<btDiscreteDynamicsWorld>(dispatcher_.get(), broadphase_.get(), solver_.get(),
+                                                       config_.get());
+    world_->setGravity(btVector3(0, 0, -kGravity));
+    btContactSolverInfo& info = world_->getSolverInfo();
+    info.m_numIterations = robot_.solver_iterations;
+    info.m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS | SOLVER_ENABLE_FRICTION_DIRECTION_CACHING;
+    info.m_solverMode &= ~SOLVER_RANDMIZE_ORDER;
+
+    constexpr int kGroundGroup = 1, kWheelGroup = 2, kChassisGroup = 4;
+
+    ground_shape_ = std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), 0.0);
+    ground_ = std::make_unique<btRigidBody>(btRigidBody::btRigidBodyConstructionInfo(0.0, nullptr, ground_shape_.get()));
+    ground_->setFriction(1.0);
+    ground_->setRestitution(0.0);
+    ground_->setUserIndex(-1);
+    world_->addRigidBody(ground_.get(), kGroundGroup, kWheelGroup);
+
+    const double h = robot_.com_height;
+    btTransform chassis_pose;
+    chassis_pose.setIdentity();
+    chassis_pose.setOrigin(btVector3(pose.x, pose.y, h));
+    chassis_pose.setRotation(btQuaternion(btVector3(0, 0, 1), pose.theta));
+    chassis_shape_ = std::make_unique<btSphereShape>(0.05);
+    chassis_motion_ = std::make_unique<btDefaultMotionState>(chassis_pose);
+    const btVector3 chassis_inertia(robot_.chassis_tilt_inertia, robot_.chassis_tilt_inertia,
+                                    robot_.chassis_yaw_inertia);
+    btRigidBody::btRigidBodyConstructionInfo ci(robot_.chassis_mass, chassis_motion_.get(), chassis_shape_.get(),
+                                                chassis_inertia);
+    chassis_ = std::make_unique<btRigidBody>(ci);
+    chassis_->setUserIndex(-1);
+    chassis_->setActivationState(DISABLE_DEACTIVATION);
+    world_->addRigidBody(chassis_.get(), kChassisGroup, 0);
+
+    const std::size_t n = robot_.wheels.size();
+    solver_->wheels.assign(n, ContactFriction{});
+    wheels_.resize(n);
+    const double axle_inertia = robot_.AxleInertia();
+    for (std::size_t i = 0; i < n; ++i) {
+      const WheelGeometry& g = robot_.wheels[i];
+      Wheel& w = wheels_[i];
+      const double a = g.angle_deg * 3.14159265358979323846 / 180.0;
+      w.radius = g.diameter / 2.0;
+      const btVector3 radial(std::cos(a), std::sin(a), 0.0);
+      w.axis_R = g.sign * radial;
+      const btVector3 pivot_R = g.distance * radial + btVector3(0, 0, w.radius - h);
+      // Wheel frame: local x along the measured-positive axle, local z up.
+      const btVector3 x = w.axis_R, z(0, 0, 1), y = z.cross(x);
+      btMatrix3x3 basis_R(x.x(), y.x(), z.x(), x.y(), y.y(), z.y(), x.z(), y.z(), z.z());
+      btTransform wheel_R(basis_R, pivot_R);
+      const btTransform wheel_W = chassis_pose * wheel_R;
+      w.shape = std::make_unique<btSphereShape>(w.radius);
+      w.motion = std::make_unique<btDefaultMotionState>(wheel_W);
+      const double lateral = std::max(axle_inertia / 2.0, 1e-6);
+      btRigidBody::btRigidBodyConstructionInfo wi(robot_.wheel_mass, w.motion.get(), w.shape.get(),
+                                                  btVector3(axle_inertia, lateral, lateral));
+      wi.m_friction = robot_.floor_friction;
+      wi.m_restitution = 0.0;
+      w.body = std::make_unique<btRigidBody>(wi);
+      w.body->setUserIndex(static_cast<int>(i));
+      w.body->setActivationState(DISABLE_DEACTIVATION);
+      world_->addRigidBody(w.body.get(), kWheelGroup, kGroundGroup);
+      w.hinge = std::make_unique<btHingeConstraint>(*chassis_, *w.body, pivot_R, btVector3(0, 0, 0), w.axis_R,
+                                                    btVector3(1, 0, 0));
+      world_->addConstraint(w.hinge.get(), /*disableCollisionsBetweenLinkedBodies=*/true);
+    }
+  }
+
+  double RelativeSpeed(std::size_t i) const {
+    const btVector3 axis_W = chassis_->getWorldTransform().getBasis() * wheels_[i].axis_R;
+    return (wheels_[i].body->getAngularVelocity() - chassis_->getAngularVelocity()).dot(axis_W);
+  }
+
+  void PhysicsStep(const control::WheelVector& volts) {
+    const double dt = robot_.physics_step;
+    const MotorParams& m = robot_.motor;
+    const double N = robot_.gear_ratio;
+    const btMatrix3x3& chassis_basis = chassis_->getWorldTransform().getBasis();
+    for (std::size_t i = 0; i < wheels_.size(); ++i) {
+      Wheel& w = wheels_[i];
+      const btVector3 axis_W = chassis_basis * w.axis_R;
+      const double speed = RelativeSpeed(i);
+      const double current = (volts[static_cast<int>(i)] - m.back_emf_constant * N * speed) / m.resistance;
+      const double torque = N * (m.torque_constant * current - m.viscous_friction * N * speed);
+      w.body->applyTorqueImpulse(axis_W * (torque * dt));
+      chassis_->applyTorqueImpulse(-axis_W * (torque * dt));
+      const double dry = (std::fabs(speed) < kWheelStickSpeed ? m.static_friction : m.coulomb_friction) *
+                         motor_factor_[i] * N;
+      w.hinge->enableAngularMotor(true, 0.0, dry * dt);
+
+      // Roller slip along the axle at the contact point (bottom of the wheel).
+      const btVector3 contact = w.body->getCenterOfMassPosition() - btVector3(0, 0, w.radius);
+      const btVector3 slip_v = w.body->getVelocityInLocalPoint(contact - w.body->getCenterOfMassPosition());
+      btVector3 axle = axis_W;
+      axle.setZ(0);
+      axle.normalize();
+      ContactFriction& f = solver_->wheels[i];
+      f.axle_W = axle;
+      f.mu_roll = robot_.floor_friction;
+      const double slip = std::fabs(slip_v.dot(axle));
+      f.mu_axle = (slip < kRollerStickSpeed ? robot_.roller_static_friction : robot_.roller_friction) *
+                  roller_factor_[i];
+    }
+    world_->stepSimulation(dt, 0);
+  }
+
+  void UpdateState(bool integrate) {
+    const double dt = robot_.physics_step;
+    const btTransform& tf = chassis_->getWorldTransform();
+    const btMatrix3x3& b = tf.getBasis();
+    const double yaw = std::atan2(b[1][0], b[0][0]);
+    // Unwrap the heading.
+    double d = yaw - std::remainder(theta_, 2.0 * 3.14159265358979323846);
+    d = std::remainder(d, 2.0 * 3.14159265358979323846);
+    theta_ += d;
+    state_.pose_W = {tf.getOrigin().x(), tf.getOrigin().y(), theta_};
+    state_.height = tf.getOrigin().z();
+    const btVector3 v = chassis_->getLinearVelocity();
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    state_.velocity_R = {c * v.x() + s * v.y(), -s * v.x() + c * v.y(), chassis_->getAngularVelocity().z()};
+    for (std::size_t i = 0; i < wheels_.size(); ++i) {
+      const int k = static_cast<int>(i);
+      const double speed = RelativeSpeed(i);
+      state_.wheel_speed[k] = speed;
+      if (integrate) {
+        state_.wheel_angle[k] += speed * dt;
+        state_.encoder_ticks[i] = static_cast<std::int64_t>(std::floor(state_.wheel_angle[k] * ticks_per_rad_));
+      }
+    }
+    if (integrate) state_.t += dt;
+  }
+
+  RobotDescription robot_;
+  std::vector<double> motor_factor_, roller_factor_;
+  double ticks_per_rad_ = 0.0;
+  double theta_ = 0.0;
+  PlantState state_;
+
+  std::unique_ptr<btDefaultCollisionConfiguration> config_;
+  std::unique_ptr<btCollisionDispatcher> dispatcher_;
+  std::unique_ptr<btBroadphaseInterface> broadphase_;
+  std::unique_ptr<OmniWheelSolver> solver_;
+  std::unique_ptr<btDiscreteDynamicsWorld> world_;
+  std::unique_ptr<btCollisionShape> ground_shape_, chassis_shape_;
+  std::unique_ptr<btRigidBody> ground_;
+  std::unique_ptr<btDefaultMotionState> chassis_motion_;
+  std::unique_ptr<btRigidBody> chassis_;
+  std::vector<Wheel> wheels_;
+
+ public:
+  ~BulletPlant() override {
+    if (world_) {
+      for (auto& w : wheels_) {
+        world_->removeConstraint(w.hinge.get());
+        world_->removeRigidBody(w.body.get());
+      }
+      world_->removeRigidBody(chassis_.get());
+      world_->removeRigidBody(ground_.get());
+    }
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<Plant> MakeBulletPlant(const RobotDescription& robot, std::uint64_t seed) {
+  return std::make_unique<BulletPlant>(robot, seed);
+}
+
+}  // namespace omnitune::plant

@@ -1,4 +1,0 @@
-// Skeleton translation unit of omnitune::plant; replaced as the module's capability lands.
-namespace omnitune::plant {
-const char* ModuleName() noexcept { return "plant"; }
-}  // namespace omnitune::plant

@@ -1,0 +1,327 @@
+#include "omnitune/plant/simulate.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "random.h"
+
+namespace omnitune::plant {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+control::BodyVelocity UnitMotion(PlanMotion motion, double value) {
+  control::BodyVelocity b;
+  switch (motion) {
+    case PlanMotion::kV: b.v = value; break;
+    case PlanMotion::kVn: b.vn = value; break;
+    case PlanMotion::kW: b.w = value; break;
+  }
+  return b;
+}
+
+// The robot's encoder reads, with the glitches of the real robot.
+class EncoderReader {
+ public:
+  EncoderReader(const RobotDescription& robot, std::uint64_t seed)
+      : rng_(seed), missed_(robot.glitch_missed), doubled_(robot.glitch_double), last_(robot.wheels.size(), 0) {}
+
+  std::vector<std::int64_t> Read(const PlantState& s) {
+    std::vector<std::int64_t> out(last_.size());
+    for (std::size_t i = 0; i < last_.size(); ++i) {
+      const std::int64_t delta = s.encoder_ticks[i] - last_[i];
+      const double u = rng_.Uniform();
+      if (u < missed_) {
+        out[i] = 0;  // the ticks stay in the counter and come with the next read
+      } else if (u < missed_ + doubled_) {
+        out[i] = 2 * delta;
+        last_[i] = s.encoder_ticks[i];
+      } else {
+        out[i] = delta;
+        last_[i] = s.encoder_ticks[i];
+      }
+    }
+    return out;
+  }
+
+ private:
+  Random rng_;
+  double missed_, doubled_;
+  std::vector<std::int64_t> last_;
+};
+
+// Level schedule in whole samples: lead at 0, the levels `cycles` times, lead at 0.
+struct Schedule {
+  std::vector<double> values;  // one per sample
+};
+
+Schedule MakeSchedule(const PlannedExperiment& e, double T) {
+  Schedule s;
+  auto samples = [T](double seconds) { return static_cast<int>(std::lround(seconds / T)); };
+  const int lead = samples(e.lead);
+  const int hold = std::max(1, samples(e.hold));
+  s.values.assign(static_cast<std::size_t>(lead), 0.0);
+  if (e.kind == PlanKind::kDeadzone) {
+    const int rest = samples(e.rest);
+    const int n = static_cast<int>(std::floor((e.stop - e.start) / e.step + 1e-9)) + 1;
+    for (int j = 0; j < n; ++j) {
+      s.values.insert(s.values.end(), static_cast<std::size_t>(hold), e.start + j * e.step);
+      s.values.insert(s.values.end(), static_cast<std::size_t>(rest), 0.0);
+    }
+  } else {
+    for (int c = 0; c < e.cycles; ++c) {
+      for (double level : e.levels) s.values.insert(s.values.end(), static_cast<std::size_t>(hold), level);
+    }
+    s.values.insert(s.values.end(), static_cast<std::size_t>(lead), 0.0);
+  }
+  s.values.push_back(0.0);
+  return s;
+}
+
+double Median5(const std::vector<double>& x, std::size_t k) {
+  const std::size_t lo = k >= 2 ? k - 2 : 0;
+  const std::size_t hi = std::min(x.size() - 1, k + 2);
+  std::vector<double> w(x.begin() + static_cast<std::ptrdiff_t>(lo), x.begin() + static_cast<std::ptrdiff_t>(hi) + 1);
+  std::nth_element(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(w.size() / 2), w.end());
+  return w[w.size() / 2];
+}
+
+std::string Num(double v) { return fmt::format("{}", v); }
+
+}  // namespace
+
+control::WheelVector MotionPattern(const RobotDescription& robot, PlanMotion motion) {
+  const control::OmniKinematics kin(robot.KinematicsParams());
+  control::WheelVector p = kin.WheelSpeeds(UnitMotion(motion, 1.0));
+  const double m = p.cwiseAbs().maxCoeff();
+  p /= m;
+  for (int i = 0; i < p.size(); ++i) {
+    if (std::fabs(p[i]) < 1e-12) p[i] = 0.0;
+  }
+  return p;
+}
+
+std::uint64_t TrialSeed(std::uint64_t plan_seed, std::size_t index, int trial) noexcept {
+  const std::uint64_t k = static_cast<std::uint64_t>(index) * std::uint64_t{1000003} +
+                          static_cast<std::uint64_t>(trial < 0 ? 0 : trial);
+  return MixSeed(MixSeed(plan_seed) ^ k);
+}
+
+ExperimentLog RunExperiment(const RobotDescription& robot, const PlannedExperiment& e, int trial,
+                            std::uint64_t seed, PlantKind kind) {
+  robot.Validate();
+  const double T = robot.sample_period;
+  const int n = static_cast<int>(robot.wheels.size());
+  const control::OmniKinematics kin(robot.KinematicsParams());
+  const control::WheelVector pattern = MotionPattern(robot, e.motion);
+
+  ExperimentLog log;
+  log.kind = e.kind;
+  log.motion = e.motion;
+  log.file = e.FileOf(trial);
+  log.trial = trial;
+  log.seed = seed;
+  for (int i = 0; i < n; ++i) {
+    if (pattern[i] != 0.0) log.driven.push_back(i);
+  }
+
+  std::unique_ptr<Plant> plant = kind == PlantKind::kBullet ? MakeBulletPlant(robot, seed) : MakeIdealPlant(robot, seed);
+  EncoderReader encoders(robot, MixSeed(seed ^ 0xE5C0DE5ull));
+  Random vbatt_rng(MixSeed(seed ^ 0xBA77ull));
+  control::WheelPiParams pi_params = e.pi;
+  pi_params.period = T;
+  std::vector<control::WheelPi> pis;
+  if (e.kind == PlanKind::kBodyStep) {
+    for (int i = 0; i < n; ++i) pis.emplace_back(pi_params);
+  }
+  const double ticks_to_speed = 2.0 * kPi / robot.TicksPerWheelRev() / T;
+  const Schedule schedule = MakeSchedule(e, T);
+
+  control::WheelVector volts(n);
+  for (std::size_t k = 0; k < schedule.values.size(); ++k) {
+    const PlantState& s = plant->state();
+    const double t = static_cast<double>(k) * T;
+    const std::vector<std::int64_t> counts = encoders.Read(s);
+    double vbatt = robot.supply_voltage + robot.vbatt_noise * vbatt_rng.Normal();
+    if (robot.vbatt_resolution > 0) vbatt = std::round(vbatt / robot.vbatt_resolution) * robot.vbatt_resolution;
+
+    const double level = schedule.values[k];
+    control::WheelVector cmd(n), wref = control::WheelVector::Zero(n);
+    control::BodyVelocity bref;
+    if (e.kind == PlanKind::kBodyStep) {
+      bref = UnitMotion(e.motion, level);
+      wref = kin.WheelSpeeds(bref);
+      for (int i = 0; i < n; ++i) {
+        cmd[i] = pis[static_cast<std::size_t>(i)].Update(wref[i], static_cast<double>(counts[static_cast<std::size_t>(i)]) * ticks_to_speed).voltage;
+      }
+    } else {
+      cmd = pattern * level;
+    }
+    std::vector<int> pwm(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      pwm[static_cast<std::size_t>(i)] = control::VoltageToPwm(cmd[i], vbatt, robot.pwm_max);
+      volts[i] = pwm[static_cast<std::size_t>(i)] * robot.supply_voltage / robot.pwm_max;
+    }
+
+    log.t.push_back(t);
+    log.counts.push_back(counts);
+    log.pwm.push_back(pwm);
+    log.wheel_ref.push_back(wref);
+    log.body_ref.push_back(bref);
+    log.vbatt.push_back(vbatt);
+    log.true_wheel_speed.push_back(s.wheel_speed);
+    log.true_velocity.push_back(s.velocity_R);
+    log.true_pose.push_back(s.pose_W);
+    log.voltage.push_back(volts);
+
+    plant->Step(volts, T);
+  }
+  return log;
+}
+
+std::string FormatLog(const RobotDescription& robot, const ExperimentLog& log) {
+  const std::size_t n = robot.wheels.size();
+  const double T = robot.sample_period;
+  const std::size_t rows = log.t.size();
+  std::string out;
+  out.reserve(rows * 160);
+  if (log.kind == PlanKind::kWheelStep) {
+    const control::OmniKinematics kin(robot.KinematicsParams());
+    std::vector<std::string> head = {"t (s)", "vbatt (V)"};
+    auto add = [&](const std::string& name, const std::string& unit) {
+      for (std::size_t i = 1; i <= n; ++i) head.push_back(fmt::format("{}{} ({})", name, i, unit));
+    };
+    add("pwm", fmt::format("max: {}", robot.pwm_max));
+    add("filtO", "tk/cyc");
+    add("o", "tk/cyc");
+    add("filtWWh", "rad/s");
+    add("wWh", "rad/s");
+    add("filtVWh", "m/s");
+    add("vWh", "m/s");
+    for (const char* b : {"filtV (m/s)", "filtVn (m/s)", "filtW (rad/s)", "v (m/s)", "vn (m/s)", "w (rad/s)"}) head.push_back(b);
+    for (std::size_t c = 0; c < head.size(); ++c) out += (c ? "," : "") + head[c];
+    out += '\n';
+    const double to_speed = 2.0 * kPi / robot.TicksPerWheelRev() / T;
+    std::vector<std::vector<double>> raw(n, std::vector<double>(rows));
+    for (std::size_t k = 0; k < rows; ++k) {
+      for (std::size_t i = 0; i < n; ++i) raw[i][k] = static_cast<double>(log.counts[k][i]);
+    }
+    for (std::size_t k = 0; k < rows; ++k) {
+      control::WheelVector filt(static_cast<int>(n)), w(static_cast<int>(n));
+      std::vector<double> filt_counts(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        filt_counts[i] = Median5(raw[i], k);
+        filt[static_cast<int>(i)] = filt_counts[i] * to_speed;
+        w[static_cast<int>(i)] = raw[i][k] * to_speed;
+      }
+      const control::BodyVelocity bf = kin.BodyFromWheels(filt), b = kin.BodyFromWheels(w);
+      out += fmt::format("{:.2f},{:.2f}", log.t[k], log.vbatt[k]);
+      for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{}", log.pwm[k][i]);
+      for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{:.0f}", filt_counts[i]);
+      for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{}", log.counts[k][i]);
+      for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{:.6f}", filt[static_cast<int>(i)]);
+      for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{:.6f}", w[static_cast<int>(i)]);
+      for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{:.6f}", filt[static_cast<int>(i)] * robot.wheels[i].diameter / 2);
+      for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{:.6f}", w[static_cast<int>(i)] * robot.wheels[i].diameter / 2);
+      out += fmt::format(",{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}\n", bf.v, bf.vn, bf.w, b.v, b.vn, b.w);
+    }
+    return out;
+  }
+  for (std::size_t k = 0; k < rows; ++k) {
+    out += fmt::format("{:.2f}", log.t[k]);
+    for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{}", log.counts[k][i]);
+    for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{}", log.pwm[k][i]);
+    for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{:.4f}", log.wheel_ref[k][static_cast<int>(i)]);
+    const auto& b = log.body_ref[k];
+    out += fmt::format(",{:.4f},{:.4f},{:.4f},{:.2f}\n", b.v, b.vn, b.w, log.vbatt[k]);
+  }
+  return out;
+}
+
+namespace {
+
+std::string Manifest(const RobotDescription& robot, const Plan& plan, const std::vector<ExperimentLog>& logs,
+                     const std::string& robot_label, const std::string& plan_label) {
+  const std::size_t n = robot.wheels.size();
+  const std::string to_speed = fmt::format("2 * _pi / {} / {}", Num(robot.TicksPerWheelRev()), Num(robot.sample_period));
+  std::string m;
+  m += "# Recorded in the Bullet simulation by omnitune simulate";
+  if (!robot_label.empty()) m += " --robot " + robot_label;
+  if (!plan_label.empty()) m += " --plan " + plan_label;
+  m += fmt::format("\n# (robot '{}', plan '{}', seed {}).\n", robot.name, plan.name, plan.seed);
+  m += "format: omnitune-dataset/1\n";
+  m += "name: " + (plan.name.empty() ? std::string("simulated") : plan.name) + "\n";
+  m += "robot:\n";
+  auto list = [&](auto get) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < n; ++i) s += (i ? ", " : "") + Num(get(robot.wheels[i]));
+    return s + "]";
+  };
+  if (robot.IsOmni3()) {
+    m += "  kinematics: omni3\n";
+  } else {
+    m += "  kinematics: omni\n";
+    m += "  wheel_angles: " + list([](const WheelGeometry& w) { return w.angle_deg; }) + "\n";
+  }
+  m += "  wheel_distance: " + list([](const WheelGeometry& w) { return w.distance; }) + "\n";
+  m += "  wheel_diameter: " + list([](const WheelGeometry& w) { return w.diameter; }) + "\n";
+  m += "  wheel_signs: " + list([](const WheelGeometry& w) { return w.sign; }) + "\n";
+  m += "channels:\n";
+  for (std::size_t i = 1; i <= n; ++i) m += fmt::format("  V{0}: pwm{0} * vbatt / {1}\n", i, robot.pwm_max);
+  for (std::size_t i = 1; i <= n; ++i) m += fmt::format("  w{0}: o{0} * {1}\n", i, to_speed);
+  std::string columns = "[t";
+  for (const char* c : {"enc", "pwm", "w_ref"}) {
+    for (std::size_t i = 1; i <= n; ++i) columns += fmt::format(", {}{}", c, i);
+  }
+  columns += ", v_ref, vn_ref, w_ref, vbatt]";
+  m += "experiments:\n";
+  for (const ExperimentLog& log : logs) {
+    m += fmt::format("  - kind: {}\n    motion: {}\n    file: {}\n", ToString(log.kind), ToString(log.motion), log.file);
+    std::string in = "[", outc = "[";
+    for (std::size_t j = 0; j < log.driven.size(); ++j) {
+      in += fmt::format("{}V{}", j ? ", " : "", log.driven[j] + 1);
+      outc += fmt::format("{}w{}", j ? ", " : "", log.driven[j] + 1);
+    }
+    in += "]";
+    outc += "]";
+    if (log.kind != PlanKind::kWheelStep) {
+      m += "    read:\n      header: false\n      columns: " + columns + "\n";
+      m += "    channels:\n";
+      for (std::size_t i = 1; i <= n; ++i) m += fmt::format("      w{0}: enc{0} * {1}\n", i, to_speed);
+    }
+    if (log.kind == PlanKind::kBodyStep) {
+      std::string body = "[";
+      for (std::size_t i = 1; i <= n; ++i) body += fmt::format("{}w{}", i > 1 ? ", " : "", i);
+      m += "    body_velocity: " + body + "]\n";
+      m += fmt::format("    input: {0}_ref\n    output: {0}\n", ToString(log.motion));
+    } else {
+      m += "    input: " + in + "\n    output: " + outc + "\n";
+    }
+  }
+  return m;
+}
+
+}  // namespace
+
+SimulatedDataset SimulatePlan(const RobotDescription& robot, const Plan& plan, PlantKind plant,
+                              const std::string& robot_label, const std::string& plan_label) {
+  robot.Validate();
+  plan.Validate();
+  SimulatedDataset out;
+  for (std::size_t i = 0; i < plan.experiments.size(); ++i) {
+    const PlannedExperiment& e = plan.experiments[i];
+    for (int trial = 1; trial <= e.repeat; ++trial) {
+      ExperimentLog log = RunExperiment(robot, e, trial, TrialSeed(plan.seed, i, trial), plant);
+      out.files.emplace_back(log.file, FormatLog(robot, log));
+      out.logs.push_back(std::move(log));
+    }
+  }
+  out.files.emplace_back("dataset.yaml", Manifest(robot, plan, out.logs, robot_label, plan_label));
+  return out;
+}
+
+}  // namespace omnitune::plant
