@@ -1,5 +1,6 @@
 // The Bullet plant: chassis and omni wheels as rigid bodies, passive rollers through the contact
 // friction directions, DC motors as torque impulses, motor dry friction as a bounded hinge motor.
+#include <BulletCollision/CollisionDispatch/btSimulationIslandManager.h>
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
@@ -15,11 +16,19 @@ namespace omnitune::plant {
 namespace {
 
 constexpr double kGravity = 9.81;
-// Below these the dry frictions act with their static (breakaway) value.
+// Dry frictions stick (static value) below the stick speed and slide (Coulomb value) above the
+// break speed; the hysteresis keeps the iterative solver's small residual creep from releasing a
+// stuck wheel or roller.
 constexpr double kWheelStickSpeed = 0.01;   // [rad/s] wheel relative to chassis
+constexpr double kWheelBreakSpeed = 0.1;    // [rad/s]
 constexpr double kRollerStickSpeed = 1e-3;  // [m/s] slip along the axle
+constexpr double kRollerBreakSpeed = 5e-3;  // [m/s]
 // Time the robot settles on its wheels at Reset before t = 0.
 constexpr double kSettleTime = 0.2;
+// Near rest the solver gets more iterations: the chain chassis (heavy) - wheel (light) - floor
+// converges slowly, and too few iterations let a robot that should stick creep away before
+// its dry frictions reach their breakaway values.
+constexpr double kRestSpeed = 0.02;  // [m/s] chassis speed and yaw rate times wheel distance
 
 // Friction of one wheel's floor contact, refreshed before every physics step.
 struct ContactFriction {
@@ -130,7 +139,6 @@ class BulletPlant final : public Plant {
  private:
   struct Wheel {
     std::unique_ptr<btCollisionShape> shape;
-    std::unique_ptr<btDefaultMotionState> motion;
     std::unique_ptr<btRigidBody> body;
     std::unique_ptr<btHingeConstraint> hinge;
     btVector3 axis_R;  // measured-positive rotation axis in the chassis frame
@@ -148,6 +156,8 @@ class BulletPlant final : public Plant {
       world_->removeRigidBody(ground_.get());
     }
     wheels_.clear();
+    wheel_stuck_.assign(robot_.wheels.size(), true);
+    roller_stuck_.assign(robot_.wheels.size(), true);
     world_.reset();
     solver_.reset();
     broadphase_.reset();
@@ -156,15 +166,18 @@ class BulletPlant final : public Plant {
 
     config_ = std::make_unique<btDefaultCollisionConfiguration>();
     dispatcher_ = std::make_unique<btCollisionDispatcher>(config_.get());
-    broadphase_ = std::make_unique<btDbvtBroadphase>();
+    broadphase_ = std::make_unique<btSimpleBroadphase>(8);
     solver_ = std::make_unique<OmniWheelSolver>();
     world_ = std::make_unique<btDiscreteDynamicsWorld>(dispatcher_.get(), broadphase_.get(), solver_.get(),
                                                        config_.get());
     world_->setGravity(btVector3(0, 0, -kGravity));
+    world_->getSimulationIslandManager()->setSplitIslands(false);
     btContactSolverInfo& info = world_->getSolverInfo();
     info.m_numIterations = robot_.solver_iterations;
     info.m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS | SOLVER_ENABLE_FRICTION_DIRECTION_CACHING;
     info.m_solverMode &= ~SOLVER_RANDMIZE_ORDER;
+    // Full warm start: a robot at rest then keeps its static friction impulses from step to step.
+    info.m_warmstartingFactor = 1.0;
 
     constexpr int kGroundGroup = 1, kWheelGroup = 2, kChassisGroup = 4;
 
@@ -181,11 +194,10 @@ class BulletPlant final : public Plant {
     chassis_pose.setOrigin(btVector3(pose.x, pose.y, h));
     chassis_pose.setRotation(btQuaternion(btVector3(0, 0, 1), pose.theta));
     chassis_shape_ = std::make_unique<btSphereShape>(0.05);
-    chassis_motion_ = std::make_unique<btDefaultMotionState>(chassis_pose);
     const btVector3 chassis_inertia(robot_.chassis_tilt_inertia, robot_.chassis_tilt_inertia,
                                     robot_.chassis_yaw_inertia);
-    btRigidBody::btRigidBodyConstructionInfo ci(robot_.chassis_mass, chassis_motion_.get(), chassis_shape_.get(),
-                                                chassis_inertia);
+    btRigidBody::btRigidBodyConstructionInfo ci(robot_.chassis_mass, nullptr, chassis_shape_.get(), chassis_inertia);
+    ci.m_startWorldTransform = chassis_pose;
     chassis_ = std::make_unique<btRigidBody>(ci);
     chassis_->setUserIndex(-1);
     chassis_->setActivationState(DISABLE_DEACTIVATION);
@@ -209,10 +221,10 @@ class BulletPlant final : public Plant {
       btTransform wheel_R(basis_R, pivot_R);
       const btTransform wheel_W = chassis_pose * wheel_R;
       w.shape = std::make_unique<btSphereShape>(w.radius);
-      w.motion = std::make_unique<btDefaultMotionState>(wheel_W);
       const double lateral = std::max(axle_inertia / 2.0, 1e-6);
-      btRigidBody::btRigidBodyConstructionInfo wi(robot_.wheel_mass, w.motion.get(), w.shape.get(),
+      btRigidBody::btRigidBodyConstructionInfo wi(robot_.wheel_mass, nullptr, w.shape.get(),
                                                   btVector3(axle_inertia, lateral, lateral));
+      wi.m_startWorldTransform = wheel_W;
       wi.m_friction = robot_.floor_friction;
       wi.m_restitution = 0.0;
       w.body = std::make_unique<btRigidBody>(wi);
@@ -243,8 +255,10 @@ class BulletPlant final : public Plant {
       const double torque = N * (m.torque_constant * current - m.viscous_friction * N * speed);
       w.body->applyTorqueImpulse(axis_W * (torque * dt));
       chassis_->applyTorqueImpulse(-axis_W * (torque * dt));
-      const double dry = (std::fabs(speed) < kWheelStickSpeed ? m.static_friction : m.coulomb_friction) *
-                         motor_factor_[i] * N;
+      const double abs_speed = std::fabs(speed);
+      if (abs_speed < kWheelStickSpeed) wheel_stuck_[i] = true;
+      if (abs_speed > kWheelBreakSpeed) wheel_stuck_[i] = false;
+      const double dry = (wheel_stuck_[i] ? m.static_friction : m.coulomb_friction) * motor_factor_[i] * N;
       w.hinge->enableAngularMotor(true, 0.0, dry * dt);
 
       // Roller slip along the axle at the contact point (bottom of the wheel).
@@ -257,9 +271,14 @@ class BulletPlant final : public Plant {
       f.axle_W = axle;
       f.mu_roll = robot_.floor_friction;
       const double slip = std::fabs(slip_v.dot(axle));
-      f.mu_axle = (slip < kRollerStickSpeed ? robot_.roller_static_friction : robot_.roller_friction) *
-                  roller_factor_[i];
+      if (slip < kRollerStickSpeed) roller_stuck_[i] = true;
+      if (slip > kRollerBreakSpeed) roller_stuck_[i] = false;
+      f.mu_axle = (roller_stuck_[i] ? robot_.roller_static_friction : robot_.roller_friction) * roller_factor_[i];
     }
+    const btVector3 v = chassis_->getLinearVelocity();
+    const double speed = std::hypot(v.x(), v.y()) + std::fabs(chassis_->getAngularVelocity().z()) * robot_.wheels[0].distance;
+    world_->getSolverInfo().m_numIterations =
+        speed < kRestSpeed ? std::max(robot_.solver_iterations, robot_.rest_solver_iterations) : robot_.solver_iterations;
     world_->stepSimulation(dt, 0);
   }
 
@@ -291,6 +310,7 @@ class BulletPlant final : public Plant {
 
   RobotDescription robot_;
   std::vector<double> motor_factor_, roller_factor_;
+  std::vector<bool> wheel_stuck_, roller_stuck_;
   double ticks_per_rad_ = 0.0;
   double theta_ = 0.0;
   PlantState state_;
@@ -302,7 +322,6 @@ class BulletPlant final : public Plant {
   std::unique_ptr<btDiscreteDynamicsWorld> world_;
   std::unique_ptr<btCollisionShape> ground_shape_, chassis_shape_;
   std::unique_ptr<btRigidBody> ground_;
-  std::unique_ptr<btDefaultMotionState> chassis_motion_;
   std::unique_ptr<btRigidBody> chassis_;
   std::vector<Wheel> wheels_;
 

@@ -109,6 +109,8 @@ void RobotDescription::Validate() const {
         "a whole multiple of physics.step (" + Num(physics_step) + " s)");
   Check(solver_iterations >= 1 && solver_iterations <= 1000, "physics.solver_iterations", solver_iterations,
         "in [1, 1000]");
+  Check(rest_solver_iterations >= 1 && rest_solver_iterations <= 1000, "physics.rest_solver_iterations",
+        rest_solver_iterations, "in [1, 1000]");
   KinematicsParams().Validate();
 }
 
@@ -262,9 +264,12 @@ RobotDescription LoadRobot(const std::string& path) {
   d.roller_static_friction = r.NonNegative(f, "floor", "roller_static_friction", "coefficient", false, d.roller_friction);
   d.friction_spread = r.NonNegative(f, "floor", "friction_spread", "relative std", false, 0.0);
 
-  const YAML::Node ph = r.Section(root, "physics", {"step", "solver_iterations"}, false);
+  const YAML::Node ph = r.Section(root, "physics", {"step", "solver_iterations", "rest_solver_iterations"}, false);
   d.physics_step = r.Positive(ph, "physics", "step", "s", false, 0.001);
   if (ph["solver_iterations"]) d.solver_iterations = yaml::GetInt(path, ph["solver_iterations"], "physics.solver_iterations");
+  if (ph["rest_solver_iterations"]) {
+    d.rest_solver_iterations = yaml::GetInt(path, ph["rest_solver_iterations"], "physics.rest_solver_iterations");
+  }
 
   try {
     d.Validate();
@@ -300,6 +305,7 @@ RobotDescription Default5dpoRobot() {
   d.friction_spread = 0.05;
   d.physics_step = 0.001;
   d.solver_iterations = 10;
+  d.rest_solver_iterations = 40;
   return d;
 }
 

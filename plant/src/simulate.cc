@@ -92,6 +92,17 @@ double Median5(const std::vector<double>& x, std::size_t k) {
 
 std::string Num(double v) { return fmt::format("{}", v); }
 
+// Fixed-point with `decimals`, trailing zeros trimmed ("0.5000" -> "0.5", "-0.0000" -> "0").
+std::string Fixed(double v, int decimals) {
+  std::string s = fmt::format("{:.{}f}", v, decimals);
+  if (s.find('.') != std::string::npos) {
+    while (s.back() == '0') s.pop_back();
+    if (s.back() == '.') s.pop_back();
+  }
+  if (s == "-0") s = "0";
+  return s;
+}
+
 }  // namespace
 
 control::WheelVector MotionPattern(const RobotDescription& robot, PlanMotion motion) {
@@ -219,25 +230,27 @@ std::string FormatLog(const RobotDescription& robot, const ExperimentLog& log) {
         w[static_cast<int>(i)] = raw[i][k] * to_speed;
       }
       const control::BodyVelocity bf = kin.BodyFromWheels(filt), b = kin.BodyFromWheels(w);
-      out += fmt::format("{:.2f},{:.2f}", log.t[k], log.vbatt[k]);
+      out += Fixed(log.t[k], 2) + "," + Fixed(log.vbatt[k], 2);
       for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{}", log.pwm[k][i]);
-      for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{:.0f}", filt_counts[i]);
+      for (std::size_t i = 0; i < n; ++i) out += "," + Fixed(filt_counts[i], 0);
       for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{}", log.counts[k][i]);
-      for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{:.6f}", filt[static_cast<int>(i)]);
-      for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{:.6f}", w[static_cast<int>(i)]);
-      for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{:.6f}", filt[static_cast<int>(i)] * robot.wheels[i].diameter / 2);
-      for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{:.6f}", w[static_cast<int>(i)] * robot.wheels[i].diameter / 2);
-      out += fmt::format(",{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}\n", bf.v, bf.vn, bf.w, b.v, b.vn, b.w);
+      for (std::size_t i = 0; i < n; ++i) out += "," + Fixed(filt[static_cast<int>(i)], 4);
+      for (std::size_t i = 0; i < n; ++i) out += "," + Fixed(w[static_cast<int>(i)], 4);
+      for (std::size_t i = 0; i < n; ++i) out += "," + Fixed(filt[static_cast<int>(i)] * robot.wheels[i].diameter / 2, 5);
+      for (std::size_t i = 0; i < n; ++i) out += "," + Fixed(w[static_cast<int>(i)] * robot.wheels[i].diameter / 2, 5);
+      for (double x : {bf.v, bf.vn, bf.w, b.v, b.vn, b.w}) out += "," + Fixed(x, 5);
+      out += '\n';
     }
     return out;
   }
   for (std::size_t k = 0; k < rows; ++k) {
-    out += fmt::format("{:.2f}", log.t[k]);
+    out += Fixed(log.t[k], 2);
     for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{}", log.counts[k][i]);
     for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{}", log.pwm[k][i]);
-    for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{:.4f}", log.wheel_ref[k][static_cast<int>(i)]);
+    for (std::size_t i = 0; i < n; ++i) out += "," + Fixed(log.wheel_ref[k][static_cast<int>(i)], 4);
     const auto& b = log.body_ref[k];
-    out += fmt::format(",{:.4f},{:.4f},{:.4f},{:.2f}\n", b.v, b.vn, b.w, log.vbatt[k]);
+    for (double x : {b.v, b.vn, b.w}) out += "," + Fixed(x, 4);
+    out += "," + Fixed(log.vbatt[k], 2) + "\n";
   }
   return out;
 }
@@ -257,6 +270,9 @@ std::string Manifest(const RobotDescription& robot, const Plan& plan, const std:
   m += "name: " + (plan.name.empty() ? std::string("simulated") : plan.name) + "\n";
   m += "robot:\n";
   auto list = [&](auto get) {
+    bool same = true;
+    for (std::size_t i = 1; i < n; ++i) same = same && get(robot.wheels[i]) == get(robot.wheels[0]);
+    if (same && n > 0 && get(robot.wheels[0]) != robot.wheels[0].sign) return Num(get(robot.wheels[0]));
     std::string s = "[";
     for (std::size_t i = 0; i < n; ++i) s += (i ? ", " : "") + Num(get(robot.wheels[i]));
     return s + "]";

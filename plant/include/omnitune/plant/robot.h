@@ -74,7 +74,8 @@ struct RobotDescription {
   double friction_spread = 0.0;      ///< relative std of the dry frictions between runs (seeded), [0, 0.5]
 
   double physics_step = 0.001;       ///< fixed physics step [s], > 0, divides sample_period
-  int solver_iterations = 10;        ///< Bullet solver iterations per step, >= 1
+  int solver_iterations = 10;        ///< Bullet solver iterations per step while moving, >= 1
+  int rest_solver_iterations = 40;   ///< iterations near rest (breakaway of the dry frictions), >= 1
 
   /// Encoder ticks per wheel revolution: encoder_pulses * gear_ratio (12288 for the 5DPO robot).
   [[nodiscard]] double TicksPerWheelRev() const noexcept { return encoder_pulses * gear_ratio; }
