@@ -1,0 +1,180 @@
+// Robot descriptions and plans: the default files, and clear messages for bad ones.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <regex>
+#include <stdexcept>
+
+#include "omnitune/plant/plan.h"
+#include "omnitune/plant/robot.h"
+#include "slurp.h"
+#include "testing/test_util.h"
+
+namespace omnitune::plant {
+namespace {
+
+using ::testing::HasSubstr;
+using omnitune::plant::testing::Slurp;
+using omnitune::testing::SourceDir;
+using omnitune::testing::TempDir;
+using omnitune::testing::WriteFile;
+
+std::string DefaultRobotPath() { return SourceDir() + "/plant/robots/5dpo-msl.yaml"; }
+
+TEST(RobotDescription, DefaultFileIsTheBuiltInRobot) {
+  const RobotDescription f = LoadRobot(DefaultRobotPath());
+  const RobotDescription d = Default5dpoRobot();
+  ASSERT_EQ(f.wheels.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(f.wheels[i].angle_deg, d.wheels[i].angle_deg);
+    EXPECT_EQ(f.wheels[i].distance, 0.191367);
+    EXPECT_EQ(f.wheels[i].diameter, 0.098566);
+    EXPECT_EQ(f.wheels[i].sign, -1.0);
+  }
+  EXPECT_EQ(f.name, d.name);
+  EXPECT_EQ(f.wheel_mass, d.wheel_mass);
+  EXPECT_EQ(f.wheel_inertia, d.wheel_inertia);
+  EXPECT_EQ(f.chassis_mass, d.chassis_mass);
+  EXPECT_EQ(f.chassis_yaw_inertia, d.chassis_yaw_inertia);
+  EXPECT_EQ(f.chassis_tilt_inertia, d.chassis_tilt_inertia);
+  EXPECT_EQ(f.com_height, d.com_height);
+  EXPECT_EQ(f.gear_ratio, 12.0);
+  EXPECT_EQ(f.motor.resistance, d.motor.resistance);
+  EXPECT_EQ(f.motor.torque_constant, d.motor.torque_constant);
+  EXPECT_EQ(f.motor.back_emf_constant, d.motor.back_emf_constant);
+  EXPECT_EQ(f.motor.rotor_inertia, d.motor.rotor_inertia);
+  EXPECT_EQ(f.motor.viscous_friction, d.motor.viscous_friction);
+  EXPECT_EQ(f.motor.coulomb_friction, d.motor.coulomb_friction);
+  EXPECT_EQ(f.motor.static_friction, d.motor.static_friction);
+  EXPECT_EQ(f.supply_voltage, d.supply_voltage);
+  EXPECT_EQ(f.pwm_max, 1023);
+  EXPECT_EQ(f.vbatt_resolution, d.vbatt_resolution);
+  EXPECT_EQ(f.vbatt_noise, d.vbatt_noise);
+  EXPECT_EQ(f.encoder_pulses, 1024);
+  EXPECT_EQ(f.TicksPerWheelRev(), 12288.0);
+  EXPECT_EQ(f.sample_period, 0.01);
+  EXPECT_EQ(f.glitch_missed, d.glitch_missed);
+  EXPECT_EQ(f.glitch_double, d.glitch_double);
+  EXPECT_EQ(f.floor_friction, d.floor_friction);
+  EXPECT_EQ(f.roller_friction, d.roller_friction);
+  EXPECT_EQ(f.roller_static_friction, d.roller_static_friction);
+  EXPECT_EQ(f.friction_spread, d.friction_spread);
+  EXPECT_EQ(f.physics_step, 0.001);
+  EXPECT_EQ(f.solver_iterations, d.solver_iterations);
+  EXPECT_EQ(f.rest_solver_iterations, d.rest_solver_iterations);
+  EXPECT_TRUE(f.IsOmni3());
+  // The motor's free-wheel gain is the paper's K (Table 1 mean 2.7374 rad/s/V) within 1 %.
+  EXPECT_NEAR(f.WheelGain(), 2.7374, 0.03);
+}
+
+// Writes the default description with `from` replaced by `to` and returns the load error.
+std::string LoadError(const TempDir& tmp, const std::string& from, const std::string& to) {
+  std::string text = Slurp(DefaultRobotPath());
+  const std::string edited = std::regex_replace(text, std::regex(from), to);
+  EXPECT_NE(edited, text) << "pattern not found: " << from;
+  const std::string path = tmp / "robot.yaml";
+  WriteFile(path, edited);
+  try {
+    (void)LoadRobot(path);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(RobotDescription, BadFilesGiveFileLineAndKey) {
+  const TempDir tmp;
+  const std::string f = tmp / "robot.yaml";
+  EXPECT_THAT(LoadError(tmp, "  mass: 25.0 .*\n", ""), HasSubstr(f + ":17:3: chassis.mass: missing"));
+  EXPECT_THAT(LoadError(tmp, "mass: 25.0", "mass: -25.0"), HasSubstr(f + ":17:9: chassis.mass: found '-25.0', expected a value > 0"));
+  EXPECT_THAT(LoadError(tmp, "resistance: 0.6706", "resistance: 0"),
+              HasSubstr("motor.resistance: found '0', expected a value > 0 [ohm]"));
+  EXPECT_THAT(LoadError(tmp, "angles: \\[-60, 60, 180\\]", "angles: [-60, 60]"),
+              HasSubstr(f + ":10:11: wheels.angles: has 2 entries but wheels.count is 3"));
+  EXPECT_THAT(LoadError(tmp, "signs: \\[-1, -1, -1\\]", "signs: [-1, -1]"),
+              HasSubstr("wheels.signs: has 2 entries, expected one per wheel (3)"));
+  EXPECT_THAT(LoadError(tmp, "signs: \\[-1, -1, -1\\]", "signs: [-1, 2, -1]"), HasSubstr("wheels.signs[1]: found '2'"));
+  EXPECT_THAT(LoadError(tmp, "ratio: 12", "ratio: twelve"), HasSubstr("gearbox.ratio: found 'twelve', expected a number"));
+  EXPECT_THAT(LoadError(tmp, "ratio: 12", "ratio: 12\n  backlash: 0.1"),
+              HasSubstr("gearbox.backlash: unknown key, expected one of: ratio"));
+  EXPECT_THAT(LoadError(tmp, "static_friction: 0.06752", "static_friction: 0.01"),
+              HasSubstr("motor.static_friction: found '0.01', expected >= motor.coulomb_friction"));
+  EXPECT_THAT(LoadError(tmp, "omnitune-robot/1", "omnitune-robot/2"), HasSubstr("format: found 'omnitune-robot/2'"));
+  EXPECT_THAT(LoadError(tmp, "sample_period: 0.01 ", "sample_period: 0.0105 "),
+              HasSubstr("encoder.sample_period = 0.0105, expected a whole multiple of physics.step"));
+  EXPECT_THAT(LoadError(tmp, "chassis:", "chassis: ["), HasSubstr("YAML syntax error"));
+}
+
+TEST(RobotDescription, ValidateNamesTheField) {
+  RobotDescription d = Default5dpoRobot();
+  d.wheel_mass = -1;
+  try {
+    d.Validate();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("wheels.mass = -1, expected > 0 kg"));
+  }
+}
+
+const char* kPlan = R"(format: omnitune-plan/1
+name: p
+seed: 3
+experiments:
+  - kind: wheel_step
+    motion: v
+    file: a.csv
+    levels: [4.7, 2.8]
+    hold: 1.0
+  - kind: deadzone
+    motion: w
+    file: dz_{n}.txt
+    repeat: 2
+    start: 1.0
+    step: 0.1
+    stop: 2.0
+    hold: 0.5
+)";
+
+std::string PlanError(const TempDir& tmp, const std::string& from, const std::string& to) {
+  std::string text = kPlan;
+  const std::string edited = std::regex_replace(text, std::regex(from), to);
+  EXPECT_NE(edited, text) << "pattern not found: " << from;
+  const std::string path = tmp / "plan.yaml";
+  WriteFile(path, edited);
+  try {
+    (void)LoadPlan(path);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Plan, ReadsAGoodPlan) {
+  const TempDir tmp;
+  WriteFile(tmp / "plan.yaml", kPlan);
+  const Plan p = LoadPlan(tmp / "plan.yaml");
+  ASSERT_EQ(p.experiments.size(), 2u);
+  EXPECT_EQ(p.seed, 3u);
+  EXPECT_EQ(p.experiments[0].levels, (std::vector<double>{4.7, 2.8}));
+  EXPECT_EQ(p.experiments[1].FileOf(2), "dz_2.txt");
+  EXPECT_DOUBLE_EQ(p.experiments[0].Duration(), 2.0 + 2.0);
+  EXPECT_EQ(p.experiments[0].pi.Kc, PaperWheelPi().Kc);
+}
+
+TEST(Plan, BadPlansGiveFileLineAndKey) {
+  const TempDir tmp;
+  const std::string f = tmp / "plan.yaml";
+  EXPECT_THAT(PlanError(tmp, "kind: wheel_step", "kind: ramp"), HasSubstr(f + ":5:11: experiments[0].kind: unknown kind 'ramp'"));
+  EXPECT_THAT(PlanError(tmp, "motion: v\n", "motion: x\n"), HasSubstr("experiments[0].motion: unknown motion 'x'"));
+  EXPECT_THAT(PlanError(tmp, "    levels: \\[4.7, 2.8\\]\n", ""), HasSubstr(f + ":5:5: experiments[0].levels: missing"));
+  EXPECT_THAT(PlanError(tmp, "hold: 1.0", "hold: -1"), HasSubstr("experiments[0].hold: found '-1', expected a value > 0"));
+  EXPECT_THAT(PlanError(tmp, "file: dz_\\{n\\}.txt", "file: dz.txt"), HasSubstr("needs '{n}'"));
+  EXPECT_THAT(PlanError(tmp, "stop: 2.0", "stop: 0.5"), HasSubstr("experiments[1].stop: found '0.5', expected >= start"));
+  EXPECT_THAT(PlanError(tmp, "seed: 3", "seed: 3\nspeed: 2"), HasSubstr("speed: unknown key"));
+  EXPECT_THAT(PlanError(tmp, "hold: 1.0", "hold: 1.0\n    controller: {Kc: 0.5}"),
+              HasSubstr("experiments[0].controller: only for kind body_step"));
+  EXPECT_THAT(PlanError(tmp, "file: a.csv", "file: dz_1.txt"), HasSubstr("'dz_1.txt' is written by another experiment"));
+}
+
+}  // namespace
+}  // namespace omnitune::plant
