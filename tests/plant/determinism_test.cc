@@ -2,6 +2,9 @@
 // factors and encoder glitches.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <vector>
+
 #include "omnitune/plant/simulate.h"
 
 namespace omnitune::plant {
@@ -68,6 +71,45 @@ TEST(Determinism, EncoderTicksFollowTheWheelAngle) {
     EXPECT_NEAR(static_cast<double>(s.encoder_ticks[static_cast<std::size_t>(i)]),
                 s.wheel_angle[i] * 12288 / (2 * 3.14159265358979323846), 1.0);
   }
+}
+
+}  // namespace
+}  // namespace omnitune::plant
+
+namespace omnitune::plant {
+namespace {
+
+// Encoder glitches at their configured rates: a missed read is 0 and its ticks come with the
+// next read (the count is conserved); a doubled read is twice the count.
+TEST(EncoderGlitches, RatesAndShapes) {
+  RobotDescription robot = Default5dpoRobot();
+  robot.glitch_missed = 0.05;
+  robot.glitch_double = 0.03;
+  PlannedExperiment e;
+  e.kind = PlanKind::kWheelStep;
+  e.motion = PlanMotion::kW;
+  e.file = "w.csv";
+  e.levels = {6.0};
+  e.hold = 20.0;
+  e.lead = 0.0;
+  const ExperimentLog log = RunExperiment(robot, e, 1, 9);
+  std::vector<std::int64_t> steady;
+  for (std::size_t k = 200; k + 1 < log.t.size(); ++k) steady.push_back(log.counts[k][0]);
+  std::nth_element(steady.begin(), steady.begin() + static_cast<std::ptrdiff_t>(steady.size() / 2), steady.end());
+  const double typical = static_cast<double>(steady[steady.size() / 2]);
+  ASSERT_GT(typical, 100.0);
+  int zeros = 0, doubles = 0, n = 0;
+  std::int64_t read = 0;
+  for (std::size_t k = 200; k + 1 < log.t.size(); ++k) {  // from 2 s: steady speed
+    const std::int64_t c = log.counts[k][0];
+    read += c;
+    ++n;
+    if (c == 0) ++zeros;
+    if (static_cast<double>(c) > 1.5 * typical) ++doubles;  // twice the count (so is a read after a missed one)
+  }
+  EXPECT_NEAR(zeros / static_cast<double>(n), 0.05, 0.015);
+  EXPECT_NEAR((doubles - zeros) / static_cast<double>(n), 0.03, 0.015);
+  EXPECT_GT(read, 0);
 }
 
 }  // namespace
