@@ -12,15 +12,18 @@
 namespace omnitune::app {
 
 void RegisterSimulate(CLI::App& app, Registry& reg) {
-  auto* sub = app.add_subcommand("simulate", "Record a dataset of experiments in the Bullet simulation of a robot");
+  auto* sub = app.add_subcommand(
+      "simulate", "Record a dataset of experiments in the Bullet simulation of a robot");
   struct Opts {
     std::string robot, plan, output, plant = "bullet";
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("--robot", o->robot, "Robot description (omnitune-robot/1 YAML)")->required();
   sub->add_option("--plan", o->plan, "Experiment plan (omnitune-plan/1 YAML)")->required();
-  sub->add_option("-o,--output", o->output, "Output folder for the CSV logs and dataset.yaml")->required();
-  sub->add_option("--plant", o->plant, "bullet (rigid bodies, default) or ideal (no slip, no dry friction)")
+  sub->add_option("-o,--output", o->output, "Output folder for the CSV logs and dataset.yaml")
+      ->required();
+  sub->add_option("--plant", o->plant,
+                  "bullet (rigid bodies, default) or ideal (no slip, no dry friction)")
       ->check(CLI::IsMember({"bullet", "ideal"}));
   reg.Add(sub, [o, &reg]() -> int {
     RequireFile(o->robot, "--robot");
@@ -31,13 +34,15 @@ void RegisterSimulate(CLI::App& app, Registry& reg) {
     if (fs::exists(o->output) && !fs::is_directory(o->output)) {
       throw std::invalid_argument("-o: '" + o->output + "' exists and is not a folder");
     }
-    Note(reg.global, fmt::format("simulating {} experiment(s) of plan '{}' on robot '{}'", plan.experiments.size(),
-                                 plan.name, robot.name));
-    const plant::SimulatedDataset data =
-        plant::SimulatePlan(robot, plan, o->plant == "ideal" ? plant::PlantKind::kIdeal : plant::PlantKind::kBullet,
-                            fs::path(o->robot).filename().string(), fs::path(o->plan).filename().string());
+    Note(reg.global, fmt::format("simulating {} experiment(s) of plan '{}' on robot '{}'",
+                                 plan.experiments.size(), plan.name, robot.name));
+    const plant::SimulatedDataset data = plant::SimulatePlan(
+        robot, plan, o->plant == "ideal" ? plant::PlantKind::kIdeal : plant::PlantKind::kBullet,
+        fs::path(o->robot).filename().string(), fs::path(o->plan).filename().string());
     // Every log first, the manifest last: a failure leaves no manifest pointing at missing logs.
-    nlohmann::json doc = {{"format", "omnitune-simulate/1"}, {"output", o->output}, {"files", nlohmann::json::array()}};
+    nlohmann::json doc = {{"format", "omnitune-simulate/1"},
+                          {"output", o->output},
+                          {"files", nlohmann::json::array()}};
     for (const auto& [rel, content] : data.files) {
       const fs::path path = fs::path(o->output) / rel;
       fs::create_directories(path.parent_path());

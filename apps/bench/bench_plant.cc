@@ -45,7 +45,8 @@ void BM_SimulateSecond(benchmark::State& state) {
   control::PoseController pose(pp);
   const control::Trajectory circle = Circle(600.0);
   pose.Start(circle, 0.0);
-  const double ticks_to_speed = 2.0 * 3.14159265358979323846 / robot.TicksPerWheelRev() / robot.sample_period;
+  const double ticks_to_speed =
+      2.0 * 3.14159265358979323846 / robot.TicksPerWheelRev() / robot.sample_period;
   std::array<std::int64_t, control::kMaxWheels> last{};
   control::WheelVector ref = control::WheelVector::Zero(3), volts(3);
   double t = 0.0;
@@ -53,12 +54,14 @@ void BM_SimulateSecond(benchmark::State& state) {
     for (int k = 0; k < 100; ++k) {  // 100 wheel-PI periods of 10 ms
       const plant::PlantState& s = sim->state();
       if (k % 4 == 0) {
-        const control::PoseControlCommand cmd = pose.Update({s.pose_W.x, s.pose_W.y, s.pose_W.theta}, t);
+        const control::PoseControlCommand cmd =
+            pose.Update({s.pose_W.x, s.pose_W.y, s.pose_W.theta}, t);
         ref = cmd.wheel_speeds;
       }
       for (int i = 0; i < 3; ++i) {
         const auto idx = static_cast<std::size_t>(i);
-        const double measured = static_cast<double>(s.encoder_ticks[idx] - last[idx]) * ticks_to_speed;
+        const double measured =
+            static_cast<double>(s.encoder_ticks[idx] - last[idx]) * ticks_to_speed;
         last[idx] = s.encoder_ticks[idx];
         volts[i] = pis[idx].Update(ref[i], measured).voltage;
       }

@@ -47,7 +47,8 @@ class OmniWheelSolver : public btSequentialImpulseConstraintSolver {
   btScalar solveGroupCacheFriendlySetup(btCollisionObject** bodies, int num_bodies,
                                         btPersistentManifold** manifolds, int num_manifolds,
                                         btTypedConstraint** constraints, int num_constraints,
-                                        const btContactSolverInfo& info, btIDebugDraw* debug) override {
+                                        const btContactSolverInfo& info,
+                                        btIDebugDraw* debug) override {
     for (int m = 0; m < num_manifolds; ++m) {
       btPersistentManifold* manifold = manifolds[m];
       const int i = WheelIndex(manifold->getBody0(), manifold->getBody1());
@@ -73,7 +74,8 @@ class OmniWheelSolver : public btSequentialImpulseConstraintSolver {
       const int i = WheelIndex(a, b);
       if (i < 0) continue;
       const ContactFriction& f = wheels[static_cast<std::size_t>(i)];
-      const btVector3 dir = fc.m_contactNormal1.length2() > 0 ? fc.m_contactNormal1 : -fc.m_contactNormal2;
+      const btVector3 dir =
+          fc.m_contactNormal1.length2() > 0 ? fc.m_contactNormal1 : -fc.m_contactNormal2;
       fc.m_friction = std::fabs(dir.dot(f.axle_W)) > 0.5 ? f.mu_axle : f.mu_roll;
       fc.m_lowerLimit = -fc.m_friction;
       fc.m_upperLimit = fc.m_friction;
@@ -96,7 +98,9 @@ class BulletPlant final : public Plant {
     const std::size_t n = robot_.wheels.size();
     Random rng(MixSeed(seed));
     auto factor = [&]() {
-      return robot_.friction_spread > 0 ? std::clamp(1.0 + robot_.friction_spread * rng.Normal(), 0.5, 1.5) : 1.0;
+      return robot_.friction_spread > 0
+                 ? std::clamp(1.0 + robot_.friction_spread * rng.Normal(), 0.5, 1.5)
+                 : 1.0;
     };
     motor_factor_.resize(n);
     roller_factor_.resize(n);
@@ -125,7 +129,8 @@ class BulletPlant final : public Plant {
   void Step(const control::WheelVector& voltages, double duration) override {
     const int steps = std::max(1, static_cast<int>(std::lround(duration / robot_.physics_step)));
     control::WheelVector v = voltages.head(num_wheels());
-    for (int i = 0; i < v.size(); ++i) v[i] = std::clamp(v[i], -robot_.supply_voltage, robot_.supply_voltage);
+    for (int i = 0; i < v.size(); ++i)
+      v[i] = std::clamp(v[i], -robot_.supply_voltage, robot_.supply_voltage);
     for (int k = 0; k < steps; ++k) {
       PhysicsStep(v);
       UpdateState(/*integrate=*/true);
@@ -168,13 +173,14 @@ class BulletPlant final : public Plant {
     dispatcher_ = std::make_unique<btCollisionDispatcher>(config_.get());
     broadphase_ = std::make_unique<btSimpleBroadphase>(8);
     solver_ = std::make_unique<OmniWheelSolver>();
-    world_ = std::make_unique<btDiscreteDynamicsWorld>(dispatcher_.get(), broadphase_.get(), solver_.get(),
-                                                       config_.get());
+    world_ = std::make_unique<btDiscreteDynamicsWorld>(dispatcher_.get(), broadphase_.get(),
+                                                       solver_.get(), config_.get());
     world_->setGravity(btVector3(0, 0, -kGravity));
     world_->getSimulationIslandManager()->setSplitIslands(false);
     btContactSolverInfo& info = world_->getSolverInfo();
     info.m_numIterations = robot_.solver_iterations;
-    info.m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS | SOLVER_ENABLE_FRICTION_DIRECTION_CACHING;
+    info.m_solverMode |=
+        SOLVER_USE_2_FRICTION_DIRECTIONS | SOLVER_ENABLE_FRICTION_DIRECTION_CACHING;
     info.m_solverMode &= ~SOLVER_RANDMIZE_ORDER;
     // Full warm start: a robot at rest then keeps its static friction impulses from step to step.
     info.m_warmstartingFactor = 1.0;
@@ -182,7 +188,8 @@ class BulletPlant final : public Plant {
     constexpr int kGroundGroup = 1, kWheelGroup = 2, kChassisGroup = 4;
 
     ground_shape_ = std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), 0.0);
-    ground_ = std::make_unique<btRigidBody>(btRigidBody::btRigidBodyConstructionInfo(0.0, nullptr, ground_shape_.get()));
+    ground_ = std::make_unique<btRigidBody>(
+        btRigidBody::btRigidBodyConstructionInfo(0.0, nullptr, ground_shape_.get()));
     ground_->setFriction(1.0);
     ground_->setRestitution(0.0);
     ground_->setUserIndex(-1);
@@ -196,7 +203,8 @@ class BulletPlant final : public Plant {
     chassis_shape_ = std::make_unique<btSphereShape>(0.05);
     const btVector3 chassis_inertia(robot_.chassis_tilt_inertia, robot_.chassis_tilt_inertia,
                                     robot_.chassis_yaw_inertia);
-    btRigidBody::btRigidBodyConstructionInfo ci(robot_.chassis_mass, nullptr, chassis_shape_.get(), chassis_inertia);
+    btRigidBody::btRigidBodyConstructionInfo ci(robot_.chassis_mass, nullptr, chassis_shape_.get(),
+                                                chassis_inertia);
     ci.m_startWorldTransform = chassis_pose;
     chassis_ = std::make_unique<btRigidBody>(ci);
     chassis_->setUserIndex(-1);
@@ -231,8 +239,8 @@ class BulletPlant final : public Plant {
       w.body->setUserIndex(static_cast<int>(i));
       w.body->setActivationState(DISABLE_DEACTIVATION);
       world_->addRigidBody(w.body.get(), kWheelGroup, kGroundGroup);
-      w.hinge = std::make_unique<btHingeConstraint>(*chassis_, *w.body, pivot_R, btVector3(0, 0, 0), w.axis_R,
-                                                    btVector3(1, 0, 0));
+      w.hinge = std::make_unique<btHingeConstraint>(*chassis_, *w.body, pivot_R, btVector3(0, 0, 0),
+                                                    w.axis_R, btVector3(1, 0, 0));
       world_->addConstraint(w.hinge.get(), /*disableCollisionsBetweenLinkedBodies=*/true);
     }
   }
@@ -251,19 +259,22 @@ class BulletPlant final : public Plant {
       Wheel& w = wheels_[i];
       const btVector3 axis_W = chassis_basis * w.axis_R;
       const double speed = RelativeSpeed(i);
-      const double current = (volts[static_cast<int>(i)] - m.back_emf_constant * N * speed) / m.resistance;
+      const double current =
+          (volts[static_cast<int>(i)] - m.back_emf_constant * N * speed) / m.resistance;
       const double torque = N * (m.torque_constant * current - m.viscous_friction * N * speed);
       w.body->applyTorqueImpulse(axis_W * (torque * dt));
       chassis_->applyTorqueImpulse(-axis_W * (torque * dt));
       const double abs_speed = std::fabs(speed);
       if (abs_speed < kWheelStickSpeed) wheel_stuck_[i] = true;
       if (abs_speed > kWheelBreakSpeed) wheel_stuck_[i] = false;
-      const double dry = (wheel_stuck_[i] ? m.static_friction : m.coulomb_friction) * motor_factor_[i] * N;
+      const double dry =
+          (wheel_stuck_[i] ? m.static_friction : m.coulomb_friction) * motor_factor_[i] * N;
       w.hinge->enableAngularMotor(true, 0.0, dry * dt);
 
       // Roller slip along the axle at the contact point (bottom of the wheel).
       const btVector3 contact = w.body->getCenterOfMassPosition() - btVector3(0, 0, w.radius);
-      const btVector3 slip_v = w.body->getVelocityInLocalPoint(contact - w.body->getCenterOfMassPosition());
+      const btVector3 slip_v =
+          w.body->getVelocityInLocalPoint(contact - w.body->getCenterOfMassPosition());
       btVector3 axle = axis_W;
       axle.setZ(0);
       axle.normalize();
@@ -273,12 +284,15 @@ class BulletPlant final : public Plant {
       const double slip = std::fabs(slip_v.dot(axle));
       if (slip < kRollerStickSpeed) roller_stuck_[i] = true;
       if (slip > kRollerBreakSpeed) roller_stuck_[i] = false;
-      f.mu_axle = (roller_stuck_[i] ? robot_.roller_static_friction : robot_.roller_friction) * roller_factor_[i];
+      f.mu_axle = (roller_stuck_[i] ? robot_.roller_static_friction : robot_.roller_friction) *
+                  roller_factor_[i];
     }
     const btVector3 v = chassis_->getLinearVelocity();
-    const double speed = std::hypot(v.x(), v.y()) + std::fabs(chassis_->getAngularVelocity().z()) * robot_.wheels[0].distance;
+    const double speed = std::hypot(v.x(), v.y()) +
+                         std::fabs(chassis_->getAngularVelocity().z()) * robot_.wheels[0].distance;
     world_->getSolverInfo().m_numIterations =
-        speed < kRestSpeed ? std::max(robot_.solver_iterations, robot_.rest_solver_iterations) : robot_.solver_iterations;
+        speed < kRestSpeed ? std::max(robot_.solver_iterations, robot_.rest_solver_iterations)
+                           : robot_.solver_iterations;
     world_->stepSimulation(dt, 0);
   }
 
@@ -295,14 +309,16 @@ class BulletPlant final : public Plant {
     state_.height = tf.getOrigin().z();
     const btVector3 v = chassis_->getLinearVelocity();
     const double c = std::cos(yaw), s = std::sin(yaw);
-    state_.velocity_R = {c * v.x() + s * v.y(), -s * v.x() + c * v.y(), chassis_->getAngularVelocity().z()};
+    state_.velocity_R = {c * v.x() + s * v.y(), -s * v.x() + c * v.y(),
+                         chassis_->getAngularVelocity().z()};
     for (std::size_t i = 0; i < wheels_.size(); ++i) {
       const int k = static_cast<int>(i);
       const double speed = RelativeSpeed(i);
       state_.wheel_speed[k] = speed;
       if (integrate) {
         state_.wheel_angle[k] += speed * dt;
-        state_.encoder_ticks[i] = static_cast<std::int64_t>(std::floor(state_.wheel_angle[k] * ticks_per_rad_));
+        state_.encoder_ticks[i] =
+            static_cast<std::int64_t>(std::floor(state_.wheel_angle[k] * ticks_per_rad_));
       }
     }
     if (integrate) state_.t += dt;

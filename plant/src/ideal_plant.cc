@@ -7,7 +7,6 @@
 //
 // integrated with semi-implicit Euler at the physics step.
 #include <Eigen/LU>
-
 #include <algorithm>
 #include <cmath>
 
@@ -19,7 +18,8 @@ namespace {
 
 class IdealPlant final : public Plant {
  public:
-  explicit IdealPlant(const RobotDescription& robot) : robot_(robot), kinematics_(robot.KinematicsParams()) {
+  explicit IdealPlant(const RobotDescription& robot)
+      : robot_(robot), kinematics_(robot.KinematicsParams()) {
     robot_.Validate();
     const auto& G = kinematics_.jacobian();
     Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
@@ -49,7 +49,8 @@ class IdealPlant final : public Plant {
     const double N = robot_.gear_ratio;
     const auto& G = kinematics_.jacobian();
     control::WheelVector v = voltages.head(num_wheels());
-    for (int i = 0; i < v.size(); ++i) v[i] = std::clamp(v[i], -robot_.supply_voltage, robot_.supply_voltage);
+    for (int i = 0; i < v.size(); ++i)
+      v[i] = std::clamp(v[i], -robot_.supply_voltage, robot_.supply_voltage);
     control::WheelVector tau(num_wheels());
     for (int k = 0; k < steps; ++k) {
       const control::WheelVector phi = G * q_;

@@ -11,18 +11,24 @@ namespace omnitune::plant {
 
 const char* ToString(PlanKind kind) noexcept {
   switch (kind) {
-    case PlanKind::kWheelStep: return "wheel_step";
-    case PlanKind::kBodyStep: return "body_step";
-    case PlanKind::kDeadzone: return "deadzone";
+    case PlanKind::kWheelStep:
+      return "wheel_step";
+    case PlanKind::kBodyStep:
+      return "body_step";
+    case PlanKind::kDeadzone:
+      return "deadzone";
   }
   return "?";
 }
 
 const char* ToString(PlanMotion motion) noexcept {
   switch (motion) {
-    case PlanMotion::kV: return "v";
-    case PlanMotion::kVn: return "vn";
-    case PlanMotion::kW: return "w";
+    case PlanMotion::kV:
+      return "v";
+    case PlanMotion::kVn:
+      return "vn";
+    case PlanMotion::kW:
+      return "w";
   }
   return "?";
 }
@@ -38,7 +44,8 @@ double PlannedExperiment::Duration() const {
   switch (kind) {
     case PlanKind::kWheelStep:
     case PlanKind::kBodyStep:
-      return 2.0 * lead + hold * static_cast<double>(levels.size() * static_cast<std::size_t>(cycles));
+      return 2.0 * lead +
+             hold * static_cast<double>(levels.size() * static_cast<std::size_t>(cycles));
     case PlanKind::kDeadzone: {
       const int n = static_cast<int>(std::floor((stop - start) / step + 1e-9)) + 1;
       return lead + n * (hold + rest);
@@ -64,14 +71,20 @@ void Plan::Validate() const {
   std::set<std::string> files;
   for (std::size_t i = 0; i < experiments.size(); ++i) {
     const PlannedExperiment& e = experiments[i];
-    const std::string p = (e.where.empty() ? "" : e.where + ": ") + "experiments[" + std::to_string(i) + "].";
-    auto fail = [&](const std::string& key, const std::string& what) { throw std::invalid_argument(p + key + ": " + what); };
+    const std::string p =
+        (e.where.empty() ? "" : e.where + ": ") + "experiments[" + std::to_string(i) + "].";
+    auto fail = [&](const std::string& key, const std::string& what) {
+      throw std::invalid_argument(p + key + ": " + what);
+    };
     if (e.file.empty()) fail("file", "empty, expected a relative path");
-    if (std::filesystem::path(e.file).is_absolute()) fail("file", "'" + e.file + "' is absolute, expected a path relative to the output folder");
+    if (std::filesystem::path(e.file).is_absolute())
+      fail("file", "'" + e.file + "' is absolute, expected a path relative to the output folder");
     if (e.repeat < 1) fail("repeat", std::to_string(e.repeat) + ", expected >= 1");
-    if (e.repeat > 1 && e.file.find("{n}") == std::string::npos) fail("file", "'" + e.file + "' needs '{n}' (the trial number) with repeat > 1");
+    if (e.repeat > 1 && e.file.find("{n}") == std::string::npos)
+      fail("file", "'" + e.file + "' needs '{n}' (the trial number) with repeat > 1");
     for (int n = 1; n <= e.repeat; ++n) {
-      if (!files.insert(e.FileOf(n)).second) fail("file", "'" + e.FileOf(n) + "' is written by another experiment");
+      if (!files.insert(e.FileOf(n)).second)
+        fail("file", "'" + e.FileOf(n) + "' is written by another experiment");
     }
     if (!(e.hold > 0)) fail("hold", std::to_string(e.hold) + ", expected > 0 s");
     if (!(e.lead >= 0)) fail("lead", std::to_string(e.lead) + ", expected >= 0 s");
@@ -80,12 +93,14 @@ void Plan::Validate() const {
       if (!(e.step > 0)) fail("step", std::to_string(e.step) + ", expected > 0 V");
       if (!(e.stop >= e.start)) fail("stop", std::to_string(e.stop) + ", expected >= start");
       if (!(e.rest >= 0)) fail("rest", std::to_string(e.rest) + ", expected >= 0 s");
-      if ((e.stop - e.start) / e.step > 1000) fail("step", "more than 1000 levels, expected a coarser staircase");
+      if ((e.stop - e.start) / e.step > 1000)
+        fail("step", "more than 1000 levels, expected a coarser staircase");
     } else {
       if (e.levels.empty()) fail("levels", "empty, expected at least one level");
       if (e.cycles < 1) fail("cycles", std::to_string(e.cycles) + ", expected >= 1");
     }
-    if (e.Duration() > 3600.0) fail("hold", "the experiment lasts more than an hour, expected a shorter plan");
+    if (e.Duration() > 3600.0)
+      fail("hold", "the experiment lasts more than an hour, expected a shorter plan");
     if (e.kind == PlanKind::kBodyStep) {
       try {
         e.pi.Validate();
@@ -108,28 +123,34 @@ Plan LoadPlan(const std::string& path) {
   yaml::CheckKeys(path, root, "", {"format", "name", "seed", "experiments"});
   const YAML::Node format = yaml::Require(path, root, "", "format", "'omnitune-plan/1'");
   if (yaml::GetString(path, format, "format") != "omnitune-plan/1") {
-    Fail(path, format, "format", "found " + yaml::Describe(format) + ", expected 'omnitune-plan/1'");
+    Fail(path, format, "format",
+         "found " + yaml::Describe(format) + ", expected 'omnitune-plan/1'");
   }
   Plan plan;
   plan.path = path;
   if (root["name"]) plan.name = yaml::GetString(path, root["name"], "name");
   if (root["seed"]) {
     const int s = yaml::GetInt(path, root["seed"], "seed");
-    if (s < 0) Fail(path, root["seed"], "seed", "found " + yaml::Describe(root["seed"]) + ", expected an integer >= 0");
+    if (s < 0)
+      Fail(path, root["seed"], "seed",
+           "found " + yaml::Describe(root["seed"]) + ", expected an integer >= 0");
     plan.seed = static_cast<std::uint64_t>(s);
   }
   const YAML::Node exps = yaml::Require(path, root, "", "experiments", "a list of experiments");
   if (!exps.IsSequence() || exps.size() == 0) {
-    Fail(path, exps, "experiments", "found " + yaml::Describe(exps) + ", expected a non-empty list");
+    Fail(path, exps, "experiments",
+         "found " + yaml::Describe(exps) + ", expected a non-empty list");
   }
   for (std::size_t i = 0; i < exps.size(); ++i) {
     const YAML::Node e = exps[i];
     const std::string pre = "experiments[" + std::to_string(i) + "]";
-    yaml::CheckKeys(path, e, pre, {"kind", "motion", "file", "repeat", "levels", "hold", "cycles", "lead", "start",
-                                   "step", "stop", "rest", "controller"});
+    yaml::CheckKeys(path, e, pre,
+                    {"kind", "motion", "file", "repeat", "levels", "hold", "cycles", "lead",
+                     "start", "step", "stop", "rest", "controller"});
     PlannedExperiment x;
     x.where = yaml::Where(path, e);
-    const YAML::Node kind = yaml::Require(path, e, pre, "kind", "wheel_step, body_step or deadzone");
+    const YAML::Node kind =
+        yaml::Require(path, e, pre, "kind", "wheel_step, body_step or deadzone");
     const std::string k = yaml::GetString(path, kind, pre + ".kind");
     if (k == "wheel_step") {
       x.kind = PlanKind::kWheelStep;
@@ -138,7 +159,8 @@ Plan LoadPlan(const std::string& path) {
     } else if (k == "deadzone") {
       x.kind = PlanKind::kDeadzone;
     } else {
-      Fail(path, kind, pre + ".kind", "unknown kind '" + k + "', expected wheel_step, body_step or deadzone");
+      Fail(path, kind, pre + ".kind",
+           "unknown kind '" + k + "', expected wheel_step, body_step or deadzone");
     }
     const YAML::Node motion = yaml::Require(path, e, pre, "motion", "v, vn or w");
     const std::string m = yaml::GetString(path, motion, pre + ".motion");
@@ -151,18 +173,25 @@ Plan LoadPlan(const std::string& path) {
     } else {
       Fail(path, motion, pre + ".motion", "unknown motion '" + m + "', expected v, vn or w");
     }
-    x.file = yaml::GetString(path, yaml::Require(path, e, pre, "file", "a CSV path relative to the output folder"),
-                             pre + ".file");
+    x.file = yaml::GetString(
+        path, yaml::Require(path, e, pre, "file", "a CSV path relative to the output folder"),
+        pre + ".file");
     auto num = [&](const char* key, double& out, bool positive, bool non_negative) {
       if (!e[key]) return;
       out = yaml::GetDouble(path, e[key], pre + "." + key);
-      if (positive && !(out > 0)) Fail(path, e[key], pre + "." + key, "found " + yaml::Describe(e[key]) + ", expected a value > 0");
-      if (non_negative && !(out >= 0)) Fail(path, e[key], pre + "." + key, "found " + yaml::Describe(e[key]) + ", expected a value >= 0");
+      if (positive && !(out > 0))
+        Fail(path, e[key], pre + "." + key,
+             "found " + yaml::Describe(e[key]) + ", expected a value > 0");
+      if (non_negative && !(out >= 0))
+        Fail(path, e[key], pre + "." + key,
+             "found " + yaml::Describe(e[key]) + ", expected a value >= 0");
     };
     auto integer = [&](const char* key, int& out) {
       if (!e[key]) return;
       out = yaml::GetInt(path, e[key], pre + "." + key);
-      if (out < 1) Fail(path, e[key], pre + "." + key, "found " + yaml::Describe(e[key]) + ", expected an integer >= 1");
+      if (out < 1)
+        Fail(path, e[key], pre + "." + key,
+             "found " + yaml::Describe(e[key]) + ", expected an integer >= 1");
     };
     integer("repeat", x.repeat);
     integer("cycles", x.cycles);
@@ -170,19 +199,26 @@ Plan LoadPlan(const std::string& path) {
     num("lead", x.lead, false, true);
     if (x.kind == PlanKind::kDeadzone) {
       for (const char* key : {"start", "step", "stop"}) {
-        if (!e[key]) Fail(path, e, pre + "." + key, "missing, expected a voltage [V] (deadzone staircase)");
+        if (!e[key])
+          Fail(path, e, pre + "." + key, "missing, expected a voltage [V] (deadzone staircase)");
       }
-      if (e["levels"]) Fail(path, e["levels"], pre + ".levels", "not used by a deadzone staircase, expected start, step, stop");
+      if (e["levels"])
+        Fail(path, e["levels"], pre + ".levels",
+             "not used by a deadzone staircase, expected start, step, stop");
       num("start", x.start, true, false);
       num("step", x.step, true, false);
       num("stop", x.stop, true, false);
       num("rest", x.rest, false, true);
-      if (x.stop < x.start) Fail(path, e["stop"], pre + ".stop", "found " + yaml::Describe(e["stop"]) + ", expected >= start");
+      if (x.stop < x.start)
+        Fail(path, e["stop"], pre + ".stop",
+             "found " + yaml::Describe(e["stop"]) + ", expected >= start");
     } else {
-      const YAML::Node levels = yaml::Require(path, e, pre, "levels",
-                                              x.kind == PlanKind::kWheelStep ? "a list of voltages [V]" : "a list of references");
+      const YAML::Node levels = yaml::Require(
+          path, e, pre, "levels",
+          x.kind == PlanKind::kWheelStep ? "a list of voltages [V]" : "a list of references");
       x.levels = yaml::GetList(path, levels, pre + ".levels");
-      if (x.levels.empty()) Fail(path, levels, pre + ".levels", "empty, expected at least one level");
+      if (x.levels.empty())
+        Fail(path, levels, pre + ".levels", "empty, expected at least one level");
       for (const char* key : {"start", "step", "stop", "rest"}) {
         if (e[key]) Fail(path, e[key], pre + "." + key, std::string("only for kind deadzone"));
       }
@@ -192,7 +228,8 @@ Plan LoadPlan(const std::string& path) {
       const YAML::Node c = e["controller"];
       const std::string cp = pre + ".controller";
       if (x.kind != PlanKind::kBodyStep) Fail(path, c, cp, "only for kind body_step");
-      yaml::CheckKeys(path, c, cp, {"Kc", "Ti", "v_max", "V0", "Vd", "anti_windup", "reset_on_zero_reference"});
+      yaml::CheckKeys(path, c, cp,
+                      {"Kc", "Ti", "v_max", "V0", "Vd", "anti_windup", "reset_on_zero_reference"});
       if (c["Kc"]) x.pi.Kc = yaml::GetDouble(path, c["Kc"], cp + ".Kc");
       if (c["Ti"]) x.pi.Ti = yaml::GetDouble(path, c["Ti"], cp + ".Ti");
       if (c["v_max"]) x.pi.v_max = yaml::GetDouble(path, c["v_max"], cp + ".v_max");
@@ -205,11 +242,13 @@ Plan LoadPlan(const std::string& path) {
         } else if (a == "back_calculation") {
           x.pi.anti_windup = control::AntiWindup::kBackCalculation;
         } else {
-          Fail(path, c["anti_windup"], cp + ".anti_windup", "unknown '" + a + "', expected conditional or back_calculation");
+          Fail(path, c["anti_windup"], cp + ".anti_windup",
+               "unknown '" + a + "', expected conditional or back_calculation");
         }
       }
       if (c["reset_on_zero_reference"]) {
-        x.pi.reset_on_zero_reference = yaml::GetBool(path, c["reset_on_zero_reference"], cp + ".reset_on_zero_reference");
+        x.pi.reset_on_zero_reference =
+            yaml::GetBool(path, c["reset_on_zero_reference"], cp + ".reset_on_zero_reference");
       }
       try {
         x.pi.Validate();
@@ -222,7 +261,8 @@ Plan LoadPlan(const std::string& path) {
   try {
     plan.Validate();
   } catch (const std::invalid_argument& ex) {
-    throw std::invalid_argument(std::string(ex.what()).rfind(path, 0) == 0 ? ex.what() : path + ": " + ex.what());
+    throw std::invalid_argument(
+        std::string(ex.what()).rfind(path, 0) == 0 ? ex.what() : path + ": " + ex.what());
   }
   return plan;
 }

@@ -42,8 +42,8 @@ double RobotDescription::AxleInertia() const noexcept {
 
 double RobotDescription::WheelGain() const noexcept {
   const MotorParams& m = motor;
-  return m.torque_constant /
-         (gear_ratio * (m.torque_constant * m.back_emf_constant + m.resistance * m.viscous_friction));
+  return m.torque_constant / (gear_ratio * (m.torque_constant * m.back_emf_constant +
+                                            m.resistance * m.viscous_friction));
 }
 
 int RobotDescription::StepsPerSample() const noexcept {
@@ -70,7 +70,8 @@ void RobotDescription::Validate() const {
   }
   for (std::size_t i = 0; i < wheels.size(); ++i) {
     const std::string w = "wheels[" + std::to_string(i) + "].";
-    Check(std::isfinite(wheels[i].angle_deg), w + "angle", wheels[i].angle_deg, "a finite angle [deg]");
+    Check(std::isfinite(wheels[i].angle_deg), w + "angle", wheels[i].angle_deg,
+          "a finite angle [deg]");
     Check(wheels[i].distance > 0, w + "distance", wheels[i].distance, "> 0 m");
     Check(wheels[i].diameter > 0, w + "diameter", wheels[i].diameter, "> 0 m");
     Check(wheels[i].sign == 1.0 || wheels[i].sign == -1.0, w + "sign", wheels[i].sign, "+1 or -1");
@@ -84,11 +85,14 @@ void RobotDescription::Validate() const {
   Check(gear_ratio > 0, "gearbox.ratio", gear_ratio, "> 0");
   Check(motor.resistance > 0, "motor.resistance", motor.resistance, "> 0 ohm");
   Check(motor.torque_constant > 0, "motor.torque_constant", motor.torque_constant, "> 0 N m/A");
-  Check(motor.back_emf_constant > 0, "motor.back_emf_constant", motor.back_emf_constant, "> 0 V s/rad");
+  Check(motor.back_emf_constant > 0, "motor.back_emf_constant", motor.back_emf_constant,
+        "> 0 V s/rad");
   Check(motor.rotor_inertia >= 0, "motor.rotor_inertia", motor.rotor_inertia, ">= 0 kg m^2");
-  Check(motor.viscous_friction >= 0, "motor.viscous_friction", motor.viscous_friction, ">= 0 N m s/rad");
+  Check(motor.viscous_friction >= 0, "motor.viscous_friction", motor.viscous_friction,
+        ">= 0 N m s/rad");
   Check(motor.coulomb_friction >= 0, "motor.coulomb_friction", motor.coulomb_friction, ">= 0 N m");
-  Check(motor.static_friction >= motor.coulomb_friction, "motor.static_friction", motor.static_friction,
+  Check(motor.static_friction >= motor.coulomb_friction, "motor.static_friction",
+        motor.static_friction,
         ">= motor.coulomb_friction (" + Num(motor.coulomb_friction) + " N m)");
   Check(supply_voltage > 0, "supply.voltage", supply_voltage, "> 0 V");
   Check(pwm_max > 0, "supply.pwm_max", pwm_max, "> 0");
@@ -96,21 +100,24 @@ void RobotDescription::Validate() const {
   Check(vbatt_noise >= 0, "supply.vbatt_noise", vbatt_noise, ">= 0 V");
   Check(encoder_pulses > 0, "encoder.pulses_per_rev", encoder_pulses, "> 0");
   Check(sample_period > 0, "encoder.sample_period", sample_period, "> 0 s");
-  Check(glitch_missed >= 0 && glitch_missed < 0.5, "encoder.glitch_missed", glitch_missed, "in [0, 0.5)");
-  Check(glitch_double >= 0 && glitch_double < 0.5, "encoder.glitch_double", glitch_double, "in [0, 0.5)");
+  Check(glitch_missed >= 0 && glitch_missed < 0.5, "encoder.glitch_missed", glitch_missed,
+        "in [0, 0.5)");
+  Check(glitch_double >= 0 && glitch_double < 0.5, "encoder.glitch_double", glitch_double,
+        "in [0, 0.5)");
   Check(floor_friction > 0, "floor.friction", floor_friction, "> 0");
   Check(roller_friction >= 0, "floor.roller_friction", roller_friction, ">= 0");
-  Check(roller_static_friction >= roller_friction, "floor.roller_static_friction", roller_static_friction,
-        ">= floor.roller_friction (" + Num(roller_friction) + ")");
-  Check(friction_spread >= 0 && friction_spread <= 0.5, "floor.friction_spread", friction_spread, "in [0, 0.5]");
+  Check(roller_static_friction >= roller_friction, "floor.roller_static_friction",
+        roller_static_friction, ">= floor.roller_friction (" + Num(roller_friction) + ")");
+  Check(friction_spread >= 0 && friction_spread <= 0.5, "floor.friction_spread", friction_spread,
+        "in [0, 0.5]");
   Check(physics_step > 0 && physics_step <= 0.01, "physics.step", physics_step, "in (0, 0.01] s");
   Check(std::fabs(sample_period / physics_step - StepsPerSample()) < 1e-6 && StepsPerSample() >= 1,
         "encoder.sample_period", sample_period,
         "a whole multiple of physics.step (" + Num(physics_step) + " s)");
-  Check(solver_iterations >= 1 && solver_iterations <= 1000, "physics.solver_iterations", solver_iterations,
-        "in [1, 1000]");
-  Check(rest_solver_iterations >= 1 && rest_solver_iterations <= 1000, "physics.rest_solver_iterations",
-        rest_solver_iterations, "in [1, 1000]");
+  Check(solver_iterations >= 1 && solver_iterations <= 1000, "physics.solver_iterations",
+        solver_iterations, "in [1, 1000]");
+  Check(rest_solver_iterations >= 1 && rest_solver_iterations <= 1000,
+        "physics.rest_solver_iterations", rest_solver_iterations, "in [1, 1000]");
   KinematicsParams().Validate();
 }
 
@@ -123,36 +130,41 @@ using yaml::GetDouble;
 struct Reader {
   const std::string& path;
 
-  double Num(const YAML::Node& map, const std::string& prefix, const std::string& key, const char* unit,
-             bool required, double fallback) const {
+  double Num(const YAML::Node& map, const std::string& prefix, const std::string& key,
+             const char* unit, bool required, double fallback) const {
     const YAML::Node n = map[key];
     if (!n) {
-      if (required) Fail(path, map, yaml::Join(prefix, key), std::string("missing, expected a number [") + unit + "]");
+      if (required)
+        Fail(path, map, yaml::Join(prefix, key),
+             std::string("missing, expected a number [") + unit + "]");
       return fallback;
     }
     return GetDouble(path, n, yaml::Join(prefix, key));
   }
-  double Positive(const YAML::Node& map, const std::string& prefix, const std::string& key, const char* unit,
-                  bool required = true, double fallback = 0.0) const {
+  double Positive(const YAML::Node& map, const std::string& prefix, const std::string& key,
+                  const char* unit, bool required = true, double fallback = 0.0) const {
     const double v = Num(map, prefix, key, unit, required, fallback);
     if (map[key] && !(v > 0)) {
-      Fail(path, map[key], yaml::Join(prefix, key), "found " + yaml::Describe(map[key]) + ", expected a value > 0 [" + unit + "]");
+      Fail(path, map[key], yaml::Join(prefix, key),
+           "found " + yaml::Describe(map[key]) + ", expected a value > 0 [" + unit + "]");
     }
     return v;
   }
-  double NonNegative(const YAML::Node& map, const std::string& prefix, const std::string& key, const char* unit,
-                     bool required = true, double fallback = 0.0) const {
+  double NonNegative(const YAML::Node& map, const std::string& prefix, const std::string& key,
+                     const char* unit, bool required = true, double fallback = 0.0) const {
     const double v = Num(map, prefix, key, unit, required, fallback);
     if (map[key] && !(v >= 0)) {
-      Fail(path, map[key], yaml::Join(prefix, key), "found " + yaml::Describe(map[key]) + ", expected a value >= 0 [" + unit + "]");
+      Fail(path, map[key], yaml::Join(prefix, key),
+           "found " + yaml::Describe(map[key]) + ", expected a value >= 0 [" + unit + "]");
     }
     return v;
   }
-  YAML::Node Section(const YAML::Node& root, const std::string& key, const std::set<std::string>& allowed,
-                     bool required = true) const {
+  YAML::Node Section(const YAML::Node& root, const std::string& key,
+                     const std::set<std::string>& allowed, bool required = true) const {
     const YAML::Node n = root[key];
     if (!n) {
-      if (required) Fail(path, root, key, "missing section, expected a mapping with " + List(allowed));
+      if (required)
+        Fail(path, root, key, "missing section, expected a mapping with " + List(allowed));
       return YAML::Node(YAML::NodeType::Map);
     }
     yaml::CheckKeys(path, n, key, allowed);
@@ -168,29 +180,34 @@ struct Reader {
 }  // namespace
 
 RobotDescription LoadRobot(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw std::invalid_argument(path + ": robot description not found");
+  if (!std::filesystem::exists(path))
+    throw std::invalid_argument(path + ": robot description not found");
   const YAML::Node root = yaml::LoadFile(path, "robot description");
   yaml::CheckKeys(path, root, "",
-                  {"format", "name", "wheels", "chassis", "gearbox", "motor", "supply", "encoder", "floor",
-                   "physics"});
+                  {"format", "name", "wheels", "chassis", "gearbox", "motor", "supply", "encoder",
+                   "floor", "physics"});
   const YAML::Node format = yaml::Require(path, root, "", "format", "'omnitune-robot/1'");
   if (yaml::GetString(path, format, "format") != "omnitune-robot/1") {
-    Fail(path, format, "format", "found " + yaml::Describe(format) + ", expected 'omnitune-robot/1'");
+    Fail(path, format, "format",
+         "found " + yaml::Describe(format) + ", expected 'omnitune-robot/1'");
   }
   const Reader r{path};
   RobotDescription d;
   d.path = path;
   if (root["name"]) d.name = yaml::GetString(path, root["name"], "name");
 
-  const YAML::Node w = r.Section(root, "wheels", {"count", "angles", "distance", "diameter", "signs", "mass", "inertia"});
-  const YAML::Node angles = yaml::Require(path, w, "wheels", "angles", "the list of mounting angles [deg]");
+  const YAML::Node w = r.Section(
+      root, "wheels", {"count", "angles", "distance", "diameter", "signs", "mass", "inertia"});
+  const YAML::Node angles =
+      yaml::Require(path, w, "wheels", "angles", "the list of mounting angles [deg]");
   const std::vector<double> a = yaml::GetList(path, angles, "wheels.angles");
   std::size_t n = a.size();
   if (w["count"]) {
     const int count = yaml::GetInt(path, w["count"], "wheels.count");
     if (count < 3 || count > control::kMaxWheels) {
       Fail(path, w["count"], "wheels.count",
-           "found " + std::to_string(count) + ", expected between 3 and " + std::to_string(control::kMaxWheels));
+           "found " + std::to_string(count) + ", expected between 3 and " +
+               std::to_string(control::kMaxWheels));
     }
     if (static_cast<std::size_t>(count) != n) {
       Fail(path, angles, "wheels.angles",
@@ -200,75 +217,104 @@ RobotDescription LoadRobot(const std::string& path) {
   }
   if (n < 3 || n > static_cast<std::size_t>(control::kMaxWheels)) {
     Fail(path, angles, "wheels.angles",
-         "has " + std::to_string(n) + " entries, expected between 3 and " + std::to_string(control::kMaxWheels) + " wheels");
+         "has " + std::to_string(n) + " entries, expected between 3 and " +
+             std::to_string(control::kMaxWheels) + " wheels");
   }
-  const auto dist = yaml::GetPerWheel(path, yaml::Require(path, w, "wheels", "distance", "a length [m] or one per wheel"), "wheels.distance", n);
-  const auto diam = yaml::GetPerWheel(path, yaml::Require(path, w, "wheels", "diameter", "a length [m] or one per wheel"), "wheels.diameter", n);
-  const auto signs = w["signs"] ? yaml::GetPerWheel(path, w["signs"], "wheels.signs", n) : std::vector<double>(n, 1.0);
+  const auto dist = yaml::GetPerWheel(
+      path, yaml::Require(path, w, "wheels", "distance", "a length [m] or one per wheel"),
+      "wheels.distance", n);
+  const auto diam = yaml::GetPerWheel(
+      path, yaml::Require(path, w, "wheels", "diameter", "a length [m] or one per wheel"),
+      "wheels.diameter", n);
+  const auto signs = w["signs"] ? yaml::GetPerWheel(path, w["signs"], "wheels.signs", n)
+                                : std::vector<double>(n, 1.0);
   for (std::size_t i = 0; i < n; ++i) {
     const std::string idx = "[" + std::to_string(i) + "]";
     auto at = [&](const char* key) { return w[key].IsSequence() ? w[key][i] : w[key]; };
-    if (!(dist[i] > 0)) Fail(path, at("distance"), "wheels.distance" + idx, "found " + yaml::Describe(at("distance")) + ", expected a length > 0 [m]");
-    if (!(diam[i] > 0)) Fail(path, at("diameter"), "wheels.diameter" + idx, "found " + yaml::Describe(at("diameter")) + ", expected a length > 0 [m]");
-    if (signs[i] != 1.0 && signs[i] != -1.0) Fail(path, at("signs"), "wheels.signs" + idx, "found " + yaml::Describe(at("signs")) + ", expected +1 or -1");
+    if (!(dist[i] > 0))
+      Fail(path, at("distance"), "wheels.distance" + idx,
+           "found " + yaml::Describe(at("distance")) + ", expected a length > 0 [m]");
+    if (!(diam[i] > 0))
+      Fail(path, at("diameter"), "wheels.diameter" + idx,
+           "found " + yaml::Describe(at("diameter")) + ", expected a length > 0 [m]");
+    if (signs[i] != 1.0 && signs[i] != -1.0)
+      Fail(path, at("signs"), "wheels.signs" + idx,
+           "found " + yaml::Describe(at("signs")) + ", expected +1 or -1");
     d.wheels.push_back({a[i], dist[i], diam[i], signs[i]});
   }
   d.wheel_mass = r.Positive(w, "wheels", "mass", "kg");
   d.wheel_inertia = r.Positive(w, "wheels", "inertia", "kg m^2");
 
-  const YAML::Node c = r.Section(root, "chassis", {"mass", "yaw_inertia", "tilt_inertia", "com_height"});
+  const YAML::Node c =
+      r.Section(root, "chassis", {"mass", "yaw_inertia", "tilt_inertia", "com_height"});
   d.chassis_mass = r.Positive(c, "chassis", "mass", "kg");
   d.chassis_yaw_inertia = r.Positive(c, "chassis", "yaw_inertia", "kg m^2");
-  d.chassis_tilt_inertia = r.Positive(c, "chassis", "tilt_inertia", "kg m^2", false, 0.7 * d.chassis_yaw_inertia);
+  d.chassis_tilt_inertia =
+      r.Positive(c, "chassis", "tilt_inertia", "kg m^2", false, 0.7 * d.chassis_yaw_inertia);
   d.com_height = r.Positive(c, "chassis", "com_height", "m", false, 0.1);
 
   const YAML::Node g = r.Section(root, "gearbox", {"ratio"});
   d.gear_ratio = r.Positive(g, "gearbox", "ratio", "motor turns per wheel turn");
 
-  const YAML::Node m = r.Section(root, "motor", {"resistance", "torque_constant", "back_emf_constant", "rotor_inertia",
-                                                 "viscous_friction", "coulomb_friction", "static_friction"});
+  const YAML::Node m =
+      r.Section(root, "motor",
+                {"resistance", "torque_constant", "back_emf_constant", "rotor_inertia",
+                 "viscous_friction", "coulomb_friction", "static_friction"});
   d.motor.resistance = r.Positive(m, "motor", "resistance", "ohm");
   d.motor.torque_constant = r.Positive(m, "motor", "torque_constant", "N m/A");
   d.motor.back_emf_constant = r.Positive(m, "motor", "back_emf_constant", "V s/rad");
   d.motor.rotor_inertia = r.NonNegative(m, "motor", "rotor_inertia", "kg m^2", false, 0.0);
   d.motor.viscous_friction = r.NonNegative(m, "motor", "viscous_friction", "N m s/rad", false, 0.0);
   d.motor.coulomb_friction = r.NonNegative(m, "motor", "coulomb_friction", "N m", false, 0.0);
-  d.motor.static_friction = r.NonNegative(m, "motor", "static_friction", "N m", false, d.motor.coulomb_friction);
+  d.motor.static_friction =
+      r.NonNegative(m, "motor", "static_friction", "N m", false, d.motor.coulomb_friction);
   if (d.motor.static_friction < d.motor.coulomb_friction) {
     Fail(path, m["static_friction"], "motor.static_friction",
          "found " + yaml::Describe(m["static_friction"]) + ", expected >= motor.coulomb_friction");
   }
 
-  const YAML::Node s = r.Section(root, "supply", {"voltage", "pwm_max", "vbatt_resolution", "vbatt_noise"});
+  const YAML::Node s =
+      r.Section(root, "supply", {"voltage", "pwm_max", "vbatt_resolution", "vbatt_noise"});
   d.supply_voltage = r.Positive(s, "supply", "voltage", "V");
   if (s["pwm_max"]) {
     d.pwm_max = yaml::GetInt(path, s["pwm_max"], "supply.pwm_max");
-    if (d.pwm_max <= 0) Fail(path, s["pwm_max"], "supply.pwm_max", "found " + yaml::Describe(s["pwm_max"]) + ", expected an integer > 0");
+    if (d.pwm_max <= 0)
+      Fail(path, s["pwm_max"], "supply.pwm_max",
+           "found " + yaml::Describe(s["pwm_max"]) + ", expected an integer > 0");
   }
   d.vbatt_resolution = r.NonNegative(s, "supply", "vbatt_resolution", "V", false, 0.0);
   d.vbatt_noise = r.NonNegative(s, "supply", "vbatt_noise", "V", false, 0.0);
 
-  const YAML::Node e = r.Section(root, "encoder", {"pulses_per_rev", "sample_period", "glitch_missed", "glitch_double"});
+  const YAML::Node e = r.Section(
+      root, "encoder", {"pulses_per_rev", "sample_period", "glitch_missed", "glitch_double"});
   {
-    const YAML::Node p = yaml::Require(path, e, "encoder", "pulses_per_rev", "ticks per motor revolution");
+    const YAML::Node p =
+        yaml::Require(path, e, "encoder", "pulses_per_rev", "ticks per motor revolution");
     d.encoder_pulses = yaml::GetInt(path, p, "encoder.pulses_per_rev");
-    if (d.encoder_pulses <= 0) Fail(path, p, "encoder.pulses_per_rev", "found " + yaml::Describe(p) + ", expected an integer > 0");
+    if (d.encoder_pulses <= 0)
+      Fail(path, p, "encoder.pulses_per_rev",
+           "found " + yaml::Describe(p) + ", expected an integer > 0");
   }
   d.sample_period = r.Positive(e, "encoder", "sample_period", "s", false, 0.01);
   d.glitch_missed = r.NonNegative(e, "encoder", "glitch_missed", "probability", false, 0.0);
   d.glitch_double = r.NonNegative(e, "encoder", "glitch_double", "probability", false, 0.0);
 
-  const YAML::Node f = r.Section(root, "floor", {"friction", "roller_friction", "roller_static_friction", "friction_spread"});
+  const YAML::Node f = r.Section(
+      root, "floor", {"friction", "roller_friction", "roller_static_friction", "friction_spread"});
   d.floor_friction = r.Positive(f, "floor", "friction", "coefficient");
   d.roller_friction = r.NonNegative(f, "floor", "roller_friction", "coefficient", false, 0.0);
-  d.roller_static_friction = r.NonNegative(f, "floor", "roller_static_friction", "coefficient", false, d.roller_friction);
+  d.roller_static_friction =
+      r.NonNegative(f, "floor", "roller_static_friction", "coefficient", false, d.roller_friction);
   d.friction_spread = r.NonNegative(f, "floor", "friction_spread", "relative std", false, 0.0);
 
-  const YAML::Node ph = r.Section(root, "physics", {"step", "solver_iterations", "rest_solver_iterations"}, false);
+  const YAML::Node ph =
+      r.Section(root, "physics", {"step", "solver_iterations", "rest_solver_iterations"}, false);
   d.physics_step = r.Positive(ph, "physics", "step", "s", false, 0.001);
-  if (ph["solver_iterations"]) d.solver_iterations = yaml::GetInt(path, ph["solver_iterations"], "physics.solver_iterations");
+  if (ph["solver_iterations"])
+    d.solver_iterations = yaml::GetInt(path, ph["solver_iterations"], "physics.solver_iterations");
   if (ph["rest_solver_iterations"]) {
-    d.rest_solver_iterations = yaml::GetInt(path, ph["rest_solver_iterations"], "physics.rest_solver_iterations");
+    d.rest_solver_iterations =
+        yaml::GetInt(path, ph["rest_solver_iterations"], "physics.rest_solver_iterations");
   }
 
   try {

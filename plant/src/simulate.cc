@@ -17,9 +17,15 @@ constexpr double kPi = 3.14159265358979323846;
 control::BodyVelocity UnitMotion(PlanMotion motion, double value) {
   control::BodyVelocity b;
   switch (motion) {
-    case PlanMotion::kV: b.v = value; break;
-    case PlanMotion::kVn: b.vn = value; break;
-    case PlanMotion::kW: b.w = value; break;
+    case PlanMotion::kV:
+      b.v = value;
+      break;
+    case PlanMotion::kVn:
+      b.vn = value;
+      break;
+    case PlanMotion::kW:
+      b.w = value;
+      break;
   }
   return b;
 }
@@ -28,7 +34,10 @@ control::BodyVelocity UnitMotion(PlanMotion motion, double value) {
 class EncoderReader {
  public:
   EncoderReader(const RobotDescription& robot, std::uint64_t seed)
-      : rng_(seed), missed_(robot.glitch_missed), doubled_(robot.glitch_double), last_(robot.wheels.size(), 0) {}
+      : rng_(seed),
+        missed_(robot.glitch_missed),
+        doubled_(robot.glitch_double),
+        last_(robot.wheels.size(), 0) {}
 
   std::vector<std::int64_t> Read(const PlantState& s) {
     std::vector<std::int64_t> out(last_.size());
@@ -74,7 +83,8 @@ Schedule MakeSchedule(const PlannedExperiment& e, double T) {
     }
   } else {
     for (int c = 0; c < e.cycles; ++c) {
-      for (double level : e.levels) s.values.insert(s.values.end(), static_cast<std::size_t>(hold), level);
+      for (double level : e.levels)
+        s.values.insert(s.values.end(), static_cast<std::size_t>(hold), level);
     }
     s.values.insert(s.values.end(), static_cast<std::size_t>(lead), 0.0);
   }
@@ -85,7 +95,8 @@ Schedule MakeSchedule(const PlannedExperiment& e, double T) {
 double Median5(const std::vector<double>& x, std::size_t k) {
   const std::size_t lo = k >= 2 ? k - 2 : 0;
   const std::size_t hi = std::min(x.size() - 1, k + 2);
-  std::vector<double> w(x.begin() + static_cast<std::ptrdiff_t>(lo), x.begin() + static_cast<std::ptrdiff_t>(hi) + 1);
+  std::vector<double> w(x.begin() + static_cast<std::ptrdiff_t>(lo),
+                        x.begin() + static_cast<std::ptrdiff_t>(hi) + 1);
   std::nth_element(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(w.size() / 2), w.end());
   return w[w.size() / 2];
 }
@@ -140,7 +151,8 @@ ExperimentLog RunExperiment(const RobotDescription& robot, const PlannedExperime
     if (pattern[i] != 0.0) log.driven.push_back(i);
   }
 
-  std::unique_ptr<Plant> plant = kind == PlantKind::kBullet ? MakeBulletPlant(robot, seed) : MakeIdealPlant(robot, seed);
+  std::unique_ptr<Plant> plant =
+      kind == PlantKind::kBullet ? MakeBulletPlant(robot, seed) : MakeIdealPlant(robot, seed);
   EncoderReader encoders(robot, MixSeed(seed ^ 0xE5C0DE5ull));
   Random vbatt_rng(MixSeed(seed ^ 0xBA77ull));
   control::WheelPiParams pi_params = e.pi;
@@ -158,7 +170,8 @@ ExperimentLog RunExperiment(const RobotDescription& robot, const PlannedExperime
     const double t = static_cast<double>(k) * T;
     const std::vector<std::int64_t> counts = encoders.Read(s);
     double vbatt = robot.supply_voltage + robot.vbatt_noise * vbatt_rng.Normal();
-    if (robot.vbatt_resolution > 0) vbatt = std::round(vbatt / robot.vbatt_resolution) * robot.vbatt_resolution;
+    if (robot.vbatt_resolution > 0)
+      vbatt = std::round(vbatt / robot.vbatt_resolution) * robot.vbatt_resolution;
 
     const double level = schedule.values[k];
     control::WheelVector cmd(n), wref = control::WheelVector::Zero(n);
@@ -167,7 +180,10 @@ ExperimentLog RunExperiment(const RobotDescription& robot, const PlannedExperime
       bref = UnitMotion(e.motion, level);
       wref = kin.WheelSpeeds(bref);
       for (int i = 0; i < n; ++i) {
-        cmd[i] = pis[static_cast<std::size_t>(i)].Update(wref[i], static_cast<double>(counts[static_cast<std::size_t>(i)]) * ticks_to_speed).voltage;
+        cmd[i] = pis[static_cast<std::size_t>(i)]
+                     .Update(wref[i], static_cast<double>(counts[static_cast<std::size_t>(i)]) *
+                                          ticks_to_speed)
+                     .voltage;
       }
     } else {
       cmd = pattern * level;
@@ -213,7 +229,9 @@ std::string FormatLog(const RobotDescription& robot, const ExperimentLog& log) {
     add("wWh", "rad/s");
     add("filtVWh", "m/s");
     add("vWh", "m/s");
-    for (const char* b : {"filtV (m/s)", "filtVn (m/s)", "filtW (rad/s)", "v (m/s)", "vn (m/s)", "w (rad/s)"}) head.push_back(b);
+    for (const char* b :
+         {"filtV (m/s)", "filtVn (m/s)", "filtW (rad/s)", "v (m/s)", "vn (m/s)", "w (rad/s)"})
+      head.push_back(b);
     for (std::size_t c = 0; c < head.size(); ++c) out += (c ? "," : "") + head[c];
     out += '\n';
     const double to_speed = 2.0 * kPi / robot.TicksPerWheelRev() / T;
@@ -236,8 +254,10 @@ std::string FormatLog(const RobotDescription& robot, const ExperimentLog& log) {
       for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{}", log.counts[k][i]);
       for (std::size_t i = 0; i < n; ++i) out += "," + Fixed(filt[static_cast<int>(i)], 4);
       for (std::size_t i = 0; i < n; ++i) out += "," + Fixed(w[static_cast<int>(i)], 4);
-      for (std::size_t i = 0; i < n; ++i) out += "," + Fixed(filt[static_cast<int>(i)] * robot.wheels[i].diameter / 2, 5);
-      for (std::size_t i = 0; i < n; ++i) out += "," + Fixed(w[static_cast<int>(i)] * robot.wheels[i].diameter / 2, 5);
+      for (std::size_t i = 0; i < n; ++i)
+        out += "," + Fixed(filt[static_cast<int>(i)] * robot.wheels[i].diameter / 2, 5);
+      for (std::size_t i = 0; i < n; ++i)
+        out += "," + Fixed(w[static_cast<int>(i)] * robot.wheels[i].diameter / 2, 5);
       for (double x : {bf.v, bf.vn, bf.w, b.v, b.vn, b.w}) out += "," + Fixed(x, 5);
       out += '\n';
     }
@@ -247,7 +267,8 @@ std::string FormatLog(const RobotDescription& robot, const ExperimentLog& log) {
     out += Fixed(log.t[k], 2);
     for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{}", log.counts[k][i]);
     for (std::size_t i = 0; i < n; ++i) out += fmt::format(",{}", log.pwm[k][i]);
-    for (std::size_t i = 0; i < n; ++i) out += "," + Fixed(log.wheel_ref[k][static_cast<int>(i)], 4);
+    for (std::size_t i = 0; i < n; ++i)
+      out += "," + Fixed(log.wheel_ref[k][static_cast<int>(i)], 4);
     const auto& b = log.body_ref[k];
     for (double x : {b.v, b.vn, b.w}) out += "," + Fixed(x, 4);
     out += "," + Fixed(log.vbatt[k], 2) + "\n";
@@ -257,10 +278,12 @@ std::string FormatLog(const RobotDescription& robot, const ExperimentLog& log) {
 
 namespace {
 
-std::string Manifest(const RobotDescription& robot, const Plan& plan, const std::vector<ExperimentLog>& logs,
-                     const std::string& robot_label, const std::string& plan_label) {
+std::string Manifest(const RobotDescription& robot, const Plan& plan,
+                     const std::vector<ExperimentLog>& logs, const std::string& robot_label,
+                     const std::string& plan_label) {
   const std::size_t n = robot.wheels.size();
-  const std::string to_speed = fmt::format("2 * _pi / {} / {}", Num(robot.TicksPerWheelRev()), Num(robot.sample_period));
+  const std::string to_speed =
+      fmt::format("2 * _pi / {} / {}", Num(robot.TicksPerWheelRev()), Num(robot.sample_period));
   std::string m;
   m += "# Recorded in the Bullet simulation by omnitune simulate";
   if (!robot_label.empty()) m += " --robot " + robot_label;
@@ -272,7 +295,8 @@ std::string Manifest(const RobotDescription& robot, const Plan& plan, const std:
   auto list = [&](auto get) {
     bool same = true;
     for (std::size_t i = 1; i < n; ++i) same = same && get(robot.wheels[i]) == get(robot.wheels[0]);
-    if (same && n > 0 && get(robot.wheels[0]) != robot.wheels[0].sign) return Num(get(robot.wheels[0]));
+    if (same && n > 0 && get(robot.wheels[0]) != robot.wheels[0].sign)
+      return Num(get(robot.wheels[0]));
     std::string s = "[";
     for (std::size_t i = 0; i < n; ++i) s += (i ? ", " : "") + Num(get(robot.wheels[i]));
     return s + "]";
@@ -287,7 +311,8 @@ std::string Manifest(const RobotDescription& robot, const Plan& plan, const std:
   m += "  wheel_diameter: " + list([](const WheelGeometry& w) { return w.diameter; }) + "\n";
   m += "  wheel_signs: " + list([](const WheelGeometry& w) { return w.sign; }) + "\n";
   m += "channels:\n";
-  for (std::size_t i = 1; i <= n; ++i) m += fmt::format("  V{0}: pwm{0} * vbatt / {1}\n", i, robot.pwm_max);
+  for (std::size_t i = 1; i <= n; ++i)
+    m += fmt::format("  V{0}: pwm{0} * vbatt / {1}\n", i, robot.pwm_max);
   for (std::size_t i = 1; i <= n; ++i) m += fmt::format("  w{0}: o{0} * {1}\n", i, to_speed);
   std::string columns = "[t";
   for (const char* c : {"enc", "pwm", "w_ref"}) {
@@ -296,7 +321,8 @@ std::string Manifest(const RobotDescription& robot, const Plan& plan, const std:
   columns += ", v_ref, vn_ref, w_ref, vbatt]";
   m += "experiments:\n";
   for (const ExperimentLog& log : logs) {
-    m += fmt::format("  - kind: {}\n    motion: {}\n    file: {}\n", ToString(log.kind), ToString(log.motion), log.file);
+    m += fmt::format("  - kind: {}\n    motion: {}\n    file: {}\n", ToString(log.kind),
+                     ToString(log.motion), log.file);
     std::string in = "[", outc = "[";
     for (std::size_t j = 0; j < log.driven.size(); ++j) {
       in += fmt::format("{}V{}", j ? ", " : "", log.driven[j] + 1);
@@ -307,7 +333,8 @@ std::string Manifest(const RobotDescription& robot, const Plan& plan, const std:
     if (log.kind != PlanKind::kWheelStep) {
       m += "    read:\n      header: false\n      columns: " + columns + "\n";
       m += "    channels:\n";
-      for (std::size_t i = 1; i <= n; ++i) m += fmt::format("      w{0}: enc{0} * {1}\n", i, to_speed);
+      for (std::size_t i = 1; i <= n; ++i)
+        m += fmt::format("      w{0}: enc{0} * {1}\n", i, to_speed);
     }
     if (log.kind == PlanKind::kBodyStep) {
       std::string body = "[";

@@ -18,18 +18,23 @@ inline std::string Where(const std::string& path, const YAML::Node& node) {
   return path + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1);
 }
 
-[[noreturn]] inline void Fail(const std::string& path, const YAML::Node& node, const std::string& key,
-                              const std::string& what) {
+[[noreturn]] inline void Fail(const std::string& path, const YAML::Node& node,
+                              const std::string& key, const std::string& what) {
   throw std::invalid_argument(Where(path, node) + ": " + key + ": " + what);
 }
 
 inline std::string Describe(const YAML::Node& node) {
   switch (node.Type()) {
-    case YAML::NodeType::Null: return "nothing";
-    case YAML::NodeType::Scalar: return "'" + node.Scalar() + "'";
-    case YAML::NodeType::Sequence: return "a list";
-    case YAML::NodeType::Map: return "a mapping";
-    default: return "an undefined value";
+    case YAML::NodeType::Null:
+      return "nothing";
+    case YAML::NodeType::Scalar:
+      return "'" + node.Scalar() + "'";
+    case YAML::NodeType::Sequence:
+      return "a list";
+    case YAML::NodeType::Map:
+      return "a mapping";
+    default:
+      return "an undefined value";
   }
 }
 
@@ -39,7 +44,8 @@ inline YAML::Node LoadFile(const std::string& path, const std::string& what) {
     return YAML::LoadFile(path);
   } catch (const YAML::ParserException& e) {
     throw std::invalid_argument(path + ":" + std::to_string(e.mark.line + 1) + ":" +
-                                std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
+                                std::to_string(e.mark.column + 1) +
+                                ": YAML syntax error: " + e.msg);
   } catch (const YAML::BadFile&) {
     throw std::invalid_argument(path + ": " + what + " not found or not readable");
   } catch (const YAML::Exception& e) {
@@ -55,7 +61,8 @@ inline std::string Join(const std::string& prefix, const std::string& key) {
 inline void CheckKeys(const std::string& path, const YAML::Node& map, const std::string& prefix,
                       const std::set<std::string>& allowed) {
   if (!map.IsMap()) {
-    Fail(path, map, prefix.empty() ? "document" : prefix, "found " + Describe(map) + ", expected a mapping");
+    Fail(path, map, prefix.empty() ? "document" : prefix,
+         "found " + Describe(map) + ", expected a mapping");
   }
   for (const auto& kv : map) {
     const std::string key = kv.first.as<std::string>();
@@ -75,7 +82,8 @@ inline YAML::Node Require(const std::string& path, const YAML::Node& map, const 
   return n;
 }
 
-inline std::string GetString(const std::string& path, const YAML::Node& node, const std::string& key) {
+inline std::string GetString(const std::string& path, const YAML::Node& node,
+                             const std::string& key) {
   if (!node.IsScalar()) Fail(path, node, key, "found " + Describe(node) + ", expected a string");
   return node.Scalar();
 }
@@ -88,7 +96,8 @@ inline double GetDouble(const std::string& path, const YAML::Node& node, const s
   } catch (const YAML::Exception&) {
     Fail(path, node, key, "found " + Describe(node) + ", expected a number");
   }
-  if (!std::isfinite(value)) Fail(path, node, key, "found " + Describe(node) + ", expected a finite number");
+  if (!std::isfinite(value))
+    Fail(path, node, key, "found " + Describe(node) + ", expected a finite number");
   return value;
 }
 
@@ -109,8 +118,10 @@ inline bool GetBool(const std::string& path, const YAML::Node& node, const std::
 }
 
 /// A list of numbers.
-inline std::vector<double> GetList(const std::string& path, const YAML::Node& node, const std::string& key) {
-  if (!node.IsSequence()) Fail(path, node, key, "found " + Describe(node) + ", expected a list of numbers");
+inline std::vector<double> GetList(const std::string& path, const YAML::Node& node,
+                                   const std::string& key) {
+  if (!node.IsSequence())
+    Fail(path, node, key, "found " + Describe(node) + ", expected a list of numbers");
   std::vector<double> out;
   for (std::size_t i = 0; i < node.size(); ++i) {
     out.push_back(GetDouble(path, node[i], key + "[" + std::to_string(i) + "]"));

@@ -14,11 +14,11 @@ namespace omnitune {
 namespace {
 
 namespace fs = std::filesystem;
+using plant::testing::RunOmnitune;
 using ::testing::HasSubstr;
 using testing::SourceDir;
 using testing::TempDir;
 using testing::WriteFile;
-using plant::testing::RunOmnitune;
 std::string ReadFile(const std::string& p) { return plant::testing::Slurp(p); }
 
 const char* kSmallPlan = R"(format: omnitune-plan/1
@@ -43,7 +43,8 @@ std::string Robot() { return SourceDir() + "/plant/robots/5dpo-msl.yaml"; }
 TEST(SimulateCli, WritesADatasetThatInspectReads) {
   const TempDir tmp;
   WriteFile(tmp / "plan.yaml", kSmallPlan);
-  const auto r = RunOmnitune("simulate --robot '" + Robot() + "' --plan '" + tmp / "plan.yaml" + "' -o '" + tmp / "out" + "'");
+  const auto r = RunOmnitune("simulate --robot '" + Robot() + "' --plan '" + tmp / "plan.yaml" +
+                             "' -o '" + tmp / "out" + "'");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(fs::exists(tmp / "out/motors/w.csv"));
   EXPECT_TRUE(fs::exists(tmp / "out/body/v.csv"));
@@ -62,9 +63,11 @@ TEST(SimulateCli, BadRobotExitsTwoWithTheKey) {
   std::string robot = ReadFile(Robot());
   robot = std::regex_replace(robot, std::regex("mass: 25.0"), "mass: -3");
   WriteFile(tmp / "robot.yaml", robot);
-  const auto r = RunOmnitune("simulate --robot '" + tmp / "robot.yaml" + "' --plan '" + tmp / "plan.yaml" + "' -o '" + tmp / "out" + "'");
+  const auto r = RunOmnitune("simulate --robot '" + tmp / "robot.yaml" + "' --plan '" +
+                             tmp / "plan.yaml" + "' -o '" + tmp / "out" + "'");
   EXPECT_EQ(r.code, 2);
-  EXPECT_THAT(r.err, HasSubstr(tmp / "robot.yaml" + ":17:9: chassis.mass: found '-3', expected a value > 0 [kg]"));
+  EXPECT_THAT(r.err, HasSubstr(tmp / "robot.yaml" +
+                               ":17:9: chassis.mass: found '-3', expected a value > 0 [kg]"));
   EXPECT_FALSE(fs::exists(tmp / "out"));
 }
 
@@ -74,18 +77,24 @@ TEST(SimulateCli, WheelCountNotMatchingTheAnglesExitsTwo) {
   std::string robot = ReadFile(Robot());
   robot = std::regex_replace(robot, std::regex("count: 3"), "count: 4");
   WriteFile(tmp / "robot.yaml", robot);
-  const auto r = RunOmnitune("simulate --robot '" + tmp / "robot.yaml" + "' --plan '" + tmp / "plan.yaml" + "' -o '" + tmp / "out" + "'");
+  const auto r = RunOmnitune("simulate --robot '" + tmp / "robot.yaml" + "' --plan '" +
+                             tmp / "plan.yaml" + "' -o '" + tmp / "out" + "'");
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.err, HasSubstr("wheels.angles: has 3 entries but wheels.count is 4"));
 }
 
 TEST(SimulateCli, BadPlanExitsTwo) {
   const TempDir tmp;
-  WriteFile(tmp / "plan.yaml", std::regex_replace(std::string(kSmallPlan), std::regex("hold: 0.5\n    lead: 0.2\n  - kind"), "hold: 0\n    lead: 0.2\n  - kind"));
-  const auto r = RunOmnitune("simulate --robot '" + Robot() + "' --plan '" + tmp / "plan.yaml" + "' -o '" + tmp / "out" + "'");
+  WriteFile(tmp / "plan.yaml", std::regex_replace(std::string(kSmallPlan),
+                                                  std::regex("hold: 0.5\n    lead: 0.2\n  - kind"),
+                                                  "hold: 0\n    lead: 0.2\n  - kind"));
+  const auto r = RunOmnitune("simulate --robot '" + Robot() + "' --plan '" + tmp / "plan.yaml" +
+                             "' -o '" + tmp / "out" + "'");
   EXPECT_EQ(r.code, 2);
-  EXPECT_THAT(r.err, HasSubstr(tmp / "plan.yaml" + ":8:11: experiments[0].hold: found '0', expected a value > 0"));
-  const auto missing = RunOmnitune("simulate --robot '" + Robot() + "' --plan '" + tmp / "nope.yaml" + "' -o '" + tmp / "out" + "'");
+  EXPECT_THAT(r.err, HasSubstr(tmp / "plan.yaml" +
+                               ":8:11: experiments[0].hold: found '0', expected a value > 0"));
+  const auto missing = RunOmnitune("simulate --robot '" + Robot() + "' --plan '" +
+                                   tmp / "nope.yaml" + "' -o '" + tmp / "out" + "'");
   EXPECT_EQ(missing.code, 2);
   EXPECT_THAT(missing.err, HasSubstr("--plan"));
 }
@@ -93,7 +102,8 @@ TEST(SimulateCli, BadPlanExitsTwo) {
 TEST(SimulateCli, IdealPlantOption) {
   const TempDir tmp;
   WriteFile(tmp / "plan.yaml", kSmallPlan);
-  const auto r = RunOmnitune("simulate --plant ideal --robot '" + Robot() + "' --plan '" + tmp / "plan.yaml" + "' -o '" + tmp / "out" + "'");
+  const auto r = RunOmnitune("simulate --plant ideal --robot '" + Robot() + "' --plan '" +
+                             tmp / "plan.yaml" + "' -o '" + tmp / "out" + "'");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(fs::exists(tmp / "out/dataset.yaml"));
 }

@@ -20,7 +20,8 @@ using testing::StepFigures;
 
 constexpr double kT = 0.01;
 
-// Open-loop step lo -> hi while moving (from rest to hi, down to lo, up to hi) on the most loaded wheel.
+// Open-loop step lo -> hi while moving (from rest to hi, down to lo, up to hi) on the most loaded
+// wheel.
 StepFigures WheelStep(const RobotDescription& robot, PlanMotion m, double hi, double lo) {
   PlannedExperiment e;
   e.kind = PlanKind::kWheelStep;
@@ -36,7 +37,8 @@ StepFigures WheelStep(const RobotDescription& robot, PlanMotion m, double hi, do
   const std::size_t k_step = static_cast<std::size_t>(std::lround((e.lead + 2 * e.hold) / kT));
   const double sign = pattern[j] > 0 ? 1.0 : -1.0;
   const double u0 = sign * log.voltage[k_step - 1][j], u1 = sign * log.voltage[k_step][j];
-  return MeasureStep([&](std::size_t k) { return sign * log.true_wheel_speed[k][j]; }, k_step, 150, u0, u1);
+  return MeasureStep([&](std::size_t k) { return sign * log.true_wheel_speed[k][j]; }, k_step, 150,
+                     u0, u1);
 }
 
 // Closed-loop body reference step lo -> hi from a moving robot.
@@ -51,7 +53,8 @@ StepFigures BodyStep(const RobotDescription& robot, PlanMotion m, double lo, dou
   e.pi = PaperWheelPi();
   const ExperimentLog log = RunExperiment(robot, e, 1, 12);
   const std::size_t k_step = static_cast<std::size_t>(std::lround((e.lead + e.hold) / kT));
-  return MeasureStep([&](std::size_t k) { return Component(log.true_velocity[k], m); }, k_step, 200, lo, hi);
+  return MeasureStep([&](std::size_t k) { return Component(log.true_velocity[k], m); }, k_step, 200,
+                     lo, hi);
 }
 
 // Largest staircase level [V on the most loaded wheel] at which that wheel did not turn.
@@ -75,7 +78,8 @@ double DeadZone(const RobotDescription& robot, PlanMotion m, int trial, double s
     const double v = std::fabs(log.voltage[k][j]);
     if (v < 0.5) continue;
     if (std::fabs(log.true_wheel_speed[k][j]) > 0.3) return still;  // 0.3 rad/s: clearly turning
-    if (k + 1 < log.t.size() && std::fabs(log.voltage[k + 1][j]) < 0.5) still = v;  // held the whole level
+    if (k + 1 < log.t.size() && std::fabs(log.voltage[k + 1][j]) < 0.5)
+      still = v;  // held the whole level
   }
   return still;
 }
@@ -87,8 +91,10 @@ TEST(Calibration, WheelStepsMatchTable1) {
   const StepFigures v = WheelStep(robot, PlanMotion::kV, 4.7, 2.8);
   const StepFigures vn = WheelStep(robot, PlanMotion::kVn, 6.6, 4.1);
   const StepFigures w = WheelStep(robot, PlanMotion::kW, 4.4, 1.7);
-  std::printf("wheel steps: v K=%.3f tau=%.3f | vn K=%.3f tau=%.3f | w K=%.3f tau=%.3f "
-              "(paper: K 2.74; tau 0.256 / 0.250 / 0.120)\n", v.gain, v.tau, vn.gain, vn.tau, w.gain, w.tau);
+  std::printf(
+      "wheel steps: v K=%.3f tau=%.3f | vn K=%.3f tau=%.3f | w K=%.3f tau=%.3f "
+      "(paper: K 2.74; tau 0.256 / 0.250 / 0.120)\n",
+      v.gain, v.tau, vn.gain, vn.tau, w.gain, w.tau);
   for (const StepFigures* f : {&v, &vn, &w}) {
     EXPECT_NEAR(f->gain, 2.74, 0.2);
   }
@@ -103,9 +109,10 @@ TEST(Calibration, BodyStepsNearTable3) {
   const StepFigures v = BodyStep(robot, PlanMotion::kV, 0.25, 0.75);
   const StepFigures vn = BodyStep(robot, PlanMotion::kVn, 0.25, 0.75);
   const StepFigures w = BodyStep(robot, PlanMotion::kW, 1.0, 3.0);
-  std::printf("body steps: v K=%.3f tau=%.3f | vn K=%.3f tau=%.3f | w K=%.3f tau=%.3f "
-              "(paper medians: K 1.020 / 1.031 / 0.979; tau 0.121 / 0.106 / 0.091)\n",
-              v.gain, v.tau, vn.gain, vn.tau, w.gain, w.tau);
+  std::printf(
+      "body steps: v K=%.3f tau=%.3f | vn K=%.3f tau=%.3f | w K=%.3f tau=%.3f "
+      "(paper medians: K 1.020 / 1.031 / 0.979; tau 0.121 / 0.106 / 0.091)\n",
+      v.gain, v.tau, vn.gain, vn.tau, w.gain, w.tau);
   for (const StepFigures* f : {&v, &vn, &w}) EXPECT_NEAR(f->gain, 1.0, 0.04);
   // The simulated wheel loop is the linear IMC design on the simulated wheels, which gives
   // 0.14 s for v and vn; the real robot was about 20 % (v) and 35 % (vn) faster (docs/plant.md).
@@ -121,8 +128,9 @@ TEST(Calibration, DeadZonesMatchTable2) {
     const double v = DeadZone(robot, PlanMotion::kV, trial);
     const double vn = DeadZone(robot, PlanMotion::kVn, trial);
     const double w = DeadZone(robot, PlanMotion::kW, trial);
-    std::printf("dead zones (trial %d): v %.2f  vn %.2f  w %.2f V (paper medians 3.52 / 3.50 / 1.63)\n", trial, v,
-                vn, w);
+    std::printf(
+        "dead zones (trial %d): v %.2f  vn %.2f  w %.2f V (paper medians 3.52 / 3.50 / 1.63)\n",
+        trial, v, vn, w);
     // Paper Table 2 ranges: v 2.70-3.66, vn 3.23-3.51, w 1.36-2.04 V.
     EXPECT_NEAR(v, 3.52, 0.3);
     EXPECT_NEAR(vn, 3.50, 0.3);
@@ -147,7 +155,8 @@ TEST(CalibrationPhysics, RollerFrictionMakesTheTranslationDeadZone) {
 TEST(CalibrationPhysics, YawInertiaVersusMassMakesTheTimeConstants) {
   RobotDescription robot = Default5dpoRobot();
   const double l = robot.wheels[0].distance;
-  robot.chassis_yaw_inertia = 2.0 * robot.TotalMass() * l * l - (robot.TotalYawInertia() - robot.chassis_yaw_inertia);
+  robot.chassis_yaw_inertia =
+      2.0 * robot.TotalMass() * l * l - (robot.TotalYawInertia() - robot.chassis_yaw_inertia);
   const StepFigures v = WheelStep(robot, PlanMotion::kV, 4.7, 2.8);
   const StepFigures w = WheelStep(robot, PlanMotion::kW, 4.7, 2.8);
   EXPECT_NEAR(w.tau / v.tau, 1.0, 0.05);

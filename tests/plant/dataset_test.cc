@@ -1,10 +1,11 @@
 // The default simulated dataset: regenerated bit for bit by the recorded command, and readable by
 // the dataset loader that ident and deadzone use.
+#include "omnitune/ident/dataset.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 
-#include "omnitune/ident/dataset.h"
 #include "slurp.h"
 #include "testing/test_util.h"
 
@@ -12,8 +13,8 @@ namespace omnitune::plant {
 namespace {
 
 namespace fs = std::filesystem;
-using omnitune::plant::testing::Slurp;
 using omnitune::plant::testing::RunOmnitune;
+using omnitune::plant::testing::Slurp;
 using omnitune::testing::SourceDir;
 using omnitune::testing::TempDir;
 
@@ -21,8 +22,9 @@ TEST(SimDataset, RegeneratesBitForBit) {
   const TempDir tmp;
   const std::string src = SourceDir();
   // The command of datasets/sim-5dpo/README.md, into a scratch folder.
-  const auto r = RunOmnitune("simulate --quiet --robot '" + src + "/plant/robots/5dpo-msl.yaml' --plan '" + src +
-                        "/datasets/sim-5dpo/plan.yaml' -o '" + tmp.path().string() + "'");
+  const auto r =
+      RunOmnitune("simulate --quiet --robot '" + src + "/plant/robots/5dpo-msl.yaml' --plan '" +
+                  src + "/datasets/sim-5dpo/plan.yaml' -o '" + tmp.path().string() + "'");
   ASSERT_EQ(r.code, 0) << r.err;
   const fs::path committed = fs::path(src) / "datasets/sim-5dpo";
   int compared = 0;
@@ -30,7 +32,8 @@ TEST(SimDataset, RegeneratesBitForBit) {
     if (!entry.is_regular_file()) continue;
     const fs::path rel = fs::relative(entry.path(), tmp.path());
     ASSERT_TRUE(fs::exists(committed / rel)) << rel << " is not committed";
-    EXPECT_TRUE(Slurp(entry.path().string()) == Slurp((committed / rel).string())) << rel << " differs";
+    EXPECT_TRUE(Slurp(entry.path().string()) == Slurp((committed / rel).string()))
+        << rel << " differs";
     ++compared;
   }
   EXPECT_EQ(compared, 13);  // 12 logs and the manifest

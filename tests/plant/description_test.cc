@@ -13,11 +13,11 @@
 namespace omnitune::plant {
 namespace {
 
-using ::testing::HasSubstr;
 using omnitune::plant::testing::Slurp;
 using omnitune::testing::SourceDir;
 using omnitune::testing::TempDir;
 using omnitune::testing::WriteFile;
+using ::testing::HasSubstr;
 
 std::string DefaultRobotPath() { return SourceDir() + "/plant/robots/5dpo-msl.yaml"; }
 
@@ -85,23 +85,29 @@ std::string LoadError(const TempDir& tmp, const std::string& from, const std::st
 TEST(RobotDescription, BadFilesGiveFileLineAndKey) {
   const TempDir tmp;
   const std::string f = tmp / "robot.yaml";
-  EXPECT_THAT(LoadError(tmp, "  mass: 25.0 .*\n", ""), HasSubstr(f + ":17:3: chassis.mass: missing"));
-  EXPECT_THAT(LoadError(tmp, "mass: 25.0", "mass: -25.0"), HasSubstr(f + ":17:9: chassis.mass: found '-25.0', expected a value > 0"));
+  EXPECT_THAT(LoadError(tmp, "  mass: 25.0 .*\n", ""),
+              HasSubstr(f + ":17:3: chassis.mass: missing"));
+  EXPECT_THAT(LoadError(tmp, "mass: 25.0", "mass: -25.0"),
+              HasSubstr(f + ":17:9: chassis.mass: found '-25.0', expected a value > 0"));
   EXPECT_THAT(LoadError(tmp, "resistance: 0.6706", "resistance: 0"),
               HasSubstr("motor.resistance: found '0', expected a value > 0 [ohm]"));
   EXPECT_THAT(LoadError(tmp, "angles: \\[-60, 60, 180\\]", "angles: [-60, 60]"),
               HasSubstr(f + ":10:11: wheels.angles: has 2 entries but wheels.count is 3"));
   EXPECT_THAT(LoadError(tmp, "signs: \\[-1, -1, -1\\]", "signs: [-1, -1]"),
               HasSubstr("wheels.signs: has 2 entries, expected one per wheel (3)"));
-  EXPECT_THAT(LoadError(tmp, "signs: \\[-1, -1, -1\\]", "signs: [-1, 2, -1]"), HasSubstr("wheels.signs[1]: found '2'"));
-  EXPECT_THAT(LoadError(tmp, "ratio: 12", "ratio: twelve"), HasSubstr("gearbox.ratio: found 'twelve', expected a number"));
+  EXPECT_THAT(LoadError(tmp, "signs: \\[-1, -1, -1\\]", "signs: [-1, 2, -1]"),
+              HasSubstr("wheels.signs[1]: found '2'"));
+  EXPECT_THAT(LoadError(tmp, "ratio: 12", "ratio: twelve"),
+              HasSubstr("gearbox.ratio: found 'twelve', expected a number"));
   EXPECT_THAT(LoadError(tmp, "ratio: 12", "ratio: 12\n  backlash: 0.1"),
               HasSubstr("gearbox.backlash: unknown key, expected one of: ratio"));
   EXPECT_THAT(LoadError(tmp, "static_friction: 0.06752", "static_friction: 0.01"),
               HasSubstr("motor.static_friction: found '0.01', expected >= motor.coulomb_friction"));
-  EXPECT_THAT(LoadError(tmp, "omnitune-robot/1", "omnitune-robot/2"), HasSubstr("format: found 'omnitune-robot/2'"));
-  EXPECT_THAT(LoadError(tmp, "sample_period: 0.01 ", "sample_period: 0.0105 "),
-              HasSubstr("encoder.sample_period = 0.0105, expected a whole multiple of physics.step"));
+  EXPECT_THAT(LoadError(tmp, "omnitune-robot/1", "omnitune-robot/2"),
+              HasSubstr("format: found 'omnitune-robot/2'"));
+  EXPECT_THAT(
+      LoadError(tmp, "sample_period: 0.01 ", "sample_period: 0.0105 "),
+      HasSubstr("encoder.sample_period = 0.0105, expected a whole multiple of physics.step"));
   EXPECT_THAT(LoadError(tmp, "chassis:", "chassis: ["), HasSubstr("YAML syntax error"));
 }
 
@@ -164,16 +170,22 @@ TEST(Plan, ReadsAGoodPlan) {
 TEST(Plan, BadPlansGiveFileLineAndKey) {
   const TempDir tmp;
   const std::string f = tmp / "plan.yaml";
-  EXPECT_THAT(PlanError(tmp, "kind: wheel_step", "kind: ramp"), HasSubstr(f + ":5:11: experiments[0].kind: unknown kind 'ramp'"));
-  EXPECT_THAT(PlanError(tmp, "motion: v\n", "motion: x\n"), HasSubstr("experiments[0].motion: unknown motion 'x'"));
-  EXPECT_THAT(PlanError(tmp, "    levels: \\[4.7, 2.8\\]\n", ""), HasSubstr(f + ":5:5: experiments[0].levels: missing"));
-  EXPECT_THAT(PlanError(tmp, "hold: 1.0", "hold: -1"), HasSubstr("experiments[0].hold: found '-1', expected a value > 0"));
+  EXPECT_THAT(PlanError(tmp, "kind: wheel_step", "kind: ramp"),
+              HasSubstr(f + ":5:11: experiments[0].kind: unknown kind 'ramp'"));
+  EXPECT_THAT(PlanError(tmp, "motion: v\n", "motion: x\n"),
+              HasSubstr("experiments[0].motion: unknown motion 'x'"));
+  EXPECT_THAT(PlanError(tmp, "    levels: \\[4.7, 2.8\\]\n", ""),
+              HasSubstr(f + ":5:5: experiments[0].levels: missing"));
+  EXPECT_THAT(PlanError(tmp, "hold: 1.0", "hold: -1"),
+              HasSubstr("experiments[0].hold: found '-1', expected a value > 0"));
   EXPECT_THAT(PlanError(tmp, "file: dz_\\{n\\}.txt", "file: dz.txt"), HasSubstr("needs '{n}'"));
-  EXPECT_THAT(PlanError(tmp, "stop: 2.0", "stop: 0.5"), HasSubstr("experiments[1].stop: found '0.5', expected >= start"));
+  EXPECT_THAT(PlanError(tmp, "stop: 2.0", "stop: 0.5"),
+              HasSubstr("experiments[1].stop: found '0.5', expected >= start"));
   EXPECT_THAT(PlanError(tmp, "seed: 3", "seed: 3\nspeed: 2"), HasSubstr("speed: unknown key"));
   EXPECT_THAT(PlanError(tmp, "hold: 1.0", "hold: 1.0\n    controller: {Kc: 0.5}"),
               HasSubstr("experiments[0].controller: only for kind body_step"));
-  EXPECT_THAT(PlanError(tmp, "file: a.csv", "file: dz_1.txt"), HasSubstr("'dz_1.txt' is written by another experiment"));
+  EXPECT_THAT(PlanError(tmp, "file: a.csv", "file: dz_1.txt"),
+              HasSubstr("'dz_1.txt' is written by another experiment"));
 }
 
 }  // namespace

@@ -95,7 +95,8 @@ TEST(EncoderGlitches, RatesAndShapes) {
   const ExperimentLog log = RunExperiment(robot, e, 1, 9);
   std::vector<std::int64_t> steady;
   for (std::size_t k = 200; k + 1 < log.t.size(); ++k) steady.push_back(log.counts[k][0]);
-  std::nth_element(steady.begin(), steady.begin() + static_cast<std::ptrdiff_t>(steady.size() / 2), steady.end());
+  std::nth_element(steady.begin(), steady.begin() + static_cast<std::ptrdiff_t>(steady.size() / 2),
+                   steady.end());
   const double typical = static_cast<double>(steady[steady.size() / 2]);
   ASSERT_GT(typical, 100.0);
   int zeros = 0, doubles = 0, n = 0;
@@ -105,7 +106,8 @@ TEST(EncoderGlitches, RatesAndShapes) {
     read += c;
     ++n;
     if (c == 0) ++zeros;
-    if (static_cast<double>(c) > 1.5 * typical) ++doubles;  // twice the count (so is a read after a missed one)
+    if (static_cast<double>(c) > 1.5 * typical)
+      ++doubles;  // twice the count (so is a read after a missed one)
   }
   EXPECT_NEAR(zeros / static_cast<double>(n), 0.05, 0.015);
   EXPECT_NEAR((doubles - zeros) / static_cast<double>(n), 0.03, 0.015);

@@ -14,8 +14,8 @@ namespace omnitune::plant {
 namespace {
 
 struct HeldRun {
-  control::BodyVelocity mean;  // over the last second
-  double heading_change = 0.0; // [rad] over the whole run
+  control::BodyVelocity mean;   // over the last second
+  double heading_change = 0.0;  // [rad] over the whole run
 };
 
 // Holds the wheel-speed references of `cmd` for 4 s with the paper's wheel PI at 100 Hz on the
@@ -47,7 +47,8 @@ HeldRun HoldWheelSpeeds(Plant& plant, const control::BodyVelocity& cmd) {
 
 // 2 % of the commanded speed (the acceptance), with a floor for zero components: 2 % of
 // the command's magnitude, rotation counted at the wheel distance.
-void ExpectNear(const control::BodyVelocity& got, const control::BodyVelocity& want, double l, const char* what) {
+void ExpectNear(const control::BodyVelocity& got, const control::BodyVelocity& want, double l,
+                const char* what) {
   const double scale = std::sqrt(want.v * want.v + want.vn * want.vn + l * l * want.w * want.w);
   EXPECT_NEAR(got.v, want.v, std::max(0.02 * std::fabs(want.v), 0.02 * scale)) << what;
   EXPECT_NEAR(got.vn, want.vn, std::max(0.02 * std::fabs(want.vn), 0.02 * scale)) << what;
@@ -64,9 +65,11 @@ TEST_P(Fidelity, CommandedWheelSpeedsGiveTheKinematicBodyVelocity) {
   auto ideal = MakeIdealPlant(robot);
   const HeldRun b = HoldWheelSpeeds(*bullet, cmd);
   const HeldRun i = HoldWheelSpeeds(*ideal, cmd);
-  std::printf("cmd (%.3f, %.3f, %.3f): bullet (%.4f, %.4f, %.4f) ideal (%.4f, %.4f, %.4f) heading drift %.4f rad\n",
-              cmd.v, cmd.vn, cmd.w, b.mean.v, b.mean.vn, b.mean.w, i.mean.v, i.mean.vn, i.mean.w,
-              b.heading_change - 4.0 * cmd.w);
+  std::printf(
+      "cmd (%.3f, %.3f, %.3f): bullet (%.4f, %.4f, %.4f) ideal (%.4f, %.4f, %.4f) heading drift "
+      "%.4f rad\n",
+      cmd.v, cmd.vn, cmd.w, b.mean.v, b.mean.vn, b.mean.w, i.mean.v, i.mean.vn, i.mean.w,
+      b.heading_change - 4.0 * cmd.w);
   ExpectNear(b.mean, cmd, l, "bullet vs kinematics");
   ExpectNear(i.mean, cmd, l, "ideal vs kinematics");
   ExpectNear(b.mean, i.mean, l, "bullet vs ideal");
@@ -77,9 +80,12 @@ TEST_P(Fidelity, CommandedWheelSpeedsGiveTheKinematicBodyVelocity) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Motions, Fidelity,
-                         ::testing::Values(control::BodyVelocity{0.5, 0.0, 0.0}, control::BodyVelocity{0.0, 0.5, 0.0},
-                                           control::BodyVelocity{0.0, 0.0, 2.0}, control::BodyVelocity{-0.4, 0.3, 0.0},
-                                           control::BodyVelocity{0.4, 0.3, 1.0}, control::BodyVelocity{0.3, -0.5, -1.5}));
+                         ::testing::Values(control::BodyVelocity{0.5, 0.0, 0.0},
+                                           control::BodyVelocity{0.0, 0.5, 0.0},
+                                           control::BodyVelocity{0.0, 0.0, 2.0},
+                                           control::BodyVelocity{-0.4, 0.3, 0.0},
+                                           control::BodyVelocity{0.4, 0.3, 1.0},
+                                           control::BodyVelocity{0.3, -0.5, -1.5}));
 
 // The Bullet chassis rides on its wheels: no sinking, no bouncing at speed.
 TEST(Fidelity, ChassisStaysOnItsWheels) {

@@ -32,7 +32,8 @@ double Median(std::vector<double> x) {
 double RealRiseTime(const std::string& path, PlanMotion m) {
   const ident::CsvTable table = ident::ReadCsv(path, ident::CsvOptions{false, {}, ','});
   const std::size_t n = table.rows();
-  const control::OmniKinematics kin(control::OmniKinematicsParams::Omni3(0.191367, 0.098566, -Eigen::Vector3d::Ones()));
+  const control::OmniKinematics kin(
+      control::OmniKinematicsParams::Omni3(0.191367, 0.098566, -Eigen::Vector3d::Ones()));
   const double to_speed = 2.0 * 3.14159265358979323846 / 12288 / 0.01;
   std::vector<double> y(n), ref(n);
   const int col = m == PlanMotion::kV ? 10 : m == PlanMotion::kVn ? 11 : 12;
@@ -41,7 +42,8 @@ double RealRiseTime(const std::string& path, PlanMotion m) {
     for (int i = 0; i < 3; ++i) {
       std::vector<double> win;  // centred 7-sample median: rejects the 0 and doubled reads
       for (int d = -3; d <= 3; ++d) {
-        const auto j = static_cast<std::size_t>(std::clamp<long>(static_cast<long>(k) + d, 0, static_cast<long>(n) - 1));
+        const auto j = static_cast<std::size_t>(
+            std::clamp<long>(static_cast<long>(k) + d, 0, static_cast<long>(n) - 1));
         win.push_back(table.columns[static_cast<std::size_t>(1 + i)][j] * to_speed);
       }
       w[i] = Median(win);
@@ -77,7 +79,9 @@ double SimRiseTime(PlanMotion m, double lo, double hi) {
   e.pi = PaperWheelPi();
   const ExperimentLog log = RunExperiment(Default5dpoRobot(), e, 1, 12);
   const std::size_t k_step = static_cast<std::size_t>(std::lround((e.lead + e.hold) / 0.01));
-  return MeasureStep([&](std::size_t k) { return Component(log.true_velocity[k], m); }, k_step, 200, lo, hi).tau;
+  return MeasureStep([&](std::size_t k) { return Component(log.true_velocity[k], m); }, k_step, 200,
+                     lo, hi)
+      .tau;
 }
 
 TEST(RealBodySteps, SimulatedRiseTimesMatchTheRealRobot) {
@@ -88,8 +92,9 @@ TEST(RealBodySteps, SimulatedRiseTimesMatchTheRealRobot) {
   const double sim_v = SimRiseTime(PlanMotion::kV, 0.25, 0.75);
   const double sim_vn = SimRiseTime(PlanMotion::kVn, 0.25, 0.75);
   const double sim_w = SimRiseTime(PlanMotion::kW, 1.0, 3.0);
-  std::printf("body 63%% rise times [s]: real v %.3f vn %.3f w %.3f | simulated v %.3f vn %.3f w %.3f\n", real_v,
-              real_vn, real_w, sim_v, sim_vn, sim_w);
+  std::printf(
+      "body 63%% rise times [s]: real v %.3f vn %.3f w %.3f | simulated v %.3f vn %.3f w %.3f\n",
+      real_v, real_vn, real_w, sim_v, sim_vn, sim_w);
   // 20 %: the spread of the real steps' rise times is larger than that (0.06 to 0.19 s).
   EXPECT_NEAR(sim_v / real_v, 1.0, 0.2);
   EXPECT_NEAR(sim_vn / real_vn, 1.0, 0.2);

@@ -33,7 +33,8 @@ std::vector<RealStep> ReadFits(const std::string& path) {
     std::stringstream ss(line);
     for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
     if (f.size() < 10) continue;
-    out.push_back({f[0], f[1], std::stod(f[6]), std::stod(f[7]), std::stod(f[8]) / 12.0, std::stod(f[9]) / 12.0});
+    out.push_back({f[0], f[1], std::stod(f[6]), std::stod(f[7]), std::stod(f[8]) / 12.0,
+                   std::stod(f[9]) / 12.0});
   }
   return out;
 }
@@ -62,9 +63,11 @@ TEST(RealWheelSteps, SteadySpeedsMatchTheRealRobot) {
       for (std::size_t k = k1 - 30; k < k1; ++k) sum += std::fabs(log.true_wheel_speed[k][0]);
       return sum / 30;
     };
-    const double sim_ini = mean_speed(e.lead + 2 * e.hold), sim_fin = mean_speed(e.lead + 3 * e.hold);
-    std::printf("%s %s: V %.2f -> %.2f: real %.2f -> %.2f rad/s, simulated %.2f -> %.2f rad/s\n", s.file.c_str(),
-                s.sheet.c_str(), s.v_ini, s.v_fin, std::fabs(s.w_ini), std::fabs(s.w_fin), sim_ini, sim_fin);
+    const double sim_ini = mean_speed(e.lead + 2 * e.hold),
+                 sim_fin = mean_speed(e.lead + 3 * e.hold);
+    std::printf("%s %s: V %.2f -> %.2f: real %.2f -> %.2f rad/s, simulated %.2f -> %.2f rad/s\n",
+                s.file.c_str(), s.sheet.c_str(), s.v_ini, s.v_fin, std::fabs(s.w_ini),
+                std::fabs(s.w_fin), sim_ini, sim_fin);
     // 12 %: the real steps of the same file differ by up to 8 % between repetitions.
     EXPECT_NEAR(sim_ini / std::fabs(s.w_ini), 1.0, 0.12) << s.file;
     EXPECT_NEAR(sim_fin / std::fabs(s.w_fin), 1.0, 0.12) << s.file;

@@ -18,8 +18,9 @@ inline std::string Slurp(const std::string& path) {
 
 }  // namespace omnitune::plant::testing
 
-#include <cstdlib>
 #include <sys/wait.h>
+
+#include <cstdlib>
 
 #include "testing/test_util.h"
 
@@ -30,7 +31,8 @@ inline omnitune::testing::CliResult RunOmnitune(const std::string& args) {
   const omnitune::testing::TempDir tmp;
   const std::string out = tmp / "stdout";
   const std::string err = tmp / "stderr";
-  const std::string cmd = std::string("'") + OMNITUNE_BIN + "' " + args + " >'" + out + "' 2>'" + err + "'";
+  const std::string cmd =
+      std::string("'") + OMNITUNE_BIN + "' " + args + " >'" + out + "' 2>'" + err + "'";
   const int status = std::system(cmd.c_str());
   omnitune::testing::CliResult r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

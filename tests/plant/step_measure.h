@@ -11,10 +11,10 @@
 namespace omnitune::plant::testing {
 
 struct StepFigures {
-  double y0 = 0.0;   ///< mean before the step
-  double y1 = 0.0;   ///< mean at the end of the hold
-  double gain = 0.0; ///< (y1 - y0) / (u1 - u0)
-  double tau = 0.0;  ///< time to 63.2 % of the change [s], linearly interpolated
+  double y0 = 0.0;    ///< mean before the step
+  double y1 = 0.0;    ///< mean at the end of the hold
+  double gain = 0.0;  ///< (y1 - y0) / (u1 - u0)
+  double tau = 0.0;   ///< time to 63.2 % of the change [s], linearly interpolated
 };
 
 /// The step of `signal` at sample `k_step` (u0 -> u1), averaging `avg` samples before it and at

@@ -32,18 +32,18 @@ enum class PlanMotion { kV, kVn, kW };
 struct PlannedExperiment {
   PlanKind kind = PlanKind::kWheelStep;
   PlanMotion motion = PlanMotion::kV;
-  std::string file;             ///< log path relative to the output folder (with "{n}" if repeated)
-  int repeat = 1;               ///< trials, >= 1
-  std::vector<double> levels;   ///< wheel_step [V] / body_step [m/s or rad/s], non-empty
-  double hold = 2.0;            ///< [s] per level, > 0
-  int cycles = 1;               ///< repetitions of the level list, >= 1
-  double lead = 1.0;            ///< [s] at rest before and after, >= 0
-  double start = 0.5;           ///< deadzone first level [V], > 0
-  double step = 0.1;            ///< deadzone increment [V], > 0
-  double stop = 4.0;            ///< deadzone last level [V], >= start
-  double rest = 1.0;            ///< deadzone [s] at 0 V after each level, >= 0
-  control::WheelPiParams pi;    ///< body_step wheel PI (defaults: the paper's gains)
-  std::string where;            ///< "plan.yaml:12:5" for messages
+  std::string file;            ///< log path relative to the output folder (with "{n}" if repeated)
+  int repeat = 1;              ///< trials, >= 1
+  std::vector<double> levels;  ///< wheel_step [V] / body_step [m/s or rad/s], non-empty
+  double hold = 2.0;           ///< [s] per level, > 0
+  int cycles = 1;              ///< repetitions of the level list, >= 1
+  double lead = 1.0;           ///< [s] at rest before and after, >= 0
+  double start = 0.5;          ///< deadzone first level [V], > 0
+  double step = 0.1;           ///< deadzone increment [V], > 0
+  double stop = 4.0;           ///< deadzone last level [V], >= start
+  double rest = 1.0;           ///< deadzone [s] at 0 V after each level, >= 0
+  control::WheelPiParams pi;   ///< body_step wheel PI (defaults: the paper's gains)
+  std::string where;           ///< "plan.yaml:12:5" for messages
 
   /// The file name of trial n (1-based).
   [[nodiscard]] std::string FileOf(int n) const;

@@ -33,14 +33,14 @@ struct Pose2 {
 
 /// Ground truth after the latest physics step.
 struct PlantState {
-  double t = 0.0;                         ///< simulated time [s] since Reset
-  Pose2 pose_W;                           ///< chassis pose in the world frame
-  control::BodyVelocity velocity_R;       ///< v, vn [m/s], w [rad/s] in the robot frame
-  control::WheelVector wheel_speed;       ///< phi_dot_i [rad/s], measured convention
-  control::WheelVector wheel_angle;       ///< phi_i [rad] since Reset, measured convention
+  double t = 0.0;                    ///< simulated time [s] since Reset
+  Pose2 pose_W;                      ///< chassis pose in the world frame
+  control::BodyVelocity velocity_R;  ///< v, vn [m/s], w [rad/s] in the robot frame
+  control::WheelVector wheel_speed;  ///< phi_dot_i [rad/s], measured convention
+  control::WheelVector wheel_angle;  ///< phi_i [rad] since Reset, measured convention
   std::array<std::int64_t, control::kMaxWheels> encoder_ticks{};  ///< floor(phi_i * ticks/rad)
-  control::WheelVector voltage;           ///< applied motor voltages [V]
-  double height = 0.0;                    ///< chassis centre-of-mass height [m] (Bullet only)
+  control::WheelVector voltage;                                   ///< applied motor voltages [V]
+  double height = 0.0;  ///< chassis centre-of-mass height [m] (Bullet only)
 };
 
 class Plant {
@@ -59,9 +59,11 @@ class Plant {
 
 /// The Bullet plant. `seed` draws this run's dry-friction factors (floor.friction_spread).
 /// Throws std::invalid_argument if the description does not validate.
-[[nodiscard]] std::unique_ptr<Plant> MakeBulletPlant(const RobotDescription& robot, std::uint64_t seed);
+[[nodiscard]] std::unique_ptr<Plant> MakeBulletPlant(const RobotDescription& robot,
+                                                     std::uint64_t seed);
 
 /// The ideal plant (no Bullet). Deterministic; the seed is unused.
-[[nodiscard]] std::unique_ptr<Plant> MakeIdealPlant(const RobotDescription& robot, std::uint64_t seed = 0);
+[[nodiscard]] std::unique_ptr<Plant> MakeIdealPlant(const RobotDescription& robot,
+                                                    std::uint64_t seed = 0);
 
 }  // namespace omnitune::plant

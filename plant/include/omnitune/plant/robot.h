@@ -50,32 +50,33 @@ struct RobotDescription {
   double wheel_mass = 0.0;     ///< [kg] per wheel, > 0
   double wheel_inertia = 0.0;  ///< [kg m^2] of one wheel about its axle, > 0
 
-  double chassis_mass = 0.0;         ///< [kg] without the wheels, > 0
-  double chassis_yaw_inertia = 0.0;  ///< [kg m^2] about the vertical axis through the centre, > 0
-  double chassis_tilt_inertia = 0.0; ///< [kg m^2] about the horizontal axes, > 0
-  double com_height = 0.0;           ///< [m] height of the chassis centre of mass, > 0
+  double chassis_mass = 0.0;          ///< [kg] without the wheels, > 0
+  double chassis_yaw_inertia = 0.0;   ///< [kg m^2] about the vertical axis through the centre, > 0
+  double chassis_tilt_inertia = 0.0;  ///< [kg m^2] about the horizontal axes, > 0
+  double com_height = 0.0;            ///< [m] height of the chassis centre of mass, > 0
 
   double gear_ratio = 1.0;  ///< N, motor turns per wheel turn, > 0
   MotorParams motor;
 
-  double supply_voltage = 0.0;       ///< battery voltage [V], > 0
-  int pwm_max = 1023;                ///< PWM full scale (V = pwm / pwm_max * vbatt), > 0
-  double vbatt_resolution = 0.0;     ///< logged battery voltage quantum [V], >= 0 (0: exact)
-  double vbatt_noise = 0.0;          ///< std of the logged battery voltage [V], >= 0
+  double supply_voltage = 0.0;    ///< battery voltage [V], > 0
+  int pwm_max = 1023;             ///< PWM full scale (V = pwm / pwm_max * vbatt), > 0
+  double vbatt_resolution = 0.0;  ///< logged battery voltage quantum [V], >= 0 (0: exact)
+  double vbatt_noise = 0.0;       ///< std of the logged battery voltage [V], >= 0
 
-  int encoder_pulses = 1024;         ///< encoder ticks per motor revolution, > 0
-  double sample_period = 0.01;       ///< encoder read and wheel control period [s], > 0
-  double glitch_missed = 0.0;        ///< probability a read returns 0 (its ticks come in the next read)
-  double glitch_double = 0.0;        ///< probability a read returns twice the true count
+  int encoder_pulses = 1024;    ///< encoder ticks per motor revolution, > 0
+  double sample_period = 0.01;  ///< encoder read and wheel control period [s], > 0
+  double glitch_missed = 0.0;   ///< probability a read returns 0 (its ticks come in the next read)
+  double glitch_double = 0.0;   ///< probability a read returns twice the true count
 
-  double floor_friction = 0.8;       ///< wheel-floor friction along the rolling direction, > 0
-  double roller_friction = 0.0;      ///< roller (along the axle) Coulomb coefficient, >= 0
+  double floor_friction = 0.8;          ///< wheel-floor friction along the rolling direction, > 0
+  double roller_friction = 0.0;         ///< roller (along the axle) Coulomb coefficient, >= 0
   double roller_static_friction = 0.0;  ///< roller breakaway coefficient, >= roller_friction
-  double friction_spread = 0.0;      ///< relative std of the dry frictions between runs (seeded), [0, 0.5]
+  double friction_spread =
+      0.0;  ///< relative std of the dry frictions between runs (seeded), [0, 0.5]
 
-  double physics_step = 0.001;       ///< fixed physics step [s], > 0, divides sample_period
-  int solver_iterations = 10;        ///< Bullet solver iterations per step while moving, >= 1
-  int rest_solver_iterations = 40;   ///< iterations near rest (breakaway of the dry frictions), >= 1
+  double physics_step = 0.001;      ///< fixed physics step [s], > 0, divides sample_period
+  int solver_iterations = 10;       ///< Bullet solver iterations per step while moving, >= 1
+  int rest_solver_iterations = 40;  ///< iterations near rest (breakaway of the dry frictions), >= 1
 
   /// Encoder ticks per wheel revolution: encoder_pulses * gear_ratio (12288 for the 5DPO robot).
   [[nodiscard]] double TicksPerWheelRev() const noexcept { return encoder_pulses * gear_ratio; }

@@ -39,12 +39,13 @@ struct ExperimentLog {
   std::uint64_t seed = 0;
   std::vector<int> driven;  ///< wheels (0-based) the motion drives: the experiment's channels
 
-  std::vector<double> t;                       ///< sample times [s]
+  std::vector<double> t;                          ///< sample times [s]
   std::vector<std::vector<std::int64_t>> counts;  ///< [k][i] ticks read at t_k (with glitches)
-  std::vector<std::vector<int>> pwm;           ///< [k][i] PWM held from t_k
-  std::vector<control::WheelVector> wheel_ref; ///< [k] wheel-speed references [rad/s] (0 open loop)
-  std::vector<control::BodyVelocity> body_ref; ///< [k] body references (0 open loop)
-  std::vector<double> vbatt;                   ///< [k] logged battery voltage [V]
+  std::vector<std::vector<int>> pwm;              ///< [k][i] PWM held from t_k
+  std::vector<control::WheelVector>
+      wheel_ref;  ///< [k] wheel-speed references [rad/s] (0 open loop)
+  std::vector<control::BodyVelocity> body_ref;  ///< [k] body references (0 open loop)
+  std::vector<double> vbatt;                    ///< [k] logged battery voltage [V]
 
   std::vector<control::WheelVector> true_wheel_speed;  ///< [k] at t_k [rad/s]
   std::vector<control::BodyVelocity> true_velocity;    ///< [k] at t_k, robot frame
@@ -57,11 +58,13 @@ struct ExperimentLog {
 [[nodiscard]] control::WheelVector MotionPattern(const RobotDescription& robot, PlanMotion motion);
 
 /// Seed of trial `trial` (1-based) of experiment `index` of a plan with seed `plan_seed`.
-[[nodiscard]] std::uint64_t TrialSeed(std::uint64_t plan_seed, std::size_t index, int trial) noexcept;
+[[nodiscard]] std::uint64_t TrialSeed(std::uint64_t plan_seed, std::size_t index,
+                                      int trial) noexcept;
 
 /// Runs one trial. Throws std::invalid_argument if robot or experiment do not validate.
-[[nodiscard]] ExperimentLog RunExperiment(const RobotDescription& robot, const PlannedExperiment& experiment,
-                                          int trial, std::uint64_t seed, PlantKind plant = PlantKind::kBullet);
+[[nodiscard]] ExperimentLog RunExperiment(const RobotDescription& robot,
+                                          const PlannedExperiment& experiment, int trial,
+                                          std::uint64_t seed, PlantKind plant = PlantKind::kBullet);
 
 /// The CSV text of a log (layout above).
 [[nodiscard]] std::string FormatLog(const RobotDescription& robot, const ExperimentLog& log);
