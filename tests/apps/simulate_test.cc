@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <regex>
 
 #include "../plant/slurp.h"
 #include "testing/test_util.h"
@@ -61,7 +60,7 @@ TEST(SimulateCli, BadRobotExitsTwoWithTheKey) {
   const TempDir tmp;
   WriteFile(tmp / "plan.yaml", kSmallPlan);
   std::string robot = ReadFile(Robot());
-  robot = std::regex_replace(robot, std::regex("mass: 25.0"), "mass: -3");
+  robot = plant::testing::ReplaceAll(robot, "mass: 25.0", "mass: -3");
   WriteFile(tmp / "robot.yaml", robot);
   const auto r = RunOmnitune("simulate --robot '" + tmp / "robot.yaml" + "' --plan '" +
                              tmp / "plan.yaml" + "' -o '" + tmp / "out" + "'");
@@ -75,7 +74,7 @@ TEST(SimulateCli, WheelCountNotMatchingTheAnglesExitsTwo) {
   const TempDir tmp;
   WriteFile(tmp / "plan.yaml", kSmallPlan);
   std::string robot = ReadFile(Robot());
-  robot = std::regex_replace(robot, std::regex("count: 3"), "count: 4");
+  robot = plant::testing::ReplaceAll(robot, "count: 3", "count: 4");
   WriteFile(tmp / "robot.yaml", robot);
   const auto r = RunOmnitune("simulate --robot '" + tmp / "robot.yaml" + "' --plan '" +
                              tmp / "plan.yaml" + "' -o '" + tmp / "out" + "'");
@@ -85,9 +84,9 @@ TEST(SimulateCli, WheelCountNotMatchingTheAnglesExitsTwo) {
 
 TEST(SimulateCli, BadPlanExitsTwo) {
   const TempDir tmp;
-  WriteFile(tmp / "plan.yaml", std::regex_replace(std::string(kSmallPlan),
-                                                  std::regex("hold: 0.5\n    lead: 0.2\n  - kind"),
-                                                  "hold: 0\n    lead: 0.2\n  - kind"));
+  WriteFile(tmp / "plan.yaml",
+            plant::testing::ReplaceAll(std::string(kSmallPlan), "hold: 0.5\n    lead: 0.2\n  - kind",
+                                       "hold: 0\n    lead: 0.2\n  - kind"));
   const auto r = RunOmnitune("simulate --robot '" + Robot() + "' --plan '" + tmp / "plan.yaml" +
                              "' -o '" + tmp / "out" + "'");
   EXPECT_EQ(r.code, 2);

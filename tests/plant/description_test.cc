@@ -2,7 +2,6 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <regex>
 #include <stdexcept>
 
 #include "omnitune/plant/plan.h"
@@ -13,6 +12,8 @@
 namespace omnitune::plant {
 namespace {
 
+using omnitune::plant::testing::DropLines;
+using omnitune::plant::testing::ReplaceAll;
 using omnitune::plant::testing::Slurp;
 using omnitune::testing::SourceDir;
 using omnitune::testing::TempDir;
@@ -70,7 +71,8 @@ TEST(RobotDescription, DefaultFileIsTheBuiltInRobot) {
 // Writes the default description with `from` replaced by `to` and returns the load error.
 std::string LoadError(const TempDir& tmp, const std::string& from, const std::string& to) {
   std::string text = Slurp(DefaultRobotPath());
-  const std::string edited = std::regex_replace(text, std::regex(from), to);
+  const std::string edited =
+      to == "<drop line>" ? DropLines(text, from) : ReplaceAll(text, from, to);
   EXPECT_NE(edited, text) << "pattern not found: " << from;
   const std::string path = tmp / "robot.yaml";
   WriteFile(path, edited);
@@ -85,17 +87,17 @@ std::string LoadError(const TempDir& tmp, const std::string& from, const std::st
 TEST(RobotDescription, BadFilesGiveFileLineAndKey) {
   const TempDir tmp;
   const std::string f = tmp / "robot.yaml";
-  EXPECT_THAT(LoadError(tmp, "  mass: 25.0 .*\n", ""),
+  EXPECT_THAT(LoadError(tmp, "  mass: 25.0 ", "<drop line>"),
               HasSubstr(f + ":17:3: chassis.mass: missing"));
   EXPECT_THAT(LoadError(tmp, "mass: 25.0", "mass: -25.0"),
               HasSubstr(f + ":17:9: chassis.mass: found '-25.0', expected a value > 0"));
   EXPECT_THAT(LoadError(tmp, "resistance: 0.6706", "resistance: 0"),
               HasSubstr("motor.resistance: found '0', expected a value > 0 [ohm]"));
-  EXPECT_THAT(LoadError(tmp, "angles: \\[-60, 60, 180\\]", "angles: [-60, 60]"),
+  EXPECT_THAT(LoadError(tmp, "angles: [-60, 60, 180]", "angles: [-60, 60]"),
               HasSubstr(f + ":10:11: wheels.angles: has 2 entries but wheels.count is 3"));
-  EXPECT_THAT(LoadError(tmp, "signs: \\[-1, -1, -1\\]", "signs: [-1, -1]"),
+  EXPECT_THAT(LoadError(tmp, "signs: [-1, -1, -1]", "signs: [-1, -1]"),
               HasSubstr("wheels.signs: has 2 entries, expected one per wheel (3)"));
-  EXPECT_THAT(LoadError(tmp, "signs: \\[-1, -1, -1\\]", "signs: [-1, 2, -1]"),
+  EXPECT_THAT(LoadError(tmp, "signs: [-1, -1, -1]", "signs: [-1, 2, -1]"),
               HasSubstr("wheels.signs[1]: found '2'"));
   EXPECT_THAT(LoadError(tmp, "ratio: 12", "ratio: twelve"),
               HasSubstr("gearbox.ratio: found 'twelve', expected a number"));
@@ -143,7 +145,8 @@ experiments:
 
 std::string PlanError(const TempDir& tmp, const std::string& from, const std::string& to) {
   std::string text = kPlan;
-  const std::string edited = std::regex_replace(text, std::regex(from), to);
+  const std::string edited =
+      to == "<drop line>" ? DropLines(text, from) : ReplaceAll(text, from, to);
   EXPECT_NE(edited, text) << "pattern not found: " << from;
   const std::string path = tmp / "plan.yaml";
   WriteFile(path, edited);
@@ -174,11 +177,11 @@ TEST(Plan, BadPlansGiveFileLineAndKey) {
               HasSubstr(f + ":5:11: experiments[0].kind: unknown kind 'ramp'"));
   EXPECT_THAT(PlanError(tmp, "motion: v\n", "motion: x\n"),
               HasSubstr("experiments[0].motion: unknown motion 'x'"));
-  EXPECT_THAT(PlanError(tmp, "    levels: \\[4.7, 2.8\\]\n", ""),
+  EXPECT_THAT(PlanError(tmp, "    levels: [4.7, 2.8]", "<drop line>"),
               HasSubstr(f + ":5:5: experiments[0].levels: missing"));
   EXPECT_THAT(PlanError(tmp, "hold: 1.0", "hold: -1"),
               HasSubstr("experiments[0].hold: found '-1', expected a value > 0"));
-  EXPECT_THAT(PlanError(tmp, "file: dz_\\{n\\}.txt", "file: dz.txt"), HasSubstr("needs '{n}'"));
+  EXPECT_THAT(PlanError(tmp, "file: dz_{n}.txt", "file: dz.txt"), HasSubstr("needs '{n}'"));
   EXPECT_THAT(PlanError(tmp, "stop: 2.0", "stop: 0.5"),
               HasSubstr("experiments[1].stop: found '0.5', expected >= start"));
   EXPECT_THAT(PlanError(tmp, "seed: 3", "seed: 3\nspeed: 2"), HasSubstr("speed: unknown key"));

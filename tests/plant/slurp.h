@@ -42,3 +42,30 @@ inline omnitune::testing::CliResult RunOmnitune(const std::string& args) {
 }
 
 }  // namespace omnitune::plant::testing
+
+namespace omnitune::plant::testing {
+
+/// `text` with every occurrence of `from` replaced by `to` (literal, no regex).
+inline std::string ReplaceAll(std::string text, const std::string& from, const std::string& to) {
+  for (std::size_t pos = text.find(from); pos != std::string::npos;
+       pos = text.find(from, pos + to.size())) {
+    text.replace(pos, from.size(), to);
+  }
+  return text;
+}
+
+/// `text` without the lines that contain `needle`.
+inline std::string DropLines(const std::string& text, const std::string& needle) {
+  std::string out;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    end = end == std::string::npos ? text.size() : end + 1;
+    const std::string line = text.substr(start, end - start);
+    if (line.find(needle) == std::string::npos) out += line;
+    start = end;
+  }
+  return out;
+}
+
+}  // namespace omnitune::plant::testing
