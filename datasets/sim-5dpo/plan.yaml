@@ -11,19 +11,19 @@ experiments:
     motion: v
     file: motors/run_pwm_v.csv
     levels: [4.7, 2.8, 4.7]
-    hold: 1.0
+    hold: 1.5
     lead: 0.4
   - kind: wheel_step
     motion: vn
     file: motors/run_pwm_vn.csv
     levels: [6.6, 4.1, 6.6]
-    hold: 1.0
+    hold: 1.5
     lead: 0.4
   - kind: wheel_step
     motion: w
     file: motors/run_pwm_w.csv
     levels: [4.4, 1.7, 4.4]
-    hold: 1.0
+    hold: 1.5
     lead: 0.4
   # Closed-loop body-velocity reference steps (wheel PI + dead-zone compensation at 100 Hz).
   - kind: body_step
@@ -54,7 +54,7 @@ experiments:
     stop: 4.0
     hold: 0.5
     rest: 0.2
-    lead: 0.3
+    lead: 1.0
   - kind: deadzone
     motion: vn
     file: deadzone/deadzone_vn_{n}.txt
@@ -64,7 +64,7 @@ experiments:
     stop: 4.0
     hold: 0.5
     rest: 0.2
-    lead: 0.3
+    lead: 1.0
   - kind: deadzone
     motion: w
     file: deadzone/deadzone_w_{n}.txt
@@ -74,4 +74,4 @@ experiments:
     stop: 2.2
     hold: 0.5
     rest: 0.2
-    lead: 0.3
+    lead: 1.0
