@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "omnitune/control/kinematics.h"
 #include "omnitune/control/wheel_pi.h"
@@ -79,13 +80,18 @@ TEST_P(Fidelity, CommandedWheelSpeedsGiveTheKinematicBodyVelocity) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Motions, Fidelity,
-                         ::testing::Values(control::BodyVelocity{0.5, 0.0, 0.0},
-                                           control::BodyVelocity{0.0, 0.5, 0.0},
-                                           control::BodyVelocity{0.0, 0.0, 2.0},
-                                           control::BodyVelocity{-0.4, 0.3, 0.0},
-                                           control::BodyVelocity{0.4, 0.3, 1.0},
-                                           control::BodyVelocity{0.3, -0.5, -1.5}));
+std::string MotionName(const ::testing::TestParamInfo<control::BodyVelocity>& p) {
+  static const char* const kNames[] = {"PureV",    "PureVn",   "PureW",
+                                       "MixedVVn", "MixedAll", "MixedAllReverse"};
+  return kNames[p.index];
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Motions, Fidelity,
+    ::testing::Values(control::BodyVelocity{0.5, 0.0, 0.0}, control::BodyVelocity{0.0, 0.5, 0.0},
+                      control::BodyVelocity{0.0, 0.0, 2.0}, control::BodyVelocity{-0.4, 0.3, 0.0},
+                      control::BodyVelocity{0.4, 0.3, 1.0}, control::BodyVelocity{0.3, -0.5, -1.5}),
+    MotionName);
 
 // The Bullet chassis rides on its wheels: no sinking, no bouncing at speed.
 TEST(Fidelity, ChassisStaysOnItsWheels) {
