@@ -20,16 +20,13 @@
 #include <memory>
 
 #include "omnitune/control/kinematics.h"
+#include "omnitune/control/trajectory.h"
 #include "omnitune/plant/robot.h"
 
 namespace omnitune::plant {
 
-/// Planar pose in the world frame: x, y [m], theta [rad] (not wrapped).
-struct Pose2 {
-  double x = 0.0;
-  double y = 0.0;
-  double theta = 0.0;
-};
+/// Planar pose in the world frame: x, y [m], theta [rad] (not wrapped); the runtime's type.
+using Pose2 = control::Pose;
 
 /// Ground truth after the latest physics step.
 struct PlantState {

@@ -1,0 +1,60 @@
+#pragma once
+/// Automatic tuning: what the paper swept by hand (section 5.1: the window size M for each speed,
+/// with a fixed settling time), searched with NLopt on simulated runs. The decision variables are
+/// the pose settling time T_sett [s] (the PD gains follow from eqs. 6-8 for each value) and the
+/// feed-forward time window [s] (M = round(window x speed / spacing) for each speed); the
+/// objective is the mean of the heuristic e_h (eq. 16 as intended) over the validation cases.
+/// A derivative-free local search (NLopt's Subplex, LN_SBPLX) copes with the plateaus that the
+/// rounding of M makes; the bounds are the feasible settling-time range of every axis and
+/// [min_window, max_window].
+
+#include <string>
+#include <vector>
+
+#include "omnitune/tuning/validation.h"
+
+namespace omnitune::tuning {
+
+struct AutotuneOptions {
+  /// Validation cases of the objective (their window field is ignored).
+  std::vector<ValidationCase> cases;
+  ValidationOptions validation;
+  /// Bounds of the time window [s], 0 < min_window < max_window.
+  double min_window = 0.10;
+  double max_window = 1.00;
+  /// Largest number of objective evaluations (each runs every case), > 0.
+  int max_evaluations = 40;
+  /// Relative tolerance on the decision variables, > 0.
+  double xtol_rel = 1e-3;
+  /// Also search the settling time (otherwise only the window).
+  bool search_settling_time = true;
+
+  void Validate() const;
+};
+
+struct AutotuneResult {
+  enum class Status {
+    kImproved,     ///< a better configuration than the starting one was found
+    kNoImprovement,///< the starting configuration is (locally) the best
+  };
+  Status status = Status::kNoImprovement;
+  std::string message;
+  ControllerConfig config;   ///< the best configuration
+  double initial_objective = 0.0;
+  double objective = 0.0;    ///< mean e_h of `config`
+  double settling_time = 0.0;
+  double time_window = 0.0;
+  int evaluations = 0;
+  std::vector<ValidationResult> runs;  ///< the cases run with `config`
+};
+
+/// Starts from `config`; throws std::invalid_argument for invalid options or configuration.
+[[nodiscard]] AutotuneResult Autotune(const ControllerConfig& config, const plant::RobotDescription& robot,
+                                      const AutotuneOptions& options);
+
+/// The configuration with the PD gains redesigned for `settling_time` (eqs. 6-8, the axes' K and
+/// tau as designed) and the window table recomputed for `time_window`. Throws
+/// std::invalid_argument when the settling time is infeasible for an axis.
+[[nodiscard]] ControllerConfig Retune(const ControllerConfig& config, double settling_time, double time_window);
+
+}  // namespace omnitune::tuning
