@@ -1,4 +1,5 @@
 #include "omnitune/ident/deadzone.h"
+#include "omnitune/ident/statistics.h"
 
 #include <fmt/format.h>
 
@@ -18,15 +19,8 @@ constexpr double kMadToSigma = 1.4826;
 // above it.
 constexpr double kRelativeFuzz = 1e-9;
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
-  const double hi = v[mid];
-  if (v.size() % 2 == 1) return hi;
-  const double lo = *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid));
-  return 0.5 * (lo + hi);
-}
+// The staircase analysis treats an empty set as zero speed.
+double Median(std::vector<double> v) { return v.empty() ? 0.0 : ident::Median(std::move(v)); }
 
 void Require(bool ok, const std::string& field, double value, const std::string& constraint) {
   if (!ok)

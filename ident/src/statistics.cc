@@ -2,9 +2,19 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 namespace omnitune::ident {
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const auto mid = static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  const double hi = v[static_cast<std::size_t>(mid)];
+  if (v.size() % 2 == 1) return hi;
+  return 0.5 * (*std::max_element(v.begin(), v.begin() + mid) + hi);
+}
 
 SummaryStatistics Summarise(std::vector<double> values) {
   SummaryStatistics s;

@@ -1,4 +1,5 @@
 #include "omnitune/ident/step_fit.h"
+#include "omnitune/ident/statistics.h"
 
 #include <ceres/ceres.h>
 
@@ -24,15 +25,6 @@ constexpr double kTruncatedRms3 = 0.9866;
 [[noreturn]] void Bad(const std::string& field, double value, const std::string& constraint) {
   throw std::invalid_argument("StepFitOptions." + field + " = " + std::to_string(value) +
                               ": expected " + constraint);
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return kNaN;
-  const auto mid = static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), v.begin() + mid, v.end());
-  const double hi = v[static_cast<std::size_t>(mid)];
-  if (v.size() % 2 == 1) return hi;
-  return 0.5 * (*std::max_element(v.begin(), v.begin() + mid) + hi);
 }
 
 // Residuals of the kept samples (or all, when keep is empty) of the simulated model, divided

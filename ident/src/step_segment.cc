@@ -1,4 +1,5 @@
 #include "omnitune/ident/step_segment.h"
+#include "omnitune/ident/statistics.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,16 +13,6 @@ namespace {
 [[noreturn]] void Bad(const std::string& field, double value, const std::string& constraint) {
   throw std::invalid_argument("SegmentOptions." + field + " = " + std::to_string(value) +
                               ": expected " + constraint);
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
-  const double hi = v[mid];
-  if (v.size() % 2 == 1) return hi;
-  const double lo = *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid));
-  return 0.5 * (lo + hi);
 }
 
 double MedianOf(const std::vector<double>& u, std::size_t b, std::size_t e) {

@@ -15,6 +15,10 @@ struct SummaryStatistics {
   double max = 0.0;
 };
 
+/// Median of `values` (the mean of the two middle values for an even count; NaN when empty).
+/// Linear time (selection, no full sort).
+[[nodiscard]] double Median(std::vector<double> values);
+
 /// Statistics of `values` (all zero when empty).
 [[nodiscard]] SummaryStatistics Summarise(std::vector<double> values);
 
