@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "testing/test_util.h"
+#include "tuning/paper_fixtures.h"
 
 namespace omnitune::app {
 namespace {
@@ -15,24 +16,13 @@ using ::omnitune::testing::RunCli;
 using ::omnitune::testing::SourceDir;
 using ::omnitune::testing::TempDir;
 using ::omnitune::testing::WriteFile;
+using ::omnitune::testing::kPaperControllerYaml;
 using ::testing::HasSubstr;
 
-constexpr char kController[] = R"(format: omnitune-controller/1
-robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}
-wheel_pi:   {K: 2.7374, tau: 0.2087, L: 0.0, tau_cl: 0.1392, Kc: 0.5480, Ti: 0.2087, period: 0.01, v_max: 24.0}
-dead_zone:  {V0: 1.3030, Vd: 0.5212}
-pose:
-  period: 0.04
-  settling_time: 0.7
-  v:  {K: 1.0, tau: 0.1212, Kc: 5.4176, Td: 0.0745}
-  vn: {K: 1.0, tau: 0.1057, Kc: 4.7225, Td: 0.0473}
-  w:  {K: 1.0, tau: 0.0908, Kc: 4.0598, Td: 0.0128}
-feedforward: {mode: full, time_window: 0.40}
-)";
 
 TEST(ValidateCli, WritesTheReportOfEveryRun) {
   TempDir dir;
-  WriteFile(dir / "c.yaml", kController);
+  WriteFile(dir / "c.yaml", kPaperControllerYaml);
   const auto r = RunCli("validate --controller '" + (dir / "c.yaml") + "' --trajectory square,eight --speeds 0.5,1.0 -o '" +
                         (dir / "report.json") + "'");
   ASSERT_EQ(r.code, 0) << r.err;
@@ -52,7 +42,7 @@ TEST(ValidateCli, WritesTheReportOfEveryRun) {
 
 TEST(ValidateCli, AcceptanceAndBadInput) {
   TempDir dir;
-  WriteFile(dir / "c.yaml", kController);
+  WriteFile(dir / "c.yaml", kPaperControllerYaml);
   const std::string c = "--controller '" + (dir / "c.yaml") + "' --plant ideal --trajectory square --speeds 1.0";
   const auto strict = RunCli("validate " + c + " --max-e-h 0.01 -o '" + (dir / "r.json") + "'");
   EXPECT_EQ(strict.code, 1);
@@ -61,7 +51,7 @@ TEST(ValidateCli, AcceptanceAndBadInput) {
   const auto shape = RunCli("validate " + c + " --trajectory circle");
   EXPECT_EQ(shape.code, 2);
   EXPECT_THAT(shape.err, HasSubstr("unknown trajectory 'circle'"));
-  WriteFile(dir / "bad.yaml", std::string(kController) + "extra: 1\n");
+  WriteFile(dir / "bad.yaml", std::string(kPaperControllerYaml) + "extra: 1\n");
   const auto bad = RunCli("validate --controller '" + (dir / "bad.yaml") + "'");
   EXPECT_EQ(bad.code, 2);
   EXPECT_THAT(bad.err, HasSubstr("extra"));
@@ -71,7 +61,7 @@ TEST(ValidateCli, AcceptanceAndBadInput) {
 
 TEST(ValidateCli, SweepFindsAWindowAndAutotuneWritesAConfiguration) {
   TempDir dir;
-  WriteFile(dir / "c.yaml", kController);
+  WriteFile(dir / "c.yaml", kPaperControllerYaml);
   const std::string c = "--controller '" + (dir / "c.yaml") + "' --plant ideal --trajectory square --speeds 1.0";
   const auto sweep = RunCli("sweep " + c + " --m-min 4 --m-max 14 --json");
   ASSERT_EQ(sweep.code, 0) << sweep.err;
