@@ -18,7 +18,7 @@ function(omnitune_module_tests module)
   omnitune_set_warnings(omnitune_${module}_tests)
   add_dependencies(omnitune_${module}_tests omnitune)
   gtest_discover_tests(omnitune_${module}_tests DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT "OMNITUNE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    PROPERTIES ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
 endfunction()
 
 omnitune_module_tests(control omnitune::control)
@@ -31,5 +31,5 @@ omnitune_module_tests(apps omnitune_app nlohmann_json::nlohmann_json yaml-cpp)
 add_test(NAME consumer_find_package
   COMMAND ${CMAKE_COMMAND}
     -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBUILD_DIR=${PROJECT_BINARY_DIR}
-    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -DSANITIZE=${OMNITUNE_SANITIZE}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
