@@ -15,6 +15,7 @@ namespace omnitune::plant {
 namespace {
 
 using testing::Component;
+using testing::BodyStep;
 using testing::MeasureStep;
 using testing::StepFigures;
 
@@ -39,22 +40,6 @@ StepFigures WheelStep(const RobotDescription& robot, PlanMotion m, double hi, do
   const double u0 = sign * log.voltage[k_step - 1][j], u1 = sign * log.voltage[k_step][j];
   return MeasureStep([&](std::size_t k) { return sign * log.true_wheel_speed[k][j]; }, k_step, 150,
                      u0, u1);
-}
-
-// Closed-loop body reference step lo -> hi from a moving robot.
-StepFigures BodyStep(const RobotDescription& robot, PlanMotion m, double lo, double hi) {
-  PlannedExperiment e;
-  e.kind = PlanKind::kBodyStep;
-  e.motion = m;
-  e.file = "x.csv";
-  e.levels = {lo, hi};
-  e.hold = 2.0;
-  e.lead = 0.2;
-  e.pi = PaperWheelPi();
-  const ExperimentLog log = RunExperiment(robot, e, 1, 12);
-  const std::size_t k_step = static_cast<std::size_t>(std::lround((e.lead + e.hold) / kT));
-  return MeasureStep([&](std::size_t k) { return Component(log.true_velocity[k], m); }, k_step, 200,
-                     lo, hi);
 }
 
 // Largest staircase level [V on the most loaded wheel] at which that wheel did not turn.

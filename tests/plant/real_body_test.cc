@@ -13,6 +13,7 @@
 
 #include "omnitune/control/kinematics.h"
 #include "omnitune/ident/csv.h"
+#include "omnitune/ident/statistics.h"
 #include "omnitune/plant/simulate.h"
 #include "step_measure.h"
 #include "testing/test_util.h"
@@ -23,10 +24,7 @@ namespace {
 using testing::Component;
 using testing::MeasureStep;
 
-double Median(std::vector<double> x) {
-  std::sort(x.begin(), x.end());
-  return x.size() % 2 ? x[x.size() / 2] : 0.5 * (x[x.size() / 2 - 1] + x[x.size() / 2]);
-}
+using ident::Median;
 
 // Median over the log's increasing same-sign steps (e.g. 0.25 -> 0.75) of the 63 % rise time.
 double RealRiseTime(const std::string& path, PlanMotion m) {
@@ -69,19 +67,7 @@ double RealRiseTime(const std::string& path, PlanMotion m) {
 }
 
 double SimRiseTime(PlanMotion m, double lo, double hi) {
-  PlannedExperiment e;
-  e.kind = PlanKind::kBodyStep;
-  e.motion = m;
-  e.file = "x.csv";
-  e.levels = {lo, hi};
-  e.hold = 2.0;
-  e.lead = 0.2;
-  e.pi = PaperWheelPi();
-  const ExperimentLog log = RunExperiment(Default5dpoRobot(), e, 1, 12);
-  const std::size_t k_step = static_cast<std::size_t>(std::lround((e.lead + e.hold) / 0.01));
-  return MeasureStep([&](std::size_t k) { return Component(log.true_velocity[k], m); }, k_step, 200,
-                     lo, hi)
-      .tau;
+  return testing::BodyStep(Default5dpoRobot(), m, lo, hi).tau;
 }
 
 TEST(RealBodySteps, SimulatedRiseTimesMatchTheRealRobot) {

@@ -44,4 +44,21 @@ inline double Component(const control::BodyVelocity& b, PlanMotion m) {
   return m == PlanMotion::kV ? b.v : m == PlanMotion::kVn ? b.vn : b.w;
 }
 
+/// A closed-loop body reference step lo -> hi from a moving robot (the paper's wheel PI), measured
+/// on the ground-truth body velocity of motion `m`.
+inline StepFigures BodyStep(const RobotDescription& robot, PlanMotion m, double lo, double hi) {
+  PlannedExperiment e;
+  e.kind = PlanKind::kBodyStep;
+  e.motion = m;
+  e.file = "x.csv";
+  e.levels = {lo, hi};
+  e.hold = 2.0;
+  e.lead = 0.2;
+  e.pi = PaperWheelPi();
+  const ExperimentLog log = RunExperiment(robot, e, 1, 12);
+  const auto k_step = static_cast<std::size_t>(std::lround((e.lead + e.hold) / robot.sample_period));
+  return MeasureStep([&](std::size_t k) { return Component(log.true_velocity[k], m); }, k_step, 200,
+                     lo, hi);
+}
+
 }  // namespace omnitune::plant::testing
