@@ -32,6 +32,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 add_subdirectory(control)
 
 if(NOT OMNITUNE_CONTROL_ONLY)
+  find_package(Threads REQUIRED)
   find_package(Ceres REQUIRED)
   find_package(NLopt REQUIRED)
   find_package(fmt REQUIRED)

@@ -40,6 +40,14 @@ nlohmann::json Summarise(const LoadedDataset& data) {
                         {"input", x.input},
                         {"output", x.output}};
     if (x.window) e["window"] = {x.window->first, x.window->second};
+    if (x.kind == ident::ExperimentKind::kTrajectoryRun) {
+      e["motion"] = "-";
+      e["input"] = x.run.command;
+      e["output"] = x.run.velocity;
+      e["trajectory_run"] = {{"trajectory", x.run.trajectory}, {"speed", x.run.speed}, {"M", x.run.window},
+                             {"pose", x.run.pose},           {"reference", x.run.reference},
+                             {"command", x.run.command},     {"velocity", x.run.velocity}};
+    }
     e["channels"] = nlohmann::json::array();
     for (const auto& name : log.channel_names()) {
       const auto& v = log.Channel(name);
@@ -69,6 +77,12 @@ void PrintTable(const nlohmann::json& doc) {
         e["file"].get<std::string>(), e["rows"].get<std::size_t>(), e["t_start"].get<double>(),
         e["t_end"].get<double>(), e["sample_rate"].get<double>(), e["input"].dump(),
         e["output"].dump());
+    if (e.contains("trajectory_run")) {
+      const auto& r = e["trajectory_run"];
+      std::cout << fmt::format("    trajectory {} at {} m/s, M = {}; pose {}, reference {}\n",
+                               r["trajectory"].get<std::string>(), r["speed"].get<double>(), r["M"].get<int>(),
+                               r["pose"].dump(), r["reference"].dump());
+    }
     std::cout << fmt::format("    {:<24} {:>14} {:>14} {:>14}\n", "channel", "min", "max", "mean");
     for (const auto& c : e["channels"]) {
       std::cout << fmt::format("    {:<24} {:>14.6g} {:>14.6g} {:>14.6g}\n", c["name"].get<std::string>(),

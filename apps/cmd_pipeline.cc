@@ -38,7 +38,8 @@ std::string Read(const fs::path& p) {
 void RegisterPipeline(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand("pipeline", "Run ident, deadzone, tune, validate and export in one go, with a report");
   struct Opts {
-    std::string manifest, output, robot, plant = "bullet", dead_time = "fit";
+    std::string manifest, output, robot, plant = "bullet", dead_time = "fit", runs_controller;
+    int calibrate_evaluations = 30;
     std::vector<std::string> tune_args, validate_args;
   };
   auto o = std::make_shared<Opts>();
@@ -49,10 +50,22 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
   sub->add_option("--dead-time", o->dead_time, "ident --dead-time")->check(CLI::IsMember({"fit", "zero"}))->capture_default_str();
   sub->add_option("--tune-args", o->tune_args, "Extra options for tune, e.g. --tune-args=--settling-time,0.6")->delimiter(',');
   sub->add_option("--validate-args", o->validate_args, "Extra options for validate")->delimiter(',');
+  sub->add_option("--runs-controller", o->runs_controller,
+                  "The controller the dataset's trajectory runs were recorded with: calibrate the plant on them "
+                  "before validating (without it the runs are only scored)");
+  sub->add_option("--calibrate-evaluations", o->calibrate_evaluations, "calibrate --max-evaluations")
+      ->capture_default_str();
   reg.Add(sub, [o, &reg]() -> int {
     const GlobalOptions& g = reg.global;
     const ident::Dataset dataset = ident::LoadManifest(o->manifest);  // bad input fails here, before any output
     if (!o->robot.empty()) RequireFile(o->robot, "--robot");
+    if (!o->runs_controller.empty()) RequireFile(o->runs_controller, "--runs-controller");
+    const bool any_runs = std::any_of(dataset.experiments.begin(), dataset.experiments.end(),
+                                      [](const auto& x) { return x.kind == ident::ExperimentKind::kTrajectoryRun; });
+    if (!o->runs_controller.empty() && !any_runs) {
+      throw std::invalid_argument(o->manifest + ": --runs-controller given but the dataset has no trajectory_run "
+                                  "experiment to calibrate on");
+    }
     const fs::path target = fs::absolute(o->output);
     if (!fs::is_directory(target.parent_path())) {
       throw std::invalid_argument("-o: folder '" + target.parent_path().string() + "' does not exist");
@@ -110,11 +123,30 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
       args.insert(args.end(), o->tune_args.begin(), o->tune_args.end());
       code = step("tune", args);
     }
+    std::string robot = o->robot;
+    bool calibrated = false;
+    if (code == kExitOk && any_runs) {
+      code = step("score", {"score", o->manifest, "--models", in("models.json"), "-o", in("score.json")});
+      if (code == kExitOk && !o->runs_controller.empty()) {
+        std::vector<std::string> args = {"calibrate", o->manifest, "--controller", o->runs_controller, "--plant",
+                                         o->plant, "--max-evaluations", std::to_string(o->calibrate_evaluations),
+                                         "-o", in("robot.yaml"), "--report", in("calibration.json")};
+        if (!o->robot.empty()) args.insert(args.end(), {"--robot", o->robot});
+        code = step("calibrate", args);
+        if (code == kExitOk) {
+          robot = in("robot.yaml");
+          calibrated = true;
+        }
+      } else if (code == kExitOk) {
+        Note(g, "pipeline: trajectory runs scored; give --runs-controller (the controller they were recorded with) "
+                "to calibrate the simulated loop on them before validating");
+      }
+    }
     int validation = kExitOk;
     if (code == kExitOk) {
       std::vector<std::string> args = {"validate", "--controller", in("controller.yaml"), "-o", in("validation.json"),
                                        "--plant", o->plant};
-      if (!o->robot.empty()) args.insert(args.end(), {"--robot", o->robot});
+      if (!robot.empty()) args.insert(args.end(), {"--robot", robot});
       args.insert(args.end(), o->validate_args.begin(), o->validate_args.end());
       validation = step("validate", args);
       if (validation != kExitOk && validation != kExitRejected) code = validation;
@@ -155,6 +187,35 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
                         m["e_t_avg"].get<double>(), m["e_theta_max_deg"].get<double>(), m["e_h"].get<double>());
     }
     md << "\nAccepted: " << (report["accepted"].get<bool>() ? "yes" : "no") << "\n";
+    if (any_runs) {
+      const nlohmann::json score = nlohmann::json::parse(Read(work / "score.json"));
+      md << "\n## Recorded trajectory runs (score.json)\n\n| trajectory | speed [m/s] | runs | optimal M (e_h_paper) | "
+            "e_h_paper min | optimal M (e_h) | e_h min |\n|---|---|---|---|---|---|---|\n";
+      for (const auto& c : score["curves"]) {
+        md << fmt::format("| {} | {} | {} | {} | {:.3f} | {} | {:.3f} |\n", c["trajectory"].get<std::string>(),
+                          c["speed"].get<double>(), c["points"].size(), c["optimal_M_paper"].get<int>(),
+                          c["e_h_paper_min"].get<double>(), c["optimal_M"].get<int>(), c["e_h_min"].get<double>());
+      }
+      for (const auto& [axis, x] : score["closed_loop"].items()) {
+        if (x.contains("difference")) md << "\nClosed loop, " << axis << ": " << x["difference"]["note"].get<std::string>() << "\n";
+      }
+      if (calibrated) {
+        const nlohmann::json cal = nlohmann::json::parse(Read(work / "calibration.json"));
+        md << fmt::format("\n## Calibrated loop (robot.yaml, used by the validation above)\n\n| parameter | before [s] | "
+                          "after [s] |\n|---|---|---|\n");
+        for (const char* k : {"command_latency", "pose_latency", "reference_lag"}) {
+          md << fmt::format("| {} | {:.4f} | {:.4f} |\n", k, cal["before"][k].get<double>(), cal["after"][k].get<double>());
+        }
+        md << fmt::format("\nCost {:.4f} -> {:.4f} over {} evaluations.\n\n| trajectory | speed [m/s] | real optimal M | "
+                          "simulated optimal M | median error of e_h_paper(M) |\n|---|---|---|---|---|\n",
+                          cal["cost_before"].get<double>(), cal["cost_after"].get<double>(), cal["evaluations"].get<int>());
+        for (const auto& c : cal["curves_after"]) {
+          md << fmt::format("| {} | {} | {} | {} | {:.1f} % |\n", c["trajectory"].get<std::string>(), c["speed"].get<double>(),
+                            c["real_optimal_M"].get<int>(), c["sim_optimal_M"].get<int>(),
+                            100.0 * c["median_curve_relative_error"].get<double>());
+        }
+      }
+    }
     WriteFileAtomic(in("report.md"), md.str());
     doc["accepted"] = report["accepted"];
     WriteFileAtomic(in("pipeline.json"), doc.dump(2) + "\n");

@@ -1,12 +1,14 @@
 // omnitune validate / sweep / autotune: the tuned controller on simulated trajectory runs.
 #include <fmt/format.h>
 
+#include <filesystem>
 #include <iostream>
 
 #include "common.h"
 #include "omnitune/plant/robot.h"
 #include "omnitune/tuning/autotune.h"
 #include "omnitune/tuning/controller_config.h"
+#include "omnitune/tuning/parallel.h"
 #include "omnitune/tuning/validation.h"
 
 namespace omnitune::app {
@@ -19,6 +21,7 @@ struct RunOptions {
   std::vector<std::string> trajectories = {"square", "square-th", "eight"};
   std::vector<double> speeds = {0.5, 0.75, 1.0};
   std::uint64_t seed = 1;
+  int jobs = 0;
 };
 
 void AddRunOptions(CLI::App* sub, RunOptions& o) {
@@ -31,6 +34,9 @@ void AddRunOptions(CLI::App* sub, RunOptions& o) {
   sub->add_option("--feedforward", o.feedforward, "Feed-forward mode (default: the configuration's)")
       ->check(CLI::IsMember({"full", "velocity", "none", "paper"}));
   sub->add_option("--seed", o.seed, "Seed of the plant's random draws")->capture_default_str();
+  sub->add_option("-j,--jobs", o.jobs, "Parallel simulations (0: every core); results do not depend on it")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
 }
 
 struct Loaded {
@@ -96,6 +102,35 @@ void PrintRuns(const std::vector<tuning::ValidationResult>& runs) {
   }
 }
 
+// Writes every run's trace as a trajectory_run log (CSV) and a manifest that lists them, so
+// that `score`, `predict` and `calibrate` read simulated runs like recorded ones.
+void RecordRuns(const std::string& dir, const std::vector<tuning::ValidationResult>& runs, const GlobalOptions& g) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) throw std::invalid_argument("--record: cannot create folder '" + dir + "'");
+  std::string manifest =
+      "format: omnitune-dataset/1\nname: runs recorded by omnitune validate\nexperiments:\n";
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const auto& r = runs[i];
+    const std::string name = fmt::format("run_{:03d}_{}_{:.2f}_M{}.csv", i, tuning::ToString(r.run.shape), r.run.speed,
+                                         r.window);
+    std::string csv = "t,x,y,theta,x_r,y_r,theta_r,v_cmd,vn_cmd,w_cmd,v,vn,w\n";
+    for (const auto& s : r.trace) {
+      csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", s.t, s.robot.x, s.robot.y, s.robot.theta,
+                         s.reference.x, s.reference.y, s.reference.theta, s.command.v, s.command.vn, s.command.w,
+                         s.velocity.v, s.velocity.vn, s.velocity.w);
+    }
+    WriteFileAtomic((fs::path(dir) / name).string(), csv);
+    manifest += fmt::format(
+        "  - {{kind: trajectory_run, file: {}, trajectory: {}, speed: {}, window: {}, pose: [x, y, theta], "
+        "reference: [x_r, y_r, theta_r], command: [v_cmd, vn_cmd, w_cmd], velocity: [v, vn, w]}}\n",
+        name, tuning::ToString(r.run.shape), r.run.speed, r.window);
+  }
+  WriteFileAtomic((fs::path(dir) / "dataset.yaml").string(), manifest);
+  Note(g, fmt::format("wrote {} runs and their manifest to {}", runs.size(), dir));
+}
+
 void Emit(const GlobalOptions& g, const nlohmann::json& doc, const std::string& output) {
   if (!output.empty()) WriteFileAtomic(output, doc.dump(2) + "\n");
   if (g.json) PrintJson(doc);
@@ -108,6 +143,8 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
   struct Opts : RunOptions {
     double max_distance = 0.25;
     double max_e_h = 0.0;
+    std::string record;
+    std::vector<int> windows;
   };
   auto o = std::make_shared<Opts>();
   AddRunOptions(sub, *o);
@@ -115,16 +152,40 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
   sub->add_option("--max-distance-error", o->max_distance, "Acceptance: largest e_d,max [m] of any run")
       ->capture_default_str();
   sub->add_option("--max-e-h", o->max_e_h, "Acceptance: largest e_h of any run (0: not checked)");
+  sub->add_option("--record", o->record,
+                  "Also write every run as a trajectory_run log (CSV) with a dataset.yaml into this folder");
+  sub->add_option("--windows", o->windows, "Run every case with each of these M (default: the configuration's M)")
+      ->delimiter(',');
   reg.Add(sub, [o, &reg]() -> int {
-    const Loaded l = Load(*o);
+    Loaded l = Load(*o);
+    if (!o->windows.empty()) {
+      std::vector<tuning::ValidationCase> cases;
+      for (const auto& c : l.cases) {
+        for (int m : o->windows) {
+          if (m < control::kMinWindow || m > control::kMaxWindow) {
+            throw std::invalid_argument(fmt::format("--windows: M = {}, expected {} to {}", m, control::kMinWindow,
+                                                    control::kMaxWindow));
+          }
+          tuning::ValidationCase x = c;
+          x.window = m;
+          cases.push_back(x);
+        }
+      }
+      l.cases = cases;
+    }
+    l.options.keep_trace = !o->record.empty();
     nlohmann::json doc = {{"format", "omnitune-validation/1"}, {"controller", o->controller},
                           {"robot", l.robot.name}, {"runs", nlohmann::json::array()}};
-    std::vector<tuning::ValidationResult> runs;
+    std::vector<tuning::ValidationResult> runs(l.cases.size());
+    Note(reg.global, fmt::format("validate: {} runs on {} worker(s)", l.cases.size(),
+                                 tuning::WorkerCount(o->jobs, l.cases.size())));
+    tuning::ParallelFor(l.cases.size(), o->jobs, [&](std::size_t i) {
+      runs[i] = tuning::RunValidation(l.config, l.robot, l.cases[i], l.options);
+    });
     std::vector<std::string> failures;
-    for (const auto& c : l.cases) {
-      Note(reg.global, fmt::format("validate: {} at {} m/s", tuning::ToString(c.shape), c.speed));
-      runs.push_back(tuning::RunValidation(l.config, l.robot, c, l.options));
-      const auto& r = runs.back();
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      const auto& c = l.cases[i];
+      const auto& r = runs[i];
       doc["runs"].push_back(RunJson(r, o->plant));
       const std::string label = fmt::format("{} at {} m/s", tuning::ToString(c.shape), c.speed);
       if (!r.completed) failures.push_back(label + ": did not finish");
@@ -137,6 +198,7 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
     }
     doc["accepted"] = failures.empty();
     doc["failures"] = failures;
+    if (!o->record.empty()) RecordRuns(o->record, runs, reg.global);
     Emit(reg.global, doc, o->output);
     if (!reg.global.json) PrintRuns(runs);
     for (const auto& f : failures) Warn(f);
@@ -163,12 +225,20 @@ void RegisterSweep(CLI::App& app, Registry& reg) {
     nlohmann::json doc = {{"format", "omnitune-sweep/1"}, {"controller", o->controller},
                           {"runs", nlohmann::json::array()}, {"best", nlohmann::json::array()}};
     std::vector<tuning::ValidationResult> best_runs;
-    for (auto c : l.cases) {
+    const auto per_case = static_cast<std::size_t>(o->m_max - o->m_min + 1);
+    std::vector<tuning::ValidationResult> all(l.cases.size() * per_case);
+    Note(reg.global, fmt::format("sweep: {} runs on {} worker(s)", all.size(), tuning::WorkerCount(o->jobs, all.size())));
+    tuning::ParallelFor(all.size(), o->jobs, [&](std::size_t i) {
+      tuning::ValidationCase c = l.cases[i / per_case];
+      c.window = o->m_min + static_cast<int>(i % per_case);
+      all[i] = tuning::RunValidation(l.config, l.robot, c, l.options);
+    });
+    for (std::size_t ci = 0; ci < l.cases.size(); ++ci) {
+      const auto& c = l.cases[ci];
       tuning::ValidationResult best;
       best.metrics.e_h = std::numeric_limits<double>::infinity();
-      for (int m = o->m_min; m <= o->m_max; ++m) {
-        c.window = m;
-        const auto r = tuning::RunValidation(l.config, l.robot, c, l.options);
+      for (std::size_t k = 0; k < per_case; ++k) {
+        const auto& r = all[ci * per_case + k];
         doc["runs"].push_back(RunJson(r, o->plant));
         if (r.completed && r.metrics.e_h < best.metrics.e_h) best = r;
       }
@@ -207,6 +277,7 @@ void RegisterAutotune(CLI::App& app, Registry& reg) {
     opts.cases = l.cases;
     opts.validation = l.options;
     opts.max_evaluations = o->max_evaluations;
+    opts.threads = o->jobs;
     opts.min_window = o->min_window;
     opts.max_window = o->max_window;
     opts.search_settling_time = !o->window_only;

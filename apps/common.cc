@@ -77,6 +77,8 @@ int Main(int argc, char** argv) {
   RegisterSweep(app, reg);
   RegisterAutotune(app, reg);
   RegisterExport(app, reg);
+  RegisterScore(app, reg);
+  RegisterCalibrate(app, reg);
   RegisterPipeline(app, reg);
 
   try {

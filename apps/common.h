@@ -51,6 +51,8 @@ void RegisterSweep(CLI::App& app, Registry& reg);
 void RegisterAutotune(CLI::App& app, Registry& reg);
 void RegisterExport(CLI::App& app, Registry& reg);
 void RegisterPipeline(CLI::App& app, Registry& reg);
+void RegisterScore(CLI::App& app, Registry& reg);
+void RegisterCalibrate(CLI::App& app, Registry& reg);
 
 /// Writes `content` to `path` atomically: a temporary file in the same folder, flushed, then
 /// renamed over the target. A failure leaves no partial file and keeps the old one.

@@ -55,6 +55,17 @@ std::string ColumnLabel(const std::vector<std::string>& names, std::size_t c) {
   return "column " + std::to_string(c + 1) + " ('" + names[c] + "')";
 }
 
+// A cell that from_chars reads completely as a number.
+bool IsNumber(std::string_view cell) {
+  if (cell.empty()) return false;
+  const char* first = cell.data();
+  const char* last = cell.data() + cell.size();
+  if (*first == '+') ++first;
+  double value = 0.0;
+  const auto [ptr, ec] = std::from_chars(first, last, value);
+  return ec == std::errc() && ptr == last;
+}
+
 }  // namespace
 
 bool IsIdentifier(const std::string& name) {
@@ -88,6 +99,10 @@ CsvTable ReadCsv(const std::string& path, const CsvOptions& options) {
     std::string_view line = all.substr(pos, end - pos);
     pos = end + 1;
     ++line_no;
+    if (line_no <= options.skip_lines) {
+      if (end == all.size()) break;
+      continue;
+    }
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (IsBlank(line)) {
       if (end == all.size()) break;
@@ -101,6 +116,22 @@ CsvTable ReadCsv(const std::string& path, const CsvOptions& options) {
       have_width = true;
       width = fields.size();
       if (options.header) {
+        std::vector<std::string_view> glued;
+        if (options.glued_header) {
+          std::size_t first_number = fields.size();
+          for (std::size_t c = 0; c < fields.size(); ++c) {
+            if (IsNumber(Trim(fields[c]))) {
+              first_number = c;
+              break;
+            }
+          }
+          glued.assign(fields.begin() + static_cast<std::ptrdiff_t>(first_number), fields.end());
+          fields.resize(first_number);
+          if (fields.empty()) {
+            Fail(path, line_no, 1, "read.glued_header: the header line starts with a number, expected column names");
+          }
+          width = fields.size();
+        }
         for (std::size_t c = 0; c < fields.size(); ++c) {
           std::string name(Trim(fields[c]));
           if (name.empty()) name = "col" + std::to_string(c + 1);
@@ -113,19 +144,21 @@ CsvTable ReadCsv(const std::string& path, const CsvOptions& options) {
                    std::to_string(options.columns.size()));
         }
         if (!options.columns.empty()) table.names = options.columns;
-        continue;
-      }
-      if (!options.columns.empty()) {
-        if (options.columns.size() != width) {
-          Fail(path, line_no, 0,
-               "the first row has " + std::to_string(width) + " fields but read.columns names " +
-                   std::to_string(options.columns.size()) + " columns");
-        }
-        table.names = options.columns;
+        if (glued.empty()) continue;
+        fields = glued;  // the glued first data row is parsed below like any other row
       } else {
-        for (std::size_t c = 0; c < width; ++c) table.names.push_back("col" + std::to_string(c + 1));
+        if (!options.columns.empty()) {
+          if (options.columns.size() != width) {
+            Fail(path, line_no, 0,
+                 "the first row has " + std::to_string(width) + " fields but read.columns names " +
+                     std::to_string(options.columns.size()) + " columns");
+          }
+          table.names = options.columns;
+        } else {
+          for (std::size_t c = 0; c < width; ++c) table.names.push_back("col" + std::to_string(c + 1));
+        }
+        table.columns.resize(width);
       }
-      table.columns.resize(width);
     }
 
     if (fields.size() != width) {

@@ -23,6 +23,7 @@ const char* ToString(ExperimentKind kind) noexcept {
     case ExperimentKind::kWheelStep: return "wheel_step";
     case ExperimentKind::kBodyStep: return "body_step";
     case ExperimentKind::kDeadzone: return "deadzone";
+    case ExperimentKind::kTrajectoryRun: return "trajectory_run";
   }
   return "?";
 }
@@ -154,9 +155,43 @@ std::vector<double> GetPerWheel(const std::string& path, const YAML::Node& node,
   return out;
 }
 
+// Applies a named preset to `read` (explicit keys given next to it override it).
+void ApplyPreset(const std::string& path, const YAML::Node& node, const std::string& key,
+                 const std::string& name, ReadSpec& read) {
+  if (name == "5dpo-trajectory-log") {
+    read.csv.header = true;
+    read.csv.columns.clear();
+    read.csv.delimiter = ',';
+    read.csv.skip_lines = 11;
+    read.csv.glued_header = true;
+    read.time = "time";
+    read.active = "traj";
+  } else {
+    std::string list;
+    for (const auto& p : ReadPresets()) list += (list.empty() ? "" : ", ") + p;
+    Fail(path, node, key, "unknown preset '" + name + "', expected one of: " + list);
+  }
+  read.preset = name;
+}
+
 void ParseRead(const std::string& path, const YAML::Node& node, const std::string& prefix,
                ReadSpec& read) {
-  CheckKeys(path, node, prefix, {"header", "columns", "delimiter", "time"});
+  CheckKeys(path, node, prefix,
+            {"header", "columns", "delimiter", "time", "preset", "skip_lines", "glued_header", "active"});
+  if (node["preset"]) {
+    ApplyPreset(path, node["preset"], prefix + ".preset",
+                GetString(path, node["preset"], prefix + ".preset"), read);
+  }
+  if (node["skip_lines"]) {
+    const double n = GetDouble(path, node["skip_lines"], prefix + ".skip_lines");
+    if (!(n >= 0.0) || n != std::floor(n) || n > 1e6) {
+      Fail(path, node["skip_lines"], prefix + ".skip_lines",
+           "found " + Describe(node["skip_lines"]) + ", expected a whole number of lines >= 0");
+    }
+    read.csv.skip_lines = static_cast<std::size_t>(n);
+  }
+  if (node["glued_header"]) read.csv.glued_header = GetBool(path, node["glued_header"], prefix + ".glued_header");
+  if (node["active"]) read.active = GetString(path, node["active"], prefix + ".active");
   if (node["header"]) read.csv.header = GetBool(path, node["header"], prefix + ".header");
   if (node["columns"]) read.csv.columns = GetNames(path, node["columns"], prefix + ".columns");
   if (node["delimiter"]) {
@@ -235,10 +270,79 @@ RobotSpec ParseRobot(const std::string& path, const YAML::Node& node) {
   return robot;
 }
 
+// A list of exactly `n` channel names.
+std::vector<std::string> GetChannelList(const std::string& path, const YAML::Node& node,
+                                        const std::string& key, std::size_t n, const char* what) {
+  if (!node.IsSequence() || node.size() != n) {
+    Fail(path, node, key, "found " + Describe(node) + ", expected a list of " + std::to_string(n) +
+                              " channel names " + what);
+  }
+  return GetNames(path, node, key);
+}
+
+void ParseTrajectoryRun(const std::string& path, const YAML::Node& e, const std::string& prefix,
+                        const fs::path& base, ExperimentSpec& x) {
+  for (const char* key : {"trajectory", "speed", "window", "pose", "reference"}) {
+    if (!e[key]) {
+      const std::string what =
+          std::string(key) == "trajectory" ? "square, square-th, eight or a reference file"
+          : std::string(key) == "speed"    ? "the nominal speed [m/s]"
+          : std::string(key) == "window"   ? "M, the future-window size the run used"
+                                           : "a list of channels [x, y, theta]";
+      Fail(path, e, prefix + "." + key, "missing, expected " + what);
+    }
+  }
+  TrajectoryRunSpec& r = x.run;
+  r.trajectory = GetString(path, e["trajectory"], prefix + ".trajectory");
+  if (r.trajectory != "square" && r.trajectory != "square-th" && r.trajectory != "eight") {
+    const fs::path file(r.trajectory);
+    r.reference_path = file.is_absolute() ? file.string() : (base / file).lexically_normal().string();
+    std::error_code ec;
+    if (!fs::is_regular_file(r.reference_path, ec)) {
+      Fail(path, e["trajectory"], prefix + ".trajectory",
+           "'" + r.trajectory + "' is neither square, square-th, eight nor a reference file (" +
+               r.reference_path + " not found)");
+    }
+  }
+  r.speed = GetDouble(path, e["speed"], prefix + ".speed");
+  if (!(r.speed > 0.0) || r.speed > 100.0) {
+    Fail(path, e["speed"], prefix + ".speed", "found " + Describe(e["speed"]) + ", expected a speed in (0, 100] m/s");
+  }
+  const double m = GetDouble(path, e["window"], prefix + ".window");
+  if (m != std::floor(m) || m < 1.0 || m > 1000.0) {
+    Fail(path, e["window"], prefix + ".window",
+         "found " + Describe(e["window"]) + ", expected M, a whole number of trajectory points");
+  }
+  r.window = static_cast<int>(m);
+  r.pose = GetChannelList(path, e["pose"], prefix + ".pose", 3, "[x, y, theta]");
+  r.reference = GetChannelList(path, e["reference"], prefix + ".reference", 3, "[x, y, theta]");
+  if (e["command"]) r.command = GetChannelList(path, e["command"], prefix + ".command", 3, "[v, vn, w]");
+  if (e["velocity"]) r.velocity = GetChannelList(path, e["velocity"], prefix + ".velocity", 3, "[v, vn, w]");
+  if (e["span"]) {
+    const YAML::Node w = e["span"];
+    if (!w.IsSequence() || w.size() != 2) {
+      Fail(path, w, prefix + ".span", "found " + Describe(w) + ", expected [t_start, t_end]");
+    }
+    const double t0 = GetDouble(path, w[0], prefix + ".span[0]");
+    const double t1 = GetDouble(path, w[1], prefix + ".span[1]");
+    if (!(t1 > t0)) Fail(path, w, prefix + ".span", "end must be after start");
+    x.window = std::make_pair(t0, t1);
+  }
+}
+
 }  // namespace
 
+std::vector<std::string> ReadPresets() { return {"5dpo-trajectory-log"}; }
+
 Dataset LoadManifest(const std::string& path) {
-  if (!fs::exists(path)) throw std::invalid_argument(path + ": manifest not found");
+  {
+    std::error_code ec;
+    const auto status = fs::status(path, ec);
+    if (ec || !fs::exists(status)) throw std::invalid_argument(path + ": manifest not found");
+    if (fs::is_directory(status)) {
+      throw std::invalid_argument(path + ": is a folder, expected a dataset manifest (YAML file)");
+    }
+  }
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);
@@ -278,15 +382,11 @@ Dataset LoadManifest(const std::string& path) {
   for (std::size_t i = 0; i < exps.size(); ++i) {
     const YAML::Node e = exps[i];
     const std::string prefix = "experiments[" + std::to_string(i) + "]";
-    CheckKeys(path, e, prefix,
-              {"kind", "motion", "file", "input", "output", "window", "read", "channels",
-               "body_velocity"});
+    if (!e.IsMap()) Fail(path, e, prefix, "found " + Describe(e) + ", expected a mapping");
+    if (!e["kind"]) Fail(path, e, prefix + ".kind", "missing, expected wheel_step, body_step, deadzone or trajectory_run");
     ExperimentSpec x;
     x.index = i;
     x.where = Where(path, e);
-    for (const char* key : {"kind", "file", "input", "output"}) {
-      if (!e[key]) Fail(path, e, prefix + "." + key, "missing");
-    }
     const std::string kind = GetString(path, e["kind"], prefix + ".kind");
     if (kind == "wheel_step") {
       x.kind = ExperimentKind::kWheelStep;
@@ -294,32 +394,59 @@ Dataset LoadManifest(const std::string& path) {
       x.kind = ExperimentKind::kBodyStep;
     } else if (kind == "deadzone") {
       x.kind = ExperimentKind::kDeadzone;
+    } else if (kind == "trajectory_run") {
+      x.kind = ExperimentKind::kTrajectoryRun;
     } else {
       Fail(path, e["kind"], prefix + ".kind",
-           "unknown kind '" + kind + "', expected wheel_step, body_step or deadzone");
+           "unknown kind '" + kind + "', expected wheel_step, body_step, deadzone or trajectory_run");
     }
-    if (e["motion"]) {
-      const std::string m = GetString(path, e["motion"], prefix + ".motion");
-      const auto motion = ParseMotion(m);
-      if (!motion) Fail(path, e["motion"], prefix + ".motion", "unknown motion '" + m + "', expected v, vn or w");
-      x.motion = *motion;
+    const bool run = x.kind == ExperimentKind::kTrajectoryRun;
+    if (run) {
+      CheckKeys(path, e, prefix,
+                {"kind", "file", "trajectory", "speed", "window", "pose", "reference", "command",
+                 "velocity", "span", "read", "channels", "body_velocity"});
+      if (!e["file"]) Fail(path, e, prefix + ".file", "missing");
     } else {
-      Fail(path, e, prefix + ".motion", "missing, expected v, vn or w");
+      CheckKeys(path, e, prefix,
+                {"kind", "motion", "file", "input", "output", "window", "read", "channels",
+                 "body_velocity"});
+      for (const char* key : {"file", "input", "output"}) {
+        if (!e[key]) Fail(path, e, prefix + "." + key, "missing");
+      }
+      if (e["motion"]) {
+        const std::string m = GetString(path, e["motion"], prefix + ".motion");
+        const auto motion = ParseMotion(m);
+        if (!motion) Fail(path, e["motion"], prefix + ".motion", "unknown motion '" + m + "', expected v, vn or w");
+        x.motion = *motion;
+      } else {
+        Fail(path, e, prefix + ".motion", "missing, expected v, vn or w");
+      }
     }
     x.file = GetString(path, e["file"], prefix + ".file");
     const fs::path file(x.file);
     x.path = file.is_absolute() ? file.string() : (base / file).lexically_normal().string();
-    if (!fs::exists(x.path)) {
-      Fail(path, e["file"], prefix + ".file", "log file '" + x.path + "' not found");
+    {
+      std::error_code ec;
+      const auto status = fs::status(x.path, ec);
+      if (ec || !fs::exists(status)) {
+        Fail(path, e["file"], prefix + ".file", "log file '" + x.path + "' not found");
+      }
+      if (fs::is_directory(status)) {
+        Fail(path, e["file"], prefix + ".file", "'" + x.path + "' is a folder, expected a log file");
+      }
     }
-    x.input = GetNames(path, e["input"], prefix + ".input");
-    x.output = GetNames(path, e["output"], prefix + ".output");
-    if (x.input.size() != x.output.size() && x.input.size() != 1) {
-      Fail(path, e["output"], prefix + ".output",
-           std::to_string(x.output.size()) + " outputs for " + std::to_string(x.input.size()) +
-               " inputs, expected them paired by position (or a single input)");
+    if (run) {
+      ParseTrajectoryRun(path, e, prefix, base, x);
+    } else {
+      x.input = GetNames(path, e["input"], prefix + ".input");
+      x.output = GetNames(path, e["output"], prefix + ".output");
+      if (x.input.size() != x.output.size() && x.input.size() != 1) {
+        Fail(path, e["output"], prefix + ".output",
+             std::to_string(x.output.size()) + " outputs for " + std::to_string(x.input.size()) +
+                 " inputs, expected them paired by position (or a single input)");
+      }
     }
-    if (e["window"]) {
+    if (!run && e["window"]) {
       const YAML::Node w = e["window"];
       if (!w.IsSequence() || w.size() != 2) {
         Fail(path, w, prefix + ".window", "found " + Describe(w) + ", expected [t_start, t_end]");
@@ -630,8 +757,16 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
       series.SetChannel(n, table.columns[*c]);
     }
   };
-  require(x.input, "input");
-  require(x.output, "output");
+  if (x.kind == ExperimentKind::kTrajectoryRun) {
+    require(x.run.pose, "pose");
+    require(x.run.reference, "reference");
+    require(x.run.command, "command");
+    require(x.run.velocity, "velocity");
+    if (!x.read.active.empty()) require({x.read.active}, "read.active");
+  } else {
+    require(x.input, "input");
+    require(x.output, "output");
+  }
 
   if (x.window) {
     const auto [t0, t1] = *x.window;

@@ -94,6 +94,11 @@ IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs
                              "): a dead-zone staircase, not a step experiment; skipped");
       continue;
     }
+    if (x.kind == ExperimentKind::kTrajectoryRun) {
+      report.notes.push_back("experiment " + std::to_string(e) + " (" + x.file +
+                             "): a trajectory run (for score and calibrate), not a step experiment; skipped");
+      continue;
+    }
     const TimeSeries& log = logs[e];
     for (std::size_t c = 0; c < x.output.size(); ++c) {
       const std::string& in = x.input.size() == 1 ? x.input[0] : x.input[c];

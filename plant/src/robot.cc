@@ -118,6 +118,16 @@ void RobotDescription::Validate() const {
         solver_iterations, "in [1, 1000]");
   Check(rest_solver_iterations >= 1 && rest_solver_iterations <= 1000,
         "physics.rest_solver_iterations", rest_solver_iterations, "in [1, 1000]");
+  Check(loop.command_latency >= 0 && loop.command_latency <= 1.0, "loop.command_latency",
+        loop.command_latency, "in [0, 1] s");
+  Check(loop.pose_latency >= 0 && loop.pose_latency <= 1.0, "loop.pose_latency", loop.pose_latency,
+        "in [0, 1] s");
+  Check(loop.reference_lag >= 0 && loop.reference_lag <= 2.0, "loop.reference_lag",
+        loop.reference_lag, "in [0, 2] s");
+  Check(loop.pose_noise >= 0 && loop.pose_noise <= 1.0, "loop.pose_noise", loop.pose_noise,
+        "in [0, 1] m");
+  Check(loop.heading_noise >= 0 && loop.heading_noise <= 1.0, "loop.heading_noise",
+        loop.heading_noise, "in [0, 1] rad");
   KinematicsParams().Validate();
 }
 
@@ -185,7 +195,7 @@ RobotDescription LoadRobot(const std::string& path) {
   const YAML::Node root = yaml::LoadFile(path, "robot description");
   yaml::CheckKeys(path, root, "",
                   {"format", "name", "wheels", "chassis", "gearbox", "motor", "supply", "encoder",
-                   "floor", "physics"});
+                   "floor", "physics", "loop"});
   const YAML::Node format = yaml::Require(path, root, "", "format", "'omnitune-robot/1'");
   if (yaml::GetString(path, format, "format") != "omnitune-robot/1") {
     Fail(path, format, "format",
@@ -317,12 +327,79 @@ RobotDescription LoadRobot(const std::string& path) {
         yaml::GetInt(path, ph["rest_solver_iterations"], "physics.rest_solver_iterations");
   }
 
+  const YAML::Node lp = r.Section(
+      root, "loop",
+      {"command_latency", "pose_latency", "reference_lag", "pose_noise", "heading_noise"}, false);
+  d.loop.command_latency = r.NonNegative(lp, "loop", "command_latency", "s", false, 0.0);
+  d.loop.pose_latency = r.NonNegative(lp, "loop", "pose_latency", "s", false, 0.0);
+  d.loop.reference_lag = r.NonNegative(lp, "loop", "reference_lag", "s", false, 0.0);
+  d.loop.pose_noise = r.NonNegative(lp, "loop", "pose_noise", "m", false, 0.0);
+  d.loop.heading_noise = r.NonNegative(lp, "loop", "heading_noise", "rad", false, 0.0);
+
   try {
     d.Validate();
   } catch (const std::invalid_argument& ex) {
     throw std::invalid_argument(path + ": " + ex.what());
   }
   return d;
+}
+
+std::string WriteRobotYaml(const RobotDescription& d) {
+  std::ostringstream os;
+  os.precision(17);
+  auto list = [&](auto get) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < d.wheels.size(); ++i) {
+      std::ostringstream v;
+      v.precision(17);
+      v << get(d.wheels[i]);
+      s += (i ? ", " : "") + v.str();
+    }
+    return s + "]";
+  };
+  os << "format: omnitune-robot/1\n";
+  if (!d.name.empty()) {
+    std::string quoted;
+    for (char ch : d.name) {
+      if (ch == '"' || ch == '\\') quoted += '\\';
+      if (ch == '\n') {
+        quoted += "\\n";
+        continue;
+      }
+      quoted += ch;
+    }
+    os << "name: \"" << quoted << "\"\n";
+  }
+  os << "wheels:\n  count: " << d.wheels.size() << "\n"
+     << "  angles: " << list([](const WheelGeometry& w) { return w.angle_deg; }) << "  # deg\n"
+     << "  distance: " << list([](const WheelGeometry& w) { return w.distance; }) << "  # m\n"
+     << "  diameter: " << list([](const WheelGeometry& w) { return w.diameter; }) << "  # m\n"
+     << "  signs: " << list([](const WheelGeometry& w) { return w.sign; }) << "\n"
+     << "  mass: " << d.wheel_mass << "  # kg\n  inertia: " << d.wheel_inertia << "  # kg m^2\n"
+     << "chassis:\n  mass: " << d.chassis_mass << "  # kg\n  yaw_inertia: " << d.chassis_yaw_inertia
+     << "  # kg m^2\n  tilt_inertia: " << d.chassis_tilt_inertia << "  # kg m^2\n  com_height: "
+     << d.com_height << "  # m\n"
+     << "gearbox:\n  ratio: " << d.gear_ratio << "\n"
+     << "motor:\n  resistance: " << d.motor.resistance << "  # ohm\n  torque_constant: "
+     << d.motor.torque_constant << "  # N m/A\n  back_emf_constant: " << d.motor.back_emf_constant
+     << "  # V s/rad\n  rotor_inertia: " << d.motor.rotor_inertia << "  # kg m^2\n  viscous_friction: "
+     << d.motor.viscous_friction << "  # N m s/rad\n  coulomb_friction: " << d.motor.coulomb_friction
+     << "  # N m\n  static_friction: " << d.motor.static_friction << "  # N m\n"
+     << "supply:\n  voltage: " << d.supply_voltage << "  # V\n  pwm_max: " << d.pwm_max
+     << "\n  vbatt_resolution: " << d.vbatt_resolution << "  # V\n  vbatt_noise: " << d.vbatt_noise
+     << "  # V\n"
+     << "encoder:\n  pulses_per_rev: " << d.encoder_pulses << "\n  sample_period: " << d.sample_period
+     << "  # s\n  glitch_missed: " << d.glitch_missed << "\n  glitch_double: " << d.glitch_double << "\n"
+     << "floor:\n  friction: " << d.floor_friction << "\n  roller_friction: " << d.roller_friction
+     << "\n  roller_static_friction: " << d.roller_static_friction
+     << "\n  friction_spread: " << d.friction_spread << "\n"
+     << "physics:\n  step: " << d.physics_step << "  # s\n  solver_iterations: " << d.solver_iterations
+     << "\n  rest_solver_iterations: " << d.rest_solver_iterations << "\n"
+     << "loop:\n  command_latency: " << d.loop.command_latency << "  # s\n  pose_latency: "
+     << d.loop.pose_latency << "  # s\n  reference_lag: " << d.loop.reference_lag
+     << "  # s\n  pose_noise: " << d.loop.pose_noise << "  # m\n  heading_noise: "
+     << d.loop.heading_noise << "  # rad\n";
+  return os.str();
 }
 
 RobotDescription Default5dpoRobot() {

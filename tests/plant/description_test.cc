@@ -193,3 +193,50 @@ TEST(Plan, BadPlansGiveFileLineAndKey) {
 
 }  // namespace
 }  // namespace omnitune::plant
+
+namespace omnitune::plant {
+namespace {
+
+TEST(RobotDescriptionWriter, RoundTripsEveryKeyIncludingTheLoop) {
+  RobotDescription d = Default5dpoRobot();
+  d.name = "a \"quoted\" name";
+  d.loop = {0.11, 0.02, 0.07, 0.001, 0.002};
+  const omnitune::testing::TempDir dir;
+  omnitune::testing::WriteFile(dir / "r.yaml", WriteRobotYaml(d));
+  const RobotDescription e = LoadRobot(dir / "r.yaml");
+  EXPECT_EQ(e.name, d.name);
+  EXPECT_EQ(e.loop.command_latency, 0.11);
+  EXPECT_EQ(e.loop.pose_latency, 0.02);
+  EXPECT_EQ(e.loop.reference_lag, 0.07);
+  EXPECT_EQ(e.loop.pose_noise, 0.001);
+  EXPECT_EQ(e.loop.heading_noise, 0.002);
+  EXPECT_EQ(e.motor.static_friction, d.motor.static_friction);
+  EXPECT_EQ(e.roller_static_friction, d.roller_static_friction);
+  EXPECT_EQ(e.wheels.size(), d.wheels.size());
+  EXPECT_EQ(e.wheels[1].angle_deg, d.wheels[1].angle_deg);
+  EXPECT_EQ(WriteRobotYaml(e), WriteRobotYaml(d));
+}
+
+TEST(RobotDescriptionWriter, BadLoopValuesAreNamed) {
+  const omnitune::testing::TempDir dir;
+  const std::string base = omnitune::testing::ReadFile(omnitune::testing::SourceDir() + "/plant/robots/5dpo-msl.yaml");
+  omnitune::testing::WriteFile(dir / "neg.yaml", base + "loop: {command_latency: -0.1}\n");
+  try {
+    (void)LoadRobot(dir / "neg.yaml");
+    FAIL() << "accepted a negative latency";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("loop.command_latency"), std::string::npos) << e.what();
+  }
+  omnitune::testing::WriteFile(dir / "big.yaml", base + "loop: {pose_latency: 5}\n");
+  EXPECT_THROW((void)LoadRobot(dir / "big.yaml"), std::invalid_argument);
+  omnitune::testing::WriteFile(dir / "key.yaml", base + "loop: {latency: 0.1}\n");
+  try {
+    (void)LoadRobot(dir / "key.yaml");
+    FAIL() << "accepted an unknown key";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("loop.latency"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace omnitune::plant

@@ -9,6 +9,7 @@
 
 #include "omnitune/tuning/bessel_pd.h"
 #include "omnitune/tuning/feedforward.h"
+#include "omnitune/tuning/parallel.h"
 
 namespace omnitune::tuning {
 
@@ -56,11 +57,12 @@ double MeanHeuristic(const std::vector<ValidationResult>& runs) {
 
 std::vector<ValidationResult> RunAll(const ControllerConfig& config, const plant::RobotDescription& robot,
                                      const AutotuneOptions& options) {
-  std::vector<ValidationResult> runs;
-  for (ValidationCase c : options.cases) {
+  std::vector<ValidationResult> runs(options.cases.size());
+  ParallelFor(options.cases.size(), options.threads, [&](std::size_t i) {
+    ValidationCase c = options.cases[i];
     c.window = 0;  // from the configuration's time window
-    runs.push_back(RunValidation(config, robot, c, options.validation));
-  }
+    runs[i] = RunValidation(config, robot, c, options.validation);
+  });
   return runs;
 }
 

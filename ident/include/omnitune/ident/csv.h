@@ -14,6 +14,12 @@ struct CsvOptions {
   std::vector<std::string> columns;
   /// Field separator.
   char delimiter = ',';
+  /// Lines skipped at the top of the file before the header (or the first row), >= 0: free-form
+  /// metadata some loggers write first. Blank lines are never counted as rows anyway.
+  std::size_t skip_lines = 0;
+  /// The header line also carries the first data row after its names (a logger that forgot the
+  /// newline): the cells from the first numeric one on are that row. Needs `header`.
+  bool glued_header = false;
 };
 
 /// A numeric table. Every cell is a finite number; every row has the same width.

@@ -21,6 +21,9 @@ enum class ExperimentKind {
   kWheelStep,  ///< open-loop voltage steps of the wheel motors: input voltage, output wheel speed
   kBodyStep,   ///< closed-loop body-velocity reference steps: input reference, output v/vn/w
   kDeadzone,   ///< open-loop voltage staircases: input voltage, output wheel speed
+  /// A closed-loop trajectory run: the robot's pose and the reference it was asked to follow
+  /// (and optionally the commanded and measured body velocities), scored and calibrated against.
+  kTrajectoryRun,
 };
 
 /// The type of motion an experiment excites.
@@ -57,6 +60,27 @@ struct ChannelDef {
 struct ReadSpec {
   CsvOptions csv;
   std::string time = "t";  ///< name of the time column [s]
+  /// Name of the preset the options came from (empty: none). Presets: `5dpo-trajectory-log`
+  /// (the 5DPO logger: 11 metadata lines, the first data row glued to the header, time in
+  /// `time (s)`, rows with `traj (bool)` = 1 active).
+  std::string preset;
+  /// Channel that marks the rows of a trajectory run that count (non-zero: the trajectory is
+  /// being played); empty: every row of the run (within its span).
+  std::string active;
+};
+
+/// What a trajectory run recorded: channel names, by position.
+struct TrajectoryRunSpec {
+  /// "square", "square-th", "eight", or a reference file of `x, y, theta` lines (one point
+  /// every 0.04 s at 1 m/s); `reference_path` is the file resolved against the manifest.
+  std::string trajectory;
+  std::string reference_path;
+  double speed = 0.0;  ///< nominal speed [m/s], > 0
+  int window = 0;      ///< M, the future-window size the run used
+  std::vector<std::string> pose;       ///< x [m], y [m], theta [rad] of the robot (world frame)
+  std::vector<std::string> reference;  ///< x_r, y_r, theta_r of the reference (world frame)
+  std::vector<std::string> command;    ///< optional: commanded v, vn [m/s], w [rad/s] (robot frame)
+  std::vector<std::string> velocity;   ///< optional: measured v, vn [m/s], w [rad/s] (robot frame)
 };
 
 struct ExperimentSpec {
@@ -67,8 +91,11 @@ struct ExperimentSpec {
   std::string path;  ///< resolved against the manifest's folder
   std::vector<std::string> input;
   std::vector<std::string> output;
-  std::optional<std::pair<double, double>> window;  ///< [t0, t1] in the log's time base
+  /// [t0, t1] in the log's time base (key `window`; `span` for a trajectory run, whose
+  /// `window` is M).
+  std::optional<std::pair<double, double>> window;
   ReadSpec read;
+  TrajectoryRunSpec run;  ///< kind trajectory_run only
   std::vector<ChannelDef> channels;       ///< manifest channels, overridden per experiment
   std::vector<std::string> body_velocity;  ///< wheel-speed channels (empty: none)
   std::string where;                      ///< manifest location of this experiment
@@ -80,6 +107,9 @@ struct Dataset {
   std::optional<RobotSpec> robot;
   std::vector<ExperimentSpec> experiments;
 };
+
+/// Known read presets.
+[[nodiscard]] std::vector<std::string> ReadPresets();
 
 /// Parses and validates a manifest. Throws std::invalid_argument "file:line:col: key: what,
 /// expected ..." for unknown keys or kinds, missing or ill-typed values.

@@ -42,6 +42,24 @@ struct MotorParams {
   double static_friction = 0.0;    ///< tau_s [N m] to break away, >= tau_c (gives the dead zone)
 };
 
+/// What the closed loop adds around the plant on the real robot (section `loop`, optional; all
+/// zero by default, which is the ideal loop). Applied by the closed-loop simulation
+/// (tuning/validation.h), fitted from real trajectory runs by `omnitune calibrate`.
+struct LoopParams {
+  /// Delay [s] from the pose controller's output to the wheel controllers' references (serial
+  /// link, firmware cycle), >= 0, at most 1 s. Fractions of a wheel period blend the old and the
+  /// new reference over the period in which the new one arrives.
+  double command_latency = 0.0;
+  /// Age [s] of the pose the pose controller sees (localisation pipeline), >= 0, at most 1 s;
+  /// interpolated between physics steps.
+  double pose_latency = 0.0;
+  /// First-order lag [s] of the wheel-speed references in the wheel firmware, >= 0 (0: none).
+  double reference_lag = 0.0;
+  /// Standard deviation of the measured position [m] and heading [rad], >= 0 (seeded).
+  double pose_noise = 0.0;
+  double heading_noise = 0.0;
+};
+
 struct RobotDescription {
   std::string path;  ///< the file it was read from (for messages), empty if built in code
   std::string name;
@@ -74,6 +92,8 @@ struct RobotDescription {
   double friction_spread =
       0.0;  ///< relative std of the dry frictions between runs (seeded), [0, 0.5]
 
+  LoopParams loop;  ///< latencies and noise of the closed loop around the plant
+
   double physics_step = 0.001;      ///< fixed physics step [s], > 0, divides sample_period
   int solver_iterations = 10;       ///< Bullet solver iterations per step while moving, >= 1
   int rest_solver_iterations = 40;  ///< iterations near rest (breakaway of the dry frictions), >= 1
@@ -101,6 +121,10 @@ struct RobotDescription {
 /// Reads and validates an omnitune-robot/1 file. Throws std::invalid_argument
 /// "file:line:col: key: what, expected ..." on unknown or missing keys, bad types or values.
 [[nodiscard]] RobotDescription LoadRobot(const std::string& path);
+
+/// The description as an omnitune-robot/1 YAML document (every key written; LoadRobot reads it
+/// back to the same values).
+[[nodiscard]] std::string WriteRobotYaml(const RobotDescription& robot);
 
 /// The calibrated 5DPO MSL robot (the content of plant/robots/5dpo-msl.yaml).
 [[nodiscard]] RobotDescription Default5dpoRobot();

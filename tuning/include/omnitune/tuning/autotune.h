@@ -30,6 +30,9 @@ struct AutotuneOptions {
   bool search_settling_time = true;
 
   void Validate() const;
+  /// Worker threads for the runs of one evaluation (0: every hardware thread); the result does
+  /// not depend on it.
+  int threads = 0;
 };
 
 struct AutotuneResult {

@@ -9,6 +9,14 @@
 /// T_p / T_w wheel periods (0.04 / 0.01 = 4) the pose controller runs on the robot's pose (the
 /// simulator's ground truth: the paper's experiments used a global localisation) and sets new
 /// wheel-speed references. Metrics use the pose-control ticks while the trajectory is played.
+///
+/// The robot's `loop` parameters (plant/robot.h) put the real loop around the plant: the pose
+/// the controller sees is the true pose `pose_latency` seconds ago (linear interpolation between
+/// wheel periods) plus seeded Gaussian noise; each new set of wheel references reaches the
+/// wheel controllers `command_latency` seconds after it was computed (within a wheel period, the
+/// period's reference is the time-weighted mean of the old and the new one, so the effect is
+/// continuous in the latency), through a first-order lag `reference_lag`. All zero: the ideal
+/// loop. Metrics are scored on the poses the controller saw, like a real run's log.
 
 #include <cstdint>
 #include <string>
@@ -41,6 +49,9 @@ struct ValidationCase {
   /// M; 0 takes WindowForSpeed.
   int window = 0;
   control::FeedForwardMode feedforward = control::FeedForwardMode::kFull;
+  /// A reference trajectory of its own (one pose every 0.04 s at 1 m/s, world frame); empty:
+  /// the generated `shape`.
+  std::vector<control::Pose> reference;
 };
 
 struct ValidationOptions {
@@ -57,9 +68,10 @@ struct ValidationOptions {
 /// One pose-control tick of a run.
 struct TraceSample {
   double t = 0.0;
-  control::Pose robot;
+  control::Pose robot;       ///< the pose the controller saw (after latency and noise)
   control::Pose reference;
-  control::BodyVelocity command;
+  control::BodyVelocity command;   ///< the pose controller's output, robot frame
+  control::BodyVelocity velocity;  ///< the robot's true body velocity, robot frame
 };
 
 struct ValidationResult {

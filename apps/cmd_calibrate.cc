@@ -1,0 +1,244 @@
+// omnitune calibrate / predict: the simulated closed loop against recorded trajectory runs.
+#include <fmt/format.h>
+
+#include <iostream>
+
+#include "common.h"
+#include "omnitune/plant/robot.h"
+#include "omnitune/tuning/calibrate.h"
+#include "omnitune/tuning/controller_config.h"
+#include "score_json.h"
+
+namespace omnitune::app {
+
+namespace {
+
+struct ReplayCli {
+  std::string dataset, controller, robot, output, plant = "bullet", feedforward;
+  std::uint64_t seed = 1;
+  int jobs = 0;
+};
+
+void AddReplayOptions(CLI::App* sub, ReplayCli& o) {
+  sub->add_option("dataset", o.dataset, "Dataset manifest with trajectory_run experiments")->required();
+  sub->add_option("--controller", o.controller, "The controller the runs were recorded with (omnitune-controller/1)")
+      ->required();
+  sub->add_option("--robot", o.robot, "Robot description (omnitune-robot/1; default: the built-in 5DPO robot)");
+  sub->add_option("--plant", o.plant, "Simulated plant")->check(CLI::IsMember({"bullet", "ideal"}))->capture_default_str();
+  sub->add_option("--feedforward", o.feedforward, "Feed-forward the runs used (default: the configuration's mode)")
+      ->check(CLI::IsMember({"full", "velocity", "none", "paper"}));
+  sub->add_option("--seed", o.seed, "Seed of the plant's random draws")->capture_default_str();
+  sub->add_option("-j,--jobs", o.jobs, "Parallel simulations (0: every core)")->capture_default_str()->check(CLI::NonNegativeNumber);
+}
+
+struct Replay {
+  std::vector<tuning::RecordedRun> runs;
+  tuning::ControllerConfig config;
+  plant::RobotDescription robot;
+  tuning::CalibrationOptions options;
+};
+
+Replay LoadReplay(const ReplayCli& o, const GlobalOptions& g) {
+  RequireFile(o.dataset, "dataset");
+  RequireFile(o.controller, "--controller");
+  if (!o.robot.empty()) RequireFile(o.robot, "--robot");
+  Replay r;
+  r.config = tuning::ReadControllerConfig(o.controller);
+  r.robot = o.robot.empty() ? plant::Default5dpoRobot() : plant::LoadRobot(o.robot);
+  r.runs = LoadRecordedRuns(o.dataset, g);
+  tuning::CheckRunsMatchController(r.runs, r.config);
+  r.options.bullet = o.plant == "bullet";
+  r.options.seed = o.seed;
+  r.options.threads = o.jobs;
+  if (!o.feedforward.empty()) {
+    control::FeedForwardMode mode = control::FeedForwardMode::kFull;
+    if (!control::ParseFeedForwardMode(o.feedforward.c_str(), &mode)) {
+      throw std::invalid_argument("--feedforward: unknown mode '" + o.feedforward + "'");
+    }
+    r.options.feedforward = mode;
+  }
+  return r;
+}
+
+nlohmann::json LoopJson(const plant::LoopParams& l) {
+  return {{"command_latency", l.command_latency}, {"pose_latency", l.pose_latency},
+          {"reference_lag", l.reference_lag},     {"pose_noise", l.pose_noise},
+          {"heading_noise", l.heading_noise}};
+}
+
+nlohmann::json PredictionJson(const std::vector<tuning::CurvePrediction>& curves) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& c : curves) {
+    nlohmann::json points = nlohmann::json::array();
+    for (std::size_t k = 0; k < c.real.size(); ++k) {
+      points.push_back({{"M", c.real[k].M}, {"real_e_h_paper", c.real[k].e_h_paper},
+                        {"sim_e_h_paper", c.sim[k].e_h_paper}, {"real_e_h", c.real[k].e_h},
+                        {"sim_e_h", c.sim[k].e_h}});
+    }
+    out.push_back({{"trajectory", c.trajectory},
+                   {"speed", c.speed},
+                   {"real_optimal_M", c.real_optimal_M},
+                   {"sim_optimal_M", c.sim_optimal_M},
+                   {"real_e_h_paper_at_optimum", c.real_at_optimum},
+                   {"sim_e_h_paper_at_optimum", c.sim_at_optimum},
+                   {"optimum_relative_error", c.optimum_error},
+                   {"median_curve_relative_error", c.median_curve_error},
+                   {"points", points}});
+  }
+  return out;
+}
+
+void PrintPrediction(const std::vector<tuning::CurvePrediction>& curves) {
+  std::cout << fmt::format("{:<12} {:>7} {:>10} {:>10} {:>14} {:>14} {:>12} {:>13}\n", "trajectory", "speed",
+                           "real opt M", "sim opt M", "real e_h_pap", "sim e_h_pap", "error at", "median error");
+  std::cout << fmt::format("{:<12} {:>7} {:>10} {:>10} {:>14} {:>14} {:>12} {:>13}\n", "", "[m/s]", "", "",
+                           "at real opt", "at real opt", "optimum [%]", "on curve [%]");
+  for (const auto& c : curves) {
+    std::cout << fmt::format("{:<12} {:>7.2f} {:>10} {:>10} {:>14.3f} {:>14.3f} {:>12.1f} {:>13.1f}\n", c.trajectory,
+                             c.speed, c.real_optimal_M, c.sim_optimal_M, c.real_at_optimum, c.sim_at_optimum,
+                             100.0 * c.optimum_error, 100.0 * c.median_curve_error);
+  }
+}
+
+}  // namespace
+
+void RegisterCalibrate(CLI::App& app, Registry& reg) {
+  {
+    auto* sub = app.add_subcommand(
+        "calibrate", "Fit the simulated loop (latencies, reference lag) so that it reproduces recorded trajectory runs");
+    struct Opts : ReplayCli {
+      std::string report;
+      std::vector<std::string> fit = {"command_latency", "pose_latency", "reference_lag"};
+      int max_evaluations = 40;
+      double max_latency = 0.3, max_lag = 0.5;
+    };
+    auto o = std::make_shared<Opts>();
+    AddReplayOptions(sub, *o);
+    sub->add_option("-o,--output", o->output, "Calibrated robot description (omnitune-robot/1 YAML)")->required();
+    sub->add_option("--report", o->report, "Calibration report (omnitune-calibration/1 JSON)");
+    sub->add_option("--fit", o->fit, "Loop parameters to fit: command_latency, pose_latency, reference_lag")
+        ->delimiter(',')
+        ->capture_default_str();
+    sub->add_option("--max-evaluations", o->max_evaluations, "Largest number of cost evaluations (each replays every run)")
+        ->capture_default_str();
+    sub->add_option("--max-latency", o->max_latency, "Upper bound of the latencies [s]")->capture_default_str();
+    sub->add_option("--max-reference-lag", o->max_lag, "Upper bound of the reference lag [s]")->capture_default_str();
+    reg.Add(sub, [o, &reg]() -> int {
+      Replay r = LoadReplay(*o, reg.global);
+      r.options.parameters.clear();
+      for (const auto& name : o->fit) {
+        const auto p = tuning::ParseLoopParameter(name);
+        if (!p) {
+          throw std::invalid_argument("--fit: unknown parameter '" + name +
+                                      "', expected command_latency, pose_latency or reference_lag");
+        }
+        r.options.parameters.push_back(*p);
+      }
+      r.options.max_evaluations = o->max_evaluations;
+      r.options.max_latency = o->max_latency;
+      r.options.max_reference_lag = o->max_lag;
+      const GlobalOptions g = reg.global;
+      r.options.progress = [g](int k, const plant::LoopParams& l, double cost) {
+        Note(g, fmt::format("calibrate: evaluation {:>3}: command latency {:.4f} s, pose latency {:.4f} s, "
+                            "reference lag {:.4f} s: cost {:.4f}",
+                            k, l.command_latency, l.pose_latency, l.reference_lag, cost));
+      };
+      Note(g, fmt::format("calibrate: {} runs, up to {} evaluations", r.runs.size(), o->max_evaluations));
+      const tuning::CalibrationResult c = tuning::Calibrate(r.runs, r.config, r.robot, r.options);
+      std::vector<tuning::TrackingMetrics> real, sim_before, sim_after;
+      for (const auto& x : c.runs) {
+        real.push_back(x.real);
+        sim_before.push_back(x.before);
+        sim_after.push_back(x.after);
+      }
+      const auto before = tuning::CompareCurves(r.runs, real, sim_before);
+      const auto after = tuning::CompareCurves(r.runs, real, sim_after);
+
+      nlohmann::json runs = nlohmann::json::array();
+      for (const auto& x : c.runs) {
+        runs.push_back({{"file", x.file}, {"trajectory", x.trajectory}, {"speed", x.speed}, {"window", x.window},
+                        {"real", MetricsJson(x.real)}, {"before", MetricsJson(x.before)},
+                        {"after", MetricsJson(x.after)}, {"cost_before", x.cost_before},
+                        {"cost_after", x.cost_after}});
+      }
+      nlohmann::json path = nlohmann::json::array();
+      for (const auto& s : c.path) path.push_back({{"evaluation", s.evaluation}, {"loop", LoopJson(s.loop)}, {"cost", s.cost}});
+      nlohmann::json doc = {{"format", "omnitune-calibration/1"},
+                            {"dataset", o->dataset},
+                            {"controller", o->controller},
+                            {"base_robot", o->robot.empty() ? std::string("built-in 5dpo-msl") : o->robot},
+                            {"robot", o->output},
+                            {"plant", o->plant},
+                            {"fitted", o->fit},
+                            {"before", LoopJson(c.before)},
+                            {"after", LoopJson(c.after)},
+                            {"cost_before", c.cost_before},
+                            {"cost_after", c.cost_after},
+                            {"evaluations", c.evaluations},
+                            {"message", c.message},
+                            {"curves_before", PredictionJson(before)},
+                            {"curves_after", PredictionJson(after)},
+                            {"runs", runs},
+                            {"path", path}};
+      std::string yaml = "# Calibrated by omnitune calibrate from " + o->dataset + " with " + o->controller +
+                         "\n# (" + std::to_string(c.runs.size()) + " runs, cost " + fmt::format("{:.4f}", c.cost_before) +
+                         " -> " + fmt::format("{:.4f}", c.cost_after) + "); loop: is what changed.\n" +
+                         plant::WriteRobotYaml(c.robot);
+      WriteFileAtomic(o->output, yaml);
+      if (!o->report.empty()) WriteFileAtomic(o->report, doc.dump(2) + "\n");
+      Note(reg.global, "wrote " + o->output + (o->report.empty() ? "" : " and " + o->report));
+      if (reg.global.json) {
+        PrintJson(doc);
+        return kExitOk;
+      }
+      std::cout << fmt::format("{:<18} {:>12} {:>12}\n", "loop parameter", "before [s]", "after [s]");
+      const std::pair<const char*, double plant::LoopParams::*> fields[] = {
+          {"command_latency", &plant::LoopParams::command_latency},
+          {"pose_latency", &plant::LoopParams::pose_latency},
+          {"reference_lag", &plant::LoopParams::reference_lag}};
+      for (const auto& [name, field] : fields) {
+        std::cout << fmt::format("{:<18} {:>12.4f} {:>12.4f}\n", name, c.before.*field, c.after.*field);
+      }
+      std::cout << fmt::format("cost {:.4f} -> {:.4f} after {} evaluations ({})\n\n", c.cost_before, c.cost_after,
+                               c.evaluations, c.message);
+      std::cout << fmt::format("{:<24} {:>6} {:>3} {:>10} {:>10} {:>10}\n", "run", "speed", "M", "real e_h_p",
+                               "sim before", "sim after");
+      for (const auto& x : c.runs) {
+        std::string file = x.file.size() > 24 ? "..." + x.file.substr(x.file.size() - 21) : x.file;
+        std::cout << fmt::format("{:<24} {:>6.2f} {:>3} {:>10.3f} {:>10.3f} {:>10.3f}\n", file, x.speed, x.window,
+                                 x.real.e_h_paper, x.before.e_h_paper, x.after.e_h_paper);
+      }
+      std::cout << "\nbefore calibration:\n";
+      PrintPrediction(before);
+      std::cout << "after calibration:\n";
+      PrintPrediction(after);
+      return kExitOk;
+    });
+  }
+  {
+    auto* sub = app.add_subcommand(
+        "predict", "Replay recorded trajectory runs in simulation and compare the e_h(M) curves with the real ones");
+    auto o = std::make_shared<ReplayCli>();
+    AddReplayOptions(sub, *o);
+    sub->add_option("-o,--output", o->output, "Prediction report (omnitune-prediction/1 JSON)");
+    reg.Add(sub, [o, &reg]() -> int {
+      const Replay r = LoadReplay(*o, reg.global);
+      const tuning::PredictionResult p = tuning::PredictRuns(r.runs, r.config, r.robot, r.options);
+      nlohmann::json doc = {{"format", "omnitune-prediction/1"}, {"dataset", o->dataset}, {"controller", o->controller},
+                            {"robot", o->robot.empty() ? std::string("built-in 5dpo-msl") : o->robot},
+                            {"curves", PredictionJson(p.curves)}};
+      if (!o->output.empty()) {
+        WriteFileAtomic(o->output, doc.dump(2) + "\n");
+        Note(reg.global, "wrote " + o->output);
+      }
+      if (reg.global.json) {
+        PrintJson(doc);
+      } else {
+        PrintPrediction(p.curves);
+      }
+      return kExitOk;
+    });
+  }
+}
+
+}  // namespace omnitune::app

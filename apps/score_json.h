@@ -1,0 +1,34 @@
+#pragma once
+// The score document (omnitune-score/1) and its tables, shared by score, calibrate and pipeline.
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+#include "common.h"
+#include "omnitune/tuning/inputs.h"
+#include "omnitune/tuning/score.h"
+
+namespace omnitune::app {
+
+/// Loads a manifest and extracts its trajectory runs (std::invalid_argument if it has none).
+[[nodiscard]] std::vector<tuning::RecordedRun> LoadRecordedRuns(const std::string& manifest, const GlobalOptions& g,
+                                                               std::size_t drop_first = 0);
+
+/// The metrics of one run as JSON (the names of omnitune-validation/1).
+[[nodiscard]] nlohmann::json MetricsJson(const tuning::TrackingMetrics& m);
+
+/// e_h(M) curves as JSON.
+[[nodiscard]] nlohmann::json CurvesJson(const std::vector<tuning::ScoreCurve>& curves);
+
+/// The whole omnitune-score/1 document; `models` (may be null) adds the comparison with the
+/// step-identified body models.
+[[nodiscard]] nlohmann::json ScoreJson(const std::string& dataset, const std::vector<tuning::RecordedRun>& runs,
+                                       const std::vector<tuning::ScoredRun>& scored,
+                                       const tuning::ModelsInput* models);
+
+/// Human-readable tables of a score document on stdout.
+void PrintScoreTables(const nlohmann::json& doc);
+
+}  // namespace omnitune::app

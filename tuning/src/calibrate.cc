@@ -1,0 +1,368 @@
+#include "omnitune/tuning/calibrate.h"
+
+#include <nlopt.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include "omnitune/ident/statistics.h"
+#include "omnitune/tuning/parallel.h"
+
+namespace omnitune::tuning {
+
+namespace {
+
+// A run that did not finish its trajectory in simulation (unstable loop) costs this much.
+constexpr double kFailedRunCost = 100.0;
+
+double& Field(plant::LoopParams& loop, LoopParameter p) {
+  switch (p) {
+    case LoopParameter::kCommandLatency: return loop.command_latency;
+    case LoopParameter::kPoseLatency: return loop.pose_latency;
+    case LoopParameter::kReferenceLag: return loop.reference_lag;
+  }
+  return loop.command_latency;
+}
+
+double LogRatio2(double sim, double real) {
+  constexpr double kFloor = 1e-6;  // metrics can be 0 (e.g. heading held exactly)
+  const double r = std::log((std::max(sim, 0.0) + kFloor) / (std::max(real, 0.0) + kFloor));
+  return r * r;
+}
+
+std::string Num(double v) {
+  std::ostringstream os;
+  os.precision(6);
+  os << v;
+  return os.str();
+}
+
+}  // namespace
+
+const char* ToString(LoopParameter p) noexcept {
+  switch (p) {
+    case LoopParameter::kCommandLatency: return "command_latency";
+    case LoopParameter::kPoseLatency: return "pose_latency";
+    case LoopParameter::kReferenceLag: return "reference_lag";
+  }
+  return "?";
+}
+
+std::optional<LoopParameter> ParseLoopParameter(const std::string& name) noexcept {
+  if (name == "command_latency") return LoopParameter::kCommandLatency;
+  if (name == "pose_latency") return LoopParameter::kPoseLatency;
+  if (name == "reference_lag") return LoopParameter::kReferenceLag;
+  return std::nullopt;
+}
+
+void CalibrationOptions::Validate() const {
+  if (parameters.empty()) throw std::invalid_argument("calibrate: no parameter to fit, expected at least one");
+  for (std::size_t i = 0; i < parameters.size(); ++i) {
+    for (std::size_t j = i + 1; j < parameters.size(); ++j) {
+      if (parameters[i] == parameters[j]) {
+        throw std::invalid_argument(std::string("calibrate: parameter ") + ToString(parameters[i]) + " given twice");
+      }
+    }
+  }
+  if (!(max_latency > 0.0 && max_latency <= 1.0)) {
+    throw std::invalid_argument("calibrate: max_latency = " + Num(max_latency) + " s, expected in (0, 1]");
+  }
+  if (!(max_reference_lag > 0.0 && max_reference_lag <= 2.0)) {
+    throw std::invalid_argument("calibrate: max_reference_lag = " + Num(max_reference_lag) +
+                                " s, expected in (0, 2]");
+  }
+  if (max_evaluations < 1 || max_evaluations > 100000) {
+    throw std::invalid_argument("calibrate: max_evaluations = " + std::to_string(max_evaluations) +
+                                ", expected in [1, 100000]");
+  }
+  if (!(period_tolerance > 0.0 && period_tolerance < 1.0)) {
+    throw std::invalid_argument("calibrate: period_tolerance = " + Num(period_tolerance) + ", expected in (0, 1)");
+  }
+}
+
+void CheckRunsMatchController(const std::vector<RecordedRun>& runs, const ControllerConfig& config,
+                              double tolerance) {
+  for (const RecordedRun& r : runs) {
+    if (std::abs(r.period - config.pose.period) > tolerance * config.pose.period) {
+      throw std::invalid_argument(r.where + ": " + r.path + ": the run is sampled every " + Num(r.period) +
+                                  " s but the controller's pose.period is " + Num(config.pose.period) +
+                                  " s: the controller does not match the runs (was it recorded with another "
+                                  "controller?)");
+    }
+    if (r.window < control::kMinWindow || r.window > control::kMaxWindow) {
+      throw std::invalid_argument(r.where + ": window: M = " + std::to_string(r.window) + " in " + r.path +
+                                  ", expected " + std::to_string(control::kMinWindow) + " to " +
+                                  std::to_string(control::kMaxWindow) + " for the runtime controller");
+    }
+  }
+}
+
+ValidationResult ReplayRun(const ControllerConfig& config, const plant::RobotDescription& robot, const RecordedRun& run,
+                           control::FeedForwardMode mode, const ValidationOptions& options) {
+  ValidationCase c;
+  c.speed = run.speed;
+  c.window = run.window;
+  c.feedforward = mode;
+  c.reference = run.trajectory_poses;
+  ValidationOptions o = options;
+  o.keep_trace = true;
+  return RunValidation(config, robot, c, o);
+}
+
+RecordedRun AsRecordedRun(const RecordedRun& real, const ValidationResult& sim) {
+  RecordedRun r;
+  r.experiment = real.experiment;
+  r.file = real.file;
+  r.path = real.path;
+  r.where = real.where;
+  r.trajectory = real.trajectory;
+  r.speed = real.speed;
+  r.window = real.window;
+  r.trajectory_poses = real.trajectory_poses;
+  r.period = sim.trace.size() > 1 ? sim.trace[1].t - sim.trace[0].t : real.period;
+  for (const TraceSample& s : sim.trace) {
+    r.t.push_back(s.t);
+    r.robot.push_back(s.robot);
+    r.reference.push_back(s.reference);
+    if (!real.command.empty()) {
+      r.command.push_back(s.command);
+      r.velocity.push_back(s.velocity);
+    }
+  }
+  return r;
+}
+
+double RunCost(const ScoredRun& real, const ScoredRun& sim) {
+  const TrackingMetrics& a = real.metrics;
+  const TrackingMetrics& b = sim.metrics;
+  double cost = LogRatio2(b.e_d_avg, a.e_d_avg) + LogRatio2(b.e_d_max, a.e_d_max) +
+                LogRatio2(b.e_t_point_avg, a.e_t_point_avg) + LogRatio2(b.e_t_point_max, a.e_t_point_max) +
+                0.5 * LogRatio2(b.e_theta_avg_deg, a.e_theta_avg_deg) +
+                0.5 * LogRatio2(b.e_theta_max_deg, a.e_theta_max_deg) + 2.0 * LogRatio2(b.e_h_paper, a.e_h_paper);
+  if (real.closed_loop && sim.closed_loop) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      const auto& fr = real.closed_loop->axes[k];
+      const auto& fs = sim.closed_loop->axes[k];
+      if (fr.status != ident::ResponseFitStatus::kOk || fs.status != ident::ResponseFitStatus::kOk) continue;
+      if (fr.fit_percent < 20.0 || fs.fit_percent < 20.0) continue;
+      cost += LogRatio2(fs.model.tau + fs.model.L, fr.model.tau + fr.model.L);
+    }
+  }
+  return cost;
+}
+
+namespace {
+
+struct Evaluation {
+  double cost = 0.0;
+  std::vector<ScoredRun> sim;
+  std::vector<double> run_costs;
+  std::vector<bool> completed;
+};
+
+Evaluation Evaluate(const std::vector<RecordedRun>& runs, const std::vector<ScoredRun>& real,
+                    const ControllerConfig& config, const plant::RobotDescription& robot,
+                    const CalibrationOptions& options, control::FeedForwardMode mode) {
+  Evaluation e;
+  e.sim.resize(runs.size());
+  e.run_costs.resize(runs.size());
+  e.completed.assign(runs.size(), false);
+  std::vector<char> done(runs.size(), 0);
+  ValidationOptions vo;
+  vo.bullet = options.bullet;
+  vo.seed = options.seed;
+  ParallelFor(runs.size(), options.threads, [&](std::size_t i) {
+    const ValidationResult r = ReplayRun(config, robot, runs[i], mode, vo);
+    e.sim[i] = ScoreRun(AsRecordedRun(runs[i], r));
+    done[i] = r.completed ? 1 : 0;
+    e.run_costs[i] = r.completed ? RunCost(real[i], e.sim[i]) : kFailedRunCost;
+  });
+  double sum = 0.0;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    e.completed[i] = done[i] != 0;
+    sum += e.run_costs[i];
+  }
+  e.cost = sum / static_cast<double>(runs.size());
+  return e;
+}
+
+control::FeedForwardMode ModeOf(const ControllerConfig& config, const CalibrationOptions& options) {
+  if (options.feedforward) return *options.feedforward;
+  control::FeedForwardMode mode = control::FeedForwardMode::kFull;
+  if (!control::ParseFeedForwardMode(config.feedforward.mode.c_str(), &mode)) {
+    throw std::invalid_argument("feedforward.mode: unknown mode '" + config.feedforward.mode + "'");
+  }
+  return mode;
+}
+
+}  // namespace
+
+CalibrationResult Calibrate(const std::vector<RecordedRun>& runs, const ControllerConfig& config,
+                            const plant::RobotDescription& base, const CalibrationOptions& options) {
+  options.Validate();
+  if (runs.empty()) throw std::invalid_argument("calibrate: no trajectory runs to calibrate on");
+  ValidateControllerConfig(config);
+  base.Validate();
+  CheckRunsMatchController(runs, config, options.period_tolerance);
+  const control::FeedForwardMode mode = ModeOf(config, options);
+
+  std::vector<ScoredRun> real(runs.size());
+  ParallelFor(runs.size(), options.threads, [&](std::size_t i) { real[i] = ScoreRun(runs[i]); });
+
+  CalibrationResult result;
+  result.before = base.loop;
+  const std::size_t n = options.parameters.size();
+  std::vector<double> lower(n, 0.0), upper(n), x(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const LoopParameter p = options.parameters[k];
+    upper[k] = p == LoopParameter::kReferenceLag ? options.max_reference_lag : options.max_latency;
+    plant::LoopParams start = base.loop;
+    x[k] = std::clamp(Field(start, p), lower[k], upper[k]);
+  }
+
+  plant::RobotDescription robot = base;
+  auto loop_at = [&](const std::vector<double>& v) {
+    plant::LoopParams loop = base.loop;
+    for (std::size_t k = 0; k < n; ++k) Field(loop, options.parameters[k]) = v[k];
+    return loop;
+  };
+  const Evaluation first = Evaluate(runs, real, config, base, options, mode);
+  Evaluation best = first;
+  result.cost_before = first.cost;
+  double best_cost = first.cost;
+  std::vector<double> best_x = x;
+  int evaluations = 1;
+  result.path.push_back({1, base.loop, first.cost});
+  if (options.progress) options.progress(1, base.loop, first.cost);
+
+  struct Context {
+    std::function<double(const std::vector<double>&)> f;
+  } ctx;
+  ctx.f = [&](const std::vector<double>& v) {
+    robot.loop = loop_at(v);
+    const Evaluation e = Evaluate(runs, real, config, robot, options, mode);
+    ++evaluations;
+    result.path.push_back({evaluations, robot.loop, e.cost});
+    if (options.progress) options.progress(evaluations, robot.loop, e.cost);
+    const double cost = e.cost;
+    if (cost < best_cost) {
+      best_cost = cost;
+      best_x = v;
+      best = e;
+    }
+    return cost;
+  };
+  if (options.max_evaluations > 1) {
+    // Subplex: derivative-free and tolerant of the small discontinuities that a physics
+    // simulation's contact events put into the cost.
+    nlopt::opt opt(nlopt::LN_SBPLX, static_cast<unsigned>(n));
+    opt.set_lower_bounds(lower);
+    opt.set_upper_bounds(upper);
+    std::vector<double> step(n);
+    for (std::size_t k = 0; k < n; ++k) step[k] = 0.25 * (upper[k] - lower[k]);
+    opt.set_initial_step(step);
+    opt.set_maxeval(options.max_evaluations - 1);
+    opt.set_xtol_abs(0.002);  // 2 ms: a fifth of a wheel period
+    opt.set_min_objective(
+        [](const std::vector<double>& v, std::vector<double>& /*grad*/, void* data) {
+          return static_cast<Context*>(data)->f(v);
+        },
+        &ctx);
+    double value = 0.0;
+    std::vector<double> xs = x;
+    try {
+      const nlopt::result r = opt.optimize(xs, value);
+      result.message = r == nlopt::MAXEVAL_REACHED ? "stopped at the evaluation limit"
+                       : r == nlopt::XTOL_REACHED  ? "converged (parameters within 2 ms)"
+                                                   : "converged";
+    } catch (const std::invalid_argument&) {
+      throw;
+    } catch (const std::exception& e) {
+      result.message = std::string("the search stopped early: ") + e.what();
+    }
+  } else {
+    result.message = "no search (max_evaluations = 1)";
+  }
+  result.evaluations = evaluations;
+  result.after = loop_at(best_x);
+  result.robot = base;
+  result.robot.loop = result.after;
+  result.cost_after = best_cost;
+
+  const Evaluation& last = best;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    CalibrationRun c;
+    c.experiment = runs[i].experiment;
+    c.file = runs[i].file;
+    c.trajectory = runs[i].trajectory;
+    c.speed = runs[i].speed;
+    c.window = runs[i].window;
+    c.real = real[i].metrics;
+    c.before = first.sim[i].metrics;
+    c.after = last.sim[i].metrics;
+    c.cost_before = first.run_costs[i];
+    c.cost_after = last.run_costs[i];
+    result.runs.push_back(c);
+  }
+  return result;
+}
+
+std::vector<CurvePrediction> CompareCurves(const std::vector<RecordedRun>& runs,
+                                           const std::vector<TrackingMetrics>& real,
+                                           const std::vector<TrackingMetrics>& sim) {
+  std::vector<CurveSample> real_samples, sim_samples;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    real_samples.push_back({runs[i].trajectory, runs[i].speed, runs[i].window, real[i].e_h, real[i].e_h_paper});
+    sim_samples.push_back({runs[i].trajectory, runs[i].speed, runs[i].window, sim[i].e_h, sim[i].e_h_paper});
+  }
+  const std::vector<ScoreCurve> rc = BuildCurves(real_samples);
+  const std::vector<ScoreCurve> sc = BuildCurves(sim_samples);
+  std::vector<CurvePrediction> out;
+  for (std::size_t c = 0; c < rc.size(); ++c) {
+    CurvePrediction p;
+    p.trajectory = rc[c].trajectory;
+    p.speed = rc[c].speed;
+    p.real = rc[c].points;
+    p.sim = sc[c].points;  // the same grouping: the same runs in the same order
+    p.real_optimal_M = rc[c].optimal_M_paper;
+    p.sim_optimal_M = sc[c].optimal_M_paper;
+    std::vector<double> errors;
+    for (std::size_t k = 0; k < p.real.size(); ++k) {
+      const double e = std::abs(p.sim[k].e_h_paper - p.real[k].e_h_paper) / p.real[k].e_h_paper;
+      errors.push_back(e);
+      if (p.real[k].M == p.real_optimal_M) {
+        p.real_at_optimum = p.real[k].e_h_paper;
+        p.sim_at_optimum = p.sim[k].e_h_paper;
+        p.optimum_error = e;
+      }
+    }
+    p.median_curve_error = ident::Median(errors);
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
+PredictionResult PredictRuns(const std::vector<RecordedRun>& runs, const ControllerConfig& config,
+                             const plant::RobotDescription& robot, const CalibrationOptions& options) {
+  if (runs.empty()) throw std::invalid_argument("predict: no trajectory runs");
+  ValidateControllerConfig(config);
+  robot.Validate();
+  CheckRunsMatchController(runs, config, options.period_tolerance);
+  const control::FeedForwardMode mode = ModeOf(config, options);
+  PredictionResult out;
+  out.real.resize(runs.size());
+  ParallelFor(runs.size(), options.threads, [&](std::size_t i) { out.real[i] = ScoreRun(runs[i]); });
+  out.sim = Evaluate(runs, out.real, config, robot, options, mode).sim;
+  std::vector<TrackingMetrics> a, b;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    a.push_back(out.real[i].metrics);
+    b.push_back(out.sim[i].metrics);
+  }
+  out.curves = CompareCurves(runs, a, b);
+  return out;
+}
+
+}  // namespace omnitune::tuning
