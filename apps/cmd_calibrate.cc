@@ -108,8 +108,8 @@ void RegisterCalibrate(CLI::App& app, Registry& reg) {
         "calibrate", "Fit the simulated loop (latencies, reference lag) so that it reproduces recorded trajectory runs");
     struct Opts : ReplayCli {
       std::string report;
-      std::vector<std::string> fit = {"command_latency", "pose_latency", "reference_lag"};
-      int max_evaluations = 40;
+      std::vector<std::string> fit = {"command_latency", "reference_lag"};
+      int max_evaluations = 30;
       double max_latency = 0.3, max_lag = 0.5;
     };
     auto o = std::make_shared<Opts>();
@@ -227,15 +227,7 @@ void RegisterCalibrate(CLI::App& app, Registry& reg) {
       nlohmann::json doc = {{"format", "omnitune-prediction/1"}, {"dataset", o->dataset}, {"controller", o->controller},
                             {"robot", o->robot.empty() ? std::string("built-in 5dpo-msl") : o->robot},
                             {"curves", PredictionJson(p.curves)}};
-      if (!o->output.empty()) {
-        WriteFileAtomic(o->output, doc.dump(2) + "\n");
-        Note(reg.global, "wrote " + o->output);
-      }
-      if (reg.global.json) {
-        PrintJson(doc);
-      } else {
-        PrintPrediction(p.curves);
-      }
+      EmitDocument(reg.global, doc, o->output, [&]() { PrintPrediction(p.curves); });
       return kExitOk;
     });
   }

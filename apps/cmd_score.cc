@@ -39,15 +39,7 @@ void RegisterScore(CLI::App& app, Registry& reg) {
     std::vector<tuning::ScoredRun> scored;
     for (const auto& r : runs) scored.push_back(tuning::ScoreRun(r));
     const nlohmann::json doc = ScoreJson(o->dataset, runs, scored, models ? &*models : nullptr);
-    if (!o->output.empty()) {
-      WriteFileAtomic(o->output, doc.dump(2) + "\n");
-      Note(reg.global, "wrote " + o->output);
-    }
-    if (reg.global.json) {
-      PrintJson(doc);
-    } else {
-      PrintScoreTables(doc);
-    }
+    EmitDocument(reg.global, doc, o->output, [&]() { PrintScoreTables(doc); });
     return kExitOk;
   });
 }

@@ -57,6 +57,19 @@ void Warn(const std::string& message) { std::cerr << "omnitune: warning: " << me
 
 void PrintJson(const nlohmann::json& doc) { std::cout << doc.dump(2) << '\n'; }
 
+void EmitDocument(const GlobalOptions& g, const nlohmann::json& doc, const std::string& output,
+                  const std::function<void()>& print_tables) {
+  if (!output.empty()) {
+    WriteFileAtomic(output, doc.dump(2) + "\n");
+    Note(g, "wrote " + output);
+  }
+  if (g.json) {
+    PrintJson(doc);
+  } else {
+    print_tables();
+  }
+}
+
 int Main(int argc, char** argv) {
   CLI::App app{"omnitune: from logged step experiments of an omnidirectional robot to validated "
                "controller gains (IMC PI wheel loops, Bessel PD + feed-forward pose loops)",

@@ -66,6 +66,11 @@ void Warn(const std::string& message);
 /// Prints `doc` as JSON on stdout (for --json).
 void PrintJson(const nlohmann::json& doc);
 
+/// A command's result document: written to `output` (when not empty, atomically, with a
+/// "wrote" note), then printed as JSON with --json or through `print_tables` otherwise.
+void EmitDocument(const GlobalOptions& g, const nlohmann::json& doc, const std::string& output,
+                  const std::function<void()>& print_tables);
+
 /// Runs the whole command line; returns the process exit code.
 int Main(int argc, char** argv);
 

@@ -94,7 +94,7 @@ nlohmann::json ScoreJson(const std::string& dataset, const std::vector<tuning::R
                         {"tau_ci95", {Finite(f.tau_ci95[0]), Finite(f.tau_ci95[1])}},
                         {"L_ci95", {Finite(f.L_ci95[0]), Finite(f.L_ci95[1])}},
                         {"fit_percent", f.fit_percent}};
-        if (f.status == ident::ResponseFitStatus::kOk && f.fit_percent > 20.0) {
+        if (tuning::UsableClosedLoopFit(f)) {
           K[static_cast<std::size_t>(a)].push_back(f.model.K);
           tau[static_cast<std::size_t>(a)].push_back(f.model.tau);
           L[static_cast<std::size_t>(a)].push_back(f.model.L);
@@ -133,7 +133,8 @@ nlohmann::json ScoreJson(const std::string& dataset, const std::vector<tuning::R
   doc["closed_loop"] = pooled;
   doc["closed_loop_note"] =
       "median over the runs of a first-order model from the commanded body velocity to the measured one (robot "
-      "frame); axes whose command barely moves are not fitted";
+      "frame); axes whose command barely moves, or whose fit explains less than half of the output's variation, are "
+      "left out";
   return doc;
 }
 

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <map>
+#include <sstream>
 
 #include "testing/real_runs.h"
 #include "testing/test_util.h"
@@ -184,6 +185,46 @@ TEST(CalibrateCli, ResultsDoNotDependOnTheNumberOfWorkers) {
   // A run replayed on the robot it was recorded on predicts itself.
   const auto c = nlohmann::json::parse(one.out)["curves"][0];
   EXPECT_LT(c["median_curve_relative_error"].get<double>(), 1e-9);
+}
+
+// The pipeline on a dataset with step experiments and trajectory runs: the runs are scored
+// against the step models, the loop is calibrated on them, and validation uses the result.
+TEST(PipelineCli, CalibratesOnTheDatasetsTrajectoryRunsBeforeValidating) {
+  TempDir dir;
+  const std::filesystem::path data = std::filesystem::path(dir.path()) / "data";
+  std::filesystem::copy(omnitune::testing::SourceDir() + "/datasets/sim-5dpo", data,
+                        std::filesystem::copy_options::recursive);
+  WriteFile(dir / "c.yaml", omnitune::testing::kPaperControllerYaml);
+  const std::string base = ReadFile(omnitune::testing::SourceDir() + "/plant/robots/5dpo-msl.yaml");
+  WriteFile(dir / "delayed.yaml", base + "loop: {command_latency: 0.06}\n");
+  ASSERT_EQ(RunCli("-q validate --controller '" + (dir / "c.yaml") + "' --robot '" + (dir / "delayed.yaml") +
+                   "' --trajectory square --speeds 1.0 --windows 6,10 --max-distance-error 10 --record '" +
+                   (data / "runs").string() + "'")
+                .code,
+            0);
+  // Append the recorded runs (their manifest's experiment lines) to the dataset's manifest.
+  std::string manifest = ReadFile((data / "dataset.yaml").string());
+  const std::string runs = ReadFile((data / "runs" / "dataset.yaml").string());
+  std::istringstream lines(runs);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.find("kind: trajectory_run") == std::string::npos) continue;
+    const std::string file = "file: ";
+    line.replace(line.find(file), file.size(), "file: runs/");
+    manifest += line + "\n";
+  }
+  WriteFile((data / "dataset.yaml").string(), manifest);
+  const auto r = RunCli("-q pipeline '" + (data / "dataset.yaml").string() + "' -o '" + (dir / "out") +
+                        "' --runs-controller '" + (dir / "c.yaml") +
+                        "' --calibrate-evaluations 8 --validate-args=--trajectory,square,--speeds,1.0");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string report = ReadFile(dir / "out/report.md");
+  EXPECT_THAT(report, HasSubstr("Recorded trajectory runs"));
+  EXPECT_THAT(report, HasSubstr("Calibrated loop"));
+  EXPECT_THAT(ReadFile(dir / "out/robot.yaml"), HasSubstr("command_latency: "));
+  const auto cal = nlohmann::json::parse(ReadFile(dir / "out/calibration.json"));
+  EXPECT_GT(cal["after"]["command_latency"].get<double>(), 0.02);
+  const auto score = nlohmann::json::parse(ReadFile(dir / "out/score.json"));
+  EXPECT_TRUE(score["closed_loop"]["v"].contains("step_model"));
 }
 
 std::string FiveDpoLog(int rows, double speed, bool with_pose = true) {

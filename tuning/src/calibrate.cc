@@ -146,8 +146,7 @@ double RunCost(const ScoredRun& real, const ScoredRun& sim) {
     for (std::size_t k = 0; k < 3; ++k) {
       const auto& fr = real.closed_loop->axes[k];
       const auto& fs = sim.closed_loop->axes[k];
-      if (fr.status != ident::ResponseFitStatus::kOk || fs.status != ident::ResponseFitStatus::kOk) continue;
-      if (fr.fit_percent < 20.0 || fs.fit_percent < 20.0) continue;
+      if (!UsableClosedLoopFit(fr) || !UsableClosedLoopFit(fs)) continue;
       cost += LogRatio2(fs.model.tau + fs.model.L, fr.model.tau + fr.model.L);
     }
   }

@@ -40,13 +40,15 @@ enum class LoopParameter { kCommandLatency, kPoseLatency, kReferenceLag };
 
 struct CalibrationOptions {
   /// Parameters to fit (the others keep the base robot's values); at least one, no repeats.
-  std::vector<LoopParameter> parameters = {LoopParameter::kCommandLatency, LoopParameter::kPoseLatency,
-                                           LoopParameter::kReferenceLag};
+  /// By default a delay and a lag, which shape the loop differently; a pose latency acts on
+  /// the tracking errors almost exactly like a command latency, so fitting both at once leaves
+  /// their split undetermined (add it when the runs log what tells them apart).
+  std::vector<LoopParameter> parameters = {LoopParameter::kCommandLatency, LoopParameter::kReferenceLag};
   /// Upper bounds [s] of the latencies and of the reference lag, in (0, 1].
   double max_latency = 0.3;
   double max_reference_lag = 0.5;
   /// Largest number of cost evaluations (each replays every run), >= 1.
-  int max_evaluations = 40;
+  int max_evaluations = 30;
   /// Feed-forward the runs were recorded with (nullopt: the configuration's mode).
   std::optional<control::FeedForwardMode> feedforward;
   /// Plant and seed of the replays.

@@ -60,6 +60,14 @@ struct RecordedRun {
 [[nodiscard]] RecordedRun ExtractRecordedRun(const ident::ExperimentSpec& spec, const ident::TimeSeries& log,
                                              std::size_t drop_first = 0);
 
+/// A closed-loop fit counts (in the pooled model and in calibration) when it converged and
+/// explains at least half of the output's variation (fit percent >= 50): a barely excited
+/// axis otherwise gives a model of its noise.
+inline constexpr double kClosedLoopMinFitPercent = 50.0;
+[[nodiscard]] inline bool UsableClosedLoopFit(const ident::ResponseFitResult& f) noexcept {
+  return f.status == ident::ResponseFitStatus::kOk && f.fit_percent >= kClosedLoopMinFitPercent;
+}
+
 /// Closed-loop identification of one axis (v, vn, w).
 struct ClosedLoopFits {
   std::array<ident::ResponseFitResult, 3> axes;
