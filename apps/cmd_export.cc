@@ -1,4 +1,4 @@
-// omnitune export --controller controller.yaml --format ros2|ros1|header|json [-o FILE]
+// omnitune export --controller controller.yaml --format ros2|ros1|header|json [-o FILE] [--force]
 #include <iostream>
 
 #include "common.h"
@@ -11,28 +11,48 @@ void RegisterExport(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand("export", "Write the robot runtime's configuration from a controller configuration");
   struct Opts {
     std::string controller, format, output, node = "omni_controller", ns, prefix = "omnitune";
-    bool ns_set = false;
+    bool force = false;
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("--controller", o->controller, "Controller configuration (omnitune-controller/1 YAML)")->required();
   sub->add_option("--format", o->format, "Output format: ros2 (parameter file), ros1 (rosparam YAML), header (C/C++), json")
       ->required()->check(CLI::IsMember({"ros2", "ros1", "header", "json"}));
   sub->add_option("-o,--output", o->output, "Output file (stdout if omitted)");
-  sub->add_option("--node", o->node, "ROS 2 node name")->capture_default_str();
+  sub->add_option("--node", o->node, "ROS 2 node name: name, /ns/name or /**")->capture_default_str();
   auto* ns = sub->add_option("--namespace", o->ns, "ROS 1 parameter namespace (default: the --node name; \"\" for none)");
   sub->add_option("--prefix", o->prefix, "Identifier prefix of the header's constants")->capture_default_str();
+  sub->add_flag("--force", o->force, "Write the file even when the recomputed margins fail (exit code 0, warnings)");
   reg.Add(sub, [o, ns]() -> int {
     RequireFile(o->controller, "--controller");
     const tuning::ControllerConfig c = tuning::ReadControllerConfig(o->controller);
+    const tuning::ExportCheck check = tuning::CheckForExport(c);
+    for (const auto& w : check.warnings) Warn(w);
+    if (!check.accepted) {
+      for (const auto& f : check.failures) Warn(f);
+      if (!o->force) {
+        Warn("export: the margins recomputed from " + o->controller + " fail their acceptance; nothing written " +
+             "(re-run tune, or --force to export anyway)");
+        return kExitRejected;
+      }
+      Warn("export: --force: exporting although the margins fail");
+    }
+    control::WriteOptions w;
+    w.tool_version = OMNITUNE_VERSION;
+    w.source = o->controller;
+    w.notes = check.notes;
+    w.ros2_node = o->node;
+    // ROS 1 has no `/**`: a namespace defaults to the node name unless that is a ROS 2 wildcard.
+    w.ros1_namespace = ns->count() > 0 ? o->ns : (o->node.find('*') == std::string::npos ? o->node : "");
+    w.header_prefix = o->prefix;
     std::string text;
     if (o->format == "ros2") {
-      text = tuning::ExportRos2(c, o->node);
+      text = tuning::ExportRos2(c, w);
     } else if (o->format == "ros1") {
-      text = tuning::ExportRos1(c, ns->count() > 0 ? o->ns : o->node);
+      text = tuning::ExportRos1(c, w);
     } else if (o->format == "header") {
-      text = tuning::ExportHeader(c, o->prefix);
+      text = tuning::ExportHeader(c, w);
     } else {
-      text = tuning::WriteControllerJson(c);
+      text = tuning::ExportJson(c, w);
     }
     if (o->output.empty()) {
       std::cout << text;

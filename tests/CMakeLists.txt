@@ -5,7 +5,8 @@ add_library(omnitune_testing INTERFACE)
 target_include_directories(omnitune_testing INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(omnitune_testing INTERFACE
   OMNITUNE_BIN="$<TARGET_FILE:omnitune>"
-  OMNITUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  OMNITUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  OMNITUNE_EIGEN_INCLUDE="$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>")
 target_link_libraries(omnitune_testing INTERFACE GTest::gtest GTest::gmock GTest::gtest_main)
 
 function(omnitune_module_tests module)

@@ -73,16 +73,16 @@ TEST_F(ExportCli, HeaderCompilesAsCAndCxx) {
   EXPECT_EQ(std::system(("cc -std=c99 -Wall -Werror -fsyntax-only -I" + d + " " + d + "/use.c").c_str()), 0);
 }
 
-TEST_F(ExportCli, JsonIsTheDocument) {
+TEST_F(ExportCli, JsonIsTheRuntimeTree) {
   const CliResult r = Export("--format json");
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json doc = nlohmann::json::parse(r.out);
-  EXPECT_EQ(doc["format"], "omnitune-controller/1");
+  EXPECT_EQ(doc["format"], "omnitune-runtime/1");
   EXPECT_EQ(doc["wheel_pi"]["Kc"].get<double>(), YAML::LoadFile(controller)["wheel_pi"]["Kc"].as<double>());
-  // The JSON document is itself a valid controller configuration.
-  const std::string again = dir / "controller.json";
-  WriteFile(again, r.out);
-  EXPECT_EQ(RunCli("export --controller '" + again + "' --format ros2").code, 0);
+  EXPECT_EQ(doc["feedforward"]["window_M"][2].get<int>(), 10);
+  EXPECT_EQ(doc["wheel_pi"]["anti_windup"], "conditional");
+  EXPECT_EQ(doc["generator"]["source"], controller);
+  // The controller document itself stays available as `tune --json`.
 }
 
 TEST_F(ExportCli, BadControllerIsBadInputAndLeavesNoOutput) {

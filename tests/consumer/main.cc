@@ -2,9 +2,12 @@
 // controller through the installed package.
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <stdexcept>
 
 #include "omnitune/control/kinematics.h"
 #include "omnitune/control/pose_controller.h"
+#include "omnitune/control/runtime_file.h"
 #include "omnitune/control/wheel_pi.h"
 
 int main() {
@@ -40,5 +43,37 @@ int main() {
   controller.Start(line, 0.0);
   const oc::PoseControlCommand c = controller.Update({0.4, 0.0, 0.0}, 0.4);
   std::printf("body v = %.6f\n", c.body.v);
-  return std::abs(c.body.v - 1.0) < 1e-9 ? 0 : 1;
+  if (std::abs(c.body.v - 1.0) > 1e-9) return 1;
+
+  // The runtime's own configuration: a ROS 2 parameter file written and loaded back by the
+  // installed library, the controllers built through its one mapping.
+  oc::RuntimeConfig rc;
+  rc.wheel_angles_deg = {-60.0, 60.0, 180.0};
+  rc.wheel_distance = {0.191367, 0.191367, 0.191367};
+  rc.wheel_diameter = {0.098566, 0.098566, 0.098566};
+  rc.wheel_signs = {-1.0, -1.0, -1.0};
+  rc.Kc = 0.5480, rc.Ti = 0.2087, rc.V0 = 1.3030, rc.Vd = 0.5212, rc.wheel_L = 5e-05;
+  rc.v = {1.0, 0.1212, 5.4176, 0.0745};
+  rc.vn = {1.0, 0.1057, 4.7225, 0.0473};
+  rc.w = {1.0, 0.0908, 4.0598, 0.0128};
+  rc.window_table = {{0.5, 5}, {1.0, 10}};
+  {
+    std::ofstream out("omni_controller.yaml");
+    out << oc::WriteRuntimeRos2(rc);
+  }
+  const oc::RuntimeConfig loaded = oc::LoadRuntimeConfig("omni_controller.yaml");
+  if (loaded.wheel_L != 5e-05 || loaded.Kc != rc.Kc || oc::WindowForSpeed(loaded, 1.0) != 10) return 1;
+  oc::WheelPi loaded_pi(oc::WheelPiParamsFrom(loaded));
+  if (loaded_pi.Update(10.0, 0.0).voltage != cmd.voltage) return 1;
+  oc::PoseController loaded_pose(oc::PoseParamsFrom(loaded, oc::WindowForSpeed(loaded, 1.0)));
+  loaded_pose.Start(line, 0.0);
+  std::printf("loaded: body v = %.6f\n", loaded_pose.Update({0.4, 0.0, 0.0}, 0.4).body.v);
+  try {
+    std::ofstream("bad.yaml") << "omni:\n  wheel_pi:\n    Kc: '0.5'\n";
+    (void)oc::LoadRuntimeConfig("bad.yaml");
+    return 1;
+  } catch (const std::invalid_argument& e) {
+    std::printf("bad file: %s\n", e.what());
+  }
+  return 0;
 }

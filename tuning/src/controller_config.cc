@@ -199,6 +199,14 @@ std::string WriteControllerYaml(const ControllerConfig& c) {
     s += fmt::format("{}{{speed: {}, M: {}}}", i ? ", " : "", Num(ff.window_sizes[i].speed), ff.window_sizes[i].M);
   }
   s += "]}\n";
+  const auto& rt = c.runtime;
+  s += fmt::format("runtime: {{anti_windup: {}, back_calculation_gain: {}, reset_on_zero_reference: {}, "
+                   "derivative_filter_tau: {}, frame_rotation_term: {}, paper_acceleration_scale: {}, "
+                   "trajectory_dt: {}, window_min: {}, window_max: {}}}\n",
+                   control::ToString(rt.anti_windup), Num(rt.back_calculation_gain),
+                   rt.reset_on_zero_reference ? "true" : "false", Num(rt.derivative_filter_tau),
+                   rt.frame_rotation_term ? "true" : "false", control::ToString(rt.paper_acceleration_scale),
+                   Num(rt.trajectory_dt), rt.window_min, rt.window_max);
   if (c.margins) {
     const auto& m = *c.margins;
     s += fmt::format("margins:\n  max_ms: {}\n  wheel_pi: {}\n", Num(m.max_ms), MarginYaml(m.wheel_pi));
@@ -240,6 +248,16 @@ std::string WriteControllerJson(const ControllerConfig& c) {
   ff["window_sizes"] = nlohmann::ordered_json::array();
   for (const auto& w : c.feedforward.window_sizes) ff["window_sizes"].push_back({{"speed", w.speed}, {"M", w.M}});
   doc["feedforward"] = ff;
+  const auto& rt = c.runtime;
+  doc["runtime"] = {{"anti_windup", control::ToString(rt.anti_windup)},
+                    {"back_calculation_gain", rt.back_calculation_gain},
+                    {"reset_on_zero_reference", rt.reset_on_zero_reference},
+                    {"derivative_filter_tau", rt.derivative_filter_tau},
+                    {"frame_rotation_term", rt.frame_rotation_term},
+                    {"paper_acceleration_scale", control::ToString(rt.paper_acceleration_scale)},
+                    {"trajectory_dt", rt.trajectory_dt},
+                    {"window_min", rt.window_min},
+                    {"window_max", rt.window_max}};
   if (c.margins) {
     nlohmann::ordered_json m;
     m["max_ms"] = c.margins->max_ms;
@@ -299,10 +317,46 @@ void ValidateControllerConfig(const ControllerConfig& c) {
   for (std::size_t i = 0; i < c.feedforward.window_sizes.size(); ++i) {
     const auto& w = c.feedforward.window_sizes[i];
     positive(w.speed, fmt::format("feedforward.window_sizes[{}].speed", i));
-    if (w.M < kMinWindowSize) {
-      throw std::invalid_argument(fmt::format("feedforward.window_sizes[{}].M: found {}, expected >= {}", i, w.M, kMinWindowSize));
+    if (w.M < c.runtime.window_min || w.M > c.runtime.window_max) {
+      throw std::invalid_argument(fmt::format("feedforward.window_sizes[{}].M: found {}, expected an integer in [{}, {}]", i,
+                                              w.M, c.runtime.window_min, c.runtime.window_max));
     }
   }
+  // What is left (the runtime block) in the runtime's own key names.
+  if (const auto p = RuntimeConfigFrom(c).Check()) throw std::invalid_argument(p->key + ": " + p->what);
+}
+
+control::RuntimeConfig RuntimeConfigFrom(const ControllerConfig& c) {
+  control::RuntimeConfig r;
+  r.wheel_angles_deg = c.robot.wheel_angles_deg;
+  r.wheel_distance = c.robot.wheel_distance;
+  r.wheel_diameter = c.robot.wheel_diameter;
+  r.wheel_signs = c.robot.wheel_signs;
+  r.wheel_K = c.wheel_pi.K;
+  r.wheel_tau = c.wheel_pi.tau;
+  r.wheel_L = c.wheel_pi.L;
+  r.wheel_tau_cl = c.wheel_pi.tau_cl;
+  r.Kc = c.wheel_pi.Kc;
+  r.Ti = c.wheel_pi.Ti;
+  r.wheel_period = c.wheel_pi.period;
+  r.v_max = c.wheel_pi.v_max;
+  r.V0 = c.dead_zone.V0;
+  r.Vd = c.dead_zone.Vd;
+  r.pose_period = c.pose.period;
+  r.settling_time = c.pose.settling_time;
+  control::RuntimeAxis* axes[3] = {&r.v, &r.vn, &r.w};
+  for (std::size_t a = 0; a < 3; ++a) {
+    const PoseAxisConfig& x = c.pose.axes[a];
+    *axes[a] = {x.K, x.tau, x.Kc, x.Td};
+  }
+  if (!control::ParseFeedForwardMode(c.feedforward.mode.c_str(), &r.feedforward)) {
+    throw std::invalid_argument("feedforward.mode: found '" + c.feedforward.mode + "', expected full, velocity, none or paper");
+  }
+  r.time_window = c.feedforward.time_window;
+  r.point_spacing = c.feedforward.point_spacing;
+  for (const WindowSize& w : c.feedforward.window_sizes) r.window_table.push_back({w.speed, w.M});
+  r.settings = c.runtime;
+  return r;
 }
 
 ControllerConfig ReadControllerConfig(const std::string& path) {
@@ -316,7 +370,7 @@ ControllerConfig ReadControllerConfig(const std::string& path) {
     throw std::invalid_argument(path + ": cannot read: " + e.what());
   }
   const Reader rd{path};
-  rd.Map(root, "", {"format", "robot", "wheel_pi", "dead_zone", "pose", "feedforward"}, {"margins"});
+  rd.Map(root, "", {"format", "robot", "wheel_pi", "dead_zone", "pose", "feedforward"}, {"runtime", "margins"});
   if (rd.String(root, "", "format") != kControllerFormat) {
     rd.Fail(root["format"], "format", fmt::format("found '{}', expected {}", root["format"].Scalar(), kControllerFormat));
   }
@@ -405,13 +459,55 @@ ControllerConfig ReadControllerConfig(const std::string& path) {
         WindowSize w;
         w.speed = rd.Positive(e, k, "speed");
         const double m = rd.Double(e, k, "M");
-        if (m != std::floor(m) || m < kMinWindowSize || m > 1e6) {
-          rd.Fail(e["M"], k + ".M", fmt::format("found {}, expected a whole number >= {}", m, kMinWindowSize));
+        if (m != std::floor(m) || m < control::kMinWindow || m > control::kMaxWindow) {
+          rd.Fail(e["M"], k + ".M",
+                  fmt::format("found {}, expected an integer in [{}, {}]", m, control::kMinWindow, control::kMaxWindow));
         }
         w.M = static_cast<int>(m);
         c.feedforward.window_sizes.push_back(w);
       }
     }
+  }
+  if (root["runtime"]) {
+    const YAML::Node n = root["runtime"];
+    rd.Map(n, "runtime", {},
+           {"anti_windup", "back_calculation_gain", "reset_on_zero_reference", "derivative_filter_tau",
+            "frame_rotation_term", "paper_acceleration_scale", "trajectory_dt", "window_min", "window_max"});
+    auto& rt = c.runtime;
+    if (n["anti_windup"]) {
+      const std::string v = rd.String(n, "runtime", "anti_windup");
+      if (!control::ParseAntiWindup(v.c_str(), &rt.anti_windup)) {
+        rd.Fail(n["anti_windup"], "runtime.anti_windup", "found '" + v + "', expected conditional or back_calculation");
+      }
+    }
+    if (n["paper_acceleration_scale"]) {
+      const std::string v = rd.String(n, "runtime", "paper_acceleration_scale");
+      if (!control::ParsePaperAccelerationScale(v.c_str(), &rt.paper_acceleration_scale)) {
+        rd.Fail(n["paper_acceleration_scale"], "runtime.paper_acceleration_scale",
+                "found '" + v + "', expected kt_squared_over_25 or kt");
+      }
+    }
+    const auto non_negative = [&](const char* key, double* out) {
+      if (!n[key]) return;
+      *out = rd.Double(n, "runtime", key);
+      if (*out < 0.0) rd.Fail(n[key], std::string("runtime.") + key, fmt::format("found {}, expected a value >= 0", *out));
+    };
+    non_negative("back_calculation_gain", &rt.back_calculation_gain);
+    non_negative("derivative_filter_tau", &rt.derivative_filter_tau);
+    if (n["trajectory_dt"]) rt.trajectory_dt = rd.Positive(n, "runtime", "trajectory_dt");
+    if (n["reset_on_zero_reference"]) rt.reset_on_zero_reference = rd.Bool(n, "runtime", "reset_on_zero_reference");
+    if (n["frame_rotation_term"]) rt.frame_rotation_term = rd.Bool(n, "runtime", "frame_rotation_term");
+    const auto window = [&](const char* key, int lo, int* out) {
+      if (!n[key]) return;
+      const double m = rd.Double(n, "runtime", key);
+      if (m != std::floor(m) || m < lo || m > control::kMaxWindow) {
+        rd.Fail(n[key], std::string("runtime.") + key,
+                fmt::format("found {}, expected an integer in [{}, {}]", m, lo, control::kMaxWindow));
+      }
+      *out = static_cast<int>(m);
+    };
+    window("window_min", control::kMinWindow, &rt.window_min);
+    window("window_max", rt.window_min, &rt.window_max);
   }
   if (root["margins"]) {
     const YAML::Node n = root["margins"];

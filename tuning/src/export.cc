@@ -2,11 +2,10 @@
 
 #include <fmt/format.h>
 
-#include <cctype>
 #include <cmath>
 #include <stdexcept>
 
-#include "omnitune/tuning/feedforward.h"
+#include "omnitune/tuning/margins.h"
 
 namespace omnitune::tuning {
 
@@ -14,162 +13,95 @@ namespace {
 
 constexpr std::array<const char*, 3> kAxes = {"v", "vn", "w"};
 
-std::string Dbl(double x) {
-  std::string s = fmt::format("{}", x);
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // 'n': inf / nan never reach here
-  return s;
+void Judge(const std::string& what, const LoopMargins& m, double max_ms, const MarginFigures* stored, ExportCheck* out) {
+  out->notes.push_back(fmt::format("margins (recomputed by export) {}: stable {}, GM {:.4g}, PM {:.4g} deg, Ms {:.4g}",
+                                   what, m.stable ? "yes" : "NO", m.gain_margin, m.phase_margin_deg, m.peak_sensitivity));
+  if (!m.stable) {
+    out->accepted = false;
+    out->failures.push_back(fmt::format("{} is unstable (largest closed-loop pole |z| = {:.4f})", what, m.spectral_radius));
+  } else if (m.peak_sensitivity > max_ms) {
+    out->accepted = false;
+    out->failures.push_back(fmt::format("{}: peak sensitivity Ms = {:.3f} exceeds max_ms = {:.3g}", what,
+                                        m.peak_sensitivity, max_ms));
+  }
+  if (stored == nullptr) return;
+  if (stored->stable != m.stable || std::abs(stored->Ms - m.peak_sensitivity) > 1e-6 * std::max(1.0, m.peak_sensitivity)) {
+    out->warnings.push_back(fmt::format("{}: the margins block says Ms = {:.6g} ({}), the gains give Ms = {:.6g} ({}); "
+                                        "the block is stale (edited gains?) and was ignored",
+                                        what, stored->Ms, stored->stable ? "stable" : "unstable", m.peak_sensitivity,
+                                        m.stable ? "stable" : "unstable"));
+  } else if (!stored->stable_over_spread) {
+    // Only tune knows the fitted spread; its verdict holds while the gains are unchanged.
+    out->accepted = false;
+    out->failures.push_back(what + ": unstable at a corner of the fitted spread (margins block written by tune)");
+  }
 }
 
-std::string DblList(const std::vector<double>& v) {
-  std::string s = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + Dbl(v[i]);
-  return s + "]";
+control::WriteOptions Named(const std::string& node, const std::string& ns, const std::string& prefix) {
+  control::WriteOptions o;
+  o.ros2_node = node;
+  o.ros1_namespace = ns;
+  o.header_prefix = prefix;
+  return o;
 }
-
-void CheckName(const std::string& name, const std::string& option, bool allow_slash) {
-  bool ok = !name.empty() && (std::isalpha(static_cast<unsigned char>(name[0])) || name[0] == '_');
-  for (char ch : name) {
-    const auto c = static_cast<unsigned char>(ch);
-    ok = ok && (std::isalnum(c) || ch == '_' || (allow_slash && ch == '/'));
-  }
-  if (!ok) {
-    throw std::invalid_argument(fmt::format("{}: found '{}', expected a name of letters, digits and _{}", option, name,
-                                            allow_slash ? " (and /)" : ""));
-  }
-}
-
-// The parameter tree shared by ROS 1 and ROS 2, indented by `indent` spaces.
-std::string ParameterTree(const ControllerConfig& c, int indent) {
-  const std::string p(static_cast<std::size_t>(indent), ' ');
-  std::string s;
-  const auto& r = c.robot;
-  s += p + "robot:\n";
-  s += p + "  kinematics: " + r.kinematics + "\n";
-  s += p + "  wheel_angles_deg: " + DblList(r.wheel_angles_deg) + "\n";
-  s += p + "  wheel_distance: " + DblList(r.wheel_distance) + "\n";
-  s += p + "  wheel_diameter: " + DblList(r.wheel_diameter) + "\n";
-  s += p + "  wheel_signs: " + DblList(r.wheel_signs) + "\n";
-  const auto& pi = c.wheel_pi;
-  s += p + "wheel_pi:\n";
-  s += p + "  Kc: " + Dbl(pi.Kc) + "\n" + p + "  Ti: " + Dbl(pi.Ti) + "\n";
-  s += p + "  period: " + Dbl(pi.period) + "\n" + p + "  v_max: " + Dbl(pi.v_max) + "\n";
-  s += p + "  K: " + Dbl(pi.K) + "\n" + p + "  tau: " + Dbl(pi.tau) + "\n" + p + "  L: " + Dbl(pi.L) + "\n";
-  s += p + "  tau_cl: " + Dbl(pi.tau_cl) + "\n";
-  s += p + "dead_zone:\n" + p + "  V0: " + Dbl(c.dead_zone.V0) + "\n" + p + "  Vd: " + Dbl(c.dead_zone.Vd) + "\n";
-  s += p + "pose:\n" + p + "  period: " + Dbl(c.pose.period) + "\n";
-  s += p + "  settling_time: " + Dbl(c.pose.settling_time) + "\n";
-  for (std::size_t a = 0; a < 3; ++a) {
-    const auto& x = c.pose.axes[a];
-    const FeedforwardGains ff = FeedforwardFor({x.K, x.tau, 0.0});
-    s += p + "  " + kAxes[a] + ":\n";
-    s += p + "    Kc: " + Dbl(x.Kc) + "\n" + p + "    Td: " + Dbl(x.Td) + "\n";
-    s += p + "    K: " + Dbl(x.K) + "\n" + p + "    tau: " + Dbl(x.tau) + "\n";
-    s += p + "    ff_velocity_gain: " + Dbl(ff.velocity) + "\n";
-    s += p + "    ff_acceleration_gain: " + Dbl(ff.acceleration) + "\n";
-  }
-  const auto& f = c.feedforward;
-  s += p + "feedforward:\n" + p + "  mode: " + f.mode + "\n" + p + "  time_window: " + Dbl(f.time_window) + "\n";
-  s += p + "  point_spacing: " + Dbl(f.point_spacing) + "\n";
-  if (!f.window_sizes.empty()) {
-    std::string speeds = "[", ms = "[";
-    for (std::size_t i = 0; i < f.window_sizes.size(); ++i) {
-      speeds += (i ? ", " : "") + Dbl(f.window_sizes[i].speed);
-      ms += (i ? ", " : "") + std::to_string(f.window_sizes[i].M);
-    }
-    s += p + "  window_speeds: " + speeds + "]\n" + p + "  window_M: " + ms + "]\n";
-  }
-  return s;
-}
-
-std::string Header() { return "# Generated by omnitune export from an omnitune-controller/1 configuration.\n"; }
 
 }  // namespace
 
-std::string ExportRos2(const ControllerConfig& config, const std::string& node) {
-  ValidateControllerConfig(config);
-  CheckName(node, "--node", true);
-  return Header() + node + ":\n  ros__parameters:\n" + ParameterTree(config, 4);
+ExportCheck CheckForExport(const ControllerConfig& c) {
+  ValidateControllerConfig(c);
+  ExportCheck out;
+  const double max_ms = c.margins ? c.margins->max_ms : 2.0;
+  const auto model = [](const std::string& key, double K, double tau, double L) {
+    if (!(K > 0.0) || !(tau > 0.0) || !(L >= 0.0)) {
+      throw std::invalid_argument(fmt::format("{}: found K = {}, tau = {}, L = {}, expected K > 0, tau > 0, L >= 0 to "
+                                              "recompute the margins",
+                                              key, K, tau, L));
+    }
+    return FirstOrderModel{K, tau, L};
+  };
+  const auto& pi = c.wheel_pi;
+  const LoopMargins wheel =
+      ComputeMargins(WheelPiLoop(model("wheel_pi", pi.K, pi.tau, pi.L), pi.Kc, pi.Ti, pi.period));
+  Judge("wheel PI loop", wheel, max_ms, c.margins ? &c.margins->wheel_pi : nullptr, &out);
+  for (std::size_t a = 0; a < 3; ++a) {
+    const PoseAxisConfig& x = c.pose.axes[a];
+    const std::string key = std::string("pose.") + kAxes[a];
+    const LoopMargins m = ComputeMargins(PosePdLoop(model(key, x.K, x.tau, 0.0), x.Kc, x.Td, c.pose.period));
+    Judge(std::string("pose loop ") + kAxes[a], m, max_ms, c.margins ? &c.margins->pose[a] : nullptr, &out);
+  }
+  return out;
 }
 
-std::string ExportRos1(const ControllerConfig& config, const std::string& ns) {
-  ValidateControllerConfig(config);
-  if (ns.empty()) return Header() + ParameterTree(config, 0);
-  CheckName(ns, "--namespace", true);
-  return Header() + ns + ":\n" + ParameterTree(config, 2);
+std::string ExportRos2(const ControllerConfig& c, const control::WriteOptions& o) {
+  ValidateControllerConfig(c);
+  return control::WriteRuntimeRos2(RuntimeConfigFrom(c), o);
+}
+
+std::string ExportRos1(const ControllerConfig& c, const control::WriteOptions& o) {
+  ValidateControllerConfig(c);
+  return control::WriteRuntimeRos1(RuntimeConfigFrom(c), o);
+}
+
+std::string ExportHeader(const ControllerConfig& c, const control::WriteOptions& o) {
+  ValidateControllerConfig(c);
+  return control::WriteRuntimeHeader(RuntimeConfigFrom(c), o);
+}
+
+std::string ExportJson(const ControllerConfig& c, const control::WriteOptions& o) {
+  ValidateControllerConfig(c);
+  return control::WriteRuntimeJson(RuntimeConfigFrom(c), o);
+}
+
+std::string ExportRos2(const ControllerConfig& c, const std::string& node) {
+  return ExportRos2(c, Named(node, "omni_controller", "omnitune"));
+}
+
+std::string ExportRos1(const ControllerConfig& c, const std::string& ns) {
+  return ExportRos1(c, Named("omni_controller", ns, "omnitune"));
 }
 
 std::string ExportHeader(const ControllerConfig& c, const std::string& prefix) {
-  ValidateControllerConfig(c);
-  CheckName(prefix, "--prefix", false);
-  std::string up;
-  for (char ch : prefix) up += static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
-  const std::string guard = up + "_CONTROLLER_CONFIG_H_";
-  const std::string k = up + "_CONST";
-  std::string s;
-  s += "// Generated by omnitune export from an omnitune-controller/1 configuration. Do not edit.\n";
-  s += "// Units: SI (s, V, m, rad/s) unless stated.\n";
-  s += "#ifndef " + guard + "\n#define " + guard + "\n\n";
-  s += "#ifdef __cplusplus\n#define " + k + " static constexpr\n#else\n#define " + k + " static const\n#endif\n\n";
-  const auto val = [&](const std::string& name, double v, const std::string& unit) {
-    s += fmt::format("{} double {}_{} = {};  // {}\n", k, prefix, name, Dbl(v), unit);
-  };
-  const auto arr = [&](const std::string& name, const std::vector<double>& v, const std::string& unit) {
-    std::string list;
-    for (std::size_t i = 0; i < v.size(); ++i) list += (i ? ", " : "") + Dbl(v[i]);
-    s += fmt::format("{} double {}_{}[{}] = {{{}}};  // {}\n", k, prefix, name, v.size(), list, unit);
-  };
-  const auto& r = c.robot;
-  s += fmt::format("// Robot: kinematics {}, {} wheels.\n", r.kinematics, r.wheel_distance.size());
-  s += fmt::format("{} int {}_num_wheels = {};\n", k, prefix, r.wheel_distance.size());
-  arr("wheel_angles_deg", r.wheel_angles_deg, "wheel mounting angles [deg]");
-  arr("wheel_distance", r.wheel_distance, "centre to wheel [m]");
-  arr("wheel_diameter", r.wheel_diameter, "wheel diameter [m]");
-  arr("wheel_signs", r.wheel_signs, "measured wheel-speed sign");
-  s += "\n// Wheel-speed PI (IMC, paper eq. 5).\n";
-  val("wheel_pi_Kc", c.wheel_pi.Kc, "proportional gain [V/(rad/s)]");
-  val("wheel_pi_Ti", c.wheel_pi.Ti, "integral time [s]");
-  val("wheel_pi_period", c.wheel_pi.period, "loop period [s]");
-  val("wheel_pi_v_max", c.wheel_pi.v_max, "voltage saturation [V]");
-  s += "\n// Dead-zone compensation (paper Algorithm 1).\n";
-  val("dead_zone_V0", c.dead_zone.V0, "motor dead zone [V]");
-  val("dead_zone_Vd", c.dead_zone.Vd, "reduced dead zone [V]");
-  s += "\n// Pose PD (Bessel poles, paper eqs. 6-8) and feed-forward (eq. 9) per axis.\n";
-  val("pose_period", c.pose.period, "loop period [s]");
-  val("pose_settling_time", c.pose.settling_time, "design settling time [s]");
-  for (std::size_t a = 0; a < 3; ++a) {
-    const auto& x = c.pose.axes[a];
-    const std::string ax = kAxes[a];
-    const std::string unit = a == 2 ? "(rad/s)/rad" : "(m/s)/m";
-    const FeedforwardGains ff = FeedforwardFor({x.K, x.tau, 0.0});
-    val("pose_" + ax + "_Kc", x.Kc, "proportional gain [" + unit + "]");
-    val("pose_" + ax + "_Td", x.Td, "derivative time [s]");
-    val("pose_" + ax + "_ff_velocity_gain", ff.velocity, "1 / K [-]");
-    val("pose_" + ax + "_ff_acceleration_gain", ff.acceleration, "tau / K [s]");
-  }
-  s += "\n// Feed-forward window (paper section 4.2).\n";
-  const std::string modes[] = {"none", "velocity", "full", "paper"};
-  int mode = 0;
-  for (int i = 0; i < 4; ++i) {
-    if (c.feedforward.mode == modes[i]) mode = i;
-  }
-  s += fmt::format("{} int {}_feedforward_mode = {};  // 0 none, 1 velocity, 2 full, 3 paper ({})\n", k, prefix, mode,
-                   c.feedforward.mode);
-  val("feedforward_time_window", c.feedforward.time_window, "future window [s]");
-  val("feedforward_point_spacing", c.feedforward.point_spacing, "trajectory point spacing at nominal speed [m]");
-  const auto& w = c.feedforward.window_sizes;
-  if (!w.empty()) {
-    std::vector<double> speeds;
-    std::string ms;
-    for (std::size_t i = 0; i < w.size(); ++i) {
-      speeds.push_back(w[i].speed);
-      ms += (i ? ", " : "") + std::to_string(w[i].M);
-    }
-    arr("window_speeds", speeds, "nominal speeds [m/s]");
-    s += fmt::format("{} int {}_window_M[{}] = {{{}}};  // future-window size at each speed [points]\n", k, prefix,
-                     w.size(), ms);
-  }
-  s += "\n#undef " + k + "\n\n#endif  // " + guard + "\n";
-  return s;
+  return ExportHeader(c, Named("omni_controller", "omni_controller", prefix));
 }
 
 }  // namespace omnitune::tuning

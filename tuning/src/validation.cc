@@ -14,40 +14,18 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 }
 
+// The mapping lives in omnitune::control (runtime_config.h), shared with the robot's loader.
 control::WheelPiParams WheelPiParamsFrom(const ControllerConfig& c) {
-  control::WheelPiParams p;
-  p.Kc = c.wheel_pi.Kc;
-  p.Ti = c.wheel_pi.Ti;
-  p.period = c.wheel_pi.period;
-  p.v_max = c.wheel_pi.v_max;
-  p.dead_zone.V0 = c.dead_zone.V0;
-  p.dead_zone.Vd = c.dead_zone.Vd;
-  p.Validate();
-  return p;
+  return control::WheelPiParamsFrom(RuntimeConfigFrom(c));
 }
 
 control::PoseControllerParams PoseParamsFrom(const ControllerConfig& c, int window,
                                              control::FeedForwardMode mode) {
-  control::PoseControllerParams p;
-  p.period = c.pose.period;
-  control::PoseAxisParams* axes[3] = {&p.v, &p.vn, &p.w};
-  for (int i = 0; i < 3; ++i) {
-    const PoseAxisConfig& a = c.pose.axes[static_cast<std::size_t>(i)];
-    *axes[i] = {a.K, a.tau, a.Kc, a.Td};
-  }
-  p.feedforward = mode;
-  p.window = window;
-  p.kinematics = c.robot.KinematicsParams();
-  p.Validate();
-  return p;
+  return control::PoseParamsFrom(RuntimeConfigFrom(c), window, mode);
 }
 
 int WindowForSpeed(const ControllerConfig& c, double speed) {
-  for (const WindowSize& w : c.feedforward.window_sizes) {
-    if (std::abs(w.speed - speed) < 1e-9) return std::max(w.M, control::kMinWindow);
-  }
-  return std::max(FutureWindowSize(c.feedforward.time_window, speed, c.feedforward.point_spacing),
-                  control::kMinWindow);
+  return control::WindowForSpeed(RuntimeConfigFrom(c), speed);
 }
 
 ValidationResult RunValidation(const ControllerConfig& config, const plant::RobotDescription& robot,

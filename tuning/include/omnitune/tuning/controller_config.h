@@ -15,17 +15,21 @@
 ///     w:  {K: 1.0, tau: 0.0908, Kc: 4.0598, Td: 0.0128}
 ///   feedforward: {mode: full, time_window: 0.40, point_spacing: 0.04,
 ///                 window_sizes: [{speed: 0.5, M: 5}, {speed: 0.75, M: 8}, {speed: 1.0, M: 10}]}
+///   runtime: {anti_windup: conditional, back_calculation_gain: 0.0, reset_on_zero_reference: true,
+///             derivative_filter_tau: 0.0, frame_rotation_term: true,
+///             paper_acceleration_scale: kt_squared_over_25, trajectory_dt: 0.04, window_min: 3, window_max: 64}
 ///   margins: {max_ms: 2.0, wheel_pi: {stable: true, gain_margin: .., ...}, v: {...}, vn: {...}, w: {...}}
 ///
 /// Extensions beyond INTERFACES.md (all optional when read): robot.wheel_angles (kinematics
 /// omni), feedforward.point_spacing [m] and window_sizes (M per speed), and `margins` (what
-/// `tune` computed; informational). Units: SI (s, V, rad/s, m).
+/// `tune` computed; informational), `runtime` (control::RuntimeSettings; every key optional). Units: SI (s, V, rad/s, m).
 
 #include <array>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "omnitune/control/runtime_config.h"
 #include "omnitune/ident/dataset.h"
 
 namespace omnitune::tuning {
@@ -97,8 +101,14 @@ struct ControllerConfig {
   DeadZoneConfig dead_zone;
   PoseConfig pose;
   FeedforwardConfig feedforward;
+  /// Runtime settings beyond the gains (optional `runtime` block; defaults: the library's).
+  control::RuntimeSettings runtime;
   std::optional<MarginsConfig> margins;
 };
+
+/// The runtime's view of a configuration (a field-for-field copy): what `export` writes and what
+/// `validate` maps to controller parameters through control::WheelPiParamsFrom / PoseParamsFrom.
+[[nodiscard]] control::RuntimeConfig RuntimeConfigFrom(const ControllerConfig& config);
 
 /// The document as YAML (flow mappings per block, shortest round-trip numbers).
 [[nodiscard]] std::string WriteControllerYaml(const ControllerConfig& config);

@@ -1,30 +1,55 @@
 #pragma once
 /// Runtime configurations generated from a controller configuration (`omnitune export`).
 ///
-/// - ROS 2 parameter file: `<node>: {ros__parameters: {...}}` with nested groups robot,
-///   wheel_pi, dead_zone, pose.{v,vn,w}, feedforward; every real value written as a double
-///   (with a decimal point) so that ROS 2 types them as double parameters; M per speed as two
-///   parallel arrays feedforward.window_speeds (double[]) and feedforward.window_M (integer[]).
-/// - ROS 1 parameter YAML: the same tree under a namespace key (for `rosparam load`).
-/// - C/C++ firmware header: `static constexpr` (C++) or `static const` (C) values with their
-///   units in comments, an include guard, per-axis feed-forward gains of eq. 9.
-/// - JSON: the controller document itself.
+/// The configuration is mapped to the runtime's own aggregate (RuntimeConfigFrom) and written by
+/// omnitune::control's writers (control/runtime_file.h), which share one key schema with the
+/// runtime's loader: every runtime setting is in every format, numbers reload bit for bit.
+/// - ROS 2 parameter file: `<node>: {ros__parameters: {...}}`, node `name`, `/ns/name` or `/**`.
+/// - ROS 1 parameter YAML: the same tree under a namespace key (for `rosparam load`); floats
+///   always with a decimal point (`5.0e-05`), which YAML 1.1 reads as floats.
+/// - C/C++ header: `static constexpr` (C++) / `static const` (C) values with units in comments,
+///   enums as `#define <PREFIX>_FEEDFORWARD_MODE_FULL 0` etc. (the library's enum values).
+/// - JSON: the same tree as one object.
 ///
-/// The margins block of the document is informational and is not exported.
+/// Before writing, CheckForExport recomputes the nominal margins of every loop from the models and
+/// gains in the file (the stored margins block is not trusted: gains may have been edited).
 
 #include <string>
+#include <vector>
 
+#include "omnitune/control/runtime_file.h"
 #include "omnitune/tuning/controller_config.h"
 
 namespace omnitune::tuning {
 
-/// ROS 2 parameter file for node `node` (a valid ROS name: [A-Za-z_][A-Za-z0-9_/]*).
+/// What export found when re-checking a configuration.
+struct ExportCheck {
+  /// False when a loop is unstable or its Ms exceeds max_ms (the stored bound, else 2).
+  bool accepted = true;
+  /// Why it is not accepted, one line per loop.
+  std::vector<std::string> failures;
+  /// Non-fatal findings (a stored margins block that does not match the gains).
+  std::vector<std::string> warnings;
+  /// The recomputed margins, one line per loop (written into the file as notes).
+  std::vector<std::string> notes;
+};
+
+/// Recomputes the nominal discrete-time margins (wheel PI at wheel_pi.period, pose PD per axis at
+/// pose.period) from the models in the configuration. Throws std::invalid_argument when a model
+/// is unusable (e.g. wheel_pi.K <= 0).
+[[nodiscard]] ExportCheck CheckForExport(const ControllerConfig& config);
+
+/// The formats; `options` names the node / namespace / prefix and carries the version, source
+/// and notes recorded in the file. Throw std::invalid_argument for an invalid configuration or name.
+[[nodiscard]] std::string ExportRos2(const ControllerConfig& config, const control::WriteOptions& options);
+[[nodiscard]] std::string ExportRos1(const ControllerConfig& config, const control::WriteOptions& options);
+[[nodiscard]] std::string ExportHeader(const ControllerConfig& config, const control::WriteOptions& options);
+[[nodiscard]] std::string ExportJson(const ControllerConfig& config, const control::WriteOptions& options);
+
+/// Shorthands with default options and the given ROS 2 node, ROS 1 namespace (empty: top level),
+/// header prefix.
 [[nodiscard]] std::string ExportRos2(const ControllerConfig& config, const std::string& node = "omni_controller");
-
-/// ROS 1 parameter YAML under namespace `ns` (empty: parameters at the top level).
 [[nodiscard]] std::string ExportRos1(const ControllerConfig& config, const std::string& ns = "omni_controller");
-
-/// C/C++ header; identifiers start with `prefix` (a C identifier, e.g. "omnitune").
 [[nodiscard]] std::string ExportHeader(const ControllerConfig& config, const std::string& prefix = "omnitune");
 
 }  // namespace omnitune::tuning

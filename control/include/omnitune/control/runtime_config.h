@@ -1,0 +1,128 @@
+#pragma once
+/// The robot runtime's configuration (`omnitune-runtime/1`): everything the controllers of
+/// omnitune::control need, in the shape `omnitune export` writes it (ROS 2 / ROS 1 parameter
+/// files, C header, JSON; see config_loader.h), and the one mapping from it to the parameter
+/// structs of WheelPi, PoseController and OmniKinematics. `omnitune validate` (through
+/// tuning::WheelPiParamsFrom / PoseParamsFrom / WindowForSpeed) and a robot loading an exported
+/// file both go through the functions below, so they run the same controller.
+///
+/// Units: SI (s, V, m, rad/s); wheel mounting angles in degrees as in the controller document.
+///
+/// Window size for a speed s [m/s] (WindowForSpeed): the table entry whose speed equals s
+/// (within 1e-9 m/s) if there is one, otherwise M = round(time_window s / point_spacing)
+/// (half-way cases up); either way clamped to [window_min, window_max], a sub-range of the
+/// controller's [kMinWindow, kMaxWindow] = [3, 64].
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "omnitune/control/kinematics.h"
+#include "omnitune/control/pose_controller.h"
+#include "omnitune/control/wheel_pi.h"
+
+namespace omnitune::control {
+
+/// The `format` value of every exported runtime file.
+inline constexpr const char* kRuntimeFormat = "omnitune-runtime/1";
+
+/// "conditional" or "back_calculation".
+[[nodiscard]] const char* ToString(AntiWindup mode) noexcept;
+[[nodiscard]] bool ParseAntiWindup(const char* text, AntiWindup* mode) noexcept;
+/// "kt_squared_over_25" or "kt".
+[[nodiscard]] const char* ToString(PaperAccelerationScale scale) noexcept;
+[[nodiscard]] bool ParsePaperAccelerationScale(const char* text, PaperAccelerationScale* scale) noexcept;
+
+/// Runtime settings beyond the tuned gains. The defaults are the library's defaults, which is what
+/// `validate` ran before they were configurable.
+struct RuntimeSettings {
+  /// Wheel PI anti-windup scheme.
+  AntiWindup anti_windup = AntiWindup::kConditional;
+  /// Kb [1/s] of back-calculation, finite and >= 0 (0: 1/Ti).
+  double back_calculation_gain = 0.0;
+  /// Clear the wheel PI integrator when the reference is exactly 0.
+  bool reset_on_zero_reference = true;
+  /// Time constant [s] of the PD derivative filter, finite and >= 0 (0: raw difference).
+  double derivative_filter_tau = 0.0;
+  /// kFull: add the turning-frame term to the acceleration feed-forward.
+  bool frame_rotation_term = true;
+  /// kPaper: the acceleration scale of the authors' code.
+  PaperAccelerationScale paper_acceleration_scale = PaperAccelerationScale::kTimeScaleSquaredOver25;
+  /// dt [s] between trajectory points at the nominal speed (the authors' files: 0.04 s), > 0.
+  double trajectory_dt = 0.04;
+  /// Smallest and largest M the window rule returns, kMinWindow <= window_min <= window_max <=
+  /// kMaxWindow.
+  int window_min = kMinWindow;
+  int window_max = kMaxWindow;
+};
+
+/// One axis of the pose loop: body model (used by the feed-forward) and PD gains.
+struct RuntimeAxis {
+  double K = 1.0;    ///< body model gain [-], > 0
+  double tau = 0.0;  ///< body model time constant [s], > 0
+  double Kc = 0.0;   ///< PD gain [1/s], > 0
+  double Td = 0.0;   ///< PD derivative time [s], >= 0
+};
+
+struct RuntimeWindowEntry {
+  double speed = 0.0;  ///< nominal speed [m/s], > 0
+  int M = 0;           ///< future-window size [points], in [window_min, window_max]
+};
+
+/// The whole runtime file as a plain aggregate.
+struct RuntimeConfig {
+  // robot
+  std::vector<double> wheel_angles_deg;  ///< mounting angles alpha [deg]
+  std::vector<double> wheel_distance;    ///< l [m]
+  std::vector<double> wheel_diameter;    ///< D [m]
+  std::vector<double> wheel_signs;       ///< +1 / -1
+  // wheel_pi (K, tau, L, tau_cl: the identified model and the design target, informational)
+  double wheel_K = 0.0, wheel_tau = 0.0, wheel_L = 0.0, wheel_tau_cl = 0.0;
+  double Kc = 0.0;         ///< [V/(rad/s)], > 0
+  double Ti = 0.0;         ///< [s], > 0
+  double wheel_period = 0.01;  ///< [s], > 0
+  double v_max = 24.0;     ///< [V], > 0
+  // dead_zone
+  double V0 = 0.0;  ///< [V], 0 <= Vd <= V0 < v_max
+  double Vd = 0.0;  ///< [V]
+  // pose
+  double pose_period = 0.04;   ///< [s], > 0
+  double settling_time = 0.7;  ///< design settling time [s] (informational)
+  RuntimeAxis v, vn, w;
+  // feedforward
+  FeedForwardMode feedforward = FeedForwardMode::kFull;
+  double time_window = 0.40;    ///< [s], > 0
+  double point_spacing = 0.04;  ///< [m] at the nominal speed, > 0
+  std::vector<RuntimeWindowEntry> window_table;
+  RuntimeSettings settings;
+
+  /// The first problem found as {key, "found ..., expected ..."} in the runtime file's key names
+  /// (`wheel_pi.Kc`, `feedforward.window_M[2]`), or nothing when the configuration is valid.
+  struct Problem {
+    std::string key;
+    std::string what;
+  };
+  [[nodiscard]] std::optional<Problem> Check() const;
+  /// Throws std::invalid_argument "key: found ..., expected ..." for the first problem.
+  void Validate() const;
+};
+
+/// Kinematics of the configured robot (degrees to radians).
+[[nodiscard]] OmniKinematicsParams KinematicsParamsFrom(const RuntimeConfig& config);
+
+/// Wheel PI: gains, period, saturation, dead-zone compensation, anti-windup, zero-reference reset.
+[[nodiscard]] WheelPiParams WheelPiParamsFrom(const RuntimeConfig& config);
+
+/// Pose controller with window M and feed-forward mode `mode` (validate's override), plus the
+/// configured derivative filter, frame-rotation term, paper acceleration scale and kinematics.
+/// Throws std::invalid_argument for an invalid result (e.g. M out of range).
+[[nodiscard]] PoseControllerParams PoseParamsFrom(const RuntimeConfig& config, int window,
+                                                  FeedForwardMode mode);
+/// The same with the configured mode.
+[[nodiscard]] PoseControllerParams PoseParamsFrom(const RuntimeConfig& config, int window);
+
+/// M for the speed [m/s] by the rule in the header comment. Throws std::invalid_argument for a
+/// speed that is not finite and > 0.
+[[nodiscard]] int WindowForSpeed(const RuntimeConfig& config, double speed);
+
+}  // namespace omnitune::control

@@ -1,0 +1,212 @@
+#include "omnitune/control/runtime_config.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+#include <stdexcept>
+
+namespace omnitune::control {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string Num(double x) {
+  std::ostringstream s;
+  s.precision(17);
+  s << x;
+  return s.str();
+}
+
+using Problem = RuntimeConfig::Problem;
+
+std::optional<Problem> Positive(const std::string& key, double x) {
+  if (std::isfinite(x) && x > 0.0) return std::nullopt;
+  return Problem{key, "found " + Num(x) + ", expected a finite value > 0"};
+}
+
+std::optional<Problem> NonNegative(const std::string& key, double x) {
+  if (std::isfinite(x) && x >= 0.0) return std::nullopt;
+  return Problem{key, "found " + Num(x) + ", expected a finite value >= 0"};
+}
+
+std::optional<Problem> Finite(const std::string& key, double x) {
+  if (std::isfinite(x)) return std::nullopt;
+  return Problem{key, "found " + Num(x) + ", expected a finite value"};
+}
+
+}  // namespace
+
+const char* ToString(AntiWindup mode) noexcept {
+  return mode == AntiWindup::kBackCalculation ? "back_calculation" : "conditional";
+}
+
+bool ParseAntiWindup(const char* text, AntiWindup* mode) noexcept {
+  for (AntiWindup m : {AntiWindup::kConditional, AntiWindup::kBackCalculation}) {
+    if (std::strcmp(text, ToString(m)) == 0) {
+      *mode = m;
+      return true;
+    }
+  }
+  return false;
+}
+
+const char* ToString(PaperAccelerationScale scale) noexcept {
+  return scale == PaperAccelerationScale::kTimeScale ? "kt" : "kt_squared_over_25";
+}
+
+bool ParsePaperAccelerationScale(const char* text, PaperAccelerationScale* scale) noexcept {
+  for (PaperAccelerationScale s : {PaperAccelerationScale::kTimeScaleSquaredOver25, PaperAccelerationScale::kTimeScale}) {
+    if (std::strcmp(text, ToString(s)) == 0) {
+      *scale = s;
+      return true;
+    }
+  }
+  return false;
+}
+
+std::optional<Problem> RuntimeConfig::Check() const {
+  const std::size_t n = wheel_angles_deg.size();
+  if (n < 3 || n > static_cast<std::size_t>(kMaxWheels)) {
+    return Problem{"robot.wheel_angles_deg",
+                   "found " + std::to_string(n) + " wheels, expected 3 to " + std::to_string(kMaxWheels)};
+  }
+  const std::pair<const char*, const std::vector<double>*> lists[] = {
+      {"robot.wheel_distance", &wheel_distance}, {"robot.wheel_diameter", &wheel_diameter}, {"robot.wheel_signs", &wheel_signs}};
+  for (const auto& [key, list] : lists) {
+    if (list->size() != n) {
+      return Problem{key, "found " + std::to_string(list->size()) + " values, expected one per wheel (" +
+                              std::to_string(n) + ", as robot.wheel_angles_deg)"};
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string idx = "[" + std::to_string(i) + "]";
+    if (auto p = Finite("robot.wheel_angles_deg" + idx, wheel_angles_deg[i])) return p;
+    if (auto p = Positive("robot.wheel_distance" + idx, wheel_distance[i])) return p;
+    if (auto p = Positive("robot.wheel_diameter" + idx, wheel_diameter[i])) return p;
+    if (wheel_signs[i] != 1.0 && wheel_signs[i] != -1.0) {
+      return Problem{"robot.wheel_signs" + idx, "found " + Num(wheel_signs[i]) + ", expected 1 or -1"};
+    }
+  }
+  try {
+    KinematicsParamsFrom(*this).Validate();
+  } catch (const std::invalid_argument& e) {
+    return Problem{"robot", e.what()};
+  }
+  for (const auto& [key, x] : {std::pair{"wheel_pi.K", wheel_K}, {"wheel_pi.tau", wheel_tau}, {"wheel_pi.L", wheel_L},
+                               {"wheel_pi.tau_cl", wheel_tau_cl}}) {
+    if (auto p = Finite(key, x)) return p;
+  }
+  if (auto p = Positive("wheel_pi.Kc", Kc)) return p;
+  if (auto p = Positive("wheel_pi.Ti", Ti)) return p;
+  if (auto p = Positive("wheel_pi.period", wheel_period)) return p;
+  if (auto p = Positive("wheel_pi.v_max", v_max)) return p;
+  if (auto p = NonNegative("wheel_pi.back_calculation_gain", settings.back_calculation_gain)) return p;
+  if (auto p = NonNegative("dead_zone.V0", V0)) return p;
+  if (!(V0 < v_max)) return Problem{"dead_zone.V0", "found " + Num(V0) + ", expected below wheel_pi.v_max = " + Num(v_max)};
+  if (!(Vd >= 0.0 && Vd <= V0)) return Problem{"dead_zone.Vd", "found " + Num(Vd) + ", expected 0 <= Vd <= V0 = " + Num(V0)};
+  if (auto p = Positive("pose.period", pose_period)) return p;
+  if (auto p = Positive("pose.settling_time", settling_time)) return p;
+  if (auto p = NonNegative("pose.derivative_filter_tau", settings.derivative_filter_tau)) return p;
+  const std::pair<const char*, const RuntimeAxis*> axes[] = {{"pose.v.", &v}, {"pose.vn.", &vn}, {"pose.w.", &w}};
+  for (const auto& [prefix, a] : axes) {
+    const std::string k = prefix;
+    if (auto p = Positive(k + "K", a->K)) return p;
+    if (auto p = Positive(k + "tau", a->tau)) return p;
+    if (auto p = Positive(k + "Kc", a->Kc)) return p;
+    if (auto p = NonNegative(k + "Td", a->Td)) return p;
+  }
+  if (auto p = Positive("feedforward.time_window", time_window)) return p;
+  if (auto p = Positive("feedforward.point_spacing", point_spacing)) return p;
+  if (auto p = Positive("trajectory.dt", settings.trajectory_dt)) return p;
+  const auto range = [](int lo, int hi) { return "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]"; };
+  if (settings.window_min < kMinWindow || settings.window_min > kMaxWindow) {
+    return Problem{"feedforward.window_min", "found " + std::to_string(settings.window_min) + ", expected " +
+                                                 range(kMinWindow, kMaxWindow)};
+  }
+  if (settings.window_max < settings.window_min || settings.window_max > kMaxWindow) {
+    return Problem{"feedforward.window_max", "found " + std::to_string(settings.window_max) + ", expected " +
+                                                 range(settings.window_min, kMaxWindow)};
+  }
+  for (std::size_t i = 0; i < window_table.size(); ++i) {
+    const std::string idx = "[" + std::to_string(i) + "]";
+    if (auto p = Positive("feedforward.window_speeds" + idx, window_table[i].speed)) return p;
+    const int m = window_table[i].M;
+    if (m < settings.window_min || m > settings.window_max) {
+      return Problem{"feedforward.window_M" + idx,
+                     "found " + std::to_string(m) + ", expected " + range(settings.window_min, settings.window_max)};
+    }
+  }
+  return std::nullopt;
+}
+
+void RuntimeConfig::Validate() const {
+  if (const auto p = Check()) throw std::invalid_argument(p->key + ": " + p->what);
+}
+
+OmniKinematicsParams KinematicsParamsFrom(const RuntimeConfig& c) {
+  OmniKinematicsParams p;
+  constexpr double kDeg = kPi / 180.0;
+  const std::size_t n = c.wheel_angles_deg.size();
+  if (c.wheel_distance.size() != n || c.wheel_diameter.size() != n || c.wheel_signs.size() != n) {
+    throw std::invalid_argument("robot: the wheel lists differ in length");
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    p.wheels.push_back({c.wheel_angles_deg[i] * kDeg, c.wheel_distance[i], c.wheel_diameter[i], c.wheel_signs[i]});
+  }
+  return p;
+}
+
+WheelPiParams WheelPiParamsFrom(const RuntimeConfig& c) {
+  WheelPiParams p;
+  p.Kc = c.Kc;
+  p.Ti = c.Ti;
+  p.period = c.wheel_period;
+  p.v_max = c.v_max;
+  p.dead_zone.V0 = c.V0;
+  p.dead_zone.Vd = c.Vd;
+  p.anti_windup = c.settings.anti_windup;
+  p.back_calculation_gain = c.settings.back_calculation_gain;
+  p.reset_on_zero_reference = c.settings.reset_on_zero_reference;
+  p.Validate();
+  return p;
+}
+
+PoseControllerParams PoseParamsFrom(const RuntimeConfig& c, int window, FeedForwardMode mode) {
+  PoseControllerParams p;
+  p.period = c.pose_period;
+  p.v = {c.v.K, c.v.tau, c.v.Kc, c.v.Td};
+  p.vn = {c.vn.K, c.vn.tau, c.vn.Kc, c.vn.Td};
+  p.w = {c.w.K, c.w.tau, c.w.Kc, c.w.Td};
+  p.feedforward = mode;
+  p.window = window;
+  p.paper_acceleration_scale = c.settings.paper_acceleration_scale;
+  p.derivative_filter_tau = c.settings.derivative_filter_tau;
+  p.frame_rotation_term = c.settings.frame_rotation_term;
+  p.kinematics = KinematicsParamsFrom(c);
+  p.Validate();
+  return p;
+}
+
+PoseControllerParams PoseParamsFrom(const RuntimeConfig& c, int window) {
+  return PoseParamsFrom(c, window, c.feedforward);
+}
+
+int WindowForSpeed(const RuntimeConfig& c, double speed) {
+  if (!std::isfinite(speed) || !(speed > 0.0)) {
+    throw std::invalid_argument("speed: found " + Num(speed) + ", expected a finite value > 0 m/s");
+  }
+  const auto clamp = [&](long m) {
+    return static_cast<int>(std::min<long>(std::max<long>(m, c.settings.window_min), c.settings.window_max));
+  };
+  for (const RuntimeWindowEntry& e : c.window_table) {
+    if (std::abs(e.speed - speed) < 1e-9) return clamp(e.M);
+  }
+  // Half-way cases (0.40 s at 0.75 m/s is 7.5 points) round up; the 1e-9 absorbs binary error.
+  const double points = c.time_window * speed / c.point_spacing;
+  if (!std::isfinite(points) || points > 1e9) return clamp(c.settings.window_max);
+  return clamp(std::lround(std::floor(points + 0.5 + 1e-9)));
+}
+
+}  // namespace omnitune::control
