@@ -34,3 +34,23 @@ add_test(NAME consumer_find_package
     -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBUILD_DIR=${PROJECT_BINARY_DIR}
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer -DSANITIZE=${OMNITUNE_SANITIZE}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+
+# ROS 1 on a real roscore (started and stopped by the test, 127.0.0.1 only): built when the ROS 1
+# node is; otherwise a placeholder that CTest reports as skipped, saying why.
+if(OMNITUNE_HAVE_ROS1)
+  add_executable(omnitune_ros1_tests ros1/ros1_test.cc)
+  target_link_libraries(omnitune_ros1_tests PRIVATE omnitune_testing omnitune::tuning omnitune::plant omnitune::control
+                        omnitune_ros1)
+  target_compile_definitions(omnitune_ros1_tests PRIVATE OMNITUNE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  omnitune_set_warnings(omnitune_ros1_tests)
+  add_dependencies(omnitune_ros1_tests omnitune omnitune_ros1_node)
+  # One process: the suite shares one roscore; RUN_SERIAL keeps its timing away from the
+  # parallel Bullet tests. Every wait inside is bounded; 300 s is the outer bound.
+  add_test(NAME ros1 COMMAND omnitune_ros1_tests)
+  set_tests_properties(ros1 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+                       ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+else()
+  add_test(NAME ros1 COMMAND ${CMAKE_COMMAND} -E echo
+           "SKIPPED: ROS 1 not found at configure time (install libroscpp-dev ros-core libnav-msgs-dev libgeometry-msgs-dev libstd-msgs-dev: scripts/setup)")
+  set_tests_properties(ros1 PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
+endif()
