@@ -263,6 +263,8 @@ void RegisterAutotune(CLI::App& app, Registry& reg) {
     int max_evaluations = 30;
     double min_window = 0.1, max_window = 1.0;
     bool window_only = false;
+    bool search_lead = false;
+    double max_lead = 0.4, max_ms = 0.0, max_saturation = 0.05, lead_start = -1.0;
   };
   auto o = std::make_shared<Opts>();
   AddRunOptions(sub, *o);
@@ -271,6 +273,15 @@ void RegisterAutotune(CLI::App& app, Registry& reg) {
   sub->add_option("--min-window", o->min_window, "Smallest time window [s]")->capture_default_str();
   sub->add_option("--max-window", o->max_window, "Largest time window [s]")->capture_default_str();
   sub->add_flag("--window-only", o->window_only, "Keep the settling time; search the time window only");
+  sub->add_flag("--search-lead", o->search_lead,
+                "Also search the feed-forward lead [s] (anticipates the loop's delay on a calibrated robot)");
+  sub->add_option("--max-lead", o->max_lead, "Largest feed-forward lead [s]")->capture_default_str();
+  sub->add_option("--lead-start", o->lead_start,
+                  "Where the lead search starts [s] (default: the configuration's lead, else the robot's loop delay)");
+  sub->add_option("--max-ms", o->max_ms, "Bound on every pose loop's Ms (0: the configuration's max_ms, else 2)")
+      ->capture_default_str();
+  sub->add_option("--max-saturation", o->max_saturation, "Cap on the mean share of saturated wheel ticks")
+      ->capture_default_str();
   reg.Add(sub, [o, &reg]() -> int {
     const Loaded l = Load(*o);
     tuning::AutotuneOptions opts;
@@ -281,15 +292,35 @@ void RegisterAutotune(CLI::App& app, Registry& reg) {
     opts.min_window = o->min_window;
     opts.max_window = o->max_window;
     opts.search_settling_time = !o->window_only;
+    opts.search_lead = o->search_lead;
+    opts.max_lead = o->max_lead;
+    opts.lead_start = o->lead_start;
+    opts.max_ms = o->max_ms;
+    opts.max_saturation = o->max_saturation;
+    Note(reg.global, fmt::format("autotune: {} cases per evaluation, up to {} evaluations", opts.cases.size(),
+                                 opts.max_evaluations));
     const tuning::AutotuneResult r = tuning::Autotune(l.config, l.robot, opts);
-    Note(reg.global, fmt::format("autotune: {} evaluations, mean e_h {:.3f} -> {:.3f}", r.evaluations,
-                                 r.initial_objective, r.objective));
-    if (!o->output.empty()) WriteFileAtomic(o->output, tuning::WriteControllerYaml(r.config));
+    for (std::size_t k = 0; k < r.path.size(); ++k) {
+      const auto& s = r.path[k];
+      Note(reg.global, fmt::format("autotune: evaluation {:>3}: time window {:.3f} s, settling {:.3f} s, lead {:.3f} s: "
+                                   "{}",
+                                   k + 1, s.time_window, s.settling_time, s.lead,
+                                   s.note.empty() ? fmt::format("mean e_h {:.3f}", s.objective) : s.note));
+    }
+    Note(reg.global, fmt::format("autotune: {} evaluations, {} simulated runs, mean e_h {:.3f} -> {:.3f}",
+                                 r.evaluations, r.simulations, r.initial_objective, r.objective));
+    if (!o->output.empty()) {
+      WriteFileAtomic(o->output, tuning::WriteControllerYaml(r.config));
+      Note(reg.global, "wrote " + o->output);
+    }
     if (reg.global.json) {
       std::cout << tuning::WriteControllerJson(r.config);
     } else {
-      std::cout << fmt::format("settling time {:.3f} s, time window {:.3f} s: mean e_h {:.3f} (was {:.3f})\n",
-                               r.settling_time, r.time_window, r.objective, r.initial_objective);
+      std::cout << fmt::format("settling time {:.3f} s, time window {:.3f} s, feed-forward lead {:.3f} s: mean e_h {:.3f} "
+                               "(was {:.3f}); worst pose-loop Ms {:.3f}, saturated {:.1f} % of wheel ticks; {} "
+                               "simulated runs\n",
+                               r.settling_time, r.time_window, r.lead, r.objective, r.initial_objective,
+                               r.worst_pose_ms, 100.0 * r.saturation, r.simulations);
       PrintRuns(r.runs);
       if (!r.message.empty()) std::cout << r.message << "\n";
     }

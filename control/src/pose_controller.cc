@@ -66,6 +66,9 @@ void PoseControllerParams::Validate() const {
         "an integer in [" + std::to_string(kMinWindow) + ", " + std::to_string(kMaxWindow) + "]");
   }
   RequireNonNegative("pose", "derivative_filter_tau", derivative_filter_tau);
+  if (!(feedforward_lead >= 0.0 && feedforward_lead <= 1.0)) {
+    ThrowInvalid("feedforward", "lead", feedforward_lead, "in [0, 1] s");
+  }
   kinematics.Validate();
 }
 
@@ -166,7 +169,14 @@ PoseControlCommand PoseController::Update(const Pose& measured, double t) noexce
   // Feed-forward, eq. 9, from the window derivatives (eqs. 10-15).
   Eigen::Vector3d ff = Eigen::Vector3d::Zero();
   if (params_.feedforward != FeedForwardMode::kNone) {
-    const WindowDerivatives d = diff_.Compute(poses_.data(), count, index, frac);
+    int ff_index = index;
+    double ff_frac = frac;
+    if (params_.feedforward_lead > 0.0) {
+      const double u_ff = std::clamp(u + k_t_ * params_.feedforward_lead, 0.0, last);
+      ff_index = std::min(static_cast<int>(u_ff), count - 1);
+      ff_frac = u_ff - static_cast<double>(ff_index);
+    }
+    const WindowDerivatives d = diff_.Compute(poses_.data(), count, ff_index, ff_frac);
     const Eigen::Vector3d vel_W = k_t_ * d.velocity;
     Eigen::Vector3d acc_W = Eigen::Vector3d::Zero();
     if (params_.feedforward == FeedForwardMode::kFull) {

@@ -109,6 +109,9 @@ std::optional<Problem> RuntimeConfig::Check() const {
   if (auto p = Positive("pose.period", pose_period)) return p;
   if (auto p = Positive("pose.settling_time", settling_time)) return p;
   if (auto p = NonNegative("pose.derivative_filter_tau", settings.derivative_filter_tau)) return p;
+  if (!(settings.feedforward_lead >= 0.0 && settings.feedforward_lead <= 1.0)) {
+    return Problem{"feedforward.lead", "found " + Num(settings.feedforward_lead) + ", expected a lead in [0, 1] s"};
+  }
   const std::pair<const char*, const RuntimeAxis*> axes[] = {{"pose.v.", &v}, {"pose.vn.", &vn}, {"pose.w.", &w}};
   for (const auto& [prefix, a] : axes) {
     const std::string k = prefix;
@@ -184,6 +187,7 @@ PoseControllerParams PoseParamsFrom(const RuntimeConfig& c, int window, FeedForw
   p.paper_acceleration_scale = c.settings.paper_acceleration_scale;
   p.derivative_filter_tau = c.settings.derivative_filter_tau;
   p.frame_rotation_term = c.settings.frame_rotation_term;
+  p.feedforward_lead = c.settings.feedforward_lead;
   p.kinematics = KinematicsParamsFrom(c);
   p.Validate();
   return p;

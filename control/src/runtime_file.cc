@@ -167,6 +167,8 @@ std::vector<Field> Fields(RuntimeConfig& c, Scratch& s) {
               "feed-forward mode");
   f.back().required = true;
   dbl("feedforward.time_window", "feedforward_time_window", &c.time_window, true, "future window [s]");
+  dbl("feedforward.lead", "feedforward_lead", &c.settings.feedforward_lead, false,
+      "feed-forward lead [s]: the window starts this far ahead (0: none)");
   dbl("feedforward.point_spacing", "feedforward_point_spacing", &c.point_spacing, true,
       "trajectory point spacing at the nominal speed [m]");
   list("feedforward.window_speeds", "window_speeds", &s.speeds, false, "nominal speeds of the window table [m/s]");

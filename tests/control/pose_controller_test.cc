@@ -361,3 +361,61 @@ TEST(FeedForwardMode, RoundTripsItsSpelling) {
 
 }  // namespace
 }  // namespace omnitune::control
+
+namespace omnitune::control {
+namespace {
+
+// A trajectory with changing velocity (a quarter circle after a straight), to see the lead.
+Trajectory Bend() {
+  Trajectory t;
+  t.dt = 0.04;
+  for (int k = 0; k < 50; ++k) t.poses.push_back({0.04 * k, 0.0, 0.0});
+  for (int k = 1; k <= 60; ++k) {
+    const double a = 1.5707963267948966 * k / 60.0;
+    t.poses.push_back({1.96 + std::sin(a), 1.0 - std::cos(a), 0.0});
+  }
+  return t;
+}
+
+TEST(PoseControllerLead, TheFeedForwardIsTheOneOfTheLeadLaterAndThePdIsUnchanged) {
+  PoseControllerParams base;
+  base.period = 0.04;
+  base.v = {1.0, 0.12, 5.4, 0.07};
+  base.vn = {1.0, 0.11, 4.7, 0.05};
+  base.w = {1.0, 0.09, 4.1, 0.01};
+  base.window = 8;
+  base.kinematics = OmniKinematicsParams::Omni3(0.191367, 0.098566, -Eigen::Vector3d::Ones());
+  PoseControllerParams led = base;
+  constexpr double kLead = 0.16;  // [s]: four points at 1 m/s
+  led.feedforward_lead = kLead;
+  const Trajectory bend = Bend();
+  PoseController a(base), b(led), later(base);
+  a.Start(bend, 0.0, 1.0);
+  b.Start(bend, 0.0, 1.0);
+  later.Start(bend, -kLead, 1.0);  // the same trajectory started kLead earlier
+  bool differs = false;
+  for (int k = 0; k < 80; ++k) {
+    const double t = 0.04 * k;
+    const Pose robot{0.04 * k - 0.01, 0.002, 0.01};
+    const PoseControlCommand ca = a.Update(robot, t);
+    const PoseControlCommand cb = b.Update(robot, t);
+    const PoseControlCommand cl = later.Update(robot, t);
+    // The reference and the error (hence the PD) are the unshifted ones.
+    EXPECT_EQ(cb.reference.x, ca.reference.x);
+    EXPECT_EQ(cb.error_R.y, ca.error_R.y);
+    // The feed-forward is that of the reference kLead later, up to the rounding of the index
+    // (an index a hair below a whole point starts the window one point earlier: 1e-4 m/s).
+    EXPECT_NEAR(cb.feedforward.v, cl.feedforward.v, 2e-4) << t;
+    EXPECT_NEAR(cb.feedforward.vn, cl.feedforward.vn, 2e-4) << t;
+    differs = differs || std::abs(cb.feedforward.vn - ca.feedforward.vn) > 0.05;
+  }
+  EXPECT_TRUE(differs) << "the lead changed nothing on a bend";
+  PoseControllerParams bad = base;
+  bad.feedforward_lead = -0.1;
+  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+  bad.feedforward_lead = 2.0;
+  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace omnitune::control

@@ -190,7 +190,8 @@ std::string WriteControllerYaml(const ControllerConfig& c) {
   s += fmt::format("pose:\n  period: {}\n  settling_time: {}\n", Num(c.pose.period), Num(c.pose.settling_time));
   for (std::size_t a = 0; a < 3; ++a) {
     const auto& x = c.pose.axes[a];
-    s += fmt::format("  {}: {{K: {}, tau: {}, Kc: {}, Td: {}}}\n", kAxes[a], Num(x.K), Num(x.tau), Num(x.Kc), Num(x.Td));
+    s += fmt::format("  {}: {{K: {}, tau: {}, Kc: {}, Td: {}{}}}\n", kAxes[a], Num(x.K), Num(x.tau), Num(x.Kc), Num(x.Td),
+                     x.L > 0.0 ? ", L: " + Num(x.L) : std::string());
   }
   const auto& ff = c.feedforward;
   s += fmt::format("feedforward: {{mode: {}, time_window: {}, point_spacing: {}, window_sizes: [", ff.mode,
@@ -201,10 +202,10 @@ std::string WriteControllerYaml(const ControllerConfig& c) {
   s += "]}\n";
   const auto& rt = c.runtime;
   s += fmt::format("runtime: {{anti_windup: {}, back_calculation_gain: {}, reset_on_zero_reference: {}, "
-                   "derivative_filter_tau: {}, frame_rotation_term: {}, paper_acceleration_scale: {}, "
+                   "derivative_filter_tau: {}, feedforward_lead: {}, frame_rotation_term: {}, paper_acceleration_scale: {}, "
                    "trajectory_dt: {}, window_min: {}, window_max: {}}}\n",
                    control::ToString(rt.anti_windup), Num(rt.back_calculation_gain),
-                   rt.reset_on_zero_reference ? "true" : "false", Num(rt.derivative_filter_tau),
+                   rt.reset_on_zero_reference ? "true" : "false", Num(rt.derivative_filter_tau), Num(rt.feedforward_lead),
                    rt.frame_rotation_term ? "true" : "false", control::ToString(rt.paper_acceleration_scale),
                    Num(rt.trajectory_dt), rt.window_min, rt.window_max);
   if (c.margins) {
@@ -239,6 +240,7 @@ std::string WriteControllerJson(const ControllerConfig& c) {
   for (std::size_t a = 0; a < 3; ++a) {
     const auto& x = c.pose.axes[a];
     pose[kAxes[a]] = {{"K", x.K}, {"tau", x.tau}, {"Kc", x.Kc}, {"Td", x.Td}};
+    if (x.L > 0.0) pose[kAxes[a]]["L"] = x.L;
   }
   doc["pose"] = pose;
   nlohmann::ordered_json ff;
@@ -253,6 +255,7 @@ std::string WriteControllerJson(const ControllerConfig& c) {
                     {"back_calculation_gain", rt.back_calculation_gain},
                     {"reset_on_zero_reference", rt.reset_on_zero_reference},
                     {"derivative_filter_tau", rt.derivative_filter_tau},
+                    {"feedforward_lead", rt.feedforward_lead},
                     {"frame_rotation_term", rt.frame_rotation_term},
                     {"paper_acceleration_scale", control::ToString(rt.paper_acceleration_scale)},
                     {"trajectory_dt", rt.trajectory_dt},
@@ -432,12 +435,18 @@ ControllerConfig ReadControllerConfig(const std::string& path) {
     for (std::size_t a = 0; a < 3; ++a) {
       const std::string k = std::string("pose.") + kAxes[a];
       const YAML::Node x = n[kAxes[a]];
-      rd.Map(x, k, {"K", "tau", "Kc", "Td"});
+      rd.Map(x, k, {"K", "tau", "Kc", "Td"}, {"L"});
       c.pose.axes[a].K = rd.Positive(x, k, "K");
       c.pose.axes[a].tau = rd.Positive(x, k, "tau");
       c.pose.axes[a].Kc = rd.Positive(x, k, "Kc");
       c.pose.axes[a].Td = rd.Double(x, k, "Td");
       if (c.pose.axes[a].Td < 0.0) rd.Fail(x["Td"], k + ".Td", fmt::format("found {}, expected >= 0 s", c.pose.axes[a].Td));
+      if (x["L"]) {
+        c.pose.axes[a].L = rd.Double(x, k, "L");
+        if (!(c.pose.axes[a].L >= 0.0 && c.pose.axes[a].L <= 1.0)) {
+          rd.Fail(x["L"], k + ".L", fmt::format("found {}, expected a dead time in [0, 1] s", c.pose.axes[a].L));
+        }
+      }
     }
   }
   {
@@ -471,7 +480,7 @@ ControllerConfig ReadControllerConfig(const std::string& path) {
   if (root["runtime"]) {
     const YAML::Node n = root["runtime"];
     rd.Map(n, "runtime", {},
-           {"anti_windup", "back_calculation_gain", "reset_on_zero_reference", "derivative_filter_tau",
+           {"anti_windup", "back_calculation_gain", "reset_on_zero_reference", "derivative_filter_tau", "feedforward_lead",
             "frame_rotation_term", "paper_acceleration_scale", "trajectory_dt", "window_min", "window_max"});
     auto& rt = c.runtime;
     if (n["anti_windup"]) {
@@ -494,6 +503,11 @@ ControllerConfig ReadControllerConfig(const std::string& path) {
     };
     non_negative("back_calculation_gain", &rt.back_calculation_gain);
     non_negative("derivative_filter_tau", &rt.derivative_filter_tau);
+    non_negative("feedforward_lead", &rt.feedforward_lead);
+    if (rt.feedforward_lead > 1.0) {
+      rd.Fail(n["feedforward_lead"], "runtime.feedforward_lead",
+              fmt::format("found {}, expected a lead in [0, 1] s", rt.feedforward_lead));
+    }
     if (n["trajectory_dt"]) rt.trajectory_dt = rd.Positive(n, "runtime", "trajectory_dt");
     if (n["reset_on_zero_reference"]) rt.reset_on_zero_reference = rd.Bool(n, "runtime", "reset_on_zero_reference");
     if (n["frame_rotation_term"]) rt.frame_rotation_term = rd.Bool(n, "runtime", "frame_rotation_term");

@@ -66,7 +66,7 @@ ExportCheck CheckForExport(const ControllerConfig& c) {
   for (std::size_t a = 0; a < 3; ++a) {
     const PoseAxisConfig& x = c.pose.axes[a];
     const std::string key = std::string("pose.") + kAxes[a];
-    const LoopMargins m = ComputeMargins(PosePdLoop(model(key, x.K, x.tau, 0.0), x.Kc, x.Td, c.pose.period));
+    const LoopMargins m = ComputeMargins(PosePdLoop(model(key, x.K, x.tau, x.L), x.Kc, x.Td, c.pose.period));
     Judge(std::string("pose loop ") + kAxes[a], m, max_ms, c.margins ? &c.margins->pose[a] : nullptr, &out);
   }
   return out;

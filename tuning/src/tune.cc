@@ -106,7 +106,7 @@ TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& d
     design[a].Validate(std::string("model.body.") + kAxisNames[a]);
     if (options.body_gain == BodyGain::kUnit) design[a].K = 1.0;
     res.pd[a] = TuneBesselPd(design[a], options.pd);
-    c.pose.axes[a] = {design[a].K, design[a].tau, res.pd[a].Kc, res.pd[a].Td};
+    c.pose.axes[a] = {design[a].K, design[a].tau, res.pd[a].Kc, res.pd[a].Td, design[a].L};
     if (res.pd[a].status != BesselPdResult::Status::kOk) {
       res.status = TuneResult::Status::kInfeasible;
       res.messages.push_back(fmt::format("--settling-time: axis {}: {}", kAxisNames[a], res.pd[a].message));

@@ -16,6 +16,8 @@
 ///   acceleration [m/s, m/s^2, rad/s, rad/s^2] from the window of M points (WindowDifferentiator),
 ///   scaled by K_T and K_T^2 and rotated into the robot frame with the measured heading.
 /// - body velocity reference = PD + FF (robot frame), and the wheel speeds by kinematics (eq. 3-4).
+/// - feedforward_lead (omnitune's extension, default 0): the FF window starts at u + K_T lead
+///   instead of u, anticipating the loop's own delay; the PD keeps P_ref(u).
 ///
 /// Feed-forward modes:
 /// - kFull: velocity and acceleration at the current point from the quadratic fit, plus (by
@@ -90,6 +92,12 @@ struct PoseControllerParams {
   /// R^-1(theta) v_W when the heading turns at the reference rate w_ref. The paper rotates a_W
   /// only (false); 4.5 times smaller tracking error on a turning circle in the closed-loop test.
   bool frame_rotation_term = true;
+  /// Feed-forward lead [s], finite, in [0, 1]: the feed-forward (every mode but kNone) is taken
+  /// from the window starting `feedforward_lead` ahead of the current reference, so that a loop
+  /// with a known delay or lag (the robot's command latency, its slow wheel references) gets the
+  /// velocity it must follow when the command takes effect. The PD keeps the current reference,
+  /// so the feedback loop and its margins are unchanged. 0: the paper's feed-forward.
+  double feedforward_lead = 0.0;
   /// Robot kinematics for the wheel-speed references.
   OmniKinematicsParams kinematics;
 

@@ -44,6 +44,8 @@ struct RuntimeSettings {
   bool reset_on_zero_reference = true;
   /// Time constant [s] of the PD derivative filter, finite and >= 0 (0: raw difference).
   double derivative_filter_tau = 0.0;
+  /// Feed-forward lead [s] in [0, 1] (PoseControllerParams::feedforward_lead; 0: none).
+  double feedforward_lead = 0.0;
   /// kFull: add the turning-frame term to the acceleration feed-forward.
   bool frame_rotation_term = true;
   /// kPaper: the acceleration scale of the authors' code.

@@ -7,6 +7,13 @@
 /// A derivative-free local search (NLopt's Subplex, LN_SBPLX) copes with the plateaus that the
 /// rounding of M makes; the bounds are the feasible settling-time range of every axis and
 /// [min_window, max_window].
+///
+/// Optionally (search_lead) the feed-forward lead [s] (control::PoseControllerParams::
+/// feedforward_lead) is searched too, in [0, max_lead]: on a robot whose loop carries a delay or a
+/// lag (a calibrated robot description, docs/calibrate.md), the feed-forward then anticipates it.
+/// Constraints, as penalties: every pose loop's peak sensitivity Ms (the body model K, tau, L of
+/// the configuration with the redesigned PD, at the pose period) at most max_ms, and the mean
+/// share of saturated wheel-voltage ticks at most max_saturation. The PD stays a Bessel design.
 
 #include <string>
 #include <vector>
@@ -28,6 +35,16 @@ struct AutotuneOptions {
   double xtol_rel = 1e-3;
   /// Also search the settling time (otherwise only the window).
   bool search_settling_time = true;
+  /// Also search the feed-forward lead [s] in [0, max_lead], 0 < max_lead <= 1.
+  bool search_lead = false;
+  double max_lead = 0.4;
+  /// Where the lead search starts [s], in [0, max_lead]; negative: the robot's known loop delay
+  /// (loop.command_latency + pose_latency + reference_lag), which is what the lead is for.
+  double lead_start = -1.0;
+  /// Bound on every pose loop's Ms, > 1 (0: the configuration's margins.max_ms, else 2).
+  double max_ms = 0.0;
+  /// Bound on the mean share of saturated wheel ticks over the cases, in (0, 1].
+  double max_saturation = 0.05;
 
   void Validate() const;
   /// Worker threads for the runs of one evaluation (0: every hardware thread); the result does
@@ -47,7 +64,17 @@ struct AutotuneResult {
   double objective = 0.0;    ///< mean e_h of `config`
   double settling_time = 0.0;
   double time_window = 0.0;
+  double lead = 0.0;          ///< feed-forward lead [s] of `config`
+  double worst_pose_ms = 0.0; ///< largest pose-loop Ms of `config`
+  double saturation = 0.0;    ///< mean share of saturated wheel ticks of `config`
   int evaluations = 0;
+  int simulations = 0;        ///< simulated runs in all (evaluations x cases, plus the final check)
+  /// Every evaluation: the decision values and the objective (1e6: infeasible or rejected).
+  struct Step {
+    double time_window = 0.0, settling_time = 0.0, lead = 0.0, objective = 0.0;
+    std::string note;  ///< why a point was rejected
+  };
+  std::vector<Step> path;
   std::vector<ValidationResult> runs;  ///< the cases run with `config`
 };
 
@@ -59,5 +86,11 @@ struct AutotuneResult {
 /// tau as designed) and the window table recomputed for `time_window`. Throws
 /// std::invalid_argument when the settling time is infeasible for an axis.
 [[nodiscard]] ControllerConfig Retune(const ControllerConfig& config, double settling_time, double time_window);
+/// The same with the feed-forward lead [s] set too.
+[[nodiscard]] ControllerConfig Retune(const ControllerConfig& config, double settling_time, double time_window,
+                                      double lead);
+
+/// Largest peak sensitivity Ms over the three pose loops of `config` (inf when one is unstable).
+[[nodiscard]] double WorstPoseMs(const ControllerConfig& config);
 
 }  // namespace omnitune::tuning

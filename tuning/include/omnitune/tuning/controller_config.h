@@ -57,6 +57,10 @@ struct PoseAxisConfig {
   double tau = 0.0;  ///< body model time constant [s]
   double Kc = 0.0;   ///< PD proportional gain [1/s]
   double Td = 0.0;   ///< PD derivative time [s]
+  /// Body model dead time [s], >= 0 (optional key `L`, written when > 0): not used by the
+  /// controller, but part of the loop `tune` judged the margins on, so `export` recomputes them
+  /// on the same model.
+  double L = 0.0;
 };
 
 struct PoseConfig {

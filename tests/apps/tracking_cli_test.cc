@@ -1,0 +1,92 @@
+// Tracking beyond the paper on the calibrated robot (plant/robots/5dpo-msl-real.yaml): autotune
+// with the feed-forward lead against the authors' controller with the best M per case.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdlib>
+#include <map>
+
+#include "testing/test_util.h"
+
+namespace omnitune::app {
+namespace {
+
+using ::omnitune::testing::ReadFile;
+using ::omnitune::testing::RunCli;
+using ::omnitune::testing::SourceDir;
+using ::omnitune::testing::TempDir;
+using ::omnitune::testing::WriteFile;
+using ::testing::HasSubstr;
+
+std::string Robot() { return SourceDir() + "/plant/robots/5dpo-msl-real.yaml"; }
+
+// The pipeline's controller for the bundled dataset (the paper's tuning rules on sim-5dpo).
+std::string PipelineController(const TempDir& dir) {
+  const auto r = RunCli("-q pipeline '" + SourceDir() + "/datasets/sim-5dpo/dataset.yaml' -o '" + (dir / "pipe") +
+                        "' --validate-args=--trajectory,square,--speeds,1.0");
+  EXPECT_EQ(r.code, 0) << r.err;
+  return dir / "pipe/controller.yaml";
+}
+
+TEST(TrackingCli, AutotuneFindsALeadOnTheCalibratedRobot) {
+  TempDir dir;
+  const std::string c = PipelineController(dir);
+  const auto r = RunCli("--json autotune --controller '" + c + "' --robot '" + Robot() +
+                        "' --feedforward full --search-lead --trajectory square --speeds 1.0 --max-evaluations 12 -o '" +
+                        (dir / "tuned.yaml") + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("simulated runs"));
+  EXPECT_THAT(r.err, HasSubstr("wrote"));
+  const auto doc = nlohmann::json::parse(r.out);
+  const double lead = doc["runtime"]["feedforward_lead"].get<double>();
+  EXPECT_GT(lead, 0.02) << "the calibrated loop lags by 0.16 s: some lead must pay";
+  // The tuned file exports (export recomputes the margins and accepts them).
+  const auto e = RunCli("export --controller '" + (dir / "tuned.yaml") + "' --format json -o '" + (dir / "rt.json") + "'");
+  EXPECT_EQ(e.code, 0) << e.err;
+  EXPECT_THAT(ReadFile(dir / "rt.json"), HasSubstr("\"lead\""));
+}
+
+// Issue 17's acceptance (about 3 minutes on 2 cores, so behind OMNITUNE_LONG_TESTS=1): over the
+// three trajectories at three speeds, mean e_h at least 25 % below the authors' controller with
+// the best M per case from a sweep, no case worse, every pose loop's Ms within 2.
+TEST(TrackingCli, TunedLeadBeatsTheAuthorsControllerByAQuarter) {
+  const char* long_tests = std::getenv("OMNITUNE_LONG_TESTS");
+  if (long_tests == nullptr || std::string(long_tests) != "1") {
+    GTEST_SKIP() << "long experiment (about 3 min): set OMNITUNE_LONG_TESTS=1 to run it";
+  }
+  TempDir dir;
+  const std::string c = PipelineController(dir);
+  const auto paper = RunCli("-q --json sweep --controller '" + c + "' --robot '" + Robot() +
+                            "' --feedforward paper --m-min 3 --m-max 22");
+  ASSERT_EQ(paper.code, 0) << paper.err;
+  std::map<std::pair<std::string, double>, double> theirs;
+  double their_mean = 0.0;
+  for (const auto& b : nlohmann::json::parse(paper.out)["best"]) {
+    theirs[{b["trajectory"].get<std::string>(), b["speed"].get<double>()}] = b["e_h"].get<double>();
+    their_mean += b["e_h"].get<double>() / 9.0;
+  }
+  const auto tuned = RunCli("--json autotune --controller '" + c + "' --robot '" + Robot() +
+                            "' --feedforward full --search-lead --max-evaluations 40 -o '" + (dir / "tuned.yaml") + "'");
+  ASSERT_EQ(tuned.code, 0) << tuned.err;
+  const auto v = RunCli("-q --json validate --controller '" + (dir / "tuned.yaml") + "' --robot '" + Robot() +
+                        "' --feedforward full");
+  ASSERT_EQ(v.code, 0) << v.err;
+  double our_mean = 0.0;
+  for (const auto& run : nlohmann::json::parse(v.out)["runs"]) {
+    const double ours = run["metrics"]["e_h"].get<double>();
+    const double their = theirs.at({run["trajectory"].get<std::string>(), run["speed"].get<double>()});
+    our_mean += ours / 9.0;
+    std::cout << "[ case ] " << run["trajectory"] << " at " << run["speed"] << " m/s: e_h " << ours << " against "
+              << their << "\n";
+    EXPECT_LE(ours, their) << run["trajectory"] << " at " << run["speed"];
+  }
+  std::cout << "[ mean ] " << our_mean << " against " << their_mean << " (" << 100.0 * (our_mean / their_mean - 1.0)
+            << " %)\n";
+  EXPECT_LE(our_mean, 0.75 * their_mean);
+  const auto e = RunCli("export --controller '" + (dir / "tuned.yaml") + "' --format ros2 -o '" + (dir / "x.yaml") + "'");
+  EXPECT_EQ(e.code, 0) << "margins out of bounds: " << e.err;
+}
+
+}  // namespace
+}  // namespace omnitune::app
