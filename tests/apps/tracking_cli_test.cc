@@ -62,7 +62,9 @@ TEST(TrackingCli, TunedLeadBeatsTheAuthorsControllerByAQuarter) {
   ASSERT_EQ(paper.code, 0) << paper.err;
   std::map<std::pair<std::string, double>, double> theirs;
   double their_mean = 0.0;
-  for (const auto& b : nlohmann::json::parse(paper.out)["best"]) {
+  const nlohmann::json paper_doc = nlohmann::json::parse(paper.out);
+  ASSERT_EQ(paper_doc["best"].size(), 9u);
+  for (const auto& b : paper_doc["best"]) {
     theirs[{b["trajectory"].get<std::string>(), b["speed"].get<double>()}] = b["e_h"].get<double>();
     their_mean += b["e_h"].get<double>() / 9.0;
   }
@@ -73,7 +75,9 @@ TEST(TrackingCli, TunedLeadBeatsTheAuthorsControllerByAQuarter) {
                         "' --feedforward full");
   ASSERT_EQ(v.code, 0) << v.err;
   double our_mean = 0.0;
-  for (const auto& run : nlohmann::json::parse(v.out)["runs"]) {
+  const nlohmann::json validation = nlohmann::json::parse(v.out);
+  ASSERT_EQ(validation["runs"].size(), 9u);
+  for (const auto& run : validation["runs"]) {
     const double ours = run["metrics"]["e_h"].get<double>();
     const double their = theirs.at({run["trajectory"].get<std::string>(), run["speed"].get<double>()});
     our_mean += ours / 9.0;
