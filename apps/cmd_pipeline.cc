@@ -186,6 +186,19 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
                         r["speed"].get<double>(), r["M"].get<int>(), m["e_d_avg"].get<double>(), m["e_d_max"].get<double>(),
                         m["e_t_avg"].get<double>(), m["e_theta_max_deg"].get<double>(), m["e_h"].get<double>());
     }
+    if (report.contains("paper_comparison")) {
+      md << "\n### Beside the authors' controller (paper feed-forward at its best M)\n\n| trajectory | speed | M | e_h | "
+            "M (paper) | e_h (paper) | change |\n|---|---|---|---|---|---|---|\n";
+      for (const auto& r : report["runs"]) {
+        md << fmt::format("| {} | {} | {} | {:.3f} | {} | {:.3f} | {:+.1f} % |\n", r["trajectory"].get<std::string>(),
+                          r["speed"].get<double>(), r["M"].get<int>(), r["metrics"]["e_h"].get<double>(),
+                          r["paper"]["M"].get<int>(), r["paper"]["e_h"].get<double>(),
+                          100.0 * r["e_h_change_vs_paper"].get<double>());
+      }
+      const auto& pc = report["paper_comparison"];
+      md << fmt::format("\nMean e_h {:.3f} against {:.3f} ({:+.1f} %).\n", pc["mean_e_h"].get<double>(),
+                        pc["paper_mean_e_h"].get<double>(), 100.0 * pc["change"].get<double>());
+    }
     md << "\nAccepted: " << (report["accepted"].get<bool>() ? "yes" : "no") << "\n";
     if (any_runs) {
       const nlohmann::json score = nlohmann::json::parse(Read(work / "score.json"));

@@ -145,6 +145,8 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
     double max_e_h = 0.0;
     std::string record;
     std::vector<int> windows;
+    bool compare_paper = false;
+    std::string paper_controller;
   };
   auto o = std::make_shared<Opts>();
   AddRunOptions(sub, *o);
@@ -156,6 +158,12 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
                   "Also write every run as a trajectory_run log (CSV) with a dataset.yaml into this folder");
   sub->add_option("--windows", o->windows, "Run every case with each of these M (default: the configuration's M)")
       ->delimiter(',');
+  sub->add_flag("--compare-paper", o->compare_paper,
+                "Set the authors' controller beside every run: the same gains with the paper feed-forward at its best "
+                "M (a sweep of M = 3..22 per case, 20 more runs each)");
+  sub->add_option("--paper-controller", o->paper_controller,
+                  "With --compare-paper: the gains of the authors' controller (default: the same --controller), e.g. "
+                  "the untuned configuration before autotune");
   reg.Add(sub, [o, &reg]() -> int {
     Loaded l = Load(*o);
     if (!o->windows.empty()) {
@@ -182,11 +190,49 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
     tuning::ParallelFor(l.cases.size(), o->jobs, [&](std::size_t i) {
       runs[i] = tuning::RunValidation(l.config, l.robot, l.cases[i], l.options);
     });
+    // The authors' controller beside each case: paper feed-forward at its best M.
+    constexpr int kPaperMMin = 3, kPaperMMax = 22;
+    std::vector<tuning::ValidationResult> paper;
+    if (o->compare_paper) {
+      const auto per = static_cast<std::size_t>(kPaperMMax - kPaperMMin + 1);
+      std::vector<tuning::ValidationResult> sweep(l.cases.size() * per);
+      Note(reg.global, fmt::format("validate: {} runs of the authors' controller (paper feed-forward, M = {}..{})",
+                                   sweep.size(), kPaperMMin, kPaperMMax));
+      tuning::ValidationOptions po = l.options;
+      po.keep_trace = false;
+      if (!o->paper_controller.empty()) RequireFile(o->paper_controller, "--paper-controller");
+      const tuning::ControllerConfig theirs =
+          o->paper_controller.empty() ? l.config : tuning::ReadControllerConfig(o->paper_controller);
+      tuning::ParallelFor(sweep.size(), o->jobs, [&](std::size_t i) {
+        tuning::ValidationCase c = l.cases[i / per];
+        c.window = kPaperMMin + static_cast<int>(i % per);
+        c.feedforward = control::FeedForwardMode::kPaper;
+        sweep[i] = tuning::RunValidation(theirs, l.robot, c, po);
+      });
+      for (std::size_t ci = 0; ci < l.cases.size(); ++ci) {
+        const tuning::ValidationResult* best = nullptr;
+        for (std::size_t k = 0; k < per; ++k) {
+          const auto& r = sweep[ci * per + k];
+          if (r.completed && (best == nullptr || r.metrics.e_h < best->metrics.e_h)) best = &r;
+        }
+        paper.push_back(best != nullptr ? *best : sweep[ci * per]);
+      }
+    }
     std::vector<std::string> failures;
+    double ours_sum = 0.0, paper_sum = 0.0;
     for (std::size_t i = 0; i < runs.size(); ++i) {
       const auto& c = l.cases[i];
       const auto& r = runs[i];
-      doc["runs"].push_back(RunJson(r, o->plant));
+      nlohmann::json run = RunJson(r, o->plant);
+      if (o->compare_paper) {
+        const auto& p = paper[i];
+        run["paper"] = {{"M", p.window}, {"e_h", p.metrics.e_h}, {"e_h_paper", p.metrics.e_h_paper},
+                        {"completed", p.completed}};
+        run["e_h_change_vs_paper"] = r.metrics.e_h / p.metrics.e_h - 1.0;
+        ours_sum += r.metrics.e_h;
+        paper_sum += p.metrics.e_h;
+      }
+      doc["runs"].push_back(run);
       const std::string label = fmt::format("{} at {} m/s", tuning::ToString(c.shape), c.speed);
       if (!r.completed) failures.push_back(label + ": did not finish");
       if (r.metrics.e_d_max > o->max_distance) {
@@ -198,9 +244,31 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
     }
     doc["accepted"] = failures.empty();
     doc["failures"] = failures;
+    if (o->compare_paper && paper_sum > 0.0) {
+      doc["paper_comparison"] = {{"mean_e_h", ours_sum / static_cast<double>(runs.size())},
+                                 {"paper_mean_e_h", paper_sum / static_cast<double>(runs.size())},
+                                 {"change", ours_sum / paper_sum - 1.0}};
+    }
     if (!o->record.empty()) RecordRuns(o->record, runs, reg.global);
     Emit(reg.global, doc, o->output);
-    if (!reg.global.json) PrintRuns(runs);
+    if (!reg.global.json) {
+      PrintRuns(runs);
+      if (o->compare_paper) {
+        std::cout << fmt::format("\n{:<10} {:>7} {:>9} {:>8} {:>11} {:>9} {:>9}\n", "trajectory", "speed", "M (ours)",
+                                 "e_h", "M (paper)", "e_h paper", "change");
+        std::cout << fmt::format("{:<10} {:>7} {:>9} {:>8} {:>11} {:>9} {:>9}\n", "", "[m/s]", "", "[-]", "best",
+                                 "[-]", "[%]");
+        for (std::size_t i = 0; i < runs.size(); ++i) {
+          std::cout << fmt::format("{:<10} {:>7.2f} {:>9} {:>8.3f} {:>11} {:>9.3f} {:>+9.1f}\n",
+                                   tuning::ToString(runs[i].run.shape), runs[i].run.speed, runs[i].window,
+                                   runs[i].metrics.e_h, paper[i].window, paper[i].metrics.e_h,
+                                   100.0 * (runs[i].metrics.e_h / paper[i].metrics.e_h - 1.0));
+        }
+        std::cout << fmt::format("mean e_h {:.3f} against the authors' controller's {:.3f}: {:+.1f} %\n",
+                                 ours_sum / static_cast<double>(runs.size()), paper_sum / static_cast<double>(runs.size()),
+                                 100.0 * (ours_sum / paper_sum - 1.0));
+      }
+    }
     for (const auto& f : failures) Warn(f);
     return failures.empty() ? kExitOk : kExitRejected;
   });

@@ -8,6 +8,7 @@
 #include <map>
 
 #include "testing/test_util.h"
+#include "tuning/paper_fixtures.h"
 
 namespace omnitune::app {
 namespace {
@@ -45,6 +46,23 @@ TEST(TrackingCli, AutotuneFindsALeadOnTheCalibratedRobot) {
   const auto e = RunCli("export --controller '" + (dir / "tuned.yaml") + "' --format json -o '" + (dir / "rt.json") + "'");
   EXPECT_EQ(e.code, 0) << e.err;
   EXPECT_THAT(ReadFile(dir / "rt.json"), HasSubstr("\"lead\""));
+}
+
+TEST(TrackingCli, ValidateSetsTheAuthorsControllerBeside) {
+  TempDir dir;
+  WriteFile(dir / "c.yaml", omnitune::testing::kPaperControllerYaml);
+  const auto r = RunCli("validate --controller '" + (dir / "c.yaml") + "' --robot '" + Robot() +
+                        "' --trajectory eight --speeds 1.0 --compare-paper -o '" + (dir / "v.json") + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("against the authors' controller"));
+  const auto doc = nlohmann::json::parse(ReadFile(dir / "v.json"));
+  const auto& run = doc["runs"][0];
+  ASSERT_TRUE(run.contains("paper"));
+  EXPECT_GE(run["paper"]["M"].get<int>(), 3);
+  EXPECT_LE(run["paper"]["M"].get<int>(), 22);
+  EXPECT_NEAR(run["e_h_change_vs_paper"].get<double>(),
+              run["metrics"]["e_h"].get<double>() / run["paper"]["e_h"].get<double>() - 1.0, 1e-12);
+  EXPECT_TRUE(doc.contains("paper_comparison"));
 }
 
 // Issue 17's acceptance (about 3 minutes on 2 cores, so behind OMNITUNE_LONG_TESTS=1): over the
