@@ -40,7 +40,7 @@ add_test(NAME consumer_find_package
 if(OMNITUNE_HAVE_ROS1)
   add_executable(omnitune_ros1_tests ros1/ros1_test.cc)
   target_link_libraries(omnitune_ros1_tests PRIVATE omnitune_testing omnitune::tuning omnitune::plant omnitune::control
-                        omnitune_ros1)
+                        omnitune::ident omnitune_ros1 nlohmann_json::nlohmann_json)
   target_compile_definitions(omnitune_ros1_tests PRIVATE OMNITUNE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
   omnitune_set_warnings(omnitune_ros1_tests)
   add_dependencies(omnitune_ros1_tests omnitune omnitune_ros1_node)

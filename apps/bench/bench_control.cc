@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "omnitune/control/pose_controller.h"
+#include "omnitune/control/runtime_file.h"
 #include "omnitune/control/wheel_pi.h"
 
 namespace {
@@ -11,6 +12,11 @@ namespace {
 using omnitune::control::FeedForwardMode;
 using omnitune::control::OmniKinematicsParams;
 using omnitune::control::Pose;
+using omnitune::control::ParseRuntimeConfig;
+using omnitune::control::RuntimeConfig;
+using omnitune::control::WriteRuntimeHeader;
+using omnitune::control::WriteRuntimeJson;
+using omnitune::control::WriteRuntimeRos2;
 using omnitune::control::PoseControlCommand;
 using omnitune::control::PoseController;
 using omnitune::control::PoseControllerParams;
@@ -102,5 +108,33 @@ void BM_WheelPiUpdate(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_WheelPiUpdate);
+
+// Start-up, not a tick: parsing an exported runtime file (0 ROS 2 YAML, 1 JSON, 2 C header) and
+// building the controllers from it, as a robot does once.
+void BM_LoadRuntimeConfig(benchmark::State& state) {
+  RuntimeConfig c;
+  c.wheel_angles_deg = {-60.0, 60.0, 180.0};
+  c.wheel_distance = {0.191367, 0.191367, 0.191367};
+  c.wheel_diameter = {0.098566, 0.098566, 0.098566};
+  c.wheel_signs = {-1.0, -1.0, -1.0};
+  c.Kc = 0.5479568151580928, c.Ti = 0.208736, c.V0 = 1.30304, c.Vd = 0.521216;
+  c.v = {1.0, 0.121203, 5.417627914340817, 0.07448476462029216};
+  c.vn = {1.0, 0.105652, 4.722516970751021, 0.04731590407910485};
+  c.w = {1.0, 0.090826, 4.059812652722449, 0.01275060807677594};
+  c.window_table = {{0.5, 5}, {0.75, 8}, {1.0, 10}};
+  const std::string text = state.range(0) == 0 ? WriteRuntimeRos2(c) : state.range(0) == 1 ? WriteRuntimeJson(c)
+                                                                                             : WriteRuntimeHeader(c);
+  const char* name = state.range(0) == 0 ? "p.yaml" : state.range(0) == 1 ? "p.json" : "p.h";
+  for (auto _ : state) {
+    RuntimeConfig loaded = ParseRuntimeConfig(text, name);
+    PoseController pose(PoseParamsFrom(loaded, WindowForSpeed(loaded, 1.0)));
+    WheelPi pi(WheelPiParamsFrom(loaded));
+    benchmark::DoNotOptimize(pose.params().window);
+    benchmark::DoNotOptimize(pi.params().Kc);
+    benchmark::DoNotOptimize(loaded);
+  }
+  state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(text.size()));
+}
+BENCHMARK(BM_LoadRuntimeConfig)->Arg(0)->Arg(1)->Arg(2);
 
 }  // namespace

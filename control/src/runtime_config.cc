@@ -3,8 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <sstream>
 #include <stdexcept>
+
+#include "omnitune/control/runtime_file.h"
 
 namespace omnitune::control {
 
@@ -12,11 +13,17 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-std::string Num(double x) {
-  std::ostringstream s;
-  s.precision(17);
-  s << x;
-  return s.str();
+std::string Num(double x) { return FormatRuntimeDouble(x); }
+
+template <typename E>
+bool ParseEnum(const char* text, std::initializer_list<E> values, E* out) noexcept {
+  for (E e : values) {
+    if (std::strcmp(text, ToString(e)) == 0) {
+      *out = e;
+      return true;
+    }
+  }
+  return false;
 }
 
 using Problem = RuntimeConfig::Problem;
@@ -43,13 +50,7 @@ const char* ToString(AntiWindup mode) noexcept {
 }
 
 bool ParseAntiWindup(const char* text, AntiWindup* mode) noexcept {
-  for (AntiWindup m : {AntiWindup::kConditional, AntiWindup::kBackCalculation}) {
-    if (std::strcmp(text, ToString(m)) == 0) {
-      *mode = m;
-      return true;
-    }
-  }
-  return false;
+  return ParseEnum(text, {AntiWindup::kConditional, AntiWindup::kBackCalculation}, mode);
 }
 
 const char* ToString(PaperAccelerationScale scale) noexcept {
@@ -57,13 +58,7 @@ const char* ToString(PaperAccelerationScale scale) noexcept {
 }
 
 bool ParsePaperAccelerationScale(const char* text, PaperAccelerationScale* scale) noexcept {
-  for (PaperAccelerationScale s : {PaperAccelerationScale::kTimeScaleSquaredOver25, PaperAccelerationScale::kTimeScale}) {
-    if (std::strcmp(text, ToString(s)) == 0) {
-      *scale = s;
-      return true;
-    }
-  }
-  return false;
+  return ParseEnum(text, {PaperAccelerationScale::kTimeScaleSquaredOver25, PaperAccelerationScale::kTimeScale}, scale);
 }
 
 std::optional<Problem> RuntimeConfig::Check() const {

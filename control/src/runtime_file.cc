@@ -660,30 +660,17 @@ struct JsonParser {
       Object(key);
       return;
     }
-    if (text[pos] == '[') {
-      ++pos;
+    if (Eat('[')) {
       e.is_list = true;
-      Blank();
-      if (pos < text.size() && text[pos] == ']') {
-        ++pos;
-      } else {
-        for (;;) {
+      if (!Eat(']')) {
+        do {
           Blank();
           if (pos < text.size() && (text[pos] == '{' || text[pos] == '[')) {
             Error(key, "found a nested list or object, expected a list of numbers or strings");
           }
           e.items.push_back(Scalar(key));
-          Blank();
-          if (pos < text.size() && text[pos] == ',') {
-            ++pos;
-            continue;
-          }
-          if (pos < text.size() && text[pos] == ']') {
-            ++pos;
-            break;
-          }
-          Error(key, "expected ',' or ']' in a list");
-        }
+        } while (Eat(','));
+        if (!Eat(']')) Error(key, "expected ',' or ']' in a list");
       }
     } else {
       e.items.push_back(Scalar(key));
@@ -692,33 +679,27 @@ struct JsonParser {
     table[key] = e;
   }
 
+  // Skips blanks; consumes `c` if it is next.
+  bool Eat(char c) {
+    Blank();
+    if (pos >= text.size() || text[pos] != c) return false;
+    ++pos;
+    return true;
+  }
+
   void Object(const std::string& prefix) {
     ++pos;  // '{'
-    Blank();
-    if (pos < text.size() && text[pos] == '}') {
-      ++pos;
-      return;
-    }
-    for (;;) {
+    if (Eat('}')) return;
+    std::string key = prefix;
+    do {
       Blank();
       if (pos >= text.size() || text[pos] != '"') Error(prefix, "expected a quoted key");
       const std::string name = String(prefix);
-      const std::string key = prefix.empty() ? name : prefix + "." + name;
-      Blank();
-      if (pos >= text.size() || text[pos] != ':') Error(key, "expected ':' after the key");
-      ++pos;
+      key = prefix.empty() ? name : prefix + "." + name;
+      if (!Eat(':')) Error(key, "expected ':' after the key");
       Value(key);
-      Blank();
-      if (pos < text.size() && text[pos] == ',') {
-        ++pos;
-        continue;
-      }
-      if (pos < text.size() && text[pos] == '}') {
-        ++pos;
-        return;
-      }
-      Error(key, "expected ',' or '}' after the value");
-    }
+    } while (Eat(','));
+    if (!Eat('}')) Error(key, "expected ',' or '}' after the value");
   }
 
   ConfigTable Parse() {
@@ -978,26 +959,44 @@ std::string CommentBlock(const WriteOptions& o, const std::string& lead) {
   return s;
 }
 
+// Whether the YAML / JSON tree carries the field (empty optional tables are left out).
+bool InTree(const Field& f) {
+  if (f.header_only) return false;
+  const bool empty = (f.kind == Kind::kDoubleList && f.dl->empty()) || (f.kind == Kind::kIntList && f.il->empty());
+  return f.required || !empty;
+}
+
+// A dotted key as its mapping path and leaf ("pose.v.Kc": {pose, v}, Kc), and how many leading
+// mappings it shares with `open` (those of the previous key).
+struct TreeKey {
+  std::vector<std::string> path;
+  std::string leaf;
+  std::size_t common = 0;
+};
+
+TreeKey Split(const std::string& key, const std::vector<std::string>& open) {
+  TreeKey k;
+  std::size_t start = 0;
+  for (std::size_t dot; (dot = key.find('.', start)) != std::string::npos; start = dot + 1) {
+    k.path.push_back(key.substr(start, dot - start));
+  }
+  k.leaf = key.substr(start);
+  while (k.common < open.size() && k.common < k.path.size() && open[k.common] == k.path[k.common]) ++k.common;
+  return k;
+}
+
 // The tree as block YAML, `base` spaces in.
 std::string YamlTree(const Prepared& p, int base) {
   std::string s;
   std::vector<std::string> open;  // the mapping path of the previous line
   for (const Field& f : p.fields) {
-    if (f.header_only) continue;
-    if (f.kind == Kind::kDoubleList && f.dl->empty() && !f.required) continue;
-    if (f.kind == Kind::kIntList && f.il->empty() && !f.required) continue;
-    std::vector<std::string> path;
-    std::size_t start = 0;
-    for (std::size_t dot; (dot = f.key.find('.', start)) != std::string::npos; start = dot + 1) {
-      path.push_back(f.key.substr(start, dot - start));
+    if (!InTree(f)) continue;
+    const TreeKey k = Split(f.key, open);
+    for (std::size_t d = k.common; d < k.path.size(); ++d) {
+      s += std::string(static_cast<std::size_t>(base) + 2 * d, ' ') + k.path[d] + ":\n";
     }
-    std::size_t common = 0;
-    while (common < open.size() && common < path.size() && open[common] == path[common]) ++common;
-    for (std::size_t d = common; d < path.size(); ++d) {
-      s += std::string(static_cast<std::size_t>(base) + 2 * d, ' ') + path[d] + ":\n";
-    }
-    open = path;
-    s += std::string(static_cast<std::size_t>(base) + 2 * path.size(), ' ') + f.key.substr(start) + ": " + ValueText(f) + "\n";
+    open = k.path;
+    s += std::string(static_cast<std::size_t>(base) + 2 * k.path.size(), ' ') + k.leaf + ": " + ValueText(f) + "\n";
   }
   return s;
 }
@@ -1148,32 +1147,24 @@ std::string WriteRuntimeJson(const RuntimeConfig& config, const WriteOptions& o)
     }
   };
   for (const Field& f : p->fields) {
-    if (f.header_only) continue;
-    if (f.kind == Kind::kDoubleList && f.dl->empty() && !f.required) continue;
-    if (f.kind == Kind::kIntList && f.il->empty() && !f.required) continue;
-    std::vector<std::string> path;
-    std::size_t start = 0;
-    for (std::size_t dot; (dot = f.key.find('.', start)) != std::string::npos; start = dot + 1) {
-      path.push_back(f.key.substr(start, dot - start));
-    }
-    std::size_t common = 0;
-    while (common < open.size() && common < path.size() && open[common] == path[common]) ++common;
-    if (common < open.size()) {
-      close_to(common);
+    if (!InTree(f)) continue;
+    const TreeKey k = Split(f.key, open);
+    if (k.common < open.size()) {
+      close_to(k.common);
       first_in_level = false;
     }
-    for (std::size_t d = common; d < path.size(); ++d) {
-      s += (first_in_level ? "" : ",\n") + std::string(2 * (d + 1), ' ') + Quote(path[d]) + ": {\n";
-      open.push_back(path[d]);
+    for (std::size_t d = k.common; d < k.path.size(); ++d) {
+      s += (first_in_level ? "" : ",\n") + std::string(2 * (d + 1), ' ') + Quote(k.path[d]) + ": {\n";
+      open.push_back(k.path[d]);
       first_in_level = true;
     }
-    s += (first_in_level ? "" : ",\n") + std::string(2 * (path.size() + 1), ' ') + Quote(f.key.substr(start)) + ": " +
-         ValueText(f, true);
+    const std::string indent(2 * (k.path.size() + 1), ' ');
+    s += (first_in_level ? "" : ",\n") + indent + Quote(k.leaf) + ": " + ValueText(f, true);
     first_in_level = false;
     if (f.key == "generator.source" && !o.notes.empty()) {
       std::string notes;
       for (const std::string& n : o.notes) notes += (notes.empty() ? "" : ", ") + Quote(n);
-      s += ",\n" + std::string(2 * (path.size() + 1), ' ') + "\"notes\": [" + notes + "]";
+      s += ",\n" + indent + "\"notes\": [" + notes + "]";
     }
   }
   close_to(0);

@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "bag_manifest.h"
+
 namespace omnitune::ident {
 
 namespace fs = std::filesystem;
@@ -156,7 +158,8 @@ std::vector<double> GetPerWheel(const std::string& path, const YAML::Node& node,
 
 void ParseRead(const std::string& path, const YAML::Node& node, const std::string& prefix,
                ReadSpec& read) {
-  CheckKeys(path, node, prefix, {"header", "columns", "delimiter", "time"});
+  CheckKeys(path, node, prefix, {"header", "columns", "delimiter", "time", "topic", "fields"});
+  ParseBagOptions(path, node, prefix, read.bag);
   if (node["header"]) read.csv.header = GetBool(path, node["header"], prefix + ".header");
   if (node["columns"]) read.csv.columns = GetNames(path, node["columns"], prefix + ".columns");
   if (node["delimiter"]) {
@@ -410,7 +413,7 @@ std::string ListColumns(const CsvTable& table) {
 
 TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
   const std::string prefix = "experiments[" + std::to_string(x.index) + "]";
-  const CsvTable table = ReadCsv(x.path, x.read.csv);
+  const CsvTable table = IsBagFile(x.path) ? ReadBag(x.path, x.read.bag) : ReadCsv(x.path, x.read.csv);
   const ColumnIndex columns(table);
   const std::size_t rows = table.rows();
 

@@ -10,7 +10,7 @@
 #include <filesystem>
 
 #include "testing/test_util.h"
-#include "tuning/paper_fixtures.h"
+#include "tuning/paper_controller.h"
 
 namespace omnitune::testing {
 namespace {
@@ -18,18 +18,7 @@ namespace {
 bool Has(const std::string& text, const std::string& what) { return text.find(what) != std::string::npos; }
 
 
-struct ExportCli : ::testing::Test {
-  TempDir dir;
-  std::string controller = dir / "controller.yaml";
-  void SetUp() override {
-    WriteFile(dir / "models.json", kPaperModelsJson);
-    WriteFile(dir / "deadzone.json", kPaperDeadzoneJson);
-    const CliResult r = RunCli("-q tune --models '" + dir / "models.json" + "' --deadzone '" + dir / "deadzone.json" +
-                               "' -o '" + controller + "'");
-    ASSERT_EQ(r.code, 0) << r.err;
-  }
-  CliResult Export(const std::string& extra) { return RunCli("export --controller '" + controller + "' " + extra); }
-};
+struct ExportCli : PaperControllerTest {};
 
 TEST_F(ExportCli, Ros2ParameterFileCarriesTheGains) {
   const CliResult r = Export("--format ros2");

@@ -17,7 +17,7 @@
 #include "omnitune/tuning/reference_trajectories.h"
 #include "omnitune/tuning/validation.h"
 #include "testing/test_util.h"
-#include "tuning/paper_fixtures.h"
+#include "tuning/paper_controller.h"
 
 namespace omnitune::testing {
 namespace {
@@ -26,19 +26,7 @@ bool Has(const std::string& text, const std::string& what) { return text.find(wh
 
 bool Same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-struct ExportRoundTrip : ::testing::Test {
-  TempDir dir;
-  std::string controller = dir / "controller.yaml";
-  void SetUp() override {
-    WriteFile(dir / "models.json", kPaperModelsJson);
-    WriteFile(dir / "deadzone.json", kPaperDeadzoneJson);
-    const CliResult r = RunCli("-q tune --models '" + dir / "models.json" + "' --deadzone '" + dir / "deadzone.json" +
-                               "' -o '" + controller + "'");
-    ASSERT_EQ(r.code, 0) << r.err;
-  }
-  CliResult Export(const std::string& extra) { return RunCli("export --controller '" + controller + "' " + extra); }
-  void Edit(const std::string& from, const std::string& to) { WriteFile(controller, Replace(ReadFile(controller), from, to)); }
-};
+struct ExportRoundTrip : PaperControllerTest {};
 
 // One closed-loop run recorded at the wheel rate: what each controller saw and what it output.
 struct Recording {

@@ -9,7 +9,9 @@
 #include <fcntl.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <nav_msgs/Odometry.h>
+#include <nav_msgs/Path.h>
 #include <netinet/in.h>
 #include <ros/callback_queue.h>
 #include <ros/ros.h>
@@ -20,19 +22,62 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <fstream>
+#include <sstream>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <functional>
 #include <thread>
 
 #include "omnitune/control/runtime_file.h"
+#include "omnitune/ident/bag_reader.h"
+#include "omnitune/ident/csv.h"
 #include "omnitune/plant/plant.h"
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/tuning/reference_trajectories.h"
 #include "omnitune/tuning/validation.h"
 #include "ros1_params.h"
 #include "testing/test_util.h"
-#include "tuning/paper_fixtures.h"
+#include "tuning/paper_controller.h"
+
+// A message of any type, already serialized: how the test publishes custom message types that
+// have no generated C++ code (the bag stores their definitions, which is what the reader uses).
+struct RawMessage {
+  std::vector<std::uint8_t> bytes;
+  static inline std::string type, md5, definition;
+};
+
+namespace ros {
+namespace message_traits {
+template <>
+struct MD5Sum<RawMessage> {
+  static const char* value() { return RawMessage::md5.c_str(); }
+  static const char* value(const RawMessage&) { return value(); }
+};
+template <>
+struct DataType<RawMessage> {
+  static const char* value() { return RawMessage::type.c_str(); }
+  static const char* value(const RawMessage&) { return value(); }
+};
+template <>
+struct Definition<RawMessage> {
+  static const char* value() { return RawMessage::definition.c_str(); }
+  static const char* value(const RawMessage&) { return value(); }
+};
+}  // namespace message_traits
+namespace serialization {
+template <>
+struct Serializer<RawMessage> {
+  template <typename Stream>
+  static void write(Stream& stream, const RawMessage& m) {
+    std::memcpy(stream.advance(static_cast<std::uint32_t>(m.bytes.size())), m.bytes.data(), m.bytes.size());
+  }
+  static std::uint32_t serializedLength(const RawMessage& m) { return static_cast<std::uint32_t>(m.bytes.size()); }
+};
+}  // namespace serialization
+}  // namespace ros
 
 namespace omnitune::testing {
 namespace {
@@ -106,6 +151,28 @@ std::string Capture(const std::string& cmd) {
 
 bool Has(const std::string& text, const std::string& what) { return text.find(what) != std::string::npos; }
 
+// omnitune_ros1_node with the given arguments, stopped when it goes out of scope.
+struct Node {
+  pid_t pid;
+  Node(std::vector<std::string> args, const std::string& log) {
+    args.insert(args.begin(), std::string(OMNITUNE_BIN_DIR) + "/omnitune_ros1_node");
+    pid = Spawn(args, log);
+  }
+  ~Node() { Stop(pid); }
+  Node(const Node&) = delete;
+  Node& operator=(const Node&) = delete;
+};
+
+// Runs this process's ROS callbacks until `done` or `seconds` have passed; false on time-out.
+bool SpinUntil(const std::function<bool()>& done, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    ros::getGlobalCallbackQueue()->callAvailable(ros::WallDuration(0.001));
+  }
+  return true;
+}
+
 class Ros1 : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -142,10 +209,7 @@ class Ros1 : public ::testing::Test {
 
   void SetUp() override {
     if (!skip_.empty()) GTEST_SKIP() << skip_;
-    WriteFile(dir / "models.json", kPaperModelsJson);
-    WriteFile(dir / "deadzone.json", kPaperDeadzoneJson);
-    const CliResult r = RunCli("-q tune --models '" + dir / "models.json" + "' --deadzone '" + dir / "deadzone.json" +
-                               "' -o '" + controller + "'");
+    const CliResult r = TunePaperController(dir, controller);
     ASSERT_EQ(r.code, 0) << r.err;
   }
 
@@ -246,14 +310,9 @@ TEST_F(Ros1, ClosedLoopOverTopicsMatchesValidate) {
   const tuning::ReferenceShape shape = tuning::ReferenceShape::kSquareVaryingHeading;
   const double speed = 0.75;
 
-  const std::string bin = std::string(OMNITUNE_BIN_DIR) + "/omnitune_ros1_node";
-  const pid_t node = Spawn({bin, "__name:=omni_controller", "_trajectory:=square-th", "_speed:=0.75", "_trigger:=odometry"},
-                           dir / "node.log");
-  ASSERT_GT(node, 0);
-  struct Guard {
-    pid_t pid;
-    ~Guard() { Stop(pid); }
-  } guard{node};
+  const Node node({"__name:=omni_controller", "_trajectory:=square-th", "_speed:=0.75", "_trigger:=odometry"},
+                  dir / "node.log");
+  ASSERT_GT(node.pid, 0);
 
   ros::NodeHandle nh;
   ros::Publisher odom_pub = nh.advertise<nav_msgs::Odometry>("odom", 10);
@@ -266,15 +325,7 @@ TEST_F(Ros1, ClosedLoopOverTopicsMatchesValidate) {
   ros::Subscriber ref_sub = nh.subscribe<geometry_msgs::PoseStamped>(
       "reference", 10, [&](const geometry_msgs::PoseStamped::ConstPtr& m) { reference = *m; }, ros::VoidConstPtr(),
       ros::TransportHints().tcpNoDelay());
-  const auto spin_until = [&](auto done, double seconds) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-    while (!done()) {
-      if (std::chrono::steady_clock::now() > end) return false;
-      ros::getGlobalCallbackQueue()->callAvailable(ros::WallDuration(0.001));
-    }
-    return true;
-  };
-  ASSERT_TRUE(spin_until([&] { return odom_pub.getNumSubscribers() > 0 && refs_sub.getNumPublishers() > 0 &&
+  ASSERT_TRUE(SpinUntil([&] { return odom_pub.getNumSubscribers() > 0 && refs_sub.getNumPublishers() > 0 &&
                                       ref_sub.getNumPublishers() > 0; },
                          kStartupTimeout))
       << ReadFile(dir / "node.log");
@@ -315,7 +366,7 @@ TEST_F(Ros1, ClosedLoopOverTopicsMatchesValidate) {
       odom.pose.pose.orientation.w = std::cos(s.pose_W.theta / 2.0);
       const int before = refs_count;
       odom_pub.publish(odom);
-      ASSERT_TRUE(spin_until([&] { return refs_count > before && reference.header.stamp == odom.header.stamp; },
+      ASSERT_TRUE(SpinUntil([&] { return refs_count > before && reference.header.stamp == odom.header.stamp; },
                              kTickTimeout))
           << "no reply to the odometry at t = " << t << "\n" << ReadFile(dir / "node.log");
       ASSERT_EQ(refs.size(), static_cast<std::size_t>(n));
@@ -358,6 +409,311 @@ TEST_F(Ros1, ClosedLoopOverTopicsMatchesValidate) {
   std::printf("over ROS: e_d_avg %.9g m, e_theta_avg %.9g deg, e_h %.9g; in process: %.9g m, %.9g deg, %.9g (%zu ticks)\n",
               over_ros.e_d_avg, over_ros.e_theta_avg_deg, over_ros.e_h, in_process.metrics.e_d_avg,
               in_process.metrics.e_theta_avg_deg, in_process.metrics.e_h, robot_poses.size());
+}
+
+
+// A trajectory from a nav_msgs/Path, and the wheel PIs in the node (wheel speeds in, voltages out).
+TEST_F(Ros1, NodeFollowsAPathMessageAndRunsTheWheelPis) {
+  ExportRos1("pathnode");
+  const Node node({"__name:=pathnode", "_trigger:=odometry", "_run_wheel_pi:=true"}, dir / "path.log");
+  ASSERT_GT(node.pid, 0);
+  ros::NodeHandle nh;
+  ros::Publisher path_pub = nh.advertise<nav_msgs::Path>("path", 1);
+  ros::Publisher odom_pub = nh.advertise<nav_msgs::Odometry>("odom", 10);
+  ros::Publisher speeds_pub = nh.advertise<std_msgs::Float64MultiArray>("wheel_speeds", 10);
+  std::vector<double> refs, volts;
+  geometry_msgs::PoseStamped reference;
+  ros::Subscriber refs_sub = nh.subscribe<std_msgs::Float64MultiArray>(
+      "wheel_speed_refs", 10, [&](const std_msgs::Float64MultiArray::ConstPtr& m) { refs = m->data; });
+  ros::Subscriber volts_sub = nh.subscribe<std_msgs::Float64MultiArray>(
+      "wheel_voltages", 10, [&](const std_msgs::Float64MultiArray::ConstPtr& m) { volts = m->data; });
+  ros::Subscriber ref_sub = nh.subscribe<geometry_msgs::PoseStamped>(
+      "reference", 10, [&](const geometry_msgs::PoseStamped::ConstPtr& m) { reference = *m; });
+  ASSERT_TRUE(SpinUntil([&] { return path_pub.getNumSubscribers() > 0 && odom_pub.getNumSubscribers() > 0 &&
+                                      speeds_pub.getNumSubscribers() > 0 && refs_sub.getNumPublishers() > 0 &&
+                                      volts_sub.getNumPublishers() > 0 && ref_sub.getNumPublishers() > 0; },
+                         kStartupTimeout))
+      << ReadFile(dir / "path.log");
+  nav_msgs::Path path;
+  for (int k = 0; k < 50; ++k) {
+    geometry_msgs::PoseStamped p;
+    p.pose.position.x = 1.0 + 0.04 * k;
+    p.pose.orientation.w = 1.0;
+    path.poses.push_back(p);
+  }
+  path_pub.publish(path);
+  // Odometry at the path's start until the node plays the path (its reference leaves the origin).
+  nav_msgs::Odometry odom;
+  odom.pose.pose.position.x = 1.0;
+  odom.pose.pose.orientation.w = 1.0;
+  int k = 0;
+  ASSERT_TRUE(SpinUntil([&] {
+    if (reference.pose.position.x > 0.5) return true;
+    odom.header.stamp = ros::Time(100.0 + 0.04 * k++);
+    odom_pub.publish(odom);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    return false;
+  }, kTickTimeout)) << ReadFile(dir / "path.log");
+  ASSERT_TRUE(SpinUntil([&] { return refs.size() == 3; }, kTickTimeout));
+  // Let the odometry still in flight be answered: the node's references are then the last ones seen.
+  (void)SpinUntil([] { return false; }, 0.3);
+  ASSERT_GT(std::abs(refs[0]) + std::abs(refs[1]), 1.0);  // moving along the line: wheel speeds
+  const std::vector<double> sent_refs = refs;
+  std_msgs::Float64MultiArray speeds;
+  speeds.data = {0.5, -0.25, 0.0};
+  speeds_pub.publish(speeds);
+  ASSERT_TRUE(SpinUntil([&] { return volts.size() == 3; }, kTickTimeout)) << ReadFile(dir / "path.log");
+  const tuning::ControllerConfig config = tuning::ReadControllerConfig(controller);
+  for (std::size_t i = 0; i < 3; ++i) {
+    control::WheelPi pi(tuning::WheelPiParamsFrom(config));
+    EXPECT_EQ(volts[i], pi.Update(sent_refs[i], speeds.data[i]).voltage) << i;
+  }
+}
+
+// ---- ROS 1 bags as a log source --------------------------------------------------------------
+
+// Little-endian ROS 1 wire format.
+struct Wire {
+  std::vector<std::uint8_t> bytes;
+  template <typename T>
+  void Put(T v) {
+    std::uint8_t raw[sizeof v];
+    std::memcpy(raw, &v, sizeof v);
+    bytes.insert(bytes.end(), raw, raw + sizeof v);
+  }
+  void Header(std::uint32_t seq, double t) {
+    Put(seq);
+    const ros::Time stamp(t);
+    Put(stamp.sec);
+    Put(stamp.nsec);
+    Put(std::uint32_t{4});
+    bytes.insert(bytes.end(), {'b', 'a', 's', 'e'});
+  }
+};
+
+constexpr const char* kHeaderDefinition =
+    "================================================================================\n"
+    "MSG: std_msgs/Header\nuint32 seq\ntime stamp\nstring frame_id\n";
+
+// The wheel-motor log of the simulated robot as a custom message with a variable-length array of
+// a nested custom type (and a constant, which takes no space on the wire).
+constexpr const char* kMotorsDefinition =
+    "# One row of the simulated 5DPO robot's motor log (10 ms).\n"
+    "Header header\nfloat64 vbatt  # battery [V]\nMotor[] motors\n";
+constexpr const char* kMotorDefinition =
+    "================================================================================\n"
+    "MSG: omnitune_sim/Motor\nint8 MAX_PWM_BITS=10\nint16 pwm\nint32 ticks  # encoder ticks in the period\n"
+    "float64 angular_speed\n";
+// The body log: fixed-length arrays and a nested type from another package.
+constexpr const char* kBodyDefinition =
+    "Header header\nint32[3] enc\nint16[3] pwm\nfloat64[3] w_ref\ngeometry_msgs/Vector3 body_ref\nfloat64 vbatt\n";
+constexpr const char* kVector3Definition =
+    "================================================================================\n"
+    "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n";
+
+std::int64_t Whole(double x) {
+  EXPECT_EQ(x, std::round(x)) << "a log value that should be an integer";
+  return static_cast<std::int64_t>(std::llround(x));
+}
+
+RawMessage MotorsMessage(const ident::CsvTable& t, std::size_t r) {
+  Wire w;
+  w.Header(static_cast<std::uint32_t>(r), t.columns[0][r]);
+  w.Put(t.columns[1][r]);  // vbatt
+  w.Put(std::uint32_t{3});
+  for (std::size_t m = 0; m < 3; ++m) {
+    w.Put(static_cast<std::int16_t>(Whole(t.columns[2 + m][r])));   // pwm1..3
+    w.Put(static_cast<std::int32_t>(Whole(t.columns[8 + m][r])));   // o1..3
+    w.Put(t.columns[14 + m][r]);                                     // wWh1..3
+  }
+  return {w.bytes};
+}
+
+RawMessage BodyMessage(const ident::CsvTable& t, std::size_t r) {
+  // t, enc1..3, pwm1..3, w_ref1..3, v_ref, vn_ref, w_ref, vbatt
+  Wire w;
+  w.Header(static_cast<std::uint32_t>(r), t.columns[0][r]);
+  for (std::size_t m = 0; m < 3; ++m) w.Put(static_cast<std::int32_t>(Whole(t.columns[1 + m][r])));
+  for (std::size_t m = 0; m < 3; ++m) w.Put(static_cast<std::int16_t>(Whole(t.columns[4 + m][r])));
+  for (std::size_t m = 0; m < 3; ++m) w.Put(t.columns[7 + m][r]);
+  for (std::size_t m = 0; m < 3; ++m) w.Put(t.columns[10 + m][r]);
+  w.Put(t.columns[13][r]);
+  return {w.bytes};
+}
+
+struct Log {
+  std::string motion, csv, topic;
+  bool body = false;
+};
+
+const std::vector<Log>& Logs() {
+  static const std::vector<Log> logs = {
+      {"v", "motors/run_pwm_v.csv", "/motors/v", false},  {"vn", "motors/run_pwm_vn.csv", "/motors/vn", false},
+      {"w", "motors/run_pwm_w.csv", "/motors/w", false},  {"v", "body/v.csv", "/body/v", true},
+      {"vn", "body/vn.csv", "/body/vn", true},            {"w", "body/w.csv", "/body/w", true}};
+  return logs;
+}
+
+const char* kBodyColumns = "[t, enc1, enc2, enc3, pwm1, pwm2, pwm3, w_ref1, w_ref2, w_ref3, v_ref, vn_ref, w_ref, vbatt]";
+
+constexpr const char* kMotorsFields =
+    "t: header.stamp, vbatt: vbatt, pwm1: motors[0].pwm, pwm2: motors[1].pwm, pwm3: motors[2].pwm, "
+    "o1: motors[0].ticks, o2: motors[1].ticks, o3: motors[2].ticks";
+constexpr const char* kBodyFields =
+    "t: header.stamp, enc1: enc[0], enc2: enc[1], enc3: enc[2], pwm1: pwm[0], pwm2: pwm[1], pwm3: pwm[2], "
+    "v_ref: body_ref.x, vn_ref: body_ref.y, w_ref: body_ref.z, vbatt: vbatt";
+
+std::string ManifestHead() {
+  return "format: omnitune-dataset/1\nname: sim-5dpo\n"
+         "robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}\n"
+         "channels:\n"
+         "  V1: pwm1 * vbatt / 1023\n  V2: pwm2 * vbatt / 1023\n  V3: pwm3 * vbatt / 1023\n"
+         "  w1: o1 * 2 * _pi / 12288 / 0.01\n  w2: o2 * 2 * _pi / 12288 / 0.01\n  w3: o3 * 2 * _pi / 12288 / 0.01\n"
+         "experiments:\n";
+}
+
+// The same six step experiments, from the CSV logs or from the bag (`read` differs only).
+std::string Manifest(const std::string& bag) {
+  std::string s = ManifestHead();
+  for (const Log& l : Logs()) {
+    s += "  - kind: " + std::string(l.body ? "body_step" : "wheel_step") + "\n    motion: " + l.motion + "\n";
+    s += "    file: " + (bag.empty() ? SourceDir() + "/datasets/sim-5dpo/" + l.csv : bag) + "\n";
+    if (!bag.empty()) {
+      // Block style: in a flow mapping `[` would open a list, so paths there need quotes.
+      const std::string fields = l.body ? kBodyFields : kMotorsFields;
+      std::string block;
+      for (std::size_t at = 0, comma; at < fields.size(); at = comma + 2) {
+        comma = fields.find(", ", at);
+        if (comma == std::string::npos) comma = fields.size();
+        block += "        " + fields.substr(at, comma - at) + "\n";
+      }
+      s += "    read:\n      topic: " + l.topic + "\n      fields:\n" + block;
+    } else if (l.body) {
+      s += "    read:\n      header: false\n      columns: " + std::string(kBodyColumns) + "\n";
+    }
+    if (l.body) {
+      s += "    channels:\n      w1: enc1 * 2 * _pi / 12288 / 0.01\n      w2: enc2 * 2 * _pi / 12288 / 0.01\n"
+           "      w3: enc3 * 2 * _pi / 12288 / 0.01\n    body_velocity: [w1, w2, w3]\n";
+      s += "    input: " + l.motion + "_ref\n    output: " + l.motion + "\n";
+    } else if (l.motion == "v") {
+      s += "    input: [V1, V2]\n    output: [w1, w2]\n";
+    } else {
+      s += "    input: [V1, V2, V3]\n    output: [w1, w2, w3]\n";
+    }
+  }
+  return s;
+}
+
+// Publishes the six simulated logs on six topics while a real `rosbag record` records them.
+TEST_F(Ros1, BagRecordedFromTheSimulatedRobotGivesTheSameModelsAsTheCsvLogs) {
+  const std::string bag = dir / "sim.bag";
+  std::vector<std::string> argv = {"rosbag", "record", "-O", bag, "__name:=omnitune_recorder"};
+  for (const Log& l : Logs()) argv.push_back(l.topic);
+  const pid_t recorder = Spawn(argv, dir / "record.log");
+  ASSERT_GT(recorder, 0);
+  ros::NodeHandle nh;
+  std::vector<ros::Publisher> pubs;
+  std::vector<ident::CsvTable> tables;
+  for (const Log& l : Logs()) {
+    RawMessage::type = l.body ? "omnitune_sim/BodyLog" : "omnitune_sim/Motors";
+    RawMessage::md5 = l.body ? "0123456789abcdef0123456789abcdef" : "fedcba9876543210fedcba9876543210";
+    RawMessage::definition = l.body ? std::string(kBodyDefinition) + kHeaderDefinition + kVector3Definition
+                                    : std::string(kMotorsDefinition) + kHeaderDefinition + kMotorDefinition;
+    pubs.push_back(nh.advertise<RawMessage>(l.topic, 2000));
+    ident::CsvOptions csv;
+    csv.header = !l.body;
+    tables.push_back(ident::ReadCsv(SourceDir() + "/datasets/sim-5dpo/" + l.csv, csv));
+  }
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(kStartupTimeout);
+  for (const ros::Publisher& p : pubs) {
+    while (p.getNumSubscribers() == 0) {
+      ASSERT_LT(std::chrono::steady_clock::now(), end) << "rosbag record did not subscribe: " << ReadFile(dir / "record.log");
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+  for (std::size_t k = 0; k < Logs().size(); ++k) {
+    for (std::size_t r = 0; r < tables[k].rows(); ++r) {
+      pubs[k].publish(Logs()[k].body ? BodyMessage(tables[k], r) : MotorsMessage(tables[k], r));
+      // rosbag record keeps 100 messages per topic in its subscriber queue: pace well below that.
+      if (r % 10 == 9) std::this_thread::sleep_for(std::chrono::milliseconds(3));
+    }
+  }
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  Stop(recorder);
+  // `rosbag record` is a script around the recorder process, which may still be closing the bag
+  // (renaming sim.bag.active) when the script has exited.
+  const auto closed = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while ((!std::filesystem::exists(bag) || std::filesystem::exists(bag + ".active")) &&
+         std::chrono::steady_clock::now() < closed) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(std::filesystem::exists(bag)) << ReadFile(dir / "record.log");
+  // Every message arrived, in order, with the values of the log.
+  for (std::size_t k = 0; k < Logs().size(); ++k) {
+    ident::BagOptions o;
+    o.topic = Logs()[k].topic;
+    o.fields = {{"t", "header.stamp"}, {"vbatt", "vbatt"}};
+    const ident::CsvTable t = ident::ReadBag(bag, o);
+    ASSERT_EQ(t.rows(), tables[k].rows()) << o.topic;
+    EXPECT_EQ(t.columns[1], tables[k].columns[Logs()[k].body ? 13 : 1]) << o.topic;
+  }
+  const std::string csv_manifest = dir / "csv.yaml", bag_manifest = dir / "bag.yaml";
+  WriteFile(csv_manifest, Manifest(""));
+  WriteFile(bag_manifest, Manifest(bag));
+  const CliResult from_csv = RunCli("--json ident '" + csv_manifest + "' -o '" + dir / "csv_models.json" + "'");
+  const CliResult from_bag = RunCli("--json ident '" + bag_manifest + "' -o '" + dir / "bag_models.json" + "'");
+  ASSERT_EQ(from_csv.code, 0) << from_csv.err;
+  ASSERT_EQ(from_bag.code, 0) << from_bag.err;
+  const auto a = nlohmann::json::parse(from_csv.out), b = nlohmann::json::parse(from_bag.out);
+  // Same numbers in, same fits out; the only difference is the time column, t from the log
+  // versus header.stamp (sec + nsec 1e-9), which can differ by one ulp. 1e-9 relative on every
+  // fitted figure is far below the fits' own confidence intervals (percent).
+  ASSERT_EQ(a["segments"].size(), b["segments"].size());
+  ASSERT_GE(a["segments"].size(), 6u);
+  for (std::size_t k = 0; k < a["segments"].size(); ++k) {
+    for (const char* f : {"K", "tau", "L", "t_step"}) {
+      const double x = a["segments"][k][f].get<double>(), y = b["segments"][k][f].get<double>();
+      EXPECT_NEAR(x, y, 1e-9 * std::max(1.0, std::abs(x))) << "segment " << k << " " << f;
+    }
+    EXPECT_EQ(a["segments"][k]["valid"], b["segments"][k]["valid"]);
+  }
+  for (const char* f : {"K", "tau", "L"}) {
+    const double x = a["model"]["wheel"][f].get<double>(), y = b["model"]["wheel"][f].get<double>();
+    EXPECT_NEAR(x, y, 1e-9 * std::max(1.0, std::abs(x))) << "wheel " << f;
+    for (const char* axis : {"v", "vn", "w"}) {
+      const double p = a["model"]["body"][axis][f].get<double>(), q = b["model"]["body"][axis][f].get<double>();
+      EXPECT_NEAR(p, q, 1e-9 * std::max(1.0, std::abs(p))) << "body " << axis << " " << f;
+    }
+  }
+  std::printf("wheel model from CSV: K %.9g tau %.9g; from the bag: K %.9g tau %.9g\n", a["model"]["wheel"]["K"].get<double>(),
+              a["model"]["wheel"]["tau"].get<double>(), b["model"]["wheel"]["K"].get<double>(),
+              b["model"]["wheel"]["tau"].get<double>());
+
+  // Bad input: exit 2, the message locates the problem.
+  WriteFile(bag_manifest, Replace(Manifest(bag), "topic: /motors/vn", "topic: /motors/nope"));
+  const std::string out = " -o '" + dir / "bad.json" + "'";
+  CliResult r = RunCli("ident '" + bag_manifest + "'" + out);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(Has(r.err, "read.topic: found '/motors/nope', expected a topic of")) << r.err;
+  EXPECT_TRUE(Has(r.err, "/motors/vn (omnitune_sim/Motors)")) << r.err;
+  EXPECT_TRUE(Has(r.err, bag_manifest + ":")) << r.err;
+  WriteFile(bag_manifest, Replace(Manifest(bag), "o3: motors[2].ticks", "o3: motors[2].speed"));
+  r = RunCli("ident '" + bag_manifest + "'" + out);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(Has(r.err, "read.fields.o3: found 'motors[2].speed', expected a numeric field of omnitune_sim/Motors")) << r.err;
+  EXPECT_TRUE(Has(r.err, "header.seq, header.stamp, vbatt, motors[].pwm, motors[].ticks, motors[].angular_speed")) << r.err;
+  WriteFile(bag_manifest, Replace(Manifest(bag), "o3: motors[2].ticks", "o3: motors[3].ticks"));
+  r = RunCli("ident '" + bag_manifest + "'" + out);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(Has(r.err, "message 1 of /motors/v: motors[3].ticks: index out of range (read.fields.o3)")) << r.err;
+  const std::string truncated = dir / "cut.bag";
+  const std::string bytes = ReadFile(bag);
+  WriteFile(truncated, bytes.substr(0, bytes.size() / 2));
+  WriteFile(bag_manifest, Manifest(truncated));
+  r = RunCli("ident '" + bag_manifest + "'" + out);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(Has(r.err, truncated + ": truncated bag")) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad.json"));  // nothing half-written
 }
 
 }  // namespace

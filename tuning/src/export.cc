@@ -37,6 +37,13 @@ void Judge(const std::string& what, const LoopMargins& m, double max_ms, const M
   }
 }
 
+using Writer = std::string (*)(const control::RuntimeConfig&, const control::WriteOptions&);
+
+std::string Write(const ControllerConfig& c, const control::WriteOptions& o, Writer writer) {
+  ValidateControllerConfig(c);
+  return writer(RuntimeConfigFrom(c), o);
+}
+
 control::WriteOptions Named(const std::string& node, const std::string& ns, const std::string& prefix) {
   control::WriteOptions o;
   o.ros2_node = node;
@@ -73,23 +80,19 @@ ExportCheck CheckForExport(const ControllerConfig& c) {
 }
 
 std::string ExportRos2(const ControllerConfig& c, const control::WriteOptions& o) {
-  ValidateControllerConfig(c);
-  return control::WriteRuntimeRos2(RuntimeConfigFrom(c), o);
+  return Write(c, o, control::WriteRuntimeRos2);
 }
 
 std::string ExportRos1(const ControllerConfig& c, const control::WriteOptions& o) {
-  ValidateControllerConfig(c);
-  return control::WriteRuntimeRos1(RuntimeConfigFrom(c), o);
+  return Write(c, o, control::WriteRuntimeRos1);
 }
 
 std::string ExportHeader(const ControllerConfig& c, const control::WriteOptions& o) {
-  ValidateControllerConfig(c);
-  return control::WriteRuntimeHeader(RuntimeConfigFrom(c), o);
+  return Write(c, o, control::WriteRuntimeHeader);
 }
 
 std::string ExportJson(const ControllerConfig& c, const control::WriteOptions& o) {
-  ValidateControllerConfig(c);
-  return control::WriteRuntimeJson(RuntimeConfigFrom(c), o);
+  return Write(c, o, control::WriteRuntimeJson);
 }
 
 std::string ExportRos2(const ControllerConfig& c, const std::string& node) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "omnitune/control/kinematics.h"
+#include "omnitune/ident/bag_reader.h"
 #include "omnitune/ident/csv.h"
 #include "omnitune/ident/timeseries.h"
 
@@ -57,6 +58,7 @@ struct ChannelDef {
 struct ReadSpec {
   CsvOptions csv;
   std::string time = "t";  ///< name of the time column [s]
+  BagOptions bag;          ///< a `.bag` log: read.topic and read.fields (bag_reader.h)
 };
 
 struct ExperimentSpec {

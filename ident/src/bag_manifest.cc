@@ -1,0 +1,46 @@
+#include "bag_manifest.h"
+
+#include <stdexcept>
+
+#include "omnitune/ident/csv.h"
+
+namespace omnitune::ident {
+
+namespace {
+
+std::string Where(const std::string& path, const YAML::Node& node) {
+  const YAML::Mark m = node.Mark();
+  if (m.line < 0) return path;
+  return path + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
+}
+
+[[noreturn]] void Fail(const std::string& path, const YAML::Node& node, const std::string& key, const std::string& what) {
+  throw std::invalid_argument(Where(path, node) + ": " + key + ": " + what);
+}
+
+}  // namespace
+
+void ParseBagOptions(const std::string& path, const YAML::Node& read, const std::string& prefix, BagOptions& bag) {
+  if (const YAML::Node t = read["topic"]) {
+    if (!t.IsScalar() || t.Scalar().empty()) Fail(path, t, prefix + ".topic", "expected a topic name such as /motors");
+    bag.topic = t.Scalar();
+    bag.where = Where(path, t);
+  }
+  if (const YAML::Node f = read["fields"]) {
+    if (!f.IsMap() || f.size() == 0) {
+      Fail(path, f, prefix + ".fields", "expected a mapping column: field path, e.g. {t: header.stamp, w1: motors[0].speed}");
+    }
+    bag.fields.clear();
+    for (const auto& kv : f) {
+      const std::string name = kv.first.as<std::string>();
+      if (!IsIdentifier(name)) {
+        Fail(path, kv.first, prefix + ".fields." + name, "expected a column name [A-Za-z_][A-Za-z0-9_]*");
+      }
+      if (!kv.second.IsScalar()) Fail(path, kv.second, prefix + ".fields." + name, "expected a field path");
+      bag.fields.emplace_back(name, kv.second.Scalar());
+    }
+    if (bag.where.empty()) bag.where = Where(path, f);
+  }
+}
+
+}  // namespace omnitune::ident
