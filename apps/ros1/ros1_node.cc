@@ -100,7 +100,9 @@ class Node {
     if (!file.empty()) {
       trajectory_.poses = ReadPoses(file);
     } else if (!shape.empty()) {
-      trajectory_.poses = tuning::GenerateReferenceTrajectory(tuning::ParseReferenceShape(shape));
+      tuning::SpeedProfile profile;  // points one trajectory.dt apart, as the file says
+      profile.dt = config_.settings.trajectory_dt;
+      trajectory_.poses = tuning::GenerateReferenceTrajectory(tuning::ParseReferenceShape(shape), profile);
     }
     if (!trajectory_.poses.empty()) trajectory_.Validate();  // none: wait for a path message
 

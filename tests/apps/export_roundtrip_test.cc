@@ -188,12 +188,20 @@ TEST_F(ExportRoundTrip, FailingMarginsAreRecomputedAndRefusedUnlessForced) {
   EXPECT_TRUE(Has(ReadFile(file), "pose loop v: stable NO"));
 }
 
-TEST_F(ExportRoundTrip, MarginsMarkedUnstableByTuneAreRefused) {
+TEST_F(ExportRoundTrip, StoredMarginsAreReportedNotTrusted) {
+  // A margins block that contradicts the gains is stale: said so, the recomputed margins decide.
+  Edit("wheel_pi: {stable: true", "wheel_pi: {stable: false");
+  CliResult r = Export("--format json");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(Has(r.err, "wheel PI loop: the margins block says Ms = 1.03819 (unstable)")) << r.err;
+  EXPECT_TRUE(Has(r.err, "the block is stale")) << r.err;
+  // tune's verdict over the fitted spread (which only tune can compute) is passed on as a warning.
+  Edit("wheel_pi: {stable: false", "wheel_pi: {stable: true");
   Edit("stable_over_spread: true", "stable_over_spread: false");
-  const CliResult r = Export("--format json");
-  EXPECT_EQ(r.code, 1);
+  r = Export("--format json");
+  EXPECT_EQ(r.code, 0);
   EXPECT_TRUE(Has(r.err, "unstable at a corner of the fitted spread")) << r.err;
-  EXPECT_TRUE(r.out.empty());
+  EXPECT_FALSE(r.out.empty());
 }
 
 TEST_F(ExportRoundTrip, BadRuntimeBlockIsLocated) {

@@ -31,9 +31,9 @@ void Judge(const std::string& what, const LoopMargins& m, double max_ms, const M
                                         what, stored->Ms, stored->stable ? "stable" : "unstable", m.peak_sensitivity,
                                         m.stable ? "stable" : "unstable"));
   } else if (!stored->stable_over_spread) {
-    // Only tune knows the fitted spread; its verdict holds while the gains are unchanged.
-    out->accepted = false;
-    out->failures.push_back(what + ": unstable at a corner of the fitted spread (margins block written by tune)");
+    // Only tune knows the fitted spread; its verdict holds while the gains are unchanged. It is a
+    // warning: `tune --nominal-only` accepts such a configuration on purpose.
+    out->warnings.push_back(what + ": unstable at a corner of the fitted spread (margins block written by tune)");
   }
 }
 
