@@ -570,16 +570,13 @@ struct JsonParser {
   ConfigTable table;
   std::size_t pos = 0;
 
+  std::vector<std::size_t> line_starts;  // offsets of the first character of each line
+
   void Where(std::size_t at, int* line, int* column) const {
-    *line = 1;
-    std::size_t line_start = 0;
-    for (std::size_t k = 0; k < at && k < text.size(); ++k) {
-      if (text[k] == '\n') {
-        ++*line;
-        line_start = k + 1;
-      }
-    }
-    *column = static_cast<int>(at - line_start) + 1;
+    const auto it = std::upper_bound(line_starts.begin(), line_starts.end(), at);
+    const auto index = static_cast<std::size_t>(it - line_starts.begin()) - 1;
+    *line = static_cast<int>(index) + 1;
+    *column = static_cast<int>(at - line_starts[index]) + 1;
   }
 
   [[noreturn]] void Error(const std::string& key, const std::string& what) const {
@@ -703,6 +700,10 @@ struct JsonParser {
   }
 
   ConfigTable Parse() {
+    line_starts = {0};
+    for (std::size_t k = 0; k < text.size(); ++k) {
+      if (text[k] == '\n') line_starts.push_back(k + 1);
+    }
     Blank();
     if (pos >= text.size() || text[pos] != '{') Error("", "expected a JSON object");
     Object("");
@@ -1104,7 +1105,7 @@ ConfigTable ParseRuntimeTable(const std::string& text, const std::string& source
       if (!IsIdentifier(options.header_prefix)) Fail(source, 0, 0, "header_prefix", "expected a C identifier");
       return ParseHeader(text, source, options.header_prefix);
     case RuntimeFileFormat::kJson:
-      return JsonParser{text, source, {}}.Parse();
+      return JsonParser{text, source, {}, 0, {}}.Parse();
     default:
       return StripRoot(ParseYaml(text, source), source);
   }

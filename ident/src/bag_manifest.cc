@@ -31,6 +31,7 @@ void ParseBagOptions(const std::string& path, const YAML::Node& read, const std:
       Fail(path, f, prefix + ".fields", "expected a mapping column: field path, e.g. {t: header.stamp, w1: motors[0].speed}");
     }
     bag.fields.clear();
+    bag.field_where.clear();
     for (const auto& kv : f) {
       const std::string name = kv.first.as<std::string>();
       if (!IsIdentifier(name)) {
@@ -38,6 +39,7 @@ void ParseBagOptions(const std::string& path, const YAML::Node& read, const std:
       }
       if (!kv.second.IsScalar()) Fail(path, kv.second, prefix + ".fields." + name, "expected a field path");
       bag.fields.emplace_back(name, kv.second.Scalar());
+      bag.field_where.push_back(Where(path, kv.second));
     }
     if (bag.where.empty()) bag.where = Where(path, f);
   }

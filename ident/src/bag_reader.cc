@@ -372,7 +372,8 @@ CsvTable ReadBag(const std::string& path, const BagOptions& options) {
   Leaves(types, type, "", &leaves);
 
   // Check the paths against the definition before decoding: a wrong one lists what exists.
-  for (const auto& [name, field] : options.fields) {
+  for (std::size_t c = 0; c < options.fields.size(); ++c) {
+    const auto& [name, field] = options.fields[c];
     if (field == "@time") continue;
     std::string t = type;
     bool ok = true;
@@ -397,7 +398,8 @@ CsvTable ReadBag(const std::string& path, const BagOptions& options) {
     }
     if (ok && (!IsPrimitive(t) || t == "string")) ok = false;
     if (!ok) {
-      throw std::invalid_argument(where + ": read.fields." + name + ": found '" + field + "', expected a numeric field of " +
+      const std::string at = c < options.field_where.size() ? options.field_where[c] : where;
+      throw std::invalid_argument(at + ": read.fields." + name + ": found '" + field + "', expected a numeric field of " +
                                   type + " (topic " + options.topic + "): " + Join(leaves) + ", or @time");
     }
   }

@@ -28,8 +28,10 @@ struct BagOptions {
   std::string topic;
   /// Columns: name (an identifier, used by channels and `read.time`) -> field path.
   std::vector<std::pair<std::string, std::string>> fields;
-  /// Where the options were written (manifest:line:col), for messages.
+  /// Where the options were written (manifest:line:col), for messages: the topic, and each
+  /// field's path (same order as `fields`; may be empty).
   std::string where;
+  std::vector<std::string> field_where;
 };
 
 /// True for a file name ending in `.bag`.
