@@ -470,6 +470,31 @@ TEST_F(Ros1, NodeFollowsAPathMessageAndRunsTheWheelPis) {
   }
 }
 
+// The default trigger: a tick every pose.period of ROS time on the latest odometry, here with a
+// trajectory from a file. One odometry message is enough for the ticks to keep coming.
+TEST_F(Ros1, TimerTriggerTicksOnItsOwnWithATrajectoryFile) {
+  ExportRos1("timernode");
+  WriteFile(dir / "line.txt", "# x y theta\n2.0, 0.0, 0.0\n2.04, 0.0, 0.0\n2.08, 0.0, 0.0\n2.12, 0.0, 0.0\n");
+  const Node node({"__name:=timernode", "_trajectory_file:=" + dir / "line.txt"}, dir / "timer.log");
+  ros::NodeHandle nh;
+  ros::Publisher odom_pub = nh.advertise<nav_msgs::Odometry>("odom", 10);
+  int ticks = 0;
+  geometry_msgs::PoseStamped reference;
+  ros::Subscriber ref_sub = nh.subscribe<geometry_msgs::PoseStamped>(
+      "reference", 10, [&](const geometry_msgs::PoseStamped::ConstPtr& m) { reference = *m, ++ticks; });
+  ASSERT_TRUE(SpinUntil([&] { return odom_pub.getNumSubscribers() > 0 && ref_sub.getNumPublishers() > 0; },
+                        kStartupTimeout))
+      << ReadFile(dir / "timer.log");
+  nav_msgs::Odometry odom;
+  odom.header.stamp = ros::Time::now();
+  odom.pose.pose.position.x = 2.0;
+  odom.pose.pose.orientation.w = 1.0;
+  odom_pub.publish(odom);
+  ASSERT_TRUE(SpinUntil([&] { return ticks >= 5; }, kTickTimeout)) << ReadFile(dir / "timer.log");
+  EXPECT_GE(reference.pose.position.x, 2.0);  // the file's trajectory
+  EXPECT_LE(reference.pose.position.x, 2.12);
+}
+
 // ---- ROS 1 bags as a log source --------------------------------------------------------------
 
 // Little-endian ROS 1 wire format.
