@@ -123,7 +123,7 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
       const std::pair<const char*, const char*> exports[] = {{"ros2", "omni_controller.ros2.yaml"},
                                                              {"ros1", "omni_controller.ros1.yaml"},
                                                              {"header", "omni_controller.h"},
-                                                             {"json", "controller.json"}};
+                                                             {"json", "omni_controller.json"}};
       for (const auto& [format, file] : exports) {
         if (code == kExitOk) code = step("export " + std::string(format), {"export", "--controller", in("controller.yaml"), "--format", format, "-o", in(file)});
       }

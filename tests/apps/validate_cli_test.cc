@@ -82,7 +82,7 @@ TEST(PipelineCli, RunsEveryStepOnTheSimulatedDataset) {
                         "' --plant ideal --validate-args=--trajectory,square,--speeds,1.0");
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* f : {"models.json", "deadzone.json", "controller.yaml", "validation.json", "omni_controller.ros2.yaml",
-                        "omni_controller.ros1.yaml", "omni_controller.h", "controller.json", "report.md", "pipeline.json"}) {
+                        "omni_controller.ros1.yaml", "omni_controller.h", "omni_controller.json", "report.md", "pipeline.json"}) {
     EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(out) / f)) << f;
   }
   EXPECT_THAT(ReadFile(out + "/report.md"), HasSubstr("| wheel |"));

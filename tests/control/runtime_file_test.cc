@@ -213,9 +213,9 @@ TEST(RuntimeFile, YamlErrorsAreLocated) {
             "p.yaml:" + kc + ":10: wheel_pi.Kcc: unknown key, expected an omnitune-runtime/1 key (docs/control.md)");
   EXPECT_EQ(Message(Replace(good, "    Kc: 0.5479568\n", ""), "p.yaml"), "p.yaml: wheel_pi.Kc: missing");
   EXPECT_EQ(Message(Replace(good, "window_M: [5, 8, 10]", "window_M: [5, 8, 100]"), "p.yaml"),
-            "p.yaml:" + line_of("window_M") + ":22: feedforward.window_M[2]: found 100, expected an integer in [3, 64]");
+            "p.yaml:" + line_of("    window_M:") + ":22: feedforward.window_M[2]: found 100, expected an integer in [3, 64]");
   EXPECT_EQ(Message(Replace(good, "window_M: [5, 8, 10]", "window_M: [5, 8.5, 10]"), "p.yaml"),
-            "p.yaml:" + line_of("window_M") + ":19: feedforward.window_M[1]: found '8.5', expected an integer");
+            "p.yaml:" + line_of("    window_M:") + ":19: feedforward.window_M[1]: found '8.5', expected an integer");
   EXPECT_EQ(Message(Replace(good, "mode: full", "mode: fast"), "p.yaml"),
             "p.yaml:" + line_of("mode: full") + ":11: feedforward.mode: found 'fast', expected one of full, velocity, "
             "none, paper");
@@ -243,11 +243,11 @@ TEST(RuntimeFile, YamlErrorsAreLocated) {
 TEST(RuntimeFile, JsonAndHeaderErrorsAreLocated) {
   const std::string json = WriteRuntimeJson(PaperConfig());
   EXPECT_NE(Message(Replace(json, "\"Kc\": 0.5479568", "\"Kc\": \"0.5\""), "p.json")
-                .find("p.json:15:11: wheel_pi.Kc: found the string '0.5', expected a finite number"),
+                .find("p.json:16:11: wheel_pi.Kc: found the string '0.5', expected a finite number"),
             std::string::npos)
       << Message(Replace(json, "\"Kc\": 0.5479568", "\"Kc\": \"0.5\""), "p.json") << json;
   EXPECT_NE(Message(Replace(json, "\"Kc\": 0.5479568,", "\"Kc\": 0.5479568"), "p.json")
-                .find("p.json:16:5: wheel_pi.Kc: expected ',' or '}' after the value"),
+                .find("p.json:17:5: wheel_pi.Kc: expected ',' or '}' after the value"),
             std::string::npos)
       << Message(Replace(json, "\"Kc\": 0.5479568,", "\"Kc\": 0.5479568"), "p.json");
   EXPECT_NE(Message(json.substr(0, json.size() / 2), "p.json").find("p.json:"), std::string::npos);
