@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "bag_manifest.h"
+
 namespace omnitune::ident {
 
 namespace fs = std::filesystem;
@@ -177,7 +179,9 @@ void ApplyPreset(const std::string& path, const YAML::Node& node, const std::str
 void ParseRead(const std::string& path, const YAML::Node& node, const std::string& prefix,
                ReadSpec& read) {
   CheckKeys(path, node, prefix,
-            {"header", "columns", "delimiter", "time", "preset", "skip_lines", "glued_header", "active"});
+            {"header", "columns", "delimiter", "time", "preset", "skip_lines", "glued_header", "active", "topic",
+             "fields"});
+  ParseBagOptions(path, node, prefix, read.bag);
   if (node["preset"]) {
     ApplyPreset(path, node["preset"], prefix + ".preset",
                 GetString(path, node["preset"], prefix + ".preset"), read);
@@ -537,7 +541,7 @@ std::string ListColumns(const CsvTable& table) {
 
 TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
   const std::string prefix = "experiments[" + std::to_string(x.index) + "]";
-  const CsvTable table = ReadCsv(x.path, x.read.csv);
+  const CsvTable table = IsBagFile(x.path) ? ReadBag(x.path, x.read.bag) : ReadCsv(x.path, x.read.csv);
   const ColumnIndex columns(table);
   const std::size_t rows = table.rows();
 

@@ -17,7 +17,7 @@
 #include "omnitune/tuning/reference_trajectories.h"
 #include "omnitune/tuning/validation.h"
 #include "testing/test_util.h"
-#include "tuning/paper_fixtures.h"
+#include "tuning/paper_controller.h"
 
 namespace omnitune::testing {
 namespace {
@@ -26,19 +26,7 @@ bool Has(const std::string& text, const std::string& what) { return text.find(wh
 
 bool Same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-struct ExportRoundTrip : ::testing::Test {
-  TempDir dir;
-  std::string controller = dir / "controller.yaml";
-  void SetUp() override {
-    WriteFile(dir / "models.json", kPaperModelsJson);
-    WriteFile(dir / "deadzone.json", kPaperDeadzoneJson);
-    const CliResult r = RunCli("-q tune --models '" + dir / "models.json" + "' --deadzone '" + dir / "deadzone.json" +
-                               "' -o '" + controller + "'");
-    ASSERT_EQ(r.code, 0) << r.err;
-  }
-  CliResult Export(const std::string& extra) { return RunCli("export --controller '" + controller + "' " + extra); }
-  void Edit(const std::string& from, const std::string& to) { WriteFile(controller, Replace(ReadFile(controller), from, to)); }
-};
+struct ExportRoundTrip : PaperControllerTest {};
 
 // One closed-loop run recorded at the wheel rate: what each controller saw and what it output.
 struct Recording {
@@ -200,12 +188,20 @@ TEST_F(ExportRoundTrip, FailingMarginsAreRecomputedAndRefusedUnlessForced) {
   EXPECT_TRUE(Has(ReadFile(file), "pose loop v: stable NO"));
 }
 
-TEST_F(ExportRoundTrip, MarginsMarkedUnstableByTuneAreRefused) {
+TEST_F(ExportRoundTrip, StoredMarginsAreReportedNotTrusted) {
+  // A margins block that contradicts the gains is stale: said so, the recomputed margins decide.
+  Edit("wheel_pi: {stable: true", "wheel_pi: {stable: false");
+  CliResult r = Export("--format json");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(Has(r.err, "wheel PI loop: the margins block says Ms = 1.03819 (unstable)")) << r.err;
+  EXPECT_TRUE(Has(r.err, "the block is stale")) << r.err;
+  // tune's verdict over the fitted spread (which only tune can compute) is passed on as a warning.
+  Edit("wheel_pi: {stable: false", "wheel_pi: {stable: true");
   Edit("stable_over_spread: true", "stable_over_spread: false");
-  const CliResult r = Export("--format json");
-  EXPECT_EQ(r.code, 1);
+  r = Export("--format json");
+  EXPECT_EQ(r.code, 0);
   EXPECT_TRUE(Has(r.err, "unstable at a corner of the fitted spread")) << r.err;
-  EXPECT_TRUE(r.out.empty());
+  EXPECT_FALSE(r.out.empty());
 }
 
 TEST_F(ExportRoundTrip, BadRuntimeBlockIsLocated) {

@@ -31,10 +31,17 @@ void Judge(const std::string& what, const LoopMargins& m, double max_ms, const M
                                         what, stored->Ms, stored->stable ? "stable" : "unstable", m.peak_sensitivity,
                                         m.stable ? "stable" : "unstable"));
   } else if (!stored->stable_over_spread) {
-    // Only tune knows the fitted spread; its verdict holds while the gains are unchanged.
-    out->accepted = false;
-    out->failures.push_back(what + ": unstable at a corner of the fitted spread (margins block written by tune)");
+    // Only tune knows the fitted spread; its verdict holds while the gains are unchanged. It is a
+    // warning: `tune --nominal-only` accepts such a configuration on purpose.
+    out->warnings.push_back(what + ": unstable at a corner of the fitted spread (margins block written by tune)");
   }
+}
+
+using Writer = std::string (*)(const control::RuntimeConfig&, const control::WriteOptions&);
+
+std::string Write(const ControllerConfig& c, const control::WriteOptions& o, Writer writer) {
+  ValidateControllerConfig(c);
+  return writer(RuntimeConfigFrom(c), o);
 }
 
 control::WriteOptions Named(const std::string& node, const std::string& ns, const std::string& prefix) {
@@ -73,23 +80,19 @@ ExportCheck CheckForExport(const ControllerConfig& c) {
 }
 
 std::string ExportRos2(const ControllerConfig& c, const control::WriteOptions& o) {
-  ValidateControllerConfig(c);
-  return control::WriteRuntimeRos2(RuntimeConfigFrom(c), o);
+  return Write(c, o, control::WriteRuntimeRos2);
 }
 
 std::string ExportRos1(const ControllerConfig& c, const control::WriteOptions& o) {
-  ValidateControllerConfig(c);
-  return control::WriteRuntimeRos1(RuntimeConfigFrom(c), o);
+  return Write(c, o, control::WriteRuntimeRos1);
 }
 
 std::string ExportHeader(const ControllerConfig& c, const control::WriteOptions& o) {
-  ValidateControllerConfig(c);
-  return control::WriteRuntimeHeader(RuntimeConfigFrom(c), o);
+  return Write(c, o, control::WriteRuntimeHeader);
 }
 
 std::string ExportJson(const ControllerConfig& c, const control::WriteOptions& o) {
-  ValidateControllerConfig(c);
-  return control::WriteRuntimeJson(RuntimeConfigFrom(c), o);
+  return Write(c, o, control::WriteRuntimeJson);
 }
 
 std::string ExportRos2(const ControllerConfig& c, const std::string& node) {

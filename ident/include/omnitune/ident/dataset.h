@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "omnitune/control/kinematics.h"
+#include "omnitune/ident/bag_reader.h"
 #include "omnitune/ident/csv.h"
 #include "omnitune/ident/timeseries.h"
 
@@ -67,6 +68,7 @@ struct ReadSpec {
   /// Channel that marks the rows of a trajectory run that count (non-zero: the trajectory is
   /// being played); empty: every row of the run (within its span).
   std::string active;
+  BagOptions bag;          ///< a `.bag` log: read.topic and read.fields (bag_reader.h)
 };
 
 /// What a trajectory run recorded: channel names, by position.
