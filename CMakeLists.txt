@@ -15,6 +15,7 @@ option(OMNITUNE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 option(OMNITUNE_WERROR "Treat warnings on project targets as errors" OFF)
 option(OMNITUNE_BUILD_TESTS "Build the test suite" ON)
 option(OMNITUNE_BUILD_BENCH "Build the benchmark binary" ON)
+option(OMNITUNE_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; implies the sanitizers)" OFF)
 option(OMNITUNE_CONTROL_ONLY "Build only the Eigen-only runtime library omnitune::control" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
@@ -22,6 +23,14 @@ include(GNUInstallDirs)
 include(OmnituneWarnings)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
+
+if(OMNITUNE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "OMNITUNE_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  set(OMNITUNE_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 if(OMNITUNE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -44,10 +53,14 @@ if(NOT OMNITUNE_CONTROL_ONLY)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)  # plots (cairo driver: pngcairo, svg)
 
+  add_subdirectory(common)
   add_subdirectory(ident)
   add_subdirectory(tuning)
   add_subdirectory(plant)
   add_subdirectory(apps)
+  if(OMNITUNE_FUZZ)
+    add_subdirectory(tests/fuzz)
+  endif()
 
   if(OMNITUNE_BUILD_TESTS)
     find_package(GTest REQUIRED)

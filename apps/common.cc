@@ -1,5 +1,7 @@
 #include "common.h"
 
+#include "omnitune/common/input_check.h"
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -55,12 +57,12 @@ void Note(const GlobalOptions& g, const std::string& message) {
 
 void Warn(const std::string& message) { std::cerr << "omnitune: warning: " << message << '\n'; }
 
-void PrintJson(const nlohmann::json& doc) { std::cout << doc.dump(2) << '\n'; }
+void PrintJson(const nlohmann::json& doc) { std::cout << common::DumpJson(doc) << '\n'; }
 
 void EmitDocument(const GlobalOptions& g, const nlohmann::json& doc, const std::string& output,
                   const std::function<void()>& print_tables) {
   if (!output.empty()) {
-    WriteFileAtomic(output, doc.dump(2) + "\n");
+    WriteFileAtomic(output, common::DumpJson(doc) + "\n");
     Note(g, "wrote " + output);
   }
   if (g.json) {
@@ -69,6 +71,26 @@ void EmitDocument(const GlobalOptions& g, const nlohmann::json& doc, const std::
     print_tables();
   }
 }
+
+namespace {
+
+// One printable, bounded line, whatever a message quotes.
+std::string Bounded(const std::string& message) {
+  return common::Excerpt(message, common::kMaxMessageBytes);
+}
+
+bool IsInputError(const std::error_code& code) {
+  static const std::errc kInput[] = {std::errc::filename_too_long, std::errc::not_a_directory,
+                                     std::errc::is_a_directory, std::errc::no_such_file_or_directory,
+                                     std::errc::permission_denied, std::errc::illegal_byte_sequence,
+                                     std::errc::too_many_symbolic_link_levels, std::errc::file_exists};
+  for (const std::errc e : kInput) {
+    if (code == e) return true;
+  }
+  return false;
+}
+
+}  // namespace
 
 int Main(int argc, char** argv) {
   CLI::App app{"omnitune: from logged step experiments of an omnidirectional robot to validated "
@@ -94,6 +116,18 @@ int Main(int argc, char** argv) {
   RegisterCalibrate(app, reg);
   RegisterPipeline(app, reg);
 
+  // Every argument is a candidate path: checked (encoding, length) before the file system sees it.
+  for (int i = 1; i < argc; ++i) {
+    if (argv[i][0] == '\0') continue;
+    try {
+      common::CheckPath(argv[i], "");
+    } catch (const std::invalid_argument& e) {
+      const bool named = i > 1 && argv[i - 1][0] == '-';
+      std::cerr << "omnitune: error: argument " << i << (named ? std::string(" (") + argv[i - 1] + ")" : "")
+                << ": " << e.what() << '\n';
+      return kExitBadInput;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -115,13 +149,19 @@ int Main(int argc, char** argv) {
     try {
       return fn();
     } catch (const std::invalid_argument& e) {
-      std::cerr << "omnitune " << sub->get_name() << ": error: " << e.what() << '\n';
+      std::cerr << "omnitune " << sub->get_name() << ": error: " << Bounded(e.what()) << '\n';
       return kExitBadInput;
+    } catch (const std::filesystem::filesystem_error& e) {
+      // A path the system refuses (too long, a file where a folder must be) is bad input.
+      const bool input = IsInputError(e.code());
+      std::cerr << "omnitune " << sub->get_name() << (input ? ": error: " : ": internal error: ")
+                << Bounded(e.what()) << '\n';
+      return input ? kExitBadInput : kExitInternal;
     } catch (const NotBuiltError& e) {
       std::cerr << "omnitune " << sub->get_name() << ": not available yet: " << e.what() << '\n';
       return kExitInternal;
     } catch (const std::exception& e) {
-      std::cerr << "omnitune " << sub->get_name() << ": internal error: " << e.what() << '\n';
+      std::cerr << "omnitune " << sub->get_name() << ": internal error: " << Bounded(e.what()) << '\n';
       return kExitInternal;
     }
   }
@@ -147,14 +187,6 @@ void RequireFile(const std::string& path, const std::string& option) {
   if (!fs::is_regular_file(path)) throw std::invalid_argument(option + ": file '" + path + "' not found");
 }
 
-nlohmann::json ReadJsonFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument(path + ": cannot open file");
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw std::invalid_argument(path + ": not valid JSON: " + e.what());
-  }
-}
+nlohmann::json ReadJsonFile(const std::string& path) { return common::ReadJsonFile(path); }
 
 }  // namespace omnitune::app

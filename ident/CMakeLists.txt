@@ -6,5 +6,5 @@ target_include_directories(omnitune_ident PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRE
                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(omnitune_ident
   PUBLIC omnitune::control
-  PRIVATE Ceres::ceres yaml-cpp muparser::muparser nlohmann_json::nlohmann_json fmt::fmt PkgConfig::PLPLOT)
+  PRIVATE omnitune::common Ceres::ceres yaml-cpp muparser::muparser nlohmann_json::nlohmann_json fmt::fmt PkgConfig::PLPLOT)
 omnitune_set_warnings(omnitune_ident)

@@ -7,4 +7,4 @@ target_include_directories(omnitune_plant PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRE
 omnitune_set_warnings(omnitune_plant)
 target_link_libraries(omnitune_plant
   PUBLIC omnitune::control
-  PRIVATE omnitune_bullet yaml-cpp fmt::fmt Eigen3::Eigen)
+  PRIVATE omnitune::common omnitune_bullet yaml-cpp fmt::fmt Eigen3::Eigen)

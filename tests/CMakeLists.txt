@@ -22,6 +22,7 @@ function(omnitune_module_tests module)
 endfunction()
 
 omnitune_module_tests(control omnitune::control)
+omnitune_module_tests(common omnitune::common)
 omnitune_module_tests(ident omnitune::ident yaml-cpp nlohmann_json::nlohmann_json)
 omnitune_module_tests(tuning omnitune::tuning omnitune::ident yaml-cpp nlohmann_json::nlohmann_json)
 omnitune_module_tests(plant omnitune::plant omnitune::ident yaml-cpp)

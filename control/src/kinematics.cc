@@ -2,6 +2,7 @@
 
 #include <Eigen/LU>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -9,6 +10,13 @@ namespace omnitune::control {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
+
+// Short text of a value for messages (std::to_string prints 1e300 as 301 digits).
+std::string Format(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", x);
+  return buf;
+}
 }
 
 OmniKinematicsParams OmniKinematicsParams::Omni3(double wheel_distance, double wheel_diameter,
@@ -34,17 +42,41 @@ void OmniKinematicsParams::Validate() const {
     if (!std::isfinite(w.mount_angle))
       throw std::invalid_argument(where + "mount_angle is not finite");
     if (!(w.distance > 0.0) || !std::isfinite(w.distance)) {
-      throw std::invalid_argument(where + "distance = " + std::to_string(w.distance) +
+      throw std::invalid_argument(where + "distance = " + Format(w.distance) +
                                   " m, expected a finite value > 0");
     }
     if (!(w.diameter > 0.0) || !std::isfinite(w.diameter)) {
-      throw std::invalid_argument(where + "diameter = " + std::to_string(w.diameter) +
+      throw std::invalid_argument(where + "diameter = " + Format(w.diameter) +
                                   " m, expected a finite value > 0");
     }
+    // Bounds of a mobile robot, not of arithmetic: 1e300 m passes "finite" yet makes the
+    // Jacobian underflow to rank 0.
+    if (w.distance > kMaxWheelDistance) {
+      throw std::invalid_argument(where + "distance = " + Format(w.distance) +
+                                  " m, expected a value in (0, 10] m");
+    }
+    if (w.diameter > kMaxWheelDiameter) {
+      throw std::invalid_argument(where + "diameter = " + Format(w.diameter) +
+                                  " m, expected a value in (0, 2] m");
+    }
     if (w.sign != 1.0 && w.sign != -1.0) {
-      throw std::invalid_argument(where + "sign = " + std::to_string(w.sign) +
+      throw std::invalid_argument(where + "sign = " + Format(w.sign) +
                                   ", expected +1 or -1");
     }
+  }
+  // The rank test of the constructor, here too, so that readers report it with their location.
+  Eigen::MatrixXd jacobian(static_cast<Eigen::Index>(n), 3);
+  for (std::size_t i = 0; i < n; ++i) {
+    const OmniWheel& w = wheels[i];
+    const auto r = static_cast<Eigen::Index>(i);
+    jacobian(r, 0) = std::sin(w.mount_angle);
+    jacobian(r, 1) = -std::cos(w.mount_angle);
+    jacobian(r, 2) = -w.distance;
+  }
+  const Eigen::Matrix3d normal = jacobian.transpose() * jacobian;
+  if (Eigen::FullPivLU<Eigen::Matrix3d>(normal).rank() < 3) {
+    throw std::invalid_argument(
+        "kinematics: the wheels' rolling directions do not span (v, vn, w); check mount angles");
   }
 }
 

@@ -1,5 +1,7 @@
 #include "omnitune/ident/csv.h"
 
+#include "omnitune/common/input_check.h"
+
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -52,7 +54,7 @@ void Split(std::string_view line, char delimiter, std::vector<std::string_view>&
 }
 
 std::string ColumnLabel(const std::vector<std::string>& names, std::size_t c) {
-  return "column " + std::to_string(c + 1) + " ('" + names[c] + "')";
+  return "column " + std::to_string(c + 1) + " ('" + common::Excerpt(names[c], 32) + "')";
 }
 
 // A cell that from_chars reads completely as a number.
@@ -134,6 +136,10 @@ CsvTable ReadCsv(const std::string& path, const CsvOptions& options) {
         }
         for (std::size_t c = 0; c < fields.size(); ++c) {
           std::string name(Trim(fields[c]));
+          if (!common::IsUtf8(name)) {
+            Fail(path, line_no, c + 1,
+                 "column name '" + common::Excerpt(name) + "' is not valid UTF-8, expected UTF-8 text");
+          }
           if (name.empty()) name = "col" + std::to_string(c + 1);
           table.names.push_back(name);
         }
@@ -177,16 +183,16 @@ CsvTable ReadCsv(const std::string& path, const CsvOptions& options) {
         if (!options.header && table.rows() == 0 && !cell.empty() &&
             std::isalpha(static_cast<unsigned char>(cell[0]))) {
           Fail(path, line_no, c + 1,
-               "non-numeric cell '" + std::string(cell) +
+               "non-numeric cell '" + common::Excerpt(cell) +
                    "' in the first row; is this a header row? (set read.header: true)");
         }
         Fail(path, line_no, c + 1,
-             std::string(cell.empty() ? "empty cell" : "non-numeric cell '" + std::string(cell) + "'") +
+             std::string(cell.empty() ? "empty cell" : "non-numeric cell '" + common::Excerpt(cell) + "'") +
                  " in " + ColumnLabel(table.names, c) + ", expected a number");
       }
       if (!std::isfinite(value)) {
         Fail(path, line_no, c + 1,
-             "value '" + std::string(cell) + "' in " + ColumnLabel(table.names, c) +
+             "value '" + common::Excerpt(cell) + "' in " + ColumnLabel(table.names, c) +
                  " is not finite (NaN or infinite), expected a finite number");
       }
       table.columns[c].push_back(value);

@@ -1,5 +1,7 @@
 #include "omnitune/ident/dataset.h"
 
+#include "omnitune/common/input_check.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -73,7 +75,7 @@ std::string Where(const std::string& path, const YAML::Node& node) {
 std::string Describe(const YAML::Node& node) {
   switch (node.Type()) {
     case YAML::NodeType::Null: return "nothing";
-    case YAML::NodeType::Scalar: return "'" + node.Scalar() + "'";
+    case YAML::NodeType::Scalar: return "'" + common::Excerpt(node.Scalar()) + "'";
     case YAML::NodeType::Sequence: return "a list";
     case YAML::NodeType::Map: return "a mapping";
     default: return "an undefined value";
@@ -352,6 +354,7 @@ Dataset LoadManifest(const std::string& path) {
   } catch (const YAML::Exception& e) {
     throw std::invalid_argument(path + ": cannot read manifest: " + e.what());
   }
+  common::CheckYamlDocument(root, path);
   CheckKeys(path, root, "", {"format", "name", "robot", "read", "channels", "body_velocity", "experiments"});
 
   if (!root["format"]) Fail(path, root, "format", "missing, expected 'omnitune-dataset/1'");
@@ -423,6 +426,11 @@ Dataset LoadManifest(const std::string& path) {
       }
     }
     x.file = GetString(path, e["file"], prefix + ".file");
+    try {
+      common::CheckPath(x.file, "");
+    } catch (const std::invalid_argument& ex) {
+      Fail(path, e["file"], prefix + ".file", ex.what());
+    }
     const fs::path file(x.file);
     x.path = file.is_absolute() ? file.string() : (base / file).lexically_normal().string();
     {
@@ -527,9 +535,12 @@ class ColumnIndex {
 
 std::string ListColumns(const CsvTable& table) {
   std::string s;
-  for (std::size_t c = 0; c < table.names.size(); ++c) {
-    s += (c ? ", " : "") + std::string("col") + std::to_string(c + 1) + "='" + table.names[c] + "'";
+  constexpr std::size_t kListed = 20;  // a bounded message, whatever the width of the file
+  for (std::size_t c = 0; c < table.names.size() && c < kListed; ++c) {
+    s += (c ? ", " : "") + std::string("col") + std::to_string(c + 1) + "='" +
+         common::Excerpt(table.names[c], 32) + "'";
   }
+  if (table.names.size() > kListed) s += " and " + std::to_string(table.names.size() - kListed) + " more";
   return s;
 }
 
@@ -544,7 +555,7 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
   // Time column, strictly increasing.
   const auto time_col = columns.Find(x.read.time);
   if (!time_col) {
-    throw std::invalid_argument(x.where + ": " + prefix + ".read.time: time column '" + x.read.time +
+    throw std::invalid_argument(x.where + ": " + prefix + ".read.time: time column '" + common::Excerpt(x.read.time) +
                                 "' not found in " + x.path + "; columns are: " + ListColumns(table));
   }
   const std::vector<double>& t = table.columns[*time_col];

@@ -1,7 +1,10 @@
 #include "omnitune/plant/plan.h"
 
+#include "omnitune/common/input_check.h"
+
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <set>
 #include <stdexcept>
 
@@ -66,9 +69,38 @@ control::WheelPiParams PaperWheelPi() {
   return p;
 }
 
+namespace {
+
+// A log name that stays inside the output folder, keeps clear of the manifest and is a name
+// the file system accepts; `fail(key, what)` throws.
+template <typename Fail>
+void CheckOutputName(const std::string& file, const Fail& fail) {
+  try {
+    common::CheckPath(file, "");
+  } catch (const std::invalid_argument& ex) {
+    fail("file", ex.what());
+  }
+  for (const auto& part : std::filesystem::path(file)) {
+    if (part == "..") {
+      fail("file", "'" + common::Excerpt(file) + "' climbs out with '..', expected a path inside the output folder");
+    }
+  }
+  const std::string normal = std::filesystem::path(file).lexically_normal().string();
+  if (normal == "dataset.yaml") {
+    fail("file", "'" + common::Excerpt(file) + "' is the manifest simulate writes, expected another name");
+  }
+  if (normal != file || file.back() == '/') {
+    fail("file", "'" + common::Excerpt(file) + "' is not a plain relative path (expected '" +
+                     common::Excerpt(normal) + "', no '.', '..', '//' or trailing '/')");
+  }
+}
+
+}  // namespace
+
 void Plan::Validate() const {
   if (experiments.empty()) throw std::invalid_argument("experiments: empty, expected at least one");
   std::set<std::string> files;
+  std::map<std::string, std::size_t> owner;  // file -> experiment index
   for (std::size_t i = 0; i < experiments.size(); ++i) {
     const PlannedExperiment& e = experiments[i];
     const std::string p =
@@ -79,12 +111,14 @@ void Plan::Validate() const {
     if (e.file.empty()) fail("file", "empty, expected a relative path");
     if (std::filesystem::path(e.file).is_absolute())
       fail("file", "'" + e.file + "' is absolute, expected a path relative to the output folder");
-    if (e.repeat < 1) fail("repeat", std::to_string(e.repeat) + ", expected >= 1");
+    if (e.repeat < 1 || e.repeat > 1000) fail("repeat", std::to_string(e.repeat) + ", expected in [1, 1000]");
     if (e.repeat > 1 && e.file.find("{n}") == std::string::npos)
       fail("file", "'" + e.file + "' needs '{n}' (the trial number) with repeat > 1");
     for (int n = 1; n <= e.repeat; ++n) {
-      if (!files.insert(e.FileOf(n)).second)
-        fail("file", "'" + e.FileOf(n) + "' is written by another experiment");
+      const std::string f = e.FileOf(n);
+      CheckOutputName(f, fail);
+      if (!files.insert(f).second) fail("file", "'" + f + "' is written by another experiment");
+      owner[f] = i;
     }
     if (!(e.hold > 0)) fail("hold", std::to_string(e.hold) + ", expected > 0 s");
     if (!(e.lead >= 0)) fail("lead", std::to_string(e.lead) + ", expected >= 0 s");
@@ -109,6 +143,20 @@ void Plan::Validate() const {
       }
     }
   }
+  // A log cannot also be the folder of another one (a.csv and a.csv/b.csv).
+  for (const auto& [file, i] : owner) {
+    for (auto dir = std::filesystem::path(file).parent_path(); !dir.empty(); dir = dir.parent_path()) {
+      const auto clash = owner.find(dir.string());
+      if (clash != owner.end()) {
+        const PlannedExperiment& e = experiments[i];
+        throw std::invalid_argument((e.where.empty() ? "" : e.where + ": ") + "experiments[" +
+                                    std::to_string(i) + "].file: '" + common::Excerpt(file) +
+                                    "' would be written inside '" + common::Excerpt(clash->first) +
+                                    "', which experiments[" + std::to_string(clash->second) +
+                                    "] writes as a file");
+      }
+    }
+  }
 }
 
 namespace {
@@ -118,7 +166,8 @@ using yaml::Fail;
 }  // namespace
 
 Plan LoadPlan(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw std::invalid_argument(path + ": plan not found");
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw std::invalid_argument(path + ": plan not found");
   const YAML::Node root = yaml::LoadFile(path, "plan");
   yaml::CheckKeys(path, root, "", {"format", "name", "seed", "experiments"});
   const YAML::Node format = yaml::Require(path, root, "", "format", "'omnitune-plan/1'");

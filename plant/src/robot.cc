@@ -72,8 +72,10 @@ void RobotDescription::Validate() const {
     const std::string w = "wheels[" + std::to_string(i) + "].";
     Check(std::isfinite(wheels[i].angle_deg), w + "angle", wheels[i].angle_deg,
           "a finite angle [deg]");
-    Check(wheels[i].distance > 0, w + "distance", wheels[i].distance, "> 0 m");
-    Check(wheels[i].diameter > 0, w + "diameter", wheels[i].diameter, "> 0 m");
+    Check(wheels[i].distance > 0 && wheels[i].distance <= control::kMaxWheelDistance,
+          w + "distance", wheels[i].distance, "in (0, 10] m");
+    Check(wheels[i].diameter > 0 && wheels[i].diameter <= control::kMaxWheelDiameter,
+          w + "diameter", wheels[i].diameter, "in (0, 2] m");
     Check(wheels[i].sign == 1.0 || wheels[i].sign == -1.0, w + "sign", wheels[i].sign, "+1 or -1");
   }
   Check(wheel_mass > 0, "wheels.mass", wheel_mass, "> 0 kg");
@@ -99,7 +101,8 @@ void RobotDescription::Validate() const {
   Check(vbatt_resolution >= 0, "supply.vbatt_resolution", vbatt_resolution, ">= 0 V");
   Check(vbatt_noise >= 0, "supply.vbatt_noise", vbatt_noise, ">= 0 V");
   Check(encoder_pulses > 0, "encoder.pulses_per_rev", encoder_pulses, "> 0");
-  Check(sample_period > 0, "encoder.sample_period", sample_period, "> 0 s");
+  Check(sample_period >= 1e-4 && sample_period <= 1.0, "encoder.sample_period", sample_period,
+        "in [1e-4, 1] s");
   Check(glitch_missed >= 0 && glitch_missed < 0.5, "encoder.glitch_missed", glitch_missed,
         "in [0, 0.5)");
   Check(glitch_double >= 0 && glitch_double < 0.5, "encoder.glitch_double", glitch_double,
@@ -110,7 +113,8 @@ void RobotDescription::Validate() const {
         roller_static_friction, ">= floor.roller_friction (" + Num(roller_friction) + ")");
   Check(friction_spread >= 0 && friction_spread <= 0.5, "floor.friction_spread", friction_spread,
         "in [0, 0.5]");
-  Check(physics_step > 0 && physics_step <= 0.01, "physics.step", physics_step, "in (0, 0.01] s");
+  Check(physics_step >= 1e-5 && physics_step <= 0.01, "physics.step", physics_step,
+        "in [1e-5, 0.01] s");
   Check(std::fabs(sample_period / physics_step - StepsPerSample()) < 1e-6 && StepsPerSample() >= 1,
         "encoder.sample_period", sample_period,
         "a whole multiple of physics.step (" + Num(physics_step) + " s)");
@@ -128,7 +132,11 @@ void RobotDescription::Validate() const {
         "in [0, 1] m");
   Check(loop.heading_noise >= 0 && loop.heading_noise <= 1.0, "loop.heading_noise",
         loop.heading_noise, "in [0, 1] rad");
-  KinematicsParams().Validate();
+  try {
+    KinematicsParams().Validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("wheels.angles: ") + e.what());
+  }
 }
 
 namespace {
@@ -190,7 +198,8 @@ struct Reader {
 }  // namespace
 
 RobotDescription LoadRobot(const std::string& path) {
-  if (!std::filesystem::exists(path))
+  std::error_code exists_error;
+  if (!std::filesystem::exists(path, exists_error))
     throw std::invalid_argument(path + ": robot description not found");
   const YAML::Node root = yaml::LoadFile(path, "robot description");
   yaml::CheckKeys(path, root, "",

@@ -4,6 +4,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "omnitune/common/input_check.h"
+
 #include <cmath>
 #include <set>
 #include <stdexcept>
@@ -28,7 +30,7 @@ inline std::string Describe(const YAML::Node& node) {
     case YAML::NodeType::Null:
       return "nothing";
     case YAML::NodeType::Scalar:
-      return "'" + node.Scalar() + "'";
+      return "'" + common::Excerpt(node.Scalar()) + "'";
     case YAML::NodeType::Sequence:
       return "a list";
     case YAML::NodeType::Map:
@@ -38,19 +40,9 @@ inline std::string Describe(const YAML::Node& node) {
   }
 }
 
-/// Loads a YAML file; syntax errors carry the position.
+/// Loads a YAML file; syntax errors, repeated keys and text that is not UTF-8 carry the position.
 inline YAML::Node LoadFile(const std::string& path, const std::string& what) {
-  try {
-    return YAML::LoadFile(path);
-  } catch (const YAML::ParserException& e) {
-    throw std::invalid_argument(path + ":" + std::to_string(e.mark.line + 1) + ":" +
-                                std::to_string(e.mark.column + 1) +
-                                ": YAML syntax error: " + e.msg);
-  } catch (const YAML::BadFile&) {
-    throw std::invalid_argument(path + ": " + what + " not found or not readable");
-  } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(path + ": cannot read " + what + ": " + e.what());
-  }
+  return common::LoadYamlFile(path, what);
 }
 
 inline std::string Join(const std::string& prefix, const std::string& key) {

@@ -10,6 +10,7 @@
 #include "omnitune/tuning/export.h"
 #include "omnitune/tuning/inputs.h"
 #include "omnitune/tuning/tune.h"
+#include "testing/error_of.h"
 #include "testing/test_util.h"
 #include "tuning/paper_fixtures.h"
 
@@ -18,20 +19,12 @@ namespace {
 
 using omnitune::testing::kPaperDeadzoneJson;
 using omnitune::testing::kPaperModelsJson;
+using omnitune::testing::ErrorOf;
 using omnitune::testing::Replace;
 using omnitune::testing::TempDir;
 using omnitune::testing::WriteFile;
 
 constexpr double kPrinted4 = 0.5e-4;
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 struct Fixture : ::testing::Test {
   TempDir dir;

@@ -1,5 +1,7 @@
 #include "omnitune/tuning/controller_config.h"
 
+#include "omnitune/common/input_check.h"
+
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
@@ -74,7 +76,7 @@ struct Reader {
     if (n.IsMap()) return "a mapping";
     if (n.IsSequence()) return "a list";
     if (n.IsNull()) return "nothing";
-    return "'" + n.Scalar() + "'";
+    return "'" + common::Excerpt(n.Scalar()) + "'";
   }
 
   void Map(const YAML::Node& node, const std::string& key, std::initializer_list<const char*> required,
@@ -282,6 +284,26 @@ void ValidateControllerConfig(const ControllerConfig& c) {
   }
   positive(c.pose.period, "pose.period");
   positive(c.pose.settling_time, "pose.settling_time");
+  // Physically sensible ranges: beyond them a simulation runs for hours or a gain is a typo.
+  const auto within = [](double v, double lo, bool lo_open, double hi, const std::string& key, const char* unit) {
+    if (!(lo_open ? v > lo : v >= lo) || !(v <= hi)) {
+      throw std::invalid_argument(fmt::format("{}: found {}, expected a value in {}{}, {}] {}", key, v,
+                                              lo_open ? "(" : "[", lo, hi, unit));
+    }
+  };
+  within(c.wheel_pi.period, 1e-4, false, 10.0, "wheel_pi.period", "s");
+  within(c.pose.period, 1e-4, false, 10.0, "pose.period", "s");
+  within(c.wheel_pi.K, 0.0, true, 1e6, "wheel_pi.K", "(rad/s)/V");
+  within(c.wheel_pi.tau, 0.0, true, 100.0, "wheel_pi.tau", "s");
+  within(c.wheel_pi.L, 0.0, false, 10.0, "wheel_pi.L", "s");
+  within(c.wheel_pi.tau_cl, 0.0, true, 100.0, "wheel_pi.tau_cl", "s");
+  within(c.wheel_pi.Ti, 0.0, true, 1000.0, "wheel_pi.Ti", "s");
+  within(c.pose.settling_time, 0.0, true, 100.0, "pose.settling_time", "s");
+  within(c.feedforward.time_window, 0.0, true, 10.0, "feedforward.time_window", "s");
+  for (std::size_t a = 0; a < 3; ++a) {
+    within(c.pose.axes[a].tau, 0.0, true, 100.0, std::string("pose.") + kAxes[a] + ".tau", "s");
+    within(c.pose.axes[a].Td, 0.0, false, 100.0, std::string("pose.") + kAxes[a] + ".Td", "s");
+  }
   for (std::size_t a = 0; a < 3; ++a) {
     const std::string k = std::string("pose.") + kAxes[a];
     positive(c.pose.axes[a].K, k + ".K");
@@ -315,6 +337,7 @@ ControllerConfig ReadControllerConfig(const std::string& path) {
   } catch (const YAML::Exception& e) {
     throw std::invalid_argument(path + ": cannot read: " + e.what());
   }
+  common::CheckYamlDocument(root, path);
   const Reader rd{path};
   rd.Map(root, "", {"format", "robot", "wheel_pi", "dead_zone", "pose", "feedforward"}, {"margins"});
   if (rd.String(root, "", "format") != kControllerFormat) {
@@ -422,7 +445,11 @@ ControllerConfig ReadControllerConfig(const std::string& path) {
     for (std::size_t a = 0; a < 3; ++a) m.pose[a] = rd.Margin(n[kAxes[a]], std::string("margins.") + kAxes[a]);
     c.margins = m;
   }
-  ValidateControllerConfig(c);
+  try {
+    ValidateControllerConfig(c);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(path + ": " + e.what());
+  }
   return c;
 }
 

@@ -1,5 +1,7 @@
 #include "omnitune/tuning/inputs.h"
 
+#include "omnitune/common/input_check.h"
+
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -18,21 +20,13 @@ using nlohmann::json;
   throw std::invalid_argument(fmt::format("{}: {}: {}", path, key, what));
 }
 
-json Load(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument(path + ": cannot open file");
-  try {
-    return json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw std::invalid_argument(path + ": not valid JSON: " + e.what());
-  }
-}
+json Load(const std::string& path) { return common::ReadJsonFile(path); }
 
 void CheckFormat(const std::string& path, const json& doc, const std::string& format) {
   if (!doc.is_object()) Fail(path, "(document)", "found " + std::string(doc.type_name()) + ", expected an object");
   if (!doc.contains("format")) Fail(path, "format", "missing, expected \"" + format + "\"");
   if (!doc["format"].is_string() || doc["format"].get<std::string>() != format) {
-    Fail(path, "format", "found " + doc["format"].dump() + ", expected \"" + format + "\"");
+    Fail(path, "format", "found " + common::Describe(doc["format"]) + ", expected \"" + format + "\"");
   }
 }
 
@@ -43,7 +37,7 @@ const json& Child(const std::string& path, const json& node, const std::string& 
 }
 
 double Number(const std::string& path, const json& node, const std::string& key) {
-  if (!node.is_number()) Fail(path, key, "found " + node.dump() + ", expected a number");
+  if (!node.is_number()) Fail(path, key, "found " + common::Describe(node) + ", expected a number");
   const double v = node.get<double>();
   if (!std::isfinite(v)) Fail(path, key, "found a non-finite number");
   return v;
@@ -55,9 +49,11 @@ FirstOrderModel ReadModel(const std::string& path, const json& node, const std::
   m.K = Number(path, Child(path, node, key, "K"), key + ".K");
   m.tau = Number(path, Child(path, node, key, "tau"), key + ".tau");
   m.L = node.contains("L") ? Number(path, node["L"], key + ".L") : 0.0;
-  if (m.K <= 0.0) Fail(path, key + ".K", fmt::format("found {}, expected a gain > 0", m.K));
-  if (m.tau <= 0.0) Fail(path, key + ".tau", fmt::format("found {}, expected a time constant > 0 s", m.tau));
-  if (m.L < 0.0) Fail(path, key + ".L", fmt::format("found {}, expected a dead time >= 0 s", m.L));
+  if (!(m.K > 0.0 && m.K <= 1e6)) Fail(path, key + ".K", fmt::format("found {}, expected a gain in (0, 1e6]", m.K));
+  if (!(m.tau > 0.0 && m.tau <= 100.0)) {
+    Fail(path, key + ".tau", fmt::format("found {}, expected a time constant in (0, 100] s", m.tau));
+  }
+  if (!(m.L >= 0.0 && m.L <= 10.0)) Fail(path, key + ".L", fmt::format("found {}, expected a dead time in [0, 10] s", m.L));
   return m;
 }
 
@@ -68,7 +64,7 @@ std::optional<ParameterSpread> ReadSpread(const std::string& path, const json& n
   const auto range = [&](const char* p, double& lo, double& hi) {
     const std::string k = key + "." + p;
     const json& s = node.at(p);
-    if (!s.is_object()) Fail(path, k, "found " + s.dump() + ", expected {n, mean, std, median, min, max}");
+    if (!s.is_object()) Fail(path, k, "found " + common::Describe(s) + ", expected {n, mean, std, median, min, max}");
     if (s.contains("n") && s["n"].is_number() && s["n"].get<double>() == 0.0) return false;
     lo = Number(path, Child(path, s, k, "min"), k + ".min");
     hi = Number(path, Child(path, s, k, "max"), k + ".max");
@@ -87,7 +83,7 @@ std::optional<ParameterSpread> ReadSpread(const std::string& path, const json& n
 std::vector<double> PerWheel(const std::string& path, const json& node, const std::string& key, std::size_t n) {
   if (node.is_number()) return std::vector<double>(n, Number(path, node, key));
   if (!node.is_array() || node.size() != n) {
-    Fail(path, key, fmt::format("found {}, expected a number or a list of {} numbers", node.dump(), n));
+    Fail(path, key, fmt::format("found {}, expected a number or a list of {} numbers", common::Describe(node), n));
   }
   std::vector<double> out;
   for (std::size_t i = 0; i < n; ++i) out.push_back(Number(path, node[i], fmt::format("{}[{}]", key, i)));
@@ -110,7 +106,7 @@ ident::RobotSpec ReadRobotJson(const std::string& path, const nlohmann::json& no
   }
   ident::RobotSpec r;
   if (node.contains("kinematics")) {
-    if (!node["kinematics"].is_string()) Fail(path, key + ".kinematics", "found " + node["kinematics"].dump() + ", expected omni3 or omni");
+    if (!node["kinematics"].is_string()) Fail(path, key + ".kinematics", "found " + common::Describe(node["kinematics"]) + ", expected omni3 or omni");
     r.kinematics = node["kinematics"].get<std::string>();
   }
   std::size_t n = 3;
@@ -153,7 +149,7 @@ ModelsInput ReadModels(const std::string& path) {
   }
   if (doc.contains("statistics")) {
     const json& st = doc["statistics"];
-    if (!st.is_object()) Fail(path, "statistics", "found " + st.dump() + ", expected an object");
+    if (!st.is_object()) Fail(path, "statistics", "found " + common::Describe(st) + ", expected an object");
     if (st.contains("wheel") && st["wheel"].is_object()) {
       const json& wheel = st["wheel"];
       if (wheel.contains("all")) {

@@ -23,6 +23,9 @@ namespace omnitune::control {
 
 /// Largest number of wheels supported; fixed so per-tick vectors never touch the heap.
 inline constexpr int kMaxWheels = 8;
+/// Largest wheel distance from the centre and wheel diameter accepted [m].
+inline constexpr double kMaxWheelDistance = 10.0;
+inline constexpr double kMaxWheelDiameter = 2.0;
 
 /// Wheel-speed vector [rad/s], one entry per wheel, stored inline.
 using WheelVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxWheels, 1>;

@@ -1,0 +1,72 @@
+#pragma once
+// Checks for untrusted input, shared by every reader (manifests, logs, models, controller
+// configurations, robot descriptions, plans, command-line paths).
+//
+// The rules they implement: every message quotes at most a short excerpt of what it found, with
+// bytes that are not UTF-8 escaped; every path is checked (length, encoding) before the file
+// system sees it; no document is walked by recursion on its own depth.
+
+#include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include <cstddef>
+#include <istream>
+#include <string>
+#include <string_view>
+
+namespace omnitune::common {
+
+/// Longest quote of user text in a message [bytes].
+inline constexpr std::size_t kExcerptBytes = 80;
+/// Deepest nesting accepted in a JSON or YAML document; ours nest at most 5 levels.
+inline constexpr int kMaxDocumentDepth = 64;
+/// Most nodes visited in one YAML document (aliases can multiply a small file).
+inline constexpr std::size_t kMaxYamlNodes = 1'000'000;
+/// Longest path component and whole path [bytes] (Linux NAME_MAX and PATH_MAX).
+inline constexpr std::size_t kMaxNameBytes = 255;
+inline constexpr std::size_t kMaxPathBytes = 4095;
+/// Longest error line printed by the command line [bytes].
+inline constexpr std::size_t kMaxMessageBytes = 2000;
+
+/// True when `text` is well-formed UTF-8 (no overlong forms, no surrogates, at most U+10FFFF).
+[[nodiscard]] bool IsUtf8(std::string_view text) noexcept;
+
+/// Byte offset of the first byte that is not part of a well-formed UTF-8 sequence, or npos.
+[[nodiscard]] std::size_t FirstBadUtf8(std::string_view text) noexcept;
+
+/// `text` made safe to print: bytes that are not well-formed UTF-8 and control characters become
+/// `\xNN`; longer than `max_bytes` it is cut (on a character boundary) and "... (N bytes)"
+/// appended.
+[[nodiscard]] std::string Excerpt(std::string_view text, std::size_t max_bytes = kExcerptBytes);
+
+/// Throws std::invalid_argument "<what>: ..." unless `path` is non-empty, well-formed UTF-8
+/// without control characters, at most kMaxPathBytes long, with no component longer than
+/// kMaxNameBytes.
+void CheckPath(const std::string& path, const std::string& what);
+
+/// Walks a YAML document without recursion and throws std::invalid_argument
+/// "<path>:<line>:<column>: <key>: ..." for a key repeated in a mapping (at its second
+/// occurrence), a scalar that is not UTF-8, nesting deeper than kMaxDocumentDepth or more than
+/// kMaxYamlNodes nodes. yaml-cpp keeps the first of two equal keys silently, hence the check.
+void CheckYamlDocument(const YAML::Node& root, const std::string& path);
+
+/// Loads a YAML file and checks it with CheckYamlDocument; syntax errors carry the position.
+/// `what` names the document in messages ("plan", "robot description").
+[[nodiscard]] YAML::Node LoadYamlFile(const std::string& path, const std::string& what);
+
+/// Parses a JSON document, rejecting nesting deeper than kMaxDocumentDepth; every error
+/// (syntax, a number out of the range of a double, depth) throws std::invalid_argument naming
+/// `path` and the byte position.
+[[nodiscard]] nlohmann::json ParseJson(std::istream& in, const std::string& path);
+
+/// Opens and parses a JSON file with ParseJson.
+[[nodiscard]] nlohmann::json ReadJsonFile(const std::string& path);
+
+/// A JSON value for a message: its type for arrays and objects, an excerpt of it otherwise.
+[[nodiscard]] std::string Describe(const nlohmann::json& value);
+
+/// The JSON text of `doc`; strings that are not UTF-8 (which readers reject, so only a bug lets
+/// one through) are written with U+FFFD instead of throwing.
+[[nodiscard]] std::string DumpJson(const nlohmann::json& doc, int indent = 2);
+
+}  // namespace omnitune::common

@@ -1,0 +1,244 @@
+#include "omnitune/common/input_check.h"
+
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <system_error>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+namespace omnitune::common {
+
+namespace {
+
+// Length of the well-formed UTF-8 sequence starting at text[i], or 0 (RFC 3629, table 3-7 of
+// the Unicode standard: the second byte's range depends on the first).
+std::size_t SequenceAt(std::string_view text, std::size_t i) noexcept {
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(text[k]); };
+  const unsigned char c = byte(i);
+  if (c < 0x80) return 1;
+  std::size_t n = 0;
+  unsigned char lo = 0x80;
+  unsigned char hi = 0xBF;
+  if (c >= 0xC2 && c <= 0xDF) {
+    n = 2;
+  } else if (c >= 0xE0 && c <= 0xEF) {
+    n = 3;
+    if (c == 0xE0) lo = 0xA0;
+    if (c == 0xED) hi = 0x9F;  // no UTF-16 surrogates
+  } else if (c >= 0xF0 && c <= 0xF4) {
+    n = 4;
+    if (c == 0xF0) lo = 0x90;
+    if (c == 0xF4) hi = 0x8F;  // at most U+10FFFF
+  } else {
+    return 0;
+  }
+  if (i + n > text.size()) return 0;
+  if (byte(i + 1) < lo || byte(i + 1) > hi) return 0;
+  for (std::size_t k = 2; k < n; ++k) {
+    if (byte(i + k) < 0x80 || byte(i + k) > 0xBF) return 0;
+  }
+  return n;
+}
+
+bool IsControl(unsigned char c) { return c < 0x20 || c == 0x7F; }
+
+std::string Hex(unsigned char c) {
+  static constexpr char kDigits[] = "0123456789abcdef";
+  return std::string("\\x") + kDigits[c >> 4] + kDigits[c & 0xF];
+}
+
+std::string Located(const std::string& path, const YAML::Mark& mark) {
+  if (mark.line < 0) return path;
+  return path + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1);
+}
+
+std::string Child(const std::string& prefix, const std::string& key) {
+  return prefix.empty() ? key : prefix + "." + key;
+}
+
+}  // namespace
+
+std::size_t FirstBadUtf8(std::string_view text) noexcept {
+  std::size_t i = 0;
+  while (i < text.size()) {
+    const std::size_t n = SequenceAt(text, i);
+    if (n == 0) return i;
+    i += n;
+  }
+  return std::string_view::npos;
+}
+
+bool IsUtf8(std::string_view text) noexcept { return FirstBadUtf8(text) == std::string_view::npos; }
+
+std::string Excerpt(std::string_view text, std::size_t max_bytes) {
+  std::string out;
+  std::size_t i = 0;
+  while (i < text.size()) {
+    const std::size_t n = SequenceAt(text, i);
+    const auto c = static_cast<unsigned char>(text[i]);
+    const std::string piece =
+        n == 0 || (n == 1 && IsControl(c)) ? Hex(c) : std::string(text.substr(i, n));
+    if (out.size() + piece.size() > max_bytes) break;
+    out += piece;
+    i += n == 0 ? 1 : n;
+  }
+  if (i < text.size()) out += "... (" + std::to_string(text.size()) + " bytes)";
+  return out;
+}
+
+void CheckPath(const std::string& path, const std::string& what) {
+  const auto fail = [&](const std::string& why) {
+    throw std::invalid_argument((what.empty() ? "" : what + ": ") + "path '" + Excerpt(path) + "' " + why);
+  };
+  if (path.empty()) fail("is empty, expected a file or folder name");
+  const std::size_t bad = FirstBadUtf8(path);
+  if (bad != std::string::npos) {
+    fail("is not valid UTF-8 (byte " + std::to_string(bad + 1) + "), expected a UTF-8 path");
+  }
+  for (const char ch : path) {
+    if (IsControl(static_cast<unsigned char>(ch))) fail("contains a control character");
+  }
+  if (path.size() > kMaxPathBytes) {
+    fail("is " + std::to_string(path.size()) + " bytes long, expected at most " +
+         std::to_string(kMaxPathBytes));
+  }
+  std::size_t start = 0;
+  while (start <= path.size()) {
+    std::size_t end = path.find('/', start);
+    if (end == std::string::npos) end = path.size();
+    if (end - start > kMaxNameBytes) {
+      fail("has a component of " + std::to_string(end - start) + " bytes ('" +
+           Excerpt(path.substr(start, end - start), 20) + "'), expected at most " +
+           std::to_string(kMaxNameBytes));
+    }
+    start = end + 1;
+  }
+}
+
+void CheckYamlDocument(const YAML::Node& root, const std::string& path) {
+  struct Item {
+    YAML::Node node;
+    std::string key;
+    int depth;
+  };
+  std::vector<Item> stack;
+  stack.push_back({root, "", 0});
+  std::size_t visited = 0;
+  while (!stack.empty()) {
+    Item item = std::move(stack.back());
+    stack.pop_back();
+    const YAML::Node& node = item.node;
+    const auto fail = [&](const YAML::Node& at, const std::string& key, const std::string& why) {
+      throw std::invalid_argument(Located(path, at.Mark()) + ": " +
+                                  (key.empty() ? std::string("document") : key) + ": " + why);
+    };
+    if (++visited > kMaxYamlNodes) {
+      fail(node, item.key, "more than " + std::to_string(kMaxYamlNodes) +
+                               " values (aliases expanding?), expected a small document");
+    }
+    if (item.depth > kMaxDocumentDepth) {
+      fail(node, item.key, "nested deeper than " + std::to_string(kMaxDocumentDepth) + " levels");
+    }
+    if (node.IsScalar()) {
+      const std::size_t bad = FirstBadUtf8(node.Scalar());
+      if (bad != std::string::npos) {
+        fail(node, item.key, "'" + Excerpt(node.Scalar()) + "' is not valid UTF-8 (byte " +
+                                 std::to_string(bad + 1) + "), expected UTF-8 text");
+      }
+    } else if (node.IsSequence()) {
+      for (std::size_t i = node.size(); i-- > 0;) {
+        stack.push_back({node[i], item.key + "[" + std::to_string(i) + "]", item.depth + 1});
+      }
+    } else if (node.IsMap()) {
+      std::unordered_map<std::string, int> first_line;
+      std::vector<Item> children;
+      for (const auto& kv : node) {
+        const YAML::Node& key = kv.first;
+        std::string name = key.IsScalar() ? key.Scalar() : "?";
+        if (key.IsScalar()) {
+          if (!IsUtf8(name)) {
+            fail(key, item.key, "key '" + Excerpt(name) + "' is not valid UTF-8, expected UTF-8 text");
+          }
+          const auto [it, fresh] = first_line.emplace(name, key.Mark().line + 1);
+          if (!fresh) {
+            fail(key, Child(item.key, Excerpt(name)),
+                 "duplicate key (first at line " + std::to_string(it->second) +
+                     "), expected each key once");
+          }
+        } else {
+          children.push_back({key, Child(item.key, "?"), item.depth + 1});
+        }
+        children.push_back({kv.second, Child(item.key, Excerpt(name)), item.depth + 1});
+      }
+      for (auto it = children.rbegin(); it != children.rend(); ++it) stack.push_back(std::move(*it));
+    }
+  }
+}
+
+YAML::Node LoadYamlFile(const std::string& path, const std::string& what) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw std::invalid_argument(path + ": is a folder, expected a " + what + " (YAML file)");
+  }
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::ParserException& e) {
+    throw std::invalid_argument(path + ":" + std::to_string(e.mark.line + 1) + ":" +
+                                std::to_string(e.mark.column + 1) +
+                                ": YAML syntax error: " + Excerpt(e.msg, 200));
+  } catch (const YAML::BadFile&) {
+    throw std::invalid_argument(path + ": " + what + " not found or not readable");
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(path + ": cannot read " + what + ": " + Excerpt(e.what(), 200));
+  }
+  CheckYamlDocument(root, path);
+  return root;
+}
+
+nlohmann::json ParseJson(std::istream& in, const std::string& path) {
+  using nlohmann::json;
+  struct TooDeep {};
+  const json::parser_callback_t limit = [](int depth, json::parse_event_t, json&) {
+    if (depth > kMaxDocumentDepth) throw TooDeep{};
+    return true;
+  };
+  try {
+    return json::parse(in, limit);
+  } catch (const TooDeep&) {
+    throw std::invalid_argument(path + ": JSON nested deeper than " +
+                                std::to_string(kMaxDocumentDepth) + " levels, expected a small document");
+  } catch (const json::parse_error& e) {
+    throw std::invalid_argument(path + ": not valid JSON at byte " + std::to_string(e.byte) + ": " +
+                                Excerpt(e.what(), 200));
+  } catch (const json::exception& e) {
+    // out_of_range.406: a number beyond the range of a double (1e309).
+    throw std::invalid_argument(path + ": not valid JSON: " + Excerpt(e.what(), 200) +
+                                " (numbers must be finite doubles)");
+  }
+}
+
+nlohmann::json ReadJsonFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw std::invalid_argument(path + ": is a folder, expected a JSON file");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::invalid_argument(path + ": cannot open file");
+  return ParseJson(in, path);
+}
+
+std::string Describe(const nlohmann::json& value) {
+  if (value.is_array()) return "a list of " + std::to_string(value.size());
+  if (value.is_object()) return "an object";
+  if (value.is_string()) return "\"" + Excerpt(value.get_ref<const std::string&>()) + "\"";
+  return Excerpt(value.dump());
+}
+
+std::string DumpJson(const nlohmann::json& doc, int indent) {
+  return doc.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+}  // namespace omnitune::common

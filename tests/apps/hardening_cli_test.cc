@@ -1,0 +1,302 @@
+// Bad input found by fuzzing the command line (issue 15): each case ends in exit 2 with a
+// located, bounded message and no partial output; never a crash, exit 3 or a hang.
+#pragma GCC diagnostic ignored "-Wnull-dereference"  // see export_cli_test.cc
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "testing/test_util.h"
+#include "tuning/paper_fixtures.h"
+
+namespace omnitune::testing {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using ::testing::Not;
+
+// Longest error output accepted: one bounded line (common::kMaxMessageBytes) plus the prefix.
+constexpr std::size_t kMaxErrBytes = 2200;
+
+std::string Quote(const std::string& s) { return "'" + s + "'"; }
+
+// Bad input: exit 2, the given fragments in stderr, a short stderr, nothing on stdout.
+void ExpectBadInput(const CliResult& r, const std::vector<std::string>& fragments) {
+  EXPECT_EQ(r.code, 2) << r.err.substr(0, 500);
+  for (const auto& f : fragments) EXPECT_THAT(r.err, HasSubstr(f));
+  EXPECT_LT(r.err.size(), kMaxErrBytes) << r.err.substr(0, 300);
+  EXPECT_THAT(r.err, Not(HasSubstr("internal error")));
+}
+
+std::string Nested(std::size_t depth) { return std::string(depth, '[') + std::string(depth, ']'); }
+
+// ---- models / dead-zone JSON (tune) ----
+
+struct TuneInput : ::testing::Test {
+  TempDir dir;
+  CliResult Tune(const std::string& models_json) {
+    WriteFile(dir / "models.json", models_json);
+    return RunCli("-q tune --models " + Quote(dir / "models.json") + " -o " + Quote(dir / "c.yaml"));
+  }
+  void TearDown() override { EXPECT_FALSE(fs::exists(dir / "c.yaml")); }
+};
+
+TEST_F(TuneInput, DeeplyNestedArrayIsRefusedWithoutCrashOrEcho) {
+  for (const std::size_t depth : std::initializer_list<std::size_t>{30'000, 100'000}) {
+    const CliResult r = Tune(Replace(kPaperModelsJson, "\"segments\": []", "\"segments\": " + Nested(depth)));
+    ExpectBadInput(r, {dir / "models.json", "nested deeper than 64"});
+  }
+}
+
+TEST_F(TuneInput, NumberBeyondDoubleRangeNamesTheFile) {
+  const CliResult r = Tune(Replace(kPaperModelsJson, "\"segments\": []", "\"segments\": [], \"ignored\": 1e309"));
+  ExpectBadInput(r, {dir / "models.json", "1e309"});
+}
+
+TEST_F(TuneInput, HugeValueInAMessageIsCut) {
+  const std::string big(100'000, 'x');
+  const CliResult r = Tune(Replace(kPaperModelsJson, "\"K\": 2.737442", "\"K\": \"" + big + "\""));
+  ExpectBadInput(r, {"model.wheel.K", "(100000 bytes)"});
+}
+
+TEST_F(TuneInput, AbsurdModelTimeConstantIsRefused) {
+  const CliResult r = Tune(Replace(kPaperModelsJson, "\"tau\": 0.208736, \"L\"", "\"tau\": 1e9, \"L\""));
+  ExpectBadInput(r, {"model.wheel.tau", "(0, 100] s"});
+}
+
+// ---- controller configuration (export, validate) ----
+
+// A replacement in the paper's controller, the key and the bound the message must name.
+struct BadController {
+  std::string from, to, key, expected;
+};
+
+const BadController kControllerCases[] = {
+    {"period: 0.04", "period: 1e9", "pose.period", "[0.0001, 10] s"},
+    {"period: 0.04", "period: 1e-9", "pose.period", "[0.0001, 10] s"},
+    {"period: 0.01", "period: 1e-9", "wheel_pi.period", "[0.0001, 10] s"},
+    {"K: 2.7374", "K: -2.7374", "wheel_pi.K", "(0, 1000000]"},
+    {"tau: 0.2087, L", "tau: -0.2087, L", "wheel_pi.tau", "(0, 100] s"},
+    {"L: 0.0", "L: -0.5", "wheel_pi.L", "[0, 10] s"},
+    {"tau_cl: 0.1392", "tau_cl: -0.1392", "wheel_pi.tau_cl", "(0, 100] s"},
+    {"Kc: 0.5480", "Kc: 0.5480, Kc: -7", "wheel_pi.Kc", "duplicate key"},
+    {"settling_time: 0.7", "settling_time: 0.7\n  settling_time: 9", "pose.settling_time", "duplicate key (first at line 7)"},
+    {"wheel_diameter: 0.098566", "wheel_diameter: 1e300", "robot", "diameter"},
+};
+
+TEST(ControllerInputCli, ExportAndValidateRefuseAbsurdValues) {
+  for (const BadController& c : kControllerCases) {
+    SCOPED_TRACE(c.to);
+    const TempDir dir;
+    const std::string yaml = Replace(kPaperControllerYaml, c.from, c.to);
+    ASSERT_NE(yaml, kPaperControllerYaml);
+    WriteFile(dir / "c.yaml", yaml);
+    const CliResult e = RunCli("export --controller " + Quote(dir / "c.yaml") + " --format json -o " +
+                               Quote(dir / "out.json"));
+    ExpectBadInput(e, {dir / "c.yaml", c.key, c.expected});
+    EXPECT_FALSE(fs::exists(dir / "out.json"));
+    const CliResult v = RunCli("validate --controller " + Quote(dir / "c.yaml") + " -o " + Quote(dir / "r.json"));
+    ExpectBadInput(v, {dir / "c.yaml", c.key});
+    EXPECT_FALSE(fs::exists(dir / "r.json"));
+  }
+}
+
+TEST(ControllerInputCli, DuplicateKeyIsLocatedAtItsSecondOccurrence) {
+  const TempDir dir;
+  WriteFile(dir / "c.yaml", Replace(kPaperControllerYaml, "Kc: 0.5480", "Kc: 0.5480, Kc: -7"));
+  const CliResult r = RunCli("export --controller " + Quote(dir / "c.yaml") + " --format json");
+  // Line 3, the column of the second "Kc".
+  ExpectBadInput(r, {dir / "c.yaml" + ":3:", "wheel_pi.Kc: duplicate key"});
+}
+
+// ---- paths on the command line ----
+
+TEST(PathCli, OverlongComponentIsBadInput) {
+  const TempDir dir;
+  const std::string longname = dir / std::string(300, 'm');
+  ExpectBadInput(RunCli("tune --models " + Quote(longname)), {"--models", "component of 300 bytes"});
+  ExpectBadInput(RunCli("export --format json --controller " + Quote(longname)), {"--controller", "300 bytes"});
+  WriteFile(dir / "plan.yaml", "format: omnitune-plan/1\n");
+  ExpectBadInput(RunCli("simulate --robot " + Quote(SourceDir() + "/plant/robots/5dpo-msl.yaml") + " --plan " +
+                        Quote(dir / "plan.yaml") + " -o " + Quote(longname + "/out")),
+                 {"-o", "300 bytes"});
+}
+
+TEST(PathCli, ArgumentThatIsNotUtf8IsBadInput) {
+  const TempDir dir;
+  ExpectBadInput(RunCli("inspect " + Quote(dir / "bad\xff.yaml")), {"not valid UTF-8", "\\xff"});
+}
+
+// ---- dataset manifest and logs (inspect, ident) ----
+
+const char* kManifest = R"(format: omnitune-dataset/1
+name: hardening
+channels:
+  V1: pwm1 * vbatt / 1023
+  w1: o1 * 2 * _pi / 12288 / 0.01
+experiments:
+  - kind: wheel_step
+    motion: v
+    file: wheel_v.csv
+    input: V1
+    output: w1
+)";
+
+struct DatasetInput : ::testing::Test {
+  TempDir dir;
+  void SetUp() override { fs::copy_file(SourceDir() + "/datasets/example/wheel_v.csv", dir / "wheel_v.csv"); }
+  CliResult Run(const std::string& command, const std::string& manifest) {
+    WriteFile(dir / "dataset.yaml", manifest);
+    return RunCli(command + " " + Quote(dir / "dataset.yaml"));
+  }
+};
+
+TEST_F(DatasetInput, TheGoodManifestLoads) {
+  const CliResult r = Run("inspect --json", kManifest);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("\"hardening\""));
+}
+
+TEST_F(DatasetInput, NameThatIsNotUtf8IsLocated) {
+  for (const char* command : {"inspect --json", "ident -o models.json"}) {
+    const CliResult r = Run(command, Replace(kManifest, "name: hardening", "name: hard\xc3\x28ning"));
+    ExpectBadInput(r, {dir / "dataset.yaml" + ":2:", "name", "hard\\xc3(ning"});
+  }
+}
+
+TEST_F(DatasetInput, CsvHeaderCellThatIsNotUtf8IsLocated) {
+  std::string csv = ReadFile(dir / "wheel_v.csv");
+  csv.replace(0, 1, "\xfe");  // first header cell
+  WriteFile(dir / "wheel_v.csv", csv);
+  for (const char* command : {"inspect --json", "ident"}) {
+    ExpectBadInput(Run(command, kManifest), {dir / "wheel_v.csv" + ":1:1", "not valid UTF-8"});
+  }
+}
+
+TEST_F(DatasetInput, LogFileNameThatIsNotUtf8IsLocated) {
+  fs::copy_file(dir / "wheel_v.csv", dir / "w\xe9.csv");
+  ExpectBadInput(Run("inspect --json", Replace(kManifest, "file: wheel_v.csv", "file: \"w\xe9.csv\"")),
+                 {dir / "dataset.yaml" + ":", "not valid UTF-8"});
+}
+
+TEST_F(DatasetInput, OverlongFileComponentIsLocated) {
+  ExpectBadInput(Run("ident", Replace(kManifest, "file: wheel_v.csv", "file: " + std::string(300, 'f') + ".csv")),
+                 {dir / "dataset.yaml" + ":9:", "experiments[0].file", "component of 304 bytes"});
+}
+
+TEST_F(DatasetInput, FolderAsFileNamesTheKey) {
+  ExpectBadInput(Run("inspect", Replace(kManifest, "file: wheel_v.csv", "file: .")),
+                 {dir / "dataset.yaml" + ":9:", "experiments[0].file", "folder"});
+}
+
+TEST_F(DatasetInput, FolderAsManifestIsBadInput) {
+  ExpectBadInput(RunCli("inspect " + Quote(dir.path().string())), {dir.path().string(), "folder"});
+}
+
+TEST_F(DatasetInput, DuplicateKeyIsLocated) {
+  ExpectBadInput(Run("inspect", Replace(kManifest, "motion: v\n", "motion: v\n    motion: w\n")),
+                 {dir / "dataset.yaml" + ":9:", "experiments[0].motion: duplicate key (first at line 8)"});
+}
+
+TEST_F(DatasetInput, AbsurdWheelDiameterNamesFileAndKey) {
+  const std::string robot = "robot: {kinematics: omni3, wheel_distance: 0.19, wheel_diameter: 1e300}\n";
+  ExpectBadInput(Run("inspect", Replace(kManifest, "channels:\n", robot + "channels:\n")),
+                 {dir / "dataset.yaml" + ":3:", "robot", "diameter", "(0, 2] m"});
+}
+
+TEST_F(DatasetInput, MillionColumnHeaderGivesAShortMessage) {
+  std::string header = "a0";
+  std::string row = "0";
+  for (int c = 1; c < 1'000'000; ++c) {
+    header += ",a" + std::to_string(c);
+    row += ",0";
+  }
+  WriteFile(dir / "wheel_v.csv", header + "\n" + row + "\n");
+  ExpectBadInput(Run("inspect", kManifest), {"time column 't' not found", "and 999980 more"});
+}
+
+// ---- robot description and plan (simulate) ----
+
+std::string Robot() { return SourceDir() + "/plant/robots/5dpo-msl.yaml"; }
+
+const char* kPlan = R"(format: omnitune-plan/1
+name: hardening
+experiments:
+  - kind: wheel_step
+    motion: w
+    file: FIRST
+    levels: [4.4]
+    hold: 0.2
+    lead: 0.1
+  - kind: wheel_step
+    motion: w
+    file: SECOND
+    levels: [4.4]
+    hold: 0.2
+    lead: 0.1
+)";
+
+struct PlanInput : ::testing::Test {
+  TempDir dir;
+  CliResult Simulate(const std::string& first, const std::string& second, const std::string& robot = Robot()) {
+    WriteFile(dir / "plan.yaml", Replace(Replace(kPlan, "FIRST", first), "SECOND", second));
+    return RunCli("simulate --plant ideal --robot " + Quote(robot) + " --plan " + Quote(dir / "plan.yaml") +
+                  " -o " + Quote(dir / "out"));
+  }
+  void ExpectNoOutput() {
+    EXPECT_FALSE(fs::exists(dir / "out"));
+    EXPECT_FALSE(fs::exists(dir / "escaped.csv"));
+  }
+};
+
+TEST_F(PlanInput, TheGoodPlanSimulates) {
+  const CliResult r = Simulate("a.csv", "b/c.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "out/b/c.csv"));
+}
+
+TEST_F(PlanInput, LogThatIsAlsoAFolderIsRefusedBeforeWriting) {
+  ExpectBadInput(Simulate("a.csv", "a.csv/b.csv"), {dir / "plan.yaml", "experiments[1].file", "inside 'a.csv'"});
+  ExpectNoOutput();
+}
+
+TEST_F(PlanInput, LogOutsideTheOutputFolderIsRefused) {
+  ExpectBadInput(Simulate("../escaped.csv", "b.csv"), {dir / "plan.yaml", "experiments[0].file", "'..'"});
+  ExpectBadInput(Simulate("a.csv", "x/../../escaped.csv"), {"experiments[1].file", "'..'"});
+  ExpectNoOutput();
+}
+
+TEST_F(PlanInput, LogNamedLikeTheManifestIsRefused) {
+  ExpectBadInput(Simulate("dataset.yaml", "b.csv"), {"experiments[0].file", "manifest"});
+  ExpectBadInput(Simulate("./dataset.yaml", "b.csv"), {"experiments[0].file"});
+  ExpectNoOutput();
+}
+
+TEST_F(PlanInput, DuplicateKeyInThePlanIsLocated) {
+  ExpectBadInput(Simulate("a.csv\n    hold: 0.3", "b.csv"),
+                 {dir / "plan.yaml" + ":9:", "experiments[0].hold: duplicate key (first at line 7)"});
+  ExpectNoOutput();
+}
+
+TEST_F(PlanInput, RobotWithCollinearWheelsNamesFileAndKey) {
+  WriteFile(dir / "robot.yaml", Replace(ReadFile(Robot()), "angles: [-60, 60, 180]", "angles: [0, 0, 0]"));
+  ExpectBadInput(Simulate("a.csv", "b.csv", dir / "robot.yaml"), {dir / "robot.yaml", "wheels.angles", "do not span"});
+  ExpectNoOutput();
+}
+
+TEST_F(PlanInput, RobotWithHugeWheelNamesFileAndKey) {
+  WriteFile(dir / "robot.yaml", Replace(ReadFile(Robot()), "diameter: 0.098566", "diameter: 1e300"));
+  ExpectBadInput(Simulate("a.csv", "b.csv", dir / "robot.yaml"), {dir / "robot.yaml", "diameter", "(0, 2] m"});
+  ExpectNoOutput();
+}
+
+TEST_F(PlanInput, DuplicateKeyInTheRobotIsLocated) {
+  WriteFile(dir / "robot.yaml", Replace(ReadFile(Robot()), "name: 5dpo-msl", "name: 5dpo-msl\nname: other"));
+  ExpectBadInput(Simulate("a.csv", "b.csv", dir / "robot.yaml"), {dir / "robot.yaml" + ":8:", "name: duplicate key"});
+  ExpectNoOutput();
+}
+
+}  // namespace
+}  // namespace omnitune::testing

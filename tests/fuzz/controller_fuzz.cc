@@ -1,0 +1,18 @@
+// libFuzzer target: a controller configuration (omnitune-controller/1 YAML); what loads must
+// also export, since export and validate take exactly what the reader accepts.
+#include <cstddef>
+#include <cstdint>
+
+#include "fuzz_util.h"
+#include "omnitune/tuning/controller_config.h"
+#include "omnitune/tuning/export.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string path = omnitune::fuzz::Scratch("controller.yaml", {reinterpret_cast<const char*>(data), size});
+  omnitune::fuzz::Guarded([&] {
+    const auto config = omnitune::tuning::ReadControllerConfig(path);
+    (void)omnitune::tuning::ExportRos2(config, "omni_controller");
+    (void)omnitune::tuning::ExportHeader(config);
+  });
+  return 0;
+}

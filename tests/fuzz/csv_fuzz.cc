@@ -1,0 +1,25 @@
+// libFuzzer target: the CSV reader, its options chosen by the first byte.
+#include <cstddef>
+#include <cstdint>
+
+#include "fuzz_util.h"
+#include "omnitune/ident/csv.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size == 0) return 0;
+  omnitune::ident::CsvOptions options;
+  const std::uint8_t mode = data[0];
+  options.header = (mode & 1) != 0;
+  options.glued_header = options.header && (mode & 2) != 0;
+  options.delimiter = ",;\t "[(mode >> 2) & 3];
+  options.skip_lines = (mode >> 4) & 3;
+  if ((mode & 0x40) != 0) options.columns = {"t", "a", "b"};
+  const std::string path = omnitune::fuzz::Scratch("log.csv", {reinterpret_cast<const char*>(data + 1), size - 1});
+  omnitune::fuzz::Guarded([&] {
+    const auto table = omnitune::ident::ReadCsv(path, options);
+    for (const auto& column : table.columns) {
+      if (column.size() != table.rows()) std::abort();  // every column has every row
+    }
+  });
+  return 0;
+}
