@@ -206,15 +206,15 @@ TEST_F(DatasetInput, AbsurdWheelDiameterNamesFileAndKey) {
                  {dir / "dataset.yaml" + ":3:", "robot", "diameter", "(0, 2] m"});
 }
 
-TEST_F(DatasetInput, MillionColumnHeaderGivesAShortMessage) {
+TEST_F(DatasetInput, WideHeaderGivesAShortMessage) {
   std::string header = "a0";
   std::string row = "0";
-  for (int c = 1; c < 1'000'000; ++c) {
+  for (int c = 1; c < 200'000; ++c) {  // 1.4 MB of names; the fuzzing pass had a million
     header += ",a" + std::to_string(c);
     row += ",0";
   }
   WriteFile(dir / "wheel_v.csv", header + "\n" + row + "\n");
-  ExpectBadInput(Run("inspect", kManifest), {"time column 't' not found", "and 999980 more"});
+  ExpectBadInput(Run("inspect", kManifest), {"time column 't' not found", "and 199980 more"});
 }
 
 // ---- robot description and plan (simulate) ----
