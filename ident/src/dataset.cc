@@ -597,7 +597,8 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
       }
     } catch (const mu::Parser::exception_type& e) {
       throw std::invalid_argument(def.where + ": channels." + def.name + ": expression '" +
-                                  def.expression + "' does not parse: " + e.GetMsg());
+                                  common::Excerpt(def.expression) + "' does not parse: " +
+                                  common::Excerpt(e.GetMsg(), 200));
     }
     parsers[i] = std::move(parser);
   }
@@ -722,7 +723,7 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
         out[r] = p.Eval();
         if (!std::isfinite(out[r])) {
           std::ostringstream os;
-          os << def.where << ": channels." << def.name << ": '" << def.expression
+          os << def.where << ": channels." << def.name << ": '" << common::Excerpt(def.expression)
              << "' is not finite at t = " << t[r] << " s (" << x.path << ":" << table.lines[r]
              << "), expected finite values";
           throw std::invalid_argument(os.str());
@@ -730,7 +731,7 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
       }
     } catch (const mu::Parser::exception_type& e) {
       throw std::invalid_argument(def.where + ": channels." + def.name + ": cannot evaluate '" +
-                                  def.expression + "': " + e.GetMsg());
+                                  common::Excerpt(def.expression) + "': " + common::Excerpt(e.GetMsg(), 200));
     }
     derived[name] = std::move(out);
     marks[i] = Mark::kDone;

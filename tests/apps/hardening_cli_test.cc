@@ -206,6 +206,13 @@ TEST_F(DatasetInput, AbsurdWheelDiameterNamesFileAndKey) {
                  {dir / "dataset.yaml" + ":3:", "robot", "diameter", "(0, 2] m"});
 }
 
+TEST_F(DatasetInput, LongExpressionIsQuotedAsAnExcerpt) {
+  const std::string deep = std::string(50'000, '(') + "pwm1" + std::string(50'000, ')');
+  const CliResult r = Run("inspect", Replace(kManifest, "V1: pwm1 * vbatt / 1023", "V1: " + deep + " +"));
+  ExpectBadInput(r, {dir / "dataset.yaml" + ":4:", "channels.V1", "(100006 bytes)"});
+  EXPECT_LT(r.err.size(), 600u);
+}
+
 TEST_F(DatasetInput, WideHeaderGivesAShortMessage) {
   std::string header = "a0";
   std::string row = "0";
