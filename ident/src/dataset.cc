@@ -1,5 +1,7 @@
 #include "omnitune/ident/dataset.h"
 
+#include "omnitune/common/input_check.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -75,7 +77,7 @@ std::string Where(const std::string& path, const YAML::Node& node) {
 std::string Describe(const YAML::Node& node) {
   switch (node.Type()) {
     case YAML::NodeType::Null: return "nothing";
-    case YAML::NodeType::Scalar: return "'" + node.Scalar() + "'";
+    case YAML::NodeType::Scalar: return "'" + common::Excerpt(node.Scalar()) + "'";
     case YAML::NodeType::Sequence: return "a list";
     case YAML::NodeType::Map: return "a mapping";
     default: return "an undefined value";
@@ -356,6 +358,7 @@ Dataset LoadManifest(const std::string& path) {
   } catch (const YAML::Exception& e) {
     throw std::invalid_argument(path + ": cannot read manifest: " + e.what());
   }
+  common::CheckYamlDocument(root, path);
   CheckKeys(path, root, "", {"format", "name", "robot", "read", "channels", "body_velocity", "experiments"});
 
   if (!root["format"]) Fail(path, root, "format", "missing, expected 'omnitune-dataset/1'");
@@ -427,6 +430,11 @@ Dataset LoadManifest(const std::string& path) {
       }
     }
     x.file = GetString(path, e["file"], prefix + ".file");
+    try {
+      common::CheckPath(x.file, "");
+    } catch (const std::invalid_argument& ex) {
+      Fail(path, e["file"], prefix + ".file", ex.what());
+    }
     const fs::path file(x.file);
     x.path = file.is_absolute() ? file.string() : (base / file).lexically_normal().string();
     {
@@ -531,9 +539,12 @@ class ColumnIndex {
 
 std::string ListColumns(const CsvTable& table) {
   std::string s;
-  for (std::size_t c = 0; c < table.names.size(); ++c) {
-    s += (c ? ", " : "") + std::string("col") + std::to_string(c + 1) + "='" + table.names[c] + "'";
+  constexpr std::size_t kListed = 20;  // a bounded message, whatever the width of the file
+  for (std::size_t c = 0; c < table.names.size() && c < kListed; ++c) {
+    s += (c ? ", " : "") + std::string("col") + std::to_string(c + 1) + "='" +
+         common::Excerpt(table.names[c], 32) + "'";
   }
+  if (table.names.size() > kListed) s += " and " + std::to_string(table.names.size() - kListed) + " more";
   return s;
 }
 
@@ -548,7 +559,7 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
   // Time column, strictly increasing.
   const auto time_col = columns.Find(x.read.time);
   if (!time_col) {
-    throw std::invalid_argument(x.where + ": " + prefix + ".read.time: time column '" + x.read.time +
+    throw std::invalid_argument(x.where + ": " + prefix + ".read.time: time column '" + common::Excerpt(x.read.time) +
                                 "' not found in " + x.path + "; columns are: " + ListColumns(table));
   }
   const std::vector<double>& t = table.columns[*time_col];
@@ -590,7 +601,8 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
       }
     } catch (const mu::Parser::exception_type& e) {
       throw std::invalid_argument(def.where + ": channels." + def.name + ": expression '" +
-                                  def.expression + "' does not parse: " + e.GetMsg());
+                                  common::Excerpt(def.expression) + "' does not parse: " +
+                                  common::Excerpt(e.GetMsg(), 200));
     }
     parsers[i] = std::move(parser);
   }
@@ -715,7 +727,7 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
         out[r] = p.Eval();
         if (!std::isfinite(out[r])) {
           std::ostringstream os;
-          os << def.where << ": channels." << def.name << ": '" << def.expression
+          os << def.where << ": channels." << def.name << ": '" << common::Excerpt(def.expression)
              << "' is not finite at t = " << t[r] << " s (" << x.path << ":" << table.lines[r]
              << "), expected finite values";
           throw std::invalid_argument(os.str());
@@ -723,7 +735,7 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
       }
     } catch (const mu::Parser::exception_type& e) {
       throw std::invalid_argument(def.where + ": channels." + def.name + ": cannot evaluate '" +
-                                  def.expression + "': " + e.GetMsg());
+                                  common::Excerpt(def.expression) + "': " + common::Excerpt(e.GetMsg(), 200));
     }
     derived[name] = std::move(out);
     marks[i] = Mark::kDone;
