@@ -21,29 +21,11 @@ if(OMNITUNE_BUILD_BENCH)
   omnitune_set_warnings(omnitune_bench)
 endif()
 
-# The ROS 1 node (component `ros1`): built when Debian's ROS 1 is found (roscpp from
-# libroscpp-dev; the message headers of libnav-msgs-dev, libgeometry-msgs-dev, libstd-msgs-dev).
-# The message packages' CMake configs need catkin's genmsg, so only their headers are looked up.
+# The ROS 1 node (component `ros1`), in its own directory: catkin's CMake files add compile
+# definitions to the directory that finds them.
 option(OMNITUNE_ROS1 "Build omnitune_ros1_node when ROS 1 (roscpp) is found" ON)
-set(OMNITUNE_HAVE_ROS1 OFF PARENT_SCOPE)
+set(OMNITUNE_HAVE_ROS1 OFF)
 if(OMNITUNE_ROS1)
-  find_package(roscpp CONFIG QUIET)
-  find_path(OMNITUNE_ROS1_MSGS_DIR nav_msgs/Odometry.h)
-  find_path(OMNITUNE_ROS1_GEOMETRY_DIR geometry_msgs/Twist.h)
-  find_path(OMNITUNE_ROS1_STD_DIR std_msgs/Float64MultiArray.h)
-  if(roscpp_FOUND AND OMNITUNE_ROS1_MSGS_DIR AND OMNITUNE_ROS1_GEOMETRY_DIR AND OMNITUNE_ROS1_STD_DIR)
-    add_library(omnitune_ros1 INTERFACE)
-    target_include_directories(omnitune_ros1 SYSTEM INTERFACE ${roscpp_INCLUDE_DIRS} ${OMNITUNE_ROS1_MSGS_DIR}
-                               ${OMNITUNE_ROS1_GEOMETRY_DIR} ${OMNITUNE_ROS1_STD_DIR})
-    target_link_libraries(omnitune_ros1 INTERFACE ${roscpp_LIBRARIES})
-    target_include_directories(omnitune_ros1 INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/ros1)
-    add_executable(omnitune_ros1_node ros1/ros1_node.cc)
-    target_link_libraries(omnitune_ros1_node PRIVATE omnitune::control omnitune::tuning omnitune_ros1)
-    omnitune_set_warnings(omnitune_ros1_node)
-    install(TARGETS omnitune_ros1_node RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT ros1)
-    set(OMNITUNE_HAVE_ROS1 ON PARENT_SCOPE)
-    message(STATUS "omnitune: ROS 1 found (roscpp ${roscpp_VERSION}): building omnitune_ros1_node")
-  else()
-    message(STATUS "omnitune: ROS 1 not found (libroscpp-dev, libnav-msgs-dev, ...): no omnitune_ros1_node")
-  endif()
+  add_subdirectory(ros1)
 endif()
+set(OMNITUNE_HAVE_ROS1 ${OMNITUNE_HAVE_ROS1} PARENT_SCOPE)

@@ -24,6 +24,7 @@
 #include <chrono>
 #include <fstream>
 #include <sstream>
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -632,10 +633,6 @@ std::string Manifest(const std::string& bag) {
 // Publishes the six simulated logs on six topics while a real `rosbag record` records them.
 TEST_F(Ros1, BagRecordedFromTheSimulatedRobotGivesTheSameModelsAsTheCsvLogs) {
   const std::string bag = dir / "sim.bag";
-  std::vector<std::string> argv = {"rosbag", "record", "-O", bag, "__name:=omnitune_recorder"};
-  for (const Log& l : Logs()) argv.push_back(l.topic);
-  const pid_t recorder = Spawn(argv, dir / "record.log");
-  ASSERT_GT(recorder, 0);
   ros::NodeHandle nh;
   std::vector<ros::Publisher> pubs;
   std::vector<ident::CsvTable> tables;
@@ -649,30 +646,58 @@ TEST_F(Ros1, BagRecordedFromTheSimulatedRobotGivesTheSameModelsAsTheCsvLogs) {
     csv.header = !l.body;
     tables.push_back(ident::ReadCsv(SourceDir() + "/datasets/sim-5dpo/" + l.csv, csv));
   }
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(kStartupTimeout);
-  for (const ros::Publisher& p : pubs) {
-    while (p.getNumSubscribers() == 0) {
-      ASSERT_LT(std::chrono::steady_clock::now(), end) << "rosbag record did not subscribe: " << ReadFile(dir / "record.log");
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  // One recording: a real `rosbag record` of the six topics while the logs are published, row by
+  // row across the topics. Returns what is missing ("" when every message is in the bag).
+  const auto record = [&](int attempt) -> std::string {
+    std::filesystem::remove(bag);
+    std::vector<std::string> argv = {"rosbag", "record", "-O", bag, "__name:=omnitune_recorder" + std::to_string(attempt)};
+    for (const Log& l : Logs()) argv.push_back(l.topic);
+    const pid_t recorder = Spawn(argv, dir / "record.log");
+    if (recorder <= 0) return "cannot start rosbag record";
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(kStartupTimeout);
+    for (const ros::Publisher& p : pubs) {
+      while (p.getNumSubscribers() == 0 && std::chrono::steady_clock::now() < end) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
     }
-  }
-  for (std::size_t k = 0; k < Logs().size(); ++k) {
-    for (std::size_t r = 0; r < tables[k].rows(); ++r) {
-      pubs[k].publish(Logs()[k].body ? BodyMessage(tables[k], r) : MotorsMessage(tables[k], r));
-      // rosbag record keeps 100 messages per topic in its subscriber queue: pace well below that.
-      if (r % 10 == 9) std::this_thread::sleep_for(std::chrono::milliseconds(3));
+    std::size_t rows = 0;
+    for (const auto& t : tables) rows = std::max(rows, t.rows());
+    for (std::size_t r = 0; r < rows; ++r) {
+      for (std::size_t k = 0; k < Logs().size(); ++k) {
+        if (r < tables[k].rows()) pubs[k].publish(Logs()[k].body ? BodyMessage(tables[k], r) : MotorsMessage(tables[k], r));
+      }
+      // rosbag record's subscriber queue holds 100 messages per topic: at 2 ms per row the
+      // recorder may stall for 200 ms before one is lost.
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
+    std::this_thread::sleep_for(std::chrono::seconds(2));
+    Stop(recorder);
+    // `rosbag record` is a script around the recorder process, which may still be closing the
+    // bag (renaming sim.bag.active) when the script has exited.
+    const auto closed = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while ((!std::filesystem::exists(bag) || std::filesystem::exists(bag + ".active")) &&
+           std::chrono::steady_clock::now() < closed) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    if (!std::filesystem::exists(bag)) return "no bag written: " + ReadFile(dir / "record.log");
+    std::string missing;
+    for (std::size_t k = 0; k < Logs().size(); ++k) {
+      ident::BagOptions o;
+      o.topic = Logs()[k].topic;
+      o.fields = {{"t", "header.stamp"}};
+      const std::size_t n = ident::ReadBag(bag, o).rows();
+      if (n != tables[k].rows()) missing += o.topic + ": " + std::to_string(n) + " of " + std::to_string(tables[k].rows()) + "; ";
+    }
+    return missing;
+  };
+  // A message lost by the recorder on a loaded machine is rosbag's queue, not what is tested here:
+  // such a recording is made again (at most three times), and the test fails if none is complete.
+  std::string missing = "not recorded";
+  for (int attempt = 1; attempt <= 3 && !missing.empty(); ++attempt) {
+    missing = record(attempt);
+    if (!missing.empty()) std::printf("recording %d incomplete (%s), recording again\n", attempt, missing.c_str());
   }
-  std::this_thread::sleep_for(std::chrono::seconds(2));
-  Stop(recorder);
-  // `rosbag record` is a script around the recorder process, which may still be closing the bag
-  // (renaming sim.bag.active) when the script has exited.
-  const auto closed = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while ((!std::filesystem::exists(bag) || std::filesystem::exists(bag + ".active")) &&
-         std::chrono::steady_clock::now() < closed) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  ASSERT_TRUE(std::filesystem::exists(bag)) << ReadFile(dir / "record.log");
+  ASSERT_EQ(missing, "");
   // Every message arrived, in order, with the values of the log.
   for (std::size_t k = 0; k < Logs().size(); ++k) {
     ident::BagOptions o;
