@@ -156,19 +156,21 @@ void CheckYamlDocument(const YAML::Node& root, const std::string& path) {
       std::vector<Item> children;
       for (const auto& kv : node) {
         const YAML::Node& key = kv.first;
-        std::string name = key.IsScalar() ? key.Scalar() : "?";
-        if (key.IsScalar()) {
-          if (!IsUtf8(name)) {
-            fail(key, item.key, "key '" + Excerpt(name) + "' is not valid UTF-8, expected UTF-8 text");
-          }
-          const auto [it, fresh] = first_line.emplace(name, key.Mark().line + 1);
-          if (!fresh) {
-            fail(key, Child(item.key, Excerpt(name)),
-                 "duplicate key (first at line " + std::to_string(it->second) +
-                     "), expected each key once");
-          }
-        } else {
-          children.push_back({key, Child(item.key, "?"), item.depth + 1});
+        // Readers take keys as names: a list, a mapping or nothing as a key is refused here.
+        if (!key.IsScalar()) {
+          fail(key.Mark().line >= 0 ? key : node, item.key,
+               std::string("found a key that is ") +
+                   (key.IsSequence() ? "a list" : key.IsMap() ? "a mapping" : "empty") +
+                   ", expected a name");
+        }
+        const std::string& name = key.Scalar();
+        if (!IsUtf8(name)) {
+          fail(key, item.key, "key '" + Excerpt(name) + "' is not valid UTF-8, expected UTF-8 text");
+        }
+        const auto [it, fresh] = first_line.emplace(name, key.Mark().line + 1);
+        if (!fresh) {
+          fail(key, Child(item.key, Excerpt(name)),
+               "duplicate key (first at line " + std::to_string(it->second) + "), expected each key once");
         }
         children.push_back({kv.second, Child(item.key, Excerpt(name)), item.depth + 1});
       }

@@ -299,6 +299,13 @@ TEST_F(PlanInput, RobotWithHugeWheelNamesFileAndKey) {
   ExpectNoOutput();
 }
 
+TEST_F(PlanInput, ListAsAKeyInTheRobotIsLocated) {
+  // Found by fuzz_robot: exit 3 from yaml-cpp's conversion of a key.
+  WriteFile(dir / "robot.yaml", Replace(ReadFile(Robot()), "name: 5dpo-msl", "name: 5dpo-msl\n[x]: 1"));
+  ExpectBadInput(Simulate("a.csv", "b.csv", dir / "robot.yaml"), {dir / "robot.yaml" + ":8:1", "a key that is a list"});
+  ExpectNoOutput();
+}
+
 TEST_F(PlanInput, DuplicateKeyInTheRobotIsLocated) {
   WriteFile(dir / "robot.yaml", Replace(ReadFile(Robot()), "name: 5dpo-msl", "name: 5dpo-msl\nname: other"));
   ExpectBadInput(Simulate("a.csv", "b.csv", dir / "robot.yaml"), {dir / "robot.yaml" + ":8:", "name: duplicate key"});

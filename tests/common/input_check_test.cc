@@ -63,6 +63,14 @@ TEST(CheckYamlDocument, FindsRepeatedKeysAtTheirSecondOccurrence) {
               HasSubstr("f.yaml:4:5: list[0].x: duplicate key (first at line 2)"));
 }
 
+TEST(CheckYamlDocument, RefusesKeysThatAreNotNames) {
+  // Found by fuzz_robot: a list as a key reached yaml-cpp's as<std::string>() (exit 3).
+  EXPECT_THAT(ErrorOf([] { CheckYamlDocument(YAML::Load("wheels:\n  [a, b]: 1\n"), "f.yaml"); }),
+              HasSubstr("f.yaml:2:3: wheels: found a key that is a list, expected a name"));
+  EXPECT_THAT(ErrorOf([] { CheckYamlDocument(YAML::Load("{a: 1}: 2\n"), "f.yaml"); }),
+              HasSubstr("a key that is a mapping"));
+}
+
 TEST(CheckYamlDocument, RefusesTextThatIsNotUtf8AndDeepNesting) {
   const YAML::Node bad = YAML::Load("name: \"a\xff\"\n");
   EXPECT_THAT(ErrorOf([&] { CheckYamlDocument(bad, "f.yaml"); }), HasSubstr("f.yaml:1:7: name: 'a\\xff' is not valid UTF-8"));
