@@ -109,12 +109,13 @@ nlohmann::json ScoreJson(const std::string& dataset, const std::vector<tuning::R
   nlohmann::json pooled = nlohmann::json::object();
   for (std::size_t a = 0; a < 3; ++a) {
     if (K[a].empty()) continue;
+    const ident::SummaryStatistics st = ident::Summarise(tau[a]), sl = ident::Summarise(L[a]);
     nlohmann::json axis = {{"n", K[a].size()},
                            {"K", ident::Median(K[a])},
-                           {"tau", ident::Median(tau[a])},
-                           {"L", ident::Median(L[a])},
-                           {"tau_range", {ident::Summarise(tau[a]).min, ident::Summarise(tau[a]).max}},
-                           {"L_range", {ident::Summarise(L[a]).min, ident::Summarise(L[a]).max}}};
+                           {"tau", st.median},
+                           {"L", sl.median},
+                           {"tau_range", {st.min, st.max}},
+                           {"L_range", {sl.min, sl.max}}};
     if (models != nullptr) {
       const auto& m = models->body[a];
       axis["step_model"] = {{"K", m.K}, {"tau", m.tau}, {"L", m.L}, {"source", models->path}};

@@ -1,11 +1,11 @@
 #include "omnitune/tuning/calibrate.h"
+#include "short_number.h"
 
 #include <nlopt.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
 #include <stdexcept>
 
 #include "omnitune/ident/statistics.h"
@@ -33,12 +33,6 @@ double LogRatio2(double sim, double real) {
   return r * r;
 }
 
-std::string Num(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
 
 }  // namespace
 
@@ -68,10 +62,10 @@ void CalibrationOptions::Validate() const {
     }
   }
   if (!(max_latency > 0.0 && max_latency <= 1.0)) {
-    throw std::invalid_argument("calibrate: max_latency = " + Num(max_latency) + " s, expected in (0, 1]");
+    throw std::invalid_argument("calibrate: max_latency = " + ShortNumber(max_latency) + " s, expected in (0, 1]");
   }
   if (!(max_reference_lag > 0.0 && max_reference_lag <= 2.0)) {
-    throw std::invalid_argument("calibrate: max_reference_lag = " + Num(max_reference_lag) +
+    throw std::invalid_argument("calibrate: max_reference_lag = " + ShortNumber(max_reference_lag) +
                                 " s, expected in (0, 2]");
   }
   if (max_evaluations < 1 || max_evaluations > 100000) {
@@ -79,7 +73,7 @@ void CalibrationOptions::Validate() const {
                                 ", expected in [1, 100000]");
   }
   if (!(period_tolerance > 0.0 && period_tolerance < 1.0)) {
-    throw std::invalid_argument("calibrate: period_tolerance = " + Num(period_tolerance) + ", expected in (0, 1)");
+    throw std::invalid_argument("calibrate: period_tolerance = " + ShortNumber(period_tolerance) + ", expected in (0, 1)");
   }
 }
 
@@ -87,8 +81,8 @@ void CheckRunsMatchController(const std::vector<RecordedRun>& runs, const Contro
                               double tolerance) {
   for (const RecordedRun& r : runs) {
     if (std::abs(r.period - config.pose.period) > tolerance * config.pose.period) {
-      throw std::invalid_argument(r.where + ": " + r.path + ": the run is sampled every " + Num(r.period) +
-                                  " s but the controller's pose.period is " + Num(config.pose.period) +
+      throw std::invalid_argument(r.where + ": " + r.path + ": the run is sampled every " + ShortNumber(r.period) +
+                                  " s but the controller's pose.period is " + ShortNumber(config.pose.period) +
                                   " s: the controller does not match the runs (was it recorded with another "
                                   "controller?)");
     }
@@ -215,10 +209,10 @@ CalibrationResult Calibrate(const std::vector<RecordedRun>& runs, const Controll
   result.before = base.loop;
   const std::size_t n = options.parameters.size();
   std::vector<double> lower(n, 0.0), upper(n), x(n);
+  plant::LoopParams start = base.loop;  // Field needs a mutable one
   for (std::size_t k = 0; k < n; ++k) {
     const LoopParameter p = options.parameters[k];
     upper[k] = p == LoopParameter::kReferenceLag ? options.max_reference_lag : options.max_latency;
-    plant::LoopParams start = base.loop;
     x[k] = std::clamp(Field(start, p), lower[k], upper[k]);
   }
 

@@ -1,4 +1,5 @@
 #include "omnitune/tuning/score.h"
+#include "short_number.h"
 
 #include <algorithm>
 #include <cmath>
@@ -15,12 +16,6 @@ namespace {
 
 constexpr double kPointPeriod = 0.04;  // reference points at the nominal 1 m/s [s]
 
-std::string Num(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
 
 }  // namespace
 
@@ -127,9 +122,9 @@ RecordedRun ExtractRecordedRun(const ident::ExperimentSpec& x, const ident::Time
   const double needed = trajectory.Duration(run.speed);
   const double span = run.t.back() - run.t.front() + run.period;
   if (span < 0.98 * needed - 2.0 * run.period) {
-    throw std::invalid_argument(x.where + ": " + prefix + ": the run in " + x.path + " lasts " + Num(span) +
-                                " s but its trajectory '" + run.trajectory + "' takes " + Num(needed) +
-                                " s at " + Num(run.speed) +
+    throw std::invalid_argument(x.where + ": " + prefix + ": the run in " + x.path + " lasts " + ShortNumber(span) +
+                                " s but its trajectory '" + run.trajectory + "' takes " + ShortNumber(needed) +
+                                " s at " + ShortNumber(run.speed) +
                                 " m/s: the log is shorter than its trajectory (truncated, or the wrong "
                                 "speed or trajectory?)");
   }

@@ -104,7 +104,6 @@ ValidationResult RunValidation(const ControllerConfig& config, const plant::Robo
                                 " wheels but the controller configuration " +
                                 std::to_string(pose_params.kinematics.wheels.size()));
   }
-  robot.Validate();
   const double wheel_period = pi_params.period;
   const int ticks_per_pose = std::max(1, static_cast<int>(std::lround(pose_params.period / wheel_period)));
   const plant::LoopParams& loop = robot.loop;

@@ -1,0 +1,11 @@
+#pragma once
+// A number for an error message: at most 6 significant digits.
+#include <fmt/format.h>
+
+#include <string>
+
+namespace omnitune::tuning {
+
+inline std::string ShortNumber(double v) { return fmt::format("{:.6g}", v); }
+
+}  // namespace omnitune::tuning
