@@ -184,7 +184,14 @@ LoadedDataset LoadDataset(const std::string& manifest, const GlobalOptions& g) {
 }
 
 void RequireFile(const std::string& path, const std::string& option) {
-  if (!fs::is_regular_file(path)) throw std::invalid_argument(option + ": file '" + path + "' not found");
+  std::error_code ec;
+  const auto status = fs::status(path, ec);
+  if (fs::is_regular_file(status)) return;
+  if (fs::is_directory(status))
+    throw std::invalid_argument(option + ": '" + path + "' is a folder, expected a file");
+  if (fs::exists(status))
+    throw std::invalid_argument(option + ": '" + path + "' is not a regular file, expected a file");
+  throw std::invalid_argument(option + ": file '" + path + "' not found");
 }
 
 nlohmann::json ReadJsonFile(const std::string& path) { return common::ReadJsonFile(path); }

@@ -124,6 +124,13 @@ TEST(PathCli, OverlongComponentIsBadInput) {
                  {"-o", "300 bytes"});
 }
 
+TEST(PathCli, FolderOrDeviceGivenForAFileSaysWhatItIs) {
+  const TempDir dir;
+  ExpectBadInput(RunCli("tune --models " + Quote(dir.path().string())), {"--models", "is a folder, expected a file"});
+  ExpectBadInput(RunCli("validate --controller /dev/null"), {"--controller", "not a regular file"});
+  ExpectBadInput(RunCli("tune --models " + Quote(dir / "absent.json")), {"--models", "not found"});
+}
+
 TEST(PathCli, ArgumentThatIsNotUtf8IsBadInput) {
   const TempDir dir;
   ExpectBadInput(RunCli("inspect " + Quote(dir / "bad\xff.yaml")), {"not valid UTF-8", "\\xff"});
