@@ -84,6 +84,10 @@ const BadController kControllerCases[] = {
     {"Kc: 0.5480", "Kc: 0.5480, Kc: -7", "wheel_pi.Kc", "duplicate key"},
     {"settling_time: 0.7", "settling_time: 0.7\n  settling_time: 9", "pose.settling_time", "duplicate key (first at line 7)"},
     {"wheel_diameter: 0.098566", "wheel_diameter: 1e300", "robot", "diameter"},
+    {"time_window: 0.40}", "time_window: 0.40, point_spacing: 1e-9}", "feedforward.point_spacing",
+     "[0.0001, 10] s"},
+    {"time_window: 0.40}", "time_window: 0.40}\nruntime: {trajectory_dt: 1e-9}", "runtime.trajectory_dt",
+     "[0.0001, 10] s"},
 };
 
 TEST(ControllerInputCli, ExportAndValidateRefuseAbsurdValues) {

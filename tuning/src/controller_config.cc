@@ -321,6 +321,12 @@ void ValidateControllerConfig(const ControllerConfig& c) {
   within(c.wheel_pi.Ti, 0.0, true, 1000.0, "wheel_pi.Ti", "s");
   within(c.pose.settling_time, 0.0, true, 100.0, "pose.settling_time", "s");
   within(c.feedforward.time_window, 0.0, true, 10.0, "feedforward.time_window", "s");
+  within(c.feedforward.point_spacing, 1e-4, false, 10.0, "feedforward.point_spacing", "s");
+  within(c.runtime.trajectory_dt, 1e-4, false, 10.0, "runtime.trajectory_dt", "s");
+  for (std::size_t i = 0; i < c.feedforward.window_sizes.size(); ++i) {
+    within(c.feedforward.window_sizes[i].speed, 0.0, true, 100.0,
+           fmt::format("feedforward.window_sizes[{}].speed", i), "m/s");
+  }
   for (std::size_t a = 0; a < 3; ++a) {
     within(c.pose.axes[a].tau, 0.0, true, 100.0, std::string("pose.") + kAxes[a] + ".tau", "s");
     within(c.pose.axes[a].Td, 0.0, false, 100.0, std::string("pose.") + kAxes[a] + ".Td", "s");
