@@ -44,6 +44,6 @@ floor:
   roller_static_friction: 0.19  # to break the rollers away
   friction_spread: 0.05      # relative std of the dry frictions between runs
 physics:
-  step: 0.001                # s (1 kHz)
+  step: 0.002                # s (500 Hz)
   solver_iterations: 10       # Bullet solver iterations while moving
   rest_solver_iterations: 40  # near rest, where the dry frictions must stick

@@ -328,7 +328,7 @@ RobotDescription LoadRobot(const std::string& path) {
 
   const YAML::Node ph =
       r.Section(root, "physics", {"step", "solver_iterations", "rest_solver_iterations"}, false);
-  d.physics_step = r.Positive(ph, "physics", "step", "s", false, 0.001);
+  d.physics_step = r.Positive(ph, "physics", "step", "s", false, 0.002);
   if (ph["solver_iterations"])
     d.solver_iterations = yaml::GetInt(path, ph["solver_iterations"], "physics.solver_iterations");
   if (ph["rest_solver_iterations"]) {
@@ -435,7 +435,7 @@ RobotDescription Default5dpoRobot() {
   d.roller_friction = 0.070;
   d.roller_static_friction = 0.19;
   d.friction_spread = 0.05;
-  d.physics_step = 0.001;
+  d.physics_step = 0.002;
   d.solver_iterations = 10;
   d.rest_solver_iterations = 40;
   return d;

@@ -60,7 +60,7 @@ TEST(RobotDescription, DefaultFileIsTheBuiltInRobot) {
   EXPECT_EQ(f.roller_friction, d.roller_friction);
   EXPECT_EQ(f.roller_static_friction, d.roller_static_friction);
   EXPECT_EQ(f.friction_spread, d.friction_spread);
-  EXPECT_EQ(f.physics_step, 0.001);
+  EXPECT_EQ(f.physics_step, 0.002);
   EXPECT_EQ(f.solver_iterations, d.solver_iterations);
   EXPECT_EQ(f.rest_solver_iterations, d.rest_solver_iterations);
   EXPECT_TRUE(f.IsOmni3());

@@ -94,7 +94,7 @@ struct RobotDescription {
 
   LoopParams loop;  ///< latencies and noise of the closed loop around the plant
 
-  double physics_step = 0.001;      ///< fixed physics step [s], > 0, divides sample_period
+  double physics_step = 0.002;      ///< fixed physics step [s], > 0, divides sample_period
   int solver_iterations = 10;       ///< Bullet solver iterations per step while moving, >= 1
   int rest_solver_iterations = 40;  ///< iterations near rest (breakaway of the dry frictions), >= 1
 
