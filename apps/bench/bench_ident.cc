@@ -5,6 +5,12 @@
 #include <filesystem>
 #include <fstream>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "omnitune/ident/csv.h"
 #include "omnitune/ident/dataset.h"
 
 namespace {
@@ -37,5 +43,55 @@ void BM_LoadBodyStepLog(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_LoadBodyStepLog)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+namespace {
+
+// A synthetic wheel-motor log at 1 kHz (t [s], pwm, vbatt [V], encoder ticks per sample, speed
+// [rad/s]): a first-order motor (K = 2.76 rad/s/V, tau = 0.1 s) stepped 0 -> A -> 2A -> A -> 0,
+// each level held for a quarter of the log. `rows` sets the size (8.6 M rows: about 200 MB).
+std::string WriteMotorLog(std::size_t rows) {
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("omnitune_bench_motor_" + std::to_string(rows) + ".csv");
+  if (std::filesystem::exists(path)) return path.string();
+  const auto part = path.string() + ".part";
+  std::FILE* f = std::fopen(part.c_str(), "wb");
+  if (f == nullptr) return {};
+  std::fputs("t,pwm,vbatt,ticks,w\n", f);
+  const double dt = 0.001, vbatt = 28.2, K = 2.76, tau = 0.1, ticks_per_rad = 12288.0 / (2.0 * 3.141592653589793);
+  const int levels[] = {0, 200, 400, 200, 0};
+  double w = 0.0, angle = 0.0;
+  long long ticks_before = 0;
+  char line[96];
+  for (std::size_t r = 0; r < rows; ++r) {
+    const int pwm = levels[std::min<std::size_t>(4, r * 5 / rows)];
+    const double volts = pwm * vbatt / 1023.0;
+    w += dt / tau * (K * volts - w);
+    angle += w * dt;
+    const auto ticks_now = static_cast<long long>(std::floor(angle * ticks_per_rad));
+    const long long ticks = ticks_now - ticks_before;
+    ticks_before = ticks_now;
+    const int n = std::snprintf(line, sizeof line, "%.3f,%d,%.2f,%lld,%.4f\n", static_cast<double>(r) * dt, pwm,
+                                vbatt, ticks, static_cast<double>(ticks) / ticks_per_rad / dt);
+    std::fwrite(line, 1, static_cast<std::size_t>(n), f);
+  }
+  std::fclose(f);
+  std::filesystem::rename(part, path);
+  return path.string();
+}
+
+// CSV parsing alone on a generated 40 MB log (1.7 M rows, 5 columns): bytes per second.
+void BM_ReadCsvLarge(benchmark::State& state) {
+  const std::string path = WriteMotorLog(1700000);
+  const auto bytes = static_cast<std::int64_t>(std::filesystem::file_size(path));
+  omnitune::ident::CsvOptions options;
+  for (auto _ : state) {
+    auto table = omnitune::ident::ReadCsv(path, options);
+    benchmark::DoNotOptimize(table.columns.data());
+  }
+  state.SetBytesProcessed(state.iterations() * bytes);
+}
+BENCHMARK(BM_ReadCsvLarge)->Unit(benchmark::kMillisecond);
 
 }  // namespace

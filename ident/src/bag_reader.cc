@@ -438,7 +438,7 @@ CsvTable ReadBag(const std::string& path, const BagOptions& options) {
       }
       table.columns[c].push_back(v);
     }
-    table.lines.push_back(number);
+    table.AddRow(number);
   }
   if (number == 0) Fail(path, "topic " + options.topic + " has no messages");
   return table;

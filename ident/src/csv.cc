@@ -2,10 +2,17 @@
 
 #include "omnitune/common/input_check.h"
 
+#include <sys/mman.h>
+#include <sys/stat.h>
+
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
-#include <fstream>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
@@ -79,37 +86,231 @@ bool IsIdentifier(const std::string& name) {
   return true;
 }
 
+std::size_t CsvTable::line(std::size_t r) const noexcept {
+  // The last run starting at or before r.
+  auto it = std::upper_bound(line_runs_.begin(), line_runs_.end(), r,
+                             [](std::size_t row, const auto& run) { return row < run.first; });
+  if (it == line_runs_.begin()) return r + 1;
+  --it;
+  return r + it->second;
+}
+
+void CsvTable::AddRow(std::size_t line_no) {
+  const std::size_t offset = line_no - rows_;
+  if (line_runs_.empty() || line_runs_.back().second != offset) line_runs_.emplace_back(rows_, offset);
+  ++rows_;
+}
+
+namespace {
+
+// Reads a file block by block and hands out its lines (without the newline); a line longer
+// than the block grows the buffer. Memory: one block, whatever the file's size.
+class LineReader {
+ public:
+  explicit LineReader(const std::string& path) : file_(std::fopen(path.c_str(), "rb")) {
+    if (file_ == nullptr) {
+      throw std::invalid_argument(path + ": cannot open file (does it exist and is it readable?)");
+    }
+    buffer_.reset(new char[kBlock]);
+    capacity_ = kBlock;
+  }
+  ~LineReader() { std::fclose(file_); }
+  LineReader(const LineReader&) = delete;
+  LineReader& operator=(const LineReader&) = delete;
+
+  // The next line (without its newline); false at the end of the file.
+  bool Next(std::string_view& line) {
+    while (true) {
+      if (pos_ > end_) return false;
+      const char* begin = buffer_.get() + pos_;
+      const std::size_t avail = end_ - pos_;
+      const char* nl = static_cast<const char*>(std::memchr(begin, '\n', avail));
+      if (nl != nullptr) {
+        line = std::string_view(begin, static_cast<std::size_t>(nl - begin));
+        pos_ = static_cast<std::size_t>(nl - buffer_.get()) + 1;
+        return true;
+      }
+      if (eof_) {
+        if (avail == 0) return false;
+        line = std::string_view(begin, avail);  // the last line, without a newline
+        pos_ = end_ + 1;
+        return true;
+      }
+      // Keep the partial line, then fill the rest of the buffer.
+      if (capacity_ - avail < kBlock / 2) {  // a line longer than half the buffer: grow it
+        std::unique_ptr<char[]> grown(new char[2 * capacity_]);
+        std::memcpy(grown.get(), begin, avail);
+        buffer_ = std::move(grown);
+        capacity_ *= 2;
+      } else {
+        std::memmove(buffer_.get(), begin, avail);
+      }
+      end_ = avail;
+      pos_ = 0;
+      const std::size_t got = std::fread(buffer_.get() + end_, 1, capacity_ - end_, file_);
+      if (got == 0) {
+        if (std::ferror(file_) != 0) error_ = true;
+        eof_ = true;
+      }
+      end_ += got;
+    }
+  }
+  [[nodiscard]] bool error() const noexcept { return error_; }
+  // Bytes of the file (0 if unknown), to size the columns.
+  [[nodiscard]] std::size_t FileSize() const {
+    struct stat st {};
+    if (fstat(fileno(file_), &st) != 0 || st.st_size <= 0) return 0;
+    return static_cast<std::size_t>(st.st_size);
+  }
+
+ private:
+  // Small enough to come from the heap, not fresh (page-faulting) memory, on every call.
+  static constexpr std::size_t kBlock = std::size_t{64} << 10;
+  std::FILE* file_;
+  std::unique_ptr<char[]> buffer_;
+  std::size_t capacity_ = 0;
+  std::size_t pos_ = 0, end_ = 0;
+  bool eof_ = false, error_ = false;
+};
+
+// Parses one cell as the reader accepts it (trimmed, an optional leading '+'); false if it is
+// not a finite number read completely.
+inline bool ParseCell(std::string_view cell, double& value) {
+  cell = Trim(cell);
+  if (cell.empty()) return false;
+  const char* first = cell.data();
+  const char* last = first + cell.size();
+  if (*first == '+') ++first;
+  const auto [ptr, ec] = std::from_chars(first, last, value);
+  return ec == std::errc() && ptr == last && std::isfinite(value);
+}
+
+// Large columns are written once, front to back: huge pages save most of the page faults
+// (a measurable share of the reading time on a large log). Only a hint; errors are ignored.
+void AdviseHugePages(void* data, std::size_t bytes) {
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const auto begin = (reinterpret_cast<std::uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
+  const auto end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(kHuge - 1);
+  if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+}
+
+// Exact powers of ten as doubles (10^22 is the largest one a double holds exactly).
+constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                             1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
+// A plain decimal cell ([+-]digits[.digits][e[+-]digits], surrounded by what Trim strips) read
+// in one pass: the value is m x 10^e with m < 2^53 and |e| <= 22, both exact as doubles, so one
+// multiplication or division rounds it correctly, the same double as std::from_chars. Returns
+// the end of the cell (before the delimiter), or nullptr for anything else, which from_chars
+// then reads (or rejects).
+inline const char* FastCell(const char* p, const char* end, double& value) {
+  while (p < end && (*p == ' ' || *p == '\t' || *p == '"')) ++p;
+  bool negative = false;
+  if (p < end && (*p == '-' || *p == '+')) {
+    negative = *p == '-';
+    ++p;
+  }
+  std::uint64_t m = 0;
+  int significant = 0, exp10 = 0;
+  bool any = false;
+  for (; p < end && static_cast<unsigned>(*p - '0') < 10; ++p) {
+    m = m * 10 + static_cast<unsigned>(*p - '0');
+    any = true;
+    if (m != 0 && ++significant > 18) return nullptr;
+  }
+  if (p < end && *p == '.') {
+    for (++p; p < end && static_cast<unsigned>(*p - '0') < 10; ++p) {
+      m = m * 10 + static_cast<unsigned>(*p - '0');
+      any = true;
+      --exp10;
+      if (m != 0 && ++significant > 18) return nullptr;
+    }
+  }
+  if (!any) return nullptr;
+  if (p < end && (*p == 'e' || *p == 'E')) {
+    ++p;
+    bool exp_negative = false;
+    if (p < end && (*p == '-' || *p == '+')) {
+      exp_negative = *p == '-';
+      ++p;
+    }
+    if (p == end || static_cast<unsigned>(*p - '0') >= 10) return nullptr;
+    int e = 0;
+    for (; p < end && static_cast<unsigned>(*p - '0') < 10; ++p) {
+      e = e * 10 + (*p - '0');
+      if (e > 1000) return nullptr;
+    }
+    exp10 += exp_negative ? -e : e;
+  }
+  while (p < end && (*p == ' ' || *p == '\t' || *p == '"' || *p == '\r')) ++p;
+  double v = 0.0;
+  if (m != 0) {
+    if (m > (std::uint64_t{1} << 53) || exp10 < -22 || exp10 > 22) return nullptr;
+    v = static_cast<double>(m);
+    v = exp10 < 0 ? v / kPow10[-exp10] : v * kPow10[exp10];
+  }
+  value = negative ? -v : v;
+  return p;
+}
+
+// The common case of a data row: exactly `width` numeric cells (a trailing delimiter
+// tolerated). False on anything else, which the careful path then reports.
+bool ParseRowFast(std::string_view line, char delimiter, std::vector<double>& row) {
+  const std::size_t width = row.size();
+  const char* p = line.data();
+  const char* end = p + line.size();
+  for (std::size_t c = 0; c < width; ++c) {
+    const char* q = FastCell(p, end, row[c]);
+    if (q == nullptr || (q != end && *q != delimiter)) {  // not plain: the general reading
+      const char* d = static_cast<const char*>(std::memchr(p, delimiter, static_cast<std::size_t>(end - p)));
+      q = d != nullptr ? d : end;
+      if (!ParseCell(std::string_view(p, static_cast<std::size_t>(q - p)), row[c])) return false;
+    }
+    if (q == end) return c + 1 == width;
+    p = q + 1;
+  }
+  // After the last cell: nothing, or only the empty field a trailing delimiter leaves.
+  const std::string_view rest(p, static_cast<std::size_t>(end - p));
+  return rest.find(delimiter) == std::string_view::npos && Trim(rest).empty();
+}
+
+}  // namespace
+
 CsvTable ReadCsv(const std::string& path, const CsvOptions& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::invalid_argument(path + ": cannot open file (does it exist and is it readable?)");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  const std::string text = buffer.str();
+  LineReader reader(path);
 
   CsvTable table;
   table.path = path;
   std::vector<std::string_view> fields;
+  std::vector<double> row;
   std::size_t width = 0;
   bool have_width = false;
   std::size_t line_no = 0;
-  std::size_t pos = 0;
-  const std::string_view all(text);
+  std::size_t bytes_seen = 0;
+  std::string_view line;
 
-  while (pos <= all.size()) {
-    std::size_t end = all.find('\n', pos);
-    if (end == std::string_view::npos) end = all.size();
-    std::string_view line = all.substr(pos, end - pos);
-    pos = end + 1;
+  while (reader.Next(line)) {
     ++line_no;
-    if (line_no <= options.skip_lines) {
-      if (end == all.size()) break;
-      continue;
-    }
+    bytes_seen += line.size() + 1;
+    if (line_no <= options.skip_lines) continue;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    if (IsBlank(line)) {
-      if (end == all.size()) break;
+    if (have_width && !row.empty() && ParseRowFast(line, options.delimiter, row)) {
+      for (std::size_t c = 0; c < width; ++c) table.columns[c].push_back(row[c]);
+      table.AddRow(line_no);
+      // Size the columns once from the first rows' length: no reallocation on a big file.
+      if (table.rows() == 64) {
+        const std::size_t size = reader.FileSize();
+        if (size > bytes_seen) {
+          const std::size_t estimate = table.rows() * size / bytes_seen + table.rows() / 8 + 16;
+          for (auto& column : table.columns) {
+            column.reserve(estimate);
+            AdviseHugePages(column.data(), column.capacity() * sizeof(double));
+          }
+        }
+      }
       continue;
     }
+    if (IsBlank(line)) continue;
     Split(line, options.delimiter, fields);
     // A trailing delimiter leaves an empty last field: tolerate it.
     if (fields.size() > 1 && Trim(fields.back()).empty()) fields.pop_back();
@@ -144,6 +345,7 @@ CsvTable ReadCsv(const std::string& path, const CsvOptions& options) {
           table.names.push_back(name);
         }
         table.columns.resize(width);
+        row.assign(width, 0.0);
         if (!options.columns.empty() && options.columns.size() != width) {
           Fail(path, line_no, 0,
                "the header has " + std::to_string(width) + " columns but read.columns names " +
@@ -164,6 +366,7 @@ CsvTable ReadCsv(const std::string& path, const CsvOptions& options) {
           for (std::size_t c = 0; c < width; ++c) table.names.push_back("col" + std::to_string(c + 1));
         }
         table.columns.resize(width);
+        row.assign(width, 0.0);
       }
     }
 
@@ -197,9 +400,9 @@ CsvTable ReadCsv(const std::string& path, const CsvOptions& options) {
       }
       table.columns[c].push_back(value);
     }
-    table.lines.push_back(line_no);
-    if (end == all.size()) break;
+    table.AddRow(line_no);
   }
+  if (reader.error()) throw std::invalid_argument(path + ": read error after line " + std::to_string(line_no));
   if (!have_width) throw std::invalid_argument(path + ": the file is empty");
   return table;
 }

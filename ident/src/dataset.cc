@@ -8,9 +8,11 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <charconv>
 #include <map>
 #include <memory>
 #include <muParser.h>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -182,7 +184,7 @@ void ParseRead(const std::string& path, const YAML::Node& node, const std::strin
                ReadSpec& read) {
   CheckKeys(path, node, prefix,
             {"header", "columns", "delimiter", "time", "preset", "skip_lines", "glued_header", "active", "topic",
-             "fields"});
+             "fields", "sample_period"});
   ParseBagOptions(path, node, prefix, read.bag);
   if (node["preset"]) {
     ApplyPreset(path, node["preset"], prefix + ".preset",
@@ -212,6 +214,7 @@ void ParseRead(const std::string& path, const YAML::Node& node, const std::strin
     }
   }
   if (node["time"]) read.time = GetString(path, node["time"], prefix + ".time");
+  if (node["sample_period"]) read.sample_period = GetString(path, node["sample_period"], prefix + ".sample_period");
 }
 
 void ParseChannels(const std::string& path, const YAML::Node& node, const std::string& prefix,
@@ -223,11 +226,28 @@ void ParseChannels(const std::string& path, const YAML::Node& node, const std::s
     if (!IsIdentifier(name)) {
       Fail(path, kv.first, key, "'" + name + "' is not a valid channel name, expected [A-Za-z_][A-Za-z0-9_]*");
     }
-    ChannelDef def{name, "", Where(path, kv.second)};
+    ChannelDef def{name, "", Where(path, kv.second), false, ""};
     if (kv.second.IsScalar()) {
       def.expression = kv.second.Scalar();
+    } else if (kv.second.IsMap()) {
+      CheckKeys(path, kv.second, key, {"from_filename"});
+      if (!kv.second["from_filename"]) {
+        Fail(path, kv.second, key + ".from_filename", "missing, expected {from_filename: 'regex with a (group)'}");
+      }
+      def.from_filename = GetString(path, kv.second["from_filename"], key + ".from_filename");
+      try {
+        const std::regex re(def.from_filename);
+        if (re.mark_count() < 1) {
+          Fail(path, kv.second["from_filename"], key + ".from_filename",
+               "pattern '" + common::Excerpt(def.from_filename) + "' has no group, expected one (...) around the number");
+        }
+      } catch (const std::regex_error& e) {
+        Fail(path, kv.second["from_filename"], key + ".from_filename",
+             "pattern '" + common::Excerpt(def.from_filename) + "' is not a valid regular expression (" + e.what() + ")");
+      }
     } else {
-      Fail(path, kv.second, key, "found " + Describe(kv.second) + ", expected an expression");
+      Fail(path, kv.second, key,
+           "found " + Describe(kv.second) + ", expected an expression or {from_filename: 'regex'}");
     }
     auto it = std::find_if(channels.begin(), channels.end(),
                            [&](const ChannelDef& c) { return c.name == name; });
@@ -492,50 +512,121 @@ Dataset LoadManifest(const std::string& path) {
 
 namespace {
 
-// Resolves names to column indices: exact header names, col1.., and the leading identifier
-// of a header like "t (s)" when it is unambiguous.
+// Resolves names to column indices: exact header names, col1.., `name#k` (the k-th column
+// named `name`, 1-based) and the leading identifier of a header like "t (s)" when it is
+// unambiguous. A bare name that several columns share is an error that lists them.
 class ColumnIndex {
  public:
-  explicit ColumnIndex(const CsvTable& table) {
+  explicit ColumnIndex(const CsvTable& table) : path_(table.path), channel_(table.names.size()) {
     std::map<std::string, int> lead_count;
+    std::map<std::string, std::vector<std::size_t>> by_name;
     std::vector<std::string> leads(table.names.size());
     for (std::size_t c = 0; c < table.names.size(); ++c) {
-      names_.emplace(table.names[c], c);
       const std::string& n = table.names[c];
+      by_name[n].push_back(c);
       std::size_t k = 0;
       while (k < n.size() && (std::isalnum(static_cast<unsigned char>(n[k])) || n[k] == '_')) ++k;
       leads[c] = n.substr(0, k);
       if (IsIdentifier(leads[c]) && leads[c] != n) ++lead_count[leads[c]];
     }
+    for (const auto& [n, cols] : by_name) {
+      for (std::size_t k = 0; k < cols.size(); ++k) {
+        const std::string numbered = n + "#" + std::to_string(k + 1);
+        aliases_.emplace(numbered, cols[k]);
+        channel_[cols[k]] = cols.size() > 1 ? numbered : n;
+      }
+      if (cols.size() > 1) {
+        ambiguous_.emplace(n, cols);
+      } else {
+        names_.emplace(n, cols[0]);
+      }
+    }
     for (std::size_t c = 0; c < table.names.size(); ++c) {
       aliases_.emplace("col" + std::to_string(c + 1), c);
       if (IsIdentifier(leads[c]) && leads[c] != table.names[c] && lead_count[leads[c]] == 1 &&
-          names_.count(leads[c]) == 0) {
+          by_name.count(leads[c]) == 0) {
         aliases_.emplace(leads[c], c);
       }
     }
   }
+  // The column a name refers to; throws std::invalid_argument for a bare repeated name.
   std::optional<std::size_t> Find(const std::string& name) const {
     if (auto it = names_.find(name); it != names_.end()) return it->second;
     if (auto it = aliases_.find(name); it != aliases_.end()) return it->second;
+    if (auto it = ambiguous_.find(name); it != ambiguous_.end()) {
+      const auto& cols = it->second;
+      std::string list;
+      constexpr std::size_t kListed = 8;
+      for (std::size_t k = 0; k < cols.size() && k < kListed; ++k) {
+        list += (k ? ", " : "") + std::to_string(cols[k] + 1);
+      }
+      if (cols.size() > kListed) list += " and " + std::to_string(cols.size() - kListed) + " more";
+      const std::string bare = common::Excerpt(name, 32);
+      throw std::invalid_argument(path_ + ": column name '" + bare + "' is ambiguous: columns " + list +
+                                  " all have it; pick one as " + bare + "#1 .. " + bare + "#" +
+                                  std::to_string(cols.size()) + " (the k-th column of that name)");
+    }
     return std::nullopt;
   }
-  // Every identifier usable in an expression.
-  std::vector<std::pair<std::string, std::size_t>> Identifiers() const {
-    std::vector<std::pair<std::string, std::size_t>> out;
-    for (const auto& [n, c] : names_) {
-      if (IsIdentifier(n)) out.emplace_back(n, c);
-    }
-    for (const auto& [n, c] : aliases_) {
-      if (names_.count(n) == 0) out.emplace_back(n, c);
-    }
-    return out;
-  }
+  // The channel name of column c in the loaded series: its header name, or `name#k` when
+  // several columns share it.
+  const std::string& ChannelName(std::size_t c) const { return channel_[c]; }
 
  private:
+  std::string path_;
+  std::vector<std::string> channel_;
   std::unordered_map<std::string, std::size_t> names_;
   std::unordered_map<std::string, std::size_t> aliases_;
+  std::map<std::string, std::vector<std::size_t>> ambiguous_;
 };
+
+// Characters of a variable name in the manifest's expressions: identifiers and `name#k`.
+constexpr const char* kNameChars = "0123456789_#abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ";
+
+// Evaluates `expression` (time or sample period) over the columns of the table, row by row.
+// `key` names the manifest key for messages.
+std::vector<double> EvalOverColumns(const std::string& expression, const CsvTable& table, const ColumnIndex& columns,
+                                    const std::string& where, const std::string& key) {
+  mu::Parser parser;
+  std::vector<std::string> vars;
+  try {
+    parser.DefineNameChars(kNameChars);
+    parser.SetExpr(expression);
+    for (const auto& [var, ptr] : parser.GetUsedVar()) {
+      (void)ptr;
+      vars.push_back(var);
+    }
+  } catch (const mu::Parser::exception_type& e) {
+    throw std::invalid_argument(where + ": " + key + ": '" + common::Excerpt(expression) +
+                                "' is neither a column nor an expression that parses: " + common::Excerpt(e.GetMsg(), 200));
+  }
+  std::vector<double> slots(vars.size(), 0.0);
+  std::vector<const std::vector<double>*> src;
+  for (std::size_t k = 0; k < vars.size(); ++k) {
+    const auto c = columns.Find(vars[k]);
+    if (!c) {
+      throw std::invalid_argument(where + ": " + key + ": '" + common::Excerpt(vars[k]) + "' in '" +
+                                  common::Excerpt(expression) + "' is not a column of " + table.path);
+    }
+    src.push_back(&table.columns[*c]);
+    parser.DefineVar(vars[k], &slots[k]);
+  }
+  std::vector<double> out(table.rows());
+  try {
+    for (std::size_t r = 0; r < out.size(); ++r) {
+      for (std::size_t k = 0; k < src.size(); ++k) slots[k] = (*src[k])[r];
+      out[r] = parser.Eval();
+      if (!std::isfinite(out[r])) {
+        throw std::invalid_argument(where + ": " + key + ": '" + common::Excerpt(expression) + "' is not finite at " +
+                                    table.path + ":" + std::to_string(table.line(r)) + ", expected finite values");
+      }
+    }
+  } catch (const mu::Parser::exception_type& e) {
+    throw std::invalid_argument(where + ": " + key + ": cannot evaluate '" + common::Excerpt(expression) +
+                                "': " + common::Excerpt(e.GetMsg(), 200));
+  }
+  return out;
+}
 
 std::string ListColumns(const CsvTable& table) {
   std::string s;
@@ -552,35 +643,84 @@ std::string ListColumns(const CsvTable& table) {
 
 TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
   const std::string prefix = "experiments[" + std::to_string(x.index) + "]";
-  const CsvTable table = IsBagFile(x.path) ? ReadBag(x.path, x.read.bag) : ReadCsv(x.path, x.read.csv);
+  CsvTable table = IsBagFile(x.path) ? ReadBag(x.path, x.read.bag) : ReadCsv(x.path, x.read.csv);
   const ColumnIndex columns(table);
   const std::size_t rows = table.rows();
 
-  // Time column, strictly increasing.
+  // Time: a column or an expression of columns (then shifted to start at zero), optionally
+  // rebuilt from the logged sample periods; strictly increasing.
+  std::vector<double> time_values;
   const auto time_col = columns.Find(x.read.time);
-  if (!time_col) {
+  if (time_col) {
+    time_values = table.columns[*time_col];
+  } else if (!IsIdentifier(x.read.time) && rows > 0) {
+    time_values = EvalOverColumns(x.read.time, table, columns, x.where, prefix + ".read.time");
+    const double t0 = time_values.front();
+    for (double& v : time_values) v -= t0;
+  } else {
     throw std::invalid_argument(x.where + ": " + prefix + ".read.time: time column '" + common::Excerpt(x.read.time) +
                                 "' not found in " + x.path + "; columns are: " + ListColumns(table));
   }
-  const std::vector<double>& t = table.columns[*time_col];
+  const std::size_t time_column = time_col ? *time_col + 1 : 0;  // for messages (0: an expression)
+  if (!x.read.sample_period.empty() && rows > 0) {
+    const std::vector<double> period =
+        EvalOverColumns(x.read.sample_period, table, columns, x.where, prefix + ".read.sample_period");
+    for (std::size_t r = 1; r < rows; ++r) {
+      if (!(period[r] > 0.0 && period[r] < 1e3)) {
+        std::ostringstream os;
+        os << x.path << ":" << table.line(r) << ": " << prefix << ".read.sample_period: '"
+           << common::Excerpt(x.read.sample_period) << "' is " << period[r] << " s, expected a period in (0, 1000) s";
+        throw std::invalid_argument(os.str());
+      }
+      time_values[r] = time_values[r - 1] + period[r];
+    }
+  }
+  const std::vector<double>& t = time_values;
   for (std::size_t r = 1; r < rows; ++r) {
     if (!(t[r] > t[r - 1])) {
       std::ostringstream os;
       os.precision(12);
-      os << x.path << ":" << table.lines[r] << ":" << (*time_col + 1) << ": time is not strictly increasing: t = "
-         << t[r] << " s follows t = " << t[r - 1] << " s (line " << table.lines[r - 1] << ")";
+      os << x.path << ":" << table.line(r);
+      if (time_column > 0) os << ":" << time_column;
+      os << ": time is not strictly increasing: t = " << t[r] << " s follows t = " << t[r - 1] << " s (line "
+         << table.line(r - 1) << ")";
       throw std::invalid_argument(os.str());
     }
   }
 
   TimeSeries series(x.path);
-  series.set_time(t);
-  for (std::size_t c = 0; c < table.names.size(); ++c) series.SetChannel(table.names[c], table.columns[c]);
+
+  // Channels taken from the file name become constants.
+  std::vector<ChannelDef> defs = x.channels;
+  for (ChannelDef& def : defs) {
+    if (def.from_filename.empty()) continue;
+    const std::string file_name = std::filesystem::path(x.path).filename().string();
+    std::smatch m;
+    const std::regex re(def.from_filename);
+    const std::string key = "channels." + def.name + ".from_filename";
+    if (!std::regex_search(file_name, m, re)) {
+      throw std::invalid_argument(def.where + ": " + key + ": pattern '" + common::Excerpt(def.from_filename) +
+                                  "' does not match the file name '" + common::Excerpt(file_name) + "' of " + prefix);
+    }
+    std::string text = m[1].str();
+    // `batt-([0-9.]+)` on `batt-12.3.csv` also takes the dot of the extension: dropped.
+    while (!text.empty() && text.back() == '.') text.pop_back();
+    double value = 0.0;
+    const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (text.empty() || ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(value)) {
+      throw std::invalid_argument(def.where + ": " + key + ": the group captures '" + common::Excerpt(text) +
+                                  "' in the file name '" + common::Excerpt(file_name) + "', expected a number");
+    }
+    std::ostringstream os;
+    os.precision(17);
+    os << value;
+    def.expression = os.str();
+  }
 
   // Derived values by name: channels and the body velocity; they shadow columns.
   std::unordered_map<std::string, std::vector<double>> derived;
   std::unordered_map<std::string, std::size_t> def_index;
-  for (std::size_t i = 0; i < x.channels.size(); ++i) def_index.emplace(x.channels[i].name, i);
+  for (std::size_t i = 0; i < defs.size(); ++i) def_index.emplace(defs[i].name, i);
   const bool want_body = !x.body_velocity.empty();
   const std::vector<std::string> body_names = {"v", "vn", "w"};
   auto is_body = [&](const std::string& n) {
@@ -588,12 +728,13 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
   };
 
   // Dependencies of each channel (and of the body-velocity node, named "@body").
-  std::vector<std::unique_ptr<mu::Parser>> parsers(x.channels.size());
-  std::vector<std::vector<std::string>> deps(x.channels.size());
-  for (std::size_t i = 0; i < x.channels.size(); ++i) {
-    const ChannelDef& def = x.channels[i];
+  std::vector<std::unique_ptr<mu::Parser>> parsers(defs.size());
+  std::vector<std::vector<std::string>> deps(defs.size());
+  for (std::size_t i = 0; i < defs.size(); ++i) {
+    const ChannelDef& def = defs[i];
     auto parser = std::make_unique<mu::Parser>();
     try {
+      parser->DefineNameChars(kNameChars);
       parser->SetExpr(def.expression);
       for (const auto& [var, ptr] : parser->GetUsedVar()) {
         (void)ptr;
@@ -607,12 +748,12 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
     parsers[i] = std::move(parser);
   }
   // Manifest-wide channels this log cannot provide are dropped (to a fixpoint).
-  std::vector<bool> dropped(x.channels.size(), false);
-  std::vector<std::string> dropped_reason(x.channels.size());
+  std::vector<bool> dropped(defs.size(), false);
+  std::vector<std::string> dropped_reason(defs.size());
   for (bool changed = true; changed;) {
     changed = false;
-    for (std::size_t i = 0; i < x.channels.size(); ++i) {
-      if (dropped[i] || !x.channels[i].optional) continue;
+    for (std::size_t i = 0; i < defs.size(); ++i) {
+      if (dropped[i] || !defs[i].optional) continue;
       for (const std::string& var : deps[i]) {
         const auto d = def_index.find(var);
         const bool missing = (d == def_index.end() && !is_body(var) && !columns.Find(var)) ||
@@ -625,18 +766,18 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
       }
     }
   }
-  for (std::size_t i = 0; i < x.channels.size(); ++i) {
-    if (dropped[i]) def_index.erase(x.channels[i].name);
+  for (std::size_t i = 0; i < defs.size(); ++i) {
+    if (dropped[i]) def_index.erase(defs[i].name);
   }
-  for (std::size_t i = 0; i < x.channels.size(); ++i) {
+  for (std::size_t i = 0; i < defs.size(); ++i) {
     if (dropped[i]) continue;
     for (const std::string& var : deps[i]) {
       const auto d = def_index.find(var);
       if (d == def_index.end() && !is_body(var) && !columns.Find(var)) {
-        const ChannelDef& def = x.channels[i];
+        const ChannelDef& def = defs[i];
         std::string why = "'" + var + "' is neither a column of " + x.path + " nor a channel";
-        for (std::size_t j = 0; j < x.channels.size(); ++j) {
-          if (dropped[j] && x.channels[j].name == var) {
+        for (std::size_t j = 0; j < defs.size(); ++j) {
+          if (dropped[j] && defs[j].name == var) {
             why = "channel '" + var + "' cannot be computed for " + x.path + ": it refers to '" +
                   dropped_reason[j] + "', which this log lacks";
           }
@@ -655,7 +796,7 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
 
   // Depth-first evaluation in dependency order, with cycle detection.
   enum class Mark { kNone, kActive, kDone };
-  std::vector<Mark> marks(x.channels.size(), Mark::kNone);
+  std::vector<Mark> marks(defs.size(), Mark::kNone);
   Mark body_mark = Mark::kNone;
   std::vector<std::string> stack;
   auto source = [&](const std::string& name) -> const std::vector<double>& {
@@ -702,7 +843,7 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
     const auto it = def_index.find(name);
     if (it == def_index.end()) return;  // a column
     const std::size_t i = it->second;
-    const ChannelDef& def = x.channels[i];
+    const ChannelDef& def = defs[i];
     if (marks[i] == Mark::kDone) return;
     if (marks[i] == Mark::kActive) cycle_error(name, def.where);
     marks[i] = Mark::kActive;
@@ -728,7 +869,7 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
         if (!std::isfinite(out[r])) {
           std::ostringstream os;
           os << def.where << ": channels." << def.name << ": '" << common::Excerpt(def.expression)
-             << "' is not finite at t = " << t[r] << " s (" << x.path << ":" << table.lines[r]
+             << "' is not finite at t = " << t[r] << " s (" << x.path << ":" << table.line(r)
              << "), expected finite values";
           throw std::invalid_argument(os.str());
         }
@@ -740,16 +881,25 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
     derived[name] = std::move(out);
     marks[i] = Mark::kDone;
   };
-  for (const auto& def : x.channels) {
+  for (const auto& def : defs) {
     if (def_index.count(def.name) != 0) visit(def.name);
   }
   if (want_body) eval_body();
-  for (const auto& def : x.channels) {
-    if (def_index.count(def.name) != 0) series.SetChannel(def.name, derived.at(def.name));
+  // The columns move into the series (no copy of a large log), then the derived channels.
+  series.set_time(std::move(time_values));  // `t` is empty from here on
+  for (std::size_t c = 0; c < table.names.size(); ++c) {
+    series.SetChannel(columns.ChannelName(c), std::move(table.columns[c]));
+  }
+  for (const auto& def : defs) {
+    if (def_index.count(def.name) == 0) continue;
+    if (auto d = derived.find(def.name); d != derived.end()) {
+      series.SetChannel(def.name, std::move(d->second));
+      derived.erase(d);  // a name listed twice is set once
+    }
   }
   if (want_body) {
     for (const auto& n : body_names) {
-      if (def_index.count(n) == 0) series.SetChannel(n, derived.at(n));
+      if (def_index.count(n) == 0) series.SetChannel(n, std::move(derived.at(n)));
     }
   }
 
@@ -759,9 +909,9 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
       if (series.HasChannel(n)) continue;
       const auto c = columns.Find(n);
       if (!c) {
-        for (std::size_t j = 0; j < x.channels.size(); ++j) {
-          if (dropped[j] && x.channels[j].name == n) {
-            throw std::invalid_argument(x.channels[j].where + ": channels." + n + ": needed by " + prefix +
+        for (std::size_t j = 0; j < defs.size(); ++j) {
+          if (dropped[j] && defs[j].name == n) {
+            throw std::invalid_argument(defs[j].where + ": channels." + n + ": needed by " + prefix +
                                         "." + key + " but it refers to '" + dropped_reason[j] +
                                         "', which " + x.path + " lacks; columns are: " + ListColumns(table));
           }
@@ -770,7 +920,7 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
                                     "' is neither a column of " + x.path +
                                     " nor a channel; columns are: " + ListColumns(table));
       }
-      series.SetChannel(n, table.columns[*c]);
+      series.SetChannel(n, std::vector<double>(series.Channel(columns.ChannelName(*c))));
     }
   };
   if (x.kind == ExperimentKind::kTrajectoryRun) {
@@ -787,10 +937,11 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
   if (x.window) {
     const auto [t0, t1] = *x.window;
     const double half = 0.5 * series.MedianPeriod();
-    if (t0 < t.front() - half || t1 > t.back() + half) {
+    if (t0 < series.time().front() - half || t1 > series.time().back() + half) {
       std::ostringstream os;
       os << x.where << ": " << prefix << ".window: [" << t0 << ", " << t1
-         << "] s is outside the log's time span [" << t.front() << ", " << t.back() << "] s of "
+         << "] s is outside the log's time span [" << series.time().front() << ", " << series.time().back()
+         << "] s of "
          << x.path;
       throw std::invalid_argument(os.str());
     }

@@ -124,7 +124,7 @@ TEST_F(BagReader, DecodesEveryFieldKindFromTheStoredDefinition) {
     EXPECT_EQ(t.columns[7][k], 9.81);
     EXPECT_EQ(t.columns[8][k], 1.0);
     EXPECT_EQ(t.columns[9][k], 100.0 + kk);
-    EXPECT_EQ(t.lines[k], k + 1);
+    EXPECT_EQ(t.line(k), k + 1);
   }
   EXPECT_EQ(ident::ListBagTopics(bag), std::vector<std::string>{"/robot (robot_msgs/State)"});
 }

@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace omnitune::ident {
@@ -29,13 +30,21 @@ struct CsvTable {
   std::vector<std::string> names;
   /// columns[c][r]: value of column c in data row r.
   std::vector<std::vector<double>> columns;
-  /// 1-based file line of every data row, for messages.
-  std::vector<std::size_t> lines;
+  [[nodiscard]] std::size_t rows() const noexcept { return rows_; }
+  /// 1-based file line of data row `r` (< rows()), for messages.
+  [[nodiscard]] std::size_t line(std::size_t r) const noexcept;
+  /// Records one more data row, found on file line `line` (increasing); the values go to
+  /// `columns` separately. Lines are kept as runs (one entry per blank or skipped stretch),
+  /// not one number per row, so that a large log costs its values only.
+  void AddRow(std::size_t line);
 
-  [[nodiscard]] std::size_t rows() const noexcept { return lines.size(); }
+ private:
+  std::size_t rows_ = 0;
+  /// (first row, line - row) at every row where the offset between line and row changes.
+  std::vector<std::pair<std::size_t, std::size_t>> line_runs_;
 };
 
-/// Reads the file. Throws std::invalid_argument "path:line:column: what, expected ..." on a
+/// Reads the file, streaming it in blocks (memory: the values, not the text). Throws std::invalid_argument "path:line:column: what, expected ..." on a
 /// missing file, a non-numeric, empty, NaN or infinite cell, or a row of the wrong width.
 [[nodiscard]] CsvTable ReadCsv(const std::string& path, const CsvOptions& options);
 

@@ -56,11 +56,20 @@ struct ChannelDef {
   /// True for a manifest-wide channel: skipped in a log that lacks what it refers to (an
   /// error only if something needs it); per-experiment channels are always strict.
   bool optional = false;
+  /// `name: {from_filename: 'regex'}`: the channel is the number that the regex's first group
+  /// captures in the log's file name (a constant over the log); `expression` is then empty.
+  std::string from_filename;
 };
 
 struct ReadSpec {
   CsvOptions csv;
-  std::string time = "t";  ///< name of the time column [s]
+  /// The time [s]: a column name, or an expression of columns (`secs + nsecs * 1e-9`), whose
+  /// values are then shifted to start at zero.
+  std::string time = "t";
+  /// Optional expression of columns giving each row's logged sample period [s]: the time base
+  /// is then the first time stamp plus the running sum of the periods (row k's period is the
+  /// time from row k-1 to row k), so that jitter in the time stamps stays out of the fits.
+  std::string sample_period;
   /// Name of the preset the options came from (empty: none). Presets: `5dpo-trajectory-log`
   /// (the 5DPO logger: 11 metadata lines, the first data row glued to the header, time in
   /// `time (s)`, rows with `traj (bool)` = 1 active).

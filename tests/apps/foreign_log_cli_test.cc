@@ -1,0 +1,198 @@
+// A foreign robot's logs read through the manifest alone, no preprocessing: a four-wheeled
+// robot's motor-tuning logs from its ROS driver (50 Hz, split time stamps secs/nsecs, then for
+// each of the 4 motors the same five names sample_period, pwm, encoder_delta, ticks_per_rev,
+// angular_speed; the battery voltage only in the file name). Synthetic first-order motors with
+// a dead zone, each motor stepped 0 -> A -> 2A -> 0 -> -A -> -2A; a staircase log for the dead
+// zone. Runs inspect, ident and deadzone; then the manifest's errors on repeated names.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "testing/test_util.h"
+
+namespace {
+
+using omnitune::testing::ReadFile;
+using omnitune::testing::RunCli;
+using omnitune::testing::TempDir;
+using omnitune::testing::WriteFile;
+
+std::string Q(const std::string& s) { return "'" + s + "'"; }
+
+constexpr double kVbatt = 12.3;       // [V], only in the file names
+constexpr double kPwmMax = 255.0;
+constexpr double kTicksPerRev = 1440.0;
+constexpr double kPeriod = 0.02;      // [s] 50 Hz, what the firmware logs in sample_period
+constexpr double kDeadZone = 1.2;     // [V] below it a motor does not turn
+constexpr std::array<double, 4> kGain = {3.0, 3.2, 2.9, 3.1};  // [rad/s/V]
+constexpr std::array<double, 4> kTau = {0.12, 0.10, 0.14, 0.11};  // [s]
+
+// One log: `levels` [pwm] each held `hold` s, the same on the four motors. Time stamps are the
+// driver's receive times: the true sample time plus up to +/- 4 ms of jitter (seeded), split
+// into secs (from an epoch near 1.7e9 s) and nsecs; sample_period is the firmware's true period.
+std::string MotorLog(const std::vector<double>& levels, double hold, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> jitter(-0.004, 0.004);
+  std::string csv = "secs,nsecs";
+  for (int m = 0; m < 4; ++m) csv += ",sample_period,pwm,encoder_delta,ticks_per_rev,angular_speed";
+  csv += "\n";
+  std::array<double, 4> w{}, angle{};
+  std::array<long long, 4> ticks_before{};
+  const int per_level = static_cast<int>(std::lround(hold / kPeriod));
+  const long long epoch = 1700000000;
+  const int sub = 10;  // integration steps per sample
+  long long k = 0;
+  char cell[64];
+  for (double pwm : levels) {
+    for (int s = 0; s < per_level; ++s, ++k) {
+      const double volts = pwm / kPwmMax * kVbatt;
+      const double drive = std::fabs(volts) > kDeadZone ? volts - std::copysign(kDeadZone, volts) : 0.0;
+      std::array<double, 4> delta{};
+      for (int m = 0; m < 4; ++m) {
+        const auto i = static_cast<std::size_t>(m);
+        for (int j = 0; j < sub; ++j) {
+          w[i] += kPeriod / sub / kTau[i] * (kGain[i] * drive - w[i]);
+          angle[i] += w[i] * kPeriod / sub;
+        }
+        const auto ticks = static_cast<long long>(std::floor(angle[i] / (2.0 * M_PI) * kTicksPerRev));
+        delta[i] = static_cast<double>(ticks - ticks_before[i]);
+        ticks_before[i] = ticks;
+      }
+      const double t = static_cast<double>(k) * kPeriod + 0.5 + jitter(rng);
+      const auto whole = static_cast<long long>(std::floor(t));
+      std::snprintf(cell, sizeof cell, "%lld,%lld", epoch + whole,
+                    static_cast<long long>(std::llround((t - static_cast<double>(whole)) * 1e9)));
+      csv += cell;
+      for (int m = 0; m < 4; ++m) {
+        const auto i = static_cast<std::size_t>(m);
+        std::snprintf(cell, sizeof cell, ",%.4f,%.0f,%.0f,%.0f,%.4f", kPeriod, pwm, delta[i], kTicksPerRev,
+                      delta[i] * 2.0 * M_PI / kTicksPerRev / kPeriod);
+        csv += cell;
+      }
+      csv += "\n";
+    }
+  }
+  return csv;
+}
+
+// The manifest a user writes for these logs (docs/dataset.md), no preprocessing.
+std::string Manifest(const std::string& speed_of_motor1 = "encoder_delta#1") {
+  std::string m =
+      "format: omnitune-dataset/1\n"
+      "name: rover4\n"
+      "read: {time: 'secs + nsecs * 1e-9', sample_period: 'sample_period#1'}\n"
+      "channels:\n"
+      "  vbatt: {from_filename: 'batt-([0-9.]+)'}\n";
+  for (int i = 1; i <= 4; ++i) {
+    const std::string n = std::to_string(i);
+    m += "  V" + n + ": pwm#" + n + " * vbatt / 255\n";
+    const std::string delta = i == 1 ? speed_of_motor1 : "encoder_delta#" + n;
+    m += "  w" + n + ": " + delta + " * 2 * _pi / ticks_per_rev#" + n + " / sample_period#" + n + "\n";
+  }
+  m += "experiments:\n"
+       "  - {kind: wheel_step, motion: v, file: steps_batt-12.3.csv, input: [V1, V2, V3, V4], output: [w1, w2, w3, w4]}\n"
+       "  - {kind: deadzone, motion: v, file: stairs_batt-12.3.csv, input: [V1, V2, V3, V4], output: [w1, w2, w3, w4]}\n";
+  return m;
+}
+
+class ForeignLog : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const double a = 60.0;  // [pwm]: 2.9 V, above the dead zone
+    WriteFile(tmp_ / "steps_batt-12.3.csv", MotorLog({0, a, 2 * a, 0, -a, -2 * a, 0}, 2.0, 7));
+    std::vector<double> stairs;
+    for (int p = 0; p <= 60; p += 6) stairs.push_back(p);
+    stairs.push_back(0);
+    WriteFile(tmp_ / "stairs_batt-12.3.csv", MotorLog(stairs, 1.0, 8));
+    WriteFile(tmp_ / "rover4.yaml", Manifest());
+  }
+  TempDir tmp_;
+};
+
+TEST_F(ForeignLog, InspectShowsNumberedColumnsAndTimeFromZero) {
+  const auto r = RunCli("inspect " + Q(tmp_ / "rover4.yaml"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  // The repeated names are listed as the expressions name them, once each.
+  for (const char* name : {"pwm#1", "pwm#4", "encoder_delta#3", "sample_period#2"}) {
+    EXPECT_NE(r.out.find(name), std::string::npos) << name << "\n" << r.out;
+  }
+  // The time starts at zero (not at the epoch) and follows the logged periods: 7 x 2 s.
+  EXPECT_NE(r.out.find("t = 0.000 .. 13.980 s, 50.0 Hz"), std::string::npos) << r.out;
+}
+
+TEST_F(ForeignLog, IdentFitsEveryMotorFromTheManifestAlone) {
+  const auto r = RunCli("-q ident " + Q(tmp_ / "rover4.yaml") + " --dead-time zero -o " + Q(tmp_ / "models.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(ReadFile(tmp_ / "models.json"));
+  // Steps between two levels above the dead zone (A -> 2A, -A -> -2A) give each motor's K and
+  // tau; vbatt came from the file name (a wrong voltage would scale every K).
+  int checked = 0;
+  for (const auto& s : doc["segments"]) {
+    if (!s["valid"].get<bool>()) continue;
+    const std::string out = s["output"];
+    const auto m = static_cast<std::size_t>(out.back() - '1');
+    ASSERT_LT(m, 4u) << out;
+    EXPECT_NEAR(s["K"].get<double>() / kGain[m], 1.0, 0.05) << out << " t = " << s["t_step"];
+    EXPECT_NEAR(s["tau"].get<double>() / kTau[m], 1.0, 0.25) << out << " t = " << s["t_step"];
+    ++checked;
+  }
+  EXPECT_GE(checked, 8);  // at least two steps of each motor
+}
+
+TEST_F(ForeignLog, DeadzoneReadsTheStaircase) {
+  const auto r = RunCli("-q deadzone " + Q(tmp_ / "rover4.yaml") + " -o " + Q(tmp_ / "dz.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(ReadFile(tmp_ / "dz.json"));
+  ASSERT_EQ(doc["trials"].size(), 1u);
+  const auto& t = doc["trials"][0];
+  ASSERT_TRUE(t["valid"].get<bool>()) << t.dump();
+  // The largest staircase level at which no motor turned: 24 pwm = 1.16 V < 1.2 V < 30 pwm.
+  EXPECT_NEAR(t["dead_zone"].get<double>(), 24.0 / kPwmMax * kVbatt, 1e-6);
+}
+
+TEST_F(ForeignLog, ABareRepeatedNameIsAnErrorNamingItsColumns) {
+  WriteFile(tmp_ / "rover4.yaml", Manifest("encoder_delta"));
+  const auto r = RunCli("inspect " + Q(tmp_ / "rover4.yaml"));
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.err.find("column name 'encoder_delta' is ambiguous: columns 5, 10, 15, 20"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("encoder_delta#1 .. encoder_delta#4"), std::string::npos) << r.err;
+  // The same through ident, and no output.
+  const auto i = RunCli("ident " + Q(tmp_ / "rover4.yaml") + " -o " + Q(tmp_ / "m.json"));
+  EXPECT_EQ(i.code, 2);
+  EXPECT_NE(i.err.find("is ambiguous"), std::string::npos) << i.err;
+  EXPECT_FALSE(std::filesystem::exists(tmp_ / "m.json"));
+}
+
+TEST_F(ForeignLog, FileNamePatternAndSamplePeriodErrorsAreLocated) {
+  std::string m = Manifest();
+  m.replace(m.find("batt-([0-9.]+)"), 14, "volts-([0-9.]+)");
+  WriteFile(tmp_ / "rover4.yaml", m);
+  auto r = RunCli("inspect " + Q(tmp_ / "rover4.yaml"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("rover4.yaml:5:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("does not match the file name 'steps_batt-12.3.csv'"), std::string::npos) << r.err;
+
+  m = Manifest();
+  m.replace(m.find("batt-([0-9.]+)"), 14, "batt-[0-9.]+");
+  WriteFile(tmp_ / "rover4.yaml", m);
+  r = RunCli("inspect " + Q(tmp_ / "rover4.yaml"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("channels.vbatt.from_filename: pattern 'batt-[0-9.]+' has no group"), std::string::npos) << r.err;
+
+  m = Manifest();
+  m.replace(m.find("sample_period: 'sample_period#1'"), 32, "sample_period: 'sample_period#1 - 0.02'");
+  WriteFile(tmp_ / "rover4.yaml", m);
+  r = RunCli("inspect " + Q(tmp_ / "rover4.yaml"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("steps_batt-12.3.csv:3: experiments[0].read.sample_period"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("expected a period in (0, 1000) s"), std::string::npos) << r.err;
+}
+
+}  // namespace
