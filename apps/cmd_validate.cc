@@ -1,6 +1,7 @@
 // omnitune validate / sweep / autotune: the tuned controller on simulated trajectory runs.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <iostream>
 
@@ -329,6 +330,7 @@ void RegisterAutotune(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand("autotune", "Search the settling time and feed-forward window (NLopt) for better tracking");
   struct Opts : RunOptions {
     int max_evaluations = 30;
+    int grid_points = 8;
     double min_window = 0.1, max_window = 1.0;
     bool window_only = false;
     bool search_lead = false;
@@ -338,6 +340,9 @@ void RegisterAutotune(CLI::App& app, Registry& reg) {
   AddRunOptions(sub, *o);
   sub->add_option("-o,--output", o->output, "Improved controller configuration (YAML)");
   sub->add_option("--max-evaluations", o->max_evaluations, "Largest number of objective evaluations")->capture_default_str();
+  sub->add_option("--grid-points", o->grid_points,
+                  "Time windows tried first on an even grid, in one parallel batch (at most half the evaluations; < 2: none)")
+      ->capture_default_str();
   sub->add_option("--min-window", o->min_window, "Smallest time window [s]")->capture_default_str();
   sub->add_option("--max-window", o->max_window, "Largest time window [s]")->capture_default_str();
   sub->add_flag("--window-only", o->window_only, "Keep the settling time; search the time window only");
@@ -356,6 +361,7 @@ void RegisterAutotune(CLI::App& app, Registry& reg) {
     opts.cases = l.cases;
     opts.validation = l.options;
     opts.max_evaluations = o->max_evaluations;
+    opts.grid_points = o->grid_points;
     opts.threads = o->jobs;
     opts.min_window = o->min_window;
     opts.max_window = o->max_window;
@@ -365,15 +371,23 @@ void RegisterAutotune(CLI::App& app, Registry& reg) {
     opts.lead_start = o->lead_start;
     opts.max_ms = o->max_ms;
     opts.max_saturation = o->max_saturation;
-    Note(reg.global, fmt::format("autotune: {} cases per evaluation, up to {} evaluations", opts.cases.size(),
-                                 opts.max_evaluations));
+    Note(reg.global, fmt::format("autotune: {} cases per evaluation, up to {} evaluations ({} on a window grid first), "
+                                 "on {} worker(s)",
+                                 opts.cases.size(), opts.max_evaluations,
+                                 std::min(opts.grid_points, opts.max_evaluations / 2) >= 2
+                                     ? std::min(opts.grid_points, opts.max_evaluations / 2)
+                                     : 0,
+                                 tuning::WorkerCount(o->jobs, opts.cases.size() * static_cast<std::size_t>(
+                                                                                    std::max(opts.grid_points, 1)))));
     const tuning::AutotuneResult r = tuning::Autotune(l.config, l.robot, opts);
     for (std::size_t k = 0; k < r.path.size(); ++k) {
       const auto& s = r.path[k];
       Note(reg.global, fmt::format("autotune: evaluation {:>3}: time window {:.3f} s, settling {:.3f} s, lead {:.3f} s: "
                                    "{}",
                                    k + 1, s.time_window, s.settling_time, s.lead,
-                                   s.note.empty() ? fmt::format("mean e_h {:.3f}", s.objective) : s.note));
+                                   s.note.empty() ? fmt::format("mean e_h {:.3f}{}", s.objective,
+                                                                s.simulated ? "" : " (runs of an earlier point: same M)")
+                                                  : s.note));
     }
     Note(reg.global, fmt::format("autotune: {} evaluations, {} simulated runs, mean e_h {:.3f} -> {:.3f}",
                                  r.evaluations, r.simulations, r.initial_objective, r.objective));

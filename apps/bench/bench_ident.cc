@@ -1,17 +1,20 @@
 // Benchmarks of omnitune::ident.
 #include <benchmark/benchmark.h>
 
-#include <cstdlib>
-#include <filesystem>
-#include <fstream>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <string>
+#include <vector>
 
 #include "omnitune/ident/csv.h"
 #include "omnitune/ident/dataset.h"
+#include "omnitune/ident/models.h"
 
 namespace {
 
@@ -93,5 +96,36 @@ void BM_ReadCsvLarge(benchmark::State& state) {
   state.SetBytesProcessed(state.iterations() * bytes);
 }
 BENCHMARK(BM_ReadCsvLarge)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+namespace {
+
+// ident on a generated 200 MB log (8.6 M rows at 1 kHz, 4 steps): read, channels, segments,
+// fits, the whole library path of `omnitune ident`. Counters: the file's size and the peak
+// resident memory of the process [MB]. Generating the file once takes a few seconds.
+void BM_IdentLargeLog(benchmark::State& state) {
+  const std::string log = WriteMotorLog(static_cast<std::size_t>(state.range(0)));
+  const auto manifest = std::filesystem::temp_directory_path() / "omnitune_bench_large.yaml";
+  std::ofstream(manifest) << "format: omnitune-dataset/1\n"
+                             "channels: {V: pwm * vbatt / 1023}\n"
+                             "experiments:\n"
+                             "  - {kind: wheel_step, motion: v, file: " << log << ", input: V, output: w}\n";
+  std::size_t segments = 0;
+  for (auto _ : state) {
+    const auto ds = omnitune::ident::LoadManifest(manifest.string());
+    std::vector<omnitune::ident::TimeSeries> logs;
+    logs.push_back(omnitune::ident::LoadExperiment(ds, ds.experiments[0]));
+    const auto report = omnitune::ident::Identify(ds, logs, omnitune::ident::IdentOptions{});
+    segments = report.segments.size();
+    benchmark::DoNotOptimize(segments);
+  }
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  state.counters["file_MB"] = static_cast<double>(std::filesystem::file_size(log)) / 1e6;
+  state.counters["peak_rss_MB"] = static_cast<double>(usage.ru_maxrss) / 1e3;
+  state.counters["segments"] = static_cast<double>(segments);
+}
+BENCHMARK(BM_IdentLargeLog)->Arg(8600000)->Unit(benchmark::kSecond)->Iterations(1);
 
 }  // namespace

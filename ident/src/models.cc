@@ -11,6 +11,22 @@ namespace omnitune::ident {
 
 namespace {
 
+// A hold longer than this is fitted on its first kFitHorizon seconds: the transient and a long
+// settled stretch, which fixes K as well as the rest would, at a cost that no longer grows with
+// the hold (a 1 kHz log of four 30-minute holds fits in a few milliseconds per step instead of
+// seconds). Far beyond any first-order wheel or body transient (tau well under 1 s).
+constexpr double kFitHorizon = 20.0;  // [s]
+
+StepSegment FitPart(const std::vector<double>& t, const StepSegment& s) {
+  StepSegment part = s;
+  if (s.end > s.begin && t[s.end - 1] - t[s.begin] > kFitHorizon) {
+    const auto first = t.begin() + static_cast<std::ptrdiff_t>(s.begin);
+    const auto last = t.begin() + static_cast<std::ptrdiff_t>(s.end);
+    part.end = static_cast<std::size_t>(std::upper_bound(first, last, t[s.begin] + kFitHorizon) - t.begin());
+  }
+  return part;
+}
+
 const char* KindKey(ExperimentKind kind) { return kind == ExperimentKind::kWheelStep ? "wheel" : "body"; }
 
 double Percentile95Abs(const std::vector<double>& v) {
@@ -116,7 +132,7 @@ IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs
         r.input = in;
         r.output = out;
         r.segment = s;
-        r.data = MakeStepFitData(log.time(), u, y, s, options.fit.pre_window);
+        r.data = MakeStepFitData(log.time(), u, y, FitPart(log.time(), s), options.fit.pre_window);
         r.data.output_scale = scale;
         if (s.end - s.begin >= 5) r.fit = FitStep(r.data, options.fit);
         if (!s.valid) {

@@ -120,5 +120,36 @@ TEST(Autotune, NeverReturnsAWorseConfiguration) {
   EXPECT_THROW((void)Autotune(c, plant::Default5dpoRobot(), options), std::invalid_argument);
 }
 
+// The grid stage runs its points as one parallel batch and the local search reuses the runs of
+// windows with the same M: the path, the simulations and the result are the same for any
+// number of workers.
+TEST(Autotune, SameResultForAnyNumberOfWorkers) {
+  const ControllerConfig c = PaperConfig();
+  AutotuneOptions options;
+  options.cases = {{ReferenceShape::kSquare, 1.0, 0, control::FeedForwardMode::kFull, {}},
+                   {ReferenceShape::kEight, 0.5, 0, control::FeedForwardMode::kFull, {}}};
+  options.validation.bullet = false;
+  options.max_evaluations = 14;
+  options.threads = 1;
+  const AutotuneResult one = Autotune(c, plant::Default5dpoRobot(), options);
+  options.threads = 3;
+  const AutotuneResult three = Autotune(c, plant::Default5dpoRobot(), options);
+  ASSERT_EQ(one.path.size(), three.path.size());
+  for (std::size_t k = 0; k < one.path.size(); ++k) {
+    EXPECT_EQ(one.path[k].time_window, three.path[k].time_window) << k;
+    EXPECT_EQ(one.path[k].settling_time, three.path[k].settling_time) << k;
+    EXPECT_EQ(one.path[k].objective, three.path[k].objective) << k;
+  }
+  EXPECT_EQ(one.objective, three.objective);
+  EXPECT_EQ(one.simulations, three.simulations);
+  // The grid (7 windows: half the budget) came first, then the local search; revisited
+  // plateaus cost no simulation, so fewer runs than evaluations x cases.
+  EXPECT_GE(one.path.size(), 8u);
+  EXPECT_LT(one.simulations, static_cast<int>(options.cases.size()) * (one.evaluations + 1));
+  EXPECT_LE(one.objective, one.initial_objective);
+  ASSERT_EQ(one.runs.size(), 2u);
+  EXPECT_NEAR((one.runs[0].metrics.e_h + one.runs[1].metrics.e_h) / 2.0, one.objective, 1e-9);
+}
+
 }  // namespace
 }  // namespace omnitune::tuning

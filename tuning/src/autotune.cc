@@ -5,7 +5,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <tuple>
 #include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "omnitune/tuning/bessel_pd.h"
 #include "omnitune/tuning/feedforward.h"
@@ -85,8 +90,15 @@ double MeanHeuristic(const std::vector<ValidationResult>& runs) {
 
 std::vector<ValidationResult> RunAll(const ControllerConfig& config, const plant::RobotDescription& robot,
                                      const AutotuneOptions& options) {
+  // The slowest runs (the lowest speeds take longest) start first, so that the last worker to
+  // finish is not left with a long run alone; each run writes its own slot, in case order.
+  std::vector<std::size_t> order(options.cases.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return options.cases[a].speed < options.cases[b].speed; });
   std::vector<ValidationResult> runs(options.cases.size());
-  ParallelFor(options.cases.size(), options.threads, [&](std::size_t i) {
+  ParallelFor(order.size(), options.threads, [&](std::size_t k) {
+    const std::size_t i = order[k];
     ValidationCase c = options.cases[i];
     c.window = 0;  // from the configuration's time window
     runs[i] = RunValidation(config, robot, c, options.validation);
@@ -103,6 +115,16 @@ struct Search {
   int evaluations = 0;
   double best = std::numeric_limits<double>::infinity();
   std::vector<double> best_x;
+  std::vector<ValidationResult> best_runs;  // the runs of best_x (no second simulation)
+  // Runs already simulated, by what determines them: the settling time, the lead and the M of
+  // every case (the time window acts only through the rounded M, so the windows of one
+  // plateau give the same runs, which the local search would otherwise simulate again).
+  std::map<std::tuple<double, double, std::vector<int>>, std::vector<ValidationResult>> cache;
+  std::tuple<double, double, std::vector<int>> Key(const ControllerConfig& c) const {
+    std::vector<int> m;
+    for (const ValidationCase& vc : options->cases) m.push_back(WindowForSpeed(c, vc.speed));
+    return {c.pose.settling_time, c.runtime.feedforward_lead, m};
+  }
   std::vector<AutotuneResult::Step> path;
 
   double Settling(const std::vector<double>& x) const {
@@ -113,37 +135,137 @@ struct Search {
   }
 };
 
-double Objective(const std::vector<double>& x, std::vector<double>& /*grad*/, void* data) {
-  auto* s = static_cast<Search*>(data);
-  ++s->evaluations;
-  const double settling = s->Settling(x), lead = s->Lead(x);
-  double value = 1e6;
-  std::string note;
+// The configuration of a point, or the reason it is rejected before any simulation.
+struct Candidate {
+  ControllerConfig config;
+  std::string note;  // non-empty: rejected (value 1e6)
+};
+
+Candidate MakeCandidate(const Search& s, const std::vector<double>& x) {
+  Candidate c;
   try {
-    const ControllerConfig c = Retune(*s->start, settling, x[0], lead);
-    const double ms = WorstPoseMs(c);
-    if (!(ms <= s->max_ms)) {
-      note = "pose-loop Ms " + std::to_string(ms) + " above the bound";
-    } else {
-      const std::vector<ValidationResult> runs = RunAll(c, *s->robot, *s->options);
-      const double saturation = MeanSaturation(runs);
-      value = MeanHeuristic(runs);
-      if (saturation > s->options->max_saturation) {
-        // Above the cap: rejected, with a slope towards feasibility.
-        value = 1e3 * (1.0 + saturation);
-        note = "saturation " + std::to_string(saturation) + " above the cap";
-      }
-    }
+    c.config = Retune(*s.start, s.Settling(x), x[0], s.Lead(x));
+    const double ms = WorstPoseMs(c.config);
+    if (!(ms <= s.max_ms)) c.note = "pose-loop Ms " + std::to_string(ms) + " above the bound";
   } catch (const std::invalid_argument& e) {
-    value = 1e6;  // an infeasible point inside the box: worst value, the search moves on
-    note = e.what();
+    c.note = e.what();  // an infeasible point inside the box: worst value, the search moves on
   }
-  s->path.push_back({x[0], settling, lead, value, note});
-  if (value < s->best) {
-    s->best = value;
-    s->best_x = x;
+  return c;
+}
+
+// Books one evaluated point: its value from its runs (empty: rejected with `note`), the path
+// and the best so far.
+double Record(Search& s, const std::vector<double>& x, std::vector<ValidationResult> runs, std::string note,
+              bool simulated) {
+  ++s.evaluations;
+  double value = 1e6;
+  if (!runs.empty()) {
+    const double saturation = MeanSaturation(runs);
+    value = MeanHeuristic(runs);
+    if (saturation > s.options->max_saturation) {
+      // Above the cap: rejected, with a slope towards feasibility.
+      value = 1e3 * (1.0 + saturation);
+      note = "saturation " + std::to_string(saturation) + " above the cap";
+    }
+  }
+  s.path.push_back({x[0], s.Settling(x), s.Lead(x), value, note, simulated});
+  if (value < s.best) {
+    s.best = value;
+    s.best_x = x;
+    s.best_runs = std::move(runs);
   }
   return value;
+}
+
+double Objective(const std::vector<double>& x, std::vector<double>& /*grad*/, void* data) {
+  auto* s = static_cast<Search*>(data);
+  Candidate c = MakeCandidate(*s, x);
+  std::vector<ValidationResult> runs;
+  bool simulated = false;
+  if (c.note.empty()) {
+    const auto key = s->Key(c.config);
+    if (auto it = s->cache.find(key); it != s->cache.end()) {
+      runs = it->second;
+    } else {
+      try {
+        runs = RunAll(c.config, *s->robot, *s->options);
+        simulated = true;
+        s->cache.emplace(key, runs);
+      } catch (const std::invalid_argument& e) {
+        c.note = e.what();
+      }
+    }
+  }
+  return Record(*s, x, std::move(runs), c.note, simulated);
+}
+
+// Evaluates several points at once: every (point, case) run in one parallel loop, the slowest
+// runs first, so that all cores stay busy (one point alone has only as many runs as cases).
+// Booked in the order of `points`, so the result does not depend on the thread count.
+void EvaluateBatch(Search& s, const std::vector<std::vector<double>>& points) {
+  std::vector<Candidate> candidates;
+  for (const auto& x : points) candidates.push_back(MakeCandidate(s, x));
+  const std::vector<ValidationCase>& cases = s.options->cases;
+  // A point whose runs are known (cached, or an earlier point of the batch) is not simulated.
+  std::vector<std::size_t> same_as(points.size(), points.size());
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    if (!candidates[p].note.empty()) continue;
+    const auto key = s.Key(candidates[p].config);
+    for (std::size_t q = 0; q < p; ++q) {
+      if (candidates[q].note.empty() && same_as[q] == points.size() && s.Key(candidates[q].config) == key) {
+        same_as[p] = q;
+        break;
+      }
+    }
+  }
+  std::vector<std::pair<std::size_t, std::size_t>> jobs;  // (point, case)
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    if (!candidates[p].note.empty() || same_as[p] < points.size() || s.cache.count(s.Key(candidates[p].config))) {
+      continue;
+    }
+    for (std::size_t c = 0; c < cases.size(); ++c) jobs.emplace_back(p, c);
+  }
+  std::stable_sort(jobs.begin(), jobs.end(), [&](const auto& a, const auto& b) {
+    return cases[a.second].speed < cases[b.second].speed;
+  });
+  std::vector<std::vector<ValidationResult>> runs(points.size());
+  std::vector<bool> simulated(points.size(), false);
+  for (const auto& job : jobs) {
+    if (!simulated[job.first]) runs[job.first].resize(cases.size());
+    simulated[job.first] = true;
+  }
+  std::vector<std::vector<std::string>> failure(points.size(), std::vector<std::string>(cases.size()));
+  ParallelFor(jobs.size(), s.options->threads, [&](std::size_t k) {
+    const auto [p, c] = jobs[k];
+    ValidationCase vc = cases[c];
+    vc.window = 0;  // from the configuration's time window
+    try {
+      runs[p][c] = RunValidation(candidates[p].config, *s.robot, vc, s.options->validation);
+    } catch (const std::invalid_argument& e) {
+      failure[p][c] = e.what();  // each job writes its own slot
+    }
+  });
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    std::string note = candidates[p].note;
+    for (const std::string& f : failure[p]) {
+      if (f.empty()) continue;
+      note = f;  // the first failing case, in case order
+      runs[p].clear();
+      simulated[p] = false;
+      break;
+    }
+    if (note.empty()) {
+      const auto key = s.Key(candidates[p].config);
+      if (simulated[p]) {
+        s.cache.emplace(key, runs[p]);
+      } else if (same_as[p] < points.size() && note.empty() && !runs[same_as[p]].empty()) {
+        runs[p] = runs[same_as[p]];
+      } else if (auto it = s.cache.find(key); it != s.cache.end()) {
+        runs[p] = it->second;
+      }
+    }
+    Record(s, points[p], std::move(runs[p]), note, simulated[p]);
+  }
 }
 
 }  // namespace
@@ -198,11 +320,30 @@ AutotuneResult Autotune(const ControllerConfig& config, const plant::RobotDescri
   search.best = result.initial_objective;
   search.best_x.clear();
 
+  // Stage 1: the time window on a grid (at the starting settling time and lead), all points in
+  // one parallel batch. The objective is flat between the windows at which some M changes
+  // (M is rounded), which strands a local search on a plateau; the grid sees the whole range.
+  int local_budget = options.max_evaluations;
+  const int grid = std::min(options.grid_points, options.max_evaluations / 2);
+  if (grid >= 2) {
+    std::vector<std::vector<double>> points;
+    for (int k = 0; k < grid; ++k) {
+      std::vector<double> p = x;
+      p[0] = options.min_window + (options.max_window - options.min_window) * k / (grid - 1);
+      points.push_back(p);
+    }
+    EvaluateBatch(search, points);
+    local_budget -= grid;
+    if (!search.best_x.empty()) x[0] = search.best_x[0];
+    step[0] = 0.5 * (options.max_window - options.min_window) / (grid - 1);
+  }
+
+  // Stage 2: Subplex from the best point, over every searched variable.
   nlopt::opt opt(nlopt::LN_SBPLX, static_cast<unsigned>(x.size()));
   opt.set_lower_bounds(lb);
   opt.set_upper_bounds(ub);
   opt.set_min_objective(Objective, &search);
-  opt.set_maxeval(options.max_evaluations);
+  opt.set_maxeval(std::max(local_budget, 1));
   opt.set_xtol_rel(options.xtol_rel);
   opt.set_initial_step(step);
   double minf = 0.0;
@@ -231,10 +372,17 @@ AutotuneResult Autotune(const ControllerConfig& config, const plant::RobotDescri
     result.objective = result.initial_objective;
     if (result.message.empty()) result.message = "no better configuration found near the starting one";
   }
-  result.runs = RunAll(result.config, robot, options);
+  // The runs of the result are those of its evaluation (or of the starting point): the
+  // simulation is deterministic, so running them again would give the same numbers.
+  const bool improved = result.status == AutotuneResult::Status::kImproved;
+  result.runs = improved ? std::move(search.best_runs) : initial_runs;
   result.saturation = MeanSaturation(result.runs);
   result.worst_pose_ms = WorstPoseMs(result.config);
-  result.simulations = static_cast<int>(options.cases.size()) * (result.evaluations + 2);
+  int simulated = static_cast<int>(options.cases.size());  // the starting point
+  for (const auto& visited : search.path) {
+    if (visited.simulated) simulated += static_cast<int>(options.cases.size());
+  }
+  result.simulations = simulated;
   return result;
 }
 

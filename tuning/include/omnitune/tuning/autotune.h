@@ -31,6 +31,10 @@ struct AutotuneOptions {
   double max_window = 1.00;
   /// Largest number of objective evaluations (each runs every case), > 0.
   int max_evaluations = 40;
+  /// Time-window grid of the first stage: this many windows evenly over [min_window,
+  /// max_window] (at most half of max_evaluations; fewer than 2: no grid), evaluated in one
+  /// parallel batch; the local search then starts from the best of them.
+  int grid_points = 8;
   /// Relative tolerance on the decision variables, > 0.
   double xtol_rel = 1e-3;
   /// Also search the settling time (otherwise only the window).
@@ -68,11 +72,12 @@ struct AutotuneResult {
   double worst_pose_ms = 0.0; ///< largest pose-loop Ms of `config`
   double saturation = 0.0;    ///< mean share of saturated wheel ticks of `config`
   int evaluations = 0;
-  int simulations = 0;        ///< simulated runs in all (evaluations x cases, plus the final check)
+  int simulations = 0;        ///< simulated runs in all: the starting point and every simulated evaluation
   /// Every evaluation: the decision values and the objective (1e6: infeasible or rejected).
   struct Step {
     double time_window = 0.0, settling_time = 0.0, lead = 0.0, objective = 0.0;
     std::string note;  ///< why a point was rejected
+    bool simulated = false;  ///< the cases were run (false: rejected before, e.g. by the Ms bound)
   };
   std::vector<Step> path;
   std::vector<ValidationResult> runs;  ///< the cases run with `config`
