@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "common.h"
+#include "montecarlo.h"
 #include "omnitune/plant/robot.h"
 #include "omnitune/tuning/autotune.h"
 #include "omnitune/tuning/controller_config.h"
@@ -147,9 +148,11 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
     std::vector<int> windows;
     bool compare_paper = false;
     std::string paper_controller;
+    MonteCarloFlags mc;
   };
   auto o = std::make_shared<Opts>();
   AddRunOptions(sub, *o);
+  AddMonteCarloOptions(sub, o->mc);
   sub->add_option("-o,--output", o->output, "Validation report (omnitune-validation/1 JSON)");
   sub->add_option("--max-distance-error", o->max_distance, "Acceptance: largest e_d,max [m] of any run")
       ->capture_default_str();
@@ -166,6 +169,18 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
                   "the untuned configuration before autotune");
   reg.Add(sub, [o, &reg]() -> int {
     Loaded l = Load(*o);
+    if (o->mc.samples > 0) {
+      if (!o->windows.empty() || o->compare_paper || !o->record.empty()) {
+        throw std::invalid_argument("--samples: cannot be combined with --windows, --compare-paper or --record");
+      }
+      MonteCarloJob job{o->controller, o->robot, o->plant, o->feedforward, o->output, o->trajectories, o->speeds,
+                        o->seed, o->jobs, o->max_distance, o->max_e_h, l.config, l.robot, l.cases, l.options};
+      return RunMonteCarloValidate(reg, o->mc, std::move(job));
+    }
+    if (!o->mc.models.empty() || o->mc.replay >= 0 || !o->mc.shard.shard.empty() || !o->mc.shard.slurm.empty()) {
+      throw std::invalid_argument("--models, --replay, --shard, --slurm: need --samples N");
+    }
+    ApplyHorizon(l.cases, o->mc.horizon);
     if (!o->windows.empty()) {
       std::vector<tuning::ValidationCase> cases;
       for (const auto& c : l.cases) {

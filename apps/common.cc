@@ -100,6 +100,7 @@ int Main(int argc, char** argv) {
   app.require_subcommand(1);
   app.fallthrough();
   Registry reg;
+  reg.global.argv.assign(argv, argv + argc);
   app.add_flag("--json", reg.global.json, "Print the result document as JSON on stdout");
   app.add_flag("-q,--quiet", reg.global.quiet, "No progress messages on stderr");
 
@@ -115,6 +116,7 @@ int Main(int argc, char** argv) {
   RegisterScore(app, reg);
   RegisterCalibrate(app, reg);
   RegisterPipeline(app, reg);
+  RegisterMerge(app, reg);
 
   // Every argument is a candidate path: checked (encoding, length) before the file system sees it.
   for (int i = 1; i < argc; ++i) {

@@ -29,6 +29,7 @@ class NotBuiltError : public std::runtime_error {
 struct GlobalOptions {
   bool json = false;     ///< print the result document as JSON on stdout
   bool quiet = false;    ///< no progress on stderr
+  std::vector<std::string> argv;  ///< the command line as given (for job scripts)
 };
 
 /// A command's body: returns an exit code; throws std::invalid_argument for bad input.
@@ -53,6 +54,7 @@ void RegisterExport(CLI::App& app, Registry& reg);
 void RegisterPipeline(CLI::App& app, Registry& reg);
 void RegisterScore(CLI::App& app, Registry& reg);
 void RegisterCalibrate(CLI::App& app, Registry& reg);
+void RegisterMerge(CLI::App& app, Registry& reg);
 
 /// Writes `content` to `path` atomically: a temporary file in the same folder, flushed, then
 /// renamed over the target. A failure leaves no partial file and keeps the old one.

@@ -1,0 +1,799 @@
+// validate --samples: Monte-Carlo validation over the identified spread; shards, Slurm, merge.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "montecarlo.h"
+#include "omnitune/common/input_check.h"
+#include "omnitune/tuning/monte_carlo.h"
+#include "omnitune/tuning/parallel.h"
+#include "omnitune/tuning/reference_trajectories.h"
+
+namespace omnitune::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kFormat = "omnitune-montecarlo/1";
+constexpr const char* kShardFormat = "omnitune-montecarlo-shard/1";
+
+// Metrics whose distribution is reported, with their units.
+struct MetricName {
+  const char* name;
+  const char* unit;
+};
+constexpr MetricName kMetrics[] = {
+    {"e_d_avg", "m"},         {"e_d_max", "m"},         {"e_t_avg", "m"},           {"e_t_max", "m"},
+    {"e_t_point_avg", "m"},   {"e_t_point_max", "m"},   {"e_theta_avg_deg", "deg"}, {"e_theta_max_deg", "deg"},
+    {"e_h", "-"},             {"e_h_paper", "-"},       {"saturated_fraction", "-"}, {"duration", "s"}};
+
+nlohmann::json Number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+double Get(const nlohmann::json& j, const char* key, const std::string& where) {
+  if (!j.contains(key) || !j.at(key).is_number()) {
+    throw std::invalid_argument(fmt::format("{}: key '{}': missing or not a number", where, key));
+  }
+  return j.at(key).get<double>();
+}
+
+// Spread of the plant from ident's and deadzone's documents (see docs/montecarlo.md).
+tuning::PlantSpread SpreadFrom(const std::string& models_path, const std::string& deadzone_path,
+                               double floor_friction, double latency) {
+  RequireFile(models_path, "--models");
+  const nlohmann::json models = ReadJsonFile(models_path);
+  if (models.value("format", "") != "omnitune-models/1") {
+    throw std::invalid_argument(models_path + ": format: expected omnitune-models/1");
+  }
+  // Run-to-run: the per-motion relative standard deviations, pooled (RMS over the motions with
+  // at least two valid segments); fit intervals: the median relative 95 % half-width of the
+  // valid wheel segments.
+  const auto pooled = [&](const char* key, bool relative) {
+    double sum = 0.0;
+    int n = 0;
+    for (const char* motion : {"v", "vn", "w"}) {
+      const std::string where = fmt::format("{}: statistics.wheel.{}.{}", models_path, motion, key);
+      const nlohmann::json* s = nullptr;
+      try {
+        s = &models.at("statistics").at("wheel").at(motion).at(key);
+      } catch (const nlohmann::json::exception&) {
+        continue;
+      }
+      if (!s->is_object() || s->value("n", 0) < 2) continue;
+      const double mean = Get(*s, "mean", where), std = Get(*s, "std", where);
+      if (relative && mean == 0.0) continue;
+      const double x = relative ? std / std::abs(mean) : std;
+      sum += x * x;
+      ++n;
+    }
+    if (n > 0) return std::sqrt(sum / n);
+    // No per-motion statistics: the pooled ones (which include the differences between motions).
+    try {
+      const auto& s = models.at("statistics").at("wheel").at("all").at(key);
+      const std::string where = fmt::format("{}: statistics.wheel.all.{}", models_path, key);
+      if (s.is_object() && s.value("n", 0) >= 2) {
+        const double mean = Get(s, "mean", where), std = Get(s, "std", where);
+        if (!relative) return std;
+        if (mean != 0.0) return std / std::abs(mean);
+      }
+    } catch (const nlohmann::json::exception&) {
+    }
+    return 0.0;
+  };
+  const auto interval = [&](const char* key, bool relative) {
+    std::vector<double> half;
+    if (!models.contains("segments") || !models["segments"].is_array()) {
+      throw std::invalid_argument(models_path + ": key 'segments': missing or not a list");
+    }
+    for (const auto& s : models["segments"]) {
+      if (!s.is_object() || s.value("kind", "") != "wheel_step" || !s.value("valid", false)) continue;
+      const std::string ci = std::string(key) + "_ci95";
+      if (!s.contains(ci) || !s[ci].is_array() || s[ci].size() != 2 || !s[ci][0].is_number() ||
+          !s[ci][1].is_number() || !s.contains(key) || !s[key].is_number()) {
+        continue;
+      }
+      const double h = 0.5 * (s[ci][1].get<double>() - s[ci][0].get<double>());
+      const double v = s[key].get<double>();
+      if (relative && v == 0.0) continue;
+      half.push_back(relative ? h / std::abs(v) : h);
+    }
+    return half.empty() ? 0.0 : tuning::Summarize(half).median;
+  };
+  tuning::PlantSpread sp;
+  sp.K = tuning::RelativeSpread(1.0, pooled("K", true), interval("K", true));
+  sp.tau = tuning::RelativeSpread(1.0, pooled("tau", true), interval("tau", true));
+  sp.L = tuning::RelativeSpread(1.0, pooled("L", false), interval("L", false));
+  if (!deadzone_path.empty()) {
+    RequireFile(deadzone_path, "--deadzone");
+    const nlohmann::json dz = ReadJsonFile(deadzone_path);
+    if (dz.value("format", "") != "omnitune-deadzone/1") {
+      throw std::invalid_argument(deadzone_path + ": format: expected omnitune-deadzone/1");
+    }
+    double sum = 0.0;
+    int n = 0;
+    for (const char* motion : {"v", "vn", "w"}) {
+      if (!dz.contains("statistics") || !dz["statistics"].contains(motion)) continue;
+      const auto& s = dz["statistics"][motion];
+      if (!s.is_object() || s.value("n", 0) < 2) continue;
+      const std::string where = fmt::format("{}: statistics.{}", deadzone_path, motion);
+      const double mean = Get(s, "mean", where), std = Get(s, "std", where);
+      if (mean <= 0.0) continue;
+      sum += (std / mean) * (std / mean);
+      ++n;
+    }
+    sp.dead_zone = n > 0 ? std::sqrt(sum / n) : 0.0;
+  }
+  sp.floor_friction = floor_friction;
+  sp.latency = latency;
+  // Keep the draws inside what the motor model realises and the validator accepts.
+  sp.K = std::min(sp.K, 1.0);
+  sp.tau = std::min(sp.tau, 1.0);
+  sp.L = std::min(sp.L, 0.5);
+  sp.dead_zone = std::min(sp.dead_zone, 1.0);
+  sp.Validate();
+  return sp;
+}
+
+nlohmann::json SpreadJson(const tuning::PlantSpread& s) {
+  return {{"K", s.K},
+          {"tau", s.tau},
+          {"L", s.L},
+          {"dead_zone", s.dead_zone},
+          {"floor_friction", s.floor_friction},
+          {"latency", s.latency}};
+}
+
+std::string Shell(const std::string& arg) {
+  if (!arg.empty() && arg.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-./=,:+@%") ==
+                          std::string::npos) {
+    return arg;
+  }
+  std::string out = "'";
+  for (char c : arg) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+std::string JoinShell(const std::vector<std::string>& args) {
+  std::string out;
+  for (const auto& a : args) out += (out.empty() ? "" : " ") + Shell(a);
+  return out;
+}
+
+std::string ShortNumber(double v) { return fmt::format("{}", v); }
+
+// The command that replays sample `index` of the run described by `header`.
+std::string ReplayCommand(const nlohmann::json& h, std::size_t index) {
+  std::vector<std::string> a = {"omnitune", "validate", "--controller", h["controller"].get<std::string>()};
+  if (!h["robot_file"].get<std::string>().empty()) {
+    a.insert(a.end(), {"--robot", h["robot_file"].get<std::string>()});
+  }
+  a.insert(a.end(), {"--models", h["models"].get<std::string>()});
+  if (!h["deadzone"].get<std::string>().empty()) a.insert(a.end(), {"--deadzone", h["deadzone"].get<std::string>()});
+  std::string traj, speeds;
+  for (const auto& t : h["trajectories"]) traj += (traj.empty() ? "" : ",") + t.get<std::string>();
+  for (const auto& s : h["speeds"]) speeds += (speeds.empty() ? "" : ",") + ShortNumber(s.get<double>());
+  a.insert(a.end(), {"--trajectory", traj, "--speeds", speeds, "--plant", h["plant"].get<std::string>()});
+  if (!h["feedforward"].get<std::string>().empty()) a.insert(a.end(), {"--feedforward", h["feedforward"].get<std::string>()});
+  if (h["horizon"].get<double>() > 0.0) a.insert(a.end(), {"--horizon", ShortNumber(h["horizon"].get<double>())});
+  a.insert(a.end(), {"--floor-friction-spread", ShortNumber(h["spread"]["floor_friction"].get<double>()),
+                     "--loop-spread", ShortNumber(h["spread"]["latency"].get<double>()), "--samples",
+                     std::to_string(h["samples"].get<std::size_t>()), "--seed",
+                     std::to_string(h["seed"].get<std::uint64_t>()), "--replay", std::to_string(index)});
+  return JoinShell(a);
+}
+
+nlohmann::json SampleJson(const tuning::MonteCarloSample& s, bool passed, const plant::RobotDescription& drawn) {
+  const auto& r = s.result;
+  const auto& m = r.metrics;
+  const auto& d = s.draw;
+  return {{"sample", d.index},
+          {"seed", d.seed},
+          {"case", s.case_index},
+          {"M", r.window},
+          {"completed", r.completed},
+          {"passed", passed},
+          {"metrics",
+           {{"e_d_avg", Number(m.e_d_avg)}, {"e_d_max", Number(m.e_d_max)}, {"e_t_avg", Number(m.e_t_avg)},
+            {"e_t_max", Number(m.e_t_max)}, {"e_t_point_avg", Number(m.e_t_point_avg)},
+            {"e_t_point_max", Number(m.e_t_point_max)}, {"e_theta_avg_deg", Number(m.e_theta_avg_deg)},
+            {"e_theta_max_deg", Number(m.e_theta_max_deg)}, {"e_h", Number(m.e_h)}, {"e_h_paper", Number(m.e_h_paper)},
+            {"saturated_fraction", Number(r.saturated_fraction)}, {"duration", Number(r.duration)}}},
+          {"draw",
+           {{"K_factor", d.K_factor}, {"tau_factor", d.tau_factor}, {"L_offset", d.L_offset},
+            {"dead_zone_factor", d.dead_zone_factor}, {"floor_friction_factor", d.floor_friction_factor},
+            {"command_latency_factor", d.loop_factors[0]}, {"pose_latency_factor", d.loop_factors[1]},
+            {"reference_lag_factor", d.loop_factors[2]}}},
+          {"plant",
+           {{"wheel_K", drawn.WheelGain()}, {"floor_friction", drawn.floor_friction},
+            {"static_friction", drawn.motor.static_friction}, {"command_latency", drawn.loop.command_latency},
+            {"pose_latency", drawn.loop.pose_latency}, {"reference_lag", drawn.loop.reference_lag}}}};
+}
+
+bool Passed(const tuning::ValidationResult& r, double max_distance, double max_e_h) {
+  return r.completed && std::isfinite(r.metrics.e_d_max) && r.metrics.e_d_max <= max_distance &&
+         (max_e_h <= 0.0 || (std::isfinite(r.metrics.e_h) && r.metrics.e_h <= max_e_h));
+}
+
+nlohmann::json DistributionJson(const std::vector<double>& values, const char* unit) {
+  nlohmann::json j = {{"unit", unit}, {"n", values.size()}};
+  if (values.empty()) return j;
+  const tuning::Distribution d = tuning::Summarize(values);
+  j["median"] = d.median;
+  j["p95"] = d.p95;
+  j["worst"] = d.worst;
+  j["mean"] = d.mean;
+  return j;
+}
+
+}  // namespace
+
+void ApplyHorizon(std::vector<tuning::ValidationCase>& cases, double horizon) {
+  if (horizon == 0.0) return;
+  if (!(horizon > 0.0) || !std::isfinite(horizon)) {
+    throw std::invalid_argument(fmt::format("--horizon: {} s, expected > 0", horizon));
+  }
+  constexpr double kDt = 0.04;  // the reference's spacing at 1 m/s
+  constexpr std::size_t kMinPoses = 10;
+  for (auto& c : cases) {
+    std::vector<control::Pose> poses = c.reference.empty() ? tuning::GenerateReferenceTrajectory(c.shape) : c.reference;
+    const auto keep = static_cast<std::size_t>(std::floor(horizon * c.speed / kDt)) + 1;
+    if (keep < kMinPoses) {
+      throw std::invalid_argument(fmt::format("--horizon: {} s at {} m/s keeps {} reference poses, expected at least {}",
+                                              horizon, c.speed, keep, kMinPoses));
+    }
+    if (keep < poses.size()) poses.resize(keep);
+    c.reference = poses;
+  }
+}
+
+nlohmann::json MonteCarloDocument(const nlohmann::json& header, const nlohmann::json& runs, std::size_t keep_worst) {
+  nlohmann::json doc = header;
+  doc["format"] = kFormat;
+  doc["runs"] = runs;
+  const std::size_t n_cases = header["cases"].size();
+  std::size_t passed = 0, completed = 0;
+  std::map<std::string, std::vector<double>> values;
+  std::vector<std::size_t> case_runs(n_cases, 0), case_passed(n_cases, 0);
+  std::vector<std::vector<double>> case_e_h(n_cases), case_e_d(n_cases);
+  for (const auto& r : runs) {
+    const auto c = r["case"].get<std::size_t>();
+    const bool ok = r["passed"].get<bool>();
+    passed += ok ? 1U : 0U;
+    completed += r["completed"].get<bool>() ? 1U : 0U;
+    ++case_runs[c];
+    case_passed[c] += ok ? 1U : 0U;
+    for (const auto& m : kMetrics) {
+      const auto& v = r["metrics"][m.name];
+      if (v.is_number()) values[m.name].push_back(v.get<double>());
+    }
+    if (r["metrics"]["e_h"].is_number()) case_e_h[c].push_back(r["metrics"]["e_h"].get<double>());
+    if (r["metrics"]["e_d_max"].is_number()) case_e_d[c].push_back(r["metrics"]["e_d_max"].get<double>());
+  }
+  const auto share = [](std::size_t a, std::size_t b) { return b > 0 ? static_cast<double>(a) / static_cast<double>(b) : 0.0; };
+  nlohmann::json summary = {{"runs", runs.size()},
+                            {"passed", passed},
+                            {"pass_share", share(passed, runs.size())},
+                            {"completed_share", share(completed, runs.size())},
+                            {"metrics", nlohmann::json::object()},
+                            {"cases", nlohmann::json::array()}};
+  for (const auto& m : kMetrics) summary["metrics"][m.name] = DistributionJson(values[m.name], m.unit);
+  for (std::size_t c = 0; c < n_cases; ++c) {
+    const auto& hc = header["cases"][c];
+    summary["cases"].push_back({{"case", c},
+                                {"trajectory", hc["trajectory"]},
+                                {"speed", hc["speed"]},
+                                {"M", hc["M"]},
+                                {"runs", case_runs[c]},
+                                {"pass_share", share(case_passed[c], case_runs[c])},
+                                {"e_h", DistributionJson(case_e_h[c], "-")},
+                                {"e_d_max", DistributionJson(case_e_d[c], "m")}});
+  }
+  doc["summary"] = summary;
+  // Worst runs: failed before passed, then by e_h (missing e_h first), then by sample index.
+  std::vector<std::size_t> order(runs.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  const auto e_h = [&](std::size_t i) {
+    const auto& v = runs[i]["metrics"]["e_h"];
+    return v.is_number() ? v.get<double>() : std::numeric_limits<double>::infinity();
+  };
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    const bool pa = runs[a]["passed"].get<bool>(), pb = runs[b]["passed"].get<bool>();
+    if (pa != pb) return !pa;
+    return e_h(a) > e_h(b);
+  });
+  nlohmann::json worst = nlohmann::json::array();
+  for (std::size_t k = 0; k < std::min(keep_worst, order.size()); ++k) {
+    const auto& r = runs[order[k]];
+    const auto c = r["case"].get<std::size_t>();
+    worst.push_back({{"sample", r["sample"]},
+                     {"seed", r["seed"]},
+                     {"trajectory", header["cases"][c]["trajectory"]},
+                     {"speed", header["cases"][c]["speed"]},
+                     {"passed", r["passed"]},
+                     {"e_h", r["metrics"]["e_h"]},
+                     {"e_d_max", r["metrics"]["e_d_max"]},
+                     {"draw", r["draw"]},
+                     {"replay", ReplayCommand(header, r["sample"].get<std::size_t>())}});
+  }
+  doc["worst"] = worst;
+  return doc;
+}
+
+void AddShardOptions(CLI::App* sub, ShardOptions& o) {
+  sub->add_option("--shard", o.shard, "Run shard i of n (i/n, 0-based) and write a shard document for 'omnitune merge'");
+  sub->add_option("--slurm", o.slurm,
+                  "Write a Slurm job array (one task per shard) and a dependent merge job into this folder");
+  sub->add_option("--shards", o.shards, "Number of shards (array tasks) with --slurm or --local-shards");
+  sub->add_flag("--submit", o.submit, "With --slurm: submit the jobs with sbatch (otherwise print the commands)");
+  sub->add_flag("--local-shards", o.local,
+                "With --slurm: run the shards on this machine (every core), one after the other, then merge");
+  sub->add_option("--slurm-cpus", o.slurm_cpus, "With --slurm: CPUs per array task (the shard's -j)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--sbatch-option", o.sbatch_options,
+                  "With --slurm: an extra '#SBATCH --OPTION' line, e.g. partition=short or time=00:10:00 (repeatable)");
+}
+
+void ParseShard(const std::string& text, std::size_t* index, std::size_t* count) {
+  const auto slash = text.find('/');
+  std::size_t i = 0, n = 0;
+  bool ok = slash != std::string::npos && slash > 0 && slash + 1 < text.size();
+  if (ok) {
+    try {
+      std::size_t a = 0, b = 0;
+      const std::string left = text.substr(0, slash), right = text.substr(slash + 1);
+      ok = left.find_first_not_of("0123456789") == std::string::npos &&
+           right.find_first_not_of("0123456789") == std::string::npos;
+      if (ok) {
+        i = std::stoul(left, &a);
+        n = std::stoul(right, &b);
+      }
+    } catch (const std::exception&) {
+      ok = false;
+    }
+  }
+  if (!ok || n == 0 || i >= n) {
+    throw std::invalid_argument("--shard: '" + common::Excerpt(text) + "', expected i/n with 0 <= i < n");
+  }
+  *index = i;
+  *count = n;
+}
+
+std::vector<std::string> JobCommand(const std::vector<std::string>& argv) {
+  static const std::vector<std::string> kWithValue = {"--shard", "--slurm", "--shards", "--slurm-cpus", "--sbatch-option",
+                                                      "-o",      "--output", "-j",      "--jobs"};
+  static const std::vector<std::string> kFlags = {"--submit", "--local-shards", "--json"};
+  std::vector<std::string> out;
+  for (std::size_t i = 1; i < argv.size(); ++i) {
+    const std::string& a = argv[i];
+    if (std::find(kFlags.begin(), kFlags.end(), a) != kFlags.end()) continue;
+    if (std::find(kWithValue.begin(), kWithValue.end(), a) != kWithValue.end()) {
+      ++i;
+      continue;
+    }
+    bool joined = false;
+    for (const auto& w : kWithValue) {
+      if (w.size() > 2 && a.rfind(w + "=", 0) == 0) joined = true;
+    }
+    if (a.size() > 2 && (a.rfind("-o", 0) == 0 || a.rfind("-j", 0) == 0) && a[1] != '-') joined = true;
+    if (!joined) out.push_back(a);
+  }
+  return out;
+}
+
+namespace {
+
+std::string SelfExe() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("omnitune") : p.string();
+}
+
+// Runs a shell command, returns its exit status and its stdout.
+int RunCapture(const std::string& command, std::string* out) {
+  FILE* p = ::popen(command.c_str(), "r");
+  if (p == nullptr) return -1;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p) != nullptr) *out += buf;
+  const int status = ::pclose(p);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+}  // namespace
+
+int WriteSlurmJob(const GlobalOptions& g, const ShardOptions& o, std::size_t shards,
+                  const std::vector<std::string>& command, const std::string& output) {
+  if (output.empty()) throw std::invalid_argument("--slurm: needs -o (the merged document's path)");
+  if (shards == 0) throw std::invalid_argument("--slurm: needs --shards N (N >= 1 array tasks)");
+  std::error_code ec;
+  fs::create_directories(o.slurm, ec);
+  if (ec || !fs::is_directory(o.slurm)) throw std::invalid_argument("--slurm: cannot create folder '" + o.slurm + "'");
+  const std::string dir = fs::absolute(o.slurm).lexically_normal().string();
+  const std::string cwd = fs::current_path().string();
+  const std::string exe = SelfExe();
+  const std::string out_abs = fs::absolute(output).lexically_normal().string();
+  std::string extra;
+  for (const auto& opt : o.sbatch_options) {
+    if (opt.empty() || opt.find('\n') != std::string::npos) {
+      throw std::invalid_argument("--sbatch-option: '" + common::Excerpt(opt) + "', expected one line");
+    }
+    extra += "#SBATCH --" + (opt.rfind("--", 0) == 0 ? opt.substr(2) : opt) + "\n";
+  }
+  std::vector<std::string> task = {exe};
+  task.insert(task.end(), command.begin(), command.end());
+  const std::string array = fmt::format(
+      "#!/bin/sh\n"
+      "# omnitune: {} shards of one job; each array task runs one shard.\n"
+      "#SBATCH --job-name=omnitune-shards\n"
+      "#SBATCH --array=0-{}\n"
+      "#SBATCH --cpus-per-task={}\n"
+      "#SBATCH --chdir={}\n"
+      "#SBATCH --output={}/task_%a.log\n"
+      "{}"
+      "set -e\n"
+      "exec {} --shard \"$SLURM_ARRAY_TASK_ID/{}\" -j \"${{SLURM_CPUS_PER_TASK:-{}}}\" -o {}/shard_$SLURM_ARRAY_TASK_ID.json\n",
+      shards, shards - 1, o.slurm_cpus, Shell(cwd), Shell(dir), extra, JoinShell(task), shards, o.slurm_cpus,
+      Shell(dir));
+  std::vector<std::string> merge_cmd = {exe, "merge", "-o", out_abs};
+  std::string merge_line = JoinShell(merge_cmd);
+  merge_line += fmt::format(" {}/shard_*.json", Shell(dir));
+  const std::string merge = fmt::format(
+      "#!/bin/sh\n"
+      "# omnitune: merges the {} shards into {}.\n"
+      "#SBATCH --job-name=omnitune-merge\n"
+      "#SBATCH --cpus-per-task=1\n"
+      "#SBATCH --chdir={}\n"
+      "#SBATCH --output={}/merge.log\n"
+      "{}"
+      "exec {}\n",
+      shards, out_abs, Shell(cwd), Shell(dir), extra, merge_line);
+  const std::string array_path = (fs::path(dir) / "array.sbatch").string();
+  const std::string merge_path = (fs::path(dir) / "merge.sbatch").string();
+  WriteFileAtomic(array_path, array);
+  WriteFileAtomic(merge_path, merge);
+  Note(g, fmt::format("wrote {} and {}", array_path, merge_path));
+  if (!o.submit) {
+    std::cout << fmt::format("# submit with:\njob=$(sbatch --parsable {})\nsbatch --dependency=afterok:$job {}\n",
+                             Shell(array_path), Shell(merge_path));
+    return kExitOk;
+  }
+  std::string id;
+  if (RunCapture("sbatch --parsable " + Shell(array_path), &id) != 0) {
+    throw std::runtime_error("sbatch refused " + array_path + ": " + id);
+  }
+  id = id.substr(0, id.find_first_of(";\n"));
+  std::string merge_id;
+  if (RunCapture("sbatch --parsable --dependency=afterok:" + id + " " + Shell(merge_path), &merge_id) != 0) {
+    throw std::runtime_error("sbatch refused " + merge_path + ": " + merge_id);
+  }
+  merge_id = merge_id.substr(0, merge_id.find_first_of(";\n"));
+  std::cout << fmt::format("submitted array job {} ({} tasks) and merge job {} (after it) -> {}\n", id, shards,
+                           merge_id, out_abs);
+  return kExitOk;
+}
+
+void AddMonteCarloOptions(CLI::App* sub, MonteCarloFlags& o) {
+  sub->add_option("--samples", o.samples,
+                  "Monte-Carlo: run N plants drawn from the identified spread (needs --models); sample i plays case "
+                  "i mod (trajectories x speeds)");
+  sub->add_option("--models", o.models, "With --samples: ident's models.json (K, tau, L spread)");
+  sub->add_option("--deadzone", o.deadzone, "With --samples: deadzone.json (dead-zone spread)");
+  sub->add_option("--floor-friction-spread", o.floor_friction_spread,
+                  "With --samples: relative std of the floor friction (log-normal)")
+      ->capture_default_str();
+  sub->add_option("--loop-spread", o.loop_spread,
+                  "With --samples: relative std of each loop latency and of the reference lag (log-normal)")
+      ->capture_default_str();
+  sub->add_option("--horizon", o.horizon, "Play only the first S seconds of each trajectory [s] (0: all)")
+      ->capture_default_str();
+  sub->add_option("--min-pass-share", o.min_pass_share,
+                  "With --samples: acceptance, the smallest share of runs that pass, in [0, 1]")
+      ->capture_default_str();
+  sub->add_option("--keep-worst", o.keep_worst, "With --samples: worst runs kept for replay")->capture_default_str();
+  sub->add_option("--replay", o.replay, "With --samples: run sample I alone (a worst run's replay)");
+  sub->add_option("--write-robot", o.write_robot, "With --replay: write the drawn robot description (YAML)");
+  AddShardOptions(sub, o.shard);
+}
+
+int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCarloJob job) {
+  const GlobalOptions& g = reg.global;
+  if (f.models.empty()) throw std::invalid_argument("--samples: needs --models models.json (the identified spread)");
+  if (!(f.min_pass_share >= 0.0 && f.min_pass_share <= 1.0)) {
+    throw std::invalid_argument(fmt::format("--min-pass-share: {}, expected 0 to 1", f.min_pass_share));
+  }
+  if (!(f.floor_friction_spread >= 0.0 && f.floor_friction_spread <= 1.0)) {
+    throw std::invalid_argument(fmt::format("--floor-friction-spread: {}, expected 0 to 1", f.floor_friction_spread));
+  }
+  if (!(f.loop_spread >= 0.0 && f.loop_spread <= 1.0)) {
+    throw std::invalid_argument(fmt::format("--loop-spread: {}, expected 0 to 1", f.loop_spread));
+  }
+  ApplyHorizon(job.cases, f.horizon);
+  tuning::MonteCarloOptions mc;
+  mc.samples = f.samples;
+  mc.seed = job.seed;
+  mc.spread = SpreadFrom(f.models, f.deadzone, f.floor_friction_spread, f.loop_spread);
+  mc.cases = job.cases;
+  mc.validation = job.options;
+  mc.threads = job.jobs;
+  mc.Validate();
+
+  nlohmann::json header = {{"controller", job.controller_path},
+                           {"robot_file", job.robot_path},
+                           {"robot", job.robot.name},
+                           {"models", f.models},
+                           {"deadzone", f.deadzone},
+                           {"plant", job.plant},
+                           {"feedforward", job.feedforward},
+                           {"trajectories", job.trajectories},
+                           {"speeds", job.speeds},
+                           {"horizon", f.horizon},
+                           {"seed", job.seed},
+                           {"samples", f.samples},
+                           {"spread", SpreadJson(mc.spread)},
+                           {"acceptance",
+                            {{"max_distance_error", job.max_distance},
+                             {"max_e_h", job.max_e_h},
+                             {"min_pass_share", f.min_pass_share}}},
+                           {"cases", nlohmann::json::array()}};
+  for (std::size_t c = 0; c < job.cases.size(); ++c) {
+    const auto& vc = job.cases[c];
+    header["cases"].push_back({{"case", c},
+                               {"trajectory", tuning::ToString(vc.shape)},
+                               {"speed", vc.speed},
+                               {"M", vc.window > 0 ? vc.window : tuning::WindowForSpeed(job.config, vc.speed)},
+                               {"feedforward", control::ToString(vc.feedforward)},
+                               {"reference_poses", vc.reference.size()}});
+  }
+
+  if (f.replay >= 0) {
+    const auto i = static_cast<std::size_t>(f.replay);
+    if (i >= f.samples) throw std::invalid_argument(fmt::format("--replay: {}, expected 0 to {}", i, f.samples - 1));
+    const tuning::MonteCarloSample s = tuning::RunMonteCarloSample(job.config, job.robot, mc, i);
+    const plant::RobotDescription drawn = tuning::ApplyDraw(job.robot, s.draw);
+    const nlohmann::json rec = SampleJson(s, Passed(s.result, job.max_distance, job.max_e_h), drawn);
+    if (!f.write_robot.empty()) {
+      WriteFileAtomic(f.write_robot, plant::WriteRobotYaml(drawn));
+      Note(g, fmt::format("wrote {} (replay it alone: validate --robot {} --seed {})", f.write_robot, f.write_robot,
+                          s.draw.seed));
+    }
+    nlohmann::json doc = {{"format", "omnitune-montecarlo-replay/1"}, {"header", header}, {"run", rec}};
+    EmitDocument(g, doc, job.output, [&]() {
+      const auto& m = s.result.metrics;
+      const auto& c = header["cases"][s.case_index];
+      std::cout << fmt::format("sample {} (seed {}): {} at {} m/s, M = {}: {}\n", i, s.draw.seed,
+                               c["trajectory"].get<std::string>(), c["speed"].get<double>(), s.result.window,
+                               rec["passed"].get<bool>() ? "passed" : "FAILED");
+      std::cout << fmt::format("  draw: K x{:.3f}, tau x{:.3f}, L {:+.4f} s, dead zone x{:.3f}, floor friction x{:.3f}, "
+                               "latencies x{:.3f} x{:.3f}, lag x{:.3f}\n",
+                               s.draw.K_factor, s.draw.tau_factor, s.draw.L_offset, s.draw.dead_zone_factor,
+                               s.draw.floor_friction_factor, s.draw.loop_factors[0], s.draw.loop_factors[1],
+                               s.draw.loop_factors[2]);
+      std::cout << fmt::format("  e_d avg {:.4f} m, max {:.4f} m; e_t avg {:.4f} m, max {:.4f} m; e_theta avg {:.2f} "
+                               "deg, max {:.2f} deg; e_h {:.3f}, e_h_paper {:.3f}; {:.2f} s{}\n",
+                               m.e_d_avg, m.e_d_max, m.e_t_avg, m.e_t_max, m.e_theta_avg_deg, m.e_theta_max_deg, m.e_h,
+                               m.e_h_paper, s.result.duration, s.result.completed ? "" : " (did not finish)");
+    });
+    return kExitOk;
+  }
+
+  const auto run_range = [&](tuning::SampleRange range) {
+    tuning::MonteCarloOptions o = mc;
+    o.range = range;
+    const std::size_t n = range.last - range.first;
+    std::size_t step = std::max<std::size_t>(1, n / 20);
+    o.progress = [&](std::size_t done, std::size_t total) {
+      if (done % step == 0 || done == total) {
+        Note(g, fmt::format("validate: {}/{} samples ({:.0f} %)", done, total,
+                            100.0 * static_cast<double>(done) / static_cast<double>(total)));
+      }
+    };
+    const std::vector<tuning::MonteCarloSample> samples = tuning::RunMonteCarlo(job.config, job.robot, o);
+    nlohmann::json runs = nlohmann::json::array();
+    for (const auto& s : samples) {
+      runs.push_back(SampleJson(s, Passed(s.result, job.max_distance, job.max_e_h), tuning::ApplyDraw(job.robot, s.draw)));
+    }
+    return runs;
+  };
+  const auto shard_doc = [&](std::size_t i, std::size_t n, tuning::SampleRange range, const nlohmann::json& runs) {
+    return nlohmann::json{{"format", kShardFormat},
+                          {"header", header},
+                          {"keep_worst", f.keep_worst},
+                          {"shard", {{"index", i}, {"count", n}, {"first", range.first}, {"last", range.last}}},
+                          {"runs", runs}};
+  };
+
+  const ShardOptions& so = f.shard;
+  if (!so.shard.empty()) {
+    std::size_t i = 0, n = 0;
+    ParseShard(so.shard, &i, &n);
+    const tuning::SampleRange range = tuning::ShardRange(f.samples, i, n);
+    if (job.output.empty()) throw std::invalid_argument("--shard: needs -o (the shard document)");
+    Note(g, fmt::format("validate: shard {}/{}: samples {} to {} on {} worker(s)", i, n, range.first, range.last - 1,
+                        tuning::WorkerCount(job.jobs, range.last - range.first)));
+    const nlohmann::json doc = shard_doc(i, n, range, run_range(range));
+    WriteFileAtomic(job.output, common::DumpJson(doc) + "\n");
+    Note(g, "wrote " + job.output);
+    return kExitOk;
+  }
+  if (!so.slurm.empty() && !so.local) {
+    (void)tuning::ShardRange(f.samples, 0, so.shards == 0 ? 1 : so.shards);
+    return WriteSlurmJob(g, so, so.shards, JobCommand(g.argv), job.output);
+  }
+
+  nlohmann::json runs = nlohmann::json::array();
+  if (so.local) {
+    // The shards of the Slurm job, here: each on every core, written, read back and merged.
+    if (so.slurm.empty() || so.shards == 0) throw std::invalid_argument("--local-shards: needs --slurm DIR and --shards N");
+    (void)tuning::ShardRange(f.samples, 0, so.shards);
+    std::error_code ec;
+    fs::create_directories(so.slurm, ec);
+    if (ec || !fs::is_directory(so.slurm)) throw std::invalid_argument("--slurm: cannot create folder '" + so.slurm + "'");
+    for (std::size_t i = 0; i < so.shards; ++i) {
+      const tuning::SampleRange range = tuning::ShardRange(f.samples, i, so.shards);
+      Note(g, fmt::format("validate: shard {}/{} (samples {} to {})", i, so.shards, range.first, range.last - 1));
+      const std::string path = (fs::path(so.slurm) / fmt::format("shard_{}.json", i)).string();
+      WriteFileAtomic(path, common::DumpJson(shard_doc(i, so.shards, range, run_range(range))) + "\n");
+      const nlohmann::json shard = ReadJsonFile(path);
+      for (const auto& r : shard.at("runs")) runs.push_back(r);
+    }
+  } else {
+    Note(g, fmt::format("validate: {} Monte-Carlo samples over {} cases on {} worker(s)", f.samples, job.cases.size(),
+                        tuning::WorkerCount(job.jobs, f.samples)));
+    // Through the text form, exactly as a shard's runs reach merge.
+    runs = nlohmann::json::parse(common::DumpJson(run_range({0, f.samples})));
+  }
+  const nlohmann::json doc = MonteCarloDocument(header, runs, f.keep_worst);
+  const double pass_share = doc["summary"]["pass_share"].get<double>();
+  EmitDocument(g, doc, job.output, [&]() {
+    const auto& s = doc["summary"];
+    std::cout << fmt::format("Monte-Carlo validation: {} samples (seed {}), {} cases, {} plant\n", f.samples, job.seed,
+                             job.cases.size(), job.plant);
+    std::cout << fmt::format("spread: K {:.1f} %, tau {:.1f} %, L {:.4f} s, dead zone {:.1f} %, floor friction "
+                             "{:.1f} %, loop {:.1f} % (log-normal; L normal)\n",
+                             100 * mc.spread.K, 100 * mc.spread.tau, mc.spread.L, 100 * mc.spread.dead_zone,
+                             100 * mc.spread.floor_friction, 100 * mc.spread.latency);
+    std::cout << fmt::format("{:<20} {:>5} {:>10} {:>10} {:>10} {:>10}\n", "metric", "unit", "median", "p95", "worst",
+                             "mean");
+    for (const auto& m : kMetrics) {
+      const auto& d = s["metrics"][m.name];
+      if (!d.contains("median")) continue;
+      const double scale = std::string(m.name) == "saturated_fraction" ? 100.0 : 1.0;
+      std::cout << fmt::format("{:<20} {:>5} {:>10.4f} {:>10.4f} {:>10.4f} {:>10.4f}\n", m.name,
+                               scale == 100.0 ? "%" : m.unit, scale * d["median"].get<double>(),
+                               scale * d["p95"].get<double>(), scale * d["worst"].get<double>(),
+                               scale * d["mean"].get<double>());
+    }
+    std::cout << fmt::format("\n{:<10} {:>7} {:>3} {:>5} {:>7} {:>9} {:>9} {:>9} {:>11}\n", "trajectory", "speed", "M",
+                             "runs", "pass", "e_h med", "e_h p95", "e_h worst", "e_d,max p95");
+    std::cout << fmt::format("{:<10} {:>7} {:>3} {:>5} {:>7} {:>9} {:>9} {:>9} {:>11}\n", "", "[m/s]", "", "", "[%]",
+                             "[-]", "[-]", "[-]", "[m]");
+    for (const auto& c : s["cases"]) {
+      if (c["runs"].get<std::size_t>() == 0) continue;
+      std::cout << fmt::format("{:<10} {:>7.2f} {:>3} {:>5} {:>7.1f} {:>9.3f} {:>9.3f} {:>9.3f} {:>11.4f}\n",
+                               c["trajectory"].get<std::string>(), c["speed"].get<double>(), c["M"].get<int>(),
+                               c["runs"].get<std::size_t>(), 100.0 * c["pass_share"].get<double>(),
+                               c["e_h"].value("median", 0.0), c["e_h"].value("p95", 0.0), c["e_h"].value("worst", 0.0),
+                               c["e_d_max"].value("p95", 0.0));
+    }
+    std::cout << fmt::format("\npassed: {} of {} runs ({:.1f} %; completed, e_d,max <= {} m{})\n",
+                             s["passed"].get<std::size_t>(), s["runs"].get<std::size_t>(), 100.0 * pass_share,
+                             job.max_distance, job.max_e_h > 0 ? fmt::format(", e_h <= {}", job.max_e_h) : "");
+    if (!doc["worst"].empty()) std::cout << "worst runs (replay with the command):\n";
+    for (const auto& w : doc["worst"]) {
+      std::cout << fmt::format("  sample {:>5} {:<10} {:.2f} m/s: e_h {}, e_d,max {} m{}\n    {}\n",
+                               w["sample"].get<std::size_t>(), w["trajectory"].get<std::string>(),
+                               w["speed"].get<double>(), w["e_h"].is_number() ? fmt::format("{:.3f}", w["e_h"].get<double>()) : "-",
+                               w["e_d_max"].is_number() ? fmt::format("{:.4f}", w["e_d_max"].get<double>()) : "-",
+                               w["passed"].get<bool>() ? "" : " (failed)", w["replay"].get<std::string>());
+    }
+  });
+  if (pass_share < f.min_pass_share) {
+    Warn(fmt::format("{:.1f} % of the runs pass, below --min-pass-share {:.1f} %", 100.0 * pass_share,
+                     100.0 * f.min_pass_share));
+    return kExitRejected;
+  }
+  return kExitOk;
+}
+
+// FLEET-MERGE
+nlohmann::json MergeFleet(const nlohmann::json&, const nlohmann::json&) {
+  throw std::invalid_argument("merge: fleet shards are not supported yet");
+}
+
+void RegisterMerge(CLI::App& app, Registry& reg) {
+  auto* sub = app.add_subcommand("merge", "Merge the shard documents of a split job (validate --samples, fleet)");
+  struct Opts {
+    std::vector<std::string> shards;
+    std::string output;
+  };
+  auto o = std::make_shared<Opts>();
+  sub->add_option("SHARDS", o->shards, "Shard documents (JSON), in any order")->required();
+  sub->add_option("-o,--output", o->output, "The merged document");
+  reg.Add(sub, [o, &reg]() -> int {
+    struct Shard {
+      std::string path;
+      nlohmann::json doc;
+    };
+    std::vector<Shard> shards;
+    for (const auto& p : o->shards) {
+      RequireFile(p, "SHARDS");
+      shards.push_back({p, ReadJsonFile(p)});
+    }
+    const auto& first = shards.front();
+    const std::string format = first.doc.is_object() ? first.doc.value("format", "") : "";
+    if (format != kShardFormat && format != "omnitune-fleet-shard/1") {
+      throw std::invalid_argument(first.path + ": format: '" + common::Excerpt(format) +
+                                  "', expected omnitune-montecarlo-shard/1 or omnitune-fleet-shard/1");
+    }
+    const char* list = format == kShardFormat ? "runs" : "robots";
+    std::size_t count = 0;
+    std::vector<const Shard*> by_index;
+    for (const auto& s : shards) {
+      const auto& d = s.doc;
+      if (!d.is_object() || d.value("format", "") != format) {
+        throw std::invalid_argument(s.path + ": format: expected " + format + " like " + first.path);
+      }
+      for (const char* key : {"header", "shard", list}) {
+        if (!d.contains(key)) throw std::invalid_argument(s.path + ": key '" + key + "' missing");
+      }
+      if (d["header"] != first.doc["header"] || d.value("keep_worst", nlohmann::json()) != first.doc.value("keep_worst", nlohmann::json())) {
+        throw std::invalid_argument(s.path + ": header: differs from " + first.path + "'s (shards of another job?)");
+      }
+      const auto& sh = d["shard"];
+      if (!sh.contains("index") || !sh["index"].is_number_unsigned() || !sh.contains("count") ||
+          !sh["count"].is_number_unsigned()) {
+        throw std::invalid_argument(s.path + ": shard: expected index and count (non-negative integers)");
+      }
+      const auto n = sh["count"].get<std::size_t>(), i = sh["index"].get<std::size_t>();
+      if (count == 0) {
+        count = n;
+        by_index.assign(n, nullptr);
+      }
+      if (n != count || i >= n) {
+        throw std::invalid_argument(fmt::format("{}: shard: {}/{}, expected i/{} with i < {}", s.path, i, n, count, count));
+      }
+      if (by_index[i] != nullptr) {
+        throw std::invalid_argument(fmt::format("{}: shard {}/{} also in {}", s.path, i, n, by_index[i]->path));
+      }
+      by_index[i] = &s;
+    }
+    for (std::size_t i = 0; i < count; ++i) {
+      if (by_index[i] == nullptr) throw std::invalid_argument(fmt::format("SHARDS: shard {}/{} missing", i, count));
+    }
+    nlohmann::json items = nlohmann::json::array();
+    for (const Shard* s : by_index) {
+      for (const auto& r : s->doc[list]) items.push_back(r);
+    }
+    nlohmann::json doc;
+    if (format == kShardFormat) {
+      const auto& h = first.doc["header"];
+      if (!h.contains("samples") || items.size() != h["samples"].get<std::size_t>()) {
+        throw std::invalid_argument(fmt::format("SHARDS: {} runs in all, expected {} samples", items.size(),
+                                                h.value("samples", nlohmann::json()).dump()));
+      }
+      for (std::size_t i = 0; i < items.size(); ++i) {
+        if (items[i].value("sample", nlohmann::json()) != nlohmann::json(i)) {
+          throw std::invalid_argument(fmt::format("SHARDS: run {} is sample {}, expected {}", i,
+                                                  items[i].value("sample", nlohmann::json()).dump(), i));
+        }
+      }
+      doc = MonteCarloDocument(h, items, first.doc.value("keep_worst", std::size_t{5}));
+    } else {
+      doc = MergeFleet(first.doc["header"], items);
+    }
+    EmitDocument(reg.global, doc, o->output, [&]() {
+      std::cout << fmt::format("merged {} shards ({} {}) into {}\n", count, items.size(), list,
+                               o->output.empty() ? "(no -o given)" : o->output);
+    });
+    return kExitOk;
+  });
+}
+
+}  // namespace omnitune::app

@@ -1,0 +1,194 @@
+#include "omnitune/tuning/monte_carlo.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <stdexcept>
+
+#include "omnitune/tuning/parallel.h"
+
+namespace omnitune::tuning {
+
+namespace {
+
+std::uint64_t SplitMix64(std::uint64_t x) noexcept {
+  x += 0x9E3779B97F4A7C15ULL;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
+  return x ^ (x >> 31);
+}
+
+// A small generator of its own (SplitMix64 stream, Box-Muller), so that draws do not depend on
+// the standard library's distribution implementations.
+class Stream {
+ public:
+  explicit Stream(std::uint64_t seed) : state_(seed) {}
+  double Uniform() noexcept {  // (0, 1)
+    state_ = SplitMix64(state_);
+    return (static_cast<double>(state_ >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+  }
+  double Normal() noexcept {
+    constexpr double kTwoPi = 6.283185307179586476925;
+    const double u1 = Uniform(), u2 = Uniform();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(kTwoPi * u2);
+  }
+
+ private:
+  std::uint64_t state_;
+};
+
+void CheckRange(double v, double hi, const char* field) {
+  if (!std::isfinite(v) || v < 0.0 || v > hi) {
+    throw std::invalid_argument(fmt::format("spread.{}: {}, expected 0 to {}", field, v, hi));
+  }
+}
+
+}  // namespace
+
+void PlantSpread::Validate() const {
+  CheckRange(K, 1.0, "K");
+  CheckRange(tau, 1.0, "tau");
+  CheckRange(L, 0.5, "L");
+  CheckRange(dead_zone, 1.0, "dead_zone");
+  CheckRange(floor_friction, 1.0, "floor_friction");
+  CheckRange(latency, 1.0, "latency");
+}
+
+double RelativeSpread(double mean, double std, double ci95_half_width) {
+  if (!std::isfinite(mean) || mean == 0.0 || !std::isfinite(std) || std < 0.0 || !std::isfinite(ci95_half_width) ||
+      ci95_half_width < 0.0) {
+    throw std::invalid_argument(fmt::format("spread: mean {}, std {}, interval half-width {}: expected a non-zero "
+                                            "mean and finite non-negative spreads",
+                                            mean, std, ci95_half_width));
+  }
+  const double se = ci95_half_width / 1.96;
+  return std::sqrt(std * std + se * se) / std::abs(mean);
+}
+
+std::uint64_t SampleSeed(std::uint64_t base, std::size_t index) noexcept {
+  return SplitMix64(SplitMix64(base) ^ SplitMix64(0xA5A5A5A5ULL + static_cast<std::uint64_t>(index)));
+}
+
+PlantDraw DrawPlant(const PlantSpread& spread, std::uint64_t base_seed, std::size_t index) {
+  spread.Validate();
+  PlantDraw d;
+  d.index = index;
+  d.seed = SampleSeed(base_seed, index);
+  // Every variate is drawn whether its spread is zero or not, so that one spread's value does
+  // not shift the others' draws.
+  Stream s(d.seed ^ 0xD1B54A32D192ED03ULL);
+  d.K_factor = std::exp(spread.K * s.Normal());
+  d.tau_factor = std::exp(spread.tau * s.Normal());
+  d.L_offset = spread.L * s.Normal();
+  d.dead_zone_factor = std::exp(spread.dead_zone * s.Normal());
+  d.floor_friction_factor = std::exp(spread.floor_friction * s.Normal());
+  for (double& f : d.loop_factors) f = std::exp(spread.latency * s.Normal());
+  return d;
+}
+
+plant::RobotDescription ApplyDraw(const plant::RobotDescription& nominal, const PlantDraw& d) {
+  plant::RobotDescription r = nominal;
+  plant::MotorParams& m = r.motor;
+  // K = Kt / (N (Kt Ke + R b)), tau ~ R / (Kt Ke + R b). With Kt, Ke scaled by k and R by
+  // rho: A = Kt Ke, B = R b, S = A + B; K' / K = f_K and tau' / tau = f_tau give
+  // rho = k f_tau / f_K and k = (S - f_tau B) / (f_K A).
+  const double A = m.torque_constant * m.back_emf_constant;
+  const double B = m.resistance * m.viscous_friction;
+  const double S = A + B;
+  const double k = (S - d.tau_factor * B) / (d.K_factor * A);
+  if (!(k > 0.0) || !std::isfinite(k)) {
+    throw std::invalid_argument(fmt::format("sample {}: tau factor {:.3f} cannot be realised by the motor model "
+                                            "(at most (Kt Ke + R b) / (R b) = {:.2f})",
+                                            d.index, d.tau_factor, S / B));
+  }
+  const double rho = k * d.tau_factor / d.K_factor;
+  m.torque_constant *= k;
+  m.back_emf_constant *= k;
+  m.resistance *= rho;
+  // Breakaway voltage tau_s R / Kt scaled by f_dz; the same factor keeps Coulomb <= static.
+  const double friction_scale = d.dead_zone_factor * k / rho;
+  m.static_friction *= friction_scale;
+  m.coulomb_friction *= friction_scale;
+  r.floor_friction *= d.floor_friction_factor;
+  r.loop.command_latency = std::clamp(r.loop.command_latency * d.loop_factors[0] + d.L_offset, 0.0, 1.0);
+  r.loop.pose_latency = std::clamp(r.loop.pose_latency * d.loop_factors[1], 0.0, 1.0);
+  r.loop.reference_lag = r.loop.reference_lag * d.loop_factors[2];
+  r.name = fmt::format("{} (sample {})", nominal.name, d.index);
+  r.Validate();
+  return r;
+}
+
+SampleRange ShardRange(std::size_t samples, std::size_t shard, std::size_t shards) {
+  if (shards == 0 || shard >= shards || shards > samples) {
+    throw std::invalid_argument(fmt::format("--shard {}/{}: expected 0 <= i < n <= samples ({})", shard, shards,
+                                            samples));
+  }
+  // The first S mod n shards take one sample more than the others.
+  const std::size_t q = samples / shards, r = samples % shards;
+  const auto bound = [&](std::size_t i) { return i * q + std::min(i, r); };
+  return {bound(shard), bound(shard + 1)};
+}
+
+void MonteCarloOptions::Validate() const {
+  if (samples < 1) throw std::invalid_argument("--samples: 0, expected at least 1");
+  if (cases.empty()) throw std::invalid_argument("monte carlo: no validation case");
+  if (range.last != 0 && (range.first >= range.last || range.last > samples)) {
+    throw std::invalid_argument(fmt::format("monte carlo: sample range [{}, {}) outside [0, {})", range.first,
+                                            range.last, samples));
+  }
+  spread.Validate();
+}
+
+MonteCarloSample RunMonteCarloSample(const ControllerConfig& config, const plant::RobotDescription& nominal,
+                                     const MonteCarloOptions& options, std::size_t index) {
+  MonteCarloSample s;
+  s.draw = DrawPlant(options.spread, options.seed, index);
+  s.case_index = index % options.cases.size();
+  ValidationOptions v = options.validation;
+  v.seed = s.draw.seed;
+  s.result = RunValidation(config, ApplyDraw(nominal, s.draw), options.cases[s.case_index], v);
+  return s;
+}
+
+std::vector<MonteCarloSample> RunMonteCarlo(const ControllerConfig& config, const plant::RobotDescription& nominal,
+                                            const MonteCarloOptions& options) {
+  options.Validate();
+  const SampleRange range = options.range.last == 0 ? SampleRange{0, options.samples} : options.range;
+  const std::size_t n = range.last - range.first;
+  std::vector<MonteCarloSample> out(n);
+  std::mutex progress_mutex;
+  std::size_t done = 0;
+  ParallelFor(n, options.threads, [&](std::size_t i) {
+    out[i] = RunMonteCarloSample(config, nominal, options, range.first + i);
+    if (options.progress) {
+      const std::lock_guard<std::mutex> lock(progress_mutex);
+      options.progress(++done, n);
+    }
+  });
+  return out;
+}
+
+Distribution Summarize(std::vector<double> values) {
+  if (values.empty()) throw std::invalid_argument("Summarize: no values");
+  std::sort(values.begin(), values.end());
+  Distribution d;
+  d.n = values.size();
+  const auto quantile = [&](double q) {
+    const double pos = q * static_cast<double>(values.size() - 1);
+    const auto lo = static_cast<std::size_t>(std::floor(pos));
+    const std::size_t hi = std::min(lo + 1, values.size() - 1);
+    const double f = pos - static_cast<double>(lo);
+    return values[lo] + f * (values[hi] - values[lo]);
+  };
+  d.median = quantile(0.5);
+  d.p95 = quantile(0.95);
+  d.worst = values.back();
+  double sum = 0.0;
+  for (double v : values) sum += v;
+  d.mean = sum / static_cast<double>(values.size());
+  return d;
+}
+
+}  // namespace omnitune::tuning
