@@ -55,3 +55,11 @@ else()
            "SKIPPED: ROS 1 not found at configure time (install libroscpp-dev ros-core libnav-msgs-dev libgeometry-msgs-dev libstd-msgs-dev: scripts/setup)")
   set_tests_properties(ros1 PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
 endif()
+
+# Monte-Carlo validation on a real one-node Slurm cluster (munged, slurmctld and slurmd started
+# by the test on 127.0.0.1 with a generated configuration and free ports, stopped by it), merged
+# and compared byte for byte with the local run. Prints "SKIPPED: why" when the daemons are
+# missing or do not start. Every wait inside is bounded; 300 s is the outer bound.
+add_test(NAME slurm_one_node
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/one_node_test.sh $<TARGET_FILE:omnitune> ${CMAKE_CURRENT_SOURCE_DIR}/slurm/data)
+set_tests_properties(slurm_one_node PROPERTIES TIMEOUT 300 SKIP_REGULAR_EXPRESSION "SKIPPED:")
