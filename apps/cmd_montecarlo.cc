@@ -702,11 +702,6 @@ int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCa
   return kExitOk;
 }
 
-// FLEET-MERGE
-nlohmann::json MergeFleet(const nlohmann::json&, const nlohmann::json&) {
-  throw std::invalid_argument("merge: fleet shards are not supported yet");
-}
-
 void RegisterMerge(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand("merge", "Merge the shard documents of a split job (validate --samples, fleet)");
   struct Opts {
@@ -786,7 +781,7 @@ void RegisterMerge(CLI::App& app, Registry& reg) {
       }
       doc = MonteCarloDocument(h, items, first.doc.value("keep_worst", std::size_t{5}));
     } else {
-      doc = MergeFleet(first.doc["header"], items);
+      doc = FleetDocument(first.doc["header"], items);
     }
     EmitDocument(reg.global, doc, o->output, [&]() {
       std::cout << fmt::format("merged {} shards ({} {}) into {}\n", count, items.size(), list,

@@ -116,6 +116,7 @@ int Main(int argc, char** argv) {
   RegisterScore(app, reg);
   RegisterCalibrate(app, reg);
   RegisterPipeline(app, reg);
+  RegisterFleet(app, reg);
   RegisterMerge(app, reg);
 
   // Every argument is a candidate path: checked (encoding, length) before the file system sees it.

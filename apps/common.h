@@ -55,6 +55,7 @@ void RegisterPipeline(CLI::App& app, Registry& reg);
 void RegisterScore(CLI::App& app, Registry& reg);
 void RegisterCalibrate(CLI::App& app, Registry& reg);
 void RegisterMerge(CLI::App& app, Registry& reg);
+void RegisterFleet(CLI::App& app, Registry& reg);
 
 /// Writes `content` to `path` atomically: a temporary file in the same folder, flushed, then
 /// renamed over the target. A failure leaves no partial file and keeps the old one.

@@ -1,0 +1,381 @@
+// omnitune fleet DATASETS... | --fleet fleet.yaml: ident and deadzone per robot, the fleet's
+// spread, robots outside its usual range (robust z on median/MAD), drift against a previous report.
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <set>
+
+#include "montecarlo.h"
+#include "omnitune/common/input_check.h"
+#include "omnitune/ident/deadzone.h"
+#include "omnitune/ident/fleet.h"
+#include "omnitune/ident/models.h"
+#include "omnitune/tuning/monte_carlo.h"
+#include "omnitune/tuning/parallel.h"
+
+namespace omnitune::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kFleetFormat = "omnitune-fleet/1";
+constexpr const char* kFleetShardFormat = "omnitune-fleet-shard/1";
+constexpr const char* kFleetListFormat = "omnitune-fleet-list/1";
+
+struct RobotEntry {
+  std::string name, dataset;
+};
+
+std::string Unit(const std::string& parameter) {
+  if (parameter == "wheel.K") return "rad/s/V";
+  if (parameter.rfind("dead_zone.", 0) == 0) return "V";
+  if (parameter.size() > 2 && parameter.substr(parameter.size() - 2) == ".K") return "-";
+  return "s";  // tau, L
+}
+
+// Deviations smaller than these never flag (one sample period for a dead time, 5 ms for tau).
+double AbsoluteFloor(const std::string& parameter) {
+  const auto ends = [&](const char* s) {
+    const std::string x(s);
+    return parameter.size() >= x.size() && parameter.compare(parameter.size() - x.size(), x.size(), x) == 0;
+  };
+  if (ends(".L")) return 0.01;
+  if (ends(".tau")) return 0.005;
+  return 0.0;
+}
+
+// The robots of a fleet list (omnitune-fleet-list/1): names and dataset manifests.
+std::vector<RobotEntry> ReadFleetList(const std::string& path) {
+  RequireFile(path, "--fleet");
+  const YAML::Node root = common::LoadYamlFile(path, "fleet list");
+  const auto where = [&](const YAML::Node& n, const std::string& key) {
+    return fmt::format("{}:{}:{}: {}", path, n.Mark().line + 1, n.Mark().column + 1, key);
+  };
+  if (!root.IsMap()) throw std::invalid_argument(path + ": expected a mapping with format and robots");
+  if (!root["format"] || !root["format"].IsScalar() || root["format"].Scalar() != kFleetListFormat) {
+    throw std::invalid_argument(where(root, "format") + ": expected " + kFleetListFormat);
+  }
+  for (const auto& kv : root) {
+    const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : "?";
+    if (key != "format" && key != "robots" && key != "name") {
+      throw std::invalid_argument(where(kv.first, key) + ": unknown key, expected format, name, robots");
+    }
+  }
+  const YAML::Node robots = root["robots"];
+  if (!robots || !robots.IsSequence() || robots.size() == 0) {
+    throw std::invalid_argument(where(robots ? robots : root, "robots") + ": expected a non-empty list");
+  }
+  std::vector<RobotEntry> out;
+  const fs::path base = fs::path(path).parent_path();
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    const YAML::Node r = robots[i];
+    const std::string key = fmt::format("robots[{}]", i);
+    if (!r.IsMap()) throw std::invalid_argument(where(r, key) + ": expected {name: ..., dataset: ...}");
+    for (const auto& kv : r) {
+      const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : "?";
+      if (k != "name" && k != "dataset") {
+        throw std::invalid_argument(where(kv.first, key + "." + k) + ": unknown key, expected name, dataset");
+      }
+    }
+    for (const char* k : {"name", "dataset"}) {
+      if (!r[k] || !r[k].IsScalar() || r[k].Scalar().empty()) {
+        throw std::invalid_argument(where(r, key + "." + k) + ": missing, expected a non-empty string");
+      }
+    }
+    const std::string ds = r["dataset"].Scalar();
+    out.push_back({r["name"].Scalar(), fs::path(ds).is_absolute() ? ds : (base / ds).string()});
+  }
+  return out;
+}
+
+// Ident and deadzone of one robot: its parameters, flat ("wheel.K", "body.v.tau", "dead_zone.w").
+nlohmann::json RobotRecord(const RobotEntry& robot, bool fit_dead_time) {
+  try {
+    const GlobalOptions quiet{false, true, {}};
+    const LoadedDataset data = LoadDataset(robot.dataset, quiet);
+    ident::IdentOptions options;
+    options.fit.fit_dead_time = fit_dead_time;
+    const ident::IdentReport report = ident::Identify(data.dataset, data.logs, options);
+    nlohmann::json p = nlohmann::json::object();
+    if (report.wheel_model) {
+      p["wheel.K"] = report.wheel_model->K;
+      p["wheel.tau"] = report.wheel_model->tau;
+      p["wheel.L"] = report.wheel_model->L;
+    }
+    for (const auto& [motion, m] : report.body_model) {
+      p["body." + motion + ".K"] = m.K;
+      p["body." + motion + ".tau"] = m.tau;
+      p["body." + motion + ".L"] = m.L;
+    }
+    std::vector<std::pair<ident::Motion, double>> dead_zones;
+    std::size_t trials = 0;
+    for (std::size_t i = 0; i < data.dataset.experiments.size(); ++i) {
+      const auto& x = data.dataset.experiments[i];
+      if (x.kind != ident::ExperimentKind::kDeadzone) continue;
+      ++trials;
+      const ident::DeadzoneTrialResult r = ident::AnalyseDeadzone(data.logs[i], x.input, x.output, {});
+      if (r.ok()) dead_zones.emplace_back(x.motion, r.dead_zone);
+    }
+    for (const auto& [motion, s] : ident::SummariseDeadzones(dead_zones)) {
+      p[std::string("dead_zone.") + ident::ToString(motion)] = s.median;
+    }
+    return {{"name", robot.name},
+            {"dataset", robot.dataset},
+            {"segments", report.segments.size()},
+            {"valid_segments", report.valid_count()},
+            {"deadzone_trials", trials},
+            {"valid_deadzone_trials", dead_zones.size()},
+            {"parameters", p}};
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("robot '" + robot.name + "': " + e.what());
+  }
+}
+
+}  // namespace
+
+nlohmann::json FleetDocument(const nlohmann::json& header, const nlohmann::json& robots) {
+  nlohmann::json doc = header;
+  doc["format"] = kFleetFormat;
+  doc["robots"] = robots;
+  ident::OutlierRule rule;
+  rule.z_max = header["options"]["z_max"].get<double>();
+  rule.min_relative = header["options"]["min_relative"].get<double>();
+  std::map<std::string, std::vector<double>> values;
+  for (const auto& r : robots) {
+    for (const auto& [k, v] : r["parameters"].items()) {
+      if (v.is_number()) values[k].push_back(v.get<double>());
+    }
+  }
+  std::map<std::string, ident::RobustSummary> summaries;
+  doc["spread"] = nlohmann::json::object();
+  for (const auto& [k, v] : values) {
+    const ident::RobustSummary s = ident::SummarizeRobust(v);
+    summaries[k] = s;
+    doc["spread"][k] = {{"unit", Unit(k)}, {"n", s.n},     {"median", s.median},
+                        {"mad", s.mad},    {"min", s.min}, {"max", s.max}};
+  }
+  doc["outliers"] = nlohmann::json::array();
+  doc["flagged"] = nlohmann::json::array();
+  for (const auto& r : robots) {
+    bool flagged = false;
+    for (const auto& [k, v] : r["parameters"].items()) {
+      if (!v.is_number()) continue;
+      const double x = v.get<double>();
+      const auto& s = summaries[k];
+      if (!ident::IsOutlier(x, s, rule, AbsoluteFloor(k))) continue;
+      const double z = ident::RobustZ(x, s);
+      doc["outliers"].push_back({{"robot", r["name"]},
+                                 {"parameter", k},
+                                 {"unit", Unit(k)},
+                                 {"value", x},
+                                 {"median", s.median},
+                                 {"robust_z", std::isfinite(z) ? nlohmann::json(z) : nlohmann::json(z > 0 ? "inf" : "-inf")},
+                                 {"relative", s.median != 0.0 ? (x - s.median) / std::abs(s.median) : 0.0}});
+      flagged = true;
+    }
+    if (flagged) doc["flagged"].push_back(r["name"]);
+  }
+  const std::string previous = header.value("previous", "");
+  if (!previous.empty()) {
+    RequireFile(previous, "--previous");
+    const nlohmann::json old = ReadJsonFile(previous);
+    if (!old.is_object() || old.value("format", "") != kFleetFormat || !old.contains("robots") ||
+        !old["robots"].is_array()) {
+      throw std::invalid_argument(previous + ": format: expected " + kFleetFormat + " with robots");
+    }
+    const double limit = header["options"]["drift"].get<double>();
+    std::map<std::string, const nlohmann::json*> before;
+    for (const auto& r : old["robots"]) {
+      if (r.is_object() && r.contains("name") && r["name"].is_string() && r.contains("parameters")) {
+        before[r["name"].get<std::string>()] = &r;
+      }
+    }
+    nlohmann::json drift = nlohmann::json::array(), drifted = nlohmann::json::array(),
+                   added = nlohmann::json::array(), gone = nlohmann::json::array();
+    std::set<std::string> now;
+    for (const auto& r : robots) {
+      const std::string name = r["name"].get<std::string>();
+      now.insert(name);
+      const auto it = before.find(name);
+      if (it == before.end()) {
+        added.push_back(name);
+        continue;
+      }
+      bool any = false;
+      for (const auto& [k, v] : r["parameters"].items()) {
+        const auto& op = (*it->second)["parameters"];
+        if (!v.is_number() || !op.contains(k) || !op[k].is_number()) continue;
+        const double a = op[k].get<double>(), b = v.get<double>();
+        if (std::abs(b - a) <= AbsoluteFloor(k) || a == 0.0) continue;
+        const double change = (b - a) / std::abs(a);
+        if (std::abs(change) <= limit) continue;
+        drift.push_back({{"robot", name}, {"parameter", k}, {"unit", Unit(k)}, {"previous", a}, {"current", b},
+                         {"change", change}});
+        any = true;
+      }
+      if (any) drifted.push_back(name);
+    }
+    for (const auto& [name, r] : before) {
+      if (now.count(name) == 0) gone.push_back(name);
+    }
+    doc["drift"] = {{"previous", previous}, {"changes", drift}, {"drifted", drifted}, {"new", added}, {"missing", gone}};
+  }
+  return doc;
+}
+
+void RegisterFleet(CLI::App& app, Registry& reg) {
+  auto* sub = app.add_subcommand("fleet", "Identify every robot of a fleet; its spread, outliers and drift");
+  struct Opts {
+    std::vector<std::string> datasets;
+    std::string fleet, output, previous, dead_time = "fit";
+    double z_max = 3.5, min_relative = 0.1, drift = 0.2;
+    int jobs = 0;
+    ShardOptions shard;
+  };
+  auto o = std::make_shared<Opts>();
+  sub->add_option("DATASETS", o->datasets, "Dataset manifests, one per robot (named by their folder)");
+  sub->add_option("--fleet", o->fleet, "A fleet list (omnitune-fleet-list/1 YAML: robots: [{name, dataset}])");
+  sub->add_option("-o,--output", o->output, "Fleet report (omnitune-fleet/1 JSON)");
+  sub->add_option("--previous", o->previous, "A previous fleet report: drift of every robot against it");
+  sub->add_option("--dead-time", o->dead_time, "ident --dead-time")->check(CLI::IsMember({"fit", "zero"}))->capture_default_str();
+  sub->add_option("--z-max", o->z_max, "Outlier: |robust z| above this (z = (x - median) / (1.4826 MAD))")
+      ->capture_default_str();
+  sub->add_option("--min-relative", o->min_relative, "Outlier: and |x - median| above this share of the median")
+      ->capture_default_str();
+  sub->add_option("--drift", o->drift, "Drift: |relative change| against --previous above this")->capture_default_str();
+  sub->add_option("-j,--jobs", o->jobs, "Robots identified in parallel (0: every core); results do not depend on it")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  AddShardOptions(sub, o->shard);
+  reg.Add(sub, [o, &reg]() -> int {
+    const GlobalOptions& g = reg.global;
+    std::vector<RobotEntry> robots;
+    if (!o->fleet.empty()) robots = ReadFleetList(o->fleet);
+    for (const auto& d : o->datasets) {
+      RequireFile(d, "DATASETS");
+      std::string name = fs::path(d).parent_path().filename().string();
+      if (name.empty() || name == ".") name = fs::path(d).stem().string();
+      robots.push_back({name, d});
+    }
+    if (robots.empty()) throw std::invalid_argument("fleet: no robot, expected DATASETS or --fleet");
+    std::set<std::string> names;
+    for (const auto& r : robots) {
+      if (!names.insert(r.name).second) {
+        throw std::invalid_argument("fleet: robot name '" + common::Excerpt(r.name) +
+                                    "' twice (datasets are named by their folder; use --fleet to name them)");
+      }
+    }
+    ident::OutlierRule rule{o->z_max, o->min_relative};
+    rule.Validate();
+    if (!(o->drift > 0.0)) throw std::invalid_argument(fmt::format("--drift: {}, expected > 0", o->drift));
+    if (!o->previous.empty()) RequireFile(o->previous, "--previous");
+    nlohmann::json header = {{"robots_in_fleet", robots.size()},
+                             {"previous", o->previous},
+                             {"options",
+                              {{"z_max", o->z_max},
+                               {"min_relative", o->min_relative},
+                               {"drift", o->drift},
+                               {"dead_time", o->dead_time},
+                               {"rule", "outlier: |x - median| / (1.4826 MAD) > z_max and |x - median| > "
+                                        "max(min_relative |median|, floor); floor 0.01 s for L, 0.005 s for tau"}}},
+                             {"datasets", nlohmann::json::array()}};
+    for (const auto& r : robots) header["datasets"].push_back({{"name", r.name}, {"dataset", r.dataset}});
+
+    const auto run = [&](tuning::SampleRange range) {
+      const std::size_t n = range.last - range.first;
+      std::vector<nlohmann::json> records(n);
+      std::mutex m;
+      std::size_t done = 0;
+      tuning::ParallelFor(n, o->jobs, [&](std::size_t i) {
+        records[i] = RobotRecord(robots[range.first + i], o->dead_time == "fit");
+        const std::lock_guard<std::mutex> lock(m);
+        Note(g, fmt::format("fleet: {}/{} robots ({})", ++done, n, robots[range.first + i].name));
+      });
+      nlohmann::json out = nlohmann::json::array();
+      for (auto& r : records) out.push_back(std::move(r));
+      return out;
+    };
+    const auto& so = o->shard;
+    if (!so.shard.empty()) {
+      std::size_t i = 0, n = 0;
+      ParseShard(so.shard, &i, &n);
+      const tuning::SampleRange range = tuning::ShardRange(robots.size(), i, n);
+      if (o->output.empty()) throw std::invalid_argument("--shard: needs -o (the shard document)");
+      const nlohmann::json doc = {{"format", kFleetShardFormat},
+                                  {"header", header},
+                                  {"shard", {{"index", i}, {"count", n}, {"first", range.first}, {"last", range.last}}},
+                                  {"robots", run(range)}};
+      WriteFileAtomic(o->output, common::DumpJson(doc) + "\n");
+      Note(g, "wrote " + o->output);
+      return kExitOk;
+    }
+    if (!so.slurm.empty()) {
+      if (so.local) throw std::invalid_argument("fleet: --local-shards is for validate; run fleet with -j instead");
+      (void)tuning::ShardRange(robots.size(), 0, so.shards == 0 ? 1 : so.shards);
+      return WriteSlurmJob(g, so, so.shards, JobCommand(g.argv), o->output);
+    }
+    Note(g, fmt::format("fleet: {} robots on {} worker(s)", robots.size(), tuning::WorkerCount(o->jobs, robots.size())));
+    const nlohmann::json records = nlohmann::json::parse(common::DumpJson(run({0, robots.size()})));
+    const nlohmann::json doc = FleetDocument(header, records);
+    EmitDocument(g, doc, o->output, [&]() {
+      const char* cols[] = {"wheel.K", "wheel.tau", "wheel.L", "body.v.tau", "body.vn.tau", "body.w.tau",
+                            "dead_zone.v", "dead_zone.vn", "dead_zone.w"};
+      std::set<std::string> flagged;
+      for (const auto& f : doc["flagged"]) flagged.insert(f.get<std::string>());
+      std::cout << fmt::format("{:<14}", "robot");
+      for (const char* c : cols) std::cout << fmt::format(" {:>12}", c);
+      std::cout << "\n" << fmt::format("{:<14}", "");
+      for (const char* c : cols) std::cout << fmt::format(" {:>12}", "[" + Unit(c) + "]");
+      std::cout << "\n";
+      for (const auto& r : doc["robots"]) {
+        const std::string name = r["name"].get<std::string>();
+        std::cout << fmt::format("{:<14}", name.size() > 14 ? name.substr(0, 13) + "~" : name);
+        for (const char* c : cols) {
+          const auto& p = r["parameters"];
+          std::cout << (p.contains(c) ? fmt::format(" {:>12.4f}", p[c].get<double>()) : fmt::format(" {:>12}", "-"));
+        }
+        std::cout << (flagged.count(name) ? "  OUTSIDE\n" : "\n");
+      }
+      std::cout << fmt::format("\nfleet spread ({} robots)\n{:<14} {:>8} {:>10} {:>10} {:>10} {:>10}\n",
+                               doc["robots"].size(), "parameter", "unit", "median", "MAD", "min", "max");
+      for (const auto& [k, s] : doc["spread"].items()) {
+        std::cout << fmt::format("{:<14} {:>8} {:>10.4f} {:>10.4f} {:>10.4f} {:>10.4f}\n", k, s["unit"].get<std::string>(),
+                                 s["median"].get<double>(), s["mad"].get<double>(), s["min"].get<double>(),
+                                 s["max"].get<double>());
+      }
+      std::cout << fmt::format("\noutside the fleet's usual range (|robust z| > {}, deviation > {:.0f} % of the "
+                               "median): {}\n",
+                               o->z_max, 100 * o->min_relative, doc["flagged"].empty() ? "none" : "");
+      for (const auto& x : doc["outliers"]) {
+        std::cout << fmt::format("  {:<14} {:<14} {:.4f} {} (fleet median {:.4f}, {:+.1f} %, z {})\n",
+                                 x["robot"].get<std::string>(), x["parameter"].get<std::string>(),
+                                 x["value"].get<double>(), x["unit"].get<std::string>(), x["median"].get<double>(),
+                                 100 * x["relative"].get<double>(),
+                                 x["robust_z"].is_number() ? fmt::format("{:.1f}", x["robust_z"].get<double>())
+                                                           : x["robust_z"].get<std::string>());
+      }
+      if (doc.contains("drift")) {
+        const auto& d = doc["drift"];
+        std::cout << fmt::format("\ndrift against {} (|change| > {:.0f} %): {}\n", o->previous, 100 * o->drift,
+                                 d["changes"].empty() ? "none" : "");
+        for (const auto& c : d["changes"]) {
+          std::cout << fmt::format("  {:<14} {:<14} {:.4f} -> {:.4f} {} ({:+.1f} %)\n", c["robot"].get<std::string>(),
+                                   c["parameter"].get<std::string>(), c["previous"].get<double>(),
+                                   c["current"].get<double>(), c["unit"].get<std::string>(),
+                                   100 * c["change"].get<double>());
+        }
+        if (!d["new"].empty()) std::cout << "  new robots: " << d["new"].dump() << "\n";
+        if (!d["missing"].empty()) std::cout << "  missing robots: " << d["missing"].dump() << "\n";
+      }
+    });
+    return kExitOk;
+  });
+}
+
+}  // namespace omnitune::app
