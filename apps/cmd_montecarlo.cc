@@ -339,6 +339,8 @@ void AddShardOptions(CLI::App* sub, ShardOptions& o) {
       ->check(CLI::PositiveNumber);
   sub->add_option("--sbatch-option", o.sbatch_options,
                   "With --slurm: an extra '#SBATCH --OPTION' line, e.g. partition=short or time=00:10:00 (repeatable)");
+  sub->add_option("--slurm-prologue", o.prologue,
+                  "With --slurm: a shell line run before each job's command, e.g. 'module load bullet' (repeatable)");
 }
 
 void ParseShard(const std::string& text, std::size_t* index, std::size_t* count) {
@@ -367,8 +369,9 @@ void ParseShard(const std::string& text, std::size_t* index, std::size_t* count)
 }
 
 std::vector<std::string> JobCommand(const std::vector<std::string>& argv) {
-  static const std::vector<std::string> kWithValue = {"--shard", "--slurm", "--shards", "--slurm-cpus", "--sbatch-option",
-                                                      "-o",      "--output", "-j",      "--jobs"};
+  static const std::vector<std::string> kWithValue = {"--shard",  "--slurm", "--shards", "--slurm-cpus",
+                                                      "--sbatch-option", "--slurm-prologue", "-o", "--output",
+                                                      "-j",       "--jobs"};
   static const std::vector<std::string> kFlags = {"--submit", "--local-shards", "--json"};
   std::vector<std::string> out;
   for (std::size_t i = 1; i < argv.size(); ++i) {
@@ -426,6 +429,13 @@ int WriteSlurmJob(const GlobalOptions& g, const ShardOptions& o, std::size_t sha
     }
     extra += "#SBATCH --" + (opt.rfind("--", 0) == 0 ? opt.substr(2) : opt) + "\n";
   }
+  std::string prologue;
+  for (const auto& line : o.prologue) {
+    if (line.find('\n') != std::string::npos) {
+      throw std::invalid_argument("--slurm-prologue: '" + common::Excerpt(line) + "', expected one line");
+    }
+    prologue += line + "\n";
+  }
   std::vector<std::string> task = {exe};
   task.insert(task.end(), command.begin(), command.end());
   const std::string array = fmt::format(
@@ -438,8 +448,9 @@ int WriteSlurmJob(const GlobalOptions& g, const ShardOptions& o, std::size_t sha
       "#SBATCH --output={}/task_%a.log\n"
       "{}"
       "set -e\n"
+      "{}"
       "exec {} --shard \"$SLURM_ARRAY_TASK_ID/{}\" -j \"${{SLURM_CPUS_PER_TASK:-{}}}\" -o {}/shard_$SLURM_ARRAY_TASK_ID.json\n",
-      shards, shards - 1, o.slurm_cpus, Shell(cwd), Shell(dir), extra, JoinShell(task), shards, o.slurm_cpus,
+      shards, shards - 1, o.slurm_cpus, Shell(cwd), Shell(dir), extra, prologue, JoinShell(task), shards, o.slurm_cpus,
       Shell(dir));
   std::vector<std::string> merge_cmd = {exe, "merge", "-o", out_abs};
   std::string merge_line = JoinShell(merge_cmd);
@@ -452,8 +463,10 @@ int WriteSlurmJob(const GlobalOptions& g, const ShardOptions& o, std::size_t sha
       "#SBATCH --chdir={}\n"
       "#SBATCH --output={}/merge.log\n"
       "{}"
+      "set -e\n"
+      "{}"
       "exec {}\n",
-      shards, out_abs, Shell(cwd), Shell(dir), extra, merge_line);
+      shards, out_abs, Shell(cwd), Shell(dir), extra, prologue, merge_line);
   const std::string array_path = (fs::path(dir) / "array.sbatch").string();
   const std::string merge_path = (fs::path(dir) / "merge.sbatch").string();
   WriteFileAtomic(array_path, array);

@@ -23,6 +23,7 @@ struct ShardOptions {
   bool local = false;       ///< run the shards here, one after the other, then merge
   int slurm_cpus = 1;       ///< --cpus-per-task of each array task
   std::vector<std::string> sbatch_options;  ///< extra "#SBATCH --<option>" lines
+  std::vector<std::string> prologue;        ///< shell lines before the task (module load ...)
 };
 void AddShardOptions(CLI::App* sub, ShardOptions& o);
 

@@ -107,12 +107,14 @@ TEST(MonteCarloCli, ReplayGivesTheSampleAgain) {
 TEST(MonteCarloCli, SlurmScriptsRunShardsAndMerge) {
   Fixture f;
   const auto r = RunCli(f.args + " --slurm '" + (f.dir / "job") + "' --shards 3 --slurm-cpus 2 --sbatch-option "
-                        "partition=short -o '" + (f.dir / "out.json") + "'");
+                        "partition=short --slurm-prologue 'module load bullet' -o '" + (f.dir / "out.json") + "'");
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string array = ReadFile(f.dir / "job/array.sbatch");
   EXPECT_THAT(array, HasSubstr("#SBATCH --array=0-2"));
   EXPECT_THAT(array, HasSubstr("#SBATCH --cpus-per-task=2"));
   EXPECT_THAT(array, HasSubstr("#SBATCH --partition=short"));
+  EXPECT_THAT(array, HasSubstr("\nmodule load bullet\nexec "));
+  EXPECT_THAT(array, ::testing::Not(HasSubstr("prologue")));
   EXPECT_THAT(array, HasSubstr("--shard \"$SLURM_ARRAY_TASK_ID/3\""));
   EXPECT_THAT(array, HasSubstr("--samples 12"));
   EXPECT_THAT(array, ::testing::Not(HasSubstr("--slurm ")));
