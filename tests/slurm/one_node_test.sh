@@ -9,6 +9,10 @@
 # started (by pid). If the daemons cannot be started it prints "SKIPPED: <why>" (CTest reports
 # the test as skipped).
 #
+# Then the same for `fleet`: four robots simulated with `omnitune simulate` (the fleet tests' short
+# plan, the two robot descriptions of plant/robots), identified locally and as a job array of two
+# shards plus a merge job.
+#
 # usage: one_node_test.sh OMNITUNE_BIN DATA_DIR [SAMPLES] [SHARDS]
 set -u
 BIN=$(readlink -f "$1")
@@ -151,6 +155,23 @@ assert d["format"] == "omnitune-montecarlo/1", d["format"]
 assert len(d["runs"]) == int(sys.argv[1]), len(d["runs"])
 assert [r["sample"] for r in d["runs"]] == list(range(int(sys.argv[1])))
 EOF
+# The fleet: local and on Slurm.
+SRC=$(readlink -f "$DATA/../../..")  # the source tree (DATA is tests/slurm/data)
+robot_files=("$SRC/plant/robots/5dpo-msl.yaml" "$SRC/plant/robots/5dpo-msl-real.yaml")
+for i in 0 1 2 3; do
+  "$BIN" -q simulate --robot "${robot_files[$((i % 2))]}" --plan "$SRC/tests/apps/data/fleet_plan.yaml" \
+    -o "robot_$i" >simulate.out 2>&1 || fail "simulate robot $i: $(tail -n 3 simulate.out)"
+done
+FLEET=(fleet robot_0/dataset.yaml robot_1/dataset.yaml robot_2/dataset.yaml robot_3/dataset.yaml)
+"$BIN" -q "${FLEET[@]}" -j 2 -o fleet_local.json >fleet_local.out 2>&1 || fail "local fleet: $(tail -n 5 fleet_local.out)"
+"$BIN" -q "${FLEET[@]}" --slurm fleet_job --shards 2 --submit -o fleet_slurm.json >fleet_submit.out 2>&1 ||
+  fail "fleet submission failed: $(cat fleet_submit.out)"
+cat fleet_submit.out
+wait_for "$BOUND" queue_empty || fail "fleet jobs still queued after $BOUND s: $(squeue 2>&1 | tr '\n' ' ')"
+[ -s fleet_slurm.json ] || fail "the fleet merge job wrote nothing: $(cat fleet_job/*.log 2>/dev/null | tail -n 10)"
+cmp fleet_local.json fleet_slurm.json || fail "the merged Slurm fleet report differs from the local one"
+echo "fleet of 4 robots: Slurm array of 2 tasks + merge, byte-identical to the local report"
+
 awk -v a="$start" -v b="$local_done" -v c="$slurm_done" -v n="$SAMPLES" -v s="$SHARDS" 'BEGIN {
   printf "local run %.1f s (2 workers); Slurm array of %d tasks + merge %.1f s; %d samples; byte-identical\n", b - a, s, c - b, n }'
 echo "PASSED"
