@@ -794,7 +794,19 @@ void RegisterMerge(CLI::App& app, Registry& reg) {
       }
       doc = MonteCarloDocument(h, items, first.doc.value("keep_worst", std::size_t{5}));
     } else {
-      doc = FleetDocument(first.doc["header"], items);
+      const auto& h = first.doc["header"];
+      const auto& datasets = h.value("datasets", nlohmann::json::array());
+      if (items.size() != datasets.size()) {
+        throw std::invalid_argument(fmt::format("SHARDS: {} robots in all, expected {}", items.size(), datasets.size()));
+      }
+      for (std::size_t i = 0; i < items.size(); ++i) {
+        if (items[i].value("name", nlohmann::json()) != datasets[i].value("name", nlohmann::json())) {
+          throw std::invalid_argument(fmt::format("SHARDS: robot {} is {}, expected {}", i,
+                                                  items[i].value("name", nlohmann::json()).dump(),
+                                                  datasets[i].value("name", nlohmann::json()).dump()));
+        }
+      }
+      doc = FleetDocument(h, items);
     }
     EmitDocument(reg.global, doc, o->output, [&]() {
       std::cout << fmt::format("merged {} shards ({} {}) into {}\n", count, items.size(), list,

@@ -149,6 +149,29 @@ TEST(MonteCarloCli, BadInput) {
   EXPECT_EQ(horizon.code, 2);
   EXPECT_THAT(horizon.err, HasSubstr("--horizon"));
 
+  const auto windows = RunCli(f.args + " --windows 5");
+  EXPECT_EQ(windows.code, 2);
+  EXPECT_THAT(windows.err, HasSubstr("--windows"));
+  const auto share = RunCli(f.args + " --min-pass-share 2");
+  EXPECT_EQ(share.code, 2);
+  EXPECT_THAT(share.err, HasSubstr("--min-pass-share"));
+  const auto no_out = RunCli(f.args + " --slurm '" + (f.dir / "job") + "' --shards 2");
+  EXPECT_EQ(no_out.code, 2);
+  EXPECT_THAT(no_out.err, HasSubstr("-o"));
+  const auto no_shards = RunCli(f.args + " --slurm '" + (f.dir / "job") + "' -o '" + (f.dir / "x.json") + "'");
+  EXPECT_EQ(no_shards.code, 2);
+  EXPECT_THAT(no_shards.err, HasSubstr("--shards"));
+  const auto models_alone = RunCli("validate --controller '" + (f.dir / "c.yaml") + "' --models '" +
+                                   (f.dir / "models.json") + "'");
+  EXPECT_EQ(models_alone.code, 2);
+  EXPECT_THAT(models_alone.err, HasSubstr("--samples"));
+
+  // Acceptance: every run beyond --max-e-h, so the share passed is 0: exit 1, the document written.
+  const auto rejected = RunCli(f.args + " --max-e-h 0.001 -o '" + (f.dir / "rejected.json") + "'");
+  EXPECT_EQ(rejected.code, 1) << rejected.err;
+  EXPECT_THAT(rejected.err, HasSubstr("--min-pass-share"));
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(f.dir / "rejected.json"))["summary"]["passed"], 0u);
+
   // merge: a missing shard, a shard of another job, a file that is no shard.
   ASSERT_EQ(RunCli(f.args + " --shard 0/2 -o '" + (f.dir / "a.json") + "'").code, 0);
   const auto missing = RunCli("merge '" + (f.dir / "a.json") + "' -o '" + (f.dir / "m.json") + "'");
