@@ -88,6 +88,18 @@ TEST(MonteCarlo, DrawMovesTheMotorModelByItsFactors) {
   EXPECT_NEAR(r.floor_friction / nominal.floor_friction, 0.9, kTol);
   EXPECT_NEAR(r.loop.command_latency, nominal.loop.command_latency + 0.02, kTol);
   EXPECT_EQ(r.motor.torque_constant, r.motor.back_emf_constant);
+  // The loop factors scale the calibrated latencies and lag.
+  plant::RobotDescription looped = nominal;
+  looped.loop.command_latency = 0.05;
+  looped.loop.pose_latency = 0.02;
+  looped.loop.reference_lag = 0.1;
+  d.loop_factors = {1.5, 0.5, 2.0};
+  const plant::RobotDescription l = ApplyDraw(looped, d);
+  EXPECT_NEAR(l.loop.command_latency, 0.05 * 1.5 + 0.02, kTol);
+  EXPECT_NEAR(l.loop.pose_latency, 0.01, kTol);
+  EXPECT_NEAR(l.loop.reference_lag, 0.2, kTol);
+  d.L_offset = -1.0;  // a dead time below zero is clamped to none
+  EXPECT_EQ(ApplyDraw(looped, d).loop.command_latency, 0.0);
   // A tau factor the motor cannot give is refused, not clamped.
   d.tau_factor = 50.0;
   EXPECT_THROW((void)ApplyDraw(nominal, d), std::invalid_argument);
