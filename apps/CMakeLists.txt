@@ -1,6 +1,6 @@
 # Thin command-line front end: parse arguments, read files, call the libraries, print.
 file(GLOB OMNITUNE_APP_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cc")
-add_library(omnitune_app STATIC common.cc score_json.cc ${OMNITUNE_APP_SOURCES})
+add_library(omnitune_app STATIC common.cc report.cc score_json.cc ${OMNITUNE_APP_SOURCES})
 target_include_directories(omnitune_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(omnitune_app PUBLIC OMNITUNE_VERSION="${PROJECT_VERSION}")
 target_link_libraries(omnitune_app PUBLIC

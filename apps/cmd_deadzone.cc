@@ -20,6 +20,7 @@ struct Opts {
   std::string manifest;
   std::string table;
   std::string output = "deadzone.json";
+  bool output_given = false;
   std::string plots;
   ident::CompensationOptions compensation;
   ident::DeadzoneOptions analysis;
@@ -143,6 +144,10 @@ void PrintTables(const nlohmann::json& doc) {
 }
 
 int Run(const Opts& o, const GlobalOptions& g) {
+  if (!o.output_given && std::filesystem::exists(o.output)) {
+    throw std::invalid_argument("-o not given and '" + o.output + "' exists: not replacing it; give -o " + o.output +
+                                " to replace it, or -o another path");
+  }
   ValidateOption(o.compensation, "--v0-ratio/--reduction");
   ValidateOption(o.analysis, "--settle-time/--min-hold/--level-tolerance/--noise-sigmas");
   if (o.manifest.empty() && o.table.empty()) {
@@ -156,16 +161,9 @@ int Run(const Opts& o, const GlobalOptions& g) {
 
   if (!o.manifest.empty()) {
     const ident::Dataset dataset = ident::LoadManifest(o.manifest);
-    if (!o.plots.empty()) {
-      std::error_code ec;
-      std::filesystem::create_directories(o.plots, ec);
-      if (ec || !std::filesystem::is_directory(o.plots)) {
-        throw std::invalid_argument("--plots: cannot create folder '" + o.plots +
-                                    "': " + ec.message());
-      }
-    }
+    if (!o.plots.empty()) MakePlotsFolder(o.plots);
     std::size_t n = 0;
-    std::size_t plots = 0;
+    std::vector<tuning::FigureFile> plots;
     for (const auto& x : dataset.experiments) {
       if (x.kind != ident::ExperimentKind::kDeadzone) continue;
       ++n;
@@ -175,15 +173,23 @@ int Run(const Opts& o, const GlobalOptions& g) {
           ident::AnalyseDeadzone(log, x.input, x.output, o.analysis);
       doc["trials"].push_back(TrialJson(x.index, x, r));
       if (!o.plots.empty()) {
+        // Numbered as the rows of the trials table (the trial's place among the dead-zone trials).
+        const std::size_t row = n - 1;
         const std::string stem = std::filesystem::path(x.file).stem().string();
         const std::string png =
             (std::filesystem::path(o.plots) /
-             fmt::format("deadzone_{:02}_{}_{}.png", x.index, ident::ToString(x.motion), stem))
+             fmt::format("deadzone_{:02}_{}_{}.png", row, ident::ToString(x.motion), stem))
                 .string();
         ident::WriteDeadzonePlot(
-            png, fmt::format("#{} {} {}", x.index, ident::ToString(x.motion), x.file), log, x.input,
+            png, fmt::format("trial {}: {} staircase, {}", row, ident::ToString(x.motion), x.file), log, x.input,
             x.output, r);
-        ++plots;
+        plots.push_back(
+            {png, r.ok() ? fmt::format("Dead-zone trial {} ({} staircase, {}): top, the input voltages with the dead "
+                                       "zone ({:.3f} V) and breakaway ({:.3f} V) read from {} for both signs; bottom, "
+                                       "the wheel speeds with the at-rest band and each hold's verdict.",
+                                       row, ident::ToString(x.motion), x.file, r.dead_zone, r.breakaway, r.channel)
+                         : fmt::format("Dead-zone trial {} ({} staircase, {}): no dead zone read ({}).", row,
+                                       ident::ToString(x.motion), x.file, r.message)});
       }
       if (r.ok()) {
         dead_zones.emplace_back(x.motion, r.dead_zone);
@@ -192,7 +198,7 @@ int Run(const Opts& o, const GlobalOptions& g) {
                                        ident::ToString(r.status)));
       }
     }
-    if (plots > 0) Note(g, "wrote " + std::to_string(plots) + " plots to " + o.plots);
+    if (!plots.empty()) RecordFigures(g, "deadzone", plots, o.plots);
     if (n == 0 && o.table.empty()) {
       throw std::invalid_argument(
           o.manifest +
@@ -270,8 +276,10 @@ void RegisterDeadzone(CLI::App& app, Registry& reg) {
   sub->add_option(
       "--table", o->table,
       "CSV of hand-read trials: columns motion,voltage (one row per trial) or trial,v_V,vn_V,w_V");
-  sub->add_option("-o,--output", o->output, "Output file (omnitune-deadzone/1 JSON)")
-      ->capture_default_str();
+  auto* output = sub->add_option("-o,--output", o->output,
+                                 "Output file (omnitune-deadzone/1 JSON); without -o an existing deadzone.json is not "
+                                 "replaced")
+                      ->capture_default_str();
   sub->add_option("--v0-ratio", o->compensation.v0_ratio,
                   "V0 = ratio x the smallest per-motion median dead zone, in (0, 1]")
       ->capture_default_str();
@@ -295,7 +303,10 @@ void RegisterDeadzone(CLI::App& app, Registry& reg) {
   sub->add_flag(
       "--skip-invalid", o->skip_invalid,
       "Leave trials that give no dead zone out of the statistics instead of failing (exit 1)");
-  reg.Add(sub, [o, &reg]() -> int { return Run(*o, reg.global); });
+  reg.Add(sub, [o, &reg, output]() -> int {
+    o->output_given = output->count() > 0;
+    return Run(*o, reg.global);
+  });
 }
 
 }  // namespace omnitune::app

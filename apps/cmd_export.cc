@@ -22,7 +22,7 @@ void RegisterExport(CLI::App& app, Registry& reg) {
   auto* ns = sub->add_option("--namespace", o->ns, "ROS 1 parameter namespace (default: the --node name; \"\" for none)");
   sub->add_option("--prefix", o->prefix, "Identifier prefix of the header's constants")->capture_default_str();
   sub->add_flag("--force", o->force, "Write the file even when the recomputed margins fail (exit code 0, warnings)");
-  reg.Add(sub, [o, ns]() -> int {
+  reg.Add(sub, [o, ns, &reg]() -> int {
     RequireFile(o->controller, "--controller");
     const tuning::ControllerConfig c = tuning::ReadControllerConfig(o->controller);
     const tuning::ExportCheck check = tuning::CheckForExport(c);
@@ -58,6 +58,7 @@ void RegisterExport(CLI::App& app, Registry& reg) {
       std::cout << text;
     } else {
       WriteFileAtomic(o->output, text);
+      Note(reg.global, "wrote " + o->output + " (" + o->format + ")");
     }
     return kExitOk;
   });

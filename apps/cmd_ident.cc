@@ -1,4 +1,8 @@
 // omnitune ident DATASET.yaml [-o models.json]: first-order step-response identification.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <filesystem>
 #include <iostream>
 
 #include "common.h"
@@ -6,6 +10,28 @@
 #include "omnitune/ident/plot.h"
 
 namespace omnitune::app {
+
+namespace {
+
+// "25 of 47 segments used; 16 steps from or to zero left out on purpose (...); 6 others not valid".
+std::string SegmentSummary(const ident::IdentReport& report) {
+  std::size_t zero = 0;
+  for (const auto& s : report.segments) {
+    if (!s.valid && (s.reason == "step from zero" || s.reason == "step to zero")) ++zero;
+  }
+  const std::size_t valid = report.valid_count();
+  const std::size_t other = report.segments.size() - valid - zero;
+  std::string out = fmt::format("{} of {} segments used", valid, report.segments.size());
+  if (zero > 0) {
+    out += fmt::format("; {} steps from or to zero left out on purpose: the motor's dead zone bends them, so they "
+                       "do not follow a first-order model",
+                       zero);
+  }
+  if (other > 0) out += fmt::format("; {} other segment{} not valid, see the table", other, other == 1 ? "" : "s");
+  return out;
+}
+
+}  // namespace
 
 void RegisterIdent(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand("ident", "Fit first-order models (K, tau, L) to the step responses of a dataset");
@@ -16,7 +42,9 @@ void RegisterIdent(CLI::App& app, Registry& reg) {
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("dataset", o->manifest, "Dataset manifest (omnitune-dataset/1 YAML)")->required();
-  sub->add_option("-o,--output", o->output, "Output models file (omnitune-models/1 JSON)");
+  auto* output = sub->add_option("-o,--output", o->output,
+                                 "Output models file (omnitune-models/1 JSON); without -o an existing models.json is "
+                                 "not replaced");
   sub->add_option("--dead-time", o->dead_time, "Fit the dead time L, or fix it to zero (the paper's model)")
       ->check(CLI::IsMember({"fit", "zero"}));
   sub->add_option("--wheel-rule", o->wheel_rule,
@@ -32,14 +60,9 @@ void RegisterIdent(CLI::App& app, Registry& reg) {
                   "reject (excess reads: drop samples off the model), auto (decide per segment)")
       ->check(CLI::IsMember({"auto", "conserve", "reject"}));
   sub->add_option("--plots", o->plots, "Folder for one plot per segment and an overview (PNG)");
-  reg.Add(sub, [o, &reg]() -> int {
-    if (!o->plots.empty()) {
-      std::error_code ec;
-      std::filesystem::create_directories(o->plots, ec);
-      if (ec || !std::filesystem::is_directory(o->plots)) {
-        throw std::invalid_argument("--plots: cannot create folder '" + o->plots + "': " + ec.message());
-      }
-    }
+  reg.Add(sub, [o, &reg, output]() -> int {
+    RefuseImplicitOverwrite(*output, o->output);
+    if (!o->plots.empty()) MakePlotsFolder(o->plots);
     const LoadedDataset data = LoadDataset(o->manifest, reg.global);
     ident::IdentOptions options;
     options.fit.fit_dead_time = o->dead_time == "fit";
@@ -56,8 +79,24 @@ void RegisterIdent(CLI::App& app, Registry& reg) {
       std::cout << ident::ModelsTable(report);
     }
     if (!o->plots.empty()) {
-      const auto files = ident::PlotSegments(report, o->plots);
-      Note(reg.global, "wrote " + std::to_string(files.size()) + " plots to " + o->plots);
+      std::vector<tuning::FigureFile> figures;
+      std::size_t pages = 0;
+      for (const auto& f : ident::PlotSegments(report, o->plots)) {
+        if (std::filesystem::path(f).stem().string().rfind("overview", 0) == 0) ++pages;
+      }
+      constexpr std::size_t kPerPage = 11;  // as ident::PlotSegments pages its overview
+      for (std::size_t p = 0; p < pages; ++p) {
+        const std::size_t first = p * kPerPage, last = std::min(report.segments.size(), first + kPerPage) - 1;
+        const std::string name = pages == 1 ? "overview.png" : fmt::format("overview_{}.png", p + 1);
+        figures.push_back({(std::filesystem::path(o->plots) / name).string(),
+                           fmt::format("Step segments {} to {} (numbers as in the ident table's seg column): the "
+                                       "logged output (blue dots) and the fitted first-order step response (red), "
+                                       "time from the step; \"not used\" tiles were left out of the models (see "
+                                       "the table for why). One larger plot per segment: segment_NNN.png.",
+                                       first, last)});
+      }
+      RecordFigures(reg.global, "ident", figures, o->plots);
+      Note(reg.global, fmt::format("  and {} per-segment plots (segment_NNN.png)", report.segments.size()));
     }
     if (report.segments.empty()) {
       std::cerr << "omnitune ident: no step found in the input channels of " << o->manifest << '\n';
@@ -69,8 +108,7 @@ void RegisterIdent(CLI::App& app, Registry& reg) {
       return kExitRejected;
     }
     WriteFileAtomic(o->output, doc);
-    Note(reg.global, "wrote " + o->output + " (" + std::to_string(report.valid_count()) + " of " +
-                         std::to_string(report.segments.size()) + " segments valid)");
+    Note(reg.global, "wrote " + o->output + " (" + SegmentSummary(report) + ")");
     return kExitOk;
   });
 }

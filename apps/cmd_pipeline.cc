@@ -9,6 +9,7 @@
 #include <random>
 
 #include "common.h"
+#include "report.h"
 #include "omnitune/ident/dataset.h"
 
 namespace omnitune::app {
@@ -40,6 +41,7 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
   struct Opts {
     std::string manifest, output, robot, plant = "bullet", dead_time = "fit", runs_controller;
     int calibrate_evaluations = 30;
+    bool sweep = false;
     std::vector<std::string> tune_args, validate_args;
   };
   auto o = std::make_shared<Opts>();
@@ -55,6 +57,9 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
                   "before validating (without it the runs are only scored)");
   sub->add_option("--calibrate-evaluations", o->calibrate_evaluations, "calibrate --max-evaluations")
       ->capture_default_str();
+  sub->add_flag("--sweep", o->sweep,
+                "Also sweep the window size M (sweep, M = 3..22 per trajectory and speed) and show the e_h(M) curves "
+                "in the report");
   reg.Add(sub, [o, &reg]() -> int {
     const GlobalOptions& g = reg.global;
     const ident::Dataset dataset = ident::LoadManifest(o->manifest);  // bad input fails here, before any output
@@ -72,8 +77,12 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
     }
     std::random_device rd;
     const fs::path work = target.parent_path() / ("." + target.filename().string() + ".tmp" + std::to_string(rd()));
-    fs::create_directories(work);
+    fs::create_directories(work / "figures");
     const auto in = [&](const char* name) { return (work / name).string(); };
+    const std::string figures = in("figures");
+    // Messages of the steps name the output folder, not the temporary one.
+    SetDisplayedFolder(work.string(), target.string());
+    FigureLog().clear();
     const std::vector<std::string> quiet = g.quiet ? std::vector<std::string>{"-q"} : std::vector<std::string>{};
 
     nlohmann::json doc = {{"format", "omnitune-pipeline/1"}, {"dataset", o->manifest}, {"output", target.string()},
@@ -81,7 +90,8 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
     auto step = [&](const std::string& name, std::vector<std::string> args) {
       args.insert(args.begin(), quiet.begin(), quiet.end());
       Note(g, "pipeline: " + name);
-      if (!g.json) std::cout << "\n== " << name << " ==\n" << std::flush;
+      // Steps that print tables get a heading; exports print only their "wrote" line.
+      if (!g.json && name.rfind("export", 0) != 0) std::cout << "\n== " << name << " ==\n" << std::flush;
       const int code = RunStep(args);
       doc["steps"].push_back({{"step", name}, {"exit_code", code}});
       return code;
@@ -89,6 +99,7 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
     auto fail = [&](int code) {
       std::error_code ec;
       fs::remove_all(work, ec);
+      SetDisplayedFolder("", "");
       return code;
     };
 
@@ -99,13 +110,15 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
       sink.open(in("steps.log"));
       saved = std::cout.rdbuf(sink.rdbuf());
     }
-    int code = step("ident", {"ident", o->manifest, "-o", in("models.json"), "--dead-time", o->dead_time});
+    int code = step("ident", {"ident", o->manifest, "-o", in("models.json"), "--dead-time", o->dead_time, "--plots",
+                              figures + "/ident"});
     bool have_deadzone = false;
     if (code == kExitOk) {
       const bool any_dz = std::any_of(dataset.experiments.begin(), dataset.experiments.end(),
                                       [](const auto& x) { return x.kind == ident::ExperimentKind::kDeadzone; });
       if (any_dz) {
-        const int dz = step("deadzone", {"deadzone", o->manifest, "-o", in("deadzone.json")});
+        const int dz =
+            step("deadzone", {"deadzone", o->manifest, "-o", in("deadzone.json"), "--plots", figures + "/deadzone"});
         if (dz == kExitOk) {
           have_deadzone = true;
         } else if (dz == kExitRejected) {
@@ -118,7 +131,8 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
       }
     }
     if (code == kExitOk) {
-      std::vector<std::string> args = {"tune", "--models", in("models.json"), "-o", in("controller.yaml")};
+      std::vector<std::string> args = {"tune", "--models", in("models.json"), "-o", in("controller.yaml"), "--plots",
+                                       figures};
       if (have_deadzone) args.insert(args.end(), {"--deadzone", in("deadzone.json")});
       args.insert(args.end(), o->tune_args.begin(), o->tune_args.end());
       code = step("tune", args);
@@ -126,7 +140,8 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
     std::string robot = o->robot;
     bool calibrated = false;
     if (code == kExitOk && any_runs) {
-      code = step("score", {"score", o->manifest, "--models", in("models.json"), "-o", in("score.json")});
+      code = step("score",
+                  {"score", o->manifest, "--models", in("models.json"), "-o", in("score.json"), "--plots", figures});
       if (code == kExitOk && !o->runs_controller.empty()) {
         std::vector<std::string> args = {"calibrate", o->manifest, "--controller", o->runs_controller, "--plant",
                                          o->plant, "--max-evaluations", std::to_string(o->calibrate_evaluations),
@@ -145,11 +160,17 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
     int validation = kExitOk;
     if (code == kExitOk) {
       std::vector<std::string> args = {"validate", "--controller", in("controller.yaml"), "-o", in("validation.json"),
-                                       "--plant", o->plant};
+                                       "--plant", o->plant, "--plots", figures};
       if (!robot.empty()) args.insert(args.end(), {"--robot", robot});
       args.insert(args.end(), o->validate_args.begin(), o->validate_args.end());
       validation = step("validate", args);
       if (validation != kExitOk && validation != kExitRejected) code = validation;
+    }
+    if (code == kExitOk && o->sweep) {
+      std::vector<std::string> args = {"sweep", "--controller", in("controller.yaml"), "-o", in("sweep.json"),
+                                       "--plant", o->plant, "--plots", figures};
+      if (!robot.empty()) args.insert(args.end(), {"--robot", robot});
+      code = step("sweep", args);
     }
     if (code == kExitOk) {
       const std::pair<const char*, const char*> exports[] = {{"ros2", "omni_controller.ros2.yaml"},
@@ -161,75 +182,142 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
       }
     }
     if (saved != nullptr) std::cout.rdbuf(saved);
+    SetDisplayedFolder("", "");
     if (code != kExitOk) {
       Warn("pipeline: a step failed (exit code " + std::to_string(code) + "); " + target.string() + " left as it was");
       return fail(code);
     }
 
-    // The report: what each step chose, in one readable file.
+    // The report: what each step chose and the figures they drew, in report.md and report.html.
     const nlohmann::json models = nlohmann::json::parse(Read(work / "models.json"));
     const nlohmann::json report = nlohmann::json::parse(Read(work / "validation.json"));
-    std::ostringstream md;
-    md << "# omnitune pipeline report\n\n"
-       << "Dataset: `" << o->manifest << "`\n\n## Identified models\n\n| model | K | tau [s] | L [s] |\n|---|---|---|---|\n";
-    const auto& mw = models["model"]["wheel"];
-    md << fmt::format("| wheel | {:.4f} | {:.4f} | {:.4f} |\n", mw["K"].get<double>(), mw["tau"].get<double>(), mw["L"].get<double>());
-    for (const char* axis : {"v", "vn", "w"}) {
-      const auto& m = models["model"]["body"][axis];
-      md << fmt::format("| body {} | {:.4f} | {:.4f} | {:.4f} |\n", axis, m["K"].get<double>(), m["tau"].get<double>(), m["L"].get<double>());
-    }
-    md << "\n## Controller\n\n```yaml\n" << Read(work / "controller.yaml") << "```\n\n## Validation ("
-       << o->plant << " plant)\n\n| trajectory | speed | M | e_d,avg [m] | e_d,max [m] | e_t,avg [m] | e_theta,max [deg] | e_h |\n|---|---|---|---|---|---|---|---|\n";
-    for (const auto& r : report["runs"]) {
-      const auto& m = r["metrics"];
-      md << fmt::format("| {} | {} | {} | {:.4f} | {:.4f} | {:.4f} | {:.2f} | {:.3f} |\n", r["trajectory"].get<std::string>(),
-                        r["speed"].get<double>(), r["M"].get<int>(), m["e_d_avg"].get<double>(), m["e_d_max"].get<double>(),
-                        m["e_t_avg"].get<double>(), m["e_theta_max_deg"].get<double>(), m["e_h"].get<double>());
-    }
-    if (report.contains("paper_comparison")) {
-      md << "\n### Beside the authors' controller (paper feed-forward at its best M)\n\n| trajectory | speed | M | e_h | "
-            "M (paper) | e_h (paper) | change |\n|---|---|---|---|---|---|---|\n";
-      for (const auto& r : report["runs"]) {
-        md << fmt::format("| {} | {} | {} | {:.3f} | {} | {:.3f} | {:+.1f} % |\n", r["trajectory"].get<std::string>(),
-                          r["speed"].get<double>(), r["M"].get<int>(), r["metrics"]["e_h"].get<double>(),
-                          r["paper"]["M"].get<int>(), r["paper"]["e_h"].get<double>(),
-                          100.0 * r["e_h_change_vs_paper"].get<double>());
+    ReportDocument doc_r;
+    // The figures a step drew, relative to the report's folder.
+    const auto add_figures = [&](const std::string& command) {
+      for (const auto& f : FigureLog()) {
+        if (f.command != command) continue;
+        doc_r.Figure(fs::relative(fs::path(f.figure.path), work).generic_string(), f.figure.caption);
       }
-      const auto& pc = report["paper_comparison"];
-      md << fmt::format("\nMean e_h {:.3f} against {:.3f} ({:+.1f} %).\n", pc["mean_e_h"].get<double>(),
-                        pc["paper_mean_e_h"].get<double>(), 100.0 * pc["change"].get<double>());
+    };
+    const auto f4 = [](const nlohmann::json& v) { return fmt::format("{:.4f}", v.get<double>()); };
+    doc_r.Heading(1, "omnitune pipeline report");
+    doc_r.Paragraph("Dataset: `" + o->manifest + "`. Every figure is a PNG file in `figures/` beside this report; "
+                    "report.html holds the same content with the figures embedded.");
+    doc_r.Heading(2, "Identified models");
+    {
+      std::vector<std::vector<std::string>> rows;
+      const auto& mw = models["model"]["wheel"];
+      rows.push_back({"wheel (V -> rad/s)", f4(mw["K"]) + " rad/s/V", f4(mw["tau"]), f4(mw["L"])});
+      for (const char* axis : {"v", "vn", "w"}) {
+        const auto& m = models["model"]["body"][axis];
+        rows.push_back({std::string("body ") + axis + " (reference -> speed)", f4(m["K"]), f4(m["tau"]), f4(m["L"])});
+      }
+      doc_r.Table({"model", "K", "tau [s]", "L [s]"}, rows);
     }
-    md << "\nAccepted: " << (report["accepted"].get<bool>() ? "yes" : "no") << "\n";
+    doc_r.Paragraph("The fitted steps (the first-order model K e^(-Ls) / (tau s + 1) against the logged output):");
+    add_figures("ident");
+    if (have_deadzone) {
+      const nlohmann::json dz = nlohmann::json::parse(Read(work / "deadzone.json"));
+      doc_r.Heading(2, "Dead zone");
+      std::vector<std::vector<std::string>> rows;
+      for (const auto& [motion, st] : dz["statistics"].items()) {
+        rows.push_back({motion, std::to_string(st["n"].get<int>()), f4(st["median"]), f4(st["min"]), f4(st["max"])});
+      }
+      doc_r.Table({"motion", "trials", "median [V]", "min [V]", "max [V]"}, rows);
+      if (dz.contains("compensation")) {
+        doc_r.Paragraph(fmt::format("Compensation: V0 = {:.4f} V, Vd = {:.4f} V.", dz["compensation"]["V0"].get<double>(),
+                                    dz["compensation"]["Vd"].get<double>()));
+      }
+      add_figures("deadzone");
+    }
+    doc_r.Heading(2, "Controller");
+    doc_r.Code("yaml", Read(work / "controller.yaml"));
+    doc_r.Paragraph("The margins of every loop on its design model:");
+    add_figures("tune");
     if (any_runs) {
       const nlohmann::json score = nlohmann::json::parse(Read(work / "score.json"));
-      md << "\n## Recorded trajectory runs (score.json)\n\n| trajectory | speed [m/s] | runs | optimal M (e_h_paper) | "
-            "e_h_paper min | optimal M (e_h) | e_h min |\n|---|---|---|---|---|---|---|\n";
+      doc_r.Heading(2, "Recorded trajectory runs (score.json)");
+      std::vector<std::vector<std::string>> rows;
       for (const auto& c : score["curves"]) {
-        md << fmt::format("| {} | {} | {} | {} | {:.3f} | {} | {:.3f} |\n", c["trajectory"].get<std::string>(),
-                          c["speed"].get<double>(), c["points"].size(), c["optimal_M_paper"].get<int>(),
-                          c["e_h_paper_min"].get<double>(), c["optimal_M"].get<int>(), c["e_h_min"].get<double>());
+        rows.push_back({c["trajectory"].get<std::string>(), fmt::format("{}", c["speed"].get<double>()),
+                        std::to_string(c["points"].size()), std::to_string(c["optimal_M_paper"].get<int>()),
+                        fmt::format("{:.3f}", c["e_h_paper_min"].get<double>()),
+                        std::to_string(c["optimal_M"].get<int>()), fmt::format("{:.3f}", c["e_h_min"].get<double>())});
       }
+      doc_r.Table({"trajectory", "speed [m/s]", "runs", "optimal M (e_h_paper)", "e_h_paper min [-]",
+                   "optimal M (e_h)", "e_h min [-]"},
+                  rows);
       for (const auto& [axis, x] : score["closed_loop"].items()) {
-        if (x.contains("difference")) md << "\nClosed loop, " << axis << ": " << x["difference"]["note"].get<std::string>() << "\n";
+        if (x.contains("difference")) doc_r.Paragraph("Closed loop, " + axis + ": " + x["difference"]["note"].get<std::string>());
       }
+      add_figures("score");
       if (calibrated) {
         const nlohmann::json cal = nlohmann::json::parse(Read(work / "calibration.json"));
-        md << fmt::format("\n## Calibrated loop (robot.yaml, used by the validation above)\n\n| parameter | before [s] | "
-                          "after [s] |\n|---|---|---|\n");
+        doc_r.Heading(2, "Calibrated loop (robot.yaml, used by the validation below)");
+        std::vector<std::vector<std::string>> prow;
         for (const char* k : {"command_latency", "pose_latency", "reference_lag"}) {
-          md << fmt::format("| {} | {:.4f} | {:.4f} |\n", k, cal["before"][k].get<double>(), cal["after"][k].get<double>());
+          prow.push_back({k, f4(cal["before"][k]), f4(cal["after"][k])});
         }
-        md << fmt::format("\nCost {:.4f} -> {:.4f} over {} evaluations.\n\n| trajectory | speed [m/s] | real optimal M | "
-                          "simulated optimal M | median error of e_h_paper(M) |\n|---|---|---|---|---|\n",
-                          cal["cost_before"].get<double>(), cal["cost_after"].get<double>(), cal["evaluations"].get<int>());
+        doc_r.Table({"parameter", "before [s]", "after [s]"}, prow);
+        doc_r.Paragraph(fmt::format("Cost {:.4f} -> {:.4f} over {} evaluations.", cal["cost_before"].get<double>(),
+                                    cal["cost_after"].get<double>(), cal["evaluations"].get<int>()));
+        std::vector<std::vector<std::string>> crow;
         for (const auto& c : cal["curves_after"]) {
-          md << fmt::format("| {} | {} | {} | {} | {:.1f} % |\n", c["trajectory"].get<std::string>(), c["speed"].get<double>(),
-                            c["real_optimal_M"].get<int>(), c["sim_optimal_M"].get<int>(),
-                            100.0 * c["median_curve_relative_error"].get<double>());
+          crow.push_back({c["trajectory"].get<std::string>(), fmt::format("{}", c["speed"].get<double>()),
+                          std::to_string(c["real_optimal_M"].get<int>()), std::to_string(c["sim_optimal_M"].get<int>()),
+                          fmt::format("{:.1f} %", 100.0 * c["median_curve_relative_error"].get<double>())});
         }
+        doc_r.Table({"trajectory", "speed [m/s]", "real optimal M", "simulated optimal M",
+                     "median error of e_h_paper(M)"},
+                    crow);
       }
     }
-    WriteFileAtomic(in("report.md"), md.str());
+    doc_r.Heading(2, "Validation (" + o->plant + " plant)");
+    {
+      std::vector<std::vector<std::string>> rows;
+      std::size_t i = 0;
+      for (const auto& r : report["runs"]) {
+        const auto& m = r["metrics"];
+        rows.push_back({std::to_string(i++), r["trajectory"].get<std::string>(), fmt::format("{}", r["speed"].get<double>()),
+                        std::to_string(r["M"].get<int>()), f4(m["e_d_avg"]), f4(m["e_d_max"]), f4(m["e_t_avg"]),
+                        fmt::format("{:.2f}", m["e_theta_max_deg"].get<double>()),
+                        fmt::format("{:.3f}", m["e_h"].get<double>())});
+      }
+      doc_r.Table({"run", "trajectory", "speed [m/s]", "M [points]", "e_d,avg [m]", "e_d,max [m]", "e_t,avg [m]",
+                   "e_theta,max [deg]", "e_h [-]"},
+                  rows);
+    }
+    if (report.contains("paper_comparison")) {
+      doc_r.Heading(3, "Beside the authors' controller (paper feed-forward at its best M)");
+      std::vector<std::vector<std::string>> rows;
+      for (const auto& r : report["runs"]) {
+        rows.push_back({r["trajectory"].get<std::string>(), fmt::format("{}", r["speed"].get<double>()),
+                        std::to_string(r["M"].get<int>()), fmt::format("{:.3f}", r["metrics"]["e_h"].get<double>()),
+                        std::to_string(r["paper"]["M"].get<int>()), fmt::format("{:.3f}", r["paper"]["e_h"].get<double>()),
+                        fmt::format("{:+.1f} %", 100.0 * r["e_h_change_vs_paper"].get<double>())});
+      }
+      doc_r.Table({"trajectory", "speed [m/s]", "M", "e_h [-]", "M (paper)", "e_h (paper) [-]", "change"}, rows);
+      const auto& pc = report["paper_comparison"];
+      doc_r.Paragraph(fmt::format("Mean e_h {:.3f} against {:.3f} ({:+.1f} %).", pc["mean_e_h"].get<double>(),
+                                  pc["paper_mean_e_h"].get<double>(), 100.0 * pc["change"].get<double>()));
+    }
+    doc_r.Paragraph(std::string("Accepted: ") + (report["accepted"].get<bool>() ? "yes" : "no"));
+    add_figures("validate");
+    if (o->sweep) {
+      const nlohmann::json sweep = nlohmann::json::parse(Read(work / "sweep.json"));
+      doc_r.Heading(2, "Sweep of the window size M (sweep.json)");
+      std::vector<std::vector<std::string>> rows;
+      for (const auto& b : sweep["best"]) {
+        rows.push_back({b["trajectory"].get<std::string>(), fmt::format("{}", b["speed"].get<double>()),
+                        std::to_string(b["M"].get<int>()), fmt::format("{:.3f}", b["time_window"].get<double>()),
+                        fmt::format("{:.3f}", b["e_h"].get<double>())});
+      }
+      doc_r.Table({"trajectory", "speed [m/s]", "best M [points]", "time window [s]", "e_h [-]"}, rows);
+      add_figures("sweep");
+    }
+    WriteFileAtomic(in("report.md"), doc_r.Markdown());
+    WriteFileAtomic(in("report.html"), doc_r.Html(work.string()));
+    FigureLog().clear();
     doc["accepted"] = report["accepted"];
     WriteFileAtomic(in("pipeline.json"), doc.dump(2) + "\n");
 
@@ -243,7 +331,8 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
     if (g.json) {
       PrintJson(doc);
     } else {
-      std::cout << "\nwrote " << target.string() << " (report.md, models.json, controller.yaml, exports)\n";
+      std::cout << "\nwrote " << target.string() << " (report.md and report.html with " << doc_r.Figures().size()
+                << " figures, models.json, controller.yaml, exports)\n";
     }
     return validation;
   });

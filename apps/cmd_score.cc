@@ -2,6 +2,7 @@
 // curves per trajectory and speed, and the closed-loop identification of the body velocity.
 #include <fmt/format.h>
 
+#include <filesystem>
 #include <iostream>
 
 #include "common.h"
@@ -16,7 +17,7 @@ void RegisterScore(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand(
       "score", "Tracking metrics of recorded trajectory runs (kind trajectory_run), e_h(M) curves, closed-loop models");
   struct Opts {
-    std::string dataset, output, models;
+    std::string dataset, output, models, plots;
     bool drop_first_row = false;
   };
   auto o = std::make_shared<Opts>();
@@ -28,8 +29,12 @@ void RegisterScore(CLI::App& app, Registry& reg) {
   sub->add_flag("--drop-first-row", o->drop_first_row,
                 "Leave out each run's first active row, as the authors' own analysis did (reproduces their Table 5 "
                 "exactly; the default keeps every row)");
+  sub->add_option("--plots", o->plots,
+                  "Folder for one figure per run (path against the reference, errors over time: recorded_NN.png) "
+                  "and the e_h(M) curves (score_e_h.png)");
   reg.Add(sub, [o, &reg]() -> int {
     RequireFile(o->dataset, "dataset");
+    if (!o->plots.empty()) MakePlotsFolder(o->plots);
     std::optional<tuning::ModelsInput> models;
     if (!o->models.empty()) {
       RequireFile(o->models, "--models");
@@ -39,6 +44,19 @@ void RegisterScore(CLI::App& app, Registry& reg) {
     std::vector<tuning::ScoredRun> scored;
     for (const auto& r : runs) scored.push_back(tuning::ScoreRun(r));
     const nlohmann::json doc = ScoreJson(o->dataset, runs, scored, models ? &*models : nullptr);
+    if (!o->plots.empty()) {
+      std::vector<tuning::RunTrace> traces;
+      std::vector<tuning::CurveSample> samples;
+      for (std::size_t i = 0; i < runs.size(); ++i) {
+        traces.push_back(tuning::TraceOf(runs[i]));
+        samples.push_back({runs[i].trajectory, runs[i].speed, runs[i].window, scored[i].metrics.e_h,
+                           scored[i].metrics.e_h_paper});
+      }
+      std::vector<tuning::FigureFile> files = tuning::WriteRunFigures(o->plots, "recorded", traces);
+      const std::string curves = (std::filesystem::path(o->plots) / "score_e_h.png").string();
+      files.push_back(tuning::WriteCurveFigure(curves, tuning::BuildCurves(samples), "recorded runs"));
+      RecordFigures(reg.global, "score", files, o->plots);
+    }
     EmitDocument(reg.global, doc, o->output, [&]() { PrintScoreTables(doc); });
     return kExitOk;
   });

@@ -1,6 +1,8 @@
 // omnitune tune --models models.json [--deadzone deadzone.json] [-o controller.yaml]
 #include <fmt/format.h>
 
+#include <filesystem>
+
 #include <cmath>
 #include <iostream>
 
@@ -12,7 +14,7 @@ namespace omnitune::app {
 namespace {
 
 struct TuneCli {
-  std::string models, deadzone, output = "controller.yaml", dataset;
+  std::string models, deadzone, output = "controller.yaml", dataset, plots;
   std::string body_gain = "unit", poles = "table";
   std::string robot_kinematics = "omni3";
   std::vector<double> robot_distance, robot_diameter, robot_signs, robot_angles;
@@ -70,8 +72,8 @@ ident::RobotSpec RobotFrom(const TuneCli& o, const tuning::ModelsInput& models, 
 
 void PrintMargins(const tuning::LoopReport& r, double max_ms) {
   const auto& m = r.nominal;
-  std::cout << fmt::format("  {:<9} {:>6} {:>9} {:>9} {:>9} {:>7} {:>10}", r.name, m.stable ? "yes" : "NO",
-                           G(m.gain_margin), G(m.phase_margin_deg), G(m.delay_margin), G(m.peak_sensitivity),
+  std::cout << fmt::format("  {:<9} {:>6} {:>9} {:>8} {:>9} {:>9} {:>7} {:>10}", r.name, m.stable ? "yes" : "NO",
+                           G(m.gain_margin), G(m.gain_margin_db), G(m.phase_margin_deg), G(m.delay_margin), G(m.peak_sensitivity),
                            G(m.bandwidth));
   if (!r.corners.empty()) {
     std::cout << fmt::format("   {:>8} {:>7}{}", r.spread_stable ? "yes" : "NO", G(r.worst_ms),
@@ -104,8 +106,10 @@ void PrintTable(const tuning::TuneResult& res, const TuneCli& o) {
   if (res.status == tuning::TuneResult::Status::kInfeasible) return;
   std::cout << fmt::format("margins (discrete, wheel at {} s with ZOH and dead time, pose at {} s):\n",
                            c.wheel_pi.period, c.pose.period);
-  std::cout << fmt::format("  {:<9} {:>6} {:>9} {:>9} {:>9} {:>7} {:>10}   {:>8} {:>7}\n", "loop", "stable", "GM",
-                           "PM [deg]", "DM [s]", "Ms", "BW [rad/s]", "spread", "worst Ms");
+  std::cout << fmt::format("  {:<9} {:>6} {:>9} {:>8} {:>9} {:>9} {:>7} {:>10}   {:>8} {:>7}\n", "loop", "stable",
+                           "GM", "GM", "PM", "DM", "Ms", "BW", "spread", "worst Ms");
+  std::cout << fmt::format("  {:<9} {:>6} {:>9} {:>8} {:>9} {:>9} {:>7} {:>10}   {:>8} {:>7}\n", "", "", "[ratio]",
+                           "[dB]", "[deg]", "[s]", "[-]", "[rad/s]", "stable", "[-]");
   PrintMargins(res.wheel, o.opts.max_ms);
   for (const auto& p : res.pose) PrintMargins(p, o.opts.max_ms);
 }
@@ -137,6 +141,7 @@ void RegisterTune(CLI::App& app, Registry& reg) {
   sub->add_option("--max-ms", t.max_ms, "Largest acceptable peak sensitivity Ms")->capture_default_str();
   auto* nominal_only = sub->add_flag("--nominal-only", "Check the margins of the nominal models only, not over the fitted spread");
   sub->add_flag("--force", o->force, "Write the configuration even when the margins fail (exit code stays 1)");
+  sub->add_option("--plots", o->plots, "Folder for the Nyquist plots of the four loops with their margins (margins.png)");
   sub->add_option("--dataset", o->dataset, "Take the robot geometry from this manifest (omnitune-dataset/1)");
   sub->add_option("--robot-kinematics", o->robot_kinematics, "Robot kinematics: omni3 or omni")->capture_default_str();
   sub->add_option("--robot-wheel-distance", o->robot_distance, "Wheel distance l [m] (one value or one per wheel)");
@@ -154,6 +159,7 @@ void RegisterTune(CLI::App& app, Registry& reg) {
     std::optional<tuning::DeadzoneInput> dz;
     if (!o->deadzone.empty()) dz = tuning::ReadDeadzone(o->deadzone);
     const ident::RobotSpec robot = RobotFrom(*o, models, g);
+    if (!o->plots.empty()) MakePlotsFolder(o->plots);
     const tuning::TuneResult res = tuning::Tune(models, dz, robot, o->opts);
     for (const auto& n : res.notes) Note(g, "note: " + n);
     if (res.status == tuning::TuneResult::Status::kInfeasible) {
@@ -167,6 +173,10 @@ void RegisterTune(CLI::App& app, Registry& reg) {
       std::cout << tuning::WriteControllerJson(res.config);  // key order of the document
     } else {
       PrintTable(res, *o);
+    }
+    if (!o->plots.empty()) {
+      const std::string file = (std::filesystem::path(o->plots) / "margins.png").string();
+      RecordFigures(g, "tune", {tuning::WriteMarginFigure(file, res.config)}, o->plots);
     }
     if (ok || o->force) {
       WriteFileAtomic(o->output, tuning::WriteControllerYaml(res.config));

@@ -17,7 +17,7 @@ namespace {
 
 // Options shared by validate, sweep and autotune.
 struct RunOptions {
-  std::string controller, robot, output, plant = "bullet", feedforward;
+  std::string controller, robot, output, plant = "bullet", feedforward, plots;
   std::vector<std::string> trajectories = {"square", "square-th", "eight"};
   std::vector<double> speeds = {0.5, 0.75, 1.0};
   std::uint64_t seed = 1;
@@ -37,6 +37,15 @@ void AddRunOptions(CLI::App* sub, RunOptions& o) {
   sub->add_option("-j,--jobs", o.jobs, "Parallel simulations (0: every core); results do not depend on it")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+}
+
+// The table of runs, with units under the names (errors in m, heading in deg, e_h without unit).
+void PrintRunsHeader() {
+  std::cout << fmt::format("{:<10} {:>5} {:>3} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}\n", "trajectory",
+                           "speed", "M", "e_d,avg", "e_d,max", "e_t,avg", "e_t,max", "th,avg", "th,max", "e_h",
+                           "e_h,pap");
+  std::cout << fmt::format("{:<10} {:>5} {:>3} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}\n", "", "[m/s]", "[pt]",
+                           "[m]", "[m]", "[m]", "[m]", "[deg]", "[deg]", "[-]", "[-]");
 }
 
 struct Loaded {
@@ -69,6 +78,7 @@ Loaded Load(const RunOptions& o) {
   }
   l.options.bullet = o.plant == "bullet";
   l.options.seed = o.seed;
+  if (!o.plots.empty()) MakePlotsFolder(o.plots);
   return l;
 }
 
@@ -90,9 +100,7 @@ nlohmann::json RunJson(const tuning::ValidationResult& r, const std::string& pla
 }
 
 void PrintRuns(const std::vector<tuning::ValidationResult>& runs) {
-  std::cout << fmt::format("{:<10} {:>5} {:>3} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}\n", "trajectory",
-                           "speed", "M", "e_d_avg", "e_d_max", "e_t_avg", "e_t_max", "th_avg", "th_max", "e_h",
-                           "e_h_pap");
+  PrintRunsHeader();
   for (const auto& r : runs) {
     const auto& m = r.metrics;
     std::cout << fmt::format("{:<10} {:>5.2f} {:>3} {:>8.4f} {:>8.4f} {:>8.4f} {:>8.4f} {:>8.2f} {:>8.2f} {:>8.3f} {:>8.3f}{}\n",
@@ -156,6 +164,9 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
   sub->add_option("--max-e-h", o->max_e_h, "Acceptance: largest e_h of any run (0: not checked)");
   sub->add_option("--record", o->record,
                   "Also write every run as a trajectory_run log (CSV) with a dataset.yaml into this folder");
+  sub->add_option("--plots", o->plots,
+                  "Folder for one figure per run: path against the reference, distance and heading errors over time "
+                  "(validation_NN.png, NN as the table's rows)");
   sub->add_option("--windows", o->windows, "Run every case with each of these M (default: the configuration's M)")
       ->delimiter(',');
   sub->add_flag("--compare-paper", o->compare_paper,
@@ -181,15 +192,19 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
       }
       l.cases = cases;
     }
-    l.options.keep_trace = !o->record.empty();
+    l.options.keep_trace = !o->record.empty() || !o->plots.empty();
     nlohmann::json doc = {{"format", "omnitune-validation/1"}, {"controller", o->controller},
                           {"robot", l.robot.name}, {"runs", nlohmann::json::array()}};
     std::vector<tuning::ValidationResult> runs(l.cases.size());
     Note(reg.global, fmt::format("validate: {} runs on {} worker(s)", l.cases.size(),
                                  tuning::WorkerCount(o->jobs, l.cases.size())));
-    tuning::ParallelFor(l.cases.size(), o->jobs, [&](std::size_t i) {
-      runs[i] = tuning::RunValidation(l.config, l.robot, l.cases[i], l.options);
-    });
+    {
+      Progress progress(reg.global, "validate", l.cases.size(), "runs");
+      tuning::ParallelFor(l.cases.size(), o->jobs, [&](std::size_t i) {
+        runs[i] = tuning::RunValidation(l.config, l.robot, l.cases[i], l.options);
+        progress.Tick();
+      });
+    }
     // The authors' controller beside each case: paper feed-forward at its best M.
     constexpr int kPaperMMin = 3, kPaperMMax = 22;
     std::vector<tuning::ValidationResult> paper;
@@ -203,11 +218,13 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
       if (!o->paper_controller.empty()) RequireFile(o->paper_controller, "--paper-controller");
       const tuning::ControllerConfig theirs =
           o->paper_controller.empty() ? l.config : tuning::ReadControllerConfig(o->paper_controller);
+      Progress progress(reg.global, "validate (authors' controller)", sweep.size(), "runs");
       tuning::ParallelFor(sweep.size(), o->jobs, [&](std::size_t i) {
         tuning::ValidationCase c = l.cases[i / per];
         c.window = kPaperMMin + static_cast<int>(i % per);
         c.feedforward = control::FeedForwardMode::kPaper;
         sweep[i] = tuning::RunValidation(theirs, l.robot, c, po);
+        progress.Tick();
       });
       for (std::size_t ci = 0; ci < l.cases.size(); ++ci) {
         const tuning::ValidationResult* best = nullptr;
@@ -250,7 +267,13 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
                                  {"change", ours_sum / paper_sum - 1.0}};
     }
     if (!o->record.empty()) RecordRuns(o->record, runs, reg.global);
+    if (!o->plots.empty()) {
+      std::vector<tuning::RunTrace> traces;
+      for (const auto& r : runs) traces.push_back(tuning::TraceOf(r));
+      RecordFigures(reg.global, "validate", tuning::WriteRunFigures(o->plots, "validation", traces), o->plots);
+    }
     Emit(reg.global, doc, o->output);
+    if (!o->output.empty()) Note(reg.global, "wrote " + o->output);
     if (!reg.global.json) {
       PrintRuns(runs);
       if (o->compare_paper) {
@@ -270,6 +293,14 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
       }
     }
     for (const auto& f : failures) Warn(f);
+    if (!reg.global.json) {
+      std::string limits = fmt::format("e_d,max <= {:.3f} m", o->max_distance);
+      if (o->max_e_h > 0.0) limits += fmt::format(", e_h <= {:.2f}", o->max_e_h);
+      std::cout << (failures.empty()
+                        ? fmt::format("verdict: accepted: {} runs, every run finished with {}\n", runs.size(), limits)
+                        : fmt::format("verdict: rejected: {} of {} checks failed ({}; see the warnings)\n",
+                                      failures.size(), runs.size(), limits));
+    }
     return failures.empty() ? kExitOk : kExitRejected;
   });
 }
@@ -284,6 +315,7 @@ void RegisterSweep(CLI::App& app, Registry& reg) {
   sub->add_option("-o,--output", o->output, "Sweep report (omnitune-sweep/1 JSON)");
   sub->add_option("--m-min", o->m_min, "Smallest window size M")->capture_default_str();
   sub->add_option("--m-max", o->m_max, "Largest window size M")->capture_default_str();
+  sub->add_option("--plots", o->plots, "Folder for the e_h(M) curves, one panel per trajectory (sweep_e_h.png)");
   reg.Add(sub, [o, &reg]() -> int {
     const Loaded l = Load(*o);
     if (o->m_min < control::kMinWindow || o->m_max > control::kMaxWindow || o->m_max < o->m_min) {
@@ -296,11 +328,15 @@ void RegisterSweep(CLI::App& app, Registry& reg) {
     const auto per_case = static_cast<std::size_t>(o->m_max - o->m_min + 1);
     std::vector<tuning::ValidationResult> all(l.cases.size() * per_case);
     Note(reg.global, fmt::format("sweep: {} runs on {} worker(s)", all.size(), tuning::WorkerCount(o->jobs, all.size())));
-    tuning::ParallelFor(all.size(), o->jobs, [&](std::size_t i) {
-      tuning::ValidationCase c = l.cases[i / per_case];
-      c.window = o->m_min + static_cast<int>(i % per_case);
-      all[i] = tuning::RunValidation(l.config, l.robot, c, l.options);
-    });
+    {
+      Progress progress(reg.global, "sweep", all.size(), "runs");
+      tuning::ParallelFor(all.size(), o->jobs, [&](std::size_t i) {
+        tuning::ValidationCase c = l.cases[i / per_case];
+        c.window = o->m_min + static_cast<int>(i % per_case);
+        all[i] = tuning::RunValidation(l.config, l.robot, c, l.options);
+        progress.Tick();
+      });
+    }
     for (std::size_t ci = 0; ci < l.cases.size(); ++ci) {
       const auto& c = l.cases[ci];
       tuning::ValidationResult best;
@@ -316,7 +352,13 @@ void RegisterSweep(CLI::App& app, Registry& reg) {
                              {"e_h", best.metrics.e_h}});
       best_runs.push_back(best);
     }
+    if (!o->plots.empty()) {
+      const std::string file = (std::filesystem::path(o->plots) / "sweep_e_h.png").string();
+      RecordFigures(reg.global, "sweep", {tuning::WriteCurveFigure(file, tuning::CurvesOf(all), "simulated sweep")},
+                    o->plots);
+    }
     Emit(reg.global, doc, o->output);
+    if (!o->output.empty()) Note(reg.global, "wrote " + o->output);
     if (!reg.global.json) {
       std::cout << "best window per trajectory and speed:\n";
       PrintRuns(best_runs);
@@ -367,7 +409,11 @@ void RegisterAutotune(CLI::App& app, Registry& reg) {
     opts.max_saturation = o->max_saturation;
     Note(reg.global, fmt::format("autotune: {} cases per evaluation, up to {} evaluations", opts.cases.size(),
                                  opts.max_evaluations));
+    std::optional<Progress> progress;
+    progress.emplace(reg.global, "autotune", static_cast<std::size_t>(opts.max_evaluations), "evaluations");
+    opts.progress = [&](int, double) { progress->Tick(); };
     const tuning::AutotuneResult r = tuning::Autotune(l.config, l.robot, opts);
+    progress.reset();
     for (std::size_t k = 0; k < r.path.size(); ++k) {
       const auto& s = r.path[k];
       Note(reg.global, fmt::format("autotune: evaluation {:>3}: time window {:.3f} s, settling {:.3f} s, lead {:.3f} s: "
@@ -391,6 +437,7 @@ void RegisterAutotune(CLI::App& app, Registry& reg) {
                                r.worst_pose_ms, 100.0 * r.saturation, r.simulations);
       PrintRuns(r.runs);
       if (!r.message.empty()) std::cout << r.message << "\n";
+      PrintMarginsOf(r.config, "margins (re-checked on the new gains, design models):");
     }
     return kExitOk;
   });

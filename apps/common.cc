@@ -1,8 +1,16 @@
 #include "common.h"
 
 #include "omnitune/common/input_check.h"
+#include "omnitune/tuning/margins.h"
+#include "omnitune/tuning/inputs.h"
 
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <mutex>
+#include <limits>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -51,11 +59,103 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
   }
 }
 
-void Note(const GlobalOptions& g, const std::string& message) {
-  if (!g.quiet) std::cerr << message << '\n';
+namespace {
+
+std::pair<std::string, std::string>& DisplayedFolder() {
+  static std::pair<std::string, std::string> folder;
+  return folder;
 }
 
-void Warn(const std::string& message) { std::cerr << "omnitune: warning: " << message << '\n'; }
+}  // namespace
+
+void SetDisplayedFolder(const std::string& from, const std::string& to) { DisplayedFolder() = {from, to}; }
+
+std::string Displayed(const std::string& text) {
+  const auto& [from, to] = DisplayedFolder();
+  if (from.empty()) return text;
+  std::string out = text;
+  for (std::size_t at = out.find(from); at != std::string::npos; at = out.find(from, at + to.size())) {
+    out.replace(at, from.size(), to);
+  }
+  return out;
+}
+
+void Note(const GlobalOptions& g, const std::string& message) {
+  if (!g.quiet) std::cerr << Displayed(message) << '\n';
+}
+
+void Warn(const std::string& message) { std::cerr << "omnitune: warning: " << Displayed(message) << '\n'; }
+
+struct Progress::State {
+  bool quiet = false, tty = false, drew = false;
+  std::string what, unit;
+  std::size_t total = 0, done = 0;
+  std::chrono::steady_clock::time_point start, last;
+  std::mutex mutex;
+};
+
+Progress::Progress(const GlobalOptions& g, std::string what, std::size_t total, std::string unit)
+    : state_(std::make_unique<State>()) {
+  state_->quiet = g.quiet;
+  state_->tty = ::isatty(STDERR_FILENO) == 1;
+  state_->what = std::move(what);
+  state_->unit = std::move(unit);
+  state_->total = total;
+  state_->start = state_->last = std::chrono::steady_clock::now();
+}
+
+void Progress::Tick() {
+  State& s = *state_;
+  const std::lock_guard<std::mutex> lock(s.mutex);
+  ++s.done;
+  if (s.quiet) return;
+  const auto now = std::chrono::steady_clock::now();
+  const double elapsed = std::chrono::duration<double>(now - s.start).count();
+  const double since = std::chrono::duration<double>(now - s.last).count();
+  // A terminal line from the first second on, ten times a second; plain lines every 5 s.
+  if (s.tty ? (elapsed < 1.0 || since < 0.1) && s.done < s.total : since < 5.0) return;
+  if (!s.tty && s.done == s.total) return;  // the closing line says it
+  s.last = now;
+  const double rate = elapsed > 0.0 ? static_cast<double>(s.done) / elapsed : 0.0;
+  const double left = rate > 0.0 ? static_cast<double>(s.total - s.done) / rate : 0.0;
+  const std::string line = fmt::format("{}: {}/{} {}, {:.1f} {}/s, about {:.0f} s left", s.what, s.done, s.total,
+                                       s.unit, rate, s.unit, left);
+  if (s.tty) {
+    std::cerr << "\r\033[K" << line << std::flush;
+    s.drew = true;
+  } else {
+    std::cerr << line << '\n';
+  }
+}
+
+Progress::~Progress() {
+  State& s = *state_;
+  if (s.quiet) return;
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - s.start).count();
+  if (s.drew) std::cerr << "\r\033[K";
+  if (s.drew || elapsed >= 1.0) {
+    std::cerr << fmt::format("{}: {}/{} {} in {:.1f} s\n", s.what, s.done, s.total, s.unit, elapsed);
+  }
+}
+
+std::vector<FigureRecord>& FigureLog() {
+  static std::vector<FigureRecord> log;
+  return log;
+}
+
+void MakePlotsFolder(const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) {
+    throw std::invalid_argument("--plots: cannot create folder '" + dir + "'" + (ec ? ": " + ec.message() : ""));
+  }
+}
+
+void RecordFigures(const GlobalOptions& g, const std::string& command, const std::vector<tuning::FigureFile>& files,
+                   const std::string& dir) {
+  for (const auto& f : files) FigureLog().push_back({command, f});
+  Note(g, fmt::format("wrote {} figure{} to {}", files.size(), files.size() == 1 ? "" : "s", dir));
+}
 
 void PrintJson(const nlohmann::json& doc) { std::cout << common::DumpJson(doc) << '\n'; }
 
@@ -77,6 +177,60 @@ namespace {
 // One printable, bounded line, whatever a message quotes.
 std::string Bounded(const std::string& message) {
   return common::Excerpt(message, common::kMaxMessageBytes);
+}
+
+// Levenshtein distance, for "did you mean" suggestions.
+std::size_t EditDistance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// The long and short names of every option of `sub` and of the global flags, with dashes.
+std::vector<std::string> OptionNames(const CLI::App& app, const CLI::App* sub) {
+  std::vector<std::string> names;
+  for (const CLI::App* a : {&app, sub}) {
+    if (a == nullptr) continue;
+    for (const CLI::Option* opt : a->get_options()) {
+      for (const auto& n : opt->get_lnames()) names.push_back("--" + n);
+      for (const auto& n : opt->get_snames()) names.push_back("-" + n);
+    }
+  }
+  return names;
+}
+
+// "unknown option '--settling' (did you mean --settling-time?)" for the first argument after
+// the command that names no option of it; "" when every option is known.
+std::string UnknownOption(const CLI::App& app, const CLI::App* sub, int argc, char** argv, int first) {
+  const std::vector<std::string> names = OptionNames(app, sub);
+  for (int i = first; i < argc; ++i) {
+    std::string arg = argv[i];
+    if (arg == "--") break;
+    if (arg.size() < 2 || arg[0] != '-' || (arg[1] >= '0' && arg[1] <= '9') || arg[1] == '.') continue;
+    arg = arg.substr(0, arg.find('='));
+    if (arg.size() > 2 && arg[1] != '-') arg = arg.substr(0, 2);  // -j4
+    if (std::find(names.begin(), names.end(), arg) != names.end()) continue;
+    std::string best;
+    std::size_t best_d = std::numeric_limits<std::size_t>::max();
+    for (const auto& n : names) {
+      // A prefix of a longer name is the most likely slip (--settling for --settling-time).
+      const std::size_t d = n.rfind(arg, 0) == 0 ? 1 : EditDistance(arg, n);
+      if (d < best_d) best_d = d, best = n;
+    }
+    std::string message = "unknown option '" + arg + "'";
+    if (!best.empty() && best_d <= std::max<std::size_t>(2, arg.size() / 3)) message += " (did you mean " + best + "?)";
+    return message;
+  }
+  return "";
 }
 
 bool IsInputError(const std::error_code& code) {
@@ -102,6 +256,8 @@ int Main(int argc, char** argv) {
   Registry reg;
   app.add_flag("--json", reg.global.json, "Print the result document as JSON on stdout");
   app.add_flag("-q,--quiet", reg.global.quiet, "No progress messages on stderr");
+  // Every option's default appears in --help.
+  app.option_defaults()->always_capture_default();
 
   RegisterInspect(app, reg);
   RegisterIdent(app, reg);
@@ -115,6 +271,11 @@ int Main(int argc, char** argv) {
   RegisterScore(app, reg);
   RegisterCalibrate(app, reg);
   RegisterPipeline(app, reg);
+  // The global flags work after the command too: list them in every command's help.
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+    sub->add_flag("--json", reg.global.json, "Print the result document as JSON on stdout");
+    sub->add_flag("-q,--quiet", reg.global.quiet, "No progress messages on stderr");
+  }
 
   // Every argument is a candidate path: checked (encoding, length) before the file system sees it.
   for (int i = 1; i < argc; ++i) {
@@ -141,7 +302,21 @@ int Main(int argc, char** argv) {
       std::cerr << "omnitune: error: unknown command '" << argv[1] << "'\n(run 'omnitune --help' for the commands)\n";
       return kExitBadInput;
     }
-    std::cerr << "omnitune: error: " << e.what() << "\n(run 'omnitune --help' for usage)\n";
+    // Point at the help of the command being parsed, and name an unknown option as typed.
+    const CLI::App* sub = nullptr;
+    int first = 1;
+    for (int i = 1; i < argc && sub == nullptr; ++i) {
+      const auto found = app.get_subcommands([&](const CLI::App* s) { return s->get_name() == argv[i]; });
+      if (!found.empty()) sub = found.front(), first = i + 1;
+    }
+    std::string message = e.what();
+    if (dynamic_cast<const CLI::ExtrasError*>(&e) != nullptr) {
+      const std::string unknown = UnknownOption(app, sub, argc, argv, first);
+      if (!unknown.empty()) message = unknown;
+    }
+    const std::string help = sub != nullptr ? "omnitune " + sub->get_name() + " --help" : "omnitune --help";
+    std::cerr << "omnitune" << (sub != nullptr ? " " + sub->get_name() : std::string()) << ": error: " << message
+              << "\n(run '" << help << "' for usage)\n";
     return kExitBadInput;
   }
   for (auto& [sub, fn] : reg.commands) {
@@ -149,19 +324,19 @@ int Main(int argc, char** argv) {
     try {
       return fn();
     } catch (const std::invalid_argument& e) {
-      std::cerr << "omnitune " << sub->get_name() << ": error: " << Bounded(e.what()) << '\n';
+      std::cerr << "omnitune " << sub->get_name() << ": error: " << Displayed(Bounded(e.what())) << '\n';
       return kExitBadInput;
     } catch (const std::filesystem::filesystem_error& e) {
       // A path the system refuses (too long, a file where a folder must be) is bad input.
       const bool input = IsInputError(e.code());
       std::cerr << "omnitune " << sub->get_name() << (input ? ": error: " : ": internal error: ")
-                << Bounded(e.what()) << '\n';
+                << Displayed(Bounded(e.what())) << '\n';
       return input ? kExitBadInput : kExitInternal;
     } catch (const NotBuiltError& e) {
       std::cerr << "omnitune " << sub->get_name() << ": not available yet: " << e.what() << '\n';
       return kExitInternal;
     } catch (const std::exception& e) {
-      std::cerr << "omnitune " << sub->get_name() << ": internal error: " << Bounded(e.what()) << '\n';
+      std::cerr << "omnitune " << sub->get_name() << ": internal error: " << Displayed(Bounded(e.what())) << '\n';
       return kExitInternal;
     }
   }
@@ -181,6 +356,31 @@ LoadedDataset LoadDataset(const std::string& manifest, const GlobalOptions& g) {
     Note(g, "loaded " + x.file + " (" + std::to_string(out.logs.back().size()) + " samples)");
   }
   return out;
+}
+
+void PrintMarginsOf(const tuning::ControllerConfig& c, const std::string& heading) {
+  std::cout << heading << "\n";
+  std::cout << fmt::format("  {:<9} {:>6} {:>9} {:>8} {:>9} {:>9} {:>7}\n", "loop", "stable", "GM", "GM", "PM", "DM",
+                           "Ms");
+  std::cout << fmt::format("  {:<9} {:>6} {:>9} {:>8} {:>9} {:>9} {:>7}\n", "", "", "[ratio]", "[dB]", "[deg]", "[s]",
+                           "[-]");
+  auto row = [](const char* name, const tuning::LoopMargins& m) {
+    std::cout << fmt::format("  {:<9} {:>6} {:>9.3g} {:>8.3g} {:>9.4g} {:>9.4g} {:>7.4g}\n", name,
+                             m.stable ? "yes" : "NO", m.gain_margin, m.gain_margin_db, m.phase_margin_deg,
+                             m.delay_margin, m.peak_sensitivity);
+  };
+  const auto& w = c.wheel_pi;
+  row("wheel_pi", tuning::ComputeMargins(tuning::WheelPiLoop({w.K, w.tau, w.L}, w.Kc, w.Ti, w.period)));
+  for (std::size_t a = 0; a < 3; ++a) {
+    const auto& x = c.pose.axes[a];
+    row(tuning::kAxisNames[a], tuning::ComputeMargins(tuning::PosePdLoop({x.K, x.tau, x.L}, x.Kc, x.Td, c.pose.period)));
+  }
+}
+
+void RefuseImplicitOverwrite(const CLI::Option& option, const std::string& path) {
+  if (option.count() > 0 || !fs::exists(path)) return;
+  throw std::invalid_argument("-o not given and '" + path + "' exists: not replacing it; give -o " + path +
+                              " to replace it, or -o another path");
 }
 
 void RequireFile(const std::string& path, const std::string& option) {

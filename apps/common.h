@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -74,9 +75,32 @@ void EmitDocument(const GlobalOptions& g, const nlohmann::json& doc, const std::
 /// Runs the whole command line; returns the process exit code.
 int Main(int argc, char** argv);
 
+/// Paths in messages: while the pipeline works in its temporary folder, messages name the
+/// output folder the results will be moved to (set `from` empty to stop).
+void SetDisplayedFolder(const std::string& from, const std::string& to);
+/// `text` with the temporary folder replaced as set by SetDisplayedFolder.
+[[nodiscard]] std::string Displayed(const std::string& text);
+
+/// Progress of a loop of `total` items on stderr: on a terminal, one line rewritten in place
+/// (count, rate, time left); otherwise a plain line at most every few seconds and a closing
+/// line when the loop took longer than a second; nothing with --quiet. Tick() is thread-safe.
+class Progress {
+ public:
+  Progress(const GlobalOptions& g, std::string what, std::size_t total, std::string unit);
+  ~Progress();
+  Progress(const Progress&) = delete;
+  Progress& operator=(const Progress&) = delete;
+  void Tick();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
 }  // namespace omnitune::app
 
 #include "omnitune/ident/dataset.h"
+#include "omnitune/tuning/figures.h"
 
 namespace omnitune::app {
 
@@ -86,6 +110,27 @@ struct LoadedDataset {
   std::vector<ident::TimeSeries> logs;  ///< one per experiment, in manifest order
 };
 [[nodiscard]] LoadedDataset LoadDataset(const std::string& manifest, const GlobalOptions& g);
+
+/// A figure a command wrote, with the command's name (the pipeline's report lists them).
+struct FigureRecord {
+  std::string command;
+  tuning::FigureFile figure;
+};
+/// Every figure written by the commands of this process, in order.
+std::vector<FigureRecord>& FigureLog();
+/// Creates the folder of --plots; throws std::invalid_argument naming the option.
+void MakePlotsFolder(const std::string& dir);
+/// Adds `files` to FigureLog() and notes "wrote N figures to DIR".
+void RecordFigures(const GlobalOptions& g, const std::string& command, const std::vector<tuning::FigureFile>& files,
+                   const std::string& dir);
+
+/// Prints the margins of the four loops of `config` (design models) under `heading`: GM as a
+/// ratio and in dB, PM [deg], DM [s], Ms.
+void PrintMarginsOf(const tuning::ControllerConfig& config, const std::string& heading);
+
+/// A command's default output (the option not given) never replaces an existing file: throws
+/// std::invalid_argument telling to give -o explicitly.
+void RefuseImplicitOverwrite(const CLI::Option& option, const std::string& path);
 
 /// Throws std::invalid_argument "<option>: file '<path>' not found" unless the file exists.
 void RequireFile(const std::string& path, const std::string& option);

@@ -12,9 +12,17 @@ namespace omnitune::ident {
 
 namespace {
 
-// A horizontal line over the log's time span.
+// A horizontal dashed line over the log's time span (time from the log's first sample).
 PlotSeries Level(const TimeSeries& log, double y, const std::string& label, int color) {
-  return {{log.time().front(), log.time().back()}, {y, y}, label, PlotStyle::kLine, color};
+  PlotSeries s{{0.0, log.time().back() - log.time().front()}, {y, y}, label, PlotStyle::kLine, color};
+  s.dashed = true;
+  return s;
+}
+
+std::vector<double> FromZero(const std::vector<double>& t) {
+  std::vector<double> out(t.size());
+  for (std::size_t i = 0; i < t.size(); ++i) out[i] = t[i] - t.front();
+  return out;
 }
 
 }  // namespace
@@ -30,14 +38,15 @@ void WriteDeadzonePlot(const std::string& path, const std::string& title, const 
   const bool ok = r.ok() && decider < outputs.size();
 
   Plot top;
-  top.title = title + (ok ? fmt::format(": dead zone {:.4f} V, breakaway {:.4f} V ({})",
-                                        r.dead_zone, r.breakaway, r.channel)
-                          : fmt::format(": {}", ToString(r.status)));
-  top.x_label = "t [s]";
+  top.title = title;
+  top.subtitle = ok ? fmt::format("dead zone {:.4f} V, breakaway {:.4f} V (read from {})", r.dead_zone,
+                                  r.breakaway, r.channel)
+                    : fmt::format("no dead zone: {}", ToString(r.status));
+  top.x_label = "time from the start of the log [s]";
   top.y_label = "input [V]";
+  const std::vector<double> t = FromZero(log.time());
   for (std::size_t c = 0; c < inputs.size(); ++c) {
-    top.series.push_back(
-        {log.time(), log.Channel(inputs[c]), inputs[c], PlotStyle::kLine, channel_color(c)});
+    top.series.push_back({t, log.Channel(inputs[c]), inputs[c], PlotStyle::kLine, channel_color(c)});
   }
   if (ok) {
     // The deciding wheel's input sign, for vn-like trials where it is opposite to the first.
@@ -48,38 +57,42 @@ void WriteDeadzonePlot(const std::string& path, const std::string& title, const 
         break;
       }
     }
-    top.series.push_back(Level(log, s * r.dead_zone, "dead zone", 3));
-    top.series.push_back(Level(log, s * r.breakaway, "breakaway", 1));
+    // Both signs: the staircases of the other wheels (and of negative steps) cross the same band.
+    top.series.push_back(Level(log, s * r.dead_zone, "+/- dead zone", 3));
+    top.series.push_back(Level(log, -s * r.dead_zone, "", 3));
+    top.series.push_back(Level(log, s * r.breakaway, "+/- breakaway", 1));
+    top.series.push_back(Level(log, -s * r.breakaway, "", 1));
   }
 
   Plot bottom;
-  bottom.x_label = "t [s]";
-  bottom.y_label = "output";
-  bottom.title = "outputs; markers: |median| of each hold (green rest, red moving, grey not used)";
+  bottom.x_label = "time from the start of the log [s]";
+  bottom.y_label = "wheel speed [rad/s]";
+  bottom.title = "wheel speeds; dots: |median| of each hold's settled part";
   for (std::size_t c = 0; c < outputs.size(); ++c) {
-    bottom.series.push_back(
-        {log.time(), log.Channel(outputs[c]), outputs[c], PlotStyle::kLine, channel_color(c)});
+    bottom.series.push_back({t, log.Channel(outputs[c]), outputs[c], PlotStyle::kLine, channel_color(c)});
   }
   const std::size_t shown = decider < outputs.size() ? decider : 0;
   if (shown < r.noise.size()) {
     const auto& n = r.noise[shown];
-    bottom.series.push_back(Level(log, n.offset + n.band, "at-rest band " + n.output, 6));
+    bottom.series.push_back(Level(log, n.offset + n.band, "at-rest band of " + n.output, 6));
     bottom.series.push_back(Level(log, n.offset - n.band, "", 6));
   }
-  PlotSeries rest{{}, {}, "at rest", PlotStyle::kMarkers, 3};
-  PlotSeries moving{{}, {}, "moving", PlotStyle::kMarkers, 1};
-  PlotSeries unused{{}, {}, "not used", PlotStyle::kMarkers, 6};
+  PlotSeries rest{{}, {}, "hold at rest", PlotStyle::kMarkers, 3, 1.5};
+  PlotSeries moving{{}, {}, "hold moving", PlotStyle::kMarkers, 1, 1.5};
+  PlotSeries unused{{}, {}, "hold not used (not from rest)", PlotStyle::kMarkers, 6, 1.5};
+  const double t0 = log.time().front();
   for (const auto& h : r.holds) {
     if (h.zero || shown >= h.response.size()) continue;
     auto& target = !h.used ? unused : h.moved ? moving : rest;
-    target.x.push_back(0.5 * (h.t_start + h.t_end));
+    target.x.push_back(0.5 * (h.t_start + h.t_end) - t0);
     target.y.push_back(h.response[shown]);
   }
   for (auto* s : {&rest, &moving, &unused}) {
     if (!s->x.empty()) bottom.series.push_back(*s);
   }
   PlotFileOptions size;
-  size.height = 900;
+  size.width = 1200;
+  size.height = 1000;
   WritePlotGrid(path, {top, bottom}, 1, size);
 }
 

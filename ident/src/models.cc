@@ -239,14 +239,18 @@ std::string ModelsJson(const IdentReport& report, const Dataset& dataset) {
 
 std::string ModelsTable(const IdentReport& report) {
   std::string out;
-  out += fmt::format("{:>3} {:<5} {:<3} {:<10} {:>9} {:>8} {:>8} {:>8} {:>7} {:>7} {:>6} {:>5} {:>4}  {}\n", "exp",
-                     "kind", "mot", "in->out", "t_step", "u_bef", "u_aft", "K", "tau", "L", "fit%", "mae%",
+  // "seg" numbers the rows as the plots of --plots are numbered (segment_<seg>.png).
+  out += fmt::format("{:>3} {:>3} {:<5} {:<3} {:<10} {:>9} {:>8} {:>8} {:>8} {:>7} {:>7} {:>6} {:>5} {:>4}  {}\n", "seg",
+                     "exp", "kind", "mot", "in->out", "t_step", "u_bef", "u_aft", "K", "tau", "L", "fit", "mae",
                      "out", "valid / reason");
-  for (const auto& s : report.segments) {
+  out += fmt::format("{:>3} {:>3} {:<5} {:<3} {:<10} {:>9} {:>8} {:>8} {:>8} {:>7} {:>7} {:>6} {:>5} {:>4}\n", "", "",
+                     "", "", "", "[s]", "[in]", "[in]", "[out/in]", "[s]", "[s]", "[%]", "[%]", "[n]");
+  for (std::size_t i = 0; i < report.segments.size(); ++i) {
+    const auto& s = report.segments[i];
     const auto& f = s.fit;
     const bool fitted = std::isfinite(f.model.K);
-    out += fmt::format("{:>3} {:<5} {:<3} {:<10} {:>9.2f} {:>8.3f} {:>8.3f} {:>8} {:>7} {:>7} {:>6} {:>5} {:>4}  {}\n",
-                       s.experiment, KindKey(s.kind), ToString(s.motion), s.input + "->" + s.output,
+    out += fmt::format("{:>3} {:>3} {:<5} {:<3} {:<10} {:>9.2f} {:>8.3f} {:>8.3f} {:>8} {:>7} {:>7} {:>6} {:>5} {:>4}  {}\n",
+                       i, s.experiment, KindKey(s.kind), ToString(s.motion), s.input + "->" + s.output,
                        s.segment.t_step, s.segment.u_before, s.segment.u_after,
                        fitted ? fmt::format("{:.4f}", f.model.K) : "-",
                        fitted ? fmt::format("{:.4f}", f.model.tau) : "-",
@@ -260,8 +264,8 @@ std::string ModelsTable(const IdentReport& report) {
     if (found == report.statistics.end()) continue;
     const auto& table = found->second;
     out += fmt::format("\nstatistics ({}, valid segments)\n", kind);
-    out += fmt::format("  {:<4} {:<4} {:>3} {:>9} {:>9} {:>9} {:>9} {:>9}\n", "mot", "par", "n", "mean", "std",
-                       "median", "min", "max");
+    out += fmt::format("  {:<4} {:<4} {:>3} {:>9} {:>9} {:>9} {:>9} {:>9}   (K [out/in], tau and L [s])\n", "mot",
+                       "par", "n", "mean", "std", "median", "min", "max");
     for (const auto& [motion, p] : table) {
       const std::pair<const char*, const SummaryStatistics*> rows[] = {{"K", &p.K}, {"tau", &p.tau}, {"L", &p.L}};
       for (const auto& [name, st] : rows) {

@@ -90,18 +90,87 @@ void Draw(const Plot& plot, double char_scale) {
   if (x1 == x0) x0 -= 0.5, x1 += 0.5;
   if (y1 == y0) y0 -= 0.5, y1 += 0.5;
   const double my = 0.05 * (y1 - y0);
+  y0 -= my;
+  y1 += my;
+  if (std::isfinite(plot.x_min)) x0 = plot.x_min;
+  if (std::isfinite(plot.x_max)) x1 = plot.x_max;
+  if (std::isfinite(plot.y_min)) y0 = plot.y_min;
+  if (std::isfinite(plot.y_max)) y1 = plot.y_max;
+  if (!(x1 > x0)) x1 = x0 + 1.0;
+  if (!(y1 > y0)) y1 = y0 + 1.0;
+
+  const bool legend = std::any_of(plot.series.begin(), plot.series.end(), [](const auto& s) { return !s.label.empty(); });
+  std::size_t longest = 0;
+  for (const auto& s : plot.series) longest = std::max(longest, s.label.size());
   pladv(0);
   plschr(0.0, char_scale);
-  plvsta();
-  plwind(x0, x1, y0 - my, y1 + my);
-  plcol0(ColorIndex(0));
-  plwidth(1.0);
-  plbox("bcnstg", 0.0, 0, "bcnstgv", 0.0, 0);
-  pllab(plot.x_label.c_str(), plot.y_label.c_str(), plot.title.c_str());
+  PLFLT def_ht = 0.0, ht = 0.0;
+  plgchr(&def_ht, &ht);
+  PLFLT sx0 = 0.0, sx1 = 0.0, sy0 = 0.0, sy1 = 0.0;
+  plgspa(&sx0, &sx1, &sy0, &sy1);
+  const double page_w = std::max(1.0, sx1 - sx0), page_h = std::max(1.0, sy1 - sy0);
+  // Margins in character heights, so that labels fit whatever the size of the (sub)page.
+  const double left = std::min(0.35, 7.5 * ht / page_w);
+  const double bottom = std::min(0.35, 5.0 * ht / page_h);
+  const double top = 1.0 - std::min(0.35, (plot.subtitle.empty() ? 3.2 : 4.8) * ht / page_h);
+  // The legend gets a column of its own on the right of the box, sized to its longest entry.
+  // Its width (measured on pngcairo output): about 0.8 ht per character of text, 6 ht of
+  // symbol, offsets and box, and the sample line, 8 % of the box's width.
+  const double legend_text = (0.8 * static_cast<double>(longest) + 6.0) * ht / page_w;
+  const double right = legend ? std::max(0.45, (0.98 - legend_text + 0.08 * left) / 1.08)
+                              : 1.0 - std::min(0.2, 2.5 * ht / page_w);
+  double vl = left, vr = right;  // the box's horizontal extent in the subpage
+  if (plot.legend_only) {
+    plvpor(0.05, 0.95, 0.05, 0.75);
+    plwind(0.0, 1.0, 0.0, 1.0);
+  } else if (plot.equal_aspect) {
+    // The largest box of the data's aspect inside [left, right] x [bottom, top], centred.
+    const double aspect = (y1 - y0) / (x1 - x0);
+    const double avail_w = (right - left) * page_w, avail_h = (top - bottom) * page_h;
+    const double w = std::min(avail_w, avail_h / aspect), h = w * aspect;
+    vl = left + 0.5 * (avail_w - w) / page_w;
+    vr = vl + w / page_w;
+    const double vb = bottom + 0.5 * (avail_h - h) / page_h;
+    plvpor(vl, vr, vb, vb + h / page_h);
+  } else {
+    plvpor(left, right, bottom, top);
+  }
+  if (!plot.legend_only) {
+    plwind(x0, x1, y0, y1);
+    plsxax(6, 0);  // plain numbers, no "(x10^n)" label in the corner
+    plsyax(6, 0);
+    plcol0(ColorIndex(6));
+    plwidth(0.5);
+    plbox("g", 0.0, 0, "g", 0.0, 0);
+    plcol0(ColorIndex(0));
+    plwidth(1.0);
+    plbox("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
+    pllab(plot.x_label.c_str(), plot.y_label.c_str(), "");
+  }
+  // Titles shrink until they fit the (sub)page (a sans-serif character is about 0.64 of its
+  // height wide); they are centred on the box and legend together.
+  {
+    const double box_mm = 0.96 * page_w;
+    const double need_mm = 0.64 * ht * 1.1 * static_cast<double>(plot.title.size());
+    const double scale = need_mm > box_mm && need_mm > 0.0 ? box_mm / need_mm : 1.0;
+    // The subpage's middle in the viewport's fraction: the viewport spans [left, right] of it.
+    const double centre = plot.legend_only ? 0.5 : (0.5 - vl) / (vr - vl);
+    plschr(0.0, char_scale * 1.1 * scale);
+    const double title_line = plot.subtitle.empty() ? 1.0 : 2.4;
+    plmtex("t", title_line / scale, centre, 0.5, plot.title.c_str());
+    if (!plot.subtitle.empty()) {
+      const double need_sub = 0.64 * ht * 0.9 * static_cast<double>(plot.subtitle.size());
+      const double sub_scale = need_sub > box_mm && need_sub > 0.0 ? box_mm / need_sub : 1.0;
+      plschr(0.0, char_scale * 0.9 * sub_scale);
+      plmtex("t", 0.8 / sub_scale, centre, 0.5, plot.subtitle.c_str());
+    }
+    plschr(0.0, char_scale);
+  }
 
   std::vector<PLINT> opts, colors, line_styles, symbol_colors, symbol_numbers;
   std::vector<PLFLT> line_widths, symbol_scales;
   std::vector<const char*> texts, symbols;
+  static const char* const kDot = "#[0x25cf]";  // BLACK CIRCLE
   for (const auto& s : plot.series) {
     std::vector<PLFLT> xs, ys;
     const std::size_t n = std::min(s.x.size(), s.y.size());
@@ -111,35 +180,38 @@ void Draw(const Plot& plot, double char_scale) {
       ys.push_back(s.y[i]);
     }
     plcol0(ColorIndex(s.color));
-    if (!xs.empty()) {
+    if (!xs.empty() && !plot.legend_only) {
       if (s.style == PlotStyle::kLine) {
-        plwidth(2.0);
+        plwidth(2.0 * s.width);
+        pllsty(s.dashed ? 2 : 1);
         plline(static_cast<PLINT>(xs.size()), xs.data(), ys.data());
+        pllsty(1);
         plwidth(1.0);
       } else {
-        plssym(0.0, 0.6);
-        plstring(static_cast<PLINT>(xs.size()), xs.data(), ys.data(), "#(210)");
+        plschr(0.0, char_scale * 0.45 * s.width);
+        plstring(static_cast<PLINT>(xs.size()), xs.data(), ys.data(), kDot);
+        plschr(0.0, char_scale);
       }
     }
     if (s.label.empty()) continue;
     opts.push_back(s.style == PlotStyle::kLine ? PL_LEGEND_LINE : PL_LEGEND_SYMBOL);
     colors.push_back(ColorIndex(s.color));
-    line_styles.push_back(1);
-    line_widths.push_back(2.0);
+    line_styles.push_back(s.dashed ? 2 : 1);
+    line_widths.push_back(2.0 * s.width);
     symbol_colors.push_back(ColorIndex(s.color));
-    symbol_scales.push_back(0.8);
-    symbol_numbers.push_back(3);
+    symbol_scales.push_back(0.6 * s.width);
+    symbol_numbers.push_back(1);
     texts.push_back(s.label.c_str());
-    symbols.push_back("#(210)");
+    symbols.push_back(kDot);
   }
   if (!texts.empty()) {
     PLFLT w = 0.0, h = 0.0;
     const auto nl = static_cast<PLINT>(texts.size());
     std::vector<PLINT> text_colors(texts.size(), ColorIndex(0));
     plcol0(ColorIndex(0));
-    pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, PL_POSITION_RIGHT | PL_POSITION_BOTTOM |
-                                                                       PL_POSITION_INSIDE,
-             0.02, 0.02, 0.08, 0, ColorIndex(0), 1, 0, 0, nl, opts.data(), 0.8, 0.8, 1.8, 0.0,
+    const PLINT position = plot.legend_only ? PL_POSITION_TOP | PL_POSITION_INSIDE
+                                            : PL_POSITION_RIGHT | PL_POSITION_OUTSIDE;
+    pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, position, 0.02, plot.legend_only ? 0.2 : 0.0, 0.06, 0, ColorIndex(0), 1, 0, 0, nl, opts.data(), 0.8, 0.8, 1.6, 0.0,
              text_colors.data(), texts.data(), nullptr, nullptr, nullptr, nullptr, colors.data(),
              line_styles.data(), line_widths.data(), symbol_colors.data(), symbol_scales.data(),
              symbol_numbers.data(), symbols.data());

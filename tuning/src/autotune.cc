@@ -139,6 +139,7 @@ double Objective(const std::vector<double>& x, std::vector<double>& /*grad*/, vo
     note = e.what();
   }
   s->path.push_back({x[0], settling, lead, value, note});
+  if (s->options->progress) s->options->progress(static_cast<int>(s->path.size()), value);
   if (value < s->best) {
     s->best = value;
     s->best_x = x;

@@ -2,7 +2,13 @@
 /// Small plotting helper over PLplot (cairo driver): lines and markers with a title, axis
 /// labels and a legend, written to a PNG or SVG file chosen by the file's extension. One plot
 /// per file, or a grid of plots in one file. Not thread-safe (PLplot keeps global state).
+///
+/// Layout rules, so that every figure reads the same way: the legend sits outside the plot box
+/// on its right (it never covers data), titles too long for the box are drawn smaller until they
+/// fit, markers are filled dots large enough to see at the size written, and axis ranges come
+/// from the data unless a plot fixes them.
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -18,13 +24,27 @@ struct PlotSeries {
   PlotStyle style = PlotStyle::kLine;
   /// Colour index: 0 black, 1 red, 2 blue, 3 green, 4 orange, 5 purple, 6 grey (cycled).
   int color = 0;
+  /// Line width (kLine) or marker size (kMarkers), relative to the default (1).
+  double width = 1.0;
+  /// Dashed line (kLine only): for references, bounds and levels.
+  bool dashed = false;
 };
 
 struct Plot {
   std::string title;
+  std::string subtitle;  ///< a second, smaller title line ("" for none)
   std::string x_label;
   std::string y_label;
   std::vector<PlotSeries> series;
+  /// Fixed axis ranges; NaN takes the range from the data (with a 5 % margin on y).
+  double x_min = std::numeric_limits<double>::quiet_NaN();
+  double x_max = std::numeric_limits<double>::quiet_NaN();
+  double y_min = std::numeric_limits<double>::quiet_NaN();
+  double y_max = std::numeric_limits<double>::quiet_NaN();
+  /// Same scale on both axes (paths in the plane, Nyquist plots).
+  bool equal_aspect = false;
+  /// Only the title and the legend of `series` (a key tile for a grid of plots without legends).
+  bool legend_only = false;
 };
 
 struct PlotFileOptions {

@@ -15,6 +15,7 @@
 /// the configuration with the redesigned PD, at the pose period) at most max_ms, and the mean
 /// share of saturated wheel-voltage ticks at most max_saturation. The PD stays a Bessel design.
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,8 @@ struct AutotuneOptions {
   /// Worker threads for the runs of one evaluation (0: every hardware thread); the result does
   /// not depend on it.
   int threads = 0;
+  /// Called after every evaluation with its number (from 1) and objective (for progress lines).
+  std::function<void(int evaluation, double objective)> progress;
 };
 
 struct AutotuneResult {
