@@ -60,7 +60,7 @@ nlohmann::json Summarise(const LoadedDataset& data) {
   return doc;
 }
 
-void PrintTable(const nlohmann::json& doc) {
+void PrintTable(const nlohmann::json& doc, bool brief) {
   std::cout << fmt::format("dataset '{}' ({})\n", doc["name"].get<std::string>(),
                            doc["manifest"].get<std::string>());
   if (doc.contains("robot")) {
@@ -69,6 +69,18 @@ void PrintTable(const nlohmann::json& doc) {
                              r["kinematics"].get<std::string>(), r["wheel_angles"].size(),
                              r["wheel_distance"].dump(), r["wheel_diameter"].dump(),
                              r["wheel_signs"].dump());
+  }
+  if (brief) {
+    // One line per experiment: what it is, how long, how fast it was sampled.
+    std::cout << fmt::format("{:>3} {:<14} {:<6} {:>7} {:>9} {:>8}  {}\n", "#", "kind", "motion", "rows", "span [s]",
+                             "rate [Hz]", "file");
+    for (const auto& e : doc["experiments"]) {
+      std::cout << fmt::format("{:>3} {:<14} {:<6} {:>7} {:>9.2f} {:>8.1f}  {}\n", e["index"].get<int>(),
+                               e["kind"].get<std::string>(), e["motion"].get<std::string>(),
+                               e["rows"].get<std::size_t>(), e["t_end"].get<double>() - e["t_start"].get<double>(),
+                               e["sample_rate"].get<double>(), e["file"].get<std::string>());
+    }
+    return;
   }
   for (const auto& e : doc["experiments"]) {
     std::cout << fmt::format(
@@ -98,13 +110,15 @@ void RegisterInspect(CLI::App& app, Registry& reg) {
                                             "time span, sample rate, every channel and its range");
   auto manifest = std::make_shared<std::string>();
   sub->add_option("dataset", *manifest, "Dataset manifest (omnitune-dataset/1 YAML)")->required();
-  reg.Add(sub, [manifest, &reg]() {
+  auto brief = std::make_shared<bool>(false);
+  sub->add_flag("-b,--brief", *brief, "One line per experiment (kind, motion, rows, time span, sample rate, file)");
+  reg.Add(sub, [manifest, brief, &reg]() {
     const LoadedDataset data = LoadDataset(*manifest, reg.global);
     const nlohmann::json doc = Summarise(data);
     if (reg.global.json) {
       PrintJson(doc);
     } else {
-      PrintTable(doc);
+      PrintTable(doc, *brief);
     }
     return kExitOk;
   });

@@ -112,6 +112,24 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
     }
     int code = step("ident", {"ident", o->manifest, "-o", in("models.json"), "--dead-time", o->dead_time, "--plots",
                               figures + "/ident"});
+    if (code == kExitOk) {
+      // tune needs a body model per pose axis: say which body steps the dataset lacks, naming the
+      // manifest (not the models file of a folder that will not exist).
+      const nlohmann::json fitted = nlohmann::json::parse(Read(work / "models.json"));
+      std::string missing;
+      for (const char* axis : {"v", "vn", "w"}) {
+        if (!fitted.contains("model") || !fitted["model"].contains("body") || !fitted["model"]["body"].contains(axis)) {
+          missing += std::string(missing.empty() ? "" : ", ") + axis;
+        }
+      }
+      if (!missing.empty()) {
+        if (saved != nullptr) std::cout.rdbuf(saved);
+        fail(kExitBadInput);
+        throw std::invalid_argument(o->manifest + ": no valid body_step experiment for motion " + missing +
+                                    ": the pose loops need a body model for each of v, vn and w (add body_step "
+                                    "experiments for them); nothing written");
+      }
+    }
     bool have_deadzone = false;
     if (code == kExitOk) {
       const bool any_dz = std::any_of(dataset.experiments.begin(), dataset.experiments.end(),
@@ -170,6 +188,20 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
       std::vector<std::string> args = {"sweep", "--controller", in("controller.yaml"), "-o", in("sweep.json"),
                                        "--plant", o->plant, "--plots", figures};
       if (!robot.empty()) args.insert(args.end(), {"--robot", robot});
+      // The cases of --validate-args (trajectories, speeds, seed, jobs, feed-forward) apply to the sweep too.
+      for (std::size_t i = 0; i < o->validate_args.size(); ++i) {
+        const std::string& a = o->validate_args[i];
+        const std::string name = a.substr(0, a.find('='));
+        if (name != "--trajectory" && name != "--speeds" && name != "--seed" && name != "-j" && name != "--jobs" &&
+            name != "--feedforward") {
+          continue;
+        }
+        args.push_back(a);
+        while (a.find('=') == std::string::npos && i + 1 < o->validate_args.size() &&
+               o->validate_args[i + 1].rfind("-", 0) != 0) {
+          args.push_back(o->validate_args[++i]);
+        }
+      }
       code = step("sweep", args);
     }
     if (code == kExitOk) {
@@ -207,12 +239,13 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
     {
       std::vector<std::vector<std::string>> rows;
       const auto& mw = models["model"]["wheel"];
-      rows.push_back({"wheel (V -> rad/s)", f4(mw["K"]) + " rad/s/V", f4(mw["tau"]), f4(mw["L"])});
+      rows.push_back({"wheel", "voltage [V] -> wheel speed [rad/s]", f4(mw["K"]) + " rad/s/V", f4(mw["tau"]), f4(mw["L"])});
       for (const char* axis : {"v", "vn", "w"}) {
         const auto& m = models["model"]["body"][axis];
-        rows.push_back({std::string("body ") + axis + " (reference -> speed)", f4(m["K"]), f4(m["tau"]), f4(m["L"])});
+        rows.push_back({std::string("body ") + axis, "reference -> body speed", f4(m["K"]) + " (-)", f4(m["tau"]),
+                        f4(m["L"])});
       }
-      doc_r.Table({"model", "K", "tau [s]", "L [s]"}, rows);
+      doc_r.Table({"model", "input -> output", "K", "tau [s]", "L [s]"}, rows);
     }
     doc_r.Paragraph("The fitted steps (the first-order model K e^(-Ls) / (tau s + 1) against the logged output):");
     add_figures("ident");

@@ -133,9 +133,7 @@ Progress::~Progress() {
   if (s.quiet) return;
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - s.start).count();
   if (s.drew) std::cerr << "\r\033[K";
-  if (s.drew || elapsed >= 1.0) {
-    std::cerr << fmt::format("{}: {}/{} {} in {:.1f} s\n", s.what, s.done, s.total, s.unit, elapsed);
-  }
+  std::cerr << fmt::format("{}: {}/{} {} in {:.1f} s\n", s.what, s.done, s.total, s.unit, elapsed);
 }
 
 std::vector<FigureRecord>& FigureLog() {
@@ -310,10 +308,9 @@ int Main(int argc, char** argv) {
       if (!found.empty()) sub = found.front(), first = i + 1;
     }
     std::string message = e.what();
-    if (dynamic_cast<const CLI::ExtrasError*>(&e) != nullptr) {
-      const std::string unknown = UnknownOption(app, sub, argc, argv, first);
-      if (!unknown.empty()) message = unknown;
-    }
+    // An unknown option explains most parse errors (a misspelt required option is "missing" too).
+    const std::string unknown = UnknownOption(app, sub, argc, argv, first);
+    if (!unknown.empty()) message = unknown;
     const std::string help = sub != nullptr ? "omnitune " + sub->get_name() + " --help" : "omnitune --help";
     std::cerr << "omnitune" << (sub != nullptr ? " " + sub->get_name() : std::string()) << ": error: " << message
               << "\n(run '" << help << "' for usage)\n";

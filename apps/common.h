@@ -82,8 +82,8 @@ void SetDisplayedFolder(const std::string& from, const std::string& to);
 [[nodiscard]] std::string Displayed(const std::string& text);
 
 /// Progress of a loop of `total` items on stderr: on a terminal, one line rewritten in place
-/// (count, rate, time left); otherwise a plain line at most every few seconds and a closing
-/// line when the loop took longer than a second; nothing with --quiet. Tick() is thread-safe.
+/// (count, rate, time left) from the first second on; otherwise a plain line every 5 s; both
+/// end with a closing line (count and time); nothing with --quiet. Tick() is thread-safe.
 class Progress {
  public:
   Progress(const GlobalOptions& g, std::string what, std::size_t total, std::string unit);

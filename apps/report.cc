@@ -164,11 +164,10 @@ std::string ReportDocument::Html(const std::string& folder) const {
     }
   }
   // Marks the page once every figure has decoded: a headless browser reads the attribute back.
-  h << "<script>\n(function(){var imgs=Array.prototype.slice.call(document.images);\n"
-       "Promise.all(imgs.map(function(i){return i.decode().catch(function(){});})).then(function(){\n"
+  h << "<script>\nwindow.addEventListener('load',function(){var imgs=Array.prototype.slice.call(document.images);\n"
        "var bad=imgs.filter(function(i){return !(i.complete&&i.naturalWidth>0);}).length;\n"
-       "document.body.setAttribute('data-figures-loaded',bad===0?'all':'missing '+bad);\n"
-       "document.body.setAttribute('data-figures-count',String(imgs.length));});})();\n</script>\n</body>\n</html>\n";
+       "document.body.setAttribute('data-figures-count',String(imgs.length));\n"
+       "document.body.setAttribute('data-figures-loaded',bad===0?'all':'missing '+bad);});\n</script>\n</body>\n</html>\n";
   return h.str();
 }
 

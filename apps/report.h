@@ -21,8 +21,9 @@ class ReportDocument {
   /// The Markdown text; figures as ![caption](file) followed by the caption in italics.
   [[nodiscard]] std::string Markdown() const;
   /// The HTML page; figures read from `folder` / file and embedded as base64 data URIs. A
-  /// script sets data-figures-loaded on <body> to "all" once every image has decoded (or to
-  /// "missing N" when N did not), which a headless browser test reads back. Throws
+  /// script sets data-figures-loaded on <body> to "all" at the load event when every image has a
+  /// natural width (or to "missing N" when N did not), and data-figures-count to the number of
+  /// images, which a headless browser test reads back. Throws
   /// std::runtime_error when a figure cannot be read.
   [[nodiscard]] std::string Html(const std::string& folder) const;
   /// The figure files, in order.

@@ -18,7 +18,9 @@ function(omnitune_module_tests module)
   target_link_libraries(omnitune_${module}_tests PRIVATE omnitune_testing ${ARGN})
   omnitune_set_warnings(omnitune_${module}_tests)
   add_dependencies(omnitune_${module}_tests omnitune)
-  gtest_discover_tests(omnitune_${module}_tests DISCOVERY_TIMEOUT 60
+  # NO_PRETTY_VALUES: test names end with the name generator's name (or the index), never with a
+  # dump of the parameter's bytes.
+  gtest_discover_tests(omnitune_${module}_tests DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES
     PROPERTIES ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
 endfunction()
 

@@ -237,7 +237,8 @@ TEST_P(RealBodyStep, BodyVelocityFollowsTheReference) {
 
 INSTANTIATE_TEST_SUITE_P(Files, RealBodyStep,
                          ::testing::Values(std::make_pair("v_1.csv", "v"), std::make_pair("vn.csv", "vn"),
-                                           std::make_pair("w_1.csv", "w")));
+                                           std::make_pair("w_1.csv", "w")),
+                         [](const auto& p) { return std::string(p.param.second); });
 
 TEST(RealLogs, DeadZoneStaircaseHeaderlessLoads) {
   OMNITUNE_REQUIRE_REAL_DATA(real);

@@ -60,9 +60,19 @@ inline std::optional<fs::path> RealData() {
   return dir;
 }
 
+/// Why the real logs are not there, for the skip message of the tests that need them.
+inline std::string RealDataMissing() {
+  const char* env = std::getenv("OMNITUNE_REAL_DATA");
+  if (env == nullptr || *env == '\0') {
+    return "needs the real 5DPO logs, not shipped with the repository: OMNITUNE_REAL_DATA is not set (set it to "
+           "the folder that holds 5dpo-msl/)";
+  }
+  return std::string("needs the real 5DPO logs: '") + env + "/5dpo-msl' is not a folder (OMNITUNE_REAL_DATA)";
+}
+
 #define OMNITUNE_REQUIRE_REAL_DATA(var)                                              \
   const auto var##_opt = ::omnitune::testing::RealData();                            \
-  if (!var##_opt) GTEST_SKIP() << "real logs not found (set OMNITUNE_REAL_DATA)";   \
+  if (!var##_opt) GTEST_SKIP() << ::omnitune::testing::RealDataMissing();         \
   const std::filesystem::path var = *var##_opt
 
 inline std::string SourceDir() { return OMNITUNE_SOURCE_DIR; }

@@ -171,7 +171,7 @@ FigureFile WriteCurveFigure(const std::string& path, const std::vector<ScoreCurv
   }
   const int columns = static_cast<int>(std::min<std::size_t>(3, panels.size()));
   const int rows = (static_cast<int>(panels.size()) + columns - 1) / columns;
-  ident::WritePlotGrid(path, panels, columns, {600 * columns, 520 * rows});
+  ident::WritePlotGrid(path, panels, columns, {std::max(900, 600 * columns), 520 * rows});
   return {path, fmt::format("{}(M) of the {}, one panel per trajectory, one curve per speed; the dot marks the "
                             "best M ({}).",
                             metric, what, best.empty() ? "none" : best)};

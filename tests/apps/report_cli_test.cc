@@ -1,0 +1,129 @@
+// The pipeline's report: every figure it names exists as a readable PNG and is referenced from
+// both report.md and report.html, and the HTML page shows every figure in a real headless
+// Chromium (no network). One pipeline run (ideal plant, one trajectory, with a sweep) serves
+// every test of the suite.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <set>
+
+#include "testing/test_util.h"
+
+namespace omnitune::app {
+namespace {
+
+namespace fs = std::filesystem;
+using ::omnitune::testing::ReadFile;
+using ::omnitune::testing::RunCli;
+using ::omnitune::testing::SourceDir;
+using ::omnitune::testing::TempDir;
+using ::testing::HasSubstr;
+
+// Width and height of a PNG from its IHDR chunk; {0, 0} when the file is not a PNG.
+std::pair<std::uint32_t, std::uint32_t> PngSize(const std::string& bytes) {
+  static const std::string kSignature = "\x89PNG\r\n\x1a\n";
+  if (bytes.size() < 24 || bytes.compare(0, 8, kSignature) != 0 || bytes.compare(12, 4, "IHDR") != 0) return {0, 0};
+  const auto be32 = [&](std::size_t at) {
+    std::uint32_t v = 0;
+    for (std::size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<unsigned char>(bytes[at + i]);
+    return v;
+  };
+  return {be32(16), be32(20)};
+}
+
+class PipelineReport : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir();
+    out_ = (dir_->path() / "out").string();
+    const auto r = RunCli("-q pipeline '" + SourceDir() + "/datasets/sim-5dpo/dataset.yaml' -o '" + out_ +
+                          "' --plant ideal --sweep --validate-args=--trajectory,square,--speeds,1.0");
+    code_ = r.code;
+    err_ = r.err;
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  void SetUp() override { ASSERT_EQ(code_, 0) << err_; }
+
+  // The figures report.md names: ![caption](file).
+  static std::vector<std::string> MarkdownFigures() {
+    const std::string md = ReadFile(out_ + "/report.md");
+    std::vector<std::string> files;
+    const std::regex image(R"(!\[[^\]]*\]\(([^)]+)\))");
+    for (auto it = std::sregex_iterator(md.begin(), md.end(), image); it != std::sregex_iterator(); ++it) {
+      files.push_back((*it)[1].str());
+    }
+    return files;
+  }
+
+  static TempDir* dir_;
+  static std::string out_;
+  static int code_;
+  static std::string err_;
+};
+
+TempDir* PipelineReport::dir_ = nullptr;
+std::string PipelineReport::out_;
+int PipelineReport::code_ = -1;
+std::string PipelineReport::err_;
+
+TEST_F(PipelineReport, EveryFigureExistsIsAPngOfASensibleSizeAndIsInBothReports) {
+  const std::vector<std::string> figures = MarkdownFigures();
+  // ident overview pages, six dead-zone trials, the margins, one validation run, the sweep.
+  EXPECT_GE(figures.size(), 11u);
+  const std::string html = ReadFile(out_ + "/report.html");
+  std::set<std::string> kinds;
+  for (const auto& f : figures) {
+    SCOPED_TRACE(f);
+    const fs::path p = fs::path(out_) / f;
+    ASSERT_TRUE(fs::is_regular_file(p));
+    const std::string bytes = ReadFile(p.string());
+    EXPECT_GT(bytes.size(), 10000u) << "a PNG with almost nothing drawn";
+    const auto [w, h] = PngSize(bytes);
+    EXPECT_GE(w, 800u);
+    EXPECT_LE(w, 3000u);
+    EXPECT_GE(h, 400u);
+    EXPECT_LE(h, 2000u);
+    // report.html embeds the same file (named in data-file) as a data URI.
+    EXPECT_THAT(html, HasSubstr("data-file=\"" + f + "\""));
+    kinds.insert(fs::path(f).stem().string().substr(0, 6));
+  }
+  for (const char* kind : {"overvi", "deadzo", "margin", "valida", "sweep_"}) EXPECT_EQ(kinds.count(kind), 1u) << kind;
+  EXPECT_EQ(html.find("src=\"figures/"), std::string::npos) << "report.html must not depend on files beside it";
+  EXPECT_THAT(html, HasSubstr("data:image/png;base64,"));
+}
+
+TEST_F(PipelineReport, TheReportSaysWhatEachFigureShowsWithUnits) {
+  const std::string md = ReadFile(out_ + "/report.md");
+  EXPECT_THAT(md, HasSubstr("Nyquist"));
+  EXPECT_THAT(md, HasSubstr("e_h(M)"));
+  EXPECT_THAT(md, HasSubstr("| e_d,max [m] |"));
+  EXPECT_THAT(md, HasSubstr("| tau [s] |"));
+}
+
+TEST_F(PipelineReport, EveryFigureLoadsInHeadlessChromium) {
+  const char* chromium = "/usr/bin/chromium";
+  if (!fs::exists(chromium)) GTEST_SKIP() << "Chromium not installed (" << chromium << "; scripts/setup installs it)";
+  const TempDir profile;
+  const std::string dom = (profile.path() / "dom.html").string();
+  // No network: every request goes to a closed local port; the page needs none.
+  const std::string cmd = std::string("timeout 120 ") + chromium +
+                          " --headless --no-sandbox --disable-gpu --no-first-run --disable-extensions"
+                          " --proxy-server=127.0.0.1:9 --user-data-dir='" + (profile.path() / "profile").string() +
+                          "' --dump-dom 'file://" + out_ + "/report.html' >'" + dom + "' 2>/dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const std::string page = ReadFile(dom);
+  const std::size_t figures = MarkdownFigures().size();
+  EXPECT_THAT(page, HasSubstr("data-figures-loaded=\"all\""));
+  EXPECT_THAT(page, HasSubstr("data-figures-count=\"" + std::to_string(figures) + "\""));
+}
+
+}  // namespace
+}  // namespace omnitune::app
