@@ -9,6 +9,7 @@
 
 #include "common.h"
 #include "omnitune/ident/deadzone.h"
+#include "omnitune/ident/deadzone_json.h"
 #include "omnitune/ident/deadzone_plot.h"
 #include "omnitune/ident/deadzone_table.h"
 
@@ -35,70 +36,6 @@ void ValidateOption(const T& options, const std::string& what) {
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(what + ": " + e.what());
   }
-}
-
-nlohmann::json Number(double v, bool present) {
-  return present ? nlohmann::json(v) : nlohmann::json(nullptr);
-}
-
-nlohmann::json TrialJson(std::size_t experiment, const ident::ExperimentSpec& x,
-                         const ident::DeadzoneTrialResult& r) {
-  nlohmann::json t = {{"experiment", experiment},
-                      {"source", "log"},
-                      {"file", x.file},
-                      {"motion", ident::ToString(x.motion)},
-                      {"channel", r.channel},
-                      {"input", r.input},
-                      {"dead_zone", Number(r.dead_zone, r.ok())},
-                      {"breakaway", Number(r.breakaway, r.ok())},
-                      {"direction", r.direction},
-                      {"valid", r.ok()},
-                      {"status", ident::ToString(r.status)},
-                      {"reason", r.ok() ? "" : r.message},
-                      {"notes", r.ok() ? r.message : ""},
-                      {"errors", r.errors}};
-  t["noise"] = nlohmann::json::array();
-  for (const auto& n : r.noise) {
-    t["noise"].push_back({{"input", n.input},
-                          {"output", n.output},
-                          {"offset", n.offset},
-                          {"sigma", n.sigma},
-                          {"quantum", n.quantum},
-                          {"band", n.band},
-                          {"samples", n.samples}});
-  }
-  t["directions"] = nlohmann::json::array();
-  for (const auto& d : r.directions) {
-    const bool ok = d.status == ident::DeadzoneStatus::kOk;
-    t["directions"].push_back({{"sign", d.sign},
-                               {"status", ident::ToString(d.status)},
-                               {"message", d.message},
-                               {"channel", ok ? x.output[d.channel] : ""},
-                               {"dead_zone", Number(d.dead_zone, ok)},
-                               {"breakaway", Number(d.breakaway, ok)},
-                               {"used", d.used},
-                               {"errors", d.errors}});
-  }
-  t["holds"] = nlohmann::json::array();
-  for (const auto& h : r.holds) {
-    t["holds"].push_back({{"t_start", h.t_start},
-                          {"t_end", h.t_end},
-                          {"level", h.level},
-                          {"response", h.response},
-                          {"moving", h.moving},
-                          {"zero", h.zero},
-                          {"direction", h.direction},
-                          {"from_rest", h.from_rest},
-                          {"used", h.used},
-                          {"moved", h.moved},
-                          {"disagrees", h.disagrees}});
-  }
-  return t;
-}
-
-nlohmann::json StatsJson(const ident::SummaryStatistics& s) {
-  return {{"n", s.n},           {"mean", s.mean}, {"std", s.std},
-          {"median", s.median}, {"min", s.min},   {"max", s.max}};
 }
 
 void PrintTables(const nlohmann::json& doc) {
@@ -153,9 +90,8 @@ int Run(const Opts& o, const GlobalOptions& g) {
   if (o.manifest.empty() && o.table.empty()) {
     throw std::invalid_argument("give a dataset manifest, a --table of hand-read trials, or both");
   }
-  nlohmann::json doc;
-  doc["format"] = "omnitune-deadzone/1";
-  doc["trials"] = nlohmann::json::array();
+  ident::DeadzoneDocument document;
+  document.compensation_options = o.compensation;
   std::vector<std::pair<ident::Motion, double>> dead_zones;
   std::vector<std::string> failures;
 
@@ -171,7 +107,7 @@ int Run(const Opts& o, const GlobalOptions& g) {
       Note(g, "loaded " + x.file + " (" + std::to_string(log.size()) + " samples)");
       const ident::DeadzoneTrialResult r =
           ident::AnalyseDeadzone(log, x.input, x.output, o.analysis);
-      doc["trials"].push_back(TrialJson(x.index, x, r));
+      document.logged.push_back({x, r});
       if (!o.plots.empty()) {
         // Numbered as the rows of the trials table (the trial's place among the dead-zone trials).
         const std::size_t row = n - 1;
@@ -208,37 +144,18 @@ int Run(const Opts& o, const GlobalOptions& g) {
   }
   if (!o.table.empty()) {
     RequireFile(o.table, "--table");
-    for (const auto& row : ident::ReadDeadzoneTable(o.table)) {
-      doc["trials"].push_back({{"experiment", nullptr},
-                               {"source", "table"},
-                               {"file", o.table},
-                               {"line", row.line},
-                               {"trial", row.trial},
-                               {"motion", ident::ToString(row.motion)},
-                               {"channel", ""},
-                               {"dead_zone", row.voltage},
-                               {"breakaway", nullptr},
-                               {"valid", true},
-                               {"status", "ok"},
-                               {"reason", ""}});
+    document.table_file = o.table;
+    document.table = ident::ReadDeadzoneTable(o.table);
+    for (const auto& row : document.table) {
       dead_zones.emplace_back(row.motion, row.voltage);
     }
   }
 
-  const auto stats = ident::SummariseDeadzones(dead_zones);
-  doc["statistics"] = nlohmann::json::object();
-  for (const auto& [motion, s] : stats) doc["statistics"][ident::ToString(motion)] = StatsJson(s);
-  const ident::CompensationResult comp = ident::ComputeCompensation(stats, o.compensation);
-  if (comp.status != ident::CompensationStatus::kNoTrials) {
-    doc["compensation"] = {{"V0", comp.V0},
-                           {"Vd", comp.Vd},
-                           {"v0_ratio", o.compensation.v0_ratio},
-                           {"reduction", o.compensation.reduction},
-                           {"from_motion", ident::ToString(comp.from_motion)},
-                           {"median", comp.median},
-                           {"min_dead_zone", comp.min_dead_zone},
-                           {"below_all_trials", comp.status == ident::CompensationStatus::kOk}};
-  }
+  document.statistics = ident::SummariseDeadzones(dead_zones);
+  document.compensation = ident::ComputeCompensation(document.statistics, o.compensation);
+  const ident::CompensationResult& comp = document.compensation;
+  const std::string text = ident::DeadzoneJson(document);
+  const nlohmann::json doc = nlohmann::json::parse(text);
 
   if (g.json) {
     PrintJson(doc);
@@ -258,7 +175,7 @@ int Run(const Opts& o, const GlobalOptions& g) {
   if (!failures.empty())
     Warn(std::to_string(failures.size()) + " invalid trial(s) left out of the statistics");
   if (comp.status == ident::CompensationStatus::kV0NotBelowAll) Warn(comp.message);
-  WriteFileAtomic(o.output, doc.dump(2) + "\n");
+  WriteFileAtomic(o.output, text);
   Note(g, "wrote " + o.output);
   return kExitOk;
 }
