@@ -89,11 +89,11 @@ void RegisterIdent(CLI::App& app, Registry& reg) {
         const std::size_t first = p * kPerPage, last = std::min(report.segments.size(), first + kPerPage) - 1;
         const std::string name = pages == 1 ? "overview.png" : fmt::format("overview_{}.png", p + 1);
         figures.push_back({(std::filesystem::path(o->plots) / name).string(),
-                           fmt::format("Step segments {} to {} (numbers as in the ident table's seg column): the "
-                                       "logged output (blue dots) and the fitted first-order step response (red), "
-                                       "time from the step; \"not used\" tiles were left out of the models (see "
-                                       "the table for why). One larger plot per segment: segment_NNN.png.",
-                                       first, last)});
+                           fmt::format("Step segments {} to {} (the seg column of the ident table): logged output "
+                                       "(blue dots) and fitted first-order response (red) against the time from "
+                                       "the step; \"not used\" tiles are left out of the models.{}",
+                                       first, last,
+                                       p == 0 ? " One larger plot per segment: ident/segment_NNN.png." : "")});
       }
       RecordFigures(reg.global, "ident", figures, o->plots);
       Note(reg.global, fmt::format("  and {} per-segment plots (segment_NNN.png)", report.segments.size()));

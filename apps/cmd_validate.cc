@@ -297,7 +297,8 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
       std::string limits = fmt::format("e_d,max <= {:.3f} m", o->max_distance);
       if (o->max_e_h > 0.0) limits += fmt::format(", e_h <= {:.2f}", o->max_e_h);
       std::cout << (failures.empty()
-                        ? fmt::format("verdict: accepted: {} runs, every run finished with {}\n", runs.size(), limits)
+                        ? fmt::format("verdict: accepted: {} run{}, every run finished with {}\n", runs.size(),
+                                      runs.size() == 1 ? "" : "s", limits)
                         : fmt::format("verdict: rejected: {} of {} checks failed ({}; see the warnings)\n",
                                       failures.size(), runs.size(), limits));
     }

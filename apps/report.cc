@@ -67,6 +67,15 @@ std::string Base64(const std::string& bytes) {
   return out;
 }
 
+// The alt text of a figure: its caption up to the first ':' (at most 80 characters).
+std::string ShortLabel(const std::string& caption) {
+  std::string s = caption.substr(0, caption.find(':'));
+  if (s.size() > 80) s = s.substr(0, 77) + "...";
+  std::string out;
+  for (char c : s) out += (c == '[' || c == ']') ? '(' : c;
+  return out;
+}
+
 std::string Cell(const std::string& s) {
   std::string out;
   for (char c : s) out += c == '|' ? std::string("\\|") : std::string(1, c);
@@ -118,7 +127,7 @@ std::string ReportDocument::Markdown() const {
         md << '\n';
         break;
       }
-      case Block::Kind::kFigure: md << "![" << b.extra << "](" << b.text << ")\n\n*" << b.extra << "*\n\n"; break;
+      case Block::Kind::kFigure: md << "![" << ShortLabel(b.extra) << "](" << b.text << ")\n\n*" << b.extra << "*\n\n"; break;
     }
   }
   return md.str();
@@ -156,7 +165,7 @@ std::string ReportDocument::Html(const std::string& folder) const {
         if (!in) throw std::runtime_error("report: cannot read the figure " + p.string());
         std::ostringstream bytes;
         bytes << in.rdbuf();
-        h << "<figure><img src=\"data:image/png;base64," << Base64(bytes.str()) << "\" alt=\"" << Escape(b.extra)
+        h << "<figure><img src=\"data:image/png;base64," << Base64(bytes.str()) << "\" alt=\"" << Escape(ShortLabel(b.extra))
           << "\" data-file=\"" << Escape(b.text) << "\"><figcaption>" << InlineHtml(b.extra)
           << "</figcaption></figure>\n";
         break;

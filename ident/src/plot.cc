@@ -147,11 +147,11 @@ void Draw(const Plot& plot, double char_scale) {
     plbox("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
     pllab(plot.x_label.c_str(), plot.y_label.c_str(), "");
   }
-  // Titles shrink until they fit the (sub)page (a sans-serif character is about 0.64 of its
+  // Titles shrink until they fit the (sub)page (a sans-serif character is about 0.7 of its
   // height wide); they are centred on the box and legend together.
   {
     const double box_mm = 0.96 * page_w;
-    const double need_mm = 0.64 * ht * 1.1 * static_cast<double>(plot.title.size());
+    const double need_mm = 0.7 * ht * 1.1 * static_cast<double>(plot.title.size());
     const double scale = need_mm > box_mm && need_mm > 0.0 ? box_mm / need_mm : 1.0;
     // The subpage's middle in the viewport's fraction: the viewport spans [left, right] of it.
     const double centre = plot.legend_only ? 0.5 : (0.5 - vl) / (vr - vl);
@@ -159,7 +159,7 @@ void Draw(const Plot& plot, double char_scale) {
     const double title_line = plot.subtitle.empty() ? 1.0 : 2.4;
     plmtex("t", title_line / scale, centre, 0.5, plot.title.c_str());
     if (!plot.subtitle.empty()) {
-      const double need_sub = 0.64 * ht * 0.9 * static_cast<double>(plot.subtitle.size());
+      const double need_sub = 0.7 * ht * 0.9 * static_cast<double>(plot.subtitle.size());
       const double sub_scale = need_sub > box_mm && need_sub > 0.0 ? box_mm / need_sub : 1.0;
       plschr(0.0, char_scale * 0.9 * sub_scale);
       plmtex("t", 0.8 / sub_scale, centre, 0.5, plot.subtitle.c_str());

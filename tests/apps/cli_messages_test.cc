@@ -187,15 +187,7 @@ TEST(CliMessages, TheBundledExampleGivesAClearErrorNamingNoTemporaryFolder) {
   EXPECT_FALSE(fs::exists(dir / "out"));
 }
 
-TEST(CliMessages, PipelinePrintsNoEmptyExportHeadings) {
-  TempDir dir;
-  const auto r = RunCli("pipeline '" + kSim + "' -o '" + (dir / "out") +
-                        "' --plant ideal --validate-args=--trajectory,square,--speeds,1.0");
-  EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_THAT(r.out, Not(HasSubstr("== export")));
-  EXPECT_THAT(r.err, HasSubstr("omni_controller.ros2.yaml (ros2)"));
-  EXPECT_THAT(r.err + r.out, Not(HasSubstr(".tmp")));
-}
+// The pipeline's headings and "wrote" lines: checked on the report test's run (report_cli_test.cc).
 
 }  // namespace
 }  // namespace omnitune::app

@@ -1,7 +1,7 @@
 // The pipeline's report: every figure it names exists as a readable PNG and is referenced from
 // both report.md and report.html, and the HTML page shows every figure in a real headless
-// Chromium (no network). One pipeline run (ideal plant, one trajectory, with a sweep) serves
-// every test of the suite.
+// Chromium (no network). One pipeline run (ideal plant, one trajectory, with a sweep) per test
+// process: two tests, so CTest (a process per test) runs the pipeline twice.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -23,6 +23,7 @@ using ::omnitune::testing::RunCli;
 using ::omnitune::testing::SourceDir;
 using ::omnitune::testing::TempDir;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 // Width and height of a PNG from its IHDR chunk; {0, 0} when the file is not a PNG.
 std::pair<std::uint32_t, std::uint32_t> PngSize(const std::string& bytes) {
@@ -41,9 +42,10 @@ class PipelineReport : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new TempDir();
     out_ = (dir_->path() / "out").string();
-    const auto r = RunCli("-q pipeline '" + SourceDir() + "/datasets/sim-5dpo/dataset.yaml' -o '" + out_ +
+    const auto r = RunCli("pipeline '" + SourceDir() + "/datasets/sim-5dpo/dataset.yaml' -o '" + out_ +
                           "' --plant ideal --sweep --validate-args=--trajectory,square,--speeds,1.0");
     code_ = r.code;
+    out_text_ = r.out;
     err_ = r.err;
   }
   static void TearDownTestSuite() {
@@ -66,12 +68,14 @@ class PipelineReport : public ::testing::Test {
   static TempDir* dir_;
   static std::string out_;
   static int code_;
+  static std::string out_text_;
   static std::string err_;
 };
 
 TempDir* PipelineReport::dir_ = nullptr;
 std::string PipelineReport::out_;
 int PipelineReport::code_ = -1;
+std::string PipelineReport::out_text_;
 std::string PipelineReport::err_;
 
 TEST_F(PipelineReport, EveryFigureExistsIsAPngOfASensibleSizeAndIsInBothReports) {
@@ -98,14 +102,17 @@ TEST_F(PipelineReport, EveryFigureExistsIsAPngOfASensibleSizeAndIsInBothReports)
   for (const char* kind : {"overvi", "deadzo", "margin", "valida", "sweep_"}) EXPECT_EQ(kinds.count(kind), 1u) << kind;
   EXPECT_EQ(html.find("src=\"figures/"), std::string::npos) << "report.html must not depend on files beside it";
   EXPECT_THAT(html, HasSubstr("data:image/png;base64,"));
-}
-
-TEST_F(PipelineReport, TheReportSaysWhatEachFigureShowsWithUnits) {
+  // What each figure shows, with units in the tables.
   const std::string md = ReadFile(out_ + "/report.md");
   EXPECT_THAT(md, HasSubstr("Nyquist"));
   EXPECT_THAT(md, HasSubstr("e_h(M)"));
   EXPECT_THAT(md, HasSubstr("| e_d,max [m] |"));
   EXPECT_THAT(md, HasSubstr("| tau [s] |"));
+  EXPECT_THAT(md, HasSubstr("| wheel |"));
+  // The terminal: no empty export headings, a "wrote" line per export, no temporary folder.
+  EXPECT_THAT(out_text_, Not(HasSubstr("== export")));
+  EXPECT_THAT(err_, HasSubstr("omni_controller.ros2.yaml (ros2)"));
+  EXPECT_THAT(err_ + out_text_, Not(HasSubstr(".tmp")));
 }
 
 TEST_F(PipelineReport, EveryFigureLoadsInHeadlessChromium) {

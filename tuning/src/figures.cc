@@ -54,7 +54,8 @@ RunTrace TraceOf(const ValidationResult& run) {
 
 RunTrace TraceOf(const RecordedRun& run) {
   RunTrace t;
-  t.title = fmt::format("{} at {:.2f} m/s, M = {} (recorded: {})", run.trajectory, run.speed, run.window, run.file);
+  t.title = fmt::format("{} at {:.2f} m/s, M = {} (recorded)", run.trajectory, run.speed, run.window);
+  t.source = run.file;
   const double t0 = run.t.empty() ? 0.0 : run.t.front();
   for (double x : run.t) t.t.push_back(x - t0);  // time from the first active row
   t.robot = run.robot;
@@ -85,20 +86,20 @@ std::vector<FigureFile> WriteRunFigures(const std::string& dir, const std::strin
       const double e = std::hypot(r.robot[k].x - r.reference[k].x, r.robot[k].y - r.reference[k].y);
       e_max = std::max(e_max, e);
       ed.x.push_back(r.t[k]);
-      ed.y.push_back(e);
+      ed.y.push_back(1e3 * e);  // mm: short tick labels
       eth.x.push_back(r.t[k]);
       eth.y.push_back(WrapDeg(r.robot[k].theta - r.reference[k].theta));
     }
     path.series = {ref, robot};
     path.equal_aspect = true;
     path.title = r.title;
-    path.subtitle = "robot: blue, reference: black dashed";
+    path.subtitle = (r.source.empty() ? "" : r.source + "; ") + "robot: blue, reference: black dashed";
     path.x_label = "x [m]";
     path.y_label = "y [m]";
     distance.series = {ed};
     distance.title = "distance to the reference";
     distance.x_label = "t [s]";
-    distance.y_label = "e_d [m]";
+    distance.y_label = "e_d [mm]";
     distance.y_min = 0.0;
     heading.series = {eth};
     heading.title = "heading error";
@@ -107,9 +108,9 @@ std::vector<FigureFile> WriteRunFigures(const std::string& dir, const std::strin
     const std::string file = (fs::path(dir) / fmt::format("{}_{:02d}.png", stem, i)).string();
     ident::WritePlotGrid(file, {path, distance, heading}, 3, {1800, 640});
     files.push_back({file, fmt::format("Run {}: {}. Left, the path (robot solid, reference dashed); middle, the "
-                                       "distance to the reference over time (largest {:.3f} m); right, the heading "
+                                       "distance to the reference over time (largest {:.1f} mm); right, the heading "
                                        "error.",
-                                       i, r.title, e_max)});
+                                       i, r.title, 1e3 * e_max)});
   }
   return files;
 }

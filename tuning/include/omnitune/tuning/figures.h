@@ -29,6 +29,7 @@ struct FigureFile {
 /// One run to draw: robot and reference poses at the same ticks (world frame).
 struct RunTrace {
   std::string title;                 ///< e.g. "square at 0.50 m/s, M = 5"
+  std::string source;                ///< the log file of a recorded run ("" for none)
   std::vector<double> t;             ///< [s]
   std::vector<control::Pose> robot;  ///< [m, m, rad]
   std::vector<control::Pose> reference;
@@ -40,7 +41,7 @@ struct RunTrace {
 [[nodiscard]] RunTrace TraceOf(const RecordedRun& run);
 
 /// Per run, `dir/<stem>_<NN>.png` (NN: the run's index, as in the tables): three panels, the
-/// path in the plane (equal scales) with the reference, e_d(t) [m] and the heading error [deg].
+/// path in the plane (equal scales) with the reference, e_d(t) [mm] and the heading error [deg].
 /// Throws std::invalid_argument when `dir` is not a folder.
 [[nodiscard]] std::vector<FigureFile> WriteRunFigures(const std::string& dir, const std::string& stem,
                                                       const std::vector<RunTrace>& runs);
