@@ -169,6 +169,7 @@ double Record(Search& s, const std::vector<double>& x, std::vector<ValidationRes
     }
   }
   s.path.push_back({x[0], s.Settling(x), s.Lead(x), value, note, simulated});
+  if (s.options->progress) s.options->progress(static_cast<int>(s.path.size()), value);
   if (value < s.best) {
     s.best = value;
     s.best_x = x;
