@@ -23,7 +23,8 @@ struct Opts {
   std::string plots;
   ident::CompensationOptions compensation;
   ident::DeadzoneOptions analysis;
-  bool skip_invalid = false;
+  bool strict = false;  // fail on a trial without a dead zone instead of leaving it out
+  bool skip_invalid = false;  // the default since strict exists; kept for old scripts
 };
 
 // Runs a Validate() and names the command-line option in its message.
@@ -239,18 +240,23 @@ int Run(const Opts& o, const GlobalOptions& g) {
   } else {
     PrintTables(doc);
   }
-  for (const auto& f : failures) std::cerr << "omnitune deadzone: " << f << '\n';
-  if (!failures.empty() && !o.skip_invalid) {
+  if (!failures.empty() && o.strict) {
+    for (const auto& f : failures) std::cerr << "omnitune deadzone: " << f << '\n';
     std::cerr << "omnitune deadzone: " << failures.size() << " trial(s) gave no dead zone; "
-              << o.output << " not written (--skip-invalid leaves them out of the statistics)\n";
+              << o.output << " not written (without --strict they are left out of the statistics)\n";
     return kExitRejected;
   }
+  // A degenerate trial (never at rest, never moving, no staircase) says nothing about the
+  // dead zone: it is left out, named, and the others decide.
+  for (const auto& f : failures) Warn("deadzone: trial left out: " + f);
   if (comp.status == ident::CompensationStatus::kNoTrials) {
     std::cerr << "omnitune deadzone: " << comp.message << "; " << o.output << " not written\n";
     return kExitRejected;
   }
-  if (!failures.empty())
-    Warn(std::to_string(failures.size()) + " invalid trial(s) left out of the statistics");
+  if (!failures.empty()) {
+    Warn(fmt::format("deadzone: {} invalid trial(s) left out of the statistics, {} used", failures.size(),
+                     dead_zones.size()));
+  }
   if (comp.status == ident::CompensationStatus::kV0NotBelowAll) Warn(comp.message);
   WriteFileAtomic(o.output, doc.dump(2) + "\n");
   Note(g, "wrote " + o.output);
@@ -292,9 +298,12 @@ void RegisterDeadzone(CLI::App& app, Registry& reg) {
       ->capture_default_str();
   sub->add_option("--plots", o->plots,
                   "Folder for one plot per trial: staircase, wheel speeds, detected levels (PNG)");
-  sub->add_flag(
-      "--skip-invalid", o->skip_invalid,
-      "Leave trials that give no dead zone out of the statistics instead of failing (exit 1)");
+  sub->add_flag("--strict", o->strict,
+                "Fail (exit 1, nothing written) when a trial gives no dead zone, instead of leaving it "
+                "out of the statistics with a warning");
+  sub->add_flag("--skip-invalid", o->skip_invalid,
+                "Leave trials that give no dead zone out of the statistics (the default; kept for old "
+                "scripts)");
   reg.Add(sub, [o, &reg]() -> int { return Run(*o, reg.global); });
 }
 

@@ -198,7 +198,7 @@ std::string OneBadTrial(const TempDir& dir, const std::string& kind) {
   return dir / "dataset.yaml";
 }
 
-TEST(DeadzoneCli, TrialsWithoutDeadZoneExitOneAndWriteNothing) {
+TEST(DeadzoneCli, TrialsWithoutDeadZoneAreLeftOutWithAWarning) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"no_staircase", "no staircase: the inputs [V1] never hold a non-zero level"},
       {"never_moved", "the wheels never moved in the positive direction (highest level 1.8200 V)"},
@@ -206,25 +206,31 @@ TEST(DeadzoneCli, TrialsWithoutDeadZoneExitOneAndWriteNothing) {
   for (const auto& [kind, message] : cases) {
     const TempDir dir;
     const std::string manifest = OneBadTrial(dir, kind);
+    // By default the degenerate trial is named in a warning and the good trial alone sets V0.
+    const auto s = RunCli("--json -q deadzone " + Q(manifest) + " -o " + Q(dir / "dz.json"));
+    ASSERT_EQ(s.code, 0) << kind << "\n" << s.err;
+    EXPECT_NE(s.err.find("trial left out: experiment 1"), std::string::npos) << s.err;
+    EXPECT_NE(s.err.find("bad.csv: " + message), std::string::npos) << kind << "\n" << s.err;
+    EXPECT_NE(s.err.find("1 invalid trial(s) left out of the statistics, 1 used"), std::string::npos) << s.err;
+    const auto doc = nlohmann::json::parse(ReadFile(dir / "dz.json"));
+    EXPECT_EQ(doc["statistics"]["w"]["n"], 1);
+    EXPECT_FALSE(doc["trials"][1]["valid"].get<bool>());
+    EXPECT_EQ(doc["trials"][1]["status"], kind);
+    EXPECT_TRUE(doc["trials"][1]["dead_zone"].is_null());
+    EXPECT_GT(doc["compensation"]["V0"].get<double>(), 0.0);
+    EXPECT_GT(doc["compensation"]["Vd"].get<double>(), 0.0);
+    // --skip-invalid (the old opt-in) still means the same.
+    EXPECT_EQ(RunCli("-q deadzone " + Q(manifest) + " --skip-invalid -o " + Q(dir / "dz2.json")).code, 0);
+
+    // --strict: exit 1 and nothing written.
     WriteFile(dir / "dz.json", "keep me");
-    const auto r = RunCli("-q deadzone " + Q(manifest) + " -o " + Q(dir / "dz.json"));
+    const auto r = RunCli("-q deadzone " + Q(manifest) + " --strict -o " + Q(dir / "dz.json"));
     EXPECT_EQ(r.code, 1) << kind << "\n" << r.err;
     EXPECT_NE(r.err.find("bad.csv: " + message), std::string::npos) << kind << "\n" << r.err;
     EXPECT_NE(r.err.find("[" + kind + "]"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("not written"), std::string::npos) << r.err;
     EXPECT_EQ(ReadFile(dir / "dz.json"), "keep me") << kind;
     EXPECT_NE(r.out.find("INVALID"), std::string::npos) << r.out;
-
-    // --skip-invalid: the good trial alone sets V0.
-    const auto s =
-        RunCli("--json -q deadzone " + Q(manifest) + " --skip-invalid -o " + Q(dir / "dz.json"));
-    ASSERT_EQ(s.code, 0) << kind << "\n" << s.err;
-    EXPECT_NE(s.err.find("1 invalid trial(s) left out"), std::string::npos) << s.err;
-    const auto doc = nlohmann::json::parse(ReadFile(dir / "dz.json"));
-    EXPECT_EQ(doc["statistics"]["w"]["n"], 1);
-    EXPECT_FALSE(doc["trials"][1]["valid"].get<bool>());
-    EXPECT_EQ(doc["trials"][1]["status"], kind);
-    EXPECT_TRUE(doc["trials"][1]["dead_zone"].is_null());
   }
 }
 
