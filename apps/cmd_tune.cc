@@ -74,8 +74,8 @@ void PrintMargins(const tuning::LoopReport& r, double max_ms) {
                            G(m.gain_margin), G(m.phase_margin_deg), G(m.delay_margin), G(m.peak_sensitivity),
                            G(m.bandwidth));
   if (!r.corners.empty()) {
-    std::cout << fmt::format("   {:>8} {:>7}{}", r.spread_stable ? "yes" : "NO", G(r.worst_ms),
-                             r.worst_ms > max_ms ? " (> max)" : "");
+    std::cout << fmt::format("   {:>8} {:>7}{}  at {}", r.spread_stable ? "yes" : "NO", G(r.worst_ms),
+                             r.worst_ms > max_ms ? " (> max)" : "", r.corner_groups[r.worst_corner]);
   }
   std::cout << '\n';
 }
@@ -105,7 +105,7 @@ void PrintTable(const tuning::TuneResult& res, const TuneCli& o) {
   std::cout << fmt::format("margins (discrete, wheel at {} s with ZOH and dead time, pose at {} s):\n",
                            c.wheel_pi.period, c.pose.period);
   std::cout << fmt::format("  {:<9} {:>6} {:>9} {:>9} {:>9} {:>7} {:>10}   {:>8} {:>7}\n", "loop", "stable", "GM",
-                           "PM [deg]", "DM [s]", "Ms", "BW [rad/s]", "spread", "worst Ms");
+                           "PM [deg]", "DM [s]", "Ms", "BW [rad/s]", "region", "worst Ms");
   PrintMargins(res.wheel, o.opts.max_ms);
   for (const auto& p : res.pose) PrintMargins(p, o.opts.max_ms);
 }

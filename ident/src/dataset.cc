@@ -425,6 +425,8 @@ Dataset LoadManifest(const std::string& path) {
         const auto motion = ParseMotion(m);
         if (!motion) Fail(path, e["motion"], prefix + ".motion", "unknown motion '" + m + "', expected v, vn or w");
         x.motion = *motion;
+      } else if (x.kind == ExperimentKind::kWheelStep) {
+        x.has_motion = false;  // motor-only runs: grouped by motor
       } else {
         Fail(path, e, prefix + ".motion", "missing, expected v, vn or w");
       }

@@ -32,6 +32,136 @@ ParameterStatistics Stats(const std::vector<const SegmentReport*>& segs) {
   return {Summarise(K), Summarise(tau), Summarise(L)};
 }
 
+constexpr double kZ95 = 1.959963984540054;
+
+// Mean of the per-motion means (the paper's Table 1 rule) over the motions present; the pooled
+// mean when no segment has a motion.
+FirstOrderModel PaperRule(const std::map<std::string, ParameterStatistics>& t) {
+  FirstOrderModel m{0.0, 0.0, 0.0};
+  double count = 0.0;
+  for (const char* motion : {"v", "vn", "w"}) {
+    auto mt = t.find(motion);
+    if (mt == t.end()) continue;
+    m.K += mt->second.K.mean;
+    m.tau += mt->second.tau.mean;
+    m.L += mt->second.L.mean;
+    count += 1.0;
+  }
+  if (count == 0.0) {
+    const auto& a = t.at("all");
+    return {a.K.mean, a.tau.mean, a.L.mean};
+  }
+  return {m.K / count, m.tau / count, m.L / count};
+}
+
+// The region of one parameter: values and the 95 % half-widths of their fits.
+ParameterRegion Region(const std::vector<double>& v, const std::vector<double>& half95, double z, double floor) {
+  ParameterRegion r;
+  const SummaryStatistics st = Summarise(v);
+  double se2 = 0.0;
+  double cnt = 0.0;
+  for (double h : half95) {
+    if (!std::isfinite(h)) continue;
+    se2 += (h / kZ95) * (h / kZ95);
+    cnt += 1.0;
+  }
+  se2 = cnt > 0.0 ? se2 / cnt : 0.0;
+  const double n = static_cast<double>(std::max<std::size_t>(st.n, 1));
+  r.mean = st.mean;
+  r.u = std::sqrt((st.std * st.std + se2) / n);
+  r.lo = std::max(r.mean - z * r.u, floor);
+  r.hi = std::max(r.mean + z * r.u, r.lo);
+  return r;
+}
+
+UncertaintyGroup Group(const std::string& kind, const std::string& motion, const std::string& motor,
+                       const std::vector<const SegmentReport*>& segs, double z) {
+  UncertaintyGroup g;
+  g.kind = kind;
+  g.motion = motion;
+  g.motor = motor;
+  g.n = segs.size();
+  std::vector<double> K, tau, L, hK, htau, hL;
+  for (const auto* s : segs) {
+    const auto& f = s->fit;
+    K.push_back(f.model.K);
+    tau.push_back(f.model.tau);
+    L.push_back(f.model.L);
+    hK.push_back(0.5 * (f.K_ci95[1] - f.K_ci95[0]));
+    htau.push_back(0.5 * (f.tau_ci95[1] - f.tau_ci95[0]));
+    // The L interval is clipped at 0 below: its upper half is the symmetric one.
+    hL.push_back(f.L_ci95[1] - f.model.L);
+  }
+  // Covariance of the mean: (sample covariance + mean fit covariance) / n.
+  const double n = static_cast<double>(segs.size());
+  const std::array<double, 3> mean = {Summarise(K).mean, Summarise(tau).mean, Summarise(L).mean};
+  g.covariance.fill(0.0);
+  double fits = 0.0;
+  for (const auto* s : segs) {
+    const std::array<double, 3> x = {s->fit.model.K, s->fit.model.tau, s->fit.model.L};
+    bool ok = true;
+    for (double c : s->fit.covariance) ok = ok && std::isfinite(c);
+    for (std::size_t i = 0; i < 3; ++i) {
+      for (std::size_t j = 0; j < 3; ++j) {
+        if (n > 1.0) g.covariance[3 * i + j] += (x[i] - mean[i]) * (x[j] - mean[j]) / (n - 1.0);
+        if (ok) g.covariance[3 * i + j] += s->fit.covariance[3 * i + j];
+      }
+    }
+    fits += ok ? 1.0 : 0.0;
+  }
+  // The fits' part is a mean over the fits that have one; then both parts over n.
+  if (fits > 0.0) {
+    double sample[9] = {};
+    for (const auto* s : segs) {
+      const std::array<double, 3> x = {s->fit.model.K, s->fit.model.tau, s->fit.model.L};
+      for (std::size_t i = 0; i < 3; ++i) {
+        for (std::size_t j = 0; j < 3; ++j) {
+          if (n > 1.0) sample[3 * i + j] += (x[i] - mean[i]) * (x[j] - mean[j]) / (n - 1.0);
+        }
+      }
+    }
+    for (std::size_t k = 0; k < 9; ++k) g.covariance[k] = sample[k] + (g.covariance[k] - sample[k]) / fits;
+  }
+  for (double& c : g.covariance) c /= n;
+  g.K = Region(K, hK, z, 1e-9 * std::abs(Summarise(K).mean));
+  g.tau = Region(tau, htau, z, 1e-9 * Summarise(tau).mean);
+  g.L = Region(L, hL, z, 0.0);
+  return g;
+}
+
+// The dead time is the loop's latency (sampling, speed averaging, the drive's update), one
+// value for every motor and motion of a kind: a group's L is replaced by the pooled one, and
+// K and tau are conditioned on it (Gaussian conditioning on the group's own covariance, so a
+// fit whose tau traded against L moves with it), then the pooled L's uncertainty is carried.
+void ShareDeadTime(UncertaintyGroup& g, const UncertaintyGroup& pooled, double z) {
+  auto& S = g.covariance;
+  const double sLL = S[8];
+  const double vp = pooled.covariance[8];
+  const double Lp = pooled.L.mean;
+  const double b0 = sLL > 0.0 ? S[2] / sLL : 0.0;
+  const double b1 = sLL > 0.0 ? S[5] / sLL : 0.0;
+  const double dL = Lp - g.L.mean;
+  double c00 = S[0] - b0 * S[2];
+  double c01 = S[1] - b0 * S[5];
+  double c11 = S[4] - b1 * S[5];
+  c00 = std::max(c00, 0.0);
+  c11 = std::max(c11, 0.0);
+  g.K.mean += b0 * dL;
+  g.tau.mean += b1 * dL;
+  g.L.mean = Lp;
+  S = {c00 + b0 * b0 * vp, c01 + b0 * b1 * vp, b0 * vp,
+       c01 + b0 * b1 * vp, c11 + b1 * b1 * vp, b1 * vp,
+       b0 * vp, b1 * vp, vp};
+  const auto set = [z](ParameterRegion& r, double var, double floor) {
+    r.u = std::sqrt(std::max(var, 0.0));
+    r.lo = std::max(r.mean - z * r.u, floor);
+    r.hi = std::max(r.mean + z * r.u, r.lo);
+  };
+  set(g.K, S[0], 1e-9 * std::abs(g.K.mean));
+  set(g.tau, S[4], 1e-9 * g.tau.mean);
+  set(g.L, S[8], 0.0);
+}
+
 FirstOrderModel Pick(const ParameterStatistics& s, bool median) {
   if (median) return {s.K.median, s.tau.median, s.L.median};
   return {s.K.mean, s.tau.mean, s.L.mean};
@@ -72,6 +202,9 @@ std::optional<ModelRule> ParseModelRule(const std::string& text) noexcept {
 void IdentOptions::Validate() const {
   segment.Validate();
   fit.Validate();
+  if (!(region_sigmas > 0.0) || !std::isfinite(region_sigmas)) {
+    throw std::invalid_argument("IdentOptions.region_sigmas = " + std::to_string(region_sigmas) + ": expected > 0");
+  }
 }
 
 std::size_t IdentReport::valid_count() const {
@@ -113,6 +246,7 @@ IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs
         r.file = x.file;
         r.kind = x.kind;
         r.motion = x.motion;
+        r.has_motion = x.has_motion;
         r.input = in;
         r.output = out;
         r.segment = s;
@@ -134,31 +268,51 @@ IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs
   for (ExperimentKind kind : {ExperimentKind::kWheelStep, ExperimentKind::kBodyStep}) {
     std::vector<const SegmentReport*> pooled;
     std::map<std::string, std::vector<const SegmentReport*>> by_motion;
+    std::map<std::string, std::vector<const SegmentReport*>> by_motor;
+    std::map<std::pair<std::string, std::string>, std::vector<const SegmentReport*>> by_motor_motion;
     for (const auto& s : report.segments) {
       if (!s.valid || s.kind != kind) continue;
       pooled.push_back(&s);
-      by_motion[ToString(s.motion)].push_back(&s);
+      const std::string motion = s.has_motion ? ToString(s.motion) : "";
+      if (s.has_motion) by_motion[motion].push_back(&s);
+      if (kind == ExperimentKind::kWheelStep) {
+        by_motor[s.output].push_back(&s);
+        by_motor_motion[{s.output, motion}].push_back(&s);
+      }
     }
     if (pooled.empty()) continue;
     auto& table = report.statistics[KindKey(kind)];
     for (const auto& [motion, segs] : by_motion) table[motion] = Stats(segs);
     table["all"] = Stats(pooled);
+    for (const auto& [key, segs] : by_motor_motion) {
+      MotorReport& m = report.motors[key.first];
+      if (!key.second.empty()) m.statistics[key.second] = Stats(segs);
+      report.uncertainty.push_back(Group(KindKey(kind), key.second, key.first, segs, options.region_sigmas));
+    }
+    for (const auto& [motor, segs] : by_motor) {
+      MotorReport& m = report.motors[motor];
+      m.statistics["all"] = Stats(segs);
+      m.model = options.wheel_rule == ModelRule::kPaper
+                    ? PaperRule(m.statistics)
+                    : Pick(m.statistics.at("all"), options.wheel_rule == ModelRule::kMedian);
+    }
+    if (kind == ExperimentKind::kBodyStep) {
+      for (const auto& [motion, segs] : by_motion) {
+        report.uncertainty.push_back(Group(KindKey(kind), motion, "", segs, options.region_sigmas));
+      }
+    }
+    if (options.fit.fit_dead_time) {
+      const UncertaintyGroup all = Group(KindKey(kind), "", "", pooled, options.region_sigmas);
+      for (auto& g : report.uncertainty) {
+        if (g.kind == KindKey(kind)) ShareDeadTime(g, all, options.region_sigmas);
+      }
+    }
   }
 
   if (auto it = report.statistics.find("wheel"); it != report.statistics.end()) {
     const auto& t = it->second;
     if (options.wheel_rule == ModelRule::kPaper) {
-      FirstOrderModel m{0.0, 0.0, 0.0};
-      double count = 0.0;
-      for (const char* motion : {"v", "vn", "w"}) {
-        auto mt = t.find(motion);
-        if (mt == t.end()) continue;
-        m.K += mt->second.K.mean;
-        m.tau += mt->second.tau.mean;
-        m.L += mt->second.L.mean;
-        count += 1.0;
-      }
-      report.wheel_model = FirstOrderModel{m.K / count, m.tau / count, m.L / count};
+      report.wheel_model = PaperRule(t);
     } else {
       report.wheel_model = Pick(t.at("all"), options.wheel_rule == ModelRule::kMedian);
     }
@@ -191,7 +345,7 @@ std::string ModelsJson(const IdentReport& report, const Dataset& dataset) {
     doc["segments"].push_back({{"experiment", s.experiment},
                                {"file", s.file},
                                {"kind", ToString(s.kind)},
-                               {"motion", ToString(s.motion)},
+                               {"motion", s.has_motion ? nlohmann::json(ToString(s.motion)) : nlohmann::json(nullptr)},
                                {"input", s.input},
                                {"output", s.output},
                                {"t_step", s.segment.t_step},
@@ -230,6 +384,30 @@ std::string ModelsJson(const IdentReport& report, const Dataset& dataset) {
     for (const auto& [motion, m] : report.body_model) model["body"][motion] = Json(m);
   }
   doc["model"] = model;
+  // Per-motor wheel results, beside the pooled model.
+  nlohmann::json motors = nlohmann::json::object();
+  for (const auto& [motor, m] : report.motors) {
+    nlohmann::json st = nlohmann::json::object();
+    for (const auto& [motion, p] : m.statistics) st[motion] = {{"K", Json(p.K)}, {"tau", Json(p.tau)}, {"L", Json(p.L)}};
+    motors[motor] = {{"model", Json(m.model)}, {"statistics", st}};
+  }
+  doc["motors"] = motors;
+  nlohmann::json unc = {{"sigmas", report.options.region_sigmas},
+                        {"wheel", nlohmann::json::array()},
+                        {"body", nlohmann::json::array()}};
+  const auto region = [](const ParameterRegion& r) {
+    return nlohmann::json{{"mean", r.mean}, {"u", r.u}, {"lo", r.lo}, {"hi", r.hi}};
+  };
+  for (const auto& g : report.uncertainty) {
+    unc[g.kind].push_back({{"motion", g.motion.empty() ? nlohmann::json(nullptr) : nlohmann::json(g.motion)},
+                           {"motor", g.motor.empty() ? nlohmann::json(nullptr) : nlohmann::json(g.motor)},
+                           {"n", g.n},
+                           {"covariance", g.covariance},
+                           {"K", region(g.K)},
+                           {"tau", region(g.tau)},
+                           {"L", region(g.L)}});
+  }
+  doc["uncertainty"] = unc;
   doc["options"] = {{"dead_time", report.options.fit.fit_dead_time ? "fit" : "zero"},
                     {"glitches", ToString(report.options.fit.glitches)},
                     {"wheel_rule", ToString(report.options.wheel_rule)},
@@ -246,7 +424,7 @@ std::string ModelsTable(const IdentReport& report) {
     const auto& f = s.fit;
     const bool fitted = std::isfinite(f.model.K);
     out += fmt::format("{:>3} {:<5} {:<3} {:<10} {:>9.2f} {:>8.3f} {:>8.3f} {:>8} {:>7} {:>7} {:>6} {:>5} {:>4}  {}\n",
-                       s.experiment, KindKey(s.kind), ToString(s.motion), s.input + "->" + s.output,
+                       s.experiment, KindKey(s.kind), s.has_motion ? ToString(s.motion) : "-", s.input + "->" + s.output,
                        s.segment.t_step, s.segment.u_before, s.segment.u_after,
                        fitted ? fmt::format("{:.4f}", f.model.K) : "-",
                        fitted ? fmt::format("{:.4f}", f.model.tau) : "-",
@@ -268,6 +446,30 @@ std::string ModelsTable(const IdentReport& report) {
         out += fmt::format("  {:<4} {:<4} {:>3} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.4f}\n", motion, name, st->n,
                            st->mean, st->std, st->median, st->min, st->max);
       }
+    }
+  }
+  if (!report.motors.empty()) {
+    out += "\nper motor (wheel steps, valid segments; model by the wheel rule)\n";
+    out += fmt::format("  {:<8} {:<4} {:>3} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}\n", "motor", "mot", "n", "K", "K std",
+                       "tau [s]", "tau std", "L [s]", "L std");
+    for (const auto& [motor, m] : report.motors) {
+      for (const auto& [motion, p] : m.statistics) {
+        out += fmt::format("  {:<8} {:<4} {:>3} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.4f}\n", motor, motion,
+                           p.K.n, p.K.mean, p.K.std, p.tau.mean, p.tau.std, p.L.mean, p.L.std);
+      }
+      out += fmt::format("  {:<8} {:<4} {:>3} {:>9.4f} {:>9} {:>9.4f} {:>9} {:>9.4f}\n", motor, "model", "", m.model.K,
+                         "", m.model.tau, "", m.model.L);
+    }
+  }
+  if (!report.uncertainty.empty()) {
+    out += fmt::format("\nuncertainty regions (group mean +/- {:g} standard uncertainties; tune checks the margins on each)\n",
+                       report.options.region_sigmas);
+    out += fmt::format("  {:<5} {:<8} {:<4} {:>3} {:>19} {:>19} {:>19}\n", "kind", "motor", "mot", "n", "K",
+                       "tau [s]", "L [s]");
+    for (const auto& g : report.uncertainty) {
+      out += fmt::format("  {:<5} {:<8} {:<4} {:>3} {:>19} {:>19} {:>19}\n", g.kind, g.motor.empty() ? "-" : g.motor,
+                         g.motion.empty() ? "-" : g.motion, g.n, fmt::format("{:.4f}..{:.4f}", g.K.lo, g.K.hi),
+                         fmt::format("{:.4f}..{:.4f}", g.tau.lo, g.tau.hi), fmt::format("{:.4f}..{:.4f}", g.L.lo, g.L.hi));
     }
   }
   out += "\nmodel\n";

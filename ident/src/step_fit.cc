@@ -2,8 +2,10 @@
 #include "omnitune/ident/statistics.h"
 
 #include <ceres/ceres.h>
+#include <Eigen/Dense>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -80,6 +82,14 @@ class StepCost final : public ceres::CostFunction {
     mutable_parameter_block_sizes()->push_back(1);
   }
 
+  // The residual of a scaled error e: e itself, or e sqrt(2 g(e^2)) with the Cauchy loss.
+  double Residual(double e) const {
+    if (!cauchy_) return e;
+    const double q = e * e;
+    const double g = q < 1e-8 ? 1.0 - 0.5 * q : std::log1p(q) / q;
+    return e * std::sqrt(2.0 * g);
+  }
+
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
     const double K = parameters[0][0];
     const double tau = parameters[0][1];
@@ -102,6 +112,16 @@ class StepCost final : public ceres::CostFunction {
     double x = 0.0, xt = 0.0, xl = 0.0;
     std::size_t j = 0;
     const std::size_t n = u.size();
+    if (jp == nullptr && jl == nullptr) {
+      // Residuals only (the trust region's trial steps): no sensitivities.
+      for (std::size_t k = 0; k < n; ++k) {
+        if (keep_.empty() || keep_[k] != 0) residuals[j++] = Residual((data_.y[k] - (y0 + K * x)) * inv_scale_);
+        const auto kk = static_cast<std::ptrdiff_t>(k);
+        const double xm = a1 * x + (1.0 - a1) * input(kk - D - 1);
+        x = a2 * xm + (1.0 - a2) * input(kk - D);
+      }
+      return true;
+    }
     for (std::size_t k = 0; k < n; ++k) {
       if (keep_.empty() || keep_[k] != 0) {
         const double e = (data_.y[k] - (y0 + K * x)) * inv_scale_;
@@ -162,12 +182,11 @@ struct Bounds {
   double tau_min, tau_max, L_max;
 };
 
-// One solve (none with `solve` false, to evaluate the covariance at x); returns the summary.
+// One solve from x; returns the summary.
 // `keep` empty: all samples; `cauchy`: per-sample Cauchy loss at `scale`, else least squares.
 ceres::Solver::Summary Solve(const StepFitData& data, double T, const std::vector<std::uint8_t>& keep,
                              double scale, bool cauchy, const Bounds& bounds,
-                             const StepFitOptions& options, Params& x,
-                             std::unique_ptr<ceres::Problem>* keep_problem = nullptr, bool solve = true) {
+                             const StepFitOptions& options, Params& x) {
   std::size_t m = data.y.size();
   if (!keep.empty()) m = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), std::uint8_t{1}));
   auto problem = std::make_unique<ceres::Problem>();
@@ -196,12 +215,7 @@ ceres::Solver::Summary Solve(const StepFitData& data, double T, const std::vecto
   so.logging_type = ceres::SILENT;
   so.num_threads = 1;
   ceres::Solver::Summary summary;
-  if (solve) {
-    ceres::Solve(so, problem.get(), &summary);
-  } else {
-    summary.termination_type = ceres::CONVERGENCE;
-  }
-  if (keep_problem != nullptr) *keep_problem = std::move(problem);
+  ceres::Solve(so, problem.get(), &summary);
   return summary;
 }
 
@@ -212,16 +226,15 @@ std::vector<double> Model(const StepFitData& data, double T, const Params& x) {
   return y;
 }
 
-// Running median of width 5, for the initial guess only.
-std::vector<double> Smooth(const std::vector<double>& v, std::size_t b, std::size_t e) {
-  std::vector<double> out;
-  for (std::size_t i = b; i < e; ++i) {
-    const std::size_t lo = i >= b + 2 ? i - 2 : b;
-    const std::size_t hi = std::min(e, i + 3);
-    out.push_back(Median(std::vector<double>(v.begin() + static_cast<std::ptrdiff_t>(lo),
-                                             v.begin() + static_cast<std::ptrdiff_t>(hi))));
-  }
-  return out;
+// Running median of width 5 at i (clipped to [b, e)), for the initial guess only.
+double Smoothed(const std::vector<double>& v, std::size_t b, std::size_t e, std::size_t i) {
+  const std::size_t lo = i >= b + 2 ? i - 2 : b;
+  const std::size_t hi = std::min(e, i + 3);
+  std::array<double, 5> w{};
+  std::size_t m = 0;
+  for (std::size_t k = lo; k < hi; ++k) w[m++] = v[k];
+  std::sort(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(m));
+  return m % 2 == 1 ? w[m / 2] : 0.5 * (w[m / 2 - 1] + w[m / 2]);
 }
 
 std::string Format(double v) {
@@ -304,6 +317,7 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
   StepFitResult res;
   res.model = {kNaN, kNaN, kNaN};
   res.K_ci95 = res.tau_ci95 = res.L_ci95 = {kNaN, kNaN};
+  res.covariance.fill(kNaN);
   res.samples = n;
   const std::size_t s = data.step;
   const double du = data.u_after - data.u_before;
@@ -359,9 +373,8 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
   double t10 = kNaN;
   double t63 = kNaN;
   {
-    const std::vector<double> z = Smooth(data.y, s, n);
-    for (std::size_t k = 0; k < z.size(); ++k) {
-      const double p = (z[k] - y_start) / dy;
+    for (std::size_t k = 0; s + k < n; ++k) {
+      const double p = (Smoothed(data.y, s, n, s + k) - y_start) / dy;
       const double tk = data.t[s + k] - data.t[s];
       if (std::isnan(t10) && p >= 0.1) t10 = tk;
       if (std::isnan(t63) && p >= 0.632) {
@@ -385,24 +398,43 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
   // Cauchy cost), so the mode-seeking pass starts in the right basin.
   {
     const double inv = 1.0 / (1.5 * std::max(sigma0, 1e-4 * std::abs(dy)));
-    const auto robust_cost = [&](double tau, double L) {
+    // The recursion of SimulateFirstOrder, abandoned as soon as the cost exceeds the best so
+    // far (the grid's result is the same, most candidates stop early).
+    const double K0 = dy / du;
+    const auto robust_cost = [&](double tau, double L, double bound) {
+      const double delay = L / T;
+      const double whole = std::floor(delay);
+      const double f = delay - whole;
+      const auto D = static_cast<std::ptrdiff_t>(whole);
+      const double a1 = std::exp(-f * T / tau);
+      const double a2 = std::exp(-(1.0 - f) * T / tau);
+      const auto input = [&](std::ptrdiff_t k) {
+        return k < 0 ? 0.0 : data.u[static_cast<std::size_t>(k)] - data.u_before;
+      };
       double c = 0.0;
-      SimulateFirstOrder(dy / du, tau, L, y_start, T, data.u, data.u_before, n, [&](std::size_t k, double v) {
-        const double e = (data.y[k] - v) * inv;
+      double xs = 0.0;
+      for (std::size_t k = 0; k < n; ++k) {
+        const double e = (data.y[k] - (y_start + K0 * xs)) * inv;
         c += std::min(e * e, 9.0);
-      });
+        if (c >= bound) return c;
+        const auto kk = static_cast<std::ptrdiff_t>(k);
+        const double xm = a1 * xs + (1.0 - a1) * input(kk - D - 1);
+        xs = a2 * xm + (1.0 - a2) * input(kk - D);
+      }
       return c;
     };
-    double best = robust_cost(tau0, L0);
+    double best = robust_cost(tau0, L0, std::numeric_limits<double>::infinity());
     const double lo = std::max(2.0 * bounds.tau_min, T);
     const double hi = std::max(lo * 1.01, std::min(0.5 * bounds.tau_max, duration / 3.0));
     constexpr int kTau = 12;
-    const double Ls[] = {0.0, 2.0 * T, 5.0 * T};
+    // Several dead times per tau (a multi-start over L): the tau/L trade-off of a short
+    // transient has more than one basin, the grid picks the global one.
+    const double Ls[] = {0.0, 1.0 * T, 2.0 * T, 3.0 * T, 5.0 * T, 8.0 * T};
     for (int i = 0; i < kTau; ++i) {
       const double tau = lo * std::pow(hi / lo, static_cast<double>(i) / (kTau - 1));
       for (double L : Ls) {
         if (L > 0.0 && (!options.fit_dead_time || L > 0.9 * bounds.L_max)) continue;
-        const double c = robust_cost(tau, L);
+        const double c = robust_cost(tau, L, best);
         if (c < best) {
           best = c;
           tau0 = tau;
@@ -440,7 +472,9 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
   // 3. Least squares: on all samples when counts are conserved, else on the samples within
   //    the band of the current model, repeated until the kept set settles.
   std::vector<std::uint8_t> keep(n, 1);
-  std::unique_ptr<ceres::Problem> problem;
+  // The last least-squares problem, for the covariance: its data and kept samples.
+  const StepFitData* cov_data = nullptr;
+  std::vector<std::uint8_t> cov_keep;
   double sigma = sigma0;
   if (res.glitches == GlitchModel::kReject) {
     // The deviation of the samples within 3 cluster deviations of the mode-seeking model (once:
@@ -468,9 +502,8 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
       for (std::size_t k = 0; k < n; ++k) keep[k] = absr[k] <= options.outlier_threshold * sigma ? 1 : 0;
       const auto kept = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), std::uint8_t{1}));
       if (kept >= 8) {
-        const ceres::Solver::Summary mode = summary;
-        (void)Solve(data, T, keep, sigma, false, bounds, options, x, &problem, false);
-        summary = mode;
+        cov_data = &data;
+        cov_keep = keep;
       }
     }
   }
@@ -480,7 +513,7 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
   // are replaced by their mean. Every sample is kept: least squares is then unbiased.
   StepFitData work = data;
   std::vector<std::uint8_t> good = keep;
-  if (res.glitches == GlitchModel::kConserve || problem == nullptr) {
+  if (res.glitches == GlitchModel::kConserve || cov_data == nullptr) {
     const std::vector<double> yh = Model(data, T, x);
     std::vector<double> r(n);
     std::vector<double> absr(n);
@@ -514,7 +547,9 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     }
     std::fill(keep.begin(), keep.end(), std::uint8_t{1});
     sigma = sg;
-    summary = Solve(work, T, keep, sigma, false, bounds, options, x, &problem);
+    summary = Solve(work, T, keep, sigma, false, bounds, options, x);
+    cov_data = &work;
+    cov_keep = keep;
     res.iterations += static_cast<int>(summary.iterations.size());
   }
 
@@ -579,27 +614,48 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     // Covariance of the last least-squares fit, scaled by its residual variance.
     const double p = options.fit_dead_time ? 4.0 : 3.0;
     const double s2 = ssr_fit / std::max(cnt_fit - p, 1.0);  // residuals were divided by sigma
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    co.null_space_rank = -1;
-    co.num_threads = 1;
-    ceres::Covariance cov(co);
-    std::vector<std::pair<const double*, const double*>> blocks{{x.p, x.p}};
-    if (options.fit_dead_time) blocks.emplace_back(x.l, x.l);
-    if (problem != nullptr && cov.Compute(blocks, problem.get())) {
-      double cp[9];
-      cov.GetCovarianceBlock(x.p, x.p, cp);
-      const double seK = std::sqrt(std::max(cp[0], 0.0) * s2);
-      const double seT = std::sqrt(std::max(cp[4], 0.0) * s2);
-      res.K_ci95 = {res.model.K - kZ95 * seK, res.model.K + kZ95 * seK};
-      res.tau_ci95 = {res.model.tau - kZ95 * seT, res.model.tau + kZ95 * seT};
-      if (options.fit_dead_time) {
-        double cl = 0.0;
-        cov.GetCovarianceBlock(x.l, x.l, &cl);
-        const double seL = std::sqrt(std::max(cl, 0.0) * s2);
-        res.L_ci95 = {std::max(0.0, res.model.L - kZ95 * seL), res.model.L + kZ95 * seL};
-      } else {
-        res.L_ci95 = {0.0, 0.0};
+    // (J^T J)^+ of the last least-squares problem at the estimate, from the analytic Jacobian
+    // (eigenvalues below 1e-14 of the largest dropped, as ceres::Covariance's DENSE_SVD does).
+    if (cov_data != nullptr) {
+      const auto m = static_cast<std::size_t>(std::count(cov_keep.begin(), cov_keep.end(), std::uint8_t{1}));
+      const StepCost cost(*cov_data, T, cov_keep, sigma, false, static_cast<int>(m));
+      std::vector<double> r(m), jp(3 * m), jl(m);
+      double* jac[2] = {jp.data(), jl.data()};
+      const double* params[2] = {x.p, x.l};
+      (void)cost.Evaluate(params, r.data(), jac);
+      const int np = options.fit_dead_time ? 4 : 3;
+      Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
+      for (std::size_t k = 0; k < m; ++k) {
+        const double g[4] = {jp[3 * k], jp[3 * k + 1], jp[3 * k + 2], jl[k]};
+        for (int i = 0; i < np; ++i) {
+          for (int j = 0; j < np; ++j) H(i, j) += g[i] * g[j];
+        }
+      }
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H.topLeftCorner(np, np));
+      const Eigen::VectorXd ev = eig.eigenvalues();
+      const double top = ev.maxCoeff();
+      Eigen::VectorXd inv = Eigen::VectorXd::Zero(np);
+      for (int i = 0; i < np; ++i) inv(i) = ev(i) > 1e-14 * top && top > 0.0 ? 1.0 / ev(i) : 0.0;
+      const Eigen::MatrixXd C = eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose() * s2;
+      if (top > 0.0 && C.allFinite()) {
+        // (K, tau, L) out of (K, tau, y0, L).
+        const int idx[3] = {0, 1, 3};
+        for (int i = 0; i < 3; ++i) {
+          for (int j = 0; j < 3; ++j) {
+            res.covariance[static_cast<std::size_t>(3 * i + j)] =
+                (idx[i] < np && idx[j] < np) ? C(idx[i], idx[j]) : 0.0;
+          }
+        }
+        const double seK = std::sqrt(std::max(res.covariance[0], 0.0));
+        const double seT = std::sqrt(std::max(res.covariance[4], 0.0));
+        res.K_ci95 = {res.model.K - kZ95 * seK, res.model.K + kZ95 * seK};
+        res.tau_ci95 = {res.model.tau - kZ95 * seT, res.model.tau + kZ95 * seT};
+        if (options.fit_dead_time) {
+          const double seL = std::sqrt(std::max(res.covariance[8], 0.0));
+          res.L_ci95 = {std::max(0.0, res.model.L - kZ95 * seL), res.model.L + kZ95 * seL};
+        } else {
+          res.L_ci95 = {0.0, 0.0};
+        }
       }
     }
   }

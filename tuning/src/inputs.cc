@@ -183,6 +183,74 @@ ModelsInput ReadModels(const std::string& path) {
     }
   }
   if (doc.contains("robot") && !doc["robot"].is_null()) in.robot = ReadRobotJson(path, doc["robot"], "robot");
+  if (doc.contains("uncertainty")) {
+    const json& u = doc["uncertainty"];
+    if (!u.is_object()) Fail(path, "uncertainty", "found " + common::Describe(u) + ", expected an object");
+    const double sigmas = u.contains("sigmas") ? Number(path, u["sigmas"], "uncertainty.sigmas") : 2.0;
+    if (!(sigmas > 0.0)) Fail(path, "uncertainty.sigmas", fmt::format("found {}, expected > 0", sigmas));
+    const auto boxes = [&](const char* kind) {
+      std::vector<std::pair<std::string, RegionBox>> out;  // (motion, box)
+      if (!u.contains(kind)) return out;
+      const std::string key = std::string("uncertainty.") + kind;
+      const json& list = u[kind];
+      if (!list.is_array()) Fail(path, key, "found " + common::Describe(list) + ", expected a list of groups");
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        const std::string k = fmt::format("{}[{}]", key, i);
+        const json& g = list[i];
+        if (!g.is_object()) Fail(path, k, "found " + common::Describe(g) + ", expected {motion, motor, n, K, tau, L}");
+        const auto text = [&](const char* name) {
+          if (!g.contains(name) || g[name].is_null()) return std::string();
+          if (!g[name].is_string()) Fail(path, k + "." + name, "found " + common::Describe(g[name]) + ", expected a name or null");
+          return g[name].get<std::string>();
+        };
+        const std::string motion = text("motion");
+        const std::string motor = text("motor");
+        RegionBox b;
+        b.name = motor.empty() ? std::string(kind) + " " + (motion.empty() ? "all" : motion)
+                               : motor + (motion.empty() ? "" : " in " + motion);
+        const auto range = [&](const char* p, double& lo, double& hi) {
+          const std::string kp = k + "." + p;
+          const json& r = Child(path, g, k, p);
+          lo = Number(path, Child(path, r, kp, "lo"), kp + ".lo");
+          hi = Number(path, Child(path, r, kp, "hi"), kp + ".hi");
+          if (!(lo <= hi)) Fail(path, kp, fmt::format("lo {} > hi {}", lo, hi));
+        };
+        if (g.contains("covariance")) {
+          const json& c = g["covariance"];
+          if (!c.is_array() || c.size() != 9) {
+            Fail(path, k + ".covariance", "found " + common::Describe(c) + ", expected 9 numbers (3 x 3, row-major)");
+          }
+          std::array<double, 9> cov{};
+          for (std::size_t j = 0; j < 9; ++j) cov[j] = Number(path, c[j], fmt::format("{}.covariance[{}]", k, j));
+          b.covariance = cov;
+          const char* names[] = {"K", "tau", "L"};
+          for (std::size_t j = 0; j < 3; ++j) {
+            const std::string kp = k + "." + names[j];
+            b.mean[j] = Number(path, Child(path, Child(path, g, k, names[j]), kp, "mean"), kp + ".mean");
+          }
+          b.sigmas = sigmas;
+        }
+        range("K", b.range.K_min, b.range.K_max);
+        range("tau", b.range.tau_min, b.range.tau_max);
+        range("L", b.range.L_min, b.range.L_max);
+        if (!(b.range.K_min > 0.0) || !(b.range.tau_min > 0.0) || b.range.L_min < 0.0) {
+          Fail(path, k, "region has a non-positive K or tau or a negative L");
+        }
+        out.emplace_back(motion, b);
+      }
+      return out;
+    };
+    for (auto& [motion, b] : boxes("wheel")) in.wheel_region.push_back(std::move(b));
+    for (auto& [motion, b] : boxes("body")) {
+      for (std::size_t a = 0; a < 3; ++a) {
+        if (motion == kAxisNames[a]) in.body_region[a].push_back(b);
+      }
+    }
+  }
+  if (in.wheel_region.empty() && in.wheel_spread) in.wheel_region.push_back({"fitted spread", *in.wheel_spread, std::nullopt, {}, 2.0});
+  for (std::size_t a = 0; a < 3; ++a) {
+    if (in.body_region[a].empty() && in.body_spread[a]) in.body_region[a].push_back({"fitted spread", *in.body_spread[a], std::nullopt, {}, 2.0});
+  }
   return in;
 }
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "omnitune/tuning/feedforward.h"
@@ -22,20 +23,117 @@ std::vector<FirstOrderModel> Corners(const ParameterSpread& s) {
   return out;
 }
 
+// Points on the ellipsoid mean + sigmas * C d / |d| (C C^T the covariance, Cholesky with a
+// tiny ridge for a singular one) for the 26 directions d in {-1, 0, 1}^3 without 0: the axes,
+// the edges' and the corners' directions of the whitened cube. K and tau stay positive, L >= 0.
+std::vector<FirstOrderModel> EllipsoidPoints(const RegionBox& box) {
+  const auto& S = *box.covariance;
+  double a[3][3];
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) a[i][j] = S[static_cast<std::size_t>(3 * i + j)];
+  }
+  double C[3][3] = {};
+  for (int i = 0; i < 3; ++i) a[i][i] += 1e-18 + 1e-12 * std::abs(a[i][i]);
+  for (int j = 0; j < 3; ++j) {
+    double d = a[j][j];
+    for (int k = 0; k < j; ++k) d -= C[j][k] * C[j][k];
+    C[j][j] = std::sqrt(std::max(d, 0.0));
+    for (int i = j + 1; i < 3; ++i) {
+      double v = a[i][j];
+      for (int k = 0; k < j; ++k) v -= C[i][k] * C[j][k];
+      C[i][j] = C[j][j] > 0.0 ? v / C[j][j] : 0.0;
+    }
+  }
+  std::vector<FirstOrderModel> out;
+  for (int x = -1; x <= 1; ++x) {
+    for (int y = -1; y <= 1; ++y) {
+      for (int z = -1; z <= 1; ++z) {
+        if (x == 0 && y == 0 && z == 0) continue;
+        const double norm = std::sqrt(static_cast<double>(x * x + y * y + z * z));
+        const double d[3] = {x / norm, y / norm, z / norm};
+        double p[3];
+        for (int i = 0; i < 3; ++i) {
+          p[i] = box.mean[static_cast<std::size_t>(i)];
+          for (int k = 0; k <= i; ++k) p[i] += box.sigmas * C[i][k] * d[k];
+        }
+        out.push_back({std::max(p[0], 1e-6 * box.mean[0]), std::max(p[1], 1e-6 * box.mean[1]), std::max(p[2], 0.0)});
+      }
+    }
+  }
+  return out;
+}
+
+bool Passes(const LoopMargins& m, double max_ms) { return m.stable && m.peak_sensitivity <= max_ms; }
+
+// For a failing corner: moves each parameter alone from its corner value towards the design
+// model's and finds (bisection) the value at which the loop passes; names the parameter whose
+// move alone passes with the smallest relative change, or says none does alone.
 template <typename LoopFn>
-LoopReport Report(const std::string& name, const FirstOrderModel& model, const std::optional<ParameterSpread>& spread,
-                  LoopFn loop) {
+std::string Diagnose(const FirstOrderModel& design, const FirstOrderModel& corner, const std::string& group,
+                     const LoopMargins& at, double max_ms, LoopFn loop) {
+  struct Param {
+    const char* name;
+    const char* unit;
+    double FirstOrderModel::*field;
+  };
+  const Param params[] = {{"K", "", &FirstOrderModel::K}, {"tau", " s", &FirstOrderModel::tau},
+                          {"L", " s", &FirstOrderModel::L}};
+  std::string best;
+  double best_change = std::numeric_limits<double>::infinity();
+  for (const Param& p : params) {
+    const double from = corner.*(p.field);
+    const double to = design.*(p.field);
+    if (from == to) continue;
+    FirstOrderModel m = corner;
+    m.*(p.field) = to;
+    if (!Passes(ComputeMargins(loop(m)), max_ms)) continue;
+    double lo = 0.0, hi = 1.0;  // fraction of the way from `from` to `to`; hi passes
+    for (int i = 0; i < 30; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      m.*(p.field) = from + mid * (to - from);
+      (Passes(ComputeMargins(loop(m)), max_ms) ? hi : lo) = mid;
+    }
+    const double value = from + hi * (to - from);
+    const double change = std::abs(value - from) / std::max(std::abs(from), 1e-12);
+    if (change < best_change) {
+      best_change = change;
+      best = fmt::format("driven by {}: {} = {:.4g}{} at the corner, passes with {} {} {:.4g}{} (design {:.4g}{})",
+                         p.name, p.name, from, p.unit, p.name, to < from ? "<=" : ">=", value, p.unit, to, p.unit);
+    }
+  }
+  const std::string where = fmt::format("corner of {} (K {:.4g}, tau {:.4g} s, L {:.4g} s): {}", group, corner.K,
+                                        corner.tau, corner.L,
+                                        at.stable ? fmt::format("Ms = {:.3f}", at.peak_sensitivity) : "unstable");
+  if (best.empty()) return where + "; no single parameter moved back to the design value passes";
+  return where + "; " + best;
+}
+
+template <typename LoopFn>
+LoopReport Report(const std::string& name, const FirstOrderModel& model, const std::vector<RegionBox>& region,
+                  double max_ms, LoopFn loop) {
   LoopReport r;
   r.name = name;
   r.model = model;
   r.nominal = ComputeMargins(loop(model));
-  if (spread) {
-    r.corner_models = Corners(*spread);
-    for (const auto& m : r.corner_models) {
+  double worst = -1.0;
+  for (const RegionBox& box : region) {
+    for (const auto& m : box.covariance ? EllipsoidPoints(box) : Corners(box.range)) {
+      r.corner_models.push_back(m);
+      r.corner_groups.push_back(box.name);
       r.corners.push_back(ComputeMargins(loop(m)));
-      r.spread_stable = r.spread_stable && r.corners.back().stable;
-      r.worst_ms = std::max(r.worst_ms, r.corners.back().peak_sensitivity);
+      const LoopMargins& c = r.corners.back();
+      r.spread_stable = r.spread_stable && c.stable;
+      r.worst_ms = std::max(r.worst_ms, c.peak_sensitivity);
+      const double score = c.stable ? c.peak_sensitivity : std::numeric_limits<double>::infinity();
+      if (score > worst) {
+        worst = score;
+        r.worst_corner = r.corners.size() - 1;
+      }
     }
+  }
+  if (!r.corners.empty() && !Passes(r.corners[r.worst_corner], max_ms) && Passes(r.nominal, max_ms)) {
+    r.diagnosis = Diagnose(model, r.corner_models[r.worst_corner], r.corner_groups[r.worst_corner],
+                           r.corners[r.worst_corner], max_ms, loop);
   }
   return r;
 }
@@ -125,11 +223,11 @@ TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& d
 
   // Margins at the loops' real rates.
   const double h_w = options.wheel_period;
-  res.wheel = Report("wheel_pi", models.wheel, models.wheel_spread,
+  res.wheel = Report("wheel_pi", models.wheel, models.wheel_region, options.max_ms,
                      [&](const FirstOrderModel& m) { return WheelPiLoop(m, res.pi.Kc, res.pi.Ti, h_w); });
   for (std::size_t a = 0; a < 3; ++a) {
     const double Kc = res.pd[a].Kc, Td = res.pd[a].Td, h_p = options.pd.period;
-    res.pose[a] = Report(kAxisNames[a], design[a], models.body_spread[a],
+    res.pose[a] = Report(kAxisNames[a], design[a], models.body_region[a], options.max_ms,
                          [&](const FirstOrderModel& m) { return PosePdLoop(m, Kc, Td, h_p); });
   }
   MarginsConfig mc;
@@ -151,9 +249,10 @@ TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& d
     }
     if (!r->corners.empty() && (!r->spread_stable || r->worst_ms > options.max_ms)) {
       if (options.check_spread) res.status = TuneResult::Status::kMarginsFailed;
-      res.messages.push_back(fmt::format("{} over the fitted spread: {}, worst Ms = {:.3f} (bound {:.3g}){}", what,
-                                         r->spread_stable ? "stable" : "UNSTABLE at a corner", r->worst_ms,
-                                         options.max_ms, options.check_spread ? "" : " (not checked: --nominal-only)"));
+      res.messages.push_back(fmt::format("{} over the uncertainty region: {}, worst Ms = {:.3f} (bound {:.3g}){}{}",
+                                         what, r->spread_stable ? "stable" : "UNSTABLE at a corner", r->worst_ms,
+                                         options.max_ms, r->diagnosis.empty() ? "" : "; " + r->diagnosis,
+                                         options.check_spread ? "" : " (not checked: --nominal-only)"));
     }
   }
   return res;

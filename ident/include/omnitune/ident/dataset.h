@@ -89,6 +89,9 @@ struct ExperimentSpec {
   std::size_t index = 0;
   ExperimentKind kind = ExperimentKind::kWheelStep;
   Motion motion = Motion::kV;
+  /// False when a wheel_step experiment gives no `motion` (motor-only runs): its segments are
+  /// grouped by motor only, and `motion` is then meaningless.
+  bool has_motion = true;
   std::string file;  ///< as written in the manifest
   std::string path;  ///< resolved against the manifest's folder
   std::vector<std::string> input;

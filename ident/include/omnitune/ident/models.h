@@ -8,6 +8,7 @@
 ///   wheel, rule mean / median: the pooled mean / median of all valid wheel segments;
 ///   body,  rule paper / median: the per-motion median (Table 3); rule mean: per-motion mean.
 
+#include <array>
 #include <map>
 #include <optional>
 #include <string>
@@ -33,6 +34,9 @@ struct IdentOptions {
   StepFitOptions fit;
   ModelRule wheel_rule = ModelRule::kPaper;
   ModelRule body_rule = ModelRule::kPaper;
+  /// Half-width of the uncertainty regions (UncertaintyGroup) in standard uncertainties of the
+  /// group's mean, > 0 (2: about 95 % per parameter for a normal estimate).
+  double region_sigmas = 2.0;
 
   /// Throws std::invalid_argument naming the field at fault.
   void Validate() const;
@@ -48,6 +52,7 @@ struct SegmentReport {
   std::string output;
   StepSegment segment;
   StepFitResult fit;
+  bool has_motion = true;  ///< false for a wheel_step experiment without `motion`
   bool valid = false;  ///< segment and fit both valid
   std::string reason;  ///< the first reason it is not ("" when valid)
   /// Fit data kept for plots: time, input and output of the fit window.
@@ -61,11 +66,50 @@ struct ParameterStatistics {
 /// statistics[kind]["v" | "vn" | "w" | "all"], kind "wheel" or "body"; valid segments only.
 using StatisticsTable = std::map<std::string, std::map<std::string, ParameterStatistics>>;
 
+/// One parameter of an uncertainty region: the group's mean, the standard uncertainty of that
+/// mean, and the region [lo, hi] = mean -/+ region_sigmas * u (lo clipped to K, tau > 0, L >= 0).
+struct ParameterRegion {
+  double mean = 0.0;
+  double u = 0.0;
+  double lo = 0.0;
+  double hi = 0.0;
+};
+
+/// The plant of one group of segments: one motor (output channel) in one motion for wheel
+/// steps, one motion for body steps. Its standard uncertainty per parameter combines the
+/// run-to-run spread and the fits' own intervals:
+///   u = sqrt((s^2 + se^2) / n)
+/// with n the group's valid segments, s their sample standard deviation (0 for n = 1) and se
+/// the RMS of their standard errors (95 % half-width / 1.96). The same in full: the covariance
+/// of the group's mean (K, tau, L) is (S + mean of the fits' covariances) / n, S the sample
+/// covariance of the fits, so the tau/L trade-off of a fit (negatively correlated estimates)
+/// is kept. The tuning step checks its margins on the ellipsoid of region_sigmas standard
+/// uncertainties of every group (never on points that mix groups).
+struct UncertaintyGroup {
+  std::string kind;    ///< "wheel" or "body"
+  std::string motion;  ///< "v", "vn", "w", or "" (wheel steps without motion)
+  std::string motor;   ///< output channel (wheel), "" (body)
+  std::size_t n = 0;
+  ParameterRegion K, tau, L;
+  std::array<double, 9> covariance{};  ///< of the mean (K, tau, L), row-major
+};
+
+/// Per-motor results of the wheel steps: statistics by motion ("all" pooled) and the model by
+/// the wheel rule applied to that motor's segments only.
+struct MotorReport {
+  std::map<std::string, ParameterStatistics> statistics;
+  FirstOrderModel model;
+};
+
 struct IdentReport {
   std::vector<SegmentReport> segments;
   StatisticsTable statistics;
   std::optional<FirstOrderModel> wheel_model;      ///< absent without valid wheel segments
   std::map<std::string, FirstOrderModel> body_model;  ///< per motion with valid segments
+  /// Wheel steps per motor (output channel), with valid segments.
+  std::map<std::string, MotorReport> motors;
+  /// Uncertainty regions, wheel groups first (by motor, then motion), then body motions.
+  std::vector<UncertaintyGroup> uncertainty;
   IdentOptions options;
   /// Experiments skipped (dead-zone staircases are not step experiments), with why.
   std::vector<std::string> notes;

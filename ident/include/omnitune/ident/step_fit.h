@@ -131,6 +131,9 @@ struct StepFitResult {
   std::array<double, 2> K_ci95{};    ///< 95 % interval of K
   std::array<double, 2> tau_ci95{};  ///< 95 % interval of tau [s]
   std::array<double, 2> L_ci95{};    ///< 95 % interval of L [s] (0, 0 when fixed)
+  /// Covariance of (K, tau, L), row-major, from the same computation as the intervals (the L
+  /// row and column are 0 when L is fixed; NaN when not available).
+  std::array<double, 9> covariance{};
   double fit_percent = 0.0;    ///< NRMSE fit over the kept samples from the step on [%]
   double mae_percent = 0.0;    ///< mean |y - y_hat| over kept samples / |K du| [%]
   double mae_ss_percent = 0.0; ///< the same relative to the final level |y0 + K du| [%]

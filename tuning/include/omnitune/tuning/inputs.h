@@ -22,6 +22,19 @@ struct ParameterSpread {
   double L_min = 0.0, L_max = 0.0;
 };
 
+/// One box of the uncertainty region the margins are checked over: a group's parameter ranges
+/// (models.json `uncertainty`: one motor in one motion, or one body motion).
+struct RegionBox {
+  std::string name;  ///< "w1 in v", "body v", or "fitted spread" (old files)
+  ParameterSpread range;
+  /// When the file gives it: the group's mean (K, tau, L), the covariance of that mean
+  /// (row-major) and the region's size in standard uncertainties (`uncertainty.sigmas`); the
+  /// margins are then checked on that ellipsoid instead of the box's corners.
+  std::optional<std::array<double, 9>> covariance;
+  std::array<double, 3> mean{};
+  double sigmas = 2.0;
+};
+
 /// Body axes in the order v, vn, w.
 enum class Axis { kV = 0, kVn = 1, kW = 2 };
 inline constexpr std::array<const char*, 3> kAxisNames = {"v", "vn", "w"};
@@ -33,6 +46,11 @@ struct ModelsInput {
   std::optional<ParameterSpread> wheel_spread;  ///< statistics.wheel.all (else the envelope of v, vn, w)
   std::array<std::optional<ParameterSpread>, 3> body_spread;  ///< statistics.body.{v, vn, w}
   std::optional<ident::RobotSpec> robot;      ///< top-level "robot" object, when present
+  /// Boxes of the wheel loop's uncertainty region: `uncertainty.wheel` when present, else one
+  /// box from wheel_spread (files written before the regions existed).
+  std::vector<RegionBox> wheel_region;
+  /// The same per body axis (`uncertainty.body`, else body_spread).
+  std::array<std::vector<RegionBox>, 3> body_region;
 };
 
 /// Reads models.json.

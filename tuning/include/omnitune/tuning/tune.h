@@ -1,8 +1,10 @@
 #pragma once
 /// The whole tuning step: wheel IMC PI (eq. 5), pose Bessel PD (eqs. 6-8), feed-forward and
 /// window sizes (eq. 9, section 4.2), dead-zone compensation carried from deadzone.json, and
-/// the discrete-time margins of every loop at its real rate, nominal and over the fitted
-/// parameter spread (the 2^3 corners of min/max K, tau, L from the statistics).
+/// the discrete-time margins of every loop at its real rate, nominal and over the uncertainty
+/// region of models.json: the 2^3 corners of every group's box (one motor in one motion, one
+/// body motion; ident's `uncertainty`), never corners that mix groups. When the bound fails at
+/// a corner, the parameter that drives it is named with the value at which the loop passes.
 
 #include <array>
 #include <optional>
@@ -46,7 +48,11 @@ struct LoopReport {
   FirstOrderModel model;   ///< the design model
   LoopMargins nominal;
   std::vector<FirstOrderModel> corner_models;  ///< empty when no statistics
+  std::vector<std::string> corner_groups;      ///< the box each corner belongs to
   std::vector<LoopMargins> corners;
+  std::size_t worst_corner = 0;  ///< index of the largest Ms (an unstable corner first)
+  /// When a corner fails: which parameter drives it and what value would pass ("" otherwise).
+  std::string diagnosis;
   bool spread_stable = true;     ///< every corner stable
   double worst_ms = 0.0;         ///< largest Ms over the corners (0 if none)
 };
