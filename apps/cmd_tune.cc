@@ -87,6 +87,14 @@ void PrintTable(const tuning::TuneResult& res, const TuneCli& o) {
   std::cout << fmt::format("  tau_cl = {:.6g} s  Kc = {:.6g} V/(rad/s)  Ti = {:.6g} s  (period {} s, |V| <= {} V)\n",
                            c.wheel_pi.tau_cl, c.wheel_pi.Kc, c.wheel_pi.Ti, c.wheel_pi.period, c.wheel_pi.v_max);
   std::cout << fmt::format("dead zone: V0 = {:.6g} V, Vd = {:.6g} V\n", c.dead_zone.V0, c.dead_zone.Vd);
+  if (!c.has_pose) {
+    std::cout << "pose loop: none (no body models; the wheel loop only)\n";
+    std::cout << fmt::format("margins (discrete, wheel at {} s with ZOH and dead time):\n", c.wheel_pi.period);
+    std::cout << fmt::format("  {:<9} {:>6} {:>9} {:>9} {:>9} {:>7} {:>10}   {:>8} {:>7}\n", "loop", "stable", "GM",
+                             "PM [deg]", "DM [s]", "Ms", "BW [rad/s]", "region", "worst Ms");
+    PrintMargins(res.wheel, o.opts.max_ms);
+    return;
+  }
   std::cout << fmt::format("pose PD (Bessel poles, eqs. 6-8): T_sett = {} s, body gain {}, period {} s\n",
                            c.pose.settling_time, o.body_gain, c.pose.period);
   std::cout << fmt::format("  {:<4} {:>9} {:>10} {:>10} {:>10}   {}\n", "axis", "K", "tau [s]", "Kc [1/s]", "Td [s]",
@@ -131,7 +139,9 @@ void RegisterTune(CLI::App& app, Registry& reg) {
   sub->add_option("--point-spacing", t.point_spacing, "Trajectory point spacing at the nominal speed [m]")->capture_default_str();
   sub->add_option("--feedforward", t.feedforward_mode, "Feed-forward mode: full, velocity, none or paper")
       ->check(CLI::IsMember({"full", "velocity", "none", "paper"}))->capture_default_str();
-  sub->add_option("--wheel-period", t.wheel_period, "Wheel PI loop period [s]")->capture_default_str();
+  auto* wheel_period = sub->add_option("--wheel-period", t.wheel_period,
+                                       "Wheel PI loop period [s] (default: the sample period of the wheel steps, "
+                                       "else 0.01)");
   sub->add_option("--pose-period", t.pd.period, "Pose loop period [s]")->capture_default_str();
   sub->add_option("--v-max", t.v_max, "Wheel voltage saturation [V]")->capture_default_str();
   sub->add_option("--max-ms", t.max_ms, "Largest acceptable peak sensitivity Ms")->capture_default_str();
@@ -143,7 +153,7 @@ void RegisterTune(CLI::App& app, Registry& reg) {
   sub->add_option("--robot-wheel-diameter", o->robot_diameter, "Wheel diameter D [m] (one value or one per wheel)");
   sub->add_option("--robot-wheel-signs", o->robot_signs, "Measured wheel-speed signs (one value or one per wheel)");
   sub->add_option("--robot-wheel-angles", o->robot_angles, "Wheel mounting angles [deg] (kinematics omni)");
-  reg.Add(sub, [o, &reg, nominal_only]() -> int {
+  reg.Add(sub, [o, &reg, nominal_only, wheel_period]() -> int {
     const GlobalOptions& g = reg.global;
     o->opts.check_spread = nominal_only->count() == 0;
     RequireFile(o->models, "--models");
@@ -151,6 +161,10 @@ void RegisterTune(CLI::App& app, Registry& reg) {
     o->opts.body_gain = o->body_gain == "fitted" ? tuning::BodyGain::kFitted : tuning::BodyGain::kUnit;
     o->opts.pd.poles = o->poles == "computed" ? tuning::BesselSource::kComputed : tuning::BesselSource::kTable;
     const tuning::ModelsInput models = tuning::ReadModels(o->models);
+    if (wheel_period->count() == 0 && models.wheel_sample_period > 0.0) {
+      o->opts.wheel_period = models.wheel_sample_period;  // the rate the wheel data were logged at
+      Note(g, fmt::format("wheel loop period {} s (the sample period of the wheel steps)", o->opts.wheel_period));
+    }
     std::optional<tuning::DeadzoneInput> dz;
     if (!o->deadzone.empty()) dz = tuning::ReadDeadzone(o->deadzone);
     const ident::RobotSpec robot = RobotFrom(*o, models, g);

@@ -378,7 +378,15 @@ std::string ModelsJson(const IdentReport& report, const Dataset& dataset) {
   }
   doc["statistics"] = stats;
   nlohmann::json model = nlohmann::json::object();
-  if (report.wheel_model) model["wheel"] = Json(*report.wheel_model);
+  if (report.wheel_model) {
+    model["wheel"] = Json(*report.wheel_model);
+    // The wheel loop runs at the rate its data were logged at (tune's default period).
+    std::vector<double> T;
+    for (const auto& s : report.segments) {
+      if (s.valid && s.kind == ExperimentKind::kWheelStep) T.push_back(s.fit.sample_period);
+    }
+    if (!T.empty()) model["wheel"]["sample_period"] = std::round(Median(T) * 1e9) / 1e9;  // no jitter digits
+  }
   if (!report.body_model.empty()) {
     model["body"] = nlohmann::json::object();
     for (const auto& [motion, m] : report.body_model) model["body"][motion] = Json(m);

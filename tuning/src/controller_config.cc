@@ -189,19 +189,23 @@ std::string WriteControllerYaml(const ControllerConfig& c) {
                    Num(pi.K), Num(pi.tau), Num(pi.L), Num(pi.tau_cl), Num(pi.Kc), Num(pi.Ti), Num(pi.period),
                    Num(pi.v_max));
   s += fmt::format("dead_zone: {{V0: {}, Vd: {}}}\n", Num(c.dead_zone.V0), Num(c.dead_zone.Vd));
-  s += fmt::format("pose:\n  period: {}\n  settling_time: {}\n", Num(c.pose.period), Num(c.pose.settling_time));
-  for (std::size_t a = 0; a < 3; ++a) {
-    const auto& x = c.pose.axes[a];
-    s += fmt::format("  {}: {{K: {}, tau: {}, Kc: {}, Td: {}{}}}\n", kAxes[a], Num(x.K), Num(x.tau), Num(x.Kc), Num(x.Td),
-                     x.L > 0.0 ? ", L: " + Num(x.L) : std::string());
+  if (c.has_pose) {
+    s += fmt::format("pose:\n  period: {}\n  settling_time: {}\n", Num(c.pose.period), Num(c.pose.settling_time));
+    for (std::size_t a = 0; a < 3; ++a) {
+      const auto& x = c.pose.axes[a];
+      s += fmt::format("  {}: {{K: {}, tau: {}, Kc: {}, Td: {}{}}}\n", kAxes[a], Num(x.K), Num(x.tau), Num(x.Kc),
+                       Num(x.Td), x.L > 0.0 ? ", L: " + Num(x.L) : std::string());
+    }
+    const auto& ff = c.feedforward;
+    s += fmt::format("feedforward: {{mode: {}, time_window: {}, point_spacing: {}, window_sizes: [", ff.mode,
+                     Num(ff.time_window), Num(ff.point_spacing));
+    for (std::size_t i = 0; i < ff.window_sizes.size(); ++i) {
+      s += fmt::format("{}{{speed: {}, M: {}}}", i ? ", " : "", Num(ff.window_sizes[i].speed), ff.window_sizes[i].M);
+    }
+    s += "]}\n";
+  } else {
+    s += "# wheel-only controller (no body models): no pose loop, no feed-forward\n";
   }
-  const auto& ff = c.feedforward;
-  s += fmt::format("feedforward: {{mode: {}, time_window: {}, point_spacing: {}, window_sizes: [", ff.mode,
-                   Num(ff.time_window), Num(ff.point_spacing));
-  for (std::size_t i = 0; i < ff.window_sizes.size(); ++i) {
-    s += fmt::format("{}{{speed: {}, M: {}}}", i ? ", " : "", Num(ff.window_sizes[i].speed), ff.window_sizes[i].M);
-  }
-  s += "]}\n";
   const auto& rt = c.runtime;
   s += fmt::format("runtime: {{anti_windup: {}, back_calculation_gain: {}, reset_on_zero_reference: {}, "
                    "derivative_filter_tau: {}, feedforward_lead: {}, frame_rotation_term: {}, paper_acceleration_scale: {}, "
@@ -213,7 +217,9 @@ std::string WriteControllerYaml(const ControllerConfig& c) {
   if (c.margins) {
     const auto& m = *c.margins;
     s += fmt::format("margins:\n  max_ms: {}\n  wheel_pi: {}\n", Num(m.max_ms), MarginYaml(m.wheel_pi));
-    for (std::size_t a = 0; a < 3; ++a) s += fmt::format("  {}: {}\n", kAxes[a], MarginYaml(m.pose[a]));
+    if (c.has_pose) {
+      for (std::size_t a = 0; a < 3; ++a) s += fmt::format("  {}: {}\n", kAxes[a], MarginYaml(m.pose[a]));
+    }
   }
   return s;
 }
@@ -244,14 +250,14 @@ std::string WriteControllerJson(const ControllerConfig& c) {
     pose[kAxes[a]] = {{"K", x.K}, {"tau", x.tau}, {"Kc", x.Kc}, {"Td", x.Td}};
     if (x.L > 0.0) pose[kAxes[a]]["L"] = x.L;
   }
-  doc["pose"] = pose;
+  if (c.has_pose) doc["pose"] = pose;
   nlohmann::ordered_json ff;
   ff["mode"] = c.feedforward.mode;
   ff["time_window"] = c.feedforward.time_window;
   ff["point_spacing"] = c.feedforward.point_spacing;
   ff["window_sizes"] = nlohmann::ordered_json::array();
   for (const auto& w : c.feedforward.window_sizes) ff["window_sizes"].push_back({{"speed", w.speed}, {"M", w.M}});
-  doc["feedforward"] = ff;
+  if (c.has_pose) doc["feedforward"] = ff;
   const auto& rt = c.runtime;
   doc["runtime"] = {{"anti_windup", control::ToString(rt.anti_windup)},
                     {"back_calculation_gain", rt.back_calculation_gain},
@@ -267,7 +273,9 @@ std::string WriteControllerJson(const ControllerConfig& c) {
     nlohmann::ordered_json m;
     m["max_ms"] = c.margins->max_ms;
     m["wheel_pi"] = MarginJson(c.margins->wheel_pi);
-    for (std::size_t a = 0; a < 3; ++a) m[kAxes[a]] = MarginJson(c.margins->pose[a]);
+    if (c.has_pose) {
+      for (std::size_t a = 0; a < 3; ++a) m[kAxes[a]] = MarginJson(c.margins->pose[a]);
+    }
     doc["margins"] = m;
   }
   return doc.dump(2) + "\n";
@@ -303,8 +311,10 @@ void ValidateControllerConfig(const ControllerConfig& c) {
     throw std::invalid_argument(fmt::format("dead_zone.V0: found {} V, expected below wheel_pi.v_max = {} V",
                                             c.dead_zone.V0, c.wheel_pi.v_max));
   }
-  positive(c.pose.period, "pose.period");
-  positive(c.pose.settling_time, "pose.settling_time");
+  if (c.has_pose) {
+    positive(c.pose.period, "pose.period");
+    positive(c.pose.settling_time, "pose.settling_time");
+  }
   // Physically sensible ranges: beyond them a simulation runs for hours or a gain is a typo.
   const auto within = [](double v, double lo, bool lo_open, double hi, const std::string& key, const char* unit) {
     if (!(lo_open ? v > lo : v >= lo) || !(v <= hi)) {
@@ -313,12 +323,13 @@ void ValidateControllerConfig(const ControllerConfig& c) {
     }
   };
   within(c.wheel_pi.period, 1e-4, false, 10.0, "wheel_pi.period", "s");
-  within(c.pose.period, 1e-4, false, 10.0, "pose.period", "s");
+  if (c.has_pose) within(c.pose.period, 1e-4, false, 10.0, "pose.period", "s");
   within(c.wheel_pi.K, 0.0, true, 1e6, "wheel_pi.K", "(rad/s)/V");
   within(c.wheel_pi.tau, 0.0, true, 100.0, "wheel_pi.tau", "s");
   within(c.wheel_pi.L, 0.0, false, 10.0, "wheel_pi.L", "s");
   within(c.wheel_pi.tau_cl, 0.0, true, 100.0, "wheel_pi.tau_cl", "s");
   within(c.wheel_pi.Ti, 0.0, true, 1000.0, "wheel_pi.Ti", "s");
+  if (!c.has_pose) return;  // the rest is the pose loop's
   within(c.pose.settling_time, 0.0, true, 100.0, "pose.settling_time", "s");
   within(c.feedforward.time_window, 0.0, true, 10.0, "feedforward.time_window", "s");
   for (std::size_t a = 0; a < 3; ++a) {
@@ -384,7 +395,7 @@ control::RuntimeConfig RuntimeConfigFrom(const ControllerConfig& c) {
   return r;
 }
 
-ControllerConfig ReadControllerConfig(const std::string& path) {
+ControllerConfig ReadControllerConfig(const std::string& path, bool allow_wheel_only) {
   if (!std::filesystem::is_regular_file(path)) throw std::invalid_argument(path + ": controller configuration not found");
   YAML::Node root;
   try {
@@ -396,7 +407,15 @@ ControllerConfig ReadControllerConfig(const std::string& path) {
   }
   common::CheckYamlDocument(root, path);
   const Reader rd{path};
-  rd.Map(root, "", {"format", "robot", "wheel_pi", "dead_zone", "pose", "feedforward"}, {"runtime", "margins"});
+  rd.Map(root, "", {"format", "robot", "wheel_pi", "dead_zone"}, {"pose", "feedforward", "runtime", "margins"});
+  const bool has_pose = static_cast<bool>(root["pose"]);
+  if (!has_pose && !allow_wheel_only) {
+    rd.Fail(root, "pose",
+            "missing: this controller has only the wheel loop (tune without body models); this command needs the "
+            "pose loop: identify body_step experiments and tune again");
+  }
+  if (has_pose && !root["feedforward"]) rd.Fail(root, "feedforward", "missing");
+  if (!has_pose && root["feedforward"]) rd.Fail(root["feedforward"], "feedforward", "found without a pose loop, expected neither or both");
   if (rd.String(root, "", "format") != kControllerFormat) {
     rd.Fail(root["format"], "format", fmt::format("found '{}', expected {}", root["format"].Scalar(), kControllerFormat));
   }
@@ -450,7 +469,8 @@ ControllerConfig ReadControllerConfig(const std::string& path) {
       rd.Fail(n["Vd"], "dead_zone.Vd", fmt::format("found {}, expected 0 <= Vd <= V0 = {}", c.dead_zone.Vd, c.dead_zone.V0));
     }
   }
-  {
+  c.has_pose = has_pose;
+  if (has_pose) {
     const YAML::Node n = root["pose"];
     rd.Map(n, "pose", {"period", "settling_time", "v", "vn", "w"});
     c.pose.period = rd.Positive(n, "pose", "period");
@@ -472,7 +492,7 @@ ControllerConfig ReadControllerConfig(const std::string& path) {
       }
     }
   }
-  {
+  if (has_pose) {
     const YAML::Node n = root["feedforward"];
     rd.Map(n, "feedforward", {"mode", "time_window"}, {"point_spacing", "window_sizes"});
     c.feedforward.mode = rd.String(n, "feedforward", "mode");
@@ -548,11 +568,17 @@ ControllerConfig ReadControllerConfig(const std::string& path) {
   }
   if (root["margins"]) {
     const YAML::Node n = root["margins"];
-    rd.Map(n, "margins", {"max_ms", "wheel_pi", "v", "vn", "w"});
+    if (has_pose) {
+      rd.Map(n, "margins", {"max_ms", "wheel_pi", "v", "vn", "w"});
+    } else {
+      rd.Map(n, "margins", {"max_ms", "wheel_pi"});
+    }
     MarginsConfig m;
     m.max_ms = rd.Positive(n, "margins", "max_ms");
     m.wheel_pi = rd.Margin(n["wheel_pi"], "margins.wheel_pi");
-    for (std::size_t a = 0; a < 3; ++a) m.pose[a] = rd.Margin(n[kAxes[a]], std::string("margins.") + kAxes[a]);
+    if (has_pose) {
+      for (std::size_t a = 0; a < 3; ++a) m.pose[a] = rd.Margin(n[kAxes[a]], std::string("margins.") + kAxes[a]);
+    }
     c.margins = m;
   }
   try {

@@ -143,9 +143,18 @@ ModelsInput ReadModels(const std::string& path) {
   in.path = path;
   const json& model = Child(path, doc, "", "model");
   in.wheel = ReadModel(path, Child(path, model, "model", "wheel"), "model.wheel");
-  const json& body = Child(path, model, "model", "body");
-  for (std::size_t a = 0; a < 3; ++a) {
-    in.body[a] = ReadModel(path, Child(path, body, "model.body", kAxisNames[a]), std::string("model.body.") + kAxisNames[a]);
+  if (model["wheel"].contains("sample_period")) {
+    in.wheel_sample_period = Number(path, model["wheel"]["sample_period"], "model.wheel.sample_period");
+    if (!(in.wheel_sample_period > 0.0 && in.wheel_sample_period <= 10.0)) {
+      Fail(path, "model.wheel.sample_period", fmt::format("found {}, expected a period in (0, 10] s", in.wheel_sample_period));
+    }
+  }
+  in.has_body = model.contains("body");
+  if (in.has_body) {
+    const json& body = model["body"];
+    for (std::size_t a = 0; a < 3; ++a) {
+      in.body[a] = ReadModel(path, Child(path, body, "model.body", kAxisNames[a]), std::string("model.body.") + kAxisNames[a]);
+    }
   }
   if (doc.contains("statistics")) {
     const json& st = doc["statistics"];

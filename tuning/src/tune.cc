@@ -151,6 +151,27 @@ MarginFigures Figures(const LoopReport& r) {
   return f;
 }
 
+// The acceptance of one loop: nominal stability and Ms, then over the uncertainty region.
+void CheckLoop(const LoopReport& r, const TuneOptions& options, TuneResult& res) {
+  const std::string what = r.name == "wheel_pi" ? "wheel PI loop" : "pose loop " + r.name;
+  if (!r.nominal.stable) {
+    res.status = TuneResult::Status::kMarginsFailed;
+    res.messages.push_back(fmt::format("{} is unstable (largest closed-loop pole |z| = {:.4f})", what,
+                                       r.nominal.spectral_radius));
+  } else if (r.nominal.peak_sensitivity > options.max_ms) {
+    res.status = TuneResult::Status::kMarginsFailed;
+    res.messages.push_back(fmt::format("{}: peak sensitivity Ms = {:.3f} exceeds --max-ms {:.3g}", what,
+                                       r.nominal.peak_sensitivity, options.max_ms));
+  }
+  if (!r.corners.empty() && (!r.spread_stable || r.worst_ms > options.max_ms)) {
+    if (options.check_spread) res.status = TuneResult::Status::kMarginsFailed;
+    res.messages.push_back(fmt::format("{} over the uncertainty region: {}, worst Ms = {:.3f} (bound {:.3g}){}{}",
+                                       what, r.spread_stable ? "stable" : "UNSTABLE at a corner", r.worst_ms,
+                                       options.max_ms, r.diagnosis.empty() ? "" : "; " + r.diagnosis,
+                                       options.check_spread ? "" : " (not checked: --nominal-only)"));
+  }
+}
+
 }  // namespace
 
 void TuneOptions::Validate() const {
@@ -195,6 +216,23 @@ TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& d
     res.notes.push_back("no --deadzone: dead_zone {V0: 0, Vd: 0}, i.e. no dead-zone compensation");
   }
 
+  MarginsConfig mc;
+  mc.max_ms = options.max_ms;
+  if (!models.has_body) {
+    // Wheel-only: the PI (and compensation) with its margins; no pose loop without body models.
+    c.has_pose = false;
+    res.notes.push_back(models.path + ": no model.body (no body_step experiments): the wheel loop only, no pose loop "
+                        "or feed-forward");
+    ValidateControllerConfig(c);
+    res.wheel = Report("wheel_pi", models.wheel, models.wheel_region, options.max_ms, [&](const FirstOrderModel& m) {
+      return WheelPiLoop(m, res.pi.Kc, res.pi.Ti, options.wheel_period);
+    });
+    mc.wheel_pi = Figures(res.wheel);
+    c.margins = mc;
+    CheckLoop(res.wheel, options, res);
+    return res;
+  }
+
   // Pose PD (eqs. 6-8) per axis.
   c.pose.period = options.pd.period;
   c.pose.settling_time = options.pd.settling_time;
@@ -230,31 +268,11 @@ TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& d
     res.pose[a] = Report(kAxisNames[a], design[a], models.body_region[a], options.max_ms,
                          [&](const FirstOrderModel& m) { return PosePdLoop(m, Kc, Td, h_p); });
   }
-  MarginsConfig mc;
-  mc.max_ms = options.max_ms;
   mc.wheel_pi = Figures(res.wheel);
   for (std::size_t a = 0; a < 3; ++a) mc.pose[a] = Figures(res.pose[a]);
   c.margins = mc;
 
-  for (const LoopReport* r : {&res.wheel, &res.pose[0], &res.pose[1], &res.pose[2]}) {
-    const std::string what = r->name == "wheel_pi" ? "wheel PI loop" : "pose loop " + r->name;
-    if (!r->nominal.stable) {
-      res.status = TuneResult::Status::kMarginsFailed;
-      res.messages.push_back(fmt::format("{} is unstable (largest closed-loop pole |z| = {:.4f})", what,
-                                         r->nominal.spectral_radius));
-    } else if (r->nominal.peak_sensitivity > options.max_ms) {
-      res.status = TuneResult::Status::kMarginsFailed;
-      res.messages.push_back(fmt::format("{}: peak sensitivity Ms = {:.3f} exceeds --max-ms {:.3g}", what,
-                                         r->nominal.peak_sensitivity, options.max_ms));
-    }
-    if (!r->corners.empty() && (!r->spread_stable || r->worst_ms > options.max_ms)) {
-      if (options.check_spread) res.status = TuneResult::Status::kMarginsFailed;
-      res.messages.push_back(fmt::format("{} over the uncertainty region: {}, worst Ms = {:.3f} (bound {:.3g}){}{}",
-                                         what, r->spread_stable ? "stable" : "UNSTABLE at a corner", r->worst_ms,
-                                         options.max_ms, r->diagnosis.empty() ? "" : "; " + r->diagnosis,
-                                         options.check_spread ? "" : " (not checked: --nominal-only)"));
-    }
-  }
+  for (const LoopReport* r : {&res.wheel, &res.pose[0], &res.pose[1], &res.pose[2]}) CheckLoop(*r, options, res);
   return res;
 }
 

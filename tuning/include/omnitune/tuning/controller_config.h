@@ -103,6 +103,9 @@ struct ControllerConfig {
   ident::RobotSpec robot;
   WheelPiConfig wheel_pi;
   DeadZoneConfig dead_zone;
+  /// False for a wheel-only controller (tuned from wheel models alone): `pose`, `feedforward`
+  /// and the pose margins are then absent from the document and meaningless here.
+  bool has_pose = true;
   PoseConfig pose;
   FeedforwardConfig feedforward;
   /// Runtime settings beyond the gains (optional `runtime` block; defaults: the library's).
@@ -122,7 +125,10 @@ struct ControllerConfig {
 /// Reads a controller configuration (YAML, or JSON, which is YAML too) strictly: unknown or
 /// missing keys, wrong types, a wrong format and invalid values throw std::invalid_argument
 /// "file:line:col: key: found ..., expected ...".
-[[nodiscard]] ControllerConfig ReadControllerConfig(const std::string& path);
+/// A document without `pose` (a wheel-only controller) is read only with `allow_wheel_only`;
+/// otherwise it throws "file:line:col: pose: missing: ... has only the wheel loop ..." so a
+/// command that needs the pose loop says so (exit 2).
+[[nodiscard]] ControllerConfig ReadControllerConfig(const std::string& path, bool allow_wheel_only = false);
 
 /// Checks the values (gains finite, periods and time constants > 0, 0 <= Vd <= V0, a known
 /// feed-forward mode, a valid robot); throws std::invalid_argument naming the key.

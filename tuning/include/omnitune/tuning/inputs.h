@@ -42,7 +42,11 @@ inline constexpr std::array<const char*, 3> kAxisNames = {"v", "vn", "w"};
 struct ModelsInput {
   std::string path;
   FirstOrderModel wheel;                      ///< model.wheel
-  std::array<FirstOrderModel, 3> body;        ///< model.body.{v, vn, w}
+  std::array<FirstOrderModel, 3> body;        ///< model.body.{v, vn, w} (when has_body)
+  /// False when the file has no model.body (motor-only logs): tune gives the wheel loop only.
+  bool has_body = true;
+  /// model.wheel.sample_period [s]: the median sample period of the wheel steps (0: absent).
+  double wheel_sample_period = 0.0;
   std::optional<ParameterSpread> wheel_spread;  ///< statistics.wheel.all (else the envelope of v, vn, w)
   std::array<std::optional<ParameterSpread>, 3> body_spread;  ///< statistics.body.{v, vn, w}
   std::optional<ident::RobotSpec> robot;      ///< top-level "robot" object, when present
