@@ -367,6 +367,9 @@ std::string ModelsJson(const IdentReport& report, const Dataset& dataset) {
                                {"merged_pairs", f.merged},
                                {"glitches", ToString(f.glitches)},
                                {"excess", Num(f.excess)},
+                               {"hold_sigma", Num(std::isfinite(f.model.K) ? f.hold_sigma : std::nan(""))},
+                               {"residual_ratio", Num(std::isfinite(f.model.K) ? f.residual_ratio : std::nan(""))},
+                               {"step_snr", Num(std::isfinite(f.model.K) ? f.step_snr : std::nan(""))},
                                {"valid", s.valid},
                                {"reason", s.reason}});
   }

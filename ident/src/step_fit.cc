@@ -86,8 +86,7 @@ class StepCost final : public ceres::CostFunction {
   double Residual(double e) const {
     if (!cauchy_) return e;
     const double q = e * e;
-    const double g = q < 1e-8 ? 1.0 - 0.5 * q : std::log1p(q) / q;
-    return e * std::sqrt(2.0 * g);
+    return q < 1e-8 ? std::sqrt(2.0) * e * (1.0 - 0.25 * q) : std::copysign(std::sqrt(2.0 * std::log1p(q)), e);
   }
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
@@ -128,19 +127,15 @@ class StepCost final : public ceres::CostFunction {
         double r = e;
         double dr = 1.0;  // dr/de
         if (cauchy_) {
+          // r = sign(e) sqrt(2 log(1 + e^2)), dr/de = 2 e / ((1 + e^2) r) (-> sqrt 2 as e -> 0).
           const double q = e * e;
-          double g, gq;  // g(q) = log(1 + q) / q and its derivative
           if (q < 1e-8) {
-            g = 1.0 - 0.5 * q;
-            gq = -0.5 + q / 1.5;
+            r = std::sqrt(2.0) * e * (1.0 - 0.25 * q);
+            dr = std::sqrt(2.0) * (1.0 - 0.75 * q);
           } else {
-            const double lq = std::log1p(q);
-            g = lq / q;
-            gq = (q / (1.0 + q) - lq) / (q * q);
+            r = std::copysign(std::sqrt(2.0 * std::log1p(q)), e);
+            dr = 2.0 * e / ((1.0 + q) * r);
           }
-          const double h = std::sqrt(2.0 * g);
-          r = e * h;
-          dr = h + 2.0 * q * gq / h;
         }
         residuals[j] = r;
         const double c = -dr * inv_scale_;  // d r / d y_hat
@@ -209,11 +204,17 @@ ceres::Solver::Summary Solve(const StepFitData& data, double T, const std::vecto
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // n x 4: the normal equations are tiny
   so.max_num_iterations = options.max_iterations;
-  so.function_tolerance = 1e-9;
+  // The mode-seeking passes only place the least-squares pass (or the band) in the right basin:
+  // a looser stop saves iterations there; the final least-squares pass converges tightly.
+  so.function_tolerance = cauchy ? 1e-6 : 1e-9;
   so.gradient_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-9;
+  so.parameter_tolerance = cauchy ? 1e-6 : 1e-9;
   so.logging_type = ceres::SILENT;
   so.num_threads = 1;
+  // With bounds, Ceres follows every successful trust-region step by a projected-gradient
+  // line search (about a quarter of the fit's time, measured with perf on BM_FitStep/300);
+  // the steps are clipped to the bounds anyway, and the bounds here are rarely active.
+  so.max_num_line_search_step_size_iterations = 0;
   ceres::Solver::Summary summary;
   ceres::Solve(so, problem.get(), &summary);
   return summary;
@@ -280,6 +281,9 @@ void StepFitOptions::Validate() const {
   if (!(excess_tolerance > 0.0) || !std::isfinite(excess_tolerance)) Bad("excess_tolerance", excess_tolerance, "> 0");
   if (max_iterations < 1) Bad("max_iterations", max_iterations, ">= 1");
   if (!(min_fit_percent < 100.0)) Bad("min_fit_percent", min_fit_percent, "< 100");
+  if (!(max_residual_ratio >= 1.0)) Bad("max_residual_ratio", max_residual_ratio, ">= 1");
+  if (!(min_step_snr >= 0.0) || !std::isfinite(min_step_snr)) Bad("min_step_snr", min_step_snr, ">= 0");
+  if (!(min_tau_periods >= 0.0) || !std::isfinite(min_tau_periods)) Bad("min_tau_periods", min_tau_periods, ">= 0");
   if (!(settle_taus >= 0.0) || !std::isfinite(settle_taus)) Bad("settle_taus", settle_taus, ">= 0");
   if (!(max_outlier_fraction > 0.0 && max_outlier_fraction <= 1.0)) Bad("max_outlier_fraction", max_outlier_fraction, "in (0, 1]");
   if (!(still_fraction >= 0.0 && still_fraction < 1.0)) Bad("still_fraction", still_fraction, "in [0, 1)");
@@ -610,6 +614,29 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     res.mae_percent = step > 0.0 ? 100.0 * sa / std::max(cnt, 1.0) / step : kNaN;
     res.mae_ss_percent = final_level > 0.0 ? 100.0 * sa / std::max(cnt, 1.0) / final_level : kNaN;
     res.noise_sigma = std::sqrt(ssr_all / std::max(cnt_all, 1.0));
+    // The holds (before the step, and after L + 4 tau) against the transient between: the
+    // same kept samples, the same model, so a model that fits leaves a ratio about 1.
+    {
+      double ss_hold = 0.0, n_hold = 0.0, ss_tr = 0.0, n_tr = 0.0;
+      const double settled = res.model.L + options.settle_taus * res.model.tau;
+      for (std::size_t k = 0; k < n; ++k) {
+        if (good[k] == 0) continue;
+        const double e = work.y[k] - res.y_hat[k];
+        if (k < s || data.t[k] - data.t[s] > settled) {
+          ss_hold += e * e;
+          n_hold += 1.0;
+        } else {
+          ss_tr += e * e;
+          n_tr += 1.0;
+        }
+      }
+      // Floor: 1 % of the step, so that on clean (simulated) data a model error within 2 % of
+      // the step is not called a poor fit.
+      const double floor = std::max(0.01 * std::abs(res.model.K * du), tiny);
+      res.hold_sigma = n_hold >= 3.0 ? std::max(std::sqrt(ss_hold / n_hold), floor) : std::max(sigma0, floor);
+      res.residual_ratio = n_tr >= 3.0 ? std::sqrt(ss_tr / n_tr) / res.hold_sigma : kNaN;
+      res.step_snr = std::abs(res.model.K * du) / res.hold_sigma;
+    }
 
     // Covariance of the last least-squares fit, scaled by its residual variance.
     const double p = options.fit_dead_time ? 4.0 : 3.0;
@@ -677,6 +704,12 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     res.reason = "confidence interval of tau wider than tau";
   } else if (static_cast<double>(res.outliers) > options.max_outlier_fraction * static_cast<double>(n)) {
     res.reason = "too many outliers (" + std::to_string(res.outliers) + " of " + std::to_string(n) + ")";
+  } else if (res.residual_ratio > options.max_residual_ratio) {
+    res.reason = "poor fit (residual " + Format(res.residual_ratio) + " x the noise of its holds)";
+  } else if (res.step_snr < options.min_step_snr) {
+    res.reason = "step too small against the noise (" + Format(res.step_snr) + " noise deviations)";
+  } else if (m.tau < options.min_tau_periods * T) {
+    res.reason = "transient shorter than " + Format(options.min_tau_periods) + " sample period";
   } else if (res.fit_percent < options.min_fit_percent) {
     res.reason = "poor fit (" + Format(res.fit_percent) + " %)";
   } else if (duration < m.L + options.settle_taus * m.tau) {

@@ -33,6 +33,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -82,8 +83,21 @@ struct StepFitOptions {
   bool autodiff = false;
   /// Most solver iterations per pass, >= 1.
   int max_iterations = 100;
-  /// Segment validity: fit percent below this is a poor fit [%], < 100.
-  double min_fit_percent = 20.0;
+  /// Segment validity: fit percent below this is a poor fit [%], < 100. Off by default
+  /// (-infinity): on raw encoder data a long hold makes the fit percent measure the noise, not
+  /// the fit; the residual against the holds' own noise (max_residual_ratio) judges instead.
+  double min_fit_percent = -std::numeric_limits<double>::infinity();
+  /// Segment validity: the RMS residual over the transient (from the step to L + settle_taus
+  /// tau) may be at most this many times the noise floor of the segment's own holds (the level
+  /// before the step and the settled end, same model, same kept samples), >= 1. A model that
+  /// fits the transient leaves the noise there too (ratio about 1).
+  double max_residual_ratio = 3.0;
+  /// Segment validity: the step |K du| must be at least this many noise deviations of the
+  /// holds, >= 0.
+  double min_step_snr = 5.0;
+  /// Segment validity: tau must span at least this many sample periods, >= 0 (a shorter
+  /// transient is over within one sample and tells nothing about tau).
+  double min_tau_periods = 0.5;
   /// Segment validity: the segment must last at least L + settle_taus * tau, >= 0.
   double settle_taus = 4.0;
   /// Segment validity: at most this fraction of the samples may be outliers, in (0, 1].
@@ -138,6 +152,11 @@ struct StepFitResult {
   double mae_percent = 0.0;    ///< mean |y - y_hat| over kept samples / |K du| [%]
   double mae_ss_percent = 0.0; ///< the same relative to the final level |y0 + K du| [%]
   double noise_sigma = 0.0;    ///< RMS residual of the kept samples [y]
+  /// Noise floor of the segment's holds [y]: RMS residual of the kept samples before the step
+  /// and after L + settle_taus tau.
+  double hold_sigma = 0.0;
+  double residual_ratio = 0.0; ///< RMS residual over the transient / hold_sigma (NaN: < 3 samples)
+  double step_snr = 0.0;       ///< |K du| / hold_sigma
   double sample_period = 0.0;  ///< T used [s] (median period)
   std::size_t samples = 0;     ///< samples in the fit (with the pre-step window)
   std::size_t outliers = 0;    ///< samples off the band of the model (dropped when kReject)
