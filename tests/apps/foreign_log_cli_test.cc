@@ -157,6 +157,26 @@ TEST_F(ForeignLog, DeadzoneReadsTheStaircase) {
   EXPECT_NEAR(t["dead_zone"].get<double>(), 24.0 / kPwmMax * kVbatt, 1e-6);
 }
 
+// The whole chain a user of such a robot runs, from the manifest alone: ident, deadzone, then the
+// wheel-only tune (no body steps): the wheel PI at the data's 50 Hz with the compensation.
+TEST_F(ForeignLog, TheChainEndsInAWheelControllerWithCompensation) {
+  // The controller document carries the robot's geometry: four omni wheels at 45 deg.
+  WriteFile(tmp_ / "rover4.yaml",
+            Manifest() + "robot: {kinematics: omni, wheel_angles: [45, 135, 225, 315], wheel_distance: 0.2, "
+                         "wheel_diameter: 0.1}\n");
+  ASSERT_EQ(RunCli("-q ident " + Q(tmp_ / "rover4.yaml") + " -o " + Q(tmp_ / "models.json")).code, 0);
+  ASSERT_EQ(RunCli("-q deadzone " + Q(tmp_ / "rover4.yaml") + " -o " + Q(tmp_ / "dz.json")).code, 0);
+  const auto r = RunCli("tune --models " + Q(tmp_ / "models.json") + " --deadzone " + Q(tmp_ / "dz.json") + " -o " +
+                        Q(tmp_ / "controller.yaml"));
+  ASSERT_EQ(r.code, 0) << r.err << r.out;
+  const std::string c = ReadFile(tmp_ / "controller.yaml");
+  EXPECT_NE(c.find("period: 0.02"), std::string::npos) << c;  // the logged sample period
+  EXPECT_EQ(c.find("pose:"), std::string::npos) << c;          // no body models, no pose loop
+  EXPECT_NE(c.find("dead_zone: {V0: "), std::string::npos) << c;
+  EXPECT_EQ(c.find("dead_zone: {V0: 0,"), std::string::npos) << c;  // compensation kept
+  EXPECT_NE(r.out.find("wheel_pi"), std::string::npos) << r.out;    // its margins are printed
+}
+
 TEST_F(ForeignLog, ABareRepeatedNameIsAnErrorNamingItsColumns) {
   WriteFile(tmp_ / "rover4.yaml", Manifest("encoder_delta"));
   const auto r = RunCli("inspect " + Q(tmp_ / "rover4.yaml"));
