@@ -23,7 +23,8 @@ namespace {
 void BM_LoadBodyStepLog(benchmark::State& state) {
   const char* real = std::getenv("OMNITUNE_REAL_DATA");
   const std::filesystem::path dir = std::filesystem::path(real ? real : "../shared/real") / "5dpo-msl";
-  const auto log = dir / "body-step" / "v_1.csv";
+  // Absolute: the manifest is written in the temporary folder, where a relative path would not resolve.
+  const auto log = std::filesystem::absolute(dir / "body-step" / "v_1.csv");
   if (!std::filesystem::exists(log)) {
     state.SkipWithError("real logs not found (set OMNITUNE_REAL_DATA)");
     return;
