@@ -4,8 +4,11 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <atomic>
+#include <exception>
 #include <cmath>
 #include <stdexcept>
+#include <thread>
 
 namespace omnitune::ident {
 
@@ -218,6 +221,7 @@ std::optional<ModelRule> ParseModelRule(const std::string& text) noexcept {
 void IdentOptions::Validate() const {
   segment.Validate();
   fit.Validate();
+  if (threads < 0) throw std::invalid_argument("IdentOptions.threads = " + std::to_string(threads) + ": expected >= 0");
   if (!(region_sigmas > 0.0) || !std::isfinite(region_sigmas)) {
     throw std::invalid_argument("IdentOptions.region_sigmas = " + std::to_string(region_sigmas) + ": expected > 0");
   }
@@ -227,6 +231,45 @@ std::size_t IdentReport::valid_count() const {
   return static_cast<std::size_t>(
       std::count_if(segments.begin(), segments.end(), [](const SegmentReport& s) { return s.valid; }));
 }
+
+namespace {
+
+// Fits every segment long enough to fit, spread over `options.threads` threads (0: every core);
+// each fit writes its own report, so the result does not depend on the thread count.
+void FitSegments(std::vector<SegmentReport>& segments, const IdentOptions& options) {
+  std::atomic<std::size_t> next{0};
+  std::vector<std::exception_ptr> errors(segments.size());
+  const auto work = [&] {
+    for (std::size_t i = next++; i < segments.size(); i = next++) {
+      SegmentReport& r = segments[i];
+      try {
+        if (r.segment.end - r.segment.begin >= 5) r.fit = FitStep(r.data, options.fit);
+      } catch (...) {
+        errors[i] = std::current_exception();  // rethrown below, the first in segment order
+      }
+    }
+  };
+  std::size_t threads = options.threads > 0 ? static_cast<std::size_t>(options.threads)
+                                            : std::max(1u, std::thread::hardware_concurrency());
+  threads = std::min(threads, std::max<std::size_t>(segments.size(), 1));
+  std::vector<std::thread> pool;
+  for (std::size_t k = 1; k < threads; ++k) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  for (const auto& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+  for (SegmentReport& r : segments) {
+    if (!r.segment.valid) {
+      r.reason = r.segment.reason;
+    } else if (!r.fit.valid) {
+      r.reason = r.fit.reason.empty() ? std::string("not fitted") : r.fit.reason;
+    }
+    r.valid = r.reason.empty();
+  }
+}
+
+}  // namespace
 
 IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs, const IdentOptions& options) {
   options.Validate();
@@ -268,17 +311,11 @@ IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs
         r.segment = s;
         r.data = MakeStepFitData(log.time(), u, y, FitPart(log.time(), s), options.fit.pre_window);
         r.data.output_scale = scale;
-        if (s.end - s.begin >= 5) r.fit = FitStep(r.data, options.fit);
-        if (!s.valid) {
-          r.reason = s.reason;
-        } else if (!r.fit.valid) {
-          r.reason = r.fit.reason.empty() ? std::string("not fitted") : r.fit.reason;
-        }
-        r.valid = r.reason.empty();
-        report.segments.push_back(std::move(r));
+        report.segments.push_back(std::move(r));  // fitted below, in parallel
       }
     }
   }
+  FitSegments(report.segments, options);
 
   // Statistics over the valid segments, per kind and motion.
   for (ExperimentKind kind : {ExperimentKind::kWheelStep, ExperimentKind::kBodyStep}) {

@@ -1,5 +1,6 @@
 // Manifest parsing, log reading, derived channels, body velocity and every bad-input case.
 #include "omnitune/ident/dataset.h"
+#include "omnitune/ident/models.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -40,6 +41,23 @@ std::string LoadError(const TempDir& dir, const std::string& manifest) {
     return e.what();
   }
   return "";
+}
+
+// The segments are fitted in parallel: the models document is the same whatever the thread count.
+TEST(Identify, SameModelsForAnyNumberOfThreads) {
+  const Dataset ds = LoadManifest(::omnitune::testing::SourceDir() + "/datasets/sim-5dpo/dataset.yaml");
+  std::vector<TimeSeries> logs;
+  for (const auto& x : ds.experiments) logs.push_back(LoadExperiment(ds, x));
+  IdentOptions one;
+  one.threads = 1;
+  IdentOptions three;
+  three.threads = 3;
+  const std::string a = ModelsJson(Identify(ds, logs, one), ds);
+  EXPECT_GT(Identify(ds, logs, one).valid_count(), 10u);
+  EXPECT_EQ(a, ModelsJson(Identify(ds, logs, three), ds));
+  IdentOptions bad;
+  bad.threads = -1;
+  EXPECT_THROW((void)Identify(ds, logs, bad), std::invalid_argument);
 }
 
 TEST(Dataset, ReadsHeaderLogWithAliasesAndDerivedChannels) {

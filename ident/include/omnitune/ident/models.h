@@ -37,6 +37,9 @@ struct IdentOptions {
   /// Half-width of the uncertainty regions (UncertaintyGroup) in standard uncertainties of the
   /// group's mean, > 0 (2: about 95 % per parameter for a normal estimate).
   double region_sigmas = 2.0;
+  /// Threads fitting the segments (0: every core). Each segment is fitted on its own, so the
+  /// report does not depend on it.
+  int threads = 0;
 
   /// Throws std::invalid_argument naming the field at fault.
   void Validate() const;
