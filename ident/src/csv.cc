@@ -292,6 +292,8 @@ CsvTable ReadCsv(const std::string& path, const CsvOptions& options) {
   while (reader.Next(line)) {
     ++line_no;
     bytes_seen += line.size() + 1;
+    // A UTF-8 byte-order mark (spreadsheet exports write one) is not part of the first cell.
+    if (line_no == 1 && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);
     if (line_no <= options.skip_lines) continue;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (have_width && !row.empty() && ParseRowFast(line, options.delimiter, row)) {

@@ -75,6 +75,20 @@ TEST(Dataset, ReadsHeaderLogWithAliasesAndDerivedChannels) {
   EXPECT_NEAR(s.MedianPeriod(), 0.01, 1e-12);
 }
 
+// A spreadsheet export: a UTF-8 byte-order mark before the header and CRLF line ends.
+TEST(Dataset, ByteOrderMarkAndCrlfAreNotPartOfTheCells) {
+  TempDir dir;
+  std::string log = "\xEF\xBB\xBF";
+  for (const char ch : HeaderLog()) log += ch == '\n' ? std::string("\r\n") : std::string(1, ch);
+  WriteFile(dir / "log.csv", log);
+  WriteFile(dir / "m.yaml", Manifest("experiments:\n  - {kind: wheel_step, motion: v, file: log.csv, input: u, output: y}\n"));
+  const Dataset ds = LoadManifest(dir / "m.yaml");
+  const TimeSeries s = LoadExperiment(ds, ds.experiments[0]);
+  ASSERT_EQ(s.size(), 20u);
+  EXPECT_DOUBLE_EQ(s.time()[3], 0.03);
+  EXPECT_DOUBLE_EQ(s.Channel("y")[19], 9.5);
+}
+
 TEST(Dataset, HeaderlessLogWithNamedColumnsAndWindow) {
   TempDir dir;
   std::string log;
