@@ -15,7 +15,7 @@ using omnitune::ident::StepFitData;
 // One segment of n samples at 100 Hz: a fifth before the step (2 -> 3.5 V), K = 2.7 rad/s/V,
 // tau = a twelfth of the segment, L = 0.02 s, noise 2 % of the step, encoder quantisation and
 // glitches: late reads (0 then 2x, counts conserved) or excess reads (a third doubled).
-StepFitData Segment(std::size_t n, bool excess) {
+StepFitData Segment(std::size_t n, bool excess, double tau = 0.0) {
   const double T = 0.01;
   StepFitData d;
   d.step = n / 5;
@@ -25,7 +25,7 @@ StepFitData Segment(std::size_t n, bool excess) {
     d.t.push_back(static_cast<double>(k) * T);
     d.u.push_back(k < d.step ? d.u_before : d.u_after);
   }
-  const FirstOrderModel m{2.7, static_cast<double>(n) * T / 12.0, 0.02};
+  const FirstOrderModel m{2.7, tau > 0.0 ? tau : static_cast<double>(n) * T / 12.0, 0.02};
   d.y = omnitune::ident::Simulate(m, 2.7 * d.u_before, T, d.u, d.u_before);
   std::mt19937 rng(42);
   std::normal_distribution<double> noise(0.0, 0.02 * 2.7 * 1.5);
@@ -76,5 +76,28 @@ void BM_FitStepDeadTimeZero(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_FitStepDeadTimeZero)->Arg(300)->Unit(benchmark::kMicrosecond);
+
+// tau of 3 samples (0.03 s): the intervals of tau and L from the likelihood profile (tau < 5 T);
+// BM_FitStepShortTauCovariance is the same fit with the covariance intervals, for the profile's
+// cost.
+void BM_FitStepShortTau(benchmark::State& state) {
+  const StepFitData d = Segment(static_cast<std::size_t>(state.range(0)), false, 0.03);
+  for (auto _ : state) {
+    auto r = omnitune::ident::FitStep(d);
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_FitStepShortTau)->Arg(300)->Unit(benchmark::kMicrosecond);
+
+void BM_FitStepShortTauCovariance(benchmark::State& state) {
+  const StepFitData d = Segment(static_cast<std::size_t>(state.range(0)), false, 0.03);
+  omnitune::ident::StepFitOptions o;
+  o.profile_tau_periods = 0.0;
+  for (auto _ : state) {
+    auto r = omnitune::ident::FitStep(d, o);
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_FitStepShortTauCovariance)->Arg(300)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -412,6 +412,7 @@ std::string ModelsJson(const IdentReport& report, const Dataset& dataset) {
                                {"K_ci95", {Num(f.K_ci95[0]), Num(f.K_ci95[1])}},
                                {"tau_ci95", {Num(f.tau_ci95[0]), Num(f.tau_ci95[1])}},
                                {"L_ci95", {Num(f.L_ci95[0]), Num(f.L_ci95[1])}},
+                               {"ci_method", f.profile_intervals ? "profile" : "covariance"},
                                {"fit_percent", Num(std::isfinite(f.model.K) ? f.fit_percent : std::nan(""))},
                                {"mae_percent", Num(std::isfinite(f.model.K) ? f.mae_percent : std::nan(""))},
                                {"mae_ss_percent", Num(std::isfinite(f.model.K) ? f.mae_ss_percent : std::nan(""))},

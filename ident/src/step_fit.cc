@@ -1,5 +1,6 @@
 #include "omnitune/ident/step_fit.h"
 #include "omnitune/ident/statistics.h"
+#include "step_interval.h"
 
 #include <ceres/ceres.h>
 #include <Eigen/Dense>
@@ -287,6 +288,7 @@ void StepFitOptions::Validate() const {
   if (!(settle_taus >= 0.0) || !std::isfinite(settle_taus)) Bad("settle_taus", settle_taus, ">= 0");
   if (!(max_outlier_fraction > 0.0 && max_outlier_fraction <= 1.0)) Bad("max_outlier_fraction", max_outlier_fraction, "in (0, 1]");
   if (!(still_fraction >= 0.0 && still_fraction < 1.0)) Bad("still_fraction", still_fraction, "in [0, 1)");
+  if (!(profile_tau_periods >= 0.0)) Bad("profile_tau_periods", profile_tau_periods, ">= 0 (infinity: always)");
 }
 
 StepFitData MakeStepFitData(const std::vector<double>& t, const std::vector<double>& u,
@@ -499,7 +501,7 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
           cnt += 1.0;
         }
         if (cnt >= 4.0) sigma = std::max(sigma0, std::sqrt(ss / cnt) / kTruncatedRms3);
-        summary = Solve(data, T, all, 1.5 * sigma, true, bounds, options, x);
+        summary = Solve(data, T, all, 1.5 * std::max(sigma, quantum), true, bounds, options, x);
         res.iterations += static_cast<int>(summary.iterations.size());
         continue;
       }
@@ -682,6 +684,31 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
           res.L_ci95 = {std::max(0.0, res.model.L - kZ95 * seL), res.model.L + kZ95 * seL};
         } else {
           res.L_ci95 = {0.0, 0.0};
+        }
+        // A transient of few samples: the tau/L trade-off makes the local (linearised) interval
+        // unreliable; the likelihood profile follows the actual cost (step_interval.h).
+        if (res.model.tau < options.profile_tau_periods * T) {
+          internal::ProfileInput pin;
+          pin.u = &cov_data->u;
+          pin.y = &cov_data->y;
+          pin.keep = &cov_keep;
+          pin.u_before = cov_data->u_before;
+          pin.T = T;
+          pin.tau = res.model.tau;
+          pin.L = res.model.L;
+          pin.tau_min = bounds.tau_min;
+          pin.tau_max = bounds.tau_max;
+          pin.L_max = bounds.L_max;
+          pin.fit_dead_time = options.fit_dead_time;
+          pin.variance = s2 * sigma * sigma;
+          pin.tau_se = seT;
+          pin.L_se = std::sqrt(std::max(res.covariance[8], 0.0));
+          const internal::ProfileResult prof = internal::ProfileTauL(pin);
+          if (prof.ok) {
+            res.tau_ci95 = prof.tau;
+            res.L_ci95 = prof.L;
+            res.profile_intervals = true;
+          }
         }
       }
     }

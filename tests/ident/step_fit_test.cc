@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -285,12 +286,14 @@ namespace {
 
 // Short transients (tau of 2 and 3 sample periods) with glitches, quantisation and noise over a
 // seeded grid: K within 2 %, tau + L within 10 %, and how often the 95 % intervals cover the
-// truth (printed). Measured: tau 96 %, L 94 % (asserted >= 90 %); K only 82 % (reported, not
-// asserted): its interval is from the noise alone and misses the few-tenths-of-a-percent bias the
-// quantisation and the glitch handling leave, which is of the order of its width.
+// truth, asserted >= 90 % for each of K, tau and L (measured: K 94 %, tau 94 %, L 97 %). Where
+// tau < 5 T (half the grid) the intervals of tau and L are likelihood profiles. Before the two
+// changes of issue 12 item 5: K 82 % (the excess-read path's Cauchy scale below one encoder
+// quantum snapped the levels onto the quantisation grid, up to +1.5 % in K for K = 0.8), and
+// with the profile bounded at L = 0 tau fell to 90 % (the truths with L = 0).
 TEST(StepFit, ShortTransientsAccuracyAndIntervalCoverage) {
   std::mt19937 rng(20261216);
-  int cases = 0, cover_K = 0, cover_tau = 0, cover_L = 0;
+  int cases = 0, cover_K = 0, cover_tau = 0, cover_L = 0, profiled = 0;
   for (double K : {0.8, 2.7}) {
     for (double tau : {0.02, 0.03, 0.06, 0.12}) {
       for (double L : {0.0, 0.013, 0.037}) {
@@ -305,15 +308,56 @@ TEST(StepFit, ShortTransientsAccuracyAndIntervalCoverage) {
           cover_K += r.K_ci95[0] <= K && K <= r.K_ci95[1];
           cover_tau += r.tau_ci95[0] <= tau && tau <= r.tau_ci95[1];
           cover_L += r.L_ci95[0] <= L + 1e-12 && L <= r.L_ci95[1] + 1e-12;
+          EXPECT_EQ(r.profile_intervals, tau < 5.0 * kT);
+          EXPECT_LE(r.tau_ci95[0], r.model.tau);
+          EXPECT_GE(r.tau_ci95[1], r.model.tau);
+          EXPECT_LE(r.L_ci95[0], r.model.L + 1e-12);
+          EXPECT_GE(r.L_ci95[1], r.model.L - 1e-12);
+          profiled += r.profile_intervals;
           ++cases;
         }
       }
     }
   }
-  std::printf("95 %% interval coverage over %d cases: K %.0f %%, tau %.0f %%, L %.0f %%\n", cases,
-              100.0 * cover_K / cases, 100.0 * cover_tau / cases, 100.0 * cover_L / cases);
+  std::printf("95 %% interval coverage over %d cases (%d with profile intervals): K %.0f %%, tau %.0f %%, "
+              "L %.0f %%\n",
+              cases, profiled, 100.0 * cover_K / cases, 100.0 * cover_tau / cases, 100.0 * cover_L / cases);
+  EXPECT_EQ(cases, 72);
+  EXPECT_GE(cover_K, 0.9 * cases);
   EXPECT_GE(cover_tau, 0.9 * cases);
   EXPECT_GE(cover_L, 0.9 * cases);
+}
+
+// The profile is asymmetric where the tau/L trade-off bends (tau of 2 samples), contains the
+// estimate, is used only below profile_tau_periods, and K's interval does not depend on it.
+TEST(StepFit, ProfileIntervalsOnlyForShortTransients) {
+  std::mt19937 rng(42);
+  const Log log = MakeLog({2.7, 0.02, 0.013, Glitch::kNone, false}, rng);
+  StepFitOptions wald;
+  wald.profile_tau_periods = 0.0;
+  const StepFitResult p = FitStep(log.data);
+  const StepFitResult w = FitStep(log.data, wald);
+  ASSERT_TRUE(p.valid) << p.reason;
+  EXPECT_TRUE(p.profile_intervals);
+  EXPECT_FALSE(w.profile_intervals);
+  EXPECT_EQ(p.model.tau, w.model.tau);
+  EXPECT_EQ(p.K_ci95, w.K_ci95);
+  EXPECT_LT(p.tau_ci95[0], p.model.tau);
+  EXPECT_GT(p.tau_ci95[1], p.model.tau);
+  EXPECT_LT(p.L_ci95[0], p.model.L);
+  EXPECT_GT(p.L_ci95[1], p.model.L);
+  // Near the estimate the profile and the local covariance agree to first order: the two
+  // intervals' widths within a factor 2 of each other.
+  const double wp = p.tau_ci95[1] - p.tau_ci95[0];
+  const double ww = w.tau_ci95[1] - w.tau_ci95[0];
+  EXPECT_GT(wp / ww, 0.5);
+  EXPECT_LT(wp / ww, 2.0);
+  // A slow transient keeps the covariance intervals by default.
+  const Log slow = MakeLog({2.7, 0.12, 0.013, Glitch::kNone, false}, rng);
+  EXPECT_FALSE(FitStep(slow.data).profile_intervals);
+  StepFitOptions bad;
+  bad.profile_tau_periods = -1.0;
+  EXPECT_THROW((void)FitStep(log.data, bad), std::invalid_argument);
 }
 
 }  // namespace

@@ -24,6 +24,9 @@
 /// 95 % intervals are +/- 1.96 standard errors from ceres::Covariance of the least-squares
 /// problem at the estimate (kept samples), scaled by the residual variance of the samples
 /// within the band; they assume independent residuals and are optimistic for coloured noise.
+/// Where tau < profile_tau_periods sample periods, the intervals of tau and L are likelihood
+/// profiles instead (re-fit with the parameter fixed; the sum of squares within 1.96^2
+/// residual variances of its value at the estimate).
 ///
 /// Quality (over the kept samples from the step on): fit percent
 ///   100 (1 - ||y - y_hat|| / ||y - mean(y)||)      (System Identification Toolbox convention),
@@ -105,6 +108,13 @@ struct StepFitOptions {
   /// The output "does not move" (inside the dead zone) when its change is below
   /// max(3 noise deviations, still_fraction * output_scale), in [0, 1).
   double still_fraction = 0.02;
+  /// The 95 % intervals of tau and L come from the likelihood profile (re-fit with the parameter
+  /// fixed, the interval where the sum of squares stays within 1.96^2 residual variances of its
+  /// minimum) instead of the local covariance when tau is below this many sample periods, >= 0
+  /// (0: never, infinity: always). A transient of a few samples makes tau and L trade off
+  /// non-linearly, so the linearised interval is unreliable there; the profile costs about a
+  /// thousand model simulations (docs/ident.md).
+  double profile_tau_periods = 5.0;
 
   /// Throws std::invalid_argument naming the field, its value and the constraint.
   void Validate() const;
@@ -145,6 +155,9 @@ struct StepFitResult {
   std::array<double, 2> K_ci95{};    ///< 95 % interval of K
   std::array<double, 2> tau_ci95{};  ///< 95 % interval of tau [s]
   std::array<double, 2> L_ci95{};    ///< 95 % interval of L [s] (0, 0 when fixed)
+  /// True when tau_ci95 and L_ci95 are likelihood-profile intervals (profile_tau_periods), false
+  /// when they are +/- 1.96 standard errors of the covariance.
+  bool profile_intervals = false;
   /// Covariance of (K, tau, L), row-major, from the same computation as the intervals (the L
   /// row and column are 0 when L is fixed; NaN when not available).
   std::array<double, 9> covariance{};
