@@ -23,8 +23,8 @@ std::string SegmentSummary(const ident::IdentReport& report) {
   const std::size_t other = report.segments.size() - valid - zero;
   std::string out = fmt::format("{} of {} segments used", valid, report.segments.size());
   if (zero > 0) {
-    out += fmt::format("; {} steps from or to zero left out on purpose: the motor's dead zone bends them, so they "
-                       "do not follow a first-order model",
+    out += fmt::format("; {} steps from or to zero left out on purpose from K and tau (the motor's dead zone bends "
+                       "them): they give the dead zone instead, see \"dead zone from the wheel steps\"",
                        zero);
   }
   if (other > 0) out += fmt::format("; {} other segment{} not valid, see the table", other, other == 1 ? "" : "s");

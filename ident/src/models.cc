@@ -271,6 +271,73 @@ void FitSegments(std::vector<SegmentReport>& segments, const IdentOptions& optio
 
 }  // namespace
 
+namespace {
+
+bool IsZeroStep(const SegmentReport& s) {
+  return s.kind == ExperimentKind::kWheelStep && (s.segment.reason == "step from zero" || s.segment.reason == "step to zero");
+}
+
+// Standard uncertainty of the mean gain of a group of fits: sqrt((s^2 + se^2) / n), as Region.
+double GainUncertainty(const std::vector<const SegmentReport*>& segs) {
+  std::vector<double> K, half;
+  for (const auto* s : segs) {
+    K.push_back(s->fit.model.K);
+    half.push_back(0.5 * (s->fit.K_ci95[1] - s->fit.K_ci95[0]));
+  }
+  return Region(K, half, kZ95, 0.0).u;
+}
+
+// The steps from and to zero of the wheel-step experiments against their motors' gains: the
+// same motor and motion, else the motor, else the pooled wheel gain (the gain differs by motion
+// by up to 12 % on the 5DPO logs, which would move V_dz by as much of the step's level).
+StepDeadZoneReport StepDeadZone(const IdentReport& report) {
+  std::map<std::string, std::vector<const SegmentReport*>> by_motor, by_motor_motion;
+  std::vector<const SegmentReport*> valid;
+  const auto key = [](const SegmentReport& s) { return s.output + "\n" + (s.has_motion ? ToString(s.motion) : ""); };
+  for (const auto& s : report.segments) {
+    if (!s.valid || s.kind != ExperimentKind::kWheelStep) continue;
+    by_motor[s.output].push_back(&s);
+    by_motor_motion[key(s)].push_back(&s);
+    valid.push_back(&s);
+  }
+  const auto mean_K = [](const std::vector<const SegmentReport*>& segs) {
+    double sum = 0.0;
+    for (const auto* s : segs) sum += s->fit.model.K;
+    return sum / static_cast<double>(segs.size());
+  };
+  std::vector<ZeroStep> steps;
+  std::size_t inside = 0;
+  for (std::size_t i = 0; i < report.segments.size(); ++i) {
+    const SegmentReport& s = report.segments[i];
+    if (!IsZeroStep(s)) continue;
+    if (s.fit.status == StepFitStatus::kNoResponse) ++inside;
+    if (s.fit.status != StepFitStatus::kOk || !s.fit.valid) continue;
+    ZeroStep z;
+    if (const auto g = by_motor_motion.find(key(s)); g != by_motor_motion.end() && s.has_motion) {
+      z.gain = {mean_K(g->second), GainUncertainty(g->second), "motor+motion"};
+    } else if (const auto m = report.motors.find(s.output); m != report.motors.end() && by_motor.count(s.output) > 0) {
+      z.gain = {m->second.model.K, GainUncertainty(by_motor.at(s.output)), "motor"};
+    } else if (report.wheel_model && !valid.empty()) {
+      z.gain = {report.wheel_model->K, GainUncertainty(valid), "pooled"};
+    } else {
+      continue;
+    }
+    z.segment = i;
+    z.motor = s.output;
+    z.motion = s.has_motion ? ToString(s.motion) : "";
+    z.from_zero = s.segment.reason == "step from zero";
+    z.level = z.from_zero ? s.segment.u_after : s.segment.u_before;
+    z.K_apparent = s.fit.model.K;
+    z.K_apparent_se = 0.5 * (s.fit.K_ci95[1] - s.fit.K_ci95[0]) / kZ95;
+    steps.push_back(z);
+  }
+  StepDeadZoneReport r = EstimateStepDeadZone(steps);
+  r.inside = inside;
+  return r;
+}
+
+}  // namespace
+
 IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs, const IdentOptions& options) {
   options.Validate();
   if (logs.size() != dataset.experiments.size()) {
@@ -377,6 +444,7 @@ IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs
       report.body_model[motion] = Pick(mt->second, options.body_rule != ModelRule::kMean);
     }
   }
+  report.step_dead_zone = StepDeadZone(report);
   return report;
 }
 
@@ -473,6 +541,40 @@ std::string ModelsJson(const IdentReport& report, const Dataset& dataset) {
                            {"L", region(g.L)}});
   }
   doc["uncertainty"] = unc;
+  {
+    const StepDeadZoneReport& dz = report.step_dead_zone;
+    const auto summary = [](const DeadZoneSummary& d) {
+      return nlohmann::json{{"n", d.n},           {"from_zero", d.from_zero}, {"to_zero", d.to_zero},
+                            {"mean", Num(d.mean)}, {"median", Num(d.median)}, {"std", Num(d.std)},
+                            {"min", Num(d.min)},   {"max", Num(d.max)},
+                            {"mean_ci95", {Num(d.mean_ci95[0]), Num(d.mean_ci95[1])}}};
+    };
+    nlohmann::json motors_dz = nlohmann::json::object();
+    for (const auto& [motor, d] : dz.motors) {
+      motors_dz[motor] = summary(d);
+    }
+    nlohmann::json list = nlohmann::json::array();
+    for (const auto& z : dz.steps) {
+      list.push_back({{"segment", z.step.segment},
+                      {"motor", z.step.motor},
+                      {"motion", z.step.motion.empty() ? nlohmann::json(nullptr) : nlohmann::json(z.step.motion)},
+                      {"from_zero", z.step.from_zero},
+                      {"level", z.step.level},
+                      {"K_apparent", z.step.K_apparent},
+                      {"K", z.step.gain.K},
+                      {"K_u", z.step.gain.u},
+                      {"K_source", z.step.gain.source},
+                      {"V_dz", z.V_dz},
+                      {"V_dz_ci95", {Num(z.V_dz_ci95[0]), Num(z.V_dz_ci95[1])}}});
+    }
+    nlohmann::json motions_dz = nlohmann::json::object();
+    for (const auto& [motion, d] : dz.motions) motions_dz[motion] = summary(d);
+    doc["dead_zone_from_steps"] = {{"motors", motors_dz},
+                                   {"motions", motions_dz},
+                                   {"all", summary(dz.all)},
+                                   {"steps", list},
+                                   {"not_moving", dz.inside}};
+  }
   doc["options"] = {{"dead_time", report.options.fit.fit_dead_time ? "fit" : "zero"},
                     {"glitches", ToString(report.options.fit.glitches)},
                     {"wheel_rule", ToString(report.options.wheel_rule)},
@@ -540,6 +642,29 @@ std::string ModelsTable(const IdentReport& report) {
                          g.motion.empty() ? "-" : g.motion, g.n, fmt::format("{:.4f}..{:.4f}", g.K.lo, g.K.hi),
                          fmt::format("{:.4f}..{:.4f}", g.tau.lo, g.tau.hi), fmt::format("{:.4f}..{:.4f}", g.L.lo, g.L.hi));
     }
+  }
+  if (!report.step_dead_zone.steps.empty()) {
+    const StepDeadZoneReport& dz = report.step_dead_zone;
+    out += "\ndead zone from the wheel steps from and to zero (V_dz = |A| (1 - K_a / K) [input unit], K of "
+           "the same motor and motion; the moving motor's friction offset, the staircase gives the breakaway)\n";
+    out += fmt::format("  {:<9} {:>3} {:>4} {:>4} {:>9} {:>9} {:>9} {:>9} {:>9} {:>19}\n", "group", "n", "from",
+                       "to", "mean", "median", "std", "min", "max", "95 % CI of mean");
+    const auto row = [&out](const std::string& name, const DeadZoneSummary& d) {
+      out += fmt::format("  {:<9} {:>3} {:>4} {:>4} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.4f} {:>19}\n", name,
+                         d.n, d.from_zero, d.to_zero, d.mean, d.median, d.std, d.min, d.max,
+                         std::isfinite(d.mean_ci95[0]) ? fmt::format("{:.4f}..{:.4f}", d.mean_ci95[0], d.mean_ci95[1])
+                                                       : std::string("(n < 3)"));
+    };
+    for (const auto& [motor, d] : dz.motors) row(motor, d);
+    for (const auto& [motion, d] : dz.motions) row("motion " + motion, d);
+    row("all", dz.all);
+    const auto pooled = std::count_if(dz.steps.begin(), dz.steps.end(),
+                                      [](const ZeroStepDeadZone& z) { return z.step.gain.source == "pooled"; });
+    if (pooled > 0) {
+      out += fmt::format("  ({} step(s) against the pooled wheel gain: no valid step between non-zero levels of "
+                         "their motor)\n", pooled);
+    }
+    if (dz.inside > 0) out += fmt::format("  {} step(s) from or to zero did not move the output (|A| <= V_dz)\n", dz.inside);
   }
   out += "\nmodel\n";
   if (report.wheel_model) {

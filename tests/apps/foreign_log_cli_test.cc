@@ -144,6 +144,23 @@ TEST_F(ForeignLog, IdentFitsEveryMotorFromTheManifestAlone) {
     ++checked;
   }
   EXPECT_GE(checked, 8);  // at least two steps of each motor
+  // The other four steps of each motor go from or to zero (0 -> A, 2A -> 0, 0 -> -A, -2A -> 0):
+  // against the motor's gain they give its dead zone, 1.2 V in this simulation, per motor with
+  // an interval of the mean (four steps), and pooled.
+  const auto& dz = doc["dead_zone_from_steps"];
+  ASSERT_EQ(dz["motors"].size(), 4u) << dz.dump();
+  for (const auto& [motor, d] : dz["motors"].items()) {
+    EXPECT_EQ(d["n"], 4) << motor;
+    EXPECT_EQ(d["from_zero"], 2) << motor;
+    EXPECT_NEAR(d["mean"].get<double>(), kDeadZone, 0.1) << motor;
+    EXPECT_LE(d["mean_ci95"][0].get<double>(), d["mean"].get<double>()) << motor;
+    EXPECT_GE(d["mean_ci95"][1].get<double>(), d["mean"].get<double>()) << motor;
+  }
+  EXPECT_EQ(dz["all"]["n"], 16);
+  EXPECT_NEAR(dz["all"]["mean"].get<double>(), kDeadZone, 0.05);
+  EXPECT_LE(dz["all"]["mean_ci95"][0].get<double>(), kDeadZone);
+  EXPECT_GE(dz["all"]["mean_ci95"][1].get<double>(), kDeadZone);
+  for (const auto& z : dz["steps"]) EXPECT_EQ(z["K_source"], "motor+motion") << z.dump();
 }
 
 TEST_F(ForeignLog, DeadzoneReadsTheStaircase) {

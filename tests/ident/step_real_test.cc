@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "omnitune/ident/deadzone.h"
 #include "omnitune/ident/models.h"
 #include "testing/test_util.h"
 
@@ -249,6 +250,62 @@ TEST(StepReal, BodyVelocityStepsMatchTheAuthorsMedians) {
   for (const auto& [motion, m] : r.body_model) {
     std::printf("body model %-2s (median of all valid steps): K %.4f, tau %.4f s\n", motion.c_str(), m.K, m.tau);
   }
+}
+
+// The steps from and to zero of the motor logs (54 of the 69 steps) give the dead zone of the
+// moving motor; the rubber-floor staircases (the same robot) the breakaway from rest. Dry
+// friction while turning is below the friction to break away, so the steps' dead zone lies
+// below the staircases' in every motion.
+TEST(StepReal, DeadZoneFromStepsBesideTheStaircases) {
+  OMNITUNE_REQUIRE_REAL_DATA(dir);
+  const TempDir tmp;
+  WriteFile(tmp / "motors.yaml", MotorManifest(dir));
+  const Loaded data = Load(tmp / "motors.yaml");
+  const IdentReport r = Identify(data.dataset, data.logs);
+  ASSERT_EQ(r.valid_count(), 15u);  // the zero steps do not enter K and tau
+  const StepDeadZoneReport& dz = r.step_dead_zone;
+  EXPECT_GE(dz.all.n, 40u);
+  for (const auto& [motor, d] : dz.motors) {
+    EXPECT_GE(d.n, 3u) << motor;
+    EXPECT_TRUE(std::isfinite(d.mean_ci95[0])) << motor;
+  }
+  // The staircases: the median trial dead zone per motion (paper Table 2's statistic).
+  std::string manifest =
+      "format: omnitune-dataset/1\n"
+      "read: {header: false, columns: [t, enc1, enc2, enc3, pwm1, pwm2, pwm3, w_ref1, w_ref2, w_ref3, v_ref, vn_ref, "
+      "w_ref, vbatt]}\n"
+      "channels:\n"
+      "  V1: pwm1 * vbatt / 1023\n  V2: pwm2 * vbatt / 1023\n  V3: pwm3 * vbatt / 1023\n"
+      "  w1: enc1 * 2 * _pi / 12288 / 0.01\n  w2: enc2 * 2 * _pi / 12288 / 0.01\n  w3: enc3 * 2 * _pi / 12288 / 0.01\n"
+      "experiments:\n";
+  for (const char* m : {"v", "vn", "w"}) {
+    for (int n = 1; n <= 10; ++n) {
+      const bool v = std::string(m) == "v";  // v: wheels 1 and 2 only
+      manifest += std::string("  - {kind: deadzone, motion: ") + m + ", file: \"" +
+                  (dir / "deadzone-rubber" / ("deadzone_floor-rubber_" + std::string(m) + "_" + std::to_string(n) + ".txt"))
+                      .string() +
+                  (v ? "\", input: [V1, V2], output: [w1, w2]}\n" : "\", input: [V1, V2, V3], output: [w1, w2, w3]}\n");
+    }
+  }
+  WriteFile(tmp / "stairs.yaml", manifest);
+  const Loaded stairs = Load(tmp / "stairs.yaml");
+  std::map<std::string, std::vector<double>> staircase;
+  for (std::size_t e = 0; e < stairs.logs.size(); ++e) {
+    const auto& x = stairs.dataset.experiments[e];
+    const auto t = AnalyseDeadzone(stairs.logs[e], x.input, x.output);
+    if (t.ok()) staircase[ToString(x.motion)].push_back(t.dead_zone);
+  }
+  for (const char* m : {"v", "vn", "w"}) {
+    ASSERT_EQ(dz.motions.count(m), 1u) << m;
+    const DeadZoneSummary& d = dz.motions.at(m);
+    const double stair = Median(staircase[m]);
+    std::printf("dead zone %-2s: steps n %2zu mean %.3f V [%.3f, %.3f] median %.3f V; staircases (rubber) median %.3f V\n",
+                m, d.n, d.mean, d.mean_ci95[0], d.mean_ci95[1], d.median, stair);
+    EXPECT_GT(d.mean, 0.3) << m;
+    EXPECT_LT(d.mean_ci95[1], stair) << m;
+  }
+  std::printf("dead zone all motors: n %zu mean %.3f V [%.3f, %.3f]; %zu zero steps did not move\n", dz.all.n,
+              dz.all.mean, dz.all.mean_ci95[0], dz.all.mean_ci95[1], dz.inside);
 }
 
 }  // namespace

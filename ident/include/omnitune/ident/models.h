@@ -20,6 +20,7 @@
 #include "omnitune/ident/step_fit.h"
 #include "omnitune/ident/step_segment.h"
 #include "omnitune/ident/timeseries.h"
+#include "omnitune/ident/zero_step.h"
 
 namespace omnitune::ident {
 
@@ -114,6 +115,10 @@ struct IdentReport {
   /// Uncertainty regions, wheel groups first (by motor, then motion), then body motions.
   std::vector<UncertaintyGroup> uncertainty;
   IdentOptions options;
+  /// The dead zone implied by the wheel steps from and to zero (zero_step.h): each fitted step
+  /// whose fit passes the validity criteria, against its motor's gain (the pooled wheel gain
+  /// for a motor without valid non-zero steps). These steps do not enter K, tau or L.
+  StepDeadZoneReport step_dead_zone;
   /// Experiments skipped (dead-zone staircases are not step experiments), with why.
   std::vector<std::string> notes;
 
