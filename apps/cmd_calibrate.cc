@@ -8,16 +8,11 @@
 #include "omnitune/tuning/calibrate.h"
 #include "omnitune/tuning/controller_config.h"
 #include "score_json.h"
+#include "steps.h"
 
 namespace omnitune::app {
 
 namespace {
-
-struct ReplayCli {
-  std::string dataset, controller, robot, output, plant = "bullet", feedforward;
-  std::uint64_t seed = 1;
-  int jobs = 0;
-};
 
 void AddReplayOptions(CLI::App* sub, ReplayCli& o) {
   sub->add_option("dataset", o.dataset, "Dataset manifest with trajectory_run experiments")->required();
@@ -102,17 +97,113 @@ void PrintPrediction(const std::vector<tuning::CurvePrediction>& curves) {
 
 }  // namespace
 
+CalibrateStepResult RunCalibrateStep(const CalibrateStepOptions& o, const GlobalOptions& g) {
+  CalibrateStepResult out;
+  Replay r = LoadReplay(o, g);
+  r.options.parameters.clear();
+  for (const auto& name : o.fit) {
+    const auto p = tuning::ParseLoopParameter(name);
+    if (!p) {
+      throw std::invalid_argument("--fit: unknown parameter '" + name +
+                                  "', expected command_latency, pose_latency or reference_lag");
+    }
+    r.options.parameters.push_back(*p);
+  }
+  r.options.max_evaluations = o.max_evaluations;
+  r.options.max_latency = o.max_latency;
+  r.options.max_reference_lag = o.max_lag;
+  r.options.progress = [&g](int k, const plant::LoopParams& l, double cost) {
+    Note(g, fmt::format("calibrate: evaluation {:>3}: command latency {:.4f} s, pose latency {:.4f} s, "
+                        "reference lag {:.4f} s: cost {:.4f}",
+                        k, l.command_latency, l.pose_latency, l.reference_lag, cost));
+  };
+  Note(g, fmt::format("calibrate: {} runs, up to {} evaluations", r.runs.size(), o.max_evaluations));
+  out.result = tuning::Calibrate(r.runs, r.config, r.robot, r.options);
+  const tuning::CalibrationResult& c = out.result;
+  std::vector<tuning::TrackingMetrics> real, sim_before, sim_after;
+  for (const auto& x : c.runs) {
+    real.push_back(x.real);
+    sim_before.push_back(x.before);
+    sim_after.push_back(x.after);
+  }
+  out.before = tuning::CompareCurves(r.runs, real, sim_before);
+  out.after = tuning::CompareCurves(r.runs, real, sim_after);
+  const auto& before = out.before;
+  const auto& after = out.after;
+
+  nlohmann::json runs = nlohmann::json::array();
+  for (const auto& x : c.runs) {
+    runs.push_back({{"file", x.file}, {"trajectory", x.trajectory}, {"speed", x.speed}, {"window", x.window},
+                    {"real", MetricsJson(x.real)}, {"before", MetricsJson(x.before)},
+                    {"after", MetricsJson(x.after)}, {"cost_before", x.cost_before},
+                    {"cost_after", x.cost_after}});
+  }
+  nlohmann::json path = nlohmann::json::array();
+  for (const auto& s : c.path) path.push_back({{"evaluation", s.evaluation}, {"loop", LoopJson(s.loop)}, {"cost", s.cost}});
+  out.document = {{"format", "omnitune-calibration/1"},
+                  {"dataset", o.dataset},
+                  {"controller", o.controller},
+                  {"base_robot", o.robot.empty() ? std::string("built-in 5dpo-msl") : o.robot},
+                  {"robot", o.output},
+                  {"plant", o.plant},
+                  {"fitted", o.fit},
+                  {"before", LoopJson(c.before)},
+                  {"after", LoopJson(c.after)},
+                  {"cost_before", c.cost_before},
+                  {"cost_after", c.cost_after},
+                  {"evaluations", c.evaluations},
+                  {"message", c.message},
+                  {"curves_before", PredictionJson(before)},
+                  {"curves_after", PredictionJson(after)},
+                  {"runs", runs},
+                  {"path", path}};
+  out.robot_yaml = "# Calibrated by omnitune calibrate from " + o.dataset + " with " + o.controller +
+                     "\n# (" + std::to_string(c.runs.size()) + " runs, cost " + fmt::format("{:.4f}", c.cost_before) +
+                     " -> " + fmt::format("{:.4f}", c.cost_after) + "); loop: is what changed.\n" +
+                     plant::WriteRobotYaml(c.robot);
+  return out;
+}
+
+void FinishCalibrate(const CalibrateStepResult& r, const std::string& output, const std::string& report,
+                   const GlobalOptions& g) {
+  const tuning::CalibrationResult& c = r.result;
+  const auto& before = r.before;
+  const auto& after = r.after;
+  WriteFileAtomic(output, r.robot_yaml);
+  if (!report.empty()) WriteFileAtomic(report, r.document.dump(2) + "\n");
+  Note(g, "wrote " + output + (report.empty() ? "" : " and " + report));
+  if (g.json) {
+  PrintJson(r.document);
+  return;
+  }
+  std::cout << fmt::format("{:<18} {:>12} {:>12}\n", "loop parameter", "before [s]", "after [s]");
+  const std::pair<const char*, double plant::LoopParams::*> fields[] = {
+      {"command_latency", &plant::LoopParams::command_latency},
+      {"pose_latency", &plant::LoopParams::pose_latency},
+      {"reference_lag", &plant::LoopParams::reference_lag}};
+  for (const auto& [name, field] : fields) {
+    std::cout << fmt::format("{:<18} {:>12.4f} {:>12.4f}\n", name, c.before.*field, c.after.*field);
+  }
+  std::cout << fmt::format("cost {:.4f} -> {:.4f} after {} evaluations ({})\n\n", c.cost_before, c.cost_after,
+                           c.evaluations, c.message);
+  std::cout << fmt::format("{:<24} {:>6} {:>3} {:>10} {:>10} {:>10}\n", "run", "speed", "M", "real e_h_p",
+                           "sim before", "sim after");
+  for (const auto& x : c.runs) {
+    std::string file = x.file.size() > 24 ? "..." + x.file.substr(x.file.size() - 21) : x.file;
+    std::cout << fmt::format("{:<24} {:>6.2f} {:>3} {:>10.3f} {:>10.3f} {:>10.3f}\n", file, x.speed, x.window,
+                             x.real.e_h_paper, x.before.e_h_paper, x.after.e_h_paper);
+  }
+  std::cout << "\nbefore calibration:\n";
+  PrintPrediction(before);
+  std::cout << "after calibration:\n";
+  PrintPrediction(after);
+}
+
 void RegisterCalibrate(CLI::App& app, Registry& reg) {
   {
     auto* sub = app.add_subcommand(
         "calibrate", "Fit the simulated loop (latencies, reference lag) so that it reproduces recorded trajectory runs");
-    struct Opts : ReplayCli {
-      std::string report;
-      std::vector<std::string> fit = {"command_latency", "reference_lag"};
-      int max_evaluations = 30;
-      double max_latency = 0.3, max_lag = 0.5;
-    };
-    auto o = std::make_shared<Opts>();
+    auto o = std::make_shared<CalibrateStepOptions>();
     AddReplayOptions(sub, *o);
     sub->add_option("-o,--output", o->output, "Calibrated robot description (omnitune-robot/1 YAML)")->required();
     sub->add_option("--report", o->report, "Calibration report (omnitune-calibration/1 JSON)");
@@ -124,94 +215,8 @@ void RegisterCalibrate(CLI::App& app, Registry& reg) {
     sub->add_option("--max-latency", o->max_latency, "Upper bound of the latencies [s]")->capture_default_str();
     sub->add_option("--max-reference-lag", o->max_lag, "Upper bound of the reference lag [s]")->capture_default_str();
     reg.Add(sub, [o, &reg]() -> int {
-      Replay r = LoadReplay(*o, reg.global);
-      r.options.parameters.clear();
-      for (const auto& name : o->fit) {
-        const auto p = tuning::ParseLoopParameter(name);
-        if (!p) {
-          throw std::invalid_argument("--fit: unknown parameter '" + name +
-                                      "', expected command_latency, pose_latency or reference_lag");
-        }
-        r.options.parameters.push_back(*p);
-      }
-      r.options.max_evaluations = o->max_evaluations;
-      r.options.max_latency = o->max_latency;
-      r.options.max_reference_lag = o->max_lag;
-      const GlobalOptions g = reg.global;
-      r.options.progress = [g](int k, const plant::LoopParams& l, double cost) {
-        Note(g, fmt::format("calibrate: evaluation {:>3}: command latency {:.4f} s, pose latency {:.4f} s, "
-                            "reference lag {:.4f} s: cost {:.4f}",
-                            k, l.command_latency, l.pose_latency, l.reference_lag, cost));
-      };
-      Note(g, fmt::format("calibrate: {} runs, up to {} evaluations", r.runs.size(), o->max_evaluations));
-      const tuning::CalibrationResult c = tuning::Calibrate(r.runs, r.config, r.robot, r.options);
-      std::vector<tuning::TrackingMetrics> real, sim_before, sim_after;
-      for (const auto& x : c.runs) {
-        real.push_back(x.real);
-        sim_before.push_back(x.before);
-        sim_after.push_back(x.after);
-      }
-      const auto before = tuning::CompareCurves(r.runs, real, sim_before);
-      const auto after = tuning::CompareCurves(r.runs, real, sim_after);
-
-      nlohmann::json runs = nlohmann::json::array();
-      for (const auto& x : c.runs) {
-        runs.push_back({{"file", x.file}, {"trajectory", x.trajectory}, {"speed", x.speed}, {"window", x.window},
-                        {"real", MetricsJson(x.real)}, {"before", MetricsJson(x.before)},
-                        {"after", MetricsJson(x.after)}, {"cost_before", x.cost_before},
-                        {"cost_after", x.cost_after}});
-      }
-      nlohmann::json path = nlohmann::json::array();
-      for (const auto& s : c.path) path.push_back({{"evaluation", s.evaluation}, {"loop", LoopJson(s.loop)}, {"cost", s.cost}});
-      nlohmann::json doc = {{"format", "omnitune-calibration/1"},
-                            {"dataset", o->dataset},
-                            {"controller", o->controller},
-                            {"base_robot", o->robot.empty() ? std::string("built-in 5dpo-msl") : o->robot},
-                            {"robot", o->output},
-                            {"plant", o->plant},
-                            {"fitted", o->fit},
-                            {"before", LoopJson(c.before)},
-                            {"after", LoopJson(c.after)},
-                            {"cost_before", c.cost_before},
-                            {"cost_after", c.cost_after},
-                            {"evaluations", c.evaluations},
-                            {"message", c.message},
-                            {"curves_before", PredictionJson(before)},
-                            {"curves_after", PredictionJson(after)},
-                            {"runs", runs},
-                            {"path", path}};
-      std::string yaml = "# Calibrated by omnitune calibrate from " + o->dataset + " with " + o->controller +
-                         "\n# (" + std::to_string(c.runs.size()) + " runs, cost " + fmt::format("{:.4f}", c.cost_before) +
-                         " -> " + fmt::format("{:.4f}", c.cost_after) + "); loop: is what changed.\n" +
-                         plant::WriteRobotYaml(c.robot);
-      WriteFileAtomic(o->output, yaml);
-      if (!o->report.empty()) WriteFileAtomic(o->report, doc.dump(2) + "\n");
-      Note(reg.global, "wrote " + o->output + (o->report.empty() ? "" : " and " + o->report));
-      if (reg.global.json) {
-        PrintJson(doc);
-        return kExitOk;
-      }
-      std::cout << fmt::format("{:<18} {:>12} {:>12}\n", "loop parameter", "before [s]", "after [s]");
-      const std::pair<const char*, double plant::LoopParams::*> fields[] = {
-          {"command_latency", &plant::LoopParams::command_latency},
-          {"pose_latency", &plant::LoopParams::pose_latency},
-          {"reference_lag", &plant::LoopParams::reference_lag}};
-      for (const auto& [name, field] : fields) {
-        std::cout << fmt::format("{:<18} {:>12.4f} {:>12.4f}\n", name, c.before.*field, c.after.*field);
-      }
-      std::cout << fmt::format("cost {:.4f} -> {:.4f} after {} evaluations ({})\n\n", c.cost_before, c.cost_after,
-                               c.evaluations, c.message);
-      std::cout << fmt::format("{:<24} {:>6} {:>3} {:>10} {:>10} {:>10}\n", "run", "speed", "M", "real e_h_p",
-                               "sim before", "sim after");
-      for (const auto& x : c.runs) {
-        std::string file = x.file.size() > 24 ? "..." + x.file.substr(x.file.size() - 21) : x.file;
-        std::cout << fmt::format("{:<24} {:>6.2f} {:>3} {:>10.3f} {:>10.3f} {:>10.3f}\n", file, x.speed, x.window,
-                                 x.real.e_h_paper, x.before.e_h_paper, x.after.e_h_paper);
-      }
-      std::cout << "\nbefore calibration:\n";
-      PrintPrediction(before);
-      std::cout << "after calibration:\n";
-      PrintPrediction(after);
+      const CalibrateStepResult r = RunCalibrateStep(*o, reg.global);
+      FinishCalibrate(r, o->output, o->report, reg.global);
       return kExitOk;
     });
   }

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "common.h"
+#include "steps.h"
 #include "omnitune/ident/deadzone.h"
 #include "omnitune/ident/deadzone_json.h"
 #include "omnitune/ident/deadzone_plot.h"
@@ -17,14 +18,9 @@ namespace omnitune::app {
 
 namespace {
 
-struct Opts {
-  std::string manifest;
-  std::string table;
+struct Opts : DeadzoneStepOptions {
   std::string output = "deadzone.json";
   bool output_given = false;
-  std::string plots;
-  ident::CompensationOptions compensation;
-  ident::DeadzoneOptions analysis;
   bool strict = false;  // fail on a trial without a dead zone instead of leaving it out
   bool skip_invalid = false;  // the default since strict exists; kept for old scripts
 };
@@ -81,26 +77,25 @@ void PrintTables(const nlohmann::json& doc) {
   }
 }
 
-int Run(const Opts& o, const GlobalOptions& g) {
-  if (!o.output_given && std::filesystem::exists(o.output)) {
-    throw std::invalid_argument("-o not given and '" + o.output + "' exists: not replacing it; give -o " + o.output +
-                                " to replace it, or -o another path");
-  }
+}  // namespace
+
+DeadzoneStepResult RunDeadzoneStep(const DeadzoneStepOptions& o, const GlobalOptions& g) {
   ValidateOption(o.compensation, "--v0-ratio/--reduction");
   ValidateOption(o.analysis, "--settle-time/--min-hold/--level-tolerance/--noise-sigmas");
   if (o.manifest.empty() && o.table.empty()) {
     throw std::invalid_argument("give a dataset manifest, a --table of hand-read trials, or both");
   }
-  ident::DeadzoneDocument document;
+  DeadzoneStepResult out;
+  ident::DeadzoneDocument& document = out.document;
   document.compensation_options = o.compensation;
   std::vector<std::pair<ident::Motion, double>> dead_zones;
-  std::vector<std::string> failures;
+  std::vector<std::string>& failures = out.failures;
 
   if (!o.manifest.empty()) {
     const ident::Dataset dataset = ident::LoadManifest(o.manifest);
     if (!o.plots.empty()) MakePlotsFolder(o.plots);
     std::size_t n = 0;
-    std::vector<tuning::FigureFile> plots;
+    std::vector<tuning::FigureFile>& plots = out.figures;
     for (const auto& x : dataset.experiments) {
       if (x.kind != ident::ExperimentKind::kDeadzone) continue;
       ++n;
@@ -154,39 +149,49 @@ int Run(const Opts& o, const GlobalOptions& g) {
 
   document.statistics = ident::SummariseDeadzones(dead_zones);
   document.compensation = ident::ComputeCompensation(document.statistics, o.compensation);
-  const ident::CompensationResult& comp = document.compensation;
-  const std::string text = ident::DeadzoneJson(document);
-  const nlohmann::json doc = nlohmann::json::parse(text);
+  out.text = ident::DeadzoneJson(document);
+  out.used = dead_zones.size();
+  return out;
+}
 
+int FinishDeadzone(const DeadzoneStepResult& r, bool strict, const std::string& output, const GlobalOptions& g) {
+  const ident::CompensationResult& comp = r.document.compensation;
+  const std::vector<std::string>& failures = r.failures;
+  const nlohmann::json doc = nlohmann::json::parse(r.text);
   if (g.json) {
     PrintJson(doc);
   } else {
     PrintTables(doc);
   }
-  if (!failures.empty() && o.strict) {
+  if (!failures.empty() && strict) {
     for (const auto& f : failures) std::cerr << "omnitune deadzone: " << f << '\n';
-    std::cerr << "omnitune deadzone: " << failures.size() << " trial(s) gave no dead zone; "
-              << o.output << " not written (without --strict they are left out of the statistics)\n";
+    std::cerr << "omnitune deadzone: " << failures.size() << " trial(s) gave no dead zone; " << Displayed(output)
+              << " not written (without --strict they are left out of the statistics)\n";
     return kExitRejected;
   }
   // A degenerate trial (never at rest, never moving, no staircase) says nothing about the
   // dead zone: it is left out, named, and the others decide.
   for (const auto& f : failures) Warn("deadzone: trial left out: " + f);
   if (comp.status == ident::CompensationStatus::kNoTrials) {
-    std::cerr << "omnitune deadzone: " << comp.message << "; " << o.output << " not written\n";
+    std::cerr << "omnitune deadzone: " << comp.message << "; " << Displayed(output) << " not written\n";
     return kExitRejected;
   }
   if (!failures.empty()) {
-    Warn(fmt::format("deadzone: {} invalid trial(s) left out of the statistics, {} used", failures.size(),
-                     dead_zones.size()));
+    Warn(fmt::format("deadzone: {} invalid trial(s) left out of the statistics, {} used", failures.size(), r.used));
   }
   if (comp.status == ident::CompensationStatus::kV0NotBelowAll) Warn(comp.message);
-  WriteFileAtomic(o.output, text);
-  Note(g, "wrote " + o.output);
+  WriteFileAtomic(output, r.text);
+  Note(g, "wrote " + output);
   return kExitOk;
 }
 
-}  // namespace
+tuning::DeadzoneInput DeadzoneInputOf(const DeadzoneStepResult& r, const std::string& name) {
+  tuning::DeadzoneInput in;
+  in.path = name;
+  in.V0 = r.document.compensation.V0;
+  in.Vd = r.document.compensation.Vd;
+  return in;
+}
 
 void RegisterDeadzone(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand(
@@ -231,7 +236,12 @@ void RegisterDeadzone(CLI::App& app, Registry& reg) {
                 "scripts)");
   reg.Add(sub, [o, &reg, output]() -> int {
     o->output_given = output->count() > 0;
-    return Run(*o, reg.global);
+    if (!o->output_given && std::filesystem::exists(o->output)) {
+      throw std::invalid_argument("-o not given and '" + o->output + "' exists: not replacing it; give -o " +
+                                  o->output + " to replace it, or -o another path");
+    }
+    const DeadzoneStepResult r = RunDeadzoneStep(*o, reg.global);
+    return FinishDeadzone(r, o->strict, o->output, reg.global);
   });
 }
 

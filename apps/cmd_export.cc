@@ -2,10 +2,47 @@
 #include <iostream>
 
 #include "common.h"
+#include "steps.h"
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/tuning/export.h"
 
 namespace omnitune::app {
+
+ExportStepResult RunExportStep(const tuning::ControllerConfig& c, const ExportStepOptions& o, const GlobalOptions&) {
+  const tuning::ExportCheck check = tuning::CheckForExport(c);
+  for (const auto& w : check.warnings) Warn(w);
+  if (!check.accepted) {
+    for (const auto& f : check.failures) Warn(f);
+    if (!o.force) {
+      Warn("export: the margins recomputed from " + o.source + " fail their acceptance; nothing written " +
+           "(re-run tune, or --force to export anyway)");
+      return {};
+    }
+    Warn("export: --force: exporting although the margins fail");
+  }
+  control::WriteOptions w;
+  w.tool_version = OMNITUNE_VERSION;
+  w.source = o.source;
+  w.notes = check.notes;
+  w.ros2_node = o.node;
+  // ROS 1 has no `/**`: a namespace defaults to the node name unless that is a ROS 2 wildcard.
+  w.ros1_namespace = o.ros1_namespace ? *o.ros1_namespace : (o.node.find('*') == std::string::npos ? o.node : "");
+  w.header_prefix = o.prefix;
+  ExportStepResult out;
+  out.written = true;
+  if (o.format == "ros2") {
+    out.text = tuning::ExportRos2(c, w);
+  } else if (o.format == "ros1") {
+    out.text = tuning::ExportRos1(c, w);
+  } else if (o.format == "header") {
+    out.text = tuning::ExportHeader(c, w);
+  } else if (o.format == "json") {
+    out.text = tuning::ExportJson(c, w);
+  } else {
+    throw std::invalid_argument("--format: found '" + o.format + "', expected ros2, ros1, header or json");
+  }
+  return out;
+}
 
 void RegisterExport(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand("export", "Write the robot runtime's configuration from a controller configuration");
@@ -25,39 +62,19 @@ void RegisterExport(CLI::App& app, Registry& reg) {
   reg.Add(sub, [o, ns, &reg]() -> int {
     RequireFile(o->controller, "--controller");
     const tuning::ControllerConfig c = tuning::ReadControllerConfig(o->controller);
-    const tuning::ExportCheck check = tuning::CheckForExport(c);
-    for (const auto& w : check.warnings) Warn(w);
-    if (!check.accepted) {
-      for (const auto& f : check.failures) Warn(f);
-      if (!o->force) {
-        Warn("export: the margins recomputed from " + o->controller + " fail their acceptance; nothing written " +
-             "(re-run tune, or --force to export anyway)");
-        return kExitRejected;
-      }
-      Warn("export: --force: exporting although the margins fail");
-    }
-    control::WriteOptions w;
-    w.tool_version = OMNITUNE_VERSION;
-    w.source = o->controller;
-    w.notes = check.notes;
-    w.ros2_node = o->node;
-    // ROS 1 has no `/**`: a namespace defaults to the node name unless that is a ROS 2 wildcard.
-    w.ros1_namespace = ns->count() > 0 ? o->ns : (o->node.find('*') == std::string::npos ? o->node : "");
-    w.header_prefix = o->prefix;
-    std::string text;
-    if (o->format == "ros2") {
-      text = tuning::ExportRos2(c, w);
-    } else if (o->format == "ros1") {
-      text = tuning::ExportRos1(c, w);
-    } else if (o->format == "header") {
-      text = tuning::ExportHeader(c, w);
-    } else {
-      text = tuning::ExportJson(c, w);
-    }
+    ExportStepOptions e;
+    e.format = o->format;
+    e.node = o->node;
+    if (ns->count() > 0) e.ros1_namespace = o->ns;
+    e.prefix = o->prefix;
+    e.force = o->force;
+    e.source = o->controller;
+    const ExportStepResult r = RunExportStep(c, e, reg.global);
+    if (!r.written) return kExitRejected;
     if (o->output.empty()) {
-      std::cout << text;
+      std::cout << r.text;
     } else {
-      WriteFileAtomic(o->output, text);
+      WriteFileAtomic(o->output, r.text);
       Note(reg.global, "wrote " + o->output + " (" + o->format + ")");
     }
     return kExitOk;

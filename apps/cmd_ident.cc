@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "common.h"
+#include "steps.h"
 #include "omnitune/ident/models.h"
 #include "omnitune/ident/plot.h"
 
@@ -33,12 +34,70 @@ std::string SegmentSummary(const ident::IdentReport& report) {
 
 }  // namespace
 
+IdentStepResult RunIdentStep(const IdentStepOptions& o, const GlobalOptions& g) {
+  if (!o.plots.empty()) MakePlotsFolder(o.plots);
+  IdentStepResult out;
+  out.data = LoadDataset(o.manifest, g);
+  ident::IdentOptions options;
+  options.fit.fit_dead_time = o.dead_time == "fit";
+  options.wheel_rule = *ident::ParseModelRule(o.wheel_rule);
+  options.body_rule = *ident::ParseModelRule(o.body_rule);
+  options.segment.input_limit = o.input_limit;
+  options.fit.glitches = *ident::ParseGlitchModel(o.glitches);
+  out.report = ident::Identify(out.data.dataset, out.data.logs, options);
+  const ident::IdentReport& report = out.report;
+  for (const auto& note : report.notes) Note(g, note);
+  out.document = ident::ModelsJson(report, out.data.dataset);
+  if (!o.plots.empty()) {
+    std::size_t pages = 0;
+    for (const auto& f : ident::PlotSegments(report, o.plots)) {
+      if (std::filesystem::path(f).stem().string().rfind("overview", 0) == 0) ++pages;
+    }
+    constexpr std::size_t kPerPage = 11;  // as ident::PlotSegments pages its overview
+    for (std::size_t p = 0; p < pages; ++p) {
+      const std::size_t first = p * kPerPage, last = std::min(report.segments.size(), first + kPerPage) - 1;
+      const std::string name = pages == 1 ? "overview.png" : fmt::format("overview_{}.png", p + 1);
+      out.figures.push_back({(std::filesystem::path(o.plots) / name).string(),
+                             fmt::format("Step segments {} to {} (the seg column of the ident table): logged output "
+                                         "(blue dots) and fitted first-order response (red) against the time from "
+                                         "the step; \"not used\" tiles are left out of the models.{}",
+                                         first, last,
+                                         p == 0 ? " One larger plot per segment: ident/segment_NNN.png." : "")});
+    }
+    RecordFigures(g, "ident", out.figures, o.plots);
+    Note(g, fmt::format("  and {} per-segment plots (segment_NNN.png)", report.segments.size()));
+  }
+  return out;
+}
+
+void PrintIdent(const IdentStepResult& r, const GlobalOptions& g) {
+  if (g.json) {
+    std::cout << r.document;
+  } else {
+    std::cout << ident::ModelsTable(r.report);
+  }
+}
+
+int FinishIdent(const IdentStepResult& r, const std::string& manifest, const std::string& output,
+                const GlobalOptions& g) {
+  if (r.report.segments.empty()) {
+    std::cerr << "omnitune ident: no step found in the input channels of " << manifest << '\n';
+    return kExitRejected;
+  }
+  if (r.report.valid_count() == 0) {
+    std::cerr << "omnitune ident: no valid step segment (" << r.report.segments.size() << " found, none valid); "
+              << Displayed(output) << " not written\n";
+    return kExitRejected;
+  }
+  WriteFileAtomic(output, r.document);
+  Note(g, "wrote " + output + " (" + SegmentSummary(r.report) + ")");
+  return kExitOk;
+}
+
 void RegisterIdent(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand("ident", "Fit first-order models (K, tau, L) to the step responses of a dataset");
-  struct Opts {
-    std::string manifest, output = "models.json", dead_time = "fit", wheel_rule = "paper",
-                          body_rule = "paper", plots, glitches = "auto";
-    double input_limit = 0.0;
+  struct Opts : IdentStepOptions {
+    std::string output = "models.json";
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("dataset", o->manifest, "Dataset manifest (omnitune-dataset/1 YAML)")->required();
@@ -62,54 +121,9 @@ void RegisterIdent(CLI::App& app, Registry& reg) {
   sub->add_option("--plots", o->plots, "Folder for one plot per segment and an overview (PNG)");
   reg.Add(sub, [o, &reg, output]() -> int {
     RefuseImplicitOverwrite(*output, o->output);
-    if (!o->plots.empty()) MakePlotsFolder(o->plots);
-    const LoadedDataset data = LoadDataset(o->manifest, reg.global);
-    ident::IdentOptions options;
-    options.fit.fit_dead_time = o->dead_time == "fit";
-    options.wheel_rule = *ident::ParseModelRule(o->wheel_rule);
-    options.body_rule = *ident::ParseModelRule(o->body_rule);
-    options.segment.input_limit = o->input_limit;
-    options.fit.glitches = *ident::ParseGlitchModel(o->glitches);
-    const ident::IdentReport report = ident::Identify(data.dataset, data.logs, options);
-    for (const auto& note : report.notes) Note(reg.global, note);
-    const std::string doc = ident::ModelsJson(report, data.dataset);
-    if (reg.global.json) {
-      std::cout << doc;
-    } else {
-      std::cout << ident::ModelsTable(report);
-    }
-    if (!o->plots.empty()) {
-      std::vector<tuning::FigureFile> figures;
-      std::size_t pages = 0;
-      for (const auto& f : ident::PlotSegments(report, o->plots)) {
-        if (std::filesystem::path(f).stem().string().rfind("overview", 0) == 0) ++pages;
-      }
-      constexpr std::size_t kPerPage = 11;  // as ident::PlotSegments pages its overview
-      for (std::size_t p = 0; p < pages; ++p) {
-        const std::size_t first = p * kPerPage, last = std::min(report.segments.size(), first + kPerPage) - 1;
-        const std::string name = pages == 1 ? "overview.png" : fmt::format("overview_{}.png", p + 1);
-        figures.push_back({(std::filesystem::path(o->plots) / name).string(),
-                           fmt::format("Step segments {} to {} (the seg column of the ident table): logged output "
-                                       "(blue dots) and fitted first-order response (red) against the time from "
-                                       "the step; \"not used\" tiles are left out of the models.{}",
-                                       first, last,
-                                       p == 0 ? " One larger plot per segment: ident/segment_NNN.png." : "")});
-      }
-      RecordFigures(reg.global, "ident", figures, o->plots);
-      Note(reg.global, fmt::format("  and {} per-segment plots (segment_NNN.png)", report.segments.size()));
-    }
-    if (report.segments.empty()) {
-      std::cerr << "omnitune ident: no step found in the input channels of " << o->manifest << '\n';
-      return kExitRejected;
-    }
-    if (report.valid_count() == 0) {
-      std::cerr << "omnitune ident: no valid step segment (" << report.segments.size()
-                << " found, none valid); " << o->output << " not written\n";
-      return kExitRejected;
-    }
-    WriteFileAtomic(o->output, doc);
-    Note(reg.global, "wrote " + o->output + " (" + SegmentSummary(report) + ")");
-    return kExitOk;
+    const IdentStepResult r = RunIdentStep(*o, reg.global);
+    PrintIdent(r, reg.global);
+    return FinishIdent(r, o->manifest, o->output, reg.global);
   });
 }
 

@@ -1,15 +1,22 @@
 // omnitune pipeline DATASET.yaml -o OUTDIR: ident, deadzone, tune, validate and export in one
-// run, each step exactly the command a user would script, into a fresh folder that replaces
-// OUTDIR only when every step has run.
+// run, into a fresh folder that replaces OUTDIR only when every step has run. Each step is the
+// function its subcommand calls (steps.h); the typed result of one step is the input of the
+// next, and the report is built from those results.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
+#include <map>
+#include <optional>
 #include <random>
 
 #include "common.h"
 #include "report.h"
+#include "score_json.h"
+#include "steps.h"
 #include "omnitune/ident/dataset.h"
 
 namespace omnitune::app {
@@ -18,20 +25,163 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Runs `omnitune <args>` in this process; returns its exit code.
-int RunStep(const std::vector<std::string>& args) {
-  std::vector<std::string> storage = {"omnitune"};
-  storage.insert(storage.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& s : storage) argv.push_back(s.data());
-  return Main(static_cast<int>(argv.size()), argv.data());
+// What the steps of one pipeline run gave; empty optionals for steps that did not run.
+struct PipelineResults {
+  std::string manifest, plant;
+  std::optional<IdentStepResult> ident;
+  tuning::ModelsInput models;                 ///< ident's models, as tune reads them
+  std::optional<DeadzoneStepResult> deadzone;  ///< when the analysis was accepted
+  std::optional<TuneStepResult> tune;
+  std::optional<ScoreStepResult> score;
+  std::optional<CalibrateStepResult> calibration;
+  std::optional<ValidateStepResult> validation;
+  std::optional<SweepStepResult> sweep;
+};
+
+// Parses the extra options of a step (--tune-args, --validate-args) with the step's own option
+// definitions; an unknown or malformed one is bad input naming `option`.
+void ParseStepArgs(const std::string& option, const std::string& step, const std::vector<std::string>& args,
+                   const std::function<void(CLI::App*)>& define) {
+  CLI::App parser{"", step};
+  define(&parser);
+  std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
+  try {
+    parser.parse(reversed);
+  } catch (const CLI::ParseError& e) {
+    throw std::invalid_argument(option + ": " + e.what() + " (the options of 'omnitune " + step + " --help')");
+  }
 }
 
-std::string Read(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+// The report: what each step chose and the figures they drew, from the steps' results.
+ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, const std::string& controller_yaml) {
+  ReportDocument doc_r;
+  // The figures a step drew, relative to the report's folder.
+  const auto add_figures = [&](const std::vector<tuning::FigureFile>& figures) {
+    for (const auto& f : figures) doc_r.Figure(fs::relative(fs::path(f.path), work).generic_string(), f.caption);
+  };
+  const auto f4 = [](double v) { return fmt::format("{:.4f}", v); };
+  doc_r.Heading(1, "omnitune pipeline report");
+  doc_r.Paragraph("Dataset: `" + res.manifest + "`. Every figure is a PNG file in `figures/` beside this report; "
+                  "report.html holds the same content with the figures embedded.");
+  doc_r.Heading(2, "Identified models");
+  {
+    std::vector<std::vector<std::string>> rows;
+    const auto& mw = res.models.wheel;
+    rows.push_back({"wheel", "voltage [V] -> wheel speed [rad/s]", f4(mw.K) + " rad/s/V", f4(mw.tau), f4(mw.L)});
+    for (std::size_t a = 0; a < 3; ++a) {
+      const auto& m = res.models.body[a];
+      rows.push_back({std::string("body ") + tuning::kAxisNames[a], "reference -> body speed", f4(m.K) + " (-)",
+                      f4(m.tau), f4(m.L)});
+    }
+    doc_r.Table({"model", "input -> output", "K", "tau [s]", "L [s]"}, rows);
+  }
+  doc_r.Paragraph("The fitted steps (the first-order model K e^(-Ls) / (tau s + 1) against the logged output):");
+  add_figures(res.ident->figures);
+  if (res.deadzone) {
+    const ident::DeadzoneDocument& dz = res.deadzone->document;
+    doc_r.Heading(2, "Dead zone");
+    // By motion name, as the document lists them.
+    std::map<std::string, const ident::SummaryStatistics*> by_name;
+    for (const auto& [motion, st] : dz.statistics) by_name[ident::ToString(motion)] = &st;
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& [motion, st] : by_name) {
+      rows.push_back({motion, std::to_string(st->n), f4(st->median), f4(st->min), f4(st->max)});
+    }
+    doc_r.Table({"motion", "trials", "median [V]", "min [V]", "max [V]"}, rows);
+    if (dz.compensation.status != ident::CompensationStatus::kNoTrials) {
+      doc_r.Paragraph(fmt::format("Compensation: V0 = {:.4f} V, Vd = {:.4f} V.", dz.compensation.V0,
+                                  dz.compensation.Vd));
+    }
+    add_figures(res.deadzone->figures);
+  }
+  doc_r.Heading(2, "Controller");
+  doc_r.Code("yaml", controller_yaml);
+  doc_r.Paragraph("The margins of every loop on its design model:");
+  add_figures(res.tune->figures);
+  if (res.score) {
+    const nlohmann::json& score = res.score->document;
+    doc_r.Heading(2, "Recorded trajectory runs (score.json)");
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& c : score["curves"]) {
+      rows.push_back({c["trajectory"].get<std::string>(), fmt::format("{}", c["speed"].get<double>()),
+                      std::to_string(c["points"].size()), std::to_string(c["optimal_M_paper"].get<int>()),
+                      fmt::format("{:.3f}", c["e_h_paper_min"].get<double>()),
+                      std::to_string(c["optimal_M"].get<int>()), fmt::format("{:.3f}", c["e_h_min"].get<double>())});
+    }
+    doc_r.Table({"trajectory", "speed [m/s]", "runs", "optimal M (e_h_paper)", "e_h_paper min [-]",
+                 "optimal M (e_h)", "e_h min [-]"},
+                rows);
+    for (const auto& [axis, x] : score["closed_loop"].items()) {
+      if (x.contains("difference")) doc_r.Paragraph("Closed loop, " + axis + ": " + x["difference"]["note"].get<std::string>());
+    }
+    add_figures(res.score->figures);
+    if (res.calibration) {
+      const tuning::CalibrationResult& cal = res.calibration->result;
+      doc_r.Heading(2, "Calibrated loop (robot.yaml, used by the validation below)");
+      std::vector<std::vector<std::string>> prow;
+      const std::pair<const char*, double plant::LoopParams::*> fields[] = {
+          {"command_latency", &plant::LoopParams::command_latency},
+          {"pose_latency", &plant::LoopParams::pose_latency},
+          {"reference_lag", &plant::LoopParams::reference_lag}};
+      for (const auto& [name, field] : fields) prow.push_back({name, f4(cal.before.*field), f4(cal.after.*field)});
+      doc_r.Table({"parameter", "before [s]", "after [s]"}, prow);
+      doc_r.Paragraph(fmt::format("Cost {:.4f} -> {:.4f} over {} evaluations.", cal.cost_before, cal.cost_after,
+                                  cal.evaluations));
+      std::vector<std::vector<std::string>> crow;
+      for (const auto& c : res.calibration->after) {
+        crow.push_back({c.trajectory, fmt::format("{}", c.speed), std::to_string(c.real_optimal_M),
+                        std::to_string(c.sim_optimal_M), fmt::format("{:.1f} %", 100.0 * c.median_curve_error)});
+      }
+      doc_r.Table({"trajectory", "speed [m/s]", "real optimal M", "simulated optimal M",
+                   "median error of e_h_paper(M)"},
+                  crow);
+    }
+  }
+  const ValidateStepResult& v = *res.validation;
+  doc_r.Heading(2, "Validation (" + res.plant + " plant)");
+  {
+    std::vector<std::vector<std::string>> rows;
+    for (std::size_t i = 0; i < v.runs.size(); ++i) {
+      const auto& r = v.runs[i];
+      const auto& m = r.metrics;
+      rows.push_back({std::to_string(i), tuning::ToString(r.run.shape), fmt::format("{}", r.run.speed),
+                      std::to_string(r.window), f4(m.e_d_avg), f4(m.e_d_max), f4(m.e_t_avg),
+                      fmt::format("{:.2f}", m.e_theta_max_deg), fmt::format("{:.3f}", m.e_h)});
+    }
+    doc_r.Table({"run", "trajectory", "speed [m/s]", "M [points]", "e_d,avg [m]", "e_d,max [m]", "e_t,avg [m]",
+                 "e_theta,max [deg]", "e_h [-]"},
+                rows);
+  }
+  if (!v.paper.empty() && v.paper_sum > 0.0) {
+    doc_r.Heading(3, "Beside the authors' controller (paper feed-forward at its best M)");
+    std::vector<std::vector<std::string>> rows;
+    for (std::size_t i = 0; i < v.runs.size(); ++i) {
+      const auto& r = v.runs[i];
+      const auto& p = v.paper[i];
+      rows.push_back({tuning::ToString(r.run.shape), fmt::format("{}", r.run.speed), std::to_string(r.window),
+                      fmt::format("{:.3f}", r.metrics.e_h), std::to_string(p.window),
+                      fmt::format("{:.3f}", p.metrics.e_h),
+                      fmt::format("{:+.1f} %", 100.0 * (r.metrics.e_h / p.metrics.e_h - 1.0))});
+    }
+    doc_r.Table({"trajectory", "speed [m/s]", "M", "e_h [-]", "M (paper)", "e_h (paper) [-]", "change"}, rows);
+    const auto n = static_cast<double>(v.runs.size());
+    doc_r.Paragraph(fmt::format("Mean e_h {:.3f} against {:.3f} ({:+.1f} %).", v.ours_sum / n, v.paper_sum / n,
+                                100.0 * (v.ours_sum / v.paper_sum - 1.0)));
+  }
+  doc_r.Paragraph(std::string("Accepted: ") + (v.accepted() ? "yes" : "no"));
+  add_figures(v.figures);
+  if (res.sweep) {
+    doc_r.Heading(2, "Sweep of the window size M (sweep.json)");
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& b : res.sweep->document["best"]) {
+      rows.push_back({b["trajectory"].get<std::string>(), fmt::format("{}", b["speed"].get<double>()),
+                      std::to_string(b["M"].get<int>()), fmt::format("{:.3f}", b["time_window"].get<double>()),
+                      fmt::format("{:.3f}", b["e_h"].get<double>())});
+    }
+    doc_r.Table({"trajectory", "speed [m/s]", "best M [points]", "time window [s]", "e_h [-]"}, rows);
+    add_figures(res.sweep->figures);
+  }
+  return doc_r;
 }
 
 }  // namespace
@@ -51,7 +201,10 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
   sub->add_option("--plant", o->plant, "Plant for validation")->check(CLI::IsMember({"bullet", "ideal"}))->capture_default_str();
   sub->add_option("--dead-time", o->dead_time, "ident --dead-time")->check(CLI::IsMember({"fit", "zero"}))->capture_default_str();
   sub->add_option("--tune-args", o->tune_args, "Extra options for tune, e.g. --tune-args=--settling-time,0.6")->delimiter(',');
-  sub->add_option("--validate-args", o->validate_args, "Extra options for validate")->delimiter(',');
+  sub->add_option("--validate-args", o->validate_args,
+                  "Extra options for validate (those of trajectories, speeds, seed, jobs and feed-forward apply to "
+                  "the sweep too)")
+      ->delimiter(',');
   sub->add_option("--runs-controller", o->runs_controller,
                   "The controller the dataset's trajectory runs were recorded with: calibrate the plant on them "
                   "before validating (without it the runs are only scored)");
@@ -71,6 +224,21 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
       throw std::invalid_argument(o->manifest + ": --runs-controller given but the dataset has no trajectory_run "
                                   "experiment to calibrate on");
     }
+    // The steps' extra options, parsed by the steps' own definitions before any work.
+    TuneStepOptions tune_options;
+    CLI::Option* wheel_period = nullptr;
+    ParseStepArgs("--tune-args", "tune", o->tune_args,
+                  [&](CLI::App* p) { wheel_period = AddTuneOptions(p, tune_options); });
+    tune_options.wheel_period_given = wheel_period->count() > 0;
+    ValidateStepOptions validate_options;
+    validate_options.plant = o->plant;
+    double horizon = 0.0;
+    ParseStepArgs("--validate-args", "validate", o->validate_args, [&](CLI::App* p) {
+      AddRunOptions(p, validate_options, false);
+      AddValidateOptions(p, validate_options);
+      p->add_option("--horizon", horizon, "Play only the first S seconds of each trajectory [s] (0: all)");
+    });
+
     const fs::path target = fs::absolute(o->output);
     if (!fs::is_directory(target.parent_path())) {
       throw std::invalid_argument("-o: folder '" + target.parent_path().string() + "' does not exist");
@@ -78,281 +246,202 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
     std::random_device rd;
     const fs::path work = target.parent_path() / ("." + target.filename().string() + ".tmp" + std::to_string(rd()));
     fs::create_directories(work / "figures");
+    // Files are written to the work folder; documents and messages name the output folder.
     const auto in = [&](const char* name) { return (work / name).string(); };
+    const auto shown = [&](const char* name) { return (target / name).string(); };
     const std::string figures = in("figures");
-    // Messages of the steps name the output folder, not the temporary one.
     SetDisplayedFolder(work.string(), target.string());
-    FigureLog().clear();
-    const std::vector<std::string> quiet = g.quiet ? std::vector<std::string>{"-q"} : std::vector<std::string>{};
+    // The steps print their tables (into steps.log when the pipeline prints its JSON document).
+    GlobalOptions sg = g;
+    sg.json = false;
 
     nlohmann::json doc = {{"format", "omnitune-pipeline/1"}, {"dataset", o->manifest}, {"output", target.string()},
                           {"steps", nlohmann::json::array()}};
-    auto step = [&](const std::string& name, std::vector<std::string> args) {
-      args.insert(args.begin(), quiet.begin(), quiet.end());
+    // Runs one step; a step that throws gives the message and exit code its subcommand gives.
+    auto step = [&](const std::string& name, const std::function<int()>& body) {
       Note(g, "pipeline: " + name);
       // Steps that print tables get a heading; exports print only their "wrote" line.
       if (!g.json && name.rfind("export", 0) != 0) std::cout << "\n== " << name << " ==\n" << std::flush;
-      const int code = RunStep(args);
+      int code = kExitInternal;
+      try {
+        code = body();
+      } catch (...) {
+        code = ReportCommandError(name.substr(0, name.find(' ')));
+      }
       doc["steps"].push_back({{"step", name}, {"exit_code", code}});
       return code;
     };
+    std::ofstream sink;
+    std::streambuf* saved = nullptr;
+    const auto restore = [&]() {
+      if (saved != nullptr) std::cout.rdbuf(saved);
+      saved = nullptr;
+    };
     auto fail = [&](int code) {
+      restore();
       std::error_code ec;
       fs::remove_all(work, ec);
       SetDisplayedFolder("", "");
       return code;
     };
 
-    // Redirect the steps' own stdout when the pipeline prints its JSON document.
-    std::ofstream sink;
-    std::streambuf* saved = nullptr;
-    if (g.json) {
-      sink.open(in("steps.log"));
-      saved = std::cout.rdbuf(sink.rdbuf());
-    }
-    int code = step("ident", {"ident", o->manifest, "-o", in("models.json"), "--dead-time", o->dead_time, "--plots",
-                              figures + "/ident"});
-    if (code == kExitOk) {
-      // tune needs a body model per pose axis: say which body steps the dataset lacks, naming the
-      // manifest (not the models file of a folder that will not exist).
-      const nlohmann::json fitted = nlohmann::json::parse(Read(work / "models.json"));
-      std::string missing;
-      for (const char* axis : {"v", "vn", "w"}) {
-        if (!fitted.contains("model") || !fitted["model"].contains("body") || !fitted["model"]["body"].contains(axis)) {
-          missing += std::string(missing.empty() ? "" : ", ") + axis;
-        }
-      }
-      if (!missing.empty()) {
-        if (saved != nullptr) std::cout.rdbuf(saved);
-        fail(kExitBadInput);
-        throw std::invalid_argument(o->manifest + ": no valid body_step experiment for motion " + missing +
-                                    ": the pose loops need a body model for each of v, vn and w (add body_step "
-                                    "experiments for them); nothing written");
-      }
-    }
-    bool have_deadzone = false;
-    if (code == kExitOk) {
-      const bool any_dz = std::any_of(dataset.experiments.begin(), dataset.experiments.end(),
-                                      [](const auto& x) { return x.kind == ident::ExperimentKind::kDeadzone; });
-      if (any_dz) {
-        const int dz =
-            step("deadzone", {"deadzone", o->manifest, "-o", in("deadzone.json"), "--plots", figures + "/deadzone"});
-        if (dz == kExitOk) {
-          have_deadzone = true;
-        } else if (dz == kExitRejected) {
-          Warn("pipeline: dead-zone analysis rejected; tuning without compensation");
-        } else {
-          code = dz;
-        }
-      } else {
-        Note(g, "pipeline: no deadzone experiments; tuning without dead-zone compensation");
-      }
-    }
-    if (code == kExitOk) {
-      std::vector<std::string> args = {"tune", "--models", in("models.json"), "-o", in("controller.yaml"), "--plots",
-                                       figures};
-      if (have_deadzone) args.insert(args.end(), {"--deadzone", in("deadzone.json")});
-      args.insert(args.end(), o->tune_args.begin(), o->tune_args.end());
-      code = step("tune", args);
-    }
-    std::string robot = o->robot;
-    bool calibrated = false;
-    if (code == kExitOk && any_runs) {
-      code = step("score",
-                  {"score", o->manifest, "--models", in("models.json"), "-o", in("score.json"), "--plots", figures});
-      if (code == kExitOk && !o->runs_controller.empty()) {
-        std::vector<std::string> args = {"calibrate", o->manifest, "--controller", o->runs_controller, "--plant",
-                                         o->plant, "--max-evaluations", std::to_string(o->calibrate_evaluations),
-                                         "-o", in("robot.yaml"), "--report", in("calibration.json")};
-        if (!o->robot.empty()) args.insert(args.end(), {"--robot", o->robot});
-        code = step("calibrate", args);
-        if (code == kExitOk) {
-          robot = in("robot.yaml");
-          calibrated = true;
-        }
-      } else if (code == kExitOk) {
-        Note(g, "pipeline: trajectory runs scored; give --runs-controller (the controller they were recorded with) "
-                "to calibrate the simulated loop on them before validating");
-      }
-    }
     int validation = kExitOk;
-    if (code == kExitOk) {
-      std::vector<std::string> args = {"validate", "--controller", in("controller.yaml"), "-o", in("validation.json"),
-                                       "--plant", o->plant, "--plots", figures};
-      if (!robot.empty()) args.insert(args.end(), {"--robot", robot});
-      args.insert(args.end(), o->validate_args.begin(), o->validate_args.end());
-      validation = step("validate", args);
-      if (validation != kExitOk && validation != kExitRejected) code = validation;
-    }
-    if (code == kExitOk && o->sweep) {
-      std::vector<std::string> args = {"sweep", "--controller", in("controller.yaml"), "-o", in("sweep.json"),
-                                       "--plant", o->plant, "--plots", figures};
-      if (!robot.empty()) args.insert(args.end(), {"--robot", robot});
-      // The cases of --validate-args (trajectories, speeds, seed, jobs, feed-forward) apply to the sweep too.
-      for (std::size_t i = 0; i < o->validate_args.size(); ++i) {
-        const std::string& a = o->validate_args[i];
-        const std::string name = a.substr(0, a.find('='));
-        if (name != "--trajectory" && name != "--speeds" && name != "--seed" && name != "-j" && name != "--jobs" &&
-            name != "--feedforward") {
-          continue;
+    std::size_t figure_count = 0;
+    try {
+      if (g.json) {
+        sink.open(in("steps.log"));
+        saved = std::cout.rdbuf(sink.rdbuf());
+      }
+      PipelineResults res;
+      res.manifest = o->manifest;
+      res.plant = o->plant;
+      int code = step("ident", [&] {
+        IdentStepOptions io;
+        io.manifest = o->manifest;
+        io.dead_time = o->dead_time;
+        io.plots = figures + "/ident";
+        res.ident = RunIdentStep(io, sg);
+        PrintIdent(*res.ident, sg);
+        return FinishIdent(*res.ident, o->manifest, in("models.json"), sg);
+      });
+      if (code == kExitOk) {
+        // tune needs a body model per pose axis: say which body steps the dataset lacks, naming the
+        // manifest (not the models file of a folder that will not exist).
+        std::string missing;
+        for (const char* axis : tuning::kAxisNames) {
+          if (res.ident->report.body_model.count(axis) == 0) missing += std::string(missing.empty() ? "" : ", ") + axis;
         }
-        args.push_back(a);
-        while (a.find('=') == std::string::npos && i + 1 < o->validate_args.size() &&
-               o->validate_args[i + 1].rfind("-", 0) != 0) {
-          args.push_back(o->validate_args[++i]);
+        if (!missing.empty()) {
+          throw std::invalid_argument(o->manifest + ": no valid body_step experiment for motion " + missing +
+                                      ": the pose loops need a body model for each of v, vn and w (add body_step "
+                                      "experiments for them); nothing written");
+        }
+        // The models as tune reads them from models.json.
+        res.models = tuning::ParseModels(res.ident->document, shown("models.json"));
+      }
+      if (code == kExitOk) {
+        const bool any_dz = std::any_of(dataset.experiments.begin(), dataset.experiments.end(),
+                                        [](const auto& x) { return x.kind == ident::ExperimentKind::kDeadzone; });
+        if (any_dz) {
+          std::optional<DeadzoneStepResult> dz;
+          const int c = step("deadzone", [&] {
+            DeadzoneStepOptions d;
+            d.manifest = o->manifest;
+            d.plots = figures + "/deadzone";
+            dz = RunDeadzoneStep(d, sg);
+            return FinishDeadzone(*dz, false, in("deadzone.json"), sg);
+          });
+          if (c == kExitOk) {
+            res.deadzone = std::move(dz);
+          } else if (c == kExitRejected) {
+            Warn("pipeline: dead-zone analysis rejected; tuning without compensation");
+          } else {
+            code = c;
+          }
+        } else {
+          Note(g, "pipeline: no deadzone experiments; tuning without dead-zone compensation");
         }
       }
-      code = step("sweep", args);
-    }
-    if (code == kExitOk) {
-      const std::pair<const char*, const char*> exports[] = {{"ros2", "omni_controller.ros2.yaml"},
-                                                             {"ros1", "omni_controller.ros1.yaml"},
-                                                             {"header", "omni_controller.h"},
-                                                             {"json", "omni_controller.json"}};
-      for (const auto& [format, file] : exports) {
-        if (code == kExitOk) code = step("export " + std::string(format), {"export", "--controller", in("controller.yaml"), "--format", format, "-o", in(file)});
+      if (code == kExitOk) {
+        code = step("tune", [&] {
+          tune_options.plots = figures;
+          std::optional<tuning::DeadzoneInput> dz;
+          if (res.deadzone) dz = DeadzoneInputOf(*res.deadzone, shown("deadzone.json"));
+          res.tune = RunTuneStep(tune_options, res.models, dz, sg);
+          PrintTune(*res.tune, tune_options, sg);
+          return FinishTune(*res.tune, tune_options, in("controller.yaml"), sg);
+        });
       }
-    }
-    if (saved != nullptr) std::cout.rdbuf(saved);
-    SetDisplayedFolder("", "");
-    if (code != kExitOk) {
-      Warn("pipeline: a step failed (exit code " + std::to_string(code) + "); " + target.string() + " left as it was");
+      std::optional<plant::RobotDescription> calibrated;
+      if (code == kExitOk && any_runs) {
+        code = step("score", [&] {
+          res.score = RunScoreStep(o->manifest, &res.models, false, figures, sg);
+          EmitDocument(sg, res.score->document, in("score.json"), [&]() { PrintScoreTables(res.score->document); });
+          return kExitOk;
+        });
+        if (code == kExitOk && !o->runs_controller.empty()) {
+          code = step("calibrate", [&] {
+            CalibrateStepOptions c;
+            c.dataset = o->manifest;
+            c.controller = o->runs_controller;
+            c.robot = o->robot;
+            c.plant = o->plant;
+            c.max_evaluations = o->calibrate_evaluations;
+            c.output = shown("robot.yaml");
+            res.calibration = RunCalibrateStep(c, sg);
+            FinishCalibrate(*res.calibration, in("robot.yaml"), in("calibration.json"), sg);
+            calibrated = res.calibration->result.robot;
+            return kExitOk;
+          });
+        } else if (code == kExitOk) {
+          Note(g, "pipeline: trajectory runs scored; give --runs-controller (the controller they were recorded with) "
+                  "to calibrate the simulated loop on them before validating");
+        }
+      }
+      // The robot of the validation: the calibrated one, else --robot, else the built-in one.
+      const auto robot = [&]() {
+        if (calibrated) return *calibrated;
+        return o->robot.empty() ? plant::Default5dpoRobot() : plant::LoadRobot(o->robot);
+      };
+      if (code == kExitOk) {
+        validation = step("validate", [&] {
+          ValidateStepOptions& v = validate_options;
+          v.controller = shown("controller.yaml");
+          v.output = in("validation.json");
+          v.plots = figures;
+          res.validation = RunValidateStep(v, PrepareRuns(v, res.tune->result.config, robot()), horizon, sg);
+          return FinishValidate(*res.validation, v, sg);
+        });
+        if (validation != kExitOk && validation != kExitRejected) code = validation;
+      }
+      if (code == kExitOk && o->sweep) {
+        code = step("sweep", [&] {
+          SweepStepOptions s;
+          static_cast<RunOptions&>(s) = validate_options;  // trajectories, speeds, seed, jobs, feed-forward, plant
+          s.output = in("sweep.json");
+          const Loaded l = PrepareRuns(s, res.tune->result.config, robot());
+          res.sweep = RunSweepStep(s, l, sg);
+          return FinishSweep(*res.sweep, s, sg);
+        });
+      }
+      if (code == kExitOk) {
+        const std::pair<const char*, const char*> exports[] = {{"ros2", "omni_controller.ros2.yaml"},
+                                                               {"ros1", "omni_controller.ros1.yaml"},
+                                                               {"header", "omni_controller.h"},
+                                                               {"json", "omni_controller.json"}};
+        for (const auto& [format, file] : exports) {
+          if (code != kExitOk) break;
+          code = step("export " + std::string(format), [&, format = format, file = file] {
+            ExportStepOptions e;
+            e.format = format;
+            e.source = shown("controller.yaml");
+            const ExportStepResult r = RunExportStep(res.tune->result.config, e, sg);
+            if (!r.written) return kExitRejected;
+            WriteFileAtomic(in(file), r.text);
+            Note(sg, "wrote " + in(file) + " (" + format + ")");
+            return kExitOk;
+          });
+        }
+      }
+      restore();
+      if (code != kExitOk) {
+        Warn("pipeline: a step failed (exit code " + std::to_string(code) + "); " + target.string() + " left as it was");
+        return fail(code);
+      }
+
+      const ReportDocument report = BuildReport(res, work, tuning::WriteControllerYaml(res.tune->result.config));
+      WriteFileAtomic(in("report.md"), report.Markdown());
+      WriteFileAtomic(in("report.html"), report.Html(work.string()));
+      figure_count = report.Figures().size();
+      doc["accepted"] = res.validation->accepted();
+      WriteFileAtomic(in("pipeline.json"), doc.dump(2) + "\n");
+    } catch (...) {
+      // Bad input the pipeline finds itself, or an error while writing the report: the message
+      // is printed while it still names the output folder, then nothing is left behind.
+      const int code = ReportCommandError("pipeline");
       return fail(code);
     }
-
-    // The report: what each step chose and the figures they drew, in report.md and report.html.
-    const nlohmann::json models = nlohmann::json::parse(Read(work / "models.json"));
-    const nlohmann::json report = nlohmann::json::parse(Read(work / "validation.json"));
-    ReportDocument doc_r;
-    // The figures a step drew, relative to the report's folder.
-    const auto add_figures = [&](const std::string& command) {
-      for (const auto& f : FigureLog()) {
-        if (f.command != command) continue;
-        doc_r.Figure(fs::relative(fs::path(f.figure.path), work).generic_string(), f.figure.caption);
-      }
-    };
-    const auto f4 = [](const nlohmann::json& v) { return fmt::format("{:.4f}", v.get<double>()); };
-    doc_r.Heading(1, "omnitune pipeline report");
-    doc_r.Paragraph("Dataset: `" + o->manifest + "`. Every figure is a PNG file in `figures/` beside this report; "
-                    "report.html holds the same content with the figures embedded.");
-    doc_r.Heading(2, "Identified models");
-    {
-      std::vector<std::vector<std::string>> rows;
-      const auto& mw = models["model"]["wheel"];
-      rows.push_back({"wheel", "voltage [V] -> wheel speed [rad/s]", f4(mw["K"]) + " rad/s/V", f4(mw["tau"]), f4(mw["L"])});
-      for (const char* axis : {"v", "vn", "w"}) {
-        const auto& m = models["model"]["body"][axis];
-        rows.push_back({std::string("body ") + axis, "reference -> body speed", f4(m["K"]) + " (-)", f4(m["tau"]),
-                        f4(m["L"])});
-      }
-      doc_r.Table({"model", "input -> output", "K", "tau [s]", "L [s]"}, rows);
-    }
-    doc_r.Paragraph("The fitted steps (the first-order model K e^(-Ls) / (tau s + 1) against the logged output):");
-    add_figures("ident");
-    if (have_deadzone) {
-      const nlohmann::json dz = nlohmann::json::parse(Read(work / "deadzone.json"));
-      doc_r.Heading(2, "Dead zone");
-      std::vector<std::vector<std::string>> rows;
-      for (const auto& [motion, st] : dz["statistics"].items()) {
-        rows.push_back({motion, std::to_string(st["n"].get<int>()), f4(st["median"]), f4(st["min"]), f4(st["max"])});
-      }
-      doc_r.Table({"motion", "trials", "median [V]", "min [V]", "max [V]"}, rows);
-      if (dz.contains("compensation")) {
-        doc_r.Paragraph(fmt::format("Compensation: V0 = {:.4f} V, Vd = {:.4f} V.", dz["compensation"]["V0"].get<double>(),
-                                    dz["compensation"]["Vd"].get<double>()));
-      }
-      add_figures("deadzone");
-    }
-    doc_r.Heading(2, "Controller");
-    doc_r.Code("yaml", Read(work / "controller.yaml"));
-    doc_r.Paragraph("The margins of every loop on its design model:");
-    add_figures("tune");
-    if (any_runs) {
-      const nlohmann::json score = nlohmann::json::parse(Read(work / "score.json"));
-      doc_r.Heading(2, "Recorded trajectory runs (score.json)");
-      std::vector<std::vector<std::string>> rows;
-      for (const auto& c : score["curves"]) {
-        rows.push_back({c["trajectory"].get<std::string>(), fmt::format("{}", c["speed"].get<double>()),
-                        std::to_string(c["points"].size()), std::to_string(c["optimal_M_paper"].get<int>()),
-                        fmt::format("{:.3f}", c["e_h_paper_min"].get<double>()),
-                        std::to_string(c["optimal_M"].get<int>()), fmt::format("{:.3f}", c["e_h_min"].get<double>())});
-      }
-      doc_r.Table({"trajectory", "speed [m/s]", "runs", "optimal M (e_h_paper)", "e_h_paper min [-]",
-                   "optimal M (e_h)", "e_h min [-]"},
-                  rows);
-      for (const auto& [axis, x] : score["closed_loop"].items()) {
-        if (x.contains("difference")) doc_r.Paragraph("Closed loop, " + axis + ": " + x["difference"]["note"].get<std::string>());
-      }
-      add_figures("score");
-      if (calibrated) {
-        const nlohmann::json cal = nlohmann::json::parse(Read(work / "calibration.json"));
-        doc_r.Heading(2, "Calibrated loop (robot.yaml, used by the validation below)");
-        std::vector<std::vector<std::string>> prow;
-        for (const char* k : {"command_latency", "pose_latency", "reference_lag"}) {
-          prow.push_back({k, f4(cal["before"][k]), f4(cal["after"][k])});
-        }
-        doc_r.Table({"parameter", "before [s]", "after [s]"}, prow);
-        doc_r.Paragraph(fmt::format("Cost {:.4f} -> {:.4f} over {} evaluations.", cal["cost_before"].get<double>(),
-                                    cal["cost_after"].get<double>(), cal["evaluations"].get<int>()));
-        std::vector<std::vector<std::string>> crow;
-        for (const auto& c : cal["curves_after"]) {
-          crow.push_back({c["trajectory"].get<std::string>(), fmt::format("{}", c["speed"].get<double>()),
-                          std::to_string(c["real_optimal_M"].get<int>()), std::to_string(c["sim_optimal_M"].get<int>()),
-                          fmt::format("{:.1f} %", 100.0 * c["median_curve_relative_error"].get<double>())});
-        }
-        doc_r.Table({"trajectory", "speed [m/s]", "real optimal M", "simulated optimal M",
-                     "median error of e_h_paper(M)"},
-                    crow);
-      }
-    }
-    doc_r.Heading(2, "Validation (" + o->plant + " plant)");
-    {
-      std::vector<std::vector<std::string>> rows;
-      std::size_t i = 0;
-      for (const auto& r : report["runs"]) {
-        const auto& m = r["metrics"];
-        rows.push_back({std::to_string(i++), r["trajectory"].get<std::string>(), fmt::format("{}", r["speed"].get<double>()),
-                        std::to_string(r["M"].get<int>()), f4(m["e_d_avg"]), f4(m["e_d_max"]), f4(m["e_t_avg"]),
-                        fmt::format("{:.2f}", m["e_theta_max_deg"].get<double>()),
-                        fmt::format("{:.3f}", m["e_h"].get<double>())});
-      }
-      doc_r.Table({"run", "trajectory", "speed [m/s]", "M [points]", "e_d,avg [m]", "e_d,max [m]", "e_t,avg [m]",
-                   "e_theta,max [deg]", "e_h [-]"},
-                  rows);
-    }
-    if (report.contains("paper_comparison")) {
-      doc_r.Heading(3, "Beside the authors' controller (paper feed-forward at its best M)");
-      std::vector<std::vector<std::string>> rows;
-      for (const auto& r : report["runs"]) {
-        rows.push_back({r["trajectory"].get<std::string>(), fmt::format("{}", r["speed"].get<double>()),
-                        std::to_string(r["M"].get<int>()), fmt::format("{:.3f}", r["metrics"]["e_h"].get<double>()),
-                        std::to_string(r["paper"]["M"].get<int>()), fmt::format("{:.3f}", r["paper"]["e_h"].get<double>()),
-                        fmt::format("{:+.1f} %", 100.0 * r["e_h_change_vs_paper"].get<double>())});
-      }
-      doc_r.Table({"trajectory", "speed [m/s]", "M", "e_h [-]", "M (paper)", "e_h (paper) [-]", "change"}, rows);
-      const auto& pc = report["paper_comparison"];
-      doc_r.Paragraph(fmt::format("Mean e_h {:.3f} against {:.3f} ({:+.1f} %).", pc["mean_e_h"].get<double>(),
-                                  pc["paper_mean_e_h"].get<double>(), 100.0 * pc["change"].get<double>()));
-    }
-    doc_r.Paragraph(std::string("Accepted: ") + (report["accepted"].get<bool>() ? "yes" : "no"));
-    add_figures("validate");
-    if (o->sweep) {
-      const nlohmann::json sweep = nlohmann::json::parse(Read(work / "sweep.json"));
-      doc_r.Heading(2, "Sweep of the window size M (sweep.json)");
-      std::vector<std::vector<std::string>> rows;
-      for (const auto& b : sweep["best"]) {
-        rows.push_back({b["trajectory"].get<std::string>(), fmt::format("{}", b["speed"].get<double>()),
-                        std::to_string(b["M"].get<int>()), fmt::format("{:.3f}", b["time_window"].get<double>()),
-                        fmt::format("{:.3f}", b["e_h"].get<double>())});
-      }
-      doc_r.Table({"trajectory", "speed [m/s]", "best M [points]", "time window [s]", "e_h [-]"}, rows);
-      add_figures("sweep");
-    }
-    WriteFileAtomic(in("report.md"), doc_r.Markdown());
-    WriteFileAtomic(in("report.html"), doc_r.Html(work.string()));
-    FigureLog().clear();
-    doc["accepted"] = report["accepted"];
-    WriteFileAtomic(in("pipeline.json"), doc.dump(2) + "\n");
+    SetDisplayedFolder("", "");
 
     // Replace the output folder as a whole.
     std::error_code ec;
@@ -364,7 +453,7 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
     if (g.json) {
       PrintJson(doc);
     } else {
-      std::cout << "\nwrote " << target.string() << " (report.md and report.html with " << doc_r.Figures().size()
+      std::cout << "\nwrote " << target.string() << " (report.md and report.html with " << figure_count
                 << " figures, models.json, controller.yaml, exports)\n";
     }
     return validation;

@@ -10,8 +10,33 @@
 #include "omnitune/tuning/inputs.h"
 #include "omnitune/tuning/score.h"
 #include "score_json.h"
+#include "steps.h"
 
 namespace omnitune::app {
+
+ScoreStepResult RunScoreStep(const std::string& dataset, const tuning::ModelsInput* models, bool drop_first_row,
+                             const std::string& plots, const GlobalOptions& g) {
+  ScoreStepResult out;
+  out.runs = LoadRecordedRuns(dataset, g, drop_first_row ? 1 : 0);
+  const auto& runs = out.runs;
+  for (const auto& r : runs) out.scored.push_back(tuning::ScoreRun(r));
+  const auto& scored = out.scored;
+  out.document = ScoreJson(dataset, runs, scored, models);
+  if (!plots.empty()) {
+    std::vector<tuning::RunTrace> traces;
+    std::vector<tuning::CurveSample> samples;
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      traces.push_back(tuning::TraceOf(runs[i]));
+      samples.push_back({runs[i].trajectory, runs[i].speed, runs[i].window, scored[i].metrics.e_h,
+                         scored[i].metrics.e_h_paper});
+    }
+    out.figures = tuning::WriteRunFigures(plots, "recorded", traces);
+    const std::string curves = (std::filesystem::path(plots) / "score_e_h.png").string();
+    out.figures.push_back(tuning::WriteCurveFigure(curves, tuning::BuildCurves(samples), "recorded runs"));
+    RecordFigures(g, "score", out.figures, plots);
+  }
+  return out;
+}
 
 void RegisterScore(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand(
@@ -40,23 +65,9 @@ void RegisterScore(CLI::App& app, Registry& reg) {
       RequireFile(o->models, "--models");
       models = tuning::ReadModels(o->models);
     }
-    const std::vector<tuning::RecordedRun> runs = LoadRecordedRuns(o->dataset, reg.global, o->drop_first_row ? 1 : 0);
-    std::vector<tuning::ScoredRun> scored;
-    for (const auto& r : runs) scored.push_back(tuning::ScoreRun(r));
-    const nlohmann::json doc = ScoreJson(o->dataset, runs, scored, models ? &*models : nullptr);
-    if (!o->plots.empty()) {
-      std::vector<tuning::RunTrace> traces;
-      std::vector<tuning::CurveSample> samples;
-      for (std::size_t i = 0; i < runs.size(); ++i) {
-        traces.push_back(tuning::TraceOf(runs[i]));
-        samples.push_back({runs[i].trajectory, runs[i].speed, runs[i].window, scored[i].metrics.e_h,
-                           scored[i].metrics.e_h_paper});
-      }
-      std::vector<tuning::FigureFile> files = tuning::WriteRunFigures(o->plots, "recorded", traces);
-      const std::string curves = (std::filesystem::path(o->plots) / "score_e_h.png").string();
-      files.push_back(tuning::WriteCurveFigure(curves, tuning::BuildCurves(samples), "recorded runs"));
-      RecordFigures(reg.global, "score", files, o->plots);
-    }
+    const ScoreStepResult r = RunScoreStep(o->dataset, models ? &*models : nullptr, o->drop_first_row, o->plots,
+                                           reg.global);
+    const nlohmann::json& doc = r.document;
     EmitDocument(reg.global, doc, o->output, [&]() { PrintScoreTables(doc); });
     return kExitOk;
   });

@@ -7,24 +7,17 @@
 #include <iostream>
 
 #include "common.h"
+#include "steps.h"
 #include "omnitune/tuning/tune.h"
 
 namespace omnitune::app {
 
 namespace {
 
-struct TuneCli {
-  std::string models, deadzone, output = "controller.yaml", dataset, plots;
-  std::string body_gain = "unit", poles = "table";
-  std::string robot_kinematics = "omni3";
-  std::vector<double> robot_distance, robot_diameter, robot_signs, robot_angles;
-  bool force = false;
-  tuning::TuneOptions opts;
-};
 
 std::string G(double x) { return std::isinf(x) ? "inf" : fmt::format("{:.4g}", x); }
 
-ident::RobotSpec RobotFrom(const TuneCli& o, const tuning::ModelsInput& models, const GlobalOptions& g) {
+ident::RobotSpec RobotFrom(const TuneStepOptions& o, const tuning::ModelsInput& models, const GlobalOptions& g) {
   if (!o.robot_distance.empty() || !o.robot_diameter.empty()) {
     if (o.robot_distance.empty() || o.robot_diameter.empty()) {
       throw std::invalid_argument("--robot-wheel-distance and --robot-wheel-diameter go together");
@@ -82,7 +75,7 @@ void PrintMargins(const tuning::LoopReport& r, double max_ms) {
   std::cout << '\n';
 }
 
-void PrintTable(const tuning::TuneResult& res, const TuneCli& o) {
+void PrintTable(const tuning::TuneResult& res, const TuneStepOptions& o) {
   const auto& c = res.config;
   std::cout << fmt::format("wheel PI (IMC, eq. 5): K = {:.6g} rad/s/V, tau = {:.6g} s, L = {:.6g} s\n", c.wheel_pi.K,
                            c.wheel_pi.tau, c.wheel_pi.L);
@@ -124,19 +117,14 @@ void PrintTable(const tuning::TuneResult& res, const TuneCli& o) {
 
 }  // namespace
 
-void RegisterTune(CLI::App& app, Registry& reg) {
-  auto* sub = app.add_subcommand("tune", "IMC PI wheel gains, Bessel-pole PD pose gains and feed-forward from identified models");
-  auto o = std::make_shared<TuneCli>();
-  auto& t = o->opts;
-  sub->add_option("--models", o->models, "ident output (omnitune-models/1 JSON)")->required();
-  sub->add_option("--deadzone", o->deadzone, "deadzone output (omnitune-deadzone/1 JSON); without it no compensation");
-  sub->add_option("-o,--output", o->output, "Controller configuration (omnitune-controller/1 YAML)")->capture_default_str();
+CLI::Option* AddTuneOptions(CLI::App* sub, TuneStepOptions& o) {
+  auto& t = o.opts;
   sub->add_option("--pi-speedup", t.pi.speedup, "Wheel PI: tau_cl = tau / speed-up")->capture_default_str();
   sub->add_option("--tau-cl", t.pi.tau_cl, "Wheel PI: closed-loop time constant [s] (overrides --pi-speedup)");
   sub->add_option("--settling-time", t.pd.settling_time, "Pose PD: settling time T_sett [s]")->capture_default_str();
-  sub->add_option("--body-gain", o->body_gain, "Pose PD body gain: unit (K = 1, the paper) or fitted (median K)")
+  sub->add_option("--body-gain", o.body_gain, "Pose PD body gain: unit (K = 1, the paper) or fitted (median K)")
       ->check(CLI::IsMember({"unit", "fitted"}))->capture_default_str();
-  sub->add_option("--bessel-poles", o->poles, "Bessel poles: table (printed, 4 digits) or computed (polynomial)")
+  sub->add_option("--bessel-poles", o.poles, "Bessel poles: table (printed, 4 digits) or computed (polynomial)")
       ->check(CLI::IsMember({"table", "computed"}))->capture_default_str();
   sub->add_option("--time-window", t.time_window, "Feed-forward future window [s]")->capture_default_str();
   sub->add_option("--speeds", t.speeds, "Nominal speeds [m/s] for the table of window sizes M")->capture_default_str();
@@ -149,56 +137,88 @@ void RegisterTune(CLI::App& app, Registry& reg) {
   sub->add_option("--pose-period", t.pd.period, "Pose loop period [s]")->capture_default_str();
   sub->add_option("--v-max", t.v_max, "Wheel voltage saturation [V]")->capture_default_str();
   sub->add_option("--max-ms", t.max_ms, "Largest acceptable peak sensitivity Ms")->capture_default_str();
-  auto* nominal_only = sub->add_flag("--nominal-only", "Check the margins of the nominal models only, not over the fitted spread");
-  sub->add_flag("--force", o->force, "Write the configuration even when the margins fail (exit code stays 1)");
-  sub->add_option("--plots", o->plots, "Folder for the Nyquist plots of the four loops with their margins (margins.png)");
-  sub->add_option("--dataset", o->dataset, "Take the robot geometry from this manifest (omnitune-dataset/1)");
-  sub->add_option("--robot-kinematics", o->robot_kinematics, "Robot kinematics: omni3 or omni")->capture_default_str();
-  sub->add_option("--robot-wheel-distance", o->robot_distance, "Wheel distance l [m] (one value or one per wheel)");
-  sub->add_option("--robot-wheel-diameter", o->robot_diameter, "Wheel diameter D [m] (one value or one per wheel)");
-  sub->add_option("--robot-wheel-signs", o->robot_signs, "Measured wheel-speed signs (one value or one per wheel)");
-  sub->add_option("--robot-wheel-angles", o->robot_angles, "Wheel mounting angles [deg] (kinematics omni)");
-  reg.Add(sub, [o, &reg, nominal_only, wheel_period]() -> int {
+  sub->add_flag("--nominal-only", o.nominal_only, "Check the margins of the nominal models only, not over the fitted spread");
+  sub->add_flag("--force", o.force, "Write the configuration even when the margins fail (exit code stays 1)");
+  sub->add_option("--plots", o.plots, "Folder for the Nyquist plots of the four loops with their margins (margins.png)");
+  sub->add_option("--dataset", o.dataset, "Take the robot geometry from this manifest (omnitune-dataset/1)");
+  sub->add_option("--robot-kinematics", o.robot_kinematics, "Robot kinematics: omni3 or omni")->capture_default_str();
+  sub->add_option("--robot-wheel-distance", o.robot_distance, "Wheel distance l [m] (one value or one per wheel)");
+  sub->add_option("--robot-wheel-diameter", o.robot_diameter, "Wheel diameter D [m] (one value or one per wheel)");
+  sub->add_option("--robot-wheel-signs", o.robot_signs, "Measured wheel-speed signs (one value or one per wheel)");
+  sub->add_option("--robot-wheel-angles", o.robot_angles, "Wheel mounting angles [deg] (kinematics omni)");
+  return wheel_period;
+}
+
+TuneStepResult RunTuneStep(const TuneStepOptions& o, const tuning::ModelsInput& models,
+                           const std::optional<tuning::DeadzoneInput>& deadzone, const GlobalOptions& g) {
+  tuning::TuneOptions opts = o.opts;
+  opts.check_spread = !o.nominal_only;
+  opts.body_gain = o.body_gain == "fitted" ? tuning::BodyGain::kFitted : tuning::BodyGain::kUnit;
+  opts.pd.poles = o.poles == "computed" ? tuning::BesselSource::kComputed : tuning::BesselSource::kTable;
+  if (!o.wheel_period_given && models.wheel_sample_period > 0.0) {
+    opts.wheel_period = models.wheel_sample_period;  // the rate the wheel data were logged at
+    Note(g, fmt::format("wheel loop period {} s (the sample period of the wheel steps)", opts.wheel_period));
+  }
+  const ident::RobotSpec robot = RobotFrom(o, models, g);
+  if (!o.plots.empty()) MakePlotsFolder(o.plots);
+  TuneStepResult out;
+  out.result = tuning::Tune(models, deadzone, robot, opts);
+  const tuning::TuneResult& res = out.result;
+  for (const auto& n : res.notes) Note(g, "note: " + n);
+  if (res.status == tuning::TuneResult::Status::kInfeasible) {
+    std::string msg = "infeasible tuning request, no configuration written:";
+    for (const auto& m : res.messages) msg += "\n  " + m;
+    throw std::invalid_argument(msg);
+  }
+  for (const auto& m : res.messages) Warn(m);
+  if (!o.plots.empty()) {
+    const std::string file = (std::filesystem::path(o.plots) / "margins.png").string();
+    out.figures = {tuning::WriteMarginFigure(file, res.config)};
+    RecordFigures(g, "tune", out.figures, o.plots);
+  }
+  return out;
+}
+
+void PrintTune(const TuneStepResult& r, const TuneStepOptions& o, const GlobalOptions& g) {
+  if (g.json) {
+    std::cout << tuning::WriteControllerJson(r.result.config);  // key order of the document
+  } else {
+    PrintTable(r.result, o);
+  }
+}
+
+int FinishTune(const TuneStepResult& r, const TuneStepOptions& o, const std::string& output, const GlobalOptions& g) {
+  const bool ok = r.result.status == tuning::TuneResult::Status::kOk;
+  if (ok || o.force) {
+    WriteFileAtomic(output, tuning::WriteControllerYaml(r.result.config));
+    Note(g, "wrote " + output);
+  } else {
+    Warn("margins fail their acceptance: " + output + " not written (use --force to write it anyway)");
+  }
+  return ok ? kExitOk : kExitRejected;
+}
+
+void RegisterTune(CLI::App& app, Registry& reg) {
+  auto* sub = app.add_subcommand("tune", "IMC PI wheel gains, Bessel-pole PD pose gains and feed-forward from identified models");
+  struct TuneCli : TuneStepOptions {
+    std::string models, deadzone, output = "controller.yaml";
+  };
+  auto o = std::make_shared<TuneCli>();
+  sub->add_option("--models", o->models, "ident output (omnitune-models/1 JSON)")->required();
+  sub->add_option("--deadzone", o->deadzone, "deadzone output (omnitune-deadzone/1 JSON); without it no compensation");
+  sub->add_option("-o,--output", o->output, "Controller configuration (omnitune-controller/1 YAML)")->capture_default_str();
+  CLI::Option* wheel_period = AddTuneOptions(sub, *o);
+  reg.Add(sub, [o, &reg, wheel_period]() -> int {
     const GlobalOptions& g = reg.global;
-    o->opts.check_spread = nominal_only->count() == 0;
+    o->wheel_period_given = wheel_period->count() > 0;
     RequireFile(o->models, "--models");
     if (!o->deadzone.empty()) RequireFile(o->deadzone, "--deadzone");
-    o->opts.body_gain = o->body_gain == "fitted" ? tuning::BodyGain::kFitted : tuning::BodyGain::kUnit;
-    o->opts.pd.poles = o->poles == "computed" ? tuning::BesselSource::kComputed : tuning::BesselSource::kTable;
     const tuning::ModelsInput models = tuning::ReadModels(o->models);
-    if (wheel_period->count() == 0 && models.wheel_sample_period > 0.0) {
-      o->opts.wheel_period = models.wheel_sample_period;  // the rate the wheel data were logged at
-      Note(g, fmt::format("wheel loop period {} s (the sample period of the wheel steps)", o->opts.wheel_period));
-    }
     std::optional<tuning::DeadzoneInput> dz;
     if (!o->deadzone.empty()) dz = tuning::ReadDeadzone(o->deadzone);
-    const ident::RobotSpec robot = RobotFrom(*o, models, g);
-    if (!o->plots.empty()) MakePlotsFolder(o->plots);
-    const tuning::TuneResult res = tuning::Tune(models, dz, robot, o->opts);
-    for (const auto& n : res.notes) Note(g, "note: " + n);
-    if (res.status == tuning::TuneResult::Status::kInfeasible) {
-      std::string msg = "infeasible tuning request, no configuration written:";
-      for (const auto& m : res.messages) msg += "\n  " + m;
-      throw std::invalid_argument(msg);
-    }
-    for (const auto& m : res.messages) Warn(m);
-    const bool ok = res.status == tuning::TuneResult::Status::kOk;
-    if (g.json) {
-      std::cout << tuning::WriteControllerJson(res.config);  // key order of the document
-    } else {
-      PrintTable(res, *o);
-    }
-    if (!o->plots.empty()) {
-      const std::string file = (std::filesystem::path(o->plots) / "margins.png").string();
-      RecordFigures(g, "tune", {tuning::WriteMarginFigure(file, res.config)}, o->plots);
-    }
-    if (ok || o->force) {
-      WriteFileAtomic(o->output, tuning::WriteControllerYaml(res.config));
-      Note(g, "wrote " + o->output);
-    } else {
-      Warn("margins fail their acceptance: " + o->output + " not written (use --force to write it anyway)");
-    }
-    return ok ? kExitOk : kExitRejected;
+    const TuneStepResult r = RunTuneStep(*o, models, dz, g);
+    PrintTune(r, *o, g);
+    return FinishTune(r, *o, o->output, g);
   });
 }
 

@@ -7,6 +7,7 @@
 
 #include "common.h"
 #include "montecarlo.h"
+#include "steps.h"
 #include "omnitune/plant/robot.h"
 #include "omnitune/tuning/autotune.h"
 #include "omnitune/tuning/controller_config.h"
@@ -15,20 +16,11 @@
 
 namespace omnitune::app {
 
-namespace {
-
-// Options shared by validate, sweep and autotune.
-struct RunOptions {
-  std::string controller, robot, output, plant = "bullet", feedforward, plots;
-  std::vector<std::string> trajectories = {"square", "square-th", "eight"};
-  std::vector<double> speeds = {0.5, 0.75, 1.0};
-  std::uint64_t seed = 1;
-  int jobs = 0;
-};
-
-void AddRunOptions(CLI::App* sub, RunOptions& o) {
-  sub->add_option("--controller", o.controller, "Controller configuration (omnitune-controller/1 YAML)")->required();
-  sub->add_option("--robot", o.robot, "Robot description (omnitune-robot/1 YAML; default: the built-in 5DPO robot)");
+void AddRunOptions(CLI::App* sub, RunOptions& o, bool with_files) {
+  if (with_files) {
+    sub->add_option("--controller", o.controller, "Controller configuration (omnitune-controller/1 YAML)")->required();
+    sub->add_option("--robot", o.robot, "Robot description (omnitune-robot/1 YAML; default: the built-in 5DPO robot)");
+  }
   sub->add_option("--trajectory", o.trajectories, "Reference trajectories: square, square-th, eight")
       ->delimiter(',')->capture_default_str();
   sub->add_option("--speeds", o.speeds, "Nominal speeds [m/s]")->delimiter(',')->capture_default_str();
@@ -41,6 +33,8 @@ void AddRunOptions(CLI::App* sub, RunOptions& o) {
       ->check(CLI::NonNegativeNumber);
 }
 
+namespace {
+
 // The table of runs, with units under the names (errors in m, heading in deg, e_h without unit).
 void PrintRunsHeader() {
   std::cout << fmt::format("{:<10} {:>5} {:>3} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}\n", "trajectory",
@@ -50,38 +44,12 @@ void PrintRunsHeader() {
                            "[m]", "[m]", "[m]", "[m]", "[deg]", "[deg]", "[-]", "[-]");
 }
 
-struct Loaded {
-  tuning::ControllerConfig config;
-  plant::RobotDescription robot;
-  std::vector<tuning::ValidationCase> cases;
-  tuning::ValidationOptions options;
-};
-
 Loaded Load(const RunOptions& o) {
   RequireFile(o.controller, "--controller");
-  Loaded l;
-  l.config = tuning::ReadControllerConfig(o.controller);
+  tuning::ControllerConfig config = tuning::ReadControllerConfig(o.controller);
   if (!o.robot.empty()) RequireFile(o.robot, "--robot");
-  l.robot = o.robot.empty() ? plant::Default5dpoRobot() : plant::LoadRobot(o.robot);
-  control::FeedForwardMode mode = control::FeedForwardMode::kFull;
-  const std::string mode_name = o.feedforward.empty() ? l.config.feedforward.mode : o.feedforward;
-  if (!control::ParseFeedForwardMode(mode_name.c_str(), &mode)) {
-    throw std::invalid_argument("feedforward.mode: unknown mode '" + mode_name + "'");
-  }
-  for (const auto& name : o.trajectories) {
-    for (double speed : o.speeds) {
-      if (!(speed > 0.0)) throw std::invalid_argument("--speeds: " + std::to_string(speed) + " m/s, expected > 0");
-      tuning::ValidationCase c;
-      c.shape = tuning::ParseReferenceShape(name);
-      c.speed = speed;
-      c.feedforward = mode;
-      l.cases.push_back(c);
-    }
-  }
-  l.options.bullet = o.plant == "bullet";
-  l.options.seed = o.seed;
-  if (!o.plots.empty()) MakePlotsFolder(o.plots);
-  return l;
+  plant::RobotDescription robot = o.robot.empty() ? plant::Default5dpoRobot() : plant::LoadRobot(o.robot);
+  return PrepareRuns(o, std::move(config), std::move(robot));
 }
 
 nlohmann::json RunJson(const tuning::ValidationResult& r, const std::string& plant) {
@@ -148,37 +116,199 @@ void Emit(const GlobalOptions& g, const nlohmann::json& doc, const std::string& 
 
 }  // namespace
 
+Loaded PrepareRuns(const RunOptions& o, tuning::ControllerConfig config, plant::RobotDescription robot) {
+  Loaded l;
+  l.config = std::move(config);
+  l.robot = std::move(robot);
+  control::FeedForwardMode mode = control::FeedForwardMode::kFull;
+  const std::string mode_name = o.feedforward.empty() ? l.config.feedforward.mode : o.feedforward;
+  if (!control::ParseFeedForwardMode(mode_name.c_str(), &mode)) {
+    throw std::invalid_argument("feedforward.mode: unknown mode '" + mode_name + "'");
+  }
+  for (const auto& name : o.trajectories) {
+    for (double speed : o.speeds) {
+      if (!(speed > 0.0)) throw std::invalid_argument("--speeds: " + std::to_string(speed) + " m/s, expected > 0");
+      tuning::ValidationCase c;
+      c.shape = tuning::ParseReferenceShape(name);
+      c.speed = speed;
+      c.feedforward = mode;
+      l.cases.push_back(c);
+    }
+  }
+  l.options.bullet = o.plant == "bullet";
+  l.options.seed = o.seed;
+  if (!o.plots.empty()) MakePlotsFolder(o.plots);
+  return l;
+}
+
+void AddValidateOptions(CLI::App* sub, ValidateStepOptions& o) {
+  sub->add_option("--max-distance-error", o.max_distance, "Acceptance: largest e_d,max [m] of any run")
+      ->capture_default_str();
+  sub->add_option("--max-e-h", o.max_e_h, "Acceptance: largest e_h of any run (0: not checked)");
+  sub->add_option("--record", o.record,
+                  "Also write every run as a trajectory_run log (CSV) with a dataset.yaml into this folder");
+  sub->add_option("--plots", o.plots,
+                  "Folder for one figure per run: path against the reference, distance and heading errors over time "
+                  "(validation_NN.png, NN as the table's rows)");
+  sub->add_option("--windows", o.windows, "Run every case with each of these M (default: the configuration's M)")
+      ->delimiter(',');
+  sub->add_flag("--compare-paper", o.compare_paper,
+                "Set the authors' controller beside every run: the same gains with the paper feed-forward at its best "
+                "M (a sweep of M = 3..22 per case, 20 more runs each)");
+  sub->add_option("--paper-controller", o.paper_controller,
+                  "With --compare-paper: the gains of the authors' controller (default: the same --controller), e.g. "
+                  "the untuned configuration before autotune");
+}
+
+ValidateStepResult RunValidateStep(const ValidateStepOptions& o, Loaded l, double horizon, const GlobalOptions& g) {
+  ApplyHorizon(l.cases, horizon);
+  if (!o.windows.empty()) {
+    std::vector<tuning::ValidationCase> cases;
+    for (const auto& c : l.cases) {
+      for (int m : o.windows) {
+        if (m < control::kMinWindow || m > control::kMaxWindow) {
+          throw std::invalid_argument(fmt::format("--windows: M = {}, expected {} to {}", m, control::kMinWindow,
+                                                  control::kMaxWindow));
+        }
+        tuning::ValidationCase x = c;
+        x.window = m;
+        cases.push_back(x);
+      }
+    }
+    l.cases = cases;
+  }
+  l.options.keep_trace = !o.record.empty() || !o.plots.empty();
+  ValidateStepResult out;
+  nlohmann::json& doc = out.document;
+  doc = {{"format", "omnitune-validation/1"}, {"controller", o.controller},
+         {"robot", l.robot.name}, {"runs", nlohmann::json::array()}};
+  std::vector<tuning::ValidationResult>& runs = out.runs;
+  runs.resize(l.cases.size());
+  Note(g, fmt::format("validate: {} runs on {} worker(s)", l.cases.size(), tuning::WorkerCount(o.jobs, l.cases.size())));
+  {
+    Progress progress(g, "validate", l.cases.size(), "runs");
+    tuning::ParallelFor(l.cases.size(), o.jobs, [&](std::size_t i) {
+      runs[i] = tuning::RunValidation(l.config, l.robot, l.cases[i], l.options);
+      progress.Tick();
+    });
+  }
+  // The authors' controller beside each case: paper feed-forward at its best M.
+  constexpr int kPaperMMin = 3, kPaperMMax = 22;
+  std::vector<tuning::ValidationResult>& paper = out.paper;
+  if (o.compare_paper) {
+    const auto per = static_cast<std::size_t>(kPaperMMax - kPaperMMin + 1);
+    std::vector<tuning::ValidationResult> sweep(l.cases.size() * per);
+    Note(g, fmt::format("validate: {} runs of the authors' controller (paper feed-forward, M = {}..{})", sweep.size(),
+                        kPaperMMin, kPaperMMax));
+    tuning::ValidationOptions po = l.options;
+    po.keep_trace = false;
+    if (!o.paper_controller.empty()) RequireFile(o.paper_controller, "--paper-controller");
+    const tuning::ControllerConfig theirs =
+        o.paper_controller.empty() ? l.config : tuning::ReadControllerConfig(o.paper_controller);
+    Progress progress(g, "validate (authors' controller)", sweep.size(), "runs");
+    tuning::ParallelFor(sweep.size(), o.jobs, [&](std::size_t i) {
+      tuning::ValidationCase c = l.cases[i / per];
+      c.window = kPaperMMin + static_cast<int>(i % per);
+      c.feedforward = control::FeedForwardMode::kPaper;
+      sweep[i] = tuning::RunValidation(theirs, l.robot, c, po);
+      progress.Tick();
+    });
+    for (std::size_t ci = 0; ci < l.cases.size(); ++ci) {
+      const tuning::ValidationResult* best = nullptr;
+      for (std::size_t k = 0; k < per; ++k) {
+        const auto& r = sweep[ci * per + k];
+        if (r.completed && (best == nullptr || r.metrics.e_h < best->metrics.e_h)) best = &r;
+      }
+      paper.push_back(best != nullptr ? *best : sweep[ci * per]);
+    }
+  }
+  std::vector<std::string>& failures = out.failures;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const auto& c = l.cases[i];
+    const auto& r = runs[i];
+    nlohmann::json run = RunJson(r, o.plant);
+    if (o.compare_paper) {
+      const auto& p = paper[i];
+      run["paper"] = {{"M", p.window}, {"e_h", p.metrics.e_h}, {"e_h_paper", p.metrics.e_h_paper},
+                      {"completed", p.completed}};
+      run["e_h_change_vs_paper"] = r.metrics.e_h / p.metrics.e_h - 1.0;
+      out.ours_sum += r.metrics.e_h;
+      out.paper_sum += p.metrics.e_h;
+    }
+    doc["runs"].push_back(run);
+    const std::string label = fmt::format("{} at {} m/s", tuning::ToString(c.shape), c.speed);
+    if (!r.completed) failures.push_back(label + ": did not finish");
+    if (r.metrics.e_d_max > o.max_distance) {
+      failures.push_back(fmt::format("{}: e_d,max = {:.3f} m > {:.3f} m", label, r.metrics.e_d_max, o.max_distance));
+    }
+    if (o.max_e_h > 0.0 && r.metrics.e_h > o.max_e_h) {
+      failures.push_back(fmt::format("{}: e_h = {:.2f} > {:.2f}", label, r.metrics.e_h, o.max_e_h));
+    }
+  }
+  doc["accepted"] = failures.empty();
+  doc["failures"] = failures;
+  if (o.compare_paper && out.paper_sum > 0.0) {
+    doc["paper_comparison"] = {{"mean_e_h", out.ours_sum / static_cast<double>(runs.size())},
+                               {"paper_mean_e_h", out.paper_sum / static_cast<double>(runs.size())},
+                               {"change", out.ours_sum / out.paper_sum - 1.0}};
+  }
+  if (!o.record.empty()) RecordRuns(o.record, runs, g);
+  if (!o.plots.empty()) {
+    std::vector<tuning::RunTrace> traces;
+    for (const auto& r : runs) traces.push_back(tuning::TraceOf(r));
+    out.figures = tuning::WriteRunFigures(o.plots, "validation", traces);
+    RecordFigures(g, "validate", out.figures, o.plots);
+  }
+  return out;
+}
+
+int FinishValidate(const ValidateStepResult& r, const ValidateStepOptions& o, const GlobalOptions& g) {
+  const auto& runs = r.runs;
+  const auto& paper = r.paper;
+  const auto& failures = r.failures;
+  Emit(g, r.document, o.output);
+  if (!o.output.empty()) Note(g, "wrote " + o.output);
+  if (!g.json) {
+    PrintRuns(runs);
+    if (o.compare_paper) {
+      std::cout << fmt::format("\n{:<10} {:>7} {:>9} {:>8} {:>11} {:>9} {:>9}\n", "trajectory", "speed", "M (ours)",
+                               "e_h", "M (paper)", "e_h paper", "change");
+      std::cout << fmt::format("{:<10} {:>7} {:>9} {:>8} {:>11} {:>9} {:>9}\n", "", "[m/s]", "", "[-]", "best", "[-]",
+                               "[%]");
+      for (std::size_t i = 0; i < runs.size(); ++i) {
+        std::cout << fmt::format("{:<10} {:>7.2f} {:>9} {:>8.3f} {:>11} {:>9.3f} {:>+9.1f}\n",
+                                 tuning::ToString(runs[i].run.shape), runs[i].run.speed, runs[i].window,
+                                 runs[i].metrics.e_h, paper[i].window, paper[i].metrics.e_h,
+                                 100.0 * (runs[i].metrics.e_h / paper[i].metrics.e_h - 1.0));
+      }
+      std::cout << fmt::format("mean e_h {:.3f} against the authors' controller's {:.3f}: {:+.1f} %\n",
+                               r.ours_sum / static_cast<double>(runs.size()),
+                               r.paper_sum / static_cast<double>(runs.size()), 100.0 * (r.ours_sum / r.paper_sum - 1.0));
+    }
+  }
+  for (const auto& f : failures) Warn(f);
+  if (!g.json) {
+    std::string limits = fmt::format("e_d,max <= {:.3f} m", o.max_distance);
+    if (o.max_e_h > 0.0) limits += fmt::format(", e_h <= {:.2f}", o.max_e_h);
+    std::cout << (failures.empty()
+                      ? fmt::format("verdict: accepted: {} run{}, every run finished with {}\n", runs.size(),
+                                    runs.size() == 1 ? "" : "s", limits)
+                      : fmt::format("verdict: rejected: {} of {} checks failed ({}; see the warnings)\n",
+                                    failures.size(), runs.size(), limits));
+  }
+  return failures.empty() ? kExitOk : kExitRejected;
+}
+
 void RegisterValidate(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand("validate", "Tracking metrics of the tuned controller on simulated trajectory runs");
-  struct Opts : RunOptions {
-    double max_distance = 0.25;
-    double max_e_h = 0.0;
-    std::string record;
-    std::vector<int> windows;
-    bool compare_paper = false;
-    std::string paper_controller;
+  struct Opts : ValidateStepOptions {
     MonteCarloFlags mc;
   };
   auto o = std::make_shared<Opts>();
   AddRunOptions(sub, *o);
   AddMonteCarloOptions(sub, o->mc);
   sub->add_option("-o,--output", o->output, "Validation report (omnitune-validation/1 JSON)");
-  sub->add_option("--max-distance-error", o->max_distance, "Acceptance: largest e_d,max [m] of any run")
-      ->capture_default_str();
-  sub->add_option("--max-e-h", o->max_e_h, "Acceptance: largest e_h of any run (0: not checked)");
-  sub->add_option("--record", o->record,
-                  "Also write every run as a trajectory_run log (CSV) with a dataset.yaml into this folder");
-  sub->add_option("--plots", o->plots,
-                  "Folder for one figure per run: path against the reference, distance and heading errors over time "
-                  "(validation_NN.png, NN as the table's rows)");
-  sub->add_option("--windows", o->windows, "Run every case with each of these M (default: the configuration's M)")
-      ->delimiter(',');
-  sub->add_flag("--compare-paper", o->compare_paper,
-                "Set the authors' controller beside every run: the same gains with the paper feed-forward at its best "
-                "M (a sweep of M = 3..22 per case, 20 more runs each)");
-  sub->add_option("--paper-controller", o->paper_controller,
-                  "With --compare-paper: the gains of the authors' controller (default: the same --controller), e.g. "
-                  "the untuned configuration before autotune");
+  AddValidateOptions(sub, *o);
   reg.Add(sub, [o, &reg]() -> int {
     Loaded l = Load(*o);
     if (o->mc.samples > 0) {
@@ -192,142 +322,69 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
     if (!o->mc.models.empty() || o->mc.replay >= 0 || !o->mc.shard.shard.empty() || !o->mc.shard.slurm.empty()) {
       throw std::invalid_argument("--models, --replay, --shard, --slurm: need --samples N");
     }
-    ApplyHorizon(l.cases, o->mc.horizon);
-    if (!o->windows.empty()) {
-      std::vector<tuning::ValidationCase> cases;
-      for (const auto& c : l.cases) {
-        for (int m : o->windows) {
-          if (m < control::kMinWindow || m > control::kMaxWindow) {
-            throw std::invalid_argument(fmt::format("--windows: M = {}, expected {} to {}", m, control::kMinWindow,
-                                                    control::kMaxWindow));
-          }
-          tuning::ValidationCase x = c;
-          x.window = m;
-          cases.push_back(x);
-        }
-      }
-      l.cases = cases;
-    }
-    l.options.keep_trace = !o->record.empty() || !o->plots.empty();
-    nlohmann::json doc = {{"format", "omnitune-validation/1"}, {"controller", o->controller},
-                          {"robot", l.robot.name}, {"runs", nlohmann::json::array()}};
-    std::vector<tuning::ValidationResult> runs(l.cases.size());
-    Note(reg.global, fmt::format("validate: {} runs on {} worker(s)", l.cases.size(),
-                                 tuning::WorkerCount(o->jobs, l.cases.size())));
-    {
-      Progress progress(reg.global, "validate", l.cases.size(), "runs");
-      tuning::ParallelFor(l.cases.size(), o->jobs, [&](std::size_t i) {
-        runs[i] = tuning::RunValidation(l.config, l.robot, l.cases[i], l.options);
-        progress.Tick();
-      });
-    }
-    // The authors' controller beside each case: paper feed-forward at its best M.
-    constexpr int kPaperMMin = 3, kPaperMMax = 22;
-    std::vector<tuning::ValidationResult> paper;
-    if (o->compare_paper) {
-      const auto per = static_cast<std::size_t>(kPaperMMax - kPaperMMin + 1);
-      std::vector<tuning::ValidationResult> sweep(l.cases.size() * per);
-      Note(reg.global, fmt::format("validate: {} runs of the authors' controller (paper feed-forward, M = {}..{})",
-                                   sweep.size(), kPaperMMin, kPaperMMax));
-      tuning::ValidationOptions po = l.options;
-      po.keep_trace = false;
-      if (!o->paper_controller.empty()) RequireFile(o->paper_controller, "--paper-controller");
-      const tuning::ControllerConfig theirs =
-          o->paper_controller.empty() ? l.config : tuning::ReadControllerConfig(o->paper_controller);
-      Progress progress(reg.global, "validate (authors' controller)", sweep.size(), "runs");
-      tuning::ParallelFor(sweep.size(), o->jobs, [&](std::size_t i) {
-        tuning::ValidationCase c = l.cases[i / per];
-        c.window = kPaperMMin + static_cast<int>(i % per);
-        c.feedforward = control::FeedForwardMode::kPaper;
-        sweep[i] = tuning::RunValidation(theirs, l.robot, c, po);
-        progress.Tick();
-      });
-      for (std::size_t ci = 0; ci < l.cases.size(); ++ci) {
-        const tuning::ValidationResult* best = nullptr;
-        for (std::size_t k = 0; k < per; ++k) {
-          const auto& r = sweep[ci * per + k];
-          if (r.completed && (best == nullptr || r.metrics.e_h < best->metrics.e_h)) best = &r;
-        }
-        paper.push_back(best != nullptr ? *best : sweep[ci * per]);
-      }
-    }
-    std::vector<std::string> failures;
-    double ours_sum = 0.0, paper_sum = 0.0;
-    for (std::size_t i = 0; i < runs.size(); ++i) {
-      const auto& c = l.cases[i];
-      const auto& r = runs[i];
-      nlohmann::json run = RunJson(r, o->plant);
-      if (o->compare_paper) {
-        const auto& p = paper[i];
-        run["paper"] = {{"M", p.window}, {"e_h", p.metrics.e_h}, {"e_h_paper", p.metrics.e_h_paper},
-                        {"completed", p.completed}};
-        run["e_h_change_vs_paper"] = r.metrics.e_h / p.metrics.e_h - 1.0;
-        ours_sum += r.metrics.e_h;
-        paper_sum += p.metrics.e_h;
-      }
-      doc["runs"].push_back(run);
-      const std::string label = fmt::format("{} at {} m/s", tuning::ToString(c.shape), c.speed);
-      if (!r.completed) failures.push_back(label + ": did not finish");
-      if (r.metrics.e_d_max > o->max_distance) {
-        failures.push_back(fmt::format("{}: e_d,max = {:.3f} m > {:.3f} m", label, r.metrics.e_d_max, o->max_distance));
-      }
-      if (o->max_e_h > 0.0 && r.metrics.e_h > o->max_e_h) {
-        failures.push_back(fmt::format("{}: e_h = {:.2f} > {:.2f}", label, r.metrics.e_h, o->max_e_h));
-      }
-    }
-    doc["accepted"] = failures.empty();
-    doc["failures"] = failures;
-    if (o->compare_paper && paper_sum > 0.0) {
-      doc["paper_comparison"] = {{"mean_e_h", ours_sum / static_cast<double>(runs.size())},
-                                 {"paper_mean_e_h", paper_sum / static_cast<double>(runs.size())},
-                                 {"change", ours_sum / paper_sum - 1.0}};
-    }
-    if (!o->record.empty()) RecordRuns(o->record, runs, reg.global);
-    if (!o->plots.empty()) {
-      std::vector<tuning::RunTrace> traces;
-      for (const auto& r : runs) traces.push_back(tuning::TraceOf(r));
-      RecordFigures(reg.global, "validate", tuning::WriteRunFigures(o->plots, "validation", traces), o->plots);
-    }
-    Emit(reg.global, doc, o->output);
-    if (!o->output.empty()) Note(reg.global, "wrote " + o->output);
-    if (!reg.global.json) {
-      PrintRuns(runs);
-      if (o->compare_paper) {
-        std::cout << fmt::format("\n{:<10} {:>7} {:>9} {:>8} {:>11} {:>9} {:>9}\n", "trajectory", "speed", "M (ours)",
-                                 "e_h", "M (paper)", "e_h paper", "change");
-        std::cout << fmt::format("{:<10} {:>7} {:>9} {:>8} {:>11} {:>9} {:>9}\n", "", "[m/s]", "", "[-]", "best",
-                                 "[-]", "[%]");
-        for (std::size_t i = 0; i < runs.size(); ++i) {
-          std::cout << fmt::format("{:<10} {:>7.2f} {:>9} {:>8.3f} {:>11} {:>9.3f} {:>+9.1f}\n",
-                                   tuning::ToString(runs[i].run.shape), runs[i].run.speed, runs[i].window,
-                                   runs[i].metrics.e_h, paper[i].window, paper[i].metrics.e_h,
-                                   100.0 * (runs[i].metrics.e_h / paper[i].metrics.e_h - 1.0));
-        }
-        std::cout << fmt::format("mean e_h {:.3f} against the authors' controller's {:.3f}: {:+.1f} %\n",
-                                 ours_sum / static_cast<double>(runs.size()), paper_sum / static_cast<double>(runs.size()),
-                                 100.0 * (ours_sum / paper_sum - 1.0));
-      }
-    }
-    for (const auto& f : failures) Warn(f);
-    if (!reg.global.json) {
-      std::string limits = fmt::format("e_d,max <= {:.3f} m", o->max_distance);
-      if (o->max_e_h > 0.0) limits += fmt::format(", e_h <= {:.2f}", o->max_e_h);
-      std::cout << (failures.empty()
-                        ? fmt::format("verdict: accepted: {} run{}, every run finished with {}\n", runs.size(),
-                                      runs.size() == 1 ? "" : "s", limits)
-                        : fmt::format("verdict: rejected: {} of {} checks failed ({}; see the warnings)\n",
-                                      failures.size(), runs.size(), limits));
-    }
-    return failures.empty() ? kExitOk : kExitRejected;
+    const ValidateStepResult r = RunValidateStep(*o, std::move(l), o->mc.horizon, reg.global);
+    return FinishValidate(r, *o, reg.global);
   });
+}
+
+SweepStepResult RunSweepStep(const SweepStepOptions& o, const Loaded& l, const GlobalOptions& g) {
+  if (o.m_min < control::kMinWindow || o.m_max > control::kMaxWindow || o.m_max < o.m_min) {
+    throw std::invalid_argument(fmt::format("--m-min/--m-max: [{}, {}], expected {} <= m-min <= m-max <= {}", o.m_min,
+                                            o.m_max, control::kMinWindow, control::kMaxWindow));
+  }
+  SweepStepResult out;
+  nlohmann::json& doc = out.document;
+  doc = {{"format", "omnitune-sweep/1"}, {"controller", o.controller},
+         {"runs", nlohmann::json::array()}, {"best", nlohmann::json::array()}};
+  const auto per_case = static_cast<std::size_t>(o.m_max - o.m_min + 1);
+  std::vector<tuning::ValidationResult>& all = out.all;
+  all.resize(l.cases.size() * per_case);
+  Note(g, fmt::format("sweep: {} runs on {} worker(s)", all.size(), tuning::WorkerCount(o.jobs, all.size())));
+  {
+    Progress progress(g, "sweep", all.size(), "runs");
+    tuning::ParallelFor(all.size(), o.jobs, [&](std::size_t i) {
+      tuning::ValidationCase c = l.cases[i / per_case];
+      c.window = o.m_min + static_cast<int>(i % per_case);
+      all[i] = tuning::RunValidation(l.config, l.robot, c, l.options);
+      progress.Tick();
+    });
+  }
+  for (std::size_t ci = 0; ci < l.cases.size(); ++ci) {
+    const auto& c = l.cases[ci];
+    tuning::ValidationResult best;
+    best.metrics.e_h = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < per_case; ++k) {
+      const auto& r = all[ci * per_case + k];
+      doc["runs"].push_back(RunJson(r, o.plant));
+      if (r.completed && r.metrics.e_h < best.metrics.e_h) best = r;
+    }
+    Note(g, fmt::format("sweep: {} at {} m/s: best M = {}", tuning::ToString(c.shape), c.speed, best.window));
+    doc["best"].push_back({{"trajectory", tuning::ToString(c.shape)}, {"speed", c.speed}, {"M", best.window},
+                           {"time_window", best.window * l.config.feedforward.point_spacing / c.speed},
+                           {"e_h", best.metrics.e_h}});
+    out.best.push_back(best);
+  }
+  if (!o.plots.empty()) {
+    const std::string file = (std::filesystem::path(o.plots) / "sweep_e_h.png").string();
+    out.figures = {tuning::WriteCurveFigure(file, tuning::CurvesOf(all), "simulated sweep")};
+    RecordFigures(g, "sweep", out.figures, o.plots);
+  }
+  return out;
+}
+
+int FinishSweep(const SweepStepResult& r, const SweepStepOptions& o, const GlobalOptions& g) {
+  Emit(g, r.document, o.output);
+  if (!o.output.empty()) Note(g, "wrote " + o.output);
+  if (!g.json) {
+    std::cout << "best window per trajectory and speed:\n";
+    PrintRuns(r.best);
+  }
+  return kExitOk;
 }
 
 void RegisterSweep(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand("sweep", "Tracking metrics over window sizes M and speeds (the paper's Fig. 11)");
-  struct Opts : RunOptions {
-    int m_min = 3, m_max = 22;
-  };
-  auto o = std::make_shared<Opts>();
+  auto o = std::make_shared<SweepStepOptions>();
   AddRunOptions(sub, *o);
   sub->add_option("-o,--output", o->output, "Sweep report (omnitune-sweep/1 JSON)");
   sub->add_option("--m-min", o->m_min, "Smallest window size M")->capture_default_str();
@@ -335,52 +392,8 @@ void RegisterSweep(CLI::App& app, Registry& reg) {
   sub->add_option("--plots", o->plots, "Folder for the e_h(M) curves, one panel per trajectory (sweep_e_h.png)");
   reg.Add(sub, [o, &reg]() -> int {
     const Loaded l = Load(*o);
-    if (o->m_min < control::kMinWindow || o->m_max > control::kMaxWindow || o->m_max < o->m_min) {
-      throw std::invalid_argument(fmt::format("--m-min/--m-max: [{}, {}], expected {} <= m-min <= m-max <= {}",
-                                              o->m_min, o->m_max, control::kMinWindow, control::kMaxWindow));
-    }
-    nlohmann::json doc = {{"format", "omnitune-sweep/1"}, {"controller", o->controller},
-                          {"runs", nlohmann::json::array()}, {"best", nlohmann::json::array()}};
-    std::vector<tuning::ValidationResult> best_runs;
-    const auto per_case = static_cast<std::size_t>(o->m_max - o->m_min + 1);
-    std::vector<tuning::ValidationResult> all(l.cases.size() * per_case);
-    Note(reg.global, fmt::format("sweep: {} runs on {} worker(s)", all.size(), tuning::WorkerCount(o->jobs, all.size())));
-    {
-      Progress progress(reg.global, "sweep", all.size(), "runs");
-      tuning::ParallelFor(all.size(), o->jobs, [&](std::size_t i) {
-        tuning::ValidationCase c = l.cases[i / per_case];
-        c.window = o->m_min + static_cast<int>(i % per_case);
-        all[i] = tuning::RunValidation(l.config, l.robot, c, l.options);
-        progress.Tick();
-      });
-    }
-    for (std::size_t ci = 0; ci < l.cases.size(); ++ci) {
-      const auto& c = l.cases[ci];
-      tuning::ValidationResult best;
-      best.metrics.e_h = std::numeric_limits<double>::infinity();
-      for (std::size_t k = 0; k < per_case; ++k) {
-        const auto& r = all[ci * per_case + k];
-        doc["runs"].push_back(RunJson(r, o->plant));
-        if (r.completed && r.metrics.e_h < best.metrics.e_h) best = r;
-      }
-      Note(reg.global, fmt::format("sweep: {} at {} m/s: best M = {}", tuning::ToString(c.shape), c.speed, best.window));
-      doc["best"].push_back({{"trajectory", tuning::ToString(c.shape)}, {"speed", c.speed}, {"M", best.window},
-                             {"time_window", best.window * l.config.feedforward.point_spacing / c.speed},
-                             {"e_h", best.metrics.e_h}});
-      best_runs.push_back(best);
-    }
-    if (!o->plots.empty()) {
-      const std::string file = (std::filesystem::path(o->plots) / "sweep_e_h.png").string();
-      RecordFigures(reg.global, "sweep", {tuning::WriteCurveFigure(file, tuning::CurvesOf(all), "simulated sweep")},
-                    o->plots);
-    }
-    Emit(reg.global, doc, o->output);
-    if (!o->output.empty()) Note(reg.global, "wrote " + o->output);
-    if (!reg.global.json) {
-      std::cout << "best window per trajectory and speed:\n";
-      PrintRuns(best_runs);
-    }
-    return kExitOk;
+    const SweepStepResult r = RunSweepStep(*o, l, reg.global);
+    return FinishSweep(r, *o, reg.global);
   });
 }
 

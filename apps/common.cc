@@ -1,4 +1,5 @@
 #include "common.h"
+#include "steps.h"
 
 #include "omnitune/common/input_check.h"
 #include "omnitune/tuning/margins.h"
@@ -244,6 +245,27 @@ bool IsInputError(const std::error_code& code) {
 
 }  // namespace
 
+int ReportCommandError(const std::string& command) {
+  try {
+    throw;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "omnitune " << command << ": error: " << Displayed(Bounded(e.what())) << '\n';
+    return kExitBadInput;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A path the system refuses (too long, a file where a folder must be) is bad input.
+    const bool input = IsInputError(e.code());
+    std::cerr << "omnitune " << command << (input ? ": error: " : ": internal error: ")
+              << Displayed(Bounded(e.what())) << '\n';
+    return input ? kExitBadInput : kExitInternal;
+  } catch (const NotBuiltError& e) {
+    std::cerr << "omnitune " << command << ": not available yet: " << e.what() << '\n';
+    return kExitInternal;
+  } catch (const std::exception& e) {
+    std::cerr << "omnitune " << command << ": internal error: " << Displayed(Bounded(e.what())) << '\n';
+    return kExitInternal;
+  }
+}
+
 int Main(int argc, char** argv) {
   CLI::App app{"omnitune: from logged step experiments of an omnidirectional robot to validated "
                "controller gains (IMC PI wheel loops, Bessel PD + feed-forward pose loops)",
@@ -323,21 +345,8 @@ int Main(int argc, char** argv) {
     if (!sub->parsed()) continue;
     try {
       return fn();
-    } catch (const std::invalid_argument& e) {
-      std::cerr << "omnitune " << sub->get_name() << ": error: " << Displayed(Bounded(e.what())) << '\n';
-      return kExitBadInput;
-    } catch (const std::filesystem::filesystem_error& e) {
-      // A path the system refuses (too long, a file where a folder must be) is bad input.
-      const bool input = IsInputError(e.code());
-      std::cerr << "omnitune " << sub->get_name() << (input ? ": error: " : ": internal error: ")
-                << Displayed(Bounded(e.what())) << '\n';
-      return input ? kExitBadInput : kExitInternal;
-    } catch (const NotBuiltError& e) {
-      std::cerr << "omnitune " << sub->get_name() << ": not available yet: " << e.what() << '\n';
-      return kExitInternal;
-    } catch (const std::exception& e) {
-      std::cerr << "omnitune " << sub->get_name() << ": internal error: " << Displayed(Bounded(e.what())) << '\n';
-      return kExitInternal;
+    } catch (...) {
+      return ReportCommandError(sub->get_name());
     }
   }
   std::cerr << "omnitune: error: no command given\n";

@@ -134,10 +134,25 @@ ident::RobotSpec ReadRobotJson(const std::string& path, const nlohmann::json& no
   return r;
 }
 
+ModelsInput ModelsOf(const json& doc, const std::string& path);
+
 }  // namespace
 
-ModelsInput ReadModels(const std::string& path) {
-  const json doc = Load(path);
+ModelsInput ReadModels(const std::string& path) { return ModelsOf(Load(path), path); }
+
+ModelsInput ParseModels(const std::string& text, const std::string& path) {
+  json doc;
+  try {
+    doc = json::parse(text);
+  } catch (const json::exception& e) {
+    throw std::invalid_argument(path + ": not a JSON document: " + e.what());
+  }
+  return ModelsOf(doc, path);
+}
+
+namespace {
+
+ModelsInput ModelsOf(const json& doc, const std::string& path) {
   CheckFormat(path, doc, "omnitune-models/1");
   ModelsInput in;
   in.path = path;
@@ -262,6 +277,8 @@ ModelsInput ReadModels(const std::string& path) {
   }
   return in;
 }
+
+}  // namespace
 
 DeadzoneInput ReadDeadzone(const std::string& path) {
   const json doc = Load(path);

@@ -59,6 +59,9 @@ struct ModelsInput {
 
 /// Reads models.json.
 [[nodiscard]] ModelsInput ReadModels(const std::string& path);
+/// The same from the document's text already in memory (ident::ModelsJson), with `path` the
+/// file it stands for in messages; the pipeline passes ident's result this way.
+[[nodiscard]] ModelsInput ParseModels(const std::string& text, const std::string& path);
 
 struct DeadzoneInput {
   std::string path;

@@ -1,0 +1,236 @@
+#pragma once
+// The steps of the chain as functions: options in, typed results out. Each CLI subcommand
+// (cmd_*.cc) parses its arguments into the options, calls its step, then prints and writes
+// files through the Print/Finish functions below; `pipeline` calls the same functions and
+// passes each step's result to the next (docs/architecture.md).
+//
+// A step throws std::invalid_argument on bad input (the caller maps it to exit code 2) and
+// returns what it computed; the Finish functions decide the exit code (0 done, 1 rejected)
+// and write the step's documents.
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common.h"
+#include "omnitune/ident/deadzone_json.h"
+#include "omnitune/ident/models.h"
+#include "omnitune/plant/robot.h"
+#include "omnitune/tuning/calibrate.h"
+#include "omnitune/tuning/controller_config.h"
+#include "omnitune/tuning/export.h"
+#include "omnitune/tuning/figures.h"
+#include "omnitune/tuning/inputs.h"
+#include "omnitune/tuning/score.h"
+#include "omnitune/tuning/tune.h"
+#include "omnitune/tuning/validation.h"
+
+namespace omnitune::app {
+
+// ---- ident ------------------------------------------------------------------------------
+
+struct IdentStepOptions {
+  std::string manifest;             ///< omnitune-dataset/1 manifest
+  std::string dead_time = "fit";    ///< fit | zero
+  std::string wheel_rule = "paper"; ///< paper | mean | median
+  std::string body_rule = "paper";  ///< paper | mean | median
+  std::string glitches = "auto";    ///< auto | conserve | reject
+  double input_limit = 0.0;         ///< saturation check of the step input (0: none)
+  std::string plots;                ///< folder for the segment plots ("" for none)
+};
+
+struct IdentStepResult {
+  LoadedDataset data;
+  ident::IdentReport report;
+  std::string document;  ///< the omnitune-models/1 text (ident::ModelsJson)
+  std::vector<tuning::FigureFile> figures;  ///< the overview pages drawn (with plots)
+};
+
+/// Loads the dataset, fits every step, draws the plots when asked.
+[[nodiscard]] IdentStepResult RunIdentStep(const IdentStepOptions& o, const GlobalOptions& g);
+/// The models document with --json, else the segment table, on stdout.
+void PrintIdent(const IdentStepResult& r, const GlobalOptions& g);
+/// Exit 1 (nothing written) without a valid segment, else writes `output` and returns 0.
+[[nodiscard]] int FinishIdent(const IdentStepResult& r, const std::string& manifest, const std::string& output,
+                              const GlobalOptions& g);
+
+// ---- deadzone ---------------------------------------------------------------------------
+
+struct DeadzoneStepOptions {
+  std::string manifest;  ///< dataset with kind: deadzone experiments ("" with a table only)
+  std::string table;     ///< CSV of hand-read trials ("" for none)
+  std::string plots;     ///< folder for one plot per trial ("" for none)
+  ident::CompensationOptions compensation;
+  ident::DeadzoneOptions analysis;
+};
+
+struct DeadzoneStepResult {
+  ident::DeadzoneDocument document;
+  std::string text;                   ///< the omnitune-deadzone/1 text (ident::DeadzoneJson)
+  std::vector<std::string> failures;  ///< trials that gave no dead zone, with why
+  std::size_t used = 0;               ///< dead zones in the statistics
+  std::vector<tuning::FigureFile> figures;
+};
+
+[[nodiscard]] DeadzoneStepResult RunDeadzoneStep(const DeadzoneStepOptions& o, const GlobalOptions& g);
+/// Prints the tables (or the document with --json), then the verdict: exit 1 (nothing
+/// written) with `strict` and a failed trial or without any trial, else writes `output`.
+[[nodiscard]] int FinishDeadzone(const DeadzoneStepResult& r, bool strict, const std::string& output,
+                                 const GlobalOptions& g);
+/// The compensation as tune reads it from deadzone.json (`name`: the file it stands for).
+[[nodiscard]] tuning::DeadzoneInput DeadzoneInputOf(const DeadzoneStepResult& r, const std::string& name);
+
+// ---- tune -------------------------------------------------------------------------------
+
+struct TuneStepOptions {
+  std::string dataset;  ///< manifest to take the robot geometry from ("" for none)
+  std::string plots;    ///< folder for margins.png ("" for none)
+  std::string body_gain = "unit", poles = "table";
+  std::string robot_kinematics = "omni3";
+  std::vector<double> robot_distance, robot_diameter, robot_signs, robot_angles;
+  bool force = false;          ///< write the configuration although the margins fail
+  bool nominal_only = false;   ///< margins of the nominal models only
+  bool wheel_period_given = false;  ///< --wheel-period given (else the models' sample period)
+  tuning::TuneOptions opts;
+};
+/// The options of `tune` except --models, --deadzone and -o; the caller sets
+/// wheel_period_given from the returned option after parsing.
+CLI::Option* AddTuneOptions(CLI::App* sub, TuneStepOptions& o);
+
+struct TuneStepResult {
+  tuning::TuneResult result;
+  std::vector<tuning::FigureFile> figures;
+};
+/// Throws std::invalid_argument for an infeasible request (nothing written).
+[[nodiscard]] TuneStepResult RunTuneStep(const TuneStepOptions& o, const tuning::ModelsInput& models,
+                                         const std::optional<tuning::DeadzoneInput>& deadzone,
+                                         const GlobalOptions& g);
+void PrintTune(const TuneStepResult& r, const TuneStepOptions& o, const GlobalOptions& g);
+/// Writes the controller YAML to `output` when the margins pass (or with force); 0 or 1.
+[[nodiscard]] int FinishTune(const TuneStepResult& r, const TuneStepOptions& o, const std::string& output,
+                             const GlobalOptions& g);
+
+// ---- validate, sweep --------------------------------------------------------------------
+
+/// Options shared by validate, sweep and autotune.
+struct RunOptions {
+  std::string controller;  ///< the controller file (named in the documents)
+  std::string robot, output, plant = "bullet", feedforward, plots;
+  std::vector<std::string> trajectories = {"square", "square-th", "eight"};
+  std::vector<double> speeds = {0.5, 0.75, 1.0};
+  std::uint64_t seed = 1;
+  int jobs = 0;
+};
+/// The options of RunOptions except --controller and --robot (`with_files` adds them).
+void AddRunOptions(CLI::App* sub, RunOptions& o, bool with_files = true);
+
+/// A controller, a robot and the cases to run.
+struct Loaded {
+  tuning::ControllerConfig config;
+  plant::RobotDescription robot;
+  std::vector<tuning::ValidationCase> cases;
+  tuning::ValidationOptions options;
+};
+/// The cases of `o` for `config` on `robot`.
+[[nodiscard]] Loaded PrepareRuns(const RunOptions& o, tuning::ControllerConfig config, plant::RobotDescription robot);
+
+struct ValidateStepOptions : RunOptions {
+  double max_distance = 0.25;
+  double max_e_h = 0.0;
+  std::string record;
+  std::vector<int> windows;
+  bool compare_paper = false;
+  std::string paper_controller;
+};
+/// The options of `validate` without the Monte-Carlo ones and without -o.
+void AddValidateOptions(CLI::App* sub, ValidateStepOptions& o);
+
+struct ValidateStepResult {
+  std::vector<tuning::ValidationResult> runs;
+  std::vector<tuning::ValidationResult> paper;  ///< with compare_paper: the authors' best per run
+  std::vector<std::string> failures;            ///< failed acceptance checks
+  double ours_sum = 0.0, paper_sum = 0.0;
+  nlohmann::json document;  ///< omnitune-validation/1
+  std::vector<tuning::FigureFile> figures;
+  [[nodiscard]] bool accepted() const { return failures.empty(); }
+};
+/// `horizon` as validate --horizon (0: the trajectories' own length).
+[[nodiscard]] ValidateStepResult RunValidateStep(const ValidateStepOptions& o, Loaded l, double horizon,
+                                                 const GlobalOptions& g);
+/// Writes the document to o.output (when given), prints the tables, warnings and the verdict;
+/// returns 0 when accepted, else 1.
+[[nodiscard]] int FinishValidate(const ValidateStepResult& r, const ValidateStepOptions& o, const GlobalOptions& g);
+
+struct SweepStepOptions : RunOptions {
+  int m_min = 3, m_max = 22;
+};
+struct SweepStepResult {
+  std::vector<tuning::ValidationResult> all;   ///< every case at every M
+  std::vector<tuning::ValidationResult> best;  ///< per case, the M of least e_h
+  nlohmann::json document;                     ///< omnitune-sweep/1
+  std::vector<tuning::FigureFile> figures;
+};
+[[nodiscard]] SweepStepResult RunSweepStep(const SweepStepOptions& o, const Loaded& l, const GlobalOptions& g);
+/// Writes the document to o.output (when given) and prints the best windows; returns 0.
+[[nodiscard]] int FinishSweep(const SweepStepResult& r, const SweepStepOptions& o, const GlobalOptions& g);
+
+// ---- score, calibrate -------------------------------------------------------------------
+
+struct ScoreStepResult {
+  std::vector<tuning::RecordedRun> runs;
+  std::vector<tuning::ScoredRun> scored;
+  nlohmann::json document;  ///< omnitune-score/1
+  std::vector<tuning::FigureFile> figures;
+};
+/// Scores the dataset's trajectory runs (`models` may be null); plots into `plots` when set.
+[[nodiscard]] ScoreStepResult RunScoreStep(const std::string& dataset, const tuning::ModelsInput* models,
+                                           bool drop_first_row, const std::string& plots, const GlobalOptions& g);
+
+struct ReplayCli {
+  std::string dataset, controller, robot, output, plant = "bullet", feedforward;
+  std::uint64_t seed = 1;
+  int jobs = 0;
+};
+struct CalibrateStepOptions : ReplayCli {
+  std::string report;
+  std::vector<std::string> fit = {"command_latency", "reference_lag"};
+  int max_evaluations = 30;
+  double max_latency = 0.3, max_lag = 0.5;
+};
+struct CalibrateStepResult {
+  tuning::CalibrationResult result;
+  std::vector<tuning::CurvePrediction> before, after;
+  nlohmann::json document;  ///< omnitune-calibration/1 (names o.output as the robot file)
+  std::string robot_yaml;   ///< the calibrated omnitune-robot/1 text
+};
+[[nodiscard]] CalibrateStepResult RunCalibrateStep(const CalibrateStepOptions& o, const GlobalOptions& g);
+/// Writes robot_yaml to `output` and the document to `report` (when given), prints the tables.
+void FinishCalibrate(const CalibrateStepResult& r, const std::string& output, const std::string& report,
+                     const GlobalOptions& g);
+
+// ---- export -----------------------------------------------------------------------------
+
+struct ExportStepOptions {
+  std::string format;  ///< ros2 | ros1 | header | json
+  std::string node = "omni_controller", prefix = "omnitune";
+  std::optional<std::string> ros1_namespace;  ///< default: the node name (unless a wildcard)
+  bool force = false;
+  std::string source;  ///< the controller file named in the output
+};
+struct ExportStepResult {
+  bool written = false;  ///< false: the margins fail and no force (exit 1)
+  std::string text;
+};
+[[nodiscard]] ExportStepResult RunExportStep(const tuning::ControllerConfig& c, const ExportStepOptions& o,
+                                             const GlobalOptions& g);
+
+// ---- errors -----------------------------------------------------------------------------
+
+/// Inside a catch block: prints the current exception as `omnitune <command>: error: ...`
+/// (the message Main prints) and returns its exit code (2 bad input, 3 internal).
+[[nodiscard]] int ReportCommandError(const std::string& command);
+
+}  // namespace omnitune::app
