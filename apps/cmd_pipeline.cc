@@ -43,12 +43,19 @@ struct PipelineResults {
 void ParseStepArgs(const std::string& option, const std::string& step, const std::vector<std::string>& args,
                    const std::function<void(CLI::App*)>& define) {
   CLI::App parser{"", step};
+  parser.allow_extras();
   define(&parser);
   std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
   try {
     parser.parse(reversed);
   } catch (const CLI::ParseError& e) {
     throw std::invalid_argument(option + ": " + e.what() + " (the options of 'omnitune " + step + " --help')");
+  }
+  const std::vector<std::string> extra = parser.remaining();
+  if (!extra.empty()) {
+    throw std::invalid_argument(option + ": '" + extra.front() + "' is not an option of " + step +
+                                " here (the options of 'omnitune " + step + " --help', except the files the "
+                                "pipeline passes itself)");
   }
 }
 
