@@ -130,7 +130,7 @@ DeadzoneStepResult RunDeadzoneStep(const DeadzoneStepOptions& o, const GlobalOpt
                                        ident::ToString(r.status)));
       }
     }
-    if (!plots.empty()) RecordFigures(g, "deadzone", plots, o.plots);
+    if (!plots.empty()) RecordFigures(g, plots, o.plots);
     if (n == 0 && o.table.empty()) {
       throw std::invalid_argument(
           o.manifest +

@@ -64,7 +64,7 @@ IdentStepResult RunIdentStep(const IdentStepOptions& o, const GlobalOptions& g) 
                                          first, last,
                                          p == 0 ? " One larger plot per segment: ident/segment_NNN.png." : "")});
     }
-    RecordFigures(g, "ident", out.figures, o.plots);
+    RecordFigures(g, out.figures, o.plots);
     Note(g, fmt::format("  and {} per-segment plots (segment_NNN.png)", report.segments.size()));
   }
   return out;

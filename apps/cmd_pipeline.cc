@@ -39,9 +39,10 @@ struct PipelineResults {
 };
 
 // Parses the extra options of a step (--tune-args, --validate-args) with the step's own option
-// definitions; an unknown or malformed one is bad input naming `option`.
+// definitions; an unknown or malformed one is bad input naming `option`. `parsed` runs after
+// the parse, while the options `define` added still exist.
 void ParseStepArgs(const std::string& option, const std::string& step, const std::vector<std::string>& args,
-                   const std::function<void(CLI::App*)>& define) {
+                   const std::function<void(CLI::App*)>& define, const std::function<void()>& parsed = {}) {
   CLI::App parser{"", step};
   parser.allow_extras();
   define(&parser);
@@ -57,6 +58,7 @@ void ParseStepArgs(const std::string& option, const std::string& step, const std
                                 " here (the options of 'omnitune " + step + " --help', except the files the "
                                 "pipeline passes itself)");
   }
+  if (parsed) parsed();
 }
 
 // The report: what each step chose and the figures they drew, from the steps' results.
@@ -234,9 +236,9 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
     // The steps' extra options, parsed by the steps' own definitions before any work.
     TuneStepOptions tune_options;
     CLI::Option* wheel_period = nullptr;
-    ParseStepArgs("--tune-args", "tune", o->tune_args,
-                  [&](CLI::App* p) { wheel_period = AddTuneOptions(p, tune_options); });
-    tune_options.wheel_period_given = wheel_period->count() > 0;
+    ParseStepArgs(
+        "--tune-args", "tune", o->tune_args, [&](CLI::App* p) { wheel_period = AddTuneOptions(p, tune_options); },
+        [&]() { tune_options.wheel_period_given = wheel_period->count() > 0; });
     ValidateStepOptions validate_options;
     validate_options.plant = o->plant;
     double horizon = 0.0;

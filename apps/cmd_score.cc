@@ -33,7 +33,7 @@ ScoreStepResult RunScoreStep(const std::string& dataset, const tuning::ModelsInp
     out.figures = tuning::WriteRunFigures(plots, "recorded", traces);
     const std::string curves = (std::filesystem::path(plots) / "score_e_h.png").string();
     out.figures.push_back(tuning::WriteCurveFigure(curves, tuning::BuildCurves(samples), "recorded runs"));
-    RecordFigures(g, "score", out.figures, plots);
+    RecordFigures(g, out.figures, plots);
   }
   return out;
 }

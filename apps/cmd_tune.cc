@@ -174,7 +174,7 @@ TuneStepResult RunTuneStep(const TuneStepOptions& o, const tuning::ModelsInput& 
   if (!o.plots.empty()) {
     const std::string file = (std::filesystem::path(o.plots) / "margins.png").string();
     out.figures = {tuning::WriteMarginFigure(file, res.config)};
-    RecordFigures(g, "tune", out.figures, o.plots);
+    RecordFigures(g, out.figures, o.plots);
   }
   return out;
 }

@@ -257,7 +257,7 @@ ValidateStepResult RunValidateStep(const ValidateStepOptions& o, Loaded l, doubl
     std::vector<tuning::RunTrace> traces;
     for (const auto& r : runs) traces.push_back(tuning::TraceOf(r));
     out.figures = tuning::WriteRunFigures(o.plots, "validation", traces);
-    RecordFigures(g, "validate", out.figures, o.plots);
+    RecordFigures(g, out.figures, o.plots);
   }
   return out;
 }
@@ -367,7 +367,7 @@ SweepStepResult RunSweepStep(const SweepStepOptions& o, const Loaded& l, const G
   if (!o.plots.empty()) {
     const std::string file = (std::filesystem::path(o.plots) / "sweep_e_h.png").string();
     out.figures = {tuning::WriteCurveFigure(file, tuning::CurvesOf(all), "simulated sweep")};
-    RecordFigures(g, "sweep", out.figures, o.plots);
+    RecordFigures(g, out.figures, o.plots);
   }
   return out;
 }

@@ -137,11 +137,6 @@ Progress::~Progress() {
   std::cerr << fmt::format("{}: {}/{} {} in {:.1f} s\n", s.what, s.done, s.total, s.unit, elapsed);
 }
 
-std::vector<FigureRecord>& FigureLog() {
-  static std::vector<FigureRecord> log;
-  return log;
-}
-
 void MakePlotsFolder(const std::string& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -150,9 +145,7 @@ void MakePlotsFolder(const std::string& dir) {
   }
 }
 
-void RecordFigures(const GlobalOptions& g, const std::string& command, const std::vector<tuning::FigureFile>& files,
-                   const std::string& dir) {
-  for (const auto& f : files) FigureLog().push_back({command, f});
+void RecordFigures(const GlobalOptions& g, const std::vector<tuning::FigureFile>& files, const std::string& dir) {
   Note(g, fmt::format("wrote {} figure{} to {}", files.size(), files.size() == 1 ? "" : "s", dir));
 }
 

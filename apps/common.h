@@ -114,18 +114,10 @@ struct LoadedDataset {
 };
 [[nodiscard]] LoadedDataset LoadDataset(const std::string& manifest, const GlobalOptions& g);
 
-/// A figure a command wrote, with the command's name (the pipeline's report lists them).
-struct FigureRecord {
-  std::string command;
-  tuning::FigureFile figure;
-};
-/// Every figure written by the commands of this process, in order.
-std::vector<FigureRecord>& FigureLog();
 /// Creates the folder of --plots; throws std::invalid_argument naming the option.
 void MakePlotsFolder(const std::string& dir);
-/// Adds `files` to FigureLog() and notes "wrote N figures to DIR".
-void RecordFigures(const GlobalOptions& g, const std::string& command, const std::vector<tuning::FigureFile>& files,
-                   const std::string& dir);
+/// Notes "wrote N figures to DIR" (the steps return the files; the pipeline's report lists them).
+void RecordFigures(const GlobalOptions& g, const std::vector<tuning::FigureFile>& files, const std::string& dir);
 
 /// Prints the margins of the four loops of `config` (design models) under `heading`: GM as a
 /// ratio and in dB, PM [deg], DM [s], Ms.

@@ -102,12 +102,15 @@ TEST(PipelineSteps, AnUnknownStepOptionFailsBeforeAnyWork) {
 }
 
 // A validation that fails its acceptance: exit 1, and the folder with its report is still
-// written (the verdict is a result); no document names the temporary folder.
+// written (the verdict is a result); no document names the temporary folder. --tune-args reach
+// tune (an option whose "given" state matters: --wheel-period).
 TEST(PipelineSteps, ARejectedValidationGivesExitOneWithTheReport) {
   TempDir dir;
   const auto r = RunCli("-q pipeline '" + kSim + "' -o '" + (dir / "out") +
-                        "' --plant ideal --validate-args=--trajectory,square,--speeds,1.0,--max-distance-error,1e-6");
+                        "' --plant ideal --tune-args=--wheel-period,0.02"
+                        " --validate-args=--trajectory,square,--speeds,1.0,--max-distance-error,1e-6");
   EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_THAT(ReadFile(dir / "out/controller.yaml"), HasSubstr("period: 0.02,"));
   EXPECT_THAT(ReadFile(dir / "out/report.md"), HasSubstr("Accepted: no"));
   EXPECT_EQ(OtherEntries(dir.path(), "out"), 0);
   for (const auto& e : fs::recursive_directory_iterator(dir / "out")) {
