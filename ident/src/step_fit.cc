@@ -68,28 +68,61 @@ class StepResidual {
   bool cauchy_;
 };
 
+// The input relative to its level before the step, u[k] - u_before, behind n + 1 zeros, so that
+// the delayed input of any sample, k - D - 1 >= -(n + 1), is a plain load: no branch per sample
+// in the simulations of the cost and of the grid start. Built once per FitStep.
+class DelayedInput {
+ public:
+  DelayedInput(const std::vector<double>& u, double u_before) : pad_(u.size() + 1), v_(2 * u.size() + 1, 0.0) {
+    for (std::size_t k = 0; k < u.size(); ++k) v_[pad_ + k] = u[k] - u_before;
+  }
+  /// Pointer p with p[k] = u[k] - u_before for k >= 0 and 0 for -(n + 1) <= k < 0.
+  [[nodiscard]] const double* Origin() const { return v_.data() + pad_; }
+  /// The whole-sample delay D clipped to n: beyond it every delayed input is zero anyway.
+  [[nodiscard]] std::ptrdiff_t Clip(std::ptrdiff_t D) const {
+    return std::min(D, static_cast<std::ptrdiff_t>(pad_) - 1);
+  }
+
+ private:
+  std::size_t pad_;
+  std::vector<double> v_;
+};
+
 // The same residuals with analytic derivatives: the state's sensitivities to tau and L are
 // propagated with it (forward sensitivity of the exact discretisation, first_order.h), which
 // is several times cheaper than automatic differentiation through the recursion. The whole-
 // sample part of the delay is piecewise constant in L, as in the templated version.
 class StepCost final : public ceres::CostFunction {
  public:
-  StepCost(const StepFitData& data, double T, const std::vector<std::uint8_t>& keep, double scale, bool cauchy,
-           int residuals)
-      : data_(data), T_(T), keep_(keep), inv_scale_(1.0 / scale), cauchy_(cauchy) {
+  StepCost(const StepFitData& data, const DelayedInput& input, double T, const std::vector<std::uint8_t>& keep,
+           double scale, bool cauchy, int residuals)
+      : data_(data), input_(input), T_(T), keep_(keep), inv_scale_(1.0 / scale), cauchy_(cauchy) {
     set_num_residuals(residuals);
     mutable_parameter_block_sizes()->push_back(3);
     mutable_parameter_block_sizes()->push_back(1);
   }
 
-  // The residual of a scaled error e: e itself, or e sqrt(2 g(e^2)) with the Cauchy loss.
-  double Residual(double e) const {
-    if (!cauchy_) return e;
-    const double q = e * e;
-    return q < 1e-8 ? std::sqrt(2.0) * e * (1.0 - 0.25 * q) : std::copysign(std::sqrt(2.0 * std::log1p(q)), e);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    // The loops are instantiated per case (loss, kept subset, which Jacobians) so that none of
+    // these tests runs per sample.
+    const bool masked = !keep_.empty();
+    double* jp = jacobians != nullptr ? jacobians[0] : nullptr;
+    double* jl = jacobians != nullptr ? jacobians[1] : nullptr;
+    if (jp == nullptr && jl == nullptr) {
+      if (cauchy_) return masked ? Run<true, true, false>(parameters, residuals, jp, jl)
+                                 : Run<true, false, false>(parameters, residuals, jp, jl);
+      return masked ? Run<false, true, false>(parameters, residuals, jp, jl)
+                    : Run<false, false, false>(parameters, residuals, jp, jl);
+    }
+    if (cauchy_) return masked ? Run<true, true, true>(parameters, residuals, jp, jl)
+                               : Run<true, false, true>(parameters, residuals, jp, jl);
+    return masked ? Run<false, true, true>(parameters, residuals, jp, jl)
+                  : Run<false, false, true>(parameters, residuals, jp, jl);
   }
 
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+ private:
+  template <bool kCauchy, bool kMasked, bool kJacobian>
+  bool Run(double const* const* parameters, double* residuals, double* jp, double* jl) const {
     const double K = parameters[0][0];
     const double tau = parameters[0][1];
     const double y0 = parameters[0][2];
@@ -97,71 +130,66 @@ class StepCost final : public ceres::CostFunction {
     const double delay = L / T_;
     const double whole = std::floor(delay);
     const double f = delay - whole;
-    const auto D = static_cast<std::ptrdiff_t>(whole);
+    if (!(whole >= 0.0)) return false;  // L < 0 lies outside its bounds (or is NaN)
+    const std::ptrdiff_t D = input_.Clip(static_cast<std::ptrdiff_t>(std::min(whole, 1e9)));
     const double a1 = std::exp(-f * T_ / tau);
     const double a2 = std::exp(-(1.0 - f) * T_ / tau);
     const double a1_tau = a1 * f * T_ / (tau * tau);
     const double a2_tau = a2 * (1.0 - f) * T_ / (tau * tau);
     const double a1_L = -a1 / tau;
     const double a2_L = a2 / tau;
-    const std::vector<double>& u = data_.u;
-    const auto input = [&](std::ptrdiff_t k) { return k < 0 ? 0.0 : u[static_cast<std::size_t>(k)] - data_.u_before; };
-    double* jp = jacobians != nullptr ? jacobians[0] : nullptr;
-    double* jl = jacobians != nullptr ? jacobians[1] : nullptr;
+    // v1[k] = input(k - D - 1), v2[k] = input(k - D).
+    const double* v2 = input_.Origin() - D;
+    const double* v1 = v2 - 1;
+    const double* y = data_.y.data();
+    const std::uint8_t* keep = keep_.data();
+    const std::size_t n = data_.u.size();
     double x = 0.0, xt = 0.0, xl = 0.0;
     std::size_t j = 0;
-    const std::size_t n = u.size();
-    if (jp == nullptr && jl == nullptr) {
-      // Residuals only (the trust region's trial steps): no sensitivities.
-      for (std::size_t k = 0; k < n; ++k) {
-        if (keep_.empty() || keep_[k] != 0) residuals[j++] = Residual((data_.y[k] - (y0 + K * x)) * inv_scale_);
-        const auto kk = static_cast<std::ptrdiff_t>(k);
-        const double xm = a1 * x + (1.0 - a1) * input(kk - D - 1);
-        x = a2 * xm + (1.0 - a2) * input(kk - D);
-      }
-      return true;
-    }
     for (std::size_t k = 0; k < n; ++k) {
-      if (keep_.empty() || keep_[k] != 0) {
-        const double e = (data_.y[k] - (y0 + K * x)) * inv_scale_;
+      if (!kMasked || keep[k] != 0) {
+        const double e = (y[k] - (y0 + K * x)) * inv_scale_;
         double r = e;
         double dr = 1.0;  // dr/de
-        if (cauchy_) {
+        if constexpr (kCauchy) {
           // r = sign(e) sqrt(2 log(1 + e^2)), dr/de = 2 e / ((1 + e^2) r) (-> sqrt 2 as e -> 0).
           const double q = e * e;
           if (q < 1e-8) {
             r = std::sqrt(2.0) * e * (1.0 - 0.25 * q);
-            dr = std::sqrt(2.0) * (1.0 - 0.75 * q);
+            if constexpr (kJacobian) dr = std::sqrt(2.0) * (1.0 - 0.75 * q);
           } else {
             r = std::copysign(std::sqrt(2.0 * std::log1p(q)), e);
-            dr = 2.0 * e / ((1.0 + q) * r);
+            if constexpr (kJacobian) dr = 2.0 * e / ((1.0 + q) * r);
           }
         }
         residuals[j] = r;
-        const double c = -dr * inv_scale_;  // d r / d y_hat
-        if (jp != nullptr) {
-          jp[3 * j + 0] = c * x;
-          jp[3 * j + 1] = c * K * xt;
-          jp[3 * j + 2] = c;
+        if constexpr (kJacobian) {
+          const double c = -dr * inv_scale_;  // d r / d y_hat
+          if (jp != nullptr) {
+            jp[3 * j + 0] = c * x;
+            jp[3 * j + 1] = c * K * xt;
+            jp[3 * j + 2] = c;
+          }
+          if (jl != nullptr) jl[j] = c * K * xl;
         }
-        if (jl != nullptr) jl[j] = c * K * xl;
         ++j;
       }
-      const auto kk = static_cast<std::ptrdiff_t>(k);
-      const double u1 = input(kk - D - 1);
-      const double u2 = input(kk - D);
+      const double u1 = v1[k];
+      const double u2 = v2[k];
       const double xm = a1 * x + (1.0 - a1) * u1;
-      const double xmt = a1_tau * (x - u1) + a1 * xt;
-      const double xml = a1_L * (x - u1) + a1 * xl;
+      if constexpr (kJacobian) {
+        const double xmt = a1_tau * (x - u1) + a1 * xt;
+        const double xml = a1_L * (x - u1) + a1 * xl;
+        xt = a2_tau * (xm - u2) + a2 * xmt;
+        xl = a2_L * (xm - u2) + a2 * xml;
+      }
       x = a2 * xm + (1.0 - a2) * u2;
-      xt = a2_tau * (xm - u2) + a2 * xmt;
-      xl = a2_L * (xm - u2) + a2 * xml;
     }
     return true;
   }
 
- private:
   const StepFitData& data_;
+  const DelayedInput& input_;
   double T_;
   const std::vector<std::uint8_t>& keep_;
   double inv_scale_;
@@ -179,8 +207,8 @@ struct Bounds {
 
 // One solve from x; returns the summary.
 // `keep` empty: all samples; `cauchy`: per-sample Cauchy loss at `scale`, else least squares.
-ceres::Solver::Summary Solve(const StepFitData& data, double T, const std::vector<std::uint8_t>& keep,
-                             double scale, bool cauchy, const Bounds& bounds,
+ceres::Solver::Summary Solve(const StepFitData& data, const DelayedInput& input, double T,
+                             const std::vector<std::uint8_t>& keep, double scale, bool cauchy, const Bounds& bounds,
                              const StepFitOptions& options, Params& x) {
   std::size_t m = data.y.size();
   if (!keep.empty()) m = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), std::uint8_t{1}));
@@ -190,7 +218,7 @@ ceres::Solver::Summary Solve(const StepFitData& data, double T, const std::vecto
     cost = new ceres::AutoDiffCostFunction<StepResidual, ceres::DYNAMIC, 3, 1>(
         new StepResidual(data, T, keep, scale, cauchy), static_cast<int>(m));
   } else {
-    cost = new StepCost(data, T, keep, scale, cauchy, static_cast<int>(m));
+    cost = new StepCost(data, input, T, keep, scale, cauchy, static_cast<int>(m));
   }
   problem->AddResidualBlock(cost, nullptr, x.p, x.l);
   problem->SetParameterLowerBound(x.p, 1, bounds.tau_min);
@@ -209,6 +237,10 @@ ceres::Solver::Summary Solve(const StepFitData& data, double T, const std::vecto
   so.function_tolerance = cauchy ? 1e-6 : 1e-9;
   so.gradient_tolerance = 1e-12;
   so.parameter_tolerance = cauchy ? 1e-6 : 1e-9;
+  // No Jacobi scaling of the columns: with 3-4 parameters the Levenberg-Marquardt diagonal
+  // already regularises by the same column norms, and the scaling was 5 % of the fit's time
+  // (perf, BM_FitStep/300); the real-log fits agree with the scaled ones to 1e-7 relative.
+  so.jacobi_scaling = false;
   so.logging_type = ceres::SILENT;
   so.num_threads = 1;
   // With bounds, Ceres follows every successful trust-region step by a projected-gradient
@@ -397,52 +429,90 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     L0 = std::clamp(t10 - 0.1054 * tau0, 0.0, 0.9 * bounds.L_max);
   }
   tau0 = std::clamp(tau0, 1.5 * bounds.tau_min, 0.9 * bounds.tau_max);
+  const DelayedInput input(data.u, data.u_before);
   // The crossings of glitched data can be far off: keep the best of them and a coarse grid
   // of tau (and L) by a truncated quadratic cost (a cheap redescending stand-in for the
   // Cauchy cost), so the mode-seeking pass starts in the right basin.
   {
     const double inv = 1.0 / (1.5 * std::max(sigma0, 1e-4 * std::abs(dy)));
-    // The recursion of SimulateFirstOrder, abandoned as soon as the cost exceeds the best so
-    // far (the grid's result is the same, most candidates stop early).
+    // The recursion of SimulateFirstOrder for a batch of candidates at once (independent
+    // recursions side by side keep the processor's pipelines full), abandoned once every one
+    // of them costs more than the best so far. The choice is the one of a candidate-by-candidate
+    // scan: a candidate is kept only if its complete cost is below the best before it, and a
+    // candidate abandoned here already costs at least the best at the start of its batch.
     const double K0 = dy / du;
-    const auto robust_cost = [&](double tau, double L, double bound) {
-      const double delay = L / T;
-      const double whole = std::floor(delay);
-      const double f = delay - whole;
-      const auto D = static_cast<std::ptrdiff_t>(whole);
-      const double a1 = std::exp(-f * T / tau);
-      const double a2 = std::exp(-(1.0 - f) * T / tau);
-      const auto input = [&](std::ptrdiff_t k) {
-        return k < 0 ? 0.0 : data.u[static_cast<std::size_t>(k)] - data.u_before;
-      };
-      double c = 0.0;
-      double xs = 0.0;
-      for (std::size_t k = 0; k < n; ++k) {
-        const double e = (data.y[k] - (y_start + K0 * xs)) * inv;
-        c += std::min(e * e, 9.0);
-        if (c >= bound) return c;
-        const auto kk = static_cast<std::ptrdiff_t>(k);
-        const double xm = a1 * xs + (1.0 - a1) * input(kk - D - 1);
-        xs = a2 * xm + (1.0 - a2) * input(kk - D);
-      }
-      return c;
+    constexpr std::size_t kBatch = 8;
+    constexpr std::size_t kCheckEvery = 16;
+    struct Candidate {
+      double tau, L;
     };
-    double best = robust_cost(tau0, L0, std::numeric_limits<double>::infinity());
+    const auto robust_costs = [&](const Candidate* cand, std::size_t m, double bound, double* c) {
+      double a1[kBatch], b1[kBatch], a2[kBatch], b2[kBatch], xs[kBatch];
+      const double* v1[kBatch];
+      const double* v2[kBatch];
+      for (std::size_t i = 0; i < kBatch; ++i) {
+        // Unused lanes repeat the first candidate (their cost is not read).
+        const Candidate& cd = cand[i < m ? i : 0];
+        const double delay = cd.L / T;
+        const double whole = std::floor(delay);
+        const double f = delay - whole;
+        const std::ptrdiff_t D = input.Clip(static_cast<std::ptrdiff_t>(std::max(0.0, std::min(whole, 1e9))));
+        a1[i] = std::exp(-f * T / cd.tau);
+        a2[i] = std::exp(-(1.0 - f) * T / cd.tau);
+        b1[i] = 1.0 - a1[i];
+        b2[i] = 1.0 - a2[i];
+        v2[i] = input.Origin() - D;
+        v1[i] = v2[i] - 1;
+        xs[i] = 0.0;
+        c[i] = 0.0;
+      }
+      const double* y = data.y.data();
+      for (std::size_t k0 = 0; k0 < n; k0 += kCheckEvery) {
+        const std::size_t k1 = std::min(n, k0 + kCheckEvery);
+        for (std::size_t k = k0; k < k1; ++k) {
+          for (std::size_t i = 0; i < kBatch; ++i) {
+            const double e = (y[k] - (y_start + K0 * xs[i])) * inv;
+            c[i] += std::min(e * e, 9.0);
+            const double xm = a1[i] * xs[i] + b1[i] * v1[i][k];
+            xs[i] = a2[i] * xm + b2[i] * v2[i][k];
+          }
+        }
+        bool all_above = true;
+        for (std::size_t i = 0; i < m; ++i) all_above = all_above && c[i] >= bound;
+        if (all_above) return;
+      }
+    };
+    double best = 0.0;
+    {
+      const Candidate first{tau0, L0};
+      double c[kBatch];
+      robust_costs(&first, 1, std::numeric_limits<double>::infinity(), c);
+      best = c[0];
+    }
     const double lo = std::max(2.0 * bounds.tau_min, T);
     const double hi = std::max(lo * 1.01, std::min(0.5 * bounds.tau_max, duration / 3.0));
     constexpr int kTau = 12;
     // Several dead times per tau (a multi-start over L): the tau/L trade-off of a short
     // transient has more than one basin, the grid picks the global one.
     const double Ls[] = {0.0, 1.0 * T, 2.0 * T, 3.0 * T, 5.0 * T, 8.0 * T};
+    std::vector<Candidate> grid;
+    grid.reserve(kTau * std::size(Ls));
     for (int i = 0; i < kTau; ++i) {
       const double tau = lo * std::pow(hi / lo, static_cast<double>(i) / (kTau - 1));
       for (double L : Ls) {
         if (L > 0.0 && (!options.fit_dead_time || L > 0.9 * bounds.L_max)) continue;
-        const double c = robust_cost(tau, L, best);
-        if (c < best) {
-          best = c;
-          tau0 = tau;
-          L0 = L;
+        grid.push_back({tau, L});
+      }
+    }
+    for (std::size_t b = 0; b < grid.size(); b += kBatch) {
+      const std::size_t m = std::min(kBatch, grid.size() - b);
+      double c[kBatch];
+      robust_costs(grid.data() + b, m, best, c);
+      for (std::size_t i = 0; i < m; ++i) {
+        if (c[i] < best) {
+          best = c[i];
+          tau0 = grid[b + i].tau;
+          L0 = grid[b + i].L;
         }
       }
     }
@@ -454,7 +524,7 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
 
   // 2. Mode-seeking pass over all samples (Cauchy loss at 1.5 noise deviations).
   const std::vector<std::uint8_t> all;
-  ceres::Solver::Summary summary = Solve(data, T, all, 1.5 * sigma0, true, bounds, options, x);
+  ceres::Solver::Summary summary = Solve(data, input, T, all, 1.5 * sigma0, true, bounds, options, x);
   res.iterations += static_cast<int>(summary.iterations.size());
   // Glitch model: conserved counts leave the mean residual of the mode-seeking model near zero
   // (a short read cancels a long one), excess reads push it up by the doubled fraction.
@@ -499,7 +569,7 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
           cnt += 1.0;
         }
         if (cnt >= 4.0) sigma = std::max(sigma0, std::sqrt(ss / cnt) / kTruncatedRms3);
-        summary = Solve(data, T, all, 1.5 * sigma, true, bounds, options, x);
+        summary = Solve(data, input, T, all, 1.5 * sigma, true, bounds, options, x);
         res.iterations += static_cast<int>(summary.iterations.size());
         continue;
       }
@@ -551,7 +621,7 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     }
     std::fill(keep.begin(), keep.end(), std::uint8_t{1});
     sigma = sg;
-    summary = Solve(work, T, keep, sigma, false, bounds, options, x);
+    summary = Solve(work, input, T, all, sigma, false, bounds, options, x);  // all kept: no mask
     cov_data = &work;
     cov_keep = keep;
     res.iterations += static_cast<int>(summary.iterations.size());
@@ -645,7 +715,7 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     // (eigenvalues below 1e-14 of the largest dropped, as ceres::Covariance's DENSE_SVD does).
     if (cov_data != nullptr) {
       const auto m = static_cast<std::size_t>(std::count(cov_keep.begin(), cov_keep.end(), std::uint8_t{1}));
-      const StepCost cost(*cov_data, T, cov_keep, sigma, false, static_cast<int>(m));
+      const StepCost cost(*cov_data, input, T, cov_keep, sigma, false, static_cast<int>(m));
       std::vector<double> r(m), jp(3 * m), jl(m);
       double* jac[2] = {jp.data(), jl.data()};
       const double* params[2] = {x.p, x.l};
