@@ -96,7 +96,8 @@ class StepCost final : public ceres::CostFunction {
  public:
   StepCost(const StepFitData& data, const DelayedInput& input, double T, const std::vector<std::uint8_t>& keep,
            double scale, bool cauchy, int residuals)
-      : data_(data), input_(input), T_(T), keep_(keep), inv_scale_(1.0 / scale), cauchy_(cauchy) {
+      : data_(data), input_(input), cache_(cauchy ? static_cast<std::size_t>(residuals) : 0), T_(T), keep_(keep),
+        inv_scale_(1.0 / scale), cauchy_(cauchy) {
     set_num_residuals(residuals);
     mutable_parameter_block_sizes()->push_back(3);
     mutable_parameter_block_sizes()->push_back(1);
@@ -144,6 +145,12 @@ class StepCost final : public ceres::CostFunction {
     const double* y = data_.y.data();
     const std::uint8_t* keep = keep_.data();
     const std::size_t n = data_.u.size();
+    // Ceres evaluates the residuals of a trial point, then, if it accepts it, the residuals and
+    // the Jacobian at that same point: the Cauchy residuals (a log1p and a sqrt each) are kept
+    // from the first evaluation and reused by the second.
+    const double params[4] = {K, tau, y0, L};
+    const bool reuse = kCauchy && kJacobian && cached_ && std::equal(params, params + 4, cached_params_);
+    double* cache = kCauchy ? cache_.data() : nullptr;
     double x = 0.0, xt = 0.0, xl = 0.0;
     std::size_t j = 0;
     for (std::size_t k = 0; k < n; ++k) {
@@ -158,9 +165,10 @@ class StepCost final : public ceres::CostFunction {
             r = std::sqrt(2.0) * e * (1.0 - 0.25 * q);
             if constexpr (kJacobian) dr = std::sqrt(2.0) * (1.0 - 0.75 * q);
           } else {
-            r = std::copysign(std::sqrt(2.0 * std::log1p(q)), e);
+            r = reuse ? cache[j] : std::copysign(std::sqrt(2.0 * std::log1p(q)), e);
             if constexpr (kJacobian) dr = 2.0 * e / ((1.0 + q) * r);
           }
+          cache[j] = r;
         }
         residuals[j] = r;
         if constexpr (kJacobian) {
@@ -185,11 +193,19 @@ class StepCost final : public ceres::CostFunction {
       }
       x = a2 * xm + (1.0 - a2) * u2;
     }
+    if constexpr (kCauchy) {
+      std::copy(params, params + 4, cached_params_);
+      cached_ = true;
+    }
     return true;
   }
 
   const StepFitData& data_;
   const DelayedInput& input_;
+  // The last Cauchy residuals and their parameters (Ceres evaluates on one thread here).
+  mutable std::vector<double> cache_;
+  mutable double cached_params_[4] = {0.0, 0.0, 0.0, 0.0};
+  mutable bool cached_ = false;
   double T_;
   const std::vector<std::uint8_t>& keep_;
   double inv_scale_;
@@ -441,7 +457,7 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     // scan: a candidate is kept only if its complete cost is below the best before it, and a
     // candidate abandoned here already costs at least the best at the start of its batch.
     const double K0 = dy / du;
-    constexpr std::size_t kBatch = 8;
+    constexpr std::size_t kBatch = 4;
     constexpr std::size_t kCheckEvery = 16;
     struct Candidate {
       double tau, L;
