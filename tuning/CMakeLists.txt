@@ -6,5 +6,5 @@ target_include_directories(omnitune_tuning PUBLIC $<BUILD_INTERFACE:${CMAKE_CURR
                                        PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 omnitune_set_warnings(omnitune_tuning)
 target_link_libraries(omnitune_tuning
-  PUBLIC omnitune::control omnitune::ident omnitune::plant
-  PRIVATE omnitune::common Threads::Threads NLopt::nlopt yaml-cpp nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
+  PUBLIC omnitune::control omnitune::common omnitune::ident omnitune::plant
+  PRIVATE Threads::Threads NLopt::nlopt yaml-cpp nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)

@@ -1,14 +1,13 @@
 #include "omnitune/ident/models.h"
+#include "omnitune/common/parallel.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <atomic>
 #include <exception>
 #include <cmath>
 #include <stdexcept>
-#include <thread>
 
 namespace omnitune::ident {
 
@@ -237,28 +236,10 @@ namespace {
 // Fits every segment long enough to fit, spread over `options.threads` threads (0: every core);
 // each fit writes its own report, so the result does not depend on the thread count.
 void FitSegments(std::vector<SegmentReport>& segments, const IdentOptions& options) {
-  std::atomic<std::size_t> next{0};
-  std::vector<std::exception_ptr> errors(segments.size());
-  const auto work = [&] {
-    for (std::size_t i = next++; i < segments.size(); i = next++) {
-      SegmentReport& r = segments[i];
-      try {
-        if (r.segment.end - r.segment.begin >= 5) r.fit = FitStep(r.data, options.fit);
-      } catch (...) {
-        errors[i] = std::current_exception();  // rethrown below, the first in segment order
-      }
-    }
-  };
-  std::size_t threads = options.threads > 0 ? static_cast<std::size_t>(options.threads)
-                                            : std::max(1u, std::thread::hardware_concurrency());
-  threads = std::min(threads, std::max<std::size_t>(segments.size(), 1));
-  std::vector<std::thread> pool;
-  for (std::size_t k = 1; k < threads; ++k) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-  for (const auto& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
+  common::ParallelFor(segments.size(), options.threads, [&](std::size_t i) {
+    SegmentReport& r = segments[i];
+    if (r.segment.end - r.segment.begin >= 5) r.fit = FitStep(r.data, options.fit);
+  });
   for (SegmentReport& r : segments) {
     if (!r.segment.valid) {
       r.reason = r.segment.reason;

@@ -15,7 +15,7 @@
 #include "omnitune/tuning/bessel_pd.h"
 #include "omnitune/tuning/feedforward.h"
 #include "omnitune/tuning/margins.h"
-#include "omnitune/tuning/parallel.h"
+#include "omnitune/common/parallel.h"
 
 namespace omnitune::tuning {
 
@@ -97,7 +97,7 @@ std::vector<ValidationResult> RunAll(const ControllerConfig& config, const plant
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return options.cases[a].speed < options.cases[b].speed; });
   std::vector<ValidationResult> runs(options.cases.size());
-  ParallelFor(order.size(), options.threads, [&](std::size_t k) {
+  common::ParallelFor(order.size(), options.threads, [&](std::size_t k) {
     const std::size_t i = order[k];
     ValidationCase c = options.cases[i];
     c.window = 0;  // from the configuration's time window
@@ -236,7 +236,7 @@ void EvaluateBatch(Search& s, const std::vector<std::vector<double>>& points) {
     simulated[job.first] = true;
   }
   std::vector<std::vector<std::string>> failure(points.size(), std::vector<std::string>(cases.size()));
-  ParallelFor(jobs.size(), s.options->threads, [&](std::size_t k) {
+  common::ParallelFor(jobs.size(), s.options->threads, [&](std::size_t k) {
     const auto [p, c] = jobs[k];
     ValidationCase vc = cases[c];
     vc.window = 0;  // from the configuration's time window

@@ -9,7 +9,7 @@
 #include <stdexcept>
 
 #include "omnitune/ident/statistics.h"
-#include "omnitune/tuning/parallel.h"
+#include "omnitune/common/parallel.h"
 
 namespace omnitune::tuning {
 
@@ -167,7 +167,7 @@ Evaluation Evaluate(const std::vector<RecordedRun>& runs, const std::vector<Scor
   ValidationOptions vo;
   vo.bullet = options.bullet;
   vo.seed = options.seed;
-  ParallelFor(runs.size(), options.threads, [&](std::size_t i) {
+  common::ParallelFor(runs.size(), options.threads, [&](std::size_t i) {
     const ValidationResult r = ReplayRun(config, robot, runs[i], mode, vo);
     e.sim[i] = ScoreRun(AsRecordedRun(runs[i], r));
     done[i] = r.completed ? 1 : 0;
@@ -203,7 +203,7 @@ CalibrationResult Calibrate(const std::vector<RecordedRun>& runs, const Controll
   const control::FeedForwardMode mode = ModeOf(config, options);
 
   std::vector<ScoredRun> real(runs.size());
-  ParallelFor(runs.size(), options.threads, [&](std::size_t i) { real[i] = ScoreRun(runs[i]); });
+  common::ParallelFor(runs.size(), options.threads, [&](std::size_t i) { real[i] = ScoreRun(runs[i]); });
 
   CalibrationResult result;
   result.before = base.loop;
@@ -347,7 +347,7 @@ PredictionResult PredictRuns(const std::vector<RecordedRun>& runs, const Control
   const control::FeedForwardMode mode = ModeOf(config, options);
   PredictionResult out;
   out.real.resize(runs.size());
-  ParallelFor(runs.size(), options.threads, [&](std::size_t i) { out.real[i] = ScoreRun(runs[i]); });
+  common::ParallelFor(runs.size(), options.threads, [&](std::size_t i) { out.real[i] = ScoreRun(runs[i]); });
   out.sim = Evaluate(runs, out.real, config, robot, options, mode).sim;
   std::vector<TrackingMetrics> a, b;
   for (std::size_t i = 0; i < runs.size(); ++i) {

@@ -7,7 +7,7 @@
 #include <mutex>
 #include <stdexcept>
 
-#include "omnitune/tuning/parallel.h"
+#include "omnitune/common/parallel.h"
 
 namespace omnitune::tuning {
 
@@ -160,7 +160,7 @@ std::vector<MonteCarloSample> RunMonteCarlo(const ControllerConfig& config, cons
   std::vector<MonteCarloSample> out(n);
   std::mutex progress_mutex;
   std::size_t done = 0;
-  ParallelFor(n, options.threads, [&](std::size_t i) {
+  common::ParallelFor(n, options.threads, [&](std::size_t i) {
     out[i] = RunMonteCarloSample(config, nominal, options, range.first + i);
     if (options.progress) {
       const std::lock_guard<std::mutex> lock(progress_mutex);

@@ -1,13 +1,14 @@
-#include "omnitune/tuning/parallel.h"
+#include "omnitune/common/parallel.h"
 
 #include <algorithm>
 #include <atomic>
 #include <exception>
+#include <limits>
 #include <mutex>
 #include <thread>
 #include <vector>
 
-namespace omnitune::tuning {
+namespace omnitune::common {
 
 int WorkerCount(int requested, std::size_t jobs) noexcept {
   int n = requested > 0 ? requested : static_cast<int>(std::thread::hardware_concurrency());
@@ -22,9 +23,12 @@ void ParallelFor(std::size_t n, int threads, const std::function<void(std::size_
     for (std::size_t i = 0; i < n; ++i) job(i);
     return;
   }
+  // Indices are claimed in increasing order: when job f fails, every job below f has already
+  // been claimed and runs to its end, so the lowest failing index is always found.
   std::atomic<std::size_t> next{0};
   std::atomic<bool> failed{false};
   std::exception_ptr error;
+  std::size_t error_index = std::numeric_limits<std::size_t>::max();
   std::mutex error_mutex;
   auto work = [&]() {
     while (!failed.load()) {
@@ -34,7 +38,10 @@ void ParallelFor(std::size_t n, int threads, const std::function<void(std::size_
         job(i);
       } catch (...) {
         const std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
+        if (i < error_index) {
+          error = std::current_exception();
+          error_index = i;
+        }
         failed = true;
       }
     }
@@ -47,4 +54,4 @@ void ParallelFor(std::size_t n, int threads, const std::function<void(std::size_
   if (error) std::rethrow_exception(error);
 }
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::common
