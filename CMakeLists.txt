@@ -21,6 +21,7 @@ option(OMNITUNE_CONTROL_ONLY "Build only the Eigen-only runtime library omnitune
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
 include(OmnituneWarnings)
+include(OmnituneModule)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 

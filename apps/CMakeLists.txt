@@ -7,6 +7,8 @@ target_link_libraries(omnitune_app PUBLIC
   omnitune::control omnitune::common omnitune::ident omnitune::tuning omnitune::plant
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json yaml-cpp)
 omnitune_set_warnings(omnitune_app)
+# The modules loaded on demand are built with anything that links the front end.
+add_dependencies(omnitune_app omnitune_physics omnitune_plot)
 
 add_executable(omnitune main.cc)
 target_link_libraries(omnitune PRIVATE omnitune_app)

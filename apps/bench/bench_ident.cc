@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "omnitune/ident/csv.h"
@@ -128,5 +129,52 @@ void BM_IdentLargeLog(benchmark::State& state) {
   state.counters["segments"] = static_cast<double>(segments);
 }
 BENCHMARK(BM_IdentLargeLog)->Arg(8600000)->Unit(benchmark::kSecond)->Iterations(1);
+
+}  // namespace
+
+namespace {
+
+// The library path of `omnitune -q ident motors.yaml --dead-time zero` on the authors' three
+// motor-step logs (3.6 MB, 69 segments): manifest, reading, derived channels, segmentation and
+// every fit, on one thread (Arg 1) and on every core (Arg 0). The whole-process figures against
+// the numpy/scipy peer are in docs/ident.md. Skipped when the real logs are absent.
+void BM_IdentRealMotorLogs(benchmark::State& state) {
+  const char* real = std::getenv("OMNITUNE_REAL_DATA");
+  const std::filesystem::path dir =
+      std::filesystem::absolute(std::filesystem::path(real ? real : "../shared/real") / "5dpo-msl" / "motors-step");
+  if (!std::filesystem::exists(dir / "run-1_pwm_w(1)_raw.csv")) {
+    state.SkipWithError("real logs not found (set OMNITUNE_REAL_DATA)");
+    return;
+  }
+  const auto manifest = std::filesystem::temp_directory_path() / "omnitune_bench_motors.yaml";
+  std::ofstream out(manifest);
+  out << "format: omnitune-dataset/1\n"
+         "robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}\n"
+         "channels:\n"
+         "  V1: pwm1 * vbatt / 1023\n  V2: pwm2 * vbatt / 1023\n  V3: pwm3 * vbatt / 1023\n"
+         "  w1: o1 * 2 * _pi / 12288 / 0.01\n  w2: o2 * 2 * _pi / 12288 / 0.01\n  w3: o3 * 2 * _pi / 12288 / 0.01\n"
+         "experiments:\n";
+  const std::pair<const char*, const char*> runs[] = {
+      {"w", "run-1_pwm_w(1)_raw.csv"}, {"v", "run-2_pwm_v(1)_raw.csv"}, {"vn", "run-2_pwm_vn(1)_raw.csv"}};
+  for (const auto& [motion, file] : runs) {
+    out << "  - {kind: wheel_step, motion: " << motion << ", file: \"" << (dir / file).string()
+        << "\", input: [V1, V2, V3], output: [w1, w2, w3]}\n";
+  }
+  out.close();
+  omnitune::ident::IdentOptions options;
+  options.fit.fit_dead_time = false;
+  options.threads = static_cast<int>(state.range(0));
+  std::size_t segments = 0;
+  for (auto _ : state) {
+    const auto ds = omnitune::ident::LoadManifest(manifest.string());
+    std::vector<omnitune::ident::TimeSeries> logs;
+    for (const auto& e : ds.experiments) logs.push_back(omnitune::ident::LoadExperiment(ds, e));
+    const auto report = omnitune::ident::Identify(ds, logs, options);
+    segments = report.segments.size();
+    benchmark::DoNotOptimize(segments);
+  }
+  state.counters["segments"] = static_cast<double>(segments);
+}
+BENCHMARK(BM_IdentRealMotorLogs)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -220,23 +220,29 @@ void Draw(const Plot& plot, double char_scale) {
 
 }  // namespace
 
-void WritePlot(const std::string& path, const Plot& plot, const PlotFileOptions& options) {
-  Device(path);
-  CheckTarget(path, options);
-  Stream stream(path, options.width, options.height, 1, 1);
-  Draw(plot, 1.0);
+}  // namespace omnitune::ident
+
+// The module's entry points (libomnitune_plot.so, reached through WritePlot and WritePlotGrid in
+// plot_module.cc); they throw std::invalid_argument for a bad target, as documented in plot.h.
+extern "C" __attribute__((visibility("default"))) void omnitune_write_plot(
+    const std::string* path, const omnitune::ident::Plot* plot, const omnitune::ident::PlotFileOptions* options) {
+  using namespace omnitune::ident;
+  Device(*path);
+  CheckTarget(*path, *options);
+  Stream stream(*path, options->width, options->height, 1, 1);
+  Draw(*plot, 1.0);
 }
 
-void WritePlotGrid(const std::string& path, const std::vector<Plot>& plots, int columns,
-                   const PlotFileOptions& options) {
-  Device(path);
-  CheckTarget(path, options);
-  if (columns < 1) throw std::invalid_argument(path + ": plot grid with " + std::to_string(columns) + " columns, expected >= 1");
-  const int n = std::max<int>(1, static_cast<int>(plots.size()));
+extern "C" __attribute__((visibility("default"))) void omnitune_write_plot_grid(
+    const std::string* path, const std::vector<omnitune::ident::Plot>* plots, int columns,
+    const omnitune::ident::PlotFileOptions* options) {
+  using namespace omnitune::ident;
+  Device(*path);
+  CheckTarget(*path, *options);
+  if (columns < 1) throw std::invalid_argument(*path + ": plot grid with " + std::to_string(columns) + " columns, expected >= 1");
+  const int n = std::max<int>(1, static_cast<int>(plots->size()));
   const int cols = std::min(columns, n);
   const int rows = (n + cols - 1) / cols;
-  Stream stream(path, options.width, options.height, cols, rows);
-  for (const auto& p : plots) Draw(p, cols > 4 ? 0.6 : 0.8);
+  Stream stream(*path, options->width, options->height, cols, rows);
+  for (const auto& p : *plots) Draw(p, cols > 4 ? 0.6 : 0.8);
 }
-
-}  // namespace omnitune::ident

@@ -356,8 +356,12 @@ class BulletPlant final : public Plant {
 
 }  // namespace
 
-std::unique_ptr<Plant> MakeBulletPlant(const RobotDescription& robot, std::uint64_t seed) {
-  return std::make_unique<BulletPlant>(robot, seed);
-}
-
 }  // namespace omnitune::plant
+
+// The module's one entry point (libomnitune_physics.so, reached through MakeBulletPlant in
+// bullet_module.cc): a new plant owned by the caller, or an exception if the description does
+// not validate.
+extern "C" __attribute__((visibility("default"))) omnitune::plant::Plant* omnitune_make_bullet_plant(
+    const omnitune::plant::RobotDescription* robot, std::uint64_t seed) {
+  return new omnitune::plant::BulletPlant(*robot, seed);
+}
