@@ -109,21 +109,26 @@ class StepCost final : public ceres::CostFunction {
     const bool masked = !keep_.empty();
     double* jp = jacobians != nullptr ? jacobians[0] : nullptr;
     double* jl = jacobians != nullptr ? jacobians[1] : nullptr;
-    if (jp == nullptr && jl == nullptr) {
-      if (cauchy_) return masked ? Run<true, true, false>(parameters, residuals, jp, jl)
-                                 : Run<true, false, false>(parameters, residuals, jp, jl);
-      return masked ? Run<false, true, false>(parameters, residuals, jp, jl)
-                    : Run<false, false, false>(parameters, residuals, jp, jl);
-    }
-    if (cauchy_) return masked ? Run<true, true, true>(parameters, residuals, jp, jl)
-                               : Run<true, false, true>(parameters, residuals, jp, jl);
-    return masked ? Run<false, true, true>(parameters, residuals, jp, jl)
-                  : Run<false, false, true>(parameters, residuals, jp, jl);
+    if (jp == nullptr && jl == nullptr) return Dispatch<Derivatives::kNone>(masked, parameters, residuals, jp, jl);
+    // With L fixed (--dead-time zero) Ceres asks for no L column: its sensitivity is not carried.
+    if (jl == nullptr) return Dispatch<Derivatives::kWithoutL>(masked, parameters, residuals, jp, jl);
+    return Dispatch<Derivatives::kWithL>(masked, parameters, residuals, jp, jl);
   }
 
  private:
-  template <bool kCauchy, bool kMasked, bool kJacobian>
+  enum class Derivatives { kNone, kWithoutL, kWithL };
+
+  template <Derivatives kDerivatives>
+  bool Dispatch(bool masked, double const* const* parameters, double* residuals, double* jp, double* jl) const {
+    if (cauchy_) return masked ? Run<true, true, kDerivatives>(parameters, residuals, jp, jl)
+                               : Run<true, false, kDerivatives>(parameters, residuals, jp, jl);
+    return masked ? Run<false, true, kDerivatives>(parameters, residuals, jp, jl)
+                  : Run<false, false, kDerivatives>(parameters, residuals, jp, jl);
+  }
+
+  template <bool kCauchy, bool kMasked, Derivatives kDerivatives>
   bool Run(double const* const* parameters, double* residuals, double* jp, double* jl) const {
+    constexpr bool kJacobian = kDerivatives != Derivatives::kNone;
     const double K = parameters[0][0];
     const double tau = parameters[0][1];
     const double y0 = parameters[0][2];
@@ -187,9 +192,11 @@ class StepCost final : public ceres::CostFunction {
       const double xm = a1 * x + (1.0 - a1) * u1;
       if constexpr (kJacobian) {
         const double xmt = a1_tau * (x - u1) + a1 * xt;
-        const double xml = a1_L * (x - u1) + a1 * xl;
         xt = a2_tau * (xm - u2) + a2 * xmt;
-        xl = a2_L * (xm - u2) + a2 * xml;
+        if constexpr (kDerivatives == Derivatives::kWithL) {
+          const double xml = a1_L * (x - u1) + a1 * xl;
+          xl = a2_L * (xm - u2) + a2 * xml;
+        }
       }
       x = a2 * xm + (1.0 - a2) * u2;
     }
