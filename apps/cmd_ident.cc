@@ -63,7 +63,8 @@ void RegisterIdent(CLI::App& app, Registry& reg) {
   reg.Add(sub, [o, &reg, output]() -> int {
     RefuseImplicitOverwrite(*output, o->output);
     if (!o->plots.empty()) MakePlotsFolder(o->plots);
-    const LoadedDataset data = LoadDataset(o->manifest, reg.global);
+    // Only the channels the fits use are kept: a large log costs those, not every column.
+    const LoadedDataset data = LoadDataset(o->manifest, reg.global, ident::LoadOptions{true});
     ident::IdentOptions options;
     options.fit.fit_dead_time = o->dead_time == "fit";
     options.wheel_rule = *ident::ParseModelRule(o->wheel_rule);

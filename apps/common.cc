@@ -348,11 +348,11 @@ int Main(int argc, char** argv) {
 
 namespace omnitune::app {
 
-LoadedDataset LoadDataset(const std::string& manifest, const GlobalOptions& g) {
+LoadedDataset LoadDataset(const std::string& manifest, const GlobalOptions& g, const ident::LoadOptions& load) {
   LoadedDataset out;
   out.dataset = ident::LoadManifest(manifest);
   for (const auto& x : out.dataset.experiments) {
-    out.logs.push_back(ident::LoadExperiment(out.dataset, x));
+    out.logs.push_back(ident::LoadExperiment(out.dataset, x, load));
     Note(g, "loaded " + x.file + " (" + std::to_string(out.logs.back().size()) + " samples)");
   }
   return out;

@@ -107,12 +107,14 @@ class Progress {
 
 namespace omnitune::app {
 
-/// Loads a manifest and every experiment's log (throws std::invalid_argument on bad input).
+/// Loads a manifest and every experiment's log (throws std::invalid_argument on bad input);
+/// `load` says what to keep of each log (ident: the used channels only).
 struct LoadedDataset {
   ident::Dataset dataset;
   std::vector<ident::TimeSeries> logs;  ///< one per experiment, in manifest order
 };
-[[nodiscard]] LoadedDataset LoadDataset(const std::string& manifest, const GlobalOptions& g);
+[[nodiscard]] LoadedDataset LoadDataset(const std::string& manifest, const GlobalOptions& g,
+                                        const ident::LoadOptions& load = {});
 
 /// A figure a command wrote, with the command's name (the pipeline's report lists them).
 struct FigureRecord {

@@ -116,7 +116,7 @@ void BM_IdentLargeLog(benchmark::State& state) {
   for (auto _ : state) {
     const auto ds = omnitune::ident::LoadManifest(manifest.string());
     std::vector<omnitune::ident::TimeSeries> logs;
-    logs.push_back(omnitune::ident::LoadExperiment(ds, ds.experiments[0]));
+    logs.push_back(omnitune::ident::LoadExperiment(ds, ds.experiments[0], omnitune::ident::LoadOptions{true}));
     const auto report = omnitune::ident::Identify(ds, logs, omnitune::ident::IdentOptions{});
     segments = report.segments.size();
     benchmark::DoNotOptimize(segments);

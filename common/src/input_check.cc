@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <system_error>
 #include <unordered_map>
@@ -179,20 +180,27 @@ void CheckYamlDocument(const YAML::Node& root, const std::string& path) {
   }
 }
 
-YAML::Node LoadYamlFile(const std::string& path, const std::string& what) {
+std::string ReadTextFile(const std::string& path, const std::string& what) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) {
-    throw std::invalid_argument(path + ": is a folder, expected a " + what + " (YAML file)");
+    throw std::invalid_argument(path + ": is a folder, expected a file (the " + what + ")");
   }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::invalid_argument(path + ": " + what + " not found or not readable");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw std::invalid_argument(path + ": read error in the " + what);
+  return std::move(text).str();
+}
+
+YAML::Node LoadYamlText(std::string_view text, const std::string& path, const std::string& what) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(path);
+    root = YAML::Load(std::string(text));
   } catch (const YAML::ParserException& e) {
     throw std::invalid_argument(path + ":" + std::to_string(e.mark.line + 1) + ":" +
                                 std::to_string(e.mark.column + 1) +
                                 ": YAML syntax error: " + Excerpt(e.msg, 200));
-  } catch (const YAML::BadFile&) {
-    throw std::invalid_argument(path + ": " + what + " not found or not readable");
   } catch (const YAML::Exception& e) {
     throw std::invalid_argument(path + ": cannot read " + what + ": " + Excerpt(e.what(), 200));
   }
@@ -200,7 +208,19 @@ YAML::Node LoadYamlFile(const std::string& path, const std::string& what) {
   return root;
 }
 
-nlohmann::json ParseJson(std::istream& in, const std::string& path) {
+YAML::Node LoadYamlFile(const std::string& path, const std::string& what) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw std::invalid_argument(path + ": is a folder, expected a " + what + " (YAML file)");
+  }
+  return LoadYamlText(ReadTextFile(path, what), path, what);
+}
+
+namespace {
+
+// json::parse over a stream or a character range, every error as std::invalid_argument.
+template <typename Input>
+nlohmann::json ParseJsonFrom(Input&& input, const std::string& path) {
   using nlohmann::json;
   struct TooDeep {};
   const json::parser_callback_t limit = [](int depth, json::parse_event_t, json&) {
@@ -208,7 +228,7 @@ nlohmann::json ParseJson(std::istream& in, const std::string& path) {
     return true;
   };
   try {
-    return json::parse(in, limit);
+    return json::parse(std::forward<Input>(input), limit);
   } catch (const TooDeep&) {
     throw std::invalid_argument(path + ": JSON nested deeper than " +
                                 std::to_string(kMaxDocumentDepth) + " levels, expected a small document");
@@ -220,6 +240,14 @@ nlohmann::json ParseJson(std::istream& in, const std::string& path) {
     throw std::invalid_argument(path + ": not valid JSON: " + Excerpt(e.what(), 200) +
                                 " (numbers must be finite doubles)");
   }
+}
+
+}  // namespace
+
+nlohmann::json ParseJson(std::istream& in, const std::string& path) { return ParseJsonFrom(in, path); }
+
+nlohmann::json ParseJsonText(std::string_view text, const std::string& path) {
+  return ParseJsonFrom(text, path);
 }
 
 nlohmann::json ReadJsonFile(const std::string& path) {

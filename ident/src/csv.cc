@@ -112,9 +112,15 @@ class LineReader {
       throw std::invalid_argument(path + ": cannot open file (does it exist and is it readable?)");
     }
     buffer_.reset(new char[kBlock]);
+    base_ = buffer_.get();
     capacity_ = kBlock;
   }
-  ~LineReader() { std::fclose(file_); }
+  // Lines of text held in memory (not copied; `text` outlives the reader).
+  explicit LineReader(std::string_view text)
+      : file_(nullptr), base_(text.data() != nullptr ? text.data() : ""), capacity_(text.size()), end_(text.size()), eof_(true) {}
+  ~LineReader() {
+    if (file_ != nullptr) std::fclose(file_);
+  }
   LineReader(const LineReader&) = delete;
   LineReader& operator=(const LineReader&) = delete;
 
@@ -122,12 +128,12 @@ class LineReader {
   bool Next(std::string_view& line) {
     while (true) {
       if (pos_ > end_) return false;
-      const char* begin = buffer_.get() + pos_;
+      const char* begin = base_ + pos_;
       const std::size_t avail = end_ - pos_;
       const char* nl = static_cast<const char*>(std::memchr(begin, '\n', avail));
       if (nl != nullptr) {
         line = std::string_view(begin, static_cast<std::size_t>(nl - begin));
-        pos_ = static_cast<std::size_t>(nl - buffer_.get()) + 1;
+        pos_ = static_cast<std::size_t>(nl - base_) + 1;
         return true;
       }
       if (eof_) {
@@ -141,6 +147,7 @@ class LineReader {
         std::unique_ptr<char[]> grown(new char[2 * capacity_]);
         std::memcpy(grown.get(), begin, avail);
         buffer_ = std::move(grown);
+        base_ = buffer_.get();
         capacity_ *= 2;
       } else {
         std::memmove(buffer_.get(), begin, avail);
@@ -158,6 +165,7 @@ class LineReader {
   [[nodiscard]] bool error() const noexcept { return error_; }
   // Bytes of the file (0 if unknown), to size the columns.
   [[nodiscard]] std::size_t FileSize() const {
+    if (file_ == nullptr) return capacity_;  // the text in memory
     struct stat st {};
     if (fstat(fileno(file_), &st) != 0 || st.st_size <= 0) return 0;
     return static_cast<std::size_t>(st.st_size);
@@ -167,7 +175,8 @@ class LineReader {
   // Small enough to come from the heap, not fresh (page-faulting) memory, on every call.
   static constexpr std::size_t kBlock = std::size_t{64} << 10;
   std::FILE* file_;
-  std::unique_ptr<char[]> buffer_;
+  std::unique_ptr<char[]> buffer_;  // the block (empty for text in memory)
+  const char* base_ = nullptr;      // the block, or the text in memory
   std::size_t capacity_ = 0;
   std::size_t pos_ = 0, end_ = 0;
   bool eof_ = false, error_ = false;
@@ -276,13 +285,23 @@ bool ParseRowFast(std::string_view line, char delimiter, std::vector<double>& ro
 
 }  // namespace
 
-CsvTable ReadCsv(const std::string& path, const CsvOptions& options) {
-  LineReader reader(path);
+namespace {
 
+CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& options) {
   CsvTable table;
   table.path = path;
   std::vector<std::string_view> fields;
   std::vector<double> row;
+  std::vector<std::size_t> kept;  // the columns whose values are stored
+  // Once the names are final: the columns to store (CsvOptions::keep).
+  const auto select = [&] {
+    kept.clear();
+    std::vector<bool> keep = options.keep ? options.keep(table.names) : std::vector<bool>(table.names.size(), true);
+    keep.resize(table.names.size(), false);
+    for (std::size_t c = 0; c < keep.size(); ++c) {
+      if (keep[c]) kept.push_back(c);
+    }
+  };
   std::size_t width = 0;
   bool have_width = false;
   std::size_t line_no = 0;
@@ -297,14 +316,15 @@ CsvTable ReadCsv(const std::string& path, const CsvOptions& options) {
     if (line_no <= options.skip_lines) continue;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (have_width && !row.empty() && ParseRowFast(line, options.delimiter, row)) {
-      for (std::size_t c = 0; c < width; ++c) table.columns[c].push_back(row[c]);
+      for (const std::size_t c : kept) table.columns[c].push_back(row[c]);
       table.AddRow(line_no);
       // Size the columns once from the first rows' length: no reallocation on a big file.
       if (table.rows() == 64) {
         const std::size_t size = reader.FileSize();
         if (size > bytes_seen) {
           const std::size_t estimate = table.rows() * size / bytes_seen + table.rows() / 8 + 16;
-          for (auto& column : table.columns) {
+          for (const std::size_t c : kept) {
+            auto& column = table.columns[c];
             column.reserve(estimate);
             AdviseHugePages(column.data(), column.capacity() * sizeof(double));
           }
@@ -354,6 +374,7 @@ CsvTable ReadCsv(const std::string& path, const CsvOptions& options) {
                    std::to_string(options.columns.size()));
         }
         if (!options.columns.empty()) table.names = options.columns;
+        select();
         if (glued.empty()) continue;
         fields = glued;  // the glued first data row is parsed below like any other row
       } else {
@@ -369,6 +390,7 @@ CsvTable ReadCsv(const std::string& path, const CsvOptions& options) {
         }
         table.columns.resize(width);
         row.assign(width, 0.0);
+        select();
       }
     }
 
@@ -400,13 +422,26 @@ CsvTable ReadCsv(const std::string& path, const CsvOptions& options) {
              "value '" + common::Excerpt(cell) + "' in " + ColumnLabel(table.names, c) +
                  " is not finite (NaN or infinite), expected a finite number");
       }
-      table.columns[c].push_back(value);
+      row[c] = value;
     }
+    for (const std::size_t c : kept) table.columns[c].push_back(row[c]);
     table.AddRow(line_no);
   }
   if (reader.error()) throw std::invalid_argument(path + ": read error after line " + std::to_string(line_no));
   if (!have_width) throw std::invalid_argument(path + ": the file is empty");
   return table;
+}
+
+}  // namespace
+
+CsvTable ReadCsv(const std::string& path, const CsvOptions& options) {
+  LineReader reader(path);
+  return Parse(reader, path, options);
+}
+
+CsvTable ReadCsvText(std::string_view text, const std::string& path, const CsvOptions& options) {
+  LineReader reader(text);
+  return Parse(reader, path, options);
 }
 
 }  // namespace omnitune::ident

@@ -307,7 +307,7 @@ std::vector<std::string> GetChannelList(const std::string& path, const YAML::Nod
 }
 
 void ParseTrajectoryRun(const std::string& path, const YAML::Node& e, const std::string& prefix,
-                        const fs::path& base, ExperimentSpec& x) {
+                        const fs::path& base, bool check_files, ExperimentSpec& x) {
   for (const char* key : {"trajectory", "speed", "window", "pose", "reference"}) {
     if (!e[key]) {
       const std::string what =
@@ -324,7 +324,7 @@ void ParseTrajectoryRun(const std::string& path, const YAML::Node& e, const std:
     const fs::path file(r.trajectory);
     r.reference_path = file.is_absolute() ? file.string() : (base / file).lexically_normal().string();
     std::error_code ec;
-    if (!fs::is_regular_file(r.reference_path, ec)) {
+    if (check_files && !fs::is_regular_file(r.reference_path, ec)) {
       Fail(path, e["trajectory"], prefix + ".trajectory",
            "'" + r.trajectory + "' is neither square, square-th, eight nor a reference file (" +
                r.reference_path + " not found)");
@@ -369,14 +369,19 @@ Dataset LoadManifest(const std::string& path) {
       throw std::invalid_argument(path + ": is a folder, expected a dataset manifest (YAML file)");
     }
   }
+  return ParseManifest(common::ReadTextFile(path, "manifest"), path);
+}
+
+Dataset ParseManifest(std::string_view text, const std::string& path, const ManifestOptions& options) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(path);
+    root = YAML::Load(std::string(text));
   } catch (const YAML::ParserException& e) {
     throw std::invalid_argument(path + ":" + std::to_string(e.mark.line + 1) + ":" +
-                                std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
+                                std::to_string(e.mark.column + 1) + ": YAML syntax error: " +
+                                common::Excerpt(e.msg, 200));
   } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(path + ": cannot read manifest: " + e.what());
+    throw std::invalid_argument(path + ": cannot read manifest: " + common::Excerpt(e.what(), 200));
   }
   common::CheckYamlDocument(root, path);
   CheckKeys(path, root, "", {"format", "name", "robot", "read", "channels", "body_velocity", "experiments"});
@@ -459,7 +464,7 @@ Dataset LoadManifest(const std::string& path) {
     }
     const fs::path file(x.file);
     x.path = file.is_absolute() ? file.string() : (base / file).lexically_normal().string();
-    {
+    if (options.check_files) {
       std::error_code ec;
       const auto status = fs::status(x.path, ec);
       if (ec || !fs::exists(status)) {
@@ -470,7 +475,7 @@ Dataset LoadManifest(const std::string& path) {
       }
     }
     if (run) {
-      ParseTrajectoryRun(path, e, prefix, base, x);
+      ParseTrajectoryRun(path, e, prefix, base, options.check_files, x);
     } else {
       x.input = GetNames(path, e["input"], prefix + ".input");
       x.output = GetNames(path, e["output"], prefix + ".output");
@@ -643,18 +648,132 @@ std::string ListColumns(const CsvTable& table) {
 
 }  // namespace
 
-TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
+namespace {
+
+// The variables an expression names (none if it does not parse: the full reading reports that).
+std::vector<std::string> ExpressionVars(const std::string& expression) {
+  std::vector<std::string> vars;
+  try {
+    mu::Parser parser;
+    parser.DefineNameChars(kNameChars);
+    parser.SetExpr(expression);
+    for (const auto& [var, ptr] : parser.GetUsedVar()) {
+      (void)ptr;
+      vars.push_back(var);
+    }
+  } catch (const mu::Parser::exception_type&) {
+  }
+  return vars;
+}
+
+// The channels an experiment itself uses (LoadOptions::only_used).
+std::set<std::string> UsedChannels(const ExperimentSpec& x) {
+  std::set<std::string> used;
+  const auto add = [&](const std::vector<std::string>& names) { used.insert(names.begin(), names.end()); };
+  if (x.kind == ExperimentKind::kTrajectoryRun) {
+    add(x.run.pose);
+    add(x.run.reference);
+    add(x.run.command);
+    add(x.run.velocity);
+    if (!x.read.active.empty()) used.insert(x.read.active);
+  } else {
+    add(x.input);
+    add(x.output);
+  }
+  return used;
+}
+
+// The columns (given the log's names) that the used channels, every channel of the manifest
+// (all are computed and checked), the body velocity, the time base and the sample periods are
+// computed from, following channel expressions; generous
+// where a name is ambiguous or an expression does not parse (the full reading reports those).
+std::vector<bool> UsedColumns(const ExperimentSpec& x, const std::vector<std::string>& names) {
+  CsvTable header;
+  header.path = x.path;
+  header.names = names;
+  const ColumnIndex columns(header);
+  std::vector<bool> keep(names.size(), false);
+  std::multimap<std::string, const ChannelDef*> defs;
+  for (const ChannelDef& def : x.channels) defs.emplace(def.name, &def);
+  const std::set<std::string> body = {"v", "vn", "w"};
+  std::set<std::string> seen;
+  std::vector<std::string> todo;
+  const auto want = [&](const std::string& n) {
+    if (seen.insert(n).second) todo.push_back(n);
+  };
+  for (const std::string& n : UsedChannels(x)) want(n);
+  // Every channel is computed (and checked) whether used or not, and the body velocity too.
+  for (const ChannelDef& def : x.channels) want(def.name);
+  if (!x.body_velocity.empty()) want("v");
+  for (const std::string& n : ExpressionVars(x.read.time)) want(n);
+  want(x.read.time);
+  if (!x.read.sample_period.empty()) {
+    for (const std::string& n : ExpressionVars(x.read.sample_period)) want(n);
+  }
+  while (!todo.empty()) {
+    const std::string n = todo.back();
+    todo.pop_back();
+    const auto [first, last] = defs.equal_range(n);
+    for (auto it = first; it != last; ++it) {
+      if (it->second->from_filename.empty()) {
+        for (const std::string& dep : ExpressionVars(it->second->expression)) want(dep);
+      }
+    }
+    if (!x.body_velocity.empty() && body.count(n) != 0) {
+      for (const std::string& wheel : x.body_velocity) want(wheel);
+    }
+    try {
+      if (const auto c = columns.Find(n)) keep[*c] = true;  // also when a channel shadows it
+    } catch (const std::invalid_argument&) {
+      for (std::size_t c = 0; c < names.size(); ++c) keep[c] = keep[c] || names[c] == n;  // ambiguous
+    }
+  }
+  return keep;
+}
+
+TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable& table, const LoadOptions& options);
+
+CsvOptions CsvFor(const ExperimentSpec& x, const LoadOptions& options) {
+  CsvOptions csv = x.read.csv;
+  if (options.only_used) {
+    csv.keep = [&x](const std::vector<std::string>& names) { return UsedColumns(x, names); };
+  }
+  return csv;
+}
+
+}  // namespace
+
+TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x, const LoadOptions& options) {
+  CsvTable table = IsBagFile(x.path) ? ReadBag(x.path, x.read.bag) : ReadCsv(x.path, CsvFor(x, options));
+  return BuildSeries(dataset, x, table, options);
+}
+
+TimeSeries LoadExperimentText(const Dataset& dataset, const ExperimentSpec& x, std::string_view csv_text,
+                              const LoadOptions& options) {
+  CsvTable table = ReadCsvText(csv_text, x.path, CsvFor(x, options));
+  return BuildSeries(dataset, x, table, options);
+}
+
+namespace {
+
+TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable& table, const LoadOptions& options) {
   const std::string prefix = "experiments[" + std::to_string(x.index) + "]";
-  CsvTable table = IsBagFile(x.path) ? ReadBag(x.path, x.read.bag) : ReadCsv(x.path, x.read.csv);
   const ColumnIndex columns(table);
   const std::size_t rows = table.rows();
+  const std::set<std::string> used = options.only_used ? UsedChannels(x) : std::set<std::string>{};
+  // Whether column c becomes a channel of the series of its own name.
+  const auto keep_column = [&](std::size_t c) {
+    return !options.only_used || (table.columns[c].size() == rows && used.count(columns.ChannelName(c)) != 0);
+  };
 
   // Time: a column or an expression of columns (then shifted to start at zero), optionally
-  // rebuilt from the logged sample periods; strictly increasing.
+  // rebuilt from the logged sample periods; strictly increasing. A time column is not copied
+  // until the end (then moved if it is not also kept as a channel).
   std::vector<double> time_values;
+  const std::vector<double>* time_source = &time_values;
   const auto time_col = columns.Find(x.read.time);
   if (time_col) {
-    time_values = table.columns[*time_col];
+    time_source = &table.columns[*time_col];
   } else if (!IsIdentifier(x.read.time) && rows > 0) {
     time_values = EvalOverColumns(x.read.time, table, columns, x.where, prefix + ".read.time");
     const double t0 = time_values.front();
@@ -667,6 +786,10 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
   if (!x.read.sample_period.empty() && rows > 0) {
     const std::vector<double> period =
         EvalOverColumns(x.read.sample_period, table, columns, x.where, prefix + ".read.sample_period");
+    if (time_source != &time_values) {
+      time_values = *time_source;
+      time_source = &time_values;
+    }
     for (std::size_t r = 1; r < rows; ++r) {
       if (!(period[r] > 0.0 && period[r] < 1e3)) {
         std::ostringstream os;
@@ -677,7 +800,7 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
       time_values[r] = time_values[r - 1] + period[r];
     }
   }
-  const std::vector<double>& t = time_values;
+  const std::vector<double>& t = *time_source;
   for (std::size_t r = 1; r < rows; ++r) {
     if (!(t[r] > t[r - 1])) {
       std::ostringstream os;
@@ -888,12 +1011,19 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
   }
   if (want_body) eval_body();
   // The columns move into the series (no copy of a large log), then the derived channels.
-  series.set_time(std::move(time_values));  // `t` is empty from here on
+  if (time_source == &time_values) {
+    series.set_time(std::move(time_values));  // `t` is empty from here on
+  } else if (keep_column(*time_col)) {
+    series.set_time(*time_source);
+  } else {
+    series.set_time(std::move(table.columns[*time_col]));
+  }
   for (std::size_t c = 0; c < table.names.size(); ++c) {
-    series.SetChannel(columns.ChannelName(c), std::move(table.columns[c]));
+    if (keep_column(c)) series.SetChannel(columns.ChannelName(c), std::move(table.columns[c]));
   }
   for (const auto& def : defs) {
     if (def_index.count(def.name) == 0) continue;
+    if (options.only_used && used.count(def.name) == 0) continue;
     if (auto d = derived.find(def.name); d != derived.end()) {
       series.SetChannel(def.name, std::move(d->second));
       derived.erase(d);  // a name listed twice is set once
@@ -901,7 +1031,9 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
   }
   if (want_body) {
     for (const auto& n : body_names) {
-      if (def_index.count(n) == 0) series.SetChannel(n, std::move(derived.at(n)));
+      if (def_index.count(n) == 0 && (!options.only_used || used.count(n) != 0)) {
+        series.SetChannel(n, std::move(derived.at(n)));
+      }
     }
   }
 
@@ -922,7 +1054,16 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
                                     "' is neither a column of " + x.path +
                                     " nor a channel; columns are: " + ListColumns(table));
       }
-      series.SetChannel(n, std::vector<double>(series.Channel(columns.ChannelName(*c))));
+      // An alias (col3, t) of a column: a copy of the column's channel, or of the column itself
+      // when only the used channels were kept.
+      const std::string& name = columns.ChannelName(*c);
+      if (series.HasChannel(name)) {
+        series.SetChannel(n, std::vector<double>(series.Channel(name)));
+      } else if (*c == time_col.value_or(table.names.size()) && table.columns[*c].empty()) {
+        series.SetChannel(n, std::vector<double>(series.time()));
+      } else {
+        series.SetChannel(n, std::vector<double>(table.columns[*c]));
+      }
     }
   };
   if (x.kind == ExperimentKind::kTrajectoryRun) {
@@ -956,5 +1097,7 @@ TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x) {
   }
   return series;
 }
+
+}  // namespace
 
 }  // namespace omnitune::ident

@@ -168,7 +168,11 @@ using yaml::Fail;
 Plan LoadPlan(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw std::invalid_argument(path + ": plan not found");
-  const YAML::Node root = yaml::LoadFile(path, "plan");
+  return ParsePlan(common::ReadTextFile(path, "plan"), path);
+}
+
+Plan ParsePlan(std::string_view text, const std::string& path) {
+  const YAML::Node root = common::LoadYamlText(text, path, "plan");
   yaml::CheckKeys(path, root, "", {"format", "name", "seed", "experiments"});
   const YAML::Node format = yaml::Require(path, root, "", "format", "'omnitune-plan/1'");
   if (yaml::GetString(path, format, "format") != "omnitune-plan/1") {

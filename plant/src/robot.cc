@@ -201,7 +201,11 @@ RobotDescription LoadRobot(const std::string& path) {
   std::error_code exists_error;
   if (!std::filesystem::exists(path, exists_error))
     throw std::invalid_argument(path + ": robot description not found");
-  const YAML::Node root = yaml::LoadFile(path, "robot description");
+  return ParseRobot(common::ReadTextFile(path, "robot description"), path);
+}
+
+RobotDescription ParseRobot(std::string_view text, const std::string& path) {
+  const YAML::Node root = common::LoadYamlText(text, path, "robot description");
   yaml::CheckKeys(path, root, "",
                   {"format", "name", "wheels", "chassis", "gearbox", "motor", "supply", "encoder",
                    "floor", "physics", "loop"});

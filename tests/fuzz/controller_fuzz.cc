@@ -8,9 +8,8 @@
 #include "omnitune/tuning/export.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string path = omnitune::fuzz::Scratch("controller.yaml", {reinterpret_cast<const char*>(data), size});
   omnitune::fuzz::Guarded([&] {
-    const auto config = omnitune::tuning::ReadControllerConfig(path);
+    const auto config = omnitune::tuning::ParseControllerConfig(omnitune::fuzz::Text(data, size), "controller.yaml");
     (void)omnitune::tuning::ExportRos2(config, "omni_controller");
     (void)omnitune::tuning::ExportHeader(config);
   });

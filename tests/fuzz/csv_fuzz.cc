@@ -14,9 +14,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.delimiter = ",;\t "[(mode >> 2) & 3];
   options.skip_lines = (mode >> 4) & 3;
   if ((mode & 0x40) != 0) options.columns = {"t", "a", "b"};
-  const std::string path = omnitune::fuzz::Scratch("log.csv", {reinterpret_cast<const char*>(data + 1), size - 1});
   omnitune::fuzz::Guarded([&] {
-    const auto table = omnitune::ident::ReadCsv(path, options);
+    const auto table = omnitune::ident::ReadCsvText(omnitune::fuzz::Text(data + 1, size - 1), "log.csv", options);
     for (const auto& column : table.columns) {
       if (column.size() != table.rows()) std::abort();  // every column has every row
     }

@@ -6,9 +6,8 @@
 #include "omnitune/tuning/inputs.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string path = omnitune::fuzz::Scratch("deadzone.json", {reinterpret_cast<const char*>(data), size});
   omnitune::fuzz::Guarded([&] {
-    const auto dz = omnitune::tuning::ReadDeadzone(path);
+    const auto dz = omnitune::tuning::ParseDeadzone(omnitune::fuzz::Text(data, size), "deadzone.json");
     if (!(dz.Vd >= 0.0 && dz.Vd <= dz.V0)) std::abort();  // what the reader promises
   });
   return 0;

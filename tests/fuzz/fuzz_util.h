@@ -1,38 +1,22 @@
 #pragma once
-// Shared by the libFuzzer targets: the readers take paths, so each input goes through a scratch
-// file in a private folder. A reader may refuse an input only with std::invalid_argument (bad
-// input, exit 2 on the command line); any other exception escapes and libFuzzer reports it.
+// Shared by the libFuzzer targets. Each reader has an in-memory entry point (ParseManifest,
+// ReadCsvText, ParseModels, ...) that its file-reading function wraps, so the targets parse the
+// input where it lies: no scratch file, the same parsing code as the command line. A reader may
+// refuse an input only with std::invalid_argument (bad input, exit 2 on the command line); any
+// other exception escapes and libFuzzer reports it.
 
 #include <cstddef>
 #include <cstdint>
-#include <cstdlib>
-#include <fstream>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <utility>
 
-#include <unistd.h>
-
 namespace omnitune::fuzz {
 
-/// The private scratch folder of this process (created once).
-inline const std::string& ScratchDir() {
-  static const std::string dir = [] {
-    std::string pattern = "/tmp/omnitune_fuzz_XXXXXX";
-    if (::mkdtemp(pattern.data()) == nullptr) std::abort();
-    return pattern;
-  }();
-  return dir;
-}
-
-/// Writes `content` to `name` in the scratch folder; returns the path.
-inline std::string Scratch(const std::string& name, std::string_view content) {
-  const std::string path = ScratchDir() + "/" + name;
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(content.data(), static_cast<std::streamsize>(content.size()));
-  if (!out) std::abort();
-  return path;
+/// The input as text (not copied).
+inline std::string_view Text(const std::uint8_t* data, std::size_t size) {
+  return {reinterpret_cast<const char*>(data), size};
 }
 
 /// The input split at the first "\n%%\n": (document, attachment).

@@ -6,7 +6,6 @@
 #include "omnitune/tuning/inputs.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string path = omnitune::fuzz::Scratch("models.json", {reinterpret_cast<const char*>(data), size});
-  omnitune::fuzz::Guarded([&] { (void)omnitune::tuning::ReadModels(path); });
+  omnitune::fuzz::Guarded([&] { (void)omnitune::tuning::ParseModels(omnitune::fuzz::Text(data, size), "models.json"); });
   return 0;
 }

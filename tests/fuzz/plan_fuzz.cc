@@ -6,7 +6,6 @@
 #include "omnitune/plant/plan.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string path = omnitune::fuzz::Scratch("plan.yaml", {reinterpret_cast<const char*>(data), size});
-  omnitune::fuzz::Guarded([&] { (void)omnitune::plant::LoadPlan(path); });
+  omnitune::fuzz::Guarded([&] { (void)omnitune::plant::ParsePlan(omnitune::fuzz::Text(data, size), "plan.yaml"); });
   return 0;
 }

@@ -8,12 +8,11 @@
 #include "omnitune/plant/robot.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string path = omnitune::fuzz::Scratch("robot.yaml", {reinterpret_cast<const char*>(data), size});
   omnitune::fuzz::Guarded([&] {
-    const auto robot = omnitune::plant::LoadRobot(path);
-    const std::string again = omnitune::fuzz::Scratch("robot_again.yaml", omnitune::plant::WriteRobotYaml(robot));
+    const auto robot = omnitune::plant::ParseRobot(omnitune::fuzz::Text(data, size), "robot.yaml");
+    const std::string again = omnitune::plant::WriteRobotYaml(robot);
     try {
-      (void)omnitune::plant::LoadRobot(again);
+      (void)omnitune::plant::ParseRobot(again, "robot_again.yaml");
     } catch (const std::invalid_argument&) {
       std::abort();  // the writer produced a description its own reader refuses
     }

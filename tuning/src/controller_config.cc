@@ -403,9 +403,13 @@ control::RuntimeConfig RuntimeConfigFrom(const ControllerConfig& c) {
 
 ControllerConfig ReadControllerConfig(const std::string& path, bool allow_wheel_only) {
   if (!std::filesystem::is_regular_file(path)) throw std::invalid_argument(path + ": controller configuration not found");
+  return ParseControllerConfig(common::ReadTextFile(path, "controller configuration"), path, allow_wheel_only);
+}
+
+ControllerConfig ParseControllerConfig(std::string_view text, const std::string& path, bool allow_wheel_only) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(path);
+    root = YAML::Load(std::string(text));
   } catch (const YAML::ParserException& e) {
     throw std::invalid_argument(fmt::format("{}:{}:{}: YAML syntax error: {}", path, e.mark.line + 1, e.mark.column + 1, e.msg));
   } catch (const YAML::Exception& e) {

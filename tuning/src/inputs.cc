@@ -20,8 +20,6 @@ using nlohmann::json;
   throw std::invalid_argument(fmt::format("{}: {}: {}", path, key, what));
 }
 
-json Load(const std::string& path) { return common::ReadJsonFile(path); }
-
 void CheckFormat(const std::string& path, const json& doc, const std::string& format) {
   if (!doc.is_object()) Fail(path, "(document)", "found " + std::string(doc.type_name()) + ", expected an object");
   if (!doc.contains("format")) Fail(path, "format", "missing, expected \"" + format + "\"");
@@ -136,8 +134,10 @@ ident::RobotSpec ReadRobotJson(const std::string& path, const nlohmann::json& no
 
 }  // namespace
 
-ModelsInput ReadModels(const std::string& path) {
-  const json doc = Load(path);
+ModelsInput ReadModels(const std::string& path) { return ParseModels(common::ReadTextFile(path, "models file"), path); }
+
+ModelsInput ParseModels(std::string_view document, const std::string& path) {
+  const json doc = common::ParseJsonText(document, path);
   CheckFormat(path, doc, "omnitune-models/1");
   ModelsInput in;
   in.path = path;
@@ -264,7 +264,11 @@ ModelsInput ReadModels(const std::string& path) {
 }
 
 DeadzoneInput ReadDeadzone(const std::string& path) {
-  const json doc = Load(path);
+  return ParseDeadzone(common::ReadTextFile(path, "dead-zone file"), path);
+}
+
+DeadzoneInput ParseDeadzone(std::string_view text, const std::string& path) {
+  const json doc = common::ParseJsonText(text, path);
   CheckFormat(path, doc, "omnitune-deadzone/1");
   DeadzoneInput in;
   in.path = path;

@@ -50,14 +50,26 @@ void CheckPath(const std::string& path, const std::string& what);
 /// kMaxYamlNodes nodes. yaml-cpp keeps the first of two equal keys silently, hence the check.
 void CheckYamlDocument(const YAML::Node& root, const std::string& path);
 
-/// Loads a YAML file and checks it with CheckYamlDocument; syntax errors carry the position.
-/// `what` names the document in messages ("plan", "robot description").
+/// The whole content of a file. Throws std::invalid_argument "<path>: ..." for a folder, a file
+/// that cannot be opened (the message says "<what> not found or not readable") or a read error.
+[[nodiscard]] std::string ReadTextFile(const std::string& path, const std::string& what);
+
+/// Parses YAML text and checks it with CheckYamlDocument; syntax errors carry the position.
+/// `path` names the text in messages (the file it came from); `what` names the document
+/// ("plan", "robot description"). The in-memory entry point LoadYamlFile wraps (and the fuzz
+/// targets call).
+[[nodiscard]] YAML::Node LoadYamlText(std::string_view text, const std::string& path, const std::string& what);
+
+/// Reads a YAML file (ReadTextFile) and parses it with LoadYamlText.
 [[nodiscard]] YAML::Node LoadYamlFile(const std::string& path, const std::string& what);
 
 /// Parses a JSON document, rejecting nesting deeper than kMaxDocumentDepth; every error
 /// (syntax, a number out of the range of a double, depth) throws std::invalid_argument naming
 /// `path` and the byte position.
 [[nodiscard]] nlohmann::json ParseJson(std::istream& in, const std::string& path);
+
+/// Parses JSON text held in memory like ParseJson; `path` names it in messages.
+[[nodiscard]] nlohmann::json ParseJsonText(std::string_view text, const std::string& path);
 
 /// Opens and parses a JSON file with ParseJson.
 [[nodiscard]] nlohmann::json ReadJsonFile(const std::string& path);

@@ -2,7 +2,9 @@
 /// Numeric CSV logs, with or without a header row.
 
 #include <cstddef>
+#include <functional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -21,6 +23,10 @@ struct CsvOptions {
   /// The header line also carries the first data row after its names (a logger that forgot the
   /// newline): the cells from the first numeric one on are that row. Needs `header`.
   bool glued_header = false;
+  /// Which columns keep their values, given the final column names (empty: all). A column not
+  /// kept is still read and checked like the others (every cell a finite number) but its vector
+  /// stays empty: a caller that needs a few columns of a wide, large log pays for those only.
+  std::function<std::vector<bool>(const std::vector<std::string>& names)> keep = nullptr;
 };
 
 /// A numeric table. Every cell is a finite number; every row has the same width.
@@ -28,7 +34,7 @@ struct CsvTable {
   std::string path;
   /// Names of the columns as written in the header (or given), col1.. otherwise.
   std::vector<std::string> names;
-  /// columns[c][r]: value of column c in data row r.
+  /// columns[c][r]: value of column c in data row r (empty for a column CsvOptions::keep drops).
   std::vector<std::vector<double>> columns;
   [[nodiscard]] std::size_t rows() const noexcept { return rows_; }
   /// 1-based file line of data row `r` (< rows()), for messages.
@@ -47,6 +53,10 @@ struct CsvTable {
 /// Reads the file, streaming it in blocks (memory: the values, not the text). Throws std::invalid_argument "path:line:column: what, expected ..." on a
 /// missing file, a non-numeric, empty, NaN or infinite cell, or a row of the wrong width.
 [[nodiscard]] CsvTable ReadCsv(const std::string& path, const CsvOptions& options);
+
+/// Parses CSV text held in memory exactly as ReadCsv parses a file (ReadCsv streams the file
+/// through the same parser); `path` names the text in messages and becomes CsvTable::path.
+[[nodiscard]] CsvTable ReadCsvText(std::string_view text, const std::string& path, const CsvOptions& options);
 
 /// True if `name` is a valid expression identifier ([A-Za-z_][A-Za-z0-9_]*).
 [[nodiscard]] bool IsIdentifier(const std::string& name);

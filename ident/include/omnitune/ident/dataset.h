@@ -8,6 +8,7 @@
 
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -129,12 +130,44 @@ struct Dataset {
 /// expected ..." for unknown keys or kinds, missing or ill-typed values.
 [[nodiscard]] Dataset LoadManifest(const std::string& path);
 
+/// How ParseManifest treats the files a manifest names.
+struct ManifestOptions {
+  /// True: every log (and trajectory reference file) must exist and not be a folder, as
+  /// LoadManifest requires. False: the names are only checked as paths (length, encoding), for
+  /// a manifest whose logs are parsed from memory too (LoadExperimentText; the fuzz targets).
+  bool check_files = true;
+};
+
+/// Parses and validates manifest text held in memory, exactly as LoadManifest does after
+/// reading the file; `path` names it in messages and relative log paths resolve against its
+/// folder.
+[[nodiscard]] Dataset ParseManifest(std::string_view text, const std::string& path,
+                                    const ManifestOptions& options = {});
+
+/// What LoadExperiment keeps of a log.
+struct LoadOptions {
+  /// False: every column and every channel becomes a channel of the series (inspect, plots).
+  /// True: only the channels the experiment uses (its input and output; for a trajectory run
+  /// its pose, reference, command, velocity and active channels) and the time base are kept.
+  /// Columns no channel is computed from are checked (every cell a finite number) but never
+  /// stored; every channel is still computed and checked, then dropped if unused. The checks
+  /// and the used channels are the same either way; the memory is that of the used channels
+  /// and their sources (ident on large logs).
+  bool only_used = false;
+};
+
 /// Reads one experiment's log: columns (by name, by position as col1.., and for a header
 /// like `t (s)` also by its leading identifier `t`), derived channels in dependency order,
 /// body-velocity channels v, vn, w, then the window. Checks that time strictly increases,
 /// that every value is finite and that the input and output channels exist. Throws
 /// std::invalid_argument naming the file, line, column or manifest key on any failure.
-[[nodiscard]] TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& experiment);
+[[nodiscard]] TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& experiment,
+                                        const LoadOptions& options = {});
+
+/// LoadExperiment with the log's CSV text held in memory (`experiment.path` names it in
+/// messages); the same checks and channels.
+[[nodiscard]] TimeSeries LoadExperimentText(const Dataset& dataset, const ExperimentSpec& experiment,
+                                            std::string_view csv_text, const LoadOptions& options = {});
 
 /// Fewest samples an experiment (after its window) may have.
 inline constexpr std::size_t kMinSamples = 10;

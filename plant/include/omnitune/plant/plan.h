@@ -17,6 +17,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "omnitune/control/wheel_pi.h"
@@ -68,5 +69,9 @@ struct Plan {
 /// Reads and validates a plan. Throws std::invalid_argument "file:line:col: key: what,
 /// expected ..." on unknown or missing keys, bad types or values.
 [[nodiscard]] Plan LoadPlan(const std::string& path);
+
+/// Parses a plan held in memory exactly as LoadPlan does after reading the file; `path` names
+/// it in messages.
+[[nodiscard]] Plan ParsePlan(std::string_view text, const std::string& path);
 
 }  // namespace omnitune::plant

@@ -17,6 +17,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "omnitune/control/kinematics.h"
@@ -121,6 +122,10 @@ struct RobotDescription {
 /// Reads and validates an omnitune-robot/1 file. Throws std::invalid_argument
 /// "file:line:col: key: what, expected ..." on unknown or missing keys, bad types or values.
 [[nodiscard]] RobotDescription LoadRobot(const std::string& path);
+
+/// Parses an omnitune-robot/1 document held in memory exactly as LoadRobot does after reading
+/// the file; `path` names it in messages.
+[[nodiscard]] RobotDescription ParseRobot(std::string_view text, const std::string& path);
 
 /// The description as an omnitune-robot/1 YAML document (every key written; LoadRobot reads it
 /// back to the same values).

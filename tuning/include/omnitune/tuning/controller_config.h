@@ -27,6 +27,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "omnitune/control/runtime_config.h"
@@ -129,6 +130,11 @@ struct ControllerConfig {
 /// otherwise it throws "file:line:col: pose: missing: ... has only the wheel loop ..." so a
 /// command that needs the pose loop says so (exit 2).
 [[nodiscard]] ControllerConfig ReadControllerConfig(const std::string& path, bool allow_wheel_only = false);
+
+/// Parses a controller configuration held in memory exactly as ReadControllerConfig does after
+/// reading the file; `path` names it in messages.
+[[nodiscard]] ControllerConfig ParseControllerConfig(std::string_view text, const std::string& path,
+                                                     bool allow_wheel_only = false);
 
 /// Checks the values (gains finite, periods and time constants > 0, 0 <= Vd <= V0, a known
 /// feed-forward mode, a valid robot); throws std::invalid_argument naming the key.

@@ -9,6 +9,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "omnitune/ident/dataset.h"
 #include "omnitune/tuning/first_order.h"
@@ -60,6 +61,10 @@ struct ModelsInput {
 /// Reads models.json.
 [[nodiscard]] ModelsInput ReadModels(const std::string& path);
 
+/// Parses models.json text held in memory exactly as ReadModels does after reading the file;
+/// `path` names it in messages.
+[[nodiscard]] ModelsInput ParseModels(std::string_view text, const std::string& path);
+
 struct DeadzoneInput {
   std::string path;
   double V0 = 0.0;  ///< compensation.V0 [V], >= 0
@@ -68,5 +73,8 @@ struct DeadzoneInput {
 
 /// Reads deadzone.json.
 [[nodiscard]] DeadzoneInput ReadDeadzone(const std::string& path);
+
+/// Parses deadzone.json text held in memory exactly as ReadDeadzone does after reading the file.
+[[nodiscard]] DeadzoneInput ParseDeadzone(std::string_view text, const std::string& path);
 
 }  // namespace omnitune::tuning

@@ -1,0 +1,156 @@
+// The in-memory entry points (ReadCsvText, ParseManifest, LoadExperimentText) against their
+// file-reading wrappers, and the lean reading of a log (CsvOptions::keep, LoadOptions::only_used).
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "omnitune/ident/csv.h"
+#include "omnitune/ident/dataset.h"
+#include "testing/test_util.h"
+
+namespace omnitune::ident {
+namespace {
+
+using ::omnitune::testing::TempDir;
+using ::omnitune::testing::WriteFile;
+using ::testing::HasSubstr;
+
+// The message of the std::invalid_argument `f` throws ("" if none).
+template <typename F>
+std::string ErrorOf(F&& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// t, u, y, z: 12 rows, a blank line after the second.
+const std::string kLog = [] {
+  std::string s = "t,u,y,z\n0,1,0.5,7\n0.01,1,0.6,7\n\n0.02,2,0.9,7\n0.03,2,1.2,7\n";
+  for (int i = 4; i < 12; ++i) s += "0." + std::string(i < 10 ? "0" : "") + std::to_string(i) + ",2,1.5,7\n";
+  return s;
+}();
+
+TEST(ReadCsvText, SameTableAndMessagesAsTheFile) {
+  TempDir dir;
+  WriteFile(dir / "log.csv", kLog);
+  const CsvTable file = ReadCsv(dir / "log.csv", {});
+  const CsvTable text = ReadCsvText(kLog, dir / "log.csv", {});
+  EXPECT_EQ(text.path, file.path);
+  EXPECT_EQ(text.names, file.names);
+  EXPECT_EQ(text.columns, file.columns);
+  ASSERT_EQ(text.rows(), 12u);
+  EXPECT_EQ(text.line(2), file.line(2));
+  EXPECT_EQ(text.line(2), 5u);  // after the blank line
+  const std::string bad = "t,u\n0,1\n0.01,x\n";
+  WriteFile(dir / "bad.csv", bad);
+  const std::string from_file = ErrorOf([&] { (void)ReadCsv(dir / "bad.csv", {}); });
+  EXPECT_THAT(from_file, HasSubstr("bad.csv:3:2: non-numeric cell 'x'"));
+  EXPECT_EQ(ErrorOf([&] { (void)ReadCsvText(bad, dir / "bad.csv", {}); }), from_file);
+  EXPECT_THAT(ErrorOf([] { (void)ReadCsvText("", "empty.csv", {}); }), HasSubstr("empty.csv: the file is empty"));
+  // The last line without a newline is a row.
+  EXPECT_EQ(ReadCsvText("a\n1\n2", "x.csv", {}).rows(), 2u);
+}
+
+TEST(ReadCsvText, KeepStoresOnlyTheChosenColumnsAndStillChecksTheOthers) {
+  CsvOptions options;
+  options.keep = [](const std::vector<std::string>& names) {
+    std::vector<bool> keep;
+    for (const auto& n : names) keep.push_back(n == "t" || n == "y");
+    return keep;
+  };
+  const CsvTable table = ReadCsvText(kLog, "log.csv", options);
+  ASSERT_EQ(table.rows(), 12u);
+  EXPECT_EQ(table.columns[0].size(), 12u);
+  EXPECT_TRUE(table.columns[1].empty());
+  ASSERT_EQ(table.columns[2].size(), 12u);
+  EXPECT_EQ(table.columns[2][3], 1.2);
+  EXPECT_TRUE(table.columns[3].empty());
+  EXPECT_THAT(ErrorOf([&] { (void)ReadCsvText("t,u,y\n0,nan,1\n", "log.csv", options); }),
+              HasSubstr("log.csv:2:2: value 'nan' in column 2 ('u') is not finite"));
+}
+
+std::string Manifest(const std::string& experiments) {
+  return "format: omnitune-dataset/1\nname: lean\n"
+         "robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}\n"
+         "channels:\n  V: u * 2\n  W: V + col3\n  Unused: z * 3\n  Late: t * 10\n"
+         "experiments:\n" + experiments;
+}
+
+TEST(ParseManifest, SameDatasetAsTheFileAndFilesCheckedOnlyWhenAsked) {
+  TempDir dir;
+  WriteFile(dir / "log.csv", kLog);
+  const std::string m = Manifest("  - {kind: wheel_step, motion: v, file: log.csv, input: V, output: W}\n");
+  WriteFile(dir / "m.yaml", m);
+  const Dataset file = LoadManifest(dir / "m.yaml");
+  const Dataset text = ParseManifest(m, dir / "m.yaml");
+  ASSERT_EQ(text.experiments.size(), 1u);
+  EXPECT_EQ(text.experiments[0].path, file.experiments[0].path);
+  EXPECT_EQ(text.name, "lean");
+  const std::string missing = Manifest("  - {kind: wheel_step, motion: v, file: nowhere.csv, input: V, output: W}\n");
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(missing, dir / "m.yaml"); }), HasSubstr("nowhere.csv' not found"));
+  ManifestOptions lax;
+  lax.check_files = false;
+  const Dataset unchecked = ParseManifest(missing, dir / "m.yaml", lax);
+  const TimeSeries s = LoadExperimentText(unchecked, unchecked.experiments[0], kLog);
+  EXPECT_DOUBLE_EQ(s.Channel("W")[3], 4.0 + 1.2);
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest("format: [", dir / "m.yaml"); }), HasSubstr("m.yaml:1:"));
+}
+
+// The lean reading keeps the used channels (identical to the full reading's) and nothing else;
+// a bad value in a column nothing uses is still refused.
+TEST(LoadExperiment, OnlyUsedKeepsTheUsedChannelsUnchanged) {
+  TempDir dir;
+  WriteFile(dir / "log.csv", kLog);
+  const std::vector<std::string> experiments = {
+      "  - {kind: wheel_step, motion: v, file: log.csv, input: V, output: W}\n",
+      "  - {kind: wheel_step, motion: v, file: log.csv, input: col2, output: t}\n",       // aliases, time
+      "  - {kind: wheel_step, motion: v, file: log.csv, input: Late, output: y}\n",       // a channel of t
+      "  - {kind: body_step, motion: w, file: log.csv, input: u, output: w, body_velocity: [u, y, V]}\n",
+      "  - {kind: wheel_step, motion: v, file: log.csv, input: u, output: y, read: {sample_period: 'z * 0.001'}}\n",
+      "  - {kind: wheel_step, motion: v, file: log.csv, input: u, output: y, read: {time: 't * 2 + z'}}\n",
+  };
+  for (const std::string& e : experiments) {
+    SCOPED_TRACE(e);
+    WriteFile(dir / "m.yaml", Manifest(e));
+    const Dataset ds = LoadManifest(dir / "m.yaml");
+    const ExperimentSpec& x = ds.experiments[0];
+    const TimeSeries full = LoadExperiment(ds, x);
+    const TimeSeries lean = LoadExperiment(ds, x, LoadOptions{true});
+    EXPECT_EQ(lean.time(), full.time());
+    std::vector<std::string> want = x.input;
+    want.insert(want.end(), x.output.begin(), x.output.end());
+    std::sort(want.begin(), want.end());
+    want.erase(std::unique(want.begin(), want.end()), want.end());
+    std::vector<std::string> kept = lean.channel_names();
+    std::sort(kept.begin(), kept.end());
+    EXPECT_EQ(kept, want);
+    for (const auto& n : kept) EXPECT_EQ(lean.Channel(n), full.Channel(n)) << n;
+    EXPECT_GT(full.channel_names().size(), kept.size());
+  }
+  WriteFile(dir / "bad.csv", kLog + "0.12,1,0.6,oops\n");
+  WriteFile(dir / "m.yaml", Manifest("  - {kind: wheel_step, motion: v, file: bad.csv, input: u, output: y}\n"));
+  const Dataset ds = LoadManifest(dir / "m.yaml");
+  EXPECT_THAT(ErrorOf([&] { (void)LoadExperiment(ds, ds.experiments[0], LoadOptions{true}); }),
+              HasSubstr("bad.csv:15:4: non-numeric cell 'oops'"));
+}
+
+// The real-shaped simulated dataset: every experiment's used channels are the same either way.
+TEST(LoadExperiment, OnlyUsedOnTheSimulatedDataset) {
+  const Dataset ds = LoadManifest(::omnitune::testing::SourceDir() + "/datasets/sim-5dpo/dataset.yaml");
+  for (const ExperimentSpec& x : ds.experiments) {
+    const TimeSeries full = LoadExperiment(ds, x);
+    const TimeSeries lean = LoadExperiment(ds, x, LoadOptions{true});
+    EXPECT_EQ(lean.time(), full.time());
+    for (const auto& n : x.output) EXPECT_EQ(lean.Channel(n), full.Channel(n)) << x.file << " " << n;
+    for (const auto& n : x.input) EXPECT_EQ(lean.Channel(n), full.Channel(n)) << x.file << " " << n;
+  }
+}
+
+}  // namespace
+}  // namespace omnitune::ident
