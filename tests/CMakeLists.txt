@@ -65,3 +65,13 @@ endif()
 add_test(NAME slurm_one_node
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/one_node_test.sh $<TARGET_FILE:omnitune> ${CMAKE_CURRENT_SOURCE_DIR}/slurm/data)
 set_tests_properties(slurm_one_node PROPERTIES TIMEOUT 300 SKIP_REGULAR_EXPRESSION "SKIPPED:")
+
+# A short smoke of the mutation pass over the command line (scripts/cli-mutate; the long runs are
+# by hand): 40 fixed cases, any crash, exit 3, hang, unbounded message or stray file fails it.
+find_program(OMNITUNE_PYTHON3 python3)
+if(OMNITUNE_PYTHON3)
+  add_test(NAME cli_mutate_smoke
+    COMMAND ${OMNITUNE_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/cli-mutate --bin $<TARGET_FILE:omnitune>
+      --cases 40 --seed 1 --timeout 60)
+  set_tests_properties(cli_mutate_smoke PROPERTIES TIMEOUT 300)
+endif()
