@@ -231,6 +231,7 @@ void RegisterDeadzone(CLI::App& app, Registry& reg) {
                 "scripts)");
   reg.Add(sub, [o, &reg, output]() -> int {
     o->output_given = output->count() > 0;
+    RefuseOutputOverInput(o->output, {{"dataset", o->manifest}, {"--table", o->table}});
     return Run(*o, reg.global);
   });
 }

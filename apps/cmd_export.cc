@@ -24,6 +24,7 @@ void RegisterExport(CLI::App& app, Registry& reg) {
   sub->add_flag("--force", o->force, "Write the file even when the recomputed margins fail (exit code 0, warnings)");
   reg.Add(sub, [o, ns, &reg]() -> int {
     RequireFile(o->controller, "--controller");
+    RefuseOutputOverInput(o->output, {{"--controller", o->controller}});
     const tuning::ControllerConfig c = tuning::ReadControllerConfig(o->controller);
     const tuning::ExportCheck check = tuning::CheckForExport(c);
     for (const auto& w : check.warnings) Warn(w);

@@ -62,6 +62,7 @@ void RegisterIdent(CLI::App& app, Registry& reg) {
   sub->add_option("--plots", o->plots, "Folder for one plot per segment and an overview (PNG)");
   reg.Add(sub, [o, &reg, output]() -> int {
     RefuseImplicitOverwrite(*output, o->output);
+    RefuseOutputOverInput(o->output, {{"dataset", o->manifest}});
     if (!o->plots.empty()) MakePlotsFolder(o->plots);
     // Only the channels the fits use are kept: a large log costs those, not every column.
     const LoadedDataset data = LoadDataset(o->manifest, reg.global, ident::LoadOptions{true});

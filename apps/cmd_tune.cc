@@ -163,6 +163,7 @@ void RegisterTune(CLI::App& app, Registry& reg) {
     o->opts.check_spread = nominal_only->count() == 0;
     RequireFile(o->models, "--models");
     if (!o->deadzone.empty()) RequireFile(o->deadzone, "--deadzone");
+    RefuseOutputOverInput(o->output, {{"--models", o->models}, {"--deadzone", o->deadzone}, {"--dataset", o->dataset}});
     o->opts.body_gain = o->body_gain == "fitted" ? tuning::BodyGain::kFitted : tuning::BodyGain::kUnit;
     o->opts.pd.poles = o->poles == "computed" ? tuning::BesselSource::kComputed : tuning::BesselSource::kTable;
     const tuning::ModelsInput models = tuning::ReadModels(o->models);

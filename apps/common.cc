@@ -383,6 +383,18 @@ void RefuseImplicitOverwrite(const CLI::Option& option, const std::string& path)
                               " to replace it, or -o another path");
 }
 
+void RefuseOutputOverInput(const std::string& output, const std::vector<std::pair<std::string, std::string>>& inputs) {
+  if (output.empty()) return;
+  for (const auto& [option, input] : inputs) {
+    if (input.empty()) continue;
+    std::error_code ec;
+    if (fs::equivalent(output, input, ec) && !ec) {
+      throw std::invalid_argument("-o: '" + common::Excerpt(output) + "' is the " + option +
+                                  " input; writing it would destroy what was read, expected another output file");
+    }
+  }
+}
+
 void RequireFile(const std::string& path, const std::string& option) {
   std::error_code ec;
   const auto status = fs::status(path, ec);

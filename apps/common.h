@@ -137,6 +137,10 @@ void PrintMarginsOf(const tuning::ControllerConfig& config, const std::string& h
 /// std::invalid_argument telling to give -o explicitly.
 void RefuseImplicitOverwrite(const CLI::Option& option, const std::string& path);
 
+/// Throws std::invalid_argument "-o: '<path>' is the <option> input ..." when the output file
+/// is one of the inputs (the same file, by any path): writing it would destroy what was read.
+void RefuseOutputOverInput(const std::string& output, const std::vector<std::pair<std::string, std::string>>& inputs);
+
 /// Throws std::invalid_argument "<option>: file '<path>' not found" unless the file exists.
 void RequireFile(const std::string& path, const std::string& option);
 

@@ -323,5 +323,27 @@ TEST_F(PlanInput, DuplicateKeyInTheRobotIsLocated) {
   ExpectNoOutput();
 }
 
+// Found by scripts/cli-mutate: `-o` naming an input file replaced the input with the output.
+TEST(OutputOverInput, IsRefusedAndTheInputKept) {
+  TempDir dir;
+  WriteFile(dir / "models.json", kPaperModelsJson);
+  WriteFile(dir / "c.yaml", kPaperControllerYaml);
+  const std::string models = dir / "models.json";
+  const std::string controller = dir / "c.yaml";
+  ExpectBadInput(RunCli("-q tune --models " + Quote(models) + " -o " + Quote(models)), {"-o", "is the --models input"});
+  EXPECT_EQ(ReadFile(models), kPaperModelsJson);
+  // The same file by another path.
+  ExpectBadInput(RunCli("-q tune --models " + Quote(models) + " -o " + Quote(dir.path().string() + "/./models.json")),
+                 {"is the --models input"});
+  ExpectBadInput(RunCli("-q export --controller " + Quote(controller) + " --format ros2 -o " + Quote(controller)),
+                 {"is the --controller input"});
+  EXPECT_EQ(ReadFile(controller), kPaperControllerYaml);
+  const std::string manifest = SourceDir() + "/datasets/example/dataset.yaml";
+  ExpectBadInput(RunCli("-q ident " + Quote(manifest) + " -o " + Quote(manifest)), {"is the dataset input"});
+  ExpectBadInput(RunCli("-q deadzone " + Quote(manifest) + " -o " + Quote(manifest)), {"is the dataset input"});
+  // A different output is written as before.
+  EXPECT_EQ(RunCli("-q tune --models " + Quote(models) + " -o " + Quote(dir / "out.yaml")).code, 0);
+}
+
 }  // namespace
 }  // namespace omnitune::testing

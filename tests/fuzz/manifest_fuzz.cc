@@ -26,7 +26,9 @@ std::optional<omnitune::ident::TimeSeries> Read(const omnitune::ident::Dataset& 
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const auto [manifest, log] = omnitune::fuzz::Split(data, size);
+  const auto parts = omnitune::fuzz::Split(data, size);
+  const std::string_view manifest = parts.first;  // not a structured binding: lambdas capture it
+  const std::string_view log = parts.second;
   omnitune::fuzz::Guarded([&] {
     omnitune::ident::ManifestOptions options;
     options.check_files = false;  // every log the manifest names is the attachment
