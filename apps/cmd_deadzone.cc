@@ -236,6 +236,7 @@ void RegisterDeadzone(CLI::App& app, Registry& reg) {
                 "scripts)");
   reg.Add(sub, [o, &reg, output]() -> int {
     o->output_given = output->count() > 0;
+    RefuseOutputOverInput(o->output, {{"dataset", o->manifest}, {"--table", o->table}});
     if (!o->output_given && std::filesystem::exists(o->output)) {
       throw std::invalid_argument("-o not given and '" + o->output + "' exists: not replacing it; give -o " +
                                   o->output + " to replace it, or -o another path");

@@ -61,6 +61,7 @@ void RegisterExport(CLI::App& app, Registry& reg) {
   sub->add_flag("--force", o->force, "Write the file even when the recomputed margins fail (exit code 0, warnings)");
   reg.Add(sub, [o, ns, &reg]() -> int {
     RequireFile(o->controller, "--controller");
+    RefuseOutputOverInput(o->output, {{"--controller", o->controller}});
     const tuning::ControllerConfig c = tuning::ReadControllerConfig(o->controller);
     ExportStepOptions e;
     e.format = o->format;

@@ -37,7 +37,8 @@ std::string SegmentSummary(const ident::IdentReport& report) {
 IdentStepResult RunIdentStep(const IdentStepOptions& o, const GlobalOptions& g) {
   if (!o.plots.empty()) MakePlotsFolder(o.plots);
   IdentStepResult out;
-  out.data = LoadDataset(o.manifest, g);
+  // Only the channels the fits use are kept: a large log costs those, not every column.
+  out.data = LoadDataset(o.manifest, g, ident::LoadOptions{true});
   ident::IdentOptions options;
   options.fit.fit_dead_time = o.dead_time == "fit";
   options.wheel_rule = *ident::ParseModelRule(o.wheel_rule);
@@ -121,6 +122,7 @@ void RegisterIdent(CLI::App& app, Registry& reg) {
   sub->add_option("--plots", o->plots, "Folder for one plot per segment and an overview (PNG)");
   reg.Add(sub, [o, &reg, output]() -> int {
     RefuseImplicitOverwrite(*output, o->output);
+    RefuseOutputOverInput(o->output, {{"dataset", o->manifest}});
     const IdentStepResult r = RunIdentStep(*o, reg.global);
     PrintIdent(r, reg.global);
     return FinishIdent(r, o->manifest, o->output, reg.global);

@@ -213,6 +213,7 @@ void RegisterTune(CLI::App& app, Registry& reg) {
     o->wheel_period_given = wheel_period->count() > 0;
     RequireFile(o->models, "--models");
     if (!o->deadzone.empty()) RequireFile(o->deadzone, "--deadzone");
+    RefuseOutputOverInput(o->output, {{"--models", o->models}, {"--deadzone", o->deadzone}, {"--dataset", o->dataset}});
     const tuning::ModelsInput models = tuning::ReadModels(o->models);
     std::optional<tuning::DeadzoneInput> dz;
     if (!o->deadzone.empty()) dz = tuning::ReadDeadzone(o->deadzone);

@@ -350,11 +350,11 @@ int Main(int argc, char** argv) {
 
 namespace omnitune::app {
 
-LoadedDataset LoadDataset(const std::string& manifest, const GlobalOptions& g) {
+LoadedDataset LoadDataset(const std::string& manifest, const GlobalOptions& g, const ident::LoadOptions& load) {
   LoadedDataset out;
   out.dataset = ident::LoadManifest(manifest);
   for (const auto& x : out.dataset.experiments) {
-    out.logs.push_back(ident::LoadExperiment(out.dataset, x));
+    out.logs.push_back(ident::LoadExperiment(out.dataset, x, load));
     Note(g, "loaded " + x.file + " (" + std::to_string(out.logs.back().size()) + " samples)");
   }
   return out;
@@ -383,6 +383,18 @@ void RefuseImplicitOverwrite(const CLI::Option& option, const std::string& path)
   if (option.count() > 0 || !fs::exists(path)) return;
   throw std::invalid_argument("-o not given and '" + path + "' exists: not replacing it; give -o " + path +
                               " to replace it, or -o another path");
+}
+
+void RefuseOutputOverInput(const std::string& output, const std::vector<std::pair<std::string, std::string>>& inputs) {
+  if (output.empty()) return;
+  for (const auto& [option, input] : inputs) {
+    if (input.empty()) continue;
+    std::error_code ec;
+    if (fs::equivalent(output, input, ec) && !ec) {
+      throw std::invalid_argument("-o: '" + common::Excerpt(output) + "' is the " + option +
+                                  " input; writing it would destroy what was read, expected another output file");
+    }
+  }
 }
 
 void RequireFile(const std::string& path, const std::string& option) {

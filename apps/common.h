@@ -107,12 +107,14 @@ class Progress {
 
 namespace omnitune::app {
 
-/// Loads a manifest and every experiment's log (throws std::invalid_argument on bad input).
+/// Loads a manifest and every experiment's log (throws std::invalid_argument on bad input);
+/// `load` says what to keep of each log (ident: the used channels only).
 struct LoadedDataset {
   ident::Dataset dataset;
   std::vector<ident::TimeSeries> logs;  ///< one per experiment, in manifest order
 };
-[[nodiscard]] LoadedDataset LoadDataset(const std::string& manifest, const GlobalOptions& g);
+[[nodiscard]] LoadedDataset LoadDataset(const std::string& manifest, const GlobalOptions& g,
+                                        const ident::LoadOptions& load = {});
 
 /// Creates the folder of --plots; throws std::invalid_argument naming the option.
 void MakePlotsFolder(const std::string& dir);
@@ -126,6 +128,10 @@ void PrintMarginsOf(const tuning::ControllerConfig& config, const std::string& h
 /// A command's default output (the option not given) never replaces an existing file: throws
 /// std::invalid_argument telling to give -o explicitly.
 void RefuseImplicitOverwrite(const CLI::Option& option, const std::string& path);
+
+/// Throws std::invalid_argument "-o: '<path>' is the <option> input ..." when the output file
+/// is one of the inputs (the same file, by any path): writing it would destroy what was read.
+void RefuseOutputOverInput(const std::string& output, const std::vector<std::pair<std::string, std::string>>& inputs);
 
 /// Throws std::invalid_argument "<option>: file '<path>' not found" unless the file exists.
 void RequireFile(const std::string& path, const std::string& option);

@@ -20,8 +20,6 @@ using nlohmann::json;
   throw std::invalid_argument(fmt::format("{}: {}: {}", path, key, what));
 }
 
-json Load(const std::string& path) { return common::ReadJsonFile(path); }
-
 void CheckFormat(const std::string& path, const json& doc, const std::string& format) {
   if (!doc.is_object()) Fail(path, "(document)", "found " + std::string(doc.type_name()) + ", expected an object");
   if (!doc.contains("format")) Fail(path, "format", "missing, expected \"" + format + "\"");
@@ -134,25 +132,12 @@ ident::RobotSpec ReadRobotJson(const std::string& path, const nlohmann::json& no
   return r;
 }
 
-ModelsInput ModelsOf(const json& doc, const std::string& path);
-
 }  // namespace
 
-ModelsInput ReadModels(const std::string& path) { return ModelsOf(Load(path), path); }
+ModelsInput ReadModels(const std::string& path) { return ParseModels(common::ReadTextFile(path, "models file"), path); }
 
-ModelsInput ParseModels(const std::string& text, const std::string& path) {
-  json doc;
-  try {
-    doc = json::parse(text);
-  } catch (const json::exception& e) {
-    throw std::invalid_argument(path + ": not a JSON document: " + e.what());
-  }
-  return ModelsOf(doc, path);
-}
-
-namespace {
-
-ModelsInput ModelsOf(const json& doc, const std::string& path) {
+ModelsInput ParseModels(std::string_view document, const std::string& path) {
+  const json doc = common::ParseJsonText(document, path);
   CheckFormat(path, doc, "omnitune-models/1");
   ModelsInput in;
   in.path = path;
@@ -278,10 +263,12 @@ ModelsInput ModelsOf(const json& doc, const std::string& path) {
   return in;
 }
 
-}  // namespace
-
 DeadzoneInput ReadDeadzone(const std::string& path) {
-  const json doc = Load(path);
+  return ParseDeadzone(common::ReadTextFile(path, "dead-zone file"), path);
+}
+
+DeadzoneInput ParseDeadzone(std::string_view text, const std::string& path) {
+  const json doc = common::ParseJsonText(text, path);
   CheckFormat(path, doc, "omnitune-deadzone/1");
   DeadzoneInput in;
   in.path = path;

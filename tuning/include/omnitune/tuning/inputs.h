@@ -9,6 +9,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "omnitune/ident/dataset.h"
 #include "omnitune/tuning/first_order.h"
@@ -59,9 +60,9 @@ struct ModelsInput {
 
 /// Reads models.json.
 [[nodiscard]] ModelsInput ReadModels(const std::string& path);
-/// The same from the document's text already in memory (ident::ModelsJson), with `path` the
-/// file it stands for in messages; the pipeline passes ident's result this way.
-[[nodiscard]] ModelsInput ParseModels(const std::string& text, const std::string& path);
+/// Parses models.json text held in memory exactly as ReadModels does after reading the file;
+/// `path` names it in messages (the pipeline passes ident's result this way, the fuzzers their input).
+[[nodiscard]] ModelsInput ParseModels(std::string_view text, const std::string& path);
 
 struct DeadzoneInput {
   std::string path;
@@ -71,5 +72,8 @@ struct DeadzoneInput {
 
 /// Reads deadzone.json.
 [[nodiscard]] DeadzoneInput ReadDeadzone(const std::string& path);
+
+/// Parses deadzone.json text held in memory exactly as ReadDeadzone does after reading the file.
+[[nodiscard]] DeadzoneInput ParseDeadzone(std::string_view text, const std::string& path);
 
 }  // namespace omnitune::tuning
