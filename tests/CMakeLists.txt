@@ -9,6 +9,33 @@ target_compile_definitions(omnitune_testing INTERFACE
   OMNITUNE_EIGEN_INCLUDE="$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>")
 target_link_libraries(omnitune_testing INTERFACE GTest::gtest GTest::gmock GTest::gtest_main)
 
+# The test code is built for a short build, not for speed: it mostly drives the libraries (built
+# with the project's optimisation) and the command line. -O1 and unity batches of a few files,
+# which parse the heavy headers (Eigen, nlohmann, gtest) once per batch instead of once per file,
+# cut the first build by minutes (docs/building.md). OMNITUNE_FAST_TEST_BUILD=OFF builds the tests
+# like the rest.
+option(OMNITUNE_FAST_TEST_BUILD "Build the tests at -O1 in unity batches (a shorter first build)" ON)
+function(omnitune_test_build_speed target)
+  if(OMNITUNE_FAST_TEST_BUILD AND NOT OMNITUNE_SANITIZE)
+    target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:-O1>)
+  endif()
+  if(OMNITUNE_FAST_TEST_BUILD)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
+    # A file that replaces the global operator new and delete is built alone (inside a batch, the
+    # compiler would see the replacements next to the other files' allocations) and without
+    # GCC's new/delete pairing check, which at -O1 takes the replacements' own malloc/free pairs
+    # for mismatches.
+    get_target_property(sources ${target} SOURCES)
+    foreach(source IN LISTS sources)
+      file(READ "${source}" text)
+      if(text MATCHES "operator new")
+        set_source_files_properties("${source}" TARGET_DIRECTORY ${target} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON
+                                  COMPILE_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-Wno-mismatched-new-delete>)
+      endif()
+    endforeach()
+  endif()
+endfunction()
+
 function(omnitune_module_tests module)
   file(GLOB sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cc")
   if(NOT sources)
@@ -17,6 +44,7 @@ function(omnitune_module_tests module)
   add_executable(omnitune_${module}_tests ${sources})
   target_link_libraries(omnitune_${module}_tests PRIVATE omnitune_testing ${ARGN})
   omnitune_set_warnings(omnitune_${module}_tests)
+  omnitune_test_build_speed(omnitune_${module}_tests)
   add_dependencies(omnitune_${module}_tests omnitune)
   # NO_PRETTY_VALUES: test names end with the name generator's name (or the index), never with a
   # dump of the parameter's bytes.

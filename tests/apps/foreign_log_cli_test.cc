@@ -83,7 +83,7 @@ std::string MotorLog(const std::vector<double>& levels, double hold, unsigned se
 }
 
 // The manifest a user writes for these logs (docs/dataset.md), no preprocessing.
-std::string Manifest(const std::string& speed_of_motor1 = "encoder_delta#1") {
+std::string ForeignManifest(const std::string& speed_of_motor1 = "encoder_delta#1") {
   std::string m =
       "format: omnitune-dataset/1\n"
       "name: rover4\n"
@@ -111,7 +111,7 @@ class ForeignLog : public ::testing::Test {
     for (int p = 0; p <= 60; p += 6) stairs.push_back(p);
     stairs.push_back(0);
     WriteFile(tmp_ / "stairs_batt-12.3.csv", MotorLog(stairs, 1.0, 8));
-    WriteFile(tmp_ / "rover4.yaml", Manifest());
+    WriteFile(tmp_ / "rover4.yaml", ForeignManifest());
   }
   TempDir tmp_;
 };
@@ -179,7 +179,7 @@ TEST_F(ForeignLog, DeadzoneReadsTheStaircase) {
 TEST_F(ForeignLog, TheChainEndsInAWheelControllerWithCompensation) {
   // The controller document carries the robot's geometry: four omni wheels at 45 deg.
   WriteFile(tmp_ / "rover4.yaml",
-            Manifest() + "robot: {kinematics: omni, wheel_angles: [45, 135, 225, 315], wheel_distance: 0.2, "
+            ForeignManifest() + "robot: {kinematics: omni, wheel_angles: [45, 135, 225, 315], wheel_distance: 0.2, "
                          "wheel_diameter: 0.1}\n");
   ASSERT_EQ(RunCli("-q ident " + Q(tmp_ / "rover4.yaml") + " -o " + Q(tmp_ / "models.json")).code, 0);
   ASSERT_EQ(RunCli("-q deadzone " + Q(tmp_ / "rover4.yaml") + " -o " + Q(tmp_ / "dz.json")).code, 0);
@@ -195,7 +195,7 @@ TEST_F(ForeignLog, TheChainEndsInAWheelControllerWithCompensation) {
 }
 
 TEST_F(ForeignLog, ABareRepeatedNameIsAnErrorNamingItsColumns) {
-  WriteFile(tmp_ / "rover4.yaml", Manifest("encoder_delta"));
+  WriteFile(tmp_ / "rover4.yaml", ForeignManifest("encoder_delta"));
   const auto r = RunCli("inspect " + Q(tmp_ / "rover4.yaml"));
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.err.find("column name 'encoder_delta' is ambiguous: columns 5, 10, 15, 20"), std::string::npos) << r.err;
@@ -208,7 +208,7 @@ TEST_F(ForeignLog, ABareRepeatedNameIsAnErrorNamingItsColumns) {
 }
 
 TEST_F(ForeignLog, FileNamePatternAndSamplePeriodErrorsAreLocated) {
-  std::string m = Manifest();
+  std::string m = ForeignManifest();
   m.replace(m.find("batt-([0-9.]+)"), 14, "volts-([0-9.]+)");
   WriteFile(tmp_ / "rover4.yaml", m);
   auto r = RunCli("inspect " + Q(tmp_ / "rover4.yaml"));
@@ -216,14 +216,14 @@ TEST_F(ForeignLog, FileNamePatternAndSamplePeriodErrorsAreLocated) {
   EXPECT_NE(r.err.find("rover4.yaml:5:"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("does not match the file name 'steps_batt-12.3.csv'"), std::string::npos) << r.err;
 
-  m = Manifest();
+  m = ForeignManifest();
   m.replace(m.find("batt-([0-9.]+)"), 14, "batt-[0-9.]+");
   WriteFile(tmp_ / "rover4.yaml", m);
   r = RunCli("inspect " + Q(tmp_ / "rover4.yaml"));
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("channels.vbatt.from_filename: pattern 'batt-[0-9.]+' has no group"), std::string::npos) << r.err;
 
-  m = Manifest();
+  m = ForeignManifest();
   m.replace(m.find("sample_period: 'sample_period#1'"), 32, "sample_period: 'sample_period#1 - 0.02'");
   WriteFile(tmp_ / "rover4.yaml", m);
   r = RunCli("inspect " + Q(tmp_ / "rover4.yaml"));

@@ -22,7 +22,7 @@ using ::omnitune::testing::TempDir;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-const std::string kSim = SourceDir() + "/datasets/sim-5dpo/dataset.yaml";
+const std::string kSimDataset = SourceDir() + "/datasets/sim-5dpo/dataset.yaml";
 
 // Entries of `dir` other than `keep` (a temporary folder left behind shows up here).
 int OtherEntries(const std::string& dir, const std::string& keep) {
@@ -38,21 +38,21 @@ TEST(PipelineSteps, IdentThenTuneInProcessGivesTheControllerTheCommandsWrite) {
   GlobalOptions g;
   g.quiet = true;
   IdentStepOptions io;
-  io.manifest = kSim;
+  io.manifest = kSimDataset;
   const IdentStepResult ident = RunIdentStep(io, g);
   ASSERT_GT(ident.report.valid_count(), 0u);
   const tuning::ModelsInput models = tuning::ParseModels(ident.document, "models.json");
   ASSERT_TRUE(models.has_body);
   DeadzoneStepOptions dzo;
-  dzo.manifest = kSim;
+  dzo.manifest = kSimDataset;
   const DeadzoneStepResult dz = RunDeadzoneStep(dzo, g);
   ASSERT_TRUE(dz.failures.empty());
   TuneStepOptions to;
   const TuneStepResult tune = RunTuneStep(to, models, DeadzoneInputOf(dz, "deadzone.json"), g);
   ASSERT_EQ(tune.result.status, tuning::TuneResult::Status::kOk);
 
-  ASSERT_EQ(RunCli("-q ident '" + kSim + "' -o '" + (dir / "models.json") + "'").code, 0);
-  ASSERT_EQ(RunCli("-q deadzone '" + kSim + "' -o '" + (dir / "deadzone.json") + "'").code, 0);
+  ASSERT_EQ(RunCli("-q ident '" + kSimDataset + "' -o '" + (dir / "models.json") + "'").code, 0);
+  ASSERT_EQ(RunCli("-q deadzone '" + kSimDataset + "' -o '" + (dir / "deadzone.json") + "'").code, 0);
   const auto t = RunCli("-q tune --models '" + (dir / "models.json") + "' --deadzone '" + (dir / "deadzone.json") +
                         "' -o '" + (dir / "controller.yaml") + "'");
   ASSERT_EQ(t.code, 0) << t.err;
@@ -76,7 +76,7 @@ TEST(PipelineSteps, ParseModelsNamesTheFileItStandsFor) {
 // work folder: the step's message and exit code 2, and no folder left.
 TEST(PipelineSteps, AFailingStepGivesItsOwnMessageAndLeavesNoFolder) {
   TempDir dir;
-  const auto r = RunCli("-q pipeline '" + kSim + "' -o '" + (dir / "out") +
+  const auto r = RunCli("-q pipeline '" + kSimDataset + "' -o '" + (dir / "out") +
                         "' --plant ideal --validate-args=--trajectory,square,--speeds,-1");
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.err, HasSubstr("omnitune validate: error: --speeds: "));
@@ -89,12 +89,12 @@ TEST(PipelineSteps, AFailingStepGivesItsOwnMessageAndLeavesNoFolder) {
 // --tune-args and --validate-args are read by the steps' own option definitions before any work.
 TEST(PipelineSteps, AnUnknownStepOptionFailsBeforeAnyWork) {
   TempDir dir;
-  const auto r = RunCli("-q pipeline '" + kSim + "' -o '" + (dir / "out") + "' --tune-args=--settling,0.5");
+  const auto r = RunCli("-q pipeline '" + kSimDataset + "' -o '" + (dir / "out") + "' --tune-args=--settling,0.5");
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.err, HasSubstr("--tune-args: '--settling' is not an option of tune"));
   EXPECT_THAT(r.err, Not(HasSubstr("pipeline: ident")));
   EXPECT_EQ(OtherEntries(dir.path(), ""), 0);
-  const auto v = RunCli("-q pipeline '" + kSim + "' -o '" + (dir / "out") + "' --validate-args=--speeds,fast");
+  const auto v = RunCli("-q pipeline '" + kSimDataset + "' -o '" + (dir / "out") + "' --validate-args=--speeds,fast");
   EXPECT_EQ(v.code, 2);
   EXPECT_THAT(v.err, HasSubstr("--validate-args: "));
   EXPECT_THAT(v.err, HasSubstr("fast"));
@@ -106,7 +106,7 @@ TEST(PipelineSteps, AnUnknownStepOptionFailsBeforeAnyWork) {
 // tune (an option whose "given" state matters: --wheel-period).
 TEST(PipelineSteps, ARejectedValidationGivesExitOneWithTheReport) {
   TempDir dir;
-  const auto r = RunCli("-q pipeline '" + kSim + "' -o '" + (dir / "out") +
+  const auto r = RunCli("-q pipeline '" + kSimDataset + "' -o '" + (dir / "out") +
                         "' --plant ideal --tune-args=--wheel-period,0.02"
                         " --validate-args=--trajectory,square,--speeds,1.0,--max-distance-error,1e-6");
   EXPECT_EQ(r.code, 1) << r.err;

@@ -8,11 +8,12 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include "testing/constants.h"
 
 namespace omnitune::control {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using omnitune::testing::kPi;
 // The paper prints four decimals.
 constexpr double kPaperTol = 5e-5;
 // Round trips are exact up to a few ulps of the wheel-speed magnitudes (~100 rad/s).

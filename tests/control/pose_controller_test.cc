@@ -7,13 +7,14 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include "testing/constants.h"
 
 namespace omnitune::control {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using omnitune::testing::kPi;
 // Exact polynomial data through least squares and a few products: rounding only.
-constexpr double kTol = 1e-9;
+constexpr double kPoseTol = 1e-9;
 
 PoseControllerParams Params(FeedForwardMode mode = FeedForwardMode::kFull, int window = 8) {
   PoseControllerParams p;
@@ -46,9 +47,9 @@ TEST(PoseController, OnAStraightLineTheCommandIsTheFeedForwardVelocity) {
   EXPECT_NEAR(c.index, 12.5, 1e-12);
   EXPECT_NEAR(c.reference.x, 0.5, 1e-12);
   EXPECT_NEAR(c.error_R.x, 0.0, 1e-12);
-  EXPECT_NEAR(c.body.v, 1.0 / 1.019650, kTol);  // FF of eq. 9: (v + tau a) / K with a = 0
-  EXPECT_NEAR(c.body.vn, 0.0, kTol);
-  EXPECT_NEAR(c.body.w, 0.0, kTol);
+  EXPECT_NEAR(c.body.v, 1.0 / 1.019650, kPoseTol);  // FF of eq. 9: (v + tau a) / K with a = 0
+  EXPECT_NEAR(c.body.vn, 0.0, kPoseTol);
+  EXPECT_NEAR(c.body.w, 0.0, kPoseTol);
   const WheelVector expected = pc.kinematics().WheelSpeeds(c.body);
   ASSERT_EQ(c.wheel_speeds.size(), 3);
   for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(c.wheel_speeds[i], expected[i]);
@@ -63,11 +64,11 @@ TEST(PoseController, ErrorAndFeedForwardAreInTheRobotFrame) {
   EXPECT_NEAR(c.error_R.x, 0.0, 1e-12);
   EXPECT_NEAR(c.error_R.y, -0.1, 1e-12);
   EXPECT_NEAR(c.error_R.theta, -kPi / 2.0, 1e-12);
-  EXPECT_NEAR(c.feedforward.v, 0.0, kTol);
-  EXPECT_NEAR(c.feedforward.vn, -1.0 / p.vn.K, kTol);
+  EXPECT_NEAR(c.feedforward.v, 0.0, kPoseTol);
+  EXPECT_NEAR(c.feedforward.vn, -1.0 / p.vn.K, kPoseTol);
   // First sample: no derivative term.
-  EXPECT_NEAR(c.body.vn, p.vn.Kc * -0.1 - 1.0 / p.vn.K, kTol);
-  EXPECT_NEAR(c.body.w, p.w.Kc * -kPi / 2.0, kTol);
+  EXPECT_NEAR(c.body.vn, p.vn.Kc * -0.1 - 1.0 / p.vn.K, kPoseTol);
+  EXPECT_NEAR(c.body.w, p.w.Kc * -kPi / 2.0, kPoseTol);
 }
 
 TEST(PoseController, SpeedScaleSetsTheTimeScale) {
@@ -77,7 +78,7 @@ TEST(PoseController, SpeedScaleSetsTheTimeScale) {
   const PoseControlCommand c = pc.Update({0.2, 0.0, 0.0}, 0.4);  // u = 5
   EXPECT_NEAR(c.index, 5.0, 1e-12);
   EXPECT_NEAR(c.reference.x, 0.2, 1e-12);
-  EXPECT_NEAR(c.body.v, 0.5 / 1.019650, kTol);
+  EXPECT_NEAR(c.body.v, 0.5 / 1.019650, kPoseTol);
 }
 
 TEST(PoseController, InterpolatesTheReferenceAlongTheShortestTurn) {
@@ -130,16 +131,16 @@ TEST(PoseController, DerivativeStartsAtTheFirstSampleWithoutKick) {
   hold.poses = {{1.0, 0.0, 0.0}};
   pc.Start(hold, 0.0);
   // A 1 m error at the first sample: P only (a raw difference from 0 would add Kc Td / T).
-  EXPECT_NEAR(pc.Update({0.0, 0.0, 0.0}, 0.0).body.v, p.v.Kc * 1.0, kTol);
+  EXPECT_NEAR(pc.Update({0.0, 0.0, 0.0}, 0.0).body.v, p.v.Kc * 1.0, kPoseTol);
   // Same error: derivative zero.
-  EXPECT_NEAR(pc.Update({0.0, 0.0, 0.0}, 0.04).body.v, p.v.Kc * 1.0, kTol);
+  EXPECT_NEAR(pc.Update({0.0, 0.0, 0.0}, 0.04).body.v, p.v.Kc * 1.0, kPoseTol);
   // Error shrinks by 0.02 m in one period: derivative -0.5 m/s.
-  EXPECT_NEAR(pc.Update({0.02, 0.0, 0.0}, 0.08).body.v, p.v.Kc * (0.98 + p.v.Td * -0.5), kTol);
+  EXPECT_NEAR(pc.Update({0.02, 0.0, 0.0}, 0.08).body.v, p.v.Kc * (0.98 + p.v.Td * -0.5), kPoseTol);
   // A new trajectory resets the derivative: no kick from the jump in the error.
   Trajectory far;
   far.poses = {{3.0, 0.0, 0.0}};
   pc.Start(far, 0.12);
-  EXPECT_NEAR(pc.Update({0.02, 0.0, 0.0}, 0.12).body.v, p.v.Kc * 2.98, kTol);
+  EXPECT_NEAR(pc.Update({0.02, 0.0, 0.0}, 0.12).body.v, p.v.Kc * 2.98, kPoseTol);
 }
 
 TEST(PoseController, HeadingErrorDerivativeIsWrapped) {
@@ -151,7 +152,7 @@ TEST(PoseController, HeadingErrorDerivativeIsWrapped) {
   (void)pc.Update({0.0, 0.0, -kPi + 0.01}, 0.0);  // error wrap(pi - (-pi + 0.01)) = -0.01
   const PoseControlCommand c = pc.Update({0.0, 0.0, kPi - 0.01}, 0.04);  // error +0.01
   EXPECT_NEAR(c.error_R.theta, 0.01, 1e-12);
-  EXPECT_NEAR(c.body.w, p.w.Kc * (0.01 + p.w.Td * 0.02 / 0.04), kTol);
+  EXPECT_NEAR(c.body.w, p.w.Kc * (0.01 + p.w.Td * 0.02 / 0.04), kPoseTol);
 }
 
 TEST(PoseController, FilteredDerivative) {
@@ -163,9 +164,9 @@ TEST(PoseController, FilteredDerivative) {
   pc.Start(hold, 0.0);
   (void)pc.Update({0.0, 0.0, 0.0}, 0.0);
   // Raw derivative -0.5 m/s, filtered 0.5 * 0 + 0.5 * -0.5.
-  EXPECT_NEAR(pc.Update({0.02, 0.0, 0.0}, 0.04).body.v, p.v.Kc * (0.98 + p.v.Td * -0.25), kTol);
+  EXPECT_NEAR(pc.Update({0.02, 0.0, 0.0}, 0.04).body.v, p.v.Kc * (0.98 + p.v.Td * -0.25), kPoseTol);
   // Then no change: 0.5 * -0.25.
-  EXPECT_NEAR(pc.Update({0.02, 0.0, 0.0}, 0.08).body.v, p.v.Kc * (0.98 + p.v.Td * -0.125), kTol);
+  EXPECT_NEAR(pc.Update({0.02, 0.0, 0.0}, 0.08).body.v, p.v.Kc * (0.98 + p.v.Td * -0.125), kPoseTol);
 }
 
 // x = a (u / K_T)^2 / 2 in time: constant acceleration a = 0.5 m/s^2 from rest.
@@ -185,10 +186,10 @@ TEST(PoseController, FeedForwardModesOnAConstantAcceleration) {
   const PoseAxisParams axis = Params().v;
   PoseController full(Params(FeedForwardMode::kFull));
   full.Start(Parabola(200, accel), 0.0);
-  EXPECT_NEAR(full.Update(on_track, t).feedforward.v, (0.5 + axis.tau * accel) / axis.K, kTol);
+  EXPECT_NEAR(full.Update(on_track, t).feedforward.v, (0.5 + axis.tau * accel) / axis.K, kPoseTol);
   PoseController velocity(Params(FeedForwardMode::kVelocity));
   velocity.Start(Parabola(200, accel), 0.0);
-  EXPECT_NEAR(velocity.Update(on_track, t).feedforward.v, 0.5 / axis.K, kTol);
+  EXPECT_NEAR(velocity.Update(on_track, t).feedforward.v, 0.5 / axis.K, kPoseTol);
   PoseController none(Params(FeedForwardMode::kNone));
   none.Start(Parabola(200, accel), 0.0);
   EXPECT_EQ(none.Update(on_track, t).feedforward.v, 0.0);
@@ -201,7 +202,7 @@ TEST(PoseController, FeedForwardModesOnAConstantAcceleration) {
   const double bias = 1.0 - 784.0 / 4676.0;  // S3 / S4 for M = 8
   const double paper_accel = accel * bias / 25.0;
   EXPECT_NEAR(paper.Update(on_track, t).feedforward.v,
-              (centre_velocity + axis.tau * paper_accel) / axis.K, kTol);
+              (centre_velocity + axis.tau * paper_accel) / axis.K, kPoseTol);
 }
 
 TEST(PoseController, SetWindowRecomputesThePseudoInverses) {
@@ -284,15 +285,15 @@ TEST(PoseController, FullModeAddsTheTurningFrameTerm) {
   PoseController full(Params(FeedForwardMode::kFull));
   full.Start(t, 0.0);
   const PoseControlCommand c = full.Update(on_track, 1.0);
-  EXPECT_NEAR(c.feedforward.v, (std::cos(th) + v.tau * 0.5 * -std::sin(th)) / v.K, kTol);
-  EXPECT_NEAR(c.feedforward.vn, (-std::sin(th) - vn.tau * 0.5 * std::cos(th)) / vn.K, kTol);
+  EXPECT_NEAR(c.feedforward.v, (std::cos(th) + v.tau * 0.5 * -std::sin(th)) / v.K, kPoseTol);
+  EXPECT_NEAR(c.feedforward.vn, (-std::sin(th) - vn.tau * 0.5 * std::cos(th)) / vn.K, kPoseTol);
   PoseControllerParams p = Params(FeedForwardMode::kFull);
   p.frame_rotation_term = false;
   PoseController rotated_only(p);
   rotated_only.Start(t, 0.0);
   const PoseControlCommand r = rotated_only.Update(on_track, 1.0);
-  EXPECT_NEAR(r.feedforward.v, std::cos(th) / v.K, kTol);
-  EXPECT_NEAR(r.feedforward.vn, -std::sin(th) / vn.K, kTol);
+  EXPECT_NEAR(r.feedforward.v, std::cos(th) / v.K, kPoseTol);
+  EXPECT_NEAR(r.feedforward.vn, -std::sin(th) / vn.K, kPoseTol);
 }
 
 void ExpectInvalid(const PoseControllerParams& p, const std::string& needle) {

@@ -12,7 +12,7 @@ namespace omnitune::control {
 namespace {
 
 // Hand-computed values below are exact in a few ulps; 1e-12 V is far below anything physical.
-constexpr double kTol = 1e-12;
+constexpr double kWheelTol = 1e-12;
 
 WheelPiParams HandParams() {
   WheelPiParams p;
@@ -26,20 +26,20 @@ WheelPiParams HandParams() {
 
 TEST(DeadZoneCompensation, FollowsAlgorithm1) {
   const DeadZoneCompensation dz{1.3030, 0.5212};
-  EXPECT_NEAR(CompensateDeadZone(2.0, dz), 2.0 - 0.5212 + 1.3030, kTol);
-  EXPECT_NEAR(CompensateDeadZone(-2.0, dz), -2.0 + 0.5212 - 1.3030, kTol);
-  EXPECT_NEAR(CompensateDeadZone(0.25, dz), 0.25 * 1.3030 / 0.5212, kTol);
-  EXPECT_NEAR(CompensateDeadZone(-0.25, dz), -0.25 * 1.3030 / 0.5212, kTol);
+  EXPECT_NEAR(CompensateDeadZone(2.0, dz), 2.0 - 0.5212 + 1.3030, kWheelTol);
+  EXPECT_NEAR(CompensateDeadZone(-2.0, dz), -2.0 + 0.5212 - 1.3030, kWheelTol);
+  EXPECT_NEAR(CompensateDeadZone(0.25, dz), 0.25 * 1.3030 / 0.5212, kWheelTol);
+  EXPECT_NEAR(CompensateDeadZone(-0.25, dz), -0.25 * 1.3030 / 0.5212, kWheelTol);
   EXPECT_EQ(CompensateDeadZone(0.0, dz), 0.0);
   // Continuous at the band edges, where both branches give +/- V0.
-  EXPECT_NEAR(CompensateDeadZone(0.5212, dz), 1.3030, kTol);
-  EXPECT_NEAR(CompensateDeadZone(-0.5212, dz), -1.3030, kTol);
+  EXPECT_NEAR(CompensateDeadZone(0.5212, dz), 1.3030, kWheelTol);
+  EXPECT_NEAR(CompensateDeadZone(-0.5212, dz), -1.3030, kWheelTol);
   EXPECT_NEAR(CompensateDeadZone(0.5212 + 1e-9, dz), 1.3030 + 1e-9, 1e-12);
   // Vd = 0: a pure offset of V0 outside 0, and 0 V at 0 (Algorithm 1 would give -V0 here).
   const DeadZoneCompensation step{1.5, 0.0};
   EXPECT_EQ(CompensateDeadZone(0.0, step), 0.0);
-  EXPECT_NEAR(CompensateDeadZone(0.1, step), 1.6, kTol);
-  EXPECT_NEAR(CompensateDeadZone(-0.1, step), -1.6, kTol);
+  EXPECT_NEAR(CompensateDeadZone(0.1, step), 1.6, kWheelTol);
+  EXPECT_NEAR(CompensateDeadZone(-0.1, step), -1.6, kWheelTol);
   // Disabled: the identity.
   EXPECT_EQ(CompensateDeadZone(0.7, DeadZoneCompensation{}), 0.7);
 }
@@ -50,9 +50,9 @@ TEST(DeadZoneCompensation, ComposedWithTheDeadZoneIsIdentityOutsideTheBand) {
   const DeadZoneCompensation dz{1.3030, 0.5212};
   for (double v_mot = 0.6; v_mot < 20.0; v_mot += 0.37) {
     const double v = CompensateDeadZone(v_mot, dz);
-    EXPECT_NEAR(v - dz.V0, v_mot - dz.Vd, kTol);
+    EXPECT_NEAR(v - dz.V0, v_mot - dz.Vd, kWheelTol);
     const double vn = CompensateDeadZone(-v_mot, dz);
-    EXPECT_NEAR(vn + dz.V0, -v_mot + dz.Vd, kTol);
+    EXPECT_NEAR(vn + dz.V0, -v_mot + dz.Vd, kWheelTol);
   }
 }
 
@@ -75,8 +75,8 @@ TEST(WheelPi, MatchesHandComputedSequence) {
   for (const Step& s : steps) {
     SCOPED_TRACE("step " + std::to_string(++k));
     const WheelPiCommand c = pi.Update(s.ref, s.meas);
-    EXPECT_NEAR(c.voltage, s.voltage, kTol);
-    EXPECT_NEAR(pi.integral(), s.integral, kTol);
+    EXPECT_NEAR(c.voltage, s.voltage, kWheelTol);
+    EXPECT_NEAR(pi.integral(), s.integral, kWheelTol);
     EXPECT_EQ(c.saturated, s.saturated);
     EXPECT_EQ(c.in_dead_band, s.in_band);
   }
@@ -90,8 +90,8 @@ TEST(WheelPi, ZeroReferenceResetIsOptional) {
   WheelPi pi(p);
   (void)pi.Update(2.0, 0.0);  // I = 0.1
   const WheelPiCommand c = pi.Update(0.0, 0.0);
-  EXPECT_NEAR(pi.integral(), 0.1, kTol);
-  EXPECT_NEAR(c.voltage, 0.1 * 2.5, kTol);  // V_mot = I = 0.1, in the band
+  EXPECT_NEAR(pi.integral(), 0.1, kWheelTol);
+  EXPECT_NEAR(c.voltage, 0.1 * 2.5, kWheelTol);  // V_mot = I = 0.1, in the band
 }
 
 // A wheel that cannot reach the reference (stalled): the integrator must stay bounded.
@@ -149,7 +149,7 @@ TEST(WheelPi, NonFiniteInputsCommandZeroAndKeepState) {
   (void)pi.Update(2.0, 0.0);
   const WheelPiCommand c = pi.Update(std::numeric_limits<double>::quiet_NaN(), 0.0);
   EXPECT_EQ(c.voltage, 0.0);
-  EXPECT_NEAR(pi.integral(), 0.1, kTol);
+  EXPECT_NEAR(pi.integral(), 0.1, kWheelTol);
 }
 
 TEST(WheelPi, InfiniteTiIsProportionalOnly) {
@@ -157,7 +157,7 @@ TEST(WheelPi, InfiniteTiIsProportionalOnly) {
   p.Ti = std::numeric_limits<double>::infinity();
   p.dead_zone = {};
   WheelPi pi(p);
-  for (int k = 0; k < 5; ++k) EXPECT_NEAR(pi.Update(2.0, 0.0).voltage, 1.0, kTol);
+  for (int k = 0; k < 5; ++k) EXPECT_NEAR(pi.Update(2.0, 0.0).voltage, 1.0, kWheelTol);
   EXPECT_EQ(pi.integral(), 0.0);
 }
 

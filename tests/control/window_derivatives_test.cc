@@ -6,11 +6,12 @@
 #include <cmath>
 #include <stdexcept>
 #include <vector>
+#include "testing/constants.h"
 
 namespace omnitune::control {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using omnitune::testing::kPi;
 // Least-squares solutions of exact polynomial data: rounding only, relative to values ~1-100.
 constexpr double kExactTol = 1e-9;
 

@@ -13,6 +13,7 @@
 #include "testing/error_of.h"
 #include "testing/test_util.h"
 #include "tuning/paper_fixtures.h"
+#include "testing/constants.h"
 
 namespace omnitune::tuning {
 namespace {
@@ -24,7 +25,7 @@ using omnitune::testing::Replace;
 using omnitune::testing::TempDir;
 using omnitune::testing::WriteFile;
 
-constexpr double kPrinted4 = 0.5e-4;
+using omnitune::testing::kPrinted4;
 
 struct Fixture : ::testing::Test {
   TempDir dir;

@@ -5,11 +5,12 @@
 #include <cstdio>
 
 #include "omnitune/tuning/margins.h"
+#include "testing/constants.h"
 
 namespace omnitune::tuning {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using omnitune::testing::kPi;
 // Crossings are refined by bisection to ~1e-13 relative; 1e-8 leaves room for the grid.
 constexpr double kRefined = 1e-8;
 

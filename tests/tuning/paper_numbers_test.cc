@@ -7,13 +7,14 @@
 #include "omnitune/tuning/bessel_pd.h"
 #include "omnitune/tuning/feedforward.h"
 #include "omnitune/tuning/imc_pi.h"
+#include "testing/constants.h"
 
 namespace omnitune::tuning {
 namespace {
 
 // The paper prints 4 decimals; our inputs are the unrounded medians, so the match is to half
 // a unit of the printed last digit.
-constexpr double kPrinted4 = 0.5e-4;
+using omnitune::testing::kPrinted4;
 // NOTES.md prints the fitted-K gains to 6 significant digits, from the authors' unrounded
 // medians; ours are the 6-digit medians (relative rounding up to 5e-6 each in K and tau), so
 // the comparison is relative at 1e-5.

@@ -10,11 +10,12 @@
 
 #include "omnitune/tuning/reference_trajectories.h"
 #include "testing/test_util.h"
+#include "testing/constants.h"
 
 namespace omnitune::tuning {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using omnitune::testing::kPi;
 
 TEST(TrackingMetrics, ConstantOffsetAndHeadingError) {
   std::vector<control::Pose> path, robot;
