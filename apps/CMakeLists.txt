@@ -7,6 +7,9 @@ target_link_libraries(omnitune_app PUBLIC
   omnitune::control omnitune::common omnitune::ident omnitune::tuning omnitune::plant
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json yaml-cpp)
 omnitune_set_warnings(omnitune_app)
+# The front end parses, prints and builds documents; the work is in the libraries. -O2 instead of
+# the Release -O3 shortens the first build; docs/building.md has both measurements.
+target_compile_options(omnitune_app PRIVATE $<$<CONFIG:Release>:-O2>)
 # The modules loaded on demand are built with anything that links the front end.
 add_dependencies(omnitune_app omnitune_physics omnitune_plot)
 
