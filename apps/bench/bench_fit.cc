@@ -55,6 +55,19 @@ void BM_FitStep(benchmark::State& state) {
 }
 BENCHMARK(BM_FitStep)->Arg(100)->Arg(300)->Arg(1000)->Unit(benchmark::kMicrosecond);
 
+// BM_FitStep through a ceres::Problem for every pass (StepFitOptions::tiny_solver = false): the
+// cost of the Problem/Evaluator layer that the TinySolver default avoids, same numbers.
+void BM_FitStepProblem(benchmark::State& state) {
+  const StepFitData d = Segment(static_cast<std::size_t>(state.range(0)), false);
+  omnitune::ident::StepFitOptions o;
+  o.tiny_solver = false;
+  for (auto _ : state) {
+    auto r = omnitune::ident::FitStep(d, o);
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_FitStepProblem)->Arg(300)->Unit(benchmark::kMicrosecond);
+
 // The same with a third of the samples doubled (the body-step case: rejection path).
 void BM_FitStepExcessReads(benchmark::State& state) {
   const StepFitData d = Segment(static_cast<std::size_t>(state.range(0)), true);

@@ -3,6 +3,7 @@
 #include "step_interval.h"
 
 #include <ceres/ceres.h>
+#include <ceres/tiny_solver.h>
 #include <Eigen/Dense>
 
 #include <algorithm>
@@ -105,35 +106,51 @@ class StepCost final : public ceres::CostFunction {
   }
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    double* jp = jacobians != nullptr ? jacobians[0] : nullptr;
+    double* jl = jacobians != nullptr ? jacobians[1] : nullptr;
+    // Ceres' blocks are row-major: 3 entries per residual for {K, tau, y0}, one for L.
+    return EvaluateAt(parameters[0], parameters[1][0], residuals, jp, 3, 1, jl);
+  }
+
+  /// Residuals at {K, tau, y0} = p and L, and the Jacobian entries that are asked for: the
+  /// derivative of residual j by p[c] goes to jp[j * row_stride + c * col_stride], by L to jl[j].
+  bool EvaluateAt(const double* p, double L, double* residuals, double* jp, std::ptrdiff_t row_stride,
+                  std::ptrdiff_t col_stride, double* jl) const {
     // The loops are instantiated per case (loss, kept subset, which Jacobians) so that none of
     // these tests runs per sample.
     const bool masked = !keep_.empty();
-    double* jp = jacobians != nullptr ? jacobians[0] : nullptr;
-    double* jl = jacobians != nullptr ? jacobians[1] : nullptr;
-    if (jp == nullptr && jl == nullptr) return Dispatch<Derivatives::kNone>(masked, parameters, residuals, jp, jl);
-    // With L fixed (--dead-time zero) Ceres asks for no L column: its sensitivity is not carried.
-    if (jl == nullptr) return Dispatch<Derivatives::kWithoutL>(masked, parameters, residuals, jp, jl);
-    return Dispatch<Derivatives::kWithL>(masked, parameters, residuals, jp, jl);
+    const Strides st{p, L, row_stride, col_stride};
+    if (jp == nullptr && jl == nullptr) return Dispatch<Derivatives::kNone>(masked, st, residuals, jp, jl);
+    // With L fixed (--dead-time zero) no L column is asked for: its sensitivity is not carried.
+    if (jl == nullptr) return Dispatch<Derivatives::kWithoutL>(masked, st, residuals, jp, jl);
+    return Dispatch<Derivatives::kWithL>(masked, st, residuals, jp, jl);
   }
 
  private:
   enum class Derivatives { kNone, kWithoutL, kWithL };
+  struct Strides {
+    const double* p;
+    double L;
+    std::ptrdiff_t row, col;
+  };
 
   template <Derivatives kDerivatives>
-  bool Dispatch(bool masked, double const* const* parameters, double* residuals, double* jp, double* jl) const {
-    if (cauchy_) return masked ? Run<true, true, kDerivatives>(parameters, residuals, jp, jl)
-                               : Run<true, false, kDerivatives>(parameters, residuals, jp, jl);
-    return masked ? Run<false, true, kDerivatives>(parameters, residuals, jp, jl)
-                  : Run<false, false, kDerivatives>(parameters, residuals, jp, jl);
+  bool Dispatch(bool masked, const Strides& st, double* residuals, double* jp, double* jl) const {
+    if (cauchy_) return masked ? Run<true, true, kDerivatives>(st, residuals, jp, jl)
+                               : Run<true, false, kDerivatives>(st, residuals, jp, jl);
+    return masked ? Run<false, true, kDerivatives>(st, residuals, jp, jl)
+                  : Run<false, false, kDerivatives>(st, residuals, jp, jl);
   }
 
   template <bool kCauchy, bool kMasked, Derivatives kDerivatives>
-  bool Run(double const* const* parameters, double* residuals, double* jp, double* jl) const {
+  bool Run(const Strides& st, double* residuals, double* jp, double* jl) const {
     constexpr bool kJacobian = kDerivatives != Derivatives::kNone;
-    const double K = parameters[0][0];
-    const double tau = parameters[0][1];
-    const double y0 = parameters[0][2];
-    const double L = parameters[1][0];
+    const double K = st.p[0];
+    const double tau = st.p[1];
+    const double y0 = st.p[2];
+    const double L = st.L;
+    const std::ptrdiff_t rs = st.row;
+    const std::ptrdiff_t cs = st.col;
     const double delay = L / T_;
     const double whole = std::floor(delay);
     const double f = delay - whole;
@@ -180,9 +197,10 @@ class StepCost final : public ceres::CostFunction {
         if constexpr (kJacobian) {
           const double c = -dr * inv_scale_;  // d r / d y_hat
           if (jp != nullptr) {
-            jp[3 * j + 0] = c * x;
-            jp[3 * j + 1] = c * K * xt;
-            jp[3 * j + 2] = c;
+            double* row = jp + static_cast<std::ptrdiff_t>(j) * rs;
+            row[0] = c * x;
+            row[cs] = c * K * xt;
+            row[2 * cs] = c;
           }
           if (jl != nullptr) jl[j] = c * K * xl;
         }
@@ -229,11 +247,27 @@ struct Bounds {
   double tau_min, tau_max, L_max;
 };
 
-// One solve from x; returns the summary.
+// What a pass reports: the figures FitStep keeps of it.
+struct PassSummary {
+  bool converged = false;
+  int iterations = 0;
+  double final_cost = kNaN;
+  std::string message;
+  bool problem = false;  // solved through a ceres::Problem
+};
+
+// The stopping rules of both solvers: the mode-seeking passes only place the least-squares pass
+// (or the band) in the right basin, so a looser stop saves iterations there; the final
+// least-squares pass converges tightly.
+double FunctionTolerance(bool cauchy) { return cauchy ? 1e-6 : 1e-9; }
+double ParameterTolerance(bool cauchy) { return cauchy ? 1e-6 : 1e-9; }
+constexpr double kGradientTolerance = 1e-12;
+
+// One solve from x through a ceres::Problem (bounds as Ceres' box constraints).
 // `keep` empty: all samples; `cauchy`: per-sample Cauchy loss at `scale`, else least squares.
-ceres::Solver::Summary Solve(const StepFitData& data, const DelayedInput& input, double T,
-                             const std::vector<std::uint8_t>& keep, double scale, bool cauchy, const Bounds& bounds,
-                             const StepFitOptions& options, Params& x) {
+PassSummary SolveProblem(const StepFitData& data, const DelayedInput& input, double T,
+                         const std::vector<std::uint8_t>& keep, double scale, bool cauchy, const Bounds& bounds,
+                         const StepFitOptions& options, Params& x) {
   std::size_t m = data.y.size();
   if (!keep.empty()) m = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), std::uint8_t{1}));
   auto problem = std::make_unique<ceres::Problem>();
@@ -256,11 +290,9 @@ ceres::Solver::Summary Solve(const StepFitData& data, const DelayedInput& input,
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // n x 4: the normal equations are tiny
   so.max_num_iterations = options.max_iterations;
-  // The mode-seeking passes only place the least-squares pass (or the band) in the right basin:
-  // a looser stop saves iterations there; the final least-squares pass converges tightly.
-  so.function_tolerance = cauchy ? 1e-6 : 1e-9;
-  so.gradient_tolerance = 1e-12;
-  so.parameter_tolerance = cauchy ? 1e-6 : 1e-9;
+  so.function_tolerance = FunctionTolerance(cauchy);
+  so.gradient_tolerance = kGradientTolerance;
+  so.parameter_tolerance = ParameterTolerance(cauchy);
   // No Jacobi scaling of the columns: with 3-4 parameters the Levenberg-Marquardt diagonal
   // already regularises by the same column norms, and the scaling was 5 % of the fit's time
   // (perf, BM_FitStep/300); the real-log fits agree with the scaled ones to 1e-7 relative.
@@ -273,7 +305,140 @@ ceres::Solver::Summary Solve(const StepFitData& data, const DelayedInput& input,
   so.max_num_line_search_step_size_iterations = 0;
   ceres::Solver::Summary summary;
   ceres::Solve(so, problem.get(), &summary);
-  return summary;
+  PassSummary out;
+  out.converged = summary.termination_type == ceres::CONVERGENCE || summary.termination_type == ceres::USER_SUCCESS;
+  out.iterations = static_cast<int>(summary.iterations.size());
+  out.final_cost = summary.final_cost;
+  out.message = summary.message;
+  return out;
+}
+
+// The same pass as a function for ceres::TinySolver, Ceres' dense Levenberg-Marquardt without
+// the Problem/Evaluator layer (per-iteration bookkeeping, validity checks and the Jacobian copy
+// were about a third of a fit). TinySolver follows the same trust-region rule as Ceres' LM
+// (radius 1e4, Nielsen's update, Marquardt diagonal clamped to [1e-6, 1e32]; its Jacobi scaling
+// leaves a Marquardt step unchanged) and the same step-size stop. Two of Ceres' rules it lacks
+// are supplied by the function:
+// - the relative function tolerance (TinySolver's is absolute): a trial point whose cost differs
+//   from the current one by at most tol x cost reports the current residuals, which TinySolver
+//   reads as no change and stops on without taking the step, as Ceres does;
+// - bounds: Ceres projects a step that leaves the box onto it, which TinySolver cannot do. A
+//   trial point outside the box ends the pass the same way, marked, and the caller solves it
+//   again through the Problem from the same start (steps into a bound are rare: an L of 0).
+template <int kParams>
+class TinyStepFunction {
+ public:
+  using Scalar = double;
+  enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = kParams };
+
+  TinyStepFunction(const StepCost& cost, int residuals, const Bounds& bounds, double L_fixed, double ftol)
+      : cost_(cost), m_(residuals), bounds_(bounds), L_fixed_(L_fixed), ftol_(ftol),
+        current_(static_cast<std::size_t>(residuals)) {}
+
+  [[nodiscard]] int NumResiduals() const { return m_; }
+  /// A trial point left the box: the pass is not Ceres' and must be redone.
+  [[nodiscard]] bool LeftTheBox() const { return left_box_; }
+
+  // Residuals and (J not null) the column-major m x kParams Jacobian.
+  bool operator()(const double* z, double* r, double* J) const {
+    const bool inside = z[1] >= bounds_.tau_min && z[1] <= bounds_.tau_max &&
+                        (kParams == 3 || (z[kParams - 1] >= 0.0 && z[kParams - 1] <= bounds_.L_max));
+    if (J == nullptr && have_current_ && (left_box_ || !inside)) {
+      left_box_ = true;
+      std::copy(current_.begin(), current_.end(), r);
+      return true;
+    }
+    const double L = kParams == 4 ? z[kParams - 1] : L_fixed_;
+    const std::ptrdiff_t m = m_;
+    double* jl = J != nullptr && kParams == 4 ? J + 3 * m : nullptr;
+    if (!inside || !cost_.EvaluateAt(z, L, r, J, 1, m, jl)) return false;
+    double cost = 0.0;
+    for (std::ptrdiff_t j = 0; j < m; ++j) cost += r[j] * r[j];
+    cost *= 0.5;
+    if (!std::isfinite(cost)) return false;
+    if (J != nullptr) {
+      std::copy(r, r + m, current_.begin());
+      current_cost_ = cost;
+      have_current_ = true;
+    } else if (have_current_ && std::abs(current_cost_ - cost) <= ftol_ * current_cost_) {
+      std::copy(current_.begin(), current_.end(), r);
+    }
+    return true;
+  }
+
+ private:
+  const StepCost& cost_;
+  int m_;
+  Bounds bounds_;
+  double L_fixed_;
+  double ftol_;
+  // Residuals and cost at TinySolver's current point (its last Jacobian evaluation).
+  mutable std::vector<double> current_;
+  mutable double current_cost_ = 0.0;
+  mutable bool have_current_ = false;
+  mutable bool left_box_ = false;
+};
+
+// TinySolver::Solve leaves its cost unset when the first evaluation fails (its gradient norm
+// stays -1, and the pass falls back); GCC's flow analysis flags that inside the Ceres header.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+// One pass with TinySolver from x. Returns nullopt when the Problem must do it: a step left the
+// box, a failed first evaluation, or no convergence within the iterations.
+template <int kParams>
+std::optional<PassSummary> SolveTiny(const StepCost& cost, int m, bool cauchy, const Bounds& bounds,
+                                     const StepFitOptions& options, Params& x) {
+  using Solver = ceres::TinySolver<TinyStepFunction<kParams>>;
+  const TinyStepFunction<kParams> f(cost, m, bounds, x.l[0], FunctionTolerance(cauchy));
+  Solver solver;
+  solver.options.max_num_iterations = options.max_iterations + 1;  // its loop counts from 1
+  // Only an unchanged cost (the function's relative rule, above) stops on the cost change.
+  solver.options.function_tolerance = std::numeric_limits<double>::denorm_min();
+  solver.options.parameter_tolerance = ParameterTolerance(cauchy);
+  solver.options.gradient_tolerance = kGradientTolerance;
+  solver.options.cost_threshold = 0.0;  // Ceres has no absolute cost stop
+  typename Solver::Parameters z;
+  z << x.p[0], x.p[1], x.p[2];
+  if constexpr (kParams == 4) z(3) = x.l[0];
+  const auto& summary = solver.Solve(f, &z);
+  if (f.LeftTheBox() || summary.status == Solver::HIT_MAX_ITERATIONS || summary.gradient_max_norm < 0.0 ||
+      !std::isfinite(summary.final_cost) || !z.allFinite()) {
+    return std::nullopt;
+  }
+  x.p[0] = z(0);
+  x.p[1] = z(1);
+  x.p[2] = z(2);
+  if constexpr (kParams == 4) x.l[0] = z(3);
+  PassSummary out;
+  out.converged = true;
+  out.iterations = summary.iterations;
+  out.final_cost = summary.final_cost;
+  out.message = "converged (TinySolver)";
+  return out;
+}
+#pragma GCC diagnostic pop
+
+// One solve from x: TinySolver with the analytic cost, the Problem for automatic
+// differentiation (the cross-check) or when TinySolver leaves the answer to it.
+PassSummary Solve(const StepFitData& data, const DelayedInput& input, double T,
+                  const std::vector<std::uint8_t>& keep, double scale, bool cauchy, const Bounds& bounds,
+                  const StepFitOptions& options, Params& x) {
+  if (options.tiny_solver && !options.autodiff) {
+    std::size_t m = data.y.size();
+    if (!keep.empty()) m = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), std::uint8_t{1}));
+    const StepCost cost(data, input, T, keep, scale, cauchy, static_cast<int>(m));
+    Params trial = x;
+    const std::optional<PassSummary> tiny = options.fit_dead_time
+                                                ? SolveTiny<4>(cost, static_cast<int>(m), cauchy, bounds, options, trial)
+                                                : SolveTiny<3>(cost, static_cast<int>(m), cauchy, bounds, options, trial);
+    if (tiny) {
+      x = trial;
+      return *tiny;
+    }
+  }
+  PassSummary out = SolveProblem(data, input, T, keep, scale, cauchy, bounds, options, x);
+  out.problem = true;
+  return out;
 }
 
 std::vector<double> Model(const StepFitData& data, double T, const Params& x) {
@@ -549,8 +714,9 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
 
   // 2. Mode-seeking pass over all samples (Cauchy loss at 1.5 noise deviations).
   const std::vector<std::uint8_t> all;
-  ceres::Solver::Summary summary = Solve(data, input, T, all, 1.5 * sigma0, true, bounds, options, x);
-  res.iterations += static_cast<int>(summary.iterations.size());
+  PassSummary summary = Solve(data, input, T, all, 1.5 * sigma0, true, bounds, options, x);
+  res.iterations += summary.iterations;
+  res.problem_passes += summary.problem ? 1 : 0;
   // Glitch model: conserved counts leave the mean residual of the mode-seeking model near zero
   // (a short read cancels a long one), excess reads push it up by the doubled fraction.
   {
@@ -595,7 +761,8 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
         }
         if (cnt >= 4.0) sigma = std::max(sigma0, std::sqrt(ss / cnt) / kTruncatedRms3);
         summary = Solve(data, input, T, all, 1.5 * std::max(sigma, quantum), true, bounds, options, x);
-        res.iterations += static_cast<int>(summary.iterations.size());
+        res.iterations += summary.iterations;
+        res.problem_passes += summary.problem ? 1 : 0;
         continue;
       }
       for (std::size_t k = 0; k < n; ++k) keep[k] = absr[k] <= options.outlier_threshold * sigma ? 1 : 0;
@@ -649,7 +816,8 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     summary = Solve(work, input, T, all, sigma, false, bounds, options, x);  // all kept: no mask
     cov_data = &work;
     cov_keep = keep;
-    res.iterations += static_cast<int>(summary.iterations.size());
+    res.iterations += summary.iterations;
+    res.problem_passes += summary.problem ? 1 : 0;
   }
 
   res.model = {x.p[0], x.p[1], x.l[0]};
@@ -657,9 +825,7 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
   res.cost = summary.final_cost;
   res.y_hat = Model(work, T, x);
   res.inlier = good;
-  res.status = summary.termination_type == ceres::CONVERGENCE || summary.termination_type == ceres::USER_SUCCESS
-                   ? StepFitStatus::kOk
-                   : StepFitStatus::kNotConverged;
+  res.status = summary.converged ? StepFitStatus::kOk : StepFitStatus::kNotConverged;
   res.message = summary.message;
   res.outliers = n - static_cast<std::size_t>(std::count(good.begin(), good.end(), std::uint8_t{1}));
 

@@ -169,6 +169,54 @@ TEST(StepFit, AnalyticDerivativesMatchAutomaticDifferentiation) {
   }
 }
 
+// ceres::TinySolver under Ceres' rules (the default) against ceres::Problem throughout, over a
+// seeded grid that includes true dead times of 0 (steps into the bound L >= 0: those passes go
+// through the Problem) and every glitch path, L free and fixed. The two solve the same problems
+// with the same Levenberg-Marquardt rules, so they agree to rounding; 1e-7 relative (absolute
+// for L and the L bounds, in seconds) leaves room for a different summation order, and any
+// change of path (another trust-region update, tolerance or bound rule) moves the Cauchy passes'
+// stopping points by far more (1e-4 and above).
+TEST(StepFit, TinySolverMatchesTheProblemPath) {
+  constexpr double kTol = 1e-7;
+  std::mt19937 rng(1317);
+  int via_tiny = 0;
+  int via_problem = 0;
+  for (bool fit_dead_time : {true, false}) {
+    for (double tau : {0.03, 0.12}) {
+      for (double L : {0.0, 0.017}) {
+        for (Glitch g : {Glitch::kNone, Glitch::kLateReads, Glitch::kExcessReads}) {
+          const Log log = MakeLog({2.7, tau, L, g, L > 0.0}, rng);
+          StepFitOptions tiny;
+          tiny.fit_dead_time = fit_dead_time;
+          StepFitOptions problem = tiny;
+          problem.tiny_solver = false;
+          const StepFitResult a = FitStep(log.data, tiny);
+          const StepFitResult b = FitStep(log.data, problem);
+          SCOPED_TRACE(::testing::Message() << "fit_dead_time=" << fit_dead_time << " tau=" << tau << " L=" << L
+                                            << " glitch=" << static_cast<int>(g));
+          ASSERT_EQ(a.status, b.status);
+          EXPECT_GT(b.problem_passes, 0);
+          EXPECT_EQ(a.glitches, b.glitches);
+          EXPECT_EQ(a.outliers, b.outliers);
+          EXPECT_EQ(a.merged, b.merged);
+          EXPECT_EQ(a.valid, b.valid) << a.reason << " / " << b.reason;
+          EXPECT_NEAR(a.model.K / b.model.K, 1.0, kTol);
+          EXPECT_NEAR(a.model.tau / b.model.tau, 1.0, kTol);
+          EXPECT_NEAR(a.model.L, b.model.L, kTol);
+          EXPECT_NEAR(a.K_ci95[1] / b.K_ci95[1], 1.0, kTol);
+          EXPECT_NEAR(a.tau_ci95[1] / b.tau_ci95[1], 1.0, kTol);
+          EXPECT_NEAR(a.L_ci95[1], b.L_ci95[1], kTol);
+          (a.problem_passes > 0 ? via_problem : via_tiny) += 1;
+        }
+      }
+    }
+  }
+  // Both routes are exercised: fits whose every pass stays inside the bounds, and fits with a
+  // pass that steps into one.
+  EXPECT_GT(via_tiny, 0);
+  EXPECT_GT(via_problem, 0);
+}
+
 TEST(StepFit, DeadTimeZeroIsThePapersModel) {
   std::mt19937 rng(7);
   const Log log = MakeLog({2.7, 0.2, 0.0, Glitch::kLateReads, false}, rng);

@@ -84,6 +84,11 @@ struct StepFitOptions {
   /// Derivatives by automatic differentiation (ceres::Jet through the simulation) instead of
   /// the analytic forward sensitivities; the same numbers, slower (kept as a cross-check).
   bool autodiff = false;
+  /// Solve each pass with ceres::TinySolver under Ceres' Levenberg-Marquardt rules, through a
+  /// ceres::Problem only when a step meets a bound of tau or L (and always with autodiff);
+  /// false: through a ceres::Problem throughout (the same numbers to about 1e-9, slower, kept
+  /// as a cross-check).
+  bool tiny_solver = true;
   /// Most solver iterations per pass, >= 1.
   int max_iterations = 100;
   /// Segment validity: fit percent below this is a poor fit [%], < 100. Off by default
@@ -177,6 +182,7 @@ struct StepFitResult {
   GlitchModel glitches = GlitchModel::kAuto;  ///< the model used (kConserve or kReject)
   double excess = 0.0;         ///< (|mean| - |level|) / max(|level|, |step|) of the settled output
   int iterations = 0;          ///< solver iterations over all passes
+  int problem_passes = 0;      ///< passes solved through a ceres::Problem (see tiny_solver)
   double cost = 0.0;           ///< final least-squares cost (0.5 sum of squared scaled residuals)
   bool valid = false;          ///< usable for the statistics
   std::string reason;          ///< why not valid ("" when valid)
