@@ -2,6 +2,7 @@
 #include "steps.h"
 
 #include "omnitune/common/input_check.h"
+#include "omnitune/common/parallel.h"
 #include "omnitune/tuning/margins.h"
 #include "omnitune/tuning/inputs.h"
 
@@ -9,6 +10,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <exception>
 #include <cstdio>
 #include <mutex>
 #include <limits>
@@ -353,9 +355,24 @@ namespace omnitune::app {
 LoadedDataset LoadDataset(const std::string& manifest, const GlobalOptions& g, const ident::LoadOptions& load) {
   LoadedDataset out;
   out.dataset = ident::LoadManifest(manifest);
-  for (const auto& x : out.dataset.experiments) {
-    out.logs.push_back(ident::LoadExperiment(out.dataset, x, load));
-    Note(g, "loaded " + x.file + " (" + std::to_string(out.logs.back().size()) + " samples)");
+  // The logs are read on every core (reading was a quarter of `ident`'s time). What the user
+  // sees is that of reading them in order: a note per log up to the first that fails, then that
+  // log's error.
+  const std::size_t n = out.dataset.experiments.size();
+  std::vector<ident::TimeSeries> logs(n);
+  std::vector<std::exception_ptr> errors(n);
+  common::ParallelFor(n, 0, [&](std::size_t i) {
+    try {
+      logs[i] = ident::LoadExperiment(out.dataset, out.dataset.experiments[i], load);
+    } catch (...) {
+      errors[i] = std::current_exception();
+    }
+  });
+  out.logs.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (errors[i]) std::rethrow_exception(errors[i]);
+    out.logs.push_back(std::move(logs[i]));
+    Note(g, "loaded " + out.dataset.experiments[i].file + " (" + std::to_string(out.logs.back().size()) + " samples)");
   }
   return out;
 }

@@ -177,6 +177,33 @@ TEST(IdentCli, BadInputFailsCleanlyWithExitTwo) {
   EXPECT_EQ(ReadFile(tmp / "m.json"), "old");
 }
 
+// The logs are read in parallel (apps/common.cc LoadDataset), but what the user sees is that of
+// reading them in order: with two bad logs of four, a note for each log before the first bad
+// one, then the first bad one's error (never the later one's), exit 2, the old file kept.
+TEST(IdentCli, ParallelReadingReportsAsInOrder) {
+  const TempDir tmp;
+  WriteFile(tmp / "good.csv", StepLog(true));
+  WriteFile(tmp / "bad_a.csv", "t,u,y\n0,1,2\n0.01,1,2\n0.02,x,2\n");
+  WriteFile(tmp / "bad_b.csv", "t,u,y\n0,1,2\n0.01,y,2\n");
+  WriteFile(tmp / "m.json", "old");
+  std::string y = "format: omnitune-dataset/1\nexperiments:\n";
+  for (const char* f : {"good.csv", "good.csv", "bad_a.csv", "bad_b.csv"}) {
+    y += std::string("  - {kind: wheel_step, motion: w, file: ") + f + ", input: u, output: y}\n";
+  }
+  WriteFile(tmp / "d.yaml", y);
+  for (int run = 0; run < 3; ++run) {  // the same whatever the schedule
+    const auto r = RunCli("ident " + Q(tmp / "d.yaml") + " -o " + Q(tmp / "m.json"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("bad_a.csv:4"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("bad_b.csv"), std::string::npos) << r.err;
+    std::size_t notes = 0;
+    for (std::size_t at = r.err.find("loaded "); at != std::string::npos; at = r.err.find("loaded ", at + 1)) ++notes;
+    EXPECT_EQ(notes, 2u) << r.err;
+    EXPECT_LT(r.err.rfind("loaded "), r.err.find("bad_a.csv:4")) << r.err;
+  }
+  EXPECT_EQ(ReadFile(tmp / "m.json"), "old");
+}
+
 TEST(IdentCli, PlotsOnePerSegmentAndAnOverview) {
   const TempDir tmp;
   WriteFile(tmp / "log.csv", StepLog(true));
