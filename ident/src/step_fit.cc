@@ -324,7 +324,7 @@ PassSummary SolveProblem(const StepFitData& data, const DelayedInput& input, dou
 //   reads as no change and stops on without taking the step, as Ceres does;
 // - bounds: Ceres projects a step that leaves the box onto it, which TinySolver cannot do. A
 //   trial point outside the box ends the pass the same way, marked, and the caller solves it
-//   again through the Problem from the same start (steps into a bound are rare: an L of 0).
+//   again through the Problem from the same start (on the real logs: fits that end at L = 0).
 template <int kParams>
 class TinyStepFunction {
  public:
