@@ -180,11 +180,24 @@ void CheckYamlDocument(const YAML::Node& root, const std::string& path) {
   }
 }
 
-std::string ReadTextFile(const std::string& path, const std::string& what) {
+void RequireRegularFile(const std::string& path, const std::string& what) {
+  namespace fs = std::filesystem;
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw std::invalid_argument(path + ": is a folder, expected a file (the " + what + ")");
-  }
+  const fs::file_status status = fs::status(path, ec);
+  if (fs::is_regular_file(status)) return;
+  const std::string name = Excerpt(path, 200);
+  if (fs::is_directory(status)) throw std::invalid_argument(name + ": is a folder, expected a file (the " + what + ")");
+  if (!fs::exists(status)) throw std::invalid_argument(name + ": " + what + " not found or not readable");
+  const char* kind = fs::is_fifo(status)             ? "a FIFO (named pipe)"
+                     : fs::is_character_file(status) ? "a character device"
+                     : fs::is_block_file(status)     ? "a block device"
+                     : fs::is_socket(status)         ? "a socket"
+                                                     : "not a regular file";
+  throw std::invalid_argument(name + ": is " + std::string(kind) + ", expected a regular file (the " + what + ")");
+}
+
+std::string ReadTextFile(const std::string& path, const std::string& what) {
+  RequireRegularFile(path, what);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::invalid_argument(path + ": " + what + " not found or not readable");
   std::ostringstream text;
@@ -255,9 +268,10 @@ nlohmann::json ReadJsonFile(const std::string& path) {
   if (std::filesystem::is_directory(path, ec)) {
     throw std::invalid_argument(path + ": is a folder, expected a JSON file");
   }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::invalid_argument(path + ": cannot open file");
-  return ParseJson(in, path);
+  if (!std::filesystem::exists(path, ec)) throw std::invalid_argument(path + ": cannot open file");
+  // Read whole first: a read error (EIO from /proc/self/mem) is then a located message, where
+  // parsing the stream let the stream buffer's exception escape.
+  return ParseJsonText(ReadTextFile(path, "JSON document"), path);
 }
 
 std::string Describe(const nlohmann::json& value) {

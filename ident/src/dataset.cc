@@ -473,6 +473,11 @@ Dataset ParseManifest(std::string_view text, const std::string& path, const Mani
       if (fs::is_directory(status)) {
         Fail(path, e["file"], prefix + ".file", "'" + x.path + "' is a folder, expected a log file");
       }
+      // A FIFO would block the reader and a device such as /dev/zero never ends.
+      if (!fs::is_regular_file(status)) {
+        Fail(path, e["file"], prefix + ".file",
+             "'" + x.path + "' is not a regular file (a FIFO, socket or device), expected a log file");
+      }
     }
     if (run) {
       ParseTrajectoryRun(path, e, prefix, base, options.check_files, x);

@@ -50,8 +50,14 @@ void CheckPath(const std::string& path, const std::string& what);
 /// kMaxYamlNodes nodes. yaml-cpp keeps the first of two equal keys silently, hence the check.
 void CheckYamlDocument(const YAML::Node& root, const std::string& path);
 
-/// The whole content of a file. Throws std::invalid_argument "<path>: ..." for a folder, a file
-/// that cannot be opened (the message says "<what> not found or not readable") or a read error.
+/// Throws std::invalid_argument "<path>: ..." unless `path` names a regular file (after
+/// symbolic links): a folder, a FIFO, a socket or a device (/dev/zero) is refused before it is
+/// opened, so that reading it can neither block nor run forever; `what` names the document.
+void RequireRegularFile(const std::string& path, const std::string& what);
+
+/// The whole content of a file. Throws std::invalid_argument "<path>: ..." for what
+/// RequireRegularFile refuses, a file that cannot be opened (the message says "<what> not found
+/// or not readable") or a read error.
 [[nodiscard]] std::string ReadTextFile(const std::string& path, const std::string& what);
 
 /// Parses YAML text and checks it with CheckYamlDocument; syntax errors carry the position.
@@ -71,7 +77,7 @@ void CheckYamlDocument(const YAML::Node& root, const std::string& path);
 /// Parses JSON text held in memory like ParseJson; `path` names it in messages.
 [[nodiscard]] nlohmann::json ParseJsonText(std::string_view text, const std::string& path);
 
-/// Opens and parses a JSON file with ParseJson.
+/// Reads a JSON file (ReadTextFile) and parses it with ParseJsonText.
 [[nodiscard]] nlohmann::json ReadJsonFile(const std::string& path);
 
 /// A JSON value for a message: its type for arrays and objects, an excerpt of it otherwise.
