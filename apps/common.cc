@@ -25,24 +25,63 @@ namespace omnitune::app {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+bool WriteAll(int fd, const std::string& content) {
+  std::size_t written = 0;
+  while (written < content.size()) {
+    const ssize_t n = ::write(fd, content.data() + written, content.size() - written);
+    if (n <= 0) return false;
+    written += static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+// An existing target that is not a regular file: a rename would replace the node itself (as
+// root, -o /dev/null turned /dev/null into a regular file). A character device (/dev/null,
+// /dev/stdout on a terminal) or a FIFO with a reader is written in place; anything else is
+// refused. A FIFO is opened without blocking, so one that no process reads is an error, not a
+// hang.
+void WriteSpecialFile(const std::string& path, const fs::file_status& status, const std::string& content) {
+  const std::string name = common::Excerpt(path, 200);
+  if (fs::is_directory(status)) {
+    throw std::invalid_argument(name + ": is a folder, expected the path of an output file");
+  }
+  if (!fs::is_character_file(status) && !fs::is_fifo(status)) {
+    throw std::invalid_argument(name + ": exists and is not a regular file (a socket or block device), "
+                                "expected the path of an output file");
+  }
+  const int fd = ::open(path.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    throw std::invalid_argument(name + (fs::is_fifo(status) ? ": a FIFO that no process reads" : ": cannot write") +
+                                ", expected a writable output");
+  }
+  const int flags = ::fcntl(fd, F_GETFL);
+  bool ok = flags >= 0 && ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK) == 0;
+  ok = ok && WriteAll(fd, content);
+  ok = (::close(fd) == 0) && ok;
+  if (!ok) throw std::invalid_argument(name + ": write failed (a full device, or the reader went away)");
+}
+
+}  // namespace
+
 void WriteFileAtomic(const std::string& path, const std::string& content) {
   const fs::path target(path);
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   if (!fs::is_directory(dir)) {
     throw std::invalid_argument(path + ": cannot write, folder '" + dir.string() + "' does not exist");
   }
+  {
+    std::error_code ec;
+    const fs::file_status status = fs::status(target, ec);
+    if (fs::exists(status) && !fs::is_regular_file(status)) return WriteSpecialFile(path, status, content);
+  }
   std::random_device rd;
   const fs::path tmp = dir / ("." + target.filename().string() + ".tmp" + std::to_string(rd()));
   {
     const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
     if (fd < 0) throw std::invalid_argument(path + ": cannot write (permission denied?)");
-    std::size_t written = 0;
-    bool ok = true;
-    while (ok && written < content.size()) {
-      const ssize_t n = ::write(fd, content.data() + written, content.size() - written);
-      ok = n > 0;
-      if (ok) written += static_cast<std::size_t>(n);
-    }
+    bool ok = WriteAll(fd, content);
     // On disk before the rename, so a crash leaves either the old file or the whole new one.
     ok = ok && ::fsync(fd) == 0;
     ok = (::close(fd) == 0) && ok;

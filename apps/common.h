@@ -20,6 +20,9 @@ enum ExitCode : int {
   kExitInternal = 3,    ///< internal error, or a capability not built yet
 };
 
+/// The most worker threads `-j/--jobs` accepts (0: every core); more would only fail to start.
+inline constexpr int kMaxJobs = 1024;
+
 /// Thrown by a command whose capability does not exist yet (exit 3).
 class NotBuiltError : public std::runtime_error {
  public:
@@ -59,7 +62,9 @@ void RegisterMerge(CLI::App& app, Registry& reg);
 void RegisterFleet(CLI::App& app, Registry& reg);
 
 /// Writes `content` to `path` atomically: a temporary file in the same folder, flushed, then
-/// renamed over the target. A failure leaves no partial file and keeps the old one.
+/// renamed over the target. A failure leaves no partial file and keeps the old one. An existing
+/// character device or FIFO (/dev/null, /dev/stdout, a pipe with a reader) is written in place,
+/// never replaced; a folder, socket or block device is refused (std::invalid_argument).
 void WriteFileAtomic(const std::string& path, const std::string& content);
 
 /// Progress and diagnostics on stderr (silenced by --quiet).
