@@ -23,7 +23,7 @@ void AddReplayOptions(CLI::App* sub, ReplayCli& o) {
   sub->add_option("--feedforward", o.feedforward, "Feed-forward the runs used (default: the configuration's mode)")
       ->check(CLI::IsMember({"full", "velocity", "none", "paper"}));
   sub->add_option("--seed", o.seed, "Seed of the plant's random draws")->capture_default_str();
-  sub->add_option("-j,--jobs", o.jobs, "Parallel simulations (0: every core)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  sub->add_option("-j,--jobs", o.jobs, "Parallel simulations (0: every core)")->capture_default_str()->check(CLI::Range(0, kMaxJobs));
 }
 
 struct Replay {

@@ -251,7 +251,7 @@ void RegisterFleet(CLI::App& app, Registry& reg) {
   sub->add_option("--drift", o->drift, "Drift: |relative change| against --previous above this")->capture_default_str();
   sub->add_option("-j,--jobs", o->jobs, "Robots identified in parallel (0: every core); results do not depend on it")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, kMaxJobs));
   AddShardOptions(sub, o->shard);
   reg.Add(sub, [o, &reg]() -> int {
     const GlobalOptions& g = reg.global;

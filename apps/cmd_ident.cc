@@ -114,7 +114,7 @@ void RegisterIdent(CLI::App& app, Registry& reg) {
       ->check(CLI::IsMember({"paper", "mean", "median"}));
   sub->add_option("--input-limit", o->input_limit,
                   "Input magnitude at which a step counts as saturated (0: no check)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, kMaxJobs));
   sub->add_option("--glitches", o->glitches,
                   "Dropped/doubled encoder samples: conserve (late reads, counts add up: keep all), "
                   "reject (excess reads: drop samples off the model), auto (decide per segment)")

@@ -30,7 +30,7 @@ void AddRunOptions(CLI::App* sub, RunOptions& o, bool with_files) {
   sub->add_option("--seed", o.seed, "Seed of the plant's random draws")->capture_default_str();
   sub->add_option("-j,--jobs", o.jobs, "Parallel simulations (0: every core); results do not depend on it")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, kMaxJobs));
 }
 
 namespace {
