@@ -17,6 +17,7 @@
 #include "report.h"
 #include "score_json.h"
 #include "steps.h"
+#include "omnitune/common/input_check.h"
 #include "omnitune/ident/dataset.h"
 
 namespace omnitune::app {
@@ -24,6 +25,46 @@ namespace omnitune::app {
 namespace {
 
 namespace fs = std::filesystem;
+
+// True when `inner` is `outer` or lies inside it (both made absolute, symbolic links resolved
+// where they exist).
+bool Inside(const fs::path& inner, const fs::path& outer) {
+  std::error_code ec;
+  const fs::path a = fs::weakly_canonical(fs::absolute(inner), ec);
+  const fs::path b = fs::weakly_canonical(fs::absolute(outer), ec);
+  auto ai = a.begin();
+  for (auto bi = b.begin(); bi != b.end(); ++bi, ++ai) {
+    if (bi->empty()) continue;  // a trailing separator
+    if (ai == a.end() || *ai != *bi) return false;
+  }
+  return true;
+}
+
+// The output folder is replaced as a whole, so it must be new, empty, or an earlier pipeline
+// output (it holds pipeline.json), and hold none of this run's inputs: `-o .` beside the
+// dataset, or `-o` naming the dataset's folder, would otherwise delete the logs.
+void CheckPipelineOutput(const fs::path& target, const std::vector<std::pair<std::string, std::string>>& inputs) {
+  const std::string name = common::Excerpt(target.string(), 200);
+  for (const auto& [what, input] : inputs) {
+    if (!input.empty() && Inside(input, target)) {
+      throw std::invalid_argument("-o: '" + name + "' holds the " + what + " '" + common::Excerpt(input, 200) +
+                                  "'; the pipeline replaces its output folder as a whole, expected a folder "
+                                  "outside the inputs");
+    }
+  }
+  std::error_code ec;
+  const fs::file_status status = fs::symlink_status(target, ec);
+  if (!fs::exists(status)) return;
+  if (!fs::is_directory(status)) {
+    throw std::invalid_argument("-o: '" + name + "' exists and is not a folder, expected a new folder or an "
+                                "earlier pipeline output");
+  }
+  if (!fs::is_empty(target, ec) && !fs::is_regular_file(target / "pipeline.json", ec)) {
+    throw std::invalid_argument("-o: '" + name + "' is a folder that the pipeline did not write (no "
+                                "pipeline.json in it); not replacing it, expected a new or empty folder or an "
+                                "earlier pipeline output");
+  }
+}
 
 // What the steps of one pipeline run gave; empty optionals for steps that did not run.
 struct PipelineResults {
@@ -248,7 +289,17 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
       p->add_option("--horizon", horizon, "Play only the first S seconds of each trajectory [s] (0: all)");
     });
 
-    const fs::path target = fs::absolute(o->output);
+    fs::path target = fs::absolute(o->output).lexically_normal();
+    if (target.filename().empty() && target.has_parent_path()) target = target.parent_path();  // "dir/", "."
+    {
+      std::vector<std::pair<std::string, std::string>> inputs = {
+          {"dataset manifest", o->manifest}, {"--robot", o->robot}, {"--runs-controller", o->runs_controller}};
+      for (const auto& x : dataset.experiments) {
+        inputs.emplace_back("log", x.path);
+        if (!x.run.reference_path.empty()) inputs.emplace_back("reference trajectory", x.run.reference_path);
+      }
+      CheckPipelineOutput(target, inputs);
+    }
     if (!fs::is_directory(target.parent_path())) {
       throw std::invalid_argument("-o: folder '" + target.parent_path().string() + "' does not exist");
     }
