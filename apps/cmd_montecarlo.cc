@@ -518,6 +518,13 @@ void AddMonteCarloOptions(CLI::App* sub, MonteCarloFlags& o) {
 int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCarloJob job) {
   const GlobalOptions& g = reg.global;
   if (f.models.empty()) throw std::invalid_argument("--samples: needs --models models.json (the identified spread)");
+  // Every sample's record is kept for the summary (about 1 KB each) and each is a whole run.
+  constexpr std::size_t kMaxSamples = 100'000;
+  if (f.samples > kMaxSamples) {
+    throw std::invalid_argument(fmt::format("--samples: {}, expected at most {} (run a larger study as several jobs "
+                                            "with different --seed)",
+                                            f.samples, kMaxSamples));
+  }
   if (!(f.min_pass_share >= 0.0 && f.min_pass_share <= 1.0)) {
     throw std::invalid_argument(fmt::format("--min-pass-share: {}, expected 0 to 1", f.min_pass_share));
   }
@@ -715,6 +722,106 @@ int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCa
   return kExitOk;
 }
 
+namespace {
+
+// The shape merge relies on, checked before any value is used: a shard file is input like any
+// other, and a run whose `case` is past the header's cases indexed past the end of a vector.
+class ShardShape {
+ public:
+  explicit ShardShape(std::string path) : path_(std::move(path)) {}
+
+  enum class Kind { kString, kNumber, kUnsigned, kBool, kObject, kArray, kAny };
+
+  const nlohmann::json& Need(const nlohmann::json& parent, const std::string& where, const char* key, Kind kind) const {
+    if (!parent.is_object()) Fail(where, "expected an object");
+    const auto it = parent.find(key);
+    const std::string at = where.empty() ? key : where + "." + key;
+    if (it == parent.end()) Fail(at, "missing");
+    const nlohmann::json& v = *it;
+    const bool ok = kind == Kind::kString     ? v.is_string()
+                    : kind == Kind::kNumber   ? v.is_number()
+                    : kind == Kind::kUnsigned ? v.is_number_unsigned()
+                    : kind == Kind::kBool     ? v.is_boolean()
+                    : kind == Kind::kObject   ? v.is_object()
+                    : kind == Kind::kArray    ? v.is_array()
+                                              : true;
+    if (!ok) {
+      static const char* const names[] = {"a string", "a number", "a non-negative integer", "true or false",
+                                          "an object", "a list", "a value"};
+      Fail(at, "found " + common::Describe(v) + ", expected " + names[static_cast<int>(kind)]);
+    }
+    return v;
+  }
+
+  [[noreturn]] void Fail(const std::string& where, const std::string& what) const {
+    throw std::invalid_argument(path_ + ": " + where + ": " + what);
+  }
+
+ private:
+  std::string path_;
+};
+
+void CheckMonteCarloHeader(const ShardShape& x, const nlohmann::json& h) {
+  using K = ShardShape::Kind;
+  for (const char* key : {"controller", "robot_file", "models", "deadzone", "plant", "feedforward"}) {
+    x.Need(h, "header", key, K::kString);
+  }
+  for (const auto& t : x.Need(h, "header", "trajectories", K::kArray)) {
+    if (!t.is_string()) x.Fail("header.trajectories", "expected a list of names");
+  }
+  for (const auto& v : x.Need(h, "header", "speeds", K::kArray)) {
+    if (!v.is_number()) x.Fail("header.speeds", "expected a list of numbers");
+  }
+  x.Need(h, "header", "horizon", K::kNumber);
+  const auto& spread = x.Need(h, "header", "spread", K::kObject);
+  x.Need(spread, "header.spread", "floor_friction", K::kNumber);
+  x.Need(spread, "header.spread", "latency", K::kNumber);
+  x.Need(h, "header", "samples", K::kUnsigned);
+  x.Need(h, "header", "seed", K::kUnsigned);
+  const auto& cases = x.Need(h, "header", "cases", K::kArray);
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    const std::string at = "header.cases[" + std::to_string(c) + "]";
+    for (const char* key : {"trajectory", "speed", "M"}) x.Need(cases[c], at, key, K::kAny);
+  }
+}
+
+void CheckMonteCarloRun(const ShardShape& x, const nlohmann::json& r, std::size_t k, std::size_t n_cases) {
+  using K = ShardShape::Kind;
+  const std::string at = "runs[" + std::to_string(k) + "]";
+  if (!r.is_object()) x.Fail(at, "found " + common::Describe(r) + ", expected a run record (object)");
+  x.Need(r, at, "sample", K::kUnsigned);
+  x.Need(r, at, "seed", K::kAny);
+  x.Need(r, at, "draw", K::kAny);
+  x.Need(r, at, "passed", K::kBool);
+  x.Need(r, at, "completed", K::kBool);
+  x.Need(r, at, "metrics", K::kObject);
+  const auto c = x.Need(r, at, "case", K::kUnsigned).get<std::uint64_t>();
+  if (c >= n_cases) {
+    x.Fail(at + ".case", fmt::format("found {}, expected below the header's {} cases", c, n_cases));
+  }
+}
+
+void CheckFleetHeader(const ShardShape& x, const nlohmann::json& h) {
+  using K = ShardShape::Kind;
+  const auto& options = x.Need(h, "header", "options", K::kObject);
+  for (const char* key : {"z_max", "min_relative", "drift"}) x.Need(options, "header.options", key, K::kNumber);
+  const auto& datasets = x.Need(h, "header", "datasets", K::kArray);
+  for (std::size_t i = 0; i < datasets.size(); ++i) {
+    x.Need(datasets[i], "header.datasets[" + std::to_string(i) + "]", "name", K::kString);
+  }
+  if (h.contains("previous")) x.Need(h, "header", "previous", K::kString);
+}
+
+void CheckFleetRobot(const ShardShape& x, const nlohmann::json& r, std::size_t k) {
+  using K = ShardShape::Kind;
+  const std::string at = "robots[" + std::to_string(k) + "]";
+  if (!r.is_object()) x.Fail(at, "found " + common::Describe(r) + ", expected a robot record (object)");
+  x.Need(r, at, "name", K::kString);
+  x.Need(r, at, "parameters", K::kObject);
+}
+
+}  // namespace
+
 void RegisterMerge(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand("merge", "Merge the shard documents of a split job (validate --samples, fleet)");
   struct Opts {
@@ -775,9 +882,26 @@ void RegisterMerge(CLI::App& app, Registry& reg) {
     for (std::size_t i = 0; i < count; ++i) {
       if (by_index[i] == nullptr) throw std::invalid_argument(fmt::format("SHARDS: shard {}/{} missing", i, count));
     }
+    const bool montecarlo = format == kShardFormat;
+    if (montecarlo) {
+      CheckMonteCarloHeader(ShardShape(first.path), first.doc["header"]);
+    } else {
+      CheckFleetHeader(ShardShape(first.path), first.doc["header"]);
+    }
+    const std::size_t n_cases = montecarlo ? first.doc["header"]["cases"].size() : 0;
     nlohmann::json items = nlohmann::json::array();
     for (const Shard* s : by_index) {
-      for (const auto& r : s->doc[list]) items.push_back(r);
+      const ShardShape x(s->path);
+      if (!s->doc[list].is_array()) x.Fail(list, "found " + common::Describe(s->doc[list]) + ", expected a list");
+      std::size_t k = 0;
+      for (const auto& r : s->doc[list]) {
+        if (montecarlo) {
+          CheckMonteCarloRun(x, r, k++, n_cases);
+        } else {
+          CheckFleetRobot(x, r, k++);
+        }
+        items.push_back(r);
+      }
     }
     nlohmann::json doc;
     if (format == kShardFormat) {
