@@ -1,5 +1,7 @@
 #include "omnitune/tuning/validation.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <deque>
@@ -92,8 +94,9 @@ class DelayedCommands {
 
 ValidationResult RunValidation(const ControllerConfig& config, const plant::RobotDescription& robot,
                                const ValidationCase& run, const ValidationOptions& options) {
-  if (!(run.speed > 0.0) || !std::isfinite(run.speed)) {
-    throw std::invalid_argument("validation: speed = " + std::to_string(run.speed) + " m/s, expected > 0");
+  if (!(run.speed > 0.0) || !(run.speed <= kMaxValidationSpeed)) {
+    throw std::invalid_argument(fmt::format("validation: speed = {} m/s, expected a speed in (0, {}] m/s", run.speed,
+                                            kMaxValidationSpeed));
   }
   const int window = run.window > 0 ? run.window : WindowForSpeed(config, run.speed);
   const control::PoseControllerParams pose_params = PoseParamsFrom(config, window, run.feedforward);
@@ -112,6 +115,16 @@ ValidationResult RunValidation(const ControllerConfig& config, const plant::Robo
   trajectory.dt = 0.04;
   trajectory.poses = run.reference.empty() ? GenerateReferenceTrajectory(run.shape) : run.reference;
   trajectory.Validate();
+  // The run's cost grows with its simulated time (and the metrics with its square): a slow speed
+  // such as 0.001 m/s would simulate for hours.
+  const double played = trajectory.Duration(run.speed);
+  if (!(played <= kMaxValidationSeconds)) {
+    throw std::invalid_argument(fmt::format(
+        "validation: {} at {} m/s lasts {:.0f} s of simulated time, at most {} s (a speed of at least {:.3g} m/s, or "
+        "a shorter --horizon)",
+        run.reference.empty() ? ToString(run.shape) : "the reference trajectory", run.speed, played,
+        kMaxValidationSeconds, run.speed * played / kMaxValidationSeconds));
+  }
 
   std::unique_ptr<plant::Plant> plant =
       options.bullet ? plant::MakeBulletPlant(robot, options.seed) : plant::MakeIdealPlant(robot, options.seed);

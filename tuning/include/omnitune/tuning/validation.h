@@ -84,7 +84,14 @@ struct ValidationResult {
   std::vector<TraceSample> trace;  ///< when options.keep_trace
 };
 
-/// Runs one case. Throws std::invalid_argument for an invalid configuration or case.
+/// The longest run RunValidation plays [s of simulated time]: the trajectory's duration at the
+/// case's speed (after a horizon has cut it). Beyond it a run would take minutes to hours.
+inline constexpr double kMaxValidationSeconds = 600.0;
+/// The fastest nominal speed a case may ask for [m/s] (the limit trajectory runs are read with).
+inline constexpr double kMaxValidationSpeed = 100.0;
+
+/// Runs one case. Throws std::invalid_argument for an invalid configuration or case (a speed
+/// outside (0, kMaxValidationSpeed], a run longer than kMaxValidationSeconds).
 [[nodiscard]] ValidationResult RunValidation(const ControllerConfig& config,
                                              const plant::RobotDescription& robot,
                                              const ValidationCase& run,
