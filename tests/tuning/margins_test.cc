@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 #include "omnitune/tuning/margins.h"
 
@@ -87,6 +88,42 @@ TEST(Margins, FractionalDelayZoh) {
     const std::complex<double> expected = K * ((1.0 - e) + (e - a) / z) / (z - a);
     EXPECT_LT(std::abs(FrequencyResponse(s, w) - expected), 1e-12) << w;
   }
+}
+
+// The integrator k / (z - 1) behind d whole samples of delay, L(z) = k z^-d / (z - 1): the
+// delay leaves |L| unchanged, so the gain crossover is the integrator's, theta_c = 2 asin(k / 2),
+// and it takes d theta_c of phase: PM = pi / 2 - asin(k / 2) - d theta_c. With d = 40 the loop
+// has 41 states, past the direct solve: this checks the Hessenberg path against the closed form.
+TEST(Margins, LongSampleDelayClosedForm) {
+  const double h = 0.001, k = 0.02;
+  const int d = 40;
+  DiscreteSystem p;
+  p.period = h;
+  p.A = Eigen::MatrixXd::Zero(0, 0);
+  p.B = Eigen::VectorXd::Zero(0);
+  p.C = Eigen::RowVectorXd::Zero(0);
+  p.D = k / h;
+  const DiscreteSystem loop = Series(p, ZohDiscretize(Eigen::MatrixXd::Zero(1, 1), Eigen::VectorXd::Ones(1),
+                                                      Eigen::RowVectorXd::Ones(1), h, d * h));
+  ASSERT_EQ(loop.A.rows(), d + 1);
+  const LoopMargins m = ComputeMargins(loop);
+  const double theta_c = 2.0 * std::asin(k / 2.0);
+  const double pm = kPi / 2.0 - std::asin(k / 2.0) - d * theta_c;
+  EXPECT_TRUE(m.stable);
+  EXPECT_NEAR(m.gain_crossover, theta_c / h, kRefined * theta_c / h);
+  EXPECT_NEAR(m.phase_margin_deg, pm * 180.0 / kPi, kRefined * 90.0);
+  // The response the margins were found on agrees with the direct solve at the crossover.
+  const std::complex<double> direct = FrequencyResponse(loop, m.gain_crossover);
+  EXPECT_NEAR(std::abs(direct), 1.0, 1e-9);
+}
+
+// One state per delayed sample: a dead time of thousands of periods is refused, not allocated.
+TEST(Margins, DeadTimeOfTooManyPeriodsIsRefused) {
+  EXPECT_THROW((void)ZohDiscretize(Eigen::MatrixXd::Zero(1, 1), Eigen::VectorXd::Ones(1), Eigen::RowVectorXd::Ones(1),
+                                   1e-9, 0.01),
+               std::invalid_argument);
+  EXPECT_NO_THROW((void)ZohDiscretize(Eigen::MatrixXd::Zero(1, 1), Eigen::VectorXd::Ones(1),
+                                      Eigen::RowVectorXd::Ones(1), 1e-4, 0.02));
 }
 
 TEST(Margins, WheelPiOfThePaperIsStable) {

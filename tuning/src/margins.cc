@@ -19,6 +19,7 @@ namespace {
 using Complex = std::complex<double>;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kMaxDelaySamples = 200.0;
 
 // e^{A t} and (integral_0^t e^{A s} ds) B from one exponential of the augmented matrix.
 void ExpIntegral(const Eigen::MatrixXd& A, const Eigen::VectorXd& B, double t, Eigen::MatrixXd& phi,
@@ -71,6 +72,58 @@ double GoldenMax(const std::function<double(double)>& f, double lo, double hi) {
   return 0.5 * (a + b);
 }
 
+// L(e^{jwh}) = C (zI - A)^{-1} B + D for many frequencies. A loop with a long dead time has one
+// state per delayed sample (a 1 kHz wheel log with L = 0.02 s gives 20), and a dense solve per
+// frequency then costs n^3: with A reduced once to Hessenberg form, A = Q H Q^T, each frequency
+// is a Hessenberg solve of cost n^2. Small loops (every configuration at the usual periods) keep
+// the direct solve, so their margins are unchanged to the last bit.
+class FrequencyEvaluator {
+ public:
+  explicit FrequencyEvaluator(const DiscreteSystem& sys) : sys_(sys) {
+    const Eigen::Index n = sys.A.rows();
+    if (n <= kDirectStates) return;
+    const Eigen::HessenbergDecomposition<Eigen::MatrixXd> hd(sys.A);
+    const Eigen::MatrixXd q = hd.matrixQ();
+    h_ = hd.matrixH();
+    b_ = q.transpose() * sys.B;
+    c_ = sys.C * q;
+    hessenberg_ = true;
+  }
+
+  Complex operator()(double w) const {
+    if (!hessenberg_) return FrequencyResponse(sys_, w);
+    const Eigen::Index n = h_.rows();
+    const Complex z = std::exp(Complex(0.0, w * sys_.period));
+    Eigen::MatrixXcd m = -h_.cast<Complex>();
+    m.diagonal().array() += z;
+    Eigen::VectorXcd x = b_.cast<Complex>();
+    // Gaussian elimination with partial pivoting: one subdiagonal entry per column.
+    for (Eigen::Index k = 0; k + 1 < n; ++k) {
+      if (std::abs(m(k + 1, k)) > std::abs(m(k, k))) {
+        m.row(k).tail(n - k).swap(m.row(k + 1).tail(n - k));
+        std::swap(x(k), x(k + 1));
+      }
+      if (m(k + 1, k) == Complex(0.0)) continue;
+      const Complex f = m(k + 1, k) / m(k, k);
+      m.row(k + 1).tail(n - k) -= f * m.row(k).tail(n - k);
+      x(k + 1) -= f * x(k);
+    }
+    for (Eigen::Index k = n; k-- > 0;) {
+      const Complex rest = k + 1 < n ? (m.row(k).tail(n - k - 1) * x.tail(n - k - 1))(0) : Complex(0.0);
+      x(k) = (x(k) - rest) / m(k, k);
+    }
+    return (c_.cast<Complex>() * x)(0) + sys_.D;
+  }
+
+ private:
+  static constexpr Eigen::Index kDirectStates = 8;
+  const DiscreteSystem& sys_;
+  bool hessenberg_ = false;
+  Eigen::MatrixXd h_;
+  Eigen::VectorXd b_;
+  Eigen::RowVectorXd c_;
+};
+
 double WrapDeg(double deg) {
   while (deg > 180.0) deg -= 360.0;
   while (deg <= -180.0) deg += 360.0;
@@ -86,6 +139,13 @@ DiscreteSystem ZohDiscretize(const Eigen::MatrixXd& A, const Eigen::VectorXd& B,
   }
   if (!(delay >= 0.0) || !std::isfinite(delay)) {
     throw std::invalid_argument(fmt::format("delay: found {}, expected >= 0 s", delay));
+  }
+  // One state per delayed sample: bounded, so that a tiny period under a long dead time (1e-9 s
+  // under 0.01 s) is refused instead of allocating billions of states.
+  if (delay > kMaxDelaySamples * period) {
+    throw std::invalid_argument(fmt::format(
+        "dead time {} s is {:.3g} periods of {} s, expected at most {} periods (a longer period or a shorter dead time)",
+        delay, delay / period, period, kMaxDelaySamples));
   }
   const Eigen::Index n = A.rows();
   if (A.cols() != n || B.size() != n || C.size() != n) throw std::invalid_argument("ZohDiscretize: sizes differ");
@@ -167,6 +227,7 @@ LoopMargins ComputeMargins(const DiscreteSystem& loop, const MarginOptions& opti
   }
   r.stable = r.spectral_radius < 1.0;
 
+  const FrequencyEvaluator response(loop);
   const double w_nyq = kPi / loop.period;
   const int npts = options.grid_points;
   std::vector<double> w(static_cast<std::size_t>(npts));
@@ -174,9 +235,9 @@ LoopMargins ComputeMargins(const DiscreteSystem& loop, const MarginOptions& opti
   for (int k = 0; k < npts; ++k) {
     const double frac = 1.0 - static_cast<double>(k) / (npts - 1);
     w[static_cast<std::size_t>(k)] = k == npts - 1 ? w_nyq : w_nyq * std::pow(options.min_frequency_ratio, frac);
-    l[static_cast<std::size_t>(k)] = FrequencyResponse(loop, w[static_cast<std::size_t>(k)]);
+    l[static_cast<std::size_t>(k)] = response(w[static_cast<std::size_t>(k)]);
   }
-  const auto L = [&](double x) { return FrequencyResponse(loop, x); };
+  const auto L = [&](double x) { return response(x); };
 
   // Gain crossovers: log|L| changes sign.
   r.phase_margin_deg = kInf;

@@ -177,9 +177,12 @@ void CheckLoop(const LoopReport& r, const TuneOptions& options, TuneResult& res)
 void TuneOptions::Validate() const {
   pi.Validate();
   pd.Validate();
-  if (!(pd.period > 0.0)) throw std::invalid_argument(fmt::format("--pose-period: found {}, expected > 0 s", pd.period));
-  if (!std::isfinite(wheel_period) || wheel_period <= 0.0) {
-    throw std::invalid_argument(fmt::format("--wheel-period: found {}, expected > 0 s", wheel_period));
+  // The limits the controller configuration is read with (controller_config.cc).
+  if (!(pd.period >= 1e-4 && pd.period <= 10.0)) {
+    throw std::invalid_argument(fmt::format("--pose-period: found {}, expected a period in [0.0001, 10] s", pd.period));
+  }
+  if (!(wheel_period >= 1e-4 && wheel_period <= 10.0)) {
+    throw std::invalid_argument(fmt::format("--wheel-period: found {}, expected a period in [0.0001, 10] s", wheel_period));
   }
   if (!std::isfinite(v_max) || v_max <= 0.0) throw std::invalid_argument(fmt::format("--v-max: found {}, expected > 0 V", v_max));
   if (!IsFeedforwardMode(feedforward_mode)) {

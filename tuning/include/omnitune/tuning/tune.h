@@ -28,7 +28,7 @@ struct TuneOptions {
   ImcPiOptions pi;                     ///< --pi-speedup / --tau-cl
   BesselPdOptions pd;                  ///< --settling-time, pole source, pose period (--pose-period)
   BodyGain body_gain = BodyGain::kUnit;  ///< --body-gain
-  double wheel_period = 0.01;          ///< wheel loop period [s] (--wheel-period), > 0
+  double wheel_period = 0.01;          ///< wheel loop period [s] (--wheel-period), in [1e-4, 10]
   double v_max = 24.0;                 ///< wheel voltage saturation [V] (--v-max), > 0
   std::string feedforward_mode = "full";  ///< --feedforward full|velocity|none|paper
   double time_window = 0.40;           ///< future window [s] (--time-window), > 0
