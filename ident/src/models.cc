@@ -303,6 +303,9 @@ StepDeadZoneReport StepDeadZone(const IdentReport& report) {
     } else {
       continue;
     }
+    // V_dz = |A| (1 - K_a / K) needs a positive reference gain: a motor whose fitted gain is
+    // negative (input and output of opposite signs, e.g. a swapped column) gives no estimate.
+    if (!(z.gain.K > 0.0) || !std::isfinite(z.gain.K) || !(z.gain.u >= 0.0) || !std::isfinite(z.gain.u)) continue;
     z.segment = i;
     z.motor = s.output;
     z.motion = s.has_motion ? ToString(s.motion) : "";
