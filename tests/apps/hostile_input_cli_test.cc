@@ -1,0 +1,276 @@
+// Inputs a hostile user tries on the built binary (issue 15, second pass): special files where
+// a file is expected or written, output folders that hold the inputs, shard documents of the
+// wrong shape, and accepted values that would run for hours. Each ends in exit 2 with a located,
+// bounded message (or in the normal result), never a crash, an exit 3, a hang or a lost file.
+#pragma GCC diagnostic ignored "-Wnull-dereference"  // see export_cli_test.cc
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <sys/stat.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <future>
+#include <iterator>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "testing/test_util.h"
+#include "tuning/paper_fixtures.h"
+
+namespace omnitune::testing {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
+
+// One bounded error line (common::kMaxMessageBytes) plus the prefix.
+constexpr std::size_t kMaxErrBytes = 2200;
+
+std::string Quote(const std::string& s) { return "'" + s + "'"; }
+
+void ExpectBadInput(const CliResult& r, const std::vector<std::string>& fragments) {
+  EXPECT_EQ(r.code, 2) << r.err.substr(0, 500);
+  for (const auto& f : fragments) EXPECT_THAT(r.err, HasSubstr(f));
+  EXPECT_LT(r.err.size(), kMaxErrBytes) << r.err.substr(0, 300);
+  EXPECT_THAT(r.err, Not(HasSubstr("internal error")));
+}
+
+std::string Example() { return SourceDir() + "/datasets/example"; }
+
+void CopyExample(const fs::path& to) {
+  fs::create_directories(to);
+  for (const auto& e : fs::directory_iterator(Example())) fs::copy_file(e.path(), to / e.path().filename());
+}
+
+// ---- special files where a file is read ----
+
+// A FIFO blocked the reader (no writer ever comes) and /dev/zero never ends: both hung inspect
+// and ident until killed. They are refused before they are opened.
+TEST(SpecialFileCli, FifoOrDeviceAsManifestOrLogIsRefusedWithoutBlocking) {
+  const TempDir dir;
+  CopyExample(dir / "ds");
+  ASSERT_EQ(::mkfifo((dir / "fifo").c_str(), 0644), 0);
+  ExpectBadInput(RunCli("inspect " + Quote(dir / "fifo")), {dir / "fifo", "FIFO"});
+  const std::string manifest = ReadFile(dir / "ds/dataset.yaml");
+  for (const std::string& target : {dir / "fifo", std::string("/dev/zero")}) {
+    SCOPED_TRACE(target);
+    WriteFile(dir / "ds/dataset.yaml", Replace(manifest, "file: wheel_v.csv", "file: " + target));
+    ExpectBadInput(RunCli("inspect " + Quote(dir / "ds/dataset.yaml")),
+                   {dir / "ds/dataset.yaml", "experiments[0].file", "not a regular file"});
+    // The same through a symbolic link with an innocent name.
+    fs::remove(dir / "ds/link.csv");
+    fs::create_symlink(target, dir / "ds/link.csv");
+    WriteFile(dir / "ds/dataset.yaml", Replace(manifest, "file: wheel_v.csv", "file: link.csv"));
+    ExpectBadInput(RunCli("-q ident " + Quote(dir / "ds/dataset.yaml") + " -o " + Quote(dir / "m.json")),
+                   {"experiments[0].file", "not a regular file"});
+    EXPECT_FALSE(fs::exists(dir / "m.json"));
+  }
+}
+
+// A regular file whose read fails (EIO from /proc/self/mem) let a stream exception escape as
+// exit 3 from the JSON readers (merge, validate --models).
+TEST(SpecialFileCli, ReadErrorInAJsonInputIsBadInput) {
+  ExpectBadInput(RunCli("merge /proc/self/mem"), {"/proc/self/mem"});
+}
+
+// ---- special files where a file is written ----
+
+// As root, `-o /dev/null` renamed the temporary file over the device: /dev/null became a
+// regular file. A FIFO (the same code path, safe to test) is now written in place, and one that
+// no process reads is refused instead of blocking.
+TEST(SpecialFileCli, OutputToAFifoIsWrittenInPlace) {
+  const TempDir dir;
+  WriteFile(dir / "models.json", kPaperModelsJson);
+  const std::string fifo = dir / "out.fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  ExpectBadInput(RunCli("-q tune --models " + Quote(dir / "models.json") + " -o " + Quote(fifo)),
+                 {fifo, "no process reads"});
+  auto reader = std::async(std::launch::async, [&]() {
+    std::ifstream in(fifo);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  });
+  const CliResult r = RunCli("-q tune --models " + Quote(dir / "models.json") + " -o " + Quote(fifo));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(reader.get(), HasSubstr("format: omnitune-controller/1"));
+  EXPECT_TRUE(fs::is_fifo(fifo));
+}
+
+// ---- pipeline -o, which replaces its folder as a whole ----
+
+// `pipeline DATASET -o <the dataset's folder>` replaced the folder, logs and manifest included,
+// with the results; `-o` naming an unrelated folder or a file deleted it too.
+TEST(PipelineOutputCli, FolderHoldingTheInputsOrNotWrittenByThePipelineIsRefused) {
+  const TempDir dir;
+  CopyExample(dir / "ds");
+  const std::string manifest = dir / "ds/dataset.yaml";
+  ExpectBadInput(RunCli("pipeline " + Quote(manifest) + " --plant ideal -o " + Quote(dir / "ds")),
+                 {"-o", "holds the dataset manifest"});
+  ExpectBadInput(RunCli("pipeline " + Quote(manifest) + " --plant ideal -o " + Quote(dir.path().string())),
+                 {"-o", "holds the dataset manifest"});
+  // A log outside the manifest's folder is an input too.
+  fs::create_directories(dir / "logs");
+  fs::rename(dir / "ds/wheel_v.csv", dir / "logs/wheel_v.csv");
+  WriteFile(manifest, Replace(ReadFile(manifest), "file: wheel_v.csv", "file: ../logs/wheel_v.csv"));
+  ExpectBadInput(RunCli("pipeline " + Quote(manifest) + " --plant ideal -o " + Quote(dir / "logs")),
+                 {"-o", "holds the log"});
+  fs::create_directories(dir / "mine");
+  WriteFile(dir / "mine/notes.txt", "keep me");
+  ExpectBadInput(RunCli("pipeline " + Quote(manifest) + " --plant ideal -o " + Quote(dir / "mine")),
+                 {"-o", "no pipeline.json"});
+  WriteFile(dir / "file.txt", "keep me too");
+  ExpectBadInput(RunCli("pipeline " + Quote(manifest) + " --plant ideal -o " + Quote(dir / "file.txt")),
+                 {"-o", "not a folder"});
+  EXPECT_EQ(ReadFile(dir / "mine/notes.txt"), "keep me");
+  EXPECT_EQ(ReadFile(dir / "file.txt"), "keep me too");
+  EXPECT_TRUE(fs::exists(dir / "ds/body_v.csv"));
+  EXPECT_TRUE(fs::exists(dir / "logs/wheel_v.csv"));
+}
+
+// ---- merge: shard documents are input too ----
+
+struct MergeInput : ::testing::Test {
+  static inline TempDir* dir = nullptr;
+  static void SetUpTestSuite() {
+    dir = new TempDir;
+    WriteFile(*dir / "models.json", kPaperModelsJson);
+    WriteFile(*dir / "c.yaml", kPaperControllerYaml);
+    for (const char* shard : {"0/2", "1/2"}) {
+      const std::string out = *dir / (std::string("s") + shard[0] + ".json");
+      const CliResult r = RunCli("-q validate --controller " + Quote(*dir / "c.yaml") + " --models " +
+                                 Quote(*dir / "models.json") + " --plant ideal --trajectory square --speeds 1 "
+                                 "--horizon 0.5 -j 1 --samples 4 --shard " + shard + " -o " + Quote(out));
+      ASSERT_EQ(r.code, 0) << r.err;
+    }
+  }
+  static void TearDownTestSuite() {
+    delete dir;
+    dir = nullptr;
+  }
+  // Merges shard 0 with shard 1 edited by `edit`.
+  CliResult Merge(const std::function<void(nlohmann::json&)>& edit) {
+    nlohmann::json doc = nlohmann::json::parse(ReadFile(*dir / "s1.json"));
+    edit(doc);
+    WriteFile(*dir / "bad.json", doc.dump());
+    return RunCli("merge " + Quote(*dir / "s0.json") + " " + Quote(*dir / "bad.json") + " -o " +
+                  Quote(*dir / "merged.json"));
+  }
+  void TearDown() override { fs::remove(*dir / "merged.json"); }
+};
+
+TEST_F(MergeInput, TheGoodShardsMerge) {
+  const CliResult r = Merge([](nlohmann::json&) {});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(*dir / "merged.json"));
+}
+
+// A case index past the header's cases was used to index a vector: SIGSEGV.
+TEST_F(MergeInput, CaseBeyondTheHeaderIsLocated) {
+  ExpectBadInput(Merge([](nlohmann::json& d) { d["runs"][0]["case"] = 100'000'000; }),
+                 {"bad.json", "runs[0].case", "expected below the header's 1 cases"});
+  EXPECT_FALSE(fs::exists(*dir / "merged.json"));
+}
+
+// These were exits 3 (nlohmann type errors).
+TEST_F(MergeInput, RecordOfTheWrongShapeIsLocated) {
+  ExpectBadInput(Merge([](nlohmann::json& d) { d["runs"][0] = nlohmann::json::array({1}); }),
+                 {"bad.json", "runs[0]", "expected a run record"});
+  ExpectBadInput(Merge([](nlohmann::json& d) { d["runs"][1].erase("passed"); }), {"runs[1].passed", "missing"});
+  ExpectBadInput(Merge([](nlohmann::json& d) { d["runs"][0]["metrics"] = 5; }), {"runs[0].metrics", "an object"});
+  ExpectBadInput(Merge([](nlohmann::json& d) { d["runs"] = "none"; }), {"bad.json", "runs", "expected a list"});
+  EXPECT_FALSE(fs::exists(*dir / "merged.json"));
+}
+
+// ---- accepted values that ran for minutes to hours ----
+
+struct LongRuns : ::testing::Test {
+  TempDir dir;
+  void SetUp() override {
+    WriteFile(dir / "c.yaml", kPaperControllerYaml);
+    WriteFile(dir / "models.json", kPaperModelsJson);
+  }
+  std::string Validate(const std::string& options) {
+    return "-q validate --controller " + Quote(dir / "c.yaml") + " --plant ideal --trajectory square -j 1 " + options;
+  }
+};
+
+// The square at 0.001 m/s simulated 19440 s (hours of work); 1e9 m/s "passed" in no time.
+TEST_F(LongRuns, SpeedOutsideTheBoundsIsRefusedWithTheLimit) {
+  ExpectBadInput(RunCli(Validate("--speeds 0.001")), {"square at 0.001 m/s", "at most 600 s"});
+  ExpectBadInput(RunCli(Validate("--speeds 0.01")), {"lasts 972 s of simulated time", "at most 600 s"});
+  ExpectBadInput(RunCli(Validate("--speeds 1e9")), {"speed = 1000000000 m/s", "(0, 100] m/s"});
+  ExpectBadInput(RunCli("-q sweep --controller " + Quote(dir / "c.yaml") +
+                        " --plant ideal --trajectory square --speeds 0.001 -j 1"),
+                 {"at most 600 s"});
+  // A horizon makes the slow run short again (60 s at 0.01 m/s: 16 reference poses).
+  const CliResult r = RunCli(Validate("--speeds 0.01 --horizon 60"));
+  EXPECT_EQ(r.code, 0) << r.err;
+}
+
+// 10^9 samples ended in std::bad_alloc (exit 3).
+TEST_F(LongRuns, SampleCountIsBounded) {
+  ExpectBadInput(RunCli(Validate("--speeds 1 --horizon 0.5 --models " + Quote(dir / "models.json") +
+                                 " --samples 1000000000")),
+                 {"--samples", "at most 100000"});
+}
+
+// --pose-period 1e-9 gave std::bad_alloc (a state per delayed sample); 1e-4, accepted by the
+// controller reader, ran for minutes in the margin computation.
+TEST_F(LongRuns, TinyLoopPeriodsAreBoundedOrFast) {
+  const std::string tune = "-q tune --models " + Quote(dir / "models.json") + " -o " + Quote(dir / "out.yaml") + " ";
+  ExpectBadInput(RunCli(tune + "--pose-period 1e-9"), {"--pose-period", "[0.0001, 10] s"});
+  ExpectBadInput(RunCli(tune + "--wheel-period 1e-9"), {"--wheel-period", "[0.0001, 10] s"});
+  EXPECT_FALSE(fs::exists(dir / "out.yaml"));
+  // 65 delayed samples in the v loop (L = 6.5 ms at 0.1 ms), 66 states: the Hessenberg path.
+  WriteFile(dir / "models.json",
+            Replace(kPaperModelsJson, "\"tau\": 0.121203, \"L\": 0.0", "\"tau\": 0.121203, \"L\": 0.0065"));
+  const CliResult r = RunCli(tune + "--pose-period 1e-4 --force");
+  EXPECT_THAT(r.code, ::testing::AnyOf(0, 1)) << r.err;
+}
+
+TEST(JobsCli, OutOfRangeMessageIsShortAndStatesTheLimit) {
+  const CliResult r = RunCli("validate --controller x.yaml -j -1");
+  ExpectBadInput(r, {"--jobs", "1024"});
+  EXPECT_LT(r.err.size(), 200U) << r.err;
+}
+
+// ---- logs ----
+
+// A wheel whose input and output have opposite signs (a swapped column) fits a negative gain;
+// the dead-zone estimate from the steps threw "EstimateStepDeadZone: ... expected K > 0" and
+// ident failed as a whole. The steps of that motor now give no dead-zone estimate.
+TEST(LogCli, NegativeWheelGainDoesNotStopIdent) {
+  const TempDir dir;
+  CopyExample(dir / "ds");
+  std::string csv = ReadFile(dir / "ds/wheel_v.csv");
+  // pwm2 := pwm1 on every data row: wheel 2 is driven one way and turns the other.
+  std::string out;
+  std::size_t pos = 0;
+  bool header = true;
+  while (pos < csv.size()) {
+    const std::size_t end = csv.find('\n', pos);
+    std::string line = csv.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
+    pos = end == std::string::npos ? csv.size() : end + 1;
+    if (!header && !line.empty()) {
+      std::vector<std::string> cells;
+      std::size_t a = 0;
+      for (std::size_t b; (b = line.find(',', a)) != std::string::npos; a = b + 1) cells.push_back(line.substr(a, b - a));
+      cells.push_back(line.substr(a));
+      cells[3] = cells[2];
+      line.clear();
+      for (std::size_t i = 0; i < cells.size(); ++i) line += (i ? "," : "") + cells[i];
+    }
+    header = false;
+    out += line + "\n";
+  }
+  WriteFile(dir / "ds/wheel_v.csv", out);
+  const CliResult r = RunCli("-q ident " + Quote(dir / "ds/dataset.yaml") + " -o " + Quote(dir / "m.json"));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.err, Not(HasSubstr("EstimateStepDeadZone")));
+  EXPECT_TRUE(fs::exists(dir / "m.json"));
+}
+
+}  // namespace
+}  // namespace omnitune::testing
