@@ -24,6 +24,7 @@ void WriteTree(const std::string& root, const std::vector<std::pair<std::string,
     if (fs::is_directory(path, ec)) {
       throw std::invalid_argument(path.string() + ": is a folder, cannot write a log there");
     }
+    RefuseWritingOverAnInput(path.string());  // a log named like the plan or the robot beside them
     for (fs::path dir = path.parent_path(); !dir.empty(); dir = dir.parent_path()) {
       if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {
         throw std::invalid_argument(path.string() + ": '" + dir.string() +

@@ -65,12 +65,21 @@ void WriteSpecialFile(const std::string& path, const fs::file_status& status, co
 
 }  // namespace
 
+void RefuseWritingOverAnInput(const std::string& path) {
+  const std::string input = common::InputFileAt(path);
+  if (input.empty()) return;
+  throw std::invalid_argument(common::Excerpt(path, 200) + ": is an input of this run (read as '" +
+                              common::Excerpt(input, 200) +
+                              "'); writing it would destroy what was read, expected another output file");
+}
+
 void WriteFileAtomic(const std::string& path, const std::string& content) {
   const fs::path target(path);
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   if (!fs::is_directory(dir)) {
     throw std::invalid_argument(path + ": cannot write, folder '" + dir.string() + "' does not exist");
   }
+  RefuseWritingOverAnInput(path);
   {
     std::error_code ec;
     const fs::file_status status = fs::status(target, ec);

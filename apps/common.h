@@ -67,6 +67,11 @@ void RegisterFleet(CLI::App& app, Registry& reg);
 /// never replaced; a folder, socket or block device is refused (std::invalid_argument).
 void WriteFileAtomic(const std::string& path, const std::string& content);
 
+/// Throws std::invalid_argument when `path` is a file this run has read (common::InputFileAt):
+/// an output never replaces an input. WriteFileAtomic calls it; writers of several files call it
+/// for each before writing any.
+void RefuseWritingOverAnInput(const std::string& path);
+
 /// Progress and diagnostics on stderr (silenced by --quiet).
 void Note(const GlobalOptions& g, const std::string& message);
 /// Warnings always go to stderr.

@@ -1,7 +1,10 @@
 #include "omnitune/common/input_check.h"
 
 #include <filesystem>
+#include <sys/stat.h>
+
 #include <fstream>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
@@ -180,6 +183,46 @@ void CheckYamlDocument(const YAML::Node& root, const std::string& path) {
   }
 }
 
+namespace {
+
+struct InputFile {
+  dev_t device;
+  ino_t inode;
+  std::string path;
+};
+
+std::mutex& InputsMutex() {
+  static std::mutex m;
+  return m;
+}
+
+std::vector<InputFile>& Inputs() {
+  static std::vector<InputFile> inputs;
+  return inputs;
+}
+
+}  // namespace
+
+void NoteInputFile(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return;
+  const std::lock_guard<std::mutex> lock(InputsMutex());
+  for (const InputFile& f : Inputs()) {
+    if (f.device == st.st_dev && f.inode == st.st_ino) return;
+  }
+  Inputs().push_back({st.st_dev, st.st_ino, path});
+}
+
+std::string InputFileAt(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return "";
+  const std::lock_guard<std::mutex> lock(InputsMutex());
+  for (const InputFile& f : Inputs()) {
+    if (f.device == st.st_dev && f.inode == st.st_ino) return f.path;
+  }
+  return "";
+}
+
 void RequireRegularFile(const std::string& path, const std::string& what) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -203,6 +246,7 @@ std::string ReadTextFile(const std::string& path, const std::string& what) {
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw std::invalid_argument(path + ": read error in the " + what);
+  NoteInputFile(path);
   return std::move(text).str();
 }
 

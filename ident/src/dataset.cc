@@ -750,6 +750,7 @@ CsvOptions CsvFor(const ExperimentSpec& x, const LoadOptions& options) {
 
 TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x, const LoadOptions& options) {
   CsvTable table = IsBagFile(x.path) ? ReadBag(x.path, x.read.bag) : ReadCsv(x.path, CsvFor(x, options));
+  common::NoteInputFile(x.path);
   return BuildSeries(dataset, x, table, options);
 }
 

@@ -4,6 +4,8 @@
 
 #include <fmt/format.h>
 
+#include "omnitune/common/input_check.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -70,8 +72,10 @@ std::optional<Motion> MotionColumn(const std::string& name) {
 }  // namespace
 
 std::vector<DeadzoneTableRow> ReadDeadzoneTable(const std::string& path) {
+  common::RequireRegularFile(path, "trial table");
   std::ifstream in(path);
   if (!in) throw std::invalid_argument(path + ": cannot open the trial table");
+  common::NoteInputFile(path);
   std::string line;
   std::size_t line_no = 0;
   std::vector<Cell> header;

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "omnitune/common/input_check.h"
 #include "omnitune/tuning/reference_trajectories.h"
 
 namespace omnitune::tuning {
@@ -20,8 +21,10 @@ constexpr double kPointPeriod = 0.04;  // reference points at the nominal 1 m/s 
 }  // namespace
 
 std::vector<control::Pose> ReadReferenceFile(const std::string& path) {
+  common::RequireRegularFile(path, "reference trajectory");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::invalid_argument(path + ": cannot open the reference trajectory file");
+  common::NoteInputFile(path);
   std::vector<control::Pose> poses;
   std::string line;
   for (std::size_t no = 1; std::getline(in, line); ++no) {

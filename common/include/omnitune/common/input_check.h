@@ -55,6 +55,15 @@ void CheckYamlDocument(const YAML::Node& root, const std::string& path);
 /// opened, so that reading it can neither block nor run forever; `what` names the document.
 void RequireRegularFile(const std::string& path, const std::string& what);
 
+/// Records the regular file `path` as an input of this process (by device and inode, so any
+/// other path to it matches). The readers of untrusted files call it; writers ask InputFileAt
+/// before replacing a file, so that no output lands over what was read (`-o` naming a log, a
+/// reference trajectory, the controller read, a shard being merged). Thread-safe.
+void NoteInputFile(const std::string& path);
+
+/// The recorded input that `path` names (the path it was read by), or "" when `path` is not one.
+[[nodiscard]] std::string InputFileAt(const std::string& path);
+
 /// The whole content of a file. Throws std::invalid_argument "<path>: ..." for what
 /// RequireRegularFile refuses, a file that cannot be opened (the message says "<what> not found
 /// or not readable") or a read error.
