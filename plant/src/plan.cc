@@ -1,5 +1,7 @@
 #include "omnitune/plant/plan.h"
 
+#include <fmt/format.h>
+
 #include "omnitune/common/input_check.h"
 
 #include <cmath>
@@ -101,6 +103,7 @@ void Plan::Validate() const {
   if (experiments.empty()) throw std::invalid_argument("experiments: empty, expected at least one");
   std::set<std::string> files;
   std::map<std::string, std::size_t> owner;  // file -> experiment index
+  double total = 0.0;  // simulated time of the whole plan [s]
   for (std::size_t i = 0; i < experiments.size(); ++i) {
     const PlannedExperiment& e = experiments[i];
     const std::string p =
@@ -135,6 +138,13 @@ void Plan::Validate() const {
     }
     if (e.Duration() > 3600.0)
       fail("hold", "the experiment lasts more than an hour, expected a shorter plan");
+    // Each trial is a bounded experiment, but 1000 trials or 2000 experiments of 59 minutes each
+    // ran for days: the plan as a whole is bounded too.
+    total += e.Duration() * static_cast<double>(e.repeat);
+    if (total > 3600.0) {
+      fail(e.repeat > 1 ? "repeat" : "hold",
+           fmt::format("the plan reaches {:.0f} s of simulated time here, expected at most 3600 s in all", total));
+    }
     if (e.kind == PlanKind::kBodyStep) {
       try {
         e.pi.Validate();
