@@ -230,10 +230,60 @@ TEST_F(LongRuns, TinyLoopPeriodsAreBoundedOrFast) {
   EXPECT_THAT(r.code, ::testing::AnyOf(0, 1)) << r.err;
 }
 
+// Each experiment was bounded to an hour, the plan was not: 1000 trials of a 10-minute
+// staircase, or many experiments of 59 minutes, simulated for days.
+TEST(LongPlanCli, TheWholePlanIsBounded) {
+  const TempDir dir;
+  WriteFile(dir / "plan.yaml", "format: omnitune-plan/1\nname: x\nexperiments:\n  - {kind: deadzone, motion: w, "
+                               "file: 'd_{n}.txt', repeat: 1000, start: 0.1, step: 0.001, stop: 1.0, hold: 0.5, "
+                               "rest: 0.2, lead: 1.0}\n");
+  ExpectBadInput(RunCli("-q simulate --plant ideal --robot " + Quote(SourceDir() + "/plant/robots/5dpo-msl.yaml") +
+                        " --plan " + Quote(dir / "plan.yaml") + " -o " + Quote(dir / "out")),
+                 {"plan.yaml", "experiments[0].repeat", "expected at most 3600 s in all"});
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
 TEST(JobsCli, OutOfRangeMessageIsShortAndStatesTheLimit) {
   const CliResult r = RunCli("validate --controller x.yaml -j -1");
   ExpectBadInput(r, {"--jobs", "1024"});
   EXPECT_LT(r.err.size(), 200U) << r.err;
+}
+
+// ---- an output over an input ----
+
+// Only tune, export, ident and deadzone compared -o with their own options: `validate -o` the
+// controller, `calibrate --report` the manifest, `ident -o` one of the logs, `merge -o` a shard
+// or a plan log named like the plan replaced what had been read. Every reader now records the
+// files it read and no writer replaces one.
+TEST(OutputOverInputCli, NoCommandReplacesAFileItRead) {
+  const TempDir dir;
+  CopyExample(dir / "ds");
+  WriteFile(dir / "c.yaml", kPaperControllerYaml);
+  const std::string log = ReadFile(dir / "ds/wheel_v.csv");
+  ExpectBadInput(RunCli("-q ident " + Quote(dir / "ds/dataset.yaml") + " -o " + Quote(dir / "ds/wheel_v.csv")),
+                 {"wheel_v.csv", "is an input of this run"});
+  EXPECT_EQ(ReadFile(dir / "ds/wheel_v.csv"), log);
+  ExpectBadInput(RunCli("-q validate --controller " + Quote(dir / "c.yaml") +
+                        " --plant ideal --trajectory square --speeds 1 --horizon 0.5 -j 1 -o " + Quote(dir / "c.yaml")),
+                 {"c.yaml", "is an input of this run"});
+  EXPECT_EQ(ReadFile(dir / "c.yaml"), kPaperControllerYaml);
+  // A plan whose log is named like the plan, written into the plan's folder.
+  WriteFile(dir / "plan.yaml", "format: omnitune-plan/1\nname: x\nexperiments:\n  - {kind: wheel_step, motion: w, "
+                               "file: plan.yaml, levels: [4.4], hold: 0.2, lead: 0.1}\n");
+  const std::string plan = ReadFile(dir / "plan.yaml");
+  ExpectBadInput(RunCli("-q simulate --plant ideal --robot " + Quote(SourceDir() + "/plant/robots/5dpo-msl.yaml") +
+                        " --plan " + Quote(dir / "plan.yaml") + " -o " + Quote(dir.path().string())),
+                 {"plan.yaml", "is an input of this run"});
+  EXPECT_EQ(ReadFile(dir / "plan.yaml"), plan);
+  EXPECT_FALSE(fs::exists(dir / "dataset.yaml"));
+}
+
+TEST_F(MergeInput, OutputOverAShardIsRefused) {
+  const std::string shard = ReadFile(*dir / "s1.json");
+  ExpectBadInput(RunCli("merge " + Quote(*dir / "s0.json") + " " + Quote(*dir / "s1.json") + " -o " +
+                        Quote(*dir / "s1.json")),
+                 {"s1.json", "is an input of this run"});
+  EXPECT_EQ(ReadFile(*dir / "s1.json"), shard);
 }
 
 // ---- logs ----
