@@ -794,7 +794,15 @@ void CheckMonteCarloRun(const ShardShape& x, const nlohmann::json& r, std::size_
   x.Need(r, at, "draw", K::kAny);
   x.Need(r, at, "passed", K::kBool);
   x.Need(r, at, "completed", K::kBool);
-  x.Need(r, at, "metrics", K::kObject);
+  const auto& metrics = x.Need(r, at, "metrics", K::kObject);
+  // Every metric is read with operator[] on a const document: a missing key there is undefined
+  // behaviour (a swapped line wrote `"e_h": ,` into the merged document).
+  for (const auto& m : kMetrics) {
+    const auto& v = x.Need(metrics, at + ".metrics", m.name, K::kAny);
+    if (!v.is_number() && !v.is_null()) {
+      x.Fail(at + ".metrics." + m.name, "found " + common::Describe(v) + ", expected a number or null");
+    }
+  }
   const auto c = x.Need(r, at, "case", K::kUnsigned).get<std::uint64_t>();
   if (c >= n_cases) {
     x.Fail(at + ".case", fmt::format("found {}, expected below the header's {} cases", c, n_cases));
@@ -885,6 +893,9 @@ void RegisterMerge(CLI::App& app, Registry& reg) {
     const bool montecarlo = format == kShardFormat;
     if (montecarlo) {
       CheckMonteCarloHeader(ShardShape(first.path), first.doc["header"]);
+      if (first.doc.contains("keep_worst")) {
+        (void)ShardShape(first.path).Need(first.doc, "", "keep_worst", ShardShape::Kind::kUnsigned);
+      }
     } else {
       CheckFleetHeader(ShardShape(first.path), first.doc["header"]);
     }

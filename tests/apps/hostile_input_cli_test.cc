@@ -180,6 +180,12 @@ TEST_F(MergeInput, RecordOfTheWrongShapeIsLocated) {
   ExpectBadInput(Merge([](nlohmann::json& d) { d["runs"][1].erase("passed"); }), {"runs[1].passed", "missing"});
   ExpectBadInput(Merge([](nlohmann::json& d) { d["runs"][0]["metrics"] = 5; }), {"runs[0].metrics", "an object"});
   ExpectBadInput(Merge([](nlohmann::json& d) { d["runs"] = "none"; }), {"bad.json", "runs", "expected a list"});
+  // Found by scripts/cli-mutate (two lines swapped): a metric missing from a run was read through
+  // operator[] of a const document (undefined behaviour) and `"e_h": ,` was written, exit 0.
+  ExpectBadInput(Merge([](nlohmann::json& d) { d["runs"][0]["metrics"].erase("e_h"); }),
+                 {"bad.json", "runs[0].metrics.e_h", "missing"});
+  ExpectBadInput(Merge([](nlohmann::json& d) { d["runs"][1]["metrics"]["e_d_max"] = "x"; }),
+                 {"runs[1].metrics.e_d_max", "expected a number or null"});
   EXPECT_FALSE(fs::exists(*dir / "merged.json"));
 }
 
