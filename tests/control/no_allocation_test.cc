@@ -18,7 +18,16 @@ std::atomic<long> g_allocations{0};
 void* volatile g_sink = nullptr;
 }  // namespace
 
-#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
+// GCC says __SANITIZE_ADDRESS__; clang 14 only answers __has_feature(address_sanitizer).
+#if defined(__SANITIZE_ADDRESS__)
+#define OMNITUNE_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define OMNITUNE_UNDER_ASAN 1
+#endif
+#endif
+
+#if defined(__GLIBC__) && !defined(OMNITUNE_UNDER_ASAN)
 #define OMNITUNE_COUNT_MALLOC 1
 extern "C" {
 void* __libc_malloc(std::size_t size);

@@ -75,7 +75,7 @@ TEST(ReadCsvText, KeepStoresOnlyTheChosenColumnsAndStillChecksTheOthers) {
               HasSubstr("log.csv:2:2: value 'nan' in column 2 ('u') is not finite"));
 }
 
-std::string Manifest(const std::string& experiments) {
+std::string InMemoryManifest(const std::string& experiments) {
   return "format: omnitune-dataset/1\nname: lean\n"
          "robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}\n"
          "channels:\n  V: u * 2\n  W: V + col3\n  Unused: z * 3\n  Late: t * 10\n"
@@ -85,14 +85,14 @@ std::string Manifest(const std::string& experiments) {
 TEST(ParseManifest, SameDatasetAsTheFileAndFilesCheckedOnlyWhenAsked) {
   TempDir dir;
   WriteFile(dir / "log.csv", kLog);
-  const std::string m = Manifest("  - {kind: wheel_step, motion: v, file: log.csv, input: V, output: W}\n");
+  const std::string m = InMemoryManifest("  - {kind: wheel_step, motion: v, file: log.csv, input: V, output: W}\n");
   WriteFile(dir / "m.yaml", m);
   const Dataset file = LoadManifest(dir / "m.yaml");
   const Dataset text = ParseManifest(m, dir / "m.yaml");
   ASSERT_EQ(text.experiments.size(), 1u);
   EXPECT_EQ(text.experiments[0].path, file.experiments[0].path);
   EXPECT_EQ(text.name, "lean");
-  const std::string missing = Manifest("  - {kind: wheel_step, motion: v, file: nowhere.csv, input: V, output: W}\n");
+  const std::string missing = InMemoryManifest("  - {kind: wheel_step, motion: v, file: nowhere.csv, input: V, output: W}\n");
   EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(missing, dir / "m.yaml"); }), HasSubstr("nowhere.csv' not found"));
   ManifestOptions lax;
   lax.check_files = false;
@@ -117,7 +117,7 @@ TEST(LoadExperiment, OnlyUsedKeepsTheUsedChannelsUnchanged) {
   };
   for (const std::string& e : experiments) {
     SCOPED_TRACE(e);
-    WriteFile(dir / "m.yaml", Manifest(e));
+    WriteFile(dir / "m.yaml", InMemoryManifest(e));
     const Dataset ds = LoadManifest(dir / "m.yaml");
     const ExperimentSpec& x = ds.experiments[0];
     const TimeSeries full = LoadExperiment(ds, x);
@@ -134,7 +134,7 @@ TEST(LoadExperiment, OnlyUsedKeepsTheUsedChannelsUnchanged) {
     EXPECT_GT(full.channel_names().size(), kept.size());
   }
   WriteFile(dir / "bad.csv", kLog + "0.12,1,0.6,oops\n");
-  WriteFile(dir / "m.yaml", Manifest("  - {kind: wheel_step, motion: v, file: bad.csv, input: u, output: y}\n"));
+  WriteFile(dir / "m.yaml", InMemoryManifest("  - {kind: wheel_step, motion: v, file: bad.csv, input: u, output: y}\n"));
   const Dataset ds = LoadManifest(dir / "m.yaml");
   EXPECT_THAT(ErrorOf([&] { (void)LoadExperiment(ds, ds.experiments[0], LoadOptions{true}); }),
               HasSubstr("bad.csv:15:4: non-numeric cell 'oops'"));
