@@ -78,37 +78,46 @@ void RobotDescription::Validate() const {
           w + "diameter", wheels[i].diameter, "in (0, 2] m");
     Check(wheels[i].sign == 1.0 || wheels[i].sign == -1.0, w + "sign", wheels[i].sign, "+1 or -1");
   }
-  Check(wheel_mass > 0, "wheels.mass", wheel_mass, "> 0 kg");
-  Check(wheel_inertia > 0, "wheels.inertia", wheel_inertia, "> 0 kg m^2");
-  Check(chassis_mass > 0, "chassis.mass", chassis_mass, "> 0 kg");
-  Check(chassis_yaw_inertia > 0, "chassis.yaw_inertia", chassis_yaw_inertia, "> 0 kg m^2");
-  Check(chassis_tilt_inertia > 0, "chassis.tilt_inertia", chassis_tilt_inertia, "> 0 kg m^2");
-  Check(com_height > 0, "chassis.com_height", com_height, "> 0 m");
-  Check(gear_ratio > 0, "gearbox.ratio", gear_ratio, "> 0");
-  Check(motor.resistance > 0, "motor.resistance", motor.resistance, "> 0 ohm");
-  Check(motor.torque_constant > 0, "motor.torque_constant", motor.torque_constant, "> 0 N m/A");
-  Check(motor.back_emf_constant > 0, "motor.back_emf_constant", motor.back_emf_constant,
-        "> 0 V s/rad");
-  Check(motor.rotor_inertia >= 0, "motor.rotor_inertia", motor.rotor_inertia, ">= 0 kg m^2");
-  Check(motor.viscous_friction >= 0, "motor.viscous_friction", motor.viscous_friction,
-        ">= 0 N m s/rad");
-  Check(motor.coulomb_friction >= 0, "motor.coulomb_friction", motor.coulomb_friction, ">= 0 N m");
+  Check(wheel_mass > 0 && wheel_mass <= 100, "wheels.mass", wheel_mass, "in (0, 100] kg");
+  Check(wheel_inertia > 0 && wheel_inertia <= 10, "wheels.inertia", wheel_inertia, "in (0, 10] kg m^2");
+  Check(chassis_mass > 0 && chassis_mass <= 1e4, "chassis.mass", chassis_mass, "in (0, 10000] kg");
+  Check(chassis_yaw_inertia > 0 && chassis_yaw_inertia <= 1e4, "chassis.yaw_inertia", chassis_yaw_inertia,
+        "in (0, 10000] kg m^2");
+  Check(chassis_tilt_inertia > 0 && chassis_tilt_inertia <= 1e4, "chassis.tilt_inertia", chassis_tilt_inertia,
+        "in (0, 10000] kg m^2");
+  Check(com_height > 0 && com_height <= 5, "chassis.com_height", com_height, "in (0, 5] m");
+  Check(gear_ratio > 0 && gear_ratio <= 1e4, "gearbox.ratio", gear_ratio, "in (0, 10000]");
+  Check(motor.resistance > 0 && motor.resistance <= 1e3, "motor.resistance", motor.resistance, "in (0, 1000] ohm");
+  Check(motor.torque_constant > 0 && motor.torque_constant <= 100, "motor.torque_constant", motor.torque_constant,
+        "in (0, 100] N m/A");
+  Check(motor.back_emf_constant > 0 && motor.back_emf_constant <= 100, "motor.back_emf_constant",
+        motor.back_emf_constant, "in (0, 100] V s/rad");
+  Check(motor.rotor_inertia >= 0 && motor.rotor_inertia <= 1, "motor.rotor_inertia", motor.rotor_inertia,
+        "in [0, 1] kg m^2");
+  Check(motor.viscous_friction >= 0 && motor.viscous_friction <= 100, "motor.viscous_friction",
+        motor.viscous_friction, "in [0, 100] N m s/rad");
+  Check(motor.coulomb_friction >= 0 && motor.coulomb_friction <= 1e3, "motor.coulomb_friction",
+        motor.coulomb_friction, "in [0, 1000] N m");
+  Check(motor.static_friction <= 1e3, "motor.static_friction", motor.static_friction, "in [0, 1000] N m");
   Check(motor.static_friction >= motor.coulomb_friction, "motor.static_friction",
         motor.static_friction,
         ">= motor.coulomb_friction (" + Num(motor.coulomb_friction) + " N m)");
-  Check(supply_voltage > 0, "supply.voltage", supply_voltage, "> 0 V");
-  Check(pwm_max > 0, "supply.pwm_max", pwm_max, "> 0");
-  Check(vbatt_resolution >= 0, "supply.vbatt_resolution", vbatt_resolution, ">= 0 V");
-  Check(vbatt_noise >= 0, "supply.vbatt_noise", vbatt_noise, ">= 0 V");
-  Check(encoder_pulses > 0, "encoder.pulses_per_rev", encoder_pulses, "> 0");
+  Check(supply_voltage > 0 && supply_voltage <= 1e3, "supply.voltage", supply_voltage, "in (0, 1000] V");
+  Check(pwm_max > 0 && pwm_max <= 1000000, "supply.pwm_max", pwm_max, "in [1, 1000000]");
+  Check(vbatt_resolution >= 0 && vbatt_resolution <= 100, "supply.vbatt_resolution", vbatt_resolution,
+        "in [0, 100] V");
+  Check(vbatt_noise >= 0 && vbatt_noise <= 100, "supply.vbatt_noise", vbatt_noise, "in [0, 100] V");
+  Check(encoder_pulses > 0 && encoder_pulses <= 10000000, "encoder.pulses_per_rev", encoder_pulses,
+        "in [1, 10000000]");
   Check(sample_period >= 1e-4 && sample_period <= 1.0, "encoder.sample_period", sample_period,
         "in [1e-4, 1] s");
   Check(glitch_missed >= 0 && glitch_missed < 0.5, "encoder.glitch_missed", glitch_missed,
         "in [0, 0.5)");
   Check(glitch_double >= 0 && glitch_double < 0.5, "encoder.glitch_double", glitch_double,
         "in [0, 0.5)");
-  Check(floor_friction > 0, "floor.friction", floor_friction, "> 0");
-  Check(roller_friction >= 0, "floor.roller_friction", roller_friction, ">= 0");
+  Check(floor_friction > 0 && floor_friction <= 10, "floor.friction", floor_friction, "in (0, 10]");
+  Check(roller_friction >= 0 && roller_friction <= 10, "floor.roller_friction", roller_friction, "in [0, 10]");
+  Check(roller_static_friction <= 10, "floor.roller_static_friction", roller_static_friction, "in [0, 10]");
   Check(roller_static_friction >= roller_friction, "floor.roller_static_friction",
         roller_static_friction, ">= floor.roller_friction (" + Num(roller_friction) + ")");
   Check(friction_spread >= 0 && friction_spread <= 0.5, "floor.friction_spread", friction_spread,

@@ -113,6 +113,46 @@ TEST(RobotDescription, BadFilesGiveFileLineAndKey) {
   EXPECT_THAT(LoadError(tmp, "chassis:", "chassis: ["), HasSubstr("YAML syntax error"));
 }
 
+// Values no robot this tool simulates can have (issue 15: a mass of 1e300 used to simulate and
+// exit 0): refused with the file, the key and the range.
+TEST(RobotDescription, AbsurdPhysicalValuesAreRefusedWithTheirRange) {
+  const TempDir tmp;
+  const std::string f = tmp / "robot.yaml";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"  mass: 25.0 ", "  mass: 1e300 "},
+      {"mass: 0.4 ", "mass: 1e9 "},
+      {"yaw_inertia: 0.815", "yaw_inertia: 1e300"},
+      {"ratio: 12", "ratio: 1e9"},
+      {"resistance: 0.6706", "resistance: 1e300"},
+      {"torque_constant: 0.027779", "torque_constant: 1e6"},
+      {"rotor_inertia: 1.4e-5", "rotor_inertia: 50"},
+      {"static_friction: 0.06752", "static_friction: 1e9"},
+      {"voltage: 28.2", "voltage: 1e9"},
+      {"pwm_max: 1023", "pwm_max: 2000000000"},
+      {"pulses_per_rev: 1024", "pulses_per_rev: 2000000000"},
+      {"friction: 0.8 ", "friction: 1e12 "},
+  };
+  const std::vector<std::string> expected = {
+      "chassis.mass = 1e+300, expected in (0, 10000] kg",
+      "wheels.mass = 1000000000, expected in (0, 100] kg",
+      "chassis.yaw_inertia = 1e+300, expected in (0, 10000] kg m^2",
+      "gearbox.ratio = 1000000000, expected in (0, 10000]",
+      "motor.resistance = 1e+300, expected in (0, 1000] ohm",
+      "motor.torque_constant = 1000000, expected in (0, 100] N m/A",
+      "motor.rotor_inertia = 50, expected in [0, 1] kg m^2",
+      "motor.static_friction = 1000000000, expected in [0, 1000] N m",
+      "supply.voltage = 1000000000, expected in (0, 1000] V",
+      "supply.pwm_max = 2000000000, expected in [1, 1000000]",
+      "encoder.pulses_per_rev = 2000000000, expected in [1, 10000000]",
+      "floor.friction = 1e+12, expected in (0, 10]",
+  };
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const std::string error = LoadError(tmp, cases[i].first, cases[i].second);
+    EXPECT_THAT(error, HasSubstr(f + ": ")) << cases[i].second;
+    EXPECT_THAT(error, HasSubstr(expected[i])) << cases[i].second;
+  }
+}
+
 TEST(RobotDescription, ValidateNamesTheField) {
   RobotDescription d = Default5dpoRobot();
   d.wheel_mass = -1;
@@ -120,7 +160,7 @@ TEST(RobotDescription, ValidateNamesTheField) {
     d.Validate();
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("wheels.mass = -1, expected > 0 kg"));
+    EXPECT_THAT(e.what(), HasSubstr("wheels.mass = -1, expected in (0, 100] kg"));
   }
 }
 
