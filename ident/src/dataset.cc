@@ -180,6 +180,31 @@ void ApplyPreset(const std::string& path, const YAML::Node& node, const std::str
   read.preset = name;
 }
 
+// An assignment ('=', '+=', ...) inside an expression: muparser would evaluate it and overwrite
+// the column variable it names, so every later row would read the assigned value.
+bool HasAssignment(const std::string& expression) {
+  for (std::size_t i = 0; i < expression.size(); ++i) {
+    if (expression[i] != '=') continue;
+    const char before = i > 0 ? expression[i - 1] : ' ';
+    const char after = i + 1 < expression.size() ? expression[i + 1] : ' ';
+    if (after == '=') {  // '==': skip both
+      ++i;
+      continue;
+    }
+    if (before == '<' || before == '>' || before == '!') continue;
+    return true;
+  }
+  return false;
+}
+
+void CheckNoAssignment(const std::string& path, const YAML::Node& node, const std::string& key,
+                       const std::string& expression) {
+  if (HasAssignment(expression)) {
+    Fail(path, node, key,
+         "'" + common::Excerpt(expression) + "' assigns a value, expected an expression of columns ('==' compares)");
+  }
+}
+
 void ParseRead(const std::string& path, const YAML::Node& node, const std::string& prefix,
                ReadSpec& read) {
   CheckKeys(path, node, prefix,
@@ -213,8 +238,14 @@ void ParseRead(const std::string& path, const YAML::Node& node, const std::strin
            "found '" + d + "', expected a single character (or \\t)");
     }
   }
-  if (node["time"]) read.time = GetString(path, node["time"], prefix + ".time");
-  if (node["sample_period"]) read.sample_period = GetString(path, node["sample_period"], prefix + ".sample_period");
+  if (node["time"]) {
+    read.time = GetString(path, node["time"], prefix + ".time");
+    CheckNoAssignment(path, node["time"], prefix + ".time", read.time);
+  }
+  if (node["sample_period"]) {
+    read.sample_period = GetString(path, node["sample_period"], prefix + ".sample_period");
+    CheckNoAssignment(path, node["sample_period"], prefix + ".sample_period", read.sample_period);
+  }
 }
 
 void ParseChannels(const std::string& path, const YAML::Node& node, const std::string& prefix,
@@ -229,6 +260,7 @@ void ParseChannels(const std::string& path, const YAML::Node& node, const std::s
     ChannelDef def{name, "", Where(path, kv.second), false, ""};
     if (kv.second.IsScalar()) {
       def.expression = kv.second.Scalar();
+      CheckNoAssignment(path, kv.second, key, def.expression);
     } else if (kv.second.IsMap()) {
       CheckKeys(path, kv.second, key, {"from_filename"});
       if (!kv.second["from_filename"]) {

@@ -82,6 +82,26 @@ std::string InMemoryManifest(const std::string& experiments) {
          "experiments:\n" + experiments;
 }
 
+// muparser evaluates an assignment and overwrites the column it names: refused where it is
+// written, comparisons still accepted.
+TEST(ParseManifest, AnAssignmentInAnExpressionIsRefusedWhereItIsWritten) {
+  ManifestOptions lax;
+  lax.check_files = false;
+  const std::string exp = "  - {kind: wheel_step, motion: v, file: log.csv, input: V, output: W}\n";
+  std::string m = InMemoryManifest(exp);
+  m.replace(m.find("V: u * 2"), 8, "V: u = 3");
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(m, "/d/m.yaml", lax); }),
+              HasSubstr("/d/m.yaml:5:6: channels.V: 'u = 3' assigns a value, expected an expression of columns"));
+  m = InMemoryManifest(exp);
+  m.replace(m.find("V: u * 2"), 8, "V: u += 3");
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(m, "/d/m.yaml", lax); }), HasSubstr("assigns a value"));
+  m = InMemoryManifest(exp);
+  m.replace(m.find("V: u * 2"), 8, "V: (u >= 1) * (u <= 2) * (u == 2) * (u != 0)");
+  EXPECT_EQ(ErrorOf([&] { (void)ParseManifest(m, "/d/m.yaml", lax); }), "");
+  m = InMemoryManifest(exp) + "read: {time: t = 1}\n";
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(m, "/d/m.yaml", lax); }), HasSubstr("read.time: 't = 1' assigns a value"));
+}
+
 TEST(ParseManifest, SameDatasetAsTheFileAndFilesCheckedOnlyWhenAsked) {
   TempDir dir;
   WriteFile(dir / "log.csv", kLog);
