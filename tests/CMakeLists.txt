@@ -19,9 +19,9 @@ function(omnitune_test_build_speed target)
   if(OMNITUNE_FAST_TEST_BUILD AND NOT OMNITUNE_SANITIZE)
     target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:-O1>)
   endif()
-  # The command-line tests (apps/) stay one file per unit: each has its own small helpers
-  # (Robot(), Example(), ...) under the same names.
-  if(OMNITUNE_FAST_TEST_BUILD AND NOT target STREQUAL "omnitune_apps_tests")
+  # File-local names must be unique within a test folder (a batch is one unit); the command-line
+  # tests share their helpers through testing/cli_expect.h.
+  if(OMNITUNE_FAST_TEST_BUILD)
     set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
     # A file that replaces the global operator new and delete is built alone (inside a batch, the
     # compiler would see the replacements next to the other files' allocations) and without

@@ -16,7 +16,7 @@ using ::omnitune::testing::WriteFile;
 using ::omnitune::testing::ReadFile;
 using ::testing::HasSubstr;
 
-std::string Example() { return "'" + SourceDir() + "/datasets/example/dataset.yaml'"; }
+std::string QuotedExample() { return "'" + SourceDir() + "/datasets/example/dataset.yaml'"; }
 
 TEST(Cli, VersionAndHelp) {
   const auto v = RunCli("--version");
@@ -36,11 +36,11 @@ TEST(Cli, UsageErrorsExit2) {
   const auto r = RunCli("inspect");
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.err, HasSubstr("dataset"));
-  EXPECT_EQ(RunCli("inspect " + Example() + " --no-such-option").code, 2);
+  EXPECT_EQ(RunCli("inspect " + QuotedExample() + " --no-such-option").code, 2);
 }
 
 TEST(Cli, InspectPrintsTheExampleDataset) {
-  const auto r = RunCli("inspect " + Example());
+  const auto r = RunCli("inspect " + QuotedExample());
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("wheel_step (v) wheel_v.csv"));
   EXPECT_THAT(r.out, HasSubstr("800 rows"));
@@ -49,7 +49,7 @@ TEST(Cli, InspectPrintsTheExampleDataset) {
 }
 
 TEST(Cli, InspectJsonDocument) {
-  const auto r = RunCli("inspect " + Example() + " --json");
+  const auto r = RunCli("inspect " + QuotedExample() + " --json");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = nlohmann::json::parse(r.out);
   EXPECT_EQ(doc["format"], "omnitune-inspect/1");

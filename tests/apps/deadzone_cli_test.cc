@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ident/deadzone_sim.h"
+#include "testing/cli_expect.h"
 #include "testing/test_util.h"
 
 namespace omnitune::testing {
@@ -53,12 +54,10 @@ std::string WriteDataset(const TempDir& dir) {
   return dir / "dataset.yaml";
 }
 
-std::string Q(const std::string& s) { return "'" + s + "'"; }
-
 TEST(DeadzoneCli, WritesTheDocumentAndTables) {
   const TempDir dir;
   const std::string manifest = WriteDataset(dir);
-  const auto r = RunCli("-q deadzone " + Q(manifest) + " -o " + Q(dir / "dz.json"));
+  const auto r = RunCli("-q deadzone " + Quote(manifest) + " -o " + Quote(dir / "dz.json"));
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("statistics per motion"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("V0 = 0.8 x"), std::string::npos) << r.out;
@@ -91,7 +90,7 @@ TEST(DeadzoneCli, WritesTheDocumentAndTables) {
 TEST(DeadzoneCli, JsonOnStdoutIsTheFile) {
   const TempDir dir;
   const std::string manifest = WriteDataset(dir);
-  const auto r = RunCli("--json -q deadzone " + Q(manifest) + " -o " + Q(dir / "dz.json"));
+  const auto r = RunCli("--json -q deadzone " + Quote(manifest) + " -o " + Quote(dir / "dz.json"));
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(nlohmann::json::parse(r.out), nlohmann::json::parse(ReadFile(dir / "dz.json")));
 }
@@ -99,8 +98,8 @@ TEST(DeadzoneCli, JsonOnStdoutIsTheFile) {
 TEST(DeadzoneCli, PlotsOnePngPerTrial) {
   const TempDir dir;
   const std::string manifest = WriteDataset(dir);
-  const auto r = RunCli("-q deadzone " + Q(manifest) + " -o " + Q(dir / "dz.json") + " --plots " +
-                        Q(dir / "plots/sub"));
+  const auto r = RunCli("-q deadzone " + Quote(manifest) + " -o " + Quote(dir / "dz.json") + " --plots " +
+                        Quote(dir / "plots/sub"));
   ASSERT_EQ(r.code, 0) << r.err;
   std::size_t pngs = 0;
   for (const auto& e : fs::directory_iterator(dir / "plots/sub")) {
@@ -118,7 +117,7 @@ TEST(DeadzoneCli, TableAloneReproducesThePaper) {
   WriteFile(dir / "trials.csv",
             "motion,voltage\nv,3.40\nv,3.5162\nv,3.60\nvn,3.5010\nw,1.40\nw,1.6288\nw,1.90\n");
   const auto r =
-      RunCli("--json -q deadzone --table " + Q(dir / "trials.csv") + " -o " + Q(dir / "dz.json"));
+      RunCli("--json -q deadzone --table " + Quote(dir / "trials.csv") + " -o " + Quote(dir / "dz.json"));
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = nlohmann::json::parse(r.out);
   EXPECT_EQ(doc["trials"].size(), 7u);
@@ -133,8 +132,8 @@ TEST(DeadzoneCli, WideTableAndDatasetTogether) {
   const TempDir dir;
   const std::string manifest = WriteDataset(dir);
   WriteFile(dir / "wide.csv", "trial,v_V,vn_V,w_V\n1,3.6,3.0,1.7\n2,3.2,3.3,\n");
-  const auto r = RunCli("--json -q deadzone " + Q(manifest) + " --table " + Q(dir / "wide.csv") +
-                        " -o " + Q(dir / "dz.json"));
+  const auto r = RunCli("--json -q deadzone " + Quote(manifest) + " --table " + Quote(dir / "wide.csv") +
+                        " -o " + Quote(dir / "dz.json"));
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = nlohmann::json::parse(r.out);
   EXPECT_EQ(doc["trials"].size(), 11u);
@@ -144,8 +143,8 @@ TEST(DeadzoneCli, WideTableAndDatasetTogether) {
 TEST(DeadzoneCli, WarnsWhenV0IsNotBelowEveryTrial) {
   const TempDir dir;
   WriteFile(dir / "trials.csv", "motion,voltage\nw,1.3\nw,1.6\nw,1.7\n");
-  const auto r = RunCli("-q deadzone --table " + Q(dir / "trials.csv") + " --v0-ratio 0.9 -o " +
-                        Q(dir / "dz.json"));
+  const auto r = RunCli("-q deadzone --table " + Quote(dir / "trials.csv") + " --v0-ratio 0.9 -o " +
+                        Quote(dir / "dz.json"));
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(
       r.err.find("warning: V0 = 1.4400 V is not below every trial's dead zone (smallest: 1.3000 V"),
@@ -155,7 +154,7 @@ TEST(DeadzoneCli, WarnsWhenV0IsNotBelowEveryTrial) {
                    .get<bool>());
 }
 
-void ExpectBadInput(const std::string& args, const std::string& fragment) {
+void ExpectRefused(const std::string& args, const std::string& fragment) {
   const auto r = RunCli(args);
   EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
   EXPECT_NE(r.err.find(fragment), std::string::npos) << args << "\n" << r.err;
@@ -164,25 +163,25 @@ void ExpectBadInput(const std::string& args, const std::string& fragment) {
 TEST(DeadzoneCli, BadInputExitsTwo) {
   const TempDir dir;
   const std::string manifest = WriteDataset(dir);
-  ExpectBadInput("deadzone", "give a dataset manifest, a --table of hand-read trials, or both");
-  ExpectBadInput("deadzone " + Q(manifest) + " --v0-ratio 1.5",
+  ExpectRefused("deadzone", "give a dataset manifest, a --table of hand-read trials, or both");
+  ExpectRefused("deadzone " + Quote(manifest) + " --v0-ratio 1.5",
                  "v0_ratio = 1.5: expected in (0, 1]");
-  ExpectBadInput("deadzone " + Q(manifest) + " --reduction 1", "reduction = 1: expected in [0, 1)");
-  ExpectBadInput("deadzone " + Q(manifest) + " --min-hold 0", "min_hold = 0: expected > 0 s");
-  ExpectBadInput("deadzone --table " + Q(dir / "missing.csv"), "--table: file");
+  ExpectRefused("deadzone " + Quote(manifest) + " --reduction 1", "reduction = 1: expected in [0, 1)");
+  ExpectRefused("deadzone " + Quote(manifest) + " --min-hold 0", "min_hold = 0: expected > 0 s");
+  ExpectRefused("deadzone --table " + Quote(dir / "missing.csv"), "--table: file");
   WriteFile(dir / "bad.csv", "motion,voltage\nw,1.5\nq,1.2\n");
-  ExpectBadInput("deadzone --table " + Q(dir / "bad.csv"),
+  ExpectRefused("deadzone --table " + Quote(dir / "bad.csv"),
                  "bad.csv:3:1: motion: unknown motion 'q'");
   WriteFile(dir / "steps.yaml",
             kHead +
                 "  - kind: wheel_step\n    motion: v\n    file: v1.csv\n    input: V1\n"
                 "    output: w1\n");
-  ExpectBadInput("deadzone " + Q(dir / "steps.yaml"), "no experiment of kind deadzone");
+  ExpectRefused("deadzone " + Quote(dir / "steps.yaml"), "no experiment of kind deadzone");
   WriteFile(dir / "wrong.yaml",
             kHead +
                 "  - kind: deadzone\n    motion: v\n    file: v1.csv\n    input: [V1, V2]\n"
                 "    output: [w1, w9]\n");
-  ExpectBadInput("deadzone " + Q(dir / "wrong.yaml"), "w9");
+  ExpectRefused("deadzone " + Quote(dir / "wrong.yaml"), "w9");
 }
 
 // A dataset of one trial that gives no dead zone, and a good one.
@@ -207,7 +206,7 @@ TEST(DeadzoneCli, TrialsWithoutDeadZoneAreLeftOutWithAWarning) {
     const TempDir dir;
     const std::string manifest = OneBadTrial(dir, kind);
     // By default the degenerate trial is named in a warning and the good trial alone sets V0.
-    const auto s = RunCli("--json -q deadzone " + Q(manifest) + " -o " + Q(dir / "dz.json"));
+    const auto s = RunCli("--json -q deadzone " + Quote(manifest) + " -o " + Quote(dir / "dz.json"));
     ASSERT_EQ(s.code, 0) << kind << "\n" << s.err;
     EXPECT_NE(s.err.find("trial left out: experiment 1"), std::string::npos) << s.err;
     EXPECT_NE(s.err.find("bad.csv: " + message), std::string::npos) << kind << "\n" << s.err;
@@ -220,11 +219,11 @@ TEST(DeadzoneCli, TrialsWithoutDeadZoneAreLeftOutWithAWarning) {
     EXPECT_GT(doc["compensation"]["V0"].get<double>(), 0.0);
     EXPECT_GT(doc["compensation"]["Vd"].get<double>(), 0.0);
     // --skip-invalid (the old opt-in) still means the same.
-    EXPECT_EQ(RunCli("-q deadzone " + Q(manifest) + " --skip-invalid -o " + Q(dir / "dz2.json")).code, 0);
+    EXPECT_EQ(RunCli("-q deadzone " + Quote(manifest) + " --skip-invalid -o " + Quote(dir / "dz2.json")).code, 0);
 
     // --strict: exit 1 and nothing written.
     WriteFile(dir / "dz.json", "keep me");
-    const auto r = RunCli("-q deadzone " + Q(manifest) + " --strict -o " + Q(dir / "dz.json"));
+    const auto r = RunCli("-q deadzone " + Quote(manifest) + " --strict -o " + Quote(dir / "dz.json"));
     EXPECT_EQ(r.code, 1) << kind << "\n" << r.err;
     EXPECT_NE(r.err.find("bad.csv: " + message), std::string::npos) << kind << "\n" << r.err;
     EXPECT_NE(r.err.find("[" + kind + "]"), std::string::npos) << r.err;
@@ -254,7 +253,7 @@ TEST(DeadzoneCli, RubberFloorTrials) {
     }
   }
   WriteFile(dir / "dataset.yaml", m);
-  const auto r = RunCli("-q deadzone " + Q(dir / "dataset.yaml") + " -o " + Q(dir / "dz.json"));
+  const auto r = RunCli("-q deadzone " + Quote(dir / "dataset.yaml") + " -o " + Quote(dir / "dz.json"));
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = nlohmann::json::parse(ReadFile(dir / "dz.json"));
   ASSERT_EQ(doc["trials"].size(), 30u);

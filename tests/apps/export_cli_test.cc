@@ -9,13 +9,12 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "testing/cli_expect.h"
 #include "testing/test_util.h"
 #include "tuning/paper_controller.h"
 
 namespace omnitune::testing {
 namespace {
-
-bool Has(const std::string& text, const std::string& what) { return text.find(what) != std::string::npos; }
 
 
 struct ExportCli : PaperControllerTest {};

@@ -16,13 +16,12 @@
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/tuning/reference_trajectories.h"
 #include "omnitune/tuning/validation.h"
+#include "testing/cli_expect.h"
 #include "testing/test_util.h"
 #include "tuning/paper_controller.h"
 
 namespace omnitune::testing {
 namespace {
-
-bool Has(const std::string& text, const std::string& what) { return text.find(what) != std::string::npos; }
 
 bool Same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 

@@ -15,16 +15,17 @@
 #include <string>
 #include <vector>
 
+#include "testing/cli_expect.h"
 #include "testing/test_util.h"
 
 namespace {
+
+using ::omnitune::testing::Quote;
 
 using omnitune::testing::ReadFile;
 using omnitune::testing::RunCli;
 using omnitune::testing::TempDir;
 using omnitune::testing::WriteFile;
-
-std::string Q(const std::string& s) { return "'" + s + "'"; }
 
 constexpr double kVbatt = 12.3;       // [V], only in the file names
 constexpr double kPwmMax = 255.0;
@@ -117,7 +118,7 @@ class ForeignLog : public ::testing::Test {
 };
 
 TEST_F(ForeignLog, InspectShowsNumberedColumnsAndTimeFromZero) {
-  const auto r = RunCli("inspect " + Q(tmp_ / "rover4.yaml"));
+  const auto r = RunCli("inspect " + Quote(tmp_ / "rover4.yaml"));
   ASSERT_EQ(r.code, 0) << r.err;
   // The repeated names are listed as the expressions name them, once each.
   for (const char* name : {"pwm#1", "pwm#4", "encoder_delta#3", "sample_period#2"}) {
@@ -128,7 +129,7 @@ TEST_F(ForeignLog, InspectShowsNumberedColumnsAndTimeFromZero) {
 }
 
 TEST_F(ForeignLog, IdentFitsEveryMotorFromTheManifestAlone) {
-  const auto r = RunCli("-q ident " + Q(tmp_ / "rover4.yaml") + " --dead-time zero -o " + Q(tmp_ / "models.json"));
+  const auto r = RunCli("-q ident " + Quote(tmp_ / "rover4.yaml") + " --dead-time zero -o " + Quote(tmp_ / "models.json"));
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = nlohmann::json::parse(ReadFile(tmp_ / "models.json"));
   // Steps between two levels above the dead zone (A -> 2A, -A -> -2A) give each motor's K and
@@ -164,7 +165,7 @@ TEST_F(ForeignLog, IdentFitsEveryMotorFromTheManifestAlone) {
 }
 
 TEST_F(ForeignLog, DeadzoneReadsTheStaircase) {
-  const auto r = RunCli("-q deadzone " + Q(tmp_ / "rover4.yaml") + " -o " + Q(tmp_ / "dz.json"));
+  const auto r = RunCli("-q deadzone " + Quote(tmp_ / "rover4.yaml") + " -o " + Quote(tmp_ / "dz.json"));
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = nlohmann::json::parse(ReadFile(tmp_ / "dz.json"));
   ASSERT_EQ(doc["trials"].size(), 1u);
@@ -181,10 +182,10 @@ TEST_F(ForeignLog, TheChainEndsInAWheelControllerWithCompensation) {
   WriteFile(tmp_ / "rover4.yaml",
             ForeignManifest() + "robot: {kinematics: omni, wheel_angles: [45, 135, 225, 315], wheel_distance: 0.2, "
                          "wheel_diameter: 0.1}\n");
-  ASSERT_EQ(RunCli("-q ident " + Q(tmp_ / "rover4.yaml") + " -o " + Q(tmp_ / "models.json")).code, 0);
-  ASSERT_EQ(RunCli("-q deadzone " + Q(tmp_ / "rover4.yaml") + " -o " + Q(tmp_ / "dz.json")).code, 0);
-  const auto r = RunCli("tune --models " + Q(tmp_ / "models.json") + " --deadzone " + Q(tmp_ / "dz.json") + " -o " +
-                        Q(tmp_ / "controller.yaml"));
+  ASSERT_EQ(RunCli("-q ident " + Quote(tmp_ / "rover4.yaml") + " -o " + Quote(tmp_ / "models.json")).code, 0);
+  ASSERT_EQ(RunCli("-q deadzone " + Quote(tmp_ / "rover4.yaml") + " -o " + Quote(tmp_ / "dz.json")).code, 0);
+  const auto r = RunCli("tune --models " + Quote(tmp_ / "models.json") + " --deadzone " + Quote(tmp_ / "dz.json") + " -o " +
+                        Quote(tmp_ / "controller.yaml"));
   ASSERT_EQ(r.code, 0) << r.err << r.out;
   const std::string c = ReadFile(tmp_ / "controller.yaml");
   EXPECT_NE(c.find("period: 0.02"), std::string::npos) << c;  // the logged sample period
@@ -196,12 +197,12 @@ TEST_F(ForeignLog, TheChainEndsInAWheelControllerWithCompensation) {
 
 TEST_F(ForeignLog, ABareRepeatedNameIsAnErrorNamingItsColumns) {
   WriteFile(tmp_ / "rover4.yaml", ForeignManifest("encoder_delta"));
-  const auto r = RunCli("inspect " + Q(tmp_ / "rover4.yaml"));
+  const auto r = RunCli("inspect " + Quote(tmp_ / "rover4.yaml"));
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.err.find("column name 'encoder_delta' is ambiguous: columns 5, 10, 15, 20"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("encoder_delta#1 .. encoder_delta#4"), std::string::npos) << r.err;
   // The same through ident, and no output.
-  const auto i = RunCli("ident " + Q(tmp_ / "rover4.yaml") + " -o " + Q(tmp_ / "m.json"));
+  const auto i = RunCli("ident " + Quote(tmp_ / "rover4.yaml") + " -o " + Quote(tmp_ / "m.json"));
   EXPECT_EQ(i.code, 2);
   EXPECT_NE(i.err.find("is ambiguous"), std::string::npos) << i.err;
   EXPECT_FALSE(std::filesystem::exists(tmp_ / "m.json"));
@@ -211,7 +212,7 @@ TEST_F(ForeignLog, FileNamePatternAndSamplePeriodErrorsAreLocated) {
   std::string m = ForeignManifest();
   m.replace(m.find("batt-([0-9.]+)"), 14, "volts-([0-9.]+)");
   WriteFile(tmp_ / "rover4.yaml", m);
-  auto r = RunCli("inspect " + Q(tmp_ / "rover4.yaml"));
+  auto r = RunCli("inspect " + Quote(tmp_ / "rover4.yaml"));
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("rover4.yaml:5:"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("does not match the file name 'steps_batt-12.3.csv'"), std::string::npos) << r.err;
@@ -219,14 +220,14 @@ TEST_F(ForeignLog, FileNamePatternAndSamplePeriodErrorsAreLocated) {
   m = ForeignManifest();
   m.replace(m.find("batt-([0-9.]+)"), 14, "batt-[0-9.]+");
   WriteFile(tmp_ / "rover4.yaml", m);
-  r = RunCli("inspect " + Q(tmp_ / "rover4.yaml"));
+  r = RunCli("inspect " + Quote(tmp_ / "rover4.yaml"));
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("channels.vbatt.from_filename: pattern 'batt-[0-9.]+' has no group"), std::string::npos) << r.err;
 
   m = ForeignManifest();
   m.replace(m.find("sample_period: 'sample_period#1'"), 32, "sample_period: 'sample_period#1 - 0.02'");
   WriteFile(tmp_ / "rover4.yaml", m);
-  r = RunCli("inspect " + Q(tmp_ / "rover4.yaml"));
+  r = RunCli("inspect " + Quote(tmp_ / "rover4.yaml"));
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("steps_batt-12.3.csv:3: experiments[0].read.sample_period"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("expected a period in (0, 1000) s"), std::string::npos) << r.err;

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <string>
 
+#include "testing/cli_expect.h"
 #include "testing/test_util.h"
 #include "tuning/paper_fixtures.h"
 
@@ -16,19 +17,6 @@ namespace {
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 using ::testing::Not;
-
-// Longest error output accepted: one bounded line (common::kMaxMessageBytes) plus the prefix.
-constexpr std::size_t kMaxErrBytes = 2200;
-
-std::string Quote(const std::string& s) { return "'" + s + "'"; }
-
-// Bad input: exit 2, the given fragments in stderr, a short stderr, nothing on stdout.
-void ExpectBadInput(const CliResult& r, const std::vector<std::string>& fragments) {
-  EXPECT_EQ(r.code, 2) << r.err.substr(0, 500);
-  for (const auto& f : fragments) EXPECT_THAT(r.err, HasSubstr(f));
-  EXPECT_LT(r.err.size(), kMaxErrBytes) << r.err.substr(0, 300);
-  EXPECT_THAT(r.err, Not(HasSubstr("internal error")));
-}
 
 std::string Nested(std::size_t depth) { return std::string(depth, '[') + std::string(depth, ']'); }
 
@@ -237,9 +225,7 @@ TEST_F(DatasetInput, WideHeaderGivesAShortMessage) {
 
 // ---- robot description and plan (simulate) ----
 
-std::string Robot() { return SourceDir() + "/plant/robots/5dpo-msl.yaml"; }
-
-const char* kPlan = R"(format: omnitune-plan/1
+const char* kTwoLogPlan = R"(format: omnitune-plan/1
 name: hardening
 experiments:
   - kind: wheel_step
@@ -258,8 +244,8 @@ experiments:
 
 struct PlanInput : ::testing::Test {
   TempDir dir;
-  CliResult Simulate(const std::string& first, const std::string& second, const std::string& robot = Robot()) {
-    WriteFile(dir / "plan.yaml", Replace(Replace(kPlan, "FIRST", first), "SECOND", second));
+  CliResult Simulate(const std::string& first, const std::string& second, const std::string& robot = PaperRobotFile()) {
+    WriteFile(dir / "plan.yaml", Replace(Replace(kTwoLogPlan, "FIRST", first), "SECOND", second));
     return RunCli("simulate --plant ideal --robot " + Quote(robot) + " --plan " + Quote(dir / "plan.yaml") +
                   " -o " + Quote(dir / "out"));
   }
@@ -299,26 +285,26 @@ TEST_F(PlanInput, DuplicateKeyInThePlanIsLocated) {
 }
 
 TEST_F(PlanInput, RobotWithCollinearWheelsNamesFileAndKey) {
-  WriteFile(dir / "robot.yaml", Replace(ReadFile(Robot()), "angles: [-60, 60, 180]", "angles: [0, 0, 0]"));
+  WriteFile(dir / "robot.yaml", Replace(ReadFile(PaperRobotFile()), "angles: [-60, 60, 180]", "angles: [0, 0, 0]"));
   ExpectBadInput(Simulate("a.csv", "b.csv", dir / "robot.yaml"), {dir / "robot.yaml", "wheels.angles", "do not span"});
   ExpectNoOutput();
 }
 
 TEST_F(PlanInput, RobotWithHugeWheelNamesFileAndKey) {
-  WriteFile(dir / "robot.yaml", Replace(ReadFile(Robot()), "diameter: 0.098566", "diameter: 1e300"));
+  WriteFile(dir / "robot.yaml", Replace(ReadFile(PaperRobotFile()), "diameter: 0.098566", "diameter: 1e300"));
   ExpectBadInput(Simulate("a.csv", "b.csv", dir / "robot.yaml"), {dir / "robot.yaml", "diameter", "(0, 2] m"});
   ExpectNoOutput();
 }
 
 TEST_F(PlanInput, ListAsAKeyInTheRobotIsLocated) {
   // Found by fuzz_robot: exit 3 from yaml-cpp's conversion of a key.
-  WriteFile(dir / "robot.yaml", Replace(ReadFile(Robot()), "name: 5dpo-msl", "name: 5dpo-msl\n[x]: 1"));
+  WriteFile(dir / "robot.yaml", Replace(ReadFile(PaperRobotFile()), "name: 5dpo-msl", "name: 5dpo-msl\n[x]: 1"));
   ExpectBadInput(Simulate("a.csv", "b.csv", dir / "robot.yaml"), {dir / "robot.yaml" + ":8:1", "a key that is a list"});
   ExpectNoOutput();
 }
 
 TEST_F(PlanInput, DuplicateKeyInTheRobotIsLocated) {
-  WriteFile(dir / "robot.yaml", Replace(ReadFile(Robot()), "name: 5dpo-msl", "name: 5dpo-msl\nname: other"));
+  WriteFile(dir / "robot.yaml", Replace(ReadFile(PaperRobotFile()), "name: 5dpo-msl", "name: 5dpo-msl\nname: other"));
   ExpectBadInput(Simulate("a.csv", "b.csv", dir / "robot.yaml"), {dir / "robot.yaml" + ":8:", "name: duplicate key"});
   ExpectNoOutput();
 }

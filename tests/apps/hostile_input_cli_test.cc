@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "testing/cli_expect.h"
 #include "testing/test_util.h"
 #include "tuning/paper_fixtures.h"
 
@@ -26,23 +27,11 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-// One bounded error line (common::kMaxMessageBytes) plus the prefix.
-constexpr std::size_t kMaxErrBytes = 2200;
-
-std::string Quote(const std::string& s) { return "'" + s + "'"; }
-
-void ExpectBadInput(const CliResult& r, const std::vector<std::string>& fragments) {
-  EXPECT_EQ(r.code, 2) << r.err.substr(0, 500);
-  for (const auto& f : fragments) EXPECT_THAT(r.err, HasSubstr(f));
-  EXPECT_LT(r.err.size(), kMaxErrBytes) << r.err.substr(0, 300);
-  EXPECT_THAT(r.err, Not(HasSubstr("internal error")));
-}
-
-std::string Example() { return SourceDir() + "/datasets/example"; }
+std::string ExampleFolder() { return SourceDir() + "/datasets/example"; }
 
 void CopyExample(const fs::path& to) {
   fs::create_directories(to);
-  for (const auto& e : fs::directory_iterator(Example())) fs::copy_file(e.path(), to / e.path().filename());
+  for (const auto& e : fs::directory_iterator(ExampleFolder())) fs::copy_file(e.path(), to / e.path().filename());
 }
 
 // ---- special files where a file is read ----

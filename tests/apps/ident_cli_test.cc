@@ -5,17 +5,18 @@
 #include <cmath>
 #include <string>
 
+#include "testing/cli_expect.h"
 #include "testing/test_util.h"
 
 namespace {
+
+using ::omnitune::testing::Quote;
 
 using omnitune::testing::ReadFile;
 using omnitune::testing::RunCli;
 using omnitune::testing::SourceDir;
 using omnitune::testing::TempDir;
 using omnitune::testing::WriteFile;
-
-std::string Q(const std::string& s) { return "'" + s + "'"; }
 
 // A wheel-step log: u steps 0 -> 2 -> 3.5 -> 0 V, y first order (K 2.5, tau 0.15 s), 100 Hz.
 std::string StepLog(bool with_steps) {
@@ -41,7 +42,7 @@ std::string Manifest(const std::string& log, const std::string& extra_robot = ""
 TEST(IdentCli, ExampleDatasetWritesTheModelsDocument) {
   const TempDir tmp;
   const std::string out = tmp / "models.json";
-  const auto r = RunCli("ident " + Q(SourceDir() + "/datasets/example/dataset.yaml") + " -o " + Q(out));
+  const auto r = RunCli("ident " + Quote(SourceDir() + "/datasets/example/dataset.yaml") + " -o " + Quote(out));
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("statistics (wheel"), std::string::npos);
   const auto doc = nlohmann::json::parse(ReadFile(out));
@@ -65,8 +66,8 @@ TEST(IdentCli, ExampleDatasetWritesTheModelsDocument) {
   EXPECT_EQ(doc["robot"]["wheel_signs"], nlohmann::json::array({-1.0, -1.0, -1.0}));
   EXPECT_FALSE(doc["robot"].contains("wheel_angles"));
   // --json prints the same document.
-  const auto j = RunCli("--json ident " + Q(SourceDir() + "/datasets/example/dataset.yaml") + " -o " +
-                        Q(tmp / "again.json"));
+  const auto j = RunCli("--json ident " + Quote(SourceDir() + "/datasets/example/dataset.yaml") + " -o " +
+                        Quote(tmp / "again.json"));
   ASSERT_EQ(j.code, 0) << j.err;
   EXPECT_EQ(nlohmann::json::parse(j.out), doc);
 }
@@ -74,7 +75,7 @@ TEST(IdentCli, ExampleDatasetWritesTheModelsDocument) {
 TEST(IdentCli, DeadTimeZeroAndRules) {
   const TempDir tmp;
   const std::string ds = SourceDir() + "/datasets/example/dataset.yaml";
-  const auto r = RunCli("--json ident " + Q(ds) + " -o " + Q(tmp / "m.json") + " --dead-time zero --wheel-rule median");
+  const auto r = RunCli("--json ident " + Quote(ds) + " -o " + Quote(tmp / "m.json") + " --dead-time zero --wheel-rule median");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = nlohmann::json::parse(r.out);
   for (const auto& s : doc["segments"]) {
@@ -85,7 +86,7 @@ TEST(IdentCli, DeadTimeZeroAndRules) {
   EXPECT_DOUBLE_EQ(doc["model"]["wheel"]["K"].get<double>(),
                    doc["statistics"]["wheel"]["all"]["K"]["median"].get<double>());
   EXPECT_EQ(doc["options"]["dead_time"], "zero");
-  const auto m = RunCli("--json ident " + Q(ds) + " -o " + Q(tmp / "m2.json") + " --body-rule mean");
+  const auto m = RunCli("--json ident " + Quote(ds) + " -o " + Quote(tmp / "m2.json") + " --body-rule mean");
   ASSERT_EQ(m.code, 0) << m.err;
   const auto d2 = nlohmann::json::parse(m.out);
   EXPECT_DOUBLE_EQ(d2["model"]["body"]["v"]["tau"].get<double>(),
@@ -99,7 +100,7 @@ TEST(IdentCli, OmniRobotKeepsPerWheelValuesAndAngles) {
                                      "robot: {kinematics: omni, wheel_angles: [45, 135, 225, 315], "
                                      "wheel_distance: [0.2, 0.2, 0.2, 0.21], wheel_diameter: 0.1, "
                                      "wheel_signs: [1, 1, 1, 1]}\n"));
-  const auto r = RunCli("--json ident " + Q(tmp / "d.yaml") + " -o " + Q(tmp / "m.json"));
+  const auto r = RunCli("--json ident " + Quote(tmp / "d.yaml") + " -o " + Quote(tmp / "m.json"));
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = nlohmann::json::parse(r.out);
   EXPECT_EQ(doc["robot"]["wheel_angles"].size(), 4u);
@@ -117,7 +118,7 @@ TEST(IdentCli, LogWithoutAnyStepExitsOne) {
   const TempDir tmp;
   WriteFile(tmp / "flat.csv", StepLog(false));
   WriteFile(tmp / "d.yaml", Manifest("flat.csv"));
-  const auto r = RunCli("ident " + Q(tmp / "d.yaml") + " -o " + Q(tmp / "m.json"));
+  const auto r = RunCli("ident " + Quote(tmp / "d.yaml") + " -o " + Quote(tmp / "m.json"));
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("no step found"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(tmp / "m.json"));
@@ -134,7 +135,7 @@ TEST(IdentCli, NoValidStepExitsOneAndKeepsTheOldFile) {
   WriteFile(tmp / "zero.csv", csv);
   WriteFile(tmp / "d.yaml", Manifest("zero.csv"));
   WriteFile(tmp / "m.json", "old");
-  const auto r = RunCli("ident " + Q(tmp / "d.yaml") + " -o " + Q(tmp / "m.json"));
+  const auto r = RunCli("ident " + Quote(tmp / "d.yaml") + " -o " + Quote(tmp / "m.json"));
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("no valid step"), std::string::npos) << r.err;
   EXPECT_EQ(ReadFile(tmp / "m.json"), "old");
@@ -145,32 +146,32 @@ TEST(IdentCli, BadInputFailsCleanlyWithExitTwo) {
   WriteFile(tmp / "log.csv", StepLog(true));
   WriteFile(tmp / "m.json", "old");
   {  // missing manifest
-    const auto r = RunCli("ident " + Q(tmp / "nope.yaml") + " -o " + Q(tmp / "m.json"));
+    const auto r = RunCli("ident " + Quote(tmp / "nope.yaml") + " -o " + Quote(tmp / "m.json"));
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("nope.yaml"), std::string::npos) << r.err;
   }
   {  // unknown channel
     WriteFile(tmp / "bad.yaml", "format: omnitune-dataset/1\nexperiments:\n"
                                 "  - {kind: wheel_step, motion: w, file: log.csv, input: V9, output: y}\n");
-    const auto r = RunCli("ident " + Q(tmp / "bad.yaml") + " -o " + Q(tmp / "m.json"));
+    const auto r = RunCli("ident " + Quote(tmp / "bad.yaml") + " -o " + Quote(tmp / "m.json"));
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("V9"), std::string::npos) << r.err;
   }
   {  // a bad cell in the log
     WriteFile(tmp / "broken.csv", "t,u,y\n0,1,2\n0.01,x,2\n");
     WriteFile(tmp / "b.yaml", Manifest("broken.csv"));
-    const auto r = RunCli("ident " + Q(tmp / "b.yaml") + " -o " + Q(tmp / "m.json"));
+    const auto r = RunCli("ident " + Quote(tmp / "b.yaml") + " -o " + Quote(tmp / "m.json"));
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("broken.csv:3"), std::string::npos) << r.err;
   }
   {  // bad option values
     WriteFile(tmp / "d.yaml", Manifest("log.csv"));
-    EXPECT_EQ(RunCli("ident " + Q(tmp / "d.yaml") + " --dead-time maybe").code, 2);
-    EXPECT_EQ(RunCli("ident " + Q(tmp / "d.yaml") + " --wheel-rule best").code, 2);
-    EXPECT_EQ(RunCli("ident " + Q(tmp / "d.yaml") + " --glitches some").code, 2);
+    EXPECT_EQ(RunCli("ident " + Quote(tmp / "d.yaml") + " --dead-time maybe").code, 2);
+    EXPECT_EQ(RunCli("ident " + Quote(tmp / "d.yaml") + " --wheel-rule best").code, 2);
+    EXPECT_EQ(RunCli("ident " + Quote(tmp / "d.yaml") + " --glitches some").code, 2);
   }
   {  // output folder missing
-    const auto r = RunCli("ident " + Q(tmp / "d.yaml") + " -o " + Q(tmp / "no/such/m.json"));
+    const auto r = RunCli("ident " + Quote(tmp / "d.yaml") + " -o " + Quote(tmp / "no/such/m.json"));
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
   }
@@ -192,7 +193,7 @@ TEST(IdentCli, ParallelReadingReportsAsInOrder) {
   }
   WriteFile(tmp / "d.yaml", y);
   for (int run = 0; run < 3; ++run) {  // the same whatever the schedule
-    const auto r = RunCli("ident " + Q(tmp / "d.yaml") + " -o " + Q(tmp / "m.json"));
+    const auto r = RunCli("ident " + Quote(tmp / "d.yaml") + " -o " + Quote(tmp / "m.json"));
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("bad_a.csv:4"), std::string::npos) << r.err;
     EXPECT_EQ(r.err.find("bad_b.csv"), std::string::npos) << r.err;
@@ -208,7 +209,7 @@ TEST(IdentCli, PlotsOnePerSegmentAndAnOverview) {
   const TempDir tmp;
   WriteFile(tmp / "log.csv", StepLog(true));
   WriteFile(tmp / "d.yaml", Manifest("log.csv"));
-  const auto r = RunCli("ident " + Q(tmp / "d.yaml") + " -o " + Q(tmp / "m.json") + " --plots " + Q(tmp / "plots"));
+  const auto r = RunCli("ident " + Quote(tmp / "d.yaml") + " -o " + Quote(tmp / "m.json") + " --plots " + Quote(tmp / "plots"));
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* f : {"segment_000.png", "segment_001.png", "segment_002.png", "overview.png"}) {
     const std::string png = ReadFile(tmp / (std::string("plots/") + f));

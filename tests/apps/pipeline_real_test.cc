@@ -8,14 +8,13 @@
 #include <yaml-cpp/yaml.h>
 
 #include "ident/deadzone_sim.h"
+#include "testing/cli_expect.h"
 #include "testing/test_util.h"
 
 namespace omnitune::testing {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string Q(const std::string& s) { return "'" + s + "'"; }
 
 // A manifest over the real logs where they are (never copied), plus `extra` experiments.
 std::string RealManifest(const fs::path& real, const std::string& extra) {
@@ -66,7 +65,7 @@ TEST(PipelineReal, DefaultChainGivesACompensatedControllerWithinItsMargins) {
   const std::string extra = "  - {kind: deadzone, motion: w, file: " + (dir / "never_rests.csv") +
                             ", input: [V1, V2, V3], output: [w1, w2, w3]}\n";
   WriteFile(dir / "dataset.yaml", RealManifest(real, extra));
-  const auto r = RunCli("pipeline " + Q(dir / "dataset.yaml") + " -o " + Q(dir / "out"));
+  const auto r = RunCli("pipeline " + Quote(dir / "dataset.yaml") + " -o " + Quote(dir / "out"));
   ASSERT_EQ(r.code, 0) << r.err;
   // The degenerate trial is named in a warning; the thirty real ones decide.
   EXPECT_NE(r.err.find("trial left out: experiment 36"), std::string::npos) << r.err;

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "../plant/slurp.h"
+#include "testing/cli_expect.h"
 #include "testing/test_util.h"
 
 namespace omnitune {
@@ -18,7 +19,8 @@ using ::testing::HasSubstr;
 using testing::SourceDir;
 using testing::TempDir;
 using testing::WriteFile;
-std::string ReadFile(const std::string& p) { return plant::testing::Slurp(p); }
+using testing::PaperRobotFile;
+using testing::ReadFile;
 
 const char* kSmallPlan = R"(format: omnitune-plan/1
 name: small
@@ -37,12 +39,10 @@ experiments:
     lead: 0.2
 )";
 
-std::string Robot() { return SourceDir() + "/plant/robots/5dpo-msl.yaml"; }
-
 TEST(SimulateCli, WritesADatasetThatInspectReads) {
   const TempDir tmp;
   WriteFile(tmp / "plan.yaml", kSmallPlan);
-  const auto r = RunOmnitune("simulate --robot '" + Robot() + "' --plan '" + tmp / "plan.yaml" +
+  const auto r = RunOmnitune("simulate --robot '" + PaperRobotFile() + "' --plan '" + tmp / "plan.yaml" +
                              "' -o '" + tmp / "out" + "'");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(fs::exists(tmp / "out/motors/w.csv"));
@@ -59,7 +59,7 @@ TEST(SimulateCli, WritesADatasetThatInspectReads) {
 TEST(SimulateCli, BadRobotExitsTwoWithTheKey) {
   const TempDir tmp;
   WriteFile(tmp / "plan.yaml", kSmallPlan);
-  std::string robot = ReadFile(Robot());
+  std::string robot = ReadFile(PaperRobotFile());
   robot = plant::testing::ReplaceAll(robot, "mass: 25.0", "mass: -3");
   WriteFile(tmp / "robot.yaml", robot);
   const auto r = RunOmnitune("simulate --robot '" + tmp / "robot.yaml" + "' --plan '" +
@@ -73,7 +73,7 @@ TEST(SimulateCli, BadRobotExitsTwoWithTheKey) {
 TEST(SimulateCli, WheelCountNotMatchingTheAnglesExitsTwo) {
   const TempDir tmp;
   WriteFile(tmp / "plan.yaml", kSmallPlan);
-  std::string robot = ReadFile(Robot());
+  std::string robot = ReadFile(PaperRobotFile());
   robot = plant::testing::ReplaceAll(robot, "count: 3", "count: 4");
   WriteFile(tmp / "robot.yaml", robot);
   const auto r = RunOmnitune("simulate --robot '" + tmp / "robot.yaml" + "' --plan '" +
@@ -87,12 +87,12 @@ TEST(SimulateCli, BadPlanExitsTwo) {
   WriteFile(tmp / "plan.yaml",
             plant::testing::ReplaceAll(std::string(kSmallPlan), "hold: 0.5\n    lead: 0.2\n  - kind",
                                        "hold: 0\n    lead: 0.2\n  - kind"));
-  const auto r = RunOmnitune("simulate --robot '" + Robot() + "' --plan '" + tmp / "plan.yaml" +
+  const auto r = RunOmnitune("simulate --robot '" + PaperRobotFile() + "' --plan '" + tmp / "plan.yaml" +
                              "' -o '" + tmp / "out" + "'");
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.err, HasSubstr(tmp / "plan.yaml" +
                                ":8:11: experiments[0].hold: found '0', expected a value > 0"));
-  const auto missing = RunOmnitune("simulate --robot '" + Robot() + "' --plan '" +
+  const auto missing = RunOmnitune("simulate --robot '" + PaperRobotFile() + "' --plan '" +
                                    tmp / "nope.yaml" + "' -o '" + tmp / "out" + "'");
   EXPECT_EQ(missing.code, 2);
   EXPECT_THAT(missing.err, HasSubstr("--plan"));
@@ -101,7 +101,7 @@ TEST(SimulateCli, BadPlanExitsTwo) {
 TEST(SimulateCli, IdealPlantOption) {
   const TempDir tmp;
   WriteFile(tmp / "plan.yaml", kSmallPlan);
-  const auto r = RunOmnitune("simulate --plant ideal --robot '" + Robot() + "' --plan '" +
+  const auto r = RunOmnitune("simulate --plant ideal --robot '" + PaperRobotFile() + "' --plan '" +
                              tmp / "plan.yaml" + "' -o '" + tmp / "out" + "'");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(fs::exists(tmp / "out/dataset.yaml"));

@@ -9,6 +9,7 @@
 #include <string>
 #include <sys/wait.h>
 
+#include "testing/cli_expect.h"
 #include "testing/test_util.h"
 
 namespace omnitune {
@@ -17,6 +18,7 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::Not;
 using testing::CliResult;
+using testing::PaperRobotFile;
 using testing::ReadFile;
 using testing::SourceDir;
 using testing::TempDir;
@@ -36,7 +38,7 @@ CliResult RunWithEnv(const std::string& env, const std::string& args) {
   return r;
 }
 
-const char* kPlan = R"(format: omnitune-plan/1
+const char* kStartupPlan = R"(format: omnitune-plan/1
 name: small
 experiments:
   - kind: wheel_step
@@ -47,13 +49,11 @@ experiments:
     lead: 0.1
 )";
 
-std::string Example() { return SourceDir() + "/datasets/example/dataset.yaml"; }
-std::string Robot() { return SourceDir() + "/plant/robots/5dpo-msl.yaml"; }
-
+std::string ExampleManifest() { return SourceDir() + "/datasets/example/dataset.yaml"; }
 TEST(StartUp, VersionInspectAndIdentMapNeitherBulletNorPlplot) {
   const TempDir tmp;
-  for (const std::string& args : {std::string("--version"), "inspect '" + Example() + "'",
-                                 "-q ident '" + Example() + "' -o '" + tmp / "models.json" + "'"}) {
+  for (const std::string& args : {std::string("--version"), "inspect '" + ExampleManifest() + "'",
+                                 "-q ident '" + ExampleManifest() + "' -o '" + tmp / "models.json" + "'"}) {
     const auto r = RunWithEnv("LD_DEBUG=files", args);
     ASSERT_LE(r.code, 1) << args << "\n" << r.err.substr(0, 2000);
     EXPECT_THAT(r.err, HasSubstr("libc.so")) << "no loader trace for " << args;
@@ -65,14 +65,14 @@ TEST(StartUp, VersionInspectAndIdentMapNeitherBulletNorPlplot) {
 
 TEST(StartUp, SimulateLoadsThePhysicsModuleAndPlotsThePlottingModule) {
   const TempDir tmp;
-  WriteFile(tmp / "plan.yaml", kPlan);
-  const auto sim = RunWithEnv("LD_DEBUG=files", "-q simulate --robot '" + Robot() + "' --plan '" + tmp / "plan.yaml" +
+  WriteFile(tmp / "plan.yaml", kStartupPlan);
+  const auto sim = RunWithEnv("LD_DEBUG=files", "-q simulate --robot '" + PaperRobotFile() + "' --plan '" + tmp / "plan.yaml" +
                                                     "' -o '" + tmp / "out" + "'");
   ASSERT_EQ(sim.code, 0) << sim.err.substr(sim.err.size() > 3000 ? sim.err.size() - 3000 : 0);
   EXPECT_THAT(sim.err, HasSubstr("libomnitune_physics.so"));
   EXPECT_THAT(sim.err, HasSubstr("libBulletDynamics"));
   EXPECT_THAT(sim.err, Not(HasSubstr("libplplot")));
-  const auto plot = RunWithEnv("LD_DEBUG=files", "-q ident '" + Example() + "' -o '" + tmp / "models.json" +
+  const auto plot = RunWithEnv("LD_DEBUG=files", "-q ident '" + ExampleManifest() + "' -o '" + tmp / "models.json" +
                                                      "' --plots '" + tmp / "plots" + "'");
   ASSERT_LE(plot.code, 1) << plot.err.substr(plot.err.size() > 3000 ? plot.err.size() - 3000 : 0);
   EXPECT_THAT(plot.err, HasSubstr("libomnitune_plot.so"));
@@ -84,9 +84,9 @@ TEST(StartUp, SimulateLoadsThePhysicsModuleAndPlotsThePlottingModule) {
 TEST(StartUp, MissingModuleIsNamedWithTheFolderSearchedAndLeavesNoOutput) {
   const TempDir tmp;
   const TempDir empty;
-  WriteFile(tmp / "plan.yaml", kPlan);
+  WriteFile(tmp / "plan.yaml", kStartupPlan);
   const auto r = RunWithEnv("OMNITUNE_MODULE_DIR='" + empty.path().string() + "'",
-                            "-q simulate --robot '" + Robot() + "' --plan '" + tmp / "plan.yaml" + "' -o '" +
+                            "-q simulate --robot '" + PaperRobotFile() + "' --plan '" + tmp / "plan.yaml" + "' -o '" +
                                 tmp / "out" + "'");
   EXPECT_EQ(r.code, 3) << r.err;  // a broken installation: an internal error, not bad input
   EXPECT_THAT(r.err, HasSubstr("libomnitune_physics.so"));

@@ -20,7 +20,7 @@ using ::omnitune::testing::TempDir;
 using ::omnitune::testing::WriteFile;
 using ::testing::HasSubstr;
 
-std::string Robot() { return SourceDir() + "/plant/robots/5dpo-msl-real.yaml"; }
+std::string RealRobotFile() { return SourceDir() + "/plant/robots/5dpo-msl-real.yaml"; }
 
 // The pipeline's controller for the bundled dataset (the paper's tuning rules on sim-5dpo).
 std::string PipelineController(const TempDir& dir) {
@@ -33,7 +33,7 @@ std::string PipelineController(const TempDir& dir) {
 TEST(TrackingCli, AutotuneFindsALeadOnTheCalibratedRobot) {
   TempDir dir;
   const std::string c = PipelineController(dir);
-  const auto r = RunCli("--json autotune --controller '" + c + "' --robot '" + Robot() +
+  const auto r = RunCli("--json autotune --controller '" + c + "' --robot '" + RealRobotFile() +
                         "' --feedforward full --search-lead --trajectory square --speeds 1.0 --max-evaluations 12 -o '" +
                         (dir / "tuned.yaml") + "'");
   ASSERT_EQ(r.code, 0) << r.err;
@@ -51,7 +51,7 @@ TEST(TrackingCli, AutotuneFindsALeadOnTheCalibratedRobot) {
 TEST(TrackingCli, ValidateSetsTheAuthorsControllerBeside) {
   TempDir dir;
   WriteFile(dir / "c.yaml", omnitune::testing::kPaperControllerYaml);
-  const auto r = RunCli("validate --controller '" + (dir / "c.yaml") + "' --robot '" + Robot() +
+  const auto r = RunCli("validate --controller '" + (dir / "c.yaml") + "' --robot '" + RealRobotFile() +
                         "' --trajectory eight --speeds 1.0 --compare-paper -o '" + (dir / "v.json") + "'");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("against the authors' controller"));
@@ -75,7 +75,7 @@ TEST(TrackingCli, TunedLeadBeatsTheAuthorsControllerByAQuarter) {
   }
   TempDir dir;
   const std::string c = PipelineController(dir);
-  const auto paper = RunCli("-q --json sweep --controller '" + c + "' --robot '" + Robot() +
+  const auto paper = RunCli("-q --json sweep --controller '" + c + "' --robot '" + RealRobotFile() +
                             "' --feedforward paper --m-min 3 --m-max 22");
   ASSERT_EQ(paper.code, 0) << paper.err;
   std::map<std::pair<std::string, double>, double> theirs;
@@ -86,10 +86,10 @@ TEST(TrackingCli, TunedLeadBeatsTheAuthorsControllerByAQuarter) {
     theirs[{b["trajectory"].get<std::string>(), b["speed"].get<double>()}] = b["e_h"].get<double>();
     their_mean += b["e_h"].get<double>() / 9.0;
   }
-  const auto tuned = RunCli("--json autotune --controller '" + c + "' --robot '" + Robot() +
+  const auto tuned = RunCli("--json autotune --controller '" + c + "' --robot '" + RealRobotFile() +
                             "' --feedforward full --search-lead --max-evaluations 40 -o '" + (dir / "tuned.yaml") + "'");
   ASSERT_EQ(tuned.code, 0) << tuned.err;
-  const auto v = RunCli("-q --json validate --controller '" + (dir / "tuned.yaml") + "' --robot '" + Robot() +
+  const auto v = RunCli("-q --json validate --controller '" + (dir / "tuned.yaml") + "' --robot '" + RealRobotFile() +
                         "' --feedforward full");
   ASSERT_EQ(v.code, 0) << v.err;
   double our_mean = 0.0;

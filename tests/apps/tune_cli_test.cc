@@ -8,13 +8,12 @@
 
 #include <filesystem>
 
+#include "testing/cli_expect.h"
 #include "testing/test_util.h"
 #include "tuning/paper_fixtures.h"
 
 namespace omnitune::testing {
 namespace {
-
-bool Has(const std::string& text, const std::string& what) { return text.find(what) != std::string::npos; }
 
 
 struct TuneCli : ::testing::Test {

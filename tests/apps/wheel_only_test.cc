@@ -6,17 +6,14 @@
 #include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include "testing/cli_expect.h"
 #include "testing/test_util.h"
 
 namespace omnitune::testing {
 namespace {
-
-bool Has(const std::string& text, const std::string& what) { return text.find(what) != std::string::npos; }
-std::string Q(const std::string& s) { return "'" + s + "'"; }
-
 // Two motors at 50 Hz, each stepped 0 -> A -> 2A -> 0 -> -A -> -2A -> 0 a few times; motor 2
 // is slower (tau 0.15 s against 0.10 s) and weaker (K 2.2 against 2.6); quantised speeds.
-std::string MotorLog() {
+std::string TwoMotorLog() {
   const double T = 0.02;
   const double K[2] = {2.6, 2.2}, tau[2] = {0.10, 0.15}, L = 0.02;
   const double levels[] = {0.0, 3.0, 6.0, 0.0, -3.0, -6.0, 0.0, 3.0, 6.0, 0.0, -3.0, -6.0, 0.0};
@@ -41,13 +38,13 @@ std::string MotorLog() {
 
 TEST(WheelOnly, MotorLogsGiveAWheelController) {
   const TempDir dir;
-  WriteFile(dir / "motors.csv", MotorLog());
+  WriteFile(dir / "motors.csv", TwoMotorLog());
   WriteFile(dir / "dataset.yaml",
             "format: omnitune-dataset/1\nname: motors only\n"
             "robot: {kinematics: omni3, wheel_distance: 0.2, wheel_diameter: 0.1}\n"
             "experiments:\n"
             "  - {kind: wheel_step, file: motors.csv, input: [V1, V2], output: [w1, w2]}\n");
-  const auto id = RunCli("ident " + Q(dir / "dataset.yaml") + " -o " + Q(dir / "models.json"));
+  const auto id = RunCli("ident " + Quote(dir / "dataset.yaml") + " -o " + Quote(dir / "models.json"));
   ASSERT_EQ(id.code, 0) << id.err << id.out;
   EXPECT_TRUE(Has(id.out, "per motor")) << id.out;
   const auto models = nlohmann::json::parse(ReadFile(dir / "models.json"));
@@ -61,7 +58,7 @@ TEST(WheelOnly, MotorLogsGiveAWheelController) {
   EXPECT_TRUE(models["segments"][0]["motion"].is_null());
   ASSERT_EQ(models["uncertainty"]["wheel"].size(), 2u);  // one group per motor
 
-  const auto tune = RunCli("tune --models " + Q(dir / "models.json") + " -o " + Q(dir / "controller.yaml"));
+  const auto tune = RunCli("tune --models " + Quote(dir / "models.json") + " -o " + Quote(dir / "controller.yaml"));
   ASSERT_EQ(tune.code, 0) << tune.err << tune.out;
   EXPECT_TRUE(Has(tune.out, "pose loop: none")) << tune.out;
   const YAML::Node c = YAML::LoadFile(dir / "controller.yaml");
@@ -74,9 +71,9 @@ TEST(WheelOnly, MotorLogsGiveAWheelController) {
   EXPECT_GT(c["margins"]["wheel_pi"]["worst_Ms"].as<double>(), 1.0);
 
   // What needs the pose loop says so, exit 2.
-  for (const std::string& cmd : {"validate --controller " + Q(dir / "controller.yaml") + " -o " + Q(dir / "v.json"),
-                                "export --controller " + Q(dir / "controller.yaml") + " --format ros2 -o " +
-                                    Q(dir / "c.yaml")}) {
+  for (const std::string& cmd : {"validate --controller " + Quote(dir / "controller.yaml") + " -o " + Quote(dir / "v.json"),
+                                "export --controller " + Quote(dir / "controller.yaml") + " --format ros2 -o " +
+                                    Quote(dir / "c.yaml")}) {
     const auto r = RunCli(cmd);
     EXPECT_EQ(r.code, 2) << cmd << "\n" << r.err;
     EXPECT_TRUE(Has(r.err, "pose: missing: this controller has only the wheel loop")) << r.err;
@@ -91,7 +88,7 @@ TEST(WheelOnly, ModelsWithoutBodyAndWithoutStatistics) {
             R"({"format": "omnitune-models/1", "robot": {"kinematics": "omni3", "wheel_distance": 0.2,
                 "wheel_diameter": 0.1, "wheel_signs": [1, 1, 1]},
                 "model": {"wheel": {"K": 2.7, "tau": 0.2, "L": 0.0}}})");
-  const auto r = RunCli("--json tune --models " + Q(dir / "models.json") + " -o " + Q(dir / "c.yaml"));
+  const auto r = RunCli("--json tune --models " + Quote(dir / "models.json") + " -o " + Quote(dir / "c.yaml"));
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = nlohmann::json::parse(r.out);
   EXPECT_FALSE(doc.contains("pose"));
