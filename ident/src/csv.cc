@@ -262,14 +262,46 @@ inline const char* FastCell(const char* p, const char* end, double& value) {
   return p;
 }
 
+// A cell of a column that is not stored only has to be a number, so it is checked without being
+// converted. The form accepted, [+-]digits[.digits][e[+-]d[d]] with at most 40 digits between the
+// characters Trim strips, is a strict subset of the cells ParseCell reads as finite numbers (at
+// most 10^140 in size). Returns the end of the cell, or nullptr for anything else, which
+// ParseCell then reads or rejects exactly as for a stored column.
+inline const char* SkipPlainCell(const char* p, const char* end) {
+  while (p < end && (*p == ' ' || *p == '\t' || *p == '"')) ++p;
+  if (p < end && (*p == '-' || *p == '+')) ++p;
+  const char* digits = p;
+  while (p < end && static_cast<unsigned>(*p - '0') < 10) ++p;
+  if (p == digits) return nullptr;
+  std::ptrdiff_t count = p - digits;
+  if (p < end && *p == '.') {
+    const char* fraction = ++p;
+    while (p < end && static_cast<unsigned>(*p - '0') < 10) ++p;
+    if (p == fraction) return nullptr;
+    count += p - fraction;
+  }
+  if (count > 40) return nullptr;
+  if (p < end && (*p == 'e' || *p == 'E')) {
+    ++p;
+    if (p < end && (*p == '-' || *p == '+')) ++p;
+    const char* exponent = p;
+    while (p < end && static_cast<unsigned>(*p - '0') < 10) ++p;
+    if (p == exponent || p - exponent > 2) return nullptr;
+  }
+  while (p < end && (*p == ' ' || *p == '\t' || *p == '"' || *p == '\r')) ++p;
+  return p;
+}
+
 // The common case of a data row: exactly `width` numeric cells (a trailing delimiter
-// tolerated). False on anything else, which the careful path then reports.
-bool ParseRowFast(std::string_view line, char delimiter, std::vector<double>& row) {
+// tolerated). `stored[c]` is 0 for a column whose values are not kept: its cells are only
+// checked. False on anything else, which the careful path then reports.
+bool ParseRowFast(std::string_view line, char delimiter, const std::vector<std::uint8_t>& stored,
+                  std::vector<double>& row) {
   const std::size_t width = row.size();
   const char* p = line.data();
   const char* end = p + line.size();
   for (std::size_t c = 0; c < width; ++c) {
-    const char* q = FastCell(p, end, row[c]);
+    const char* q = stored[c] != 0 ? FastCell(p, end, row[c]) : SkipPlainCell(p, end);
     if (q == nullptr || (q != end && *q != delimiter)) {  // not plain: the general reading
       const char* d = static_cast<const char*>(std::memchr(p, delimiter, static_cast<std::size_t>(end - p)));
       q = d != nullptr ? d : end;
@@ -292,14 +324,17 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
   table.path = path;
   std::vector<std::string_view> fields;
   std::vector<double> row;
-  std::vector<std::size_t> kept;  // the columns whose values are stored
+  std::vector<std::size_t> kept;       // the columns whose values are stored
+  std::vector<std::uint8_t> stored;    // per column: 1 if stored
   // Once the names are final: the columns to store (CsvOptions::keep).
   const auto select = [&] {
     kept.clear();
     std::vector<bool> keep = options.keep ? options.keep(table.names) : std::vector<bool>(table.names.size(), true);
     keep.resize(table.names.size(), false);
+    stored.assign(keep.size(), 0);
     for (std::size_t c = 0; c < keep.size(); ++c) {
       if (keep[c]) kept.push_back(c);
+      stored[c] = keep[c] ? 1 : 0;
     }
   };
   std::size_t width = 0;
@@ -315,7 +350,8 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
     if (line_no == 1 && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);
     if (line_no <= options.skip_lines) continue;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    if (have_width && !row.empty() && ParseRowFast(line, options.delimiter, row)) {
+    if (have_width && !row.empty() && stored.size() == row.size() &&
+        ParseRowFast(line, options.delimiter, stored, row)) {
       for (const std::size_t c : kept) table.columns[c].push_back(row[c]);
       table.AddRow(line_no);
       // Size the columns once from the first rows' length: no reallocation on a big file.

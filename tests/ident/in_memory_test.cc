@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -73,6 +74,64 @@ TEST(ReadCsvText, KeepStoresOnlyTheChosenColumnsAndStillChecksTheOthers) {
   EXPECT_TRUE(table.columns[3].empty());
   EXPECT_THAT(ErrorOf([&] { (void)ReadCsvText("t,u,y\n0,nan,1\n", "log.csv", options); }),
               HasSubstr("log.csv:2:2: value 'nan' in column 2 ('u') is not finite"));
+}
+
+// A cell of a column that is not stored is only checked, not converted: the table's stored
+// columns and every error message must be the same as when every column is stored. Random rows
+// of tricky cells, each read both ways.
+TEST(ReadCsvText, UnstoredColumnsAreCheckedExactlyLikeStoredOnes) {
+  const std::vector<std::string> cells = {
+      "0", "-3", "+4", "12.5", "-0.125", "1e5", "1E-05", "2.5e+12", "007", "-3.6520542599999999",
+      "-6.8832470000000003E-3", " 8 ", "\"9\"", "1\r", "1e400", "1e-400", "-1e308", "1e99", "1e100",
+      "1.5e-99", "nan", "inf", "-inf", "x", "", " ", "1.", ".5", "-.5", "+-3", "1e", "1e+", "0x10", "1.2.3",
+      "1,5", "--1", "12345678901234567890123456789012345678901", "0.00000000000000000000000000000000000001",
+      "123456789012345678901234567890123456789e99", "\"", "5 \" ", "\t6\t"};
+  CsvOptions odd;
+  odd.keep = [](const std::vector<std::string>& names) {
+    std::vector<bool> keep(names.size(), false);
+    for (std::size_t c = 0; c < keep.size(); c += 2) keep[c] = true;
+    return keep;
+  };
+  std::mt19937 rng(20261220);
+  std::size_t failures = 0, successes = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    std::string text = "a,b,c,d\n";
+    const int rows = 1 + static_cast<int>(rng() % 4);
+    for (int r = 0; r < rows; ++r) {
+      for (int c = 0; c < 4; ++c) {
+        // Mostly plain numbers, so that most files read and the later rows are reached.
+        const std::string cell = rng() % 3 == 0 ? cells[rng() % cells.size()] : std::to_string(rng() % 1000) + ".25";
+        text += (c == 0 ? "" : ",") + cell;
+      }
+      text += "\n";
+    }
+    std::string all_error, odd_error;
+    CsvTable all, half;
+    try {
+      all = ReadCsvText(text, "log.csv", {});
+    } catch (const std::invalid_argument& e) {
+      all_error = e.what();
+    }
+    try {
+      half = ReadCsvText(text, "log.csv", odd);
+    } catch (const std::invalid_argument& e) {
+      odd_error = e.what();
+    }
+    ASSERT_EQ(odd_error, all_error) << text;
+    if (!all_error.empty()) {
+      ++failures;
+      continue;
+    }
+    ++successes;
+    ASSERT_EQ(half.rows(), all.rows()) << text;
+    EXPECT_EQ(half.columns[0], all.columns[0]) << text;
+    EXPECT_EQ(half.columns[2], all.columns[2]) << text;
+    EXPECT_TRUE(half.columns[1].empty());
+    EXPECT_TRUE(half.columns[3].empty());
+  }
+  // Both outcomes are exercised.
+  EXPECT_GT(failures, 300u);
+  EXPECT_GT(successes, 300u);
 }
 
 std::string InMemoryManifest(const std::string& experiments) {
