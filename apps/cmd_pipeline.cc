@@ -288,6 +288,12 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
       AddValidateOptions(p, validate_options);
       p->add_option("--horizon", horizon, "Play only the first S seconds of each trajectory [s] (0: all)");
     });
+    // validate runs last: its cases are checked now, before ident, deadzone and tune have run.
+    try {
+      CheckValidatePlan(validate_options, horizon);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("--validate-args: ") + e.what());
+    }
 
     fs::path target = fs::absolute(o->output).lexically_normal();
     if (target.filename().empty() && target.has_parent_path()) target = target.parent_path();  // "dir/", "."

@@ -116,6 +116,37 @@ void Emit(const GlobalOptions& g, const nlohmann::json& doc, const std::string& 
 
 }  // namespace
 
+namespace {
+
+void CheckSpeedOption(double speed) {
+  if (!(speed > 0.0)) throw std::invalid_argument("--speeds: " + std::to_string(speed) + " m/s, expected > 0");
+}
+
+void CheckWindowOption(int m) {
+  if (m < control::kMinWindow || m > control::kMaxWindow) {
+    throw std::invalid_argument(
+        fmt::format("--windows: M = {}, expected {} to {}", m, control::kMinWindow, control::kMaxWindow));
+  }
+}
+
+}  // namespace
+
+void CheckValidatePlan(const ValidateStepOptions& o, double horizon) {
+  std::vector<tuning::ValidationCase> cases;
+  for (const auto& name : o.trajectories) {
+    for (double speed : o.speeds) {
+      CheckSpeedOption(speed);
+      tuning::ValidationCase c;
+      c.shape = tuning::ParseReferenceShape(name);
+      c.speed = speed;
+      cases.push_back(c);
+    }
+  }
+  ApplyHorizon(cases, horizon);
+  for (int m : o.windows) CheckWindowOption(m);
+  for (const auto& c : cases) tuning::CheckValidationCase(c);
+}
+
 Loaded PrepareRuns(const RunOptions& o, tuning::ControllerConfig config, plant::RobotDescription robot) {
   Loaded l;
   l.config = std::move(config);
@@ -127,7 +158,7 @@ Loaded PrepareRuns(const RunOptions& o, tuning::ControllerConfig config, plant::
   }
   for (const auto& name : o.trajectories) {
     for (double speed : o.speeds) {
-      if (!(speed > 0.0)) throw std::invalid_argument("--speeds: " + std::to_string(speed) + " m/s, expected > 0");
+      CheckSpeedOption(speed);
       tuning::ValidationCase c;
       c.shape = tuning::ParseReferenceShape(name);
       c.speed = speed;
@@ -166,10 +197,7 @@ ValidateStepResult RunValidateStep(const ValidateStepOptions& o, Loaded l, doubl
     std::vector<tuning::ValidationCase> cases;
     for (const auto& c : l.cases) {
       for (int m : o.windows) {
-        if (m < control::kMinWindow || m > control::kMaxWindow) {
-          throw std::invalid_argument(fmt::format("--windows: M = {}, expected {} to {}", m, control::kMinWindow,
-                                                  control::kMaxWindow));
-        }
+        CheckWindowOption(m);
         tuning::ValidationCase x = c;
         x.window = m;
         cases.push_back(x);

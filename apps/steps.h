@@ -147,6 +147,10 @@ struct ValidateStepOptions : RunOptions {
 };
 /// The options of `validate` without the Monte-Carlo ones and without -o.
 void AddValidateOptions(CLI::App* sub, ValidateStepOptions& o);
+/// What validate checks of its cases before it reads a controller: the trajectory names, the
+/// speeds, the horizon, the windows and each run's simulated time. `pipeline` calls it before its
+/// first step, so that a bad --validate-args stops it before ident runs.
+void CheckValidatePlan(const ValidateStepOptions& o, double horizon);
 
 struct ValidateStepResult {
   std::vector<tuning::ValidationResult> runs;

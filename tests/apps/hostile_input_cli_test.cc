@@ -118,6 +118,28 @@ TEST(PipelineOutputCli, FolderHoldingTheInputsOrNotWrittenByThePipelineIsRefused
   EXPECT_TRUE(fs::exists(dir / "logs/wheel_v.csv"));
 }
 
+// The pipeline's options for validate are checked before its first step: a speed that would
+// simulate for hours, or any other bad case, stops it before ident runs, and nothing is written.
+TEST(PipelineArgs, ValidateArgsAreCheckedBeforeTheFirstStep) {
+  const TempDir dir;
+  const std::string manifest = ExampleFolder() + "/dataset.yaml";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--speeds,0.001", "square at 0.001 m/s lasts"},
+      {"--speeds,1e9", "(0, 100] m/s"},
+      {"--speeds,-1", "--speeds: "},
+      {"--trajectory,circle", "unknown trajectory 'circle'"},
+      {"--windows,99", "--windows: M = 99"},
+      {"--horizon,-1", "--horizon: -1 s"}};
+  for (const auto& [args, fragment] : cases) {
+    const CliResult r = RunCli("pipeline " + Quote(manifest) + " --plant ideal --validate-args=" + args + " -o " +
+                               Quote(dir / "out"));
+    ExpectBadInput(r, {"--validate-args: ", fragment});
+    EXPECT_THAT(r.out, Not(HasSubstr("== ident =="))) << args;
+    EXPECT_FALSE(fs::exists(dir / "out")) << args;
+  }
+  EXPECT_TRUE(fs::is_empty(dir.path()));
+}
+
 // ---- merge: shard documents are input too ----
 
 struct MergeInput : ::testing::Test {

@@ -77,9 +77,9 @@ TEST(PipelineSteps, ParseModelsNamesTheFileItStandsFor) {
 TEST(PipelineSteps, AFailingStepGivesItsOwnMessageAndLeavesNoFolder) {
   TempDir dir;
   const auto r = RunCli("-q pipeline '" + kSimDataset + "' -o '" + (dir / "out") +
-                        "' --plant ideal --validate-args=--trajectory,square,--speeds,-1");
+                        "' --plant ideal --validate-args=--trajectory,square,--record,/dev/null/runs");
   EXPECT_EQ(r.code, 2);
-  EXPECT_THAT(r.err, HasSubstr("omnitune validate: error: --speeds: "));
+  EXPECT_THAT(r.err, HasSubstr("omnitune validate: error: --record: cannot create folder '/dev/null/runs'"));
   EXPECT_THAT(r.err, HasSubstr("left as it was"));
   EXPECT_THAT(r.err, Not(HasSubstr(".tmp")));
   EXPECT_FALSE(fs::exists(dir / "out"));

@@ -90,14 +90,37 @@ class DelayedCommands {
   std::deque<std::pair<double, control::WheelVector>> commands_;
 };
 
+// The reference of a case at 1 m/s (0.04 m between poses), checked.
+control::Trajectory ReferenceOf(const ValidationCase& run) {
+  control::Trajectory trajectory;
+  trajectory.dt = 0.04;
+  trajectory.poses = run.reference.empty() ? GenerateReferenceTrajectory(run.shape) : run.reference;
+  trajectory.Validate();
+  return trajectory;
+}
+
 }  // namespace
 
-ValidationResult RunValidation(const ControllerConfig& config, const plant::RobotDescription& robot,
-                               const ValidationCase& run, const ValidationOptions& options) {
+void CheckValidationCase(const ValidationCase& run) {
   if (!(run.speed > 0.0) || !(run.speed <= kMaxValidationSpeed)) {
     throw std::invalid_argument(fmt::format("validation: speed = {} m/s, expected a speed in (0, {}] m/s", run.speed,
                                             kMaxValidationSpeed));
   }
+  // The run's cost grows with its simulated time (and the metrics with its square): a slow speed
+  // such as 0.001 m/s would simulate for hours.
+  const double played = ReferenceOf(run).Duration(run.speed);
+  if (!(played <= kMaxValidationSeconds)) {
+    throw std::invalid_argument(fmt::format(
+        "validation: {} at {} m/s lasts {:.0f} s of simulated time, at most {} s (a speed of at least {:.3g} m/s, or "
+        "a shorter --horizon)",
+        run.reference.empty() ? ToString(run.shape) : "the reference trajectory", run.speed, played,
+        kMaxValidationSeconds, run.speed * played / kMaxValidationSeconds));
+  }
+}
+
+ValidationResult RunValidation(const ControllerConfig& config, const plant::RobotDescription& robot,
+                               const ValidationCase& run, const ValidationOptions& options) {
+  CheckValidationCase(run);
   const int window = run.window > 0 ? run.window : WindowForSpeed(config, run.speed);
   const control::PoseControllerParams pose_params = PoseParamsFrom(config, window, run.feedforward);
   const control::WheelPiParams pi_params = WheelPiParamsFrom(config);
@@ -111,20 +134,7 @@ ValidationResult RunValidation(const ControllerConfig& config, const plant::Robo
   const int ticks_per_pose = std::max(1, static_cast<int>(std::lround(pose_params.period / wheel_period)));
   const plant::LoopParams& loop = robot.loop;
 
-  control::Trajectory trajectory;
-  trajectory.dt = 0.04;
-  trajectory.poses = run.reference.empty() ? GenerateReferenceTrajectory(run.shape) : run.reference;
-  trajectory.Validate();
-  // The run's cost grows with its simulated time (and the metrics with its square): a slow speed
-  // such as 0.001 m/s would simulate for hours.
-  const double played = trajectory.Duration(run.speed);
-  if (!(played <= kMaxValidationSeconds)) {
-    throw std::invalid_argument(fmt::format(
-        "validation: {} at {} m/s lasts {:.0f} s of simulated time, at most {} s (a speed of at least {:.3g} m/s, or "
-        "a shorter --horizon)",
-        run.reference.empty() ? ToString(run.shape) : "the reference trajectory", run.speed, played,
-        kMaxValidationSeconds, run.speed * played / kMaxValidationSeconds));
-  }
+  const control::Trajectory trajectory = ReferenceOf(run);
 
   std::unique_ptr<plant::Plant> plant =
       options.bullet ? plant::MakeBulletPlant(robot, options.seed) : plant::MakeIdealPlant(robot, options.seed);

@@ -90,8 +90,13 @@ inline constexpr double kMaxValidationSeconds = 600.0;
 /// The fastest nominal speed a case may ask for [m/s] (the limit trajectory runs are read with).
 inline constexpr double kMaxValidationSpeed = 100.0;
 
-/// Runs one case. Throws std::invalid_argument for an invalid configuration or case (a speed
-/// outside (0, kMaxValidationSpeed], a run longer than kMaxValidationSeconds).
+/// The checks of a case that need neither a controller nor a robot: the speed in
+/// (0, kMaxValidationSpeed], the reference trajectory well formed, and at most
+/// kMaxValidationSeconds of simulated time. Throws std::invalid_argument naming the case.
+void CheckValidationCase(const ValidationCase& run);
+
+/// Runs one case. Throws std::invalid_argument for an invalid configuration or case (the checks
+/// of CheckValidationCase, and a controller that does not fit the robot).
 [[nodiscard]] ValidationResult RunValidation(const ControllerConfig& config,
                                              const plant::RobotDescription& robot,
                                              const ValidationCase& run,
