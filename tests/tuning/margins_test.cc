@@ -15,6 +15,17 @@ using omnitune::testing::kPi;
 // Crossings are refined by bisection to ~1e-13 relative; 1e-8 leaves room for the grid.
 constexpr double kRefined = 1e-8;
 
+// A static gain k sampled at h: no states, D = k.
+DiscreteSystem StaticGain(double k, double h) {
+  DiscreteSystem p;
+  p.period = h;
+  p.A = Eigen::MatrixXd::Zero(0, 0);
+  p.B = Eigen::VectorXd::Zero(0);
+  p.C = Eigen::RowVectorXd::Zero(0);
+  p.D = k;
+  return p;
+}
+
 // The continuous integrator g/s behind a ZOH at period h, under a proportional gain kp:
 // L(z) = k / (z - 1) with k = kp g h. With z = e^{j theta}:
 //   |e^{j theta} - 1| = 2 sin(theta / 2), arg(e^{j theta} - 1) = pi / 2 + theta / 2, so
@@ -26,12 +37,7 @@ constexpr double kRefined = 1e-8;
 TEST(Margins, SampledIntegratorClosedForm) {
   const double h = 0.04, g = 2.0;
   for (double k : {0.1, 0.3, 0.5, 0.8}) {
-    DiscreteSystem p;
-    p.period = h;
-    p.A = Eigen::MatrixXd::Zero(0, 0);
-    p.B = Eigen::VectorXd::Zero(0);
-    p.C = Eigen::RowVectorXd::Zero(0);
-    p.D = k / (g * h);  // the proportional controller
+    const DiscreteSystem p = StaticGain(k / (g * h), h);  // the proportional controller
     const DiscreteSystem plant = ZohDiscretize(Eigen::MatrixXd::Zero(1, 1), Eigen::VectorXd::Constant(1, g),
                                                Eigen::RowVectorXd::Ones(1), h, 0.0);
     const LoopMargins m = ComputeMargins(Series(p, plant));
@@ -59,13 +65,7 @@ TEST(Margins, SampledIntegratorClosedForm) {
 TEST(Margins, SampleDelayStabilityBoundary) {
   const double h = 0.01;
   const auto loop = [&](double k) {
-    DiscreteSystem p;
-    p.period = h;
-    p.A = Eigen::MatrixXd::Zero(0, 0);
-    p.B = Eigen::VectorXd::Zero(0);
-    p.C = Eigen::RowVectorXd::Zero(0);
-    p.D = k / h;
-    return Series(p, ZohDiscretize(Eigen::MatrixXd::Zero(1, 1), Eigen::VectorXd::Ones(1), Eigen::RowVectorXd::Ones(1), h, h));
+    return Series(StaticGain(k / h, h), ZohDiscretize(Eigen::MatrixXd::Zero(1, 1), Eigen::VectorXd::Ones(1), Eigen::RowVectorXd::Ones(1), h, h));
   };
   const LoopMargins a = ComputeMargins(loop(0.5));
   EXPECT_TRUE(a.stable);
@@ -98,13 +98,7 @@ TEST(Margins, FractionalDelayZoh) {
 TEST(Margins, LongSampleDelayClosedForm) {
   const double h = 0.001, k = 0.02;
   const int d = 40;
-  DiscreteSystem p;
-  p.period = h;
-  p.A = Eigen::MatrixXd::Zero(0, 0);
-  p.B = Eigen::VectorXd::Zero(0);
-  p.C = Eigen::RowVectorXd::Zero(0);
-  p.D = k / h;
-  const DiscreteSystem loop = Series(p, ZohDiscretize(Eigen::MatrixXd::Zero(1, 1), Eigen::VectorXd::Ones(1),
+  const DiscreteSystem loop = Series(StaticGain(k / h, h), ZohDiscretize(Eigen::MatrixXd::Zero(1, 1), Eigen::VectorXd::Ones(1),
                                                       Eigen::RowVectorXd::Ones(1), h, d * h));
   ASSERT_EQ(loop.A.rows(), d + 1);
   const LoopMargins m = ComputeMargins(loop);
