@@ -44,14 +44,19 @@ StepFitData Segment(std::size_t n, bool excess, double tau = 0.0) {
   return d;
 }
 
+// The timed loop shared by every benchmark below: one whole FitStep per iteration.
+void TimeFits(benchmark::State& state, const StepFitData& d, const omnitune::ident::StepFitOptions& o = {}) {
+  for (auto _ : state) {
+    auto r = omnitune::ident::FitStep(d, o);
+    benchmark::DoNotOptimize(r);
+  }
+}
+
 // One step segment of N samples (INTERFACES.md): K, tau, L, y0 with outlier handling and the
 // covariance, late-read glitches (the wheel-motor case).
 void BM_FitStep(benchmark::State& state) {
   const StepFitData d = Segment(static_cast<std::size_t>(state.range(0)), false);
-  for (auto _ : state) {
-    auto r = omnitune::ident::FitStep(d);
-    benchmark::DoNotOptimize(r);
-  }
+  TimeFits(state, d);
 }
 BENCHMARK(BM_FitStep)->Arg(100)->Arg(300)->Arg(1000)->Unit(benchmark::kMicrosecond);
 
@@ -61,20 +66,14 @@ void BM_FitStepProblem(benchmark::State& state) {
   const StepFitData d = Segment(static_cast<std::size_t>(state.range(0)), false);
   omnitune::ident::StepFitOptions o;
   o.tiny_solver = false;
-  for (auto _ : state) {
-    auto r = omnitune::ident::FitStep(d, o);
-    benchmark::DoNotOptimize(r);
-  }
+  TimeFits(state, d, o);
 }
 BENCHMARK(BM_FitStepProblem)->Arg(300)->Unit(benchmark::kMicrosecond);
 
 // The same with a third of the samples doubled (the body-step case: rejection path).
 void BM_FitStepExcessReads(benchmark::State& state) {
   const StepFitData d = Segment(static_cast<std::size_t>(state.range(0)), true);
-  for (auto _ : state) {
-    auto r = omnitune::ident::FitStep(d);
-    benchmark::DoNotOptimize(r);
-  }
+  TimeFits(state, d);
 }
 BENCHMARK(BM_FitStepExcessReads)->Arg(100)->Arg(300)->Arg(1000)->Unit(benchmark::kMicrosecond);
 
@@ -83,10 +82,7 @@ void BM_FitStepDeadTimeZero(benchmark::State& state) {
   const StepFitData d = Segment(static_cast<std::size_t>(state.range(0)), false);
   omnitune::ident::StepFitOptions o;
   o.fit_dead_time = false;
-  for (auto _ : state) {
-    auto r = omnitune::ident::FitStep(d, o);
-    benchmark::DoNotOptimize(r);
-  }
+  TimeFits(state, d, o);
 }
 BENCHMARK(BM_FitStepDeadTimeZero)->Arg(300)->Unit(benchmark::kMicrosecond);
 
@@ -95,10 +91,7 @@ BENCHMARK(BM_FitStepDeadTimeZero)->Arg(300)->Unit(benchmark::kMicrosecond);
 // cost.
 void BM_FitStepShortTau(benchmark::State& state) {
   const StepFitData d = Segment(static_cast<std::size_t>(state.range(0)), false, 0.03);
-  for (auto _ : state) {
-    auto r = omnitune::ident::FitStep(d);
-    benchmark::DoNotOptimize(r);
-  }
+  TimeFits(state, d);
 }
 BENCHMARK(BM_FitStepShortTau)->Arg(300)->Unit(benchmark::kMicrosecond);
 
@@ -106,10 +99,7 @@ void BM_FitStepShortTauCovariance(benchmark::State& state) {
   const StepFitData d = Segment(static_cast<std::size_t>(state.range(0)), false, 0.03);
   omnitune::ident::StepFitOptions o;
   o.profile_tau_periods = 0.0;
-  for (auto _ : state) {
-    auto r = omnitune::ident::FitStep(d, o);
-    benchmark::DoNotOptimize(r);
-  }
+  TimeFits(state, d, o);
 }
 BENCHMARK(BM_FitStepShortTauCovariance)->Arg(300)->Unit(benchmark::kMicrosecond);
 
