@@ -11,7 +11,7 @@ omnitune_set_warnings(omnitune_app)
 # the Release -O3 shortens the first build; docs/building.md has both measurements.
 target_compile_options(omnitune_app PRIVATE $<$<CONFIG:Release>:-O2>)
 # The modules loaded on demand are built with anything that links the front end.
-add_dependencies(omnitune_app omnitune_physics omnitune_plot)
+add_dependencies(omnitune_app omnitune_physics omnitune_plot omnitune_fit)
 
 add_executable(omnitune main.cc)
 target_link_libraries(omnitune PRIVATE omnitune_app)

@@ -1,8 +1,9 @@
 #include "omnitune/ident/step_fit.h"
+#include "omnitune/common/module.h"
 #include "omnitune/ident/statistics.h"
+#include "step_cost.h"
 #include "step_interval.h"
 
-#include <ceres/ceres.h>
 #include <ceres/tiny_solver.h>
 #include <Eigen/Dense>
 
@@ -17,7 +18,33 @@
 
 namespace omnitune::ident {
 
+namespace internal {
+
+PassSummary SolveProblem(const StepFitData& data, const DelayedInput& input, double T,
+                         const std::vector<std::uint8_t>& keep, double scale, bool cauchy, const Bounds& bounds,
+                         const StepFitOptions& options, Params& x) {
+  using Entry = void (*)(const StepFitData*, const DelayedInput*, double, const std::vector<std::uint8_t>*, double,
+                         bool, const Bounds*, const StepFitOptions*, Params*, PassSummary*);
+  // Looked up once (a thread-safe static); the module stays loaded for the process's life.
+  static const auto solve = reinterpret_cast<Entry>(common::ModuleSymbol("omnitune_fit", "omnitune_step_fit_problem"));
+  PassSummary out;
+  solve(&data, &input, T, &keep, scale, cauchy, &bounds, &options, &x, &out);
+  return out;
+}
+
+}  // namespace internal
+
 namespace {
+
+using internal::Bounds;
+using internal::DelayedInput;
+using internal::FunctionTolerance;
+using internal::kGradientTolerance;
+using internal::ParameterTolerance;
+using internal::Params;
+using internal::PassSummary;
+using internal::SolveProblem;
+using internal::StepCost;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kZ95 = 1.959963984540054;  // two-sided 95 % normal quantile
@@ -29,288 +56,6 @@ constexpr double kTruncatedRms3 = 0.9866;
 [[noreturn]] void Bad(const std::string& field, double value, const std::string& constraint) {
   throw std::invalid_argument("StepFitOptions." + field + " = " + std::to_string(value) +
                               ": expected " + constraint);
-}
-
-// Residuals of the kept samples (or all, when keep is empty) of the simulated model, divided
-// by a fixed scale. Parameters: p = {K, tau, y0}, l = {L}.
-class StepResidual {
- public:
-  StepResidual(const StepFitData& data, double T, const std::vector<std::uint8_t>& keep, double scale,
-               bool cauchy)
-      : data_(data), T_(T), keep_(keep), inv_scale_(1.0 / scale), cauchy_(cauchy) {}
-
-  template <typename S>
-  bool operator()(const S* p, const S* l, S* r) const {
-    std::size_t j = 0;
-    const double* y = data_.y.data();
-    SimulateFirstOrder(p[0], p[1], l[0], p[2], T_, data_.u, data_.u_before, data_.u.size(),
-                       [&](std::size_t k, const S& yk) {
-                         if (!keep_.empty() && keep_[k] == 0) return;
-                         const S e = (y[k] - yk) * inv_scale_;
-                         if (!cauchy_) {
-                           r[j++] = e;
-                           return;
-                         }
-                         // Per-sample Cauchy loss: 0.5 r^2 = log(1 + e^2) (a loss function on
-                         // this one block would act on the sum of squares, not per sample).
-                         using std::log;
-                         using std::sqrt;
-                         const S q = e * e;
-                         const S g = ScalarValue(q) < 1e-8 ? S(1.0) - 0.5 * q : log(S(1.0) + q) / q;
-                         r[j++] = e * sqrt(2.0 * g);
-                       });
-    return true;
-  }
-
- private:
-  const StepFitData& data_;
-  double T_;
-  const std::vector<std::uint8_t>& keep_;
-  double inv_scale_;
-  bool cauchy_;
-};
-
-// The input relative to its level before the step, u[k] - u_before, behind n + 1 zeros, so that
-// the delayed input of any sample, k - D - 1 >= -(n + 1), is a plain load: no branch per sample
-// in the simulations of the cost and of the grid start. Built once per FitStep.
-class DelayedInput {
- public:
-  DelayedInput(const std::vector<double>& u, double u_before) : pad_(u.size() + 1), v_(2 * u.size() + 1, 0.0) {
-    for (std::size_t k = 0; k < u.size(); ++k) v_[pad_ + k] = u[k] - u_before;
-  }
-  /// Pointer p with p[k] = u[k] - u_before for k >= 0 and 0 for -(n + 1) <= k < 0.
-  [[nodiscard]] const double* Origin() const { return v_.data() + pad_; }
-  /// The whole-sample delay D clipped to n: beyond it every delayed input is zero anyway.
-  [[nodiscard]] std::ptrdiff_t Clip(std::ptrdiff_t D) const {
-    return std::min(D, static_cast<std::ptrdiff_t>(pad_) - 1);
-  }
-
- private:
-  std::size_t pad_;
-  std::vector<double> v_;
-};
-
-// The same residuals with analytic derivatives: the state's sensitivities to tau and L are
-// propagated with it (forward sensitivity of the exact discretisation, first_order.h), which
-// is several times cheaper than automatic differentiation through the recursion. The whole-
-// sample part of the delay is piecewise constant in L, as in the templated version.
-class StepCost final : public ceres::CostFunction {
- public:
-  StepCost(const StepFitData& data, const DelayedInput& input, double T, const std::vector<std::uint8_t>& keep,
-           double scale, bool cauchy, int residuals)
-      : data_(data), input_(input), cache_(cauchy ? static_cast<std::size_t>(residuals) : 0), T_(T), keep_(keep),
-        inv_scale_(1.0 / scale), cauchy_(cauchy) {
-    set_num_residuals(residuals);
-    mutable_parameter_block_sizes()->push_back(3);
-    mutable_parameter_block_sizes()->push_back(1);
-  }
-
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
-    double* jp = jacobians != nullptr ? jacobians[0] : nullptr;
-    double* jl = jacobians != nullptr ? jacobians[1] : nullptr;
-    // Ceres' blocks are row-major: 3 entries per residual for {K, tau, y0}, one for L.
-    return EvaluateAt(parameters[0], parameters[1][0], residuals, jp, 3, 1, jl);
-  }
-
-  /// Residuals at {K, tau, y0} = p and L, and the Jacobian entries that are asked for: the
-  /// derivative of residual j by p[c] goes to jp[j * row_stride + c * col_stride], by L to jl[j].
-  bool EvaluateAt(const double* p, double L, double* residuals, double* jp, std::ptrdiff_t row_stride,
-                  std::ptrdiff_t col_stride, double* jl) const {
-    // The loops are instantiated per case (loss, kept subset, which Jacobians) so that none of
-    // these tests runs per sample.
-    const bool masked = !keep_.empty();
-    const Strides st{p, L, row_stride, col_stride};
-    if (jp == nullptr && jl == nullptr) return Dispatch<Derivatives::kNone>(masked, st, residuals, jp, jl);
-    // With L fixed (--dead-time zero) no L column is asked for: its sensitivity is not carried.
-    if (jl == nullptr) return Dispatch<Derivatives::kWithoutL>(masked, st, residuals, jp, jl);
-    return Dispatch<Derivatives::kWithL>(masked, st, residuals, jp, jl);
-  }
-
- private:
-  enum class Derivatives { kNone, kWithoutL, kWithL };
-  struct Strides {
-    const double* p;
-    double L;
-    std::ptrdiff_t row, col;
-  };
-
-  template <Derivatives kDerivatives>
-  bool Dispatch(bool masked, const Strides& st, double* residuals, double* jp, double* jl) const {
-    if (cauchy_) return masked ? Run<true, true, kDerivatives>(st, residuals, jp, jl)
-                               : Run<true, false, kDerivatives>(st, residuals, jp, jl);
-    return masked ? Run<false, true, kDerivatives>(st, residuals, jp, jl)
-                  : Run<false, false, kDerivatives>(st, residuals, jp, jl);
-  }
-
-  template <bool kCauchy, bool kMasked, Derivatives kDerivatives>
-  bool Run(const Strides& st, double* residuals, double* jp, double* jl) const {
-    constexpr bool kJacobian = kDerivatives != Derivatives::kNone;
-    const double K = st.p[0];
-    const double tau = st.p[1];
-    const double y0 = st.p[2];
-    const double L = st.L;
-    const std::ptrdiff_t rs = st.row;
-    const std::ptrdiff_t cs = st.col;
-    const double delay = L / T_;
-    const double whole = std::floor(delay);
-    const double f = delay - whole;
-    if (!(whole >= 0.0)) return false;  // L < 0 lies outside its bounds (or is NaN)
-    const std::ptrdiff_t D = input_.Clip(static_cast<std::ptrdiff_t>(std::min(whole, 1e9)));
-    const double a1 = std::exp(-f * T_ / tau);
-    const double a2 = std::exp(-(1.0 - f) * T_ / tau);
-    const double a1_tau = a1 * f * T_ / (tau * tau);
-    const double a2_tau = a2 * (1.0 - f) * T_ / (tau * tau);
-    const double a1_L = -a1 / tau;
-    const double a2_L = a2 / tau;
-    // v1[k] = input(k - D - 1), v2[k] = input(k - D).
-    const double* v2 = input_.Origin() - D;
-    const double* v1 = v2 - 1;
-    const double* y = data_.y.data();
-    const std::uint8_t* keep = keep_.data();
-    const std::size_t n = data_.u.size();
-    // Ceres evaluates the residuals of a trial point, then, if it accepts it, the residuals and
-    // the Jacobian at that same point: the Cauchy residuals (a log1p and a sqrt each) are kept
-    // from the first evaluation and reused by the second.
-    const double params[4] = {K, tau, y0, L};
-    const bool reuse = kCauchy && kJacobian && cached_ && std::equal(params, params + 4, cached_params_);
-    double* cache = kCauchy ? cache_.data() : nullptr;
-    double x = 0.0, xt = 0.0, xl = 0.0;
-    std::size_t j = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      if (!kMasked || keep[k] != 0) {
-        const double e = (y[k] - (y0 + K * x)) * inv_scale_;
-        double r = e;
-        double dr = 1.0;  // dr/de
-        if constexpr (kCauchy) {
-          // r = sign(e) sqrt(2 log(1 + e^2)), dr/de = 2 e / ((1 + e^2) r) (-> sqrt 2 as e -> 0).
-          const double q = e * e;
-          if (q < 1e-8) {
-            r = std::sqrt(2.0) * e * (1.0 - 0.25 * q);
-            if constexpr (kJacobian) dr = std::sqrt(2.0) * (1.0 - 0.75 * q);
-          } else {
-            r = reuse ? cache[j] : std::copysign(std::sqrt(2.0 * std::log1p(q)), e);
-            if constexpr (kJacobian) dr = 2.0 * e / ((1.0 + q) * r);
-          }
-          cache[j] = r;
-        }
-        residuals[j] = r;
-        if constexpr (kJacobian) {
-          const double c = -dr * inv_scale_;  // d r / d y_hat
-          if (jp != nullptr) {
-            double* row = jp + static_cast<std::ptrdiff_t>(j) * rs;
-            row[0] = c * x;
-            row[cs] = c * K * xt;
-            row[2 * cs] = c;
-          }
-          if (jl != nullptr) jl[j] = c * K * xl;
-        }
-        ++j;
-      }
-      const double u1 = v1[k];
-      const double u2 = v2[k];
-      const double xm = a1 * x + (1.0 - a1) * u1;
-      if constexpr (kJacobian) {
-        const double xmt = a1_tau * (x - u1) + a1 * xt;
-        xt = a2_tau * (xm - u2) + a2 * xmt;
-        if constexpr (kDerivatives == Derivatives::kWithL) {
-          const double xml = a1_L * (x - u1) + a1 * xl;
-          xl = a2_L * (xm - u2) + a2 * xml;
-        }
-      }
-      x = a2 * xm + (1.0 - a2) * u2;
-    }
-    if constexpr (kCauchy) {
-      std::copy(params, params + 4, cached_params_);
-      cached_ = true;
-    }
-    return true;
-  }
-
-  const StepFitData& data_;
-  const DelayedInput& input_;
-  // The last Cauchy residuals and their parameters (Ceres evaluates on one thread here).
-  mutable std::vector<double> cache_;
-  mutable double cached_params_[4] = {0.0, 0.0, 0.0, 0.0};
-  mutable bool cached_ = false;
-  double T_;
-  const std::vector<std::uint8_t>& keep_;
-  double inv_scale_;
-  bool cauchy_;
-};
-
-struct Params {
-  double p[3];  // K, tau, y0
-  double l[1];  // L
-};
-
-struct Bounds {
-  double tau_min, tau_max, L_max;
-};
-
-// What a pass reports: the figures FitStep keeps of it.
-struct PassSummary {
-  bool converged = false;
-  int iterations = 0;
-  double final_cost = kNaN;
-  std::string message;
-  bool problem = false;  // solved through a ceres::Problem
-};
-
-// The stopping rules of both solvers: the mode-seeking passes only place the least-squares pass
-// (or the band) in the right basin, so a looser stop saves iterations there; the final
-// least-squares pass converges tightly.
-double FunctionTolerance(bool cauchy) { return cauchy ? 1e-6 : 1e-9; }
-double ParameterTolerance(bool cauchy) { return cauchy ? 1e-6 : 1e-9; }
-constexpr double kGradientTolerance = 1e-12;
-
-// One solve from x through a ceres::Problem (bounds as Ceres' box constraints).
-// `keep` empty: all samples; `cauchy`: per-sample Cauchy loss at `scale`, else least squares.
-PassSummary SolveProblem(const StepFitData& data, const DelayedInput& input, double T,
-                         const std::vector<std::uint8_t>& keep, double scale, bool cauchy, const Bounds& bounds,
-                         const StepFitOptions& options, Params& x) {
-  std::size_t m = data.y.size();
-  if (!keep.empty()) m = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), std::uint8_t{1}));
-  auto problem = std::make_unique<ceres::Problem>();
-  ceres::CostFunction* cost = nullptr;
-  if (options.autodiff) {
-    cost = new ceres::AutoDiffCostFunction<StepResidual, ceres::DYNAMIC, 3, 1>(
-        new StepResidual(data, T, keep, scale, cauchy), static_cast<int>(m));
-  } else {
-    cost = new StepCost(data, input, T, keep, scale, cauchy, static_cast<int>(m));
-  }
-  problem->AddResidualBlock(cost, nullptr, x.p, x.l);
-  problem->SetParameterLowerBound(x.p, 1, bounds.tau_min);
-  problem->SetParameterUpperBound(x.p, 1, bounds.tau_max);
-  if (options.fit_dead_time) {
-    problem->SetParameterLowerBound(x.l, 0, 0.0);
-    problem->SetParameterUpperBound(x.l, 0, bounds.L_max);
-  } else {
-    problem->SetParameterBlockConstant(x.l);
-  }
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // n x 4: the normal equations are tiny
-  so.max_num_iterations = options.max_iterations;
-  so.function_tolerance = FunctionTolerance(cauchy);
-  so.gradient_tolerance = kGradientTolerance;
-  so.parameter_tolerance = ParameterTolerance(cauchy);
-  // No Jacobi scaling of the columns: with 3-4 parameters the Levenberg-Marquardt diagonal
-  // already regularises by the same column norms, and the scaling was 5 % of the fit's time
-  // (perf, BM_FitStep/300); the real-log fits agree with the scaled ones to 1e-7 relative.
-  so.jacobi_scaling = false;
-  so.logging_type = ceres::SILENT;
-  so.num_threads = 1;
-  // With bounds, Ceres follows every successful trust-region step by a projected-gradient
-  // line search (about a quarter of the fit's time, measured with perf on BM_FitStep/300);
-  // the steps are clipped to the bounds anyway, and the bounds here are rarely active.
-  so.max_num_line_search_step_size_iterations = 0;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, problem.get(), &summary);
-  PassSummary out;
-  out.converged = summary.termination_type == ceres::CONVERGENCE || summary.termination_type == ceres::USER_SUCCESS;
-  out.iterations = static_cast<int>(summary.iterations.size());
-  out.final_cost = summary.final_cost;
-  out.message = summary.message;
-  return out;
 }
 
 // The same pass as a function for ceres::TinySolver, Ceres' dense Levenberg-Marquardt without
@@ -908,9 +653,8 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
       const auto m = static_cast<std::size_t>(std::count(cov_keep.begin(), cov_keep.end(), std::uint8_t{1}));
       const StepCost cost(*cov_data, input, T, cov_keep, sigma, false, static_cast<int>(m));
       std::vector<double> r(m), jp(3 * m), jl(m);
-      double* jac[2] = {jp.data(), jl.data()};
-      const double* params[2] = {x.p, x.l};
-      (void)cost.Evaluate(params, r.data(), jac);
+      // Row-major as Ceres' blocks: 3 entries per residual for {K, tau, y0}, one for L.
+      (void)cost.EvaluateAt(x.p, x.l[0], r.data(), jp.data(), 3, 1, jl.data());
       const int np = options.fit_dead_time ? 4 : 3;
       Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
       for (std::size_t k = 0; k < m; ++k) {

@@ -50,17 +50,34 @@ experiments:
 )";
 
 std::string ExampleManifest() { return SourceDir() + "/datasets/example/dataset.yaml"; }
-TEST(StartUp, VersionInspectAndIdentMapNeitherBulletNorPlplot) {
+// Ceres' solver and its libraries (SuiteSparse's cholmod, glog, BLAS) are in the fitting module:
+// ident with the dead time fixed never needs a ceres::Problem on these logs.
+TEST(StartUp, VersionInspectAndIdentMapNeitherBulletNorPlplotNorCeres) {
   const TempDir tmp;
-  for (const std::string& args : {std::string("--version"), "inspect '" + ExampleManifest() + "'",
-                                 "-q ident '" + ExampleManifest() + "' -o '" + tmp / "models.json" + "'"}) {
+  for (const std::string& args :
+       {std::string("--version"), "inspect '" + ExampleManifest() + "'",
+        "-q ident '" + ExampleManifest() + "' --dead-time zero -o '" + tmp / "models.json" + "'"}) {
     const auto r = RunWithEnv("LD_DEBUG=files", args);
     ASSERT_LE(r.code, 1) << args << "\n" << r.err.substr(0, 2000);
     EXPECT_THAT(r.err, HasSubstr("libc.so")) << "no loader trace for " << args;
     EXPECT_THAT(r.err, Not(HasSubstr("libBullet"))) << args;
     EXPECT_THAT(r.err, Not(HasSubstr("libplplot"))) << args;
     EXPECT_THAT(r.err, Not(HasSubstr("libomnitune_"))) << args;
+    EXPECT_THAT(r.err, Not(HasSubstr("libcholmod"))) << args;
+    EXPECT_THAT(r.err, Not(HasSubstr("libglog"))) << args;
   }
+}
+
+// With the dead time free, some passes of these fits end on a bound and go through a
+// ceres::Problem: the fitting module and Ceres' libraries are mapped then, and the physics not.
+TEST(StartUp, IdentWithTheDeadTimeFreeLoadsTheFittingModule) {
+  const TempDir tmp;
+  const auto r = RunWithEnv("LD_DEBUG=files", "-q ident '" + ExampleManifest() + "' -o '" + tmp / "models.json" + "'");
+  ASSERT_LE(r.code, 1) << r.err.substr(r.err.size() > 3000 ? r.err.size() - 3000 : 0);
+  EXPECT_THAT(r.err, HasSubstr("libomnitune_fit.so"));
+  EXPECT_THAT(r.err, HasSubstr("libcholmod"));
+  EXPECT_THAT(r.err, Not(HasSubstr("libBullet")));
+  EXPECT_TRUE(std::filesystem::exists(tmp / "models.json"));
 }
 
 TEST(StartUp, SimulateLoadsThePhysicsModuleAndPlotsThePlottingModule) {
