@@ -299,7 +299,12 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
     if (target.filename().empty() && target.has_parent_path()) target = target.parent_path();  // "dir/", "."
     {
       std::vector<std::pair<std::string, std::string>> inputs = {
-          {"dataset manifest", o->manifest}, {"--robot", o->robot}, {"--runs-controller", o->runs_controller}};
+          {"dataset manifest", o->manifest},
+          {"--robot", o->robot},
+          {"--runs-controller", o->runs_controller},
+          {"--tune-args --dataset", tune_options.dataset},
+          {"--validate-args --paper-controller", validate_options.paper_controller},
+          {"--validate-args --record folder", validate_options.record}};
       for (const auto& x : dataset.experiments) {
         inputs.emplace_back("log", x.path);
         if (!x.run.reference_path.empty()) inputs.emplace_back("reference trajectory", x.run.reference_path);

@@ -11,54 +11,7 @@
 
 namespace omnitune::app {
 
-namespace {
-
 namespace fs = std::filesystem;
-
-// Writes files below `root`, all or none: every target is checked first (not a folder, no file
-// where a folder must go), and a failure part-way removes what this call created.
-void WriteTree(const std::string& root, const std::vector<std::pair<std::string, std::string>>& files) {
-  for (const auto& [rel, content] : files) {
-    const fs::path path = fs::path(root) / rel;
-    std::error_code ec;
-    if (fs::is_directory(path, ec)) {
-      throw std::invalid_argument(path.string() + ": is a folder, cannot write a log there");
-    }
-    RefuseWritingOverAnInput(path.string());  // a log named like the plan or the robot beside them
-    for (fs::path dir = path.parent_path(); !dir.empty(); dir = dir.parent_path()) {
-      if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {
-        throw std::invalid_argument(path.string() + ": '" + dir.string() +
-                                    "' is a file, expected a folder");
-      }
-      if (dir == fs::path(root) || dir == dir.parent_path()) break;
-    }
-  }
-  std::vector<fs::path> created;  // new files and folders, in creation order
-  try {
-    for (const auto& [rel, content] : files) {
-      const fs::path path = fs::path(root) / rel;
-      std::vector<fs::path> missing;
-      std::error_code ec;
-      for (fs::path dir = path.parent_path(); !dir.empty() && !fs::exists(dir, ec);
-           dir = dir.parent_path()) {
-        missing.push_back(dir);
-      }
-      for (auto it = missing.rbegin(); it != missing.rend(); ++it) {
-        fs::create_directory(*it);
-        created.push_back(*it);
-      }
-      const bool fresh = !fs::exists(path, ec);
-      WriteFileAtomic(path.string(), content);
-      if (fresh) created.push_back(path);
-    }
-  } catch (...) {
-    std::error_code ec;
-    for (auto it = created.rbegin(); it != created.rend(); ++it) fs::remove(*it, ec);
-    throw;
-  }
-}
-
-}  // namespace
 
 void RegisterSimulate(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand(
@@ -83,6 +36,7 @@ void RegisterSimulate(CLI::App& app, Registry& reg) {
     if (fs::exists(o->output) && !fs::is_directory(o->output)) {
       throw std::invalid_argument("-o: '" + o->output + "' exists and is not a folder");
     }
+    RefuseReplacingAForeignManifest("-o", o->output, "by omnitune simulate", "omnitune simulate");
     Note(reg.global, fmt::format("simulating {} experiment(s) of plan '{}' on robot '{}'",
                                  plan.experiments.size(), plan.name, robot.name));
     const plant::SimulatedDataset data = plant::SimulatePlan(

@@ -82,13 +82,16 @@ void PrintRuns(const std::vector<tuning::ValidationResult>& runs) {
 
 // Writes every run's trace as a trajectory_run log (CSV) and a manifest that lists them, so
 // that `score`, `predict` and `calibrate` read simulated runs like recorded ones.
+// The text of the manifests RecordRuns writes, by which a later --record knows its own folder.
+constexpr const char* kRecordedName = "name: runs recorded by omnitune validate";
+
 void RecordRuns(const std::string& dir, const std::vector<tuning::ValidationResult>& runs, const GlobalOptions& g) {
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec || !fs::is_directory(dir)) throw std::invalid_argument("--record: cannot create folder '" + dir + "'");
-  std::string manifest =
-      "format: omnitune-dataset/1\nname: runs recorded by omnitune validate\nexperiments:\n";
+  std::string manifest = std::string("format: omnitune-dataset/1\n") + kRecordedName + "\nexperiments:\n";
+  std::vector<std::pair<std::string, std::string>> files;
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const auto& r = runs[i];
     const std::string name = fmt::format("run_{:03d}_{}_{:.2f}_M{}.csv", i, tuning::ToString(r.run.shape), r.run.speed,
@@ -99,13 +102,15 @@ void RecordRuns(const std::string& dir, const std::vector<tuning::ValidationResu
                          s.reference.x, s.reference.y, s.reference.theta, s.command.v, s.command.vn, s.command.w,
                          s.velocity.v, s.velocity.vn, s.velocity.w);
     }
-    WriteFileAtomic((fs::path(dir) / name).string(), csv);
+    files.emplace_back(name, std::move(csv));
     manifest += fmt::format(
         "  - {{kind: trajectory_run, file: {}, trajectory: {}, speed: {}, window: {}, pose: [x, y, theta], "
         "reference: [x_r, y_r, theta_r], command: [v_cmd, vn_cmd, w_cmd], velocity: [v, vn, w]}}\n",
         name, tuning::ToString(r.run.shape), r.run.speed, r.window);
   }
-  WriteFileAtomic((fs::path(dir) / "dataset.yaml").string(), manifest);
+  // Every log first, the manifest last, all or none.
+  files.emplace_back("dataset.yaml", std::move(manifest));
+  WriteTree(dir, files);
   Note(g, fmt::format("wrote {} runs and their manifest to {}", runs.size(), dir));
 }
 
@@ -192,6 +197,11 @@ void AddValidateOptions(CLI::App* sub, ValidateStepOptions& o) {
 }
 
 ValidateStepResult RunValidateStep(const ValidateStepOptions& o, Loaded l, double horizon, const GlobalOptions& g) {
+  if (!o.record.empty()) {
+    // Before any simulation: a recording that could not be written is found now, not after.
+    RefuseReplacingAForeignManifest("--record", o.record, kRecordedName, "omnitune validate --record");
+    RefuseWritingOverAnInput((std::filesystem::path(o.record) / "dataset.yaml").string());
+  }
   ApplyHorizon(l.cases, horizon);
   if (!o.windows.empty()) {
     std::vector<tuning::ValidationCase> cases;

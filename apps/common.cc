@@ -309,6 +309,96 @@ int ReportCommandError(const std::string& command) {
   }
 }
 
+void WriteTree(const std::string& root, const std::vector<std::pair<std::string, std::string>>& files) {
+  for (const auto& [rel, content] : files) {
+    const fs::path path = fs::path(root) / rel;
+    std::error_code ec;
+    if (fs::is_directory(path, ec)) {
+      throw std::invalid_argument(path.string() + ": is a folder, cannot write a log there");
+    }
+    RefuseWritingOverAnInput(path.string());  // a log named like the plan or the robot beside them
+    for (fs::path dir = path.parent_path(); !dir.empty(); dir = dir.parent_path()) {
+      if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {
+        throw std::invalid_argument(path.string() + ": '" + dir.string() +
+                                    "' is a file, expected a folder");
+      }
+      if (dir == fs::path(root) || dir == dir.parent_path()) break;
+    }
+  }
+  std::vector<fs::path> created;  // new files and folders, in creation order
+  try {
+    for (const auto& [rel, content] : files) {
+      const fs::path path = fs::path(root) / rel;
+      std::vector<fs::path> missing;
+      std::error_code ec;
+      for (fs::path dir = path.parent_path(); !dir.empty() && !fs::exists(dir, ec);
+           dir = dir.parent_path()) {
+        missing.push_back(dir);
+      }
+      for (auto it = missing.rbegin(); it != missing.rend(); ++it) {
+        fs::create_directory(*it);
+        created.push_back(*it);
+      }
+      const bool fresh = !fs::exists(path, ec);
+      WriteFileAtomic(path.string(), content);
+      if (fresh) created.push_back(path);
+    }
+  } catch (...) {
+    std::error_code ec;
+    for (auto it = created.rbegin(); it != created.rend(); ++it) fs::remove(*it, ec);
+    throw;
+  }
+}
+
+
+void RefuseReplacingAForeignManifest(const std::string& option, const std::string& dir, const std::string& marker,
+                                     const std::string& writer) {
+  const fs::path manifest = fs::path(dir) / "dataset.yaml";
+  std::error_code ec;
+  if (!fs::is_regular_file(manifest, ec)) return;
+  std::ifstream in(manifest, std::ios::binary);
+  std::string head(4096, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  if (head.find(marker) != std::string::npos) return;  // an earlier recording: replaced
+  throw std::invalid_argument(option + ": '" + common::Excerpt(dir, 200) + "' holds a dataset.yaml that " + writer +
+                              " did not write; not replacing it, expected a new or empty folder or an earlier "
+                              "recording");
+}
+
+namespace {
+
+// Two outputs of one command given the same path would have the second overwrite the first
+// (calibrate -o x --report x lost the calibrated robot): refused before any work. Devices and
+// FIFOs (/dev/null twice) are written in place and may be shared.
+void CheckDistinctOutputs(const CLI::App& sub) {
+  static const std::vector<std::string> kOutputs = {"output", "report", "plots", "record", "write-robot", "slurm"};
+  std::vector<std::pair<std::string, fs::path>> given;  // (option as typed, normalised path)
+  for (const CLI::Option* opt : sub.get_options()) {
+    if (opt->count() == 0 || opt->get_lnames().empty()) continue;
+    const std::string& name = opt->get_lnames().front();
+    if (std::find(kOutputs.begin(), kOutputs.end(), name) == kOutputs.end()) continue;
+    for (const std::string& value : opt->results()) {
+      if (value.empty()) continue;
+      std::error_code ec;
+      const fs::file_status status = fs::status(value, ec);
+      if (fs::is_character_file(status) || fs::is_fifo(status)) continue;
+      fs::path normal = fs::weakly_canonical(fs::absolute(value, ec), ec);
+      if (ec) normal = fs::absolute(value).lexically_normal();
+      if (!normal.has_filename() && normal.has_parent_path()) normal = normal.parent_path();  // "dir/"
+      for (const auto& [other, path] : given) {
+        if (path == normal) {
+          throw std::invalid_argument("--" + name + ": '" + common::Excerpt(value, 200) + "' is also the " + other +
+                                      " output; each output needs its own path (the second would replace the first)");
+        }
+      }
+      given.emplace_back((name == "output" ? "-o" : "--" + name), normal);
+    }
+  }
+}
+
+}  // namespace
+
 int Main(int argc, char** argv) {
   CLI::App app{"omnitune: from logged step experiments of an omnidirectional robot to validated "
                "controller gains (IMC PI wheel loops, Bessel PD + feed-forward pose loops)",
@@ -387,6 +477,7 @@ int Main(int argc, char** argv) {
   for (auto& [sub, fn] : reg.commands) {
     if (!sub->parsed()) continue;
     try {
+      CheckDistinctOutputs(*sub);
       return fn();
     } catch (...) {
       return ReportCommandError(sub->get_name());

@@ -67,6 +67,18 @@ void RegisterFleet(CLI::App& app, Registry& reg);
 /// never replaced; a folder, socket or block device is refused (std::invalid_argument).
 void WriteFileAtomic(const std::string& path, const std::string& content);
 
+/// Writes files below `root` (paths relative to it), all or none: every target is checked first
+/// (not a folder, not an input of this run, no file where a folder must go), and a failure part-way
+/// removes what this call created.
+void WriteTree(const std::string& root, const std::vector<std::pair<std::string, std::string>>& files);
+
+/// A folder a command records a dataset into (`simulate -o`, `validate --record`) may be new,
+/// empty, or an earlier recording: a `dataset.yaml` in it that does not hold `marker` (the text
+/// `writer` puts in its manifests) is someone else's and is not replaced (std::invalid_argument
+/// naming `option`).
+void RefuseReplacingAForeignManifest(const std::string& option, const std::string& dir, const std::string& marker,
+                                     const std::string& writer);
+
 /// Throws std::invalid_argument when `path` is a file this run has read (common::InputFileAt):
 /// an output never replaces an input. WriteFileAtomic calls it; writers of several files call it
 /// for each before writing any.

@@ -140,6 +140,76 @@ TEST(PipelineArgs, ValidateArgsAreCheckedBeforeTheFirstStep) {
   EXPECT_TRUE(fs::is_empty(dir.path()));
 }
 
+// ---- outputs that would replace another output or someone else's files ----
+
+// Two outputs of one command on the same path: the second replaced the first, exit 0
+// (calibrate -o x --report x kept only the report). Refused before any work.
+TEST(OutputPaths, TwoOutputsOnOnePathAreRefusedBeforeAnyWork) {
+  const TempDir dir;
+  WriteFile(dir / "c.yaml", kPaperControllerYaml);
+  ExpectBadInput(RunCli("validate --controller " + Quote(dir / "c.yaml") + " --plant ideal --trajectory square "
+                        "--speeds 1 --horizon 0.5 -o " + Quote(dir / "v.json") + " --plots " + Quote(dir / "v.json")),
+                 {"--plots: '" + dir / "v.json" + "' is also the -o output"});
+  ExpectBadInput(RunCli("calibrate " + Quote(dir / "none.yaml") + " --controller " + Quote(dir / "c.yaml") + " -o " +
+                        Quote(dir / "r.yaml") + " --report " + Quote(dir / "./r.yaml")),
+                 {"--report", "is also the -o output"});
+  EXPECT_FALSE(fs::exists(dir / "v.json"));
+  EXPECT_FALSE(fs::exists(dir / "r.yaml"));
+  // /dev/null may take both.
+  EXPECT_EQ(RunCli("-q validate --controller " + Quote(dir / "c.yaml") + " --plant ideal --trajectory square "
+                   "--speeds 1 --horizon 0.5 -j 1 -o /dev/null --plots " + Quote(dir / "plots")).code, 0);
+}
+
+// validate --record and simulate -o replaced a dataset.yaml they had not written (a user's
+// dataset folder) and exited 0. An earlier recording of their own is still replaced.
+TEST(OutputPaths, RecordingsDoNotReplaceSomeoneElsesManifest) {
+  const TempDir dir;
+  WriteFile(dir / "c.yaml", kPaperControllerYaml);
+  const std::string theirs = "format: omnitune-dataset/1\nname: mine\nexperiments: []\n";
+  WriteFile(dir / "ds/dataset.yaml", theirs);
+  const std::string record = "-q validate --controller " + Quote(dir / "c.yaml") +
+                             " --plant ideal --trajectory square --speeds 1 --horizon 0.5 -j 1 --record ";
+  ExpectBadInput(RunCli(record + Quote(dir / "ds")), {"--record", "holds a dataset.yaml that omnitune validate"});
+  EXPECT_EQ(ReadFile(dir / "ds/dataset.yaml"), theirs);
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir / "ds"), fs::directory_iterator()), 1);
+  ASSERT_EQ(RunCli(record + Quote(dir / "rec")).code, 0);
+  ASSERT_EQ(RunCli(record + Quote(dir / "rec")).code, 0);  // its own recording: replaced
+  // The controller inside the recording folder: refused before the runs, nothing written.
+  fs::create_directories(dir / "rec2");
+  WriteFile(dir / "rec2/dataset.yaml", kPaperControllerYaml);
+  ExpectBadInput(RunCli("-q validate --controller " + Quote(dir / "rec2/dataset.yaml") +
+                        " --plant ideal --trajectory square --speeds 1 --horizon 0.5 -j 1 --record " +
+                        Quote(dir / "rec2")),
+                 {"--record"});
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir / "rec2"), fs::directory_iterator()), 1);
+  const std::string plan = "format: omnitune-plan/1\nname: small\nexperiments:\n"
+                           "  - {kind: wheel_step, motion: w, file: w.csv, levels: [4.4], hold: 0.3, lead: 0.1}\n";
+  WriteFile(dir / "plan.yaml", plan);
+  const std::string simulate = "-q simulate --robot " + Quote(PaperRobotFile()) + " --plan " +
+                               Quote(dir / "plan.yaml") + " -o ";
+  ExpectBadInput(RunCli(simulate + Quote(dir / "ds")), {"-o", "holds a dataset.yaml that omnitune simulate"});
+  EXPECT_EQ(ReadFile(dir / "ds/dataset.yaml"), theirs);
+  ASSERT_EQ(RunCli(simulate + Quote(dir / "sim")).code, 0);
+  ASSERT_EQ(RunCli(simulate + Quote(dir / "sim")).code, 0);
+}
+
+// A file given to a step through --validate-args inside the pipeline's old output folder was
+// deleted when the folder was replaced.
+TEST(OutputPaths, PipelineStepFilesInsideTheOutputFolderAreRefused) {
+  const TempDir dir;
+  const std::string manifest = ExampleFolder() + "/dataset.yaml";
+  fs::create_directories(dir / "out");
+  WriteFile(dir / "out/pipeline.json", "{}");
+  WriteFile(dir / "out/mine.yaml", kPaperControllerYaml);
+  ExpectBadInput(RunCli("pipeline " + Quote(manifest) + " --plant ideal -o " + Quote(dir / "out") +
+                        " --validate-args=--compare-paper,--paper-controller," + dir / "out/mine.yaml"),
+                 {"holds the --validate-args --paper-controller"});
+  ExpectBadInput(RunCli("pipeline " + Quote(manifest) + " --plant ideal -o " + Quote(dir / "out") +
+                        " --validate-args=--record," + dir / "out/rec"),
+                 {"holds the --validate-args --record folder"});
+  EXPECT_EQ(ReadFile(dir / "out/mine.yaml"), kPaperControllerYaml);
+}
+
 // ---- merge: shard documents are input too ----
 
 struct MergeInput : ::testing::Test {
