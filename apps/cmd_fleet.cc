@@ -191,9 +191,33 @@ nlohmann::json FleetDocument(const nlohmann::json& header, const nlohmann::json&
     }
     const double limit = header["options"]["drift"].get<double>();
     std::map<std::string, const nlohmann::json*> before;
-    for (const auto& r : old["robots"]) {
-      if (r.is_object() && r.contains("name") && r["name"].is_string() && r.contains("parameters")) {
-        before[r["name"].get<std::string>()] = &r;
+    // Every robot of the previous report is checked as it is read: a broken record, a parameter
+    // that is no number, or an absurd value would otherwise give "drift: none" or 300-digit changes.
+    for (std::size_t i = 0; i < old["robots"].size(); ++i) {
+      const auto& r = old["robots"][i];
+      const std::string at = previous + ": robots[" + std::to_string(i) + "]";
+      if (!r.is_object() || !r.contains("name") || !r["name"].is_string() || !r.contains("parameters") ||
+          !r["parameters"].is_object()) {
+        throw std::invalid_argument(at + ": expected a robot record with a name and its parameters");
+      }
+      if (r["parameters"].empty()) {
+        throw std::invalid_argument(at + ".parameters: empty, expected the robot's identified parameters");
+      }
+      for (const auto& [k, v] : r["parameters"].items()) {
+        const bool dead_time = k.size() >= 2 && k.compare(k.size() - 2, 2, ".L") == 0;
+        if (!v.is_number()) {
+          throw std::invalid_argument(at + ".parameters." + common::Excerpt(k, 80) + ": found " + common::Describe(v) +
+                                      ", expected a number");
+        }
+        const double x = v.get<double>();
+        if (!(dead_time ? x >= 0.0 : x >= 1e-9) || !(x <= 1e6)) {
+          throw std::invalid_argument(fmt::format("{}.parameters.{}: found {}, expected a value in {}, 1e6]", at,
+                                                  common::Excerpt(k, 80), x, dead_time ? "[0" : "[1e-9"));
+        }
+      }
+      if (!before.emplace(r["name"].get<std::string>(), &r).second) {
+        throw std::invalid_argument(at + ".name: '" + common::Excerpt(r["name"].get<std::string>(), 80) +
+                                    "' again, expected each robot once");
       }
     }
     nlohmann::json drift = nlohmann::json::array(), drifted = nlohmann::json::array(),

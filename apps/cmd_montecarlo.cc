@@ -778,6 +778,9 @@ void CheckMonteCarloHeader(const ShardShape& x, const nlohmann::json& h) {
   x.Need(spread, "header.spread", "latency", K::kNumber);
   x.Need(h, "header", "samples", K::kUnsigned);
   x.Need(h, "header", "seed", K::kUnsigned);
+  const auto& acceptance = x.Need(h, "header", "acceptance", K::kObject);
+  x.Need(acceptance, "header.acceptance", "max_distance_error", K::kNumber);
+  x.Need(acceptance, "header.acceptance", "max_e_h", K::kNumber);
   const auto& cases = x.Need(h, "header", "cases", K::kArray);
   for (std::size_t c = 0; c < cases.size(); ++c) {
     const std::string at = "header.cases[" + std::to_string(c) + "]";
@@ -785,7 +788,8 @@ void CheckMonteCarloHeader(const ShardShape& x, const nlohmann::json& h) {
   }
 }
 
-void CheckMonteCarloRun(const ShardShape& x, const nlohmann::json& r, std::size_t k, std::size_t n_cases) {
+void CheckMonteCarloRun(const ShardShape& x, const nlohmann::json& r, std::size_t k, std::size_t n_cases,
+                        const nlohmann::json& acceptance) {
   using K = ShardShape::Kind;
   const std::string at = "runs[" + std::to_string(k) + "]";
   if (!r.is_object()) x.Fail(at, "found " + common::Describe(r) + ", expected a run record (object)");
@@ -802,6 +806,25 @@ void CheckMonteCarloRun(const ShardShape& x, const nlohmann::json& r, std::size_
     if (!v.is_number() && !v.is_null()) {
       x.Fail(at + ".metrics." + m.name, "found " + common::Describe(v) + ", expected a number or null");
     }
+    // Errors, times and shares are never negative.
+    if (v.is_number() && !(v.get<double>() >= 0.0)) {
+      x.Fail(at + ".metrics." + m.name, fmt::format("found {}, expected a value >= 0", v.get<double>()));
+    }
+  }
+  // The verdict is the metrics' under the header's acceptance, as the run gave it: a shard whose
+  // flag says otherwise was edited or is corrupt, and its counts would be wrong.
+  const double max_distance = acceptance["max_distance_error"].get<double>();
+  const double max_e_h = acceptance["max_e_h"].get<double>();
+  const auto& e_d_max = metrics["e_d_max"];
+  const auto& e_h = metrics["e_h"];
+  const bool expected = r["completed"].get<bool>() && e_d_max.is_number() && e_d_max.get<double>() <= max_distance &&
+                        (max_e_h <= 0.0 || (e_h.is_number() && e_h.get<double>() <= max_e_h));
+  if (r["passed"].get<bool>() != expected) {
+    x.Fail(at + ".passed", fmt::format("found {}, but its metrics give {} under the header's acceptance (e_d,max {} "
+                                       "m, at most {} m); an edited or corrupt shard",
+                                       r["passed"].get<bool>(), expected,
+                                       e_d_max.is_number() ? fmt::format("{}", e_d_max.get<double>()) : "null",
+                                       max_distance));
   }
   const auto c = x.Need(r, at, "case", K::kUnsigned).get<std::uint64_t>();
   if (c >= n_cases) {
@@ -907,7 +930,7 @@ void RegisterMerge(CLI::App& app, Registry& reg) {
       std::size_t k = 0;
       for (const auto& r : s->doc[list]) {
         if (montecarlo) {
-          CheckMonteCarloRun(x, r, k++, n_cases);
+          CheckMonteCarloRun(x, r, k++, n_cases, first.doc["header"]["acceptance"]);
         } else {
           CheckFleetRobot(x, r, k++);
         }

@@ -98,12 +98,20 @@ std::optional<Problem> RuntimeConfig::Check() const {
   if (auto p = Positive("wheel_pi.period", wheel_period)) return p;
   if (auto p = Positive("wheel_pi.v_max", v_max)) return p;
   if (auto p = NonNegative("wheel_pi.back_calculation_gain", settings.back_calculation_gain)) return p;
+  if (!(settings.back_calculation_gain <= 1e3)) {
+    return Problem{"wheel_pi.back_calculation_gain",
+                   "found " + Num(settings.back_calculation_gain) + ", expected a gain in [0, 1000]"};
+  }
   if (auto p = NonNegative("dead_zone.V0", V0)) return p;
   if (!(V0 < v_max)) return Problem{"dead_zone.V0", "found " + Num(V0) + ", expected below wheel_pi.v_max = " + Num(v_max)};
   if (!(Vd >= 0.0 && Vd <= V0)) return Problem{"dead_zone.Vd", "found " + Num(Vd) + ", expected 0 <= Vd <= V0 = " + Num(V0)};
   if (auto p = Positive("pose.period", pose_period)) return p;
   if (auto p = Positive("pose.settling_time", settling_time)) return p;
   if (auto p = NonNegative("pose.derivative_filter_tau", settings.derivative_filter_tau)) return p;
+  if (!(settings.derivative_filter_tau <= 10.0)) {
+    return Problem{"pose.derivative_filter_tau",
+                   "found " + Num(settings.derivative_filter_tau) + ", expected a time constant in [0, 10] s"};
+  }
   if (!(settings.feedforward_lead >= 0.0 && settings.feedforward_lead <= 1.0)) {
     return Problem{"feedforward.lead", "found " + Num(settings.feedforward_lead) + ", expected a lead in [0, 1] s"};
   }

@@ -850,6 +850,22 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
       throw std::invalid_argument(os.str());
     }
   }
+  // A time base in the wrong unit (nanoseconds read as seconds, or a scale of 1e-200) gave models
+  // with tau of 1e-21 s and a sample period written as 0: the typical step must be a sample
+  // period this tool can work with.
+  if (rows > 2) {
+    std::vector<double> steps(rows - 1);
+    for (std::size_t r = 1; r < rows; ++r) steps[r - 1] = t[r] - t[r - 1];
+    const auto middle = steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2);
+    std::nth_element(steps.begin(), middle, steps.end());
+    if (!(*middle >= 1e-6 && *middle <= 1e3)) {
+      std::ostringstream os;
+      os << x.where << ": " << prefix << ".read.time: the median time step of " << x.path << " is " << *middle
+         << " s, expected between 1e-06 s and 1000 s (sample rates up to 1 MHz); is the time in seconds? (an "
+            "expression such as 't_ms * 1e-3' converts it)";
+      throw std::invalid_argument(os.str());
+    }
+  }
 
   TimeSeries series(x.path);
 

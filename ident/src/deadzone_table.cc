@@ -96,6 +96,14 @@ std::vector<DeadzoneTableRow> ReadDeadzoneTable(const std::string& path) {
   std::vector<std::pair<std::size_t, Motion>> wide;
   for (std::size_t c = 0; c < header.size(); ++c) {
     const std::string name = Lower(header[c].text);
+    for (std::size_t d = 0; d < c && !name.empty(); ++d) {
+      if (Lower(header[d].text) == name) {
+        throw std::invalid_argument(fmt::format("{}:{}:{}: header: column '{}' again (also column {}), expected each "
+                                                "column name once",
+                                                path, header_line, header[c].column, common::Excerpt(header[c].text, 80),
+                                                header[d].column));
+      }
+    }
     if (name == "motion") {
       motion_col = c;
     } else if (name == "voltage" || name == "voltage_v" || name == "dead_zone") {
@@ -128,7 +136,11 @@ std::vector<DeadzoneTableRow> ReadDeadzoneTable(const std::string& path) {
       throw std::invalid_argument(
           fmt::format("{}:{}:{}: {}: '{}' is not a voltage, expected a positive number of "
                       "volts",
-                      path, line_no, cell.column, what, cell.text));
+                      path, line_no, cell.column, what, common::Excerpt(cell.text, 80)));
+    }
+    if (*v > 1000.0) {
+      throw std::invalid_argument(fmt::format("{}:{}:{}: {}: {} V, expected a dead-zone voltage in (0, 1000] V", path,
+                                              line_no, cell.column, what, *v));
     }
     return *v;
   };

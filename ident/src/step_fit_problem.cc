@@ -3,6 +3,7 @@
 // ident reaches it through internal::SolveProblem (step_fit.cc) only when a pass needs it, so
 // Ceres' solver and its libraries (SuiteSparse, BLAS, LAPACK, glog) are mapped only then.
 #include <ceres/ceres.h>
+#include <glog/logging.h>
 
 #include <algorithm>
 #include <cstdint>
@@ -15,6 +16,14 @@
 namespace omnitune::ident::internal {
 
 namespace {
+
+// Ceres reports through glog on stderr: a residual block that evaluates to NaN prints every
+// residual, and a pathological log gave 130 KB of it. The fits report their own status, so only
+// fatal messages are let through, set when the module is loaded.
+[[maybe_unused]] const bool kQuietCeres = [] {
+  FLAGS_minloglevel = google::GLOG_FATAL;
+  return true;
+}();
 
 // StepCost as Ceres sees it: two parameter blocks, {K, tau, y0} and {L}.
 class StepCostFunction final : public ceres::CostFunction {

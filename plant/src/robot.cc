@@ -1,9 +1,12 @@
 #include "omnitune/plant/robot.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
+
+#include <fmt/format.h>
 
 #include "yaml_util.h"
 
@@ -56,6 +59,22 @@ control::OmniKinematicsParams RobotDescription::KinematicsParams() const {
     p.wheels.push_back({w.angle_deg * kPi / 180.0, w.distance, w.diameter, w.sign});
   }
   return p;
+}
+
+double RobotDescription::RelativePhysicsCost() const noexcept {
+  const double steps = 0.002 / physics_step;
+  return steps * std::max(1.0, static_cast<double>(solver_iterations + rest_solver_iterations) / 50.0);
+}
+
+void CheckPhysicsWork(const RobotDescription& robot, double simulated, double limit, const std::string& what) {
+  const double cost = robot.RelativePhysicsCost();
+  if (simulated * cost <= limit) return;
+  throw std::invalid_argument(fmt::format(
+      "{}: physics.step = {} s with {} + {} solver iterations costs {:.3g} times the default physics (0.002 s, "
+      "10 + 40) per simulated second, so its {:.3g} s of simulated time would take as long as {:.3g} s at the "
+      "default, expected at most {} s (a coarser physics.step, fewer solver iterations or a shorter run)",
+      what, robot.physics_step, robot.solver_iterations, robot.rest_solver_iterations, cost, simulated,
+      simulated * cost, limit));
 }
 
 bool RobotDescription::IsOmni3() const noexcept {

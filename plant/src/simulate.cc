@@ -354,6 +354,13 @@ SimulatedDataset SimulatePlan(const RobotDescription& robot, const Plan& plan, P
                               const std::string& robot_label, const std::string& plan_label) {
   robot.Validate();
   plan.Validate();
+  if (plant == PlantKind::kBullet) {
+    double total = 0.0;
+    for (const PlannedExperiment& e : plan.experiments) total += e.Duration() * static_cast<double>(e.repeat);
+    CheckPhysicsWork(robot, total, 3600.0,
+                     (plan_label.empty() ? "the plan" : plan_label) + " on " +
+                         (robot_label.empty() ? "robot '" + robot.name + "'" : robot_label));
+  }
   SimulatedDataset out;
   for (std::size_t i = 0; i < plan.experiments.size(); ++i) {
     const PlannedExperiment& e = plan.experiments[i];

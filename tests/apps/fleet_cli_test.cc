@@ -7,6 +7,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include "omnitune/plant/robot.h"
@@ -147,6 +148,26 @@ TEST_F(FleetCli, FlagsExactlyTheTwoDegradedRobotsDriftShardsAndBadInput) {
   const auto prev = RunCli("fleet '" + (*dir_ / "r00/dataset.yaml") + "' --previous '" + (*dir_ / "notfleet.json") + "'");
   EXPECT_EQ(prev.code, 2);
   EXPECT_THAT(prev.err, HasSubstr("omnitune-fleet/1"));
+  // A broken previous report gave "drift: none" (a parameter of 0 or a string, no parameters) or a
+  // table of 300-digit changes (1e-300): each is refused where it is.
+  const auto broken = [&](const std::function<void(nlohmann::json&)>& edit, const std::string& fragment) {
+    nlohmann::json p = doc;
+    edit(p);
+    WriteFile(*dir_ / "broken.json", p.dump());
+    const auto r = RunCli("fleet '" + (*dir_ / "r00/dataset.yaml") + "' --previous '" + (*dir_ / "broken.json") + "'");
+    EXPECT_EQ(r.code, 2) << fragment;
+    EXPECT_THAT(r.err, HasSubstr(fragment));
+    EXPECT_LT(r.err.size(), 2200u);
+  };
+  broken([](nlohmann::json& p) { p["robots"][0]["parameters"]["wheel.tau"] = 0.0; },
+         "robots[0].parameters.wheel.tau: found 0, expected a value in [1e-9, 1e6]");
+  broken([](nlohmann::json& p) { p["robots"][0]["parameters"]["wheel.K"] = "x"; },
+         "robots[0].parameters.wheel.K: found \"x\", expected a number");
+  broken([](nlohmann::json& p) { p["robots"][0]["parameters"]["wheel.K"] = 1e-300; },
+         "expected a value in [1e-9, 1e6]");
+  broken([](nlohmann::json& p) { p["robots"][0]["parameters"] = nlohmann::json::object(); },
+         "robots[0].parameters: empty");
+  broken([](nlohmann::json& p) { p["robots"][1]["name"] = p["robots"][0]["name"]; }, "robots[1].name");
 }
 
 }  // namespace

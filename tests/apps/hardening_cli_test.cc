@@ -54,6 +54,12 @@ TEST_F(TuneInput, AbsurdModelTimeConstantIsRefused) {
   ExpectBadInput(r, {"model.wheel.tau", "(0, 100] s"});
 }
 
+// K = 1e-300 gave Kc = 1.5e300 in the controller and in the runtime files, exit 0.
+TEST_F(TuneInput, VanishingModelGainIsRefused) {
+  const CliResult r = Tune(Replace(kPaperModelsJson, "\"K\": 2.737442", "\"K\": 1e-300"));
+  ExpectBadInput(r, {"model.wheel.K", "found 1e-300, expected a gain in [1e-6, 1e6]"});
+}
+
 // ---- controller configuration (export, validate) ----
 
 // A replacement in the paper's controller, the key and the bound the message must name.
@@ -65,7 +71,16 @@ const BadController kControllerCases[] = {
     {"period: 0.04", "period: 1e9", "pose.period", "[0.0001, 10] s"},
     {"period: 0.04", "period: 1e-9", "pose.period", "[0.0001, 10] s"},
     {"period: 0.01", "period: 1e-9", "wheel_pi.period", "[0.0001, 10] s"},
-    {"K: 2.7374", "K: -2.7374", "wheel_pi.K", "(0, 1000000]"},
+    {"K: 2.7374", "K: -2.7374", "wheel_pi.K", "[1e-06, 1000000]"},
+    {"K: 2.7374", "K: 1e-300", "wheel_pi.K", "[1e-06, 1000000] (rad/s)/V"},
+    {"Kc: 0.5480", "Kc: 1e300", "wheel_pi.Kc", "(0, 1000000] V/(rad/s)"},
+    {"Kc: 5.4176", "Kc: 1e300", "pose.v.Kc", "(0, 1000000] 1/s"},
+    {"time_window: 0.40}", "time_window: 0.40, window_sizes: [{speed: 0.5, M: 5}, {speed: 0.5, M: 20}]}",
+     "feedforward.window_sizes[1].speed", "found 0.5 m/s again (entry 0)"},
+    {"time_window: 0.40}", "time_window: 0.40}\nruntime: {derivative_filter_tau: 1e6}", "pose.derivative_filter_tau",
+     "[0, 10] s"},
+    {"time_window: 0.40}", "time_window: 0.40}\nruntime: {back_calculation_gain: 1e12}",
+     "wheel_pi.back_calculation_gain", "[0, 1000]"},
     {"tau: 0.2087, L", "tau: -0.2087, L", "wheel_pi.tau", "(0, 100] s"},
     {"L: 0.0", "L: -0.5", "wheel_pi.L", "[0, 10] s"},
     {"tau_cl: 0.1392", "tau_cl: -0.1392", "wheel_pi.tau_cl", "(0, 100] s"},
@@ -73,7 +88,7 @@ const BadController kControllerCases[] = {
     {"settling_time: 0.7", "settling_time: 0.7\n  settling_time: 9", "pose.settling_time", "duplicate key (first at line 7)"},
     {"wheel_diameter: 0.098566", "wheel_diameter: 1e300", "robot", "diameter"},
     {"time_window: 0.40}", "time_window: 0.40, point_spacing: 1e-9}", "feedforward.point_spacing",
-     "[0.0001, 10] s"},
+     "[0.0001, 10] m"},
     {"time_window: 0.40}", "time_window: 0.40}\nruntime: {trajectory_dt: 1e-9}", "runtime.trajectory_dt",
      "[0.0001, 10] s"},
 };

@@ -140,6 +140,32 @@ TEST(PipelineArgs, ValidateArgsAreCheckedBeforeTheFirstStep) {
   EXPECT_TRUE(fs::is_empty(dir.path()));
 }
 
+// A robot with a 10 us physics step and 1000 + 1000 solver iterations, every value within its
+// range, made a 3 s plan run for minutes (8000 times the default physics per simulated second).
+// The work is bounded in default-equivalent seconds, where the run is set up.
+TEST(PhysicsWork, AFineStepWithManyIterationsIsRefusedByItsCost) {
+  const TempDir dir;
+  std::string robot = ReadFile(PaperRobotFile());
+  robot = Replace(Replace(Replace(robot, "step: 0.002 ", "step: 0.00001 "), "  solver_iterations: 10 ",
+                          "  solver_iterations: 1000 "),
+                  "rest_solver_iterations: 40 ", "rest_solver_iterations: 1000 ");
+  WriteFile(dir / "slow.yaml", robot);
+  WriteFile(dir / "plan.yaml", "format: omnitune-plan/1\nexperiments:\n"
+                               "  - {kind: wheel_step, motion: w, file: a.csv, levels: [4.4], hold: 2, lead: 0.5}\n");
+  ExpectBadInput(RunCli("-q simulate --robot " + Quote(dir / "slow.yaml") + " --plan " + Quote(dir / "plan.yaml") +
+                        " -o " + Quote(dir / "out")),
+                 {"plan.yaml on slow.yaml", "physics.step = 1e-05 s with 1000 + 1000 solver iterations",
+                  "8e+03 times the default", "at most 3600 s"});
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  WriteFile(dir / "c.yaml", kPaperControllerYaml);
+  ExpectBadInput(RunCli("-q validate --controller " + Quote(dir / "c.yaml") + " --robot " + Quote(dir / "slow.yaml") +
+                        " --trajectory square --speeds 1 -j 1"),
+                 {"validation: square at 1 m/s", "8e+03 times the default", "at most 600 s"});
+  // The ideal plant does not step the physics: the same robot runs there.
+  EXPECT_EQ(RunCli("-q validate --controller " + Quote(dir / "c.yaml") + " --robot " + Quote(dir / "slow.yaml") +
+                   " --plant ideal --trajectory square --speeds 1 --horizon 0.5 -j 1").code, 0);
+}
+
 // ---- outputs that would replace another output or someone else's files ----
 
 // Two outputs of one command on the same path: the second replaced the first, exit 0
@@ -245,6 +271,19 @@ TEST_F(MergeInput, TheGoodShardsMerge) {
   const CliResult r = Merge([](nlohmann::json&) {});
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(fs::exists(*dir / "merged.json"));
+}
+
+// merge counted each run's own `passed` flag: a run edited to e_d,max = 99 m (acceptance 0.25 m)
+// still passed, and a negative e_h was taken as it was.
+TEST_F(MergeInput, AVerdictTheMetricsDoNotGiveIsRefused) {
+  ExpectBadInput(Merge([](nlohmann::json& d) {
+                   d["runs"][0]["metrics"]["e_d_max"] = 99.0;
+                   d["runs"][0]["passed"] = true;
+                 }),
+                 {"bad.json", "runs[0].passed", "found true, but its metrics give false", "at most 0.25 m"});
+  ExpectBadInput(Merge([](nlohmann::json& d) { d["runs"][1]["metrics"]["e_h"] = -1.0; }),
+                 {"bad.json", "runs[1].metrics.e_h", "found -1, expected a value >= 0"});
+  EXPECT_FALSE(fs::exists(*dir / "merged.json"));
 }
 
 // A case index past the header's cases was used to index a vector: SIGSEGV.

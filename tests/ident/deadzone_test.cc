@@ -464,6 +464,9 @@ TEST(DeadzoneTable, BadTables) {
   ExpectTableError("motion,voltage\nv,1,2\n", "t.csv:2: 3 cells, expected 2");
   ExpectTableError("motion,voltage\n", "no trial");
   ExpectTableError("", "empty trial table");
+  // A repeated column took the last one's values; a dead zone of a megavolt was written as V0.
+  ExpectTableError("motion,voltage,motion\nv,3.5,w\n", "t.csv:1:16: header: column 'motion' again (also column 1)");
+  ExpectTableError("motion,voltage\nv,1e6\n", "t.csv:2:3: voltage: 1000000 V, expected a dead-zone voltage in (0, 1000] V");
 }
 
 // ---- the authors' rubber-floor trials ----

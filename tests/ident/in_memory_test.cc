@@ -134,6 +134,22 @@ TEST(ReadCsvText, UnstoredColumnsAreCheckedExactlyLikeStoredOnes) {
   EXPECT_GT(successes, 300u);
 }
 
+// A time base in the wrong unit (a scale of 1e-200) was accepted: tau of 1e-21 s, a sample
+// period written as 0, and 130 KB of Ceres' solver log on stderr. The median time step must be a
+// sample period of at most 1 MHz.
+TEST(LoadExperimentText, ATimeBaseOfAbsurdRateIsRefused) {
+  std::string log = "t,u,y\n";
+  for (int k = 0; k < 20; ++k) log += std::to_string(k) + "e-200," + std::to_string(k % 5) + ",1\n";
+  const std::string manifest = "format: omnitune-dataset/1\nname: fast\n"
+                               "experiments:\n  - {kind: wheel_step, motion: v, file: log.csv, input: u, output: y}\n";
+  ManifestOptions lax;
+  lax.check_files = false;
+  const Dataset ds = ParseManifest(manifest, "m.yaml", lax);
+  EXPECT_THAT(ErrorOf([&] { (void)LoadExperimentText(ds, ds.experiments[0], log); }),
+              HasSubstr("m.yaml:4:5: experiments[0].read.time: the median time step of log.csv is 1e-200 s, expected "
+                        "between 1e-06 s and 1000 s"));
+}
+
 std::string InMemoryManifest(const std::string& experiments) {
   return "format: omnitune-dataset/1\nname: lean\n"
          "robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}\n"

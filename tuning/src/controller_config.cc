@@ -324,7 +324,8 @@ void ValidateControllerConfig(const ControllerConfig& c) {
   };
   within(c.wheel_pi.period, 1e-4, false, 10.0, "wheel_pi.period", "s");
   if (c.has_pose) within(c.pose.period, 1e-4, false, 10.0, "pose.period", "s");
-  within(c.wheel_pi.K, 0.0, true, 1e6, "wheel_pi.K", "(rad/s)/V");
+  within(c.wheel_pi.K, 1e-6, false, 1e6, "wheel_pi.K", "(rad/s)/V");
+  within(c.wheel_pi.Kc, 0.0, true, 1e6, "wheel_pi.Kc", "V/(rad/s)");
   within(c.wheel_pi.tau, 0.0, true, 100.0, "wheel_pi.tau", "s");
   within(c.wheel_pi.L, 0.0, false, 10.0, "wheel_pi.L", "s");
   within(c.wheel_pi.tau_cl, 0.0, true, 100.0, "wheel_pi.tau_cl", "s");
@@ -332,13 +333,24 @@ void ValidateControllerConfig(const ControllerConfig& c) {
   if (!c.has_pose) return;  // the rest is the pose loop's
   within(c.pose.settling_time, 0.0, true, 100.0, "pose.settling_time", "s");
   within(c.feedforward.time_window, 0.0, true, 10.0, "feedforward.time_window", "s");
-  within(c.feedforward.point_spacing, 1e-4, false, 10.0, "feedforward.point_spacing", "s");
+  within(c.feedforward.point_spacing, 1e-4, false, 10.0, "feedforward.point_spacing", "m");
   within(c.runtime.trajectory_dt, 1e-4, false, 10.0, "runtime.trajectory_dt", "s");
   for (std::size_t i = 0; i < c.feedforward.window_sizes.size(); ++i) {
     within(c.feedforward.window_sizes[i].speed, 0.0, true, 100.0,
            fmt::format("feedforward.window_sizes[{}].speed", i), "m/s");
   }
+  for (std::size_t i = 0; i < c.feedforward.window_sizes.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (c.feedforward.window_sizes[j].speed == c.feedforward.window_sizes[i].speed) {
+        throw std::invalid_argument(fmt::format(
+            "feedforward.window_sizes[{}].speed: found {} m/s again (entry {}), expected each speed once (the "
+            "runtime would not know which M to use)", i, c.feedforward.window_sizes[i].speed, j));
+      }
+    }
+  }
   for (std::size_t a = 0; a < 3; ++a) {
+    within(c.pose.axes[a].K, 1e-6, false, 1e6, std::string("pose.") + kAxes[a] + ".K", "");
+    within(c.pose.axes[a].Kc, 0.0, true, 1e6, std::string("pose.") + kAxes[a] + ".Kc", "1/s");
     within(c.pose.axes[a].tau, 0.0, true, 100.0, std::string("pose.") + kAxes[a] + ".tau", "s");
     within(c.pose.axes[a].Td, 0.0, false, 100.0, std::string("pose.") + kAxes[a] + ".Td", "s");
   }

@@ -47,7 +47,7 @@ FirstOrderModel ReadModel(const std::string& path, const json& node, const std::
   m.K = Number(path, Child(path, node, key, "K"), key + ".K");
   m.tau = Number(path, Child(path, node, key, "tau"), key + ".tau");
   m.L = node.contains("L") ? Number(path, node["L"], key + ".L") : 0.0;
-  if (!(m.K > 0.0 && m.K <= 1e6)) Fail(path, key + ".K", fmt::format("found {}, expected a gain in (0, 1e6]", m.K));
+  if (!(m.K >= 1e-6 && m.K <= 1e6)) Fail(path, key + ".K", fmt::format("found {}, expected a gain in [1e-6, 1e6]", m.K));
   if (!(m.tau > 0.0 && m.tau <= 100.0)) {
     Fail(path, key + ".tau", fmt::format("found {}, expected a time constant in (0, 100] s", m.tau));
   }

@@ -135,6 +135,12 @@ ValidationResult RunValidation(const ControllerConfig& config, const plant::Robo
   const plant::LoopParams& loop = robot.loop;
 
   const control::Trajectory trajectory = ReferenceOf(run);
+  if (options.bullet) {
+    plant::CheckPhysicsWork(robot, trajectory.Duration(run.speed), kMaxValidationSeconds,
+                     fmt::format("validation: {} at {} m/s on robot '{}'",
+                                 run.reference.empty() ? ToString(run.shape) : "the reference trajectory", run.speed,
+                                 robot.name));
+  }
 
   std::unique_ptr<plant::Plant> plant =
       options.bullet ? plant::MakeBulletPlant(robot, options.seed) : plant::MakeIdealPlant(robot, options.seed);

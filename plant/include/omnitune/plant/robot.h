@@ -110,6 +110,12 @@ struct RobotDescription {
   [[nodiscard]] double WheelGain() const noexcept;
   /// Physics steps per sample period.
   [[nodiscard]] int StepsPerSample() const noexcept;
+  /// The Bullet plant's cost per simulated second relative to the default physics (a 0.002 s
+  /// step, 10 + 40 solver iterations): (0.002 s / physics.step) x (solver_iterations +
+  /// rest_solver_iterations) / 50, at least the step ratio. Run lengths are bounded in these
+  /// default-equivalent seconds (CheckPhysicsWork), so a fine step with many iterations cannot
+  /// turn a short run into an hour of work.
+  [[nodiscard]] double RelativePhysicsCost() const noexcept;
 
   [[nodiscard]] control::OmniKinematicsParams KinematicsParams() const;
   /// True when the layout is the paper's (three wheels at -60, 60, 180 deg).
@@ -133,5 +139,10 @@ struct RobotDescription {
 
 /// The calibrated 5DPO MSL robot (the content of plant/robots/5dpo-msl.yaml).
 [[nodiscard]] RobotDescription Default5dpoRobot();
+
+/// Throws std::invalid_argument when `simulated` seconds on the Bullet plant of `robot` would cost
+/// more than `limit` seconds at the default physics (RelativePhysicsCost), naming `what` (the
+/// run or the plan), the physics settings and what would bring it within the limit.
+void CheckPhysicsWork(const RobotDescription& robot, double simulated, double limit, const std::string& what);
 
 }  // namespace omnitune::plant
