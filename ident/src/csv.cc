@@ -212,8 +212,8 @@ constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8
 // multiplication or division rounds it correctly, the same double as std::from_chars. Returns
 // the end of the cell (before the delimiter), or nullptr for anything else, which from_chars
 // then reads (or rejects).
-inline const char* FastCell(const char* p, const char* end, double& value) {
-  while (p < end && (*p == ' ' || *p == '\t' || *p == '"')) ++p;
+inline const char* FastCell(const char* p, const char* end, char delimiter, double& value) {
+  while (p < end && *p != delimiter && (*p == ' ' || *p == '\t' || *p == '"')) ++p;
   bool negative = false;
   if (p < end && (*p == '-' || *p == '+')) {
     negative = *p == '-';
@@ -251,7 +251,7 @@ inline const char* FastCell(const char* p, const char* end, double& value) {
     }
     exp10 += exp_negative ? -e : e;
   }
-  while (p < end && (*p == ' ' || *p == '\t' || *p == '"' || *p == '\r')) ++p;
+  while (p < end && *p != delimiter && (*p == ' ' || *p == '\t' || *p == '"' || *p == '\r')) ++p;
   double v = 0.0;
   if (m != 0) {
     if (m > (std::uint64_t{1} << 53) || exp10 < -22 || exp10 > 22) return nullptr;
@@ -267,8 +267,8 @@ inline const char* FastCell(const char* p, const char* end, double& value) {
 // characters Trim strips, is a strict subset of the cells ParseCell reads as finite numbers (at
 // most 10^140 in size). Returns the end of the cell, or nullptr for anything else, which
 // ParseCell then reads or rejects exactly as for a stored column.
-inline const char* SkipPlainCell(const char* p, const char* end) {
-  while (p < end && (*p == ' ' || *p == '\t' || *p == '"')) ++p;
+inline const char* SkipPlainCell(const char* p, const char* end, char delimiter) {
+  while (p < end && *p != delimiter && (*p == ' ' || *p == '\t' || *p == '"')) ++p;
   if (p < end && (*p == '-' || *p == '+')) ++p;
   const char* digits = p;
   while (p < end && static_cast<unsigned>(*p - '0') < 10) ++p;
@@ -288,7 +288,7 @@ inline const char* SkipPlainCell(const char* p, const char* end) {
     while (p < end && static_cast<unsigned>(*p - '0') < 10) ++p;
     if (p == exponent || p - exponent > 2) return nullptr;
   }
-  while (p < end && (*p == ' ' || *p == '\t' || *p == '"' || *p == '\r')) ++p;
+  while (p < end && *p != delimiter && (*p == ' ' || *p == '\t' || *p == '"' || *p == '\r')) ++p;
   return p;
 }
 
@@ -301,7 +301,7 @@ bool ParseRowFast(std::string_view line, char delimiter, const std::vector<std::
   const char* p = line.data();
   const char* end = p + line.size();
   for (std::size_t c = 0; c < width; ++c) {
-    const char* q = stored[c] != 0 ? FastCell(p, end, row[c]) : SkipPlainCell(p, end);
+    const char* q = stored[c] != 0 ? FastCell(p, end, delimiter, row[c]) : SkipPlainCell(p, end, delimiter);
     if (q == nullptr || (q != end && *q != delimiter)) {  // not plain: the general reading
       const char* d = static_cast<const char*>(std::memchr(p, delimiter, static_cast<std::size_t>(end - p)));
       q = d != nullptr ? d : end;

@@ -154,10 +154,11 @@ TEST_F(FleetCli, FlagsExactlyTheTwoDegradedRobotsDriftShardsAndBadInput) {
     nlohmann::json p = doc;
     edit(p);
     WriteFile(*dir_ / "broken.json", p.dump());
-    const auto r = RunCli("fleet '" + (*dir_ / "r00/dataset.yaml") + "' --previous '" + (*dir_ / "broken.json") + "'");
-    EXPECT_EQ(r.code, 2) << fragment;
-    EXPECT_THAT(r.err, HasSubstr(fragment));
-    EXPECT_LT(r.err.size(), 2200u);
+    const auto refused =
+        RunCli("fleet '" + (*dir_ / "r00/dataset.yaml") + "' --previous '" + (*dir_ / "broken.json") + "'");
+    EXPECT_EQ(refused.code, 2) << fragment;
+    EXPECT_THAT(refused.err, HasSubstr(fragment));
+    EXPECT_LT(refused.err.size(), 2200u);
   };
   broken([](nlohmann::json& p) { p["robots"][0]["parameters"]["wheel.tau"] = 0.0; },
          "robots[0].parameters.wheel.tau: found 0, expected a value in [1e-9, 1e6]");

@@ -134,6 +134,24 @@ TEST(ReadCsvText, UnstoredColumnsAreCheckedExactlyLikeStoredOnes) {
   EXPECT_GT(successes, 300u);
 }
 
+// With a tab (or space) as the delimiter, the one-pass reading took delimiters at the end of a
+// row for white space around the last cell, so "0<tab>6.<tab><tab>" read as two cells there and
+// as a ragged row of three on the careful path (found by the CSV fuzz target's differential check).
+TEST(ReadCsvText, WhiteSpaceDelimitersAreNeverTakenForPadding) {
+  for (const char delimiter : {'\t', ' '}) {
+    CsvOptions options;
+    options.delimiter = delimiter;
+    const std::string d(1, delimiter);
+    const std::string text = "a" + d + "b\n0" + d + "6." + d + d + "\n";
+    EXPECT_THAT(ErrorOf([&] { (void)ReadCsvText(text, "log.csv", options); }),
+                HasSubstr("log.csv:2: ragged row: 3 fields, expected 2"));
+    // One trailing delimiter is still tolerated.
+    const CsvTable t = ReadCsvText("a" + d + "b\n0" + d + "6." + d + "\n1" + d + "7\n", "log.csv", options);
+    ASSERT_EQ(t.rows(), 2u);
+    EXPECT_EQ(t.columns[1][0], 6.0);
+  }
+}
+
 // A time base in the wrong unit (a scale of 1e-200) was accepted: tau of 1e-21 s, a sample
 // period written as 0, and 130 KB of Ceres' solver log on stderr. The median time step must be a
 // sample period of at most 1 MHz.
