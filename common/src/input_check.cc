@@ -250,22 +250,10 @@ std::string ReadTextFile(const std::string& path, const std::string& what) {
   return std::move(text).str();
 }
 
-YAML::Node LoadOneYamlDocument(std::string_view text, const std::string& path) {
-  std::vector<YAML::Node> docs = YAML::LoadAll(std::string(text));
-  for (std::size_t i = 1; i < docs.size(); ++i) {
-    if (docs[i].IsDefined() && !docs[i].IsNull()) {
-      const YAML::Mark mark = docs[i].Mark();
-      throw std::invalid_argument(path + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1) +
-                                  ": a second YAML document, expected one document per file (it would be ignored)");
-    }
-  }
-  return docs.empty() ? YAML::Node() : docs.front();
-}
-
 YAML::Node LoadYamlText(std::string_view text, const std::string& path, const std::string& what) {
   YAML::Node root;
   try {
-    root = LoadOneYamlDocument(text, path);
+    root = YAML::Load(std::string(text));
   } catch (const YAML::ParserException& e) {
     throw std::invalid_argument(path + ":" + std::to_string(e.mark.line + 1) + ":" +
                                 std::to_string(e.mark.column + 1) +

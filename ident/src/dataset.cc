@@ -407,7 +407,7 @@ Dataset LoadManifest(const std::string& path) {
 Dataset ParseManifest(std::string_view text, const std::string& path, const ManifestOptions& options) {
   YAML::Node root;
   try {
-    root = common::LoadOneYamlDocument(text, path);
+    root = YAML::Load(std::string(text));
   } catch (const YAML::ParserException& e) {
     throw std::invalid_argument(path + ":" + std::to_string(e.mark.line + 1) + ":" +
                                 std::to_string(e.mark.column + 1) + ": YAML syntax error: " +

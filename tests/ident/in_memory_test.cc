@@ -168,21 +168,6 @@ TEST(LoadExperimentText, ATimeBaseOfAbsurdRateIsRefused) {
                         "between 1e-06 s and 1000 s"));
 }
 
-// yaml-cpp's Load reads the first document of a stream: a second one (after ---, or content
-// after ...) was silently ignored.
-TEST(ParseManifest, ASecondYamlDocumentIsRefusedWhereItStarts) {
-  ManifestOptions lax;
-  lax.check_files = false;
-  const std::string one = "format: omnitune-dataset/1\nname: x\n"
-                          "experiments:\n  - {kind: wheel_step, motion: v, file: log.csv, input: u, output: y}\n";
-  EXPECT_NO_THROW((void)ParseManifest("---\n" + one, "m.yaml", lax));
-  EXPECT_NO_THROW((void)ParseManifest(one + "...\n", "m.yaml", lax));
-  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(one + "---\nformat: garbage\n", "m.yaml", lax); }),
-              HasSubstr("m.yaml:6:1: a second YAML document, expected one document per file"));
-  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(one + "...\nname: other\n", "m.yaml", lax); }),
-              HasSubstr("m.yaml:6:1: a second YAML document"));
-}
-
 std::string InMemoryManifest(const std::string& experiments) {
   return "format: omnitune-dataset/1\nname: lean\n"
          "robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}\n"

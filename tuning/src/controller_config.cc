@@ -421,7 +421,7 @@ ControllerConfig ReadControllerConfig(const std::string& path, bool allow_wheel_
 ControllerConfig ParseControllerConfig(std::string_view text, const std::string& path, bool allow_wheel_only) {
   YAML::Node root;
   try {
-    root = common::LoadOneYamlDocument(text, path);
+    root = YAML::Load(std::string(text));
   } catch (const YAML::ParserException& e) {
     throw std::invalid_argument(fmt::format("{}:{}:{}: YAML syntax error: {}", path, e.mark.line + 1, e.mark.column + 1, e.msg));
   } catch (const YAML::Exception& e) {

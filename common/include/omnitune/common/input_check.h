@@ -50,11 +50,6 @@ void CheckPath(const std::string& path, const std::string& what);
 /// kMaxYamlNodes nodes. yaml-cpp keeps the first of two equal keys silently, hence the check.
 void CheckYamlDocument(const YAML::Node& root, const std::string& path);
 
-/// The one YAML document of `text` (YAML::Load would read the first and silently drop the
-/// rest): a second document (after `---`, or content after `...`) is std::invalid_argument
-/// naming its line. Syntax errors are left to the caller (YAML::ParserException).
-[[nodiscard]] YAML::Node LoadOneYamlDocument(std::string_view text, const std::string& path);
-
 /// Throws std::invalid_argument "<path>: ..." unless `path` names a regular file (after
 /// symbolic links): a folder, a FIFO, a socket or a device (/dev/zero) is refused before it is
 /// opened, so that reading it can neither block nor run forever; `what` names the document.
