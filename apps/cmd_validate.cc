@@ -134,9 +134,8 @@ void CheckWindowOption(int m) {
   }
 }
 
-}  // namespace
-
-void CheckValidatePlan(const ValidateStepOptions& o, double horizon) {
+// Every trajectory at every speed, in that order.
+std::vector<tuning::ValidationCase> CasesOf(const RunOptions& o, control::FeedForwardMode mode) {
   std::vector<tuning::ValidationCase> cases;
   for (const auto& name : o.trajectories) {
     for (double speed : o.speeds) {
@@ -144,9 +143,17 @@ void CheckValidatePlan(const ValidateStepOptions& o, double horizon) {
       tuning::ValidationCase c;
       c.shape = tuning::ParseReferenceShape(name);
       c.speed = speed;
+      c.feedforward = mode;
       cases.push_back(c);
     }
   }
+  return cases;
+}
+
+}  // namespace
+
+void CheckValidatePlan(const ValidateStepOptions& o, double horizon) {
+  std::vector<tuning::ValidationCase> cases = CasesOf(o, control::FeedForwardMode::kFull);
   ApplyHorizon(cases, horizon);
   for (int m : o.windows) CheckWindowOption(m);
   for (const auto& c : cases) tuning::CheckValidationCase(c);
@@ -161,16 +168,7 @@ Loaded PrepareRuns(const RunOptions& o, tuning::ControllerConfig config, plant::
   if (!control::ParseFeedForwardMode(mode_name.c_str(), &mode)) {
     throw std::invalid_argument("feedforward.mode: unknown mode '" + mode_name + "'");
   }
-  for (const auto& name : o.trajectories) {
-    for (double speed : o.speeds) {
-      CheckSpeedOption(speed);
-      tuning::ValidationCase c;
-      c.shape = tuning::ParseReferenceShape(name);
-      c.speed = speed;
-      c.feedforward = mode;
-      l.cases.push_back(c);
-    }
-  }
+  l.cases = CasesOf(o, mode);
   l.options.bullet = o.plant == "bullet";
   l.options.seed = o.seed;
   if (!o.plots.empty()) MakePlotsFolder(o.plots);
