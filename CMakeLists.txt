@@ -17,6 +17,10 @@ option(OMNITUNE_BUILD_TESTS "Build the test suite" ON)
 option(OMNITUNE_BUILD_BENCH "Build the benchmark binary" ON)
 option(OMNITUNE_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; implies the sanitizers)" OFF)
 option(OMNITUNE_CONTROL_ONLY "Build only the Eigen-only runtime library omnitune::control" OFF)
+# The sanitizers OMNITUNE_SANITIZE (and OMNITUNE_FUZZ) build with. The default, ASan + UBSan, is
+# what CI runs; "undefined" alone runs the fuzz targets several times faster, for long local
+# campaigns (scripts/fuzz-campaign).
+set(OMNITUNE_SANITIZERS "address,undefined" CACHE STRING "Comma-separated -fsanitize= list for OMNITUNE_SANITIZE")
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
@@ -34,8 +38,8 @@ if(OMNITUNE_FUZZ)
 endif()
 
 if(OMNITUNE_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  add_compile_options(-fsanitize=${OMNITUNE_SANITIZERS} -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=${OMNITUNE_SANITIZERS})
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -1,5 +1,6 @@
 #include "omnitune/common/input_check.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <sys/stat.h>
 
@@ -11,6 +12,8 @@
 #include <unordered_map>
 #include <utility>
 #include <vector>
+
+#include <yaml-cpp/eventhandler.h>
 
 namespace omnitune::common {
 
@@ -250,10 +253,145 @@ std::string ReadTextFile(const std::string& path, const std::string& what) {
   return std::move(text).str();
 }
 
+namespace {
+
+// Where the second document of a YAML stream holds something (not an empty or null document):
+// thrown by SecondDocumentFinder as soon as the parser reaches it, so that neither the second
+// document nor anything after it is parsed further.
+struct SecondDocument {
+  YAML::Mark mark;
+};
+
+// A document that starts where the last one started: yaml-cpp's parser does not consume a stray
+// token there (a "," outside any flow collection) and would report empty documents forever.
+struct StuckParser {
+  YAML::Mark mark;
+};
+
+// Events of a YAML stream, of which only the first content of a later document matters.
+class SecondDocumentFinder final : public YAML::EventHandler {
+ public:
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    if (documents_ > 0 && mark.pos == last_start_) throw StuckParser{mark};
+    last_start_ = mark.pos;
+    ++documents_;
+  }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& /*mark*/, YAML::anchor_t /*anchor*/) override {}
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t /*anchor*/) override { Content(mark); }
+  void OnScalar(const YAML::Mark& mark, const std::string& /*tag*/, YAML::anchor_t /*anchor*/,
+                const std::string& /*value*/) override {
+    Content(mark);
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string& /*tag*/, YAML::anchor_t /*anchor*/,
+                       YAML::EmitterStyle::value /*style*/) override {
+    Content(mark);
+  }
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark& mark, const std::string& /*tag*/, YAML::anchor_t /*anchor*/,
+                  YAML::EmitterStyle::value /*style*/) override {
+    Content(mark);
+  }
+  void OnMapEnd() override {}
+
+ private:
+  void Content(const YAML::Mark& mark) const {
+    if (documents_ > 1) throw SecondDocument{mark};
+  }
+  int documents_ = 0;
+  int last_start_ = -1;
+};
+
+// YAML::Load reads the first document of a stream and drops the rest without a word: a second
+// document (after "---", or content after "...") is refused where its content starts. The scan
+// walks the first document as events (no nodes built) and stops at the second one's first
+// content; a later document that is empty or null is harmless and passes.
+void RefuseASecondDocument(const std::string& text, const std::string& path) {
+  std::istringstream in(text);
+  YAML::Parser parser(in);
+  SecondDocumentFinder finder;
+  try {
+    while (parser.HandleNextDocument(finder)) {
+    }
+  } catch (const SecondDocument& second) {
+    throw std::invalid_argument(path + ":" + std::to_string(second.mark.line + 1) + ":" +
+                                std::to_string(second.mark.column + 1) +
+                                ": a second YAML document, expected one document per file (it would be ignored)");
+  } catch (const StuckParser& stuck) {
+    const std::size_t at = std::min(text.size(), static_cast<std::size_t>(std::max(stuck.mark.pos, 0)));
+    throw std::invalid_argument(path + ":" + std::to_string(stuck.mark.line + 1) + ":" +
+                                std::to_string(stuck.mark.column + 1) + ": YAML syntax error: unexpected '" +
+                                Excerpt(std::string_view(text).substr(at, 1), 20) + "'");
+  }
+}
+
+}  // namespace
+
+namespace {
+
+bool IsKeyCharacter(char c) {
+  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '.' ||
+         c == '[' || c == ']';
+}
+
+// The node at a dotted key with list indices ("a.b[2].c") under root, or an undefined node.
+// YAML::Node's operator= writes through to the node it refers to, hence reset() to move on.
+YAML::Node NodeAtKey(const YAML::Node& root, std::string_view key) {
+  YAML::Node at;
+  at.reset(root);
+  std::size_t i = 0;
+  while (i < key.size()) {
+    if (key[i] == '[') {
+      const std::size_t close = key.find(']', i);
+      if (close == std::string_view::npos || close == i + 1 || close - i > 10 || !at.IsSequence()) return {};
+      std::size_t index = 0;
+      for (std::size_t k = i + 1; k < close; ++k) {
+        if (key[k] < '0' || key[k] > '9') return {};
+        index = index * 10 + static_cast<std::size_t>(key[k] - '0');
+      }
+      if (index >= at.size()) return {};
+      const YAML::Node next = at[index];
+      at.reset(next);
+      i = close + 1;
+    } else {
+      if (key[i] == '.') ++i;
+      std::size_t end = i;
+      while (end < key.size() && key[end] != '.' && key[end] != '[') ++end;
+      if (end == i || !at.IsMap()) return {};
+      const YAML::Node next = at[std::string(key.substr(i, end - i))];
+      if (!next.IsDefined()) return {};
+      at.reset(next);
+      i = end;
+    }
+  }
+  return at;
+}
+
+}  // namespace
+
+std::string LocatedByLeadingKey(const YAML::Node& root, const std::string& path, const std::string& message) {
+  std::size_t n = 0;
+  while (n < message.size() && n < 200 && IsKeyCharacter(message[n])) ++n;
+  if (n > 0 && n < message.size() && (message[n] == ':' || message[n] == ' ')) {
+    try {
+      const YAML::Node node = NodeAtKey(root, std::string_view(message).substr(0, n));
+      const YAML::Mark mark = node.IsDefined() ? node.Mark() : YAML::Mark::null_mark();
+      if (mark.line >= 0) {
+        return path + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1) + ": " + message;
+      }
+    } catch (const YAML::Exception&) {
+      // no location then
+    }
+  }
+  return path + ": " + message;
+}
+
 YAML::Node LoadYamlText(std::string_view text, const std::string& path, const std::string& what) {
   YAML::Node root;
   try {
-    root = YAML::Load(std::string(text));
+    const std::string copy(text);
+    root = YAML::Load(copy);
+    RefuseASecondDocument(copy, path);
   } catch (const YAML::ParserException& e) {
     throw std::invalid_argument(path + ":" + std::to_string(e.mark.line + 1) + ":" +
                                 std::to_string(e.mark.column + 1) +

@@ -405,17 +405,7 @@ Dataset LoadManifest(const std::string& path) {
 }
 
 Dataset ParseManifest(std::string_view text, const std::string& path, const ManifestOptions& options) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(std::string(text));
-  } catch (const YAML::ParserException& e) {
-    throw std::invalid_argument(path + ":" + std::to_string(e.mark.line + 1) + ":" +
-                                std::to_string(e.mark.column + 1) + ": YAML syntax error: " +
-                                common::Excerpt(e.msg, 200));
-  } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(path + ": cannot read manifest: " + common::Excerpt(e.what(), 200));
-  }
-  common::CheckYamlDocument(root, path);
+  const YAML::Node root = common::LoadYamlText(text, path, "manifest");
   CheckKeys(path, root, "", {"format", "name", "robot", "read", "channels", "body_velocity", "experiments"});
 
   if (!root["format"]) Fail(path, root, "format", "missing, expected 'omnitune-dataset/1'");

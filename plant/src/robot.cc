@@ -380,7 +380,7 @@ RobotDescription ParseRobot(std::string_view text, const std::string& path) {
   try {
     d.Validate();
   } catch (const std::invalid_argument& ex) {
-    throw std::invalid_argument(path + ": " + ex.what());
+    throw std::invalid_argument(common::LocatedByLeadingKey(root, path, ex.what()));
   }
   return d;
 }

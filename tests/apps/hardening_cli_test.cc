@@ -85,6 +85,7 @@ const BadController kControllerCases[] = {
     {"L: 0.0", "L: -0.5", "wheel_pi.L", "[0, 10] s"},
     {"tau_cl: 0.1392", "tau_cl: -0.1392", "wheel_pi.tau_cl", "(0, 100] s"},
     {"Kc: 0.5480", "Kc: 0.5480, Kc: -7", "wheel_pi.Kc", "duplicate key"},
+    {"time_window: 0.40}", "time_window: 0.40}\n---\nformat: other", "c.yaml:13:1", "a second YAML document"},
     {"settling_time: 0.7", "settling_time: 0.7\n  settling_time: 9", "pose.settling_time", "duplicate key (first at line 7)"},
     {"wheel_diameter: 0.098566", "wheel_diameter: 1e300", "robot", "diameter"},
     {"time_window: 0.40}", "time_window: 0.40, point_spacing: 1e-9}", "feedforward.point_spacing",

@@ -63,6 +63,41 @@ TEST(CheckYamlDocument, FindsRepeatedKeysAtTheirSecondOccurrence) {
               HasSubstr("f.yaml:4:5: list[0].x: duplicate key (first at line 2)"));
 }
 
+// Checks that run on values after reading know the key, not the node: the message gets the
+// line and column of the key's value when the key is in the document, and only the file if not.
+TEST(LocatedByLeadingKey, FindsTheValueOfADottedKeyWithIndices) {
+  const YAML::Node root = YAML::Load("pose:\n  period: 1e9\n  v: {Kc: 3}\nw: [{s: 1}, {s: 2}]\nn: 4\n");
+  EXPECT_EQ(LocatedByLeadingKey(root, "c.yaml", "pose.period: found 1e9"), "c.yaml:2:11: pose.period: found 1e9");
+  EXPECT_EQ(LocatedByLeadingKey(root, "c.yaml", "pose.v.Kc: bad"), "c.yaml:3:11: pose.v.Kc: bad");
+  EXPECT_EQ(LocatedByLeadingKey(root, "c.yaml", "w[1].s = 2, expected"), "c.yaml:4:17: w[1].s = 2, expected");
+  EXPECT_EQ(LocatedByLeadingKey(root, "c.yaml", "w[1]: bad"), "c.yaml:4:13: w[1]: bad");
+  // Not in the document, or not a key at all: the file alone, never a throw.
+  EXPECT_EQ(LocatedByLeadingKey(root, "c.yaml", "pose.tau: missing"), "c.yaml: pose.tau: missing");
+  EXPECT_EQ(LocatedByLeadingKey(root, "c.yaml", "w[7].s: bad"), "c.yaml: w[7].s: bad");
+  EXPECT_EQ(LocatedByLeadingKey(root, "c.yaml", "w[x].s: bad"), "c.yaml: w[x].s: bad");
+  EXPECT_EQ(LocatedByLeadingKey(root, "c.yaml", "w[99999999999999999999].s: bad"), "c.yaml: w[99999999999999999999].s: bad");
+  EXPECT_EQ(LocatedByLeadingKey(root, "c.yaml", "n.deeper: bad"), "c.yaml: n.deeper: bad");
+  EXPECT_EQ(LocatedByLeadingKey(root, "c.yaml", "n[0]: bad"), "c.yaml: n[0]: bad");
+  EXPECT_EQ(LocatedByLeadingKey(root, "c.yaml", "the wheels do not span the plane"),
+            "c.yaml: the wheels do not span the plane");
+  EXPECT_EQ(LocatedByLeadingKey(root, "c.yaml", ""), "c.yaml: ");
+  EXPECT_EQ(LocatedByLeadingKey(YAML::Node(), "c.yaml", "pose: x"), "c.yaml: pose: x");
+}
+
+// yaml-cpp's parser does not consume a stray "," outside a flow collection: Load takes the
+// stream for an empty document, and asking for the next document gives the same empty document
+// forever (a fuzz target's hang). The scan for a second document refuses it as a syntax error.
+TEST(LoadYamlText, AStrayCommaIsASyntaxErrorNotAnEndlessStreamOfEmptyDocuments) {
+  EXPECT_EQ(ErrorOf([] { (void)LoadYamlText(",\n", "p.yaml", "plan"); }), "p.yaml:1:1: YAML syntax error: unexpected ','");
+  EXPECT_EQ(ErrorOf([] { (void)LoadYamlText("a: 1\n---\n,\n", "p.yaml", "plan"); }),
+            "p.yaml:3:1: YAML syntax error: unexpected ','");
+  EXPECT_THAT(ErrorOf([] { (void)LoadYamlText("\n,i\xd4\xd6,\xd6", "p.yaml", "plan"); }),
+              HasSubstr("p.yaml:2:1: YAML syntax error"));
+  EXPECT_NO_THROW((void)LoadYamlText("a: 1\n---\n---\n", "p.yaml", "plan"));
+  EXPECT_EQ(ErrorOf([] { (void)LoadYamlText("a: 1\n---\nb: 2\n", "p.yaml", "plan"); }),
+            "p.yaml:3:1: a second YAML document, expected one document per file (it would be ignored)");
+}
+
 TEST(CheckYamlDocument, RefusesKeysThatAreNotNames) {
   // Found by fuzz_robot: a list as a key reached yaml-cpp's as<std::string>() (exit 3).
   EXPECT_THAT(ErrorOf([] { CheckYamlDocument(YAML::Load("wheels:\n  [a, b]: 1\n"), "f.yaml"); }),

@@ -168,6 +168,46 @@ TEST(LoadExperimentText, ATimeBaseOfAbsurdRateIsRefused) {
                         "between 1e-06 s and 1000 s"));
 }
 
+// yaml-cpp's Load reads the first document of a stream: a second one (after ---, or content
+// after ...) was silently ignored.
+TEST(ParseManifest, ASecondYamlDocumentIsRefusedWhereItStarts) {
+  ManifestOptions lax;
+  lax.check_files = false;
+  const std::string one = "format: omnitune-dataset/1\nname: x\n"
+                          "experiments:\n  - {kind: wheel_step, motion: v, file: log.csv, input: u, output: y}\n";
+  EXPECT_NO_THROW((void)ParseManifest("---\n" + one, "m.yaml", lax));
+  EXPECT_NO_THROW((void)ParseManifest(one + "...\n", "m.yaml", lax));
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(one + "---\nformat: garbage\n", "m.yaml", lax); }),
+              HasSubstr("m.yaml:6:1: a second YAML document, expected one document per file"));
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(one + "...\nname: other\n", "m.yaml", lax); }),
+              HasSubstr("m.yaml:6:1: a second YAML document"));
+  // Empty or null documents after the first hold nothing that could be ignored.
+  EXPECT_NO_THROW((void)ParseManifest(one + "---\n---\n~\n...\n", "m.yaml", lax));
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(one + "---\n---\n- [1, 2\n", "m.yaml", lax); }),
+              HasSubstr("m.yaml:7:1: a second YAML document"));
+  // A syntax error after the first document is an error too (Load never looked there).
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(one + "---\n@x\n", "m.yaml", lax); }),
+              HasSubstr("m.yaml:6:1: YAML syntax error"));
+}
+
+// The second document is refused where it starts, before the parser goes through it: one that
+// would expand to 10^9 nodes (nested aliases) ends in a message, not in memory or time.
+TEST(ParseManifest, ASecondDocumentIsRefusedBeforeItIsRead) {
+  ManifestOptions lax;
+  lax.check_files = false;
+  std::string bomb = "---\na0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i < 10; ++i) {
+    bomb += "a" + std::to_string(i) + ": &a" + std::to_string(i) + " [";
+    for (int k = 0; k < 10; ++k) bomb += (k ? ", *a" : "*a") + std::to_string(i - 1);
+    bomb += "]\n";
+  }
+  for (int k = 0; k < 20000; ++k) bomb += "b" + std::to_string(k) + ": *a9\n";
+  const std::string one = "format: omnitune-dataset/1\nname: x\n"
+                          "experiments:\n  - {kind: wheel_step, motion: v, file: log.csv, input: u, output: y}\n";
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(one + bomb, "m.yaml", lax); }),
+              HasSubstr("m.yaml:6:1: a second YAML document"));
+}
+
 std::string InMemoryManifest(const std::string& experiments) {
   return "format: omnitune-dataset/1\nname: lean\n"
          "robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}\n"

@@ -2,6 +2,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "omnitune/plant/plan.h"
@@ -148,8 +149,8 @@ TEST(RobotDescription, AbsurdPhysicalValuesAreRefusedWithTheirRange) {
   };
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const std::string error = LoadError(tmp, cases[i].first, cases[i].second);
-    EXPECT_THAT(error, HasSubstr(f + ": ")) << cases[i].second;
-    EXPECT_THAT(error, HasSubstr(expected[i])) << cases[i].second;
+    EXPECT_EQ(error.rfind(f + ":", 0), 0U) << error;  // the file, then the line of the value
+    EXPECT_THAT(error, HasSubstr(": " + expected[i])) << cases[i].second;
   }
 }
 
@@ -255,6 +256,25 @@ TEST(RobotDescriptionWriter, RoundTripsEveryKeyIncludingTheLoop) {
   EXPECT_EQ(e.wheels.size(), d.wheels.size());
   EXPECT_EQ(e.wheels[1].angle_deg, d.wheels[1].angle_deg);
   EXPECT_EQ(WriteRobotYaml(e), WriteRobotYaml(d));
+}
+
+// Range checks run on the description once read; their messages still carry the line.
+TEST(RobotDescription, RangeMessagesNameTheLineOfTheValue) {
+  const TempDir dir;
+  const std::string base = Slurp(SourceDir() + "/plant/robots/5dpo-msl.yaml");
+  const std::size_t at = base.find("ratio: ");
+  ASSERT_NE(at, std::string::npos);
+  const std::size_t line = 1 + static_cast<std::size_t>(std::count(base.begin(), base.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
+  const std::size_t column = at - base.rfind('\n', at) + 7;  // 1-based column of the value
+  const std::size_t end = base.find_first_of(" \n", at + 7);
+  WriteFile(dir / "r.yaml", base.substr(0, at) + "ratio: 1e9" + base.substr(end));
+  try {
+    (void)omnitune::plant::LoadRobot(dir / "r.yaml");
+    FAIL() << "accepted a gear ratio of 1e9";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("r.yaml:" + std::to_string(line) + ":" + std::to_string(column) +
+                                    ": gearbox.ratio = 1000000000, expected in (0, 10000]"));
+  }
 }
 
 TEST(RobotDescriptionWriter, BadLoopValuesAreNamed) {

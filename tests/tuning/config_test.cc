@@ -122,6 +122,19 @@ TEST_F(Fixture, YamlAndJsonRoundTrip) {
   }
 }
 
+// The range checks run on the values once read; their messages carry the value's line and column.
+TEST(ControllerConfigReader, RangeMessagesNameTheLineOfTheValue) {
+  const std::string paper = omnitune::testing::kPaperControllerYaml;
+  const auto error = [&](const std::string& from, const std::string& to) {
+    return ErrorOf([&] { (void)ParseControllerConfig(Replace(paper, from, to), "c.yaml"); });
+  };
+  EXPECT_EQ(error("period: 0.04", "period: 1e9"),
+            "c.yaml:6:11: pose.period: found 1000000000, expected a value in [0.0001, 10] s");
+  EXPECT_EQ(error("K: 2.7374", "K: -2.7374").rfind("c.yaml:3:17: wheel_pi.K: found -2.7374", 0), 0U);
+  EXPECT_EQ(error("Kc: 5.4176", "Kc: 1e300").rfind("c.yaml:8:33: pose.v.Kc: found 1e+300", 0), 0U);
+  EXPECT_EQ(error("V0: 1.3030", "V0: 1e9").rfind("c.yaml:4:18: dead_zone.V0: found 1000000000 V", 0), 0U);
+}
+
 TEST_F(Fixture, InfiniteMarginsRoundTrip) {
   ControllerConfig c = Run().config;
   c.margins->pose[0].gain_margin = std::numeric_limits<double>::infinity();

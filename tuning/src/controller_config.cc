@@ -419,15 +419,7 @@ ControllerConfig ReadControllerConfig(const std::string& path, bool allow_wheel_
 }
 
 ControllerConfig ParseControllerConfig(std::string_view text, const std::string& path, bool allow_wheel_only) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(std::string(text));
-  } catch (const YAML::ParserException& e) {
-    throw std::invalid_argument(fmt::format("{}:{}:{}: YAML syntax error: {}", path, e.mark.line + 1, e.mark.column + 1, e.msg));
-  } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(path + ": cannot read: " + e.what());
-  }
-  common::CheckYamlDocument(root, path);
+  const YAML::Node root = common::LoadYamlText(text, path, "controller configuration");
   const Reader rd{path};
   rd.Map(root, "", {"format", "robot", "wheel_pi", "dead_zone"}, {"pose", "feedforward", "runtime", "margins"});
   const bool has_pose = static_cast<bool>(root["pose"]);
@@ -606,7 +598,7 @@ ControllerConfig ParseControllerConfig(std::string_view text, const std::string&
   try {
     ValidateControllerConfig(c);
   } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(path + ": " + e.what());
+    throw std::invalid_argument(common::LocatedByLeadingKey(root, path, e.what()));
   }
   return c;
 }

@@ -50,6 +50,13 @@ void CheckPath(const std::string& path, const std::string& what);
 /// kMaxYamlNodes nodes. yaml-cpp keeps the first of two equal keys silently, hence the check.
 void CheckYamlDocument(const YAML::Node& root, const std::string& path);
 
+/// "<path>:<line>:<column>: <message>" when `message` starts with a key of `root` in dotted form
+/// ("pose.v.Kc: ...", "wheels.diameter[2] = ...", "feedforward.window_sizes[1].speed: ..."),
+/// at that key's value; "<path>: <message>" when it does not. For checks that run on the values
+/// after reading (ranges, relations between keys), which know the key but not the node.
+[[nodiscard]] std::string LocatedByLeadingKey(const YAML::Node& root, const std::string& path,
+                                              const std::string& message);
+
 /// Throws std::invalid_argument "<path>: ..." unless `path` names a regular file (after
 /// symbolic links): a folder, a FIFO, a socket or a device (/dev/zero) is refused before it is
 /// opened, so that reading it can neither block nor run forever; `what` names the document.
@@ -69,7 +76,8 @@ void NoteInputFile(const std::string& path);
 /// or not readable") or a read error.
 [[nodiscard]] std::string ReadTextFile(const std::string& path, const std::string& what);
 
-/// Parses YAML text and checks it with CheckYamlDocument; syntax errors carry the position.
+/// Parses YAML text and checks it with CheckYamlDocument; syntax errors carry the position, and
+/// so does a second document (yaml-cpp's Load would drop it silently), which is refused.
 /// `path` names the text in messages (the file it came from); `what` names the document
 /// ("plan", "robot description"). The in-memory entry point LoadYamlFile wraps (and the fuzz
 /// targets call).
