@@ -84,8 +84,10 @@ std::vector<RobotEntry> ReadFleetList(const std::string& path) {
       }
     }
     for (const char* k : {"name", "dataset"}) {
-      if (!r[k] || !r[k].IsScalar() || r[k].Scalar().empty()) {
-        throw std::invalid_argument(where(r, key + "." + k) + ": missing, expected a non-empty string");
+      if (!r[k]) throw std::invalid_argument(where(r, key + "." + k) + ": missing, expected a non-empty string");
+      if (!r[k].IsScalar() || r[k].Scalar().empty()) {
+        const char* found = r[k].IsMap() ? "a mapping" : r[k].IsSequence() ? "a list" : "nothing";
+        throw std::invalid_argument(where(r[k], key + "." + k) + ": found " + found + ", expected a non-empty string");
       }
     }
     const std::string ds = r["dataset"].Scalar();

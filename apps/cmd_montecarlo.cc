@@ -924,6 +924,7 @@ void RegisterMerge(CLI::App& app, Registry& reg) {
     }
     const std::size_t n_cases = montecarlo ? first.doc["header"]["cases"].size() : 0;
     nlohmann::json items = nlohmann::json::array();
+    std::vector<std::string> origin;  // per item: "<shard file>: <list>[k]", for messages
     for (const Shard* s : by_index) {
       const ShardShape x(s->path);
       if (!s->doc[list].is_array()) x.Fail(list, "found " + common::Describe(s->doc[list]) + ", expected a list");
@@ -935,6 +936,7 @@ void RegisterMerge(CLI::App& app, Registry& reg) {
           CheckFleetRobot(x, r, k++);
         }
         items.push_back(r);
+        origin.push_back(fmt::format("{}: {}[{}]", s->path, list, k - 1));
       }
     }
     nlohmann::json doc;
@@ -946,7 +948,7 @@ void RegisterMerge(CLI::App& app, Registry& reg) {
       }
       for (std::size_t i = 0; i < items.size(); ++i) {
         if (items[i].value("sample", nlohmann::json()) != nlohmann::json(i)) {
-          throw std::invalid_argument(fmt::format("SHARDS: run {} is sample {}, expected {}", i,
+          throw std::invalid_argument(fmt::format("{}: run {} of the merge is sample {}, expected {}", origin[i], i,
                                                   items[i].value("sample", nlohmann::json()).dump(), i));
         }
       }
@@ -959,7 +961,7 @@ void RegisterMerge(CLI::App& app, Registry& reg) {
       }
       for (std::size_t i = 0; i < items.size(); ++i) {
         if (items[i].value("name", nlohmann::json()) != datasets[i].value("name", nlohmann::json())) {
-          throw std::invalid_argument(fmt::format("SHARDS: robot {} is {}, expected {}", i,
+          throw std::invalid_argument(fmt::format("{}: robot {} of the merge is {}, expected {}", origin[i], i,
                                                   items[i].value("name", nlohmann::json()).dump(),
                                                   datasets[i].value("name", nlohmann::json()).dump()));
         }

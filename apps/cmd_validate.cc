@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 
@@ -176,9 +177,20 @@ Loaded PrepareRuns(const RunOptions& o, tuning::ControllerConfig config, plant::
 }
 
 void AddValidateOptions(CLI::App* sub, ValidateStepOptions& o) {
+  // A limit of the acceptance that no run can meet is a typo, not a failed validation (exit 2).
+  const auto limit = [](bool zero_allowed) {
+    return CLI::Validator(
+        [zero_allowed](std::string& value) -> std::string {
+          const double v = std::strtod(value.c_str(), nullptr);
+          if (zero_allowed ? v >= 0.0 : v > 0.0) return "";
+          return "found " + value + ", expected a number " + (zero_allowed ? ">= 0" : "> 0");
+        },
+        zero_allowed ? "NUMBER >= 0" : "NUMBER > 0");
+  };
   sub->add_option("--max-distance-error", o.max_distance, "Acceptance: largest e_d,max [m] of any run")
-      ->capture_default_str();
-  sub->add_option("--max-e-h", o.max_e_h, "Acceptance: largest e_h of any run (0: not checked)");
+      ->capture_default_str()->check(limit(false));
+  sub->add_option("--max-e-h", o.max_e_h, "Acceptance: largest e_h of any run (0: not checked)")
+      ->check(limit(true));
   sub->add_option("--record", o.record,
                   "Also write every run as a trajectory_run log (CSV) with a dataset.yaml into this folder");
   sub->add_option("--plots", o.plots,

@@ -10,6 +10,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
+#include <cmath>
+#include <cerrno>
 #include <exception>
 #include <cstdio>
 #include <mutex>
@@ -371,8 +374,46 @@ namespace {
 // Two outputs of one command given the same path would have the second overwrite the first
 // (calibrate -o x --report x lost the calibrated robot): refused before any work. Devices and
 // FIFOs (/dev/null twice) are written in place and may be shared.
-void CheckDistinctOutputs(const CLI::App& sub) {
+const std::vector<std::string>& OutputOptionNames() {
   static const std::vector<std::string> kOutputs = {"output", "report", "plots", "record", "write-robot", "slurm"};
+  return kOutputs;
+}
+
+// The folders an output path would need that do not exist yet, deepest first: what a failed
+// command may have created (a --plots folder made before the runs) and must not leave behind.
+std::vector<fs::path> MissingOutputFolders(const CLI::App& sub) {
+  std::vector<fs::path> missing;
+  for (const CLI::Option* opt : sub.get_options()) {
+    if (opt->count() == 0 || opt->get_lnames().empty()) continue;
+    const std::string& name = opt->get_lnames().front();
+    const std::vector<std::string>& outputs = OutputOptionNames();
+    if (std::find(outputs.begin(), outputs.end(), name) == outputs.end()) continue;
+    for (const std::string& value : opt->results()) {
+      if (value.empty()) continue;
+      std::error_code ec;
+      fs::path at = fs::absolute(value, ec).lexically_normal();
+      if (ec) continue;
+      if (!at.has_filename() && at.has_parent_path()) at = at.parent_path();  // "dir/"
+      for (int depth = 0; !at.empty() && depth < 64; ++depth, at = at.parent_path()) {
+        if (fs::exists(fs::symlink_status(at, ec))) break;
+        missing.push_back(at);
+        if (at == at.parent_path()) break;
+      }
+    }
+  }
+  return missing;
+}
+
+// After a failed command: the folders of MissingOutputFolders that it created and left empty.
+void RemoveEmptyNewFolders(const std::vector<fs::path>& folders) {
+  for (const fs::path& dir : folders) {
+    std::error_code ec;
+    if (fs::is_directory(fs::symlink_status(dir, ec)) && fs::is_empty(dir, ec) && !ec) fs::remove(dir, ec);
+  }
+}
+
+void CheckDistinctOutputs(const CLI::App& sub) {
+  const std::vector<std::string>& kOutputs = OutputOptionNames();
   std::vector<std::pair<std::string, fs::path>> given;  // (option as typed, normalised path)
   for (const CLI::Option* opt : sub.get_options()) {
     if (opt->count() == 0 || opt->get_lnames().empty()) continue;
@@ -393,6 +434,49 @@ void CheckDistinctOutputs(const CLI::App& sub) {
         }
       }
       given.emplace_back((name == "output" ? "-o" : "--" + name), normal);
+    }
+  }
+}
+
+// CLI11 converts numbers with the C library: "nan" passes as a FLOAT (and then every comparison
+// with it is false, so `--max-distance-error nan` switched the acceptance off), and "-1" or
+// 10^23 pass as a UINT (wrapped or saturated: `--seed -1`). Every numeric option given is checked
+// here, by its type, before any work.
+void CheckNumericOptions(const CLI::App& sub) {
+  for (const CLI::Option* opt : sub.get_options()) {
+    if (opt->count() == 0) continue;
+    const std::string type = opt->get_type_name();
+    const bool is_float = type.find("FLOAT") != std::string::npos;
+    const bool is_uint = type.find("UINT") != std::string::npos;
+    if (!is_float && !is_uint) continue;
+    const std::string name = opt->get_name(false, true);
+    for (const std::string& given : opt->results()) {
+      std::size_t start = 0;
+      while (start <= given.size()) {
+        std::size_t end = given.find(',', start);
+        if (end == std::string::npos) end = given.size();
+        const std::string value = given.substr(start, end - start);
+        start = end + 1;
+        if (value.empty()) continue;
+        if (is_float) {
+          const double v = std::strtod(value.c_str(), nullptr);
+          if (std::isnan(v)) {
+            throw std::invalid_argument(name + ": found '" + common::Excerpt(value) + "', expected a number (not NaN)");
+          }
+        } else {
+          const std::string digits = value[0] == '+' ? value.substr(1) : value;
+          bool ok = !digits.empty() && digits.find_first_not_of("0123456789") == std::string::npos;
+          if (ok) {
+            errno = 0;
+            (void)std::strtoull(digits.c_str(), nullptr, 10);
+            ok = errno != ERANGE;
+          }
+          if (!ok) {
+            throw std::invalid_argument(name + ": found '" + common::Excerpt(value) +
+                                        "', expected a whole number in [0, 18446744073709551615]");
+          }
+        }
+      }
     }
   }
 }
@@ -478,10 +562,19 @@ int Main(int argc, char** argv) {
     if (!sub->parsed()) continue;
     try {
       CheckDistinctOutputs(*sub);
-      return fn();
+      CheckNumericOptions(*sub);
     } catch (...) {
       return ReportCommandError(sub->get_name());
     }
+    const std::vector<fs::path> fresh = MissingOutputFolders(*sub);
+    int code = 0;
+    try {
+      code = fn();
+    } catch (...) {
+      code = ReportCommandError(sub->get_name());
+    }
+    if (code != 0) RemoveEmptyNewFolders(fresh);
+    return code;
   }
   std::cerr << "omnitune: error: no command given\n";
   return kExitBadInput;

@@ -1,5 +1,8 @@
 #include "omnitune/ident/bag_reader.h"
 
+#include "omnitune/common/input_check.h"
+
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -8,6 +11,7 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 namespace omnitune::ident {
 
@@ -20,6 +24,11 @@ constexpr std::size_t kMagicSize = sizeof kMagic - 1;
 constexpr std::uint8_t kOpMessage = 0x02, kOpBagHeader = 0x03, kOpChunk = 0x05, kOpConnection = 0x07;
 
 [[noreturn]] void Fail(const std::string& path, const std::string& what) { throw std::invalid_argument(path + ": " + what); }
+
+// Longest fixed-length array a message definition may declare.
+constexpr long kMaxFixedArray = 1'000'000;
+// Saturation of MinBytes: beyond any message a bag can hold.
+constexpr std::size_t kMaxMessageBytes = std::size_t{1} << 40;
 
 struct Buffer {
   const unsigned char* data = nullptr;
@@ -127,6 +136,7 @@ MsgTypes ParseDefinitions(const std::string& path, const std::string& main_type,
   MsgTypes types;
   std::string current = main_type;
   std::vector<MsgField>* fields = &types[current];
+  std::set<std::pair<std::string, std::string>> seen;  // (type, field) pairs defined so far
   std::istringstream in(text);
   std::string line;
   while (std::getline(in, line)) {
@@ -147,9 +157,27 @@ MsgTypes ParseDefinitions(const std::string& path, const std::string& main_type,
     f.name = name;
     const std::size_t bracket = type.find('[');
     if (bracket != std::string::npos) {
-      const std::string n = type.substr(bracket + 1, type.size() - bracket - 2);
-      f.array = n.empty() ? 0 : std::stol(n);
+      // "T[]" (variable length) or "T[N]" with 1 <= N <= kMaxFixedArray, nothing else.
+      const std::string n = type.substr(bracket + 1, type.size() - bracket - 1);
+      long size = 0;
+      const bool closed = !n.empty() && n.back() == ']';
+      const std::string digits = closed ? n.substr(0, n.size() - 1) : n;
+      bool ok = closed && digits.size() <= 7 && digits.find_first_not_of("0123456789") == std::string::npos;
+      if (ok && !digits.empty()) {
+        size = std::stol(digits);  // at most 7 digits: no overflow
+        ok = size >= 1 && size <= kMaxFixedArray;
+      }
+      if (!ok) {
+        Fail(path, "message definition of " + common::Excerpt(current) + ": field '" + common::Excerpt(name) +
+                       "': found the type '" + common::Excerpt(type) + "', expected T[] or T[N] with N in [1, " +
+                       std::to_string(kMaxFixedArray) + "]");
+      }
+      f.array = size;
       type.resize(bracket);
+    }
+    if (!seen.insert({current, name}).second) {
+      Fail(path, "message definition of " + common::Excerpt(current) + ": field '" + common::Excerpt(name) +
+                     "' defined twice, expected each field once");
     }
     if (type == "Header") {
       type = "std_msgs/Header";
@@ -180,6 +208,26 @@ void Leaves(const MsgTypes& types, const std::string& type, const std::string& p
 
 // ---- generic decoding ----------------------------------------------------------------------
 
+// The fewest bytes a value of `type` takes in a message (a string or a variable-length array at
+// least its 4-byte length), saturated at kMaxMessageBytes; memoised, since types may share
+// field types many times over. Types deeper than the decoder goes count as 0 (it refuses them).
+std::size_t MinBytes(const MsgTypes& types, const std::string& type, std::map<std::string, std::size_t>* memo,
+                     int depth = 0) {
+  const auto& primitives = PrimitiveSizes();
+  if (const auto p = primitives.find(type); p != primitives.end()) return p->second == 0 ? 4 : static_cast<std::size_t>(p->second);
+  if (const auto m = memo->find(type); m != memo->end()) return m->second;
+  const auto it = types.find(type);
+  if (it == types.end() || depth > 32) return 0;
+  std::size_t total = 0;
+  for (const MsgField& f : it->second) {
+    std::size_t one = f.array == 0 ? 4 : MinBytes(types, f.type, memo, depth + 1);
+    if (f.array > 0) one = std::min(kMaxMessageBytes, one * static_cast<std::size_t>(f.array));
+    total = std::min(kMaxMessageBytes, total + one);
+  }
+  (*memo)[type] = total;
+  return total;
+}
+
 struct Decoder {
   const std::string& path;
   const MsgTypes& types;
@@ -187,6 +235,7 @@ struct Decoder {
   std::size_t pos = 0;
   std::size_t message = 0;  // 1-based, for messages
   std::map<std::string, double>* out;
+  std::map<std::string, std::size_t>* min_bytes;  // MinBytes' memo, shared by the messages
 
   const unsigned char* Take(std::size_t n) {
     if (n > b.size - pos) {
@@ -250,6 +299,18 @@ struct Decoder {
         continue;
       }
       const std::size_t n = f.array == 0 ? U32(Take(4)) : static_cast<std::size_t>(f.array);
+      const std::size_t each = MinBytes(types, f.type, min_bytes);
+      if (each == 0) {
+        // Elements of a type without fields: nothing to read, however many (2^32 of them would
+        // otherwise be a loop of 2^32 turns); the depth check still applies.
+        if (n > 0) Value(f.type, prefix + f.name + "[0]", depth);
+        continue;
+      }
+      if (n > (b.size - pos) / each) {
+        Fail(path, "message " + std::to_string(message) + " is shorter than its definition: the array " + prefix +
+                       f.name + " of " + std::to_string(n) + " elements needs at least " + std::to_string(each) +
+                       " bytes each, and " + std::to_string(b.size - pos) + " bytes are left");
+      }
       for (std::size_t i = 0; i < n; ++i) Value(f.type, prefix + f.name + "[" + std::to_string(i) + "]", depth);
     }
   }
@@ -410,11 +471,12 @@ CsvTable ReadBag(const std::string& path, const BagOptions& options) {
   table.columns.assign(options.fields.size(), {});
   std::size_t number = 0;
   std::map<std::string, double> values;
+  std::map<std::string, std::size_t> min_bytes;
   for (const Record& r : bag.messages) {
     if (!conns.count(FieldU32(path, r, "conn"))) continue;
     ++number;
     values.clear();
-    Decoder d{path, types, r.data, 0, number, &values};
+    Decoder d{path, types, r.data, 0, number, &values, &min_bytes};
     d.Message(type, "");
     const auto time = r.header.find("time");
     for (std::size_t c = 0; c < options.fields.size(); ++c) {

@@ -617,6 +617,32 @@ class ColumnIndex {
 // Characters of a variable name in the manifest's expressions: identifiers and `name#k`.
 constexpr const char* kNameChars = "0123456789_#abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ";
 
+// muparser reads "a, b" as a list of expressions and evaluates to the last one, so a decimal
+// comma ("pwm1 * 0,0235") silently gave the constant 235. A comma outside every parenthesis
+// (function arguments, min(a, b), sit inside them) is refused as a parse error.
+void SetOneExpression(mu::Parser& parser, const std::string& expression) {
+  int depth = 0;
+  for (std::size_t i = 0; i < expression.size(); ++i) {
+    const char c = expression[i];
+    if (c == '(') ++depth;
+    if (c == ')') --depth;
+    if (c == ',' && depth <= 0) {
+      throw mu::Parser::exception_type("a list of expressions (',' at character " + std::to_string(i + 1) +
+                                       " outside parentheses), expected one expression (for a decimal comma, "
+                                       "write a point)");
+    }
+  }
+  parser.SetExpr(expression);
+}
+
+// After an evaluation: more than one result is the same list of expressions, put in parentheses.
+void CheckOneResult(const mu::Parser& parser) {
+  if (parser.GetNumResults() != 1) {
+    throw mu::Parser::exception_type("a list of " + std::to_string(parser.GetNumResults()) +
+                                     " expressions, expected one expression (for a decimal comma, write a point)");
+  }
+}
+
 // Evaluates `expression` (time or sample period) over the columns of the table, row by row.
 // `key` names the manifest key for messages.
 std::vector<double> EvalOverColumns(const std::string& expression, const CsvTable& table, const ColumnIndex& columns,
@@ -625,7 +651,7 @@ std::vector<double> EvalOverColumns(const std::string& expression, const CsvTabl
   std::vector<std::string> vars;
   try {
     parser.DefineNameChars(kNameChars);
-    parser.SetExpr(expression);
+    SetOneExpression(parser, expression);
     for (const auto& [var, ptr] : parser.GetUsedVar()) {
       (void)ptr;
       vars.push_back(var);
@@ -650,6 +676,7 @@ std::vector<double> EvalOverColumns(const std::string& expression, const CsvTabl
     for (std::size_t r = 0; r < out.size(); ++r) {
       for (std::size_t k = 0; k < src.size(); ++k) slots[k] = (*src[k])[r];
       out[r] = parser.Eval();
+      if (r == 0) CheckOneResult(parser);
       if (!std::isfinite(out[r])) {
         throw std::invalid_argument(where + ": " + key + ": '" + common::Excerpt(expression) + "' is not finite at " +
                                     table.path + ":" + std::to_string(table.line(r)) + ", expected finite values");
@@ -904,7 +931,7 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
     auto parser = std::make_unique<mu::Parser>();
     try {
       parser->DefineNameChars(kNameChars);
-      parser->SetExpr(def.expression);
+      SetOneExpression(*parser, def.expression);
       for (const auto& [var, ptr] : parser->GetUsedVar()) {
         (void)ptr;
         deps[i].push_back(var);
@@ -1035,6 +1062,7 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
       for (std::size_t r = 0; r < rows; ++r) {
         for (std::size_t k = 0; k < src.size(); ++k) slots[k] = (*src[k])[r];
         out[r] = p.Eval();
+        if (r == 0) CheckOneResult(p);
         if (!std::isfinite(out[r])) {
           std::ostringstream os;
           os << def.where << ": channels." << def.name << ": '" << common::Excerpt(def.expression)

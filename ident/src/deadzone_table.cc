@@ -81,6 +81,9 @@ std::vector<DeadzoneTableRow> ReadDeadzoneTable(const std::string& path) {
   std::vector<Cell> header;
   while (header.empty() && std::getline(in, line)) {
     ++line_no;
+    // A UTF-8 byte-order mark (spreadsheet exports write one) is not part of the first cell, as
+    // in the logs' reader.
+    if (line_no == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const std::string t = Trim(line);
     if (t.empty() || t.front() == '#') continue;

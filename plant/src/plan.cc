@@ -39,9 +39,12 @@ const char* ToString(PlanMotion motion) noexcept {
 }
 
 std::string PlannedExperiment::FileOf(int n) const {
+  // Every "{n}" (a folder per trial and a file per trial: "t{n}/log_{n}.csv").
   std::string f = file;
-  const auto pos = f.find("{n}");
-  if (pos != std::string::npos) f.replace(pos, 3, std::to_string(n));
+  const std::string number = std::to_string(n);
+  for (std::size_t pos = f.find("{n}"); pos != std::string::npos; pos = f.find("{n}", pos + number.size())) {
+    f.replace(pos, 3, number);
+  }
   return f;
 }
 
@@ -88,6 +91,9 @@ void CheckOutputName(const std::string& file, const Fail& fail) {
     }
   }
   const std::string normal = std::filesystem::path(file).lexically_normal().string();
+  if (normal == "." || normal.empty()) {
+    fail("file", "'" + common::Excerpt(file) + "' names the output folder itself, expected a file name");
+  }
   if (normal == "dataset.yaml") {
     fail("file", "'" + common::Excerpt(file) + "' is the manifest simulate writes, expected another name");
   }
@@ -135,6 +141,17 @@ void Plan::Validate() const {
     } else {
       if (e.levels.empty()) fail("levels", "empty, expected at least one level");
       if (e.cycles < 1) fail("cycles", std::to_string(e.cycles) + ", expected >= 1");
+      // Wheel steps are voltages (a robot's supply is at most 1000 V, RobotDescription); body
+      // steps are speeds in m/s or rad/s.
+      const bool volts = e.kind == PlanKind::kWheelStep;
+      const double bound = volts ? 1000.0 : 100.0;
+      for (std::size_t j = 0; j < e.levels.size(); ++j) {
+        if (!(std::fabs(e.levels[j]) <= bound)) {
+          fail("levels[" + std::to_string(j) + "]",
+               fmt::format("found {}, expected a level in [-{}, {}] {}", e.levels[j], bound, bound,
+                           volts ? "V" : "m/s or rad/s"));
+        }
+      }
     }
     if (e.Duration() > 3600.0)
       fail("hold", "the experiment lasts more than an hour, expected a shorter plan");

@@ -354,6 +354,25 @@ SimulatedDataset SimulatePlan(const RobotDescription& robot, const Plan& plan, P
                               const std::string& robot_label, const std::string& plan_label) {
   robot.Validate();
   plan.Validate();
+  // A voltage step above the supply only saturates the PWM: the log would not hold the step the
+  // plan asks for.
+  for (std::size_t i = 0; i < plan.experiments.size(); ++i) {
+    const PlannedExperiment& e = plan.experiments[i];
+    const std::string at = (e.where.empty() ? "" : e.where + ": ") + "experiments[" + std::to_string(i) + "].";
+    const auto above = [&](double v, const std::string& key) {
+      if (std::fabs(v) > robot.supply_voltage) {
+        throw std::invalid_argument(fmt::format(
+            "{}{}: found {} V, expected at most the supply voltage of {} ({} V, supply.voltage); the PWM would "
+            "saturate", at, key, v, robot_label.empty() ? "robot '" + robot.name + "'" : robot_label,
+            robot.supply_voltage));
+      }
+    };
+    if (e.kind == PlanKind::kWheelStep) {
+      for (std::size_t j = 0; j < e.levels.size(); ++j) above(e.levels[j], "levels[" + std::to_string(j) + "]");
+    } else if (e.kind == PlanKind::kDeadzone) {
+      above(e.stop, "stop");
+    }
+  }
   if (plant == PlantKind::kBullet) {
     double total = 0.0;
     for (const PlannedExperiment& e : plan.experiments) total += e.Duration() * static_cast<double>(e.repeat);

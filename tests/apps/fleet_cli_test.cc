@@ -133,6 +133,11 @@ TEST_F(FleetCli, FlagsExactlyTheTwoDegradedRobotsDriftShardsAndBadInput) {
   EXPECT_EQ(bad.code, 2);
   EXPECT_THAT(bad.err, HasSubstr("bad.yaml:3:"));
   EXPECT_THAT(bad.err, HasSubstr("robots[0].datset"));
+  // A mapping where the name goes was reported as "missing".
+  WriteFile(*dir_ / "map.yaml", "format: omnitune-fleet-list/1\nrobots:\n  - {name: {a: 1}, dataset: r00/dataset.yaml}\n");
+  const auto map = RunCli("fleet --fleet '" + (*dir_ / "map.yaml") + "'");
+  EXPECT_EQ(map.code, 2);
+  EXPECT_THAT(map.err, HasSubstr("map.yaml:3:12: robots[0].name: found a mapping, expected a non-empty string"));
   WriteFile(*dir_ / "missing.yaml", "format: omnitune-fleet-list/1\nrobots:\n  - {name: gamma, dataset: none/dataset.yaml}\n");
   const auto missing = RunCli("fleet --fleet '" + (*dir_ / "missing.yaml") + "'");
   EXPECT_EQ(missing.code, 2);

@@ -51,7 +51,34 @@ TEST_F(TuneInput, HugeValueInAMessageIsCut) {
 
 TEST_F(TuneInput, AbsurdModelTimeConstantIsRefused) {
   const CliResult r = Tune(Replace(kPaperModelsJson, "\"tau\": 0.208736, \"L\"", "\"tau\": 1e9, \"L\""));
-  ExpectBadInput(r, {"model.wheel.tau", "(0, 100] s"});
+  ExpectBadInput(r, {"model.wheel.tau", "[1e-6, 100] s"});
+  ExpectBadInput(Tune(Replace(kPaperModelsJson, "\"tau\": 0.208736, \"L\"", "\"tau\": 1e-300, \"L\"")),
+                 {"model.wheel.tau", "found 1e-300, expected a time constant in [1e-6, 100] s"});
+}
+
+// The statistics feed the margins' spread: a negative std, a fractional or negative count and a
+// spread bound beyond the model's own bounds were accepted (exit 0, or exit 1 as if the margins
+// had failed).
+TEST_F(TuneInput, StatisticsOutOfRangeAreBadInput) {
+  const std::string wheel_tau = "\"tau\": {\"n\": 37, \"mean\": 0.208736, \"std\": 0.07";
+  const struct {
+    std::string from, to, key, expected;
+  } cases[] = {
+      {wheel_tau, "\"tau\": {\"n\": 37, \"mean\": 0.208736, \"std\": -1", "statistics.wheel.all.tau.std",
+       "found -1, expected a standard deviation >= 0"},
+      {wheel_tau, "\"tau\": {\"n\": -5, \"mean\": 0.208736, \"std\": 0.07", "statistics.wheel.all.tau.n",
+       "found -5, expected a whole number of segments >= 0"},
+      {wheel_tau, "\"tau\": {\"n\": 2.5, \"mean\": 0.208736, \"std\": 0.07", "statistics.wheel.all.tau.n",
+       "found 2.5, expected a whole number"},
+      {"\"min\": 2.4270, \"max\": 3.0285", "\"min\": 2.4270, \"max\": 1e300", "statistics.wheel.all.K.max",
+       "found 1e+300, expected a value in [1e-06, 1000000]"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.to);
+    const std::string edited = Replace(kPaperModelsJson, c.from, c.to);
+    ASSERT_NE(edited, kPaperModelsJson);
+    ExpectBadInput(Tune(edited), {dir / "models.json", c.key, c.expected});
+  }
 }
 
 // K = 1e-300 gave Kc = 1.5e300 in the controller and in the runtime files, exit 0.
@@ -345,6 +372,47 @@ TEST(OutputOverInput, IsRefusedAndTheInputKept) {
   ExpectBadInput(RunCli("-q deadzone " + Quote(manifest) + " -o " + Quote(manifest)), {"is the dataset input"});
   // A different output is written as before.
   EXPECT_EQ(RunCli("-q tune --models " + Quote(models) + " -o " + Quote(dir / "out.yaml")).code, 0);
+}
+
+// CLI11 took "nan" for a number (every comparison with it false: `--max-distance-error nan`
+// accepted every run) and "-1" or 10^23 for an unsigned seed. Refused before any work, exit 2.
+TEST(NumericOptions, NanAndWholeNumbersOutOfRangeAreRefused) {
+  TempDir dir;
+  WriteFile(dir / "c.yaml", kPaperControllerYaml);
+  const std::string validate = "validate --controller " + Quote(dir / "c.yaml") + " --trajectory square -o " +
+                               Quote(dir / "r.json") + " ";
+  const struct {
+    std::string args, key, expected;
+  } cases[] = {
+      {"--max-distance-error nan", "--max-distance-error", "found nan, expected a number > 0"},
+      {"--max-distance-error -1", "--max-distance-error", "found -1, expected a number > 0"},
+      {"--max-e-h -0.5", "--max-e-h", "found -0.5, expected a number >= 0"},
+      {"--speeds 0.5,NaN", "--speeds", "found 'NaN', expected a number (not NaN)"},
+      {"--seed -1", "--seed", "found '-1', expected a whole number in [0, 18446744073709551615]"},
+      {"--seed 99999999999999999999999", "--seed", "expected a whole number in [0, 18446744073709551615]"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.args);
+    ExpectBadInput(RunCli(validate + c.args), {c.key, c.expected});
+    EXPECT_FALSE(fs::exists(dir / "r.json"));
+  }
+  ExpectBadInput(RunCli(validate + "--samples 4 --min-pass-share nan"), {"--min-pass-share", "not NaN"});
+}
+
+// A failed command made its --plots folder (and the folders above it) before the runs and left
+// them empty. Folders that existed before are kept, empty or not.
+TEST(OutputFolders, AFailedCommandLeavesNoNewEmptyFolderBehind) {
+  TempDir dir;
+  WriteFile(dir / "c.yaml", kPaperControllerYaml);
+  const CliResult r = RunCli("validate --controller " + Quote(dir / "c.yaml") + " --trajectory square --speeds inf -o " +
+                             Quote(dir / "w/r.json") + " --plots " + Quote(dir / "w/plots"));
+  ExpectBadInput(r, {"speed = inf m/s"});
+  EXPECT_FALSE(fs::exists(dir / "w"));
+  fs::create_directories(dir / "kept/plots");
+  ExpectBadInput(RunCli("validate --controller " + Quote(dir / "c.yaml") + " --trajectory square --speeds inf -o " +
+                        Quote(dir / "kept/r.json") + " --plots " + Quote(dir / "kept/plots")),
+                 {"speed = inf m/s"});
+  EXPECT_TRUE(fs::is_directory(dir / "kept/plots"));
 }
 
 }  // namespace

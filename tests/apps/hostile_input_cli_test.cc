@@ -286,6 +286,13 @@ TEST_F(MergeInput, AVerdictTheMetricsDoNotGiveIsRefused) {
   EXPECT_FALSE(fs::exists(*dir / "merged.json"));
 }
 
+// A run out of its place named no file ("SHARDS: run 2 is sample 0").
+TEST_F(MergeInput, ARunOutOfPlaceNamesItsShardFile) {
+  ExpectBadInput(Merge([](nlohmann::json& d) { d["runs"][0]["sample"] = 0; }),
+                 {"bad.json: runs[0]: run 2 of the merge is sample 0, expected 2"});
+  EXPECT_FALSE(fs::exists(*dir / "merged.json"));
+}
+
 // A case index past the header's cases was used to index a vector: SIGSEGV.
 TEST_F(MergeInput, CaseBeyondTheHeaderIsLocated) {
   ExpectBadInput(Merge([](nlohmann::json& d) { d["runs"][0]["case"] = 100'000'000; }),

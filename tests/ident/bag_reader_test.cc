@@ -67,14 +67,15 @@ Bytes Message(std::uint32_t k, std::size_t wheels) {
   return m;
 }
 
-Bytes Bag(std::size_t messages, const std::string& compression = "none") {
+// A bag of one connection (/robot, robot_msgs/State with `definition`) holding `payloads`.
+Bytes BagOf(const std::string& definition, const std::vector<Bytes>& payloads, const std::string& compression = "none") {
   Bytes chunk = Record(Field("op", "\x07") + Field("conn", Le(std::uint32_t{0})) + Field("topic", "/robot"),
                        Field("topic", "/robot") + Field("type", "robot_msgs/State") +
-                           Field("md5sum", "0123456789abcdef0123456789abcdef") + Field("message_definition", kDefinition));
-  for (std::uint32_t k = 0; k < messages; ++k) {
+                           Field("md5sum", "0123456789abcdef0123456789abcdef") + Field("message_definition", definition));
+  for (std::size_t k = 0; k < payloads.size(); ++k) {
     chunk += Record(Field("op", "\x02") + Field("conn", Le(std::uint32_t{0})) +
-                        Field("time", Le(std::uint32_t{100 + k}) + Le(std::uint32_t{0})),
-                    Message(k, 3));
+                        Field("time", Le(static_cast<std::uint32_t>(100 + k)) + Le(std::uint32_t{0})),
+                    payloads[k]);
   }
   const Bytes header = Record(Field("op", "\x03") + Field("index_pos", Le(std::uint64_t{0})) +
                                   Field("conn_count", Le(std::uint32_t{1})) + Field("chunk_count", Le(std::uint32_t{1})),
@@ -83,6 +84,12 @@ Bytes Bag(std::size_t messages, const std::string& compression = "none") {
          Record(Field("op", "\x05") + Field("compression", compression) +
                     Field("size", Le(static_cast<std::uint32_t>(chunk.size()))),
                 chunk);
+}
+
+Bytes Bag(std::size_t messages, const std::string& compression = "none") {
+  std::vector<Bytes> payloads;
+  for (std::uint32_t k = 0; k < messages; ++k) payloads.push_back(Message(k, 3));
+  return BagOf(kDefinition, payloads, compression);
 }
 
 std::string ErrorOf(const std::string& path, const ident::BagOptions& o) {
@@ -154,6 +161,47 @@ TEST_F(BagReader, BadInputNamesWhatExists) {
   EXPECT_NE(ErrorOf(bag, options).find("is compressed with bz2, expected an uncompressed bag"), std::string::npos);
   WriteFile(bag, "#ROSBAG V1.2\n");
   EXPECT_NE(ErrorOf(bag, options).find("not a ROS bag version 2.0"), std::string::npos);
+}
+
+// A message definition comes from the bag, so it is untrusted input like the rest: an array size
+// that is not a count (std::stol threw out_of_range: exit 3) and a field defined twice are refused.
+TEST_F(BagReader, DefinitionsWithBadArraySizesOrRepeatedFieldsAreRefused) {
+  options.fields = {{"t", "@time"}, {"v", "a"}};
+  const Bytes payload = Le(1.5) + Le(2.5);
+  for (const char* type : {"float64[99999999999999999999]", "float64[[2]]", "float64[2", "float64[-1]", "float64[0]",
+                           "float64[2000000]", "float64[2]x"}) {
+    WriteFile(bag, BagOf(std::string("float64 a\n") + type + " x\n", {payload}));
+    EXPECT_EQ(ErrorOf(bag, options), bag + ": message definition of robot_msgs/State: field 'x': found the type '" +
+                                         type + "', expected T[] or T[N] with N in [1, 1000000]");
+  }
+  WriteFile(bag, BagOf("float64 a\nfloat64 b\nfloat64 a\n", {payload + Le(3.5)}));
+  EXPECT_EQ(ErrorOf(bag, options),
+            bag + ": message definition of robot_msgs/State: field 'a' defined twice, expected each field once");
+  WriteFile(bag, BagOf("float64 a\nfloat64[2] b\n", {payload + Le(3.5)}));
+  EXPECT_EQ(ident::ReadBag(bag, options).columns[1][0], 1.5);
+}
+
+// An array's length comes from the message: 2^32 - 1 elements in a message of a few bytes is
+// refused at once (it would be read element by element until the bytes ran out), and elements
+// of a type without fields take no bytes, so there is nothing to loop over (a 2^32-turn loop
+// per message before).
+TEST_F(BagReader, ArrayLengthsAreBoundedByTheBytesLeft) {
+  options.fields = {{"t", "@time"}, {"v", "a"}};
+  const Bytes huge = Le(std::uint32_t{0xFFFFFFFFu});
+  WriteFile(bag, BagOf("float64 a\nstring[] names\n", {Le(1.5) + huge}));
+  EXPECT_EQ(ErrorOf(bag, options), bag + ": message 1 is shorter than its definition: the array names of 4294967295 "
+                                         "elements needs at least 4 bytes each, and 0 bytes are left");
+  WriteFile(bag, BagOf("float64 a\nPair[3] p\n===\nMSG: robot_msgs/Pair\nfloat64 x\nfloat32 y\n",
+                       {Le(1.5) + Le(1.0) + Le(2.0f) + Le(1.0) + Le(2.0f)}));
+  EXPECT_EQ(ErrorOf(bag, options), bag + ": message 1 is shorter than its definition: the array p of 3 elements "
+                                         "needs at least 12 bytes each, and 24 bytes are left");
+  WriteFile(bag, BagOf("float64 a\nEmpty[] e\nfloat64 b\n===\nMSG: robot_msgs/Empty\n",
+                       {Le(1.5) + huge + Le(2.5), Le(4.5) + huge + Le(5.5)}));
+  options.fields = {{"t", "@time"}, {"v", "a"}, {"w", "b"}};
+  const ident::CsvTable t = ident::ReadBag(bag, options);
+  ASSERT_EQ(t.rows(), 2u);
+  EXPECT_EQ(t.columns[1][1], 4.5);
+  EXPECT_EQ(t.columns[2][1], 5.5);
 }
 
 TEST_F(BagReader, EveryTruncationIsBadInputNeverACrash) {

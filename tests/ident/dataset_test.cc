@@ -75,6 +75,32 @@ TEST(Dataset, ReadsHeaderLogWithAliasesAndDerivedChannels) {
   EXPECT_NEAR(s.MedianPeriod(), 0.01, 1e-12);
 }
 
+// muparser evaluates "a, b" to b: a decimal comma made a channel a constant with exit 0.
+TEST(Dataset, AListOfExpressionsIsRefusedWhereverItIsWritten) {
+  TempDir dir;
+  WriteFile(dir / "log.csv", HeaderLog());
+  const auto error = [&](const std::string& channels) {
+    WriteFile(dir / "m.yaml", Manifest(channels + "experiments:\n  - {kind: wheel_step, motion: v, file: log.csv, "
+                                                  "input: V, output: col3}\n"));
+    try {
+      const Dataset ds = LoadManifest(dir / "m.yaml");
+      (void)LoadExperiment(ds, ds.experiments[0]);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_THAT(error("channels:\n  V: u * 0,0235\n"),
+              ::testing::HasSubstr("channels.V: expression 'u * 0,0235' does not parse: a list of expressions (',' at "
+                                   "character 6 outside parentheses), expected one expression (for a decimal comma, "
+                                   "write a point)"));
+  EXPECT_THAT(error("channels:\n  V: u * 1000, u\n"),
+              ::testing::HasSubstr("channels.V: expression 'u * 1000, u' does not parse: a list of expressions"));
+  EXPECT_THAT(error("channels:\n  V: (u * 1000, u)\n"),  // muparser's own check, inside parentheses
+              ::testing::HasSubstr("channels.V: expression '(u * 1000, u)' does not parse"));
+  EXPECT_EQ(error("channels:\n  V: min(u, 3) + max(u, col3, 2)\n"), "(no error)");
+}
+
 // A spreadsheet export: a UTF-8 byte-order mark before the header and CRLF line ends.
 TEST(Dataset, ByteOrderMarkAndCrlfAreNotPartOfTheCells) {
   TempDir dir;

@@ -431,6 +431,16 @@ TEST(DeadzoneTable, LongLayout) {
   EXPECT_EQ(rows[2].line, 5u);
 }
 
+// A spreadsheet's UTF-8 byte-order mark before the header, as the logs' reader allows it.
+TEST(DeadzoneTable, ByteOrderMarkIsNotPartOfTheFirstColumnName) {
+  const testing::TempDir tmp;
+  testing::WriteFile(tmp / "t.csv", "\xEF\xBB\xBFmotion,voltage\r\nv,3.5\r\nvn,3.5\r\nw,1.6\r\n");
+  const auto rows = ReadDeadzoneTable(tmp / "t.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[2].motion, Motion::kW);
+  EXPECT_DOUBLE_EQ(rows[2].voltage, 1.6);
+}
+
 TEST(DeadzoneTable, WideLayout) {
   const testing::TempDir tmp;
   testing::WriteFile(tmp / "t.csv", "trial,v_V,vn_V,w_V\r\n1,3.6,3.0,1.7\r\n2,3.2,,1.8\r\n");

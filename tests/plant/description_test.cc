@@ -7,6 +7,7 @@
 
 #include "omnitune/plant/plan.h"
 #include "omnitune/plant/robot.h"
+#include "omnitune/plant/simulate.h"
 #include "slurp.h"
 #include "testing/test_util.h"
 
@@ -230,6 +231,37 @@ TEST(Plan, BadPlansGiveFileLineAndKey) {
               HasSubstr("experiments[0].controller: only for kind body_step"));
   EXPECT_THAT(PlanError(tmp, "file: a.csv", "file: dz_1.txt"),
               HasSubstr("'dz_1.txt' is written by another experiment"));
+}
+
+// "file: ." named the output folder ("<out>/.: is a folder", no plan key); "{n}" twice replaced
+// only the first.
+TEST(Plan, FileNamesTheOutputFolderOrRepeatsTheTrialNumber) {
+  const TempDir tmp;
+  EXPECT_THAT(PlanError(tmp, "file: a.csv", "file: ."),
+              HasSubstr("experiments[0].file: '.' names the output folder itself, expected a file name"));
+  WriteFile(tmp / "plan.yaml", ReplaceAll(kPlan, "file: dz_{n}.txt", "file: 't{n}/dz_{n}_{n}.txt'"));
+  EXPECT_EQ(LoadPlan(tmp / "plan.yaml").experiments[1].FileOf(12), "t12/dz_12_12.txt");
+}
+
+// A wheel step of 1e300 V ran with the PWM clamped at its maximum and exit 0: levels are bounded
+// where the plan is read, and by the robot's supply voltage where the plan meets the robot.
+TEST(Plan, LevelsAreBoundedByThePlanAndByTheSupply) {
+  const TempDir tmp;
+  EXPECT_THAT(PlanError(tmp, "levels: [4.7, 2.8]", "levels: [4.7, 1e300]"),
+              HasSubstr("experiments[0].levels[1]: found 1e+300, expected a level in [-1000, 1000] V"));
+  WriteFile(tmp / "plan.yaml", ReplaceAll(kPlan, "levels: [4.7, 2.8]", "levels: [4.7, 40]"));
+  const Plan plan = LoadPlan(tmp / "plan.yaml");
+  const RobotDescription robot = LoadRobot(DefaultRobotPath());
+  try {
+    (void)SimulatePlan(robot, plan, PlantKind::kIdeal, "r.yaml", "plan.yaml");
+    FAIL() << "a 40 V step on a 28.2 V supply ran";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("experiments[0].levels[1]: found 40 V, expected at most the supply voltage of "
+                                    "r.yaml (28.2 V, supply.voltage); the PWM would saturate"));
+  }
+  WriteFile(tmp / "plan.yaml", ReplaceAll(kPlan, "stop: 2.0", "stop: 30.0"));
+  EXPECT_THROW((void)SimulatePlan(robot, LoadPlan(tmp / "plan.yaml"), PlantKind::kIdeal, "", ""),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -48,8 +48,8 @@ FirstOrderModel ReadModel(const std::string& path, const json& node, const std::
   m.tau = Number(path, Child(path, node, key, "tau"), key + ".tau");
   m.L = node.contains("L") ? Number(path, node["L"], key + ".L") : 0.0;
   if (!(m.K >= 1e-6 && m.K <= 1e6)) Fail(path, key + ".K", fmt::format("found {}, expected a gain in [1e-6, 1e6]", m.K));
-  if (!(m.tau > 0.0 && m.tau <= 100.0)) {
-    Fail(path, key + ".tau", fmt::format("found {}, expected a time constant in (0, 100] s", m.tau));
+  if (!(m.tau >= 1e-6 && m.tau <= 100.0)) {
+    Fail(path, key + ".tau", fmt::format("found {}, expected a time constant in [1e-6, 100] s", m.tau));
   }
   if (!(m.L >= 0.0 && m.L <= 10.0)) Fail(path, key + ".L", fmt::format("found {}, expected a dead time in [0, 10] s", m.L));
   return m;
@@ -63,10 +63,36 @@ std::optional<ParameterSpread> ReadSpread(const std::string& path, const json& n
     const std::string k = key + "." + p;
     const json& s = node.at(p);
     if (!s.is_object()) Fail(path, k, "found " + common::Describe(s) + ", expected {n, mean, std, median, min, max}");
-    if (s.contains("n") && s["n"].is_number() && s["n"].get<double>() == 0.0) return false;
+    if (s.contains("n")) {
+      // A count of segments: a whole number (n: -5 or 2.5 passed before).
+      const double n = Number(path, s["n"], k + ".n");
+      if (!(n >= 0.0 && n <= 1e9 && n == std::floor(n))) {
+        Fail(path, k + ".n", fmt::format("found {}, expected a whole number of segments >= 0", n));
+      }
+      if (n == 0.0) return false;
+    }
+    if (s.contains("std")) {
+      const double sd = Number(path, s["std"], k + ".std");
+      if (!(sd >= 0.0)) Fail(path, k + ".std", fmt::format("found {}, expected a standard deviation >= 0", sd));
+    }
+    for (const char* stat : {"mean", "median"}) {
+      if (s.contains(stat)) (void)Number(path, s[stat], k + "." + stat);
+    }
     lo = Number(path, Child(path, s, k, "min"), k + ".min");
     hi = Number(path, Child(path, s, k, "max"), k + ".max");
     if (lo > hi) Fail(path, k, fmt::format("min {} > max {}", lo, hi));
+    // The same physical bounds as the model's own values (ReadModel).
+    const bool is_K = std::string(p) == "K";
+    const bool is_tau = std::string(p) == "tau";
+    const double floor_value = is_K || is_tau ? 1e-6 : 0.0;
+    const double ceiling = is_K ? 1e6 : is_tau ? 100.0 : 10.0;
+    const char* unit = is_K ? "" : " s";
+    for (const auto& [value, bound] : {std::pair<double, const char*>{lo, "min"}, {hi, "max"}}) {
+      if (!(value >= floor_value && value <= ceiling)) {
+        Fail(path, k + "." + bound, fmt::format("found {}, expected a value in [{}, {}]{}", value, floor_value,
+                                                ceiling, unit));
+      }
+    }
     return true;
   };
   ParameterSpread sp;
