@@ -10,6 +10,7 @@ omnitune_set_warnings(omnitune_app)
 # The front end parses, prints and builds documents; the work is in the libraries. -O2 instead of
 # the Release -O3 shortens the first build; docs/building.md has both measurements.
 target_compile_options(omnitune_app PRIVATE $<$<CONFIG:Release>:-O2>)
+omnitune_unity_build(omnitune_app)
 # The modules loaded on demand are built with anything that links the front end.
 add_dependencies(omnitune_app omnitune_physics omnitune_plot omnitune_fit)
 
@@ -24,6 +25,7 @@ if(OMNITUNE_BUILD_BENCH)
   add_executable(omnitune_bench ${OMNITUNE_BENCH_SOURCES})
   target_link_libraries(omnitune_bench PRIVATE omnitune_app benchmark::benchmark benchmark::benchmark_main)
   omnitune_set_warnings(omnitune_bench)
+  omnitune_unity_build(omnitune_bench)
 endif()
 
 # The ROS 1 node (component `ros1`), in its own directory: catkin's CMake files add compile

@@ -3,6 +3,7 @@
 # pool (ParallelFor) of the fits and simulations.
 file(GLOB OMNITUNE_COMMON_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc")
 add_library(omnitune_common STATIC ${OMNITUNE_COMMON_SOURCES})
+omnitune_unity_build(omnitune_common)
 add_library(omnitune::common ALIAS omnitune_common)
 target_include_directories(omnitune_common PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -9,6 +9,7 @@ target_include_directories(omnitune_control PUBLIC
 target_link_libraries(omnitune_control PUBLIC Eigen3::Eigen)
 target_compile_features(omnitune_control PUBLIC cxx_std_17)
 omnitune_set_warnings(omnitune_control)
+omnitune_unity_build(omnitune_control)
 
 install(TARGETS omnitune_control EXPORT omnituneTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

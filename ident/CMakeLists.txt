@@ -12,6 +12,8 @@ target_link_libraries(omnitune_ident
   PUBLIC omnitune::control
   PRIVATE omnitune::common yaml-cpp muparser::muparser nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
 omnitune_set_warnings(omnitune_ident)
+# The readers below have their own file-local Fail / Where helpers.
+omnitune_unity_build(omnitune_ident ALONE src/csv.cc src/bag_reader.cc src/bag_manifest.cc)
 # The library uses only ceres/tiny_solver.h, a header over Eigen alone (in the system include
 # folder with the rest of Ceres' headers): it does not link Ceres, so a program that never needs a
 # ceres::Problem maps neither Ceres' solver nor its libraries (SuiteSparse, BLAS, LAPACK, glog).

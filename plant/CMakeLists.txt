@@ -7,6 +7,7 @@ add_library(omnitune::plant ALIAS omnitune_plant)
 target_include_directories(omnitune_plant PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                        PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 omnitune_set_warnings(omnitune_plant)
+omnitune_unity_build(omnitune_plant ALONE src/simulate.cc)
 target_link_libraries(omnitune_plant
   PUBLIC omnitune::control
   PRIVATE omnitune::common yaml-cpp fmt::fmt Eigen3::Eigen)

@@ -9,6 +9,8 @@
 
 namespace omnitune::control::internal {
 
+inline constexpr double kPi = 3.14159265358979323846;
+
 // Shortest round-trip formatting of a double for error messages ("0.5212", "inf", "nan").
 inline std::string FormatValue(double value) {
   char buffer[32];

@@ -6,10 +6,12 @@
 #include <stdexcept>
 #include <string>
 
+#include "check.h"
+
 namespace omnitune::control {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using internal::kPi;
 
 // Short text of a value for messages (std::to_string prints 1e300 as 301 digits).
 std::string Format(double x) {

@@ -6,12 +6,13 @@
 #include <stdexcept>
 
 #include "omnitune/control/runtime_file.h"
+#include "check.h"
 
 namespace omnitune::control {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using internal::kPi;
 
 std::string Num(double x) { return FormatRuntimeDouble(x); }
 

@@ -8,7 +8,7 @@
 namespace omnitune::control {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using internal::kPi;
 constexpr double kTwoPi = 2.0 * kPi;
 }  // namespace
 

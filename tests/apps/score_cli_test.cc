@@ -102,17 +102,17 @@ TEST(ScoreCli, ReproducesTable5FromTheAuthorsRealRuns) {
   EXPECT_FALSE(doc["closed_loop"].contains("w")) << "the square holds its heading: w is not excited";
 }
 
-struct Fold {
-  double held_out;
-};
-
-// Calibrated on two speeds (every other M, to keep the test short), the simulation predicts the
+// Calibrated on two speeds (every third M, to keep the test short), the simulation predicts the
 // third: optimal M within 2, e_h_paper at the real optimum within 25 %, median relative error
-// over the whole e_h(M) curve at most 25 % (issue 10's acceptance).
-TEST(CalibrateCli, CalibratedOnTwoSpeedsPredictsTheThird) {
+// over the whole e_h(M) curve at most 25 % (issue 10's acceptance). One test per held-out speed,
+// so that CTest runs the three folds side by side (each is about 40 s).
+class CalibratedOnTwoSpeedsPredictsTheThird : public ::testing::TestWithParam<double> {};
+
+TEST_P(CalibratedOnTwoSpeedsPredictsTheThird, HeldOut) {
   OMNITUNE_REQUIRE_REAL_DATA(real);
   const auto runs = RealSquareRuns(real);
-  for (const double held_out : {0.5, 0.75, 1.0}) {
+  {
+    const double held_out = GetParam();
     TempDir dir;
     WriteFile(dir / "c.yaml", kAuthorsRealController);
     WriteFile(dir / "train.yaml", RealRunsManifest(runs, [&](const RealSquareRun& r) {
@@ -146,6 +146,11 @@ TEST(CalibrateCli, CalibratedOnTwoSpeedsPredictsTheThird) {
     EXPECT_LT(a["median_curve_relative_error"].get<double>(), b["median_curve_relative_error"].get<double>()) << what;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(CalibrateCli, CalibratedOnTwoSpeedsPredictsTheThird, ::testing::Values(0.5, 0.75, 1.0),
+                         [](const ::testing::TestParamInfo<double>& fold) {
+                           return fold.param == 0.5 ? std::string("at0_50") : fold.param == 0.75 ? "at0_75" : "at1_00";
+                         });
 
 // Runs recorded from the default simulated robot with a known command latency: calibrating that
 // latency back recovers it within one pose-control tick (40 ms; in practice a few ms).

@@ -11,6 +11,7 @@
 #include "omnitune/ident/plot.h"
 #include "omnitune/tuning/margins.h"
 #include "omnitune/tuning/reference_trajectories.h"
+#include "constants.h"
 
 namespace omnitune::tuning {
 
@@ -21,7 +22,7 @@ using ident::Plot;
 using ident::PlotSeries;
 using ident::PlotStyle;
 
-constexpr double kPi = 3.14159265358979323846;
+using internal::kPi;
 
 double WrapDeg(double rad) {
   double d = std::remainder(rad, 2.0 * kPi);

@@ -12,12 +12,14 @@
 #include <stdexcept>
 #include <vector>
 
+#include "constants.h"
+
 namespace omnitune::tuning {
 
 namespace {
 
 using Complex = std::complex<double>;
-constexpr double kPi = 3.14159265358979323846;
+using internal::kPi;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kMaxDelaySamples = 200.0;
 

@@ -5,11 +5,13 @@
 #include <functional>
 #include <stdexcept>
 
+#include "constants.h"
+
 namespace omnitune::tuning {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using internal::kPi;
 constexpr double kDeg = kPi / 180.0;
 
 // A path parametrised by arc length s in [0, length].

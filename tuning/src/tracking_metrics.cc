@@ -5,10 +5,12 @@
 #include <limits>
 #include <stdexcept>
 
+#include "constants.h"
+
 namespace omnitune::tuning {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using internal::kPi;
 
 }  // namespace
 

@@ -12,11 +12,12 @@
 
 #include "omnitune/plant/plant.h"
 #include "omnitune/tuning/feedforward.h"
+#include "constants.h"
 
 namespace omnitune::tuning {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using internal::kPi;
 }
 
 // The mapping lives in omnitune::control (runtime_config.h), shared with the robot's loader.
