@@ -135,8 +135,22 @@ void CheckWindowOption(int m) {
   }
 }
 
+// A value given twice in a list option would run (and count) the same cases twice.
+template <typename T>
+void RefuseRepeats(const std::vector<T>& values, const char* option, const char* unit) {
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (values[j] == values[i]) {
+        throw std::invalid_argument(fmt::format("{}: {}{} given twice, expected each value once", option, values[i], unit));
+      }
+    }
+  }
+}
+
 // Every trajectory at every speed, in that order.
 std::vector<tuning::ValidationCase> CasesOf(const RunOptions& o, control::FeedForwardMode mode) {
+  RefuseRepeats(o.trajectories, "--trajectory", "");
+  RefuseRepeats(o.speeds, "--speeds", " m/s");
   std::vector<tuning::ValidationCase> cases;
   for (const auto& name : o.trajectories) {
     for (double speed : o.speeds) {
@@ -157,6 +171,7 @@ void CheckValidatePlan(const ValidateStepOptions& o, double horizon) {
   std::vector<tuning::ValidationCase> cases = CasesOf(o, control::FeedForwardMode::kFull);
   ApplyHorizon(cases, horizon);
   for (int m : o.windows) CheckWindowOption(m);
+  RefuseRepeats(o.windows, "--windows", "");
   for (const auto& c : cases) tuning::CheckValidationCase(c);
 }
 
@@ -214,6 +229,7 @@ ValidateStepResult RunValidateStep(const ValidateStepOptions& o, Loaded l, doubl
   }
   ApplyHorizon(l.cases, horizon);
   if (!o.windows.empty()) {
+    RefuseRepeats(o.windows, "--windows", "");
     std::vector<tuning::ValidationCase> cases;
     for (const auto& c : l.cases) {
       for (int m : o.windows) {

@@ -399,6 +399,26 @@ TEST(NumericOptions, NanAndWholeNumbersOutOfRangeAreRefused) {
   ExpectBadInput(RunCli(validate + "--samples 4 --min-pass-share nan"), {"--min-pass-share", "not NaN"});
 }
 
+// A trajectory, speed or window given twice would run and count the same cases twice.
+TEST(ListOptions, AValueGivenTwiceIsRefused) {
+  TempDir dir;
+  WriteFile(dir / "c.yaml", kPaperControllerYaml);
+  const std::string c = " --controller " + Quote(dir / "c.yaml") + " ";
+  const struct {
+    std::string args, expected;
+  } cases[] = {
+      {"validate" + c + "--trajectory square --trajectory eight square", "--trajectory: square given twice"},
+      {"sweep" + c + "--trajectory eight --speeds 0.5,0.75,0.5", "--speeds: 0.5 m/s given twice"},
+      {"autotune" + c + "--trajectory eight square eight", "--trajectory: eight given twice"},
+      {"validate" + c + "--trajectory square --speeds 0.5 --windows 4,8,4", "--windows: 4 given twice"},
+  };
+  for (const auto& x : cases) {
+    SCOPED_TRACE(x.args);
+    ExpectBadInput(RunCli(x.args + " -o " + Quote(dir / "r.json")), {x.expected, "expected each value once"});
+    EXPECT_FALSE(fs::exists(dir / "r.json"));
+  }
+}
+
 // A failed command made its --plots folder (and the folders above it) before the runs and left
 // them empty. Folders that existed before are kept, empty or not.
 TEST(OutputFolders, AFailedCommandLeavesNoNewEmptyFolderBehind) {

@@ -232,7 +232,7 @@ TEST(PipelineCli, CalibratesOnTheDatasetsTrajectoryRunsBeforeValidating) {
   EXPECT_TRUE(score["closed_loop"]["v"].contains("step_model"));
 }
 
-std::string FiveDpoLog(int rows, double speed, bool with_pose = true) {
+std::string FiveDpoLog(int rows, double speed, bool with_pose = true, double time_scale = 1.0) {
   std::string s = "Tctrl:,25,\n\nROBOT:,(v),(vn),(w),\nkp:,1,1,1,\ntau:,0.1,0.1,0.1,\nkc:,5,5,5,\ntd:,0.07,0.05,0.01,\n\n"
                   "Filename:,Nfuture:,\n/x/square_vn-1.0.txt,8,\n\n";
   s += with_pose ? "time (s),traj (bool),px (m),py (m),pth (rad),px_r (m),py_r (m),pth_r (rad),"
@@ -240,7 +240,7 @@ std::string FiveDpoLog(int rows, double speed, bool with_pose = true) {
   for (int k = 0; k < rows; ++k) {
     const double t = 0.04 * (k + 1);
     const double x = std::min(2.0, speed * t);
-    s += std::to_string(t) + ",1," + std::to_string(x) + ",0.001,0," + std::to_string(x) + ",0,0,\n";
+    s += std::to_string(t * time_scale) + ",1," + std::to_string(x) + ",0.001,0," + std::to_string(x) + ",0,0,\n";
   }
   return s;
 }
@@ -287,6 +287,12 @@ TEST(ScoreCli, BadRunsAreNamedWithWhatIsMissing) {
   r = RunCli("score '" + (dir / "d.yaml") + "'");
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.err, HasSubstr("shorter than its trajectory"));
+  EXPECT_THAT(r.err, HasSubstr("run.csv"));
+  // A run 1000 times as long as its trajectory: a time logged in milliseconds, read as seconds.
+  WriteFile(dir / "run.csv", FiveDpoLog(260, 1.0, /*with_pose=*/true, /*time_scale=*/1000.0));
+  r = RunCli("score '" + (dir / "d.yaml") + "'");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("times as long; expected at most 20 times"));
   EXPECT_THAT(r.err, HasSubstr("run.csv"));
   // A controller whose pose period does not match the runs' sampling.
   WriteFile(dir / "run.csv", FiveDpoLog(260, 1.0));

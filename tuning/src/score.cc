@@ -131,6 +131,16 @@ RecordedRun ExtractRecordedRun(const ident::ExperimentSpec& x, const ident::Time
                                 " m/s: the log is shorter than its trajectory (truncated, or the wrong "
                                 "speed or trajectory?)");
   }
+  // Far longer than its trajectory: most likely a time column in the wrong unit (milliseconds
+  // read as seconds make a run 1000 times too slow), which would score against the wrong clock.
+  constexpr double kMaxLengthFactor = 20.0;
+  if (span > kMaxLengthFactor * needed + 10.0) {
+    throw std::invalid_argument(x.where + ": " + prefix + ": the run in " + x.path + " lasts " + ShortNumber(span) +
+                                " s but its trajectory '" + run.trajectory + "' takes " + ShortNumber(needed) +
+                                " s at " + ShortNumber(run.speed) + " m/s, " + ShortNumber(span / needed) +
+                                " times as long; expected at most " + ShortNumber(kMaxLengthFactor) +
+                                " times (is the time in seconds? a manifest's read.time, e.g. 't / 1000', converts it)");
+  }
   return run;
 }
 
