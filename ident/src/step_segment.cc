@@ -3,8 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 namespace omnitune::ident {
 
@@ -47,6 +49,30 @@ std::size_t ShortestWindow(const std::vector<double>& v, std::size_t lo, std::si
   return best;
 }
 
+// Why samples [b, e) of t cannot be fitted as one response, or "" when they can: a time step
+// longer than `factor` times the median step of the segment.
+std::string GapReason(const std::vector<double>& t, std::size_t b, std::size_t e, double factor) {
+  if (e - b < 3) return "";
+  std::vector<double> steps(e - b - 1);
+  double longest = 0.0;
+  std::size_t at = b;
+  for (std::size_t k = b; k + 1 < e; ++k) {
+    steps[k - b] = t[k + 1] - t[k];
+    if (steps[k - b] > longest) {
+      longest = steps[k - b];
+      at = k;
+    }
+  }
+  auto mid = steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2);
+  std::nth_element(steps.begin(), mid, steps.end());
+  const double median = *mid;
+  if (!(median > 0.0) || longest <= factor * median) return "";
+  char text[200];
+  std::snprintf(text, sizeof(text), "a gap of %.4g s in the log at t = %.6g s, %.3g times the median sample period %.4g s",
+                longest, t[at], longest / median, median);
+  return text;
+}
+
 }  // namespace
 
 void SegmentOptions::Validate() const {
@@ -56,6 +82,9 @@ void SegmentOptions::Validate() const {
   if (!(zero_fraction >= 0.0 && zero_fraction < 1.0)) Bad("zero_fraction", zero_fraction, "a value in [0, 1)");
   if (!(input_limit >= 0.0) || !std::isfinite(input_limit)) Bad("input_limit", input_limit, ">= 0 (0: no limit)");
   if (min_samples < 5) Bad("min_samples", static_cast<double>(min_samples), ">= 5");
+  if (!(max_gap_factor == 0.0 || (max_gap_factor > 1.0 && std::isfinite(max_gap_factor)))) {
+    Bad("max_gap_factor", max_gap_factor, "> 1 (0: any gap)");
+  }
 }
 
 double RobustLevel(std::vector<double> values) {
@@ -159,6 +188,8 @@ SegmentationResult FindSteps(const std::vector<double>& t, const std::vector<dou
     } else if (samples < options.min_samples) {
       s.reason = "too short: " + std::to_string(samples) + " samples (fewer than " +
                  std::to_string(options.min_samples) + ")";
+    } else if (options.max_gap_factor > 0.0) {
+      s.reason = GapReason(t, s.begin, s.end, options.max_gap_factor);
     }
     s.valid = s.reason.empty();
     result.segments.push_back(s);

@@ -73,6 +73,29 @@ TEST(StepSegment, NoStepAndTooShortAndSaturated) {
   EXPECT_NE(sat.segments[0].reason.find("saturated"), std::string::npos) << sat.segments[0].reason;
 }
 
+// A logger that stalled for 1000 s inside a step: the step is not fitted, and the reason says
+// where the gap is; a gap in another level does not touch this step.
+TEST(StepSegment, AGapInsideAStepIsNamedAndTheStepNotFitted) {
+  Signal s = Staircase({{1.0, 100}, {3.0, 200}, {2.0, 200}});
+  for (std::size_t k = 150; k < s.t.size(); ++k) s.t[k] += 1000.0;  // a 1000 s gap after t = 1.49 s
+  const SegmentationResult r = FindSteps(s.t, s.u);
+  ASSERT_EQ(r.segments.size(), 2u);
+  EXPECT_FALSE(r.segments[0].valid);
+  EXPECT_NE(r.segments[0].reason.find("a gap of 1000 s in the log at t = 1.49 s"), std::string::npos)
+      << r.segments[0].reason;
+  EXPECT_NE(r.segments[0].reason.find("median sample period 0.01 s"), std::string::npos) << r.segments[0].reason;
+  EXPECT_TRUE(r.segments[1].valid) << r.segments[1].reason;
+  // Two missed samples are not a gap; max_gap_factor = 0 accepts any.
+  Signal missed = Staircase({{1.0, 100}, {3.0, 200}});
+  for (std::size_t k = 150; k < missed.t.size(); ++k) missed.t[k] += 0.02;
+  EXPECT_TRUE(FindSteps(missed.t, missed.u).segments.at(0).valid);
+  SegmentOptions any;
+  any.max_gap_factor = 0.0;
+  EXPECT_TRUE(FindSteps(s.t, s.u, any).segments.at(0).valid);
+  any.max_gap_factor = 0.5;
+  EXPECT_THROW((void)FindSteps(s.t, s.u, any), std::invalid_argument);
+}
+
 TEST(StepSegment, NegativeLevels) {
   const Signal s = Staircase({{-1.0, 100}, {-2.5, 100}, {-1.0, 100}});
   const auto r = FindSteps(s.t, s.u);

@@ -33,6 +33,9 @@ struct SegmentOptions {
   double input_limit = 0.0;
   /// Fewest samples a segment needs to be fitted, >= 5.
   std::size_t min_samples = 20;
+  /// A segment with a time step longer than this many times its median sample period (a
+  /// logger that stalled, a log glued from two) is not fitted; > 1, or 0 to accept any gap.
+  double max_gap_factor = 10.0;
 
   /// Throws std::invalid_argument naming the field, its value and the constraint.
   void Validate() const;
