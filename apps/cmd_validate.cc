@@ -149,7 +149,16 @@ void RefuseRepeats(const std::vector<T>& values, const char* option, const char*
 
 // Every trajectory at every speed, in that order.
 std::vector<tuning::ValidationCase> CasesOf(const RunOptions& o, control::FeedForwardMode mode) {
-  RefuseRepeats(o.trajectories, "--trajectory", "");
+  // By shape, not by name: "8" is the eight.
+  for (std::size_t i = 0; i < o.trajectories.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (tuning::ParseReferenceShape(o.trajectories[j]) == tuning::ParseReferenceShape(o.trajectories[i])) {
+        const std::string same = o.trajectories[j] == o.trajectories[i] ? "" : " (as " + o.trajectories[j] + ")";
+        throw std::invalid_argument(fmt::format("--trajectory: {} given twice{}, expected each value once",
+                                                o.trajectories[i], same));
+      }
+    }
+  }
   RefuseRepeats(o.speeds, "--speeds", " m/s");
   std::vector<tuning::ValidationCase> cases;
   for (const auto& name : o.trajectories) {

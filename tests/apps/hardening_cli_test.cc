@@ -410,6 +410,7 @@ TEST(ListOptions, AValueGivenTwiceIsRefused) {
       {"validate" + c + "--trajectory square --trajectory eight square", "--trajectory: square given twice"},
       {"sweep" + c + "--trajectory eight --speeds 0.5,0.75,0.5", "--speeds: 0.5 m/s given twice"},
       {"autotune" + c + "--trajectory eight square eight", "--trajectory: eight given twice"},
+      {"validate" + c + "--trajectory eight 8", "--trajectory: 8 given twice (as eight)"},
       {"validate" + c + "--trajectory square --speeds 0.5 --windows 4,8,4", "--windows: 4 given twice"},
   };
   for (const auto& x : cases) {

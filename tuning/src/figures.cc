@@ -24,7 +24,7 @@ using ident::PlotStyle;
 
 using internal::kPi;
 
-double WrapDeg(double rad) {
+double WrappedDegrees(double rad) {
   double d = std::remainder(rad, 2.0 * kPi);
   if (d <= -kPi) d += 2.0 * kPi;
   return d * 180.0 / kPi;
@@ -89,7 +89,7 @@ std::vector<FigureFile> WriteRunFigures(const std::string& dir, const std::strin
       ed.x.push_back(r.t[k]);
       ed.y.push_back(1e3 * e);  // mm: short tick labels
       eth.x.push_back(r.t[k]);
-      eth.y.push_back(WrapDeg(r.robot[k].theta - r.reference[k].theta));
+      eth.y.push_back(WrappedDegrees(r.robot[k].theta - r.reference[k].theta));
     }
     path.series = {ref, robot};
     path.equal_aspect = true;
