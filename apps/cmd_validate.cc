@@ -4,7 +4,9 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <iostream>
+#include <string>
 
 #include "common.h"
 #include "montecarlo.h"
@@ -135,14 +137,16 @@ void CheckWindowOption(int m) {
   }
 }
 
-// A value given twice in a list option would run (and count) the same cases twice.
-template <typename T>
-void RefuseRepeats(const std::vector<T>& values, const char* option, const char* unit) {
+// A value given twice in a list option would run (and count) the same cases twice. `same` says
+// when two values mean the same thing; a repeat written differently is named with its first form.
+template <typename T, typename Same = std::equal_to<T>>
+void RefuseRepeats(const std::vector<T>& values, const char* option, const char* unit, Same same = {}) {
   for (std::size_t i = 0; i < values.size(); ++i) {
     for (std::size_t j = 0; j < i; ++j) {
-      if (values[j] == values[i]) {
-        throw std::invalid_argument(fmt::format("{}: {}{} given twice, expected each value once", option, values[i], unit));
-      }
+      if (!same(values[j], values[i])) continue;
+      const std::string as = values[j] == values[i] ? "" : fmt::format(" (as {})", values[j]);
+      throw std::invalid_argument(
+          fmt::format("{}: {}{} given twice{}, expected each value once", option, values[i], unit, as));
     }
   }
 }
@@ -150,15 +154,9 @@ void RefuseRepeats(const std::vector<T>& values, const char* option, const char*
 // Every trajectory at every speed, in that order.
 std::vector<tuning::ValidationCase> CasesOf(const RunOptions& o, control::FeedForwardMode mode) {
   // By shape, not by name: "8" is the eight.
-  for (std::size_t i = 0; i < o.trajectories.size(); ++i) {
-    for (std::size_t j = 0; j < i; ++j) {
-      if (tuning::ParseReferenceShape(o.trajectories[j]) == tuning::ParseReferenceShape(o.trajectories[i])) {
-        const std::string same = o.trajectories[j] == o.trajectories[i] ? "" : " (as " + o.trajectories[j] + ")";
-        throw std::invalid_argument(fmt::format("--trajectory: {} given twice{}, expected each value once",
-                                                o.trajectories[i], same));
-      }
-    }
-  }
+  RefuseRepeats(o.trajectories, "--trajectory", "", [](const std::string& a, const std::string& b) {
+    return tuning::ParseReferenceShape(a) == tuning::ParseReferenceShape(b);
+  });
   RefuseRepeats(o.speeds, "--speeds", " m/s");
   std::vector<tuning::ValidationCase> cases;
   for (const auto& name : o.trajectories) {

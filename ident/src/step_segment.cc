@@ -63,9 +63,7 @@ std::string GapReason(const std::vector<double>& t, std::size_t b, std::size_t e
       at = k;
     }
   }
-  auto mid = steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2);
-  std::nth_element(steps.begin(), mid, steps.end());
-  const double median = *mid;
+  const double median = Median(std::move(steps));
   if (!(median > 0.0) || longest <= factor * median) return "";
   char text[200];
   std::snprintf(text, sizeof(text), "a gap of %.4g s in the log at t = %.6g s, %.3g times the median sample period %.4g s",

@@ -105,46 +105,45 @@ TEST(ScoreCli, ReproducesTable5FromTheAuthorsRealRuns) {
 // Calibrated on two speeds (every third M, to keep the test short), the simulation predicts the
 // third: optimal M within 2, e_h_paper at the real optimum within 25 %, median relative error
 // over the whole e_h(M) curve at most 25 % (issue 10's acceptance). One test per held-out speed,
-// so that CTest runs the three folds side by side (each is about 40 s).
+// so that CTest can run the folds side by side where there are cores to spare (calibrate itself
+// uses every core, so on two cores the suite takes as long as before).
 class CalibratedOnTwoSpeedsPredictsTheThird : public ::testing::TestWithParam<double> {};
 
 TEST_P(CalibratedOnTwoSpeedsPredictsTheThird, HeldOut) {
   OMNITUNE_REQUIRE_REAL_DATA(real);
   const auto runs = RealSquareRuns(real);
-  {
-    const double held_out = GetParam();
-    TempDir dir;
-    WriteFile(dir / "c.yaml", kAuthorsRealController);
-    WriteFile(dir / "train.yaml", RealRunsManifest(runs, [&](const RealSquareRun& r) {
-                return std::abs(r.speed - held_out) > 1e-9 && r.M % 3 == 0;
-              }));
-    WriteFile(dir / "test.yaml",
-              RealRunsManifest(runs, [&](const RealSquareRun& r) { return std::abs(r.speed - held_out) < 1e-9; }));
-    const auto cal = RunCli("-q calibrate '" + (dir / "train.yaml") + "' --controller '" + (dir / "c.yaml") +
-                            "' --max-evaluations 24 -o '" + (dir / "robot.yaml") + "' --report '" +
-                            (dir / "cal.json") + "'");
-    ASSERT_EQ(cal.code, 0) << cal.err;
-    const auto report = nlohmann::json::parse(ReadFile(dir / "cal.json"));
-    EXPECT_LT(report["cost_after"].get<double>(), 0.5 * report["cost_before"].get<double>());
-    const auto before = RunCli("-q --json predict '" + (dir / "test.yaml") + "' --controller '" + (dir / "c.yaml") + "'");
-    const auto after = RunCli("-q --json predict '" + (dir / "test.yaml") + "' --controller '" + (dir / "c.yaml") +
-                              "' --robot '" + (dir / "robot.yaml") + "'");
-    ASSERT_EQ(after.code, 0) << after.err;
-    const auto b = nlohmann::json::parse(before.out)["curves"][0];
-    const auto a = nlohmann::json::parse(after.out)["curves"][0];
-    const std::string what = "held-out speed " + std::to_string(held_out) + " m/s, calibrated loop " +
-                             report["after"].dump() + ", uncalibrated: optimal M " + b["sim_optimal_M"].dump() +
-                             " against " + b["real_optimal_M"].dump() + ", median error " +
-                             b["median_curve_relative_error"].dump();
-    std::cout << "[ prediction ] " << what << "; calibrated: optimal M " << a["sim_optimal_M"] << " against "
-              << a["real_optimal_M"] << ", error at the optimum " << a["optimum_relative_error"]
-              << ", median error " << a["median_curve_relative_error"] << "\n";
-    EXPECT_LE(std::abs(a["sim_optimal_M"].get<int>() - a["real_optimal_M"].get<int>()), 2) << what;
-    EXPECT_LE(a["optimum_relative_error"].get<double>(), 0.25) << what;
-    EXPECT_LE(a["median_curve_relative_error"].get<double>(), 0.25) << what;
-    // And it is better than the uncalibrated robot.
-    EXPECT_LT(a["median_curve_relative_error"].get<double>(), b["median_curve_relative_error"].get<double>()) << what;
-  }
+  const double held_out = GetParam();
+  TempDir dir;
+  WriteFile(dir / "c.yaml", kAuthorsRealController);
+  WriteFile(dir / "train.yaml", RealRunsManifest(runs, [&](const RealSquareRun& r) {
+              return std::abs(r.speed - held_out) > 1e-9 && r.M % 3 == 0;
+            }));
+  WriteFile(dir / "test.yaml",
+            RealRunsManifest(runs, [&](const RealSquareRun& r) { return std::abs(r.speed - held_out) < 1e-9; }));
+  const auto cal = RunCli("-q calibrate '" + (dir / "train.yaml") + "' --controller '" + (dir / "c.yaml") +
+                          "' --max-evaluations 24 -o '" + (dir / "robot.yaml") + "' --report '" +
+                          (dir / "cal.json") + "'");
+  ASSERT_EQ(cal.code, 0) << cal.err;
+  const auto report = nlohmann::json::parse(ReadFile(dir / "cal.json"));
+  EXPECT_LT(report["cost_after"].get<double>(), 0.5 * report["cost_before"].get<double>());
+  const auto before = RunCli("-q --json predict '" + (dir / "test.yaml") + "' --controller '" + (dir / "c.yaml") + "'");
+  const auto after = RunCli("-q --json predict '" + (dir / "test.yaml") + "' --controller '" + (dir / "c.yaml") +
+                            "' --robot '" + (dir / "robot.yaml") + "'");
+  ASSERT_EQ(after.code, 0) << after.err;
+  const auto b = nlohmann::json::parse(before.out)["curves"][0];
+  const auto a = nlohmann::json::parse(after.out)["curves"][0];
+  const std::string what = "held-out speed " + std::to_string(held_out) + " m/s, calibrated loop " +
+                           report["after"].dump() + ", uncalibrated: optimal M " + b["sim_optimal_M"].dump() +
+                           " against " + b["real_optimal_M"].dump() + ", median error " +
+                           b["median_curve_relative_error"].dump();
+  std::cout << "[ prediction ] " << what << "; calibrated: optimal M " << a["sim_optimal_M"] << " against "
+            << a["real_optimal_M"] << ", error at the optimum " << a["optimum_relative_error"]
+            << ", median error " << a["median_curve_relative_error"] << "\n";
+  EXPECT_LE(std::abs(a["sim_optimal_M"].get<int>() - a["real_optimal_M"].get<int>()), 2) << what;
+  EXPECT_LE(a["optimum_relative_error"].get<double>(), 0.25) << what;
+  EXPECT_LE(a["median_curve_relative_error"].get<double>(), 0.25) << what;
+  // And it is better than the uncalibrated robot.
+  EXPECT_LT(a["median_curve_relative_error"].get<double>(), b["median_curve_relative_error"].get<double>()) << what;
 }
 
 INSTANTIATE_TEST_SUITE_P(CalibrateCli, CalibratedOnTwoSpeedsPredictsTheThird, ::testing::Values(0.5, 0.75, 1.0),

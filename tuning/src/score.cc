@@ -124,21 +124,19 @@ RecordedRun ExtractRecordedRun(const ident::ExperimentSpec& x, const ident::Time
   trajectory.poses = run.trajectory_poses;
   const double needed = trajectory.Duration(run.speed);
   const double span = run.t.back() - run.t.front() + run.period;
+  const std::string lasts = x.where + ": " + prefix + ": the run in " + x.path + " lasts " + ShortNumber(span) +
+                            " s but its trajectory '" + run.trajectory + "' takes " + ShortNumber(needed) + " s at " +
+                            ShortNumber(run.speed) + " m/s";
   if (span < 0.98 * needed - 2.0 * run.period) {
-    throw std::invalid_argument(x.where + ": " + prefix + ": the run in " + x.path + " lasts " + ShortNumber(span) +
-                                " s but its trajectory '" + run.trajectory + "' takes " + ShortNumber(needed) +
-                                " s at " + ShortNumber(run.speed) +
-                                " m/s: the log is shorter than its trajectory (truncated, or the wrong "
-                                "speed or trajectory?)");
+    throw std::invalid_argument(lasts + ": the log is shorter than its trajectory (truncated, or the wrong speed or "
+                                        "trajectory?)");
   }
   // Far longer than its trajectory: most likely a time column in the wrong unit (milliseconds
   // read as seconds make a run 1000 times too slow), which would score against the wrong clock.
   constexpr double kMaxLengthFactor = 20.0;
   if (span > kMaxLengthFactor * needed + 10.0) {
-    throw std::invalid_argument(x.where + ": " + prefix + ": the run in " + x.path + " lasts " + ShortNumber(span) +
-                                " s but its trajectory '" + run.trajectory + "' takes " + ShortNumber(needed) +
-                                " s at " + ShortNumber(run.speed) + " m/s, " + ShortNumber(span / needed) +
-                                " times as long; expected at most " + ShortNumber(kMaxLengthFactor) +
+    throw std::invalid_argument(lasts + ", " + ShortNumber(span / needed) + " times as long; expected at most " +
+                                ShortNumber(kMaxLengthFactor) +
                                 " times (is the time in seconds? a manifest's read.time, e.g. 't / 1000', converts it)");
   }
   return run;
