@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/eventhandler.h>
 
 namespace omnitune::common {
@@ -392,6 +393,12 @@ YAML::Node LoadYamlText(std::string_view text, const std::string& path, const st
     const std::string copy(text);
     root = YAML::Load(copy);
     RefuseASecondDocument(copy, path);
+  } catch (const YAML::DeepRecursion& e) {
+    // yaml-cpp stops at its own depth limit with the message "bad file"; say what it means.
+    throw std::invalid_argument(path + ":" + std::to_string(e.mark.line + 1) + ":" +
+                                std::to_string(e.mark.column + 1) + ": YAML nested deeper than " +
+                                std::to_string(kMaxDocumentDepth) + " levels (the reader gave up at level " +
+                                std::to_string(e.depth()) + "), expected a flatter " + what);
   } catch (const YAML::ParserException& e) {
     throw std::invalid_argument(path + ":" + std::to_string(e.mark.line + 1) + ":" +
                                 std::to_string(e.mark.column + 1) +

@@ -490,7 +490,11 @@ Dataset ParseManifest(std::string_view text, const std::string& path, const Mani
       std::error_code ec;
       const auto status = fs::status(x.path, ec);
       if (ec || !fs::exists(status)) {
-        Fail(path, e["file"], prefix + ".file", "log file '" + x.path + "' not found");
+        const std::string hint = x.file.front() == '~'
+                                     ? " (a leading '~' is not expanded to a home folder: relative paths start "
+                                       "at the manifest's folder)"
+                                     : "";
+        Fail(path, e["file"], prefix + ".file", "log file '" + x.path + "' not found" + hint);
       }
       if (fs::is_directory(status)) {
         Fail(path, e["file"], prefix + ".file", "'" + x.path + "' is a folder, expected a log file");

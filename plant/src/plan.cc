@@ -94,6 +94,11 @@ void CheckOutputName(const std::string& file, const Fail& fail) {
   if (normal == "." || normal.empty()) {
     fail("file", "'" + common::Excerpt(file) + "' names the output folder itself, expected a file name");
   }
+  if (file.front() == '~') {
+    // No shell reads the plan: "~/w.csv" would become a folder named "~" inside the output.
+    fail("file", "'" + common::Excerpt(file) + "' starts with '~', which is not expanded to a home folder; "
+                 "expected a path relative to the output folder");
+  }
   if (normal == "dataset.yaml") {
     fail("file", "'" + common::Excerpt(file) + "' is the manifest simulate writes, expected another name");
   }

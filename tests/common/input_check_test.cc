@@ -14,7 +14,9 @@
 namespace omnitune::common {
 namespace {
 
+using ::testing::AllOf;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 using omnitune::testing::ErrorOf;
 
@@ -96,6 +98,18 @@ TEST(LoadYamlText, AStrayCommaIsASyntaxErrorNotAnEndlessStreamOfEmptyDocuments) 
   EXPECT_NO_THROW((void)LoadYamlText("a: 1\n---\n---\n", "p.yaml", "plan"));
   EXPECT_EQ(ErrorOf([] { (void)LoadYamlText("a: 1\n---\nb: 2\n", "p.yaml", "plan"); }),
             "p.yaml:3:1: a second YAML document, expected one document per file (it would be ignored)");
+}
+
+TEST(LoadYamlText, NestingPastTheParsersLimitIsNamedWithItsPlace) {
+  // Deeper than yaml-cpp's own guard (which says only "bad file"), in flow and block style.
+  const std::string flow = "pose: " + std::string(100'000, '[') + std::string(100'000, ']') + "\n";
+  EXPECT_THAT(ErrorOf([&] { (void)LoadYamlText(flow, "c.yaml", "controller"); }),
+              AllOf(HasSubstr("c.yaml:1:"), HasSubstr("YAML nested deeper than 64 levels"),
+                    HasSubstr("expected a flatter controller"), Not(HasSubstr("bad file"))));
+  std::string block = "a:\n";
+  for (int i = 0; i < 1000; ++i) block += std::string(static_cast<std::size_t>(i), ' ') + "-\n";
+  EXPECT_THAT(ErrorOf([&] { (void)LoadYamlText(block, "p.yaml", "plan"); }),
+              AllOf(HasSubstr("p.yaml:"), HasSubstr("YAML nested deeper than 64 levels")));
 }
 
 TEST(CheckYamlDocument, RefusesKeysThatAreNotNames) {

@@ -199,6 +199,8 @@ INSTANTIATE_TEST_SUITE_P(
     Cases, BadInput,
     ::testing::Values(
         BadCase{"missing_file", "", Manifest(kExp), {"m.yaml:4:", "experiments[0].file", "not found"}},
+        BadCase{"home_tilde_file", HeaderLog(), Manifest("experiments:\n  - {kind: wheel_step, motion: v, file: ~/log.csv, input: u, output: y}\n"),
+                {"m.yaml:4:", "experiments[0].file", "not found (a leading '~' is not expanded"}},
         BadCase{"unknown_top_key", HeaderLog(), Manifest("colours: red\n" + kExp), {"m.yaml:3:1", "colours", "unknown key"}},
         BadCase{"unknown_experiment_key", HeaderLog(),
                 Manifest("experiments:\n  - {kind: wheel_step, motion: v, file: log.csv, input: u, output: y, speed: 3}\n"),

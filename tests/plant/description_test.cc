@@ -239,6 +239,9 @@ TEST(Plan, FileNamesTheOutputFolderOrRepeatsTheTrialNumber) {
   const TempDir tmp;
   EXPECT_THAT(PlanError(tmp, "file: a.csv", "file: ."),
               HasSubstr("experiments[0].file: '.' names the output folder itself, expected a file name"));
+  EXPECT_THAT(PlanError(tmp, "file: a.csv", "file: ~/w.csv"),
+              HasSubstr("experiments[0].file: '~/w.csv' starts with '~', which is not expanded to a home folder"));
+  EXPECT_THAT(PlanError(tmp, "file: a.csv", "file: '~'"), HasSubstr("starts with '~'"));
   WriteFile(tmp / "plan.yaml", ReplaceAll(kPlan, "file: dz_{n}.txt", "file: 't{n}/dz_{n}_{n}.txt'"));
   EXPECT_EQ(LoadPlan(tmp / "plan.yaml").experiments[1].FileOf(12), "t12/dz_12_12.txt");
 }
