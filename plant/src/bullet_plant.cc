@@ -107,6 +107,7 @@ class BulletPlant final : public Plant {
     for (std::size_t i = 0; i < n; ++i) motor_factor_[i] = factor();
     for (std::size_t i = 0; i < n; ++i) roller_factor_[i] = factor();
     ticks_per_rad_ = robot_.TicksPerWheelRev() / (2.0 * 3.14159265358979323846);
+    diverged_ = robot_.DivergedWheelSpeed();
     Reset(Pose2{});
   }
 
@@ -315,6 +316,7 @@ class BulletPlant final : public Plant {
       const int k = static_cast<int>(i);
       const double speed = RelativeSpeed(i);
       state_.wheel_speed[k] = speed;
+      if (!(std::fabs(speed) <= diverged_)) ThrowDiverged(robot_, state_.t, k, speed);
       if (integrate) {
         state_.wheel_angle[k] += speed * dt;
         state_.encoder_ticks[i] =
@@ -328,6 +330,7 @@ class BulletPlant final : public Plant {
   std::vector<double> motor_factor_, roller_factor_;
   std::vector<bool> wheel_stuck_, roller_stuck_;
   double ticks_per_rad_ = 0.0;
+  double diverged_ = 0.0;  // RobotDescription::DivergedWheelSpeed [rad/s]
   double theta_ = 0.0;
   PlantState state_;
 

@@ -29,6 +29,7 @@ class IdealPlant final : public Plant {
     const Eigen::Matrix3d Meff = M + robot_.AxleInertia() * G.transpose() * G;
     inv_mass_ = Meff.inverse();
     ticks_per_rad_ = robot_.TicksPerWheelRev() / (2.0 * 3.14159265358979323846);
+    diverged_ = robot_.DivergedWheelSpeed();
     Reset(Pose2{});
   }
 
@@ -66,6 +67,9 @@ class IdealPlant final : public Plant {
       state_.pose_W.y += dt * (std::sin(th) * q_[0] + std::cos(th) * q_[1]);
       state_.pose_W.theta += dt * q_[2];
       state_.wheel_speed = G * q_;
+      for (int i = 0; i < num_wheels(); ++i) {
+        if (!(std::fabs(state_.wheel_speed[i]) <= diverged_)) ThrowDiverged(robot_, state_.t, i, state_.wheel_speed[i]);
+      }
       state_.wheel_angle += dt * state_.wheel_speed;
       for (int i = 0; i < num_wheels(); ++i) {
         state_.encoder_ticks[static_cast<std::size_t>(i)] =
@@ -86,6 +90,7 @@ class IdealPlant final : public Plant {
   Eigen::Matrix3d mass_, inv_mass_;
   Eigen::Vector3d q_ = Eigen::Vector3d::Zero();
   double ticks_per_rad_ = 0.0;
+  double diverged_ = 0.0;  // RobotDescription::DivergedWheelSpeed [rad/s]
   PlantState state_;
 };
 

@@ -49,6 +49,26 @@ double RobotDescription::WheelGain() const noexcept {
                                             m.resistance * m.viscous_friction));
 }
 
+double RobotDescription::WheelTimeConstant() const noexcept {
+  const MotorParams& m = motor;
+  const double damping = m.torque_constant * m.back_emf_constant / m.resistance + m.viscous_friction;
+  return AxleInertia() / (gear_ratio * gear_ratio * damping);
+}
+
+double RobotDescription::DivergedWheelSpeed() const noexcept {
+  return 10.0 * supply_voltage / (motor.back_emf_constant * gear_ratio);
+}
+
+void ThrowDiverged(const RobotDescription& robot, double t, int wheel, double speed) {
+  throw std::invalid_argument(fmt::format(
+      "{}the simulation diverged at t = {:.4g} s: wheel {} {}, beyond 10 times its no-load speed ({:.4g} rad/s "
+      "at supply.voltage); expected a physically consistent robot (the motor constants, gearbox.ratio, the masses "
+      "and inertias, and physics.step for them)",
+      robot.path.empty() ? std::string() : robot.path + ": ", t, wheel + 1,
+      std::isfinite(speed) ? fmt::format("turns at {:.4g} rad/s", speed) : std::string("has no finite speed"),
+      robot.DivergedWheelSpeed() / 10.0));
+}
+
 int RobotDescription::StepsPerSample() const noexcept {
   return static_cast<int>(std::lround(sample_period / physics_step));
 }
@@ -91,26 +111,28 @@ void RobotDescription::Validate() const {
     const std::string w = "wheels[" + std::to_string(i) + "].";
     Check(std::isfinite(wheels[i].angle_deg), w + "angle", wheels[i].angle_deg,
           "a finite angle [deg]");
-    Check(wheels[i].distance > 0 && wheels[i].distance <= control::kMaxWheelDistance,
-          w + "distance", wheels[i].distance, "in (0, 10] m");
-    Check(wheels[i].diameter > 0 && wheels[i].diameter <= control::kMaxWheelDiameter,
-          w + "diameter", wheels[i].diameter, "in (0, 2] m");
+    Check(wheels[i].distance >= 0.01 && wheels[i].distance <= control::kMaxWheelDistance,
+          w + "distance", wheels[i].distance, "in [0.01, 10] m");
+    Check(wheels[i].diameter >= 0.005 && wheels[i].diameter <= control::kMaxWheelDiameter,
+          w + "diameter", wheels[i].diameter, "in [0.005, 2] m");
     Check(wheels[i].sign == 1.0 || wheels[i].sign == -1.0, w + "sign", wheels[i].sign, "+1 or -1");
   }
-  Check(wheel_mass > 0 && wheel_mass <= 100, "wheels.mass", wheel_mass, "in (0, 100] kg");
-  Check(wheel_inertia > 0 && wheel_inertia <= 10, "wheels.inertia", wheel_inertia, "in (0, 10] kg m^2");
-  Check(chassis_mass > 0 && chassis_mass <= 1e4, "chassis.mass", chassis_mass, "in (0, 10000] kg");
-  Check(chassis_yaw_inertia > 0 && chassis_yaw_inertia <= 1e4, "chassis.yaw_inertia", chassis_yaw_inertia,
-        "in (0, 10000] kg m^2");
-  Check(chassis_tilt_inertia > 0 && chassis_tilt_inertia <= 1e4, "chassis.tilt_inertia", chassis_tilt_inertia,
-        "in (0, 10000] kg m^2");
-  Check(com_height > 0 && com_height <= 5, "chassis.com_height", com_height, "in (0, 5] m");
-  Check(gear_ratio > 0 && gear_ratio <= 1e4, "gearbox.ratio", gear_ratio, "in (0, 10000]");
-  Check(motor.resistance > 0 && motor.resistance <= 1e3, "motor.resistance", motor.resistance, "in (0, 1000] ohm");
-  Check(motor.torque_constant > 0 && motor.torque_constant <= 100, "motor.torque_constant", motor.torque_constant,
-        "in (0, 100] N m/A");
-  Check(motor.back_emf_constant > 0 && motor.back_emf_constant <= 100, "motor.back_emf_constant",
-        motor.back_emf_constant, "in (0, 100] V s/rad");
+  // Lower bounds too: a mass of 1e-300 kg ran to exit 0 with a robot that never moved.
+  Check(wheel_mass >= 1e-3 && wheel_mass <= 100, "wheels.mass", wheel_mass, "in [0.001, 100] kg");
+  Check(wheel_inertia >= 1e-8 && wheel_inertia <= 10, "wheels.inertia", wheel_inertia, "in [1e-8, 10] kg m^2");
+  Check(chassis_mass >= 0.01 && chassis_mass <= 1e4, "chassis.mass", chassis_mass, "in [0.01, 10000] kg");
+  Check(chassis_yaw_inertia >= 1e-6 && chassis_yaw_inertia <= 1e4, "chassis.yaw_inertia", chassis_yaw_inertia,
+        "in [1e-6, 10000] kg m^2");
+  Check(chassis_tilt_inertia >= 1e-6 && chassis_tilt_inertia <= 1e4, "chassis.tilt_inertia", chassis_tilt_inertia,
+        "in [1e-6, 10000] kg m^2");
+  Check(com_height >= 1e-3 && com_height <= 5, "chassis.com_height", com_height, "in [0.001, 5] m");
+  Check(gear_ratio >= 0.1 && gear_ratio <= 1e4, "gearbox.ratio", gear_ratio, "in [0.1, 10000]");
+  Check(motor.resistance >= 1e-3 && motor.resistance <= 1e3, "motor.resistance", motor.resistance,
+        "in [0.001, 1000] ohm");
+  Check(motor.torque_constant >= 1e-4 && motor.torque_constant <= 100, "motor.torque_constant",
+        motor.torque_constant, "in [0.0001, 100] N m/A");
+  Check(motor.back_emf_constant >= 1e-4 && motor.back_emf_constant <= 100, "motor.back_emf_constant",
+        motor.back_emf_constant, "in [0.0001, 100] V s/rad");
   Check(motor.rotor_inertia >= 0 && motor.rotor_inertia <= 1, "motor.rotor_inertia", motor.rotor_inertia,
         "in [0, 1] kg m^2");
   Check(motor.viscous_friction >= 0 && motor.viscous_friction <= 100, "motor.viscous_friction",
@@ -121,7 +143,18 @@ void RobotDescription::Validate() const {
   Check(motor.static_friction >= motor.coulomb_friction, "motor.static_friction",
         motor.static_friction,
         ">= motor.coulomb_friction (" + Num(motor.coulomb_friction) + " N m)");
-  Check(supply_voltage > 0 && supply_voltage <= 1e3, "supply.voltage", supply_voltage, "in (0, 1000] V");
+  // Resistance 0.001 ohm or Kt = 100 N m/A, each within its range, made the explicit motor
+  // torque diverge to 9e18 encoder ticks with exit 0; viscous_friction 100 gave NaN speeds.
+  if (!(WheelTimeConstant() >= physics_step)) {
+    throw std::invalid_argument(fmt::format(
+        "motor: the wheel's time constant J / (N^2 (Kt Ke / R + b)) = {:.3g} s (axle inertia {:.3g} kg m^2, "
+        "gearbox.ratio {}, Kt {} N m/A, Ke {} V s/rad, resistance {} ohm, viscous_friction {} N m s/rad) is "
+        "shorter than physics.step = {} s, so the simulation would diverge; expected at least one physics step "
+        "(a finer physics.step, or the constants of a real motor)",
+        WheelTimeConstant(), AxleInertia(), gear_ratio, motor.torque_constant, motor.back_emf_constant,
+        motor.resistance, motor.viscous_friction, physics_step));
+  }
+  Check(supply_voltage >= 0.1 && supply_voltage <= 1e3, "supply.voltage", supply_voltage, "in [0.1, 1000] V");
   Check(pwm_max > 0 && pwm_max <= 1000000, "supply.pwm_max", pwm_max, "in [1, 1000000]");
   Check(vbatt_resolution >= 0 && vbatt_resolution <= 100, "supply.vbatt_resolution", vbatt_resolution,
         "in [0, 100] V");

@@ -335,7 +335,7 @@ TEST_F(PlanInput, RobotWithCollinearWheelsNamesFileAndKey) {
 
 TEST_F(PlanInput, RobotWithHugeWheelNamesFileAndKey) {
   WriteFile(dir / "robot.yaml", Replace(ReadFile(PaperRobotFile()), "diameter: 0.098566", "diameter: 1e300"));
-  ExpectBadInput(Simulate("a.csv", "b.csv", dir / "robot.yaml"), {dir / "robot.yaml", "diameter", "(0, 2] m"});
+  ExpectBadInput(Simulate("a.csv", "b.csv", dir / "robot.yaml"), {dir / "robot.yaml", "diameter", "[0.005, 2] m"});
   ExpectNoOutput();
 }
 

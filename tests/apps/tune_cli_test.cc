@@ -7,6 +7,9 @@
 #include <yaml-cpp/yaml.h>
 
 #include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "testing/cli_expect.h"
 #include "testing/test_util.h"
@@ -114,6 +117,22 @@ TEST_F(TuneCli, FailedMarginsExitOneAndWriteNothingUnlessForced) {
   r = Tune("--max-ms 1.05 --force");
   EXPECT_EQ(r.code, 1);
   EXPECT_TRUE(std::filesystem::exists(out));
+}
+
+// A saturation of 1e300 V, a nominal speed of 1e-300 m/s and an Ms bound of 1e300 were accepted
+// and written.
+TEST_F(TuneCli, AbsurdSaturationSpeedOrMsBoundIsRefusedWithItsRange) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--v-max 1e300", "--v-max: found 1e+300, expected a voltage in (0, 1000] V"},
+      {"--speeds 1e-300", "--speeds: found 1e-300, expected speeds in [0.001, 100] m/s"},
+      {"--max-ms 1e300", "--max-ms: found 1e+300, expected a bound in (1, 100]"},
+      {"--max-ms 1", "expected a bound in (1, 100]"}};
+  for (const auto& [args, message] : cases) {
+    const CliResult r = Tune(args);
+    EXPECT_EQ(r.code, 2) << args << r.err;
+    EXPECT_TRUE(Has(r.err, message)) << args << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out)) << args;
+  }
 }
 
 TEST_F(TuneCli, FastSettlingTimeIsUnstableAtTheSpreadCorners) {

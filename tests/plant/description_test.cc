@@ -135,15 +135,15 @@ TEST(RobotDescription, AbsurdPhysicalValuesAreRefusedWithTheirRange) {
       {"friction: 0.8 ", "friction: 1e12 "},
   };
   const std::vector<std::string> expected = {
-      "chassis.mass = 1e+300, expected in (0, 10000] kg",
-      "wheels.mass = 1000000000, expected in (0, 100] kg",
-      "chassis.yaw_inertia = 1e+300, expected in (0, 10000] kg m^2",
-      "gearbox.ratio = 1000000000, expected in (0, 10000]",
-      "motor.resistance = 1e+300, expected in (0, 1000] ohm",
-      "motor.torque_constant = 1000000, expected in (0, 100] N m/A",
+      "chassis.mass = 1e+300, expected in [0.01, 10000] kg",
+      "wheels.mass = 1000000000, expected in [0.001, 100] kg",
+      "chassis.yaw_inertia = 1e+300, expected in [1e-6, 10000] kg m^2",
+      "gearbox.ratio = 1000000000, expected in [0.1, 10000]",
+      "motor.resistance = 1e+300, expected in [0.001, 1000] ohm",
+      "motor.torque_constant = 1000000, expected in [0.0001, 100] N m/A",
       "motor.rotor_inertia = 50, expected in [0, 1] kg m^2",
       "motor.static_friction = 1000000000, expected in [0, 1000] N m",
-      "supply.voltage = 1000000000, expected in (0, 1000] V",
+      "supply.voltage = 1000000000, expected in [0.1, 1000] V",
       "supply.pwm_max = 2000000000, expected in [1, 1000000]",
       "encoder.pulses_per_rev = 2000000000, expected in [1, 10000000]",
       "floor.friction = 1e+12, expected in (0, 10]",
@@ -155,6 +155,29 @@ TEST(RobotDescription, AbsurdPhysicalValuesAreRefusedWithTheirRange) {
   }
 }
 
+// A mass, an inertia, a gear ratio or a motor constant of 1e-300 was accepted: the simulation ran to
+// exit 0 and logged a robot that never moved. Each has a physically sensible lower bound.
+TEST(RobotDescription, VanishingPhysicalValuesAreRefusedWithTheirRange) {
+  const TempDir tmp;
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"  mass: 25.0 ", "chassis.mass = 1e-300, expected in [0.01, 10000] kg"},
+      {"mass: 0.4 ", "wheels.mass = 1e-300, expected in [0.001, 100] kg"},
+      {"inertia: 6.0e-4", "wheels.inertia = 1e-300, expected in [1e-8, 10] kg m^2"},
+      {"tilt_inertia: 0.6", "chassis.tilt_inertia = 1e-300, expected in [1e-6, 10000] kg m^2"},
+      {"com_height: 0.1", "chassis.com_height = 1e-300, expected in [0.001, 5] m"},
+      {"ratio: 12", "gearbox.ratio = 1e-300, expected in [0.1, 10000]"},
+      {"resistance: 0.6706", "motor.resistance = 1e-300, expected in [0.001, 1000] ohm"},
+      {"back_emf_constant: 0.027779", "motor.back_emf_constant = 1e-300, expected in [0.0001, 100] V s/rad"},
+      {"voltage: 28.2", "supply.voltage = 1e-300, expected in [0.1, 1000] V"},
+      {"diameter: 0.098566", "diameter = 1e-300, expected in [0.005, 2] m"},
+  };
+  for (const auto& [key, message] : cases) {
+    const std::string name = key.substr(0, key.find(':') + 1);
+    const std::string error = LoadError(tmp, key, name + " 1e-300");
+    EXPECT_THAT(error, HasSubstr(message)) << key;
+  }
+}
+
 TEST(RobotDescription, ValidateNamesTheField) {
   RobotDescription d = Default5dpoRobot();
   d.wheel_mass = -1;
@@ -162,7 +185,7 @@ TEST(RobotDescription, ValidateNamesTheField) {
     d.Validate();
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("wheels.mass = -1, expected in (0, 100] kg"));
+    EXPECT_THAT(e.what(), HasSubstr("wheels.mass = -1, expected in [0.001, 100] kg"));
   }
 }
 
@@ -308,7 +331,7 @@ TEST(RobotDescription, RangeMessagesNameTheLineOfTheValue) {
     FAIL() << "accepted a gear ratio of 1e9";
   } catch (const std::invalid_argument& e) {
     EXPECT_THAT(e.what(), HasSubstr("r.yaml:" + std::to_string(line) + ":" + std::to_string(column) +
-                                    ": gearbox.ratio = 1000000000, expected in (0, 10000]"));
+                                    ": gearbox.ratio = 1000000000, expected in [0.1, 10000]"));
   }
 }
 

@@ -1,10 +1,13 @@
 // The tuning pipeline on the paper's fixtures, the controller document's writers and strict
 // reader, the readers of models.json / deadzone.json, and the export formats.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <limits>
+#include <string>
+#include <utility>
 
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/tuning/export.h"
@@ -18,6 +21,7 @@
 namespace omnitune::tuning {
 namespace {
 
+using ::testing::HasSubstr;
 using omnitune::testing::kPaperDeadzoneJson;
 using omnitune::testing::kPaperModelsJson;
 using omnitune::testing::ErrorOf;
@@ -133,6 +137,22 @@ TEST(ControllerConfigReader, RangeMessagesNameTheLineOfTheValue) {
   EXPECT_EQ(error("K: 2.7374", "K: -2.7374").rfind("c.yaml:3:17: wheel_pi.K: found -2.7374", 0), 0U);
   EXPECT_EQ(error("Kc: 5.4176", "Kc: 1e300").rfind("c.yaml:8:33: pose.v.Kc: found 1e+300", 0), 0U);
   EXPECT_EQ(error("V0: 1.3030", "V0: 1e9").rfind("c.yaml:4:18: dead_zone.V0: found 1000000000 V", 0), 0U);
+  // A saturation of 1e300 V, a nominal speed of 1e-300 m/s and an Ms bound of 1e300 were read.
+  EXPECT_EQ(error("v_max: 24.0", "v_max: 1e300"),
+            "c.yaml:3:107: wheel_pi.v_max: found 1e+300, expected a value in (0, 1000] V");
+  EXPECT_THAT(error("time_window: 0.40}", "time_window: 0.40, window_sizes: [{speed: 1e-300, M: 3}]}"),
+              HasSubstr("feedforward.window_sizes[0].speed: found 1e-300, expected a value in [0.001, 100] m/s"));
+}
+
+TEST_F(Fixture, AnMsBoundOutsideItsRangeIsRefused) {
+  ControllerConfig c = Run().config;
+  const std::pair<double, const char*> cases[] = {{1e300, "1e+300"}, {1.0, "1"}, {0.5, "0.5"}};
+  for (const auto& [bound, shown] : cases) {
+    c.margins->max_ms = bound;
+    EXPECT_THAT(ErrorOf([&] { (void)ParseControllerConfig(WriteControllerYaml(c), "c.yaml"); }),
+                HasSubstr(std::string("margins.max_ms: found ") + shown + ", expected a value in (1, 100]"))
+        << shown;
+  }
 }
 
 TEST_F(Fixture, InfiniteMarginsRoundTrip) {

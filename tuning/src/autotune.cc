@@ -1,5 +1,6 @@
 #include "omnitune/tuning/autotune.h"
 
+#include <fmt/format.h>
 #include <nlopt.hpp>
 
 #include <algorithm>
@@ -27,7 +28,10 @@ void AutotuneOptions::Validate() const {
   if (max_evaluations <= 0) throw std::invalid_argument("autotune: --max-evaluations must be > 0");
   if (!(xtol_rel > 0.0)) throw std::invalid_argument("autotune: xtol_rel must be > 0");
   if (!(max_lead > 0.0 && max_lead <= 1.0)) throw std::invalid_argument("autotune: --max-lead must be in (0, 1] s");
-  if (!(max_ms == 0.0 || max_ms > 1.0)) throw std::invalid_argument("autotune: --max-ms must be > 1 (or 0)");
+  if (!(max_ms == 0.0 || (max_ms > 1.0 && max_ms <= 100.0))) {
+    throw std::invalid_argument(fmt::format("autotune: --max-ms: found {}, expected a bound in (1, 100] (or 0: the "
+                                            "controller's margins.max_ms)", max_ms));
+  }
   if (!(max_saturation > 0.0 && max_saturation <= 1.0)) {
     throw std::invalid_argument("autotune: --max-saturation must be in (0, 1]");
   }

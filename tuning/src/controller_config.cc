@@ -330,13 +330,15 @@ void ValidateControllerConfig(const ControllerConfig& c) {
   within(c.wheel_pi.L, 0.0, false, 10.0, "wheel_pi.L", "s");
   within(c.wheel_pi.tau_cl, 0.0, true, 100.0, "wheel_pi.tau_cl", "s");
   within(c.wheel_pi.Ti, 0.0, true, 1000.0, "wheel_pi.Ti", "s");
+  within(c.wheel_pi.v_max, 0.0, true, 1000.0, "wheel_pi.v_max", "V");
+  if (c.margins) within(c.margins->max_ms, 1.0, true, 100.0, "margins.max_ms", "(peak sensitivity, >= 1 always)");
   if (!c.has_pose) return;  // the rest is the pose loop's
   within(c.pose.settling_time, 0.0, true, 100.0, "pose.settling_time", "s");
   within(c.feedforward.time_window, 0.0, true, 10.0, "feedforward.time_window", "s");
   within(c.feedforward.point_spacing, 1e-4, false, 10.0, "feedforward.point_spacing", "m");
   within(c.runtime.trajectory_dt, 1e-4, false, 10.0, "runtime.trajectory_dt", "s");
   for (std::size_t i = 0; i < c.feedforward.window_sizes.size(); ++i) {
-    within(c.feedforward.window_sizes[i].speed, 0.0, true, 100.0,
+    within(c.feedforward.window_sizes[i].speed, 1e-3, false, 100.0,
            fmt::format("feedforward.window_sizes[{}].speed", i), "m/s");
   }
   for (std::size_t i = 0; i < c.feedforward.window_sizes.size(); ++i) {

@@ -184,14 +184,21 @@ void TuneOptions::Validate() const {
   if (!(wheel_period >= 1e-4 && wheel_period <= 10.0)) {
     throw std::invalid_argument(fmt::format("--wheel-period: found {}, expected a period in [0.0001, 10] s", wheel_period));
   }
-  if (!std::isfinite(v_max) || v_max <= 0.0) throw std::invalid_argument(fmt::format("--v-max: found {}, expected > 0 V", v_max));
+  if (!(v_max > 0.0 && v_max <= 1000.0)) {
+    throw std::invalid_argument(fmt::format("--v-max: found {}, expected a voltage in (0, 1000] V", v_max));
+  }
+  for (double s : speeds) {
+    if (!(s >= 1e-3 && s <= 100.0)) {
+      throw std::invalid_argument(fmt::format("--speeds: found {}, expected speeds in [0.001, 100] m/s", s));
+    }
+  }
   if (!IsFeedforwardMode(feedforward_mode)) {
     throw std::invalid_argument("--feedforward: found '" + feedforward_mode + "', expected full, velocity, none or paper");
   }
   for (double s : speeds) (void)FutureWindowSize(time_window, s, point_spacing);
   (void)FutureWindowSize(time_window, 1.0, point_spacing);
-  if (!std::isfinite(max_ms) || max_ms <= 1.0) {
-    throw std::invalid_argument(fmt::format("--max-ms: found {}, expected a bound > 1 (Ms >= 1 always)", max_ms));
+  if (!(max_ms > 1.0 && max_ms <= 100.0)) {
+    throw std::invalid_argument(fmt::format("--max-ms: found {}, expected a bound in (1, 100] (Ms >= 1 always)", max_ms));
   }
 }
 

@@ -108,6 +108,15 @@ struct RobotDescription {
   [[nodiscard]] double AxleInertia() const noexcept;
   /// Steady-state gain [rad/s/V] of a free wheel: Kt / (N (Kt Ke + R b)).
   [[nodiscard]] double WheelGain() const noexcept;
+  /// Time constant [s] with which a free wheel's speed settles under the motor's back-EMF and
+  /// resistance and its viscous friction: AxleInertia() / (N^2 (Kt Ke / R + b)). The plants
+  /// integrate the motor torque explicitly,
+  /// so a physics step much longer than this diverges; Validate requires at least one step.
+  [[nodiscard]] double WheelTimeConstant() const noexcept;
+  /// A wheel speed [rad/s] no sound simulation reaches: 10 times the no-load speed at the full
+  /// supply, 10 V / (Ke N). Past it (or at a speed that is not finite) the plants stop with
+  /// ThrowDiverged.
+  [[nodiscard]] double DivergedWheelSpeed() const noexcept;
   /// Physics steps per sample period.
   [[nodiscard]] int StepsPerSample() const noexcept;
   /// The Bullet plant's cost per simulated second relative to the default physics (a 0.002 s
@@ -136,6 +145,10 @@ struct RobotDescription {
 /// The description as an omnitune-robot/1 YAML document (every key written; LoadRobot reads it
 /// back to the same values).
 [[nodiscard]] std::string WriteRobotYaml(const RobotDescription& robot);
+
+/// Throws std::invalid_argument: the simulation of `robot` diverged at time `t` [s], wheel `wheel`
+/// (0-based) turning at `speed` [rad/s]; names the robot's file and the keys that make it so.
+[[noreturn]] void ThrowDiverged(const RobotDescription& robot, double t, int wheel, double speed);
 
 /// The calibrated 5DPO MSL robot (the content of plant/robots/5dpo-msl.yaml).
 [[nodiscard]] RobotDescription Default5dpoRobot();
