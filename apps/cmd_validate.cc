@@ -381,6 +381,10 @@ void RegisterValidate(CLI::App& app, Registry& reg) {
   sub->add_option("-o,--output", o->output, "Validation report (omnitune-validation/1 JSON)");
   AddValidateOptions(sub, *o);
   reg.Add(sub, [o, &reg]() -> int {
+    // -1 is "no replay"; -7 ran the whole Monte-Carlo as if none had been asked for.
+    if (o->mc.replay < -1) {
+      throw std::invalid_argument(fmt::format("--replay: found {}, expected a sample index >= 0", o->mc.replay));
+    }
     Loaded l = Load(*o);
     if (o->mc.samples > 0) {
       if (!o->windows.empty() || o->compare_paper || !o->record.empty()) {

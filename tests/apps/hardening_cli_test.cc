@@ -397,6 +397,7 @@ TEST(NumericOptions, NanAndWholeNumbersOutOfRangeAreRefused) {
     EXPECT_FALSE(fs::exists(dir / "r.json"));
   }
   ExpectBadInput(RunCli(validate + "--samples 4 --min-pass-share nan"), {"--min-pass-share", "not NaN"});
+  ExpectBadInput(RunCli(validate + "--samples 4 --replay -7"), {"--replay: found -7, expected a sample index >= 0"});
 }
 
 // A trajectory, speed or window given twice would run and count the same cases twice.
@@ -417,6 +418,28 @@ TEST(ListOptions, AValueGivenTwiceIsRefused) {
     SCOPED_TRACE(x.args);
     ExpectBadInput(RunCli(x.args + " -o " + Quote(dir / "r.json")), {x.expected, "expected each value once"});
     EXPECT_FALSE(fs::exists(dir / "r.json"));
+  }
+}
+
+// autotune searched a time window up to 1e300 s, ran 10^9 evaluations if NLopt let it, and clamped
+// a lead start outside [0, --max-lead] without a word.
+TEST(AutotuneOptions, BoundsOfTheSearchAreChecked) {
+  TempDir dir;
+  WriteFile(dir / "c.yaml", kPaperControllerYaml);
+  const std::string autotune = "autotune --controller " + Quote(dir / "c.yaml") + " --plant ideal --trajectory square ";
+  const struct {
+    std::string args, expected;
+  } cases[] = {
+      {"--min-window 1e-300 --max-window 1e300", "expected time windows within [0.001, 10] s"},
+      {"--max-window 11", "--max-window 11 s"},
+      {"--max-evaluations 1000000000", "--max-evaluations: found 1000000000, expected 1 to 10000"},
+      {"--search-lead --lead-start 1e9", "--lead-start: found 1000000000 s, expected a lead in [0, 0.4] s"},
+      {"--search-lead --lead-start -5", "--lead-start: found -5 s"},
+  };
+  for (const auto& x : cases) {
+    SCOPED_TRACE(x.args);
+    ExpectBadInput(RunCli(autotune + x.args + " -o " + Quote(dir / "t.yaml")), {x.expected});
+    EXPECT_FALSE(fs::exists(dir / "t.yaml"));
   }
 }
 

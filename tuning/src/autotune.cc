@@ -25,9 +25,22 @@ void AutotuneOptions::Validate() const {
   if (!(min_window > 0.0) || !(max_window > min_window)) {
     throw std::invalid_argument("autotune: window bounds must satisfy 0 < --min-window < --max-window");
   }
-  if (max_evaluations <= 0) throw std::invalid_argument("autotune: --max-evaluations must be > 0");
+  // The controller's feedforward.time_window is in (0, 10] s; 1e300 s was searched.
+  if (!(min_window >= 1e-3 && max_window <= 10.0)) {
+    throw std::invalid_argument(fmt::format("autotune: --min-window {} s, --max-window {} s: expected time windows "
+                                            "within [0.001, 10] s", min_window, max_window));
+  }
+  if (max_evaluations <= 0 || max_evaluations > 10000) {
+    throw std::invalid_argument(fmt::format("autotune: --max-evaluations: found {}, expected 1 to 10000",
+                                            max_evaluations));
+  }
   if (!(xtol_rel > 0.0)) throw std::invalid_argument("autotune: xtol_rel must be > 0");
   if (!(max_lead > 0.0 && max_lead <= 1.0)) throw std::invalid_argument("autotune: --max-lead must be in (0, 1] s");
+  // A start outside the search's bounds was clamped to them without a word.
+  if (!(lead_start == -1.0 || (lead_start >= 0.0 && lead_start <= max_lead))) {
+    throw std::invalid_argument(fmt::format("autotune: --lead-start: found {} s, expected a lead in [0, {}] s "
+                                            "(--max-lead) or -1 (the default)", lead_start, max_lead));
+  }
   if (!(max_ms == 0.0 || (max_ms > 1.0 && max_ms <= 100.0))) {
     throw std::invalid_argument(fmt::format("autotune: --max-ms: found {}, expected a bound in (1, 100] (or 0: the "
                                             "controller's margins.max_ms)", max_ms));
