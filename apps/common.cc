@@ -325,7 +325,14 @@ void WriteTree(const std::string& root, const std::vector<std::pair<std::string,
         throw std::invalid_argument(path.string() + ": '" + dir.string() +
                                     "' is a file, expected a folder");
       }
-      if (dir == fs::path(root) || dir == dir.parent_path()) break;
+      if (dir == fs::path(root) || dir == dir.parent_path()) break;  // the output folder itself may be a link
+      // A link inside the output folder (sub -> /elsewhere) had a log written outside it.
+      if (fs::is_symlink(dir, ec)) {
+        throw std::invalid_argument(path.string() + ": '" + dir.string() + "' is a symbolic link (to '" +
+                                    fs::read_symlink(dir, ec).string() +
+                                    "'); a log written through it would land outside the output folder, "
+                                    "expected a real folder inside it");
+      }
     }
   }
   std::vector<fs::path> created;  // new files and folders, in creation order

@@ -367,6 +367,12 @@ SimulatedDataset SimulatePlan(const RobotDescription& robot, const Plan& plan, P
             robot.supply_voltage));
       }
     };
+    // A level held for 1e-9 s ran to exit 0: the log holds no sample of it.
+    if (e.hold < robot.sample_period) {
+      throw std::invalid_argument(fmt::format(
+          "{}hold: found {} s, expected at least one sample period of {} ({} s, encoder.sample_period)", at, e.hold,
+          robot_label.empty() ? "robot '" + robot.name + "'" : robot_label, robot.sample_period));
+    }
     if (e.kind == PlanKind::kWheelStep) {
       for (std::size_t j = 0; j < e.levels.size(); ++j) above(e.levels[j], "levels[" + std::to_string(j) + "]");
     } else if (e.kind == PlanKind::kDeadzone) {

@@ -315,6 +315,17 @@ TEST_F(PlanInput, LogOutsideTheOutputFolderIsRefused) {
   ExpectNoOutput();
 }
 
+// An output folder holding a link to a folder elsewhere (out/sub -> ../elsewhere): a log named
+// sub/a.csv was written outside the output folder, with exit 0.
+TEST_F(PlanInput, LogThroughALinkInsideTheOutputFolderIsRefused) {
+  fs::create_directories(dir / "out");
+  fs::create_directories(dir / "elsewhere");
+  fs::create_directory_symlink(dir / "elsewhere", dir / "out/sub");
+  ExpectBadInput(Simulate("a.csv", "sub/b.csv"), {"out/sub' is a symbolic link", "would land outside the output folder"});
+  EXPECT_TRUE(fs::is_empty(dir / "elsewhere"));
+  EXPECT_FALSE(fs::exists(dir / "out/a.csv"));
+}
+
 TEST_F(PlanInput, LogNamedLikeTheManifestIsRefused) {
   ExpectBadInput(Simulate("dataset.yaml", "b.csv"), {"experiments[0].file", "manifest"});
   ExpectBadInput(Simulate("./dataset.yaml", "b.csv"), {"experiments[0].file"});

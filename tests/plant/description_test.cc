@@ -288,6 +288,14 @@ TEST(Plan, LevelsAreBoundedByThePlanAndByTheSupply) {
   WriteFile(tmp / "plan.yaml", ReplaceAll(kPlan, "stop: 2.0", "stop: 30.0"));
   EXPECT_THROW((void)SimulatePlan(robot, LoadPlan(tmp / "plan.yaml"), PlantKind::kIdeal, "", ""),
                std::invalid_argument);
+  WriteFile(tmp / "plan.yaml", ReplaceAll(kPlan, "hold: 1.0", "hold: 1e-9"));
+  try {
+    (void)SimulatePlan(robot, LoadPlan(tmp / "plan.yaml"), PlantKind::kIdeal, "r.yaml", "plan.yaml");
+    FAIL() << "a level held for 1e-9 s ran";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("experiments[0].hold: found 1e-09 s, expected at least one sample period of "
+                                    "r.yaml (0.01 s, encoder.sample_period)"));
+  }
 }
 
 }  // namespace
