@@ -243,8 +243,14 @@ void RequireRegularFile(const std::string& path, const std::string& what) {
   throw std::invalid_argument(name + ": is " + std::string(kind) + ", expected a regular file (the " + what + ")");
 }
 
-std::string ReadTextFile(const std::string& path, const std::string& what) {
+std::string ReadTextFile(const std::string& path, const std::string& what, std::uintmax_t max_bytes) {
   RequireRegularFile(path, what);
+  std::error_code size_error;
+  const std::uintmax_t size = std::filesystem::file_size(path, size_error);
+  if (!size_error && size > max_bytes) {
+    throw std::invalid_argument(path + ": " + std::to_string(size) + " bytes, expected a " + what + " of at most " +
+                                std::to_string(max_bytes >> 20) + " MB (is it the right file?)");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::invalid_argument(path + ": " + what + " not found or not readable");
   std::ostringstream text;
@@ -460,7 +466,8 @@ nlohmann::json ReadJsonFile(const std::string& path) {
   if (!std::filesystem::exists(path, ec)) throw std::invalid_argument(path + ": cannot open file");
   // Read whole first: a read error (EIO from /proc/self/mem) is then a located message, where
   // parsing the stream let the stream buffer's exception escape.
-  return ParseJsonText(ReadTextFile(path, "JSON document"), path);
+  // Shard documents of a large Monte-Carlo run are bigger than a configuration: 1 GB.
+  return ParseJsonText(ReadTextFile(path, "JSON document", std::uintmax_t{1} << 30), path);
 }
 
 std::string Describe(const nlohmann::json& value) {

@@ -4,12 +4,15 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 
 #include "testing/error_of.h"
+#include "testing/test_util.h"
 
 namespace omnitune::common {
 namespace {
@@ -110,6 +113,19 @@ TEST(LoadYamlText, NestingPastTheParsersLimitIsNamedWithItsPlace) {
   for (int i = 0; i < 1000; ++i) block += std::string(static_cast<std::size_t>(i), ' ') + "-\n";
   EXPECT_THAT(ErrorOf([&] { (void)LoadYamlText(block, "p.yaml", "plan"); }),
               AllOf(HasSubstr("p.yaml:"), HasSubstr("YAML nested deeper than 64 levels")));
+}
+
+// A 167 MB models.json was parsed by tune for half a minute: documents are bounded in size.
+TEST(ReadTextFile, ADocumentLargerThanItsBoundIsRefusedBeforeReading) {
+  const omnitune::testing::TempDir dir;
+  const std::string big = dir / "models.json";
+  { std::ofstream(big) << "{}"; }
+  std::filesystem::resize_file(big, kMaxDocumentBytes + 1);  // sparse: nothing is written
+  EXPECT_EQ(ErrorOf([&] { (void)ReadTextFile(big, "models file"); }),
+            big + ": 67108865 bytes, expected a models file of at most 64 MB (is it the right file?)");
+  EXPECT_THAT(ErrorOf([&] { (void)ReadTextFile(big, "plan", 1 << 20); }), HasSubstr("expected a plan of at most 1 MB"));
+  std::filesystem::resize_file(big, 2);
+  EXPECT_EQ(ReadTextFile(big, "models file"), "{}");
 }
 
 TEST(CheckYamlDocument, RefusesKeysThatAreNotNames) {

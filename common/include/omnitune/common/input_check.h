@@ -11,6 +11,7 @@
 
 #include <cstddef>
 #include <istream>
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -73,8 +74,11 @@ void NoteInputFile(const std::string& path);
 
 /// The whole content of a file. Throws std::invalid_argument "<path>: ..." for what
 /// RequireRegularFile refuses, a file that cannot be opened (the message says "<what> not found
-/// or not readable") or a read error.
-[[nodiscard]] std::string ReadTextFile(const std::string& path, const std::string& what);
+/// or not readable"), a read error, or a file larger than `max_bytes` (a configuration or models
+/// document is kilobytes; a 167 MB models.json was parsed for half a minute).
+inline constexpr std::uintmax_t kMaxDocumentBytes = std::uintmax_t{64} << 20;
+[[nodiscard]] std::string ReadTextFile(const std::string& path, const std::string& what,
+                                       std::uintmax_t max_bytes = kMaxDocumentBytes);
 
 /// Parses YAML text and checks it with CheckYamlDocument; syntax errors carry the position, and
 /// so does a second document (yaml-cpp's Load would drop it silently), which is refused.
