@@ -5,33 +5,25 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <functional>
 #include <memory>
 #include <stdexcept>
 #include <string>
 
 #include "omnitune/plant/plant.h"
 #include "omnitune/plant/robot.h"
+#include "testing/error_of.h"
 
 namespace omnitune::plant {
 namespace {
 
 using ::testing::HasSubstr;
+using omnitune::testing::ErrorOf;
 
 RobotDescription StiffMotor() {
   RobotDescription robot = Default5dpoRobot();
   robot.path = "stiff.yaml";
   robot.motor.resistance = 1e-3;  // J / (N^2 Kt Ke / R) = 2.4e-5 s against a 0.002 s step
   return robot;
-}
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST(Divergence, TheDescriptionRefusesAMotorFasterThanThePhysicsStep) {
@@ -44,7 +36,7 @@ TEST(Divergence, TheDescriptionRefusesAMotorFasterThanThePhysicsStep) {
               HasSubstr("motor: the wheel's time constant J / (N^2 (Kt Ke / R + b)) = 2.35e-05 s"));
   RobotDescription finer = StiffMotor();
   finer.physics_step = 1e-5;  // the same motor with a step shorter than its time constant
-  EXPECT_EQ(ErrorOf([&] { finer.Validate(); }), "");
+  EXPECT_EQ(ErrorOf([&] { finer.Validate(); }), "(no error)");
 }
 
 // A yaw/tilt inertia ratio Bullet cannot integrate, every value within its range: the plant
@@ -53,7 +45,7 @@ TEST(Divergence, ABulletRunThatDivergesStopsWithTheWheelAndTime) {
   RobotDescription robot = Default5dpoRobot();
   robot.path = "tilt.yaml";
   robot.chassis_tilt_inertia = 1e-6;
-  ASSERT_EQ(ErrorOf([&] { robot.Validate(); }), "");
+  ASSERT_EQ(ErrorOf([&] { robot.Validate(); }), "(no error)");
   std::unique_ptr<Plant> plant = MakeBulletPlant(robot, 1);
   const std::string error = ErrorOf([&] {
     for (int k = 0; k < 100; ++k) plant->Step(control::WheelVector::Constant(3, 5.0), 0.01);
