@@ -15,6 +15,7 @@
 #include <cerrno>
 #include <exception>
 #include <cstdio>
+#include <cstring>
 #include <mutex>
 #include <limits>
 #include <filesystem>
@@ -78,23 +79,101 @@ void RefuseWritingOverAnInput(const std::string& path) {
                               "'); writing it would destroy what was read, expected another output file");
 }
 
-void WriteFileAtomic(const std::string& path, const std::string& content) {
-  const fs::path target(path);
+namespace {
+
+// The number N when `path` names one of this process's own descriptors: /dev/stdout,
+// /dev/fd/N, /proc/self/fd/N, or a link that ends at one; else -1. The chain is followed link
+// by link and stopped at the descriptor folder, whose entries are links to whatever the
+// descriptor holds (a file, a pipe, a socket, a deleted file).
+int OwnDescriptor(const fs::path& path) {
+  std::error_code ec;
+  const fs::path own = fs::canonical("/proc/self/fd", ec);
+  if (ec) return -1;
+  fs::path p = path;
+  for (int hop = 0; hop <= 40; ++hop) {
+    const fs::path parent = fs::weakly_canonical(p.has_parent_path() ? p.parent_path() : fs::path("."), ec);
+    const std::string leaf = p.filename().string();
+    if (!ec && parent == own && !leaf.empty() && leaf.size() <= 9 &&
+        std::all_of(leaf.begin(), leaf.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+      return std::stoi(leaf);
+    }
+    if (!fs::is_symlink(fs::symlink_status(p, ec))) return -1;
+    const fs::path to = fs::read_symlink(p, ec);
+    if (ec) return -1;
+    p = to.is_absolute() ? to : p.parent_path() / to;
+  }
+  return -1;
+}
+
+// Written where the descriptor points, at its offset, the way a shell redirection writes:
+// `-o /dev/stdout >result.yaml` renamed a temporary file over /dev/stdout (as root, the system's
+// /dev/stdout became a regular file and the output never reached result.yaml), and
+// `>>log` must append, not replace.
+void WriteDescriptor(const std::string& path, int fd, const std::string& content) {
+  const std::string name = common::Excerpt(path, 200);
+  if (::fcntl(fd, F_GETFL) < 0) {
+    throw std::invalid_argument(name + ": descriptor " + std::to_string(fd) +
+                                " is not open, expected a writable output");
+  }
+  if (fd == STDOUT_FILENO) {  // after what was printed before
+    std::cout.flush();
+    std::fflush(stdout);
+  }
+  if (!WriteAll(fd, content)) {
+    throw std::invalid_argument(name + ": write failed on descriptor " + std::to_string(fd) +
+                                " (a full device, a closed pipe or a read-only descriptor)");
+  }
+}
+
+// The file a chain of symbolic links ends at (the path itself when it is not a link); a chain
+// that loops or is longer than the system's own limit (40) is refused.
+fs::path FollowLinks(const std::string& path) {
+  fs::path p = path;
+  std::error_code ec;
+  for (int hop = 0; fs::is_symlink(fs::symlink_status(p, ec)); ++hop) {
+    const fs::path to = fs::read_symlink(p, ec);
+    if (hop == 40 || ec) {
+      throw std::invalid_argument(common::Excerpt(path, 200) +
+                                  ": a chain of symbolic links that loops or is longer than 40, expected a link "
+                                  "that ends at a file");
+    }
+    p = to.is_absolute() ? to : p.parent_path() / to;
+    common::CheckPath(p.string(), "the target of the link '" + common::Excerpt(path, 200) + "'");
+  }
+  return p;
+}
+
+}  // namespace
+
+void WriteFileAtomic(const std::string& path, const std::string& content, LinkAtTarget link) {
+  if (const int fd = OwnDescriptor(path); fd >= 0 && link == LinkAtTarget::kWriteThrough) {
+    RefuseWritingOverAnInput(path);
+    return WriteDescriptor(path, fd, content);
+  }
+  // A link named by -o (current.yaml -> versions/v3.yaml) is written through, as a shell
+  // redirection would: the file it names gets the new content and the link stays.
+  const fs::path target = link == LinkAtTarget::kWriteThrough ? FollowLinks(path) : fs::path(path);
+  const std::string shown = target == fs::path(path)
+                                ? path
+                                : path + " (a link to '" + common::Excerpt(target.string(), 200) + "')";
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   if (!fs::is_directory(dir)) {
-    throw std::invalid_argument(path + ": cannot write, folder '" + dir.string() + "' does not exist");
+    throw std::invalid_argument(shown + ": cannot write, folder '" + dir.string() + "' does not exist");
   }
-  RefuseWritingOverAnInput(path);
+  RefuseWritingOverAnInput(target.string());
   {
     std::error_code ec;
-    const fs::file_status status = fs::status(target, ec);
-    if (fs::exists(status) && !fs::is_regular_file(status)) return WriteSpecialFile(path, status, content);
+    const fs::file_status status =
+        link == LinkAtTarget::kWriteThrough ? fs::status(target, ec) : fs::symlink_status(target, ec);
+    if (fs::exists(status) && !fs::is_regular_file(status) && !fs::is_symlink(status)) {
+      return WriteSpecialFile(target.string(), status, content);
+    }
   }
   std::random_device rd;
   const fs::path tmp = dir / ("." + target.filename().string() + ".tmp" + std::to_string(rd()));
   {
     const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) throw std::invalid_argument(path + ": cannot write (permission denied?)");
+    if (fd < 0) throw std::invalid_argument(shown + ": cannot write (permission denied?)");
     bool ok = WriteAll(fd, content);
     // On disk before the rename, so a crash leaves either the old file or the whole new one.
     ok = ok && ::fsync(fd) == 0;
@@ -102,14 +181,14 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
     if (!ok) {
       std::error_code ec;
       fs::remove(tmp, ec);
-      throw std::runtime_error(path + ": write failed (disk full?)");
+      throw std::runtime_error(shown + ": write failed (disk full?)");
     }
   }
   std::error_code ec;
   fs::rename(tmp, target, ec);
   if (ec) {
     fs::remove(tmp, ec);
-    throw std::invalid_argument(path + ": cannot replace the file: " + ec.message());
+    throw std::invalid_argument(shown + ": cannot replace the file: " + ec.message());
   }
 }
 
@@ -350,7 +429,8 @@ void WriteTree(const std::string& root, const std::vector<std::pair<std::string,
         created.push_back(*it);
       }
       const bool fresh = !fs::exists(path, ec);
-      WriteFileAtomic(path.string(), content);
+      // A link at a log's own name is replaced, never written through (out of the folder).
+      WriteFileAtomic(path.string(), content, LinkAtTarget::kReplace);
       if (fresh) created.push_back(path);
     }
   } catch (...) {
@@ -490,7 +570,44 @@ void CheckNumericOptions(const CLI::App& sub) {
 
 }  // namespace
 
+namespace {
+
+// A closed standard stream is taken by the first file this process opens: with `>&-`, an output's
+// temporary file became descriptor 1 and received the tables printed on stdout. Closed ones are
+// opened on /dev/full (stdout: what is printed there then fails, and is reported) or /dev/null.
+// Returns whether stdout was closed.
+bool ReopenClosedStandardStreams() {
+  bool stdout_closed = false;
+  for (const int fd : {STDIN_FILENO, STDOUT_FILENO, STDERR_FILENO}) {
+    if (::fcntl(fd, F_GETFD) >= 0 || errno != EBADF) continue;
+    if (fd == STDOUT_FILENO) stdout_closed = true;
+    const int n = ::open(fd == STDOUT_FILENO ? "/dev/full" : "/dev/null", O_RDWR);
+    if (n >= 0 && n != fd) {
+      ::dup2(n, fd);
+      ::close(n);
+    }
+  }
+  return stdout_closed;
+}
+
+// What was printed on stdout reached it: `--json ... >/dev/full` ended with exit 0 and the result
+// lost. Reported (exit 2, unless the command already failed); the output files were written.
+int CheckStandardOutput(const std::string& command, bool closed, int code) {
+  std::cout.flush();
+  errno = 0;
+  const bool failed = std::fflush(stdout) != 0 || std::ferror(stdout) != 0 || std::cout.fail();
+  if (!failed) return code;
+  const int error = errno;
+  std::cerr << "omnitune " << command << ": error: standard output "
+            << (closed ? std::string("is closed") : "failed: " + std::string(error != 0 ? std::strerror(error) : "a write was refused (a full device?)"))
+            << "; what was printed there is lost (files written with -o are complete)\n";
+  return code != 0 ? code : kExitBadInput;
+}
+
+}  // namespace
+
 int Main(int argc, char** argv) {
+  const bool stdout_closed = ReopenClosedStandardStreams();
   CLI::App app{"omnitune: from logged step experiments of an omnidirectional robot to validated "
                "controller gains (IMC PI wheel loops, Bessel PD + feed-forward pose loops)",
                "omnitune"};
@@ -580,6 +697,7 @@ int Main(int argc, char** argv) {
     } catch (...) {
       code = ReportCommandError(sub->get_name());
     }
+    code = CheckStandardOutput(sub->get_name(), stdout_closed, code);
     if (code != 0) RemoveEmptyNewFolders(fresh);
     return code;
   }

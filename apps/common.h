@@ -65,7 +65,13 @@ void RegisterFleet(CLI::App& app, Registry& reg);
 /// renamed over the target. A failure leaves no partial file and keeps the old one. An existing
 /// character device or FIFO (/dev/null, /dev/stdout, a pipe with a reader) is written in place,
 /// never replaced; a folder, socket or block device is refused (std::invalid_argument).
-void WriteFileAtomic(const std::string& path, const std::string& content);
+/// With kWriteThrough (user-named outputs), a symbolic link is followed and the file it ends at
+/// is written (the link stays), and a path naming one of this process's descriptors
+/// (/dev/stdout, /dev/fd/N, /proc/self/fd/N) is written to that descriptor. With kReplace (the
+/// files of an output folder) a link at the target is replaced, so nothing lands outside it.
+enum class LinkAtTarget { kWriteThrough, kReplace };
+void WriteFileAtomic(const std::string& path, const std::string& content,
+                     LinkAtTarget link = LinkAtTarget::kWriteThrough);
 
 /// Writes files below `root` (paths relative to it), all or none: every target is checked first
 /// (not a folder, not an input of this run, no file where a folder must go), and a failure part-way

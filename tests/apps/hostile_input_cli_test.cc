@@ -7,7 +7,9 @@
 #include <gtest/gtest.h>
 
 #include <sys/stat.h>
+#include <sys/wait.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -85,6 +87,89 @@ TEST(SpecialFileCli, OutputToAFifoIsWrittenInPlace) {
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_THAT(reader.get(), HasSubstr("format: omnitune-controller/1"));
   EXPECT_TRUE(fs::is_fifo(fifo));
+}
+
+// `-o /dev/stdout` with stdout redirected to a file renamed the temporary file over /dev/stdout:
+// as root the system's /dev/stdout became a regular file, and the result never reached the
+// redirection. A path that ends at one of the process's descriptors is written to it, at its
+// offset (`>>` appends). The test's own link to /proc/self/fd/1 is what the old code would have
+// replaced, harmlessly; /dev/stdout itself is checked after the fix.
+TEST(SpecialFileCli, OutputToThisProcesssDescriptorIsWrittenThere) {
+  const TempDir dir;
+  WriteFile(dir / "models.json", kPaperModelsJson);
+  const std::string tune = "-q tune --models " + Quote(dir / "models.json") + " -o ";
+  fs::create_symlink("/proc/self/fd/1", dir / "to-stdout");
+  for (const std::string& out : {dir / "to-stdout", std::string("/dev/stdout"), std::string("/dev/fd/1")}) {
+    SCOPED_TRACE(out);
+    const CliResult r = RunCli(tune + Quote(out));
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_THAT(r.out, HasSubstr("format: omnitune-controller/1"));
+  }
+  EXPECT_TRUE(fs::is_symlink(dir / "to-stdout"));
+  EXPECT_TRUE(fs::is_symlink("/dev/stdout"));
+  // Appended where the shell appends.
+  WriteFile(dir / "log.txt", "earlier line\n");
+  const std::string cmd = std::string("'") + OMNITUNE_BIN + "' " + tune + "/dev/stdout >>" + Quote(dir / "log.txt");
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const std::string log = ReadFile(dir / "log.txt");
+  EXPECT_EQ(log.rfind("earlier line\n", 0), 0u);
+  EXPECT_THAT(log, HasSubstr("format: omnitune-controller/1"));
+}
+
+// A link named by -o was replaced by a regular file: `-o current.yaml` (a link to
+// versions/v3.yaml) left v3.yaml old and the link gone. The file the link ends at is written,
+// atomically, and the link stays; a link whose folder is missing, or a loop, is refused.
+TEST(OutputPaths, ALinkNamedByTheOutputIsWrittenThrough) {
+  const TempDir dir;
+  WriteFile(dir / "models.json", kPaperModelsJson);
+  const std::string tune = "-q tune --models " + Quote(dir / "models.json") + " -o ";
+  fs::create_directories(dir / "versions");
+  WriteFile(dir / "versions/v3.yaml", "old\n");
+  fs::create_symlink("versions/v3.yaml", dir / "current.yaml");
+  EXPECT_EQ(RunCli(tune + Quote(dir / "current.yaml")).code, 0);
+  EXPECT_TRUE(fs::is_symlink(dir / "current.yaml"));
+  EXPECT_THAT(ReadFile(dir / "versions/v3.yaml"), HasSubstr("format: omnitune-controller/1"));
+  // A link to a new file in an existing folder creates it.
+  fs::create_symlink("versions/v4.yaml", dir / "next.yaml");
+  EXPECT_EQ(RunCli(tune + Quote(dir / "next.yaml")).code, 0);
+  EXPECT_THAT(ReadFile(dir / "versions/v4.yaml"), HasSubstr("format: omnitune-controller/1"));
+  fs::create_symlink("nowhere/v5.yaml", dir / "dangling.yaml");
+  ExpectBadInput(RunCli(tune + Quote(dir / "dangling.yaml")), {"dangling.yaml (a link to '", "nowhere/v5.yaml')",
+                                                              "nowhere' does not exist"});
+  fs::create_symlink("loop-b", dir / "loop-a");
+  fs::create_symlink("loop-a", dir / "loop-b");
+  ExpectBadInput(RunCli(tune + Quote(dir / "loop-a")), {"loop-a", "symbolic links that loops"});
+  EXPECT_TRUE(fs::is_symlink(dir / "loop-a"));
+  // A link to a file this run reads is still an input.
+  fs::create_symlink("models.json", dir / "models-link.json");
+  ExpectBadInput(RunCli(tune + Quote(dir / "models-link.json")), {"is the --models input"});
+}
+
+// `--json ... >/dev/full` ended with exit 0 and the result lost; with stdout closed (`>&-`) the
+// first file opened became descriptor 1 and could receive what was printed. Both are reported
+// (exit 2), and a file written with -o is whole.
+TEST(SpecialFileCli, AStandardOutputThatCannotBeWrittenIsReported) {
+  const TempDir dir;
+  CopyExample(dir / "ds");
+  const std::string bin = std::string("'") + OMNITUNE_BIN + "' ";
+  const std::string err = dir / "err.txt";
+  auto run = [&](const std::string& args) {
+    const int status = std::system((bin + args + " 2>" + Quote(err)).c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  EXPECT_EQ(run("--json inspect " + Quote(dir / "ds/dataset.yaml") + " >/dev/full"), 2);
+  EXPECT_THAT(ReadFile(err), HasSubstr("omnitune inspect: error: standard output failed"));
+  EXPECT_EQ(run("--json inspect " + Quote(dir / "ds/dataset.yaml") + " >&-"), 2);
+  EXPECT_THAT(ReadFile(err), HasSubstr("standard output is closed"));
+  WriteFile(dir / "models.json", kPaperModelsJson);
+  EXPECT_EQ(run("tune --models " + Quote(dir / "models.json") + " -o " + Quote(dir / "c.yaml") + " >&-"), 2);
+  EXPECT_EQ(ReadFile(dir / "c.yaml").rfind("format: omnitune-controller/1", 0), 0u);
+  // Nothing printed on a closed stdout is no error.
+  EXPECT_EQ(run("-q export --controller " + Quote(dir / "c.yaml") + " --format json -o " + Quote(dir / "c.json") +
+                " >&-"),
+            0)
+      << ReadFile(err);
+  EXPECT_THAT(ReadFile(dir / "c.json"), HasSubstr("\"format\": \"omnitune-runtime/1\""));
 }
 
 // ---- pipeline -o, which replaces its folder as a whole ----
