@@ -100,7 +100,9 @@ std::vector<RobotEntry> ReadFleetList(const std::string& path) {
 nlohmann::json RobotRecord(const RobotEntry& robot, bool fit_dead_time) {
   try {
     const GlobalOptions quiet{false, true, {}};
-    const LoadedDataset data = LoadDataset(robot.dataset, quiet);
+    // The channels the experiments use, as ident reads them: a manifest's other channels are
+    // neither evaluated nor held.
+    const LoadedDataset data = LoadDataset(robot.dataset, quiet, ident::LoadOptions{true});
     ident::IdentOptions options;
     options.fit.fit_dead_time = fit_dead_time;
     const ident::IdentReport report = ident::Identify(data.dataset, data.logs, options);

@@ -2,60 +2,84 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <exception>
 #include <iostream>
 #include <numeric>
 
 #include "common.h"
+#include "omnitune/common/parallel.h"
 
 namespace omnitune::app {
 
 namespace {
 
-nlohmann::json Summarise(const LoadedDataset& data) {
+// One experiment's entry: its spec and the span, rate and range of every channel of its log.
+nlohmann::json SummariseExperiment(std::size_t i, const ident::ExperimentSpec& x, const ident::TimeSeries& log) {
+  const double period = log.MedianPeriod();
+  nlohmann::json e = {{"index", i},
+                      {"kind", ident::ToString(x.kind)},
+                      {"motion", ident::ToString(x.motion)},
+                      {"file", x.file},
+                      {"path", x.path},
+                      {"rows", log.size()},
+                      {"t_start", log.time().front()},
+                      {"t_end", log.time().back()},
+                      {"sample_period", period},
+                      {"sample_rate", period > 0 ? 1.0 / period : 0.0},
+                      {"input", x.input},
+                      {"output", x.output}};
+  if (x.window) e["window"] = {x.window->first, x.window->second};
+  if (x.kind == ident::ExperimentKind::kTrajectoryRun) {
+    e["motion"] = "-";
+    e["input"] = x.run.command;
+    e["output"] = x.run.velocity;
+    e["trajectory_run"] = {{"trajectory", x.run.trajectory}, {"speed", x.run.speed}, {"M", x.run.window},
+                           {"pose", x.run.pose},           {"reference", x.run.reference},
+                           {"command", x.run.command},     {"velocity", x.run.velocity}};
+  }
+  e["channels"] = nlohmann::json::array();
+  for (const auto& name : log.channel_names()) {
+    const auto& v = log.Channel(name);
+    const auto [mn, mx] = std::minmax_element(v.begin(), v.end());
+    const double mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+    e["channels"].push_back({{"name", name}, {"min", *mn}, {"max", *mx}, {"mean", mean}});
+  }
+  return e;
+}
+
+// Every log is summarised as soon as it is read and then dropped: inspect holds one log per core,
+// not the whole dataset (10,000 experiments of one small log held 1.1 GB). What the user sees
+// is that of reading in order: a note per log up to the first that fails, then its error.
+nlohmann::json Summarise(const std::string& manifest, const GlobalOptions& g) {
+  const ident::Dataset dataset = ident::LoadManifest(manifest);
   nlohmann::json doc;
   doc["format"] = "omnitune-inspect/1";
-  doc["manifest"] = data.dataset.path;
-  doc["name"] = data.dataset.name;
-  if (data.dataset.robot) {
-    const auto& r = *data.dataset.robot;
+  doc["manifest"] = dataset.path;
+  doc["name"] = dataset.name;
+  if (dataset.robot) {
+    const auto& r = *dataset.robot;
     doc["robot"] = {{"kinematics", r.kinematics}, {"wheel_angles", r.wheel_angles_deg},
                     {"wheel_distance", r.wheel_distance}, {"wheel_diameter", r.wheel_diameter},
                     {"wheel_signs", r.wheel_signs}};
   }
+  const std::size_t n = dataset.experiments.size();
+  std::vector<nlohmann::json> entries(n);
+  std::vector<std::size_t> rows(n, 0);
+  std::vector<std::exception_ptr> errors(n);
+  common::ParallelFor(n, 0, [&](std::size_t i) {
+    try {
+      const ident::TimeSeries log = ident::LoadExperiment(dataset, dataset.experiments[i]);
+      rows[i] = log.size();
+      entries[i] = SummariseExperiment(i, dataset.experiments[i], log);
+    } catch (...) {
+      errors[i] = std::current_exception();
+    }
+  });
   doc["experiments"] = nlohmann::json::array();
-  for (std::size_t i = 0; i < data.logs.size(); ++i) {
-    const auto& x = data.dataset.experiments[i];
-    const auto& log = data.logs[i];
-    const double period = log.MedianPeriod();
-    nlohmann::json e = {{"index", i},
-                        {"kind", ident::ToString(x.kind)},
-                        {"motion", ident::ToString(x.motion)},
-                        {"file", x.file},
-                        {"path", x.path},
-                        {"rows", log.size()},
-                        {"t_start", log.time().front()},
-                        {"t_end", log.time().back()},
-                        {"sample_period", period},
-                        {"sample_rate", period > 0 ? 1.0 / period : 0.0},
-                        {"input", x.input},
-                        {"output", x.output}};
-    if (x.window) e["window"] = {x.window->first, x.window->second};
-    if (x.kind == ident::ExperimentKind::kTrajectoryRun) {
-      e["motion"] = "-";
-      e["input"] = x.run.command;
-      e["output"] = x.run.velocity;
-      e["trajectory_run"] = {{"trajectory", x.run.trajectory}, {"speed", x.run.speed}, {"M", x.run.window},
-                             {"pose", x.run.pose},           {"reference", x.run.reference},
-                             {"command", x.run.command},     {"velocity", x.run.velocity}};
-    }
-    e["channels"] = nlohmann::json::array();
-    for (const auto& name : log.channel_names()) {
-      const auto& v = log.Channel(name);
-      const auto [mn, mx] = std::minmax_element(v.begin(), v.end());
-      const double mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
-      e["channels"].push_back({{"name", name}, {"min", *mn}, {"max", *mx}, {"mean", mean}});
-    }
-    doc["experiments"].push_back(e);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (errors[i]) std::rethrow_exception(errors[i]);
+    Note(g, "loaded " + dataset.experiments[i].file + " (" + std::to_string(rows[i]) + " samples)");
+    doc["experiments"].push_back(std::move(entries[i]));
   }
   return doc;
 }
@@ -113,8 +137,7 @@ void RegisterInspect(CLI::App& app, Registry& reg) {
   auto brief = std::make_shared<bool>(false);
   sub->add_flag("-b,--brief", *brief, "One line per experiment (kind, motion, rows, time span, sample rate, file)");
   reg.Add(sub, [manifest, brief, &reg]() {
-    const LoadedDataset data = LoadDataset(*manifest, reg.global);
-    const nlohmann::json doc = Summarise(data);
+    const nlohmann::json doc = Summarise(*manifest, reg.global);
     if (reg.global.json) {
       PrintJson(doc);
     } else {

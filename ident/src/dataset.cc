@@ -251,6 +251,15 @@ void ParseRead(const std::string& path, const YAML::Node& node, const std::strin
 void ParseChannels(const std::string& path, const YAML::Node& node, const std::string& prefix,
                    std::vector<ChannelDef>& channels) {
   if (!node.IsMap()) Fail(path, node, prefix, "found " + Describe(node) + ", expected a mapping name: expression");
+  // Counted before the names are compared (one by one against those before them), and again
+  // with the manifest's channels that an experiment's own do not replace.
+  auto too_many = [&](std::size_t n, const std::string& with) {
+    Fail(path, node, prefix,
+         std::to_string(n) + " channels" + with + ", expected at most " + std::to_string(kMaxChannels) +
+             " derived channels per experiment");
+  };
+  if (node.size() > kMaxChannels) too_many(node.size(), "");
+  const std::size_t inherited = channels.size();
   for (const auto& kv : node) {
     const std::string name = kv.first.as<std::string>();
     const std::string key = prefix + "." + name;
@@ -289,6 +298,7 @@ void ParseChannels(const std::string& path, const YAML::Node& node, const std::s
       channels.push_back(def);
     }
   }
+  if (channels.size() > kMaxChannels) too_many(channels.size(), " with the manifest's " + std::to_string(inherited));
 }
 
 RobotSpec ParseRobot(const std::string& path, const YAML::Node& node) {
@@ -432,6 +442,23 @@ Dataset ParseManifest(std::string_view text, const std::string& path, const Mani
   if (!exps.IsSequence() || exps.size() == 0) {
     Fail(path, exps, "experiments", "found " + Describe(exps) + ", expected a non-empty list");
   }
+  if (exps.size() > kMaxExperiments) {
+    Fail(path, exps, "experiments",
+         std::to_string(exps.size()) + " experiments, expected at most " + std::to_string(kMaxExperiments) +
+             " (split the dataset into several manifests)");
+  }
+  // Every experiment evaluates and holds the manifest's channels: checked before they are copied.
+  std::size_t channel_uses = 0;
+  auto count_uses = [&](const YAML::Node& at, const std::string& key, std::size_t n) {
+    channel_uses += n;
+    if (channel_uses > kMaxChannelUses) {
+      Fail(path, at, key,
+           "the experiments up to here use " + std::to_string(channel_uses) + " derived channels in all (" +
+               std::to_string(exps.size()) + " experiments, " + std::to_string(channels.size()) +
+               " manifest-wide channels), expected at most " + std::to_string(kMaxChannelUses) +
+               ": fewer manifest-wide channels, or give them to the experiments that use them");
+    }
+  };
   const fs::path base = fs::path(path).parent_path();
   for (std::size_t i = 0; i < exps.size(); ++i) {
     const YAML::Node e = exps[i];
@@ -528,8 +555,13 @@ Dataset ParseManifest(std::string_view text, const std::string& path, const Mani
     }
     x.read = read;
     if (e["read"]) ParseRead(path, e["read"], prefix + ".read", x.read);
+    count_uses(e, prefix, channels.size());
     x.channels = channels;
-    if (e["channels"]) ParseChannels(path, e["channels"], prefix + ".channels", x.channels);
+    if (e["channels"]) {
+      const std::size_t before = x.channels.size();
+      ParseChannels(path, e["channels"], prefix + ".channels", x.channels);
+      count_uses(e["channels"], prefix + ".channels", x.channels.size() - before);
+    }
     x.body_velocity = body;
     if (e["body_velocity"]) x.body_velocity = GetNames(path, e["body_velocity"], prefix + ".body_velocity");
     if (!x.body_velocity.empty()) {

@@ -305,5 +305,53 @@ TEST(LoadExperiment, OnlyUsedOnTheSimulatedDataset) {
   }
 }
 
+// A 355 KB manifest of 3,000 channels and 3,000 experiments on one small log asked inspect for
+// 24 GB (killed by the system): every experiment evaluates and holds the channels that apply to
+// it. The counts are bounded where they are read, before the channels are copied.
+TEST(ParseManifest, ChannelAndExperimentCountsAreBounded) {
+  ManifestOptions lax;
+  lax.check_files = false;
+  auto channels = [](std::size_t n, const std::string& indent, const std::string& stem = "c") {
+    std::string text;
+    for (std::size_t k = 0; k < n; ++k) text += indent + stem + std::to_string(k) + ": u + " + std::to_string(k) + "\n";
+    return text;
+  };
+  const std::string head = "format: omnitune-dataset/1\nname: x\n";
+  const std::string one = "  - {kind: wheel_step, motion: v, file: log.csv, input: u, output: y}\n";
+  auto experiments = [&](std::size_t n) {
+    std::string text = "experiments:\n";
+    for (std::size_t k = 0; k < n; ++k) text += one;
+    return text;
+  };
+  // At the bounds: accepted.
+  EXPECT_NO_THROW((void)ParseManifest(head + "channels:\n" + channels(kMaxChannels, "  ") + experiments(1), "m.yaml", lax));
+  EXPECT_NO_THROW((void)ParseManifest(head + experiments(kMaxExperiments), "m.yaml", lax));
+  // One more channel in the manifest, or in an experiment beside the manifest's.
+  EXPECT_THAT(ErrorOf([&] {
+                (void)ParseManifest(head + "channels:\n" + channels(kMaxChannels + 1, "  ") + experiments(1), "m.yaml", lax);
+              }),
+              HasSubstr("m.yaml:4:3: channels: 1001 channels, expected at most 1000 derived channels per experiment"));
+  const std::string own = head + "channels:\n" + channels(600, "  ") + "experiments:\n" +
+                          "  - kind: wheel_step\n    motion: v\n    file: log.csv\n    input: u\n    output: y\n"
+                          "    channels:\n" + channels(401, "      ", "own");
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(own, "m.yaml", lax); }),
+              HasSubstr("experiments[0].channels: 1001 channels with the manifest's 600, expected at most 1000"));
+  // An experiment's own channels that replace the manifest's are not counted twice.
+  const std::string replaced = head + "channels:\n" + channels(600, "  ") + "experiments:\n" +
+                               "  - kind: wheel_step\n    motion: v\n    file: log.csv\n    input: u\n    output: y\n"
+                               "    channels:\n" + channels(500, "      ");
+  EXPECT_NO_THROW((void)ParseManifest(replaced, "m.yaml", lax));
+  // One experiment too many.
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(head + experiments(kMaxExperiments + 1), "m.yaml", lax); }),
+              HasSubstr("m.yaml:4:3: experiments: 10001 experiments, expected at most 10000 (split the dataset"));
+  // The sum over the experiments: 1,000 manifest-wide channels for 1,001 experiments.
+  EXPECT_THAT(ErrorOf([&] {
+                (void)ParseManifest(head + "channels:\n" + channels(kMaxChannels, "  ") + experiments(1001), "m.yaml",
+                                    lax);
+              }),
+              HasSubstr("experiments[1000]: the experiments up to here use 1001000 derived channels in all (1001 "
+                        "experiments, 1000 manifest-wide channels), expected at most 1000000"));
+}
+
 }  // namespace
 }  // namespace omnitune::ident

@@ -130,6 +130,16 @@ struct Dataset {
 /// expected ..." for unknown keys or kinds, missing or ill-typed values.
 [[nodiscard]] Dataset LoadManifest(const std::string& path);
 
+/// Bounds of a manifest, far above any robot's dataset. A 355 KB manifest of 3,000 channels and
+/// 3,000 experiments on one small log asked `inspect` for 24 GB and was killed by the system: each
+/// experiment evaluates and holds every channel that applies to it.
+inline constexpr std::size_t kMaxExperiments = 10'000;
+/// Derived channels of one experiment, the manifest's and its own together.
+inline constexpr std::size_t kMaxChannels = 1'000;
+/// Channel definitions over all experiments (the sum of each experiment's channels): the
+/// derived values of one log row, summed over the dataset.
+inline constexpr std::size_t kMaxChannelUses = 1'000'000;
+
 /// How ParseManifest treats the files a manifest names.
 struct ManifestOptions {
   /// True: every log (and trajectory reference file) must exist and not be a folder, as
