@@ -248,6 +248,21 @@ void ParseRead(const std::string& path, const YAML::Node& node, const std::strin
   }
 }
 
+// A `from_filename` pattern: ECMAScript syntax, matched in time polynomial in the file name's
+// length (libstdc++'s breadth-first executor, which refuses back-references). The default
+// backtracking ran `(a*)*b` on a 60-character file name for over a minute, and compiling recurses
+// once per term: a pattern of 40,000 characters overflowed the stack. A pattern is at most as
+// long as a file name.
+constexpr std::size_t kMaxPatternBytes = 255;
+
+std::regex FileNamePattern(const std::string& pattern) {
+#if defined(__GLIBCXX__)
+  return std::regex(pattern, std::regex::ECMAScript | std::regex_constants::__polynomial);
+#else
+  return std::regex(pattern);
+#endif
+}
+
 void ParseChannels(const std::string& path, const YAML::Node& node, const std::string& prefix,
                    std::vector<ChannelDef>& channels) {
   if (!node.IsMap()) Fail(path, node, prefix, "found " + Describe(node) + ", expected a mapping name: expression");
@@ -276,8 +291,13 @@ void ParseChannels(const std::string& path, const YAML::Node& node, const std::s
         Fail(path, kv.second, key + ".from_filename", "missing, expected {from_filename: 'regex with a (group)'}");
       }
       def.from_filename = GetString(path, kv.second["from_filename"], key + ".from_filename");
+      if (def.from_filename.size() > kMaxPatternBytes) {
+        Fail(path, kv.second["from_filename"], key + ".from_filename",
+             "pattern '" + common::Excerpt(def.from_filename) + "' of " + std::to_string(def.from_filename.size()) +
+                 " bytes, expected at most " + std::to_string(kMaxPatternBytes) + " (the longest file name)");
+      }
       try {
-        const std::regex re(def.from_filename);
+        const std::regex re = FileNamePattern(def.from_filename);
         if (re.mark_count() < 1) {
           Fail(path, kv.second["from_filename"], key + ".from_filename",
                "pattern '" + common::Excerpt(def.from_filename) + "' has no group, expected one (...) around the number");
@@ -411,7 +431,7 @@ Dataset LoadManifest(const std::string& path) {
       throw std::invalid_argument(path + ": is a folder, expected a dataset manifest (YAML file)");
     }
   }
-  return ParseManifest(common::ReadTextFile(path, "manifest"), path);
+  return ParseManifest(common::ReadTextFile(path, "manifest", common::kMaxManifestBytes), path);
 }
 
 Dataset ParseManifest(std::string_view text, const std::string& path, const ManifestOptions& options) {
@@ -928,7 +948,7 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
     if (def.from_filename.empty()) continue;
     const std::string file_name = std::filesystem::path(x.path).filename().string();
     std::smatch m;
-    const std::regex re(def.from_filename);
+    const std::regex re = FileNamePattern(def.from_filename);
     const std::string key = "channels." + def.name + ".from_filename";
     if (!std::regex_search(file_name, m, re)) {
       throw std::invalid_argument(def.where + ": " + key + ": pattern '" + common::Excerpt(def.from_filename) +

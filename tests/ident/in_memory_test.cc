@@ -353,5 +353,33 @@ TEST(ParseManifest, ChannelAndExperimentCountsAreBounded) {
                         "experiments, 1000 manifest-wide channels), expected at most 1000000"));
 }
 
+// `from_filename: '(a*)*b'` on a 60-character file name ran for more than a minute (the default
+// backtracking matcher), and a pattern nested 20,000 deep crashed the regex compiler (stack). The
+// pattern is matched in polynomial time and is at most as long as a file name; a
+// back-reference, which polynomial matching cannot do, is refused where it is written.
+TEST(ParseManifest, FileNamePatternsCannotHangOrCrash) {
+  ManifestOptions lax;
+  lax.check_files = false;
+  const std::string name = std::string(60, 'a') + ".csv";
+  auto manifest = [&](const std::string& pattern) {
+    return "format: omnitune-dataset/1\nname: x\nchannels:\n  run: {from_filename: '" + pattern +
+           "'}\nexperiments:\n  - {kind: wheel_step, motion: v, file: " + name + ", input: u, output: y}\n";
+  };
+  const std::string log = "t,u,y\n0,0,0\n0.01,1,0\n0.02,1,1\n";
+  const Dataset slow = ParseManifest(manifest("(a*)*b"), "m.yaml", lax);
+  EXPECT_THAT(ErrorOf([&] { (void)LoadExperimentText(slow, slow.experiments[0], log); }),
+              HasSubstr("m.yaml:4:8: channels.run.from_filename: pattern '(a*)*b' does not match the file name"));
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(manifest(std::string(20000, '(') + "a" + std::string(20000, ')')), "m.yaml", lax); }),
+              HasSubstr("channels.run.from_filename: pattern '(((("));
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(manifest(std::string(20000, '(') + "a" + std::string(20000, ')')), "m.yaml", lax); }),
+              HasSubstr("of 40001 bytes, expected at most 255 (the longest file name)"));
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(manifest("(a)\\1"), "m.yaml", lax); }),
+              HasSubstr("channels.run.from_filename: pattern '(a)\\1' is not a valid regular expression"));
+  // What the patterns are for still works: the group's number becomes a constant channel.
+  const Dataset ok = ParseManifest(manifest("(a{3})a*\\.csv"), "m.yaml", lax);
+  EXPECT_THAT(ErrorOf([&] { (void)LoadExperimentText(ok, ok.experiments[0], log); }),
+              HasSubstr("the group captures 'aaa' in the file name"));
+}
+
 }  // namespace
 }  // namespace omnitune::ident
