@@ -642,8 +642,12 @@ int Main(int argc, char** argv) {
   }
 
   // Every argument is a candidate path: checked (encoding, length) before the file system sees it.
+  // A list of numbers (`--speeds 0.1,0.2,...`) is no path: its length is not a file name's.
+  const auto numbers = [](const char* arg) {
+    return std::string_view(arg).find_first_not_of("0123456789.,eE+- ") == std::string_view::npos;
+  };
   for (int i = 1; i < argc; ++i) {
-    if (argv[i][0] == '\0') continue;
+    if (argv[i][0] == '\0' || numbers(argv[i])) continue;
     try {
       common::CheckPath(argv[i], "");
     } catch (const std::invalid_argument& e) {

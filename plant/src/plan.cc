@@ -200,7 +200,7 @@ using yaml::Fail;
 Plan LoadPlan(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw std::invalid_argument(path + ": plan not found");
-  return ParsePlan(common::ReadTextFile(path, "plan"), path);
+  return ParsePlan(common::ReadTextFile(path, "plan", common::kMaxConfigBytes), path);
 }
 
 Plan ParsePlan(std::string_view text, const std::string& path) {

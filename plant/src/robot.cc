@@ -262,7 +262,7 @@ RobotDescription LoadRobot(const std::string& path) {
   std::error_code exists_error;
   if (!std::filesystem::exists(path, exists_error))
     throw std::invalid_argument(path + ": robot description not found");
-  return ParseRobot(common::ReadTextFile(path, "robot description"), path);
+  return ParseRobot(common::ReadTextFile(path, "robot description", common::kMaxConfigBytes), path);
 }
 
 RobotDescription ParseRobot(std::string_view text, const std::string& path) {

@@ -159,6 +159,32 @@ TEST(PathCli, OverlongComponentIsBadInput) {
                  {"-o", "300 bytes"});
 }
 
+// A list of numbers is no path: `validate --speeds` with 30 speeds of 8 characters was refused as a
+// path with a component of 269 bytes.
+TEST(PathCli, ANumberListLongerThanAFileNameIsNoPath) {
+  const TempDir dir;
+  std::string speeds;
+  for (int i = 0; i < 30; ++i) speeds += (i ? "," : "") + std::to_string(0.5 + 1e-6 * i).substr(0, 8);
+  ASSERT_GT(speeds.size(), 255u);
+  // It reaches the command, which then names its missing controller.
+  ExpectBadInput(RunCli("validate --controller " + Quote(dir / "absent.yaml") + " --speeds " + speeds),
+                 {"--controller", "not found"});
+}
+
+// A configuration is kilobytes, and yaml-cpp reads about 1 MB/s: larger documents are refused
+// by their size before they are parsed.
+TEST(PathCli, AConfigurationOfMegabytesIsRefusedBeforeParsing) {
+  const TempDir dir;
+  std::string big = "# padding\n";
+  while (big.size() <= (std::size_t{4} << 20)) big += std::string(1000, '#') + "\n";
+  WriteFile(dir / "c.yaml", big);
+  ExpectBadInput(RunCli("export --format json --controller " + Quote(dir / "c.yaml")),
+                 {"c.yaml", "expected a controller configuration of at most 4 MB"});
+  ExpectBadInput(RunCli("simulate --robot " + Quote(dir / "c.yaml") + " --plan " + Quote(dir / "c.yaml") + " -o " +
+                        Quote(dir / "out")),
+                 {"c.yaml", "of at most 4 MB"});
+}
+
 TEST(PathCli, FolderOrDeviceGivenForAFileSaysWhatItIs) {
   const TempDir dir;
   ExpectBadInput(RunCli("tune --models " + Quote(dir.path().string())), {"--models", "is a folder, expected a file"});

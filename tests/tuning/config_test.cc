@@ -2,6 +2,7 @@
 // reader, the readers of models.json / deadzone.json, and the export formats.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -265,3 +266,30 @@ TEST_F(Fixture, Ros1AndHeaderExports) {
 
 }  // namespace
 }  // namespace omnitune::tuning
+
+namespace omnitune::tuning {
+namespace {
+
+// 100,000 window sizes took export 15 s (each speed is compared with those before it); the
+// table is bounded where it is read and where a configuration is checked.
+TEST_F(Fixture, TheWindowTableIsBounded) {
+  const std::string yaml = WriteControllerYaml(Run().config);
+  auto with_entries = [&](std::size_t n) {
+    std::string table = "window_sizes: [";
+    for (std::size_t i = 0; i < n; ++i) table += (i ? ", " : "") + fmt::format("{{speed: {}, M: 5}}", 0.01 + 0.01 * static_cast<double>(i));
+    const std::size_t at = yaml.find("window_sizes: [");
+    return yaml.substr(0, at) + table + yaml.substr(yaml.find(']', yaml.find("}]", at)));
+  };
+  EXPECT_EQ(ParseControllerConfig(with_entries(kMaxWindowSizes), "c.yaml").feedforward.window_sizes.size(),
+            kMaxWindowSizes);
+  EXPECT_THAT(ErrorOf([&] { (void)ParseControllerConfig(with_entries(kMaxWindowSizes + 1), "c.yaml"); }),
+              HasSubstr("feedforward.window_sizes: 257 entries, expected at most 256 speeds"));
+  ControllerConfig c = Run().config;
+  c.feedforward.window_sizes.assign(kMaxWindowSizes + 1, WindowSize{1.0, 5});
+  EXPECT_THAT(ErrorOf([&] { ValidateControllerConfig(c); }),
+              HasSubstr("feedforward.window_sizes: 257 entries, expected at most 256"));
+}
+
+}  // namespace
+}  // namespace omnitune::tuning
+

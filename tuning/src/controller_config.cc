@@ -337,6 +337,10 @@ void ValidateControllerConfig(const ControllerConfig& c) {
   within(c.feedforward.time_window, 0.0, true, 10.0, "feedforward.time_window", "s");
   within(c.feedforward.point_spacing, 1e-4, false, 10.0, "feedforward.point_spacing", "m");
   within(c.runtime.trajectory_dt, 1e-4, false, 10.0, "runtime.trajectory_dt", "s");
+  if (c.feedforward.window_sizes.size() > kMaxWindowSizes) {
+    throw std::invalid_argument(fmt::format("feedforward.window_sizes: {} entries, expected at most {}",
+                                            c.feedforward.window_sizes.size(), kMaxWindowSizes));
+  }
   for (std::size_t i = 0; i < c.feedforward.window_sizes.size(); ++i) {
     within(c.feedforward.window_sizes[i].speed, 1e-3, false, 100.0,
            fmt::format("feedforward.window_sizes[{}].speed", i), "m/s");
@@ -417,7 +421,7 @@ control::RuntimeConfig RuntimeConfigFrom(const ControllerConfig& c) {
 
 ControllerConfig ReadControllerConfig(const std::string& path, bool allow_wheel_only) {
   if (!std::filesystem::is_regular_file(path)) throw std::invalid_argument(path + ": controller configuration not found");
-  return ParseControllerConfig(common::ReadTextFile(path, "controller configuration"), path, allow_wheel_only);
+  return ParseControllerConfig(common::ReadTextFile(path, "controller configuration", common::kMaxConfigBytes), path, allow_wheel_only);
 }
 
 ControllerConfig ParseControllerConfig(std::string_view text, const std::string& path, bool allow_wheel_only) {
@@ -520,6 +524,10 @@ ControllerConfig ParseControllerConfig(std::string_view text, const std::string&
     if (n["window_sizes"]) {
       const YAML::Node list = n["window_sizes"];
       if (!list.IsSequence()) rd.Fail(list, "feedforward.window_sizes", "found " + Reader::Describe(list) + ", expected a list of {speed, M}");
+      if (list.size() > kMaxWindowSizes) {
+        rd.Fail(list, "feedforward.window_sizes",
+                fmt::format("{} entries, expected at most {} speeds", list.size(), kMaxWindowSizes));
+      }
       for (std::size_t i = 0; i < list.size(); ++i) {
         const std::string k = fmt::format("feedforward.window_sizes[{}]", i);
         const YAML::Node e = list[i];

@@ -77,6 +77,11 @@ void NoteInputFile(const std::string& path);
 /// or not readable"), a read error, or a file larger than `max_bytes` (a configuration or models
 /// document is kilobytes; a 167 MB models.json was parsed for half a minute).
 inline constexpr std::uintmax_t kMaxDocumentBytes = std::uintmax_t{64} << 20;
+/// A YAML configuration (controller, robot description, plan) is kilobytes, and yaml-cpp reads
+/// about 1 MB/s: a 2.6 MB controller took export 2.6 s.
+inline constexpr std::uintmax_t kMaxConfigBytes = std::uintmax_t{4} << 20;
+/// A manifest of 10,000 experiments (ident::kMaxExperiments) is about 1 MB.
+inline constexpr std::uintmax_t kMaxManifestBytes = std::uintmax_t{16} << 20;
 [[nodiscard]] std::string ReadTextFile(const std::string& path, const std::string& what,
                                        std::uintmax_t max_bytes = kMaxDocumentBytes);
 

@@ -74,6 +74,9 @@ struct WindowSize {
   double speed = 0.0;  ///< nominal speed [m/s]
   int M = 0;           ///< future-window size [points]
 };
+/// Entries of the speed -> M table, far above any robot's (the sweep's speeds). 100,000 entries
+/// took `export` 15 s: each speed is compared with those before it.
+inline constexpr std::size_t kMaxWindowSizes = 256;
 
 struct FeedforwardConfig {
   std::string mode = "full";     ///< full | velocity | none | paper
