@@ -146,6 +146,8 @@ fs::path FollowLinks(const std::string& path) {
 }  // namespace
 
 void WriteFileAtomic(const std::string& path, const std::string& content, LinkAtTarget link) {
+  // `-o -` is standard output, as in most command-line tools (it made a file named '-').
+  if (path == "-" && link == LinkAtTarget::kWriteThrough) return WriteDescriptor(path, STDOUT_FILENO, content);
   if (const int fd = OwnDescriptor(path); fd >= 0 && link == LinkAtTarget::kWriteThrough) {
     RefuseWritingOverAnInput(path);
     return WriteDescriptor(path, fd, content);
@@ -173,7 +175,11 @@ void WriteFileAtomic(const std::string& path, const std::string& content, LinkAt
   const fs::path tmp = dir / ("." + target.filename().string() + ".tmp" + std::to_string(rd()));
   {
     const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) throw std::invalid_argument(shown + ": cannot write (permission denied?)");
+    if (fd < 0) {
+      // The reason as the system gives it: a read-only file system, no permission, or a working
+      // folder that was deleted ("No such file or directory").
+      throw std::invalid_argument(shown + ": cannot write (" + std::strerror(errno) + ")");
+    }
     bool ok = WriteAll(fd, content);
     // On disk before the rename, so a crash leaves either the old file or the whole new one.
     ok = ok && ::fsync(fd) == 0;

@@ -67,7 +67,8 @@ void RegisterFleet(CLI::App& app, Registry& reg);
 /// never replaced; a folder, socket or block device is refused (std::invalid_argument).
 /// With kWriteThrough (user-named outputs), a symbolic link is followed and the file it ends at
 /// is written (the link stays), and a path naming one of this process's descriptors
-/// (/dev/stdout, /dev/fd/N, /proc/self/fd/N) is written to that descriptor. With kReplace (the
+/// (/dev/stdout, /dev/fd/N, /proc/self/fd/N), or `-`, is written to that descriptor (`-`:
+/// stdout). With kReplace (the
 /// files of an output folder) a link at the target is replaced, so nothing lands outside it.
 enum class LinkAtTarget { kWriteThrough, kReplace };
 void WriteFileAtomic(const std::string& path, const std::string& content,

@@ -1,5 +1,7 @@
 #include "omnitune/common/module.h"
 
+#include "omnitune/common/input_check.h"
+
 #include <dlfcn.h>
 
 #include <cstdlib>
@@ -43,6 +45,15 @@ void* Open(const std::string& name) {
     if (handle != nullptr) return handle;
     const char* why = dlerror();
     last_error = why != nullptr ? why : "unknown error";
+  }
+  // A folder the user named that does not hold the module is bad input (exit 2), not an
+  // internal error; an installation without it is one.
+  const char* env = std::getenv("OMNITUNE_MODULE_DIR");
+  if (env != nullptr && *env != '\0') {
+    throw std::invalid_argument(
+        "OMNITUNE_MODULE_DIR='" + Excerpt(env) + "': " + file +
+        (last_error.empty() ? std::string(" is not there") : " could not be loaded: " + Excerpt(last_error, 300)) +
+        ", expected the folder that holds omnitune's modules (unset it to use the installed ones)");
   }
   throw std::runtime_error("module " + file + " could not be loaded (searched " +
                            (searched.empty() ? std::string("no folder") : searched) +

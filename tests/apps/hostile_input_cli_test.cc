@@ -99,7 +99,8 @@ TEST(SpecialFileCli, OutputToThisProcesssDescriptorIsWrittenThere) {
   WriteFile(dir / "models.json", kPaperModelsJson);
   const std::string tune = "-q tune --models " + Quote(dir / "models.json") + " -o ";
   fs::create_symlink("/proc/self/fd/1", dir / "to-stdout");
-  for (const std::string& out : {dir / "to-stdout", std::string("/dev/stdout"), std::string("/dev/fd/1")}) {
+  for (const std::string& out : {dir / "to-stdout", std::string("/dev/stdout"), std::string("/dev/fd/1"),
+                                  std::string("-")}) {
     SCOPED_TRACE(out);
     const CliResult r = RunCli(tune + Quote(out));
     EXPECT_EQ(r.code, 0) << r.err;
@@ -107,6 +108,7 @@ TEST(SpecialFileCli, OutputToThisProcesssDescriptorIsWrittenThere) {
   }
   EXPECT_TRUE(fs::is_symlink(dir / "to-stdout"));
   EXPECT_TRUE(fs::is_symlink("/dev/stdout"));
+  EXPECT_FALSE(fs::exists("-"));
   // Appended where the shell appends.
   WriteFile(dir / "log.txt", "earlier line\n");
   const std::string cmd = std::string("'") + OMNITUNE_BIN + "' " + tune + "/dev/stdout >>" + Quote(dir / "log.txt");
@@ -170,6 +172,20 @@ TEST(SpecialFileCli, AStandardOutputThatCannotBeWrittenIsReported) {
             0)
       << ReadFile(err);
   EXPECT_THAT(ReadFile(dir / "c.json"), HasSubstr("\"format\": \"omnitune-runtime/1\""));
+}
+
+// In a working folder that was deleted, an output said "cannot write (permission denied?)":
+// the reason is now the system's.
+TEST(SpecialFileCli, AnOutputInADeletedWorkingFolderSaysWhy) {
+  const TempDir dir;
+  WriteFile(dir / "models.json", kPaperModelsJson);
+  fs::create_directories(dir / "gone");
+  const std::string cmd = "cd " + Quote(dir / "gone") + " && rmdir ../gone && '" + OMNITUNE_BIN +
+                          "' -q tune --models " + Quote(dir / "models.json") + " -o c.yaml >/dev/null 2>" +
+                          Quote(dir / "err.txt");
+  const int status = std::system(cmd.c_str());
+  EXPECT_EQ(WIFEXITED(status) ? WEXITSTATUS(status) : -1, 2);
+  EXPECT_THAT(ReadFile(dir / "err.txt"), HasSubstr("c.yaml: cannot write (No such file or directory)"));
 }
 
 // ---- pipeline -o, which replaces its folder as a whole ----

@@ -105,10 +105,12 @@ TEST(StartUp, MissingModuleIsNamedWithTheFolderSearchedAndLeavesNoOutput) {
   const auto r = RunWithEnv("OMNITUNE_MODULE_DIR='" + empty.path().string() + "'",
                             "-q simulate --robot '" + PaperRobotFile() + "' --plan '" + tmp / "plan.yaml" + "' -o '" +
                                 tmp / "out" + "'");
-  EXPECT_EQ(r.code, 3) << r.err;  // a broken installation: an internal error, not bad input
-  EXPECT_THAT(r.err, HasSubstr("libomnitune_physics.so"));
-  EXPECT_THAT(r.err, HasSubstr(empty.path().string()));
-  EXPECT_THAT(r.err, HasSubstr("OMNITUNE_MODULE_DIR"));
+  // The user's OMNITUNE_MODULE_DIR is input: exit 2 naming it (a module missing from the
+  // installation itself, with the variable unset, is an internal error, exit 3).
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("libomnitune_physics.so is not there"));
+  EXPECT_THAT(r.err, HasSubstr("OMNITUNE_MODULE_DIR='" + empty.path().string() + "'"));
+  EXPECT_THAT(r.err, Not(HasSubstr("internal error")));
   EXPECT_FALSE(std::filesystem::exists(tmp / "out/motors/w.csv"));
 }
 
