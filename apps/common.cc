@@ -25,6 +25,7 @@
 #include <system_error>
 
 #include <fcntl.h>
+#include <poll.h>
 #include <unistd.h>
 
 namespace omnitune::app {
@@ -33,10 +34,18 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Every byte, through interruptions and (on a descriptor a parent made non-blocking) a full
+// pipe; false with errno set on a real failure.
 bool WriteAll(int fd, const std::string& content) {
   std::size_t written = 0;
   while (written < content.size()) {
     const ssize_t n = ::write(fd, content.data() + written, content.size() - written);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+      pollfd p{fd, POLLOUT, 0};
+      if (::poll(&p, 1, -1) < 0 && errno != EINTR) return false;
+      continue;
+    }
     if (n <= 0) return false;
     written += static_cast<std::size_t>(n);
   }
@@ -115,13 +124,13 @@ void WriteDescriptor(const std::string& path, int fd, const std::string& content
     throw std::invalid_argument(name + ": descriptor " + std::to_string(fd) +
                                 " is not open, expected a writable output");
   }
-  if (fd == STDOUT_FILENO) {  // after what was printed before
-    std::cout.flush();
-    std::fflush(stdout);
-  }
+  // After what was printed before (also for /dev/fd/3 with 3>&1).
+  std::cout.flush();
+  std::fflush(stdout);
   if (!WriteAll(fd, content)) {
-    throw std::invalid_argument(name + ": write failed on descriptor " + std::to_string(fd) +
-                                " (a full device, a closed pipe or a read-only descriptor)");
+    const int error = errno;
+    throw std::invalid_argument(name + ": write failed on descriptor " + std::to_string(fd) + " (" +
+                                std::strerror(error) + ")");
   }
 }
 
@@ -132,7 +141,11 @@ fs::path FollowLinks(const std::string& path) {
   std::error_code ec;
   for (int hop = 0; fs::is_symlink(fs::symlink_status(p, ec)); ++hop) {
     const fs::path to = fs::read_symlink(p, ec);
-    if (hop == 40 || ec) {
+    if (ec) {
+      throw std::invalid_argument(common::Excerpt(path, 200) + ": the link '" + common::Excerpt(p.string(), 200) +
+                                  "' cannot be read (" + ec.message() + ")");
+    }
+    if (hop == 40) {
       throw std::invalid_argument(common::Excerpt(path, 200) +
                                   ": a chain of symbolic links that loops or is longer than 40, expected a link "
                                   "that ends at a file");
@@ -147,10 +160,12 @@ fs::path FollowLinks(const std::string& path) {
 
 void WriteFileAtomic(const std::string& path, const std::string& content, LinkAtTarget link) {
   // `-o -` is standard output, as in most command-line tools (it made a file named '-').
-  if (path == "-" && link == LinkAtTarget::kWriteThrough) return WriteDescriptor(path, STDOUT_FILENO, content);
-  if (const int fd = OwnDescriptor(path); fd >= 0 && link == LinkAtTarget::kWriteThrough) {
-    RefuseWritingOverAnInput(path);
-    return WriteDescriptor(path, fd, content);
+  if (link == LinkAtTarget::kWriteThrough) {
+    const int fd = path == "-" ? STDOUT_FILENO : OwnDescriptor(path);
+    if (fd >= 0) {
+      RefuseWritingOverAnInput("/proc/self/fd/" + std::to_string(fd));  // `>>models.json`
+      return WriteDescriptor(path, fd, content);
+    }
   }
   // A link named by -o (current.yaml -> versions/v3.yaml) is written through, as a shell
   // redirection would: the file it names gets the new content and the link stays.
@@ -168,6 +183,9 @@ void WriteFileAtomic(const std::string& path, const std::string& content, LinkAt
     const fs::file_status status =
         link == LinkAtTarget::kWriteThrough ? fs::status(target, ec) : fs::symlink_status(target, ec);
     if (fs::exists(status) && !fs::is_regular_file(status) && !fs::is_symlink(status)) {
+      if (fs::is_directory(status)) {
+        throw std::invalid_argument(shown + ": is a folder, expected the path of an output file");
+      }
       return WriteSpecialFile(target.string(), status, content);
     }
   }
@@ -178,7 +196,8 @@ void WriteFileAtomic(const std::string& path, const std::string& content, LinkAt
     if (fd < 0) {
       // The reason as the system gives it: a read-only file system, no permission, or a working
       // folder that was deleted ("No such file or directory").
-      throw std::invalid_argument(shown + ": cannot write (" + std::strerror(errno) + ")");
+      const int error = errno;
+      throw std::invalid_argument(shown + ": cannot write (" + std::strerror(error) + ")");
     }
     bool ok = WriteAll(fd, content);
     // On disk before the rename, so a crash leaves either the old file or the whole new one.
@@ -531,6 +550,28 @@ void CheckDistinctOutputs(const CLI::App& sub) {
   }
 }
 
+// Whether an output option names standard output; two of them are refused (their contents
+// would be interleaved).
+bool OutputOnStandardOutput(const CLI::App& sub) {
+  const std::vector<std::string>& kOutputs = OutputOptionNames();
+  std::string first;
+  for (const CLI::Option* opt : sub.get_options()) {
+    if (opt->count() == 0 || opt->get_lnames().empty()) continue;
+    const std::string& name = opt->get_lnames().front();
+    if (std::find(kOutputs.begin(), kOutputs.end(), name) == kOutputs.end()) continue;
+    for (const std::string& value : opt->results()) {
+      if (value != "-" && OwnDescriptor(value) != STDOUT_FILENO) continue;
+      const std::string typed = name == "output" ? "-o" : "--" + name;
+      if (!first.empty()) {
+        throw std::invalid_argument(typed + ": '" + common::Excerpt(value, 200) + "' is standard output, as " + first +
+                                    " is; each output needs its own path");
+      }
+      first = typed;
+    }
+  }
+  return !first.empty();
+}
+
 // CLI11 converts numbers with the C library: "nan" passes as a FLOAT (and then every comparison
 // with it is false, so `--max-distance-error nan` switched the acceptance off), and "-1" or
 // 10^23 pass as a UINT (wrapped or saturated: `--seed -1`). Every numeric option given is checked
@@ -599,11 +640,12 @@ bool ReopenClosedStandardStreams() {
 // What was printed on stdout reached it: `--json ... >/dev/full` ended with exit 0 and the result
 // lost. Reported (exit 2, unless the command already failed); the output files were written.
 int CheckStandardOutput(const std::string& command, bool closed, int code) {
-  std::cout.flush();
   errno = 0;
+  std::cout.flush();
+  const int flush_error = errno;
   const bool failed = std::fflush(stdout) != 0 || std::ferror(stdout) != 0 || std::cout.fail();
   if (!failed) return code;
-  const int error = errno;
+  const int error = errno != 0 ? errno : flush_error;
   std::cerr << "omnitune " << command << ": error: standard output "
             << (closed ? std::string("is closed") : "failed: " + std::string(error != 0 ? std::strerror(error) : "a write was refused (a full device?)"))
             << "; what was printed there is lost (files written with -o are complete)\n";
@@ -697,6 +739,19 @@ int Main(int argc, char** argv) {
     try {
       CheckDistinctOutputs(*sub);
       CheckNumericOptions(*sub);
+    } catch (...) {
+      return ReportCommandError(sub->get_name());
+    }
+    try {
+      // With an output on stdout (`-o -`, `-o /dev/stdout`), what the command prints for people
+      // goes to stderr, so that stdout holds the output alone.
+      if (OutputOnStandardOutput(*sub)) {
+        if (reg.global.json) {
+          throw std::invalid_argument("--json: the result document and the output file would both go to standard "
+                                      "output, expected one of them (give -o a file, or drop --json)");
+        }
+        std::cout.rdbuf(std::cerr.rdbuf());
+      }
     } catch (...) {
       return ReportCommandError(sub->get_name());
     }

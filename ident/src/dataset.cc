@@ -5,6 +5,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <functional>
@@ -259,8 +260,59 @@ std::regex FileNamePattern(const std::string& pattern) {
 #if defined(__GLIBCXX__)
   return std::regex(pattern, std::regex::ECMAScript | std::regex_constants::__polynomial);
 #else
-  return std::regex(pattern);
+#error "from_filename patterns need libstdc++'s polynomial regex matcher (std::regex_constants::__polynomial)"
 #endif
+}
+
+// What the polynomial matcher cannot honour or would make slow, refused with the reason (empty:
+// none). It follows every alternative at once and keeps the longest match, so a lazy quantifier
+// (`*?`) would silently act greedy; and its work grows with the automaton, which counted
+// repetitions multiply (`(a{0,150}){0,300}`: 45,000 states, 10^9 steps per file name).
+std::string UnsupportedInPattern(const std::string& p) {
+  std::size_t product = 1;
+  bool in_class = false;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const char c = p[i];
+    if (c == '\\') {
+      ++i;
+      continue;
+    }
+    if (in_class) {
+      if (c == ']') in_class = false;
+      continue;
+    }
+    if (c == '[') {
+      in_class = true;
+      continue;
+    }
+    const bool quantifier = c == '*' || c == '+' || c == '?' || c == '}';
+    if (quantifier && i + 1 < p.size() && p[i + 1] == '?' && !(c == '?' && i > 0 && p[i - 1] == '(')) {
+      return "a lazy quantifier ('" + p.substr(i, 2) + "'), which matching in polynomial time cannot honour "
+             "(it takes the longest match); expected a greedy pattern such as '([0-9.]+)'";
+    }
+    if (c == '{') {
+      std::size_t j = i + 1;
+      const auto number = [&]() {
+        std::size_t v = 0;
+        while (j < p.size() && std::isdigit(static_cast<unsigned char>(p[j]))) {
+          v = std::min<std::size_t>(v * 10 + static_cast<std::size_t>(p[j++] - '0'), 100000);
+        }
+        return v;
+      };
+      const std::size_t low = number();
+      std::size_t high = low;
+      if (j < p.size() && p[j] == ',') {
+        ++j;
+        high = j < p.size() && p[j] == '}' ? low + 1 : number();  // {n,}: n copies and a star
+      }
+      product = std::min<std::size_t>(product * std::max<std::size_t>(high, 1), 1000000);
+      if (product > kMaxPatternBytes) {
+        return "counted repetitions ({n,m}) whose counts multiply to more than " + std::to_string(kMaxPatternBytes) +
+               " (the longest file name), expected smaller counts";
+      }
+    }
+  }
+  return "";
 }
 
 void ParseChannels(const std::string& path, const YAML::Node& node, const std::string& prefix,
@@ -295,6 +347,10 @@ void ParseChannels(const std::string& path, const YAML::Node& node, const std::s
         Fail(path, kv.second["from_filename"], key + ".from_filename",
              "pattern '" + common::Excerpt(def.from_filename) + "' of " + std::to_string(def.from_filename.size()) +
                  " bytes, expected at most " + std::to_string(kMaxPatternBytes) + " (the longest file name)");
+      }
+      if (const std::string why = UnsupportedInPattern(def.from_filename); !why.empty()) {
+        Fail(path, kv.second["from_filename"], key + ".from_filename",
+             "pattern '" + common::Excerpt(def.from_filename) + "' has " + why);
       }
       try {
         const std::regex re = FileNamePattern(def.from_filename);
@@ -469,12 +525,12 @@ Dataset ParseManifest(std::string_view text, const std::string& path, const Mani
   }
   // Every experiment evaluates and holds the manifest's channels: checked before they are copied.
   std::size_t channel_uses = 0;
-  auto count_uses = [&](const YAML::Node& at, const std::string& key, std::size_t n) {
+  auto count_uses = [&](const YAML::Node& at, const std::string& key, std::size_t i, std::size_t n) {
     channel_uses += n;
     if (channel_uses > kMaxChannelUses) {
       Fail(path, at, key,
-           "the experiments up to here use " + std::to_string(channel_uses) + " derived channels in all (" +
-               std::to_string(exps.size()) + " experiments, " + std::to_string(channels.size()) +
+           "experiments[0.." + std::to_string(i) + "] use " + std::to_string(channel_uses) +
+               " derived channels in all (each evaluates the " + std::to_string(channels.size()) +
                " manifest-wide channels), expected at most " + std::to_string(kMaxChannelUses) +
                ": fewer manifest-wide channels, or give them to the experiments that use them");
     }
@@ -575,12 +631,12 @@ Dataset ParseManifest(std::string_view text, const std::string& path, const Mani
     }
     x.read = read;
     if (e["read"]) ParseRead(path, e["read"], prefix + ".read", x.read);
-    count_uses(e, prefix, channels.size());
+    count_uses(e, prefix, i, channels.size());
     x.channels = channels;
     if (e["channels"]) {
       const std::size_t before = x.channels.size();
       ParseChannels(path, e["channels"], prefix + ".channels", x.channels);
-      count_uses(e["channels"], prefix + ".channels", x.channels.size() - before);
+      count_uses(e["channels"], prefix + ".channels", i, x.channels.size() - before);
     }
     x.body_velocity = body;
     if (e["body_velocity"]) x.body_velocity = GetNames(path, e["body_velocity"], prefix + ".body_velocity");

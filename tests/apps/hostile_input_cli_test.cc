@@ -104,11 +104,18 @@ TEST(SpecialFileCli, OutputToThisProcesssDescriptorIsWrittenThere) {
     SCOPED_TRACE(out);
     const CliResult r = RunCli(tune + Quote(out));
     EXPECT_EQ(r.code, 0) << r.err;
-    EXPECT_THAT(r.out, HasSubstr("format: omnitune-controller/1"));
+    // Stdout holds the output alone: the tables for people went to stderr.
+    EXPECT_EQ(r.out.rfind("format: omnitune-controller/1", 0), 0u) << r.out.substr(0, 200);
+    EXPECT_THAT(r.err, HasSubstr("wheel PI (IMC, eq. 5)"));
   }
   EXPECT_TRUE(fs::is_symlink(dir / "to-stdout"));
-  EXPECT_TRUE(fs::is_symlink("/dev/stdout"));
-  EXPECT_FALSE(fs::exists("-"));
+  if (!fs::is_symlink("/dev/stdout")) {  // a regression, as root: put the system's link back
+    ADD_FAILURE() << "/dev/stdout was replaced";
+    fs::remove("/dev/stdout");
+    fs::create_symlink("/proc/self/fd/1", "/dev/stdout");
+  }
+  // The result document and the output cannot share stdout.
+  ExpectBadInput(RunCli("--json " + tune + "-"), {"--json", "both go to standard output"});
   // Appended where the shell appends.
   WriteFile(dir / "log.txt", "earlier line\n");
   const std::string cmd = std::string("'") + OMNITUNE_BIN + "' " + tune + "/dev/stdout >>" + Quote(dir / "log.txt");
@@ -116,6 +123,18 @@ TEST(SpecialFileCli, OutputToThisProcesssDescriptorIsWrittenThere) {
   const std::string log = ReadFile(dir / "log.txt");
   EXPECT_EQ(log.rfind("earlier line\n", 0), 0u);
   EXPECT_THAT(log, HasSubstr("format: omnitune-controller/1"));
+  // Stdout redirected onto an input is still writing over the input.
+  const std::string models = ReadFile(dir / "models.json");
+  const std::string over = std::string("'") + OMNITUNE_BIN + "' " + tune + "- >>" + Quote(dir / "models.json") +
+                           " 2>" + Quote(dir / "err.txt");
+  const int status = std::system(over.c_str());
+  EXPECT_EQ(WIFEXITED(status) ? WEXITSTATUS(status) : -1, 2);
+  EXPECT_THAT(ReadFile(dir / "err.txt"), HasSubstr("is an input of this run"));
+  EXPECT_EQ(ReadFile(dir / "models.json"), models);
+  // More speeds than the window table holds are named by the option, before any tuning.
+  std::string speeds;
+  for (int i = 0; i < 300; ++i) speeds += " " + std::to_string(0.01 * (i + 1));
+  ExpectBadInput(RunCli(tune + Quote(dir / "c.yaml") + " --speeds" + speeds), {"--speeds: 300 speeds, expected at most 256"});
 }
 
 // A link named by -o was replaced by a regular file: `-o current.yaml` (a link to

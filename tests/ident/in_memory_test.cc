@@ -349,8 +349,8 @@ TEST(ParseManifest, ChannelAndExperimentCountsAreBounded) {
                 (void)ParseManifest(head + "channels:\n" + channels(kMaxChannels, "  ") + experiments(1001), "m.yaml",
                                     lax);
               }),
-              HasSubstr("experiments[1000]: the experiments up to here use 1001000 derived channels in all (1001 "
-                        "experiments, 1000 manifest-wide channels), expected at most 1000000"));
+              HasSubstr("experiments[1000]: experiments[0..1000] use 1001000 derived channels in all (each "
+                        "evaluates the 1000 manifest-wide channels), expected at most 1000000"));
 }
 
 // `from_filename: '(a*)*b'` on a 60-character file name ran for more than a minute (the default
@@ -375,6 +375,13 @@ TEST(ParseManifest, FileNamePatternsCannotHangOrCrash) {
               HasSubstr("of 40001 bytes, expected at most 255 (the longest file name)"));
   EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(manifest("(a)\\1"), "m.yaml", lax); }),
               HasSubstr("channels.run.from_filename: pattern '(a)\\1' is not a valid regular expression"));
+  // What polynomial matching cannot honour (a lazy quantifier would act greedy) or would make slow
+  // (counted repetitions multiply the automaton) is refused with the reason.
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(manifest("v([0-9]+?)_"), "m.yaml", lax); }),
+              HasSubstr("pattern 'v([0-9]+?)_' has a lazy quantifier ('+?')"));
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(manifest("(a{0,150}){0,300}"), "m.yaml", lax); }),
+              HasSubstr("counted repetitions ({n,m}) whose counts multiply to more than 255"));
+  EXPECT_NO_THROW((void)ParseManifest(manifest("(?:x)?a{3}([0-9]{1,8})[?*]"), "m.yaml", lax));
   // What the patterns are for still works: the group's number becomes a constant channel.
   const Dataset ok = ParseManifest(manifest("(a{3})a*\\.csv"), "m.yaml", lax);
   EXPECT_THAT(ErrorOf([&] { (void)LoadExperimentText(ok, ok.experiments[0], log); }),

@@ -187,6 +187,10 @@ void TuneOptions::Validate() const {
   if (!(v_max > 0.0 && v_max <= 1000.0)) {
     throw std::invalid_argument(fmt::format("--v-max: found {}, expected a voltage in (0, 1000] V", v_max));
   }
+  if (speeds.size() > kMaxWindowSizes) {
+    throw std::invalid_argument(
+        fmt::format("--speeds: {} speeds, expected at most {} (the window table's bound)", speeds.size(), kMaxWindowSizes));
+  }
   for (double s : speeds) {
     if (!(s >= 1e-3 && s <= 100.0)) {
       throw std::invalid_argument(fmt::format("--speeds: found {}, expected speeds in [0.001, 100] m/s", s));
