@@ -19,6 +19,7 @@
 #include <mutex>
 #include <limits>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iostream>
 #include <random>
@@ -114,6 +115,9 @@ int OwnDescriptor(const fs::path& path) {
   return -1;
 }
 
+// The descriptor an output path writes to: stdout for `-`, else OwnDescriptor.
+int OutputDescriptor(const std::string& path) { return path == "-" ? STDOUT_FILENO : OwnDescriptor(path); }
+
 // Written where the descriptor points, at its offset, the way a shell redirection writes:
 // `-o /dev/stdout >result.yaml` renamed a temporary file over /dev/stdout (as root, the system's
 // /dev/stdout became a regular file and the output never reached result.yaml), and
@@ -161,7 +165,7 @@ fs::path FollowLinks(const std::string& path) {
 void WriteFileAtomic(const std::string& path, const std::string& content, LinkAtTarget link) {
   // `-o -` is standard output, as in most command-line tools (it made a file named '-').
   if (link == LinkAtTarget::kWriteThrough) {
-    const int fd = path == "-" ? STDOUT_FILENO : OwnDescriptor(path);
+    const int fd = OutputDescriptor(path);
     if (fd >= 0) {
       RefuseWritingOverAnInput("/proc/self/fd/" + std::to_string(fd));  // `>>models.json`
       return WriteDescriptor(path, fd, content);
@@ -524,51 +528,49 @@ void RemoveEmptyNewFolders(const std::vector<fs::path>& folders) {
   }
 }
 
-void CheckDistinctOutputs(const CLI::App& sub) {
+// Every value given to an output option, with the option as typed (-o or --name).
+void ForEachOutput(const CLI::App& sub, const std::function<void(const std::string&, const std::string&)>& fn) {
   const std::vector<std::string>& kOutputs = OutputOptionNames();
-  std::vector<std::pair<std::string, fs::path>> given;  // (option as typed, normalised path)
   for (const CLI::Option* opt : sub.get_options()) {
     if (opt->count() == 0 || opt->get_lnames().empty()) continue;
     const std::string& name = opt->get_lnames().front();
     if (std::find(kOutputs.begin(), kOutputs.end(), name) == kOutputs.end()) continue;
-    for (const std::string& value : opt->results()) {
-      if (value.empty()) continue;
-      std::error_code ec;
-      const fs::file_status status = fs::status(value, ec);
-      if (fs::is_character_file(status) || fs::is_fifo(status)) continue;
-      fs::path normal = fs::weakly_canonical(fs::absolute(value, ec), ec);
-      if (ec) normal = fs::absolute(value).lexically_normal();
-      if (!normal.has_filename() && normal.has_parent_path()) normal = normal.parent_path();  // "dir/"
-      for (const auto& [other, path] : given) {
-        if (path == normal) {
-          throw std::invalid_argument("--" + name + ": '" + common::Excerpt(value, 200) + "' is also the " + other +
-                                      " output; each output needs its own path (the second would replace the first)");
-        }
-      }
-      given.emplace_back((name == "output" ? "-o" : "--" + name), normal);
-    }
+    for (const std::string& value : opt->results()) fn(name == "output" ? "-o" : "--" + name, value);
   }
+}
+
+void CheckDistinctOutputs(const CLI::App& sub) {
+  std::vector<std::pair<std::string, fs::path>> given;  // (option as typed, normalised path)
+  ForEachOutput(sub, [&](const std::string& typed, const std::string& value) {
+    if (value.empty()) return;
+    std::error_code ec;
+    const fs::file_status status = fs::status(value, ec);
+    if (fs::is_character_file(status) || fs::is_fifo(status)) return;
+    fs::path normal = fs::weakly_canonical(fs::absolute(value, ec), ec);
+    if (ec) normal = fs::absolute(value).lexically_normal();
+    if (!normal.has_filename() && normal.has_parent_path()) normal = normal.parent_path();  // "dir/"
+    for (const auto& [other, path] : given) {
+      if (path == normal) {
+        throw std::invalid_argument(typed + ": '" + common::Excerpt(value, 200) + "' is also the " + other +
+                                    " output; each output needs its own path (the second would replace the first)");
+      }
+    }
+    given.emplace_back(typed, normal);
+  });
 }
 
 // Whether an output option names standard output; two of them are refused (their contents
 // would be interleaved).
 bool OutputOnStandardOutput(const CLI::App& sub) {
-  const std::vector<std::string>& kOutputs = OutputOptionNames();
   std::string first;
-  for (const CLI::Option* opt : sub.get_options()) {
-    if (opt->count() == 0 || opt->get_lnames().empty()) continue;
-    const std::string& name = opt->get_lnames().front();
-    if (std::find(kOutputs.begin(), kOutputs.end(), name) == kOutputs.end()) continue;
-    for (const std::string& value : opt->results()) {
-      if (value != "-" && OwnDescriptor(value) != STDOUT_FILENO) continue;
-      const std::string typed = name == "output" ? "-o" : "--" + name;
-      if (!first.empty()) {
-        throw std::invalid_argument(typed + ": '" + common::Excerpt(value, 200) + "' is standard output, as " + first +
-                                    " is; each output needs its own path");
-      }
-      first = typed;
+  ForEachOutput(sub, [&](const std::string& typed, const std::string& value) {
+    if (OutputDescriptor(value) != STDOUT_FILENO) return;
+    if (!first.empty()) {
+      throw std::invalid_argument(typed + ": '" + common::Excerpt(value, 200) + "' is standard output, as " + first +
+                                  " is; each output needs its own path");
     }
-  }
+    first = typed;
+  });
   return !first.empty();
 }
 
