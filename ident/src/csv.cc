@@ -95,11 +95,7 @@ std::size_t CsvTable::line(std::size_t r) const noexcept {
   return r + it->second;
 }
 
-void CsvTable::AddRow(std::size_t line_no) {
-  const std::size_t offset = line_no - rows_;
-  if (line_runs_.empty() || line_runs_.back().second != offset) line_runs_.emplace_back(rows_, offset);
-  ++rows_;
-}
+void CsvTable::AddRun(std::size_t line_no) { line_runs_.emplace_back(rows_, line_no - rows_); }
 
 namespace {
 
@@ -213,45 +209,46 @@ constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8
 // the end of the cell (before the delimiter), or nullptr for anything else, which from_chars
 // then reads (or rejects).
 inline const char* FastCell(const char* p, const char* end, char delimiter, double& value) {
-  while (p < end && *p != delimiter && (*p == ' ' || *p == '\t' || *p == '"')) ++p;
   bool negative = false;
-  if (p < end && (*p == '-' || *p == '+')) {
-    negative = *p == '-';
-    ++p;
-  }
-  std::uint64_t m = 0;
-  int significant = 0, exp10 = 0;
-  bool any = false;
-  for (; p < end && static_cast<unsigned>(*p - '0') < 10; ++p) {
-    m = m * 10 + static_cast<unsigned>(*p - '0');
-    any = true;
-    if (m != 0 && ++significant > 18) return nullptr;
-  }
-  if (p < end && *p == '.') {
-    for (++p; p < end && static_cast<unsigned>(*p - '0') < 10; ++p) {
-      m = m * 10 + static_cast<unsigned>(*p - '0');
-      any = true;
-      --exp10;
-      if (m != 0 && ++significant > 18) return nullptr;
-    }
-  }
-  if (!any) return nullptr;
-  if (p < end && (*p == 'e' || *p == 'E')) {
-    ++p;
-    bool exp_negative = false;
+  if (p < end && static_cast<unsigned>(*p - '0') >= 10) {  // padding, quotes or a sign first
+    while (p < end && *p != delimiter && (*p == ' ' || *p == '\t' || *p == '"')) ++p;
     if (p < end && (*p == '-' || *p == '+')) {
-      exp_negative = *p == '-';
+      negative = *p == '-';
       ++p;
     }
-    if (p == end || static_cast<unsigned>(*p - '0') >= 10) return nullptr;
-    int e = 0;
-    for (; p < end && static_cast<unsigned>(*p - '0') < 10; ++p) {
-      e = e * 10 + (*p - '0');
-      if (e > 1000) return nullptr;
-    }
-    exp10 += exp_negative ? -e : e;
   }
-  while (p < end && *p != delimiter && (*p == ' ' || *p == '\t' || *p == '"' || *p == '\r')) ++p;
+  // At most 19 digits in all (leading zeros included), so m < 10^19 does not overflow; longer
+  // cells go to from_chars.
+  std::uint64_t m = 0;
+  int exp10 = 0;
+  const char* digits = p;
+  for (; p < end && static_cast<unsigned>(*p - '0') < 10; ++p) m = m * 10 + static_cast<unsigned>(*p - '0');
+  std::ptrdiff_t count = p - digits;
+  if (p < end && *p == '.') {
+    const char* fraction = ++p;
+    for (; p < end && static_cast<unsigned>(*p - '0') < 10; ++p) m = m * 10 + static_cast<unsigned>(*p - '0');
+    exp10 = -static_cast<int>(p - fraction);
+    count += p - fraction;
+  }
+  if (count == 0 || count > 19) return nullptr;
+  if (p < end && *p != delimiter) {  // an exponent, padding, or not a plain number
+    if (*p == 'e' || *p == 'E') {
+      ++p;
+      bool exp_negative = false;
+      if (p < end && (*p == '-' || *p == '+')) {
+        exp_negative = *p == '-';
+        ++p;
+      }
+      if (p == end || static_cast<unsigned>(*p - '0') >= 10) return nullptr;
+      int e = 0;
+      for (; p < end && static_cast<unsigned>(*p - '0') < 10; ++p) {
+        e = e * 10 + (*p - '0');
+        if (e > 1000) return nullptr;
+      }
+      exp10 += exp_negative ? -e : e;
+    }
+    while (p < end && *p != delimiter && (*p == ' ' || *p == '\t' || *p == '"' || *p == '\r')) ++p;
+  }
   double v = 0.0;
   if (m != 0) {
     if (m > (std::uint64_t{1} << 53) || exp10 < -22 || exp10 > 22) return nullptr;
@@ -268,8 +265,10 @@ inline const char* FastCell(const char* p, const char* end, char delimiter, doub
 // most 10^140 in size). Returns the end of the cell, or nullptr for anything else, which
 // ParseCell then reads or rejects exactly as for a stored column.
 inline const char* SkipPlainCell(const char* p, const char* end, char delimiter) {
-  while (p < end && *p != delimiter && (*p == ' ' || *p == '\t' || *p == '"')) ++p;
-  if (p < end && (*p == '-' || *p == '+')) ++p;
+  if (p < end && static_cast<unsigned>(*p - '0') >= 10) {
+    while (p < end && *p != delimiter && (*p == ' ' || *p == '\t' || *p == '"')) ++p;
+    if (p < end && (*p == '-' || *p == '+')) ++p;
+  }
   const char* digits = p;
   while (p < end && static_cast<unsigned>(*p - '0') < 10) ++p;
   if (p == digits) return nullptr;
@@ -337,6 +336,9 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
       stored[c] = keep[c] ? 1 : 0;
     }
   };
+  // The one-pass row reading reads a number's characters before it looks for the delimiter:
+  // with a delimiter that a number can hold, only the careful path splits the cells right.
+  const bool fast = std::string_view("0123456789.+-eE").find(options.delimiter) == std::string_view::npos;
   std::size_t width = 0;
   bool have_width = false;
   std::size_t line_no = 0;
@@ -350,7 +352,7 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
     if (line_no == 1 && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);
     if (line_no <= options.skip_lines) continue;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    if (have_width && !row.empty() && stored.size() == row.size() &&
+    if (fast && have_width && !row.empty() && stored.size() == row.size() &&
         ParseRowFast(line, options.delimiter, stored, row)) {
       for (const std::size_t c : kept) table.columns[c].push_back(row[c]);
       table.AddRow(line_no);

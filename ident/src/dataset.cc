@@ -232,6 +232,9 @@ void ParseRead(const std::string& path, const YAML::Node& node, const std::strin
     const std::string d = GetString(path, node["delimiter"], prefix + ".delimiter");
     if (d == "\\t" || d == "tab") {
       read.csv.delimiter = '\t';
+    } else if (d.size() == 1 && std::string_view("0123456789.+-eE").find(d[0]) != std::string_view::npos) {
+      Fail(path, node["delimiter"], prefix + ".delimiter",
+           "found '" + d + "', a character that numbers are written with; expected a separator such as ',', ';' or \\t");
     } else if (d.size() == 1) {
       read.csv.delimiter = d[0];
     } else {

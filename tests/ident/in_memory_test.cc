@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <charconv>
+#include <cstring>
 #include <random>
 #include <string>
 #include <vector>
@@ -150,6 +152,64 @@ TEST(ReadCsvText, WhiteSpaceDelimitersAreNeverTakenForPadding) {
     ASSERT_EQ(t.rows(), 2u);
     EXPECT_EQ(t.columns[1][0], 6.0);
   }
+}
+
+// The one-pass reading of plain decimal cells must give the double std::from_chars gives, bit
+// for bit: random cells of 1 to 25 digits, with and without a fraction, an exponent, a sign and
+// padding, one per row (the careful path reads the rest).
+TEST(ReadCsvText, OnePassNumbersAreTheDoublesFromCharsReads) {
+  std::mt19937_64 rng(20261221);
+  const auto digits = [&](int n) {
+    std::string d;
+    for (int i = 0; i < n; ++i) d += static_cast<char>('0' + rng() % 10);
+    return d;
+  };
+  std::vector<std::string> cells;
+  for (int i = 0; i < 20000; ++i) {
+    std::string cell = rng() % 4 == 0 ? "-" : (rng() % 8 == 0 ? "+" : "");
+    cell += digits(static_cast<int>(rng() % 13));
+    if (rng() % 3 != 0) cell += "." + digits(static_cast<int>(rng() % 13));
+    if (cell.find_first_of("0123456789") == std::string::npos) cell += "7";
+    if (rng() % 5 == 0) cell += (rng() % 2 == 0 ? "e" : "E-") + std::to_string(rng() % 40);
+    if (rng() % 10 == 0) cell = " " + cell + "\t";
+    cells.push_back(cell);
+  }
+  std::string text = "x,k\n";
+  for (std::size_t i = 0; i < cells.size(); ++i) text += cells[i] + "," + std::to_string(i) + "\n";
+  const CsvTable table = ReadCsvText(text, "log.csv", {});
+  ASSERT_EQ(table.rows(), cells.size());
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    std::string cell = cells[i];
+    cell.erase(0, cell.find_first_not_of(" \t+"));
+    cell.erase(cell.find_last_not_of(" \t") + 1);
+    double expected = 0.0;
+    const auto [ptr, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), expected);
+    ASSERT_TRUE(ec == std::errc() && ptr == cell.data() + cell.size()) << cells[i];
+    ASSERT_EQ(std::memcmp(&table.columns[0][i], &expected, sizeof expected), 0)
+        << cells[i] << " read as " << table.columns[0][i] << ", from_chars " << expected;
+  }
+}
+
+// A delimiter that numbers are written with ('.', 'e', a digit, a sign) splits the cells before
+// they are read, as the careful path does; a manifest refuses such a delimiter where it is written.
+TEST(ReadCsvText, ADelimiterThatNumbersHoldSplitsCellsFirst) {
+  for (const char delimiter : {'.', 'e', '5', '-'}) {
+    CsvOptions options;
+    options.header = false;
+    options.delimiter = delimiter;
+    const std::string d(1, delimiter);
+    const CsvTable t = ReadCsvText("1" + d + "2" + d + "3\n4" + d + "6" + d + "7\n", "log.csv", options);
+    ASSERT_EQ(t.rows(), 2u) << delimiter;
+    ASSERT_EQ(t.columns.size(), 3u) << delimiter;
+    EXPECT_EQ(t.columns[0][1], 4.0);
+    EXPECT_EQ(t.columns[2][1], 7.0);
+  }
+  ManifestOptions lax;
+  lax.check_files = false;
+  const std::string manifest = "format: omnitune-dataset/1\nname: x\nread: {delimiter: '.'}\n"
+                               "experiments:\n  - {kind: wheel_step, motion: v, file: log.csv, input: u, output: y}\n";
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(manifest, "m.yaml", lax); }),
+              HasSubstr("m.yaml:3:19: read.delimiter: found '.', a character that numbers are written with"));
 }
 
 // A time base in the wrong unit (a scale of 1e-200) was accepted: tau of 1e-21 s, a sample

@@ -42,9 +42,14 @@ struct CsvTable {
   /// Records one more data row, found on file line `line` (increasing); the values go to
   /// `columns` separately. Lines are kept as runs (one entry per blank or skipped stretch),
   /// not one number per row, so that a large log costs its values only.
-  void AddRow(std::size_t line);
+  void AddRow(std::size_t line) {
+    if (line_runs_.empty() || line_runs_.back().second != line - rows_) AddRun(line);
+    ++rows_;
+  }
 
  private:
+  void AddRun(std::size_t line);
+
   std::size_t rows_ = 0;
   /// (first row, line - row) at every row where the offset between line and row changes.
   std::vector<std::pair<std::size_t, std::size_t>> line_runs_;
