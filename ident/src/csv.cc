@@ -338,7 +338,7 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
   };
   // The one-pass row reading reads a number's characters before it looks for the delimiter:
   // with a delimiter that a number can hold, only the careful path splits the cells right.
-  const bool fast = std::string_view("0123456789.+-eE").find(options.delimiter) == std::string_view::npos;
+  const bool fast = options.one_pass && std::string_view("0123456789.+-eE").find(options.delimiter) == std::string_view::npos;
   std::size_t width = 0;
   bool have_width = false;
   std::size_t line_no = 0;

@@ -1,4 +1,5 @@
-// libFuzzer target: the CSV reader, its options chosen by the first byte.
+// libFuzzer target: the CSV reader, its options chosen by the first byte. Three readings must
+// agree: every column stored, every other one stored, and every row through the careful path.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -39,7 +40,28 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const std::invalid_argument& e) {
     odd_error = e.what();
   }
-  if (odd_error != all_error) std::abort();
+  // Every row the careful way (split, then from_chars per cell): the same table, bit for bit,
+  // or the same message.
+  omnitune::ident::CsvOptions careful = options;
+  careful.one_pass = false;
+  std::string careful_error;
+  omnitune::ident::CsvTable slow;
+  try {
+    slow = omnitune::ident::ReadCsvText(text, "log.csv", careful);
+  } catch (const std::invalid_argument& e) {
+    careful_error = e.what();
+  }
+  if (odd_error != all_error || careful_error != all_error) std::abort();
+  if (all_error.empty()) {
+    if (slow.rows() != all.rows() || slow.columns.size() != all.columns.size() || slow.names != all.names) std::abort();
+    for (std::size_t c = 0; c < all.columns.size(); ++c) {
+      if (slow.columns[c].size() != all.columns[c].size()) std::abort();
+      for (std::size_t r = 0; r < all.columns[c].size(); ++r) {
+        if (std::memcmp(&slow.columns[c][r], &all.columns[c][r], sizeof(double)) != 0) std::abort();
+        if (slow.line(r) != all.line(r)) std::abort();
+      }
+    }
+  }
   if (!all_error.empty()) return 0;
   for (const auto& column : all.columns) {
     if (column.size() != all.rows()) std::abort();  // every column has every row

@@ -178,6 +178,9 @@ TEST(ReadCsvText, OnePassNumbersAreTheDoublesFromCharsReads) {
   for (std::size_t i = 0; i < cells.size(); ++i) text += cells[i] + "," + std::to_string(i) + "\n";
   const CsvTable table = ReadCsvText(text, "log.csv", {});
   ASSERT_EQ(table.rows(), cells.size());
+  CsvOptions careful;
+  careful.one_pass = false;
+  EXPECT_EQ(ReadCsvText(text, "log.csv", careful).columns, table.columns);
   for (std::size_t i = 0; i < cells.size(); ++i) {
     std::string cell = cells[i];
     cell.erase(0, cell.find_first_not_of(" \t+"));

@@ -27,6 +27,10 @@ struct CsvOptions {
   /// kept is still read and checked like the others (every cell a finite number) but its vector
   /// stays empty: a caller that needs a few columns of a wide, large log pays for those only.
   std::function<std::vector<bool>(const std::vector<std::string>& names)> keep = nullptr;
+  /// True: plain numeric rows are read in one pass, the rest by splitting the line and reading
+  /// each cell with std::from_chars. False: every row the careful way. The result and every
+  /// message are the same either way (the CSV fuzz target checks it); false is for that check.
+  bool one_pass = true;
 };
 
 /// A numeric table. Every cell is a finite number; every row has the same width.
