@@ -27,7 +27,7 @@ control::Trajectory Circle(double seconds) {
   return t;
 }
 
-// One simulated second of the closed loop in the Bullet plant: 1 kHz physics, the wheel PI (with
+// One simulated second of the closed loop in the Bullet plant: the 2 ms physics step, the wheel PI (with
 // dead-zone compensation) at 100 Hz on the encoder counts, the pose controller (PD + full
 // feed-forward, M = 8, the paper's gains) at 25 Hz following a circle.
 void BM_SimulateSecond(benchmark::State& state) {
@@ -65,7 +65,7 @@ void BM_SimulateSecond(benchmark::State& state) {
         last[idx] = s.encoder_ticks[idx];
         volts[i] = pis[idx].Update(ref[i], measured).voltage;
       }
-      sim->Step(volts, robot.sample_period);  // 10 physics steps
+      sim->Step(volts, robot.sample_period);  // five physics steps of 2 ms
       t += robot.sample_period;
     }
     benchmark::DoNotOptimize(sim->state().pose_W.x);
