@@ -203,11 +203,12 @@ void AdviseHugePages(void* data, std::size_t bytes) {
 constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
                              1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
-// A plain decimal cell ([+-]digits[.digits][e[+-]digits], surrounded by what Trim strips) read
-// in one pass: the value is m x 10^e with m < 2^53 and |e| <= 22, both exact as doubles, so one
-// multiplication or division rounds it correctly, the same double as std::from_chars. Returns
-// the end of the cell (before the delimiter), or nullptr for anything else, which from_chars
-// then reads (or rejects).
+// A plain decimal cell ([+-]digits[.[digits]] or [+-].digits, then [e[+-]digits], surrounded by
+// what Trim strips) read in one pass: the value is m x 10^e with m <= 2^53 and |e| <= 22, both
+// exact as doubles, so one multiplication or division rounds it correctly, the same double as
+// std::from_chars. Returns where the cell stopped being plain (the delimiter or the end of the
+// line for a plain cell; ParseRowFast sends anything else to the careful path), or nullptr for a
+// cell this reader does not take, which from_chars then reads (or rejects).
 inline const char* FastCell(const char* p, const char* end, char delimiter, double& value) {
   bool negative = false;
   if (p < end && static_cast<unsigned>(*p - '0') >= 10) {  // padding, quotes or a sign first
@@ -217,8 +218,8 @@ inline const char* FastCell(const char* p, const char* end, char delimiter, doub
       ++p;
     }
   }
-  // At most 19 digits in all (leading zeros included), so m < 10^19 does not overflow; longer
-  // cells go to from_chars.
+  // m is kept only for at most 19 digits in all (leading zeros included): m < 10^19 fits. A
+  // longer cell wraps m around (unsigned, defined) and goes to from_chars.
   std::uint64_t m = 0;
   int exp10 = 0;
   const char* digits = p;
@@ -262,8 +263,8 @@ inline const char* FastCell(const char* p, const char* end, char delimiter, doub
 // A cell of a column that is not stored only has to be a number, so it is checked without being
 // converted. The form accepted, [+-]digits[.digits][e[+-]d[d]] with at most 40 digits between the
 // characters Trim strips, is a strict subset of the cells ParseCell reads as finite numbers (at
-// most 10^140 in size). Returns the end of the cell, or nullptr for anything else, which
-// ParseCell then reads or rejects exactly as for a stored column.
+// most 10^140 in size). Returns where the cell stopped being plain (as FastCell), or nullptr for
+// anything else, which ParseCell then reads or rejects exactly as for a stored column.
 inline const char* SkipPlainCell(const char* p, const char* end, char delimiter) {
   if (p < end && static_cast<unsigned>(*p - '0') >= 10) {
     while (p < end && *p != delimiter && (*p == ' ' || *p == '\t' || *p == '"')) ++p;

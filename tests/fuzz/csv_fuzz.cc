@@ -16,7 +16,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::uint8_t mode = data[0];
   options.header = (mode & 1) != 0;
   options.glued_header = options.header && (mode & 2) != 0;
-  options.delimiter = ",;\t "[(mode >> 2) & 3];
+  // Bit 7: '.', a delimiter that numbers hold (the one-pass reading is then off).
+  options.delimiter = (mode & 0x80) != 0 ? '.' : ",;\t "[(mode >> 2) & 3];
   options.skip_lines = (mode >> 4) & 3;
   if ((mode & 0x40) != 0) options.columns = {"t", "a", "b"};
   const std::string_view text = omnitune::fuzz::Text(data + 1, size - 1);
