@@ -207,6 +207,21 @@ TEST(ReadCsvText, ADelimiterThatNumbersHoldSplitsCellsFirst) {
     EXPECT_EQ(t.columns[0][1], 4.0);
     EXPECT_EQ(t.columns[2][1], 7.0);
   }
+  // Where the one-pass reading, taking the delimiter for part of a number, found as many cells
+  // as the row should have: a ragged row was accepted, or a cell read as another number.
+  for (const char delimiter : {'.', 'e'}) {
+    CsvOptions options;
+    options.delimiter = delimiter;
+    const std::string d(1, delimiter);
+    EXPECT_THAT(ErrorOf([&] { (void)ReadCsvText("x" + d + "y\n1" + d + "5" + d + "2\n", "log.csv", options); }),
+                HasSubstr("log.csv:2: ragged row: 3 fields, expected 2"))
+        << delimiter;
+  }
+  CsvOptions zero;
+  zero.delimiter = '0';
+  const CsvTable z = ReadCsvText("a\n10\n", "log.csv", zero);  // "1" and a trailing delimiter
+  ASSERT_EQ(z.rows(), 1u);
+  EXPECT_EQ(z.columns[0][0], 1.0);
   ManifestOptions lax;
   lax.check_files = false;
   const std::string manifest = "format: omnitune-dataset/1\nname: x\nread: {delimiter: '.'}\n"
