@@ -126,8 +126,10 @@ class TinyStepFunction {
 
 // TinySolver::Solve leaves its cost unset when the first evaluation fails (its gradient norm
 // stays -1, and the pass falls back); GCC's flow analysis flags that inside the Ceres header.
+#if !defined(__clang__)  // the warning group is GCC's; clang warns about an unknown group
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 // One pass with TinySolver from x. Returns nullopt when the Problem must do it: a step left the
 // box, a failed first evaluation, or no convergence within the iterations.
 template <int kParams>
@@ -161,7 +163,9 @@ std::optional<PassSummary> SolveTiny(const StepCost& cost, int m, bool cauchy, c
   out.message = "converged (TinySolver)";
   return out;
 }
+#if !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif
 
 // One solve from x: TinySolver with the analytic cost, the Problem for automatic
 // differentiation (the cross-check) or when TinySolver leaves the answer to it.

@@ -52,7 +52,7 @@ floor:
   friction_spread: 0.05      # relative std of the dry frictions between runs
 physics:
   step: 0.002                # s (500 Hz)
-  solver_iterations: 10       # Bullet solver iterations while moving
+  solver_iterations: 8        # Bullet solver iterations while moving
   rest_solver_iterations: 40  # near rest, where the dry frictions must stick
 loop:
   command_latency: 0.0

@@ -170,7 +170,12 @@ class BulletPlant final : public Plant {
     dispatcher_.reset();
     config_.reset();
 
-    config_ = std::make_unique<btDefaultCollisionConfiguration>();
+    // Pools sized for this world (a floor and three wheels), not Bullet's default 4096 manifolds
+    // and algorithms, whose allocation and clearing at every Reset cost more than a settle.
+    btDefaultCollisionConstructionInfo pools;
+    pools.m_defaultMaxPersistentManifoldPoolSize = 16;
+    pools.m_defaultMaxCollisionAlgorithmPoolSize = 16;
+    config_ = std::make_unique<btDefaultCollisionConfiguration>(pools);
     dispatcher_ = std::make_unique<btCollisionDispatcher>(config_.get());
     broadphase_ = std::make_unique<btSimpleBroadphase>(8);
     solver_ = std::make_unique<OmniWheelSolver>();

@@ -91,7 +91,7 @@ void CheckPhysicsWork(const RobotDescription& robot, double simulated, double li
   if (simulated * cost <= limit) return;
   throw std::invalid_argument(fmt::format(
       "{}: physics.step = {} s with {} + {} solver iterations costs {:.3g} times the default physics (0.002 s, "
-      "10 + 40) per simulated second, so its {:.3g} s of simulated time would take as long as {:.3g} s at the "
+      "50 iterations in all) per simulated second, so its {:.3g} s of simulated time would take as long as {:.3g} s at the "
       "default, expected at most {} s (a coarser physics.step, fewer solver iterations or a shorter run)",
       what, robot.physics_step, robot.solver_iterations, robot.rest_solver_iterations, cost, simulated,
       simulated * cost, limit));
@@ -501,7 +501,7 @@ RobotDescription Default5dpoRobot() {
   d.roller_static_friction = 0.19;
   d.friction_spread = 0.05;
   d.physics_step = 0.002;
-  d.solver_iterations = 10;
+  d.solver_iterations = 8;
   d.rest_solver_iterations = 40;
   return d;
 }

@@ -266,7 +266,7 @@ TEST(PipelineArgs, ValidateArgsAreCheckedBeforeTheFirstStep) {
 TEST(PhysicsWork, AFineStepWithManyIterationsIsRefusedByItsCost) {
   const TempDir dir;
   std::string robot = ReadFile(PaperRobotFile());
-  robot = Replace(Replace(Replace(robot, "step: 0.002 ", "step: 0.00001 "), "  solver_iterations: 10 ",
+  robot = Replace(Replace(Replace(robot, "step: 0.002 ", "step: 0.00001 "), "  solver_iterations: 8 ",
                           "  solver_iterations: 1000 "),
                   "rest_solver_iterations: 40 ", "rest_solver_iterations: 1000 ");
   WriteFile(dir / "slow.yaml", robot);

@@ -96,7 +96,7 @@ struct RobotDescription {
   LoopParams loop;  ///< latencies and noise of the closed loop around the plant
 
   double physics_step = 0.002;      ///< fixed physics step [s], > 0, divides sample_period
-  int solver_iterations = 10;       ///< Bullet solver iterations per step while moving, >= 1
+  int solver_iterations = 8;        ///< Bullet solver iterations per step while moving, >= 1
   int rest_solver_iterations = 40;  ///< iterations near rest (breakaway of the dry frictions), >= 1
 
   /// Encoder ticks per wheel revolution: encoder_pulses * gear_ratio (12288 for the 5DPO robot).
@@ -119,9 +119,9 @@ struct RobotDescription {
   [[nodiscard]] double DivergedWheelSpeed() const noexcept;
   /// Physics steps per sample period.
   [[nodiscard]] int StepsPerSample() const noexcept;
-  /// The Bullet plant's cost per simulated second relative to the default physics (a 0.002 s
-  /// step, 10 + 40 solver iterations): (0.002 s / physics.step) x (solver_iterations +
-  /// rest_solver_iterations) / 50, at least the step ratio. Run lengths are bounded in these
+  /// The Bullet plant's cost per simulated second relative to a reference physics (a 0.002 s
+  /// step, 50 solver iterations in all; the default 8 + 40 costs 1): (0.002 s / physics.step) x
+  /// (solver_iterations + rest_solver_iterations) / 50, at least the step ratio. Run lengths are bounded in these
   /// default-equivalent seconds (CheckPhysicsWork), so a fine step with many iterations cannot
   /// turn a short run into an hour of work.
   [[nodiscard]] double RelativePhysicsCost() const noexcept;
