@@ -1265,7 +1265,9 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
     require(x.output, "output");
   }
 
-  if (x.window) {
+  // A log with no data rows has no time span to hold a window: it gets the count message below
+  // (time().front() of an empty series was read here, found by fuzz_manifest).
+  if (x.window && series.size() > 0) {
     const auto [t0, t1] = *x.window;
     const double half = 0.5 * series.MedianPeriod();
     if (t0 < series.time().front() - half || t1 > series.time().back() + half) {
@@ -1280,7 +1282,7 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
   }
   if (series.size() < kMinSamples) {
     throw std::invalid_argument(x.where + ": " + prefix + ": only " + std::to_string(series.size()) +
-                                " samples in " + x.path + (x.window ? " within the window" : "") +
+                                " samples in " + x.path + (x.window && series.size() > 0 ? " within the window" : "") +
                                 ", expected at least " + std::to_string(kMinSamples));
   }
   return series;

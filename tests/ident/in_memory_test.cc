@@ -246,6 +246,25 @@ TEST(LoadExperimentText, ATimeBaseOfAbsurdRateIsRefused) {
                         "between 1e-06 s and 1000 s"));
 }
 
+// A log of a header and no data rows, read with a window: the window check read the first and
+// last time of the empty series (undefined behaviour; fuzz_manifest's finding of 2026-12-21).
+// Now the count of samples is what is refused, with or without a window.
+TEST(LoadExperimentText, AHeaderWithoutRowsIsRefusedWithAWindowToo) {
+  ManifestOptions lax;
+  lax.check_files = false;
+  for (const std::string window : {"", ", window: [0.0, 0.3]"}) {
+    const std::string manifest = "format: omnitune-dataset/1\nname: x\nexperiments:\n"
+                                 "  - {kind: wheel_step, motion: v, file: log.csv, input: u, output: y" +
+                                 window + "}\n";
+    const Dataset ds = ParseManifest(manifest, "m.yaml", lax);
+    for (const std::string log : {"t,u,y\n", "t,u,y\n\n\n", "t,u,y"}) {
+      EXPECT_THAT(ErrorOf([&] { (void)LoadExperimentText(ds, ds.experiments[0], log); }),
+                  HasSubstr("m.yaml:4:5: experiments[0]: only 0 samples in log.csv, expected at least 10"))
+          << window << " " << log;
+    }
+  }
+}
+
 // yaml-cpp's Load reads the first document of a stream: a second one (after ---, or content
 // after ...) was silently ignored.
 TEST(ParseManifest, ASecondYamlDocumentIsRefusedWhereItStarts) {
