@@ -171,7 +171,7 @@ class BulletPlant final : public Plant {
     config_.reset();
 
     // Pools sized for this world (a floor and three wheels), not Bullet's default 4096 manifolds
-    // and algorithms, whose allocation and clearing at every Reset cost more than a settle.
+    // and algorithms, whose allocation and clearing were a third of every Reset's cost.
     btDefaultCollisionConstructionInfo pools;
     pools.m_defaultMaxPersistentManifoldPoolSize = 16;
     pools.m_defaultMaxCollisionAlgorithmPoolSize = 16;

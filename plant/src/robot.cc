@@ -91,7 +91,7 @@ void CheckPhysicsWork(const RobotDescription& robot, double simulated, double li
   if (simulated * cost <= limit) return;
   throw std::invalid_argument(fmt::format(
       "{}: physics.step = {} s with {} + {} solver iterations costs {:.3g} times the default physics (0.002 s, "
-      "50 iterations in all) per simulated second, so its {:.3g} s of simulated time would take as long as {:.3g} s at the "
+      "up to 50 iterations in all) per simulated second, so its {:.3g} s of simulated time would take as long as {:.3g} s at the "
       "default, expected at most {} s (a coarser physics.step, fewer solver iterations or a shorter run)",
       what, robot.physics_step, robot.solver_iterations, robot.rest_solver_iterations, cost, simulated,
       simulated * cost, limit));

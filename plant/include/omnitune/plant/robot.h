@@ -119,11 +119,11 @@ struct RobotDescription {
   [[nodiscard]] double DivergedWheelSpeed() const noexcept;
   /// Physics steps per sample period.
   [[nodiscard]] int StepsPerSample() const noexcept;
-  /// The Bullet plant's cost per simulated second relative to a reference physics (a 0.002 s
-  /// step, 50 solver iterations in all; the default 8 + 40 costs 1): (0.002 s / physics.step) x
-  /// (solver_iterations + rest_solver_iterations) / 50, at least the step ratio. Run lengths are bounded in these
-  /// default-equivalent seconds (CheckPhysicsWork), so a fine step with many iterations cannot
-  /// turn a short run into an hour of work.
+  /// The Bullet plant's cost per simulated second relative to the default physics (a 0.002 s
+  /// step, up to 50 solver iterations in all; the default 8 + 40 costs 1): (0.002 s /
+  /// physics.step) x (solver_iterations + rest_solver_iterations) / 50, at least the step ratio.
+  /// Run lengths are bounded in these default-equivalent seconds (CheckPhysicsWork), so a fine
+  /// step with many iterations cannot turn a short run into an hour of work.
   [[nodiscard]] double RelativePhysicsCost() const noexcept;
 
   [[nodiscard]] control::OmniKinematicsParams KinematicsParams() const;
