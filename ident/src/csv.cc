@@ -77,6 +77,8 @@ bool IsNumber(std::string_view cell) {
 
 }  // namespace
 
+bool IsNumberCharacter(char c) noexcept { return std::string_view("0123456789.+-eE").find(c) != std::string_view::npos; }
+
 bool IsIdentifier(const std::string& name) {
   if (name.empty()) return false;
   if (!(std::isalpha(static_cast<unsigned char>(name[0])) || name[0] == '_')) return false;
@@ -159,6 +161,9 @@ class LineReader {
     }
   }
   [[nodiscard]] bool error() const noexcept { return error_; }
+  // The end of the bytes in memory: a line handed out that ends before it is followed there by
+  // its '\n' (the last line of a file without a final newline ends at it).
+  [[nodiscard]] const char* readable_end() const noexcept { return base_ + end_; }
   // Bytes of the file (0 if unknown), to size the columns.
   [[nodiscard]] std::size_t FileSize() const {
     if (file_ == nullptr) return capacity_;  // the text in memory
@@ -209,11 +214,13 @@ constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8
 // std::from_chars. Returns where the cell stopped being plain (the delimiter or the end of the
 // line for a plain cell; ParseRowFast sends anything else to the careful path), or nullptr for a
 // cell this reader does not take, which from_chars then reads (or rejects).
+// The byte at `end` must be readable and end the line ('\n', or the '\r' before it): the loops
+// over digits, signs and the decimal point stop there without comparing positions.
 inline const char* FastCell(const char* p, const char* end, char delimiter, double& value) {
   bool negative = false;
-  if (p < end && static_cast<unsigned>(*p - '0') >= 10) {  // padding, quotes or a sign first
+  if (static_cast<unsigned>(*p - '0') >= 10) {  // padding, quotes or a sign first
     while (p < end && *p != delimiter && (*p == ' ' || *p == '\t' || *p == '"')) ++p;
-    if (p < end && (*p == '-' || *p == '+')) {
+    if (*p == '-' || *p == '+') {
       negative = *p == '-';
       ++p;
     }
@@ -223,11 +230,11 @@ inline const char* FastCell(const char* p, const char* end, char delimiter, doub
   std::uint64_t m = 0;
   int exp10 = 0;
   const char* digits = p;
-  for (; p < end && static_cast<unsigned>(*p - '0') < 10; ++p) m = m * 10 + static_cast<unsigned>(*p - '0');
+  for (; static_cast<unsigned>(*p - '0') < 10; ++p) m = m * 10 + static_cast<unsigned>(*p - '0');
   std::ptrdiff_t count = p - digits;
-  if (p < end && *p == '.') {
+  if (*p == '.') {
     const char* fraction = ++p;
-    for (; p < end && static_cast<unsigned>(*p - '0') < 10; ++p) m = m * 10 + static_cast<unsigned>(*p - '0');
+    for (; static_cast<unsigned>(*p - '0') < 10; ++p) m = m * 10 + static_cast<unsigned>(*p - '0');
     exp10 = -static_cast<int>(p - fraction);
     count += p - fraction;
   }
@@ -236,13 +243,13 @@ inline const char* FastCell(const char* p, const char* end, char delimiter, doub
     if (*p == 'e' || *p == 'E') {
       ++p;
       bool exp_negative = false;
-      if (p < end && (*p == '-' || *p == '+')) {
+      if (*p == '-' || *p == '+') {
         exp_negative = *p == '-';
         ++p;
       }
-      if (p == end || static_cast<unsigned>(*p - '0') >= 10) return nullptr;
+      if (static_cast<unsigned>(*p - '0') >= 10) return nullptr;
       int e = 0;
-      for (; p < end && static_cast<unsigned>(*p - '0') < 10; ++p) {
+      for (; static_cast<unsigned>(*p - '0') < 10; ++p) {
         e = e * 10 + (*p - '0');
         if (e > 1000) return nullptr;
       }
@@ -266,26 +273,26 @@ inline const char* FastCell(const char* p, const char* end, char delimiter, doub
 // most 10^140 in size). Returns where the cell stopped being plain (as FastCell), or nullptr for
 // anything else, which ParseCell then reads or rejects exactly as for a stored column.
 inline const char* SkipPlainCell(const char* p, const char* end, char delimiter) {
-  if (p < end && static_cast<unsigned>(*p - '0') >= 10) {
+  if (static_cast<unsigned>(*p - '0') >= 10) {
     while (p < end && *p != delimiter && (*p == ' ' || *p == '\t' || *p == '"')) ++p;
-    if (p < end && (*p == '-' || *p == '+')) ++p;
+    if (*p == '-' || *p == '+') ++p;
   }
   const char* digits = p;
-  while (p < end && static_cast<unsigned>(*p - '0') < 10) ++p;
+  while (static_cast<unsigned>(*p - '0') < 10) ++p;
   if (p == digits) return nullptr;
   std::ptrdiff_t count = p - digits;
-  if (p < end && *p == '.') {
+  if (*p == '.') {
     const char* fraction = ++p;
-    while (p < end && static_cast<unsigned>(*p - '0') < 10) ++p;
+    while (static_cast<unsigned>(*p - '0') < 10) ++p;
     if (p == fraction) return nullptr;
     count += p - fraction;
   }
   if (count > 40) return nullptr;
-  if (p < end && (*p == 'e' || *p == 'E')) {
+  if (*p == 'e' || *p == 'E') {
     ++p;
-    if (p < end && (*p == '-' || *p == '+')) ++p;
+    if (*p == '-' || *p == '+') ++p;
     const char* exponent = p;
-    while (p < end && static_cast<unsigned>(*p - '0') < 10) ++p;
+    while (static_cast<unsigned>(*p - '0') < 10) ++p;
     if (p == exponent || p - exponent > 2) return nullptr;
   }
   while (p < end && *p != delimiter && (*p == ' ' || *p == '\t' || *p == '"' || *p == '\r')) ++p;
@@ -294,12 +301,13 @@ inline const char* SkipPlainCell(const char* p, const char* end, char delimiter)
 
 // The common case of a data row: exactly `width` numeric cells (a trailing delimiter
 // tolerated). `stored[c]` is 0 for a column whose values are not kept: its cells are only
-// checked. False on anything else, which the careful path then reports.
-bool ParseRowFast(std::string_view line, char delimiter, const std::vector<std::uint8_t>& stored,
-                  std::vector<double>& row) {
-  const std::size_t width = row.size();
+// checked. False on anything else, which the careful path then reports, and for a line that
+// ends at `limit`, the end of the bytes in memory (a last line without its newline).
+bool ParseRowFast(std::string_view line, const char* limit, char delimiter, const std::vector<std::uint8_t>& stored,
+                  double* row, std::size_t width) {
   const char* p = line.data();
   const char* end = p + line.size();
+  if (end >= limit) return false;  // no terminator in memory after the line (see FastCell)
   for (std::size_t c = 0; c < width; ++c) {
     const char* q = stored[c] != 0 ? FastCell(p, end, delimiter, row[c]) : SkipPlainCell(p, end, delimiter);
     if (q == nullptr || (q != end && *q != delimiter)) {  // not plain: the general reading
@@ -326,6 +334,23 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
   std::vector<double> row;
   std::vector<std::size_t> kept;       // the columns whose values are stored
   std::vector<std::uint8_t> stored;    // per column: 1 if stored
+  // Rows of the one-pass reading, `width` values each, not yet in the columns: moving them a
+  // block at a time costs less than appending every value to its column as it is read.
+  // At most 16 Ki values (128 KiB), and at least one row however wide.
+  constexpr std::size_t kStagedValues = 16384;
+  std::vector<double> staged;
+  std::size_t staged_rows = 0, staged_capacity = 1;
+  const auto flush = [&] {
+    for (const std::size_t c : kept) {
+      auto& column = table.columns[c];
+      const std::size_t before = column.size();
+      column.resize(before + staged_rows);
+      double* to = column.data() + before;
+      const double* from = staged.data() + c;
+      for (std::size_t r = 0; r < staged_rows; ++r) to[r] = from[r * row.size()];
+    }
+    staged_rows = 0;
+  };
   // Once the names are final: the columns to store (CsvOptions::keep).
   const auto select = [&] {
     kept.clear();
@@ -339,7 +364,7 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
   };
   // The one-pass row reading reads a number's characters before it looks for the delimiter:
   // with a delimiter that a number can hold, only the careful path splits the cells right.
-  const bool fast = options.one_pass && std::string_view("0123456789.+-eE").find(options.delimiter) == std::string_view::npos;
+  const bool fast = options.one_pass && !IsNumberCharacter(options.delimiter);
   std::size_t width = 0;
   bool have_width = false;
   std::size_t line_no = 0;
@@ -354,9 +379,10 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
     if (line_no <= options.skip_lines) continue;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (fast && have_width && !row.empty() && stored.size() == row.size() &&
-        ParseRowFast(line, options.delimiter, stored, row)) {
-      for (const std::size_t c : kept) table.columns[c].push_back(row[c]);
+        ParseRowFast(line, reader.readable_end(), options.delimiter, stored, staged.data() + staged_rows * row.size(),
+                     row.size())) {
       table.AddRow(line_no);
+      if (++staged_rows == staged_capacity) flush();
       // Size the columns once from the first rows' length: no reallocation on a big file.
       if (table.rows() == 64) {
         const std::size_t size = reader.FileSize();
@@ -371,6 +397,7 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
       }
       continue;
     }
+    flush();  // the rows before this one go in first
     if (IsBlank(line)) continue;
     Split(line, options.delimiter, fields);
     // A trailing delimiter leaves an empty last field: tolerate it.
@@ -407,6 +434,8 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
         }
         table.columns.resize(width);
         row.assign(width, 0.0);
+        staged_capacity = std::max<std::size_t>(1, kStagedValues / std::max<std::size_t>(1, width));
+        staged.assign(staged_capacity * width, 0.0);
         if (!options.columns.empty() && options.columns.size() != width) {
           Fail(path, line_no, 0,
                "the header has " + std::to_string(width) + " columns but read.columns names " +
@@ -429,6 +458,8 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
         }
         table.columns.resize(width);
         row.assign(width, 0.0);
+        staged_capacity = std::max<std::size_t>(1, kStagedValues / std::max<std::size_t>(1, width));
+        staged.assign(staged_capacity * width, 0.0);
         select();
       }
     }
@@ -466,6 +497,7 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
     for (const std::size_t c : kept) table.columns[c].push_back(row[c]);
     table.AddRow(line_no);
   }
+  flush();
   if (reader.error()) throw std::invalid_argument(path + ": read error after line " + std::to_string(line_no));
   if (!have_width) throw std::invalid_argument(path + ": the file is empty");
   return table;

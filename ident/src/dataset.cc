@@ -233,7 +233,7 @@ void ParseRead(const std::string& path, const YAML::Node& node, const std::strin
     const std::string d = GetString(path, node["delimiter"], prefix + ".delimiter");
     if (d == "\\t" || d == "tab") {
       read.csv.delimiter = '\t';
-    } else if (d.size() == 1 && std::string_view("0123456789.+-eE").find(d[0]) != std::string_view::npos) {
+    } else if (d.size() == 1 && IsNumberCharacter(d[0])) {
       Fail(path, node["delimiter"], prefix + ".delimiter",
            "found '" + d + "', a character that numbers are written with; expected a separator such as ',', ';' or \\t");
     } else if (d.size() == 1) {
@@ -1267,7 +1267,8 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
 
   // A log with no data rows has no time span to hold a window: it gets the count message below
   // (time().front() of an empty series was read here, found by fuzz_manifest).
-  if (x.window && series.size() > 0) {
+  const bool windowed = x.window && series.size() > 0;
+  if (windowed) {
     const auto [t0, t1] = *x.window;
     const double half = 0.5 * series.MedianPeriod();
     if (t0 < series.time().front() - half || t1 > series.time().back() + half) {
@@ -1282,7 +1283,7 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
   }
   if (series.size() < kMinSamples) {
     throw std::invalid_argument(x.where + ": " + prefix + ": only " + std::to_string(series.size()) +
-                                " samples in " + x.path + (x.window && series.size() > 0 ? " within the window" : "") +
+                                " samples in " + x.path + (windowed ? " within the window" : "") +
                                 ", expected at least " + std::to_string(kMinSamples));
   }
   return series;

@@ -193,6 +193,48 @@ TEST(ReadCsvText, OnePassNumbersAreTheDoublesFromCharsReads) {
   }
 }
 
+// The one-pass reading moves its rows into the columns a block at a time: across many blocks,
+// with blank lines (read by the careful path) between them and a last line without its newline,
+// every value lands in its row, in file order, with its file line, also with a column not kept.
+TEST(ReadCsvText, RowsKeepTheirOrderAcrossBlocksAndCarefulLines) {
+  std::string text = "i,twice,line\n";
+  std::size_t line = 1;
+  std::vector<double> lines;
+  const std::size_t rows = 50000;
+  for (std::size_t r = 0; r < rows; ++r) {
+    if (r % 7001 == 3) {
+      text += "\n";
+      ++line;
+    }
+    ++line;
+    lines.push_back(static_cast<double>(line));
+    text += std::to_string(r) + "," + std::to_string(2 * r) + ".5," + std::to_string(line);
+    if (r + 1 < rows) text += "\n";
+  }
+  CsvOptions odd;
+  odd.keep = [](const std::vector<std::string>& names) {
+    std::vector<bool> keep(names.size(), true);
+    keep[1] = false;
+    return keep;
+  };
+  CsvOptions careful;
+  careful.one_pass = false;
+  for (const CsvOptions& options : {CsvOptions{}, odd, careful}) {
+    const CsvTable t = ReadCsvText(text, "log.csv", options);
+    ASSERT_EQ(t.rows(), rows);
+    ASSERT_EQ(t.columns[0].size(), rows);
+    EXPECT_EQ(t.columns[1].size(), options.keep ? 0u : rows);
+    EXPECT_EQ(t.columns[2], lines);
+    for (std::size_t r = 0; r < rows; ++r) {
+      ASSERT_EQ(t.columns[0][r], static_cast<double>(r)) << "row " << r;
+      if (!options.keep) {
+        ASSERT_EQ(t.columns[1][r], 2.0 * static_cast<double>(r) + 0.5) << "row " << r;
+      }
+      ASSERT_EQ(t.line(r), static_cast<std::size_t>(lines[r])) << "row " << r;
+    }
+  }
+}
+
 // A delimiter that numbers are written with ('.', 'e', a digit, a sign) splits the cells before
 // they are read, as the careful path does; a manifest refuses such a delimiter where it is written.
 TEST(ReadCsvText, ADelimiterThatNumbersHoldSplitsCellsFirst) {

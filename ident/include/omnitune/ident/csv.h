@@ -70,4 +70,8 @@ struct CsvTable {
 /// True if `name` is a valid expression identifier ([A-Za-z_][A-Za-z0-9_]*).
 [[nodiscard]] bool IsIdentifier(const std::string& name);
 
+/// True for a character that numbers are written with (a digit, '.', a sign, 'e' or 'E'): such
+/// a character cannot separate the cells of a numeric log.
+[[nodiscard]] bool IsNumberCharacter(char c) noexcept;
+
 }  // namespace omnitune::ident
