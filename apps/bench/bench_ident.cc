@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -46,6 +47,8 @@ void BM_LoadBodyStepLog(benchmark::State& state) {
     auto series = omnitune::ident::LoadExperiment(ds, ds.experiments[0]);
     benchmark::DoNotOptimize(series);
   }
+  // The log's bytes per second of the whole loading (manifest, CSV, channel expressions).
+  state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(std::filesystem::file_size(log)));
 }
 BENCHMARK(BM_LoadBodyStepLog)->Unit(benchmark::kMillisecond);
 
