@@ -83,11 +83,213 @@ class OmniWheelSolver : public btSequentialImpulseConstraintSolver {
     return r;
   }
 
+  // The solver's iterations, written for this world. Each row is solved with the arithmetic of
+  // Bullet's scalar reference row solver, operation for operation, in the order of Bullet's
+  // solveSingleIteration (joint rows, contact rows, friction rows), so the simulated robot is the
+  // same bit for bit (SimDataset.RegeneratesBitForBit). It is faster for three reasons:
+  // - the row solve is inlined (Bullet calls it through a function pointer);
+  // - the multiplications by the bodies' linear and angular factors are dropped, which is exact
+  //   because every factor of this world is 1;
+  // - the reciprocal of each row's effective mass, for the residual, is computed once per step
+  //   instead of once per row and iteration.
+  // A world this loop was not written for goes to Bullet's own loop.
+  btScalar solveGroupCacheFriendlyIterations(btCollisionObject** bodies, int num_bodies,
+                                             btPersistentManifold** manifolds, int num_manifolds,
+                                             btTypedConstraint** constraints, int num_constraints,
+                                             const btContactSolverInfo& info,
+                                             btIDebugDraw* debug) override {
+    if (!InlineLoopApplies(info)) {
+      return btSequentialImpulseConstraintSolver::solveGroupCacheFriendlyIterations(
+          bodies, num_bodies, manifolds, num_manifolds, constraints, num_constraints, info, debug);
+    }
+    solveGroupCacheFriendlySplitImpulseIterations(bodies, num_bodies, manifolds, num_manifolds,
+                                                  constraints, num_constraints, info, debug);
+    const int joints = m_tmpSolverNonContactConstraintPool.size();
+    const int contacts = m_tmpSolverContactConstraintPool.size();
+    const int frictions = m_tmpSolverContactFrictionConstraintPool.size();
+    const int rollings = m_tmpSolverContactRollingFrictionConstraintPool.size();
+    reciprocal_.resize(static_cast<std::size_t>(joints + contacts + frictions + rollings));
+    double* const joint_reciprocal = reciprocal_.data();
+    double* const contact_reciprocal = joint_reciprocal + joints;
+    double* const friction_reciprocal = contact_reciprocal + contacts;
+    double* const rolling_reciprocal = friction_reciprocal + frictions;
+    for (int j = 0; j < joints; ++j)
+      joint_reciprocal[j] = 1. / m_tmpSolverNonContactConstraintPool[j].m_jacDiagABInv;
+    for (int j = 0; j < contacts; ++j)
+      contact_reciprocal[j] = 1. / m_tmpSolverContactConstraintPool[j].m_jacDiagABInv;
+    for (int j = 0; j < frictions; ++j)
+      friction_reciprocal[j] = 1. / m_tmpSolverContactFrictionConstraintPool[j].m_jacDiagABInv;
+    for (int j = 0; j < rollings; ++j)
+      rolling_reciprocal[j] = 1. / m_tmpSolverContactRollingFrictionConstraintPool[j].m_jacDiagABInv;
+
+    btSolverBody* const pool = &m_tmpSolverBodyPool[0];
+    const int max_iterations = m_maxOverrideNumSolverIterations > info.m_numIterations
+                                   ? m_maxOverrideNumSolverIterations
+                                   : info.m_numIterations;
+    for (int iteration = 0; iteration < max_iterations; ++iteration) {
+      double squared = 0.0;  // largest squared residual of the iteration, as Bullet keeps it
+      auto keep = [&squared](double residual) {
+        const double r2 = residual * residual;
+        squared = squared > r2 ? squared : r2;
+      };
+      for (int j = 0; j < joints; ++j) {
+        const int k = m_orderNonContactConstraintPool[j];
+        btSolverConstraint& c = m_tmpSolverNonContactConstraintPool[k];
+        if (iteration < c.m_overrideNumSolverIterations)
+          keep(SolveRow<true>(pool[c.m_solverBodyIdA], pool[c.m_solverBodyIdB], c) *
+               joint_reciprocal[k]);
+      }
+      if (iteration < info.m_numIterations) {
+        // Bullet calls each constraint's solveConstraintObsolete here: every constraint of this
+        // world is a btHingeConstraint, whose version of it does nothing.
+        for (int j = 0; j < contacts; ++j) {
+          const int k = m_orderTmpConstraintPool[j];
+          btSolverConstraint& c = m_tmpSolverContactConstraintPool[k];
+          keep(SolveRow<false>(pool[c.m_solverBodyIdA], pool[c.m_solverBodyIdB], c) *
+               contact_reciprocal[k]);
+        }
+        for (int j = 0; j < frictions; ++j) {
+          const int k = m_orderFrictionConstraintPool[j];
+          btSolverConstraint& c = m_tmpSolverContactFrictionConstraintPool[k];
+          const double normal = m_tmpSolverContactConstraintPool[c.m_frictionIndex].m_appliedImpulse;
+          if (normal > 0.0) {
+            c.m_lowerLimit = -(c.m_friction * normal);
+            c.m_upperLimit = c.m_friction * normal;
+            keep(SolveRow<true>(pool[c.m_solverBodyIdA], pool[c.m_solverBodyIdB], c) *
+                 friction_reciprocal[k]);
+          }
+        }
+        for (int j = 0; j < rollings; ++j) {
+          btSolverConstraint& c = m_tmpSolverContactRollingFrictionConstraintPool[j];
+          const double normal = m_tmpSolverContactConstraintPool[c.m_frictionIndex].m_appliedImpulse;
+          if (normal > 0.0) {
+            double magnitude = c.m_friction * normal;
+            if (magnitude > c.m_friction) magnitude = c.m_friction;
+            c.m_lowerLimit = -magnitude;
+            c.m_upperLimit = magnitude;
+            keep(SolveRow<true>(pool[c.m_solverBodyIdA], pool[c.m_solverBodyIdB], c) *
+                 rolling_reciprocal[j]);
+          }
+        }
+      }
+      m_leastSquaresResidual = squared;
+      if (squared <= info.m_leastSquaresResidualThreshold || iteration >= max_iterations - 1) {
+        m_analyticsData.m_numSolverCalls++;
+        m_analyticsData.m_numIterationsUsed = iteration + 1;
+        m_analyticsData.m_numBodies = num_bodies;
+        m_analyticsData.m_numContactManifolds = num_manifolds;
+        m_analyticsData.m_remainingLeastSquaresResidual = squared;
+        break;
+      }
+    }
+    return 0.0;
+  }
+
  private:
+  // The loop above holds for the solver modes this plant sets and for bodies whose linear and
+  // angular factors are all 1 (none of this plant's bodies sets them).
+  bool InlineLoopApplies(const btContactSolverInfo& info) const {
+    if (info.m_solverMode & (SOLVER_RANDMIZE_ORDER | SOLVER_INTERLEAVE_CONTACT_AND_FRICTION_CONSTRAINTS))
+      return false;
+    if (m_tmpSolverBodyPool.size() == 0) return false;
+    const btVector3 one(1, 1, 1);
+    for (int i = 0; i < m_tmpSolverBodyPool.size(); ++i) {
+      const btSolverBody& b = m_tmpSolverBodyPool[i];
+      if (b.m_originalBody != nullptr && (b.m_linearFactor != one || b.m_angularFactor != one))
+        return false;
+    }
+    return true;
+  }
+
+  // One row of projected Gauss-Seidel: Bullet's scalar reference row solve with factors of 1.
+  // Returns the change of the row's impulse. kUpper: the row has an upper limit too.
+  template <bool kUpper>
+  static double SolveRow(btSolverBody& a, btSolverBody& b, btSolverConstraint& c) {
+    const btVector3& la = a.m_deltaLinearVelocity;
+    const btVector3& aa = a.m_deltaAngularVelocity;
+    const btVector3& lb = b.m_deltaLinearVelocity;
+    const btVector3& ab = b.m_deltaAngularVelocity;
+    const btVector3& n1 = c.m_contactNormal1;
+    const btVector3& r1 = c.m_relpos1CrossNormal;
+    const btVector3& n2 = c.m_contactNormal2;
+    const btVector3& r2 = c.m_relpos2CrossNormal;
+    double delta = c.m_rhs - c.m_appliedImpulse * c.m_cfm;
+    const double va = (n1.x() * la.x() + n1.y() * la.y() + n1.z() * la.z()) +
+                      (r1.x() * aa.x() + r1.y() * aa.y() + r1.z() * aa.z());
+    const double vb = (n2.x() * lb.x() + n2.y() * lb.y() + n2.z() * lb.z()) +
+                      (r2.x() * ab.x() + r2.y() * ab.y() + r2.z() * ab.z());
+    delta -= va * c.m_jacDiagABInv;
+    delta -= vb * c.m_jacDiagABInv;
+    const double sum = c.m_appliedImpulse + delta;
+    if (sum < c.m_lowerLimit) {
+      delta = c.m_lowerLimit - c.m_appliedImpulse;
+      c.m_appliedImpulse = c.m_lowerLimit;
+    } else if (kUpper && sum > c.m_upperLimit) {
+      delta = c.m_upperLimit - c.m_appliedImpulse;
+      c.m_appliedImpulse = c.m_upperLimit;
+    } else {
+      c.m_appliedImpulse = sum;
+    }
+    Apply(a, n1, c.m_angularComponentA, delta);
+    Apply(b, n2, c.m_angularComponentB, delta);
+    return delta;
+  }
+
+  static void Apply(btSolverBody& body, const btVector3& normal, const btVector3& angular,
+                    double impulse) {
+    if (body.m_originalBody == nullptr) return;
+    const btVector3& inv_mass = body.m_invMass;
+    btVector3& lin = body.m_deltaLinearVelocity;
+    btVector3& ang = body.m_deltaAngularVelocity;
+    lin.setValue(lin.x() + normal.x() * inv_mass.x() * impulse,
+                 lin.y() + normal.y() * inv_mass.y() * impulse,
+                 lin.z() + normal.z() * inv_mass.z() * impulse);
+    ang.setValue(ang.x() + angular.x() * impulse, ang.y() + angular.y() * impulse,
+                 ang.z() + angular.z() * impulse);
+  }
+
+  std::vector<double> reciprocal_;  // 1 / m_jacDiagABInv of every row, refreshed every step
+
   static int WheelIndex(const btCollisionObject* a, const btCollisionObject* b) {
     if (a != nullptr && a->getUserIndex() >= 0) return a->getUserIndex();
     if (b != nullptr && b->getUserIndex() >= 0) return b->getUserIndex();
     return -1;
+  }
+};
+
+// The dynamics world without the work this world does not need. Before the collision detection,
+// Bullet predicts every body's next transform twice: for the motion states' interpolation and the
+// bodies' bounding boxes, and for continuous collision detection. This world has no motion state,
+// turns continuous detection off and sets no body's CCD threshold, and its wheels' boxes overlap
+// the floor plane's whatever the prediction; integrateTransforms computes the transform that is
+// used. So only the damping and the hit fraction are kept, and the simulated robot is the same bit
+// for bit (SimDataset.RegeneratesBitForBit).
+class RobotWorld final : public btDiscreteDynamicsWorld {
+ public:
+  RobotWorld(btDispatcher* dispatcher, btBroadphaseInterface* broadphase,
+             btConstraintSolver* solver, btCollisionConfiguration* config)
+      : btDiscreteDynamicsWorld(dispatcher, broadphase, solver, config) {
+    getDispatchInfo().m_useContinuous = false;
+  }
+
+ protected:
+  void predictUnconstraintMotion(btScalar dt) override {
+    for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i) {
+      btRigidBody* body = m_nonStaticRigidBodies[i];
+      if (!body->isStaticOrKinematicObject()) body->applyDamping(dt);
+    }
+  }
+
+  void createPredictiveContacts(btScalar dt) override {
+    for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i) {
+      if (m_nonStaticRigidBodies[i]->getCcdSquareMotionThreshold() != 0) {
+        btDiscreteDynamicsWorld::createPredictiveContacts(dt);
+        return;
+      }
+    }
+    releasePredictiveContacts();
+    for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i)
+      m_nonStaticRigidBodies[i]->setHitFraction(1.0);
   }
 };
 
@@ -179,8 +381,8 @@ class BulletPlant final : public Plant {
     dispatcher_ = std::make_unique<btCollisionDispatcher>(config_.get());
     broadphase_ = std::make_unique<btSimpleBroadphase>(8);
     solver_ = std::make_unique<OmniWheelSolver>();
-    world_ = std::make_unique<btDiscreteDynamicsWorld>(dispatcher_.get(), broadphase_.get(),
-                                                       solver_.get(), config_.get());
+    world_ = std::make_unique<RobotWorld>(dispatcher_.get(), broadphase_.get(), solver_.get(),
+                                          config_.get());
     world_->setGravity(btVector3(0, 0, -kGravity));
     world_->getSimulationIslandManager()->setSplitIslands(false);
     btContactSolverInfo& info = world_->getSolverInfo();
