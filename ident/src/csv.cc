@@ -5,6 +5,11 @@
 #include <sys/mman.h>
 #include <sys/stat.h>
 
+#if defined(__x86_64__) && defined(__GLIBC__)
+#include <fpu_control.h>
+#define OMNITUNE_CSV_X87 1
+#endif
+
 #include <algorithm>
 #include <cctype>
 #include <charconv>
@@ -208,10 +213,52 @@ void AdviseHugePages(void* data, std::size_t bytes) {
 constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
                              1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
+#ifdef OMNITUNE_CSV_X87
+// Powers of ten exact in the x87 80-bit format (64-bit significand: 5^27 < 2^63).
+constexpr long double kPow10Long[] = {
+    1e0L,  1e1L,  1e2L,  1e3L,  1e4L,  1e5L,  1e6L,  1e7L,  1e8L,  1e9L,  1e10L, 1e11L, 1e12L, 1e13L,
+    1e14L, 1e15L, 1e16L, 1e17L, 1e18L, 1e19L, 1e20L, 1e21L, 1e22L, 1e23L, 1e24L, 1e25L, 1e26L, 1e27L};
+#endif
+
+// m x 10^e for a mantissa above 2^53 (the 16 to 19 digits of a log written at full precision,
+// such as 75.680000000001812), as std::from_chars rounds it; false to leave the cell to from_chars.
+// - e = 0: the conversion of m rounds it once, correctly.
+// - Otherwise m (below 2^63) and 10^|e| (|e| <= 27) are exact in the x87 80-bit format, so one
+//   division or multiplication there rounds the value once, to 64 bits. Rounding that to 53 bits
+//   gives the correctly rounded double unless the 64-bit result lies exactly halfway between two
+//   doubles (its last 11 bits 10000000000): any other 64-bit result is on the same side of every
+//   such midpoint as the exact value, since rounding is monotonic and midpoints are representable.
+//   That case goes to from_chars, and so does a result whose last 11 bits are zero, which is also
+//   what an emulator that computes x87 arithmetic in double precision (valgrind) produces.
+// - Elsewhere than x86-64 with glibc, or with the x87 unit not in extended precision and
+//   round-to-nearest, every such cell goes to from_chars.
+inline bool LongMantissa(std::uint64_t m, int exp10, double& value) {
+  if (exp10 == 0) {
+    value = static_cast<double>(m);
+    return true;
+  }
+#ifdef OMNITUNE_CSV_X87
+  if (exp10 < -27 || exp10 > 27 || m >= (std::uint64_t{1} << 63)) return false;
+  fpu_control_t cw;
+  _FPU_GETCW(cw);
+  if ((cw & 0xF00) != _FPU_EXTENDED) return false;  // precision bits 11, rounding bits 00 (nearest)
+  const long double x = static_cast<long double>(static_cast<std::int64_t>(m));
+  const long double r = exp10 < 0 ? x / kPow10Long[-exp10] : x * kPow10Long[exp10];
+  std::uint64_t significand = 0;
+  std::memcpy(&significand, &r, sizeof significand);  // the format's first 8 bytes
+  const std::uint64_t low = significand & 0x7FF;
+  if (low == 0x400 || low == 0) return false;
+  value = static_cast<double>(r);
+  return true;
+#else
+  return false;
+#endif
+}
+
 // A plain decimal cell ([+-]digits[.[digits]] or [+-].digits, then [e[+-]digits], surrounded by
 // what Trim strips) read in one pass: the value is m x 10^e with m <= 2^53 and |e| <= 22, both
 // exact as doubles, so one multiplication or division rounds it correctly, the same double as
-// std::from_chars. Returns where the cell stopped being plain (the delimiter or the end of the
+// std::from_chars; a longer mantissa of at most 19 digits goes through LongMantissa. Returns where the cell stopped being plain (the delimiter or the end of the
 // line for a plain cell; ParseRowFast sends anything else to the careful path), or nullptr for a
 // cell this reader does not take, which from_chars then reads (or rejects).
 // The byte at `end` must be readable and end the line ('\n', or the '\r' before it): the loops
@@ -259,9 +306,12 @@ inline const char* FastCell(const char* p, const char* end, char delimiter, doub
   }
   double v = 0.0;
   if (m != 0) {
-    if (m > (std::uint64_t{1} << 53) || exp10 < -22 || exp10 > 22) return nullptr;
-    v = static_cast<double>(m);
-    v = exp10 < 0 ? v / kPow10[-exp10] : v * kPow10[exp10];
+    if (m <= (std::uint64_t{1} << 53) && exp10 >= -22 && exp10 <= 22) {
+      v = static_cast<double>(m);
+      v = exp10 < 0 ? v / kPow10[-exp10] : v * kPow10[exp10];
+    } else if (m <= (std::uint64_t{1} << 53) || !LongMantissa(m, exp10, v)) {
+      return nullptr;
+    }
   }
   value = negative ? -v : v;
   return p;

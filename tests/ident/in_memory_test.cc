@@ -193,6 +193,78 @@ TEST(ReadCsvText, OnePassNumbersAreTheDoublesFromCharsReads) {
   }
 }
 
+// Logs written at full precision (75.680000000001812: 17 digits, a mantissa above 2^53) take the
+// one-pass reading's extended-precision conversion, which must also give from_chars' double bit
+// for bit: random 16- to 19-digit mantissas with exponents from -30 to +30, the shortest and the
+// 17- to 19-digit forms of random doubles, and decimals that lie exactly halfway between two
+// doubles (N / 2^j, N odd with 54 bits, and such integers written with an exponent), where
+// rounding twice would go wrong.
+TEST(ReadCsvText, FullPrecisionCellsAreTheDoublesFromCharsReads) {
+  std::mt19937_64 rng(20261222);
+  std::vector<std::string> cells;
+  const auto digits = [&](int n) {
+    std::string d(1, static_cast<char>('1' + rng() % 9));
+    for (int i = 1; i < n; ++i) d += static_cast<char>('0' + rng() % 10);
+    return d;
+  };
+  for (int i = 0; i < 60000; ++i) {
+    std::string d = digits(16 + static_cast<int>(rng() % 4));
+    const int point = static_cast<int>(rng() % (d.size() + 1));
+    if (point < static_cast<int>(d.size())) d.insert(static_cast<std::size_t>(point), ".");
+    if (rng() % 3 == 0) d += "e" + std::to_string(static_cast<int>(rng() % 61) - 30);
+    cells.push_back((rng() % 4 == 0 ? "-" : "") + d);
+  }
+  char text_buffer[64];
+  for (int i = 0; i < 30000; ++i) {
+    std::uint64_t bits = (rng() % 2046 + 1) << 52 | (rng() & ((std::uint64_t{1} << 52) - 1));
+    double x = 0.0;
+    std::memcpy(&x, &bits, sizeof x);
+    int exponent = 0;
+    x = std::ldexp(std::frexp(x, &exponent), static_cast<int>(rng() % 120) - 60);
+    for (const char* format : {"%.17g", "%.18g", "%.19g", "%.16g"}) {
+      std::snprintf(text_buffer, sizeof text_buffer, format, x);
+      cells.emplace_back(text_buffer);
+    }
+  }
+  for (int i = 0; i < 20000; ++i) {
+    // N / 2^j with N odd in [2^53, 2^54): N * 5^j with the point j places from the right.
+    const std::uint64_t n = (std::uint64_t{1} << 53) | (rng() & ((std::uint64_t{1} << 53) - 1)) | 1;
+    const int j = 1 + static_cast<int>(rng() % 3);
+    std::uint64_t scaled = n;  // below 2^54 * 125 < 2^61
+    for (int k = 0; k < j; ++k) scaled *= 5;
+    std::string d = std::to_string(scaled);
+    d.insert(d.size() - static_cast<std::size_t>(j), ".");
+    cells.push_back(d);
+    // An integer midpoint N * 2^(t + k) written as m e k: N = q 5^k odd in [2^53, 2^54), and
+    // m = q 2^t, above 2^53 and below 10^19.
+    const int k = 1 + static_cast<int>(rng() % 8);
+    std::uint64_t five = 1;
+    for (int t = 0; t < k; ++t) five *= 5;
+    const std::uint64_t lo = ((std::uint64_t{1} << 53) + five - 1) / five;
+    const std::uint64_t hi = ((std::uint64_t{1} << 54) - 1) / five;
+    const std::uint64_t q = (lo + rng() % (hi - lo)) | 1;
+    if (q > hi) continue;
+    int t = 0;
+    while ((q << t) <= (std::uint64_t{1} << 53)) ++t;
+    t += static_cast<int>(rng() % 4);
+    const std::uint64_t m = q << t;
+    if ((m >> t) != q || m >= std::uint64_t{10000000000000000000u}) continue;
+    cells.push_back(std::to_string(m) + "e" + std::to_string(k));
+  }
+  std::string text = "x,k\n";
+  for (std::size_t i = 0; i < cells.size(); ++i) text += cells[i] + "," + std::to_string(i) + "\n";
+  const CsvTable table = ReadCsvText(text, "log.csv", {});
+  ASSERT_EQ(table.rows(), cells.size());
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    double expected = 0.0;
+    const std::string& cell = cells[i];
+    const auto [ptr, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), expected);
+    ASSERT_TRUE(ec == std::errc() && ptr == cell.data() + cell.size()) << cell;
+    ASSERT_EQ(std::memcmp(&table.columns[0][i], &expected, sizeof expected), 0)
+        << cell << " read as " << table.columns[0][i] << ", from_chars " << expected;
+  }
+}
+
 // The one-pass reading moves its rows into the columns a block at a time: across many blocks,
 // with blank lines (read by the careful path) between them and a last line without its newline,
 // every value lands in its row, in file order, with its file line, also with a column not kept.
