@@ -26,6 +26,9 @@
 #include <system_error>
 
 #include <fcntl.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <poll.h>
 #include <unistd.h>
 
@@ -656,7 +659,18 @@ int CheckStandardOutput(const std::string& command, bool closed, int code) {
 
 }  // namespace
 
+void KeepFreedMemoryForReuse() {
+#ifdef __GLIBC__
+  // Blocks up to 32 MiB come from the heap (glibc's own ceiling for its adaptive threshold), and
+  // up to 256 MiB freed at the top of the heap stay there. Setting either fixes both: glibc stops
+  // adapting them.
+  (void)mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  (void)mallopt(M_TRIM_THRESHOLD, 256 << 20);
+#endif
+}
+
 int Main(int argc, char** argv) {
+  KeepFreedMemoryForReuse();
   const bool stdout_closed = ReopenClosedStandardStreams();
   CLI::App app{"omnitune: from logged step experiments of an omnidirectional robot to validated "
                "controller gains (IMC PI wheel loops, Bessel PD + feed-forward pose loops)",

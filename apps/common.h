@@ -107,6 +107,12 @@ void EmitDocument(const GlobalOptions& g, const nlohmann::json& doc, const std::
 /// Runs the whole command line; returns the process exit code.
 int Main(int argc, char** argv);
 
+/// The allocator settings of the omnitune process (Main calls it first; the benchmarks too, so
+/// that they measure what the command does): memory freed after one log is kept for the next
+/// instead of going back to the kernel, which would fault and zero it in again page by page.
+/// A log's columns (tens of MB) then come from the heap, not from a fresh mapping each.
+void KeepFreedMemoryForReuse();
+
 /// Paths in messages: while the pipeline works in its temporary folder, messages name the
 /// output folder the results will be moved to (set `from` empty to stop).
 void SetDisplayedFolder(const std::string& from, const std::string& to);

@@ -14,11 +14,15 @@
 #include <utility>
 #include <vector>
 
+#include "common.h"
 #include "omnitune/ident/csv.h"
 #include "omnitune/ident/dataset.h"
 #include "omnitune/ident/models.h"
 
 namespace {
+
+// The benchmarks run with the allocator settings of the omnitune process (apps/common.h).
+const bool kAllocatorAsInTheCli = (omnitune::app::KeepFreedMemoryForReuse(), true);
 
 // Loading the real body-step log v_1.csv (12.8k rows, headerless) through a manifest with
 // derived channels and body velocity. Skipped when the real logs are absent.
