@@ -351,13 +351,14 @@ inline const char* SkipPlainCell(const char* p, const char* end, char delimiter)
 
 // The common case of a data row: exactly `width` numeric cells (a trailing delimiter
 // tolerated). `stored[c]` is 0 for a column whose values are not kept: its cells are only
-// checked. False on anything else, which the careful path then reports, and for a line that
-// ends at `limit`, the end of the bytes in memory (a last line without its newline).
-bool ParseRowFast(std::string_view line, const char* limit, char delimiter, const std::vector<std::uint8_t>& stored,
+// checked. False on anything else, which the careful path then reports, and for a line that is
+// not `terminated`: followed in memory by the byte that ended it (a last line without its
+// newline is not).
+bool ParseRowFast(std::string_view line, bool terminated, char delimiter, const std::vector<std::uint8_t>& stored,
                   double* row, std::size_t width) {
   const char* p = line.data();
   const char* end = p + line.size();
-  if (end >= limit) return false;  // no terminator in memory after the line (see FastCell)
+  if (!terminated) return false;  // the cell loops need that byte (see FastCell)
   for (std::size_t c = 0; c < width; ++c) {
     const char* q = stored[c] != 0 ? FastCell(p, end, delimiter, row[c]) : SkipPlainCell(p, end, delimiter);
     if (q == nullptr || (q != end && *q != delimiter)) {  // not plain: the general reading
@@ -390,6 +391,7 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
   constexpr std::size_t kStagedValues = 16384;
   std::vector<double> staged;
   std::size_t staged_rows = 0, staged_capacity = 1;
+  std::size_t width = 0;  // fields per row, from the first row read (at least one)
   const auto flush = [&] {
     for (const std::size_t c : kept) {
       auto& column = table.columns[c];
@@ -397,12 +399,15 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
       column.resize(before + staged_rows);
       double* to = column.data() + before;
       const double* from = staged.data() + c;
-      for (std::size_t r = 0; r < staged_rows; ++r) to[r] = from[r * row.size()];
+      for (std::size_t r = 0; r < staged_rows; ++r) to[r] = from[r * width];
     }
     staged_rows = 0;
   };
-  // Once the names are final: the columns to store (CsvOptions::keep).
+  // Once the names are final: the columns to store (CsvOptions::keep), and the row buffers.
   const auto select = [&] {
+    row.assign(width, 0.0);
+    staged_capacity = std::max<std::size_t>(1, kStagedValues / width);
+    staged.assign(staged_capacity * width, 0.0);
     kept.clear();
     std::vector<bool> keep = options.keep ? options.keep(table.names) : std::vector<bool>(table.names.size(), true);
     keep.resize(table.names.size(), false);
@@ -415,7 +420,6 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
   // The one-pass row reading reads a number's characters before it looks for the delimiter:
   // with a delimiter that a number can hold, only the careful path splits the cells right.
   const bool fast = options.one_pass && !IsNumberCharacter(options.delimiter);
-  std::size_t width = 0;
   bool have_width = false;
   std::size_t line_no = 0;
   std::size_t bytes_seen = 0;
@@ -429,8 +433,8 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
     if (line_no <= options.skip_lines) continue;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (fast && have_width && !row.empty() && stored.size() == row.size() &&
-        ParseRowFast(line, reader.readable_end(), options.delimiter, stored, staged.data() + staged_rows * row.size(),
-                     row.size())) {
+        ParseRowFast(line, line.data() + line.size() < reader.readable_end(), options.delimiter, stored,
+                     staged.data() + staged_rows * width, width)) {
       table.AddRow(line_no);
       if (++staged_rows == staged_capacity) flush();
       // Size the columns once from the first rows' length: no reallocation on a big file.
@@ -483,9 +487,6 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
           table.names.push_back(name);
         }
         table.columns.resize(width);
-        row.assign(width, 0.0);
-        staged_capacity = std::max<std::size_t>(1, kStagedValues / std::max<std::size_t>(1, width));
-        staged.assign(staged_capacity * width, 0.0);
         if (!options.columns.empty() && options.columns.size() != width) {
           Fail(path, line_no, 0,
                "the header has " + std::to_string(width) + " columns but read.columns names " +
@@ -507,9 +508,6 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
           for (std::size_t c = 0; c < width; ++c) table.names.push_back("col" + std::to_string(c + 1));
         }
         table.columns.resize(width);
-        row.assign(width, 0.0);
-        staged_capacity = std::max<std::size_t>(1, kStagedValues / std::max<std::size_t>(1, width));
-        staged.assign(staged_capacity * width, 0.0);
         select();
       }
     }
