@@ -273,10 +273,13 @@ class RobotWorld final : public btDiscreteDynamicsWorld {
   }
 
  protected:
+  // Bullet's damping multiplies the velocities by (1 - damping)^dt: by 1 exactly for this world's
+  // undamped bodies (none asks for Bullet's additional damping either), so it is skipped for them.
   void predictUnconstraintMotion(btScalar dt) override {
     for (int i = 0; i < m_nonStaticRigidBodies.size(); ++i) {
       btRigidBody* body = m_nonStaticRigidBodies[i];
-      if (!body->isStaticOrKinematicObject()) body->applyDamping(dt);
+      if (body->isStaticOrKinematicObject()) continue;
+      if (body->getLinearDamping() != 0 || body->getAngularDamping() != 0) body->applyDamping(dt);
     }
   }
 
@@ -323,7 +326,8 @@ class BulletPlant final : public Plant {
     state_.wheel_angle = control::WheelVector::Zero(num_wheels());
     state_.voltage = zero;
     theta_ = 0.0;
-    UpdateState(/*integrate=*/false);
+    UpdateWheelsAndHeading(/*integrate=*/false);
+    UpdatePose();
     state_.wheel_angle.setZero();
     state_.encoder_ticks.fill(0);
     state_.t = 0.0;
@@ -336,9 +340,10 @@ class BulletPlant final : public Plant {
       v[i] = std::clamp(v[i], -robot_.supply_voltage, robot_.supply_voltage);
     for (int k = 0; k < steps; ++k) {
       PhysicsStep(v);
-      UpdateState(/*integrate=*/true);
+      UpdateWheelsAndHeading(/*integrate=*/true);
       state_.voltage = v;
     }
+    UpdatePose();
   }
 
   const PlantState& state() const override { return state_; }
@@ -504,21 +509,15 @@ class BulletPlant final : public Plant {
     world_->stepSimulation(dt, 0);
   }
 
-  void UpdateState(bool integrate) {
+  // After every physics step: the unwrapped heading (which must follow every step), the wheel
+  // speeds, angles and encoder counts, the time.
+  void UpdateWheelsAndHeading(bool integrate) {
     const double dt = robot_.physics_step;
-    const btTransform& tf = chassis_->getWorldTransform();
-    const btMatrix3x3& b = tf.getBasis();
-    const double yaw = std::atan2(b[1][0], b[0][0]);
-    // Unwrap the heading.
-    double d = yaw - std::remainder(theta_, 2.0 * 3.14159265358979323846);
+    const btMatrix3x3& b = chassis_->getWorldTransform().getBasis();
+    yaw_ = std::atan2(b[1][0], b[0][0]);
+    double d = yaw_ - std::remainder(theta_, 2.0 * 3.14159265358979323846);
     d = std::remainder(d, 2.0 * 3.14159265358979323846);
     theta_ += d;
-    state_.pose_W = {tf.getOrigin().x(), tf.getOrigin().y(), theta_};
-    state_.height = tf.getOrigin().z();
-    const btVector3 v = chassis_->getLinearVelocity();
-    const double c = std::cos(yaw), s = std::sin(yaw);
-    state_.velocity_R = {c * v.x() + s * v.y(), -s * v.x() + c * v.y(),
-                         chassis_->getAngularVelocity().z()};
     for (std::size_t i = 0; i < wheels_.size(); ++i) {
       const int k = static_cast<int>(i);
       const double speed = RelativeSpeed(i);
@@ -533,12 +532,25 @@ class BulletPlant final : public Plant {
     if (integrate) state_.t += dt;
   }
 
+  // Once the steps of a Step are done: the pose and the body velocity, which depend on the last
+  // step alone.
+  void UpdatePose() {
+    const btTransform& tf = chassis_->getWorldTransform();
+    state_.pose_W = {tf.getOrigin().x(), tf.getOrigin().y(), theta_};
+    state_.height = tf.getOrigin().z();
+    const btVector3 v = chassis_->getLinearVelocity();
+    const double c = std::cos(yaw_), s = std::sin(yaw_);
+    state_.velocity_R = {c * v.x() + s * v.y(), -s * v.x() + c * v.y(),
+                         chassis_->getAngularVelocity().z()};
+  }
+
   RobotDescription robot_;
   std::vector<double> motor_factor_, roller_factor_;
   std::vector<bool> wheel_stuck_, roller_stuck_;
   double ticks_per_rad_ = 0.0;
   double diverged_ = 0.0;  // RobotDescription::DivergedWheelSpeed [rad/s]
-  double theta_ = 0.0;
+  double theta_ = 0.0;  // unwrapped heading [rad]
+  double yaw_ = 0.0;    // heading in (-pi, pi] after the last physics step [rad]
   PlantState state_;
 
   std::unique_ptr<btDefaultCollisionConfiguration> config_;
