@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "omnitune/ident/fleet.h"
@@ -17,7 +18,7 @@ TEST(Fleet, MedianAndMad) {
   EXPECT_DOUBLE_EQ(s.min, 1.0);
   EXPECT_DOUBLE_EQ(s.max, 100.0);
   EXPECT_THROW((void)SummarizeRobust({}), std::invalid_argument);
-  EXPECT_THROW((void)SummarizeRobust({1.0, NAN}), std::invalid_argument);
+  EXPECT_THROW((void)SummarizeRobust({1.0, std::numeric_limits<double>::quiet_NaN()}), std::invalid_argument);
 }
 
 TEST(Fleet, RobustZAndTheRule) {
