@@ -258,9 +258,10 @@ inline bool LongMantissa(std::uint64_t m, int exp10, double& value) {
 // A plain decimal cell ([+-]digits[.[digits]] or [+-].digits, then [e[+-]digits], surrounded by
 // what Trim strips) read in one pass: the value is m x 10^e with m <= 2^53 and |e| <= 22, both
 // exact as doubles, so one multiplication or division rounds it correctly, the same double as
-// std::from_chars; a longer mantissa of at most 19 digits goes through LongMantissa. Returns where the cell stopped being plain (the delimiter or the end of the
-// line for a plain cell; ParseRowFast sends anything else to the careful path), or nullptr for a
-// cell this reader does not take, which from_chars then reads (or rejects).
+// std::from_chars; a longer mantissa of at most 19 digits goes through LongMantissa. Returns
+// where the cell stopped being plain (the delimiter or the end of the line for a plain cell;
+// ParseRowFast sends anything else to the careful path), or nullptr for a cell this reader does
+// not take, which from_chars then reads (or rejects).
 // The byte at `end` must be readable and end the line ('\n', or the '\r' before it): the loops
 // over digits, signs and the decimal point stop there without comparing positions.
 inline const char* FastCell(const char* p, const char* end, char delimiter, double& value) {
@@ -306,11 +307,12 @@ inline const char* FastCell(const char* p, const char* end, char delimiter, doub
   }
   double v = 0.0;
   if (m != 0) {
-    if (m <= (std::uint64_t{1} << 53) && exp10 >= -22 && exp10 <= 22) {
+    if (m > (std::uint64_t{1} << 53)) {
+      if (!LongMantissa(m, exp10, v)) return nullptr;
+    } else {
+      if (exp10 < -22 || exp10 > 22) return nullptr;
       v = static_cast<double>(m);
       v = exp10 < 0 ? v / kPow10[-exp10] : v * kPow10[exp10];
-    } else if (m <= (std::uint64_t{1} << 53) || !LongMantissa(m, exp10, v)) {
-      return nullptr;
     }
   }
   value = negative ? -v : v;

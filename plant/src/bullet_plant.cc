@@ -113,14 +113,13 @@ class OmniWheelSolver : public btSequentialImpulseConstraintSolver {
     double* const contact_reciprocal = joint_reciprocal + joints;
     double* const friction_reciprocal = contact_reciprocal + contacts;
     double* const rolling_reciprocal = friction_reciprocal + frictions;
-    for (int j = 0; j < joints; ++j)
-      joint_reciprocal[j] = 1. / m_tmpSolverNonContactConstraintPool[j].m_jacDiagABInv;
-    for (int j = 0; j < contacts; ++j)
-      contact_reciprocal[j] = 1. / m_tmpSolverContactConstraintPool[j].m_jacDiagABInv;
-    for (int j = 0; j < frictions; ++j)
-      friction_reciprocal[j] = 1. / m_tmpSolverContactFrictionConstraintPool[j].m_jacDiagABInv;
-    for (int j = 0; j < rollings; ++j)
-      rolling_reciprocal[j] = 1. / m_tmpSolverContactRollingFrictionConstraintPool[j].m_jacDiagABInv;
+    const auto reciprocals = [](const btConstraintArray& rows, double* out) {
+      for (int j = 0; j < rows.size(); ++j) out[j] = 1. / rows[j].m_jacDiagABInv;
+    };
+    reciprocals(m_tmpSolverNonContactConstraintPool, joint_reciprocal);
+    reciprocals(m_tmpSolverContactConstraintPool, contact_reciprocal);
+    reciprocals(m_tmpSolverContactFrictionConstraintPool, friction_reciprocal);
+    reciprocals(m_tmpSolverContactRollingFrictionConstraintPool, rolling_reciprocal);
 
     btSolverBody* const pool = &m_tmpSolverBodyPool[0];
     const int max_iterations = m_maxOverrideNumSolverIterations > info.m_numIterations
@@ -262,8 +261,8 @@ class OmniWheelSolver : public btSequentialImpulseConstraintSolver {
 // bodies' bounding boxes, and for continuous collision detection. This world has no motion state,
 // turns continuous detection off and sets no body's CCD threshold, and its wheels' boxes overlap
 // the floor plane's whatever the prediction; integrateTransforms computes the transform that is
-// used. So only the damping and the hit fraction are kept, and the simulated robot is the same bit
-// for bit (SimDataset.RegeneratesBitForBit).
+// used. So only the damping (of damped bodies) and the hit fraction are kept, and the simulated
+// robot is the same bit for bit (SimDataset.RegeneratesBitForBit).
 class RobotWorld final : public btDiscreteDynamicsWorld {
  public:
   RobotWorld(btDispatcher* dispatcher, btBroadphaseInterface* broadphase,

@@ -195,8 +195,8 @@ TEST(ReadCsvText, OnePassNumbersAreTheDoublesFromCharsReads) {
 
 // Logs written at full precision (75.680000000001812: 17 digits, a mantissa above 2^53) take the
 // one-pass reading's extended-precision conversion, which must also give from_chars' double bit
-// for bit: random 16- to 19-digit mantissas with exponents from -30 to +30, the shortest and the
-// 17- to 19-digit forms of random doubles, and decimals that lie exactly halfway between two
+// for bit: random 16- to 19-digit mantissas with exponents from -30 to +30, random doubles
+// printed with 16 to 19 significant digits, and decimals that lie exactly halfway between two
 // doubles (N / 2^j, N odd with 54 bits, and such integers written with an exponent), where
 // rounding twice would go wrong.
 TEST(ReadCsvText, FullPrecisionCellsAreTheDoublesFromCharsReads) {
