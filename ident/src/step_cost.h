@@ -97,14 +97,32 @@ class StepCost {
     // these tests runs per sample.
     const bool masked = !keep_.empty();
     const Strides st{p, L, row_stride, col_stride};
-    if (jp == nullptr && jl == nullptr) return Dispatch<Derivatives::kNone>(masked, st, residuals, jp, jl);
+    if (jp == nullptr && jl == nullptr) return Dispatch<Derivatives::kNone>(masked, st, residuals, jp, jl, nullptr);
     // With L fixed (--dead-time zero) no L column is asked for: its sensitivity is not carried.
-    if (jl == nullptr) return Dispatch<Derivatives::kWithoutL>(masked, st, residuals, jp, jl);
-    return Dispatch<Derivatives::kWithL>(masked, st, residuals, jp, jl);
+    if (jl == nullptr) return Dispatch<Derivatives::kWithoutL>(masked, st, residuals, jp, jl, nullptr);
+    return Dispatch<Derivatives::kWithL>(masked, st, residuals, jp, jl, nullptr);
+  }
+
+  /// What a Gauss-Newton solver needs of the Jacobian J (columns K, tau, y0, L) at {K, tau,
+  /// y0} = p and L, summed over the samples instead of stored: h = J^T J (row-major 4 x 4, the
+  /// upper triangle filled), g = J^T r and rr = r^T r. Without L (with_L false) its row and
+  /// column are zero.
+  struct NormalEquations {
+    double h[16];
+    double g[4];
+    double rr;
+  };
+  bool NormalEquationsAt(const double* p, double L, bool with_L, NormalEquations& out) const {
+    const bool masked = !keep_.empty();
+    const Strides st{p, L, 0, 0};
+    return with_L ? Dispatch<Derivatives::kNormalWithL>(masked, st, nullptr, nullptr, nullptr, &out)
+                  : Dispatch<Derivatives::kNormalWithoutL>(masked, st, nullptr, nullptr, nullptr, &out);
   }
 
  private:
-  enum class Derivatives { kNone, kWithoutL, kWithL };
+  // kNormal*: the sums of NormalEquations, no residual or Jacobian stored.
+  enum class Derivatives { kNone, kWithoutL, kWithL, kNormalWithoutL, kNormalWithL };
+  using V2 = double __attribute__((vector_size(16)));  // GCC and clang vector extensions
   struct Strides {
     const double* p;
     double L;
@@ -112,16 +130,19 @@ class StepCost {
   };
 
   template <Derivatives kDerivatives>
-  bool Dispatch(bool masked, const Strides& st, double* residuals, double* jp, double* jl) const {
-    if (cauchy_) return masked ? Run<true, true, kDerivatives>(st, residuals, jp, jl)
-                               : Run<true, false, kDerivatives>(st, residuals, jp, jl);
-    return masked ? Run<false, true, kDerivatives>(st, residuals, jp, jl)
-                  : Run<false, false, kDerivatives>(st, residuals, jp, jl);
+  bool Dispatch(bool masked, const Strides& st, double* residuals, double* jp, double* jl,
+                NormalEquations* normal) const {
+    if (cauchy_) return masked ? Run<true, true, kDerivatives>(st, residuals, jp, jl, normal)
+                               : Run<true, false, kDerivatives>(st, residuals, jp, jl, normal);
+    return masked ? Run<false, true, kDerivatives>(st, residuals, jp, jl, normal)
+                  : Run<false, false, kDerivatives>(st, residuals, jp, jl, normal);
   }
 
   template <bool kCauchy, bool kMasked, Derivatives kDerivatives>
-  bool Run(const Strides& st, double* residuals, double* jp, double* jl) const {
+  bool Run(const Strides& st, double* residuals, double* jp, double* jl, NormalEquations* normal) const {
     constexpr bool kJacobian = kDerivatives != Derivatives::kNone;
+    constexpr bool kNormal = kDerivatives == Derivatives::kNormalWithoutL || kDerivatives == Derivatives::kNormalWithL;
+    constexpr bool kLColumn = kDerivatives == Derivatives::kWithL || kDerivatives == Derivatives::kNormalWithL;
     const double K = st.p[0];
     const double tau = st.p[1];
     const double y0 = st.p[2];
@@ -153,6 +174,11 @@ class StepCost {
     double* cache = kCauchy ? cache_.data() : nullptr;
     double x = 0.0, xt = 0.0, xl = 0.0;
     std::size_t j = 0;
+    // The sums of NormalEquations, two entries per vector: rows K and tau of J^T J times the
+    // (K, tau) and (y0, L) columns, rows y0 and L times (y0, L), and J^T r.
+    V2 h_k01{0.0, 0.0}, h_k23{0.0, 0.0}, h_t01{0.0, 0.0}, h_t23{0.0, 0.0}, h_y23{0.0, 0.0}, h_l23{0.0, 0.0};
+    V2 g01{0.0, 0.0}, g23{0.0, 0.0};
+    double rr = 0.0;
     for (std::size_t k = 0; k < n; ++k) {
       if (!kMasked || keep[k] != 0) {
         const double e = (y[k] - (y0 + K * x)) * inv_scale_;
@@ -170,16 +196,31 @@ class StepCost {
           }
           cache[j] = r;
         }
-        residuals[j] = r;
-        if constexpr (kJacobian) {
+        if constexpr (kNormal) {
           const double c = -dr * inv_scale_;  // d r / d y_hat
-          if (jp != nullptr) {
-            double* row = jp + static_cast<std::ptrdiff_t>(j) * rs;
-            row[0] = c * x;
-            row[cs] = c * K * xt;
-            row[2 * cs] = c;
+          const V2 a{c * x, c * K * xt};      // the K and tau entries of the row
+          const V2 b{c, kLColumn ? c * K * xl : 0.0};
+          h_k01 += a * a[0];
+          h_k23 += b * a[0];
+          h_t01 += a * a[1];
+          h_t23 += b * a[1];
+          h_y23 += b * b[0];
+          h_l23 += b * b[1];
+          g01 += a * r;
+          g23 += b * r;
+          rr += r * r;
+        } else {
+          residuals[j] = r;
+          if constexpr (kJacobian) {
+            const double c = -dr * inv_scale_;  // d r / d y_hat
+            if (jp != nullptr) {
+              double* row = jp + static_cast<std::ptrdiff_t>(j) * rs;
+              row[0] = c * x;
+              row[cs] = c * K * xt;
+              row[2 * cs] = c;
+            }
+            if (jl != nullptr) jl[j] = c * K * xl;
           }
-          if (jl != nullptr) jl[j] = c * K * xl;
         }
         ++j;
       }
@@ -189,7 +230,7 @@ class StepCost {
       if constexpr (kJacobian) {
         const double xmt = a1_tau * (x - u1) + a1 * xt;
         xt = a2_tau * (xm - u2) + a2 * xmt;
-        if constexpr (kDerivatives == Derivatives::kWithL) {
+        if constexpr (kLColumn) {
           const double xml = a1_L * (x - u1) + a1 * xl;
           xl = a2_L * (xm - u2) + a2 * xml;
         }
@@ -199,6 +240,17 @@ class StepCost {
     if constexpr (kCauchy) {
       std::copy(params, params + 4, cached_params_);
       cached_ = true;
+    }
+    if constexpr (kNormal) {
+      // Row-major, upper triangle: (K: 0-3), (tau: 5-7), (y0: 10-11), (L: 15).
+      const double upper[16] = {h_k01[0], h_k01[1], h_k23[0], h_k23[1],  //
+                                0.0,      h_t01[1], h_t23[0], h_t23[1],  //
+                                0.0,      0.0,      h_y23[0], h_y23[1],  //
+                                0.0,      0.0,      0.0,      h_l23[1]};
+      std::copy(upper, upper + 16, normal->h);
+      const double g[4] = {g01[0], g01[1], g23[0], g23[1]};
+      std::copy(g, g + 4, normal->g);
+      normal->rr = rr;
     }
     return true;
   }

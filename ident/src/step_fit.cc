@@ -70,55 +70,99 @@ constexpr double kTruncatedRms3 = 0.9866;
 // - bounds: Ceres projects a step that leaves the box onto it, which TinySolver cannot do. A
 //   trial point outside the box ends the pass the same way, marked, and the caller solves it
 //   again through the Problem from the same start (on the real logs: fits that end at L = 0).
+//
+// TinySolver forms J^T J and J^T r from the Jacobian it is given. The function gives it
+// kParams + 1 residuals that carry the same three figures as the samples' (the J^T J, the J^T r
+// and the cost), summed in the pass over the samples: with J^T J = P^T L D L^T P (pivoted
+// LDL^T), the rows F = D^(1/2) L^T P, the residuals F^-T J^T r, and a last row of zeros whose
+// residual holds the rest of the cost. No m x kParams Jacobian is stored, scaled or multiplied.
 template <int kParams>
 class TinyStepFunction {
  public:
   using Scalar = double;
-  enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = kParams };
+  enum { NUM_RESIDUALS = kParams + 1, NUM_PARAMETERS = kParams };
 
   TinyStepFunction(const StepCost& cost, int residuals, const Bounds& bounds, double L_fixed, double ftol)
-      : cost_(cost), m_(residuals), bounds_(bounds), L_fixed_(L_fixed), ftol_(ftol),
-        current_(static_cast<std::size_t>(residuals)) {}
+      : cost_(cost), bounds_(bounds), L_fixed_(L_fixed), ftol_(ftol), samples_(static_cast<std::size_t>(residuals)) {}
 
-  [[nodiscard]] int NumResiduals() const { return m_; }
   /// A trial point left the box: the pass is not Ceres' and must be redone.
   [[nodiscard]] bool LeftTheBox() const { return left_box_; }
 
-  // Residuals and (J not null) the column-major m x kParams Jacobian.
+  // Residuals and (J not null) the column-major (kParams + 1) x kParams Jacobian.
   bool operator()(const double* z, double* r, double* J) const {
     const bool inside = z[1] >= bounds_.tau_min && z[1] <= bounds_.tau_max &&
                         (kParams == 3 || (z[kParams - 1] >= 0.0 && z[kParams - 1] <= bounds_.L_max));
     if (J == nullptr && have_current_ && (left_box_ || !inside)) {
       left_box_ = true;
-      std::copy(current_.begin(), current_.end(), r);
+      std::copy(current_, current_ + kRows, r);
       return true;
     }
+    if (!inside) return false;
     const double L = kParams == 4 ? z[kParams - 1] : L_fixed_;
-    const std::ptrdiff_t m = m_;
-    double* jl = J != nullptr && kParams == 4 ? J + 3 * m : nullptr;
-    if (!inside || !cost_.EvaluateAt(z, L, r, J, 1, m, jl)) return false;
-    double cost = 0.0;
-    for (std::ptrdiff_t j = 0; j < m; ++j) cost += r[j] * r[j];
-    cost *= 0.5;
-    if (!std::isfinite(cost)) return false;
-    if (J != nullptr) {
-      std::copy(r, r + m, current_.begin());
-      current_cost_ = cost;
-      have_current_ = true;
-    } else if (have_current_ && std::abs(current_cost_ - cost) <= ftol_ * current_cost_) {
-      std::copy(current_.begin(), current_.end(), r);
+    if (J == nullptr) {
+      if (!cost_.EvaluateAt(z, L, samples_.data(), nullptr, 1, 0, nullptr)) return false;
+      double ss = 0.0;
+      for (const double e : samples_) ss += e * e;
+      const double cost = 0.5 * ss;
+      if (!std::isfinite(cost)) return false;
+      if (have_current_ && std::abs(current_cost_ - cost) <= ftol_ * current_cost_) {
+        std::copy(current_, current_ + kRows, r);
+      } else {
+        std::fill(r, r + kParams, 0.0);
+        r[kParams] = std::sqrt(ss);
+      }
+      return true;
     }
+    StepCost::NormalEquations ne{};
+    if (!cost_.NormalEquationsAt(z, L, kParams == 4, ne)) return false;
+    const double cost = 0.5 * ne.rr;
+    if (!std::isfinite(cost) || !Compress(ne, r, J)) return false;
+    std::copy(r, r + kRows, current_);
+    current_cost_ = cost;
+    have_current_ = true;
     return true;
   }
 
  private:
+  static constexpr int kRows = kParams + 1;
+  using Square = Eigen::Matrix<double, kParams, kParams>;
+  using Vector = Eigen::Matrix<double, kParams, 1>;
+
+  // The kRows residuals and Jacobian rows that stand for the samples' (see above).
+  static bool Compress(const StepCost::NormalEquations& ne, double* r, double* J) {
+    Square A;
+    Vector b;
+    for (int i = 0; i < kParams; ++i) {
+      b(i) = ne.g[i];
+      for (int j = i; j < kParams; ++j) A(i, j) = A(j, i) = ne.h[4 * i + j];
+    }
+    if (!A.allFinite() || !b.allFinite()) return false;
+    const Eigen::LDLT<Square> ldlt(A);
+    if (ldlt.info() != Eigen::Success) return false;
+    const Vector root = ldlt.vectorD().cwiseMax(0.0).cwiseSqrt();
+    const Square P = ldlt.transpositionsP() * Square::Identity();
+    const Square F = root.asDiagonal() * Square(ldlt.matrixU()) * P;
+    const Vector w = ldlt.matrixL().solve(ldlt.transpositionsP() * b);
+    double explained = 0.0;
+    for (int i = 0; i < kParams; ++i) {
+      r[i] = root(i) > 0.0 ? w(i) / root(i) : 0.0;
+      explained += r[i] * r[i];
+    }
+    r[kParams] = std::sqrt(std::max(ne.rr - explained, 0.0));
+    for (int c = 0; c < kParams; ++c) {
+      for (int i = 0; i < kParams; ++i) J[c * kRows + i] = F(i, c);
+      J[c * kRows + kParams] = 0.0;
+    }
+    return true;
+  }
+
   const StepCost& cost_;
-  int m_;
   Bounds bounds_;
   double L_fixed_;
   double ftol_;
+  mutable std::vector<double> samples_;  // a trial point's residuals
   // Residuals and cost at TinySolver's current point (its last Jacobian evaluation).
-  mutable std::vector<double> current_;
+  mutable double current_[static_cast<std::size_t>(kRows)] = {};
   mutable double current_cost_ = 0.0;
   mutable bool have_current_ = false;
   mutable bool left_box_ = false;
@@ -385,9 +429,21 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     struct Candidate {
       double tau, L;
     };
+    // Every candidate's state stays exactly zero up to the first sample whose input differs
+    // from the level before the step, so the samples before it add the same to every cost:
+    // they are left out. The scaled data, (y - y_start) / (1.5 sigma), are shared by all.
+    const double* input0 = input.Origin();
+    std::size_t first_move = 0;
+    while (first_move < n && input0[first_move] == 0.0) ++first_move;
+    std::vector<double> scaled(n);
+    for (std::size_t k = 0; k < n; ++k) scaled[k] = (data.y[k] - y_start) * inv;
+    const double gain = K0 * inv;
+    // Two candidates per vector (GCC and clang vector extensions; SSE2 on x86-64): the two
+    // sub-steps of the exact discretisation folded into one, x' = A x + c1 u1 + c2 u2.
+    using V2 = double __attribute__((vector_size(16)));
+    constexpr std::size_t kVectors = kBatch / 2;
     const auto robust_costs = [&](const Candidate* cand, std::size_t m, double bound, double* c) {
-      double a1[kBatch], b1[kBatch], a2[kBatch], b2[kBatch], xs[kBatch];
-      const double* v1[kBatch];
+      double A[kBatch], c1[kBatch], c2[kBatch];
       const double* v2[kBatch];
       for (std::size_t i = 0; i < kBatch; ++i) {
         // Unused lanes repeat the first candidate (their cost is not read).
@@ -396,30 +452,47 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
         const double whole = std::floor(delay);
         const double f = delay - whole;
         const std::ptrdiff_t D = input.Clip(static_cast<std::ptrdiff_t>(std::max(0.0, std::min(whole, 1e9))));
-        a1[i] = std::exp(-f * T / cd.tau);
-        a2[i] = std::exp(-(1.0 - f) * T / cd.tau);
-        b1[i] = 1.0 - a1[i];
-        b2[i] = 1.0 - a2[i];
-        v2[i] = input.Origin() - D;
-        v1[i] = v2[i] - 1;
-        xs[i] = 0.0;
-        c[i] = 0.0;
+        const double a1 = std::exp(-f * T / cd.tau);
+        const double a2 = std::exp(-(1.0 - f) * T / cd.tau);
+        A[i] = a1 * a2;
+        c1[i] = a2 * (1.0 - a1);
+        c2[i] = 1.0 - a2;
+        v2[i] = input0 - D;  // v2[i][k] = input(k - D); input(k - D - 1) is the previous one
       }
-      const double* y = data.y.data();
-      for (std::size_t k0 = 0; k0 < n; k0 += kCheckEvery) {
+      V2 a[kVectors], w1[kVectors], w2[kVectors], state[kVectors], cost[kVectors], previous[kVectors];
+      for (std::size_t j = 0; j < kVectors; ++j) {
+        a[j] = V2{A[2 * j], A[2 * j + 1]};
+        w1[j] = V2{c1[2 * j], c1[2 * j + 1]};
+        w2[j] = V2{c2[2 * j], c2[2 * j + 1]};
+        state[j] = V2{0.0, 0.0};
+        cost[j] = V2{0.0, 0.0};
+        const std::ptrdiff_t k = static_cast<std::ptrdiff_t>(first_move) - 1;
+        previous[j] = V2{v2[2 * j][k], v2[2 * j + 1][k]};
+      }
+      const V2 cap{9.0, 9.0};
+      const V2 g{gain, gain};
+      const auto lanes = [&] {
+        for (std::size_t i = 0; i < kBatch; ++i) c[i] = cost[i / 2][i % 2];
+      };
+      for (std::size_t k0 = first_move; k0 < n; k0 += kCheckEvery) {
         const std::size_t k1 = std::min(n, k0 + kCheckEvery);
         for (std::size_t k = k0; k < k1; ++k) {
-          for (std::size_t i = 0; i < kBatch; ++i) {
-            const double e = (y[k] - (y_start + K0 * xs[i])) * inv;
-            c[i] += std::min(e * e, 9.0);
-            const double xm = a1[i] * xs[i] + b1[i] * v1[i][k];
-            xs[i] = a2[i] * xm + b2[i] * v2[i][k];
+          const V2 yk{scaled[k], scaled[k]};
+          for (std::size_t j = 0; j < kVectors; ++j) {
+            const V2 e = yk - g * state[j];
+            const V2 e2 = e * e;
+            cost[j] += cap < e2 ? cap : e2;  // std::min(e2, 9)
+            const V2 current{v2[2 * j][k], v2[2 * j + 1][k]};
+            state[j] = a[j] * state[j] + (w1[j] * previous[j] + w2[j] * current);
+            previous[j] = current;
           }
         }
+        lanes();
         bool all_above = true;
         for (std::size_t i = 0; i < m; ++i) all_above = all_above && c[i] >= bound;
         if (all_above) return;
       }
+      lanes();
     };
     double best = 0.0;
     {
