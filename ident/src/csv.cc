@@ -286,6 +286,15 @@ inline const char* FastCell(const char* p, const char* end, char delimiter, doub
     exp10 = -static_cast<int>(p - fraction);
     count += p - fraction;
   }
+  if (static_cast<std::size_t>(count) - 1 < 15 && (p == end || *p == delimiter)) {
+    // The common cell: 1 to 15 digits and nothing after them, so m < 10^15 < 2^53 and the
+    // power of ten are exact, and one division rounds the value (none for an integer: a
+    // division costs several multiplications, and most cells of some logs are integers).
+    double v = static_cast<double>(m);
+    if (exp10 != 0) v /= kPow10[-exp10];
+    value = negative ? -v : v;
+    return p;
+  }
   if (count == 0 || count > 19) return nullptr;
   if (p < end && *p != delimiter) {  // an exponent, padding, or not a plain number
     if (*p == 'e' || *p == 'E') {
@@ -353,20 +362,21 @@ inline const char* SkipPlainCell(const char* p, const char* end, char delimiter)
 
 // The common case of a data row: exactly `width` numeric cells (a trailing delimiter
 // tolerated). `stored[c]` is 0 for a column whose values are not kept: its cells are only
-// checked. False on anything else, which the careful path then reports, and for a line that is
-// not `terminated`: followed in memory by the byte that ended it (a last line without its
-// newline is not).
+// checked. Column c's value goes to row[c x stride]. False on anything else, which the careful
+// path then reports, and for a line that is not `terminated`: followed in memory by the byte
+// that ended it (a last line without its newline is not).
 bool ParseRowFast(std::string_view line, bool terminated, char delimiter, const std::vector<std::uint8_t>& stored,
-                  double* row, std::size_t width) {
+                  double* row, std::size_t stride, std::size_t width) {
   const char* p = line.data();
   const char* end = p + line.size();
   if (!terminated) return false;  // the cell loops need that byte (see FastCell)
   for (std::size_t c = 0; c < width; ++c) {
-    const char* q = stored[c] != 0 ? FastCell(p, end, delimiter, row[c]) : SkipPlainCell(p, end, delimiter);
+    double& value = row[c * stride];
+    const char* q = stored[c] != 0 ? FastCell(p, end, delimiter, value) : SkipPlainCell(p, end, delimiter);
     if (q == nullptr || (q != end && *q != delimiter)) {  // not plain: the general reading
       const char* d = static_cast<const char*>(std::memchr(p, delimiter, static_cast<std::size_t>(end - p)));
       q = d != nullptr ? d : end;
-      if (!ParseCell(std::string_view(p, static_cast<std::size_t>(q - p)), row[c])) return false;
+      if (!ParseCell(std::string_view(p, static_cast<std::size_t>(q - p)), value)) return false;
     }
     if (q == end) return c + 1 == width;
     p = q + 1;
@@ -387,8 +397,9 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
   std::vector<double> row;
   std::vector<std::size_t> kept;       // the columns whose values are stored
   std::vector<std::uint8_t> stored;    // per column: 1 if stored
-  // Rows of the one-pass reading, `width` values each, not yet in the columns: moving them a
-  // block at a time costs less than appending every value to its column as it is read.
+  // Rows of the one-pass reading not yet in the columns, column by column (value c of staged
+  // row r at c x staged_capacity + r): appending a block of each column at a time costs less
+  // than appending every value to its column as it is read.
   // At most 16 Ki values (128 KiB), and at least one row however wide.
   constexpr std::size_t kStagedValues = 16384;
   std::vector<double> staged;
@@ -396,12 +407,8 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
   std::size_t width = 0;  // fields per row, from the first row read (at least one)
   const auto flush = [&] {
     for (const std::size_t c : kept) {
-      auto& column = table.columns[c];
-      const std::size_t before = column.size();
-      column.resize(before + staged_rows);
-      double* to = column.data() + before;
-      const double* from = staged.data() + c;
-      for (std::size_t r = 0; r < staged_rows; ++r) to[r] = from[r * width];
+      const double* from = staged.data() + c * staged_capacity;
+      table.columns[c].insert(table.columns[c].end(), from, from + staged_rows);
     }
     staged_rows = 0;
   };
@@ -436,7 +443,7 @@ CsvTable Parse(LineReader& reader, const std::string& path, const CsvOptions& op
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (fast && have_width && !row.empty() && stored.size() == row.size() &&
         ParseRowFast(line, line.data() + line.size() < reader.readable_end(), options.delimiter, stored,
-                     staged.data() + staged_rows * width, width)) {
+                     staged.data() + staged_rows, staged_capacity, width)) {
       table.AddRow(line_no);
       if (++staged_rows == staged_capacity) flush();
       // Size the columns once from the first rows' length: no reallocation on a big file.

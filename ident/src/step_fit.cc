@@ -613,13 +613,17 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     for (int it = 0; it < 8; ++it) {
       double ss = 0.0;
       double cnt = 0.0;
+      const double limit = options.outlier_threshold * sg;
       for (std::size_t k = 0; k < n; ++k) {
-        if (absr[k] > options.outlier_threshold * sg) continue;
-        ss += absr[k] * absr[k];
-        cnt += 1.0;
+        // Without a branch: which samples are in is data, not a pattern (adding zeros is exact).
+        const bool in = !(absr[k] > limit);
+        ss += in ? absr[k] * absr[k] : 0.0;
+        cnt += in ? 1.0 : 0.0;
       }
       if (cnt < 4.0) break;
-      sg = std::max(std::sqrt(ss / cnt) / kTruncatedRms, tiny);
+      const double next = std::max(std::sqrt(ss / cnt) / kTruncatedRms, tiny);
+      if (next == sg) break;  // a fixed point: the remaining passes would repeat it
+      sg = next;
     }
     const double band = options.outlier_threshold * sg;
     for (std::size_t k = 0; k < n; ++k) good[k] = absr[k] <= band ? 1 : 0;
