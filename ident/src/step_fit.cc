@@ -87,6 +87,12 @@ class TinyStepFunction {
 
   /// A trial point left the box: the pass is not Ceres' and must be redone.
   [[nodiscard]] bool LeftTheBox() const { return left_box_; }
+  /// A Jacobian evaluation failed. TinySolver does not look at that (it would go on from the
+  /// previous point's normal equations), so the pass must be redone.
+  [[nodiscard]] bool Failed() const { return failed_; }
+  /// The samples' cost, 0.5 r^T r, at TinySolver's current point: where a converged pass ends
+  /// (TinySolver's own figure is the equivalent residuals' squared norm, equal up to rounding).
+  [[nodiscard]] double CurrentCost() const { return current_cost_; }
 
   // Residuals and (J not null) the column-major (kParams + 1) x kParams Jacobian.
   bool operator()(const double* z, double* r, double* J) const {
@@ -100,25 +106,28 @@ class TinyStepFunction {
     if (!inside) return false;
     const double L = kParams == 4 ? z[kParams - 1] : L_fixed_;
     if (J == nullptr) {
+      // TinySolver reads a trial's residuals whatever this returns: a failed or non-finite
+      // trial must show an infinite or NaN cost, so that the step is rejected.
+      std::fill(r, r + kParams, 0.0);
+      r[kParams] = std::numeric_limits<double>::infinity();
       if (!cost_.EvaluateAt(z, L, samples_.data(), nullptr, 1, 0, nullptr)) return false;
       double ss = 0.0;
       for (const double e : samples_) ss += e * e;
+      r[kParams] = std::sqrt(ss);
       const double cost = 0.5 * ss;
       if (!std::isfinite(cost)) return false;
       if (have_current_ && std::abs(current_cost_ - cost) <= ftol_ * current_cost_) {
         std::copy(current_, current_ + kRows, r);
-      } else {
-        std::fill(r, r + kParams, 0.0);
-        r[kParams] = std::sqrt(ss);
       }
       return true;
     }
     StepCost::NormalEquations ne{};
-    if (!cost_.NormalEquationsAt(z, L, kParams == 4, ne)) return false;
-    const double cost = 0.5 * ne.rr;
-    if (!std::isfinite(cost) || !Compress(ne, r, J)) return false;
+    if (!cost_.NormalEquationsAt(z, L, kParams == 4, ne) || !std::isfinite(0.5 * ne.rr) || !Compress(ne, r, J)) {
+      failed_ = true;
+      return false;
+    }
     std::copy(r, r + kRows, current_);
-    current_cost_ = cost;
+    current_cost_ = 0.5 * ne.rr;
     have_current_ = true;
     return true;
   }
@@ -166,6 +175,7 @@ class TinyStepFunction {
   mutable double current_cost_ = 0.0;
   mutable bool have_current_ = false;
   mutable bool left_box_ = false;
+  mutable bool failed_ = false;
 };
 
 // TinySolver::Solve leaves its cost unset when the first evaluation fails (its gradient norm
@@ -192,7 +202,7 @@ std::optional<PassSummary> SolveTiny(const StepCost& cost, int m, bool cauchy, c
   z << x.p[0], x.p[1], x.p[2];
   if constexpr (kParams == 4) z(3) = x.l[0];
   const auto& summary = solver.Solve(f, &z);
-  if (f.LeftTheBox() || summary.status == Solver::HIT_MAX_ITERATIONS || summary.gradient_max_norm < 0.0 ||
+  if (f.LeftTheBox() || f.Failed() || summary.status == Solver::HIT_MAX_ITERATIONS || summary.gradient_max_norm < 0.0 ||
       !std::isfinite(summary.final_cost) || !z.allFinite()) {
     return std::nullopt;
   }
@@ -203,7 +213,7 @@ std::optional<PassSummary> SolveTiny(const StepCost& cost, int m, bool cauchy, c
   PassSummary out;
   out.converged = true;
   out.iterations = summary.iterations;
-  out.final_cost = summary.final_cost;
+  out.final_cost = f.CurrentCost();  // the point of the last Jacobian evaluation, where it stopped
   out.message = "converged (TinySolver)";
   return out;
 }
