@@ -453,7 +453,7 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
     using V2 = double __attribute__((vector_size(16)));
     constexpr std::size_t kVectors = kBatch / 2;
     const auto robust_costs = [&](const Candidate* cand, std::size_t m, double bound, double* c) {
-      double A[kBatch], c1[kBatch], c2[kBatch];
+      V2 a[kVectors], w1[kVectors], w2[kVectors], state[kVectors], cost[kVectors], previous[kVectors];
       const double* v2[kBatch];
       for (std::size_t i = 0; i < kBatch; ++i) {
         // Unused lanes repeat the first candidate (their cost is not read).
@@ -464,20 +464,14 @@ StepFitResult FitStep(const StepFitData& data, const StepFitOptions& options) {
         const std::ptrdiff_t D = input.Clip(static_cast<std::ptrdiff_t>(std::max(0.0, std::min(whole, 1e9))));
         const double a1 = std::exp(-f * T / cd.tau);
         const double a2 = std::exp(-(1.0 - f) * T / cd.tau);
-        A[i] = a1 * a2;
-        c1[i] = a2 * (1.0 - a1);
-        c2[i] = 1.0 - a2;
+        const std::size_t j = i / 2, lane = i % 2;  // candidate i is lane i % 2 of vector i / 2
+        a[j][lane] = a1 * a2;
+        w1[j][lane] = a2 * (1.0 - a1);
+        w2[j][lane] = 1.0 - a2;
         v2[i] = input0 - D;  // v2[i][k] = input(k - D); input(k - D - 1) is the previous one
-      }
-      V2 a[kVectors], w1[kVectors], w2[kVectors], state[kVectors], cost[kVectors], previous[kVectors];
-      for (std::size_t j = 0; j < kVectors; ++j) {
-        a[j] = V2{A[2 * j], A[2 * j + 1]};
-        w1[j] = V2{c1[2 * j], c1[2 * j + 1]};
-        w2[j] = V2{c2[2 * j], c2[2 * j + 1]};
-        state[j] = V2{0.0, 0.0};
-        cost[j] = V2{0.0, 0.0};
-        const std::ptrdiff_t k = static_cast<std::ptrdiff_t>(first_move) - 1;
-        previous[j] = V2{v2[2 * j][k], v2[2 * j + 1][k]};
+        previous[j][lane] = v2[i][static_cast<std::ptrdiff_t>(first_move) - 1];
+        state[j][lane] = 0.0;
+        cost[j][lane] = 0.0;
       }
       const V2 cap{9.0, 9.0};
       const V2 g{gain, gain};
