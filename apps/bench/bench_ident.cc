@@ -24,11 +24,16 @@ namespace {
 // The benchmarks run with the allocator settings of the omnitune process (apps/common.h).
 const bool kAllocatorAsInTheCli = (omnitune::app::KeepFreedMemoryForReuse(), true);
 
+// The authors' real logs: $OMNITUNE_REAL_DATA/5dpo-msl (default ../shared/real/5dpo-msl).
+std::filesystem::path RealLogs() {
+  const char* real = std::getenv("OMNITUNE_REAL_DATA");
+  return std::filesystem::path(real != nullptr ? real : "../shared/real") / "5dpo-msl";
+}
+
 // Loading the real body-step log v_1.csv (12.8k rows, headerless) through a manifest with
 // derived channels and body velocity. Skipped when the real logs are absent.
 void BM_LoadBodyStepLog(benchmark::State& state) {
-  const char* real = std::getenv("OMNITUNE_REAL_DATA");
-  const std::filesystem::path dir = std::filesystem::path(real ? real : "../shared/real") / "5dpo-msl";
+  const std::filesystem::path dir = RealLogs();
   // Absolute: the manifest is written in the temporary folder, where a relative path would not resolve.
   const auto log = std::filesystem::absolute(dir / "body-step" / "v_1.csv");
   if (!std::filesystem::exists(log)) {
@@ -55,6 +60,24 @@ void BM_LoadBodyStepLog(benchmark::State& state) {
   state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(std::filesystem::file_size(log)));
 }
 BENCHMARK(BM_LoadBodyStepLog)->Unit(benchmark::kMillisecond);
+
+// CSV reading alone of the same real body-step log, every column kept: bytes per second.
+// Skipped when the real logs are absent.
+void BM_ReadCsvBodyLog(benchmark::State& state) {
+  const auto log = RealLogs() / "body-step" / "v_1.csv";
+  if (!std::filesystem::exists(log)) {
+    state.SkipWithError("real logs not found (set OMNITUNE_REAL_DATA)");
+    return;
+  }
+  omnitune::ident::CsvOptions options;
+  options.header = false;
+  for (auto _ : state) {
+    auto table = omnitune::ident::ReadCsv(log.string(), options);
+    benchmark::DoNotOptimize(table.columns.data());
+  }
+  state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(std::filesystem::file_size(log)));
+}
+BENCHMARK(BM_ReadCsvBodyLog)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
@@ -146,9 +169,7 @@ namespace {
 // every fit, on one thread (Arg 1) and on every core (Arg 0). The whole-process figures against
 // the numpy/scipy peer are in docs/ident.md. Skipped when the real logs are absent.
 void BM_IdentRealMotorLogs(benchmark::State& state) {
-  const char* real = std::getenv("OMNITUNE_REAL_DATA");
-  const std::filesystem::path dir =
-      std::filesystem::absolute(std::filesystem::path(real ? real : "../shared/real") / "5dpo-msl" / "motors-step");
+  const std::filesystem::path dir = std::filesystem::absolute(RealLogs() / "motors-step");
   if (!std::filesystem::exists(dir / "run-1_pwm_w(1)_raw.csv")) {
     state.SkipWithError("real logs not found (set OMNITUNE_REAL_DATA)");
     return;
