@@ -196,23 +196,22 @@ class StepCost {
           }
           cache[j] = r;
         }
-        if constexpr (kNormal) {
+        if constexpr (!kNormal) residuals[j] = r;
+        if constexpr (kJacobian) {
           const double c = -dr * inv_scale_;  // d r / d y_hat
-          const V2 a{c * x, c * K * xt};      // the K and tau entries of the row
-          const V2 b{c, kLColumn ? c * K * xl : 0.0};
-          h_k01 += a * a[0];
-          h_k23 += b * a[0];
-          h_t01 += a * a[1];
-          h_t23 += b * a[1];
-          h_y23 += b * b[0];
-          h_l23 += b * b[1];
-          g01 += a * r;
-          g23 += b * r;
-          rr += r * r;
-        } else {
-          residuals[j] = r;
-          if constexpr (kJacobian) {
-            const double c = -dr * inv_scale_;  // d r / d y_hat
+          if constexpr (kNormal) {
+            const V2 a{c * x, c * K * xt};  // the K and tau entries of the row
+            const V2 b{c, kLColumn ? c * K * xl : 0.0};
+            h_k01 += a * a[0];
+            h_k23 += b * a[0];
+            h_t01 += a * a[1];
+            h_t23 += b * a[1];
+            h_y23 += b * b[0];
+            h_l23 += b * b[1];
+            g01 += a * r;
+            g23 += b * r;
+            rr += r * r;
+          } else {
             if (jp != nullptr) {
               double* row = jp + static_cast<std::ptrdiff_t>(j) * rs;
               row[0] = c * x;
