@@ -45,6 +45,7 @@ endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 add_subdirectory(control)
+add_subdirectory(trajectory)
 
 if(NOT OMNITUNE_CONTROL_ONLY)
   find_package(Threads REQUIRED)

@@ -42,7 +42,7 @@ Replay LoadReplay(const ReplayCli& o, const GlobalOptions& g) {
   r.robot = o.robot.empty() ? plant::Default5dpoRobot() : plant::LoadRobot(o.robot);
   r.runs = LoadRecordedRuns(o.dataset, g);
   tuning::CheckRunsMatchController(r.runs, r.config);
-  r.options.bullet = o.plant == "bullet";
+  r.options.plant = *plant::ParsePlantKind(o.plant);  // CLI11 checked the name
   r.options.seed = o.seed;
   r.options.threads = o.jobs;
   if (!o.feedforward.empty()) {

@@ -88,7 +88,7 @@ DeadzoneStepResult RunDeadzoneStep(const DeadzoneStepOptions& o, const GlobalOpt
   DeadzoneStepResult out;
   ident::DeadzoneDocument& document = out.document;
   document.compensation_options = o.compensation;
-  std::vector<std::pair<ident::Motion, double>> dead_zones;
+  std::vector<std::pair<control::Axis, double>> dead_zones;
   std::vector<std::string>& failures = out.failures;
 
   if (!o.manifest.empty()) {
@@ -110,18 +110,18 @@ DeadzoneStepResult RunDeadzoneStep(const DeadzoneStepOptions& o, const GlobalOpt
         const std::string stem = std::filesystem::path(x.file).stem().string();
         const std::string png =
             (std::filesystem::path(o.plots) /
-             fmt::format("deadzone_{:02}_{}_{}.png", row, ident::ToString(x.motion), stem))
+             fmt::format("deadzone_{:02}_{}_{}.png", row, control::AxisName(x.motion), stem))
                 .string();
         ident::WriteDeadzonePlot(
-            png, fmt::format("trial {}: {} staircase, {}", row, ident::ToString(x.motion), x.file), log, x.input,
+            png, fmt::format("trial {}: {} staircase, {}", row, control::AxisName(x.motion), x.file), log, x.input,
             x.output, r);
         plots.push_back(
             {png, r.ok() ? fmt::format("Dead-zone trial {} ({} staircase, {}): top, the input voltages with the dead "
                                        "zone ({:.3f} V) and breakaway ({:.3f} V) read from {} for both signs; bottom, "
                                        "the wheel speeds with the at-rest band and each hold's verdict.",
-                                       row, ident::ToString(x.motion), x.file, r.dead_zone, r.breakaway, r.channel)
+                                       row, control::AxisName(x.motion), x.file, r.dead_zone, r.breakaway, r.channel)
                          : fmt::format("Dead-zone trial {} ({} staircase, {}): no dead zone read ({}).", row,
-                                       ident::ToString(x.motion), x.file, r.message)});
+                                       control::AxisName(x.motion), x.file, r.message)});
       }
       if (r.ok()) {
         dead_zones.emplace_back(x.motion, r.dead_zone);

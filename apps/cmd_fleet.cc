@@ -117,7 +117,7 @@ nlohmann::json RobotRecord(const RobotEntry& robot, bool fit_dead_time) {
       p["body." + motion + ".tau"] = m.tau;
       p["body." + motion + ".L"] = m.L;
     }
-    std::vector<std::pair<ident::Motion, double>> dead_zones;
+    std::vector<std::pair<control::Axis, double>> dead_zones;
     std::size_t trials = 0;
     for (std::size_t i = 0; i < data.dataset.experiments.size(); ++i) {
       const auto& x = data.dataset.experiments[i];
@@ -127,7 +127,7 @@ nlohmann::json RobotRecord(const RobotEntry& robot, bool fit_dead_time) {
       if (r.ok()) dead_zones.emplace_back(x.motion, r.dead_zone);
     }
     for (const auto& [motion, s] : ident::SummariseDeadzones(dead_zones)) {
-      p[std::string("dead_zone.") + ident::ToString(motion)] = s.median;
+      p[std::string("dead_zone.") + control::AxisName(motion)] = s.median;
     }
     return {{"name", robot.name},
             {"dataset", robot.dataset},

@@ -14,7 +14,7 @@
 #include "omnitune/common/input_check.h"
 #include "omnitune/tuning/monte_carlo.h"
 #include "omnitune/tuning/parallel.h"
-#include "omnitune/tuning/reference_trajectories.h"
+#include "omnitune/trajectory/reference.h"
 
 namespace omnitune::app {
 
@@ -58,7 +58,7 @@ tuning::PlantSpread SpreadFrom(const std::string& models_path, const std::string
   const auto pooled = [&](const char* key, bool relative) {
     double sum = 0.0;
     int n = 0;
-    for (const char* motion : {"v", "vn", "w"}) {
+    for (const char* motion : control::kAxisNames) {
       const std::string where = fmt::format("{}: statistics.wheel.{}.{}", models_path, motion, key);
       const nlohmann::json* s = nullptr;
       try {
@@ -118,7 +118,7 @@ tuning::PlantSpread SpreadFrom(const std::string& models_path, const std::string
     }
     double sum = 0.0;
     int n = 0;
-    for (const char* motion : {"v", "vn", "w"}) {
+    for (const char* motion : control::kAxisNames) {
       if (!dz.contains("statistics") || !dz["statistics"].contains(motion)) continue;
       const auto& s = dz["statistics"][motion];
       if (!s.is_object() || s.value("n", 0) < 2) continue;
@@ -242,7 +242,7 @@ void ApplyHorizon(std::vector<tuning::ValidationCase>& cases, double horizon) {
   constexpr double kDt = 0.04;  // the reference's spacing at 1 m/s
   constexpr std::size_t kMinPoses = 10;
   for (auto& c : cases) {
-    std::vector<control::Pose> poses = c.reference.empty() ? tuning::GenerateReferenceTrajectory(c.shape) : c.reference;
+    std::vector<control::Pose> poses = c.reference.empty() ? trajectory::GenerateReferenceTrajectory(c.shape) : c.reference;
     const auto keep = static_cast<std::size_t>(std::floor(horizon * c.speed / kDt)) + 1;
     if (keep < kMinPoses) {
       throw std::invalid_argument(fmt::format("--horizon: {} s at {} m/s keeps {} reference poses, expected at least {}",
@@ -565,7 +565,7 @@ int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCa
   for (std::size_t c = 0; c < job.cases.size(); ++c) {
     const auto& vc = job.cases[c];
     header["cases"].push_back({{"case", c},
-                               {"trajectory", tuning::ToString(vc.shape)},
+                               {"trajectory", trajectory::ToString(vc.shape)},
                                {"speed", vc.speed},
                                {"M", vc.window > 0 ? vc.window : tuning::WindowForSpeed(job.config, vc.speed)},
                                {"feedforward", control::ToString(vc.feedforward)},

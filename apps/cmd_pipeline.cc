@@ -120,7 +120,7 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
     rows.push_back({"wheel", "voltage [V] -> wheel speed [rad/s]", f4(mw.K) + " rad/s/V", f4(mw.tau), f4(mw.L)});
     for (std::size_t a = 0; a < 3; ++a) {
       const auto& m = res.models.body[a];
-      rows.push_back({std::string("body ") + tuning::kAxisNames[a], "reference -> body speed", f4(m.K) + " (-)",
+      rows.push_back({std::string("body ") + control::kAxisNames[a], "reference -> body speed", f4(m.K) + " (-)",
                       f4(m.tau), f4(m.L)});
     }
     doc_r.Table({"model", "input -> output", "K", "tau [s]", "L [s]"}, rows);
@@ -132,7 +132,7 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
     doc_r.Heading(2, "Dead zone");
     // By motion name, as the document lists them.
     std::map<std::string, const ident::SummaryStatistics*> by_name;
-    for (const auto& [motion, st] : dz.statistics) by_name[ident::ToString(motion)] = &st;
+    for (const auto& [motion, st] : dz.statistics) by_name[control::AxisName(motion)] = &st;
     std::vector<std::vector<std::string>> rows;
     for (const auto& [motion, st] : by_name) {
       rows.push_back({motion, std::to_string(st->n), f4(st->median), f4(st->min), f4(st->max)});
@@ -194,7 +194,7 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
     for (std::size_t i = 0; i < v.runs.size(); ++i) {
       const auto& r = v.runs[i];
       const auto& m = r.metrics;
-      rows.push_back({std::to_string(i), tuning::ToString(r.run.shape), fmt::format("{}", r.run.speed),
+      rows.push_back({std::to_string(i), trajectory::ToString(r.run.shape), fmt::format("{}", r.run.speed),
                       std::to_string(r.window), f4(m.e_d_avg), f4(m.e_d_max), f4(m.e_t_avg),
                       fmt::format("{:.2f}", m.e_theta_max_deg), fmt::format("{:.3f}", m.e_h)});
     }
@@ -208,7 +208,7 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
     for (std::size_t i = 0; i < v.runs.size(); ++i) {
       const auto& r = v.runs[i];
       const auto& p = v.paper[i];
-      rows.push_back({tuning::ToString(r.run.shape), fmt::format("{}", r.run.speed), std::to_string(r.window),
+      rows.push_back({trajectory::ToString(r.run.shape), fmt::format("{}", r.run.speed), std::to_string(r.window),
                       fmt::format("{:.3f}", r.metrics.e_h), std::to_string(p.window),
                       fmt::format("{:.3f}", p.metrics.e_h),
                       fmt::format("{:+.1f} %", 100.0 * (r.metrics.e_h / p.metrics.e_h - 1.0))});
@@ -379,7 +379,7 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
         // tune needs a body model per pose axis: say which body steps the dataset lacks, naming the
         // manifest (not the models file of a folder that will not exist).
         std::string missing;
-        for (const char* axis : tuning::kAxisNames) {
+        for (const char* axis : control::kAxisNames) {
           if (res.ident->report.body_model.count(axis) == 0) missing += std::string(missing.empty() ? "" : ", ") + axis;
         }
         if (!missing.empty()) {

@@ -40,7 +40,7 @@ void RegisterSimulate(CLI::App& app, Registry& reg) {
     Note(reg.global, fmt::format("simulating {} experiment(s) of plan '{}' on robot '{}'",
                                  plan.experiments.size(), plan.name, robot.name));
     const plant::SimulatedDataset data = plant::SimulatePlan(
-        robot, plan, o->plant == "ideal" ? plant::PlantKind::kIdeal : plant::PlantKind::kBullet,
+        robot, plan, *plant::ParsePlantKind(o->plant),
         fs::path(o->robot).filename().string(), fs::path(o->plan).filename().string());
     // Every log first, the manifest last: a failure leaves no manifest pointing at missing logs.
     nlohmann::json doc = {{"format", "omnitune-simulate/1"},

@@ -97,10 +97,10 @@ void PrintTable(const tuning::TuneResult& res, const TuneStepOptions& o) {
   for (std::size_t a = 0; a < 3; ++a) {
     const auto& x = c.pose.axes[a];
     std::cout << fmt::format("  {:<4} {:>9.6g} {:>10.6g} {:>10.6g} {:>10.6g}   {:.4g} .. {:.4g}\n",
-                             tuning::kAxisNames[a], x.K, x.tau, x.Kc, x.Td, res.pd[a].min_settling_time,
+                             control::kAxisNames[a], x.K, x.tau, x.Kc, x.Td, res.pd[a].min_settling_time,
                              res.pd[a].max_settling_time);
   }
-  std::cout << fmt::format("feed-forward: mode {}, window {} s, points {} m apart;", c.feedforward.mode,
+  std::cout << fmt::format("feed-forward: mode {}, window {} s, points {} m apart;", control::ToString(c.feedforward.mode),
                            c.feedforward.time_window, c.feedforward.point_spacing);
   for (const auto& w : c.feedforward.window_sizes) std::cout << fmt::format(" M = {} at {} m/s;", w.M, w.speed);
   std::cout << '\n';

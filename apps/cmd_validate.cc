@@ -57,7 +57,7 @@ Loaded Load(const RunOptions& o) {
 
 nlohmann::json RunJson(const tuning::ValidationResult& r, const std::string& plant) {
   const auto& m = r.metrics;
-  return {{"trajectory", tuning::ToString(r.run.shape)},
+  return {{"trajectory", trajectory::ToString(r.run.shape)},
           {"speed", r.run.speed},
           {"M", r.window},
           {"feedforward", control::ToString(r.run.feedforward)},
@@ -77,7 +77,7 @@ void PrintRuns(const std::vector<tuning::ValidationResult>& runs) {
   for (const auto& r : runs) {
     const auto& m = r.metrics;
     std::cout << fmt::format("{:<10} {:>5.2f} {:>3} {:>8.4f} {:>8.4f} {:>8.4f} {:>8.4f} {:>8.2f} {:>8.2f} {:>8.3f} {:>8.3f}{}\n",
-                             tuning::ToString(r.run.shape), r.run.speed, r.window, m.e_d_avg, m.e_d_max, m.e_t_avg,
+                             trajectory::ToString(r.run.shape), r.run.speed, r.window, m.e_d_avg, m.e_d_max, m.e_t_avg,
                              m.e_t_max, m.e_theta_avg_deg, m.e_theta_max_deg, m.e_h, m.e_h_paper,
                              r.completed ? "" : "  (did not finish)");
   }
@@ -97,7 +97,7 @@ void RecordRuns(const std::string& dir, const std::vector<tuning::ValidationResu
   std::vector<std::pair<std::string, std::string>> files;
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const auto& r = runs[i];
-    const std::string name = fmt::format("run_{:03d}_{}_{:.2f}_M{}.csv", i, tuning::ToString(r.run.shape), r.run.speed,
+    const std::string name = fmt::format("run_{:03d}_{}_{:.2f}_M{}.csv", i, trajectory::ToString(r.run.shape), r.run.speed,
                                          r.window);
     std::string csv = "t,x,y,theta,x_r,y_r,theta_r,v_cmd,vn_cmd,w_cmd,v,vn,w\n";
     for (const auto& s : r.trace) {
@@ -109,7 +109,7 @@ void RecordRuns(const std::string& dir, const std::vector<tuning::ValidationResu
     manifest += fmt::format(
         "  - {{kind: trajectory_run, file: {}, trajectory: {}, speed: {}, window: {}, pose: [x, y, theta], "
         "reference: [x_r, y_r, theta_r], command: [v_cmd, vn_cmd, w_cmd], velocity: [v, vn, w]}}\n",
-        name, tuning::ToString(r.run.shape), r.run.speed, r.window);
+        name, trajectory::ToString(r.run.shape), r.run.speed, r.window);
   }
   // Every log first, the manifest last, all or none.
   files.emplace_back("dataset.yaml", std::move(manifest));
@@ -155,7 +155,7 @@ void RefuseRepeats(const std::vector<T>& values, const char* option, const char*
 std::vector<tuning::ValidationCase> CasesOf(const RunOptions& o, control::FeedForwardMode mode) {
   // By shape, not by name: "8" is the eight.
   RefuseRepeats(o.trajectories, "--trajectory", "", [](const std::string& a, const std::string& b) {
-    return tuning::ParseReferenceShape(a) == tuning::ParseReferenceShape(b);
+    return trajectory::ParseReferenceShape(a) == trajectory::ParseReferenceShape(b);
   });
   RefuseRepeats(o.speeds, "--speeds", " m/s");
   std::vector<tuning::ValidationCase> cases;
@@ -163,7 +163,7 @@ std::vector<tuning::ValidationCase> CasesOf(const RunOptions& o, control::FeedFo
     for (double speed : o.speeds) {
       CheckSpeedOption(speed);
       tuning::ValidationCase c;
-      c.shape = tuning::ParseReferenceShape(name);
+      c.shape = trajectory::ParseReferenceShape(name);
       c.speed = speed;
       c.feedforward = mode;
       cases.push_back(c);
@@ -186,13 +186,12 @@ Loaded PrepareRuns(const RunOptions& o, tuning::ControllerConfig config, plant::
   Loaded l;
   l.config = std::move(config);
   l.robot = std::move(robot);
-  control::FeedForwardMode mode = control::FeedForwardMode::kFull;
-  const std::string mode_name = o.feedforward.empty() ? l.config.feedforward.mode : o.feedforward;
-  if (!control::ParseFeedForwardMode(mode_name.c_str(), &mode)) {
-    throw std::invalid_argument("feedforward.mode: unknown mode '" + mode_name + "'");
+  control::FeedForwardMode mode = l.config.feedforward.mode;
+  if (!o.feedforward.empty() && !control::ParseFeedForwardMode(o.feedforward.c_str(), &mode)) {
+    throw std::invalid_argument("feedforward.mode: unknown mode '" + o.feedforward + "'");
   }
   l.cases = CasesOf(o, mode);
-  l.options.bullet = o.plant == "bullet";
+  l.options.plant = *plant::ParsePlantKind(o.plant);  // CLI11 checked the name
   l.options.seed = o.seed;
   if (!o.plots.empty()) MakePlotsFolder(o.plots);
   return l;
@@ -307,7 +306,7 @@ ValidateStepResult RunValidateStep(const ValidateStepOptions& o, Loaded l, doubl
       out.paper_sum += p.metrics.e_h;
     }
     doc["runs"].push_back(run);
-    const std::string label = fmt::format("{} at {} m/s", tuning::ToString(c.shape), c.speed);
+    const std::string label = fmt::format("{} at {} m/s", trajectory::ToString(c.shape), c.speed);
     if (!r.completed) failures.push_back(label + ": did not finish");
     if (r.metrics.e_d_max > o.max_distance) {
       failures.push_back(fmt::format("{}: e_d,max = {:.3f} m > {:.3f} m", label, r.metrics.e_d_max, o.max_distance));
@@ -348,7 +347,7 @@ int FinishValidate(const ValidateStepResult& r, const ValidateStepOptions& o, co
                                "[%]");
       for (std::size_t i = 0; i < runs.size(); ++i) {
         std::cout << fmt::format("{:<10} {:>7.2f} {:>9} {:>8.3f} {:>11} {:>9.3f} {:>+9.1f}\n",
-                                 tuning::ToString(runs[i].run.shape), runs[i].run.speed, runs[i].window,
+                                 trajectory::ToString(runs[i].run.shape), runs[i].run.speed, runs[i].window,
                                  runs[i].metrics.e_h, paper[i].window, paper[i].metrics.e_h,
                                  100.0 * (runs[i].metrics.e_h / paper[i].metrics.e_h - 1.0));
       }
@@ -433,8 +432,8 @@ SweepStepResult RunSweepStep(const SweepStepOptions& o, const Loaded& l, const G
       doc["runs"].push_back(RunJson(r, o.plant));
       if (r.completed && r.metrics.e_h < best.metrics.e_h) best = r;
     }
-    Note(g, fmt::format("sweep: {} at {} m/s: best M = {}", tuning::ToString(c.shape), c.speed, best.window));
-    doc["best"].push_back({{"trajectory", tuning::ToString(c.shape)}, {"speed", c.speed}, {"M", best.window},
+    Note(g, fmt::format("sweep: {} at {} m/s: best M = {}", trajectory::ToString(c.shape), c.speed, best.window));
+    doc["best"].push_back({{"trajectory", trajectory::ToString(c.shape)}, {"speed", c.speed}, {"M", best.window},
                            {"time_window", best.window * l.config.feedforward.point_spacing / c.speed},
                            {"e_h", best.metrics.e_h}});
     out.best.push_back(best);

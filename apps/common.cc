@@ -830,7 +830,7 @@ void PrintMarginsOf(const tuning::ControllerConfig& c, const std::string& headin
   row("wheel_pi", tuning::ComputeMargins(tuning::WheelPiLoop({w.K, w.tau, w.L}, w.Kc, w.Ti, w.period)));
   for (std::size_t a = 0; a < 3; ++a) {
     const auto& x = c.pose.axes[a];
-    row(tuning::kAxisNames[a], tuning::ComputeMargins(tuning::PosePdLoop({x.K, x.tau, x.L}, x.Kc, x.Td, c.pose.period)));
+    row(control::kAxisNames[a], tuning::ComputeMargins(tuning::PosePdLoop({x.K, x.tau, x.L}, x.Kc, x.Td, c.pose.period)));
   }
 }
 

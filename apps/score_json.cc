@@ -11,7 +11,6 @@ namespace omnitune::app {
 
 namespace {
 
-const char* const kAxes[3] = {"v", "vn", "w"};
 
 nlohmann::json Finite(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
@@ -86,7 +85,7 @@ nlohmann::json ScoreJson(const std::string& dataset, const std::vector<tuning::R
       nlohmann::json cl;
       for (int a = 0; a < 3; ++a) {
         const auto& f = s.closed_loop->axes[static_cast<std::size_t>(a)];
-        cl[kAxes[a]] = {{"status", ident::ToString(f.status)},
+        cl[control::kAxisNames[a]] = {{"status", ident::ToString(f.status)},
                         {"K", Finite(f.model.K)},
                         {"tau", Finite(f.model.tau)},
                         {"L", Finite(f.model.L)},
@@ -129,7 +128,7 @@ nlohmann::json ScoreJson(const std::string& dataset, const std::vector<tuning::R
                                "steps: the trajectory loop responds {:.2f} times slower (tau + L)",
                                axis["tau"].get<double>(), axis["L"].get<double>(), m.tau, m.L, t_cl / t_step)}};
     }
-    pooled[kAxes[a]] = axis;
+    pooled[control::kAxisNames[a]] = axis;
   }
   doc["closed_loop"] = pooled;
   doc["closed_loop_note"] =
@@ -173,10 +172,10 @@ void PrintScoreTables(const nlohmann::json& doc) {
     std::cout << fmt::format("{:<4} {:>4} {:>8} {:>9} {:>9} {:>10} {:>10}   {}\n", "axis", "n", "K [-]", "tau [s]",
                              "L [s]", "step tau", "step L", "difference");
     for (int a = 0; a < 3; ++a) {
-      if (!doc["closed_loop"].contains(kAxes[a])) continue;
-      const auto& x = doc["closed_loop"][kAxes[a]];
+      if (!doc["closed_loop"].contains(control::kAxisNames[a])) continue;
+      const auto& x = doc["closed_loop"][control::kAxisNames[a]];
       const bool step = x.contains("step_model");
-      std::cout << fmt::format("{:<4} {:>4} {:>8.3f} {:>9.3f} {:>9.3f} {:>10} {:>10}   {}\n", kAxes[a],
+      std::cout << fmt::format("{:<4} {:>4} {:>8.3f} {:>9.3f} {:>9.3f} {:>10} {:>10}   {}\n", control::kAxisNames[a],
                                x["n"].get<std::size_t>(), x["K"].get<double>(), x["tau"].get<double>(),
                                x["L"].get<double>(),
                                step ? fmt::format("{:.3f}", x["step_model"]["tau"].get<double>()) : "-",

@@ -8,5 +8,5 @@ omnitune_set_warnings(omnitune_tuning)
 # export.cc and controller_config.cc each have their own kAxes.
 omnitune_unity_build(omnitune_tuning ALONE src/export.cc)
 target_link_libraries(omnitune_tuning
-  PUBLIC omnitune::control omnitune::common omnitune::ident omnitune::plant
+  PUBLIC omnitune::control omnitune::trajectory omnitune::common omnitune::ident omnitune::plant
   PRIVATE Threads::Threads NLopt::nlopt yaml-cpp nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)

@@ -10,7 +10,7 @@
 #include "omnitune/plant/robot.h"
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/tuning/monte_carlo.h"
-#include "omnitune/tuning/reference_trajectories.h"
+#include "omnitune/trajectory/reference.h"
 
 namespace omnitune {
 namespace {
@@ -49,10 +49,10 @@ void BM_MonteCarloSample(benchmark::State& state) {
   o.spread.floor_friction = 0.1;
   o.spread.latency = 0.2;
   tuning::ValidationCase c;
-  c.shape = tuning::ReferenceShape::kSquare;
+  c.shape = trajectory::ReferenceShape::kSquare;
   c.speed = 1.0;
   if (state.range(0) == 1) {
-    c.reference = tuning::GenerateReferenceTrajectory(c.shape);
+    c.reference = trajectory::GenerateReferenceTrajectory(c.shape);
     c.reference.resize(26);  // 1.0 s at 1 m/s, a pose every 0.04 m
   }
   o.cases = {c};

@@ -46,7 +46,7 @@ void BM_SimulateSecond(benchmark::State& state) {
   const control::Trajectory circle = Circle(600.0);
   pose.Start(circle, 0.0);
   const double ticks_to_speed =
-      2.0 * 3.14159265358979323846 / robot.TicksPerWheelRev() / robot.sample_period;
+      2.0 * control::kPi / robot.TicksPerWheelRev() / robot.sample_period;
   std::array<std::int64_t, control::kMaxWheels> last{};
   control::WheelVector ref = control::WheelVector::Zero(3), volts(3);
   double t = 0.0;

@@ -15,7 +15,7 @@ target_include_directories(omnitune_ros1 SYSTEM INTERFACE ${roscpp_INCLUDE_DIRS}
 target_include_directories(omnitune_ros1 INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(omnitune_ros1 INTERFACE ${roscpp_LIBRARIES})
 add_executable(omnitune_ros1_node ros1_node.cc)
-target_link_libraries(omnitune_ros1_node PRIVATE omnitune::control omnitune::tuning omnitune_ros1)
+target_link_libraries(omnitune_ros1_node PRIVATE omnitune::control omnitune::trajectory omnitune_ros1)
 omnitune_set_warnings(omnitune_ros1_node)
 install(TARGETS omnitune_ros1_node RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT ros1)
 set(OMNITUNE_HAVE_ROS1 ON PARENT_SCOPE)

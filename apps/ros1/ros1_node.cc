@@ -36,7 +36,7 @@
 #include "omnitune/control/pose_controller.h"
 #include "omnitune/control/runtime_file.h"
 #include "omnitune/control/wheel_pi.h"
-#include "omnitune/tuning/reference_trajectories.h"
+#include "omnitune/trajectory/reference.h"
 #include "ros1_params.h"
 
 namespace omnitune::ros1 {
@@ -100,9 +100,9 @@ class Node {
     if (!file.empty()) {
       trajectory_.poses = ReadPoses(file);
     } else if (!shape.empty()) {
-      tuning::SpeedProfile profile;  // points one trajectory.dt apart, as the file says
+      trajectory::SpeedProfile profile;  // points one trajectory.dt apart, as the file says
       profile.dt = config_.settings.trajectory_dt;
-      trajectory_.poses = tuning::GenerateReferenceTrajectory(tuning::ParseReferenceShape(shape), profile);
+      trajectory_.poses = trajectory::GenerateReferenceTrajectory(trajectory::ParseReferenceShape(shape), profile);
     }
     if (!trajectory_.poses.empty()) trajectory_.Validate();  // none: wait for a path message
 

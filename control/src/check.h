@@ -7,9 +7,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "omnitune/control/axis.h"
+
 namespace omnitune::control::internal {
 
-inline constexpr double kPi = 3.14159265358979323846;
+using control::kPi;
 
 // Shortest round-trip formatting of a double for error messages ("0.5212", "inf", "nan").
 inline std::string FormatValue(double value) {

@@ -41,7 +41,7 @@ bool ParseFeedForwardMode(const char* text, FeedForwardMode* mode) noexcept {
 
 void PoseControllerParams::Validate() const {
   RequirePositive("pose", "period", period);
-  const char* names[3] = {"v", "vn", "w"};
+  const auto& names = kAxisNames;
   const PoseAxisParams* axes[3] = {&v, &vn, &w};
   for (int i = 0; i < 3; ++i) {
     const std::string where = std::string("pose: ") + names[i];

@@ -98,24 +98,11 @@ std::optional<Problem> RuntimeConfig::Check() const {
   if (auto p = Positive("wheel_pi.Ti", Ti)) return p;
   if (auto p = Positive("wheel_pi.period", wheel_period)) return p;
   if (auto p = Positive("wheel_pi.v_max", v_max)) return p;
-  if (auto p = NonNegative("wheel_pi.back_calculation_gain", settings.back_calculation_gain)) return p;
-  if (!(settings.back_calculation_gain <= 1e3)) {
-    return Problem{"wheel_pi.back_calculation_gain",
-                   "found " + Num(settings.back_calculation_gain) + ", expected a gain in [0, 1000]"};
-  }
   if (auto p = NonNegative("dead_zone.V0", V0)) return p;
   if (!(V0 < v_max)) return Problem{"dead_zone.V0", "found " + Num(V0) + ", expected below wheel_pi.v_max = " + Num(v_max)};
   if (!(Vd >= 0.0 && Vd <= V0)) return Problem{"dead_zone.Vd", "found " + Num(Vd) + ", expected 0 <= Vd <= V0 = " + Num(V0)};
   if (auto p = Positive("pose.period", pose_period)) return p;
   if (auto p = Positive("pose.settling_time", settling_time)) return p;
-  if (auto p = NonNegative("pose.derivative_filter_tau", settings.derivative_filter_tau)) return p;
-  if (!(settings.derivative_filter_tau <= 10.0)) {
-    return Problem{"pose.derivative_filter_tau",
-                   "found " + Num(settings.derivative_filter_tau) + ", expected a time constant in [0, 10] s"};
-  }
-  if (!(settings.feedforward_lead >= 0.0 && settings.feedforward_lead <= 1.0)) {
-    return Problem{"feedforward.lead", "found " + Num(settings.feedforward_lead) + ", expected a lead in [0, 1] s"};
-  }
   const std::pair<const char*, const RuntimeAxis*> axes[] = {{"pose.v.", &v}, {"pose.vn.", &vn}, {"pose.w.", &w}};
   for (const auto& [prefix, a] : axes) {
     const std::string k = prefix;
@@ -126,16 +113,8 @@ std::optional<Problem> RuntimeConfig::Check() const {
   }
   if (auto p = Positive("feedforward.time_window", time_window)) return p;
   if (auto p = Positive("feedforward.point_spacing", point_spacing)) return p;
-  if (auto p = Positive("trajectory.dt", settings.trajectory_dt)) return p;
+  if (auto p = CheckRuntimeSettings(settings)) return Problem{p->first, p->second};
   const auto range = [](int lo, int hi) { return "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]"; };
-  if (settings.window_min < kMinWindow || settings.window_min > kMaxWindow) {
-    return Problem{"feedforward.window_min", "found " + std::to_string(settings.window_min) + ", expected " +
-                                                 range(kMinWindow, kMaxWindow)};
-  }
-  if (settings.window_max < settings.window_min || settings.window_max > kMaxWindow) {
-    return Problem{"feedforward.window_max", "found " + std::to_string(settings.window_max) + ", expected " +
-                                                 range(settings.window_min, kMaxWindow)};
-  }
   for (std::size_t i = 0; i < window_table.size(); ++i) {
     const std::string idx = "[" + std::to_string(i) + "]";
     if (auto p = Positive("feedforward.window_speeds" + idx, window_table[i].speed)) return p;

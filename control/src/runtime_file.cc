@@ -54,17 +54,17 @@ struct Scratch {
   std::string format = kRuntimeFormat;
   std::string tool = "omnitune", version, source;
   int num_wheels = 0;
-  int anti_windup = 0, reset_on_zero = 1, frame_rotation = 1, paper_scale = 0, mode = 0;
+  int mode = 0;
+  // The bool and enum runtime settings as ints, by their index in RuntimeSettingSpecs().
+  std::vector<int> setting_ints = std::vector<int>(RuntimeSettingSpecs().size(), 0);
   std::vector<double> speeds;
   std::vector<int> ms;
   double ff[3][2] = {};
 
   void From(const RuntimeConfig& c) {
     num_wheels = static_cast<int>(c.wheel_angles_deg.size());
-    anti_windup = static_cast<int>(c.settings.anti_windup);
-    reset_on_zero = c.settings.reset_on_zero_reference ? 1 : 0;
-    frame_rotation = c.settings.frame_rotation_term ? 1 : 0;
-    paper_scale = static_cast<int>(c.settings.paper_acceleration_scale);
+    const auto& specs = RuntimeSettingSpecs();
+    for (std::size_t k = 0; k < specs.size(); ++k) setting_ints[k] = static_cast<int>(SettingValue(specs[k], c.settings));
     mode = static_cast<int>(c.feedforward);
     speeds.clear();
     ms.clear();
@@ -113,6 +113,28 @@ std::vector<Field> Fields(RuntimeConfig& c, Scratch& s) {
     x.comment = std::move(comment), x.i = p, x.spellings = std::move(sp);
     f.push_back(std::move(x));
   };
+  // The runtime settings of one anchor, in table order.
+  const auto settings = [&](SettingAnchor anchor) {
+    const auto& specs = RuntimeSettingSpecs();
+    for (std::size_t k = 0; k < specs.size(); ++k) {
+      const SettingSpec& spec = specs[k];
+      if (spec.anchor != anchor) continue;
+      switch (spec.type) {
+        case SettingSpec::Type::kDouble:
+          dbl(spec.runtime_key, spec.header, &(c.settings.*spec.real), false, spec.comment);
+          break;
+        case SettingSpec::Type::kInt:
+          integer(spec.runtime_key, spec.header, Kind::kInt, &(c.settings.*spec.integer), false, spec.comment);
+          break;
+        case SettingSpec::Type::kBool:
+          integer(spec.runtime_key, spec.header, Kind::kBool, &s.setting_ints[k], false, spec.comment);
+          break;
+        case SettingSpec::Type::kEnum:
+          enumeration(spec.runtime_key, spec.header, &s.setting_ints[k], spec.spellings, spec.comment);
+          break;
+      }
+    }
+  };
   text("format", &s.format, false);
   text("generator.tool", &s.tool, true);
   text("generator.version", &s.version, true);
@@ -127,12 +149,7 @@ std::vector<Field> Fields(RuntimeConfig& c, Scratch& s) {
   dbl("wheel_pi.Ti", "wheel_pi_Ti", &c.Ti, true, "integral time [s]");
   dbl("wheel_pi.period", "wheel_pi_period", &c.wheel_period, true, "loop period [s]");
   dbl("wheel_pi.v_max", "wheel_pi_v_max", &c.v_max, true, "voltage saturation [V]");
-  enumeration("wheel_pi.anti_windup", "wheel_pi_anti_windup", &s.anti_windup,
-              Spellings({AntiWindup::kConditional, AntiWindup::kBackCalculation}), "anti-windup scheme");
-  dbl("wheel_pi.back_calculation_gain", "wheel_pi_back_calculation_gain", &c.settings.back_calculation_gain, false,
-      "back-calculation gain Kb [1/s] (0: 1/Ti)");
-  integer("wheel_pi.reset_on_zero_reference", "wheel_pi_reset_on_zero_reference", Kind::kBool, &s.reset_on_zero, false,
-          "clear the integrator when the reference is 0 (1 yes, 0 no)");
+  settings(SettingAnchor::kWheelPi);
   dbl("wheel_pi.K", "wheel_pi_K", &c.wheel_K, false, "wheel model gain [(rad/s)/V] (informational)");
   dbl("wheel_pi.tau", "wheel_pi_tau", &c.wheel_tau, false, "wheel model time constant [s] (informational)");
   dbl("wheel_pi.L", "wheel_pi_L", &c.wheel_L, false, "wheel model dead time [s] (informational)");
@@ -141,14 +158,8 @@ std::vector<Field> Fields(RuntimeConfig& c, Scratch& s) {
   dbl("dead_zone.Vd", "dead_zone_Vd", &c.Vd, true, "reduced dead zone [V]");
   dbl("pose.period", "pose_period", &c.pose_period, true, "loop period [s]");
   dbl("pose.settling_time", "pose_settling_time", &c.settling_time, false, "design settling time [s] (informational)");
-  dbl("pose.derivative_filter_tau", "pose_derivative_filter_tau", &c.settings.derivative_filter_tau, false,
-      "PD derivative filter time constant [s] (0: raw difference)");
-  integer("pose.frame_rotation_term", "pose_frame_rotation_term", Kind::kBool, &s.frame_rotation, false,
-          "full feed-forward: turning-frame term (1 yes, 0 no)");
-  enumeration("pose.paper_acceleration_scale", "pose_paper_acceleration_scale", &s.paper_scale,
-              Spellings({PaperAccelerationScale::kTimeScaleSquaredOver25, PaperAccelerationScale::kTimeScale}),
-              "paper feed-forward: acceleration scale");
-  const char* names[3] = {"v", "vn", "w"};
+  settings(SettingAnchor::kPose);
+  const auto& names = kAxisNames;
   RuntimeAxis* axes[3] = {&c.v, &c.vn, &c.w};
   for (int a = 0; a < 3; ++a) {
     const std::string k = std::string("pose.") + names[a] + ".", h = std::string("pose_") + names[a] + "_";
@@ -167,8 +178,7 @@ std::vector<Field> Fields(RuntimeConfig& c, Scratch& s) {
               "feed-forward mode");
   f.back().required = true;
   dbl("feedforward.time_window", "feedforward_time_window", &c.time_window, true, "future window [s]");
-  dbl("feedforward.lead", "feedforward_lead", &c.settings.feedforward_lead, false,
-      "feed-forward lead [s]: the window starts this far ahead (0: none)");
+  settings(SettingAnchor::kFeedforward);
   dbl("feedforward.point_spacing", "feedforward_point_spacing", &c.point_spacing, true,
       "trajectory point spacing at the nominal speed [m]");
   list("feedforward.window_speeds", "window_speeds", &s.speeds, false, "nominal speeds of the window table [m/s]");
@@ -178,12 +188,8 @@ std::vector<Field> Fields(RuntimeConfig& c, Scratch& s) {
     x.comment = "future-window size M at each speed [points]", x.il = &s.ms;
     f.push_back(std::move(x));
   }
-  integer("feedforward.window_min", "feedforward_window_min", Kind::kInt, &c.settings.window_min, false,
-          "smallest M of the window rule [points]");
-  integer("feedforward.window_max", "feedforward_window_max", Kind::kInt, &c.settings.window_max, false,
-          "largest M of the window rule [points]");
-  dbl("trajectory.dt", "trajectory_dt", &c.settings.trajectory_dt, false,
-      "time between trajectory points at the nominal speed [s]");
+  settings(SettingAnchor::kWindowRule);
+  settings(SettingAnchor::kTrajectory);
   return f;
 }
 
@@ -1070,10 +1076,11 @@ RuntimeConfig RuntimeConfigFromTable(const ConfigTable& table, const std::string
   }
   c.window_table.clear();
   for (std::size_t k = 0; k < s.speeds.size(); ++k) c.window_table.push_back({s.speeds[k], s.ms[k]});
-  c.settings.anti_windup = static_cast<AntiWindup>(s.anti_windup);
-  c.settings.reset_on_zero_reference = s.reset_on_zero != 0;
-  c.settings.frame_rotation_term = s.frame_rotation != 0;
-  c.settings.paper_acceleration_scale = static_cast<PaperAccelerationScale>(s.paper_scale);
+  const auto& specs = RuntimeSettingSpecs();
+  for (std::size_t k = 0; k < specs.size(); ++k) {
+    const SettingSpec::Type type = specs[k].type;
+    if (type == SettingSpec::Type::kBool || type == SettingSpec::Type::kEnum) SetSetting(specs[k], c.settings, s.setting_ints[k]);
+  }
   c.feedforward = static_cast<FeedForwardMode>(s.mode);
   if (const auto p = c.Check()) fail_at(p->key, p->what);
   if (at("robot.num_wheels") && s.num_wheels != static_cast<int>(c.wheel_angles_deg.size())) {
@@ -1083,7 +1090,7 @@ RuntimeConfig RuntimeConfigFromTable(const ConfigTable& table, const std::string
   // The derived gains must be what the model gives (they are written for firmware convenience).
   Scratch expected;
   expected.From(c);
-  const char* axes[3] = {"v", "vn", "w"};
+  const auto& axes = kAxisNames;
   for (int a = 0; a < 3; ++a) {
     for (int g = 0; g < 2; ++g) {
       const std::string key = std::string("pose.") + axes[a] + (g ? ".ff_acceleration_gain" : ".ff_velocity_gain");

@@ -2,23 +2,13 @@
 
 #include <stdexcept>
 
+#include "omnitune/common/yaml_reader.h"
 #include "omnitune/ident/csv.h"
 
 namespace omnitune::ident {
 
-namespace {
-
-std::string Where(const std::string& path, const YAML::Node& node) {
-  const YAML::Mark m = node.Mark();
-  if (m.line < 0) return path;
-  return path + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
-}
-
-[[noreturn]] void Fail(const std::string& path, const YAML::Node& node, const std::string& key, const std::string& what) {
-  throw std::invalid_argument(Where(path, node) + ": " + key + ": " + what);
-}
-
-}  // namespace
+using common::yaml::Fail;
+using common::yaml::Where;
 
 void ParseBagOptions(const std::string& path, const YAML::Node& read, const std::string& prefix, BagOptions& bag) {
   if (const YAML::Node t = read["topic"]) {

@@ -1,6 +1,7 @@
 #include "omnitune/ident/dataset.h"
 
 #include "omnitune/common/input_check.h"
+#include "omnitune/common/yaml_reader.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -36,25 +37,9 @@ const char* ToString(ExperimentKind kind) noexcept {
   return "?";
 }
 
-const char* ToString(Motion motion) noexcept {
-  switch (motion) {
-    case Motion::kV: return "v";
-    case Motion::kVn: return "vn";
-    case Motion::kW: return "w";
-  }
-  return "?";
-}
-
-std::optional<Motion> ParseMotion(const std::string& text) noexcept {
-  if (text == "v") return Motion::kV;
-  if (text == "vn") return Motion::kVn;
-  if (text == "w") return Motion::kW;
-  return std::nullopt;
-}
-
 control::OmniKinematicsParams RobotSpec::KinematicsParams() const {
   control::OmniKinematicsParams p;
-  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  constexpr double kDeg = control::kPi / 180.0;
   for (std::size_t i = 0; i < wheel_angles_deg.size(); ++i) {
     p.wheels.push_back({wheel_angles_deg[i] * kDeg, wheel_distance[i], wheel_diameter[i],
                         wheel_signs[i]});
@@ -67,101 +52,15 @@ namespace {
 // ---------------------------------------------------------------------------------------------
 // Manifest parsing helpers: every message names the manifest, line, column and key.
 
-std::string Where(const std::string& path, const YAML::Node& node) {
-  const YAML::Mark mark = node.Mark();
-  if (mark.line < 0) return path;
-  return path + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1);
-}
-
-[[noreturn]] void Fail(const std::string& path, const YAML::Node& node, const std::string& key,
-                       const std::string& what) {
-  throw std::invalid_argument(Where(path, node) + ": " + key + ": " + what);
-}
-
-std::string Describe(const YAML::Node& node) {
-  switch (node.Type()) {
-    case YAML::NodeType::Null: return "nothing";
-    case YAML::NodeType::Scalar: return "'" + common::Excerpt(node.Scalar()) + "'";
-    case YAML::NodeType::Sequence: return "a list";
-    case YAML::NodeType::Map: return "a mapping";
-    default: return "an undefined value";
-  }
-}
-
-void CheckKeys(const std::string& path, const YAML::Node& map, const std::string& prefix,
-               const std::set<std::string>& allowed) {
-  if (!map.IsMap()) Fail(path, map, prefix, "found " + Describe(map) + ", expected a mapping");
-  for (const auto& kv : map) {
-    const std::string key = kv.first.as<std::string>();
-    if (allowed.count(key) == 0) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      Fail(path, kv.first, prefix.empty() ? key : prefix + "." + key,
-           "unknown key, expected one of: " + list);
-    }
-  }
-}
-
-std::string GetString(const std::string& path, const YAML::Node& node, const std::string& key) {
-  if (!node.IsScalar()) Fail(path, node, key, "found " + Describe(node) + ", expected a string");
-  return node.Scalar();
-}
-
-double GetDouble(const std::string& path, const YAML::Node& node, const std::string& key) {
-  if (!node.IsScalar()) Fail(path, node, key, "found " + Describe(node) + ", expected a number");
-  double value = 0.0;
-  try {
-    value = node.as<double>();
-  } catch (const YAML::Exception&) {
-    Fail(path, node, key, "found " + Describe(node) + ", expected a number");
-  }
-  if (!std::isfinite(value)) Fail(path, node, key, "found " + Describe(node) + ", expected a finite number");
-  return value;
-}
-
-bool GetBool(const std::string& path, const YAML::Node& node, const std::string& key) {
-  try {
-    return node.as<bool>();
-  } catch (const YAML::Exception&) {
-    Fail(path, node, key, "found " + Describe(node) + ", expected true or false");
-  }
-}
-
-// A string or a list of strings.
-std::vector<std::string> GetNames(const std::string& path, const YAML::Node& node,
-                                  const std::string& key) {
-  std::vector<std::string> out;
-  if (node.IsScalar()) {
-    out.push_back(node.Scalar());
-  } else if (node.IsSequence()) {
-    for (std::size_t i = 0; i < node.size(); ++i) {
-      out.push_back(GetString(path, node[i], key + "[" + std::to_string(i) + "]"));
-    }
-  } else {
-    Fail(path, node, key, "found " + Describe(node) + ", expected a name or a list of names");
-  }
-  if (out.empty()) Fail(path, node, key, "the list is empty, expected at least one name");
-  return out;
-}
-
-// A number or a list of n numbers, expanded to n entries.
-std::vector<double> GetPerWheel(const std::string& path, const YAML::Node& node,
-                                const std::string& key, std::size_t n) {
-  std::vector<double> out;
-  if (node.IsSequence()) {
-    if (node.size() != n) {
-      Fail(path, node, key,
-           "has " + std::to_string(node.size()) + " entries, expected one per wheel (" +
-               std::to_string(n) + ")");
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      out.push_back(GetDouble(path, node[i], key + "[" + std::to_string(i) + "]"));
-    }
-  } else {
-    out.assign(n, GetDouble(path, node, key));
-  }
-  return out;
-}
+using common::yaml::CheckKeys;
+using common::yaml::Describe;
+using common::yaml::Fail;
+using common::yaml::GetBool;
+using common::yaml::GetDouble;
+using common::yaml::GetNames;
+using common::yaml::GetPerWheel;
+using common::yaml::GetString;
+using common::yaml::Where;
 
 // Applies a named preset to `read` (explicit keys given next to it override it).
 void ApplyPreset(const std::string& path, const YAML::Node& node, const std::string& key,
@@ -496,7 +395,7 @@ Dataset LoadManifest(const std::string& path) {
 
 Dataset ParseManifest(std::string_view text, const std::string& path, const ManifestOptions& options) {
   const YAML::Node root = common::LoadYamlText(text, path, "manifest");
-  CheckKeys(path, root, "", {"format", "name", "robot", "read", "channels", "body_velocity", "experiments"});
+  CheckKeys(path, root, "", {"format", "name", "robot", "read", "channels", "body_velocity", "experiments"}, "");
 
   if (!root["format"]) Fail(path, root, "format", "missing, expected 'omnitune-dataset/1'");
   const std::string format = GetString(path, root["format"], "format");
@@ -576,7 +475,7 @@ Dataset ParseManifest(std::string_view text, const std::string& path, const Mani
       }
       if (e["motion"]) {
         const std::string m = GetString(path, e["motion"], prefix + ".motion");
-        const auto motion = ParseMotion(m);
+        const auto motion = control::ParseAxis(m);
         if (!motion) Fail(path, e["motion"], prefix + ".motion", "unknown motion '" + m + "', expected v, vn or w");
         x.motion = *motion;
       } else if (x.kind == ExperimentKind::kWheelStep) {
@@ -865,7 +764,7 @@ std::vector<bool> UsedColumns(const ExperimentSpec& x, const std::vector<std::st
   std::vector<bool> keep(names.size(), false);
   std::multimap<std::string, const ChannelDef*> defs;
   for (const ChannelDef& def : x.channels) defs.emplace(def.name, &def);
-  const std::set<std::string> body = {"v", "vn", "w"};
+  const std::set<std::string> body(std::begin(control::kAxisNames), std::end(control::kAxisNames));
   std::set<std::string> seen;
   std::vector<std::string> todo;
   const auto want = [&](const std::string& n) {
@@ -1034,7 +933,7 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
   std::unordered_map<std::string, std::size_t> def_index;
   for (std::size_t i = 0; i < defs.size(); ++i) def_index.emplace(defs[i].name, i);
   const bool want_body = !x.body_velocity.empty();
-  const std::vector<std::string> body_names = {"v", "vn", "w"};
+  const std::vector<std::string> body_names(std::begin(control::kAxisNames), std::end(control::kAxisNames));
   auto is_body = [&](const std::string& n) {
     return want_body && std::find(body_names.begin(), body_names.end(), n) != body_names.end();
   };
@@ -1142,9 +1041,9 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
       vn[r] = b.vn;
       w[r] = b.w;
     }
-    derived["v"] = std::move(v);
-    derived["vn"] = std::move(vn);
-    derived["w"] = std::move(w);
+    derived[control::AxisName(control::Axis::kV)] = std::move(v);
+    derived[control::AxisName(control::Axis::kVn)] = std::move(vn);
+    derived[control::AxisName(control::Axis::kW)] = std::move(w);
     body_mark = Mark::kDone;
   };
   visit = [&](const std::string& name) {

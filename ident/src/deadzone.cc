@@ -427,16 +427,16 @@ DeadzoneTrialResult AnalyseDeadzone(const TimeSeries& log, const std::vector<std
   return analyser.Analyse();
 }
 
-std::map<Motion, SummaryStatistics> SummariseDeadzones(
-    const std::vector<std::pair<Motion, double>>& dead_zones) {
-  std::map<Motion, std::vector<double>> by_motion;
+std::map<control::Axis, SummaryStatistics> SummariseDeadzones(
+    const std::vector<std::pair<control::Axis, double>>& dead_zones) {
+  std::map<control::Axis, std::vector<double>> by_motion;
   for (const auto& [motion, v] : dead_zones) by_motion[motion].push_back(v);
-  std::map<Motion, SummaryStatistics> out;
+  std::map<control::Axis, SummaryStatistics> out;
   for (auto& [motion, values] : by_motion) out[motion] = Summarise(std::move(values));
   return out;
 }
 
-CompensationResult ComputeCompensation(const std::map<Motion, SummaryStatistics>& statistics,
+CompensationResult ComputeCompensation(const std::map<control::Axis, SummaryStatistics>& statistics,
                                        const CompensationOptions& options) {
   options.Validate();
   CompensationResult r;
@@ -467,7 +467,7 @@ CompensationResult ComputeCompensation(const std::map<Motion, SummaryStatistics>
     r.message = fmt::format(
         "V0 = {:.4f} V is not below every trial's dead zone (smallest: {:.4f} V, motion {}): the "
         "robot may not be able to stop there; lower --v0-ratio",
-        r.V0, r.min_dead_zone, ToString(r.min_motion));
+        r.V0, r.min_dead_zone, control::AxisName(r.min_motion));
   }
   return r;
 }

@@ -17,7 +17,7 @@ nlohmann::json TrialJson(std::size_t experiment, const ExperimentSpec& x,
   nlohmann::json t = {{"experiment", experiment},
                       {"source", "log"},
                       {"file", x.file},
-                      {"motion", ToString(x.motion)},
+                      {"motion", control::AxisName(x.motion)},
                       {"channel", r.channel},
                       {"input", r.input},
                       {"dead_zone", Number(r.dead_zone, r.ok())},
@@ -85,7 +85,7 @@ std::string DeadzoneJson(const DeadzoneDocument& d) {
                              {"file", d.table_file},
                              {"line", row.line},
                              {"trial", row.trial},
-                             {"motion", ToString(row.motion)},
+                             {"motion", control::AxisName(row.motion)},
                              {"channel", ""},
                              {"dead_zone", row.voltage},
                              {"breakaway", nullptr},
@@ -94,14 +94,14 @@ std::string DeadzoneJson(const DeadzoneDocument& d) {
                              {"reason", ""}});
   }
   doc["statistics"] = nlohmann::json::object();
-  for (const auto& [motion, st] : d.statistics) doc["statistics"][ToString(motion)] = StatsJson(st);
+  for (const auto& [motion, st] : d.statistics) doc["statistics"][control::AxisName(motion)] = StatsJson(st);
   const CompensationResult& comp = d.compensation;
   if (comp.status != CompensationStatus::kNoTrials) {
     doc["compensation"] = {{"V0", comp.V0},
                            {"Vd", comp.Vd},
                            {"v0_ratio", d.compensation_options.v0_ratio},
                            {"reduction", d.compensation_options.reduction},
-                           {"from_motion", ToString(comp.from_motion)},
+                           {"from_motion", control::AxisName(comp.from_motion)},
                            {"median", comp.median},
                            {"min_dead_zone", comp.min_dead_zone},
                            {"below_all_trials", comp.status == CompensationStatus::kOk}};

@@ -63,10 +63,10 @@ std::optional<double> ParseNumber(const std::string& text) {
 }
 
 // The motion named by a wide-layout column header, if any.
-std::optional<Motion> MotionColumn(const std::string& name) {
+std::optional<control::Axis> MotionColumn(const std::string& name) {
   std::string n = Lower(name);
   if (n.size() > 2 && n.compare(n.size() - 2, 2, "_v") == 0) n = n.substr(0, n.size() - 2);
-  return ParseMotion(n);
+  return control::ParseAxis(n);
 }
 
 }  // namespace
@@ -96,7 +96,7 @@ std::vector<DeadzoneTableRow> ReadDeadzoneTable(const std::string& path) {
   std::optional<std::size_t> motion_col;
   std::optional<std::size_t> voltage_col;
   std::optional<std::size_t> trial_col;
-  std::vector<std::pair<std::size_t, Motion>> wide;
+  std::vector<std::pair<std::size_t, control::Axis>> wide;
   for (std::size_t c = 0; c < header.size(); ++c) {
     const std::string name = Lower(header[c].text);
     for (std::size_t d = 0; d < c && !name.empty(); ++d) {
@@ -162,7 +162,7 @@ std::vector<DeadzoneTableRow> ReadDeadzoneTable(const std::string& path) {
     const std::string trial = trial_col ? cells[*trial_col].text : std::to_string(data_row);
     if (is_long) {
       const Cell& mc = cells[*motion_col];
-      const auto motion = ParseMotion(Lower(mc.text));
+      const auto motion = control::ParseAxis(Lower(mc.text));
       if (!motion) {
         throw std::invalid_argument(
             fmt::format("{}:{}:{}: motion: unknown motion '{}', expected v, vn or w", path, line_no,

@@ -57,7 +57,7 @@ constexpr double kZ95 = 1.959963984540054;
 FirstOrderModel PaperRule(const std::map<std::string, ParameterStatistics>& t) {
   FirstOrderModel m{0.0, 0.0, 0.0};
   double count = 0.0;
-  for (const char* motion : {"v", "vn", "w"}) {
+  for (const char* motion : control::kAxisNames) {
     auto mt = t.find(motion);
     if (mt == t.end()) continue;
     m.K += mt->second.K.mean;
@@ -274,7 +274,7 @@ double GainUncertainty(const std::vector<const SegmentReport*>& segs) {
 StepDeadZoneReport StepDeadZone(const IdentReport& report) {
   std::map<std::string, std::vector<const SegmentReport*>> by_motor, by_motor_motion;
   std::vector<const SegmentReport*> valid;
-  const auto key = [](const SegmentReport& s) { return s.output + "\n" + (s.has_motion ? ToString(s.motion) : ""); };
+  const auto key = [](const SegmentReport& s) { return s.output + "\n" + (s.has_motion ? control::AxisName(s.motion) : ""); };
   for (const auto& s : report.segments) {
     if (!s.valid || s.kind != ExperimentKind::kWheelStep) continue;
     by_motor[s.output].push_back(&s);
@@ -308,7 +308,7 @@ StepDeadZoneReport StepDeadZone(const IdentReport& report) {
     if (!(z.gain.K > 0.0) || !std::isfinite(z.gain.K) || !(z.gain.u >= 0.0) || !std::isfinite(z.gain.u)) continue;
     z.segment = i;
     z.motor = s.output;
-    z.motion = s.has_motion ? ToString(s.motion) : "";
+    z.motion = s.has_motion ? control::AxisName(s.motion) : "";
     z.from_zero = s.segment.reason == "step from zero";
     z.level = z.from_zero ? s.segment.u_after : s.segment.u_before;
     z.K_apparent = s.fit.model.K;
@@ -377,7 +377,7 @@ IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs
     for (const auto& s : report.segments) {
       if (!s.valid || s.kind != kind) continue;
       pooled.push_back(&s);
-      const std::string motion = s.has_motion ? ToString(s.motion) : "";
+      const std::string motion = s.has_motion ? control::AxisName(s.motion) : "";
       if (s.has_motion) by_motion[motion].push_back(&s);
       if (kind == ExperimentKind::kWheelStep) {
         by_motor[s.output].push_back(&s);
@@ -422,7 +422,7 @@ IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs
     }
   }
   if (auto it = report.statistics.find("body"); it != report.statistics.end()) {
-    for (const char* motion : {"v", "vn", "w"}) {
+    for (const char* motion : control::kAxisNames) {
       auto mt = it->second.find(motion);
       if (mt == it->second.end()) continue;
       report.body_model[motion] = Pick(mt->second, options.body_rule != ModelRule::kMean);
@@ -450,7 +450,7 @@ std::string ModelsJson(const IdentReport& report, const Dataset& dataset) {
     doc["segments"].push_back({{"experiment", s.experiment},
                                {"file", s.file},
                                {"kind", ToString(s.kind)},
-                               {"motion", s.has_motion ? nlohmann::json(ToString(s.motion)) : nlohmann::json(nullptr)},
+                               {"motion", s.has_motion ? nlohmann::json(control::AxisName(s.motion)) : nlohmann::json(nullptr)},
                                {"input", s.input},
                                {"output", s.output},
                                {"t_step", s.segment.t_step},
@@ -579,7 +579,7 @@ std::string ModelsTable(const IdentReport& report) {
     const auto& f = s.fit;
     const bool fitted = std::isfinite(f.model.K);
     out += fmt::format("{:>3} {:>3} {:<5} {:<3} {:<10} {:>9.2f} {:>8.3f} {:>8.3f} {:>8} {:>7} {:>7} {:>6} {:>5} {:>4}  {}\n",
-                       i, s.experiment, KindKey(s.kind), s.has_motion ? ToString(s.motion) : "-", s.input + "->" + s.output,
+                       i, s.experiment, KindKey(s.kind), s.has_motion ? control::AxisName(s.motion) : "-", s.input + "->" + s.output,
                        s.segment.t_step, s.segment.u_before, s.segment.u_after,
                        fitted ? fmt::format("{:.4f}", f.model.K) : "-",
                        fitted ? fmt::format("{:.4f}", f.model.tau) : "-",

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "omnitune/common/golden_section.h"
 #include "omnitune/ident/first_order.h"
 
 namespace omnitune::ident::internal {
@@ -11,7 +12,6 @@ namespace omnitune::ident::internal {
 namespace {
 
 constexpr double kChi2_95 = 3.841458820694124;  // chi-square quantile, 1 degree of freedom
-constexpr double kGolden = 0.6180339887498949;
 constexpr int kGoldenSteps = 12;  // bracket shrunk to 3e-3 of its width
 constexpr int kBisections = 8;    // interval end to 4e-3 of its bracket
 constexpr double kNegativeL = 3.0;  // how far below L = 0 the profile of tau may move L [T]
@@ -73,27 +73,12 @@ class Profiler {
       at = lo;
       return eval(lo);
     }
-    double a = lo, b = hi;
-    double c = b - kGolden * (b - a), d = a + kGolden * (b - a);
-    double fc = eval(c), fd = eval(d);
-    for (int i = 0; i < kGoldenSteps; ++i) {
-      if (fc <= fd) {
-        b = d;
-        d = c;
-        fd = fc;
-        c = b - kGolden * (b - a);
-        fc = eval(c);
-      } else {
-        a = c;
-        c = d;
-        fc = fd;
-        d = a + kGolden * (b - a);
-        fd = eval(d);
-      }
-    }
+    common::GoldenSectionOptions options;
+    options.max_iterations = kGoldenSteps;
+    const common::GoldenSectionResult g = common::GoldenSectionMinimise(eval, lo, hi, options);
     // The ends of the search range too: the optimum may sit on a bound (L = 0).
-    double best = fc, arg = c;
-    if (fd < best) best = fd, arg = d;
+    double best = g.fc, arg = g.c;
+    if (g.fd < best) best = g.fd, arg = g.d;
     const double flo = eval(lo);
     if (flo < best) best = flo, arg = lo;
     at = arg;

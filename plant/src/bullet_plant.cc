@@ -310,7 +310,7 @@ class BulletPlant final : public Plant {
     roller_factor_.resize(n);
     for (std::size_t i = 0; i < n; ++i) motor_factor_[i] = factor();
     for (std::size_t i = 0; i < n; ++i) roller_factor_[i] = factor();
-    ticks_per_rad_ = robot_.TicksPerWheelRev() / (2.0 * 3.14159265358979323846);
+    ticks_per_rad_ = robot_.TicksPerWheelRev() / (2.0 * control::kPi);
     diverged_ = robot_.DivergedWheelSpeed();
     Reset(Pose2{});
   }
@@ -430,7 +430,7 @@ class BulletPlant final : public Plant {
     for (std::size_t i = 0; i < n; ++i) {
       const WheelGeometry& g = robot_.wheels[i];
       Wheel& w = wheels_[i];
-      const double a = g.angle_deg * 3.14159265358979323846 / 180.0;
+      const double a = g.angle_deg * control::kPi / 180.0;
       w.radius = g.diameter / 2.0;
       const btVector3 radial(std::cos(a), std::sin(a), 0.0);
       w.axis_R = g.sign * radial;
@@ -514,8 +514,8 @@ class BulletPlant final : public Plant {
     const double dt = robot_.physics_step;
     const btMatrix3x3& b = chassis_->getWorldTransform().getBasis();
     yaw_ = std::atan2(b[1][0], b[0][0]);
-    double d = yaw_ - std::remainder(theta_, 2.0 * 3.14159265358979323846);
-    d = std::remainder(d, 2.0 * 3.14159265358979323846);
+    double d = yaw_ - std::remainder(theta_, 2.0 * control::kPi);
+    d = std::remainder(d, 2.0 * control::kPi);
     theta_ += d;
     for (std::size_t i = 0; i < wheels_.size(); ++i) {
       const int k = static_cast<int>(i);

@@ -28,7 +28,7 @@ class IdealPlant final : public Plant {
     mass_ = M;
     const Eigen::Matrix3d Meff = M + robot_.AxleInertia() * G.transpose() * G;
     inv_mass_ = Meff.inverse();
-    ticks_per_rad_ = robot_.TicksPerWheelRev() / (2.0 * 3.14159265358979323846);
+    ticks_per_rad_ = robot_.TicksPerWheelRev() / (2.0 * control::kPi);
     diverged_ = robot_.DivergedWheelSpeed();
     Reset(Pose2{});
   }

@@ -10,9 +10,12 @@
 #include <set>
 #include <stdexcept>
 
-#include "yaml_util.h"
+#include "omnitune/common/input_check.h"
+#include "omnitune/common/yaml_reader.h"
 
 namespace omnitune::plant {
+
+namespace yaml = common::yaml;
 
 const char* ToString(PlanKind kind) noexcept {
   switch (kind) {
@@ -22,18 +25,6 @@ const char* ToString(PlanKind kind) noexcept {
       return "body_step";
     case PlanKind::kDeadzone:
       return "deadzone";
-  }
-  return "?";
-}
-
-const char* ToString(PlanMotion motion) noexcept {
-  switch (motion) {
-    case PlanMotion::kV:
-      return "v";
-    case PlanMotion::kVn:
-      return "vn";
-    case PlanMotion::kW:
-      return "w";
   }
   return "?";
 }
@@ -249,15 +240,9 @@ Plan ParsePlan(std::string_view text, const std::string& path) {
     }
     const YAML::Node motion = yaml::Require(path, e, pre, "motion", "v, vn or w");
     const std::string m = yaml::GetString(path, motion, pre + ".motion");
-    if (m == "v") {
-      x.motion = PlanMotion::kV;
-    } else if (m == "vn") {
-      x.motion = PlanMotion::kVn;
-    } else if (m == "w") {
-      x.motion = PlanMotion::kW;
-    } else {
-      Fail(path, motion, pre + ".motion", "unknown motion '" + m + "', expected v, vn or w");
-    }
+    const std::optional<control::Axis> axis = control::ParseAxis(m);
+    if (!axis) Fail(path, motion, pre + ".motion", "unknown motion '" + m + "', expected v, vn or w");
+    x.motion = *axis;
     x.file = yaml::GetString(
         path, yaml::Require(path, e, pre, "file", "a CSV path relative to the output folder"),
         pre + ".file");

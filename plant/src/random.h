@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <random>
 
+#include "omnitune/control/axis.h"
+
 namespace omnitune::plant {
 
 class Random {
@@ -18,7 +20,7 @@ class Random {
     double u1 = Uniform();
     while (u1 <= 0.0) u1 = Uniform();
     const double u2 = Uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * control::kPi * u2);
   }
 
  private:

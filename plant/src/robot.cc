@@ -8,13 +8,16 @@
 
 #include <fmt/format.h>
 
-#include "yaml_util.h"
+#include "omnitune/common/input_check.h"
+#include "omnitune/common/yaml_reader.h"
 
 namespace omnitune::plant {
 
+namespace yaml = common::yaml;
+
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using control::kPi;
 
 std::string Num(double v) {
   std::ostringstream os;

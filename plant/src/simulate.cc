@@ -12,18 +12,18 @@ namespace omnitune::plant {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using control::kPi;
 
-control::BodyVelocity UnitMotion(PlanMotion motion, double value) {
+control::BodyVelocity UnitMotion(control::Axis motion, double value) {
   control::BodyVelocity b;
   switch (motion) {
-    case PlanMotion::kV:
+    case control::Axis::kV:
       b.v = value;
       break;
-    case PlanMotion::kVn:
+    case control::Axis::kVn:
       b.vn = value;
       break;
-    case PlanMotion::kW:
+    case control::Axis::kW:
       b.w = value;
       break;
   }
@@ -116,7 +116,7 @@ std::string Fixed(double v, int decimals) {
 
 }  // namespace
 
-control::WheelVector MotionPattern(const RobotDescription& robot, PlanMotion motion) {
+control::WheelVector MotionPattern(const RobotDescription& robot, control::Axis motion) {
   const control::OmniKinematics kin(robot.KinematicsParams());
   control::WheelVector p = kin.WheelSpeeds(UnitMotion(motion, 1.0));
   const double m = p.cwiseAbs().maxCoeff();
@@ -151,8 +151,7 @@ ExperimentLog RunExperiment(const RobotDescription& robot, const PlannedExperime
     if (pattern[i] != 0.0) log.driven.push_back(i);
   }
 
-  std::unique_ptr<Plant> plant =
-      kind == PlantKind::kBullet ? MakeBulletPlant(robot, seed) : MakeIdealPlant(robot, seed);
+  std::unique_ptr<Plant> plant = MakePlant(kind, robot, seed);
   EncoderReader encoders(robot, MixSeed(seed ^ 0xE5C0DE5ull));
   Random vbatt_rng(MixSeed(seed ^ 0xBA77ull));
   control::WheelPiParams pi_params = e.pi;
@@ -322,7 +321,7 @@ std::string Manifest(const RobotDescription& robot, const Plan& plan,
   m += "experiments:\n";
   for (const ExperimentLog& log : logs) {
     m += fmt::format("  - kind: {}\n    motion: {}\n    file: {}\n", ToString(log.kind),
-                     ToString(log.motion), log.file);
+                     control::AxisName(log.motion), log.file);
     std::string in = "[", outc = "[";
     for (std::size_t j = 0; j < log.driven.size(); ++j) {
       in += fmt::format("{}V{}", j ? ", " : "", log.driven[j] + 1);
@@ -340,7 +339,7 @@ std::string Manifest(const RobotDescription& robot, const Plan& plan,
       std::string body = "[";
       for (std::size_t i = 1; i <= n; ++i) body += fmt::format("{}w{}", i > 1 ? ", " : "", i);
       m += "    body_velocity: " + body + "]\n";
-      m += fmt::format("    input: {0}_ref\n    output: {0}\n", ToString(log.motion));
+      m += fmt::format("    input: {0}_ref\n    output: {0}\n", control::AxisName(log.motion));
     } else {
       m += "    input: " + in + "\n    output: " + outc + "\n";
     }

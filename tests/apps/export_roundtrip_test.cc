@@ -14,7 +14,7 @@
 #include "omnitune/control/runtime_file.h"
 #include "omnitune/plant/robot.h"
 #include "omnitune/tuning/controller_config.h"
-#include "omnitune/tuning/reference_trajectories.h"
+#include "omnitune/trajectory/reference.h"
 #include "omnitune/tuning/validation.h"
 #include "testing/cli_expect.h"
 #include "testing/test_util.h"
@@ -33,7 +33,7 @@ struct Recording {
   std::vector<std::array<double, 2>> wheel_in;  // reference, measured
   std::vector<control::WheelPiCommand> wheel_out;
   double speed = 0.75;
-  tuning::ReferenceShape shape = tuning::ReferenceShape::kSquareVaryingHeading;
+  trajectory::ReferenceShape shape = trajectory::ReferenceShape::kSquareVaryingHeading;
 };
 
 Recording Record(const tuning::ControllerConfig& c) {
@@ -43,7 +43,7 @@ Recording Record(const tuning::ControllerConfig& c) {
   run.speed = rec.speed;
   run.feedforward = control::FeedForwardMode::kFull;
   tuning::ValidationOptions options;
-  options.bullet = false;  // the ideal plant: fast and deterministic
+  options.plant = plant::PlantKind::kIdeal;  // the ideal plant: fast and deterministic
   options.keep_trace = true;
   const tuning::ValidationResult v = tuning::RunValidation(c, plant::Default5dpoRobot(), run, options);
   EXPECT_TRUE(v.completed);
@@ -70,7 +70,7 @@ void Replay(const Recording& rec, const control::RuntimeConfig& rc, const std::s
   control::PoseController pose(control::PoseParamsFrom(rc, control::WindowForSpeed(rc, rec.speed)));
   control::Trajectory trajectory;
   trajectory.dt = rc.settings.trajectory_dt;
-  trajectory.poses = tuning::GenerateReferenceTrajectory(rec.shape);
+  trajectory.poses = trajectory::GenerateReferenceTrajectory(rec.shape);
   pose.Start(trajectory, 0.0, rec.speed);
   std::size_t mismatches = 0;
   for (const tuning::TraceSample& s : rec.pose) {

@@ -349,11 +349,11 @@ TEST(Deadzone, BadArgumentsThrow) {
 
 // ---- statistics and compensation (paper Table 2, section 3.2) ----
 
-std::map<Motion, SummaryStatistics> PaperTable2() {
+std::map<control::Axis, SummaryStatistics> PaperTable2() {
   // n, mean, std, median, min, max of the carpet trials (paper Table 2).
-  return {{Motion::kV, {10, 3.4490, 0.2883, 3.5162, 2.7019, 3.6581}},
-          {Motion::kVn, {10, 3.3955, 0.1390, 3.5010, 3.2317, 3.5061}},
-          {Motion::kW, {10, 1.6299, 0.1828, 1.6288, 1.3563, 2.0418}}};
+  return {{control::Axis::kV, {10, 3.4490, 0.2883, 3.5162, 2.7019, 3.6581}},
+          {control::Axis::kVn, {10, 3.3955, 0.1390, 3.5010, 3.2317, 3.5061}},
+          {control::Axis::kW, {10, 1.6299, 0.1828, 1.6288, 1.3563, 2.0418}}};
 }
 
 // The paper prints four decimals.
@@ -362,7 +362,7 @@ constexpr double kPaperDigits = 5e-5;
 TEST(DeadzoneCompensation, ReproducesThePaper) {
   const auto c = ComputeCompensation(PaperTable2());
   EXPECT_EQ(c.status, CompensationStatus::kOk) << c.message;
-  EXPECT_EQ(c.from_motion, Motion::kW);
+  EXPECT_EQ(c.from_motion, control::Axis::kW);
   EXPECT_NEAR(c.V0, 1.3030, kPaperDigits);
   EXPECT_NEAR(c.Vd, 0.5212, kPaperDigits);
   EXPECT_NEAR(c.min_dead_zone, 1.3563, 1e-12);
@@ -388,16 +388,16 @@ TEST(DeadzoneCompensation, WarnsWhenV0IsNotBelowEveryTrial) {
 }
 
 TEST(DeadzoneCompensation, FromTrials) {
-  const std::vector<std::pair<Motion, double>> trials = {{Motion::kV, 3.5},
-                                                         {Motion::kV, 3.6},
-                                                         {Motion::kV, 3.4},
-                                                         {Motion::kW, 1.7},
-                                                         {Motion::kW, 1.5}};
+  const std::vector<std::pair<control::Axis, double>> trials = {{control::Axis::kV, 3.5},
+                                                         {control::Axis::kV, 3.6},
+                                                         {control::Axis::kV, 3.4},
+                                                         {control::Axis::kW, 1.7},
+                                                         {control::Axis::kW, 1.5}};
   const auto stats = SummariseDeadzones(trials);
   ASSERT_EQ(stats.size(), 2u);
-  EXPECT_EQ(stats.at(Motion::kV).n, 3u);
-  EXPECT_NEAR(stats.at(Motion::kV).median, 3.5, 1e-12);
-  EXPECT_NEAR(stats.at(Motion::kW).median, 1.6, 1e-12);
+  EXPECT_EQ(stats.at(control::Axis::kV).n, 3u);
+  EXPECT_NEAR(stats.at(control::Axis::kV).median, 3.5, 1e-12);
+  EXPECT_NEAR(stats.at(control::Axis::kW).median, 1.6, 1e-12);
   const auto c = ComputeCompensation(stats);
   EXPECT_NEAR(c.V0, 0.8 * 1.6, 1e-12);
   EXPECT_EQ(c.status, CompensationStatus::kOk);
@@ -425,9 +425,9 @@ TEST(DeadzoneTable, LongLayout) {
   testing::WriteFile(tmp / "t.csv", "# hand-read\nmotion,voltage\nv,3.5\n\"vn\", 3.25\nW,1.6\n");
   const auto rows = ReadDeadzoneTable(tmp / "t.csv");
   ASSERT_EQ(rows.size(), 3u);
-  EXPECT_EQ(rows[1].motion, Motion::kVn);
+  EXPECT_EQ(rows[1].motion, control::Axis::kVn);
   EXPECT_DOUBLE_EQ(rows[1].voltage, 3.25);
-  EXPECT_EQ(rows[2].motion, Motion::kW);
+  EXPECT_EQ(rows[2].motion, control::Axis::kW);
   EXPECT_EQ(rows[2].line, 5u);
 }
 
@@ -437,7 +437,7 @@ TEST(DeadzoneTable, ByteOrderMarkIsNotPartOfTheFirstColumnName) {
   testing::WriteFile(tmp / "t.csv", "\xEF\xBB\xBFmotion,voltage\r\nv,3.5\r\nvn,3.5\r\nw,1.6\r\n");
   const auto rows = ReadDeadzoneTable(tmp / "t.csv");
   ASSERT_EQ(rows.size(), 3u);
-  EXPECT_EQ(rows[2].motion, Motion::kW);
+  EXPECT_EQ(rows[2].motion, control::Axis::kW);
   EXPECT_DOUBLE_EQ(rows[2].voltage, 1.6);
 }
 
@@ -446,9 +446,9 @@ TEST(DeadzoneTable, WideLayout) {
   testing::WriteFile(tmp / "t.csv", "trial,v_V,vn_V,w_V\r\n1,3.6,3.0,1.7\r\n2,3.2,,1.8\r\n");
   const auto rows = ReadDeadzoneTable(tmp / "t.csv");
   ASSERT_EQ(rows.size(), 5u);
-  EXPECT_EQ(rows[3].motion, Motion::kV);
+  EXPECT_EQ(rows[3].motion, control::Axis::kV);
   EXPECT_EQ(rows[3].trial, "2");
-  EXPECT_EQ(rows[4].motion, Motion::kW);
+  EXPECT_EQ(rows[4].motion, control::Axis::kW);
   EXPECT_DOUBLE_EQ(rows[4].voltage, 1.8);
 }
 
@@ -518,12 +518,12 @@ TEST(DeadzoneReal, RubberFloorTrialsAgainstTheAuthorsReading) {
 
   // The authors' reading, through the wide-layout table reader.
   const auto author_rows = ReadDeadzoneTable((dir / "author_dead_zone_table.csv").string());
-  std::map<std::pair<Motion, std::string>, double> author;
+  std::map<std::pair<control::Axis, std::string>, double> author;
   for (const auto& row : author_rows) author[{row.motion, row.trial}] = row.voltage;
   ASSERT_EQ(author.size(), 30u);
 
-  std::map<Motion, std::vector<double>> ours, theirs;
-  std::vector<std::pair<Motion, double>> trials;
+  std::map<control::Axis, std::vector<double>> ours, theirs;
+  std::vector<std::pair<control::Axis, double>> trials;
   int same = 0, one_below = 0, two_below = 0, above = 0;
   double largest = 0.0;
   for (const auto& x : ds.experiments) {
@@ -557,7 +557,7 @@ TEST(DeadzoneReal, RubberFloorTrialsAgainstTheAuthorsReading) {
     above += diff > 0;
     largest = std::max(largest, std::abs(r.dead_zone - a));
     std::printf("  %-3s %2s  ours %.4f V (%s, breakaway %.4f V)  authors %.4f V  %+ld level(s)\n",
-                ToString(x.motion), trial.c_str(), r.dead_zone, r.channel.c_str(), r.breakaway, a,
+                control::AxisName(x.motion), trial.c_str(), r.dead_zone, r.channel.c_str(), r.breakaway, a,
                 diff);
     ours[x.motion].push_back(r.dead_zone);
     theirs[x.motion].push_back(a);
@@ -569,7 +569,7 @@ TEST(DeadzoneReal, RubberFloorTrialsAgainstTheAuthorsReading) {
       EXPECT_LT(diff, 0) << x.file;
     }
     // vn trials are decided by wheel 3, which gets twice the voltage of wheels 1 and 2.
-    if (x.motion == Motion::kVn) {
+    if (x.motion == control::Axis::kVn) {
       EXPECT_EQ(r.channel, "w3") << x.file;
     }
   }
@@ -589,18 +589,18 @@ TEST(DeadzoneReal, RubberFloorTrialsAgainstTheAuthorsReading) {
   for (const auto& [motion, values] : theirs) {
     const double their_median = Summarise(values).median;
     const double our_median = stats.at(motion).median;
-    std::printf("  %-3s median ours %.4f V, authors %.4f V\n", ToString(motion), our_median,
+    std::printf("  %-3s median ours %.4f V, authors %.4f V\n", control::AxisName(motion), our_median,
                 their_median);
-    EXPECT_LE(std::abs(our_median - their_median), 0.14) << ToString(motion);  // within one level
+    EXPECT_LE(std::abs(our_median - their_median), 0.14) << control::AxisName(motion);  // within one level
   }
-  EXPECT_NEAR(stats.at(Motion::kV).median, Summarise(theirs[Motion::kV]).median, 1e-3);
-  EXPECT_NEAR(stats.at(Motion::kVn).median, Summarise(theirs[Motion::kVn]).median, 1e-3);
-  EXPECT_LT(stats.at(Motion::kW).median, Summarise(theirs[Motion::kW]).median - 0.1);
+  EXPECT_NEAR(stats.at(control::Axis::kV).median, Summarise(theirs[control::Axis::kV]).median, 1e-3);
+  EXPECT_NEAR(stats.at(control::Axis::kVn).median, Summarise(theirs[control::Axis::kVn]).median, 1e-3);
+  EXPECT_LT(stats.at(control::Axis::kW).median, Summarise(theirs[control::Axis::kW]).median - 0.1);
 
   const auto c = ComputeCompensation(stats);
-  EXPECT_EQ(c.from_motion, Motion::kW);
+  EXPECT_EQ(c.from_motion, control::Axis::kW);
   EXPECT_EQ(c.status, CompensationStatus::kOk) << c.message;
-  EXPECT_NEAR(c.V0, 0.8 * stats.at(Motion::kW).median, 1e-12);
+  EXPECT_NEAR(c.V0, 0.8 * stats.at(control::Axis::kW).median, 1e-12);
 }
 
 }  // namespace

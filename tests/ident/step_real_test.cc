@@ -143,7 +143,7 @@ TEST(StepReal, WheelMotorStepsMatchTheAuthorsFits) {
     // of an earlier window, ours the level at the step, which shifts K by 4-5 %.
     EXPECT_NEAR(dK, 0.0, std::abs(t_step - 36.88) < 0.01 ? 0.05 : 0.03)
         << a.at("raw_csv") << " " << output << " t = " << t_step;
-    const std::string motion = ToString(s->motion);
+    const std::string motion = control::AxisName(s->motion);
     ours_K[motion].push_back(s->fit.model.K);
     ours_tau[motion].push_back(s->fit.model.tau);
     their_K[motion].push_back(K);
@@ -293,7 +293,7 @@ TEST(StepReal, DeadZoneFromStepsBesideTheStaircases) {
   for (std::size_t e = 0; e < stairs.logs.size(); ++e) {
     const auto& x = stairs.dataset.experiments[e];
     const auto t = AnalyseDeadzone(stairs.logs[e], x.input, x.output);
-    if (t.ok()) staircase[ToString(x.motion)].push_back(t.dead_zone);
+    if (t.ok()) staircase[control::AxisName(x.motion)].push_back(t.dead_zone);
   }
   for (const char* m : {"v", "vn", "w"}) {
     ASSERT_EQ(dz.motions.count(m), 1u) << m;

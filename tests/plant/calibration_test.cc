@@ -23,7 +23,7 @@ constexpr double kT = 0.01;
 
 // Open-loop step lo -> hi while moving (from rest to hi, down to lo, up to hi) on the most loaded
 // wheel.
-StepFigures WheelStep(const RobotDescription& robot, PlanMotion m, double hi, double lo) {
+StepFigures WheelStep(const RobotDescription& robot, control::Axis m, double hi, double lo) {
   PlannedExperiment e;
   e.kind = PlanKind::kWheelStep;
   e.motion = m;
@@ -43,13 +43,13 @@ StepFigures WheelStep(const RobotDescription& robot, PlanMotion m, double hi, do
 }
 
 // Largest staircase level [V on the most loaded wheel] at which that wheel did not turn.
-double DeadZone(const RobotDescription& robot, PlanMotion m, int trial, double start = 0.0) {
+double DeadZone(const RobotDescription& robot, control::Axis m, int trial, double start = 0.0) {
   PlannedExperiment e;
   e.kind = PlanKind::kDeadzone;
   e.motion = m;
   e.file = "x{n}.csv";
-  e.start = start > 0 ? start : m == PlanMotion::kW ? 1.0 : 2.6;
-  e.stop = m == PlanMotion::kW ? 2.4 : 4.4;
+  e.start = start > 0 ? start : m == control::Axis::kW ? 1.0 : 2.6;
+  e.stop = m == control::Axis::kW ? 2.4 : 4.4;
   e.step = 0.05;
   e.hold = 0.6;
   e.rest = 0.2;
@@ -73,9 +73,9 @@ double DeadZone(const RobotDescription& robot, PlanMotion m, int trial, double s
 // 0.09 to 0.15 s for w; K from 2.43 to 3.03 rad/s/V) bounds what "near" can mean.
 TEST(Calibration, WheelStepsMatchTable1) {
   const RobotDescription robot = Default5dpoRobot();
-  const StepFigures v = WheelStep(robot, PlanMotion::kV, 4.7, 2.8);
-  const StepFigures vn = WheelStep(robot, PlanMotion::kVn, 6.6, 4.1);
-  const StepFigures w = WheelStep(robot, PlanMotion::kW, 4.4, 1.7);
+  const StepFigures v = WheelStep(robot, control::Axis::kV, 4.7, 2.8);
+  const StepFigures vn = WheelStep(robot, control::Axis::kVn, 6.6, 4.1);
+  const StepFigures w = WheelStep(robot, control::Axis::kW, 4.4, 1.7);
   std::printf(
       "wheel steps: v K=%.3f tau=%.3f | vn K=%.3f tau=%.3f | w K=%.3f tau=%.3f "
       "(paper: K 2.74; tau 0.256 / 0.250 / 0.120)\n",
@@ -91,9 +91,9 @@ TEST(Calibration, WheelStepsMatchTable1) {
 
 TEST(Calibration, BodyStepsNearTable3) {
   const RobotDescription robot = Default5dpoRobot();
-  const StepFigures v = BodyStep(robot, PlanMotion::kV, 0.25, 0.75);
-  const StepFigures vn = BodyStep(robot, PlanMotion::kVn, 0.25, 0.75);
-  const StepFigures w = BodyStep(robot, PlanMotion::kW, 1.0, 3.0);
+  const StepFigures v = BodyStep(robot, control::Axis::kV, 0.25, 0.75);
+  const StepFigures vn = BodyStep(robot, control::Axis::kVn, 0.25, 0.75);
+  const StepFigures w = BodyStep(robot, control::Axis::kW, 1.0, 3.0);
   std::printf(
       "body steps: v K=%.3f tau=%.3f | vn K=%.3f tau=%.3f | w K=%.3f tau=%.3f "
       "(paper medians: K 1.020 / 1.031 / 0.979; tau 0.121 / 0.106 / 0.091)\n",
@@ -110,9 +110,9 @@ TEST(Calibration, BodyStepsNearTable3) {
 TEST(Calibration, DeadZonesMatchTable2) {
   const RobotDescription robot = Default5dpoRobot();
   for (int trial = 1; trial <= 2; ++trial) {
-    const double v = DeadZone(robot, PlanMotion::kV, trial);
-    const double vn = DeadZone(robot, PlanMotion::kVn, trial);
-    const double w = DeadZone(robot, PlanMotion::kW, trial);
+    const double v = DeadZone(robot, control::Axis::kV, trial);
+    const double vn = DeadZone(robot, control::Axis::kVn, trial);
+    const double w = DeadZone(robot, control::Axis::kW, trial);
     std::printf(
         "dead zones (trial %d): v %.2f  vn %.2f  w %.2f V (paper medians 3.52 / 3.50 / 1.63)\n",
         trial, v, vn, w);
@@ -129,8 +129,8 @@ TEST(CalibrationPhysics, RollerFrictionMakesTheTranslationDeadZone) {
   RobotDescription robot = Default5dpoRobot();
   robot.roller_friction = robot.roller_static_friction = 0.0;
   robot.friction_spread = 0.0;
-  const double v = DeadZone(robot, PlanMotion::kV, 1, 1.0);
-  const double w = DeadZone(robot, PlanMotion::kW, 1, 1.0);
+  const double v = DeadZone(robot, control::Axis::kV, 1, 1.0);
+  const double w = DeadZone(robot, control::Axis::kW, 1, 1.0);
   EXPECT_NEAR(w, 1.63, 0.1);
   EXPECT_NEAR(v, w, 0.1);
 }
@@ -142,8 +142,8 @@ TEST(CalibrationPhysics, YawInertiaVersusMassMakesTheTimeConstants) {
   const double l = robot.wheels[0].distance;
   robot.chassis_yaw_inertia =
       2.0 * robot.TotalMass() * l * l - (robot.TotalYawInertia() - robot.chassis_yaw_inertia);
-  const StepFigures v = WheelStep(robot, PlanMotion::kV, 4.7, 2.8);
-  const StepFigures w = WheelStep(robot, PlanMotion::kW, 4.7, 2.8);
+  const StepFigures v = WheelStep(robot, control::Axis::kV, 4.7, 2.8);
+  const StepFigures w = WheelStep(robot, control::Axis::kW, 4.7, 2.8);
   EXPECT_NEAR(w.tau / v.tau, 1.0, 0.05);
 }
 

@@ -13,7 +13,7 @@ namespace {
 PlannedExperiment Staircase() {
   PlannedExperiment e;
   e.kind = PlanKind::kDeadzone;
-  e.motion = PlanMotion::kV;
+  e.motion = control::Axis::kV;
   e.file = "dz.csv";
   e.start = 3.0;
   e.step = 0.1;
@@ -87,7 +87,7 @@ TEST(EncoderGlitches, RatesAndShapes) {
   robot.glitch_double = 0.03;
   PlannedExperiment e;
   e.kind = PlanKind::kWheelStep;
-  e.motion = PlanMotion::kW;
+  e.motion = control::Axis::kW;
   e.file = "w.csv";
   e.levels = {6.0};
   e.hold = 20.0;

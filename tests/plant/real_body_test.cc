@@ -27,14 +27,14 @@ using testing::MeasureStep;
 using ident::Median;
 
 // Median over the log's increasing same-sign steps (e.g. 0.25 -> 0.75) of the 63 % rise time.
-double RealRiseTime(const std::string& path, PlanMotion m) {
+double RealRiseTime(const std::string& path, control::Axis m) {
   const ident::CsvTable table = ident::ReadCsv(path, ident::CsvOptions{false, {}, ','});
   const std::size_t n = table.rows();
   const control::OmniKinematics kin(
       control::OmniKinematicsParams::Omni3(0.191367, 0.098566, -Eigen::Vector3d::Ones()));
   const double to_speed = 2.0 * 3.14159265358979323846 / 12288 / 0.01;
   std::vector<double> y(n), ref(n);
-  const int col = m == PlanMotion::kV ? 10 : m == PlanMotion::kVn ? 11 : 12;
+  const int col = m == control::Axis::kV ? 10 : m == control::Axis::kVn ? 11 : 12;
   for (std::size_t k = 0; k < n; ++k) {
     control::WheelVector w(3);
     for (int i = 0; i < 3; ++i) {
@@ -66,18 +66,18 @@ double RealRiseTime(const std::string& path, PlanMotion m) {
   return Median(taus);
 }
 
-double SimRiseTime(PlanMotion m, double lo, double hi) {
+double SimRiseTime(control::Axis m, double lo, double hi) {
   return testing::BodyStep(Default5dpoRobot(), m, lo, hi).tau;
 }
 
 TEST(RealBodySteps, SimulatedRiseTimesMatchTheRealRobot) {
   OMNITUNE_REQUIRE_REAL_DATA(dir);
-  const double real_v = RealRiseTime((dir / "body-step/v_1.csv").string(), PlanMotion::kV);
-  const double real_vn = RealRiseTime((dir / "body-step/vn.csv").string(), PlanMotion::kVn);
-  const double real_w = RealRiseTime((dir / "body-step/w_1.csv").string(), PlanMotion::kW);
-  const double sim_v = SimRiseTime(PlanMotion::kV, 0.25, 0.75);
-  const double sim_vn = SimRiseTime(PlanMotion::kVn, 0.25, 0.75);
-  const double sim_w = SimRiseTime(PlanMotion::kW, 1.0, 3.0);
+  const double real_v = RealRiseTime((dir / "body-step/v_1.csv").string(), control::Axis::kV);
+  const double real_vn = RealRiseTime((dir / "body-step/vn.csv").string(), control::Axis::kVn);
+  const double real_w = RealRiseTime((dir / "body-step/w_1.csv").string(), control::Axis::kW);
+  const double sim_v = SimRiseTime(control::Axis::kV, 0.25, 0.75);
+  const double sim_vn = SimRiseTime(control::Axis::kVn, 0.25, 0.75);
+  const double sim_w = SimRiseTime(control::Axis::kW, 1.0, 3.0);
   std::printf(
       "body 63%% rise times [s]: real v %.3f vn %.3f w %.3f | simulated v %.3f vn %.3f w %.3f\n",
       real_v, real_vn, real_w, sim_v, sim_vn, sim_w);

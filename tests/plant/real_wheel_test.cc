@@ -51,7 +51,7 @@ TEST(RealWheelSteps, SteadySpeedsMatchTheRealRobot) {
     if (!(is_w || is_v) || s.sheet != "wmot1") continue;  // vn turns the robot in open loop
     PlannedExperiment e;
     e.kind = PlanKind::kWheelStep;
-    e.motion = is_w ? PlanMotion::kW : PlanMotion::kV;
+    e.motion = is_w ? control::Axis::kW : control::Axis::kV;
     e.file = "x.csv";
     e.levels = {std::fabs(s.v_fin), std::fabs(s.v_ini), std::fabs(s.v_fin)};
     e.hold = 2.0;

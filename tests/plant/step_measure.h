@@ -40,13 +40,13 @@ inline StepFigures MeasureStep(const std::function<double(std::size_t)>& signal,
   return f;
 }
 
-inline double Component(const control::BodyVelocity& b, PlanMotion m) {
-  return m == PlanMotion::kV ? b.v : m == PlanMotion::kVn ? b.vn : b.w;
+inline double Component(const control::BodyVelocity& b, control::Axis m) {
+  return m == control::Axis::kV ? b.v : m == control::Axis::kVn ? b.vn : b.w;
 }
 
 /// A closed-loop body reference step lo -> hi from a moving robot (the paper's wheel PI), measured
 /// on the ground-truth body velocity of motion `m`.
-inline StepFigures BodyStep(const RobotDescription& robot, PlanMotion m, double lo, double hi) {
+inline StepFigures BodyStep(const RobotDescription& robot, control::Axis m, double lo, double hi) {
   PlannedExperiment e;
   e.kind = PlanKind::kBodyStep;
   e.motion = m;

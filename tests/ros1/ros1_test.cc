@@ -37,7 +37,7 @@
 #include "omnitune/ident/csv.h"
 #include "omnitune/plant/plant.h"
 #include "omnitune/tuning/controller_config.h"
-#include "omnitune/tuning/reference_trajectories.h"
+#include "omnitune/trajectory/reference.h"
 #include "omnitune/tuning/validation.h"
 #include "ros1_params.h"
 #include "testing/test_util.h"
@@ -308,7 +308,7 @@ TEST_F(Ros1, ClosedLoopOverTopicsMatchesValidate) {
   ExportRos1("omni_controller");
   const tuning::ControllerConfig config = tuning::ReadControllerConfig(controller);
   const plant::RobotDescription robot = plant::Default5dpoRobot();
-  const tuning::ReferenceShape shape = tuning::ReferenceShape::kSquareVaryingHeading;
+  const trajectory::ReferenceShape shape = trajectory::ReferenceShape::kSquareVaryingHeading;
   const double speed = 0.75;
 
   const Node node({"__name:=omni_controller", "_trajectory:=square-th", "_speed:=0.75", "_trigger:=odometry"},
@@ -337,7 +337,7 @@ TEST_F(Ros1, ClosedLoopOverTopicsMatchesValidate) {
   const double h = pi_params.period;
   const int ticks_per_pose = static_cast<int>(std::lround(config.pose.period / h));
   control::Trajectory trajectory;
-  trajectory.poses = tuning::GenerateReferenceTrajectory(shape);
+  trajectory.poses = trajectory::GenerateReferenceTrajectory(shape);
   const double t_end = trajectory.Duration(speed) + 3.0 * config.pose.period;
   std::unique_ptr<plant::Plant> sim = plant::MakeBulletPlant(robot, 1);
   sim->Reset({trajectory.poses.front().x, trajectory.poses.front().y, trajectory.poses.front().theta});

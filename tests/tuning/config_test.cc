@@ -120,7 +120,7 @@ TEST_F(Fixture, YamlAndJsonRoundTrip) {
       EXPECT_EQ(back.pose.axes[a].Kc, c.pose.axes[a].Kc);
       EXPECT_EQ(back.pose.axes[a].Td, c.pose.axes[a].Td);
     }
-    EXPECT_EQ(back.feedforward.mode, "full");
+    EXPECT_EQ(back.feedforward.mode, control::FeedForwardMode::kFull);
     EXPECT_EQ(back.feedforward.window_sizes.size(), 3u);
     ASSERT_TRUE(back.margins.has_value());
     EXPECT_EQ(back.margins->pose[2].Ms, c.margins->pose[2].Ms);

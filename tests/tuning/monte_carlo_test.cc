@@ -150,10 +150,10 @@ TEST(MonteCarlo, ResultsDoNotDependOnWorkersOrRanges) {
   o.seed = 11;
   o.spread = Wide();
   ValidationCase c;
-  c.shape = ReferenceShape::kSquare;
+  c.shape = trajectory::ReferenceShape::kSquare;
   c.speed = 1.0;
   // A short reference (the first 1.2 m of the square) keeps each Bullet run short.
-  c.reference = GenerateReferenceTrajectory(ReferenceShape::kSquare);
+  c.reference = trajectory::GenerateReferenceTrajectory(trajectory::ReferenceShape::kSquare);
   c.reference.resize(31);
   ValidationCase e = c;
   e.speed = 0.5;

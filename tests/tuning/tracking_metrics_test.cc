@@ -8,7 +8,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "omnitune/tuning/reference_trajectories.h"
+#include "omnitune/trajectory/reference.h"
 #include "testing/test_util.h"
 #include "testing/constants.h"
 
@@ -57,8 +57,8 @@ TEST(TrackingMetrics, RejectsMismatchedRuns) {
 }
 
 TEST(ReferenceTrajectories, ProfileAndShapes) {
-  for (auto shape : {ReferenceShape::kSquare, ReferenceShape::kSquareVaryingHeading, ReferenceShape::kEight}) {
-    const auto traj = GenerateReferenceTrajectory(shape);
+  for (auto shape : {trajectory::ReferenceShape::kSquare, trajectory::ReferenceShape::kSquareVaryingHeading, trajectory::ReferenceShape::kEight}) {
+    const auto traj = trajectory::GenerateReferenceTrajectory(shape);
     ASSERT_GT(traj.size(), 100u);
     EXPECT_NEAR(traj.front().x, 0.0, 1e-12);
     EXPECT_NEAR(traj.back().x, 0.0, 1e-9);
@@ -72,11 +72,11 @@ TEST(ReferenceTrajectories, ProfileAndShapes) {
     EXPECT_NEAR(vmax, 1.0, 1e-4);  // chords of the 8's arcs are a little shorter
   }
   // Heading -30 degrees at the first corner of the varying-heading square.
-  const auto sq = GenerateReferenceTrajectory(ReferenceShape::kSquareVaryingHeading);
+  const auto sq = trajectory::GenerateReferenceTrajectory(trajectory::ReferenceShape::kSquareVaryingHeading);
   double min_heading = 0.0;
   for (const auto& p : sq) min_heading = std::min(min_heading, p.theta);
   EXPECT_NEAR(min_heading * 180.0 / kPi, -30.0, 0.5);
-  EXPECT_THROW((void)ParseReferenceShape("circle"), std::invalid_argument);
+  EXPECT_THROW((void)trajectory::ParseReferenceShape("circle"), std::invalid_argument);
 }
 
 // ---- against the authors' files (skipped when absent) -------------------------------------
@@ -98,20 +98,20 @@ std::vector<control::Pose> ReadReference(const std::filesystem::path& file) {
 
 TEST(ReferenceTrajectories, MatchTheAuthorsFiles) {
   OMNITUNE_REQUIRE_REAL_DATA(real);
-  const std::pair<ReferenceShape, const char*> cases[] = {
-      {ReferenceShape::kSquare, "square_vn-1.0.txt"},
-      {ReferenceShape::kSquareVaryingHeading, "square-th_vn-1.0.txt"},
-      {ReferenceShape::kEight, "8_vn-1.0_r-1.0.txt"}};
+  const std::pair<trajectory::ReferenceShape, const char*> cases[] = {
+      {trajectory::ReferenceShape::kSquare, "square_vn-1.0.txt"},
+      {trajectory::ReferenceShape::kSquareVaryingHeading, "square-th_vn-1.0.txt"},
+      {trajectory::ReferenceShape::kEight, "8_vn-1.0_r-1.0.txt"}};
   for (const auto& [shape, file] : cases) {
     const auto theirs = ReadReference(real / "trajectories" / "reference" / file);
-    const auto ours = GenerateReferenceTrajectory(shape);
+    const auto ours = trajectory::GenerateReferenceTrajectory(shape);
     ASSERT_FALSE(theirs.empty()) << file;
     // Same duration within a few points (their braking point is chosen slightly differently).
     EXPECT_NEAR(static_cast<double>(ours.size()), static_cast<double>(theirs.size()), 4.0) << file;
     // Spatially the same path: every point of ours lies on their polyline.
     const TrackingMetrics spatial = ComputeTrackingMetrics(ours, ours, theirs);
     EXPECT_LT(spatial.e_t_max, 0.001) << file;
-    if (shape == ReferenceShape::kEight) continue;
+    if (shape == trajectory::ReferenceShape::kEight) continue;
     // Their 8 snaps a point onto each junction of the two circles (a 1.54 m/s jump) and so runs
     // about 0.02 m ahead afterwards; ours keeps the speed. The squares match pose by pose.
     double worst = 0.0, worst_heading = 0.0;

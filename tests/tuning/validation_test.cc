@@ -53,8 +53,8 @@ TEST(Validation, FeedForwardRemovesThePdLagOnTheIdealPlant) {
   const ControllerConfig c = PaperConfig();
   const plant::RobotDescription robot = plant::Default5dpoRobot();
   ValidationOptions ideal;
-  ideal.bullet = false;
-  ValidationCase run{ReferenceShape::kSquareVaryingHeading, 0.75, 0, control::FeedForwardMode::kFull, {}};
+  ideal.plant = plant::PlantKind::kIdeal;
+  ValidationCase run{trajectory::ReferenceShape::kSquareVaryingHeading, 0.75, 0, control::FeedForwardMode::kFull, {}};
   const ValidationResult full = RunValidation(c, robot, run, ideal);
   run.feedforward = control::FeedForwardMode::kNone;
   const ValidationResult pd = RunValidation(c, robot, run, ideal);
@@ -72,7 +72,7 @@ TEST(Validation, FeedForwardRemovesThePdLagOnTheIdealPlant) {
 
 TEST(Validation, BulletRobotFollowsTheEightAtOneMetrePerSecond) {
   const ControllerConfig c = PaperConfig();
-  const ValidationResult r = RunValidation(c, plant::Default5dpoRobot(), {ReferenceShape::kEight, 1.0, 0, control::FeedForwardMode::kFull, {}});
+  const ValidationResult r = RunValidation(c, plant::Default5dpoRobot(), {trajectory::ReferenceShape::kEight, 1.0, 0, control::FeedForwardMode::kFull, {}});
   ASSERT_TRUE(r.completed);
   // Paper Table 4 (SimTwo, 8-shape at 1 m/s, M = 10): e_d,avg 0.014 m, e_t,avg 0.012 m, e_theta,avg 0.51 deg.
   EXPECT_LT(r.metrics.e_d_avg, 0.03);
@@ -84,10 +84,10 @@ TEST(Validation, BulletRobotFollowsTheEightAtOneMetrePerSecond) {
 TEST(Validation, RejectsMismatchedRobotAndBadSpeed) {
   const ControllerConfig c = PaperConfig();
   plant::RobotDescription robot = plant::Default5dpoRobot();
-  EXPECT_THROW((void)RunValidation(c, robot, {ReferenceShape::kSquare, -1.0, 0, control::FeedForwardMode::kFull, {}}),
+  EXPECT_THROW((void)RunValidation(c, robot, {trajectory::ReferenceShape::kSquare, -1.0, 0, control::FeedForwardMode::kFull, {}}),
                std::invalid_argument);
   robot.wheels.push_back(robot.wheels.front());
-  EXPECT_THROW((void)RunValidation(c, robot, {ReferenceShape::kSquare, 1.0, 0, control::FeedForwardMode::kFull, {}}),
+  EXPECT_THROW((void)RunValidation(c, robot, {trajectory::ReferenceShape::kSquare, 1.0, 0, control::FeedForwardMode::kFull, {}}),
                std::invalid_argument);
 }
 
@@ -106,8 +106,8 @@ TEST(Autotune, RetuneRedesignsThePd) {
 TEST(Autotune, NeverReturnsAWorseConfiguration) {
   const ControllerConfig c = PaperConfig();
   AutotuneOptions options;
-  options.cases = {{ReferenceShape::kSquare, 1.0, 0, control::FeedForwardMode::kFull, {}}};
-  options.validation.bullet = false;
+  options.cases = {{trajectory::ReferenceShape::kSquare, 1.0, 0, control::FeedForwardMode::kFull, {}}};
+  options.validation.plant = plant::PlantKind::kIdeal;
   options.max_evaluations = 8;
   const AutotuneResult r = Autotune(c, plant::Default5dpoRobot(), options);
   EXPECT_GT(r.evaluations, 1);
@@ -126,9 +126,9 @@ TEST(Autotune, NeverReturnsAWorseConfiguration) {
 TEST(Autotune, SameResultForAnyNumberOfWorkers) {
   const ControllerConfig c = PaperConfig();
   AutotuneOptions options;
-  options.cases = {{ReferenceShape::kSquare, 1.0, 0, control::FeedForwardMode::kFull, {}},
-                   {ReferenceShape::kEight, 0.5, 0, control::FeedForwardMode::kFull, {}}};
-  options.validation.bullet = false;
+  options.cases = {{trajectory::ReferenceShape::kSquare, 1.0, 0, control::FeedForwardMode::kFull, {}},
+                   {trajectory::ReferenceShape::kEight, 0.5, 0, control::FeedForwardMode::kFull, {}}};
+  options.validation.plant = plant::PlantKind::kIdeal;
   options.max_evaluations = 14;
   options.threads = 1;
   const AutotuneResult one = Autotune(c, plant::Default5dpoRobot(), options);

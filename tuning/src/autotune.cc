@@ -55,7 +55,7 @@ ControllerConfig Retune(const ControllerConfig& config, double settling_time, do
   BesselPdOptions pd;
   pd.settling_time = settling_time;
   pd.period = config.pose.period;
-  const char* names[3] = {"v", "vn", "w"};
+  const auto& names = control::kAxisNames;
   for (std::size_t i = 0; i < 3; ++i) {
     PoseAxisConfig& axis = out.pose.axes[i];
     const BesselPdResult r = TuneBesselPd({axis.K, axis.tau, 0.0}, pd);

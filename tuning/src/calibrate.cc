@@ -165,7 +165,7 @@ Evaluation Evaluate(const std::vector<RecordedRun>& runs, const std::vector<Scor
   e.completed.assign(runs.size(), false);
   std::vector<char> done(runs.size(), 0);
   ValidationOptions vo;
-  vo.bullet = options.bullet;
+  vo.plant = options.plant;
   vo.seed = options.seed;
   common::ParallelFor(runs.size(), options.threads, [&](std::size_t i) {
     const ValidationResult r = ReplayRun(config, robot, runs[i], mode, vo);
@@ -183,12 +183,7 @@ Evaluation Evaluate(const std::vector<RecordedRun>& runs, const std::vector<Scor
 }
 
 control::FeedForwardMode ModeOf(const ControllerConfig& config, const CalibrationOptions& options) {
-  if (options.feedforward) return *options.feedforward;
-  control::FeedForwardMode mode = control::FeedForwardMode::kFull;
-  if (!control::ParseFeedForwardMode(config.feedforward.mode.c_str(), &mode)) {
-    throw std::invalid_argument("feedforward.mode: unknown mode '" + config.feedforward.mode + "'");
-  }
-  return mode;
+  return options.feedforward ? *options.feedforward : config.feedforward.mode;
 }
 
 }  // namespace

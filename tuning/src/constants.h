@@ -1,9 +1,10 @@
 #pragma once
-// Constants shared by the sources of omnitune::tuning (one definition, so that the sources can
-// be compiled together in unity batches).
+// Constants shared by the sources of omnitune::tuning: the project's one pi, by name.
+
+#include "omnitune/control/axis.h"
 
 namespace omnitune::tuning::internal {
 
-inline constexpr double kPi = 3.14159265358979323846;
+using control::kPi;
 
 }  // namespace omnitune::tuning::internal

@@ -1,6 +1,7 @@
 #include "omnitune/tuning/controller_config.h"
 
 #include "omnitune/common/input_check.h"
+#include "omnitune/common/yaml_reader.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -19,7 +20,6 @@ namespace omnitune::tuning {
 
 namespace {
 
-constexpr std::array<const char*, 3> kAxes = {"v", "vn", "w"};
 
 // Shortest round-trip text of a double, always with a '.' or an exponent so that a reader
 // typing by syntax (ROS 2 parameters) sees a double.
@@ -50,6 +50,34 @@ std::string MarginYaml(const MarginFigures& m) {
                      Num(m.Ms), Num(m.bandwidth), Num(m.worst_Ms), m.stable_over_spread ? "true" : "false");
 }
 
+// A runtime setting's value as the document writes it.
+std::string SettingYaml(const control::SettingSpec& spec, const control::RuntimeSettings& settings) {
+  switch (spec.type) {
+    case control::SettingSpec::Type::kDouble:
+      return Num(control::SettingValue(spec, settings));
+    case control::SettingSpec::Type::kInt:
+      return std::to_string(static_cast<int>(control::SettingValue(spec, settings)));
+    case control::SettingSpec::Type::kBool:
+    case control::SettingSpec::Type::kEnum:
+      return control::SettingSpelling(spec, settings);
+  }
+  return "";
+}
+
+nlohmann::ordered_json SettingJson(const control::SettingSpec& spec, const control::RuntimeSettings& settings) {
+  switch (spec.type) {
+    case control::SettingSpec::Type::kDouble:
+      return control::SettingValue(spec, settings);
+    case control::SettingSpec::Type::kInt:
+      return static_cast<int>(control::SettingValue(spec, settings));
+    case control::SettingSpec::Type::kBool:
+      return control::SettingValue(spec, settings) != 0.0;
+    case control::SettingSpec::Type::kEnum:
+      return control::SettingSpelling(spec, settings);
+  }
+  return nullptr;
+}
+
 nlohmann::json JsonNum(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
 
 nlohmann::json MarginJson(const MarginFigures& m) {
@@ -65,22 +93,13 @@ struct Reader {
   std::string path;
 
   [[noreturn]] void Fail(const YAML::Node& node, const std::string& key, const std::string& what) const {
-    const YAML::Mark m = node.Mark();
-    if (m.line >= 0) {
-      throw std::invalid_argument(fmt::format("{}:{}:{}: {}: {}", path, m.line + 1, m.column + 1, key, what));
-    }
-    throw std::invalid_argument(fmt::format("{}: {}: {}", path, key, what));
+    common::yaml::Fail(path, node, key, what);
   }
 
-  static std::string Describe(const YAML::Node& n) {
-    if (n.IsMap()) return "a mapping";
-    if (n.IsSequence()) return "a list";
-    if (n.IsNull()) return "nothing";
-    return "'" + common::Excerpt(n.Scalar()) + "'";
-  }
+  static std::string Describe(const YAML::Node& n) { return common::yaml::Describe(n); }
 
-  void Map(const YAML::Node& node, const std::string& key, std::initializer_list<const char*> required,
-           std::initializer_list<const char*> optional = {}) const {
+  void Map(const YAML::Node& node, const std::string& key, const std::vector<const char*>& required,
+           const std::vector<const char*>& optional = {}) const {
     if (!node.IsMap()) Fail(node, key, "found " + Describe(node) + ", expected a mapping");
     std::set<std::string> known;
     std::string list;
@@ -193,11 +212,11 @@ std::string WriteControllerYaml(const ControllerConfig& c) {
     s += fmt::format("pose:\n  period: {}\n  settling_time: {}\n", Num(c.pose.period), Num(c.pose.settling_time));
     for (std::size_t a = 0; a < 3; ++a) {
       const auto& x = c.pose.axes[a];
-      s += fmt::format("  {}: {{K: {}, tau: {}, Kc: {}, Td: {}{}}}\n", kAxes[a], Num(x.K), Num(x.tau), Num(x.Kc),
+      s += fmt::format("  {}: {{K: {}, tau: {}, Kc: {}, Td: {}{}}}\n", control::kAxisNames[a], Num(x.K), Num(x.tau), Num(x.Kc),
                        Num(x.Td), x.L > 0.0 ? ", L: " + Num(x.L) : std::string());
     }
     const auto& ff = c.feedforward;
-    s += fmt::format("feedforward: {{mode: {}, time_window: {}, point_spacing: {}, window_sizes: [", ff.mode,
+    s += fmt::format("feedforward: {{mode: {}, time_window: {}, point_spacing: {}, window_sizes: [", control::ToString(ff.mode),
                      Num(ff.time_window), Num(ff.point_spacing));
     for (std::size_t i = 0; i < ff.window_sizes.size(); ++i) {
       s += fmt::format("{}{{speed: {}, M: {}}}", i ? ", " : "", Num(ff.window_sizes[i].speed), ff.window_sizes[i].M);
@@ -206,19 +225,18 @@ std::string WriteControllerYaml(const ControllerConfig& c) {
   } else {
     s += "# wheel-only controller (no body models): no pose loop, no feed-forward\n";
   }
-  const auto& rt = c.runtime;
-  s += fmt::format("runtime: {{anti_windup: {}, back_calculation_gain: {}, reset_on_zero_reference: {}, "
-                   "derivative_filter_tau: {}, feedforward_lead: {}, frame_rotation_term: {}, paper_acceleration_scale: {}, "
-                   "trajectory_dt: {}, window_min: {}, window_max: {}}}\n",
-                   control::ToString(rt.anti_windup), Num(rt.back_calculation_gain),
-                   rt.reset_on_zero_reference ? "true" : "false", Num(rt.derivative_filter_tau), Num(rt.feedforward_lead),
-                   rt.frame_rotation_term ? "true" : "false", control::ToString(rt.paper_acceleration_scale),
-                   Num(rt.trajectory_dt), rt.window_min, rt.window_max);
+  s += "runtime: {";
+  bool first = true;
+  for (const control::SettingSpec& spec : control::RuntimeSettingSpecs()) {
+    s += std::string(first ? "" : ", ") + spec.name + ": " + SettingYaml(spec, c.runtime);
+    first = false;
+  }
+  s += "}\n";
   if (c.margins) {
     const auto& m = *c.margins;
     s += fmt::format("margins:\n  max_ms: {}\n  wheel_pi: {}\n", Num(m.max_ms), MarginYaml(m.wheel_pi));
     if (c.has_pose) {
-      for (std::size_t a = 0; a < 3; ++a) s += fmt::format("  {}: {}\n", kAxes[a], MarginYaml(m.pose[a]));
+      for (std::size_t a = 0; a < 3; ++a) s += fmt::format("  {}: {}\n", control::kAxisNames[a], MarginYaml(m.pose[a]));
     }
   }
   return s;
@@ -247,34 +265,26 @@ std::string WriteControllerJson(const ControllerConfig& c) {
   pose["settling_time"] = c.pose.settling_time;
   for (std::size_t a = 0; a < 3; ++a) {
     const auto& x = c.pose.axes[a];
-    pose[kAxes[a]] = {{"K", x.K}, {"tau", x.tau}, {"Kc", x.Kc}, {"Td", x.Td}};
-    if (x.L > 0.0) pose[kAxes[a]]["L"] = x.L;
+    pose[control::kAxisNames[a]] = {{"K", x.K}, {"tau", x.tau}, {"Kc", x.Kc}, {"Td", x.Td}};
+    if (x.L > 0.0) pose[control::kAxisNames[a]]["L"] = x.L;
   }
   if (c.has_pose) doc["pose"] = pose;
   nlohmann::ordered_json ff;
-  ff["mode"] = c.feedforward.mode;
+  ff["mode"] = control::ToString(c.feedforward.mode);
   ff["time_window"] = c.feedforward.time_window;
   ff["point_spacing"] = c.feedforward.point_spacing;
   ff["window_sizes"] = nlohmann::ordered_json::array();
   for (const auto& w : c.feedforward.window_sizes) ff["window_sizes"].push_back({{"speed", w.speed}, {"M", w.M}});
   if (c.has_pose) doc["feedforward"] = ff;
-  const auto& rt = c.runtime;
-  doc["runtime"] = {{"anti_windup", control::ToString(rt.anti_windup)},
-                    {"back_calculation_gain", rt.back_calculation_gain},
-                    {"reset_on_zero_reference", rt.reset_on_zero_reference},
-                    {"derivative_filter_tau", rt.derivative_filter_tau},
-                    {"feedforward_lead", rt.feedforward_lead},
-                    {"frame_rotation_term", rt.frame_rotation_term},
-                    {"paper_acceleration_scale", control::ToString(rt.paper_acceleration_scale)},
-                    {"trajectory_dt", rt.trajectory_dt},
-                    {"window_min", rt.window_min},
-                    {"window_max", rt.window_max}};
+  nlohmann::ordered_json runtime = nlohmann::ordered_json::object();
+  for (const control::SettingSpec& spec : control::RuntimeSettingSpecs()) runtime[spec.name] = SettingJson(spec, c.runtime);
+  doc["runtime"] = runtime;
   if (c.margins) {
     nlohmann::ordered_json m;
     m["max_ms"] = c.margins->max_ms;
     m["wheel_pi"] = MarginJson(c.margins->wheel_pi);
     if (c.has_pose) {
-      for (std::size_t a = 0; a < 3; ++a) m[kAxes[a]] = MarginJson(c.margins->pose[a]);
+      for (std::size_t a = 0; a < 3; ++a) m[control::kAxisNames[a]] = MarginJson(c.margins->pose[a]);
     }
     doc["margins"] = m;
   }
@@ -331,12 +341,17 @@ void ValidateControllerConfig(const ControllerConfig& c) {
   within(c.wheel_pi.tau_cl, 0.0, true, 100.0, "wheel_pi.tau_cl", "s");
   within(c.wheel_pi.Ti, 0.0, true, 1000.0, "wheel_pi.Ti", "s");
   within(c.wheel_pi.v_max, 0.0, true, 1000.0, "wheel_pi.v_max", "V");
+  for (const control::SettingSpec& spec : control::RuntimeSettingSpecs()) {
+    const double v = control::SettingValue(spec, c.runtime);
+    if (const auto what = control::CheckSettingValue(spec, v, c.runtime)) {
+      throw std::invalid_argument(fmt::format("runtime.{}: found {}, {}", spec.name, v, *what));
+    }
+  }
   if (c.margins) within(c.margins->max_ms, 1.0, true, 100.0, "margins.max_ms", "(peak sensitivity, >= 1 always)");
   if (!c.has_pose) return;  // the rest is the pose loop's
   within(c.pose.settling_time, 0.0, true, 100.0, "pose.settling_time", "s");
   within(c.feedforward.time_window, 0.0, true, 10.0, "feedforward.time_window", "s");
   within(c.feedforward.point_spacing, 1e-4, false, 10.0, "feedforward.point_spacing", "m");
-  within(c.runtime.trajectory_dt, 1e-4, false, 10.0, "runtime.trajectory_dt", "s");
   if (c.feedforward.window_sizes.size() > kMaxWindowSizes) {
     throw std::invalid_argument(fmt::format("feedforward.window_sizes: {} entries, expected at most {}",
                                             c.feedforward.window_sizes.size(), kMaxWindowSizes));
@@ -355,22 +370,19 @@ void ValidateControllerConfig(const ControllerConfig& c) {
     }
   }
   for (std::size_t a = 0; a < 3; ++a) {
-    within(c.pose.axes[a].K, 1e-6, false, 1e6, std::string("pose.") + kAxes[a] + ".K", "");
-    within(c.pose.axes[a].Kc, 0.0, true, 1e6, std::string("pose.") + kAxes[a] + ".Kc", "1/s");
-    within(c.pose.axes[a].tau, 0.0, true, 100.0, std::string("pose.") + kAxes[a] + ".tau", "s");
-    within(c.pose.axes[a].Td, 0.0, false, 100.0, std::string("pose.") + kAxes[a] + ".Td", "s");
+    within(c.pose.axes[a].K, 1e-6, false, 1e6, std::string("pose.") + control::kAxisNames[a] + ".K", "");
+    within(c.pose.axes[a].Kc, 0.0, true, 1e6, std::string("pose.") + control::kAxisNames[a] + ".Kc", "1/s");
+    within(c.pose.axes[a].tau, 0.0, true, 100.0, std::string("pose.") + control::kAxisNames[a] + ".tau", "s");
+    within(c.pose.axes[a].Td, 0.0, false, 100.0, std::string("pose.") + control::kAxisNames[a] + ".Td", "s");
   }
   for (std::size_t a = 0; a < 3; ++a) {
-    const std::string k = std::string("pose.") + kAxes[a];
+    const std::string k = std::string("pose.") + control::kAxisNames[a];
     positive(c.pose.axes[a].K, k + ".K");
     positive(c.pose.axes[a].tau, k + ".tau");
     positive(c.pose.axes[a].Kc, k + ".Kc");
     if (!(c.pose.axes[a].Td >= 0.0) || !std::isfinite(c.pose.axes[a].Td)) {
       throw std::invalid_argument(fmt::format("{}.Td: found {}, expected a derivative time >= 0 s", k, c.pose.axes[a].Td));
     }
-  }
-  if (!IsFeedforwardMode(c.feedforward.mode)) {
-    throw std::invalid_argument("feedforward.mode: found '" + c.feedforward.mode + "', expected full, velocity, none or paper");
   }
   positive(c.feedforward.time_window, "feedforward.time_window");
   positive(c.feedforward.point_spacing, "feedforward.point_spacing");
@@ -409,9 +421,7 @@ control::RuntimeConfig RuntimeConfigFrom(const ControllerConfig& c) {
     const PoseAxisConfig& x = c.pose.axes[a];
     *axes[a] = {x.K, x.tau, x.Kc, x.Td};
   }
-  if (!control::ParseFeedForwardMode(c.feedforward.mode.c_str(), &r.feedforward)) {
-    throw std::invalid_argument("feedforward.mode: found '" + c.feedforward.mode + "', expected full, velocity, none or paper");
-  }
+  r.feedforward = c.feedforward.mode;
   r.time_window = c.feedforward.time_window;
   r.point_spacing = c.feedforward.point_spacing;
   for (const WindowSize& w : c.feedforward.window_sizes) r.window_table.push_back({w.speed, w.M});
@@ -492,12 +502,12 @@ ControllerConfig ParseControllerConfig(std::string_view text, const std::string&
   c.has_pose = has_pose;
   if (has_pose) {
     const YAML::Node n = root["pose"];
-    rd.Map(n, "pose", {"period", "settling_time", "v", "vn", "w"});
+    rd.Map(n, "pose", {"period", "settling_time", control::kAxisNames[0], control::kAxisNames[1], control::kAxisNames[2]});
     c.pose.period = rd.Positive(n, "pose", "period");
     c.pose.settling_time = rd.Positive(n, "pose", "settling_time");
     for (std::size_t a = 0; a < 3; ++a) {
-      const std::string k = std::string("pose.") + kAxes[a];
-      const YAML::Node x = n[kAxes[a]];
+      const std::string k = std::string("pose.") + control::kAxisNames[a];
+      const YAML::Node x = n[control::kAxisNames[a]];
       rd.Map(x, k, {"K", "tau", "Kc", "Td"}, {"L"});
       c.pose.axes[a].K = rd.Positive(x, k, "K");
       c.pose.axes[a].tau = rd.Positive(x, k, "tau");
@@ -515,9 +525,9 @@ ControllerConfig ParseControllerConfig(std::string_view text, const std::string&
   if (has_pose) {
     const YAML::Node n = root["feedforward"];
     rd.Map(n, "feedforward", {"mode", "time_window"}, {"point_spacing", "window_sizes"});
-    c.feedforward.mode = rd.String(n, "feedforward", "mode");
-    if (!IsFeedforwardMode(c.feedforward.mode)) {
-      rd.Fail(n["mode"], "feedforward.mode", "found '" + c.feedforward.mode + "', expected full, velocity, none or paper");
+    const std::string mode = rd.String(n, "feedforward", "mode");
+    if (!control::ParseFeedForwardMode(mode.c_str(), &c.feedforward.mode)) {
+      rd.Fail(n["mode"], "feedforward.mode", "found '" + mode + "', expected full, velocity, none or paper");
     }
     c.feedforward.time_window = rd.Positive(n, "feedforward", "time_window");
     if (n["point_spacing"]) c.feedforward.point_spacing = rd.Positive(n, "feedforward", "point_spacing");
@@ -546,54 +556,39 @@ ControllerConfig ParseControllerConfig(std::string_view text, const std::string&
   }
   if (root["runtime"]) {
     const YAML::Node n = root["runtime"];
-    rd.Map(n, "runtime", {},
-           {"anti_windup", "back_calculation_gain", "reset_on_zero_reference", "derivative_filter_tau", "feedforward_lead",
-            "frame_rotation_term", "paper_acceleration_scale", "trajectory_dt", "window_min", "window_max"});
+    const auto& specs = control::RuntimeSettingSpecs();
+    std::vector<const char*> names;
+    for (const auto& spec : specs) names.push_back(spec.name);
+    rd.Map(n, "runtime", {}, names);
     auto& rt = c.runtime;
-    if (n["anti_windup"]) {
-      const std::string v = rd.String(n, "runtime", "anti_windup");
-      if (!control::ParseAntiWindup(v.c_str(), &rt.anti_windup)) {
-        rd.Fail(n["anti_windup"], "runtime.anti_windup", "found '" + v + "', expected conditional or back_calculation");
+    for (const control::SettingSpec& spec : specs) {
+      if (!n[spec.name]) continue;
+      const std::string key = std::string("runtime.") + spec.name;
+      switch (spec.type) {
+        case control::SettingSpec::Type::kEnum: {
+          const std::string v = rd.String(n, "runtime", spec.name);
+          if (!control::ParseSettingSpelling(spec, v, rt)) {
+            rd.Fail(n[spec.name], key, "found '" + v + "', expected " + control::SpellingChoices(spec));
+          }
+          break;
+        }
+        case control::SettingSpec::Type::kBool:
+          control::SetSetting(spec, rt, rd.Bool(n, "runtime", spec.name) ? 1.0 : 0.0);
+          break;
+        case control::SettingSpec::Type::kDouble:
+        case control::SettingSpec::Type::kInt: {
+          const double v = rd.Double(n, "runtime", spec.name);
+          if (const auto what = control::CheckSettingValue(spec, v, rt)) rd.Fail(n[spec.name], key, fmt::format("found {}, {}", v, *what));
+          control::SetSetting(spec, rt, v);
+          break;
+        }
       }
     }
-    if (n["paper_acceleration_scale"]) {
-      const std::string v = rd.String(n, "runtime", "paper_acceleration_scale");
-      if (!control::ParsePaperAccelerationScale(v.c_str(), &rt.paper_acceleration_scale)) {
-        rd.Fail(n["paper_acceleration_scale"], "runtime.paper_acceleration_scale",
-                "found '" + v + "', expected kt_squared_over_25 or kt");
-      }
-    }
-    const auto non_negative = [&](const char* key, double* out) {
-      if (!n[key]) return;
-      *out = rd.Double(n, "runtime", key);
-      if (*out < 0.0) rd.Fail(n[key], std::string("runtime.") + key, fmt::format("found {}, expected a value >= 0", *out));
-    };
-    non_negative("back_calculation_gain", &rt.back_calculation_gain);
-    non_negative("derivative_filter_tau", &rt.derivative_filter_tau);
-    non_negative("feedforward_lead", &rt.feedforward_lead);
-    if (rt.feedforward_lead > 1.0) {
-      rd.Fail(n["feedforward_lead"], "runtime.feedforward_lead",
-              fmt::format("found {}, expected a lead in [0, 1] s", rt.feedforward_lead));
-    }
-    if (n["trajectory_dt"]) rt.trajectory_dt = rd.Positive(n, "runtime", "trajectory_dt");
-    if (n["reset_on_zero_reference"]) rt.reset_on_zero_reference = rd.Bool(n, "runtime", "reset_on_zero_reference");
-    if (n["frame_rotation_term"]) rt.frame_rotation_term = rd.Bool(n, "runtime", "frame_rotation_term");
-    const auto window = [&](const char* key, int lo, int* out) {
-      if (!n[key]) return;
-      const double m = rd.Double(n, "runtime", key);
-      if (m != std::floor(m) || m < lo || m > control::kMaxWindow) {
-        rd.Fail(n[key], std::string("runtime.") + key,
-                fmt::format("found {}, expected an integer in [{}, {}]", m, lo, control::kMaxWindow));
-      }
-      *out = static_cast<int>(m);
-    };
-    window("window_min", control::kMinWindow, &rt.window_min);
-    window("window_max", rt.window_min, &rt.window_max);
   }
   if (root["margins"]) {
     const YAML::Node n = root["margins"];
     if (has_pose) {
-      rd.Map(n, "margins", {"max_ms", "wheel_pi", "v", "vn", "w"});
+      rd.Map(n, "margins", {"max_ms", "wheel_pi", control::kAxisNames[0], control::kAxisNames[1], control::kAxisNames[2]});
     } else {
       rd.Map(n, "margins", {"max_ms", "wheel_pi"});
     }
@@ -601,7 +596,7 @@ ControllerConfig ParseControllerConfig(std::string_view text, const std::string&
     m.max_ms = rd.Positive(n, "margins", "max_ms");
     m.wheel_pi = rd.Margin(n["wheel_pi"], "margins.wheel_pi");
     if (has_pose) {
-      for (std::size_t a = 0; a < 3; ++a) m.pose[a] = rd.Margin(n[kAxes[a]], std::string("margins.") + kAxes[a]);
+      for (std::size_t a = 0; a < 3; ++a) m.pose[a] = rd.Margin(n[control::kAxisNames[a]], std::string("margins.") + control::kAxisNames[a]);
     }
     c.margins = m;
   }

@@ -11,7 +11,6 @@ namespace omnitune::tuning {
 
 namespace {
 
-constexpr std::array<const char*, 3> kAxes = {"v", "vn", "w"};
 
 void Judge(const std::string& what, const LoopMargins& m, double max_ms, const MarginFigures* stored, ExportCheck* out) {
   out->notes.push_back(fmt::format("margins (recomputed by export) {}: stable {}, GM {:.4g}, PM {:.4g} deg, Ms {:.4g}",
@@ -72,9 +71,9 @@ ExportCheck CheckForExport(const ControllerConfig& c) {
   Judge("wheel PI loop", wheel, max_ms, c.margins ? &c.margins->wheel_pi : nullptr, &out);
   for (std::size_t a = 0; a < 3; ++a) {
     const PoseAxisConfig& x = c.pose.axes[a];
-    const std::string key = std::string("pose.") + kAxes[a];
+    const std::string key = std::string("pose.") + control::kAxisNames[a];
     const LoopMargins m = ComputeMargins(PosePdLoop(model(key, x.K, x.tau, x.L), x.Kc, x.Td, c.pose.period));
-    Judge(std::string("pose loop ") + kAxes[a], m, max_ms, c.margins ? &c.margins->pose[a] : nullptr, &out);
+    Judge(std::string("pose loop ") + control::kAxisNames[a], m, max_ms, c.margins ? &c.margins->pose[a] : nullptr, &out);
   }
   return out;
 }

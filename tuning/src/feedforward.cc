@@ -28,8 +28,4 @@ int FutureWindowSize(double time_window, double speed, double spacing) {
   return static_cast<int>(std::max<long>(m, kMinWindowSize));
 }
 
-bool IsFeedforwardMode(const std::string& mode) noexcept {
-  return mode == "full" || mode == "velocity" || mode == "none" || mode == "paper";
-}
-
 }  // namespace omnitune::tuning

@@ -10,7 +10,7 @@
 
 #include "omnitune/ident/plot.h"
 #include "omnitune/tuning/margins.h"
-#include "omnitune/tuning/reference_trajectories.h"
+#include "omnitune/trajectory/reference.h"
 #include "constants.h"
 
 namespace omnitune::tuning {
@@ -187,7 +187,7 @@ FigureFile WriteMarginFigure(const std::string& path, const ControllerConfig& co
   std::vector<Loop> loops;
   const auto& wp = config.wheel_pi;
   loops.push_back({"wheel PI", WheelPiLoop({wp.K, wp.tau, wp.L}, wp.Kc, wp.Ti, wp.period)});
-  const char* axes[] = {"v", "vn", "w"};
+  const auto& axes = control::kAxisNames;
   for (std::size_t a = 0; a < 3; ++a) {
     const auto& ax = config.pose.axes[a];
     loops.push_back({std::string("pose ") + axes[a],

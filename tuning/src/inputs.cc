@@ -179,7 +179,7 @@ ModelsInput ParseModels(std::string_view document, const std::string& path) {
   if (in.has_body) {
     const json& body = model["body"];
     for (std::size_t a = 0; a < 3; ++a) {
-      in.body[a] = ReadModel(path, Child(path, body, "model.body", kAxisNames[a]), std::string("model.body.") + kAxisNames[a]);
+      in.body[a] = ReadModel(path, Child(path, body, "model.body", control::kAxisNames[a]), std::string("model.body.") + control::kAxisNames[a]);
     }
   }
   if (doc.contains("statistics")) {
@@ -191,7 +191,7 @@ ModelsInput ParseModels(std::string_view document, const std::string& path) {
         in.wheel_spread = ReadSpread(path, wheel["all"], "statistics.wheel.all");
       } else {
         // No pooled statistics: the envelope of the per-motion spreads.
-        for (const char* motion : kAxisNames) {
+        for (const char* motion : control::kAxisNames) {
           if (!wheel.contains(motion)) continue;
           const auto sp = ReadSpread(path, wheel[motion], std::string("statistics.wheel.") + motion);
           if (!sp) continue;
@@ -211,8 +211,8 @@ ModelsInput ParseModels(std::string_view document, const std::string& path) {
     }
     if (st.contains("body") && st["body"].is_object()) {
       for (std::size_t a = 0; a < 3; ++a) {
-        if (st["body"].contains(kAxisNames[a])) {
-          in.body_spread[a] = ReadSpread(path, st["body"][kAxisNames[a]], std::string("statistics.body.") + kAxisNames[a]);
+        if (st["body"].contains(control::kAxisNames[a])) {
+          in.body_spread[a] = ReadSpread(path, st["body"][control::kAxisNames[a]], std::string("statistics.body.") + control::kAxisNames[a]);
         }
       }
     }
@@ -278,7 +278,7 @@ ModelsInput ParseModels(std::string_view document, const std::string& path) {
     for (auto& [motion, b] : boxes("wheel")) in.wheel_region.push_back(std::move(b));
     for (auto& [motion, b] : boxes("body")) {
       for (std::size_t a = 0; a < 3; ++a) {
-        if (motion == kAxisNames[a]) in.body_region[a].push_back(b);
+        if (motion == control::kAxisNames[a]) in.body_region[a].push_back(b);
       }
     }
   }

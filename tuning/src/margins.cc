@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "constants.h"
+#include "omnitune/common/golden_section.h"
 
 namespace omnitune::tuning {
 
@@ -52,26 +53,11 @@ double Bisect(const std::function<double(double)>& f, double lo, double hi) {
 
 // Maximum of f on [lo, hi] by golden-section search (f unimodal there).
 double GoldenMax(const std::function<double(double)>& f, double lo, double hi) {
-  const double g = (std::sqrt(5.0) - 1.0) / 2.0;
-  double a = lo, b = hi;
-  double c = b - g * (b - a), d = a + g * (b - a);
-  double fc = f(c), fd = f(d);
-  for (int it = 0; it < 200 && b - a > 1e-12 * b; ++it) {
-    if (fc > fd) {
-      b = d;
-      d = c;
-      fd = fc;
-      c = b - g * (b - a);
-      fc = f(c);
-    } else {
-      a = c;
-      c = d;
-      fc = fd;
-      d = a + g * (b - a);
-      fd = f(d);
-    }
-  }
-  return 0.5 * (a + b);
+  common::GoldenSectionOptions options;
+  options.max_iterations = 200;
+  options.relative_tolerance = 1e-12;
+  options.ties_keep_left = false;  // a tie keeps the upper part, as f(c) > f(d) alone keeps the lower
+  return common::GoldenSectionMinimise([&f](double x) { return -f(x); }, lo, hi, options).centre();
 }
 
 // L(e^{jwh}) = C (zI - A)^{-1} B + D for many frequencies. A loop with a long dead time has one

@@ -9,7 +9,7 @@
 #include <stdexcept>
 
 #include "omnitune/common/input_check.h"
-#include "omnitune/tuning/reference_trajectories.h"
+#include "omnitune/trajectory/reference.h"
 
 namespace omnitune::tuning {
 
@@ -62,7 +62,7 @@ std::vector<control::Pose> ReadReferenceFile(const std::string& path) {
 
 std::vector<control::Pose> RunTrajectory(const ident::TrajectoryRunSpec& spec) {
   if (!spec.reference_path.empty()) return ReadReferenceFile(spec.reference_path);
-  return GenerateReferenceTrajectory(ParseReferenceShape(spec.trajectory));
+  return trajectory::GenerateReferenceTrajectory(trajectory::ParseReferenceShape(spec.trajectory));
 }
 
 RecordedRun ExtractRecordedRun(const ident::ExperimentSpec& x, const ident::TimeSeries& log, std::size_t drop_first) {

@@ -196,7 +196,8 @@ void TuneOptions::Validate() const {
       throw std::invalid_argument(fmt::format("--speeds: found {}, expected speeds in [0.001, 100] m/s", s));
     }
   }
-  if (!IsFeedforwardMode(feedforward_mode)) {
+  control::FeedForwardMode mode = control::FeedForwardMode::kFull;
+  if (!control::ParseFeedForwardMode(feedforward_mode.c_str(), &mode)) {
     throw std::invalid_argument("--feedforward: found '" + feedforward_mode + "', expected full, velocity, none or paper");
   }
   for (double s : speeds) (void)FutureWindowSize(time_window, s, point_spacing);
@@ -253,18 +254,18 @@ TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& d
   std::array<FirstOrderModel, 3> design;
   for (std::size_t a = 0; a < 3; ++a) {
     design[a] = models.body[a];
-    design[a].Validate(std::string("model.body.") + kAxisNames[a]);
+    design[a].Validate(std::string("model.body.") + control::kAxisNames[a]);
     if (options.body_gain == BodyGain::kUnit) design[a].K = 1.0;
     res.pd[a] = TuneBesselPd(design[a], options.pd);
     c.pose.axes[a] = {design[a].K, design[a].tau, res.pd[a].Kc, res.pd[a].Td, design[a].L};
     if (res.pd[a].status != BesselPdResult::Status::kOk) {
       res.status = TuneResult::Status::kInfeasible;
-      res.messages.push_back(fmt::format("--settling-time: axis {}: {}", kAxisNames[a], res.pd[a].message));
+      res.messages.push_back(fmt::format("--settling-time: axis {}: {}", control::kAxisNames[a], res.pd[a].message));
     }
   }
 
   // Feed-forward and window sizes.
-  c.feedforward.mode = options.feedforward_mode;
+  (void)control::ParseFeedForwardMode(options.feedforward_mode.c_str(), &c.feedforward.mode);  // checked by Validate
   c.feedforward.time_window = options.time_window;
   c.feedforward.point_spacing = options.point_spacing;
   for (double s : options.speeds) {
@@ -279,7 +280,7 @@ TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& d
                      [&](const FirstOrderModel& m) { return WheelPiLoop(m, res.pi.Kc, res.pi.Ti, h_w); });
   for (std::size_t a = 0; a < 3; ++a) {
     const double Kc = res.pd[a].Kc, Td = res.pd[a].Td, h_p = options.pd.period;
-    res.pose[a] = Report(kAxisNames[a], design[a], models.body_region[a], options.max_ms,
+    res.pose[a] = Report(control::kAxisNames[a], design[a], models.body_region[a], options.max_ms,
                          [&](const FirstOrderModel& m) { return PosePdLoop(m, Kc, Td, h_p); });
   }
   mc.wheel_pi = Figures(res.wheel);

@@ -95,7 +95,7 @@ class DelayedCommands {
 control::Trajectory ReferenceOf(const ValidationCase& run) {
   control::Trajectory trajectory;
   trajectory.dt = 0.04;
-  trajectory.poses = run.reference.empty() ? GenerateReferenceTrajectory(run.shape) : run.reference;
+  trajectory.poses = run.reference.empty() ? trajectory::GenerateReferenceTrajectory(run.shape) : run.reference;
   trajectory.Validate();
   return trajectory;
 }
@@ -136,15 +136,14 @@ ValidationResult RunValidation(const ControllerConfig& config, const plant::Robo
   const plant::LoopParams& loop = robot.loop;
 
   const control::Trajectory trajectory = ReferenceOf(run);
-  if (options.bullet) {
+  if (options.plant == plant::PlantKind::kBullet) {
     plant::CheckPhysicsWork(robot, trajectory.Duration(run.speed), kMaxValidationSeconds,
                      fmt::format("validation: {} at {} m/s on robot '{}'",
                                  run.reference.empty() ? ToString(run.shape) : "the reference trajectory", run.speed,
                                  robot.name));
   }
 
-  std::unique_ptr<plant::Plant> plant =
-      options.bullet ? plant::MakeBulletPlant(robot, options.seed) : plant::MakeIdealPlant(robot, options.seed);
+  std::unique_ptr<plant::Plant> plant = plant::MakePlant(options.plant, robot, options.seed);
   const control::Pose& start = trajectory.poses.front();
   plant->Reset({start.x, start.y, start.theta});
 

@@ -17,6 +17,8 @@
 /// Omnidirectional Robots", eq. 3-4.
 
 #include <Eigen/Core>
+
+#include "omnitune/control/axis.h"
 #include <vector>
 
 namespace omnitune::control {

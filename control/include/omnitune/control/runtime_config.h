@@ -1,7 +1,7 @@
 #pragma once
 /// The robot runtime's configuration (`omnitune-runtime/1`): everything the controllers of
 /// omnitune::control need, in the shape `omnitune export` writes it (ROS 2 / ROS 1 parameter
-/// files, C header, JSON; see config_loader.h), and the one mapping from it to the parameter
+/// files, C header, JSON; runtime_file.h), and the one mapping from it to the parameter
 /// structs of WheelPi, PoseController and OmniKinematics. `omnitune validate` (through
 /// tuning::WheelPiParamsFrom / PoseParamsFrom / WindowForSpeed) and a robot loading an exported
 /// file both go through the functions below, so they run the same controller.
@@ -19,6 +19,7 @@
 
 #include "omnitune/control/kinematics.h"
 #include "omnitune/control/pose_controller.h"
+#include "omnitune/control/runtime_settings.h"
 #include "omnitune/control/wheel_pi.h"
 
 namespace omnitune::control {
@@ -32,31 +33,6 @@ inline constexpr const char* kRuntimeFormat = "omnitune-runtime/1";
 /// "kt_squared_over_25" or "kt".
 [[nodiscard]] const char* ToString(PaperAccelerationScale scale) noexcept;
 [[nodiscard]] bool ParsePaperAccelerationScale(const char* text, PaperAccelerationScale* scale) noexcept;
-
-/// Runtime settings beyond the tuned gains. The defaults are the library's defaults, which is what
-/// `validate` ran before they were configurable.
-struct RuntimeSettings {
-  /// Wheel PI anti-windup scheme.
-  AntiWindup anti_windup = AntiWindup::kConditional;
-  /// Kb [1/s] of back-calculation, finite and >= 0 (0: 1/Ti).
-  double back_calculation_gain = 0.0;
-  /// Clear the wheel PI integrator when the reference is exactly 0.
-  bool reset_on_zero_reference = true;
-  /// Time constant [s] of the PD derivative filter, finite and >= 0 (0: raw difference).
-  double derivative_filter_tau = 0.0;
-  /// Feed-forward lead [s] in [0, 1] (PoseControllerParams::feedforward_lead; 0: none).
-  double feedforward_lead = 0.0;
-  /// kFull: add the turning-frame term to the acceleration feed-forward.
-  bool frame_rotation_term = true;
-  /// kPaper: the acceleration scale of the authors' code.
-  PaperAccelerationScale paper_acceleration_scale = PaperAccelerationScale::kTimeScaleSquaredOver25;
-  /// dt [s] between trajectory points at the nominal speed (the authors' files: 0.04 s), > 0.
-  double trajectory_dt = 0.04;
-  /// Smallest and largest M the window rule returns, kMinWindow <= window_min <= window_max <=
-  /// kMaxWindow.
-  int window_min = kMinWindow;
-  int window_max = kMaxWindow;
-};
 
 /// One axis of the pose loop: body model (used by the feed-forward) and PD gains.
 struct RuntimeAxis {

@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "omnitune/control/axis.h"
 #include "omnitune/control/kinematics.h"
 #include "omnitune/ident/bag_reader.h"
 #include "omnitune/ident/csv.h"
@@ -28,13 +29,7 @@ enum class ExperimentKind {
   kTrajectoryRun,
 };
 
-/// The type of motion an experiment excites.
-enum class Motion { kV, kVn, kW };
-
 [[nodiscard]] const char* ToString(ExperimentKind kind) noexcept;
-[[nodiscard]] const char* ToString(Motion motion) noexcept;
-/// Parses "v", "vn", "w"; std::nullopt otherwise.
-[[nodiscard]] std::optional<Motion> ParseMotion(const std::string& text) noexcept;
 
 /// The robot section of a manifest.
 struct RobotSpec {
@@ -98,7 +93,7 @@ struct TrajectoryRunSpec {
 struct ExperimentSpec {
   std::size_t index = 0;
   ExperimentKind kind = ExperimentKind::kWheelStep;
-  Motion motion = Motion::kV;
+  control::Axis motion = control::Axis::kV;
   /// False when a wheel_step experiment gives no `motion` (motor-only runs): its segments are
   /// grouped by motor only, and `motion` is then meaningless.
   bool has_motion = true;

@@ -146,8 +146,8 @@ struct DeadzoneTrialResult {
 
 /// Paper Table 2: statistics of the trials' dead zones [V] per type of motion (motions without
 /// trials are absent).
-[[nodiscard]] std::map<Motion, SummaryStatistics> SummariseDeadzones(
-    const std::vector<std::pair<Motion, double>>& dead_zones);
+[[nodiscard]] std::map<control::Axis, SummaryStatistics> SummariseDeadzones(
+    const std::vector<std::pair<control::Axis, double>>& dead_zones);
 
 /// Parameters of the compensation block (paper Algorithm 1, section 3.2).
 struct CompensationOptions {
@@ -172,16 +172,16 @@ struct CompensationResult {
   std::string message;
   double V0 = 0.0;                  ///< [V]
   double Vd = 0.0;                  ///< [V]
-  Motion from_motion = Motion::kW;  ///< the motion with the smallest median
+  control::Axis from_motion = control::Axis::kW;  ///< the motion with the smallest median
   double median = 0.0;              ///< that median [V]
   double min_dead_zone = 0.0;       ///< smallest trial dead zone over all motions [V]
-  Motion min_motion = Motion::kW;   ///< the motion of that trial
+  control::Axis min_motion = control::Axis::kW;   ///< the motion of that trial
 };
 
 /// V0 and Vd from the per-motion statistics (SummariseDeadzones, or the paper's Table 2):
 /// the smallest median sets V0, the smallest `min` is checked against it. Throws
 /// std::invalid_argument on invalid options.
 [[nodiscard]] CompensationResult ComputeCompensation(
-    const std::map<Motion, SummaryStatistics>& statistics, const CompensationOptions& options = {});
+    const std::map<control::Axis, SummaryStatistics>& statistics, const CompensationOptions& options = {});
 
 }  // namespace omnitune::ident

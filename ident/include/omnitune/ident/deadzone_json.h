@@ -26,7 +26,7 @@ struct DeadzoneDocument {
   std::vector<DeadzoneLoggedTrial> logged;  ///< first in "trials"
   std::string table_file;                   ///< the --table file ("" for none)
   std::vector<DeadzoneTableRow> table;      ///< then its rows
-  std::map<Motion, SummaryStatistics> statistics;
+  std::map<control::Axis, SummaryStatistics> statistics;
   CompensationOptions compensation_options;
   CompensationResult compensation;  ///< written unless its status is kNoTrials
 };

@@ -18,7 +18,7 @@
 namespace omnitune::ident {
 
 struct DeadzoneTableRow {
-  Motion motion = Motion::kV;
+  control::Axis motion = control::Axis::kV;
   double voltage = 0.0;  ///< the trial's dead zone [V], > 0
   std::string trial;     ///< the trial column's text if there is one, else the row number
   std::size_t line = 0;  ///< 1-based line of the file

@@ -51,7 +51,7 @@ struct SegmentReport {
   std::size_t experiment = 0;
   std::string file;  ///< as written in the manifest
   ExperimentKind kind = ExperimentKind::kWheelStep;
-  Motion motion = Motion::kV;
+  control::Axis motion = control::Axis::kV;
   std::string input;
   std::string output;
   StepSegment segment;

@@ -20,19 +20,18 @@
 #include <string_view>
 #include <vector>
 
+#include "omnitune/control/axis.h"
 #include "omnitune/control/wheel_pi.h"
 
 namespace omnitune::plant {
 
 enum class PlanKind { kWheelStep, kBodyStep, kDeadzone };
-enum class PlanMotion { kV, kVn, kW };
 
 [[nodiscard]] const char* ToString(PlanKind kind) noexcept;
-[[nodiscard]] const char* ToString(PlanMotion motion) noexcept;
 
 struct PlannedExperiment {
   PlanKind kind = PlanKind::kWheelStep;
-  PlanMotion motion = PlanMotion::kV;
+  control::Axis motion = control::Axis::kV;
   std::string file;            ///< log path relative to the output folder (with "{n}" if repeated)
   int repeat = 1;              ///< trials, >= 1
   std::vector<double> levels;  ///< wheel_step [V] / body_step [m/s or rad/s], non-empty

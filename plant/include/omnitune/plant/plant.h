@@ -18,6 +18,8 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
+#include <string_view>
 
 #include "omnitune/control/kinematics.h"
 #include "omnitune/control/trajectory.h"
@@ -62,5 +64,14 @@ class Plant {
 /// The ideal plant (no Bullet). Deterministic; the seed is unused.
 [[nodiscard]] std::unique_ptr<Plant> MakeIdealPlant(const RobotDescription& robot,
                                                     std::uint64_t seed = 0);
+
+/// The simulated plants by name: "bullet" and "ideal" (the `--plant` option of every command).
+enum class PlantKind { kBullet, kIdeal };
+[[nodiscard]] const char* ToString(PlantKind kind) noexcept;
+/// Parses "bullet" or "ideal"; std::nullopt otherwise.
+[[nodiscard]] std::optional<PlantKind> ParsePlantKind(std::string_view name) noexcept;
+/// The plant of that kind (MakeBulletPlant or MakeIdealPlant).
+[[nodiscard]] std::unique_ptr<Plant> MakePlant(PlantKind kind, const RobotDescription& robot,
+                                               std::uint64_t seed);
 
 }  // namespace omnitune::plant

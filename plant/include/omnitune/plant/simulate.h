@@ -28,12 +28,10 @@
 
 namespace omnitune::plant {
 
-enum class PlantKind { kBullet, kIdeal };
-
 /// One recorded experiment: what the log holds and the ground truth at every sample.
 struct ExperimentLog {
   PlanKind kind = PlanKind::kWheelStep;
-  PlanMotion motion = PlanMotion::kV;
+  control::Axis motion = control::Axis::kV;
   std::string file;  ///< relative path of the log
   int trial = 1;
   std::uint64_t seed = 0;
@@ -55,7 +53,7 @@ struct ExperimentLog {
 
 /// The wheel pattern of a motion: wheel-speed direction of a unit motion, scaled so that the
 /// largest entry is +/-1 (for the 5DPO robot v: (1, -1, 0), vn: (0.5, 0.5, -1), w: (1, 1, 1)).
-[[nodiscard]] control::WheelVector MotionPattern(const RobotDescription& robot, PlanMotion motion);
+[[nodiscard]] control::WheelVector MotionPattern(const RobotDescription& robot, control::Axis motion);
 
 /// Seed of trial `trial` (1-based) of experiment `index` of a plan with seed `plan_seed`.
 [[nodiscard]] std::uint64_t TrialSeed(std::uint64_t plan_seed, std::size_t index,

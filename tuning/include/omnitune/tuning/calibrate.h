@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "omnitune/control/pose_controller.h"
+#include "omnitune/plant/plant.h"
 #include "omnitune/plant/robot.h"
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/tuning/score.h"
@@ -52,7 +53,7 @@ struct CalibrationOptions {
   /// Feed-forward the runs were recorded with (nullopt: the configuration's mode).
   std::optional<control::FeedForwardMode> feedforward;
   /// Plant and seed of the replays.
-  bool bullet = true;
+  plant::PlantKind plant = plant::PlantKind::kBullet;
   std::uint64_t seed = 1;
   /// Worker threads (0: all hardware threads); the results do not depend on it.
   int threads = 0;

@@ -79,7 +79,7 @@ struct WindowSize {
 inline constexpr std::size_t kMaxWindowSizes = 256;
 
 struct FeedforwardConfig {
-  std::string mode = "full";     ///< full | velocity | none | paper
+  control::FeedForwardMode mode = control::FeedForwardMode::kFull;  ///< full | velocity | none | paper
   double time_window = 0.40;     ///< future window [s]
   double point_spacing = 0.04;   ///< trajectory point spacing at the nominal speed [m]
   std::vector<WindowSize> window_sizes;  ///< M for each speed (may be empty)
@@ -117,7 +117,7 @@ struct ControllerConfig {
   std::optional<MarginsConfig> margins;
 };
 
-/// The runtime's view of a configuration (a field-for-field copy): what `export` writes and what
+/// The runtime's view of a configuration: what `export` writes and what
 /// `validate` maps to controller parameters through control::WheelPiParamsFrom / PoseParamsFrom.
 [[nodiscard]] control::RuntimeConfig RuntimeConfigFrom(const ControllerConfig& config);
 

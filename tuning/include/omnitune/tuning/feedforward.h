@@ -35,8 +35,4 @@ inline constexpr int kMinWindowSize = 3;
 /// kMinWindowSize). Throws std::invalid_argument naming the option for a non-positive input.
 [[nodiscard]] int FutureWindowSize(double time_window, double speed, double spacing = 0.04);
 
-/// The feed-forward modes of the runtime: "full" (velocity and acceleration), "velocity",
-/// "none", "paper" (the authors' scaling). True when `mode` is one of them.
-[[nodiscard]] bool IsFeedforwardMode(const std::string& mode) noexcept;
-
 }  // namespace omnitune::tuning

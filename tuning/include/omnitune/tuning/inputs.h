@@ -11,6 +11,7 @@
 #include <string>
 #include <string_view>
 
+#include "omnitune/control/axis.h"
 #include "omnitune/ident/dataset.h"
 #include "omnitune/tuning/first_order.h"
 
@@ -35,10 +36,6 @@ struct RegionBox {
   std::array<double, 3> mean{};
   double sigmas = 2.0;
 };
-
-/// Body axes in the order v, vn, w.
-enum class Axis { kV = 0, kVn = 1, kW = 2 };
-inline constexpr std::array<const char*, 3> kAxisNames = {"v", "vn", "w"};
 
 struct ModelsInput {
   std::string path;

@@ -16,7 +16,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "omnitune/tuning/reference_trajectories.h"
+#include "omnitune/trajectory/reference.h"
 
 namespace omnitune::tuning {
 

@@ -24,9 +24,10 @@
 
 #include "omnitune/control/pose_controller.h"
 #include "omnitune/control/wheel_pi.h"
+#include "omnitune/plant/plant.h"
 #include "omnitune/plant/robot.h"
 #include "omnitune/tuning/controller_config.h"
-#include "omnitune/tuning/reference_trajectories.h"
+#include "omnitune/trajectory/reference.h"
 #include "omnitune/tuning/tracking_metrics.h"
 
 namespace omnitune::tuning {
@@ -43,7 +44,7 @@ namespace omnitune::tuning {
 [[nodiscard]] int WindowForSpeed(const ControllerConfig& config, double speed);
 
 struct ValidationCase {
-  ReferenceShape shape = ReferenceShape::kSquare;
+  trajectory::ReferenceShape shape = trajectory::ReferenceShape::kSquare;
   /// Nominal speed [m/s] (> 0): the trajectory, written at 1 m/s, is played at this scale.
   double speed = 1.0;
   /// M; 0 takes WindowForSpeed.
@@ -55,8 +56,8 @@ struct ValidationCase {
 };
 
 struct ValidationOptions {
-  /// True: the Bullet plant; false: the ideal plant.
-  bool bullet = true;
+  /// The simulated plant.
+  plant::PlantKind plant = plant::PlantKind::kBullet;
   /// Seed of the plant's random draws.
   std::uint64_t seed = 1;
   /// Tracking tolerances of the heuristic.

@@ -12,8 +12,7 @@
 
 #include "omnitune/control/trajectory.h"
 
-namespace omnitune::tuning {
-
+namespace omnitune::trajectory {
 
 enum class ReferenceShape {
   kSquare,               ///< "square"
@@ -47,4 +46,4 @@ struct SpeedProfile {
 [[nodiscard]] std::vector<control::Pose> GenerateReferenceTrajectory(ReferenceShape shape,
                                                                  const SpeedProfile& profile = {});
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::trajectory

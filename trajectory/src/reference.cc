@@ -1,17 +1,17 @@
-#include "omnitune/tuning/reference_trajectories.h"
+#include "omnitune/trajectory/reference.h"
 
 #include <algorithm>
 #include <cmath>
 #include <functional>
 #include <stdexcept>
 
-#include "constants.h"
+#include "omnitune/control/axis.h"
 
-namespace omnitune::tuning {
+namespace omnitune::trajectory {
 
 namespace {
 
-using internal::kPi;
+using control::kPi;
 constexpr double kDeg = kPi / 180.0;
 
 // A path parametrised by arc length s in [0, length].
@@ -130,4 +130,4 @@ std::vector<control::Pose> GenerateReferenceTrajectory(ReferenceShape shape, con
   return out;
 }
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::trajectory
