@@ -17,12 +17,12 @@ namespace {
 
 std::string G(double x) { return std::isinf(x) ? "inf" : fmt::format("{:.4g}", x); }
 
-ident::RobotSpec RobotFrom(const TuneStepOptions& o, const tuning::ModelsInput& models, const GlobalOptions& g) {
+control::WheelLayout RobotFrom(const TuneStepOptions& o, const tuning::ModelsInput& models, const GlobalOptions& g) {
   if (!o.robot_distance.empty() || !o.robot_diameter.empty()) {
     if (o.robot_distance.empty() || o.robot_diameter.empty()) {
       throw std::invalid_argument("--robot-wheel-distance and --robot-wheel-diameter go together");
     }
-    ident::RobotSpec r;
+    control::WheelLayout r;
     r.kinematics = o.robot_kinematics;
     std::size_t n = 3;
     if (r.kinematics == "omni3") {
@@ -159,7 +159,7 @@ TuneStepResult RunTuneStep(const TuneStepOptions& o, const tuning::ModelsInput& 
     opts.wheel_period = models.wheel_sample_period;  // the rate the wheel data were logged at
     Note(g, fmt::format("wheel loop period {} s (the sample period of the wheel steps)", opts.wheel_period));
   }
-  const ident::RobotSpec robot = RobotFrom(o, models, g);
+  const control::WheelLayout robot = RobotFrom(o, models, g);
   if (!o.plots.empty()) MakePlotsFolder(o.plots);
   TuneStepResult out;
   out.result = tuning::Tune(models, deadzone, robot, opts);

@@ -113,10 +113,10 @@ BENCHMARK(BM_WheelPiUpdate);
 // building the controllers from it, as a robot does once.
 void BM_LoadRuntimeConfig(benchmark::State& state) {
   RuntimeConfig c;
-  c.wheel_angles_deg = {-60.0, 60.0, 180.0};
-  c.wheel_distance = {0.191367, 0.191367, 0.191367};
-  c.wheel_diameter = {0.098566, 0.098566, 0.098566};
-  c.wheel_signs = {-1.0, -1.0, -1.0};
+  c.robot.wheel_angles_deg = {-60.0, 60.0, 180.0};
+  c.robot.wheel_distance = {0.191367, 0.191367, 0.191367};
+  c.robot.wheel_diameter = {0.098566, 0.098566, 0.098566};
+  c.robot.wheel_signs = {-1.0, -1.0, -1.0};
   c.Kc = 0.5479568151580928, c.Ti = 0.208736, c.V0 = 1.30304, c.Vd = 0.521216;
   c.v = {1.0, 0.121203, 5.417627914340817, 0.07448476462029216};
   c.vn = {1.0, 0.105652, 4.722516970751021, 0.04731590407910485};

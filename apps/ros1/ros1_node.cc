@@ -91,7 +91,7 @@ class Node {
     pose_ = std::make_unique<control::PoseController>(
         control::PoseParamsFrom(config_, control::WindowForSpeed(config_, speed_)));
     const control::WheelPiParams pi = control::WheelPiParamsFrom(config_);
-    for (std::size_t i = 0; i < config_.wheel_angles_deg.size(); ++i) pis_.emplace_back(pi);
+    for (std::size_t i = 0; i < config_.robot.wheel_angles_deg.size(); ++i) pis_.emplace_back(pi);
 
     std::string shape, file;
     pnh.param<std::string>("trajectory", shape, "");

@@ -24,9 +24,23 @@ std::string Format(double x) {
 OmniKinematicsParams OmniKinematicsParams::Omni3(double wheel_distance, double wheel_diameter,
                                                  const Eigen::Vector3d& signs) {
   OmniKinematicsParams p;
-  const double angles_deg[3] = {-60.0, 60.0, 180.0};
   for (int i = 0; i < 3; ++i) {
-    p.wheels.push_back({angles_deg[i] * kPi / 180.0, wheel_distance, wheel_diameter, signs[i]});
+    p.wheels.push_back({kOmni3AnglesDeg[i] * kPi / 180.0, wheel_distance, wheel_diameter, signs[i]});
+  }
+  return p;
+}
+
+void WheelLayout::Add(double angle_deg, double distance, double diameter, double sign) {
+  wheel_angles_deg.push_back(angle_deg);
+  wheel_distance.push_back(distance);
+  wheel_diameter.push_back(diameter);
+  wheel_signs.push_back(sign);
+}
+
+OmniKinematicsParams WheelLayout::KinematicsParams() const {
+  OmniKinematicsParams p;
+  for (std::size_t i = 0; i < wheel_angles_deg.size(); ++i) {
+    p.wheels.push_back({wheel_angles_deg[i] * kPi / 180.0, wheel_distance[i], wheel_diameter[i], wheel_signs[i]});
   }
   return p;
 }

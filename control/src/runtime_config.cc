@@ -12,7 +12,6 @@ namespace omnitune::control {
 
 namespace {
 
-using internal::kPi;
 
 std::string Num(double x) { return FormatRuntimeDouble(x); }
 
@@ -63,13 +62,13 @@ bool ParsePaperAccelerationScale(const char* text, PaperAccelerationScale* scale
 }
 
 std::optional<Problem> RuntimeConfig::Check() const {
-  const std::size_t n = wheel_angles_deg.size();
+  const std::size_t n = robot.wheel_angles_deg.size();
   if (n < 3 || n > static_cast<std::size_t>(kMaxWheels)) {
     return Problem{"robot.wheel_angles_deg",
                    "found " + std::to_string(n) + " wheels, expected 3 to " + std::to_string(kMaxWheels)};
   }
   const std::pair<const char*, const std::vector<double>*> lists[] = {
-      {"robot.wheel_distance", &wheel_distance}, {"robot.wheel_diameter", &wheel_diameter}, {"robot.wheel_signs", &wheel_signs}};
+      {"robot.wheel_distance", &robot.wheel_distance}, {"robot.wheel_diameter", &robot.wheel_diameter}, {"robot.wheel_signs", &robot.wheel_signs}};
   for (const auto& [key, list] : lists) {
     if (list->size() != n) {
       return Problem{key, "found " + std::to_string(list->size()) + " values, expected one per wheel (" +
@@ -78,11 +77,11 @@ std::optional<Problem> RuntimeConfig::Check() const {
   }
   for (std::size_t i = 0; i < n; ++i) {
     const std::string idx = "[" + std::to_string(i) + "]";
-    if (auto p = Finite("robot.wheel_angles_deg" + idx, wheel_angles_deg[i])) return p;
-    if (auto p = Positive("robot.wheel_distance" + idx, wheel_distance[i])) return p;
-    if (auto p = Positive("robot.wheel_diameter" + idx, wheel_diameter[i])) return p;
-    if (wheel_signs[i] != 1.0 && wheel_signs[i] != -1.0) {
-      return Problem{"robot.wheel_signs" + idx, "found " + Num(wheel_signs[i]) + ", expected 1 or -1"};
+    if (auto p = Finite("robot.wheel_angles_deg" + idx, robot.wheel_angles_deg[i])) return p;
+    if (auto p = Positive("robot.wheel_distance" + idx, robot.wheel_distance[i])) return p;
+    if (auto p = Positive("robot.wheel_diameter" + idx, robot.wheel_diameter[i])) return p;
+    if (robot.wheel_signs[i] != 1.0 && robot.wheel_signs[i] != -1.0) {
+      return Problem{"robot.wheel_signs" + idx, "found " + Num(robot.wheel_signs[i]) + ", expected 1 or -1"};
     }
   }
   try {
@@ -132,16 +131,12 @@ void RuntimeConfig::Validate() const {
 }
 
 OmniKinematicsParams KinematicsParamsFrom(const RuntimeConfig& c) {
-  OmniKinematicsParams p;
-  constexpr double kDeg = kPi / 180.0;
-  const std::size_t n = c.wheel_angles_deg.size();
-  if (c.wheel_distance.size() != n || c.wheel_diameter.size() != n || c.wheel_signs.size() != n) {
+  const WheelLayout& r = c.robot;
+  const std::size_t n = r.size();
+  if (r.wheel_distance.size() != n || r.wheel_diameter.size() != n || r.wheel_signs.size() != n) {
     throw std::invalid_argument("robot: the wheel lists differ in length");
   }
-  for (std::size_t i = 0; i < n; ++i) {
-    p.wheels.push_back({c.wheel_angles_deg[i] * kDeg, c.wheel_distance[i], c.wheel_diameter[i], c.wheel_signs[i]});
-  }
-  return p;
+  return r.KinematicsParams();
 }
 
 WheelPiParams WheelPiParamsFrom(const RuntimeConfig& c) {

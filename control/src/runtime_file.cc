@@ -62,7 +62,7 @@ struct Scratch {
   double ff[3][2] = {};
 
   void From(const RuntimeConfig& c) {
-    num_wheels = static_cast<int>(c.wheel_angles_deg.size());
+    num_wheels = static_cast<int>(c.robot.wheel_angles_deg.size());
     const auto& specs = RuntimeSettingSpecs();
     for (std::size_t k = 0; k < specs.size(); ++k) setting_ints[k] = static_cast<int>(SettingValue(specs[k], c.settings));
     mode = static_cast<int>(c.feedforward);
@@ -141,10 +141,10 @@ std::vector<Field> Fields(RuntimeConfig& c, Scratch& s) {
   text("generator.source", &s.source, true);
   integer("robot.num_wheels", "num_wheels", Kind::kInt, &s.num_wheels, false, "number of wheels");
   f.back().header_only = true;
-  list("robot.wheel_angles_deg", "wheel_angles_deg", &c.wheel_angles_deg, true, "wheel mounting angles [deg]");
-  list("robot.wheel_distance", "wheel_distance", &c.wheel_distance, true, "centre to wheel [m]");
-  list("robot.wheel_diameter", "wheel_diameter", &c.wheel_diameter, true, "wheel diameter [m]");
-  list("robot.wheel_signs", "wheel_signs", &c.wheel_signs, true, "measured wheel-speed sign (+1 / -1)");
+  list("robot.wheel_angles_deg", "wheel_angles_deg", &c.robot.wheel_angles_deg, true, "wheel mounting angles [deg]");
+  list("robot.wheel_distance", "wheel_distance", &c.robot.wheel_distance, true, "centre to wheel [m]");
+  list("robot.wheel_diameter", "wheel_diameter", &c.robot.wheel_diameter, true, "wheel diameter [m]");
+  list("robot.wheel_signs", "wheel_signs", &c.robot.wheel_signs, true, "measured wheel-speed sign (+1 / -1)");
   dbl("wheel_pi.Kc", "wheel_pi_Kc", &c.Kc, true, "proportional gain [V/(rad/s)]");
   dbl("wheel_pi.Ti", "wheel_pi_Ti", &c.Ti, true, "integral time [s]");
   dbl("wheel_pi.period", "wheel_pi_period", &c.wheel_period, true, "loop period [s]");
@@ -1074,6 +1074,9 @@ RuntimeConfig RuntimeConfigFromTable(const ConfigTable& table, const std::string
     fail_at("feedforward.window_M", "found " + std::to_string(s.ms.size()) + " values, expected one per entry of "
             "feedforward.window_speeds (" + std::to_string(s.speeds.size()) + ")");
   }
+  const bool omni3 = c.robot.size() == 3 && std::equal(c.robot.wheel_angles_deg.begin(), c.robot.wheel_angles_deg.end(),
+                                                      std::begin(kOmni3AnglesDeg));
+  c.robot.kinematics = omni3 ? "omni3" : "omni";
   c.window_table.clear();
   for (std::size_t k = 0; k < s.speeds.size(); ++k) c.window_table.push_back({s.speeds[k], s.ms[k]});
   const auto& specs = RuntimeSettingSpecs();
@@ -1083,9 +1086,9 @@ RuntimeConfig RuntimeConfigFromTable(const ConfigTable& table, const std::string
   }
   c.feedforward = static_cast<FeedForwardMode>(s.mode);
   if (const auto p = c.Check()) fail_at(p->key, p->what);
-  if (at("robot.num_wheels") && s.num_wheels != static_cast<int>(c.wheel_angles_deg.size())) {
+  if (at("robot.num_wheels") && s.num_wheels != static_cast<int>(c.robot.wheel_angles_deg.size())) {
     fail_at("robot.num_wheels", "found " + std::to_string(s.num_wheels) + ", expected " +
-                                    std::to_string(c.wheel_angles_deg.size()) + " (the length of the wheel lists)");
+                                    std::to_string(c.robot.wheel_angles_deg.size()) + " (the length of the wheel lists)");
   }
   // The derived gains must be what the model gives (they are written for firmware convenience).
   Scratch expected;

@@ -333,9 +333,9 @@ struct Bag {
   std::vector<Record> messages;
 };
 
-Bag Open(const std::string& path) {
+Bag Open(std::vector<unsigned char> bytes, const std::string& path) {
   Bag bag;
-  bag.bytes = Slurp(path);
+  bag.bytes = std::move(bytes);
   const std::size_t size = bag.bytes.size();
   if (size < kMagicSize || std::memcmp(bag.bytes.data(), kMagic, kMagicSize) != 0) {
     Fail(path, "not a ROS bag version 2.0 (expected the first line '#ROSBAG V2.0')");
@@ -395,15 +395,19 @@ std::string Join(const std::vector<std::string>& v) {
 bool IsBagFile(const std::string& path) { return path.size() > 4 && path.compare(path.size() - 4, 4, ".bag") == 0; }
 
 std::vector<std::string> ListBagTopics(const std::string& path) {
-  const Bag bag = Open(path);
+  const Bag bag = Open(Slurp(path), path);
   std::set<std::string> topics;
   for (const auto& [id, c] : bag.connections) topics.insert(c.topic + " (" + c.type + ")");
   return {topics.begin(), topics.end()};
 }
 
 CsvTable ReadBag(const std::string& path, const BagOptions& options) {
+  return ReadBagBytes(Slurp(path), path, options);
+}
+
+CsvTable ReadBagBytes(std::vector<unsigned char> bytes, const std::string& path, const BagOptions& options) {
   const std::string where = options.where.empty() ? path : options.where;
-  const Bag bag = Open(path);
+  const Bag bag = Open(std::move(bytes), path);
   if (options.topic.empty() || options.fields.empty()) {
     std::set<std::string> all;
     for (const auto& [id, c] : bag.connections) all.insert(c.topic + " (" + c.type + ")");

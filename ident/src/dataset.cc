@@ -37,15 +37,6 @@ const char* ToString(ExperimentKind kind) noexcept {
   return "?";
 }
 
-control::OmniKinematicsParams RobotSpec::KinematicsParams() const {
-  control::OmniKinematicsParams p;
-  constexpr double kDeg = control::kPi / 180.0;
-  for (std::size_t i = 0; i < wheel_angles_deg.size(); ++i) {
-    p.wheels.push_back({wheel_angles_deg[i] * kDeg, wheel_distance[i], wheel_diameter[i],
-                        wheel_signs[i]});
-  }
-  return p;
-}
 
 namespace {
 
@@ -280,10 +271,10 @@ void ParseChannels(const std::string& path, const YAML::Node& node, const std::s
   if (channels.size() > kMaxChannels) too_many(channels.size(), " with the manifest's " + std::to_string(inherited));
 }
 
-RobotSpec ParseRobot(const std::string& path, const YAML::Node& node) {
+control::WheelLayout ParseRobot(const std::string& path, const YAML::Node& node) {
   CheckKeys(path, node, "robot",
             {"kinematics", "wheel_distance", "wheel_diameter", "wheel_signs", "wheel_angles"});
-  RobotSpec robot;
+  control::WheelLayout robot;
   if (node["kinematics"]) robot.kinematics = GetString(path, node["kinematics"], "robot.kinematics");
   std::size_t n = 3;
   if (robot.kinematics == "omni3") {

@@ -436,7 +436,7 @@ std::string ModelsJson(const IdentReport& report, const Dataset& dataset) {
   nlohmann::json doc;
   doc["format"] = "omnitune-models/1";
   if (dataset.robot) {
-    const RobotSpec& r = *dataset.robot;
+    const control::WheelLayout& r = *dataset.robot;
     nlohmann::json robot = {{"kinematics", r.kinematics},
                             {"wheel_distance", PerWheel(r.wheel_distance)},
                             {"wheel_diameter", PerWheel(r.wheel_diameter)},

@@ -428,13 +428,13 @@ class BulletPlant final : public Plant {
     wheels_.resize(n);
     const double axle_inertia = robot_.AxleInertia();
     for (std::size_t i = 0; i < n; ++i) {
-      const WheelGeometry& g = robot_.wheels[i];
+      const control::WheelLayout& g = robot_.wheels;
       Wheel& w = wheels_[i];
-      const double a = g.angle_deg * control::kPi / 180.0;
-      w.radius = g.diameter / 2.0;
+      const double a = g.wheel_angles_deg[i] * control::kPi / 180.0;
+      w.radius = g.wheel_diameter[i] / 2.0;
       const btVector3 radial(std::cos(a), std::sin(a), 0.0);
-      w.axis_R = g.sign * radial;
-      const btVector3 pivot_R = g.distance * radial + btVector3(0, 0, w.radius - h);
+      w.axis_R = g.wheel_signs[i] * radial;
+      const btVector3 pivot_R = g.wheel_distance[i] * radial + btVector3(0, 0, w.radius - h);
       // Wheel frame: local x along the measured-positive axle, local z up.
       const btVector3 x = w.axis_R, z(0, 0, 1), y = z.cross(x);
       btMatrix3x3 basis_R(x.x(), y.x(), z.x(), x.y(), y.y(), z.y(), x.z(), y.z(), z.z());
@@ -501,7 +501,7 @@ class BulletPlant final : public Plant {
     }
     const btVector3 v = chassis_->getLinearVelocity();
     const double speed = std::hypot(v.x(), v.y()) +
-                         std::fabs(chassis_->getAngularVelocity().z()) * robot_.wheels[0].distance;
+                         std::fabs(chassis_->getAngularVelocity().z()) * robot_.wheels.wheel_distance[0];
     world_->getSolverInfo().m_numIterations =
         speed < kRestSpeed ? std::max(robot_.solver_iterations, robot_.rest_solver_iterations)
                            : robot_.solver_iterations;

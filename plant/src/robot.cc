@@ -38,7 +38,7 @@ double RobotDescription::TotalMass() const noexcept {
 
 double RobotDescription::TotalYawInertia() const noexcept {
   double j = chassis_yaw_inertia;
-  for (const auto& w : wheels) j += wheel_mass * w.distance * w.distance;
+  for (const double l : wheels.wheel_distance) j += wheel_mass * l * l;
   return j;
 }
 
@@ -76,13 +76,7 @@ int RobotDescription::StepsPerSample() const noexcept {
   return static_cast<int>(std::lround(sample_period / physics_step));
 }
 
-control::OmniKinematicsParams RobotDescription::KinematicsParams() const {
-  control::OmniKinematicsParams p;
-  for (const auto& w : wheels) {
-    p.wheels.push_back({w.angle_deg * kPi / 180.0, w.distance, w.diameter, w.sign});
-  }
-  return p;
-}
+control::OmniKinematicsParams RobotDescription::KinematicsParams() const { return wheels.KinematicsParams(); }
 
 double RobotDescription::RelativePhysicsCost() const noexcept {
   const double steps = 0.002 / physics_step;
@@ -101,8 +95,8 @@ void CheckPhysicsWork(const RobotDescription& robot, double simulated, double li
 }
 
 bool RobotDescription::IsOmni3() const noexcept {
-  return wheels.size() == 3 && wheels[0].angle_deg == -60.0 && wheels[1].angle_deg == 60.0 &&
-         wheels[2].angle_deg == 180.0;
+  return wheels.size() == 3 && wheels.wheel_angles_deg[0] == -60.0 && wheels.wheel_angles_deg[1] == 60.0 &&
+         wheels.wheel_angles_deg[2] == 180.0;
 }
 
 void RobotDescription::Validate() const {
@@ -112,13 +106,13 @@ void RobotDescription::Validate() const {
   }
   for (std::size_t i = 0; i < wheels.size(); ++i) {
     const std::string w = "wheels[" + std::to_string(i) + "].";
-    Check(std::isfinite(wheels[i].angle_deg), w + "angle", wheels[i].angle_deg,
+    Check(std::isfinite(wheels.wheel_angles_deg[i]), w + "angle", wheels.wheel_angles_deg[i],
           "a finite angle [deg]");
-    Check(wheels[i].distance >= 0.01 && wheels[i].distance <= control::kMaxWheelDistance,
-          w + "distance", wheels[i].distance, "in [0.01, 10] m");
-    Check(wheels[i].diameter >= 0.005 && wheels[i].diameter <= control::kMaxWheelDiameter,
-          w + "diameter", wheels[i].diameter, "in [0.005, 2] m");
-    Check(wheels[i].sign == 1.0 || wheels[i].sign == -1.0, w + "sign", wheels[i].sign, "+1 or -1");
+    Check(wheels.wheel_distance[i] >= 0.01 && wheels.wheel_distance[i] <= control::kMaxWheelDistance,
+          w + "distance", wheels.wheel_distance[i], "in [0.01, 10] m");
+    Check(wheels.wheel_diameter[i] >= 0.005 && wheels.wheel_diameter[i] <= control::kMaxWheelDiameter,
+          w + "diameter", wheels.wheel_diameter[i], "in [0.005, 2] m");
+    Check(wheels.wheel_signs[i] == 1.0 || wheels.wheel_signs[i] == -1.0, w + "sign", wheels.wheel_signs[i], "+1 or -1");
   }
   // Lower bounds too: a mass of 1e-300 kg ran to exit 0 with a robot that never moved.
   Check(wheel_mass >= 1e-3 && wheel_mass <= 100, "wheels.mass", wheel_mass, "in [0.001, 100] kg");
@@ -327,8 +321,9 @@ RobotDescription ParseRobot(std::string_view text, const std::string& path) {
     if (signs[i] != 1.0 && signs[i] != -1.0)
       Fail(path, at("signs"), "wheels.signs" + idx,
            "found " + yaml::Describe(at("signs")) + ", expected +1 or -1");
-    d.wheels.push_back({a[i], dist[i], diam[i], signs[i]});
+    d.wheels.Add(a[i], dist[i], diam[i], signs[i]);
   }
+  d.wheels.kinematics = d.IsOmni3() ? "omni3" : "omni";
   d.wheel_mass = r.Positive(w, "wheels", "mass", "kg");
   d.wheel_inertia = r.Positive(w, "wheels", "inertia", "kg m^2");
 
@@ -424,12 +419,12 @@ RobotDescription ParseRobot(std::string_view text, const std::string& path) {
 std::string WriteRobotYaml(const RobotDescription& d) {
   std::ostringstream os;
   os.precision(17);
-  auto list = [&](auto get) {
+  auto list = [&](const std::vector<double>& values) {
     std::string s = "[";
-    for (std::size_t i = 0; i < d.wheels.size(); ++i) {
+    for (std::size_t i = 0; i < values.size(); ++i) {
       std::ostringstream v;
       v.precision(17);
-      v << get(d.wheels[i]);
+      v << values[i];
       s += (i ? ", " : "") + v.str();
     }
     return s + "]";
@@ -448,10 +443,10 @@ std::string WriteRobotYaml(const RobotDescription& d) {
     os << "name: \"" << quoted << "\"\n";
   }
   os << "wheels:\n  count: " << d.wheels.size() << "\n"
-     << "  angles: " << list([](const WheelGeometry& w) { return w.angle_deg; }) << "  # deg\n"
-     << "  distance: " << list([](const WheelGeometry& w) { return w.distance; }) << "  # m\n"
-     << "  diameter: " << list([](const WheelGeometry& w) { return w.diameter; }) << "  # m\n"
-     << "  signs: " << list([](const WheelGeometry& w) { return w.sign; }) << "\n"
+     << "  angles: " << list(d.wheels.wheel_angles_deg) << "  # deg\n"
+     << "  distance: " << list(d.wheels.wheel_distance) << "  # m\n"
+     << "  diameter: " << list(d.wheels.wheel_diameter) << "  # m\n"
+     << "  signs: " << list(d.wheels.wheel_signs) << "\n"
      << "  mass: " << d.wheel_mass << "  # kg\n  inertia: " << d.wheel_inertia << "  # kg m^2\n"
      << "chassis:\n  mass: " << d.chassis_mass << "  # kg\n  yaw_inertia: " << d.chassis_yaw_inertia
      << "  # kg m^2\n  tilt_inertia: " << d.chassis_tilt_inertia << "  # kg m^2\n  com_height: "
@@ -482,7 +477,7 @@ std::string WriteRobotYaml(const RobotDescription& d) {
 RobotDescription Default5dpoRobot() {
   RobotDescription d;
   d.name = "5dpo-msl";
-  for (double a : {-60.0, 60.0, 180.0}) d.wheels.push_back({a, 0.191367, 0.098566, -1.0});
+  for (double a : control::kOmni3AnglesDeg) d.wheels.Add(a, 0.191367, 0.098566, -1.0);
   d.wheel_mass = 0.4;
   d.wheel_inertia = 6.0e-4;
   d.chassis_mass = 25.0;

@@ -254,9 +254,9 @@ std::string FormatLog(const RobotDescription& robot, const ExperimentLog& log) {
       for (std::size_t i = 0; i < n; ++i) out += "," + Fixed(filt[static_cast<int>(i)], 4);
       for (std::size_t i = 0; i < n; ++i) out += "," + Fixed(w[static_cast<int>(i)], 4);
       for (std::size_t i = 0; i < n; ++i)
-        out += "," + Fixed(filt[static_cast<int>(i)] * robot.wheels[i].diameter / 2, 5);
+        out += "," + Fixed(filt[static_cast<int>(i)] * robot.wheels.wheel_diameter[i] / 2, 5);
       for (std::size_t i = 0; i < n; ++i)
-        out += "," + Fixed(w[static_cast<int>(i)] * robot.wheels[i].diameter / 2, 5);
+        out += "," + Fixed(w[static_cast<int>(i)] * robot.wheels.wheel_diameter[i] / 2, 5);
       for (double x : {bf.v, bf.vn, bf.w, b.v, b.vn, b.w}) out += "," + Fixed(x, 5);
       out += '\n';
     }
@@ -291,24 +291,23 @@ std::string Manifest(const RobotDescription& robot, const Plan& plan,
   m += "format: omnitune-dataset/1\n";
   m += "name: " + (plan.name.empty() ? std::string("simulated") : plan.name) + "\n";
   m += "robot:\n";
-  auto list = [&](auto get) {
+  auto list = [&](const std::vector<double>& v) {
     bool same = true;
-    for (std::size_t i = 1; i < n; ++i) same = same && get(robot.wheels[i]) == get(robot.wheels[0]);
-    if (same && n > 0 && get(robot.wheels[0]) != robot.wheels[0].sign)
-      return Num(get(robot.wheels[0]));
+    for (std::size_t i = 1; i < n; ++i) same = same && v[i] == v[0];
+    if (same && n > 0 && v[0] != robot.wheels.wheel_signs[0]) return Num(v[0]);
     std::string s = "[";
-    for (std::size_t i = 0; i < n; ++i) s += (i ? ", " : "") + Num(get(robot.wheels[i]));
+    for (std::size_t i = 0; i < n; ++i) s += (i ? ", " : "") + Num(v[i]);
     return s + "]";
   };
   if (robot.IsOmni3()) {
     m += "  kinematics: omni3\n";
   } else {
     m += "  kinematics: omni\n";
-    m += "  wheel_angles: " + list([](const WheelGeometry& w) { return w.angle_deg; }) + "\n";
+    m += "  wheel_angles: " + list(robot.wheels.wheel_angles_deg) + "\n";
   }
-  m += "  wheel_distance: " + list([](const WheelGeometry& w) { return w.distance; }) + "\n";
-  m += "  wheel_diameter: " + list([](const WheelGeometry& w) { return w.diameter; }) + "\n";
-  m += "  wheel_signs: " + list([](const WheelGeometry& w) { return w.sign; }) + "\n";
+  m += "  wheel_distance: " + list(robot.wheels.wheel_distance) + "\n";
+  m += "  wheel_diameter: " + list(robot.wheels.wheel_diameter) + "\n";
+  m += "  wheel_signs: " + list(robot.wheels.wheel_signs) + "\n";
   m += "channels:\n";
   for (std::size_t i = 1; i <= n; ++i)
     m += fmt::format("  V{0}: pwm{0} * vbatt / {1}\n", i, robot.pwm_max);

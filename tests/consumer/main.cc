@@ -48,10 +48,10 @@ int main() {
   // The runtime's own configuration: a ROS 2 parameter file written and loaded back by the
   // installed library, the controllers built through its one mapping.
   oc::RuntimeConfig rc;
-  rc.wheel_angles_deg = {-60.0, 60.0, 180.0};
-  rc.wheel_distance = {0.191367, 0.191367, 0.191367};
-  rc.wheel_diameter = {0.098566, 0.098566, 0.098566};
-  rc.wheel_signs = {-1.0, -1.0, -1.0};
+  rc.robot.wheel_angles_deg = {-60.0, 60.0, 180.0};
+  rc.robot.wheel_distance = {0.191367, 0.191367, 0.191367};
+  rc.robot.wheel_diameter = {0.098566, 0.098566, 0.098566};
+  rc.robot.wheel_signs = {-1.0, -1.0, -1.0};
   rc.Kc = 0.5480, rc.Ti = 0.2087, rc.V0 = 1.3030, rc.Vd = 0.5212, rc.wheel_L = 5e-05;
   rc.v = {1.0, 0.1212, 5.4176, 0.0745};
   rc.vn = {1.0, 0.1057, 4.7225, 0.0473};

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <fstream>
+#include <iterator>
 #include <regex>
 #include <stdexcept>
 #include <string>
@@ -15,10 +17,10 @@ namespace {
 
 RuntimeConfig PaperConfig() {
   RuntimeConfig c;
-  c.wheel_angles_deg = {-60.0, 60.0, 180.0};
-  c.wheel_distance = {0.191367, 0.191367, 0.191367};
-  c.wheel_diameter = {0.098566, 0.098566, 0.098566};
-  c.wheel_signs = {-1.0, -1.0, -1.0};
+  c.robot.wheel_angles_deg = {-60.0, 60.0, 180.0};
+  c.robot.wheel_distance = {0.191367, 0.191367, 0.191367};
+  c.robot.wheel_diameter = {0.098566, 0.098566, 0.098566};
+  c.robot.wheel_signs = {-1.0, -1.0, -1.0};
   c.wheel_K = 2.737442, c.wheel_tau = 0.208736, c.wheel_L = 5e-05, c.wheel_tau_cl = 0.139157;
   c.Kc = 0.5479568, c.Ti = 0.208736, c.V0 = 1.3030, c.Vd = 0.5212;
   c.v = {1.0, 0.1212, 5.4176, 0.0745};
@@ -41,7 +43,7 @@ RuntimeConfig Unusual() {
   c.settings.trajectory_dt = 0.02;
   c.settings.window_min = 4;
   c.settings.window_max = 40;
-  c.wheel_angles_deg = {-60.000000000000007, 60.1, 180.0};
+  c.robot.wheel_angles_deg = {-60.000000000000007, 60.1, 180.0};
   c.Kc = 1.0 / 3.0;
   c.v.K = 0.937;
   return c;
@@ -178,7 +180,7 @@ TEST(RuntimeFile, CheckNamesTheKey) {
   c.Vd = 2.0;
   EXPECT_EQ(c.Check()->key, "dead_zone.Vd");
   c = PaperConfig();
-  c.wheel_signs.pop_back();
+  c.robot.wheel_signs.pop_back();
   EXPECT_EQ(c.Check()->key, "robot.wheel_signs");
   EXPECT_THROW(c.Validate(), std::invalid_argument);
   EXPECT_THROW((void)WriteRuntimeRos2(c), std::invalid_argument);
@@ -272,4 +274,22 @@ TEST(RuntimeFile, LoadingAFileThatIsNotThereNamesIt) {
 }
 
 }  // namespace
+// The seeds of the runtime-file fuzz target load: the first byte picks the form, the rest is
+// what `omnitune export` wrote for the bundled dataset.
+TEST(RuntimeFile, FuzzSeedsLoad) {
+  const std::string corpus = std::string(OMNITUNE_SOURCE_DIR) + "/tests/fuzz/corpus/runtime/";
+  const RuntimeFileFormat formats[] = {RuntimeFileFormat::kAuto, RuntimeFileFormat::kYaml, RuntimeFileFormat::kJson,
+                                       RuntimeFileFormat::kHeader};
+  for (const char* name : {"ros2", "ros1", "json", "header"}) {
+    SCOPED_TRACE(name);
+    std::ifstream in(corpus + name, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ASSERT_GT(text.size(), 1u);
+    LoadOptions options;
+    options.format = formats[static_cast<unsigned char>(text[0]) % 4];
+    const RuntimeConfig c = ParseRuntimeConfig(text.substr(1), name, options);
+    EXPECT_EQ(c.robot.size(), 3u);
+  }
+}
+
 }  // namespace omnitune::control

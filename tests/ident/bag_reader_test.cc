@@ -242,5 +242,22 @@ TEST_F(BagReader, AManifestReadsABagLikeACsv) {
   }
 }
 
+// The seeds of the bag fuzz target are valid bags: its first byte picks the options (topic and
+// field), the rest is the bag, which the reader decodes in full.
+TEST(BagFuzzSeeds, AreValidBags) {
+  const fs::path corpus = fs::path(SourceDir()) / "tests/fuzz/corpus/bag";
+  const std::pair<const char*, ident::BagOptions> seeds[] = {
+      {"robot-state", {"/robot", {{"t", "@time"}, {"x", "wheels[1].speed"}}, "", {}}},
+      {"motors-array", {"/motors", {{"t", "@time"}, {"x", "data[0]"}}, "", {}}}};
+  for (const auto& [name, options] : seeds) {
+    SCOPED_TRACE(name);
+    const std::string text = ReadFile(corpus / name);
+    ASSERT_GT(text.size(), 1u);
+    const ident::CsvTable table =
+        ident::ReadBagBytes(std::vector<unsigned char>(text.begin() + 1, text.end()), name, options);
+    EXPECT_GE(table.rows(), 3u);
+  }
+}
+
 }  // namespace
 }  // namespace omnitune::testing

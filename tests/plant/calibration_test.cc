@@ -139,7 +139,7 @@ TEST(CalibrationPhysics, RollerFrictionMakesTheTranslationDeadZone) {
 // the paper's layout) rotation and translation have the same wheel time constant.
 TEST(CalibrationPhysics, YawInertiaVersusMassMakesTheTimeConstants) {
   RobotDescription robot = Default5dpoRobot();
-  const double l = robot.wheels[0].distance;
+  const double l = robot.wheels.wheel_distance[0];
   robot.chassis_yaw_inertia =
       2.0 * robot.TotalMass() * l * l - (robot.TotalYawInertia() - robot.chassis_yaw_inertia);
   const StepFigures v = WheelStep(robot, control::Axis::kV, 4.7, 2.8);

@@ -29,10 +29,10 @@ TEST(RobotDescription, DefaultFileIsTheBuiltInRobot) {
   const RobotDescription d = Default5dpoRobot();
   ASSERT_EQ(f.wheels.size(), 3u);
   for (std::size_t i = 0; i < 3; ++i) {
-    EXPECT_EQ(f.wheels[i].angle_deg, d.wheels[i].angle_deg);
-    EXPECT_EQ(f.wheels[i].distance, 0.191367);
-    EXPECT_EQ(f.wheels[i].diameter, 0.098566);
-    EXPECT_EQ(f.wheels[i].sign, -1.0);
+    EXPECT_EQ(f.wheels.wheel_angles_deg[i], d.wheels.wheel_angles_deg[i]);
+    EXPECT_EQ(f.wheels.wheel_distance[i], 0.191367);
+    EXPECT_EQ(f.wheels.wheel_diameter[i], 0.098566);
+    EXPECT_EQ(f.wheels.wheel_signs[i], -1.0);
   }
   EXPECT_EQ(f.name, d.name);
   EXPECT_EQ(f.wheel_mass, d.wheel_mass);
@@ -320,7 +320,7 @@ TEST(RobotDescriptionWriter, RoundTripsEveryKeyIncludingTheLoop) {
   EXPECT_EQ(e.motor.static_friction, d.motor.static_friction);
   EXPECT_EQ(e.roller_static_friction, d.roller_static_friction);
   EXPECT_EQ(e.wheels.size(), d.wheels.size());
-  EXPECT_EQ(e.wheels[1].angle_deg, d.wheels[1].angle_deg);
+  EXPECT_EQ(e.wheels.wheel_angles_deg[1], d.wheels.wheel_angles_deg[1]);
   EXPECT_EQ(WriteRobotYaml(e), WriteRobotYaml(d));
 }
 

@@ -61,7 +61,7 @@ class Fidelity : public ::testing::TestWithParam<control::BodyVelocity> {};
 TEST_P(Fidelity, CommandedWheelSpeedsGiveTheKinematicBodyVelocity) {
   const RobotDescription robot = Default5dpoRobot();
   const control::BodyVelocity cmd = GetParam();
-  const double l = robot.wheels[0].distance;
+  const double l = robot.wheels.wheel_distance[0];
   auto bullet = MakeBulletPlant(robot, 3);
   auto ideal = MakeIdealPlant(robot);
   const HeldRun b = HoldWheelSpeeds(*bullet, cmd);

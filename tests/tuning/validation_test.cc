@@ -86,7 +86,8 @@ TEST(Validation, RejectsMismatchedRobotAndBadSpeed) {
   plant::RobotDescription robot = plant::Default5dpoRobot();
   EXPECT_THROW((void)RunValidation(c, robot, {trajectory::ReferenceShape::kSquare, -1.0, 0, control::FeedForwardMode::kFull, {}}),
                std::invalid_argument);
-  robot.wheels.push_back(robot.wheels.front());
+  robot.wheels.Add(robot.wheels.wheel_angles_deg[0], robot.wheels.wheel_distance[0], robot.wheels.wheel_diameter[0],
+                   robot.wheels.wheel_signs[0]);
   EXPECT_THROW((void)RunValidation(c, robot, {trajectory::ReferenceShape::kSquare, 1.0, 0, control::FeedForwardMode::kFull, {}}),
                std::invalid_argument);
 }

@@ -400,10 +400,7 @@ void ValidateControllerConfig(const ControllerConfig& c) {
 
 control::RuntimeConfig RuntimeConfigFrom(const ControllerConfig& c) {
   control::RuntimeConfig r;
-  r.wheel_angles_deg = c.robot.wheel_angles_deg;
-  r.wheel_distance = c.robot.wheel_distance;
-  r.wheel_diameter = c.robot.wheel_diameter;
-  r.wheel_signs = c.robot.wheel_signs;
+  r.robot = c.robot;
   r.wheel_K = c.wheel_pi.K;
   r.wheel_tau = c.wheel_pi.tau;
   r.wheel_L = c.wheel_pi.L;

@@ -118,7 +118,7 @@ std::vector<double> PerWheel(const std::string& path, const json& node, const st
 
 namespace {
 
-ident::RobotSpec ReadRobotJson(const std::string& path, const nlohmann::json& node, const std::string& key) {
+control::WheelLayout ReadRobotJson(const std::string& path, const nlohmann::json& node, const std::string& key) {
   if (!node.is_object()) Fail(path, key, "found " + std::string(node.type_name()) + ", expected an object");
   for (const auto& [k, v] : node.items()) {
     (void)v;
@@ -128,7 +128,7 @@ ident::RobotSpec ReadRobotJson(const std::string& path, const nlohmann::json& no
            "unknown key, expected kinematics, wheel_distance, wheel_diameter, wheel_signs or wheel_angles");
     }
   }
-  ident::RobotSpec r;
+  control::WheelLayout r;
   if (node.contains("kinematics")) {
     if (!node["kinematics"].is_string()) Fail(path, key + ".kinematics", "found " + common::Describe(node["kinematics"]) + ", expected omni3 or omni");
     r.kinematics = node["kinematics"].get<std::string>();

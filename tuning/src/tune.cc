@@ -207,7 +207,7 @@ void TuneOptions::Validate() const {
   }
 }
 
-TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& deadzone, const ident::RobotSpec& robot,
+TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& deadzone, const control::WheelLayout& robot,
                 const TuneOptions& options) {
   options.Validate();
   models.wheel.Validate("model.wheel");

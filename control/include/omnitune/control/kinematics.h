@@ -19,6 +19,7 @@
 #include <Eigen/Core>
 
 #include "omnitune/control/axis.h"
+#include <string>
 #include <vector>
 
 namespace omnitune::control {
@@ -63,6 +64,30 @@ struct OmniKinematicsParams {
   /// Throws std::invalid_argument naming the wheel and field at fault.
   void Validate() const;
 };
+
+/// A robot's wheel layout as its documents give it, angles in degrees: the one type of the
+/// dataset's `robot:` section, the models and controller documents' `robot` block, the runtime
+/// file's `robot.*` keys and the robot description's `wheels:` section. Entry i of every list
+/// is wheel i.
+struct WheelLayout {
+  /// "omni3": the paper's three wheels at -60, 60 and 180 deg (kOmni3AnglesDeg); "omni": N omni
+  /// wheels at the angles given.
+  std::string kinematics = "omni3";
+  std::vector<double> wheel_angles_deg;  ///< mounting angles alpha [deg]
+  std::vector<double> wheel_distance;    ///< l [m]
+  std::vector<double> wheel_diameter;    ///< D [m]
+  std::vector<double> wheel_signs;       ///< +1 / -1
+
+  [[nodiscard]] std::size_t size() const noexcept { return wheel_angles_deg.size(); }
+  /// Appends a wheel to every list.
+  void Add(double angle_deg, double distance, double diameter, double sign);
+  /// The kinematics parameters (degrees to radians, alpha * pi / 180). The lists must have one
+  /// entry per wheel each.
+  [[nodiscard]] OmniKinematicsParams KinematicsParams() const;
+};
+
+/// The mounting angles [deg] of kinematics "omni3".
+inline constexpr double kOmni3AnglesDeg[3] = {-60.0, 60.0, 180.0};
 
 /// Forward and inverse omni kinematics. Construction allocates; the conversions never do.
 class OmniKinematics {

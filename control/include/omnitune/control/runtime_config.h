@@ -49,11 +49,8 @@ struct RuntimeWindowEntry {
 
 /// The whole runtime file as a plain aggregate.
 struct RuntimeConfig {
-  // robot
-  std::vector<double> wheel_angles_deg;  ///< mounting angles alpha [deg]
-  std::vector<double> wheel_distance;    ///< l [m]
-  std::vector<double> wheel_diameter;    ///< D [m]
-  std::vector<double> wheel_signs;       ///< +1 / -1
+  /// The wheel layout (the runtime file's robot.* keys; `kinematics` is not written there).
+  WheelLayout robot;
   // wheel_pi (K, tau, L, tau_cl: the identified model and the design target, informational)
   double wheel_K = 0.0, wheel_tau = 0.0, wheel_L = 0.0, wheel_tau_cl = 0.0;
   double Kc = 0.0;         ///< [V/(rad/s)], > 0

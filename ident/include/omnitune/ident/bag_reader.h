@@ -44,6 +44,9 @@ struct BagOptions {
 /// truncated or malformed bag, compressed chunks.
 [[nodiscard]] CsvTable ReadBag(const std::string& path, const BagOptions& options);
 
+/// The same on a bag held in memory; `path` names it in messages (the fuzz target's entry).
+[[nodiscard]] CsvTable ReadBagBytes(std::vector<unsigned char> bytes, const std::string& path, const BagOptions& options);
+
 /// Topics of a bag with their message types ("/motors (omnitune_sim/Motors)").
 [[nodiscard]] std::vector<std::string> ListBagTopics(const std::string& path);
 

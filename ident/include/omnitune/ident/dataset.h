@@ -31,19 +31,6 @@ enum class ExperimentKind {
 
 [[nodiscard]] const char* ToString(ExperimentKind kind) noexcept;
 
-/// The robot section of a manifest.
-struct RobotSpec {
-  /// "omni3" (paper layout, angles -60/60/180 deg) or "omni" (angles given).
-  std::string kinematics = "omni3";
-  /// Wheel geometry, one entry per wheel, already expanded from scalars.
-  std::vector<double> wheel_angles_deg;
-  std::vector<double> wheel_distance;  ///< l [m]
-  std::vector<double> wheel_diameter;  ///< D [m]
-  std::vector<double> wheel_signs;     ///< +1 / -1
-
-  [[nodiscard]] control::OmniKinematicsParams KinematicsParams() const;
-};
-
 /// A derived channel: `name: expression`, with the manifest location for messages.
 struct ChannelDef {
   std::string name;
@@ -114,7 +101,7 @@ struct ExperimentSpec {
 struct Dataset {
   std::string path;  ///< the manifest file
   std::string name;
-  std::optional<RobotSpec> robot;
+  std::optional<control::WheelLayout> robot;
   std::vector<ExperimentSpec> experiments;
 };
 

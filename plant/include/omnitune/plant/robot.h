@@ -24,14 +24,6 @@
 
 namespace omnitune::plant {
 
-/// Geometry of one wheel.
-struct WheelGeometry {
-  double angle_deg = 0.0;  ///< mounting angle alpha [deg] from the robot X axis
-  double distance = 0.0;   ///< l [m] from the robot centre to the wheel contact, > 0
-  double diameter = 0.0;   ///< D [m], > 0
-  double sign = 1.0;       ///< direction sign s of the measured wheel speed, +1 or -1
-};
-
 /// DC motor, motor side (before the gearbox).
 struct MotorParams {
   double resistance = 0.0;         ///< R [ohm], > 0 (winding, driver and wiring)
@@ -65,7 +57,8 @@ struct RobotDescription {
   std::string path;  ///< the file it was read from (for messages), empty if built in code
   std::string name;
 
-  std::vector<WheelGeometry> wheels;
+  /// The wheel layout (kinematics "omni" unless the angles are the paper's).
+  control::WheelLayout wheels;
   double wheel_mass = 0.0;     ///< [kg] per wheel, > 0
   double wheel_inertia = 0.0;  ///< [kg m^2] of one wheel about its axle, > 0
 

@@ -104,7 +104,7 @@ struct MarginsConfig {
 };
 
 struct ControllerConfig {
-  ident::RobotSpec robot;
+  control::WheelLayout robot;
   WheelPiConfig wheel_pi;
   DeadZoneConfig dead_zone;
   /// False for a wheel-only controller (tuned from wheel models alone): `pose`, `feedforward`

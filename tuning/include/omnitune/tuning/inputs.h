@@ -47,7 +47,7 @@ struct ModelsInput {
   double wheel_sample_period = 0.0;
   std::optional<ParameterSpread> wheel_spread;  ///< statistics.wheel.all (else the envelope of v, vn, w)
   std::array<std::optional<ParameterSpread>, 3> body_spread;  ///< statistics.body.{v, vn, w}
-  std::optional<ident::RobotSpec> robot;      ///< top-level "robot" object, when present
+  std::optional<control::WheelLayout> robot;      ///< top-level "robot" object, when present
   /// Boxes of the wheel loop's uncertainty region: `uncertainty.wheel` when present, else one
   /// box from wheel_spread (files written before the regions existed).
   std::vector<RegionBox> wheel_region;

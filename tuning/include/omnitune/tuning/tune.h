@@ -76,6 +76,6 @@ struct TuneResult {
 /// Tunes every loop. Throws std::invalid_argument for invalid options or models; an infeasible
 /// request or failed margins are reported in the result.
 [[nodiscard]] TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& deadzone,
-                              const ident::RobotSpec& robot, const TuneOptions& options = {});
+                              const control::WheelLayout& robot, const TuneOptions& options = {});
 
 }  // namespace omnitune::tuning
