@@ -59,6 +59,7 @@ if(NOT OMNITUNE_CONTROL_ONLY)
   include(OmnituneBullet)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)  # plots (cairo driver: pngcairo, svg)
+  pkg_check_modules(RE2 REQUIRED IMPORTED_TARGET re2)  # from_filename patterns: linear-time matching
 
   add_subdirectory(common)
   add_subdirectory(ident)

@@ -30,17 +30,9 @@ ExportStepResult RunExportStep(const tuning::ControllerConfig& c, const ExportSt
   w.header_prefix = o.prefix;
   ExportStepResult out;
   out.written = true;
-  if (o.format == "ros2") {
-    out.text = tuning::ExportRos2(c, w);
-  } else if (o.format == "ros1") {
-    out.text = tuning::ExportRos1(c, w);
-  } else if (o.format == "header") {
-    out.text = tuning::ExportHeader(c, w);
-  } else if (o.format == "json") {
-    out.text = tuning::ExportJson(c, w);
-  } else {
-    throw std::invalid_argument("--format: found '" + o.format + "', expected ros2, ros1, header or json");
-  }
+  const tuning::ExportFormat* format = tuning::FindExportFormat(o.format);
+  if (!format) throw std::invalid_argument("--format: found '" + o.format + "', expected " + tuning::ExportFormatChoices());
+  out.text = format->write(c, w);
   return out;
 }
 
@@ -52,8 +44,13 @@ void RegisterExport(CLI::App& app, Registry& reg) {
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("--controller", o->controller, "Controller configuration (omnitune-controller/1 YAML)")->required();
-  sub->add_option("--format", o->format, "Output format: ros2 (parameter file), ros1 (rosparam YAML), header (C/C++), json")
-      ->required()->check(CLI::IsMember({"ros2", "ros1", "header", "json"}));
+  std::string help = "Output format:";
+  std::vector<std::string> names;
+  for (const tuning::ExportFormat& f : tuning::ExportFormats()) {
+    help += std::string(names.empty() ? " " : ", ") + f.name + " (" + f.description + ")";
+    names.push_back(f.name);
+  }
+  sub->add_option("--format", o->format, help)->required()->check(CLI::IsMember(names));
   sub->add_option("-o,--output", o->output, "Output file (stdout if omitted)");
   sub->add_option("--node", o->node, "ROS 2 node name: name, /ns/name or /**")->capture_default_str();
   auto* ns = sub->add_option("--namespace", o->ns, "ROS 1 parameter namespace (default: the --node name; \"\" for none)");

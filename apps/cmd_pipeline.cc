@@ -19,6 +19,7 @@
 #include "steps.h"
 #include "omnitune/common/input_check.h"
 #include "omnitune/ident/dataset.h"
+#include "omnitune/tuning/export.h"
 
 namespace omnitune::app {
 
@@ -476,11 +477,9 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
         });
       }
       if (code == kExitOk) {
-        const std::pair<const char*, const char*> exports[] = {{"ros2", "omni_controller.ros2.yaml"},
-                                                               {"ros1", "omni_controller.ros1.yaml"},
-                                                               {"header", "omni_controller.h"},
-                                                               {"json", "omni_controller.json"}};
-        for (const auto& [format, file] : exports) {
+        for (const tuning::ExportFormat& f : tuning::ExportFormats()) {
+          const char* format = f.name;
+          const char* file = f.pipeline_file;
           if (code != kExitOk) break;
           code = step("export " + std::string(format), [&, format = format, file = file] {
             ExportStepOptions e;

@@ -24,7 +24,7 @@ void AddRunOptions(CLI::App* sub, RunOptions& o, bool with_files) {
     sub->add_option("--controller", o.controller, "Controller configuration (omnitune-controller/1 YAML)")->required();
     sub->add_option("--robot", o.robot, "Robot description (omnitune-robot/1 YAML; default: the built-in 5DPO robot)");
   }
-  sub->add_option("--trajectory", o.trajectories, "Reference trajectories: square, square-th, eight")
+  sub->add_option("--trajectory", o.trajectories, "Reference trajectories: " + trajectory::ReferenceShapeChoices())
       ->delimiter(',')->capture_default_str();
   sub->add_option("--speeds", o.speeds, "Nominal speeds [m/s]")->delimiter(',')->capture_default_str();
   sub->add_option("--plant", o.plant, "Simulated plant")->check(CLI::IsMember({"bullet", "ideal"}))->capture_default_str();

@@ -12,7 +12,7 @@
 
 namespace omnitune::app {
 
-/// Exit codes of INTERFACES.md.
+/// Exit codes of the interface contract (README, docs/interfaces.md).
 enum ExitCode : int {
   kExitOk = 0,          ///< done
   kExitRejected = 1,    ///< ran, but the result fails its own acceptance

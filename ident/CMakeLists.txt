@@ -10,7 +10,7 @@ target_include_directories(omnitune_ident PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRE
                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(omnitune_ident
   PUBLIC omnitune::control
-  PRIVATE omnitune::common yaml-cpp muparser::muparser nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
+  PRIVATE omnitune::common yaml-cpp muparser::muparser nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen PkgConfig::RE2)
 omnitune_set_warnings(omnitune_ident)
 # The readers below have their own file-local Fail / Where helpers.
 omnitune_unity_build(omnitune_ident ALONE src/csv.cc src/bag_reader.cc src/bag_manifest.cc)

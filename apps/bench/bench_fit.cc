@@ -52,7 +52,7 @@ void TimeFits(benchmark::State& state, const StepFitData& d, const omnitune::ide
   }
 }
 
-// One step segment of N samples (INTERFACES.md): K, tau, L, y0 with outlier handling and the
+// One step segment of N samples: K, tau, L, y0 with outlier handling and the
 // covariance, late-read glitches (the wheel-motor case).
 void BM_FitStep(benchmark::State& state) {
   const StepFitData d = Segment(static_cast<std::size_t>(state.range(0)), false);

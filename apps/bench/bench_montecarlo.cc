@@ -15,7 +15,7 @@
 namespace omnitune {
 namespace {
 
-// The controller of INTERFACES.md's example (the paper's gains).
+// The controller of the interface contract's example (the paper's gains).
 tuning::ControllerConfig PaperController() {
   const auto path = std::filesystem::temp_directory_path() / "omnitune_bench_mc_controller.yaml";
   {

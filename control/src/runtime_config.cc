@@ -147,9 +147,7 @@ WheelPiParams WheelPiParamsFrom(const RuntimeConfig& c) {
   p.v_max = c.v_max;
   p.dead_zone.V0 = c.V0;
   p.dead_zone.Vd = c.Vd;
-  p.anti_windup = c.settings.anti_windup;
-  p.back_calculation_gain = c.settings.back_calculation_gain;
-  p.reset_on_zero_reference = c.settings.reset_on_zero_reference;
+  ApplyRuntimeSettings(c.settings, &p, nullptr);
   p.Validate();
   return p;
 }
@@ -162,10 +160,7 @@ PoseControllerParams PoseParamsFrom(const RuntimeConfig& c, int window, FeedForw
   p.w = {c.w.K, c.w.tau, c.w.Kc, c.w.Td};
   p.feedforward = mode;
   p.window = window;
-  p.paper_acceleration_scale = c.settings.paper_acceleration_scale;
-  p.derivative_filter_tau = c.settings.derivative_filter_tau;
-  p.frame_rotation_term = c.settings.frame_rotation_term;
-  p.feedforward_lead = c.settings.feedforward_lead;
+  ApplyRuntimeSettings(c.settings, nullptr, &p);
   p.kinematics = KinematicsParamsFrom(c);
   p.Validate();
   return p;

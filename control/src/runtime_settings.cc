@@ -57,22 +57,28 @@ std::vector<SettingSpec> MakeSpecs() {
     s.get_enum = [](const S& x) { return static_cast<int>(x.anti_windup); };
     s.set_enum = [](S& x, int v) { x.anti_windup = static_cast<AntiWindup>(v); };
     s.spellings = Spell({AntiWindup::kConditional, AntiWindup::kBackCalculation});
+    s.to_wheel_pi = [](const S& x, WheelPiParams& p) { p.anti_windup = x.anti_windup; };
     specs.push_back(std::move(s));
   }
   specs.push_back(Real("back_calculation_gain", "wheel_pi.back_calculation_gain", "wheel_pi_back_calculation_gain",
                        A::kWheelPi, &S::back_calculation_gain, 0.0, false, 1e3, "a gain in [0, 1000]",
                        "back-calculation gain Kb [1/s] (0: 1/Ti)"));
+  specs.back().to_wheel_pi = [](const S& x, WheelPiParams& p) { p.back_calculation_gain = x.back_calculation_gain; };
   specs.push_back(Flag("reset_on_zero_reference", "wheel_pi.reset_on_zero_reference", "wheel_pi_reset_on_zero_reference",
                        A::kWheelPi, &S::reset_on_zero_reference,
                        "clear the integrator when the reference is 0 (1 yes, 0 no)"));
+  specs.back().to_wheel_pi = [](const S& x, WheelPiParams& p) { p.reset_on_zero_reference = x.reset_on_zero_reference; };
   specs.push_back(Real("derivative_filter_tau", "pose.derivative_filter_tau", "pose_derivative_filter_tau", A::kPose,
                        &S::derivative_filter_tau, 0.0, false, 10.0, "a time constant in [0, 10] s",
                        "PD derivative filter time constant [s] (0: raw difference)"));
+  specs.back().to_pose = [](const S& x, PoseControllerParams& p) { p.derivative_filter_tau = x.derivative_filter_tau; };
   specs.push_back(Real("feedforward_lead", "feedforward.lead", "feedforward_lead", A::kFeedforward,
                        &S::feedforward_lead, 0.0, false, 1.0, "a lead in [0, 1] s",
                        "feed-forward lead [s]: the window starts this far ahead (0: none)"));
+  specs.back().to_pose = [](const S& x, PoseControllerParams& p) { p.feedforward_lead = x.feedforward_lead; };
   specs.push_back(Flag("frame_rotation_term", "pose.frame_rotation_term", "pose_frame_rotation_term", A::kPose,
                        &S::frame_rotation_term, "full feed-forward: turning-frame term (1 yes, 0 no)"));
+  specs.back().to_pose = [](const S& x, PoseControllerParams& p) { p.frame_rotation_term = x.frame_rotation_term; };
   {
     SettingSpec s;
     s.name = "paper_acceleration_scale", s.runtime_key = "pose.paper_acceleration_scale";
@@ -81,6 +87,7 @@ std::vector<SettingSpec> MakeSpecs() {
     s.get_enum = [](const S& x) { return static_cast<int>(x.paper_acceleration_scale); };
     s.set_enum = [](S& x, int v) { x.paper_acceleration_scale = static_cast<PaperAccelerationScale>(v); };
     s.spellings = Spell({PaperAccelerationScale::kTimeScaleSquaredOver25, PaperAccelerationScale::kTimeScale});
+    s.to_pose = [](const S& x, PoseControllerParams& p) { p.paper_acceleration_scale = x.paper_acceleration_scale; };
     specs.push_back(std::move(s));
   }
   specs.push_back(Real("trajectory_dt", "trajectory.dt", "trajectory_dt", A::kTrajectory, &S::trajectory_dt, 1e-4, false,
@@ -97,6 +104,13 @@ std::vector<SettingSpec> MakeSpecs() {
 const std::vector<SettingSpec>& RuntimeSettingSpecs() {
   static const std::vector<SettingSpec> specs = MakeSpecs();
   return specs;
+}
+
+void ApplyRuntimeSettings(const RuntimeSettings& settings, WheelPiParams* wheel_pi, PoseControllerParams* pose) {
+  for (const SettingSpec& spec : RuntimeSettingSpecs()) {
+    if (wheel_pi && spec.to_wheel_pi) spec.to_wheel_pi(settings, *wheel_pi);
+    if (pose && spec.to_pose) spec.to_pose(settings, *pose);
+  }
 }
 
 double SettingValue(const SettingSpec& spec, const RuntimeSettings& settings) {

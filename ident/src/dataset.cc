@@ -14,7 +14,8 @@
 #include <map>
 #include <memory>
 #include <muParser.h>
-#include <regex>
+#include <memory>
+#include <re2/re2.h>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -143,22 +144,23 @@ void ParseRead(const std::string& path, const YAML::Node& node, const std::strin
   }
 }
 
-// A `from_filename` pattern: ECMAScript syntax, matched in time polynomial in the file name's
-// length (libstdc++'s breadth-first executor, which refuses back-references). The default
-// backtracking ran `(a*)*b` on a 60-character file name for over a minute, and compiling recurses
-// once per term: a pattern of 40,000 characters overflowed the stack. A pattern is at most as
-// long as a file name.
+// A `from_filename` pattern: RE2 syntax (Perl-like, without look-around or back-references),
+// compiled with a bounded memory budget and matched in time linear in the file name's length,
+// leftmost-longest. A pattern is at most as long as a file name.
 constexpr std::size_t kMaxPatternBytes = 255;
 
-std::regex FileNamePattern(const std::string& pattern) {
-#if defined(__GLIBCXX__)
-  return std::regex(pattern, std::regex::ECMAScript | std::regex_constants::__polynomial);
-#else
-#error "from_filename patterns need libstdc++'s polynomial regex matcher (std::regex_constants::__polynomial)"
-#endif
+// The compiled pattern; throws std::invalid_argument with RE2's reason when it does not compile.
+std::unique_ptr<re2::RE2> FileNamePattern(const std::string& pattern) {
+  re2::RE2::Options options;
+  options.set_longest_match(true);
+  options.set_log_errors(false);
+  options.set_max_mem(std::int64_t{8} << 20);
+  auto re = std::make_unique<re2::RE2>(pattern, options);
+  if (!re->ok()) throw std::invalid_argument(re->error());
+  return re;
 }
 
-// What the polynomial matcher cannot honour or would make slow, refused with the reason (empty:
+// What leftmost-longest matching cannot honour or would make slow, refused with the reason (empty:
 // none). It follows every alternative at once and keeps the longest match, so a lazy quantifier
 // (`*?`) would silently act greedy; and its work grows with the automaton, which counted
 // repetitions multiply (`(a{0,150}){0,300}`: 45,000 states, 10^9 steps per file name).
@@ -181,7 +183,7 @@ std::string UnsupportedInPattern(const std::string& p) {
     }
     const bool quantifier = c == '*' || c == '+' || c == '?' || c == '}';
     if (quantifier && i + 1 < p.size() && p[i + 1] == '?' && !(c == '?' && i > 0 && p[i - 1] == '(')) {
-      return "a lazy quantifier ('" + p.substr(i, 2) + "'), which matching in polynomial time cannot honour "
+      return "a lazy quantifier ('" + p.substr(i, 2) + "'), which leftmost-longest matching cannot honour "
              "(it takes the longest match); expected a greedy pattern such as '([0-9.]+)'";
     }
     if (c == '{') {
@@ -246,15 +248,16 @@ void ParseChannels(const std::string& path, const YAML::Node& node, const std::s
         Fail(path, kv.second["from_filename"], key + ".from_filename",
              "pattern '" + common::Excerpt(def.from_filename) + "' has " + why);
       }
+      std::unique_ptr<re2::RE2> re;
       try {
-        const std::regex re = FileNamePattern(def.from_filename);
-        if (re.mark_count() < 1) {
-          Fail(path, kv.second["from_filename"], key + ".from_filename",
-               "pattern '" + common::Excerpt(def.from_filename) + "' has no group, expected one (...) around the number");
-        }
-      } catch (const std::regex_error& e) {
+        re = FileNamePattern(def.from_filename);
+      } catch (const std::invalid_argument& e) {
         Fail(path, kv.second["from_filename"], key + ".from_filename",
              "pattern '" + common::Excerpt(def.from_filename) + "' is not a valid regular expression (" + e.what() + ")");
+      }
+      if (re->NumberOfCapturingGroups() < 1) {
+        Fail(path, kv.second["from_filename"], key + ".from_filename",
+             "pattern '" + common::Excerpt(def.from_filename) + "' has no group, expected one (...) around the number");
       }
     } else {
       Fail(path, kv.second, key,
@@ -897,14 +900,14 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
   for (ChannelDef& def : defs) {
     if (def.from_filename.empty()) continue;
     const std::string file_name = std::filesystem::path(x.path).filename().string();
-    std::smatch m;
-    const std::regex re = FileNamePattern(def.from_filename);
+    const std::unique_ptr<re2::RE2> re = FileNamePattern(def.from_filename);  // checked when the manifest was read
     const std::string key = "channels." + def.name + ".from_filename";
-    if (!std::regex_search(file_name, m, re)) {
+    re2::StringPiece group;
+    if (!re2::RE2::PartialMatch(file_name, *re, &group)) {
       throw std::invalid_argument(def.where + ": " + key + ": pattern '" + common::Excerpt(def.from_filename) +
                                   "' does not match the file name '" + common::Excerpt(file_name) + "' of " + prefix);
     }
-    std::string text = m[1].str();
+    std::string text(group.data(), group.size());
     // `batt-([0-9.]+)` on `batt-12.3.csv` also takes the dot of the extension: dropped.
     while (!text.empty() && text.back() == '.') text.pop_back();
     double value = 0.0;

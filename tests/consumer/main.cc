@@ -1,5 +1,5 @@
-// A robot runtime linking only omnitune::control: kinematics, the wheel PI and the pose
-// controller through the installed package.
+// A robot runtime linking only omnitune::control and omnitune::trajectory: kinematics, the wheel
+// PI, the pose controller and a reference shape through the installed package.
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -9,6 +9,7 @@
 #include "omnitune/control/pose_controller.h"
 #include "omnitune/control/runtime_file.h"
 #include "omnitune/control/wheel_pi.h"
+#include "omnitune/trajectory/reference.h"
 
 int main() {
   namespace oc = omnitune::control;
@@ -75,5 +76,9 @@ int main() {
   } catch (const std::invalid_argument& e) {
     std::printf("bad file: %s\n", e.what());
   }
+  const auto square = omnitune::trajectory::GenerateReferenceTrajectory(
+      omnitune::trajectory::ParseReferenceShape("square"));
+  std::printf("square: %zu poses, last at (%.3f, %.3f)\n", square.size(), square.back().x, square.back().y);
+  if (square.size() < 100 || std::abs(square.back().x) > 1e-9 || std::abs(square.back().y) > 1e-9) return 1;
   return 0;
 }

@@ -564,10 +564,11 @@ TEST(ParseManifest, ChannelAndExperimentCountsAreBounded) {
                         "evaluates the 1000 manifest-wide channels), expected at most 1000000"));
 }
 
-// `from_filename: '(a*)*b'` on a 60-character file name ran for more than a minute (the default
-// backtracking matcher), and a pattern nested 20,000 deep crashed the regex compiler (stack). The
-// pattern is matched in polynomial time and is at most as long as a file name; a
-// back-reference, which polynomial matching cannot do, is refused where it is written.
+// `from_filename: '(a*)*b'` on a 60-character file name ran for more than a minute with a
+// backtracking matcher, a pattern nested 20,000 deep crashed a recursive compiler, and nested
+// lookaheads grew as n^depth. The pattern is RE2's (linear time, bounded memory) and at most as
+// long as a file name; what RE2 cannot do (back-references, look-around) is refused where it is
+// written.
 TEST(ParseManifest, FileNamePatternsCannotHangOrCrash) {
   ManifestOptions lax;
   lax.check_files = false;
@@ -586,7 +587,9 @@ TEST(ParseManifest, FileNamePatternsCannotHangOrCrash) {
               HasSubstr("of 40001 bytes, expected at most 255 (the longest file name)"));
   EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(manifest("(a)\\1"), "m.yaml", lax); }),
               HasSubstr("channels.run.from_filename: pattern '(a)\\1' is not a valid regular expression"));
-  // What polynomial matching cannot honour (a lazy quantifier would act greedy) or would make slow
+  EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(manifest("(?=(?=(?=(?=(?=a*)a*)a*)a*)a*)([0-9]+)"), "m.yaml", lax); }),
+              HasSubstr("is not a valid regular expression"));
+  // What leftmost-longest matching cannot honour (a lazy quantifier would act greedy) or would make slow
   // (counted repetitions multiply the automaton) is refused with the reason.
   EXPECT_THAT(ErrorOf([&] { (void)ParseManifest(manifest("v([0-9]+?)_"), "m.yaml", lax); }),
               HasSubstr("pattern 'v([0-9]+?)_' has a lazy quantifier ('+?')"));

@@ -1,5 +1,5 @@
 #pragma once
-// Hand-written ident / deadzone outputs (INTERFACES.md formats) with the paper's numbers:
+// Hand-written ident / deadzone outputs (the formats of docs/ident.md and docs/deadzone.md) with the paper's numbers:
 // wheel model = Table 1 mean (NOTES.md), spread = Table 1 min/max; body medians and spread =
 // Table 3 (the extracted text lacks tau's minimum for w: 0.0500 here is illustrative);
 // V0 / Vd = 0.8 x min(Table 2 medians) and 0.6 reduction.
@@ -8,7 +8,7 @@
 
 namespace omnitune::testing {
 
-// The controller of INTERFACES.md's example: the paper's Table 1-3 models, eq. 5-8 gains and the
+// The controller of the interface contract's example: the paper's Table 1-3 models, eq. 5-8 gains and the
 // Table 2 compensation, as rounded there.
 inline const char* kPaperControllerYaml = R"(format: omnitune-controller/1
 robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}

@@ -9,66 +9,6 @@
 
 namespace omnitune::trajectory {
 
-namespace {
-
-using control::kPi;
-constexpr double kDeg = kPi / 180.0;
-
-// A path parametrised by arc length s in [0, length].
-struct Path {
-  double length = 0.0;
-  std::function<control::Pose(double)> at;
-};
-
-Path SquarePath(bool varying_heading) {
-  // Corner headings of the varying-heading square: 0, -30, 0, +30, 0 degrees.
-  const double corner_heading[5] = {0.0, -30.0 * kDeg, 0.0, 30.0 * kDeg, 0.0};
-  const double cx[5] = {0.0, 2.0, 2.0, 0.0, 0.0};
-  const double cy[5] = {0.0, 0.0, 2.0, 2.0, 0.0};
-  Path p;
-  p.length = 8.0;
-  p.at = [=](double s) {
-    s = std::clamp(s, 0.0, 8.0);
-    const int side = std::min(3, static_cast<int>(s / 2.0));
-    const double f = (s - 2.0 * side) / 2.0;
-    control::Pose pose;
-    pose.x = cx[side] + f * (cx[side + 1] - cx[side]);
-    pose.y = cy[side] + f * (cy[side + 1] - cy[side]);
-    pose.theta = varying_heading ? corner_heading[side] + f * (corner_heading[side + 1] - corner_heading[side]) : 0.0;
-    return pose;
-  };
-  return p;
-}
-
-Path EightPath() {
-  // Clockwise half-turn... the full left circle around (1,0) is split: from (0,0) clockwise over
-  // the top to (2,0), the whole right circle anticlockwise around (3,0), then the lower half of
-  // the left circle clockwise back to (0,0).
-  Path p;
-  p.length = 4.0 * kPi;
-  p.at = [](double s) {
-    s = std::clamp(s, 0.0, 4.0 * kPi);
-    control::Pose pose;
-    if (s <= kPi) {
-      const double a = kPi - s;  // 180 deg -> 0 deg, clockwise
-      pose.x = 1.0 + std::cos(a);
-      pose.y = std::sin(a);
-    } else if (s <= 3.0 * kPi) {
-      const double a = kPi + (s - kPi);  // 180 deg -> 540 deg, anticlockwise around (3,0)
-      pose.x = 3.0 + std::cos(a);
-      pose.y = std::sin(a);
-    } else {
-      const double a = -(s - 3.0 * kPi);  // 0 deg -> -180 deg, clockwise
-      pose.x = 1.0 + std::cos(a);
-      pose.y = std::sin(a);
-    }
-    return pose;
-  };
-  return p;
-}
-
-}  // namespace
-
 void SpeedProfile::Validate() const {
   auto positive = [](double v, const char* name) {
     if (!(v > 0.0) || !std::isfinite(v)) {
@@ -88,25 +28,33 @@ void SpeedProfile::Validate() const {
 }
 
 ReferenceShape ParseReferenceShape(const std::string& name) {
-  if (name == "square") return ReferenceShape::kSquare;
-  if (name == "square-th") return ReferenceShape::kSquareVaryingHeading;
-  if (name == "eight" || name == "8") return ReferenceShape::kEight;
-  throw std::invalid_argument("unknown trajectory '" + name + "', expected square, square-th or eight");
+  const auto& shapes = ReferenceShapes();
+  for (std::size_t i = 0; i < shapes.size(); ++i) {
+    bool match = name == shapes[i].name;
+    for (const char* alias : shapes[i].aliases) match = match || name == alias;
+    if (match) return ReferenceShape{static_cast<int>(i)};
+  }
+  throw std::invalid_argument("unknown trajectory '" + name + "', expected " + ReferenceShapeChoices());
 }
 
 const char* ToString(ReferenceShape shape) noexcept {
-  switch (shape) {
-    case ReferenceShape::kSquare: return "square";
-    case ReferenceShape::kSquareVaryingHeading: return "square-th";
-    case ReferenceShape::kEight: return "eight";
+  const auto& shapes = ReferenceShapes();
+  return shape.index >= 0 && static_cast<std::size_t>(shape.index) < shapes.size() ? shapes[static_cast<std::size_t>(shape.index)].name
+                                                                                    : "?";
+}
+
+std::string ReferenceShapeChoices() {
+  const auto& shapes = ReferenceShapes();
+  std::string out;
+  for (std::size_t i = 0; i < shapes.size(); ++i) {
+    out += (i == 0 ? "" : i + 1 == shapes.size() ? " or " : ", ") + std::string(shapes[i].name);
   }
-  return "?";
+  return out;
 }
 
 std::vector<control::Pose> GenerateReferenceTrajectory(ReferenceShape shape, const SpeedProfile& profile) {
   profile.Validate();
-  const Path path = shape == ReferenceShape::kEight ? EightPath()
-                                                    : SquarePath(shape == ReferenceShape::kSquareVaryingHeading);
+  const ShapePath path = ReferenceShapes().at(static_cast<std::size_t>(shape.index)).path();
   const double dv = profile.acceleration * profile.dt;
   std::vector<control::Pose> out{path.at(0.0)};
   double s = 0.0;

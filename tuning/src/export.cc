@@ -94,6 +94,36 @@ std::string ExportJson(const ControllerConfig& c, const control::WriteOptions& o
   return Write(c, o, control::WriteRuntimeJson);
 }
 
+const std::vector<ExportFormat>& ExportFormats() {
+  static const std::vector<ExportFormat> formats = {
+      {"ros2", "ROS 2 parameter file", "omni_controller.ros2.yaml",
+       [](const ControllerConfig& c, const control::WriteOptions& o) { return ExportRos2(c, o); }},
+      {"ros1", "ROS 1 rosparam YAML", "omni_controller.ros1.yaml",
+       [](const ControllerConfig& c, const control::WriteOptions& o) { return ExportRos1(c, o); }},
+      {"header", "C/C++ header", "omni_controller.h",
+       [](const ControllerConfig& c, const control::WriteOptions& o) { return ExportHeader(c, o); }},
+      {"json", "JSON", "omni_controller.json",
+       [](const ControllerConfig& c, const control::WriteOptions& o) { return ExportJson(c, o); }},
+  };
+  return formats;
+}
+
+const ExportFormat* FindExportFormat(const std::string& name) {
+  for (const ExportFormat& f : ExportFormats()) {
+    if (name == f.name) return &f;
+  }
+  return nullptr;
+}
+
+std::string ExportFormatChoices() {
+  const auto& formats = ExportFormats();
+  std::string out;
+  for (std::size_t i = 0; i < formats.size(); ++i) {
+    out += (i == 0 ? "" : i + 1 == formats.size() ? " or " : ", ") + std::string(formats[i].name);
+  }
+  return out;
+}
+
 std::string ExportRos2(const ControllerConfig& c, const std::string& node) {
   return ExportRos2(c, Named(node, "omni_controller", "omnitune"));
 }

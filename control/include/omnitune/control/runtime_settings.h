@@ -76,10 +76,17 @@ struct SettingSpec {
   int RuntimeSettings::*lo_setting = nullptr;
   /// What an allowed value is, for messages ("a lead in [0, 1] s"); for kInt the range is added.
   const char* expected = "";
+  /// Where the controllers take it (either may be empty: a setting of the window rule is read
+  /// by WindowForSpeed).
+  void (*to_wheel_pi)(const RuntimeSettings&, WheelPiParams&) = nullptr;
+  void (*to_pose)(const RuntimeSettings&, PoseControllerParams&) = nullptr;
 };
 
 /// Every runtime setting, in the order of the controller document's `runtime` block.
 [[nodiscard]] const std::vector<SettingSpec>& RuntimeSettingSpecs();
+
+/// Copies every setting into the controller parameters it belongs to (either may be null).
+void ApplyRuntimeSettings(const RuntimeSettings& settings, WheelPiParams* wheel_pi, PoseControllerParams* pose);
 
 /// The value of a kDouble or kInt setting as a double; of a kBool or kEnum as its int.
 [[nodiscard]] double SettingValue(const SettingSpec& spec, const RuntimeSettings& settings);

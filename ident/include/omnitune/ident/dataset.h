@@ -4,7 +4,7 @@
 /// A manifest names CSV logs, how to read them, derived channels (muparser expressions over
 /// columns and other channels), optional body-velocity channels v, vn, w computed from wheel
 /// speeds through the inverse of paper eq. 3-4, and the experiments to analyse. See
-/// INTERFACES.md for the format.
+/// docs/dataset.md for the format.
 
 #include <optional>
 #include <string>

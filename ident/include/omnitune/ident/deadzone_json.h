@@ -1,5 +1,5 @@
 #pragma once
-/// The `omnitune-deadzone/1` JSON document (INTERFACES.md, docs/deadzone.md), built here as the
+/// The `omnitune-deadzone/1` JSON document (docs/deadzone.md), built here as the
 /// models document is built in models.h: one entry per trial (logged trials with their holds,
 /// noise and per-direction results; hand-read rows of a table), the statistics per motion
 /// (paper Table 2) and the compensation block (paper Algorithm 1) when there were trials.

@@ -1,7 +1,7 @@
 #pragma once
 /// Step-response identification of a whole dataset: segmentation and fit of every
 /// (input, output) pair of every step experiment, statistics per kind and motion (the paper's
-/// Tables 1 and 3) and the chosen models, written as `omnitune-models/1` (INTERFACES.md).
+/// Tables 1 and 3) and the chosen models, written as `omnitune-models/1` (docs/ident.md).
 ///
 /// Model choice (Sousa et al., Sections 3 and 4):
 ///   wheel, rule paper:  the mean over motions (v, vn, w) of the per-motion means (Table 1);
@@ -130,7 +130,7 @@ struct IdentReport {
 [[nodiscard]] IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs,
                                    const IdentOptions& options = {});
 
-/// The `omnitune-models/1` JSON document (INTERFACES.md), plus a top-level "robot" object
+/// The `omnitune-models/1` JSON document (docs/ident.md), plus a top-level "robot" object
 /// copied from the manifest (scalars when all wheels agree, wheel_angles when not omni3).
 [[nodiscard]] std::string ModelsJson(const IdentReport& report, const Dataset& dataset);
 

@@ -7,6 +7,7 @@
 /// `acceleration` up to `nominal_speed`, corners at full speed, decelerate once near the end
 /// and hold `final_speed` over the last `final_distance`.
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -14,11 +15,39 @@
 
 namespace omnitune::trajectory {
 
-enum class ReferenceShape {
-  kSquare,               ///< "square"
-  kSquareVaryingHeading, ///< "square-th"
-  kEight,                ///< "eight"
+/// A reference shape: an index into ReferenceShapes(), the registry of shapes by name. The
+/// built-in shapes have constants; a shape added to the registry is reached by its name.
+struct ReferenceShape {
+  int index = 0;
+  static const ReferenceShape kSquare;                ///< "square"
+  static const ReferenceShape kSquareVaryingHeading;  ///< "square-th"
+  static const ReferenceShape kEight;                 ///< "eight"
+  friend constexpr bool operator==(ReferenceShape a, ReferenceShape b) noexcept { return a.index == b.index; }
+  friend constexpr bool operator!=(ReferenceShape a, ReferenceShape b) noexcept { return a.index != b.index; }
 };
+inline constexpr ReferenceShape ReferenceShape::kSquare{0};
+inline constexpr ReferenceShape ReferenceShape::kSquareVaryingHeading{1};
+inline constexpr ReferenceShape ReferenceShape::kEight{2};
+
+/// A path parametrised by arc length s in [0, length] [m], with the heading along it.
+struct ShapePath {
+  double length = 0.0;
+  std::function<control::Pose(double)> at;
+};
+
+/// One registered shape: its name (and other spellings), what it is, and its path.
+struct ShapeEntry {
+  const char* name;
+  std::vector<const char*> aliases;
+  const char* description;
+  ShapePath (*path)();
+};
+
+/// Every shape, in the order of the ReferenceShape constants (trajectory/src/shapes.cc). A new
+/// shape is a path function and a row there.
+[[nodiscard]] const std::vector<ShapeEntry>& ReferenceShapes();
+/// "square, square-th or eight": the names, for messages and help texts.
+[[nodiscard]] std::string ReferenceShapeChoices();
 
 struct SpeedProfile {
   /// Cruise speed [m/s] (> 0); the trajectory files are written at the nominal 1 m/s and
@@ -38,7 +67,7 @@ struct SpeedProfile {
   void Validate() const;
 };
 
-/// Parses "square", "square-th", "eight" (throws std::invalid_argument otherwise).
+/// Parses a registered name or alias (throws std::invalid_argument listing the names otherwise).
 [[nodiscard]] ReferenceShape ParseReferenceShape(const std::string& name);
 [[nodiscard]] const char* ToString(ReferenceShape shape) noexcept;
 

@@ -1,5 +1,5 @@
 #pragma once
-/// The controller configuration document (`format: omnitune-controller/1`, INTERFACES.md):
+/// The controller configuration document (`format: omnitune-controller/1`, docs/tuning.md):
 /// everything the robot runtime needs (wheel PI, dead-zone compensation, pose PD, feed-forward),
 /// written by `tune` as YAML (or JSON with --json), read by `export`, `validate` and others.
 ///
@@ -20,7 +20,7 @@
 ///             paper_acceleration_scale: kt_squared_over_25, trajectory_dt: 0.04, window_min: 3, window_max: 64}
 ///   margins: {max_ms: 2.0, wheel_pi: {stable: true, gain_margin: .., ...}, v: {...}, vn: {...}, w: {...}}
 ///
-/// Extensions beyond INTERFACES.md (all optional when read): robot.wheel_angles (kinematics
+/// Extensions beyond the interface contract (all optional when read): robot.wheel_angles (kinematics
 /// omni), feedforward.point_spacing [m] and window_sizes (M per speed), and `margins` (what
 /// `tune` computed; informational), `runtime` (control::RuntimeSettings; every key optional). Units: SI (s, V, rad/s, m).
 

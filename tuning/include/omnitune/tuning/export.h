@@ -46,6 +46,22 @@ struct ExportCheck {
 [[nodiscard]] std::string ExportHeader(const ControllerConfig& config, const control::WriteOptions& options);
 [[nodiscard]] std::string ExportJson(const ControllerConfig& config, const control::WriteOptions& options);
 
+/// One export format of the registry: its `--format` name, what it is, the file name the pipeline
+/// gives it, and its writer.
+struct ExportFormat {
+  const char* name;
+  const char* description;
+  const char* pipeline_file;
+  std::string (*write)(const ControllerConfig& config, const control::WriteOptions& options);
+};
+/// Every format, in the order `export --help` and the pipeline list them (tuning/src/export.cc).
+/// A new format is a writer and a row there.
+[[nodiscard]] const std::vector<ExportFormat>& ExportFormats();
+/// The format named `name`, or nullptr.
+[[nodiscard]] const ExportFormat* FindExportFormat(const std::string& name);
+/// "ros2, ros1, header or json", for messages.
+[[nodiscard]] std::string ExportFormatChoices();
+
 /// Shorthands with default options and the given ROS 2 node, ROS 1 namespace (empty: top level),
 /// header prefix.
 [[nodiscard]] std::string ExportRos2(const ControllerConfig& config, const std::string& node = "omni_controller");

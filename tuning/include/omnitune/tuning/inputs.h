@@ -1,6 +1,6 @@
 #pragma once
 /// Readers of the documents tuning consumes: ident's `omnitune-models/1` (models.json) and
-/// deadzone's `omnitune-deadzone/1` (deadzone.json), formats in INTERFACES.md.
+/// deadzone's `omnitune-deadzone/1` (deadzone.json), formats in docs/ident.md and docs/deadzone.md.
 ///
 /// Only what tuning needs is read, strictly: a missing or ill-typed key, a wrong `format`, a
 /// non-positive K or tau or a negative L throws std::invalid_argument "<file>: <key>: found ...,
