@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "montecarlo.h"
+#include "omnitune/tuning/inputs.h"
 #include "omnitune/common/input_check.h"
 #include "omnitune/tuning/monte_carlo.h"
 #include "omnitune/tuning/parallel.h"
@@ -36,110 +37,6 @@ constexpr MetricName kMetrics[] = {
     {"e_h", "-"},             {"e_h_paper", "-"},       {"saturated_fraction", "-"}, {"duration", "s"}};
 
 nlohmann::json Number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
-
-double Get(const nlohmann::json& j, const char* key, const std::string& where) {
-  if (!j.contains(key) || !j.at(key).is_number()) {
-    throw std::invalid_argument(fmt::format("{}: key '{}': missing or not a number", where, key));
-  }
-  return j.at(key).get<double>();
-}
-
-// Spread of the plant from ident's and deadzone's documents (see docs/montecarlo.md).
-tuning::PlantSpread SpreadFrom(const std::string& models_path, const std::string& deadzone_path,
-                               double floor_friction, double latency) {
-  RequireFile(models_path, "--models");
-  const nlohmann::json models = ReadJsonFile(models_path);
-  if (models.value("format", "") != "omnitune-models/1") {
-    throw std::invalid_argument(models_path + ": format: expected omnitune-models/1");
-  }
-  // Run-to-run: the per-motion relative standard deviations, pooled (RMS over the motions with
-  // at least two valid segments); fit intervals: the median relative 95 % half-width of the
-  // valid wheel segments.
-  const auto pooled = [&](const char* key, bool relative) {
-    double sum = 0.0;
-    int n = 0;
-    for (const char* motion : control::kAxisNames) {
-      const std::string where = fmt::format("{}: statistics.wheel.{}.{}", models_path, motion, key);
-      const nlohmann::json* s = nullptr;
-      try {
-        s = &models.at("statistics").at("wheel").at(motion).at(key);
-      } catch (const nlohmann::json::exception&) {
-        continue;
-      }
-      if (!s->is_object() || s->value("n", 0) < 2) continue;
-      const double mean = Get(*s, "mean", where), std = Get(*s, "std", where);
-      if (relative && mean == 0.0) continue;
-      const double x = relative ? std / std::abs(mean) : std;
-      sum += x * x;
-      ++n;
-    }
-    if (n > 0) return std::sqrt(sum / n);
-    // No per-motion statistics: the pooled ones (which include the differences between motions).
-    try {
-      const auto& s = models.at("statistics").at("wheel").at("all").at(key);
-      const std::string where = fmt::format("{}: statistics.wheel.all.{}", models_path, key);
-      if (s.is_object() && s.value("n", 0) >= 2) {
-        const double mean = Get(s, "mean", where), std = Get(s, "std", where);
-        if (!relative) return std;
-        if (mean != 0.0) return std / std::abs(mean);
-      }
-    } catch (const nlohmann::json::exception&) {
-    }
-    return 0.0;
-  };
-  const auto interval = [&](const char* key, bool relative) {
-    std::vector<double> half;
-    if (!models.contains("segments") || !models["segments"].is_array()) {
-      throw std::invalid_argument(models_path + ": key 'segments': missing or not a list");
-    }
-    for (const auto& s : models["segments"]) {
-      if (!s.is_object() || s.value("kind", "") != "wheel_step" || !s.value("valid", false)) continue;
-      const std::string ci = std::string(key) + "_ci95";
-      if (!s.contains(ci) || !s[ci].is_array() || s[ci].size() != 2 || !s[ci][0].is_number() ||
-          !s[ci][1].is_number() || !s.contains(key) || !s[key].is_number()) {
-        continue;
-      }
-      const double h = 0.5 * (s[ci][1].get<double>() - s[ci][0].get<double>());
-      const double v = s[key].get<double>();
-      if (relative && v == 0.0) continue;
-      half.push_back(relative ? h / std::abs(v) : h);
-    }
-    return half.empty() ? 0.0 : tuning::Summarize(half).median;
-  };
-  tuning::PlantSpread sp;
-  sp.K = tuning::RelativeSpread(1.0, pooled("K", true), interval("K", true));
-  sp.tau = tuning::RelativeSpread(1.0, pooled("tau", true), interval("tau", true));
-  sp.L = tuning::RelativeSpread(1.0, pooled("L", false), interval("L", false));
-  if (!deadzone_path.empty()) {
-    RequireFile(deadzone_path, "--deadzone");
-    const nlohmann::json dz = ReadJsonFile(deadzone_path);
-    if (dz.value("format", "") != "omnitune-deadzone/1") {
-      throw std::invalid_argument(deadzone_path + ": format: expected omnitune-deadzone/1");
-    }
-    double sum = 0.0;
-    int n = 0;
-    for (const char* motion : control::kAxisNames) {
-      if (!dz.contains("statistics") || !dz["statistics"].contains(motion)) continue;
-      const auto& s = dz["statistics"][motion];
-      if (!s.is_object() || s.value("n", 0) < 2) continue;
-      const std::string where = fmt::format("{}: statistics.{}", deadzone_path, motion);
-      const double mean = Get(s, "mean", where), std = Get(s, "std", where);
-      if (mean <= 0.0) continue;
-      sum += (std / mean) * (std / mean);
-      ++n;
-    }
-    sp.dead_zone = n > 0 ? std::sqrt(sum / n) : 0.0;
-  }
-  sp.floor_friction = floor_friction;
-  sp.latency = latency;
-  // Keep the draws inside what the motor model realises and the validator accepts.
-  sp.K = std::min(sp.K, 1.0);
-  sp.tau = std::min(sp.tau, 1.0);
-  sp.L = std::min(sp.L, 0.5);
-  sp.dead_zone = std::min(sp.dead_zone, 1.0);
-  sp.Validate();
-  return sp;
-}
 
 nlohmann::json SpreadJson(const tuning::PlantSpread& s) {
   return {{"K", s.K},
@@ -538,7 +435,14 @@ int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCa
   tuning::MonteCarloOptions mc;
   mc.samples = f.samples;
   mc.seed = job.seed;
-  mc.spread = SpreadFrom(f.models, f.deadzone, f.floor_friction_spread, f.loop_spread);
+  RequireFile(f.models, "--models");
+  const tuning::ModelsInput models = tuning::ReadModels(f.models);
+  std::optional<tuning::DeadzoneInput> deadzone;
+  if (!f.deadzone.empty()) {
+    RequireFile(f.deadzone, "--deadzone");
+    deadzone = tuning::ReadDeadzone(f.deadzone, /*require_compensation=*/false);
+  }
+  mc.spread = tuning::SpreadFromInputs(models, deadzone ? &*deadzone : nullptr, f.floor_friction_spread, f.loop_spread);
   mc.cases = job.cases;
   mc.validation = job.options;
   mc.threads = job.jobs;

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "omnitune/common/output.h"
+
 namespace omnitune::app {
 
 /// Exit codes of the interface contract (README, docs/interfaces.md).
@@ -61,40 +63,16 @@ void RegisterCalibrate(CLI::App& app, Registry& reg);
 void RegisterMerge(CLI::App& app, Registry& reg);
 void RegisterFleet(CLI::App& app, Registry& reg);
 
-/// Writes `content` to `path` atomically: a temporary file in the same folder, flushed, then
-/// renamed over the target. A failure leaves no partial file and keeps the old one. An existing
-/// character device or FIFO (/dev/null, /dev/stdout, a pipe with a reader) is written in place,
-/// never replaced; a folder, socket or block device is refused (std::invalid_argument).
-/// With kWriteThrough (user-named outputs), a symbolic link is followed and the file it ends at
-/// is written (the link stays), and a path naming one of this process's descriptors
-/// (/dev/stdout, /dev/fd/N, /proc/self/fd/N), or `-`, is written to that descriptor (`-`:
-/// stdout). With kReplace (the
-/// files of an output folder) a link at the target is replaced, so nothing lands outside it.
-enum class LinkAtTarget { kWriteThrough, kReplace };
-void WriteFileAtomic(const std::string& path, const std::string& content,
-                     LinkAtTarget link = LinkAtTarget::kWriteThrough);
-
-/// Writes files below `root` (paths relative to it), all or none: every target is checked first
-/// (not a folder, not an input of this run, no file where a folder must go), and a failure part-way
-/// removes what this call created.
-void WriteTree(const std::string& root, const std::vector<std::pair<std::string, std::string>>& files);
-
-/// A folder a command records a dataset into (`simulate -o`, `validate --record`) may be new,
-/// empty, or an earlier recording: a `dataset.yaml` in it that does not hold `marker` (the text
-/// `writer` puts in its manifests) is someone else's and is not replaced (std::invalid_argument
-/// naming `option`).
-void RefuseReplacingAForeignManifest(const std::string& option, const std::string& dir, const std::string& marker,
-                                     const std::string& writer);
-
-/// Throws std::invalid_argument when `path` is a file this run has read (common::InputFileAt):
-/// an output never replaces an input. WriteFileAtomic calls it; writers of several files call it
-/// for each before writing any.
-void RefuseWritingOverAnInput(const std::string& path);
-
-/// Progress and diagnostics on stderr (silenced by --quiet).
-void Note(const GlobalOptions& g, const std::string& message);
-/// Warnings always go to stderr.
-void Warn(const std::string& message);
+// Files and stderr lines (common/output.h).
+using common::LinkAtTarget;
+using common::OutputDescriptor;
+using common::RefuseReplacingAForeignManifest;
+using common::RefuseWritingOverAnInput;
+using common::Warn;
+using common::WriteFileAtomic;
+using common::WriteTree;
+/// A note on stderr unless --quiet.
+inline void Note(const GlobalOptions& g, const std::string& message) { common::Note(g.quiet, message); }
 
 /// Prints `doc` as JSON on stdout (for --json).
 void PrintJson(const nlohmann::json& doc);
@@ -113,26 +91,14 @@ int Main(int argc, char** argv);
 /// A log's columns (tens of MB) then come from the heap, not from a fresh mapping each.
 void KeepFreedMemoryForReuse();
 
-/// Paths in messages: while the pipeline works in its temporary folder, messages name the
-/// output folder the results will be moved to (set `from` empty to stop).
-void SetDisplayedFolder(const std::string& from, const std::string& to);
-/// `text` with the temporary folder replaced as set by SetDisplayedFolder.
-[[nodiscard]] std::string Displayed(const std::string& text);
+using common::Displayed;
+using common::SetDisplayedFolder;
 
-/// Progress of a loop of `total` items on stderr: on a terminal, one line rewritten in place
-/// (count, rate, time left) from the first second on; otherwise a plain line every 5 s; both
-/// end with a closing line (count and time); nothing with --quiet. Tick() is thread-safe.
-class Progress {
+/// Progress of a loop on stderr (common::Progress), silenced by --quiet.
+class Progress : public common::Progress {
  public:
-  Progress(const GlobalOptions& g, std::string what, std::size_t total, std::string unit);
-  ~Progress();
-  Progress(const Progress&) = delete;
-  Progress& operator=(const Progress&) = delete;
-  void Tick();
-
- private:
-  struct State;
-  std::unique_ptr<State> state_;
+  Progress(const GlobalOptions& g, std::string what, std::size_t total, std::string unit)
+      : common::Progress(g.quiet, std::move(what), total, std::move(unit)) {}
 };
 
 }  // namespace omnitune::app

@@ -7,7 +7,7 @@ omnitune_unity_build(omnitune_common)
 add_library(omnitune::common ALIAS omnitune_common)
 target_include_directories(omnitune_common PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(omnitune_common PUBLIC yaml-cpp nlohmann_json::nlohmann_json PRIVATE Threads::Threads ${CMAKE_DL_LIBS})
+target_link_libraries(omnitune_common PUBLIC yaml-cpp nlohmann_json::nlohmann_json PRIVATE Threads::Threads fmt::fmt ${CMAKE_DL_LIBS})
 omnitune_set_warnings(omnitune_common)
 # The installed modules' folder relative to the installed executables (module.cc).
 file(RELATIVE_PATH OMNITUNE_MODULE_RELDIR "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_LIBDIR}/omnitune")

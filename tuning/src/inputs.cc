@@ -104,6 +104,26 @@ std::optional<ParameterSpread> ReadSpread(const std::string& path, const json& n
   return sp;
 }
 
+// n, mean and std of a statistics object as given (anything else: empty); nullopt for a value
+// that is not an object.
+std::optional<GroupStatistic> StatisticOf(const json& node) {
+  if (!node.is_object()) return std::nullopt;
+  GroupStatistic s;
+  s.n = node.contains("n") && node["n"].is_number() ? node["n"].get<double>() : 0.0;
+  if (node.contains("mean") && node["mean"].is_number()) s.mean = node["mean"].get<double>();
+  if (node.contains("std") && node["std"].is_number()) s.std = node["std"].get<double>();
+  return s;
+}
+
+GroupStatistics StatisticsOf(const json& node) {
+  GroupStatistics g;
+  if (!node.is_object()) return g;
+  if (node.contains("K")) g.K = StatisticOf(node["K"]);
+  if (node.contains("tau")) g.tau = StatisticOf(node["tau"]);
+  if (node.contains("L")) g.L = StatisticOf(node["L"]);
+  return g;
+}
+
 std::vector<double> PerWheel(const std::string& path, const json& node, const std::string& key, std::size_t n) {
   if (node.is_number()) return std::vector<double>(n, Number(path, node, key));
   if (!node.is_array() || node.size() != n) {
@@ -217,6 +237,34 @@ ModelsInput ParseModels(std::string_view document, const std::string& path) {
       }
     }
   }
+  if (doc.contains("statistics") && doc["statistics"].is_object() && doc["statistics"].contains("wheel") &&
+      doc["statistics"]["wheel"].is_object()) {
+    const json& wheel = doc["statistics"]["wheel"];
+    for (std::size_t a = 0; a < 3; ++a) {
+      if (wheel.contains(control::kAxisNames[a])) in.wheel_statistics[a] = StatisticsOf(wheel[control::kAxisNames[a]]);
+    }
+    if (wheel.contains("all")) in.wheel_statistics_all = StatisticsOf(wheel["all"]);
+  }
+  if (doc.contains("segments") && doc["segments"].is_array()) {
+    in.has_segments = true;
+    for (const json& s : doc["segments"]) {
+      if (!s.is_object() || !s.contains("kind") || s["kind"] != "wheel_step" || !s.contains("valid") || s["valid"] != true) {
+        continue;
+      }
+      WheelSegmentFit f;
+      const auto value = [&](const char* key, std::optional<double>& v, std::optional<double>& half) {
+        if (s.contains(key) && s[key].is_number()) v = s[key].get<double>();
+        const std::string ci = std::string(key) + "_ci95";
+        if (s.contains(ci) && s[ci].is_array() && s[ci].size() == 2 && s[ci][0].is_number() && s[ci][1].is_number()) {
+          half = 0.5 * (s[ci][1].get<double>() - s[ci][0].get<double>());
+        }
+      };
+      value("K", f.K, f.K_half_width);
+      value("tau", f.tau, f.tau_half_width);
+      value("L", f.L, f.L_half_width);
+      in.wheel_segments.push_back(f);
+    }
+  }
   if (doc.contains("robot") && !doc["robot"].is_null()) in.robot = ReadRobotJson(path, doc["robot"], "robot");
   if (doc.contains("uncertainty")) {
     const json& u = doc["uncertainty"];
@@ -289,15 +337,25 @@ ModelsInput ParseModels(std::string_view document, const std::string& path) {
   return in;
 }
 
-DeadzoneInput ReadDeadzone(const std::string& path) {
-  return ParseDeadzone(common::ReadTextFile(path, "dead-zone file"), path);
+DeadzoneInput ReadDeadzone(const std::string& path, bool require_compensation) {
+  return ParseDeadzone(common::ReadTextFile(path, "dead-zone file"), path, require_compensation);
 }
 
-DeadzoneInput ParseDeadzone(std::string_view text, const std::string& path) {
+DeadzoneInput ParseDeadzone(std::string_view text, const std::string& path, bool require_compensation) {
   const json doc = common::ParseJsonText(text, path);
   CheckFormat(path, doc, "omnitune-deadzone/1");
   DeadzoneInput in;
   in.path = path;
+  if (doc.contains("statistics") && doc["statistics"].is_object()) {
+    for (std::size_t a = 0; a < 3; ++a) {
+      const char* motion = control::kAxisNames[a];
+      if (doc["statistics"].contains(motion)) in.statistics[a] = StatisticOf(doc["statistics"][motion]);
+    }
+  }
+  if (!require_compensation && !doc.contains("compensation")) {
+    in.has_compensation = false;
+    return in;
+  }
   const json& c = Child(path, doc, "", "compensation");
   in.V0 = Number(path, Child(path, c, "compensation", "V0"), "compensation.V0");
   in.Vd = Number(path, Child(path, c, "compensation", "Vd"), "compensation.Vd");

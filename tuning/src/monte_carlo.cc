@@ -191,4 +191,81 @@ Distribution Summarize(std::vector<double> values) {
   return d;
 }
 
+PlantSpread SpreadFromInputs(const ModelsInput& models, const DeadzoneInput* deadzone, double floor_friction,
+                             double latency) {
+  const auto need = [](const std::optional<double>& v, const std::string& where, const char* key) {
+    if (!v) throw std::invalid_argument(fmt::format("{}: key '{}': missing or not a number", where, key));
+    return *v;
+  };
+  const auto member = [](const GroupStatistics& g, const std::string& key) -> const std::optional<GroupStatistic>& {
+    return key == "K" ? g.K : key == "tau" ? g.tau : g.L;
+  };
+  const auto pooled = [&](const std::string& key, bool relative) {
+    double sum = 0.0;
+    int n = 0;
+    for (std::size_t a = 0; a < 3; ++a) {
+      if (!models.wheel_statistics[a]) continue;
+      const std::optional<GroupStatistic>& s = member(*models.wheel_statistics[a], key);
+      if (!s || s->n < 2) continue;
+      const std::string where = fmt::format("{}: statistics.wheel.{}.{}", models.path, control::kAxisNames[a], key);
+      const double mean = need(s->mean, where, "mean"), std = need(s->std, where, "std");
+      if (relative && mean == 0.0) continue;
+      const double x = relative ? std / std::abs(mean) : std;
+      sum += x * x;
+      ++n;
+    }
+    if (n > 0) return std::sqrt(sum / n);
+    // No per-motion statistics: the pooled ones (which include the differences between motions).
+    if (models.wheel_statistics_all) {
+      const std::optional<GroupStatistic>& s = member(*models.wheel_statistics_all, key);
+      if (s && s->n >= 2) {
+        const std::string where = fmt::format("{}: statistics.wheel.all.{}", models.path, key);
+        const double mean = need(s->mean, where, "mean"), std = need(s->std, where, "std");
+        if (!relative) return std;
+        if (mean != 0.0) return std / std::abs(mean);
+      }
+    }
+    return 0.0;
+  };
+  const auto interval = [&](const std::string& key, bool relative) {
+    if (!models.has_segments) throw std::invalid_argument(models.path + ": key 'segments': missing or not a list");
+    std::vector<double> half;
+    for (const WheelSegmentFit& f : models.wheel_segments) {
+      const std::optional<double>& v = key == "K" ? f.K : key == "tau" ? f.tau : f.L;
+      const std::optional<double>& h = key == "K" ? f.K_half_width : key == "tau" ? f.tau_half_width : f.L_half_width;
+      if (!v || !h) continue;
+      if (relative && *v == 0.0) continue;
+      half.push_back(relative ? *h / std::abs(*v) : *h);
+    }
+    return half.empty() ? 0.0 : Summarize(half).median;
+  };
+  PlantSpread sp;
+  sp.K = RelativeSpread(1.0, pooled("K", true), interval("K", true));
+  sp.tau = RelativeSpread(1.0, pooled("tau", true), interval("tau", true));
+  sp.L = RelativeSpread(1.0, pooled("L", false), interval("L", false));
+  if (deadzone) {
+    double sum = 0.0;
+    int n = 0;
+    for (std::size_t a = 0; a < 3; ++a) {
+      const std::optional<GroupStatistic>& s = deadzone->statistics[a];
+      if (!s || s->n < 2) continue;
+      const std::string where = fmt::format("{}: statistics.{}", deadzone->path, control::kAxisNames[a]);
+      const double mean = need(s->mean, where, "mean"), std = need(s->std, where, "std");
+      if (mean <= 0.0) continue;
+      sum += (std / mean) * (std / mean);
+      ++n;
+    }
+    sp.dead_zone = n > 0 ? std::sqrt(sum / n) : 0.0;
+  }
+  sp.floor_friction = floor_friction;
+  sp.latency = latency;
+  // Keep the draws inside what the motor model realises and the validator accepts.
+  sp.K = std::min(sp.K, 1.0);
+  sp.tau = std::min(sp.tau, 1.0);
+  sp.L = std::min(sp.L, 0.5);
+  sp.dead_zone = std::min(sp.dead_zone, 1.0);
+  sp.Validate();
+  return sp;
+}
+
 }  // namespace omnitune::tuning

@@ -37,6 +37,24 @@ struct RegionBox {
   double sigmas = 2.0;
 };
 
+/// Run-to-run statistics of one parameter over a group's valid segments (`statistics.*.<p>`):
+/// what is given of n, mean and std (a value that is absent or not a number stays empty).
+struct GroupStatistic {
+  double n = 0.0;
+  std::optional<double> mean, std;
+};
+/// K, tau and L of one group (each absent when the file has no object for it).
+struct GroupStatistics {
+  std::optional<GroupStatistic> K, tau, L;
+};
+
+/// One valid wheel-step segment (`segments[]` with kind wheel_step and valid true): the fitted
+/// values and, when the file gives them, the half-widths of their 95 % intervals.
+struct WheelSegmentFit {
+  std::optional<double> K, tau, L;
+  std::optional<double> K_half_width, tau_half_width, L_half_width;
+};
+
 struct ModelsInput {
   std::string path;
   FirstOrderModel wheel;                      ///< model.wheel
@@ -53,6 +71,12 @@ struct ModelsInput {
   std::vector<RegionBox> wheel_region;
   /// The same per body axis (`uncertainty.body`, else body_spread).
   std::array<std::vector<RegionBox>, 3> body_region;
+  /// statistics.wheel.{v, vn, w} and statistics.wheel.all as given (the Monte-Carlo spread).
+  std::array<std::optional<GroupStatistics>, 3> wheel_statistics;
+  std::optional<GroupStatistics> wheel_statistics_all;
+  /// False when the file has no `segments` list; else its valid wheel-step segments.
+  bool has_segments = false;
+  std::vector<WheelSegmentFit> wheel_segments;
 };
 
 /// Reads models.json.
@@ -63,14 +87,20 @@ struct ModelsInput {
 
 struct DeadzoneInput {
   std::string path;
+  /// False for an analysis in which no trial gave a dead zone (no `compensation` block; read
+  /// only with require_compensation false): V0 and Vd are then 0.
+  bool has_compensation = true;
   double V0 = 0.0;  ///< compensation.V0 [V], >= 0
   double Vd = 0.0;  ///< compensation.Vd [V], 0 <= Vd <= V0
+  /// statistics.{v, vn, w}: the dead zones' run-to-run statistics, as given.
+  std::array<std::optional<GroupStatistic>, 3> statistics;
 };
 
-/// Reads deadzone.json.
-[[nodiscard]] DeadzoneInput ReadDeadzone(const std::string& path);
+/// Reads deadzone.json. Without `compensation` it throws unless require_compensation is false.
+[[nodiscard]] DeadzoneInput ReadDeadzone(const std::string& path, bool require_compensation = true);
 
 /// Parses deadzone.json text held in memory exactly as ReadDeadzone does after reading the file.
-[[nodiscard]] DeadzoneInput ParseDeadzone(std::string_view text, const std::string& path);
+[[nodiscard]] DeadzoneInput ParseDeadzone(std::string_view text, const std::string& path,
+                                          bool require_compensation = true);
 
 }  // namespace omnitune::tuning

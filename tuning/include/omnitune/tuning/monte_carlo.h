@@ -32,6 +32,7 @@
 
 #include "omnitune/plant/robot.h"
 #include "omnitune/tuning/controller_config.h"
+#include "omnitune/tuning/inputs.h"
 #include "omnitune/tuning/validation.h"
 
 namespace omnitune::tuning {
@@ -60,6 +61,15 @@ struct PlantSpread {
 /// sqrt(std^2 + se^2) / |mean|, with se = ci95_half_width / 1.96 (the fits' own standard error).
 /// Throws std::invalid_argument when mean is 0 or a value is negative or not finite.
 [[nodiscard]] double RelativeSpread(double mean, double std, double ci95_half_width);
+
+/// The plant's spread from ident's and deadzone's documents as tune reads them (docs/montecarlo.md):
+/// K, tau and L from the wheel groups' run-to-run spread (the RMS over the motions with at least
+/// two valid segments, else the pooled `all` group) and the median 95 % half-width of the valid
+/// wheel segments' fits; the dead zone from its per-motion spread; floor friction and loop
+/// parameters as given. Each is capped at what the motor model realises. Throws
+/// std::invalid_argument naming the file and key of a value it needs and cannot read.
+[[nodiscard]] PlantSpread SpreadFromInputs(const ModelsInput& models, const DeadzoneInput* deadzone,
+                                           double floor_friction, double latency);
 
 /// The drawn deviations of one sample.
 struct PlantDraw {
