@@ -4,7 +4,7 @@ add_library(omnitune_app STATIC common.cc report.cc score_json.cc ${OMNITUNE_APP
 target_include_directories(omnitune_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(omnitune_app PUBLIC OMNITUNE_VERSION="${PROJECT_VERSION}")
 target_link_libraries(omnitune_app PUBLIC
-  omnitune::control omnitune::common omnitune::ident omnitune::tuning omnitune::plant
+  omnitune::control omnitune::common omnitune::ident omnitune::tuning omnitune::evaluation omnitune::plant
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json yaml-cpp)
 omnitune_set_warnings(omnitune_app)
 # The front end parses, prints and builds documents; the work is in the libraries. -O2 instead of

@@ -5,7 +5,7 @@
 
 #include "common.h"
 #include "omnitune/plant/robot.h"
-#include "omnitune/tuning/calibrate.h"
+#include "omnitune/evaluation/calibrate.h"
 #include "omnitune/tuning/controller_config.h"
 #include "score_json.h"
 #include "steps.h"
@@ -27,10 +27,10 @@ void AddReplayOptions(CLI::App* sub, ReplayCli& o) {
 }
 
 struct Replay {
-  std::vector<tuning::RecordedRun> runs;
+  std::vector<evaluation::RecordedRun> runs;
   tuning::ControllerConfig config;
   plant::RobotDescription robot;
-  tuning::CalibrationOptions options;
+  evaluation::CalibrationOptions options;
 };
 
 Replay LoadReplay(const ReplayCli& o, const GlobalOptions& g) {
@@ -41,7 +41,7 @@ Replay LoadReplay(const ReplayCli& o, const GlobalOptions& g) {
   r.config = tuning::ReadControllerConfig(o.controller);
   r.robot = o.robot.empty() ? plant::Default5dpoRobot() : plant::LoadRobot(o.robot);
   r.runs = LoadRecordedRuns(o.dataset, g);
-  tuning::CheckRunsMatchController(r.runs, r.config);
+  evaluation::CheckRunsMatchController(r.runs, r.config);
   r.options.plant = *plant::ParsePlantKind(o.plant);  // CLI11 checked the name
   r.options.seed = o.seed;
   r.options.threads = o.jobs;
@@ -61,7 +61,7 @@ nlohmann::json LoopJson(const plant::LoopParams& l) {
           {"heading_noise", l.heading_noise}};
 }
 
-nlohmann::json PredictionJson(const std::vector<tuning::CurvePrediction>& curves) {
+nlohmann::json PredictionJson(const std::vector<evaluation::CurvePrediction>& curves) {
   nlohmann::json out = nlohmann::json::array();
   for (const auto& c : curves) {
     nlohmann::json points = nlohmann::json::array();
@@ -83,7 +83,7 @@ nlohmann::json PredictionJson(const std::vector<tuning::CurvePrediction>& curves
   return out;
 }
 
-void PrintPrediction(const std::vector<tuning::CurvePrediction>& curves) {
+void PrintPrediction(const std::vector<evaluation::CurvePrediction>& curves) {
   std::cout << fmt::format("{:<12} {:>7} {:>10} {:>10} {:>14} {:>14} {:>12} {:>13}\n", "trajectory", "speed",
                            "real opt M", "sim opt M", "real e_h_pap", "sim e_h_pap", "error at", "median error");
   std::cout << fmt::format("{:<12} {:>7} {:>10} {:>10} {:>14} {:>14} {:>12} {:>13}\n", "", "[m/s]", "", "",
@@ -102,7 +102,7 @@ CalibrateStepResult RunCalibrateStep(const CalibrateStepOptions& o, const Global
   Replay r = LoadReplay(o, g);
   r.options.parameters.clear();
   for (const auto& name : o.fit) {
-    const auto p = tuning::ParseLoopParameter(name);
+    const auto p = evaluation::ParseLoopParameter(name);
     if (!p) {
       throw std::invalid_argument("--fit: unknown parameter '" + name +
                                   "', expected command_latency, pose_latency or reference_lag");
@@ -118,16 +118,16 @@ CalibrateStepResult RunCalibrateStep(const CalibrateStepOptions& o, const Global
                         k, l.command_latency, l.pose_latency, l.reference_lag, cost));
   };
   Note(g, fmt::format("calibrate: {} runs, up to {} evaluations", r.runs.size(), o.max_evaluations));
-  out.result = tuning::Calibrate(r.runs, r.config, r.robot, r.options);
-  const tuning::CalibrationResult& c = out.result;
-  std::vector<tuning::TrackingMetrics> real, sim_before, sim_after;
+  out.result = evaluation::Calibrate(r.runs, r.config, r.robot, r.options);
+  const evaluation::CalibrationResult& c = out.result;
+  std::vector<evaluation::TrackingMetrics> real, sim_before, sim_after;
   for (const auto& x : c.runs) {
     real.push_back(x.real);
     sim_before.push_back(x.before);
     sim_after.push_back(x.after);
   }
-  out.before = tuning::CompareCurves(r.runs, real, sim_before);
-  out.after = tuning::CompareCurves(r.runs, real, sim_after);
+  out.before = evaluation::CompareCurves(r.runs, real, sim_before);
+  out.after = evaluation::CompareCurves(r.runs, real, sim_after);
   const auto& before = out.before;
   const auto& after = out.after;
 
@@ -166,7 +166,7 @@ CalibrateStepResult RunCalibrateStep(const CalibrateStepOptions& o, const Global
 
 void FinishCalibrate(const CalibrateStepResult& r, const std::string& output, const std::string& report,
                    const GlobalOptions& g) {
-  const tuning::CalibrationResult& c = r.result;
+  const evaluation::CalibrationResult& c = r.result;
   const auto& before = r.before;
   const auto& after = r.after;
   WriteFileAtomic(output, r.robot_yaml);
@@ -228,7 +228,7 @@ void RegisterCalibrate(CLI::App& app, Registry& reg) {
     sub->add_option("-o,--output", o->output, "Prediction report (omnitune-prediction/1 JSON)");
     reg.Add(sub, [o, &reg]() -> int {
       const Replay r = LoadReplay(*o, reg.global);
-      const tuning::PredictionResult p = tuning::PredictRuns(r.runs, r.config, r.robot, r.options);
+      const evaluation::PredictionResult p = evaluation::PredictRuns(r.runs, r.config, r.robot, r.options);
       nlohmann::json doc = {{"format", "omnitune-prediction/1"}, {"dataset", o->dataset}, {"controller", o->controller},
                             {"robot", o->robot.empty() ? std::string("built-in 5dpo-msl") : o->robot},
                             {"curves", PredictionJson(p.curves)}};

@@ -95,7 +95,7 @@ DeadzoneStepResult RunDeadzoneStep(const DeadzoneStepOptions& o, const GlobalOpt
     const ident::Dataset dataset = ident::LoadManifest(o.manifest);
     if (!o.plots.empty()) MakePlotsFolder(o.plots);
     std::size_t n = 0;
-    std::vector<tuning::FigureFile>& plots = out.figures;
+    std::vector<evaluation::FigureFile>& plots = out.figures;
     for (const auto& x : dataset.experiments) {
       if (x.kind != ident::ExperimentKind::kDeadzone) continue;
       ++n;

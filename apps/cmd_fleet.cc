@@ -15,8 +15,8 @@
 #include "omnitune/ident/deadzone.h"
 #include "omnitune/ident/fleet.h"
 #include "omnitune/ident/models.h"
-#include "omnitune/tuning/monte_carlo.h"
-#include "omnitune/tuning/parallel.h"
+#include "omnitune/evaluation/monte_carlo.h"
+#include "omnitune/evaluation/parallel.h"
 
 namespace omnitune::app {
 
@@ -315,12 +315,12 @@ void RegisterFleet(CLI::App& app, Registry& reg) {
                              {"datasets", nlohmann::json::array()}};
     for (const auto& r : robots) header["datasets"].push_back({{"name", r.name}, {"dataset", r.dataset}});
 
-    const auto run = [&](tuning::SampleRange range) {
+    const auto run = [&](evaluation::SampleRange range) {
       const std::size_t n = range.last - range.first;
       std::vector<nlohmann::json> records(n);
       std::mutex m;
       std::size_t done = 0;
-      tuning::ParallelFor(n, o->jobs, [&](std::size_t i) {
+      common::ParallelFor(n, o->jobs, [&](std::size_t i) {
         records[i] = RobotRecord(robots[range.first + i], o->dead_time == "fit");
         const std::lock_guard<std::mutex> lock(m);
         Note(g, fmt::format("fleet: {}/{} robots ({})", ++done, n, robots[range.first + i].name));
@@ -333,7 +333,7 @@ void RegisterFleet(CLI::App& app, Registry& reg) {
     if (!so.shard.empty()) {
       std::size_t i = 0, n = 0;
       ParseShard(so.shard, &i, &n);
-      const tuning::SampleRange range = tuning::ShardRange(robots.size(), i, n);
+      const evaluation::SampleRange range = evaluation::ShardRange(robots.size(), i, n);
       if (o->output.empty()) throw std::invalid_argument("--shard: needs -o (the shard document)");
       const nlohmann::json doc = {{"format", kFleetShardFormat},
                                   {"header", header},
@@ -345,10 +345,10 @@ void RegisterFleet(CLI::App& app, Registry& reg) {
     }
     if (!so.slurm.empty()) {
       if (so.local) throw std::invalid_argument("fleet: --local-shards is for validate; run fleet with -j instead");
-      (void)tuning::ShardRange(robots.size(), 0, so.shards == 0 ? 1 : so.shards);
+      (void)evaluation::ShardRange(robots.size(), 0, so.shards == 0 ? 1 : so.shards);
       return WriteSlurmJob(g, so, so.shards, JobCommand(g.argv), o->output);
     }
-    Note(g, fmt::format("fleet: {} robots on {} worker(s)", robots.size(), tuning::WorkerCount(o->jobs, robots.size())));
+    Note(g, fmt::format("fleet: {} robots on {} worker(s)", robots.size(), common::WorkerCount(o->jobs, robots.size())));
     const nlohmann::json records = nlohmann::json::parse(common::DumpJson(run({0, robots.size()})));
     const nlohmann::json doc = FleetDocument(header, records);
     EmitDocument(g, doc, o->output, [&]() {

@@ -13,8 +13,8 @@
 #include "montecarlo.h"
 #include "omnitune/tuning/inputs.h"
 #include "omnitune/common/input_check.h"
-#include "omnitune/tuning/monte_carlo.h"
-#include "omnitune/tuning/parallel.h"
+#include "omnitune/evaluation/monte_carlo.h"
+#include "omnitune/evaluation/parallel.h"
 #include "omnitune/trajectory/reference.h"
 
 namespace omnitune::app {
@@ -38,7 +38,7 @@ constexpr MetricName kMetrics[] = {
 
 nlohmann::json Number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
-nlohmann::json SpreadJson(const tuning::PlantSpread& s) {
+nlohmann::json SpreadJson(const evaluation::PlantSpread& s) {
   return {{"K", s.K},
           {"tau", s.tau},
           {"L", s.L},
@@ -86,7 +86,7 @@ std::string ReplayCommand(const nlohmann::json& h, std::size_t index) {
   return JoinShell(a);
 }
 
-nlohmann::json SampleJson(const tuning::MonteCarloSample& s, bool passed, const plant::RobotDescription& drawn) {
+nlohmann::json SampleJson(const evaluation::MonteCarloSample& s, bool passed, const plant::RobotDescription& drawn) {
   const auto& r = s.result;
   const auto& m = r.metrics;
   const auto& d = s.draw;
@@ -113,7 +113,7 @@ nlohmann::json SampleJson(const tuning::MonteCarloSample& s, bool passed, const 
             {"pose_latency", drawn.loop.pose_latency}, {"reference_lag", drawn.loop.reference_lag}}}};
 }
 
-bool Passed(const tuning::ValidationResult& r, double max_distance, double max_e_h) {
+bool Passed(const evaluation::ValidationResult& r, double max_distance, double max_e_h) {
   return r.completed && std::isfinite(r.metrics.e_d_max) && r.metrics.e_d_max <= max_distance &&
          (max_e_h <= 0.0 || (std::isfinite(r.metrics.e_h) && r.metrics.e_h <= max_e_h));
 }
@@ -121,7 +121,7 @@ bool Passed(const tuning::ValidationResult& r, double max_distance, double max_e
 nlohmann::json DistributionJson(const std::vector<double>& values, const char* unit) {
   nlohmann::json j = {{"unit", unit}, {"n", values.size()}};
   if (values.empty()) return j;
-  const tuning::Distribution d = tuning::Summarize(values);
+  const evaluation::Distribution d = evaluation::Summarize(values);
   j["median"] = d.median;
   j["p95"] = d.p95;
   j["worst"] = d.worst;
@@ -131,7 +131,7 @@ nlohmann::json DistributionJson(const std::vector<double>& values, const char* u
 
 }  // namespace
 
-void ApplyHorizon(std::vector<tuning::ValidationCase>& cases, double horizon) {
+void ApplyHorizon(std::vector<evaluation::ValidationCase>& cases, double horizon) {
   if (horizon == 0.0) return;
   if (!(horizon > 0.0) || !std::isfinite(horizon)) {
     throw std::invalid_argument(fmt::format("--horizon: {} s, expected > 0", horizon));
@@ -432,7 +432,7 @@ int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCa
     throw std::invalid_argument(fmt::format("--loop-spread: {}, expected 0 to 1", f.loop_spread));
   }
   ApplyHorizon(job.cases, f.horizon);
-  tuning::MonteCarloOptions mc;
+  evaluation::MonteCarloOptions mc;
   mc.samples = f.samples;
   mc.seed = job.seed;
   RequireFile(f.models, "--models");
@@ -442,7 +442,7 @@ int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCa
     RequireFile(f.deadzone, "--deadzone");
     deadzone = tuning::ReadDeadzone(f.deadzone, /*require_compensation=*/false);
   }
-  mc.spread = tuning::SpreadFromInputs(models, deadzone ? &*deadzone : nullptr, f.floor_friction_spread, f.loop_spread);
+  mc.spread = evaluation::SpreadFromInputs(models, deadzone ? &*deadzone : nullptr, f.floor_friction_spread, f.loop_spread);
   mc.cases = job.cases;
   mc.validation = job.options;
   mc.threads = job.jobs;
@@ -471,7 +471,7 @@ int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCa
     header["cases"].push_back({{"case", c},
                                {"trajectory", trajectory::ToString(vc.shape)},
                                {"speed", vc.speed},
-                               {"M", vc.window > 0 ? vc.window : tuning::WindowForSpeed(job.config, vc.speed)},
+                               {"M", vc.window > 0 ? vc.window : evaluation::WindowForSpeed(job.config, vc.speed)},
                                {"feedforward", control::ToString(vc.feedforward)},
                                {"reference_poses", vc.reference.size()}});
   }
@@ -479,8 +479,8 @@ int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCa
   if (f.replay >= 0) {
     const auto i = static_cast<std::size_t>(f.replay);
     if (i >= f.samples) throw std::invalid_argument(fmt::format("--replay: {}, expected 0 to {}", i, f.samples - 1));
-    const tuning::MonteCarloSample s = tuning::RunMonteCarloSample(job.config, job.robot, mc, i);
-    const plant::RobotDescription drawn = tuning::ApplyDraw(job.robot, s.draw);
+    const evaluation::MonteCarloSample s = evaluation::RunMonteCarloSample(job.config, job.robot, mc, i);
+    const plant::RobotDescription drawn = evaluation::ApplyDraw(job.robot, s.draw);
     const nlohmann::json rec = SampleJson(s, Passed(s.result, job.max_distance, job.max_e_h), drawn);
     if (!f.write_robot.empty()) {
       WriteFileAtomic(f.write_robot, plant::WriteRobotYaml(drawn));
@@ -507,8 +507,8 @@ int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCa
     return kExitOk;
   }
 
-  const auto run_range = [&](tuning::SampleRange range) {
-    tuning::MonteCarloOptions o = mc;
+  const auto run_range = [&](evaluation::SampleRange range) {
+    evaluation::MonteCarloOptions o = mc;
     o.range = range;
     const std::size_t n = range.last - range.first;
     std::size_t step = std::max<std::size_t>(1, n / 20);
@@ -518,14 +518,14 @@ int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCa
                             100.0 * static_cast<double>(done) / static_cast<double>(total)));
       }
     };
-    const std::vector<tuning::MonteCarloSample> samples = tuning::RunMonteCarlo(job.config, job.robot, o);
+    const std::vector<evaluation::MonteCarloSample> samples = evaluation::RunMonteCarlo(job.config, job.robot, o);
     nlohmann::json runs = nlohmann::json::array();
     for (const auto& s : samples) {
-      runs.push_back(SampleJson(s, Passed(s.result, job.max_distance, job.max_e_h), tuning::ApplyDraw(job.robot, s.draw)));
+      runs.push_back(SampleJson(s, Passed(s.result, job.max_distance, job.max_e_h), evaluation::ApplyDraw(job.robot, s.draw)));
     }
     return runs;
   };
-  const auto shard_doc = [&](std::size_t i, std::size_t n, tuning::SampleRange range, const nlohmann::json& runs) {
+  const auto shard_doc = [&](std::size_t i, std::size_t n, evaluation::SampleRange range, const nlohmann::json& runs) {
     return nlohmann::json{{"format", kShardFormat},
                           {"header", header},
                           {"keep_worst", f.keep_worst},
@@ -537,17 +537,17 @@ int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCa
   if (!so.shard.empty()) {
     std::size_t i = 0, n = 0;
     ParseShard(so.shard, &i, &n);
-    const tuning::SampleRange range = tuning::ShardRange(f.samples, i, n);
+    const evaluation::SampleRange range = evaluation::ShardRange(f.samples, i, n);
     if (job.output.empty()) throw std::invalid_argument("--shard: needs -o (the shard document)");
     Note(g, fmt::format("validate: shard {}/{}: samples {} to {} on {} worker(s)", i, n, range.first, range.last - 1,
-                        tuning::WorkerCount(job.jobs, range.last - range.first)));
+                        common::WorkerCount(job.jobs, range.last - range.first)));
     const nlohmann::json doc = shard_doc(i, n, range, run_range(range));
     WriteFileAtomic(job.output, common::DumpJson(doc) + "\n");
     Note(g, "wrote " + job.output);
     return kExitOk;
   }
   if (!so.slurm.empty() && !so.local) {
-    (void)tuning::ShardRange(f.samples, 0, so.shards == 0 ? 1 : so.shards);
+    (void)evaluation::ShardRange(f.samples, 0, so.shards == 0 ? 1 : so.shards);
     return WriteSlurmJob(g, so, so.shards, JobCommand(g.argv), job.output);
   }
 
@@ -555,12 +555,12 @@ int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCa
   if (so.local) {
     // The shards of the Slurm job, here: each on every core, written, read back and merged.
     if (so.slurm.empty() || so.shards == 0) throw std::invalid_argument("--local-shards: needs --slurm DIR and --shards N");
-    (void)tuning::ShardRange(f.samples, 0, so.shards);
+    (void)evaluation::ShardRange(f.samples, 0, so.shards);
     std::error_code ec;
     fs::create_directories(so.slurm, ec);
     if (ec || !fs::is_directory(so.slurm)) throw std::invalid_argument("--slurm: cannot create folder '" + so.slurm + "'");
     for (std::size_t i = 0; i < so.shards; ++i) {
-      const tuning::SampleRange range = tuning::ShardRange(f.samples, i, so.shards);
+      const evaluation::SampleRange range = evaluation::ShardRange(f.samples, i, so.shards);
       Note(g, fmt::format("validate: shard {}/{} (samples {} to {})", i, so.shards, range.first, range.last - 1));
       const std::string path = (fs::path(so.slurm) / fmt::format("shard_{}.json", i)).string();
       WriteFileAtomic(path, common::DumpJson(shard_doc(i, so.shards, range, run_range(range))) + "\n");
@@ -569,7 +569,7 @@ int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCa
     }
   } else {
     Note(g, fmt::format("validate: {} Monte-Carlo samples over {} cases on {} worker(s)", f.samples, job.cases.size(),
-                        tuning::WorkerCount(job.jobs, f.samples)));
+                        common::WorkerCount(job.jobs, f.samples)));
     // Through the text form, exactly as a shard's runs reach merge.
     runs = nlohmann::json::parse(common::DumpJson(run_range({0, f.samples})));
   }

@@ -107,7 +107,7 @@ void ParseStepArgs(const std::string& option, const std::string& step, const std
 ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, const std::string& controller_yaml) {
   ReportDocument doc_r;
   // The figures a step drew, relative to the report's folder.
-  const auto add_figures = [&](const std::vector<tuning::FigureFile>& figures) {
+  const auto add_figures = [&](const std::vector<evaluation::FigureFile>& figures) {
     for (const auto& f : figures) doc_r.Figure(fs::relative(fs::path(f.path), work).generic_string(), f.caption);
   };
   const auto f4 = [](double v) { return fmt::format("{:.4f}", v); };
@@ -167,7 +167,7 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
     }
     add_figures(res.score->figures);
     if (res.calibration) {
-      const tuning::CalibrationResult& cal = res.calibration->result;
+      const evaluation::CalibrationResult& cal = res.calibration->result;
       doc_r.Heading(2, "Calibrated loop (robot.yaml, used by the validation below)");
       std::vector<std::vector<std::string>> prow;
       const std::pair<const char*, double plant::LoopParams::*> fields[] = {

@@ -8,7 +8,7 @@
 #include "common.h"
 #include "omnitune/ident/statistics.h"
 #include "omnitune/tuning/inputs.h"
-#include "omnitune/tuning/score.h"
+#include "omnitune/evaluation/score.h"
 #include "score_json.h"
 #include "steps.h"
 
@@ -19,20 +19,20 @@ ScoreStepResult RunScoreStep(const std::string& dataset, const tuning::ModelsInp
   ScoreStepResult out;
   out.runs = LoadRecordedRuns(dataset, g, drop_first_row ? 1 : 0);
   const auto& runs = out.runs;
-  for (const auto& r : runs) out.scored.push_back(tuning::ScoreRun(r));
+  for (const auto& r : runs) out.scored.push_back(evaluation::ScoreRun(r));
   const auto& scored = out.scored;
   out.document = ScoreJson(dataset, runs, scored, models);
   if (!plots.empty()) {
-    std::vector<tuning::RunTrace> traces;
-    std::vector<tuning::CurveSample> samples;
+    std::vector<evaluation::RunTrace> traces;
+    std::vector<evaluation::CurveSample> samples;
     for (std::size_t i = 0; i < runs.size(); ++i) {
-      traces.push_back(tuning::TraceOf(runs[i]));
+      traces.push_back(evaluation::TraceOf(runs[i]));
       samples.push_back({runs[i].trajectory, runs[i].speed, runs[i].window, scored[i].metrics.e_h,
                          scored[i].metrics.e_h_paper});
     }
-    out.figures = tuning::WriteRunFigures(plots, "recorded", traces);
+    out.figures = evaluation::WriteRunFigures(plots, "recorded", traces);
     const std::string curves = (std::filesystem::path(plots) / "score_e_h.png").string();
-    out.figures.push_back(tuning::WriteCurveFigure(curves, tuning::BuildCurves(samples), "recorded runs"));
+    out.figures.push_back(evaluation::WriteCurveFigure(curves, evaluation::BuildCurves(samples), "recorded runs"));
     RecordFigures(g, out.figures, plots);
   }
   return out;

@@ -173,7 +173,7 @@ TuneStepResult RunTuneStep(const TuneStepOptions& o, const tuning::ModelsInput& 
   for (const auto& m : res.messages) Warn(m);
   if (!o.plots.empty()) {
     const std::string file = (std::filesystem::path(o.plots) / "margins.png").string();
-    out.figures = {tuning::WriteMarginFigure(file, res.config)};
+    out.figures = {evaluation::WriteMarginFigure(file, res.config)};
     RecordFigures(g, out.figures, o.plots);
   }
   return out;

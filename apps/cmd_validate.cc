@@ -12,10 +12,10 @@
 #include "montecarlo.h"
 #include "steps.h"
 #include "omnitune/plant/robot.h"
-#include "omnitune/tuning/autotune.h"
+#include "omnitune/evaluation/autotune.h"
 #include "omnitune/tuning/controller_config.h"
-#include "omnitune/tuning/parallel.h"
-#include "omnitune/tuning/validation.h"
+#include "omnitune/evaluation/parallel.h"
+#include "omnitune/evaluation/validation.h"
 
 namespace omnitune::app {
 
@@ -55,7 +55,7 @@ Loaded Load(const RunOptions& o) {
   return PrepareRuns(o, std::move(config), std::move(robot));
 }
 
-nlohmann::json RunJson(const tuning::ValidationResult& r, const std::string& plant) {
+nlohmann::json RunJson(const evaluation::ValidationResult& r, const std::string& plant) {
   const auto& m = r.metrics;
   return {{"trajectory", trajectory::ToString(r.run.shape)},
           {"speed", r.run.speed},
@@ -72,7 +72,7 @@ nlohmann::json RunJson(const tuning::ValidationResult& r, const std::string& pla
             {"e_h", m.e_h}, {"e_h_paper", m.e_h_paper}, {"samples", m.samples}}}};
 }
 
-void PrintRuns(const std::vector<tuning::ValidationResult>& runs) {
+void PrintRuns(const std::vector<evaluation::ValidationResult>& runs) {
   PrintRunsHeader();
   for (const auto& r : runs) {
     const auto& m = r.metrics;
@@ -88,7 +88,7 @@ void PrintRuns(const std::vector<tuning::ValidationResult>& runs) {
 // The text of the manifests RecordRuns writes, by which a later --record knows its own folder.
 constexpr const char* kRecordedName = "name: runs recorded by omnitune validate";
 
-void RecordRuns(const std::string& dir, const std::vector<tuning::ValidationResult>& runs, const GlobalOptions& g) {
+void RecordRuns(const std::string& dir, const std::vector<evaluation::ValidationResult>& runs, const GlobalOptions& g) {
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -152,17 +152,17 @@ void RefuseRepeats(const std::vector<T>& values, const char* option, const char*
 }
 
 // Every trajectory at every speed, in that order.
-std::vector<tuning::ValidationCase> CasesOf(const RunOptions& o, control::FeedForwardMode mode) {
+std::vector<evaluation::ValidationCase> CasesOf(const RunOptions& o, control::FeedForwardMode mode) {
   // By shape, not by name: "8" is the eight.
   RefuseRepeats(o.trajectories, "--trajectory", "", [](const std::string& a, const std::string& b) {
     return trajectory::ParseReferenceShape(a) == trajectory::ParseReferenceShape(b);
   });
   RefuseRepeats(o.speeds, "--speeds", " m/s");
-  std::vector<tuning::ValidationCase> cases;
+  std::vector<evaluation::ValidationCase> cases;
   for (const auto& name : o.trajectories) {
     for (double speed : o.speeds) {
       CheckSpeedOption(speed);
-      tuning::ValidationCase c;
+      evaluation::ValidationCase c;
       c.shape = trajectory::ParseReferenceShape(name);
       c.speed = speed;
       c.feedforward = mode;
@@ -175,11 +175,11 @@ std::vector<tuning::ValidationCase> CasesOf(const RunOptions& o, control::FeedFo
 }  // namespace
 
 void CheckValidatePlan(const ValidateStepOptions& o, double horizon) {
-  std::vector<tuning::ValidationCase> cases = CasesOf(o, control::FeedForwardMode::kFull);
+  std::vector<evaluation::ValidationCase> cases = CasesOf(o, control::FeedForwardMode::kFull);
   ApplyHorizon(cases, horizon);
   for (int m : o.windows) CheckWindowOption(m);
   RefuseRepeats(o.windows, "--windows", "");
-  for (const auto& c : cases) tuning::CheckValidationCase(c);
+  for (const auto& c : cases) evaluation::CheckValidationCase(c);
 }
 
 Loaded PrepareRuns(const RunOptions& o, tuning::ControllerConfig config, plant::RobotDescription robot) {
@@ -236,11 +236,11 @@ ValidateStepResult RunValidateStep(const ValidateStepOptions& o, Loaded l, doubl
   ApplyHorizon(l.cases, horizon);
   if (!o.windows.empty()) {
     RefuseRepeats(o.windows, "--windows", "");
-    std::vector<tuning::ValidationCase> cases;
+    std::vector<evaluation::ValidationCase> cases;
     for (const auto& c : l.cases) {
       for (int m : o.windows) {
         CheckWindowOption(m);
-        tuning::ValidationCase x = c;
+        evaluation::ValidationCase x = c;
         x.window = m;
         cases.push_back(x);
       }
@@ -252,39 +252,39 @@ ValidateStepResult RunValidateStep(const ValidateStepOptions& o, Loaded l, doubl
   nlohmann::json& doc = out.document;
   doc = {{"format", "omnitune-validation/1"}, {"controller", o.controller},
          {"robot", l.robot.name}, {"runs", nlohmann::json::array()}};
-  std::vector<tuning::ValidationResult>& runs = out.runs;
+  std::vector<evaluation::ValidationResult>& runs = out.runs;
   runs.resize(l.cases.size());
-  Note(g, fmt::format("validate: {} runs on {} worker(s)", l.cases.size(), tuning::WorkerCount(o.jobs, l.cases.size())));
+  Note(g, fmt::format("validate: {} runs on {} worker(s)", l.cases.size(), common::WorkerCount(o.jobs, l.cases.size())));
   {
     Progress progress(g, "validate", l.cases.size(), "runs");
-    tuning::ParallelFor(l.cases.size(), o.jobs, [&](std::size_t i) {
-      runs[i] = tuning::RunValidation(l.config, l.robot, l.cases[i], l.options);
+    common::ParallelFor(l.cases.size(), o.jobs, [&](std::size_t i) {
+      runs[i] = evaluation::RunValidation(l.config, l.robot, l.cases[i], l.options);
       progress.Tick();
     });
   }
   // The authors' controller beside each case: paper feed-forward at its best M.
   constexpr int kPaperMMin = 3, kPaperMMax = 22;
-  std::vector<tuning::ValidationResult>& paper = out.paper;
+  std::vector<evaluation::ValidationResult>& paper = out.paper;
   if (o.compare_paper) {
     const auto per = static_cast<std::size_t>(kPaperMMax - kPaperMMin + 1);
-    std::vector<tuning::ValidationResult> sweep(l.cases.size() * per);
+    std::vector<evaluation::ValidationResult> sweep(l.cases.size() * per);
     Note(g, fmt::format("validate: {} runs of the authors' controller (paper feed-forward, M = {}..{})", sweep.size(),
                         kPaperMMin, kPaperMMax));
-    tuning::ValidationOptions po = l.options;
+    evaluation::ValidationOptions po = l.options;
     po.keep_trace = false;
     if (!o.paper_controller.empty()) RequireFile(o.paper_controller, "--paper-controller");
     const tuning::ControllerConfig theirs =
         o.paper_controller.empty() ? l.config : tuning::ReadControllerConfig(o.paper_controller);
     Progress progress(g, "validate (authors' controller)", sweep.size(), "runs");
-    tuning::ParallelFor(sweep.size(), o.jobs, [&](std::size_t i) {
-      tuning::ValidationCase c = l.cases[i / per];
+    common::ParallelFor(sweep.size(), o.jobs, [&](std::size_t i) {
+      evaluation::ValidationCase c = l.cases[i / per];
       c.window = kPaperMMin + static_cast<int>(i % per);
       c.feedforward = control::FeedForwardMode::kPaper;
-      sweep[i] = tuning::RunValidation(theirs, l.robot, c, po);
+      sweep[i] = evaluation::RunValidation(theirs, l.robot, c, po);
       progress.Tick();
     });
     for (std::size_t ci = 0; ci < l.cases.size(); ++ci) {
-      const tuning::ValidationResult* best = nullptr;
+      const evaluation::ValidationResult* best = nullptr;
       for (std::size_t k = 0; k < per; ++k) {
         const auto& r = sweep[ci * per + k];
         if (r.completed && (best == nullptr || r.metrics.e_h < best->metrics.e_h)) best = &r;
@@ -324,9 +324,9 @@ ValidateStepResult RunValidateStep(const ValidateStepOptions& o, Loaded l, doubl
   }
   if (!o.record.empty()) RecordRuns(o.record, runs, g);
   if (!o.plots.empty()) {
-    std::vector<tuning::RunTrace> traces;
-    for (const auto& r : runs) traces.push_back(tuning::TraceOf(r));
-    out.figures = tuning::WriteRunFigures(o.plots, "validation", traces);
+    std::vector<evaluation::RunTrace> traces;
+    for (const auto& r : runs) traces.push_back(evaluation::TraceOf(r));
+    out.figures = evaluation::WriteRunFigures(o.plots, "validation", traces);
     RecordFigures(g, out.figures, o.plots);
   }
   return out;
@@ -411,21 +411,21 @@ SweepStepResult RunSweepStep(const SweepStepOptions& o, const Loaded& l, const G
   doc = {{"format", "omnitune-sweep/1"}, {"controller", o.controller},
          {"runs", nlohmann::json::array()}, {"best", nlohmann::json::array()}};
   const auto per_case = static_cast<std::size_t>(o.m_max - o.m_min + 1);
-  std::vector<tuning::ValidationResult>& all = out.all;
+  std::vector<evaluation::ValidationResult>& all = out.all;
   all.resize(l.cases.size() * per_case);
-  Note(g, fmt::format("sweep: {} runs on {} worker(s)", all.size(), tuning::WorkerCount(o.jobs, all.size())));
+  Note(g, fmt::format("sweep: {} runs on {} worker(s)", all.size(), common::WorkerCount(o.jobs, all.size())));
   {
     Progress progress(g, "sweep", all.size(), "runs");
-    tuning::ParallelFor(all.size(), o.jobs, [&](std::size_t i) {
-      tuning::ValidationCase c = l.cases[i / per_case];
+    common::ParallelFor(all.size(), o.jobs, [&](std::size_t i) {
+      evaluation::ValidationCase c = l.cases[i / per_case];
       c.window = o.m_min + static_cast<int>(i % per_case);
-      all[i] = tuning::RunValidation(l.config, l.robot, c, l.options);
+      all[i] = evaluation::RunValidation(l.config, l.robot, c, l.options);
       progress.Tick();
     });
   }
   for (std::size_t ci = 0; ci < l.cases.size(); ++ci) {
     const auto& c = l.cases[ci];
-    tuning::ValidationResult best;
+    evaluation::ValidationResult best;
     best.metrics.e_h = std::numeric_limits<double>::infinity();
     for (std::size_t k = 0; k < per_case; ++k) {
       const auto& r = all[ci * per_case + k];
@@ -440,7 +440,7 @@ SweepStepResult RunSweepStep(const SweepStepOptions& o, const Loaded& l, const G
   }
   if (!o.plots.empty()) {
     const std::string file = (std::filesystem::path(o.plots) / "sweep_e_h.png").string();
-    out.figures = {tuning::WriteCurveFigure(file, tuning::CurvesOf(all), "simulated sweep")};
+    out.figures = {evaluation::WriteCurveFigure(file, evaluation::CurvesOf(all), "simulated sweep")};
     RecordFigures(g, out.figures, o.plots);
   }
   return out;
@@ -502,7 +502,7 @@ void RegisterAutotune(CLI::App& app, Registry& reg) {
       ->capture_default_str();
   reg.Add(sub, [o, &reg]() -> int {
     const Loaded l = Load(*o);
-    tuning::AutotuneOptions opts;
+    evaluation::AutotuneOptions opts;
     opts.cases = l.cases;
     opts.validation = l.options;
     opts.max_evaluations = o->max_evaluations;
@@ -522,12 +522,12 @@ void RegisterAutotune(CLI::App& app, Registry& reg) {
                                  std::min(opts.grid_points, opts.max_evaluations / 2) >= 2
                                      ? std::min(opts.grid_points, opts.max_evaluations / 2)
                                      : 0,
-                                 tuning::WorkerCount(o->jobs, opts.cases.size() * static_cast<std::size_t>(
+                                 common::WorkerCount(o->jobs, opts.cases.size() * static_cast<std::size_t>(
                                                                                     std::max(opts.grid_points, 1)))));
     std::optional<Progress> progress;
     progress.emplace(reg.global, "autotune", static_cast<std::size_t>(opts.max_evaluations), "evaluations");
     opts.progress = [&](int, double) { progress->Tick(); };
-    const tuning::AutotuneResult r = tuning::Autotune(l.config, l.robot, opts);
+    const evaluation::AutotuneResult r = evaluation::Autotune(l.config, l.robot, opts);
     progress.reset();
     for (std::size_t k = 0; k < r.path.size(); ++k) {
       const auto& s = r.path[k];

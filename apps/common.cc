@@ -44,7 +44,7 @@ void MakePlotsFolder(const std::string& dir) {
   }
 }
 
-void RecordFigures(const GlobalOptions& g, const std::vector<tuning::FigureFile>& files, const std::string& dir) {
+void RecordFigures(const GlobalOptions& g, const std::vector<evaluation::FigureFile>& files, const std::string& dir) {
   Note(g, fmt::format("wrote {} figure{} to {}", files.size(), files.size() == 1 ? "" : "s", dir));
 }
 

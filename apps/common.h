@@ -104,7 +104,7 @@ class Progress : public common::Progress {
 }  // namespace omnitune::app
 
 #include "omnitune/ident/dataset.h"
-#include "omnitune/tuning/figures.h"
+#include "omnitune/evaluation/figures.h"
 
 namespace omnitune::app {
 
@@ -120,7 +120,7 @@ struct LoadedDataset {
 /// Creates the folder of --plots; throws std::invalid_argument naming the option.
 void MakePlotsFolder(const std::string& dir);
 /// Notes "wrote N figures to DIR" (the steps return the files; the pipeline's report lists them).
-void RecordFigures(const GlobalOptions& g, const std::vector<tuning::FigureFile>& files, const std::string& dir);
+void RecordFigures(const GlobalOptions& g, const std::vector<evaluation::FigureFile>& files, const std::string& dir);
 
 /// Prints the margins of the four loops of `config` (design models) under `heading`: GM as a
 /// ratio and in dB, PM [deg], DM [s], Ms.

@@ -10,7 +10,7 @@
 #include "common.h"
 #include "omnitune/plant/robot.h"
 #include "omnitune/tuning/controller_config.h"
-#include "omnitune/tuning/validation.h"
+#include "omnitune/evaluation/validation.h"
 
 namespace omnitune::app {
 
@@ -63,15 +63,15 @@ struct MonteCarloJob {
   double max_distance = 0.25, max_e_h = 0.0;
   tuning::ControllerConfig config;
   plant::RobotDescription robot;
-  std::vector<tuning::ValidationCase> cases;
-  tuning::ValidationOptions options;
+  std::vector<evaluation::ValidationCase> cases;
+  evaluation::ValidationOptions options;
 };
 
 /// validate --samples N: the whole run, a shard, a replay, or the Slurm scripts.
 int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& flags, MonteCarloJob job);
 
 /// Cuts every case's reference to the first `horizon` seconds at its speed (0: whole).
-void ApplyHorizon(std::vector<tuning::ValidationCase>& cases, double horizon);
+void ApplyHorizon(std::vector<evaluation::ValidationCase>& cases, double horizon);
 
 /// The Monte-Carlo document from its header and its runs (the records of every sample in
 /// order); the same function serves the single run and `merge`.

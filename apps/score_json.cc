@@ -16,13 +16,13 @@ nlohmann::json Finite(double v) { return std::isfinite(v) ? nlohmann::json(v) : 
 
 }  // namespace
 
-std::vector<tuning::RecordedRun> LoadRecordedRuns(const std::string& manifest, const GlobalOptions& g,
+std::vector<evaluation::RecordedRun> LoadRecordedRuns(const std::string& manifest, const GlobalOptions& g,
                                                  std::size_t drop_first) {
   const ident::Dataset ds = ident::LoadManifest(manifest);
-  std::vector<tuning::RecordedRun> runs;
+  std::vector<evaluation::RecordedRun> runs;
   for (const auto& x : ds.experiments) {
     if (x.kind != ident::ExperimentKind::kTrajectoryRun) continue;
-    runs.push_back(tuning::ExtractRecordedRun(x, ident::LoadExperiment(ds, x), drop_first));
+    runs.push_back(evaluation::ExtractRecordedRun(x, ident::LoadExperiment(ds, x), drop_first));
     Note(g, fmt::format("loaded {} ({} active samples, {} at {} m/s, M = {})", x.file, runs.back().t.size(),
                         x.run.trajectory, x.run.speed, x.run.window));
   }
@@ -33,7 +33,7 @@ std::vector<tuning::RecordedRun> LoadRecordedRuns(const std::string& manifest, c
   return runs;
 }
 
-nlohmann::json MetricsJson(const tuning::TrackingMetrics& m) {
+nlohmann::json MetricsJson(const evaluation::TrackingMetrics& m) {
   return {{"e_d_avg", m.e_d_avg},
           {"e_d_max", m.e_d_max},
           {"e_t_avg", m.e_t_avg},
@@ -47,7 +47,7 @@ nlohmann::json MetricsJson(const tuning::TrackingMetrics& m) {
           {"samples", m.samples}};
 }
 
-nlohmann::json CurvesJson(const std::vector<tuning::ScoreCurve>& curves) {
+nlohmann::json CurvesJson(const std::vector<evaluation::ScoreCurve>& curves) {
   nlohmann::json out = nlohmann::json::array();
   for (const auto& c : curves) {
     nlohmann::json points = nlohmann::json::array();
@@ -65,10 +65,10 @@ nlohmann::json CurvesJson(const std::vector<tuning::ScoreCurve>& curves) {
   return out;
 }
 
-nlohmann::json ScoreJson(const std::string& dataset, const std::vector<tuning::RecordedRun>& runs,
-                         const std::vector<tuning::ScoredRun>& scored, const tuning::ModelsInput* models) {
+nlohmann::json ScoreJson(const std::string& dataset, const std::vector<evaluation::RecordedRun>& runs,
+                         const std::vector<evaluation::ScoredRun>& scored, const tuning::ModelsInput* models) {
   nlohmann::json doc = {{"format", "omnitune-score/1"}, {"dataset", dataset}, {"runs", nlohmann::json::array()}};
-  std::vector<tuning::CurveSample> samples;
+  std::vector<evaluation::CurveSample> samples;
   std::array<std::vector<double>, 3> K, tau, L;
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const auto& r = runs[i];
@@ -93,7 +93,7 @@ nlohmann::json ScoreJson(const std::string& dataset, const std::vector<tuning::R
                         {"tau_ci95", {Finite(f.tau_ci95[0]), Finite(f.tau_ci95[1])}},
                         {"L_ci95", {Finite(f.L_ci95[0]), Finite(f.L_ci95[1])}},
                         {"fit_percent", f.fit_percent}};
-        if (tuning::UsableClosedLoopFit(f)) {
+        if (evaluation::UsableClosedLoopFit(f)) {
           K[static_cast<std::size_t>(a)].push_back(f.model.K);
           tau[static_cast<std::size_t>(a)].push_back(f.model.tau);
           L[static_cast<std::size_t>(a)].push_back(f.model.L);
@@ -104,7 +104,7 @@ nlohmann::json ScoreJson(const std::string& dataset, const std::vector<tuning::R
     doc["runs"].push_back(run);
     samples.push_back({r.trajectory, r.speed, r.window, s.metrics.e_h, s.metrics.e_h_paper});
   }
-  doc["curves"] = CurvesJson(tuning::BuildCurves(samples));
+  doc["curves"] = CurvesJson(evaluation::BuildCurves(samples));
   nlohmann::json pooled = nlohmann::json::object();
   for (std::size_t a = 0; a < 3; ++a) {
     if (K[a].empty()) continue;

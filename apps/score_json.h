@@ -8,24 +8,24 @@
 
 #include "common.h"
 #include "omnitune/tuning/inputs.h"
-#include "omnitune/tuning/score.h"
+#include "omnitune/evaluation/score.h"
 
 namespace omnitune::app {
 
 /// Loads a manifest and extracts its trajectory runs (std::invalid_argument if it has none).
-[[nodiscard]] std::vector<tuning::RecordedRun> LoadRecordedRuns(const std::string& manifest, const GlobalOptions& g,
+[[nodiscard]] std::vector<evaluation::RecordedRun> LoadRecordedRuns(const std::string& manifest, const GlobalOptions& g,
                                                                std::size_t drop_first = 0);
 
 /// The metrics of one run as JSON (the names of omnitune-validation/1).
-[[nodiscard]] nlohmann::json MetricsJson(const tuning::TrackingMetrics& m);
+[[nodiscard]] nlohmann::json MetricsJson(const evaluation::TrackingMetrics& m);
 
 /// e_h(M) curves as JSON.
-[[nodiscard]] nlohmann::json CurvesJson(const std::vector<tuning::ScoreCurve>& curves);
+[[nodiscard]] nlohmann::json CurvesJson(const std::vector<evaluation::ScoreCurve>& curves);
 
 /// The whole omnitune-score/1 document; `models` (may be null) adds the comparison with the
 /// step-identified body models.
-[[nodiscard]] nlohmann::json ScoreJson(const std::string& dataset, const std::vector<tuning::RecordedRun>& runs,
-                                       const std::vector<tuning::ScoredRun>& scored,
+[[nodiscard]] nlohmann::json ScoreJson(const std::string& dataset, const std::vector<evaluation::RecordedRun>& runs,
+                                       const std::vector<evaluation::ScoredRun>& scored,
                                        const tuning::ModelsInput* models);
 
 /// Human-readable tables of a score document on stdout.

@@ -19,14 +19,14 @@
 #include "omnitune/ident/deadzone_json.h"
 #include "omnitune/ident/models.h"
 #include "omnitune/plant/robot.h"
-#include "omnitune/tuning/calibrate.h"
+#include "omnitune/evaluation/calibrate.h"
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/tuning/export.h"
-#include "omnitune/tuning/figures.h"
+#include "omnitune/evaluation/figures.h"
 #include "omnitune/tuning/inputs.h"
-#include "omnitune/tuning/score.h"
+#include "omnitune/evaluation/score.h"
 #include "omnitune/tuning/tune.h"
-#include "omnitune/tuning/validation.h"
+#include "omnitune/evaluation/validation.h"
 
 namespace omnitune::app {
 
@@ -46,7 +46,7 @@ struct IdentStepResult {
   LoadedDataset data;
   ident::IdentReport report;
   std::string document;  ///< the omnitune-models/1 text (ident::ModelsJson)
-  std::vector<tuning::FigureFile> figures;  ///< the overview pages drawn (with plots)
+  std::vector<evaluation::FigureFile> figures;  ///< the overview pages drawn (with plots)
 };
 
 /// Loads the dataset, fits every step, draws the plots when asked.
@@ -72,7 +72,7 @@ struct DeadzoneStepResult {
   std::string text;                   ///< the omnitune-deadzone/1 text (ident::DeadzoneJson)
   std::vector<std::string> failures;  ///< trials that gave no dead zone, with why
   std::size_t used = 0;               ///< dead zones in the statistics
-  std::vector<tuning::FigureFile> figures;
+  std::vector<evaluation::FigureFile> figures;
 };
 
 [[nodiscard]] DeadzoneStepResult RunDeadzoneStep(const DeadzoneStepOptions& o, const GlobalOptions& g);
@@ -102,7 +102,7 @@ CLI::Option* AddTuneOptions(CLI::App* sub, TuneStepOptions& o);
 
 struct TuneStepResult {
   tuning::TuneResult result;
-  std::vector<tuning::FigureFile> figures;
+  std::vector<evaluation::FigureFile> figures;
 };
 /// Throws std::invalid_argument for an infeasible request (nothing written).
 [[nodiscard]] TuneStepResult RunTuneStep(const TuneStepOptions& o, const tuning::ModelsInput& models,
@@ -131,8 +131,8 @@ void AddRunOptions(CLI::App* sub, RunOptions& o, bool with_files = true);
 struct Loaded {
   tuning::ControllerConfig config;
   plant::RobotDescription robot;
-  std::vector<tuning::ValidationCase> cases;
-  tuning::ValidationOptions options;
+  std::vector<evaluation::ValidationCase> cases;
+  evaluation::ValidationOptions options;
 };
 /// The cases of `o` for `config` on `robot`.
 [[nodiscard]] Loaded PrepareRuns(const RunOptions& o, tuning::ControllerConfig config, plant::RobotDescription robot);
@@ -153,12 +153,12 @@ void AddValidateOptions(CLI::App* sub, ValidateStepOptions& o);
 void CheckValidatePlan(const ValidateStepOptions& o, double horizon);
 
 struct ValidateStepResult {
-  std::vector<tuning::ValidationResult> runs;
-  std::vector<tuning::ValidationResult> paper;  ///< with compare_paper: the authors' best per run
+  std::vector<evaluation::ValidationResult> runs;
+  std::vector<evaluation::ValidationResult> paper;  ///< with compare_paper: the authors' best per run
   std::vector<std::string> failures;            ///< failed acceptance checks
   double ours_sum = 0.0, paper_sum = 0.0;
   nlohmann::json document;  ///< omnitune-validation/1
-  std::vector<tuning::FigureFile> figures;
+  std::vector<evaluation::FigureFile> figures;
   [[nodiscard]] bool accepted() const { return failures.empty(); }
 };
 /// `horizon` as validate --horizon (0: the trajectories' own length).
@@ -172,10 +172,10 @@ struct SweepStepOptions : RunOptions {
   int m_min = 3, m_max = 22;
 };
 struct SweepStepResult {
-  std::vector<tuning::ValidationResult> all;   ///< every case at every M
-  std::vector<tuning::ValidationResult> best;  ///< per case, the M of least e_h
+  std::vector<evaluation::ValidationResult> all;   ///< every case at every M
+  std::vector<evaluation::ValidationResult> best;  ///< per case, the M of least e_h
   nlohmann::json document;                     ///< omnitune-sweep/1
-  std::vector<tuning::FigureFile> figures;
+  std::vector<evaluation::FigureFile> figures;
 };
 [[nodiscard]] SweepStepResult RunSweepStep(const SweepStepOptions& o, const Loaded& l, const GlobalOptions& g);
 /// Writes the document to o.output (when given) and prints the best windows; returns 0.
@@ -184,10 +184,10 @@ struct SweepStepResult {
 // ---- score, calibrate -------------------------------------------------------------------
 
 struct ScoreStepResult {
-  std::vector<tuning::RecordedRun> runs;
-  std::vector<tuning::ScoredRun> scored;
+  std::vector<evaluation::RecordedRun> runs;
+  std::vector<evaluation::ScoredRun> scored;
   nlohmann::json document;  ///< omnitune-score/1
-  std::vector<tuning::FigureFile> figures;
+  std::vector<evaluation::FigureFile> figures;
 };
 /// Scores the dataset's trajectory runs (`models` may be null); plots into `plots` when set.
 [[nodiscard]] ScoreStepResult RunScoreStep(const std::string& dataset, const tuning::ModelsInput* models,
@@ -205,8 +205,8 @@ struct CalibrateStepOptions : ReplayCli {
   double max_latency = 0.3, max_lag = 0.5;
 };
 struct CalibrateStepResult {
-  tuning::CalibrationResult result;
-  std::vector<tuning::CurvePrediction> before, after;
+  evaluation::CalibrationResult result;
+  std::vector<evaluation::CurvePrediction> before, after;
   nlohmann::json document;  ///< omnitune-calibration/1 (names o.output as the robot file)
   std::string robot_yaml;   ///< the calibrated omnitune-robot/1 text
 };

@@ -57,7 +57,7 @@ endfunction()
 omnitune_module_tests(control omnitune::control)
 omnitune_module_tests(common omnitune::common)
 omnitune_module_tests(ident omnitune::ident yaml-cpp nlohmann_json::nlohmann_json)
-omnitune_module_tests(tuning omnitune::tuning omnitune::ident yaml-cpp nlohmann_json::nlohmann_json)
+omnitune_module_tests(tuning omnitune::tuning omnitune::evaluation omnitune::ident yaml-cpp nlohmann_json::nlohmann_json)
 omnitune_module_tests(plant omnitune::plant omnitune::ident yaml-cpp)
 omnitune_module_tests(apps omnitune_app nlohmann_json::nlohmann_json yaml-cpp)
 
@@ -72,7 +72,7 @@ add_test(NAME consumer_find_package
 # node is; otherwise a placeholder that CTest reports as skipped, saying why.
 if(OMNITUNE_HAVE_ROS1)
   add_executable(omnitune_ros1_tests ros1/ros1_test.cc)
-  target_link_libraries(omnitune_ros1_tests PRIVATE omnitune_testing omnitune::tuning omnitune::plant omnitune::control
+  target_link_libraries(omnitune_ros1_tests PRIVATE omnitune_testing omnitune::tuning omnitune::evaluation omnitune::plant omnitune::control
                         omnitune::ident omnitune_ros1 nlohmann_json::nlohmann_json)
   target_compile_definitions(omnitune_ros1_tests PRIVATE OMNITUNE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
   omnitune_set_warnings(omnitune_ros1_tests)

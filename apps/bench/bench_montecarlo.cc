@@ -9,7 +9,7 @@
 
 #include "omnitune/plant/robot.h"
 #include "omnitune/tuning/controller_config.h"
-#include "omnitune/tuning/monte_carlo.h"
+#include "omnitune/evaluation/monte_carlo.h"
 #include "omnitune/trajectory/reference.h"
 
 namespace omnitune {
@@ -40,7 +40,7 @@ tuning::ControllerConfig PaperController() {
 void BM_MonteCarloSample(benchmark::State& state) {
   const tuning::ControllerConfig config = PaperController();
   const plant::RobotDescription robot = plant::Default5dpoRobot();
-  tuning::MonteCarloOptions o;
+  evaluation::MonteCarloOptions o;
   o.samples = 1u << 30;
   o.spread.K = 0.02;
   o.spread.tau = 0.05;
@@ -48,7 +48,7 @@ void BM_MonteCarloSample(benchmark::State& state) {
   o.spread.dead_zone = 0.04;
   o.spread.floor_friction = 0.1;
   o.spread.latency = 0.2;
-  tuning::ValidationCase c;
+  evaluation::ValidationCase c;
   c.shape = trajectory::ReferenceShape::kSquare;
   c.speed = 1.0;
   if (state.range(0) == 1) {
@@ -59,7 +59,7 @@ void BM_MonteCarloSample(benchmark::State& state) {
   std::size_t i = 0;
   double simulated = 0.0;
   for (auto _ : state) {
-    const tuning::MonteCarloSample s = tuning::RunMonteCarloSample(config, robot, o, i++);
+    const evaluation::MonteCarloSample s = evaluation::RunMonteCarloSample(config, robot, o, i++);
     simulated += s.result.duration;
     benchmark::DoNotOptimize(s.result.metrics.e_h);
   }

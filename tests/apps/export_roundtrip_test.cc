@@ -15,7 +15,7 @@
 #include "omnitune/plant/robot.h"
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/trajectory/reference.h"
-#include "omnitune/tuning/validation.h"
+#include "omnitune/evaluation/validation.h"
 #include "testing/cli_expect.h"
 #include "testing/test_util.h"
 #include "tuning/paper_controller.h"
@@ -29,7 +29,7 @@ struct ExportRoundTrip : PaperControllerTest {};
 
 // One closed-loop run recorded at the wheel rate: what each controller saw and what it output.
 struct Recording {
-  std::vector<tuning::TraceSample> pose;  // measured pose in, body command out (validate's trace)
+  std::vector<evaluation::TraceSample> pose;  // measured pose in, body command out (validate's trace)
   std::vector<std::array<double, 2>> wheel_in;  // reference, measured
   std::vector<control::WheelPiCommand> wheel_out;
   double speed = 0.75;
@@ -38,22 +38,22 @@ struct Recording {
 
 Recording Record(const tuning::ControllerConfig& c) {
   Recording rec;
-  tuning::ValidationCase run;
+  evaluation::ValidationCase run;
   run.shape = rec.shape;
   run.speed = rec.speed;
   run.feedforward = control::FeedForwardMode::kFull;
-  tuning::ValidationOptions options;
+  evaluation::ValidationOptions options;
   options.plant = plant::PlantKind::kIdeal;  // the ideal plant: fast and deterministic
   options.keep_trace = true;
-  const tuning::ValidationResult v = tuning::RunValidation(c, plant::Default5dpoRobot(), run, options);
+  const evaluation::ValidationResult v = evaluation::RunValidation(c, plant::Default5dpoRobot(), run, options);
   EXPECT_TRUE(v.completed);
   rec.pose = v.trace;
   // The wheel PI in closed loop with a first-order wheel (K = 2.74 rad/s/V, tau = 0.21 s),
   // tracking the wheel-speed references of the recorded pose commands.
-  control::WheelPi pi(tuning::WheelPiParamsFrom(c));
+  control::WheelPi pi(evaluation::WheelPiParamsFrom(c));
   const control::OmniKinematics kin(control::KinematicsParamsFrom(tuning::RuntimeConfigFrom(c)));
   double w = 0.0;
-  for (const tuning::TraceSample& s : rec.pose) {
+  for (const evaluation::TraceSample& s : rec.pose) {
     const double ref = kin.WheelSpeeds(s.command)[0] * 15.0;  // scaled up so saturation and windup occur
     for (int k = 0; k < 4; ++k) {
       const control::WheelPiCommand u = pi.Update(ref, w);
@@ -73,7 +73,7 @@ void Replay(const Recording& rec, const control::RuntimeConfig& rc, const std::s
   trajectory.poses = trajectory::GenerateReferenceTrajectory(rec.shape);
   pose.Start(trajectory, 0.0, rec.speed);
   std::size_t mismatches = 0;
-  for (const tuning::TraceSample& s : rec.pose) {
+  for (const evaluation::TraceSample& s : rec.pose) {
     const control::PoseControlCommand cmd = pose.Update(s.robot, s.t);
     const bool same = Same(cmd.body.v, s.command.v) && Same(cmd.body.vn, s.command.vn) && Same(cmd.body.w, s.command.w) &&
                       Same(cmd.reference.x, s.reference.x) && Same(cmd.reference.y, s.reference.y) &&

@@ -11,7 +11,7 @@
 #include <string>
 
 #include "omnitune/plant/robot.h"
-#include "omnitune/tuning/monte_carlo.h"
+#include "omnitune/evaluation/monte_carlo.h"
 #include "testing/test_util.h"
 
 namespace omnitune::app {
@@ -36,16 +36,16 @@ class FleetCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new TempDir;
-    tuning::PlantSpread spread;  // robot-to-robot spread of a healthy fleet
+    evaluation::PlantSpread spread;  // robot-to-robot spread of a healthy fleet
     spread.K = 0.02;
     spread.tau = 0.03;
     spread.dead_zone = 0.03;
     std::string jobs;
     for (int i = 0; i < kRobots; ++i) {
-      tuning::PlantDraw d = tuning::DrawPlant(spread, 2026, static_cast<std::size_t>(i));
+      evaluation::PlantDraw d = evaluation::DrawPlant(spread, 2026, static_cast<std::size_t>(i));
       if (i == kSlowMotor) d.tau_factor *= 2.0;
       if (i == kLargeDeadZone) d.dead_zone_factor *= 1.6;
-      plant::RobotDescription r = tuning::ApplyDraw(plant::Default5dpoRobot(), d);
+      plant::RobotDescription r = evaluation::ApplyDraw(plant::Default5dpoRobot(), d);
       r.name = Name(i);
       WriteFile(*dir_ / (Name(i) + ".yaml"), plant::WriteRobotYaml(r));
       jobs += fmt::format("simulate --robot '{}' --plan '{}/tests/apps/data/fleet_plan.yaml' -o '{}'\n",

@@ -38,7 +38,7 @@
 #include "omnitune/plant/plant.h"
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/trajectory/reference.h"
-#include "omnitune/tuning/validation.h"
+#include "omnitune/evaluation/validation.h"
 #include "ros1_params.h"
 #include "testing/test_util.h"
 #include "tuning/paper_controller.h"
@@ -331,7 +331,7 @@ TEST_F(Ros1, ClosedLoopOverTopicsMatchesValidate) {
                          kStartupTimeout))
       << ReadFile(dir / "node.log");
 
-  const control::WheelPiParams pi_params = tuning::WheelPiParamsFrom(config);
+  const control::WheelPiParams pi_params = evaluation::WheelPiParamsFrom(config);
   const int n = static_cast<int>(robot.wheels.size());
   std::vector<control::WheelPi> pis(static_cast<std::size_t>(n), control::WheelPi(pi_params));
   const double h = pi_params.period;
@@ -385,15 +385,15 @@ TEST_F(Ros1, ClosedLoopOverTopicsMatchesValidate) {
     sim->Step(voltages, h);
   }
   EXPECT_TRUE(completed);
-  const tuning::TrackingMetrics over_ros =
-      tuning::ComputeTrackingMetrics(robot_poses, reference_poses, reference_poses, tuning::TrackingTolerances{});
+  const evaluation::TrackingMetrics over_ros =
+      evaluation::ComputeTrackingMetrics(robot_poses, reference_poses, reference_poses, evaluation::TrackingTolerances{});
 
-  tuning::ValidationCase run;
+  evaluation::ValidationCase run;
   run.shape = shape;
   run.speed = speed;
-  tuning::ValidationOptions options;
+  evaluation::ValidationOptions options;
   options.seed = 1;
-  const tuning::ValidationResult in_process = tuning::RunValidation(config, robot, run, options);
+  const evaluation::ValidationResult in_process = evaluation::RunValidation(config, robot, run, options);
   ASSERT_TRUE(in_process.completed);
   // Tolerance: the two runs differ only by the heading's trip through a quaternion (odometry in,
   // reference out): a few 1e-16 rad, which a stable loop does not amplify. 1e-6 m / 1e-6 deg is
@@ -466,7 +466,7 @@ TEST_F(Ros1, NodeFollowsAPathMessageAndRunsTheWheelPis) {
   ASSERT_TRUE(SpinUntil([&] { return volts.size() == 3; }, kTickTimeout)) << ReadFile(dir / "path.log");
   const tuning::ControllerConfig config = tuning::ReadControllerConfig(controller);
   for (std::size_t i = 0; i < 3; ++i) {
-    control::WheelPi pi(tuning::WheelPiParamsFrom(config));
+    control::WheelPi pi(evaluation::WheelPiParamsFrom(config));
     EXPECT_EQ(volts[i], pi.Update(sent_refs[i], speeds.data[i]).voltage) << i;
   }
 }

@@ -7,12 +7,14 @@
 #include <stdexcept>
 
 #include "omnitune/plant/robot.h"
-#include "omnitune/tuning/monte_carlo.h"
+#include "omnitune/evaluation/monte_carlo.h"
 #include "omnitune/tuning/controller_config.h"
 #include "testing/test_util.h"
 #include "tuning/paper_fixtures.h"
 
 namespace omnitune::tuning {
+
+using namespace ::omnitune::evaluation;  // the evaluation of the controllers designed here
 namespace {
 
 PlantSpread Wide() {

@@ -1,6 +1,6 @@
 // Tracking metrics (eq. 16) and the generated reference trajectories, checked against the
 // authors' real square runs (Table 5) and their reference files.
-#include "omnitune/tuning/tracking_metrics.h"
+#include "omnitune/evaluation/tracking_metrics.h"
 
 #include <gtest/gtest.h>
 
@@ -13,6 +13,8 @@
 #include "testing/constants.h"
 
 namespace omnitune::tuning {
+
+using namespace ::omnitune::evaluation;  // the evaluation of the controllers designed here
 namespace {
 
 using omnitune::testing::kPi;

@@ -1,15 +1,17 @@
 // Closed-loop validation on the simulated robot and the NLopt autotuning.
-#include "omnitune/tuning/validation.h"
+#include "omnitune/evaluation/validation.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "omnitune/plant/robot.h"
-#include "omnitune/tuning/autotune.h"
+#include "omnitune/evaluation/autotune.h"
 #include "testing/test_util.h"
 #include "tuning/paper_fixtures.h"
 
 namespace omnitune::tuning {
+
+using namespace ::omnitune::evaluation;  // the evaluation of the controllers designed here
 namespace {
 
 using ::omnitune::testing::TempDir;

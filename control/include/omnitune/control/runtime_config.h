@@ -3,7 +3,7 @@
 /// omnitune::control need, in the shape `omnitune export` writes it (ROS 2 / ROS 1 parameter
 /// files, C header, JSON; runtime_file.h), and the one mapping from it to the parameter
 /// structs of WheelPi, PoseController and OmniKinematics. `omnitune validate` (through
-/// tuning::WheelPiParamsFrom / PoseParamsFrom / WindowForSpeed) and a robot loading an exported
+/// evaluation::WheelPiParamsFrom / PoseParamsFrom / WindowForSpeed) and a robot loading an exported
 /// file both go through the functions below, so they run the same controller.
 ///
 /// Units: SI (s, V, m, rad/s); wheel mounting angles in degrees as in the controller document.

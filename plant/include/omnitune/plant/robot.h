@@ -37,7 +37,7 @@ struct MotorParams {
 
 /// What the closed loop adds around the plant on the real robot (section `loop`, optional; all
 /// zero by default, which is the ideal loop). Applied by the closed-loop simulation
-/// (tuning/validation.h), fitted from real trajectory runs by `omnitune calibrate`.
+/// (evaluation/validation.h), fitted from real trajectory runs by `omnitune calibrate`.
 struct LoopParams {
   /// Delay [s] from the pose controller's output to the wheel controllers' references (serial
   /// link, firmware cycle), >= 0, at most 1 s. Fractions of a wheel period blend the old and the

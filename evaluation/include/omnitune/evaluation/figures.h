@@ -15,10 +15,12 @@
 
 #include "omnitune/control/trajectory.h"
 #include "omnitune/tuning/controller_config.h"
-#include "omnitune/tuning/score.h"
-#include "omnitune/tuning/validation.h"
+#include "omnitune/evaluation/score.h"
+#include "omnitune/evaluation/validation.h"
 
-namespace omnitune::tuning {
+#include "omnitune/evaluation/design.h"
+
+namespace omnitune::evaluation {
 
 /// One figure file: its path and what it shows.
 struct FigureFile {
@@ -61,4 +63,4 @@ struct RunTrace {
 /// meeting the Ms bound stays outside of; titles give Ms, GM (ratio and dB) and PM.
 [[nodiscard]] FigureFile WriteMarginFigure(const std::string& path, const ControllerConfig& config);
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::evaluation

@@ -21,9 +21,11 @@
 #include "omnitune/ident/dataset.h"
 #include "omnitune/ident/response_fit.h"
 #include "omnitune/ident/timeseries.h"
-#include "omnitune/tuning/tracking_metrics.h"
+#include "omnitune/evaluation/tracking_metrics.h"
 
-namespace omnitune::tuning {
+#include "omnitune/evaluation/design.h"
+
+namespace omnitune::evaluation {
 
 /// The samples of one trajectory run that count.
 struct RecordedRun {
@@ -109,4 +111,4 @@ struct CurveSample {
 /// Groups samples by trajectory and speed (speeds equal within 1e-6 m/s), in first-seen order.
 [[nodiscard]] std::vector<ScoreCurve> BuildCurves(const std::vector<CurveSample>& samples);
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::evaluation

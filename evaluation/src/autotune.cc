@@ -1,4 +1,4 @@
-#include "omnitune/tuning/autotune.h"
+#include "omnitune/evaluation/autotune.h"
 
 #include <fmt/format.h>
 #include <nlopt.hpp>
@@ -18,7 +18,7 @@
 #include "omnitune/tuning/margins.h"
 #include "omnitune/common/parallel.h"
 
-namespace omnitune::tuning {
+namespace omnitune::evaluation {
 
 void AutotuneOptions::Validate() const {
   if (cases.empty()) throw std::invalid_argument("autotune: no validation cases");
@@ -404,4 +404,4 @@ AutotuneResult Autotune(const ControllerConfig& config, const plant::RobotDescri
   return result;
 }
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::evaluation

@@ -18,7 +18,9 @@
 
 #include "omnitune/trajectory/reference.h"
 
-namespace omnitune::tuning {
+#include "omnitune/evaluation/design.h"
+
+namespace omnitune::evaluation {
 
 struct TrackingTolerances {
   /// T_d [m], > 0.
@@ -44,4 +46,4 @@ struct TrackingMetrics {
                                                      const std::vector<control::Pose>& path,
                                                      const TrackingTolerances& tolerances = {});
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::evaluation

@@ -1,4 +1,4 @@
-#include "omnitune/tuning/score.h"
+#include "omnitune/evaluation/score.h"
 #include "short_number.h"
 
 #include <algorithm>
@@ -11,7 +11,7 @@
 #include "omnitune/common/input_check.h"
 #include "omnitune/trajectory/reference.h"
 
-namespace omnitune::tuning {
+namespace omnitune::evaluation {
 
 namespace {
 
@@ -202,4 +202,4 @@ std::vector<ScoreCurve> BuildCurves(const std::vector<CurveSample>& samples) {
   return curves;
 }
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::evaluation

@@ -28,10 +28,12 @@
 #include "omnitune/plant/plant.h"
 #include "omnitune/plant/robot.h"
 #include "omnitune/tuning/controller_config.h"
-#include "omnitune/tuning/score.h"
-#include "omnitune/tuning/validation.h"
+#include "omnitune/evaluation/score.h"
+#include "omnitune/evaluation/validation.h"
 
-namespace omnitune::tuning {
+#include "omnitune/evaluation/design.h"
+
+namespace omnitune::evaluation {
 
 /// The loop parameters calibrate can fit.
 enum class LoopParameter { kCommandLatency, kPoseLatency, kReferenceLag };
@@ -138,4 +140,4 @@ struct PredictionResult {
 [[nodiscard]] PredictionResult PredictRuns(const std::vector<RecordedRun>& runs, const ControllerConfig& config,
                                            const plant::RobotDescription& robot, const CalibrationOptions& options);
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::evaluation

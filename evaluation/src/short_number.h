@@ -4,8 +4,8 @@
 
 #include <string>
 
-namespace omnitune::tuning {
+namespace omnitune::evaluation {
 
 inline std::string ShortNumber(double v) { return fmt::format("{:.6g}", v); }
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::evaluation

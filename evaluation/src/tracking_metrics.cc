@@ -1,16 +1,16 @@
-#include "omnitune/tuning/tracking_metrics.h"
+#include "omnitune/evaluation/tracking_metrics.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
-#include "constants.h"
+#include "omnitune/control/axis.h"
 
-namespace omnitune::tuning {
+namespace omnitune::evaluation {
 
 namespace {
-using internal::kPi;
+using control::kPi;
 
 }  // namespace
 
@@ -68,4 +68,4 @@ TrackingMetrics ComputeTrackingMetrics(const std::vector<control::Pose>& robot,
   return m;
 }
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::evaluation

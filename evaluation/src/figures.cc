@@ -1,4 +1,4 @@
-#include "omnitune/tuning/figures.h"
+#include "omnitune/evaluation/figures.h"
 
 #include <fmt/format.h>
 
@@ -11,9 +11,9 @@
 #include "omnitune/ident/plot.h"
 #include "omnitune/tuning/margins.h"
 #include "omnitune/trajectory/reference.h"
-#include "constants.h"
+#include "omnitune/control/axis.h"
 
-namespace omnitune::tuning {
+namespace omnitune::evaluation {
 
 namespace {
 
@@ -22,7 +22,7 @@ using ident::Plot;
 using ident::PlotSeries;
 using ident::PlotStyle;
 
-using internal::kPi;
+using control::kPi;
 
 double WrappedDegrees(double rad) {
   double d = std::remainder(rad, 2.0 * kPi);
@@ -255,4 +255,4 @@ FigureFile WriteMarginFigure(const std::string& path, const ControllerConfig& co
                             wp.period, config.pose.period, max_ms, summary)};
 }
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::evaluation

@@ -19,9 +19,11 @@
 #include <string>
 #include <vector>
 
-#include "omnitune/tuning/validation.h"
+#include "omnitune/evaluation/validation.h"
 
-namespace omnitune::tuning {
+#include "omnitune/evaluation/design.h"
+
+namespace omnitune::evaluation {
 
 struct AutotuneOptions {
   /// Validation cases of the objective (their window field is ignored).
@@ -101,4 +103,4 @@ struct AutotuneResult {
 /// Largest peak sensitivity Ms over the three pose loops of `config` (inf when one is unstable).
 [[nodiscard]] double WorstPoseMs(const ControllerConfig& config);
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::evaluation

@@ -33,9 +33,11 @@
 #include "omnitune/plant/robot.h"
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/tuning/inputs.h"
-#include "omnitune/tuning/validation.h"
+#include "omnitune/evaluation/validation.h"
 
-namespace omnitune::tuning {
+#include "omnitune/evaluation/design.h"
+
+namespace omnitune::evaluation {
 
 /// Spread of the plant around the nominal robot. A richer (per-motor) spread can replace the
 /// scalars later; the sampler is the only consumer.
@@ -148,4 +150,4 @@ struct Distribution {
 /// Distribution of `values` (not empty; larger is worse for every metric of validation.h).
 [[nodiscard]] Distribution Summarize(std::vector<double> values);
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::evaluation

@@ -28,9 +28,11 @@
 #include "omnitune/plant/robot.h"
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/trajectory/reference.h"
-#include "omnitune/tuning/tracking_metrics.h"
+#include "omnitune/evaluation/tracking_metrics.h"
 
-namespace omnitune::tuning {
+#include "omnitune/evaluation/design.h"
+
+namespace omnitune::evaluation {
 
 /// Wheel PI parameters of a configuration (gains, period, saturation, dead-zone compensation).
 [[nodiscard]] control::WheelPiParams WheelPiParamsFrom(const ControllerConfig& config);
@@ -103,4 +105,4 @@ void CheckValidationCase(const ValidationCase& run);
                                              const ValidationCase& run,
                                              const ValidationOptions& options = {});
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::evaluation

@@ -1,4 +1,4 @@
-#include "omnitune/tuning/validation.h"
+#include "omnitune/evaluation/validation.h"
 
 #include <fmt/format.h>
 
@@ -12,12 +12,12 @@
 
 #include "omnitune/plant/plant.h"
 #include "omnitune/tuning/feedforward.h"
-#include "constants.h"
+#include "omnitune/control/axis.h"
 
-namespace omnitune::tuning {
+namespace omnitune::evaluation {
 
 namespace {
-using internal::kPi;
+using control::kPi;
 }
 
 // The mapping lives in omnitune::control (runtime_config.h), shared with the robot's loader.
@@ -217,4 +217,4 @@ ValidationResult RunValidation(const ControllerConfig& config, const plant::Robo
   return result;
 }
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::evaluation

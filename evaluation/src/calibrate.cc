@@ -1,4 +1,4 @@
-#include "omnitune/tuning/calibrate.h"
+#include "omnitune/evaluation/calibrate.h"
 #include "short_number.h"
 
 #include <nlopt.hpp>
@@ -11,7 +11,7 @@
 #include "omnitune/ident/statistics.h"
 #include "omnitune/common/parallel.h"
 
-namespace omnitune::tuning {
+namespace omnitune::evaluation {
 
 namespace {
 
@@ -353,4 +353,4 @@ PredictionResult PredictRuns(const std::vector<RecordedRun>& runs, const Control
   return out;
 }
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::evaluation

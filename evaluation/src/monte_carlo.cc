@@ -1,4 +1,4 @@
-#include "omnitune/tuning/monte_carlo.h"
+#include "omnitune/evaluation/monte_carlo.h"
 
 #include <fmt/format.h>
 
@@ -9,7 +9,7 @@
 
 #include "omnitune/common/parallel.h"
 
-namespace omnitune::tuning {
+namespace omnitune::evaluation {
 
 namespace {
 
@@ -268,4 +268,4 @@ PlantSpread SpreadFromInputs(const ModelsInput& models, const DeadzoneInput* dea
   return sp;
 }
 
-}  // namespace omnitune::tuning
+}  // namespace omnitune::evaluation
