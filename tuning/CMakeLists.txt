@@ -6,7 +6,7 @@ add_library(omnitune::tuning ALIAS omnitune_tuning)
 target_include_directories(omnitune_tuning PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                        PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 omnitune_set_warnings(omnitune_tuning)
-omnitune_unity_build(omnitune_tuning ALONE src/export.cc)
+omnitune_unity_build(omnitune_tuning)
 target_link_libraries(omnitune_tuning
   PUBLIC omnitune::control omnitune::trajectory omnitune::common omnitune::ident omnitune::plant
   PRIVATE yaml-cpp nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)

@@ -117,11 +117,11 @@ void BM_LoadRuntimeConfig(benchmark::State& state) {
   c.robot.wheel_distance = {0.191367, 0.191367, 0.191367};
   c.robot.wheel_diameter = {0.098566, 0.098566, 0.098566};
   c.robot.wheel_signs = {-1.0, -1.0, -1.0};
-  c.Kc = 0.5479568151580928, c.Ti = 0.208736, c.V0 = 1.30304, c.Vd = 0.521216;
-  c.v = {1.0, 0.121203, 5.417627914340817, 0.07448476462029216};
-  c.vn = {1.0, 0.105652, 4.722516970751021, 0.04731590407910485};
-  c.w = {1.0, 0.090826, 4.059812652722449, 0.01275060807677594};
-  c.window_table = {{0.5, 5}, {0.75, 8}, {1.0, 10}};
+  c.wheel_pi.Kc = 0.5479568151580928, c.wheel_pi.Ti = 0.208736, c.dead_zone.V0 = 1.30304, c.dead_zone.Vd = 0.521216;
+  c.pose.axes[0] = {1.0, 0.121203, 5.417627914340817, 0.07448476462029216};
+  c.pose.axes[1] = {1.0, 0.105652, 4.722516970751021, 0.04731590407910485};
+  c.pose.axes[2] = {1.0, 0.090826, 4.059812652722449, 0.01275060807677594};
+  c.feedforward.window_sizes = {{0.5, 5}, {0.75, 8}, {1.0, 10}};
   const std::string text = state.range(0) == 0 ? WriteRuntimeRos2(c) : state.range(0) == 1 ? WriteRuntimeJson(c)
                                                                                              : WriteRuntimeHeader(c);
   const char* name = state.range(0) == 0 ? "p.yaml" : state.range(0) == 1 ? "p.json" : "p.h";

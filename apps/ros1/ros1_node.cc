@@ -115,11 +115,11 @@ class Node {
     }
     odom_sub_ = nh.subscribe("odom", 10, &Node::OnOdometry, this, ros::TransportHints().tcpNoDelay());
     path_sub_ = nh.subscribe("path", 1, &Node::OnPath, this);
-    if (!on_odometry_) timer_ = nh.createTimer(ros::Duration(config_.pose_period), &Node::OnTimer, this);
+    if (!on_odometry_) timer_ = nh.createTimer(ros::Duration(config_.pose.period), &Node::OnTimer, this);
     refs_.data.assign(pis_.size(), 0.0);
     voltages_.data.assign(pis_.size(), 0.0);
     ROS_INFO("omnitune_ros1_node: %zu wheels, M = %d at speed %.3g, pose period %.3g s, trigger %s%s", pis_.size(),
-             pose_->params().window, speed_, config_.pose_period, trigger.c_str(), run_wheel_pi_ ? ", wheel PI" : "");
+             pose_->params().window, speed_, config_.pose.period, trigger.c_str(), run_wheel_pi_ ? ", wheel PI" : "");
   }
 
  private:
@@ -130,7 +130,7 @@ class Node {
     if (!on_odometry_) return;
     if (!started_ || (stamp_ - next_tick_).toSec() >= -1e-6) {
       Tick(stamp_);
-      next_tick_ = next_tick_ + ros::Duration(config_.pose_period);
+      next_tick_ = next_tick_ + ros::Duration(config_.pose.period);
     }
   }
 

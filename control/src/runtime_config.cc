@@ -89,35 +89,37 @@ std::optional<Problem> RuntimeConfig::Check() const {
   } catch (const std::invalid_argument& e) {
     return Problem{"robot", e.what()};
   }
-  for (const auto& [key, x] : {std::pair{"wheel_pi.K", wheel_K}, {"wheel_pi.tau", wheel_tau}, {"wheel_pi.L", wheel_L},
-                               {"wheel_pi.tau_cl", wheel_tau_cl}}) {
+  for (const auto& [key, x] : {std::pair{"wheel_pi.K", wheel_pi.K}, {"wheel_pi.tau", wheel_pi.tau}, {"wheel_pi.L", wheel_pi.L},
+                               {"wheel_pi.tau_cl", wheel_pi.tau_cl}}) {
     if (auto p = Finite(key, x)) return p;
   }
-  if (auto p = Positive("wheel_pi.Kc", Kc)) return p;
-  if (auto p = Positive("wheel_pi.Ti", Ti)) return p;
-  if (auto p = Positive("wheel_pi.period", wheel_period)) return p;
-  if (auto p = Positive("wheel_pi.v_max", v_max)) return p;
+  if (auto p = Positive("wheel_pi.Kc", wheel_pi.Kc)) return p;
+  if (auto p = Positive("wheel_pi.Ti", wheel_pi.Ti)) return p;
+  if (auto p = Positive("wheel_pi.period", wheel_pi.period)) return p;
+  if (auto p = Positive("wheel_pi.v_max", wheel_pi.v_max)) return p;
+  const double V0 = dead_zone.V0, Vd = dead_zone.Vd, v_max = wheel_pi.v_max;
   if (auto p = NonNegative("dead_zone.V0", V0)) return p;
   if (!(V0 < v_max)) return Problem{"dead_zone.V0", "found " + Num(V0) + ", expected below wheel_pi.v_max = " + Num(v_max)};
   if (!(Vd >= 0.0 && Vd <= V0)) return Problem{"dead_zone.Vd", "found " + Num(Vd) + ", expected 0 <= Vd <= V0 = " + Num(V0)};
-  if (auto p = Positive("pose.period", pose_period)) return p;
-  if (auto p = Positive("pose.settling_time", settling_time)) return p;
-  const std::pair<const char*, const RuntimeAxis*> axes[] = {{"pose.v.", &v}, {"pose.vn.", &vn}, {"pose.w.", &w}};
-  for (const auto& [prefix, a] : axes) {
-    const std::string k = prefix;
+  if (auto p = Positive("pose.period", pose.period)) return p;
+  if (auto p = Positive("pose.settling_time", pose.settling_time)) return p;
+  for (int i = 0; i < kNumAxes; ++i) {
+    const PoseAxisConfig* a = &pose.axes[static_cast<std::size_t>(i)];
+    const std::string k = std::string("pose.") + kAxisNames[i] + ".";
     if (auto p = Positive(k + "K", a->K)) return p;
     if (auto p = Positive(k + "tau", a->tau)) return p;
     if (auto p = Positive(k + "Kc", a->Kc)) return p;
     if (auto p = NonNegative(k + "Td", a->Td)) return p;
   }
-  if (auto p = Positive("feedforward.time_window", time_window)) return p;
-  if (auto p = Positive("feedforward.point_spacing", point_spacing)) return p;
+  if (auto p = Positive("feedforward.time_window", feedforward.time_window)) return p;
+  if (auto p = Positive("feedforward.point_spacing", feedforward.point_spacing)) return p;
   if (auto p = CheckRuntimeSettings(settings)) return Problem{p->first, p->second};
   const auto range = [](int lo, int hi) { return "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]"; };
-  for (std::size_t i = 0; i < window_table.size(); ++i) {
+  const std::vector<WindowSize>& table = feedforward.window_sizes;
+  for (std::size_t i = 0; i < table.size(); ++i) {
     const std::string idx = "[" + std::to_string(i) + "]";
-    if (auto p = Positive("feedforward.window_speeds" + idx, window_table[i].speed)) return p;
-    const int m = window_table[i].M;
+    if (auto p = Positive("feedforward.window_speeds" + idx, table[i].speed)) return p;
+    const int m = table[i].M;
     if (m < settings.window_min || m > settings.window_max) {
       return Problem{"feedforward.window_M" + idx,
                      "found " + std::to_string(m) + ", expected " + range(settings.window_min, settings.window_max)};
@@ -141,12 +143,12 @@ OmniKinematicsParams KinematicsParamsFrom(const RuntimeConfig& c) {
 
 WheelPiParams WheelPiParamsFrom(const RuntimeConfig& c) {
   WheelPiParams p;
-  p.Kc = c.Kc;
-  p.Ti = c.Ti;
-  p.period = c.wheel_period;
-  p.v_max = c.v_max;
-  p.dead_zone.V0 = c.V0;
-  p.dead_zone.Vd = c.Vd;
+  p.Kc = c.wheel_pi.Kc;
+  p.Ti = c.wheel_pi.Ti;
+  p.period = c.wheel_pi.period;
+  p.v_max = c.wheel_pi.v_max;
+  p.dead_zone.V0 = c.dead_zone.V0;
+  p.dead_zone.Vd = c.dead_zone.Vd;
   ApplyRuntimeSettings(c.settings, &p, nullptr);
   p.Validate();
   return p;
@@ -154,10 +156,12 @@ WheelPiParams WheelPiParamsFrom(const RuntimeConfig& c) {
 
 PoseControllerParams PoseParamsFrom(const RuntimeConfig& c, int window, FeedForwardMode mode) {
   PoseControllerParams p;
-  p.period = c.pose_period;
-  p.v = {c.v.K, c.v.tau, c.v.Kc, c.v.Td};
-  p.vn = {c.vn.K, c.vn.tau, c.vn.Kc, c.vn.Td};
-  p.w = {c.w.K, c.w.tau, c.w.Kc, c.w.Td};
+  p.period = c.pose.period;
+  PoseAxisParams* axes[kNumAxes] = {&p.v, &p.vn, &p.w};
+  for (std::size_t a = 0; a < c.pose.axes.size(); ++a) {
+    const PoseAxisConfig& x = c.pose.axes[a];
+    *axes[a] = {x.K, x.tau, x.Kc, x.Td};
+  }
   p.feedforward = mode;
   p.window = window;
   ApplyRuntimeSettings(c.settings, nullptr, &p);
@@ -167,7 +171,7 @@ PoseControllerParams PoseParamsFrom(const RuntimeConfig& c, int window, FeedForw
 }
 
 PoseControllerParams PoseParamsFrom(const RuntimeConfig& c, int window) {
-  return PoseParamsFrom(c, window, c.feedforward);
+  return PoseParamsFrom(c, window, c.feedforward.mode);
 }
 
 int WindowForSpeed(const RuntimeConfig& c, double speed) {
@@ -177,11 +181,11 @@ int WindowForSpeed(const RuntimeConfig& c, double speed) {
   const auto clamp = [&](long m) {
     return static_cast<int>(std::min<long>(std::max<long>(m, c.settings.window_min), c.settings.window_max));
   };
-  for (const RuntimeWindowEntry& e : c.window_table) {
+  for (const WindowSize& e : c.feedforward.window_sizes) {
     if (std::abs(e.speed - speed) < 1e-9) return clamp(e.M);
   }
   // Half-way cases (0.40 s at 0.75 m/s is 7.5 points) round up; the 1e-9 absorbs binary error.
-  const double points = c.time_window * speed / c.point_spacing;
+  const double points = c.feedforward.time_window * speed / c.feedforward.point_spacing;
   if (!std::isfinite(points) || points > 1e9) return clamp(c.settings.window_max);
   return clamp(std::lround(std::floor(points + 0.5 + 1e-9)));
 }

@@ -65,14 +65,14 @@ struct Scratch {
     num_wheels = static_cast<int>(c.robot.wheel_angles_deg.size());
     const auto& specs = RuntimeSettingSpecs();
     for (std::size_t k = 0; k < specs.size(); ++k) setting_ints[k] = static_cast<int>(SettingValue(specs[k], c.settings));
-    mode = static_cast<int>(c.feedforward);
+    mode = static_cast<int>(c.feedforward.mode);
     speeds.clear();
     ms.clear();
-    for (const auto& e : c.window_table) {
+    for (const auto& e : c.feedforward.window_sizes) {
       speeds.push_back(e.speed);
       ms.push_back(e.M);
     }
-    const RuntimeAxis* axes[3] = {&c.v, &c.vn, &c.w};
+    const PoseAxisConfig* axes[3] = {&c.pose.axes[0], &c.pose.axes[1], &c.pose.axes[2]};
     for (int a = 0; a < 3; ++a) {
       ff[a][0] = 1.0 / axes[a]->K;
       ff[a][1] = axes[a]->tau / axes[a]->K;
@@ -145,22 +145,22 @@ std::vector<Field> Fields(RuntimeConfig& c, Scratch& s) {
   list("robot.wheel_distance", "wheel_distance", &c.robot.wheel_distance, true, "centre to wheel [m]");
   list("robot.wheel_diameter", "wheel_diameter", &c.robot.wheel_diameter, true, "wheel diameter [m]");
   list("robot.wheel_signs", "wheel_signs", &c.robot.wheel_signs, true, "measured wheel-speed sign (+1 / -1)");
-  dbl("wheel_pi.Kc", "wheel_pi_Kc", &c.Kc, true, "proportional gain [V/(rad/s)]");
-  dbl("wheel_pi.Ti", "wheel_pi_Ti", &c.Ti, true, "integral time [s]");
-  dbl("wheel_pi.period", "wheel_pi_period", &c.wheel_period, true, "loop period [s]");
-  dbl("wheel_pi.v_max", "wheel_pi_v_max", &c.v_max, true, "voltage saturation [V]");
+  dbl("wheel_pi.Kc", "wheel_pi_Kc", &c.wheel_pi.Kc, true, "proportional gain [V/(rad/s)]");
+  dbl("wheel_pi.Ti", "wheel_pi_Ti", &c.wheel_pi.Ti, true, "integral time [s]");
+  dbl("wheel_pi.period", "wheel_pi_period", &c.wheel_pi.period, true, "loop period [s]");
+  dbl("wheel_pi.v_max", "wheel_pi_v_max", &c.wheel_pi.v_max, true, "voltage saturation [V]");
   settings(SettingAnchor::kWheelPi);
-  dbl("wheel_pi.K", "wheel_pi_K", &c.wheel_K, false, "wheel model gain [(rad/s)/V] (informational)");
-  dbl("wheel_pi.tau", "wheel_pi_tau", &c.wheel_tau, false, "wheel model time constant [s] (informational)");
-  dbl("wheel_pi.L", "wheel_pi_L", &c.wheel_L, false, "wheel model dead time [s] (informational)");
-  dbl("wheel_pi.tau_cl", "wheel_pi_tau_cl", &c.wheel_tau_cl, false, "closed-loop time constant [s] (informational)");
-  dbl("dead_zone.V0", "dead_zone_V0", &c.V0, true, "motor dead zone [V] (paper Algorithm 1)");
-  dbl("dead_zone.Vd", "dead_zone_Vd", &c.Vd, true, "reduced dead zone [V]");
-  dbl("pose.period", "pose_period", &c.pose_period, true, "loop period [s]");
-  dbl("pose.settling_time", "pose_settling_time", &c.settling_time, false, "design settling time [s] (informational)");
+  dbl("wheel_pi.K", "wheel_pi_K", &c.wheel_pi.K, false, "wheel model gain [(rad/s)/V] (informational)");
+  dbl("wheel_pi.tau", "wheel_pi_tau", &c.wheel_pi.tau, false, "wheel model time constant [s] (informational)");
+  dbl("wheel_pi.L", "wheel_pi_L", &c.wheel_pi.L, false, "wheel model dead time [s] (informational)");
+  dbl("wheel_pi.tau_cl", "wheel_pi_tau_cl", &c.wheel_pi.tau_cl, false, "closed-loop time constant [s] (informational)");
+  dbl("dead_zone.V0", "dead_zone_V0", &c.dead_zone.V0, true, "motor dead zone [V] (paper Algorithm 1)");
+  dbl("dead_zone.Vd", "dead_zone_Vd", &c.dead_zone.Vd, true, "reduced dead zone [V]");
+  dbl("pose.period", "pose_period", &c.pose.period, true, "loop period [s]");
+  dbl("pose.settling_time", "pose_settling_time", &c.pose.settling_time, false, "design settling time [s] (informational)");
   settings(SettingAnchor::kPose);
   const auto& names = kAxisNames;
-  RuntimeAxis* axes[3] = {&c.v, &c.vn, &c.w};
+  PoseAxisConfig* axes[3] = {&c.pose.axes[0], &c.pose.axes[1], &c.pose.axes[2]};
   for (int a = 0; a < 3; ++a) {
     const std::string k = std::string("pose.") + names[a] + ".", h = std::string("pose_") + names[a] + "_";
     const std::string unit = a == 2 ? "(rad/s)/rad" : "(m/s)/m";
@@ -177,9 +177,9 @@ std::vector<Field> Fields(RuntimeConfig& c, Scratch& s) {
               Spellings({FeedForwardMode::kFull, FeedForwardMode::kVelocity, FeedForwardMode::kNone, FeedForwardMode::kPaper}),
               "feed-forward mode");
   f.back().required = true;
-  dbl("feedforward.time_window", "feedforward_time_window", &c.time_window, true, "future window [s]");
+  dbl("feedforward.time_window", "feedforward_time_window", &c.feedforward.time_window, true, "future window [s]");
   settings(SettingAnchor::kFeedforward);
-  dbl("feedforward.point_spacing", "feedforward_point_spacing", &c.point_spacing, true,
+  dbl("feedforward.point_spacing", "feedforward_point_spacing", &c.feedforward.point_spacing, true,
       "trajectory point spacing at the nominal speed [m]");
   list("feedforward.window_speeds", "window_speeds", &s.speeds, false, "nominal speeds of the window table [m/s]");
   {
@@ -1077,14 +1077,14 @@ RuntimeConfig RuntimeConfigFromTable(const ConfigTable& table, const std::string
   const bool omni3 = c.robot.size() == 3 && std::equal(c.robot.wheel_angles_deg.begin(), c.robot.wheel_angles_deg.end(),
                                                       std::begin(kOmni3AnglesDeg));
   c.robot.kinematics = omni3 ? "omni3" : "omni";
-  c.window_table.clear();
-  for (std::size_t k = 0; k < s.speeds.size(); ++k) c.window_table.push_back({s.speeds[k], s.ms[k]});
+  c.feedforward.window_sizes.clear();
+  for (std::size_t k = 0; k < s.speeds.size(); ++k) c.feedforward.window_sizes.push_back({s.speeds[k], s.ms[k]});
   const auto& specs = RuntimeSettingSpecs();
   for (std::size_t k = 0; k < specs.size(); ++k) {
     const SettingSpec::Type type = specs[k].type;
     if (type == SettingSpec::Type::kBool || type == SettingSpec::Type::kEnum) SetSetting(specs[k], c.settings, s.setting_ints[k]);
   }
-  c.feedforward = static_cast<FeedForwardMode>(s.mode);
+  c.feedforward.mode = static_cast<FeedForwardMode>(s.mode);
   if (const auto p = c.Check()) fail_at(p->key, p->what);
   if (at("robot.num_wheels") && s.num_wheels != static_cast<int>(c.robot.wheel_angles_deg.size())) {
     fail_at("robot.num_wheels", "found " + std::to_string(s.num_wheels) + ", expected " +

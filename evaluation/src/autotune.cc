@@ -77,7 +77,7 @@ ControllerConfig Retune(const ControllerConfig& config, double settling_time, do
 
 ControllerConfig Retune(const ControllerConfig& config, double settling_time, double time_window, double lead) {
   ControllerConfig out = Retune(config, settling_time, time_window);
-  out.runtime.feedforward_lead = lead;
+  out.settings.feedforward_lead = lead;
   return out;
 }
 
@@ -140,7 +140,7 @@ struct Search {
   std::tuple<double, double, std::vector<int>> Key(const ControllerConfig& c) const {
     std::vector<int> m;
     for (const ValidationCase& vc : options->cases) m.push_back(WindowForSpeed(c, vc.speed));
-    return {c.pose.settling_time, c.runtime.feedforward_lead, m};
+    return {c.pose.settling_time, c.settings.feedforward_lead, m};
   }
   std::vector<AutotuneResult::Step> path;
 
@@ -148,7 +148,7 @@ struct Search {
     return settling_index >= 0 ? x[static_cast<std::size_t>(settling_index)] : start->pose.settling_time;
   }
   double Lead(const std::vector<double>& x) const {
-    return lead_index >= 0 ? x[static_cast<std::size_t>(lead_index)] : start->runtime.feedforward_lead;
+    return lead_index >= 0 ? x[static_cast<std::size_t>(lead_index)] : start->settings.feedforward_lead;
   }
 };
 
@@ -322,7 +322,7 @@ AutotuneResult Autotune(const ControllerConfig& config, const plant::RobotDescri
     search.lead_index = static_cast<int>(x.size());
     const double known = robot.loop.command_latency + robot.loop.pose_latency + robot.loop.reference_lag;
     const double start = options.lead_start >= 0.0 ? options.lead_start
-                         : config.runtime.feedforward_lead > 0.0 ? config.runtime.feedforward_lead
+                         : config.settings.feedforward_lead > 0.0 ? config.settings.feedforward_lead
                                                                   : known;
     x.push_back(std::clamp(start, 0.0, options.max_lead));
     lb.push_back(0.0);
@@ -386,7 +386,7 @@ AutotuneResult Autotune(const ControllerConfig& config, const plant::RobotDescri
     result.config = config;
     result.settling_time = config.pose.settling_time;
     result.time_window = config.feedforward.time_window;
-    result.lead = config.runtime.feedforward_lead;
+    result.lead = config.settings.feedforward_lead;
     result.objective = result.initial_objective;
     if (result.message.empty()) result.message = "no better configuration found near the starting one";
   }

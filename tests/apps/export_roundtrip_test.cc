@@ -102,7 +102,7 @@ TEST_F(ExportRoundTrip, EveryFormatReplaysTheRecordedRunBitForBit) {
        "runtime: {anti_windup: back_calculation, back_calculation_gain: 2.5");
   Edit("reset_on_zero_reference: true, derivative_filter_tau: 0.0,", "reset_on_zero_reference: false, derivative_filter_tau: 0.012,");
   const tuning::ControllerConfig c = tuning::ReadControllerConfig(controller);
-  ASSERT_EQ(c.runtime.anti_windup, control::AntiWindup::kBackCalculation);
+  ASSERT_EQ(c.settings.anti_windup, control::AntiWindup::kBackCalculation);
   ASSERT_EQ(c.wheel_pi.L, 5e-05);
   const Recording rec = Record(c);
   ASSERT_GT(rec.pose.size(), 100u);
@@ -112,7 +112,7 @@ TEST_F(ExportRoundTrip, EveryFormatReplaysTheRecordedRunBitForBit) {
     const CliResult r = Export(std::string("--format ") + format + " -o '" + path + "'");
     ASSERT_EQ(r.code, 0) << r.err;
     const control::RuntimeConfig loaded = control::LoadRuntimeConfig(path);
-    EXPECT_EQ(loaded.wheel_L, 5e-05) << format;
+    EXPECT_EQ(loaded.wheel_pi.L, 5e-05) << format;
     EXPECT_EQ(loaded.settings.derivative_filter_tau, 0.012) << format;
     EXPECT_EQ(control::WriteRuntimeJson(loaded), control::WriteRuntimeJson(tuning::RuntimeConfigFrom(c))) << format;
     Replay(rec, loaded, format);

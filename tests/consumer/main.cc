@@ -53,17 +53,17 @@ int main() {
   rc.robot.wheel_distance = {0.191367, 0.191367, 0.191367};
   rc.robot.wheel_diameter = {0.098566, 0.098566, 0.098566};
   rc.robot.wheel_signs = {-1.0, -1.0, -1.0};
-  rc.Kc = 0.5480, rc.Ti = 0.2087, rc.V0 = 1.3030, rc.Vd = 0.5212, rc.wheel_L = 5e-05;
-  rc.v = {1.0, 0.1212, 5.4176, 0.0745};
-  rc.vn = {1.0, 0.1057, 4.7225, 0.0473};
-  rc.w = {1.0, 0.0908, 4.0598, 0.0128};
-  rc.window_table = {{0.5, 5}, {1.0, 10}};
+  rc.wheel_pi.Kc = 0.5480, rc.wheel_pi.Ti = 0.2087, rc.dead_zone.V0 = 1.3030, rc.dead_zone.Vd = 0.5212, rc.wheel_pi.L = 5e-05;
+  rc.pose.axes[0] = {1.0, 0.1212, 5.4176, 0.0745};
+  rc.pose.axes[1] = {1.0, 0.1057, 4.7225, 0.0473};
+  rc.pose.axes[2] = {1.0, 0.0908, 4.0598, 0.0128};
+  rc.feedforward.window_sizes = {{0.5, 5}, {1.0, 10}};
   {
     std::ofstream out("omni_controller.yaml");
     out << oc::WriteRuntimeRos2(rc);
   }
   const oc::RuntimeConfig loaded = oc::LoadRuntimeConfig("omni_controller.yaml");
-  if (loaded.wheel_L != 5e-05 || loaded.Kc != rc.Kc || oc::WindowForSpeed(loaded, 1.0) != 10) return 1;
+  if (loaded.wheel_pi.L != 5e-05 || loaded.wheel_pi.Kc != rc.wheel_pi.Kc || oc::WindowForSpeed(loaded, 1.0) != 10) return 1;
   oc::WheelPi loaded_pi(oc::WheelPiParamsFrom(loaded));
   if (loaded_pi.Update(10.0, 0.0).voltage != cmd.voltage) return 1;
   oc::PoseController loaded_pose(oc::PoseParamsFrom(loaded, oc::WindowForSpeed(loaded, 1.0)));

@@ -21,19 +21,19 @@ RuntimeConfig PaperConfig() {
   c.robot.wheel_distance = {0.191367, 0.191367, 0.191367};
   c.robot.wheel_diameter = {0.098566, 0.098566, 0.098566};
   c.robot.wheel_signs = {-1.0, -1.0, -1.0};
-  c.wheel_K = 2.737442, c.wheel_tau = 0.208736, c.wheel_L = 5e-05, c.wheel_tau_cl = 0.139157;
-  c.Kc = 0.5479568, c.Ti = 0.208736, c.V0 = 1.3030, c.Vd = 0.5212;
-  c.v = {1.0, 0.1212, 5.4176, 0.0745};
-  c.vn = {1.0, 0.1057, 4.7225, 0.0473};
-  c.w = {1.0, 0.0908, 4.0598, 0.0128};
-  c.window_table = {{0.5, 5}, {0.75, 8}, {1.0, 10}};
+  c.wheel_pi.K = 2.737442, c.wheel_pi.tau = 0.208736, c.wheel_pi.L = 5e-05, c.wheel_pi.tau_cl = 0.139157;
+  c.wheel_pi.Kc = 0.5479568, c.wheel_pi.Ti = 0.208736, c.dead_zone.V0 = 1.3030, c.dead_zone.Vd = 0.5212;
+  c.pose.axes[0] = {1.0, 0.1212, 5.4176, 0.0745};
+  c.pose.axes[1] = {1.0, 0.1057, 4.7225, 0.0473};
+  c.pose.axes[2] = {1.0, 0.0908, 4.0598, 0.0128};
+  c.feedforward.window_sizes = {{0.5, 5}, {0.75, 8}, {1.0, 10}};
   return c;
 }
 
 // Every non-default setting, to see each one survive a round trip.
 RuntimeConfig Unusual() {
   RuntimeConfig c = PaperConfig();
-  c.feedforward = FeedForwardMode::kPaper;
+  c.feedforward.mode = FeedForwardMode::kPaper;
   c.settings.anti_windup = AntiWindup::kBackCalculation;
   c.settings.back_calculation_gain = 3.25;
   c.settings.reset_on_zero_reference = false;
@@ -44,8 +44,8 @@ RuntimeConfig Unusual() {
   c.settings.window_min = 4;
   c.settings.window_max = 40;
   c.robot.wheel_angles_deg = {-60.000000000000007, 60.1, 180.0};
-  c.Kc = 1.0 / 3.0;
-  c.v.K = 0.937;
+  c.wheel_pi.Kc = 1.0 / 3.0;
+  c.pose.axes[0].K = 0.937;
   return c;
 }
 
@@ -93,7 +93,7 @@ TEST(RuntimeFile, EveryFormatRoundTripsBitForBit) {
 
 TEST(RuntimeFile, EmptyWindowTableRoundTrips) {
   RuntimeConfig c = PaperConfig();
-  c.window_table.clear();
+  c.feedforward.window_sizes.clear();
   ExpectSame(ParseRuntimeConfig(WriteRuntimeHeader(c), "a.h"), c);
   ExpectSame(ParseRuntimeConfig(WriteRuntimeRos2(c), "a.yaml"), c);
   ExpectSame(ParseRuntimeConfig(WriteRuntimeJson(c), "a.json"), c);
@@ -139,7 +139,7 @@ TEST(RuntimeFile, HeaderEnumsAreTheLibraryValues) {
 TEST(RuntimeFile, ParametersMapToTheControllers) {
   const RuntimeConfig c = Unusual();
   const WheelPiParams pi = WheelPiParamsFrom(c);
-  EXPECT_EQ(pi.Kc, c.Kc);
+  EXPECT_EQ(pi.Kc, c.wheel_pi.Kc);
   EXPECT_EQ(pi.anti_windup, AntiWindup::kBackCalculation);
   EXPECT_EQ(pi.back_calculation_gain, 3.25);
   EXPECT_FALSE(pi.reset_on_zero_reference);
@@ -172,12 +172,12 @@ TEST(RuntimeFile, WindowRuleUsesTheTableThenTheFormulaWithinTheLimits) {
 
 TEST(RuntimeFile, CheckNamesTheKey) {
   RuntimeConfig c = PaperConfig();
-  c.window_table[2].M = 100;
+  c.feedforward.window_sizes[2].M = 100;
   ASSERT_TRUE(c.Check());
   EXPECT_EQ(c.Check()->key, "feedforward.window_M[2]");
   EXPECT_EQ(c.Check()->what, "found 100, expected an integer in [3, 64]");
   c = PaperConfig();
-  c.Vd = 2.0;
+  c.dead_zone.Vd = 2.0;
   EXPECT_EQ(c.Check()->key, "dead_zone.Vd");
   c = PaperConfig();
   c.robot.wheel_signs.pop_back();

@@ -58,11 +58,11 @@ TEST(SettingsSchema, EverySettingSurvivesEveryDocumentAndForm) {
   for (const control::SettingSpec& spec : control::RuntimeSettingSpecs()) {
     SCOPED_TRACE(spec.name);
     ControllerConfig c = SchemaPaperController();
-    const double value = SchemaOtherValue(spec, c.runtime);
-    control::SetSetting(spec, c.runtime, value);
-    ASSERT_NE(control::SettingValue(spec, c.runtime), control::SettingValue(spec, {}));
-    EXPECT_EQ(control::SettingValue(spec, ParseControllerConfig(WriteControllerYaml(c), "c.yaml").runtime), value);
-    EXPECT_EQ(control::SettingValue(spec, ParseControllerConfig(WriteControllerJson(c), "c.json").runtime), value);
+    const double value = SchemaOtherValue(spec, c.settings);
+    control::SetSetting(spec, c.settings, value);
+    ASSERT_NE(control::SettingValue(spec, c.settings), control::SettingValue(spec, {}));
+    EXPECT_EQ(control::SettingValue(spec, ParseControllerConfig(WriteControllerYaml(c), "c.yaml").settings), value);
+    EXPECT_EQ(control::SettingValue(spec, ParseControllerConfig(WriteControllerJson(c), "c.json").settings), value);
     for (const ExportFormat& format : ExportFormats()) {
       SCOPED_TRACE(format.name);
       control::WriteOptions w;

@@ -228,7 +228,7 @@ std::string WriteControllerYaml(const ControllerConfig& c) {
   s += "runtime: {";
   bool first = true;
   for (const control::SettingSpec& spec : control::RuntimeSettingSpecs()) {
-    s += std::string(first ? "" : ", ") + spec.name + ": " + SettingYaml(spec, c.runtime);
+    s += std::string(first ? "" : ", ") + spec.name + ": " + SettingYaml(spec, c.settings);
     first = false;
   }
   s += "}\n";
@@ -277,7 +277,7 @@ std::string WriteControllerJson(const ControllerConfig& c) {
   for (const auto& w : c.feedforward.window_sizes) ff["window_sizes"].push_back({{"speed", w.speed}, {"M", w.M}});
   if (c.has_pose) doc["feedforward"] = ff;
   nlohmann::ordered_json runtime = nlohmann::ordered_json::object();
-  for (const control::SettingSpec& spec : control::RuntimeSettingSpecs()) runtime[spec.name] = SettingJson(spec, c.runtime);
+  for (const control::SettingSpec& spec : control::RuntimeSettingSpecs()) runtime[spec.name] = SettingJson(spec, c.settings);
   doc["runtime"] = runtime;
   if (c.margins) {
     nlohmann::ordered_json m;
@@ -342,8 +342,8 @@ void ValidateControllerConfig(const ControllerConfig& c) {
   within(c.wheel_pi.Ti, 0.0, true, 1000.0, "wheel_pi.Ti", "s");
   within(c.wheel_pi.v_max, 0.0, true, 1000.0, "wheel_pi.v_max", "V");
   for (const control::SettingSpec& spec : control::RuntimeSettingSpecs()) {
-    const double v = control::SettingValue(spec, c.runtime);
-    if (const auto what = control::CheckSettingValue(spec, v, c.runtime)) {
+    const double v = control::SettingValue(spec, c.settings);
+    if (const auto what = control::CheckSettingValue(spec, v, c.settings)) {
       throw std::invalid_argument(fmt::format("runtime.{}: found {}, {}", spec.name, v, *what));
     }
   }
@@ -389,42 +389,16 @@ void ValidateControllerConfig(const ControllerConfig& c) {
   for (std::size_t i = 0; i < c.feedforward.window_sizes.size(); ++i) {
     const auto& w = c.feedforward.window_sizes[i];
     positive(w.speed, fmt::format("feedforward.window_sizes[{}].speed", i));
-    if (w.M < c.runtime.window_min || w.M > c.runtime.window_max) {
+    if (w.M < c.settings.window_min || w.M > c.settings.window_max) {
       throw std::invalid_argument(fmt::format("feedforward.window_sizes[{}].M: found {}, expected an integer in [{}, {}]", i,
-                                              w.M, c.runtime.window_min, c.runtime.window_max));
+                                              w.M, c.settings.window_min, c.settings.window_max));
     }
   }
   // What is left (the runtime block) in the runtime's own key names.
   if (const auto p = RuntimeConfigFrom(c).Check()) throw std::invalid_argument(p->key + ": " + p->what);
 }
 
-control::RuntimeConfig RuntimeConfigFrom(const ControllerConfig& c) {
-  control::RuntimeConfig r;
-  r.robot = c.robot;
-  r.wheel_K = c.wheel_pi.K;
-  r.wheel_tau = c.wheel_pi.tau;
-  r.wheel_L = c.wheel_pi.L;
-  r.wheel_tau_cl = c.wheel_pi.tau_cl;
-  r.Kc = c.wheel_pi.Kc;
-  r.Ti = c.wheel_pi.Ti;
-  r.wheel_period = c.wheel_pi.period;
-  r.v_max = c.wheel_pi.v_max;
-  r.V0 = c.dead_zone.V0;
-  r.Vd = c.dead_zone.Vd;
-  r.pose_period = c.pose.period;
-  r.settling_time = c.pose.settling_time;
-  control::RuntimeAxis* axes[3] = {&r.v, &r.vn, &r.w};
-  for (std::size_t a = 0; a < 3; ++a) {
-    const PoseAxisConfig& x = c.pose.axes[a];
-    *axes[a] = {x.K, x.tau, x.Kc, x.Td};
-  }
-  r.feedforward = c.feedforward.mode;
-  r.time_window = c.feedforward.time_window;
-  r.point_spacing = c.feedforward.point_spacing;
-  for (const WindowSize& w : c.feedforward.window_sizes) r.window_table.push_back({w.speed, w.M});
-  r.settings = c.runtime;
-  return r;
-}
+control::RuntimeConfig RuntimeConfigFrom(const ControllerConfig& c) { return c; }
 
 ControllerConfig ReadControllerConfig(const std::string& path, bool allow_wheel_only) {
   if (!std::filesystem::is_regular_file(path)) throw std::invalid_argument(path + ": controller configuration not found");
@@ -557,7 +531,7 @@ ControllerConfig ParseControllerConfig(std::string_view text, const std::string&
     std::vector<const char*> names;
     for (const auto& spec : specs) names.push_back(spec.name);
     rd.Map(n, "runtime", {}, names);
-    auto& rt = c.runtime;
+    auto& rt = c.settings;
     for (const control::SettingSpec& spec : specs) {
       if (!n[spec.name]) continue;
       const std::string key = std::string("runtime.") + spec.name;

@@ -13,6 +13,7 @@
 /// (half-way cases up); either way clamped to [window_min, window_max], a sub-range of the
 /// controller's [kMinWindow, kMaxWindow] = [3, 64].
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -34,41 +35,64 @@ inline constexpr const char* kRuntimeFormat = "omnitune-runtime/1";
 [[nodiscard]] const char* ToString(PaperAccelerationScale scale) noexcept;
 [[nodiscard]] bool ParsePaperAccelerationScale(const char* text, PaperAccelerationScale* scale) noexcept;
 
-/// One axis of the pose loop: body model (used by the feed-forward) and PD gains.
-struct RuntimeAxis {
-  double K = 1.0;    ///< body model gain [-], > 0
-  double tau = 0.0;  ///< body model time constant [s], > 0
-  double Kc = 0.0;   ///< PD gain [1/s], > 0
-  double Td = 0.0;   ///< PD derivative time [s], >= 0
+/// The wheel loop: the identified model and the design target (K, tau, L, tau_cl; informational
+/// on the robot) and the PI gains, period and saturation.
+struct WheelPiConfig {
+  double K = 0.0;       ///< wheel model gain [rad/s/V]
+  double tau = 0.0;     ///< wheel model time constant [s]
+  double L = 0.0;       ///< wheel model dead time [s]
+  double tau_cl = 0.0;  ///< requested closed-loop time constant [s]
+  double Kc = 0.0;      ///< PI proportional gain [V/(rad/s)], > 0
+  double Ti = 0.0;      ///< PI integral time [s], > 0
+  double period = 0.01; ///< wheel loop period [s], > 0
+  double v_max = 24.0;  ///< voltage saturation [V], > 0
 };
 
-struct RuntimeWindowEntry {
+/// The motor dead-zone compensation (paper Algorithm 1).
+struct DeadZoneConfig {
+  double V0 = 0.0;  ///< motor dead zone [V] (0: no compensation), 0 <= Vd <= V0 < v_max
+  double Vd = 0.0;  ///< reduced dead zone after compensation [V]
+};
+
+/// One axis of the pose loop: body model (used by the feed-forward) and PD gains.
+struct PoseAxisConfig {
+  double K = 1.0;    ///< body model gain [-], > 0
+  double tau = 0.0;  ///< body model time constant [s], > 0
+  double Kc = 0.0;   ///< PD proportional gain [1/s], > 0
+  double Td = 0.0;   ///< PD derivative time [s], >= 0
+  /// Body model dead time [s], >= 0: not used by the controller and not in the runtime file, but
+  /// part of the loop `tune` judged the margins on (the controller document's optional `L`).
+  double L = 0.0;
+};
+
+struct PoseConfig {
+  double period = 0.04;        ///< pose loop period [s], > 0
+  double settling_time = 0.7;  ///< design settling time [s] (informational)
+  std::array<PoseAxisConfig, kNumAxes> axes;  ///< v, vn, w
+};
+
+/// One entry of the speed -> M table.
+struct WindowSize {
   double speed = 0.0;  ///< nominal speed [m/s], > 0
   int M = 0;           ///< future-window size [points], in [window_min, window_max]
 };
 
-/// The whole runtime file as a plain aggregate.
+struct FeedforwardConfig {
+  FeedForwardMode mode = FeedForwardMode::kFull;  ///< full | velocity | none | paper
+  double time_window = 0.40;    ///< future window [s], > 0
+  double point_spacing = 0.04;  ///< trajectory point spacing at the nominal speed [m], > 0
+  std::vector<WindowSize> window_sizes;  ///< M for each speed (may be empty)
+};
+
+/// The controller as the robot runs it: the runtime file's content, and the base of tuning's
+/// controller document (which adds the design's margins), so both are one aggregate.
 struct RuntimeConfig {
   /// The wheel layout (the runtime file's robot.* keys; `kinematics` is not written there).
   WheelLayout robot;
-  // wheel_pi (K, tau, L, tau_cl: the identified model and the design target, informational)
-  double wheel_K = 0.0, wheel_tau = 0.0, wheel_L = 0.0, wheel_tau_cl = 0.0;
-  double Kc = 0.0;         ///< [V/(rad/s)], > 0
-  double Ti = 0.0;         ///< [s], > 0
-  double wheel_period = 0.01;  ///< [s], > 0
-  double v_max = 24.0;     ///< [V], > 0
-  // dead_zone
-  double V0 = 0.0;  ///< [V], 0 <= Vd <= V0 < v_max
-  double Vd = 0.0;  ///< [V]
-  // pose
-  double pose_period = 0.04;   ///< [s], > 0
-  double settling_time = 0.7;  ///< design settling time [s] (informational)
-  RuntimeAxis v, vn, w;
-  // feedforward
-  FeedForwardMode feedforward = FeedForwardMode::kFull;
-  double time_window = 0.40;    ///< [s], > 0
-  double point_spacing = 0.04;  ///< [m] at the nominal speed, > 0
-  std::vector<RuntimeWindowEntry> window_table;
+  WheelPiConfig wheel_pi;
+  DeadZoneConfig dead_zone;
+  PoseConfig pose;
+  FeedforwardConfig feedforward;
   RuntimeSettings settings;
 
   /// The first problem found as {key, "found ..., expected ..."} in the runtime file's key names

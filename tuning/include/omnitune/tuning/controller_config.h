@@ -37,53 +37,17 @@ namespace omnitune::tuning {
 
 inline constexpr const char* kControllerFormat = "omnitune-controller/1";
 
-struct WheelPiConfig {
-  double K = 0.0;       ///< wheel model gain [rad/s/V]
-  double tau = 0.0;     ///< wheel model time constant [s]
-  double L = 0.0;       ///< wheel model dead time [s]
-  double tau_cl = 0.0;  ///< requested closed-loop time constant [s]
-  double Kc = 0.0;      ///< PI proportional gain [V/(rad/s)]
-  double Ti = 0.0;      ///< PI integral time [s]
-  double period = 0.01; ///< wheel loop period [s]
-  double v_max = 24.0;  ///< voltage saturation [V]
-};
+// The controller's parts are the runtime's (control/runtime_config.h), by their names here.
+using control::DeadZoneConfig;
+using control::FeedforwardConfig;
+using control::PoseAxisConfig;
+using control::PoseConfig;
+using control::WheelPiConfig;
+using control::WindowSize;
 
-struct DeadZoneConfig {
-  double V0 = 0.0;  ///< motor dead zone [V] (0: no compensation)
-  double Vd = 0.0;  ///< reduced dead zone after compensation [V]
-};
-
-struct PoseAxisConfig {
-  double K = 1.0;    ///< body model gain used by the design
-  double tau = 0.0;  ///< body model time constant [s]
-  double Kc = 0.0;   ///< PD proportional gain [1/s]
-  double Td = 0.0;   ///< PD derivative time [s]
-  /// Body model dead time [s], >= 0 (optional key `L`, written when > 0): not used by the
-  /// controller, but part of the loop `tune` judged the margins on, so `export` recomputes them
-  /// on the same model.
-  double L = 0.0;
-};
-
-struct PoseConfig {
-  double period = 0.04;        ///< pose loop period [s]
-  double settling_time = 0.7;  ///< design settling time [s]
-  std::array<PoseAxisConfig, 3> axes;  ///< v, vn, w
-};
-
-struct WindowSize {
-  double speed = 0.0;  ///< nominal speed [m/s]
-  int M = 0;           ///< future-window size [points]
-};
 /// Entries of the speed -> M table, far above any robot's (the sweep's speeds). 100,000 entries
 /// took `export` 15 s: each speed is compared with those before it.
 inline constexpr std::size_t kMaxWindowSizes = 256;
-
-struct FeedforwardConfig {
-  control::FeedForwardMode mode = control::FeedForwardMode::kFull;  ///< full | velocity | none | paper
-  double time_window = 0.40;     ///< future window [s]
-  double point_spacing = 0.04;   ///< trajectory point spacing at the nominal speed [m]
-  std::vector<WindowSize> window_sizes;  ///< M for each speed (may be empty)
-};
 
 /// Margin figures of one loop (infinite values mean "no crossover").
 struct MarginFigures {
@@ -103,21 +67,17 @@ struct MarginsConfig {
   std::array<MarginFigures, 3> pose;  ///< v, vn, w
 };
 
-struct ControllerConfig {
-  control::WheelLayout robot;
-  WheelPiConfig wheel_pi;
-  DeadZoneConfig dead_zone;
+/// The controller document: the runtime's configuration (robot, wheel_pi, dead_zone, pose,
+/// feedforward and the runtime settings, one aggregate with the runtime file's) plus what only
+/// the design carries.
+struct ControllerConfig : control::RuntimeConfig {
   /// False for a wheel-only controller (tuned from wheel models alone): `pose`, `feedforward`
   /// and the pose margins are then absent from the document and meaningless here.
   bool has_pose = true;
-  PoseConfig pose;
-  FeedforwardConfig feedforward;
-  /// Runtime settings beyond the gains (optional `runtime` block; defaults: the library's).
-  control::RuntimeSettings runtime;
   std::optional<MarginsConfig> margins;
 };
 
-/// The runtime's view of a configuration: what `export` writes and what
+/// The runtime's part of a configuration (the base aggregate, as a copy): what `export` writes and what
 /// `validate` maps to controller parameters through control::WheelPiParamsFrom / PoseParamsFrom.
 [[nodiscard]] control::RuntimeConfig RuntimeConfigFrom(const ControllerConfig& config);
 
