@@ -121,7 +121,7 @@ bool Passed(const evaluation::ValidationResult& r, double max_distance, double m
 nlohmann::json DistributionJson(const std::vector<double>& values, const char* unit) {
   nlohmann::json j = {{"unit", unit}, {"n", values.size()}};
   if (values.empty()) return j;
-  const evaluation::Distribution d = evaluation::Summarize(values);
+  const common::Distribution d = common::DistributionOf(values);
   j["median"] = d.median;
   j["p95"] = d.p95;
   j["worst"] = d.worst;

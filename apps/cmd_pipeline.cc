@@ -132,7 +132,7 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
     const ident::DeadzoneDocument& dz = res.deadzone->document;
     doc_r.Heading(2, "Dead zone");
     // By motion name, as the document lists them.
-    std::map<std::string, const ident::SummaryStatistics*> by_name;
+    std::map<std::string, const common::SummaryStatistics*> by_name;
     for (const auto& [motion, st] : dz.statistics) by_name[control::AxisName(motion)] = &st;
     std::vector<std::vector<std::string>> rows;
     for (const auto& [motion, st] : by_name) {

@@ -6,7 +6,7 @@
 #include <iostream>
 
 #include "common.h"
-#include "omnitune/ident/statistics.h"
+#include "omnitune/common/statistics.h"
 #include "omnitune/tuning/inputs.h"
 #include "omnitune/evaluation/score.h"
 #include "score_json.h"

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <iostream>
 
-#include "omnitune/ident/statistics.h"
+#include "omnitune/common/statistics.h"
 
 namespace omnitune::app {
 
@@ -108,9 +108,9 @@ nlohmann::json ScoreJson(const std::string& dataset, const std::vector<evaluatio
   nlohmann::json pooled = nlohmann::json::object();
   for (std::size_t a = 0; a < 3; ++a) {
     if (K[a].empty()) continue;
-    const ident::SummaryStatistics st = ident::Summarise(tau[a]), sl = ident::Summarise(L[a]);
+    const common::SummaryStatistics st = common::Summarise(tau[a]), sl = common::Summarise(L[a]);
     nlohmann::json axis = {{"n", K[a].size()},
-                           {"K", ident::Median(K[a])},
+                           {"K", common::Median(K[a])},
                            {"tau", st.median},
                            {"L", sl.median},
                            {"tau_range", {st.min, st.max}},

@@ -9,8 +9,8 @@ add_library(omnitune::ident ALIAS omnitune_ident)
 target_include_directories(omnitune_ident PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(omnitune_ident
-  PUBLIC omnitune::control
-  PRIVATE omnitune::common yaml-cpp muparser::muparser nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen PkgConfig::RE2)
+  PUBLIC omnitune::control omnitune::common
+  PRIVATE yaml-cpp muparser::muparser nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen PkgConfig::RE2)
 omnitune_set_warnings(omnitune_ident)
 # The readers below have their own file-local Fail / Where helpers.
 omnitune_unity_build(omnitune_ident ALONE src/csv.cc src/bag_reader.cc src/bag_manifest.cc)
@@ -22,7 +22,7 @@ omnitune_unity_build(omnitune_ident ALONE src/csv.cc src/bag_reader.cc src/bag_m
 # fit (ceres::Problem, ceres::Covariance), with Ceres linked in.
 add_library(omnitune_fit MODULE src/step_fit_problem.cc src/response_fit_problem.cc)
 target_include_directories(omnitune_fit PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(omnitune_fit PRIVATE omnitune_ident Ceres::ceres)
+target_link_libraries(omnitune_fit PRIVATE omnitune_ident omnitune::common Ceres::ceres)
 omnitune_module_properties(omnitune_fit)
 install(TARGETS omnitune_fit LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/omnitune)
 

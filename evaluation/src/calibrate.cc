@@ -8,7 +8,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "omnitune/ident/statistics.h"
+#include "omnitune/common/statistics.h"
 #include "omnitune/common/parallel.h"
 
 namespace omnitune::evaluation {
@@ -327,7 +327,7 @@ std::vector<CurvePrediction> CompareCurves(const std::vector<RecordedRun>& runs,
         p.optimum_error = e;
       }
     }
-    p.median_curve_error = ident::Median(errors);
+    p.median_curve_error = common::Median(errors);
     out.push_back(std::move(p));
   }
   return out;

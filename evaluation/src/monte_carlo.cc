@@ -170,26 +170,6 @@ std::vector<MonteCarloSample> RunMonteCarlo(const ControllerConfig& config, cons
   return out;
 }
 
-Distribution Summarize(std::vector<double> values) {
-  if (values.empty()) throw std::invalid_argument("Summarize: no values");
-  std::sort(values.begin(), values.end());
-  Distribution d;
-  d.n = values.size();
-  const auto quantile = [&](double q) {
-    const double pos = q * static_cast<double>(values.size() - 1);
-    const auto lo = static_cast<std::size_t>(std::floor(pos));
-    const std::size_t hi = std::min(lo + 1, values.size() - 1);
-    const double f = pos - static_cast<double>(lo);
-    return values[lo] + f * (values[hi] - values[lo]);
-  };
-  d.median = quantile(0.5);
-  d.p95 = quantile(0.95);
-  d.worst = values.back();
-  double sum = 0.0;
-  for (double v : values) sum += v;
-  d.mean = sum / static_cast<double>(values.size());
-  return d;
-}
 
 PlantSpread SpreadFromInputs(const ModelsInput& models, const DeadzoneInput* deadzone, double floor_friction,
                              double latency) {
@@ -237,7 +217,7 @@ PlantSpread SpreadFromInputs(const ModelsInput& models, const DeadzoneInput* dea
       if (relative && *v == 0.0) continue;
       half.push_back(relative ? *h / std::abs(*v) : *h);
     }
-    return half.empty() ? 0.0 : Summarize(half).median;
+    return half.empty() ? 0.0 : common::DistributionOf(half).median;
   };
   PlantSpread sp;
   sp.K = RelativeSpread(1.0, pooled("K", true), interval("K", true));

@@ -1,5 +1,5 @@
 #include "omnitune/ident/deadzone.h"
-#include "omnitune/ident/statistics.h"
+#include "omnitune/common/statistics.h"
 
 #include <fmt/format.h>
 
@@ -9,6 +9,10 @@
 #include <stdexcept>
 
 namespace omnitune::ident {
+
+using common::Median;
+using common::Summarise;
+using common::SummaryStatistics;
 
 namespace {
 
@@ -20,7 +24,7 @@ constexpr double kMadToSigma = 1.4826;
 constexpr double kRelativeFuzz = 1e-9;
 
 // The staircase analysis treats an empty set as zero speed.
-double Median(std::vector<double> v) { return v.empty() ? 0.0 : ident::Median(std::move(v)); }
+double Median(std::vector<double> v) { return v.empty() ? 0.0 : common::Median(std::move(v)); }
 
 void Require(bool ok, const std::string& field, double value, const std::string& constraint) {
   if (!ok)

@@ -6,6 +6,10 @@
 
 namespace omnitune::ident {
 
+using common::Median;
+using common::Summarise;
+using common::SummaryStatistics;
+
 namespace {
 
 nlohmann::json Number(double v, bool present) {

@@ -6,9 +6,13 @@
 #include <stdexcept>
 #include <string>
 
-#include "omnitune/ident/statistics.h"
+#include "omnitune/common/statistics.h"
 
 namespace omnitune::ident {
+
+using common::Median;
+using common::Summarise;
+using common::SummaryStatistics;
 
 RobustSummary SummarizeRobust(const std::vector<double>& values) {
   if (values.empty()) throw std::invalid_argument("fleet statistics: no values");

@@ -11,6 +11,10 @@
 
 namespace omnitune::ident {
 
+using common::Median;
+using common::Summarise;
+using common::SummaryStatistics;
+
 namespace {
 
 // A hold longer than this is fitted on its first kFitHorizon seconds: the transient and a long

@@ -11,9 +11,13 @@
 #include <stdexcept>
 #include <utility>
 
-#include "omnitune/ident/statistics.h"
+#include "omnitune/common/statistics.h"
 
 namespace omnitune::ident {
+
+using common::Median;
+using common::Summarise;
+using common::SummaryStatistics;
 
 namespace {
 

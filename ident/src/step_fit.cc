@@ -1,6 +1,6 @@
 #include "omnitune/ident/step_fit.h"
 #include "omnitune/common/module.h"
-#include "omnitune/ident/statistics.h"
+#include "omnitune/common/statistics.h"
 #include "step_cost.h"
 #include "step_interval.h"
 
@@ -17,6 +17,10 @@
 #include <stdexcept>
 
 namespace omnitune::ident {
+
+using common::Median;
+using common::Summarise;
+using common::SummaryStatistics;
 
 namespace internal {
 

@@ -1,5 +1,5 @@
 #include "omnitune/ident/step_segment.h"
-#include "omnitune/ident/statistics.h"
+#include "omnitune/common/statistics.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,6 +9,10 @@
 #include <string>
 
 namespace omnitune::ident {
+
+using common::Median;
+using common::Summarise;
+using common::SummaryStatistics;
 
 namespace {
 

@@ -5,9 +5,13 @@
 #include <limits>
 #include <stdexcept>
 
-#include "omnitune/ident/statistics.h"
+#include "omnitune/common/statistics.h"
 
 namespace omnitune::ident {
+
+using common::Median;
+using common::Summarise;
+using common::SummaryStatistics;
 
 namespace {
 

@@ -16,6 +16,10 @@
 #include "testing/test_util.h"
 
 namespace omnitune::ident {
+
+using common::Median;
+using common::Summarise;
+using common::SummaryStatistics;
 namespace {
 
 using testing::Ladder;

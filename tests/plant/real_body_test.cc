@@ -13,18 +13,22 @@
 
 #include "omnitune/control/kinematics.h"
 #include "omnitune/ident/csv.h"
-#include "omnitune/ident/statistics.h"
+#include "omnitune/common/statistics.h"
 #include "omnitune/plant/simulate.h"
 #include "step_measure.h"
 #include "testing/test_util.h"
 
 namespace omnitune::plant {
+
+using common::Median;
+using common::Summarise;
+using common::SummaryStatistics;
 namespace {
 
 using testing::Component;
 using testing::MeasureStep;
 
-using ident::Median;
+using common::Median;
 
 // Median over the log's increasing same-sign steps (e.g. 0.25 -> 0.75) of the 63 % rise time.
 double RealRiseTime(const std::string& path, control::Axis m) {

@@ -124,13 +124,13 @@ TEST(MonteCarlo, ShardsCoverTheSamplesOnce) {
 }
 
 TEST(MonteCarlo, SummarizeQuantiles) {
-  const Distribution d = Summarize({5, 1, 4, 2, 3});
+  const Distribution d = DistributionOf({5, 1, 4, 2, 3});
   EXPECT_EQ(d.n, 5u);
   EXPECT_DOUBLE_EQ(d.median, 3.0);
   EXPECT_DOUBLE_EQ(d.p95, 4.8);  // position 0.95 * 4 = 3.8 between 4 and 5
   EXPECT_DOUBLE_EQ(d.worst, 5.0);
   EXPECT_DOUBLE_EQ(d.mean, 3.0);
-  EXPECT_THROW((void)Summarize({}), std::invalid_argument);
+  EXPECT_THROW((void)DistributionOf({}), std::invalid_argument);
 }
 
 TEST(MonteCarlo, SpreadFromStatisticsAndIntervals) {

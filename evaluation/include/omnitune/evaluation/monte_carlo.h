@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "omnitune/common/statistics.h"
 #include "omnitune/plant/robot.h"
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/tuning/inputs.h"
@@ -138,16 +139,8 @@ struct MonteCarloSample {
                                                    const plant::RobotDescription& nominal,
                                                    const MonteCarloOptions& options, std::size_t index);
 
-/// Distribution of one metric over samples.
-struct Distribution {
-  std::size_t n = 0;
-  double median = 0.0;
-  double p95 = 0.0;    ///< 95th percentile (linear interpolation between order statistics)
-  double worst = 0.0;  ///< the largest value
-  double mean = 0.0;
-};
-
-/// Distribution of `values` (not empty; larger is worse for every metric of validation.h).
-[[nodiscard]] Distribution Summarize(std::vector<double> values);
+/// The distribution of a metric over samples (common/statistics.h).
+using common::Distribution;
+using common::DistributionOf;
 
 }  // namespace omnitune::evaluation

@@ -45,10 +45,14 @@
 #include <vector>
 
 #include "omnitune/ident/dataset.h"
-#include "omnitune/ident/statistics.h"
+#include "omnitune/common/statistics.h"
 #include "omnitune/ident/timeseries.h"
 
 namespace omnitune::ident {
+
+using common::Median;
+using common::Summarise;
+using common::SummaryStatistics;
 
 struct DeadzoneOptions {
   /// Time skipped at the start of every hold before judging rest or motion [s], > 0; at most

@@ -11,9 +11,13 @@
 #include "omnitune/ident/dataset.h"
 #include "omnitune/ident/deadzone.h"
 #include "omnitune/ident/deadzone_table.h"
-#include "omnitune/ident/statistics.h"
+#include "omnitune/common/statistics.h"
 
 namespace omnitune::ident {
+
+using common::Median;
+using common::Summarise;
+using common::SummaryStatistics;
 
 /// A logged trial and what AnalyseDeadzone read from it.
 struct DeadzoneLoggedTrial {

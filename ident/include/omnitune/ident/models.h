@@ -16,13 +16,17 @@
 
 #include "omnitune/ident/dataset.h"
 #include "omnitune/ident/first_order.h"
-#include "omnitune/ident/statistics.h"
+#include "omnitune/common/statistics.h"
 #include "omnitune/ident/step_fit.h"
 #include "omnitune/ident/step_segment.h"
 #include "omnitune/ident/timeseries.h"
 #include "omnitune/ident/zero_step.h"
 
 namespace omnitune::ident {
+
+using common::Median;
+using common::Summarise;
+using common::SummaryStatistics;
 
 enum class ModelRule { kPaper, kMean, kMedian };
 

@@ -4,7 +4,7 @@
 #include <cstddef>
 #include <vector>
 
-namespace omnitune::ident {
+namespace omnitune::common {
 
 struct SummaryStatistics {
   std::size_t n = 0;
@@ -22,4 +22,17 @@ struct SummaryStatistics {
 /// Statistics of `values` (all zero when empty).
 [[nodiscard]] SummaryStatistics Summarise(std::vector<double> values);
 
-}  // namespace omnitune::ident
+/// Distribution of one metric over samples.
+struct Distribution {
+  std::size_t n = 0;
+  double median = 0.0;
+  double p95 = 0.0;    ///< 95th percentile (linear interpolation between order statistics)
+  double worst = 0.0;  ///< the largest value
+  double mean = 0.0;
+};
+
+/// Distribution of `values` (not empty, else std::invalid_argument; larger is worse): median and
+/// 95th percentile by linear interpolation between order statistics, largest value, mean.
+[[nodiscard]] Distribution DistributionOf(std::vector<double> values);
+
+}  // namespace omnitune::common

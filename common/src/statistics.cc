@@ -1,11 +1,12 @@
-#include "omnitune/ident/statistics.h"
+#include "omnitune/common/statistics.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <stdexcept>
 
-namespace omnitune::ident {
+namespace omnitune::common {
 
 double Median(std::vector<double> v) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
@@ -33,4 +34,25 @@ SummaryStatistics Summarise(std::vector<double> values) {
   return s;
 }
 
-}  // namespace omnitune::ident
+Distribution DistributionOf(std::vector<double> values) {
+  if (values.empty()) throw std::invalid_argument("DistributionOf: no values");
+  std::sort(values.begin(), values.end());
+  Distribution d;
+  d.n = values.size();
+  const auto quantile = [&](double q) {
+    const double pos = q * static_cast<double>(values.size() - 1);
+    const auto lo = static_cast<std::size_t>(std::floor(pos));
+    const std::size_t hi = std::min(lo + 1, values.size() - 1);
+    const double f = pos - static_cast<double>(lo);
+    return values[lo] + f * (values[hi] - values[lo]);
+  };
+  d.median = quantile(0.5);
+  d.p95 = quantile(0.95);
+  d.worst = values.back();
+  double sum = 0.0;
+  for (double v : values) sum += v;
+  d.mean = sum / static_cast<double>(values.size());
+  return d;
+}
+
+}  // namespace omnitune::common
