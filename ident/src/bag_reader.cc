@@ -190,18 +190,28 @@ MsgTypes ParseDefinitions(const std::string& path, const std::string& main_type,
   return types;
 }
 
-// The numeric leaves of a type, with `[]` for arrays: the list shown when a path is wrong.
+// The numeric leaves of a type, with `[]` for arrays: the list shown when a path is wrong. The
+// walk is bounded (kMaxLeafVisits types entered, kMaxLeaves listed, then "..."): a definition whose
+// types share field types can name exponentially many paths (16 types of 6 fields: 6^16).
+constexpr std::size_t kMaxLeafVisits = 20000;
+constexpr std::size_t kMaxLeaves = 200;
+
 void Leaves(const MsgTypes& types, const std::string& type, const std::string& prefix, std::vector<std::string>* out,
-            int depth = 0) {
+            std::size_t* visits, int depth = 0) {
   const auto it = types.find(type);
   if (it == types.end() || depth > 16) return;
+  if (++*visits > kMaxLeafVisits || out->size() >= kMaxLeaves) {
+    if (out->empty() || out->back() != "...") out->push_back("...");
+    return;
+  }
   for (const MsgField& f : it->second) {
+    if (!out->empty() && out->back() == "...") return;
     const std::string name = prefix + f.name + (f.array >= 0 ? "[]" : "");
     if (f.type == "string") continue;
     if (IsPrimitive(f.type)) {
       out->push_back(name);
     } else {
-      Leaves(types, f.type, name + ".", out, depth + 1);
+      Leaves(types, f.type, name + ".", out, visits, depth + 1);
     }
   }
 }
@@ -236,6 +246,11 @@ struct Decoder {
   std::size_t message = 0;  // 1-based, for messages
   std::map<std::string, double>* out;
   std::map<std::string, std::size_t>* min_bytes;  // MinBytes' memo, shared by the messages
+  // Nested values entered so far and the most allowed for the whole bag: a definition whose types
+  // share field types without bytes to read (types of no fields) expands without consuming the
+  // message, so the walk, not the data, is what is bounded.
+  std::size_t* visits;
+  std::size_t max_visits;
 
   const unsigned char* Take(std::size_t n) {
     if (n > b.size - pos) {
@@ -293,6 +308,11 @@ struct Decoder {
     const auto it = types.find(type);
     if (it == types.end()) Fail(path, "the bag's message definitions lack " + type);
     if (depth > 32) Fail(path, "message definition of " + type + " nests too deep");
+    if (++*visits > max_visits) {
+      Fail(path, "message " + std::to_string(message) + ": the definition of " + common::Excerpt(type) +
+                     " expands to more than " + std::to_string(max_visits) +
+                     " nested values, more than the bag's bytes can hold; expected a definition its messages fill");
+    }
     for (const MsgField& f : it->second) {
       if (f.array < 0) {
         Value(f.type, prefix + f.name, depth);
@@ -434,7 +454,8 @@ CsvTable ReadBagBytes(std::vector<unsigned char> bytes, const std::string& path,
   }
   const MsgTypes types = ParseDefinitions(path, type, definition);
   std::vector<std::string> leaves;
-  Leaves(types, type, "", &leaves);
+  std::size_t leaf_visits = 0;
+  Leaves(types, type, "", &leaves, &leaf_visits);
 
   // Check the paths against the definition before decoding: a wrong one lists what exists.
   for (std::size_t c = 0; c < options.fields.size(); ++c) {
@@ -476,11 +497,13 @@ CsvTable ReadBagBytes(std::vector<unsigned char> bytes, const std::string& path,
   std::size_t number = 0;
   std::map<std::string, double> values;
   std::map<std::string, std::size_t> min_bytes;
+  std::size_t visits = 0;
+  const std::size_t max_visits = std::size_t{1000000} + 16 * bag.bytes.size();
   for (const Record& r : bag.messages) {
     if (!conns.count(FieldU32(path, r, "conn"))) continue;
     ++number;
     values.clear();
-    Decoder d{path, types, r.data, 0, number, &values, &min_bytes};
+    Decoder d{path, types, r.data, 0, number, &values, &min_bytes, &visits, max_visits};
     d.Message(type, "");
     const auto time = r.header.find("time");
     for (std::size_t c = 0; c < options.fields.size(); ++c) {

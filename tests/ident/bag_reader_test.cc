@@ -242,6 +242,35 @@ TEST_F(BagReader, AManifestReadsABagLikeACsv) {
   }
 }
 
+// Definitions whose types share field types name exponentially many paths: 16 types of 6 fields
+// of the next type are 6^16 paths (the list of fields for a wrong path took 64 s and then
+// std::bad_alloc; decoding a chain that ends in a type of no fields never consumed the message).
+// Both walks are bounded: a wrong path lists the first fields and "...", and decoding refuses a
+// definition that expands past what the bag's bytes can hold.
+std::string ChainDefinition(const std::string& last) {
+  std::string d = "T0 a\n";
+  for (int k = 0; k < 16; ++k) {
+    d += "================================================================================\nMSG: robot_msgs/T" +
+         std::to_string(k) + "\n";
+    for (int f = 0; f < 6; ++f) d += (k == 15 ? std::string() : "T" + std::to_string(k + 1) + " f" + std::to_string(f) + "\n");
+    if (k == 15) d += last;
+  }
+  return d;
+}
+
+TEST_F(BagReader, DefinitionsThatExpandExponentiallyAreBounded) {
+  WriteFile(bag, BagOf(ChainDefinition("float64 x\n"), {Le(1.0)}));
+  options.fields = {{"x", "nope"}};
+  const std::string e = ErrorOf(bag, options);
+  EXPECT_NE(e.find("a.f0.f0.f0"), std::string::npos) << e.substr(0, 400);
+  EXPECT_NE(e.find("..., or @time"), std::string::npos) << e.substr(0, 400);
+  EXPECT_LT(e.size(), 20000u);
+  WriteFile(bag, BagOf(ChainDefinition(""), {Le(1.0)}));
+  options.fields = {{"t", "@time"}};
+  EXPECT_NE(ErrorOf(bag, options).find("nested values, more than the bag's bytes can hold"), std::string::npos)
+      << ErrorOf(bag, options);
+}
+
 // The seeds of the bag fuzz target are valid bags: its first byte picks the options (topic and
 // field), the rest is the bag, which the reader decodes in full.
 TEST(BagFuzzSeeds, AreValidBags) {
