@@ -269,6 +269,15 @@ TEST_F(BagReader, DefinitionsThatExpandExponentiallyAreBounded) {
   options.fields = {{"t", "@time"}};
   EXPECT_NE(ErrorOf(bag, options).find("nested values, more than the bag's bytes can hold"), std::string::npos)
       << ErrorOf(bag, options);
+  // A type with four fields of its own type (64 s, then std::bad_alloc): no numeric field to list,
+  // and decoding stops at the nesting bound on its first branch.
+  WriteFile(bag, BagOf("Node a\n================================================================================\n"
+                       "MSG: robot_msgs/Node\nNode c0\nNode c1\nNode c2\nNode c3\n",
+                       {Le(1.0)}));
+  options.fields = {{"x", "a.c0"}};
+  EXPECT_NE(ErrorOf(bag, options).find("expected a numeric field"), std::string::npos) << ErrorOf(bag, options);
+  options.fields = {{"t", "@time"}};
+  EXPECT_NE(ErrorOf(bag, options).find("nests too deep"), std::string::npos) << ErrorOf(bag, options);
 }
 
 // The seeds of the bag fuzz target are valid bags: its first byte picks the options (topic and
