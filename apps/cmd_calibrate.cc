@@ -19,7 +19,7 @@ void AddReplayOptions(CLI::App* sub, ReplayCli& o) {
   sub->add_option("--controller", o.controller, "The controller the runs were recorded with (omnitune-controller/1)")
       ->required();
   sub->add_option("--robot", o.robot, "Robot description (omnitune-robot/1; default: the built-in 5DPO robot)");
-  sub->add_option("--plant", o.plant, "Simulated plant")->check(CLI::IsMember({"bullet", "ideal"}))->capture_default_str();
+  sub->add_option("--plant", o.plant, "Simulated plant")->check(CLI::IsMember(plant::PlantKindNames()))->capture_default_str();
   sub->add_option("--feedforward", o.feedforward, "Feed-forward the runs used (default: the configuration's mode)")
       ->check(CLI::IsMember({"full", "velocity", "none", "paper"}));
   sub->add_option("--seed", o.seed, "Seed of the plant's random draws")->capture_default_str();

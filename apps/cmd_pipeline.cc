@@ -249,7 +249,7 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
   sub->add_option("dataset", o->manifest, "Dataset manifest (omnitune-dataset/1 YAML)")->required();
   sub->add_option("-o,--output", o->output, "Output folder (replaced as a whole when the run succeeds)")->required();
   sub->add_option("--robot", o->robot, "Robot description for validation (default: the built-in 5DPO robot)");
-  sub->add_option("--plant", o->plant, "Plant for validation")->check(CLI::IsMember({"bullet", "ideal"}))->capture_default_str();
+  sub->add_option("--plant", o->plant, "Plant for validation")->check(CLI::IsMember(plant::PlantKindNames()))->capture_default_str();
   sub->add_option("--dead-time", o->dead_time, "ident --dead-time")->check(CLI::IsMember({"fit", "zero"}))->capture_default_str();
   sub->add_option("--tune-args", o->tune_args, "Extra options for tune, e.g. --tune-args=--settling-time,0.6")->delimiter(',');
   sub->add_option("--validate-args", o->validate_args,

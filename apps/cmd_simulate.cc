@@ -26,7 +26,7 @@ void RegisterSimulate(CLI::App& app, Registry& reg) {
       ->required();
   sub->add_option("--plant", o->plant,
                   "bullet (rigid bodies, default) or ideal (no slip, no dry friction)")
-      ->check(CLI::IsMember({"bullet", "ideal"}));
+      ->check(CLI::IsMember(plant::PlantKindNames()));
   reg.Add(sub, [o, &reg]() -> int {
     RequireFile(o->robot, "--robot");
     RequireFile(o->plan, "--plan");

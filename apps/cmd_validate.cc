@@ -27,7 +27,7 @@ void AddRunOptions(CLI::App* sub, RunOptions& o, bool with_files) {
   sub->add_option("--trajectory", o.trajectories, "Reference trajectories: " + trajectory::ReferenceShapeChoices())
       ->delimiter(',')->capture_default_str();
   sub->add_option("--speeds", o.speeds, "Nominal speeds [m/s]")->delimiter(',')->capture_default_str();
-  sub->add_option("--plant", o.plant, "Simulated plant")->check(CLI::IsMember({"bullet", "ideal"}))->capture_default_str();
+  sub->add_option("--plant", o.plant, "Simulated plant")->check(CLI::IsMember(plant::PlantKindNames()))->capture_default_str();
   sub->add_option("--feedforward", o.feedforward, "Feed-forward mode (default: the configuration's)")
       ->check(CLI::IsMember({"full", "velocity", "none", "paper"}));
   sub->add_option("--seed", o.seed, "Seed of the plant's random draws")->capture_default_str();

@@ -12,8 +12,20 @@ const char* ToString(PlantKind kind) noexcept {
   return "?";
 }
 
+namespace {
+
+constexpr PlantKind kPlantKinds[] = {PlantKind::kBullet, PlantKind::kIdeal};
+
+}  // namespace
+
+std::vector<std::string> PlantKindNames() {
+  std::vector<std::string> names;
+  for (const PlantKind kind : kPlantKinds) names.emplace_back(ToString(kind));
+  return names;
+}
+
 std::optional<PlantKind> ParsePlantKind(std::string_view name) noexcept {
-  for (const PlantKind kind : {PlantKind::kBullet, PlantKind::kIdeal}) {
+  for (const PlantKind kind : kPlantKinds) {
     if (name == ToString(kind)) return kind;
   }
   return std::nullopt;

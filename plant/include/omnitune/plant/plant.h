@@ -19,7 +19,9 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <string>
 #include <string_view>
+#include <vector>
 
 #include "omnitune/control/kinematics.h"
 #include "omnitune/control/trajectory.h"
@@ -68,6 +70,8 @@ class Plant {
 /// The simulated plants by name: "bullet" and "ideal" (the `--plant` option of every command).
 enum class PlantKind { kBullet, kIdeal };
 [[nodiscard]] const char* ToString(PlantKind kind) noexcept;
+/// Every kind's name, for option checks and help texts.
+[[nodiscard]] std::vector<std::string> PlantKindNames();
 /// Parses "bullet" or "ideal"; std::nullopt otherwise.
 [[nodiscard]] std::optional<PlantKind> ParsePlantKind(std::string_view name) noexcept;
 /// The plant of that kind (MakeBulletPlant or MakeIdealPlant).
