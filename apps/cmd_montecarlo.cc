@@ -784,7 +784,9 @@ void RegisterMerge(CLI::App& app, Registry& reg) {
     }
     const char* list = format == kShardFormat ? "runs" : "robots";
     std::size_t count = 0;
-    std::vector<const Shard*> by_index;
+    // By index: a map, not a vector of `count` slots, since the count is the file's word (a count of
+    // 2^64 - 1 asked for a vector that size).
+    std::map<std::size_t, const Shard*> by_index;
     for (const auto& s : shards) {
       const auto& d = s.doc;
       if (!d.is_object() || d.value("format", "") != format) {
@@ -802,21 +804,22 @@ void RegisterMerge(CLI::App& app, Registry& reg) {
         throw std::invalid_argument(s.path + ": shard: expected index and count (non-negative integers)");
       }
       const auto n = sh["count"].get<std::size_t>(), i = sh["index"].get<std::size_t>();
-      if (count == 0) {
-        count = n;
-        by_index.assign(n, nullptr);
-      }
+      if (count == 0) count = n;
       if (n != count || i >= n) {
         throw std::invalid_argument(fmt::format("{}: shard: {}/{}, expected i/{} with i < {}", s.path, i, n, count, count));
       }
-      if (by_index[i] != nullptr) {
-        throw std::invalid_argument(fmt::format("{}: shard {}/{} also in {}", s.path, i, n, by_index[i]->path));
+      if (const auto at = by_index.find(i); at != by_index.end()) {
+        throw std::invalid_argument(fmt::format("{}: shard {}/{} also in {}", s.path, i, n, at->second->path));
       }
       by_index[i] = &s;
     }
-    for (std::size_t i = 0; i < count; ++i) {
-      if (by_index[i] == nullptr) throw std::invalid_argument(fmt::format("SHARDS: shard {}/{} missing", i, count));
+    // The first index without a shard: a gap among the given ones, or the one after them.
+    std::size_t expected = 0;
+    for (const auto& [i, s] : by_index) {
+      if (i != expected) break;
+      ++expected;
     }
+    if (expected < count) throw std::invalid_argument(fmt::format("SHARDS: shard {}/{} missing", expected, count));
     const bool montecarlo = format == kShardFormat;
     if (montecarlo) {
       CheckMonteCarloHeader(ShardShape(first.path), first.doc["header"]);
@@ -829,7 +832,7 @@ void RegisterMerge(CLI::App& app, Registry& reg) {
     const std::size_t n_cases = montecarlo ? first.doc["header"]["cases"].size() : 0;
     nlohmann::json items = nlohmann::json::array();
     std::vector<std::string> origin;  // per item: "<shard file>: <list>[k]", for messages
-    for (const Shard* s : by_index) {
+    for (const auto& [index, s] : by_index) {
       const ShardShape x(s->path);
       if (!s->doc[list].is_array()) x.Fail(list, "found " + common::Describe(s->doc[list]) + ", expected a list");
       std::size_t k = 0;

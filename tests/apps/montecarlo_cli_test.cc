@@ -187,6 +187,18 @@ TEST(MonteCarloCli, BadInput) {
   const auto not_shard = RunCli("merge '" + (f.dir / "wrong.json") + "'");
   EXPECT_EQ(not_shard.code, 2);
   EXPECT_THAT(not_shard.err, HasSubstr("format"));
+  // A shard count is the file's word: 2^64 - 1 or 4e9 once asked for a vector of that many
+  // slots (exit 3, or 20 s); the first missing shard is named without one.
+  for (const char* count : {"18446744073709551615", "4000000000"}) {
+    const std::string text = ReadFile(f.dir / "a.json");
+    const std::size_t at = text.find("\"count\": 2");
+    ASSERT_NE(at, std::string::npos);
+    WriteFile(f.dir / "huge.json", text.substr(0, at) + "\"count\": " + count + text.substr(at + 10));
+    const auto huge = RunCli("merge '" + (f.dir / "huge.json") + "' -o '" + (f.dir / "m.json") + "'");
+    EXPECT_EQ(huge.code, 2) << huge.err;
+    EXPECT_THAT(huge.err, HasSubstr(std::string("shard 1/") + count + " missing"));
+    EXPECT_FALSE(std::filesystem::exists(f.dir / "m.json"));
+  }
 }
 
 }  // namespace
