@@ -312,13 +312,22 @@ int WriteSlurmJob(const GlobalOptions& g, const ShardOptions& o, std::size_t sha
                   const std::vector<std::string>& command, const std::string& output) {
   if (output.empty()) throw std::invalid_argument("--slurm: needs -o (the merged document's path)");
   if (shards == 0) throw std::invalid_argument("--slurm: needs --shards N (N >= 1 array tasks)");
-  std::error_code ec;
-  fs::create_directories(o.slurm, ec);
-  if (ec || !fs::is_directory(o.slurm)) throw std::invalid_argument("--slurm: cannot create folder '" + o.slurm + "'");
   const std::string dir = fs::absolute(o.slurm).lexically_normal().string();
   const std::string cwd = fs::current_path().string();
   const std::string exe = SelfExe();
   const std::string out_abs = fs::absolute(output).lexically_normal().string();
+  // A job script is lines of shell: a path with a line break would end a comment or a command
+  // there and run the rest.
+  for (const auto& [what, path] : {std::pair<const char*, const std::string&>{"--slurm", dir}, {"the working folder", cwd},
+                                   {"-o", out_abs}, {"the omnitune executable", exe}}) {
+    if (path.find_first_of("\n\r") != std::string::npos) {
+      throw std::invalid_argument(std::string(what) + ": '" + common::Excerpt(path, 200) +
+                                  "' holds a line break, which a job script cannot carry; expected a path without one");
+    }
+  }
+  std::error_code ec;
+  fs::create_directories(o.slurm, ec);
+  if (ec || !fs::is_directory(o.slurm)) throw std::invalid_argument("--slurm: cannot create folder '" + o.slurm + "'");
   std::string extra;
   for (const auto& opt : o.sbatch_options) {
     if (opt.empty() || opt.find('\n') != std::string::npos) {
@@ -374,16 +383,25 @@ int WriteSlurmJob(const GlobalOptions& g, const ShardOptions& o, std::size_t sha
                              Shell(array_path), Shell(merge_path));
     return kExitOk;
   }
-  std::string id;
-  if (RunCapture("sbatch --parsable " + Shell(array_path), &id) != 0) {
-    throw std::runtime_error("sbatch refused " + array_path + ": " + id);
-  }
-  id = id.substr(0, id.find_first_of(";\n"));
-  std::string merge_id;
-  if (RunCapture("sbatch --parsable --dependency=afterok:" + id + " " + Shell(merge_path), &merge_id) != 0) {
-    throw std::runtime_error("sbatch refused " + merge_path + ": " + merge_id);
-  }
-  merge_id = merge_id.substr(0, merge_id.find_first_of(";\n"));
+  // sbatch --parsable prints "<job id>[;<cluster>]"; anything else is refused before it could reach
+  // the next command line, and sbatch's own reason (stderr too) is in the message.
+  const auto submit = [&](const std::string& args, const std::string& script) {
+    std::string printed;
+    const int status = RunCapture("sbatch --parsable " + args + Shell(script) + " 2>&1", &printed);
+    const std::string reason = common::Excerpt(printed.substr(0, printed.find_last_not_of(" \n") + 1), 400);
+    if (status != 0) {
+      throw std::invalid_argument("--submit: sbatch " + (status == 127 ? std::string("not found") : "refused " + script) +
+                                  " (exit " + std::to_string(status) + "): " + reason);
+    }
+    const std::string id = printed.substr(0, printed.find_first_of(";\n"));
+    if (id.empty() || id.size() > 20 || id.find_first_not_of("0123456789") != std::string::npos) {
+      throw std::invalid_argument("--submit: sbatch printed '" + reason + "' for " + script +
+                                  ", expected a job id (digits); nothing more submitted");
+    }
+    return id;
+  };
+  const std::string id = submit("", array_path);
+  const std::string merge_id = submit("--dependency=afterok:" + id + " ", merge_path);
   std::cout << fmt::format("submitted array job {} ({} tasks) and merge job {} (after it) -> {}\n", id, shards,
                            merge_id, out_abs);
   return kExitOk;

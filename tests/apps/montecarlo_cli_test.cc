@@ -2,6 +2,8 @@
 // shards, merge, replay, the Slurm scripts and bad input.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -122,6 +124,50 @@ TEST(MonteCarloCli, SlurmScriptsRunShardsAndMerge) {
   EXPECT_THAT(merge, HasSubstr(" merge -o "));
   EXPECT_THAT(r.out, HasSubstr("--dependency=afterok:"));
   EXPECT_FALSE(std::filesystem::exists(f.dir / "out.json"));
+}
+
+// --submit takes from sbatch only a job id: a stand-in sbatch that prints "4242 && touch X" (which
+// was pasted into the next command line, creating X), one that refuses, and none on PATH are
+// exit 2 with sbatch's own words; a folder name with a line break is refused before any script.
+TEST(MonteCarloCli, SubmitTrustsOnlyAJobIdFromSbatch) {
+  Fixture f;
+  const std::string bin = f.dir / "bin";
+  std::filesystem::create_directories(bin);
+  const std::string old_path = std::getenv("PATH") ? std::getenv("PATH") : "/usr/bin:/bin";
+  const std::string touched = f.dir / "X";
+  const auto with_sbatch = [&](const std::string& body) {
+    WriteFile(bin + "/sbatch", "#!/bin/sh\n" + body + "\n");
+    std::filesystem::permissions(bin + "/sbatch", std::filesystem::perms::owner_all);
+    ::setenv("PATH", (bin + ":" + old_path).c_str(), 1);
+    const auto r = RunCli(f.args + " --slurm '" + (f.dir / "job") + "' --shards 2 --submit -o '" + (f.dir / "o.json") + "'");
+    ::setenv("PATH", old_path.c_str(), 1);
+    return r;
+  };
+  const auto injected = with_sbatch("echo '4242 && touch " + touched + "'");
+  EXPECT_EQ(injected.code, 2) << injected.err;
+  EXPECT_THAT(injected.err, HasSubstr("expected a job id (digits)"));
+  EXPECT_FALSE(std::filesystem::exists(touched));
+  const auto refused = with_sbatch("echo 'sbatch: error: invalid partition' >&2; exit 1");
+  EXPECT_EQ(refused.code, 2) << refused.err;
+  EXPECT_THAT(refused.err, HasSubstr("sbatch: error: invalid partition"));
+  std::filesystem::remove(bin + "/sbatch");
+  ::setenv("PATH", bin.c_str(), 1);  // no sbatch anywhere (the shell is found by its full path)
+  const auto missing = RunCli(f.args + " --slurm '" + (f.dir / "job") + "' --shards 2 --submit -o '" + (f.dir / "o.json") + "'");
+  ::setenv("PATH", old_path.c_str(), 1);
+  EXPECT_EQ(missing.code, 2) << missing.err;
+  EXPECT_THAT(missing.err, HasSubstr("--submit: sbatch"));
+  // Run from a working folder whose name holds a line break (the option checks refuse one in an
+  // argument; the folder a job runs in is not an argument).
+  const std::filesystem::path here = std::filesystem::current_path();
+  const std::filesystem::path odd = f.dir / ("w\n; touch " + touched);
+  std::filesystem::create_directories(odd);
+  std::filesystem::current_path(odd);
+  const auto newline = RunCli(f.args + " --slurm job --shards 2 -o '" + (f.dir / "o.json") + "'");
+  std::filesystem::current_path(here);
+  EXPECT_EQ(newline.code, 2) << newline.err;
+  EXPECT_THAT(newline.err, HasSubstr("holds a line break"));
+  EXPECT_FALSE(std::filesystem::exists(odd / "job"));
+  EXPECT_FALSE(std::filesystem::exists(touched));
 }
 
 TEST(MonteCarloCli, BadInput) {
