@@ -330,6 +330,9 @@ void RegisterFleet(CLI::App& app, Registry& reg) {
       return out;
     };
     const auto& so = o->shard;
+    if (!so.slurm.empty() && !so.shard.empty()) {
+      throw std::invalid_argument("--slurm: not with --shard (the job scripts run every shard themselves)");
+    }
     if (!so.shard.empty()) {
       std::size_t i = 0, n = 0;
       ParseShard(so.shard, &i, &n);
@@ -346,6 +349,10 @@ void RegisterFleet(CLI::App& app, Registry& reg) {
     if (!so.slurm.empty()) {
       if (so.local) throw std::invalid_argument("fleet: --local-shards is for validate; run fleet with -j instead");
       (void)evaluation::ShardRange(robots.size(), 0, so.shards == 0 ? 1 : so.shards);
+      // The merge job writes -o later: it must not be one of the datasets this job reads.
+      std::vector<std::pair<std::string, std::string>> inputs;
+      for (const RobotEntry& r : robots) inputs.emplace_back("dataset of robot " + r.name, r.dataset);
+      RefuseOutputOverInput(o->output, inputs);
       return WriteSlurmJob(g, so, so.shards, JobCommand(g.argv), o->output);
     }
     Note(g, fmt::format("fleet: {} robots on {} worker(s)", robots.size(), common::WorkerCount(o->jobs, robots.size())));

@@ -311,6 +311,7 @@ int RunCapture(const std::string& command, std::string* out) {
 int WriteSlurmJob(const GlobalOptions& g, const ShardOptions& o, std::size_t shards,
                   const std::vector<std::string>& command, const std::string& output) {
   if (output.empty()) throw std::invalid_argument("--slurm: needs -o (the merged document's path)");
+  RefuseWritingOverAnInput(output);  // the merge job would replace an input of this run
   if (shards == 0) throw std::invalid_argument("--slurm: needs --shards N (N >= 1 array tasks)");
   const std::string dir = fs::absolute(o.slurm).lexically_normal().string();
   const std::string cwd = fs::current_path().string();
@@ -433,6 +434,10 @@ void AddMonteCarloOptions(CLI::App* sub, MonteCarloFlags& o) {
 int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCarloJob job) {
   const GlobalOptions& g = reg.global;
   if (f.models.empty()) throw std::invalid_argument("--samples: needs --models models.json (the identified spread)");
+  if (!f.shard.slurm.empty() && (!f.shard.shard.empty() || f.replay >= 0)) {
+    throw std::invalid_argument(std::string("--slurm: not with ") + (f.replay >= 0 ? "--replay" : "--shard") +
+                                " (the job scripts run every shard themselves)");
+  }
   // Every sample's record is kept for the summary (about 1 KB each) and each is a whole run.
   constexpr std::size_t kMaxSamples = 100'000;
   if (f.samples > kMaxSamples) {

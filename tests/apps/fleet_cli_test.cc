@@ -174,6 +174,18 @@ TEST_F(FleetCli, FlagsExactlyTheTwoDegradedRobotsDriftShardsAndBadInput) {
   broken([](nlohmann::json& p) { p["robots"][0]["parameters"] = nlohmann::json::object(); },
          "robots[0].parameters: empty");
   broken([](nlohmann::json& p) { p["robots"][1]["name"] = p["robots"][0]["name"]; }, "robots[1].name");
+  // --slurm: its merge job would later replace an input named as -o; and --shard runs one shard
+  // here, so the two together are refused (--slurm was silently ignored).
+  const std::string r00 = *dir_ / "r00/dataset.yaml";
+  const std::string two = "'" + r00 + "' '" + (*dir_ / "r01/dataset.yaml") + "'";
+  const auto over = RunCli("fleet " + two + " --slurm '" + (*dir_ / "jobs") + "' --shards 2 -o '" + r00 + "'");
+  EXPECT_EQ(over.code, 2) << over.err;
+  EXPECT_THAT(over.err, HasSubstr("is the dataset of robot r00 input"));
+  EXPECT_FALSE(std::filesystem::exists(*dir_ / "jobs"));
+  const auto both = RunCli("fleet " + two + " --slurm '" + (*dir_ / "jobs") + "' --shards 2 --shard 0/2 -o '" +
+                           (*dir_ / "s.json") + "'");
+  EXPECT_EQ(both.code, 2) << both.err;
+  EXPECT_THAT(both.err, HasSubstr("--slurm: not with --shard"));
 }
 
 }  // namespace

@@ -168,6 +168,17 @@ TEST(MonteCarloCli, SubmitTrustsOnlyAJobIdFromSbatch) {
   EXPECT_THAT(newline.err, HasSubstr("holds a line break"));
   EXPECT_FALSE(std::filesystem::exists(odd / "job"));
   EXPECT_FALSE(std::filesystem::exists(touched));
+  // The merge job's -o must not be an input of this run, and --slurm takes no --shard or --replay.
+  const auto over = RunCli(f.args + " --slurm '" + (f.dir / "job2") + "' --shards 2 -o '" + (f.dir / "models.json") + "'");
+  EXPECT_EQ(over.code, 2) << over.err;
+  EXPECT_THAT(over.err, HasSubstr("is an input of this run"));
+  EXPECT_FALSE(std::filesystem::exists(f.dir / "job2"));
+  for (const char* extra : {" --shard 0/2", " --replay 1"}) {
+    const auto combo = RunCli(f.args + " --slurm '" + (f.dir / "job2") + "' --shards 2" + extra + " -o '" +
+                              (f.dir / "o.json") + "'");
+    EXPECT_EQ(combo.code, 2) << combo.err;
+    EXPECT_THAT(combo.err, HasSubstr("--slurm: not with"));
+  }
 }
 
 TEST(MonteCarloCli, BadInput) {
