@@ -41,12 +41,6 @@ struct Field {
   bool derived = false;      // written for convenience, checked on reading
 };
 
-template <typename E>
-std::vector<std::pair<std::string, int>> Spellings(std::initializer_list<E> values) {
-  std::vector<std::pair<std::string, int>> out;
-  for (E e : values) out.emplace_back(ToString(e), static_cast<int>(e));
-  return out;
-}
 
 // Values that have no field of their own in RuntimeConfig (enums as int, bools as int, the
 // window table as two lists, the derived gains, header-only and writer-only strings).
@@ -174,7 +168,7 @@ std::vector<Field> Fields(RuntimeConfig& c, Scratch& s) {
     f.back().derived = true;
   }
   enumeration("feedforward.mode", "feedforward_mode", &s.mode,
-              Spellings({FeedForwardMode::kFull, FeedForwardMode::kVelocity, FeedForwardMode::kNone, FeedForwardMode::kPaper}),
+              EnumSpellings({FeedForwardMode::kFull, FeedForwardMode::kVelocity, FeedForwardMode::kNone, FeedForwardMode::kPaper}),
               "feed-forward mode");
   f.back().required = true;
   dbl("feedforward.time_window", "feedforward_time_window", &c.feedforward.time_window, true, "future window [s]");

@@ -11,13 +11,6 @@ namespace omnitune::control {
 
 namespace {
 
-template <typename E>
-std::vector<std::pair<std::string, int>> Spell(std::initializer_list<E> values) {
-  std::vector<std::pair<std::string, int>> out;
-  for (E e : values) out.emplace_back(ToString(e), static_cast<int>(e));
-  return out;
-}
-
 SettingSpec Real(const char* name, const char* runtime_key, const char* header, SettingAnchor anchor,
                  double RuntimeSettings::*member, double lo, bool lo_open, double hi, const char* expected,
                  const char* comment) {
@@ -56,7 +49,7 @@ std::vector<SettingSpec> MakeSpecs() {
     s.anchor = A::kWheelPi, s.type = SettingSpec::Type::kEnum, s.comment = "anti-windup scheme";
     s.get_enum = [](const S& x) { return static_cast<int>(x.anti_windup); };
     s.set_enum = [](S& x, int v) { x.anti_windup = static_cast<AntiWindup>(v); };
-    s.spellings = Spell({AntiWindup::kConditional, AntiWindup::kBackCalculation});
+    s.spellings = EnumSpellings({AntiWindup::kConditional, AntiWindup::kBackCalculation});
     s.to_wheel_pi = [](const S& x, WheelPiParams& p) { p.anti_windup = x.anti_windup; };
     specs.push_back(std::move(s));
   }
@@ -86,7 +79,7 @@ std::vector<SettingSpec> MakeSpecs() {
     s.comment = "paper feed-forward: acceleration scale";
     s.get_enum = [](const S& x) { return static_cast<int>(x.paper_acceleration_scale); };
     s.set_enum = [](S& x, int v) { x.paper_acceleration_scale = static_cast<PaperAccelerationScale>(v); };
-    s.spellings = Spell({PaperAccelerationScale::kTimeScaleSquaredOver25, PaperAccelerationScale::kTimeScale});
+    s.spellings = EnumSpellings({PaperAccelerationScale::kTimeScaleSquaredOver25, PaperAccelerationScale::kTimeScale});
     s.to_pose = [](const S& x, PoseControllerParams& p) { p.paper_acceleration_scale = x.paper_acceleration_scale; };
     specs.push_back(std::move(s));
   }

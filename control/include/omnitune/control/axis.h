@@ -19,8 +19,6 @@ inline constexpr double kDegree = kPi / 180.0;  ///< one degree [rad]
 enum class Axis { kV = 0, kVn = 1, kW = 2 };
 
 inline constexpr int kNumAxes = 3;
-/// The axes in document order.
-inline constexpr std::array<Axis, kNumAxes> kAxes = {Axis::kV, Axis::kVn, Axis::kW};
 /// Their names in document order.
 inline constexpr const char* kAxisNames[kNumAxes] = {"v", "vn", "w"};
 
@@ -28,18 +26,12 @@ inline constexpr const char* kAxisNames[kNumAxes] = {"v", "vn", "w"};
 [[nodiscard]] constexpr const char* AxisName(Axis axis) noexcept {
   return kAxisNames[static_cast<int>(axis)];
 }
-/// The index of the axis in document order (0, 1, 2).
-[[nodiscard]] constexpr int AxisIndex(Axis axis) noexcept { return static_cast<int>(axis); }
-
 /// Parses "v", "vn" or "w"; std::nullopt otherwise.
 [[nodiscard]] constexpr std::optional<Axis> ParseAxis(std::string_view text) noexcept {
-  for (const Axis axis : kAxes) {
+  for (const Axis axis : {Axis::kV, Axis::kVn, Axis::kW}) {
     if (text == AxisName(axis)) return axis;
   }
   return std::nullopt;
 }
-
-/// "v, vn or w", for messages that list the allowed values.
-inline constexpr const char* kAxisChoices = "v, vn or w";
 
 }  // namespace omnitune::control

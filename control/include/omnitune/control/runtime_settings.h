@@ -8,6 +8,7 @@
 /// formats) and both checks iterate this table, so a new setting is a field below plus one row of
 /// the table (control/src/runtime_settings.cc), and then its use.
 
+#include <initializer_list>
 #include <optional>
 #include <string>
 #include <utility>
@@ -51,6 +52,15 @@ enum class SettingAnchor {
   kWindowRule,       ///< after feedforward.window_M
   kTrajectory,       ///< last
 };
+
+/// (spelling, library value) of every value of an enum, for SettingSpec::spellings and the
+/// runtime file's enum keys (ToString of each value is its spelling).
+template <typename E>
+[[nodiscard]] std::vector<std::pair<std::string, int>> EnumSpellings(std::initializer_list<E> values) {
+  std::vector<std::pair<std::string, int>> out;
+  for (E e : values) out.emplace_back(ToString(e), static_cast<int>(e));
+  return out;
+}
 
 /// One runtime setting.
 struct SettingSpec {
