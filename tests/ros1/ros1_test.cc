@@ -416,7 +416,7 @@ TEST_F(Ros1, ClosedLoopOverTopicsMatchesValidate) {
 // A trajectory from a nav_msgs/Path, and the wheel PIs in the node (wheel speeds in, voltages out).
 TEST_F(Ros1, NodeFollowsAPathMessageAndRunsTheWheelPis) {
   ExportRos1("pathnode");
-  const Node node({"__name:=pathnode", "_trigger:=odometry", "_run_wheel_pi:=true"}, dir / "path.log");
+  const Node node({"__name:=pathnode", "_trigger:=odometry", "_run_wheel_pi:=true", "_odometry_timeout:=5.0"}, dir / "path.log");
   ASSERT_GT(node.pid, 0);
   ros::NodeHandle nh;
   ros::Publisher path_pub = nh.advertise<nav_msgs::Path>("path", 1);
@@ -456,7 +456,8 @@ TEST_F(Ros1, NodeFollowsAPathMessageAndRunsTheWheelPis) {
     return false;
   }, kTickTimeout)) << ReadFile(dir / "path.log");
   ASSERT_TRUE(SpinUntil([&] { return refs.size() == 3; }, kTickTimeout));
-  // Let the odometry still in flight be answered: the node's references are then the last ones seen.
+  // Let the odometry still in flight be answered: the node's references are then the last ones seen
+  // (the watchdog, 5 s here, does not zero them meanwhile).
   (void)SpinUntil([] { return false; }, 0.3);
   ASSERT_GT(std::abs(refs[0]) + std::abs(refs[1]), 1.0);  // moving along the line: wheel speeds
   const std::vector<double> sent_refs = refs;
@@ -471,11 +472,13 @@ TEST_F(Ros1, NodeFollowsAPathMessageAndRunsTheWheelPis) {
   }
 }
 
-// The default trigger: a tick every pose.period of ROS time on the latest odometry, here with a
-// trajectory from a file. One odometry message is enough for the ticks to keep coming.
+// The default trigger: a tick every pose.period of ROS time on the latest odometry (extrapolated
+// to the tick), here with a trajectory from a file.
 TEST_F(Ros1, TimerTriggerTicksOnItsOwnWithATrajectoryFile) {
   ExportRos1("timernode");
-  WriteFile(dir / "line.txt", "# x y theta\n2.0, 0.0, 0.0\n2.04, 0.0, 0.0\n2.08, 0.0, 0.0\n2.12, 0.0, 0.0\n");
+  std::string line = "# x y theta\n";
+  for (int k = 0; k < 100; ++k) line += std::to_string(2.0 + 0.04 * k) + ", 0.0, 0.0\n";
+  WriteFile(dir / "line.txt", line);
   const Node node({"__name:=timernode", "_trajectory_file:=" + dir / "line.txt"}, dir / "timer.log");
   ros::NodeHandle nh;
   ros::Publisher odom_pub = nh.advertise<nav_msgs::Odometry>("odom", 10);
@@ -487,13 +490,19 @@ TEST_F(Ros1, TimerTriggerTicksOnItsOwnWithATrajectoryFile) {
                         kStartupTimeout))
       << ReadFile(dir / "timer.log");
   nav_msgs::Odometry odom;
-  odom.header.stamp = ros::Time::now();
   odom.pose.pose.position.x = 2.0;
   odom.pose.pose.orientation.w = 1.0;
-  odom_pub.publish(odom);
-  ASSERT_TRUE(SpinUntil([&] { return ticks >= 5; }, kTickTimeout)) << ReadFile(dir / "timer.log");
+  auto next = std::chrono::steady_clock::now();
+  ASSERT_TRUE(SpinUntil([&] {
+    if (std::chrono::steady_clock::now() >= next) {  // odometry at 25 Hz, not in step with the node
+      odom.header.stamp = ros::Time::now();
+      odom_pub.publish(odom);
+      next += std::chrono::milliseconds(40);
+    }
+    return ticks >= 5;
+  }, kTickTimeout)) << ReadFile(dir / "timer.log");
   EXPECT_GE(reference.pose.position.x, 2.0);  // the file's trajectory
-  EXPECT_LE(reference.pose.position.x, 2.12);
+  EXPECT_LE(reference.pose.position.x, 6.0);
 }
 
 // ---- ROS 1 bags as a log source --------------------------------------------------------------
