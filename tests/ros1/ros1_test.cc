@@ -17,6 +17,7 @@
 #include <ros/ros.h>
 #include <signal.h>
 #include <std_msgs/Float64MultiArray.h>
+#include <std_msgs/String.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -503,6 +504,258 @@ TEST_F(Ros1, TimerTriggerTicksOnItsOwnWithATrajectoryFile) {
   }, kTickTimeout)) << ReadFile(dir / "timer.log");
   EXPECT_GE(reference.pose.position.x, 2.0);  // the file's trajectory
   EXPECT_LE(reference.pose.position.x, 6.0);
+}
+
+// ---- The node on a robot that is not ours: faults and timing --------------------------------
+// tests/ros1/test_robot.py: rospy, a first-order body lag of 0.1 s, odometry at 25 Hz, nothing of
+// omnitune's. It logs every cmd_vel and odometry (wall time) for the checks below.
+
+struct RobotLog {
+  struct Command {
+    double t, v, vn, w;
+  };
+  std::vector<Command> commands;
+  std::vector<double> odometry;  // send times
+  std::vector<std::pair<double, std::string>> states;
+};
+
+RobotLog ReadRobotLog(const std::string& path) {
+  RobotLog log;
+  std::istringstream in(ReadFile(path));
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto j = nlohmann::json::parse(line, nullptr, false);
+    if (j.is_discarded()) continue;
+    if (j.contains("cmd")) log.commands.push_back({j["t"], j["cmd"][0], j["cmd"][1], j["cmd"][2]});
+    if (j.contains("odom")) log.odometry.push_back(j["t"]);
+    if (j.contains("state")) log.states.emplace_back(j["t"], j["state"]);
+  }
+  return log;
+}
+
+bool Moving(const RobotLog::Command& c) { return c.v != 0.0 || c.vn != 0.0 || c.w != 0.0; }
+
+// The independent robot at the start of the square, with its own options.
+pid_t StartRobot(const std::string& out, std::vector<std::string> args) {
+    const control::Pose start = trajectory::GenerateReferenceTrajectory(trajectory::ReferenceShape::kSquare).front();
+    std::vector<std::string> argv = {"/usr/bin/python3", SourceDir() + "/tests/ros1/test_robot.py", "--out", out,
+                                     "--x", std::to_string(start.x), "--y", std::to_string(start.y),
+                                     "--theta", std::to_string(start.theta)};
+    argv.insert(argv.end(), args.begin(), args.end());
+    return Spawn(argv, out + ".stderr");
+  }
+// Waits until the robot's log shows a moving command (the run has started); false on time-out.
+bool WaitForMotion(const std::string& out) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(kStartupTimeout);
+    while (std::chrono::steady_clock::now() < end) {
+      const RobotLog log = ReadRobotLog(out);
+      if (std::any_of(log.commands.begin(), log.commands.end(), Moving)) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return false;
+  }
+bool HavePython() {
+  return std::system("/usr/bin/python3 -c 'import rospy, nav_msgs.msg, geometry_msgs.msg' >/dev/null 2>&1") == 0;
+}
+
+// Odometry stops 4 s into the square at 0.5 m/s: within the timeout the command is zero and stays
+// zero, and nothing before is above the limits (default 1.5 x 0.5 + 0.25 = 1 m/s).
+TEST_F(Ros1, OdometryThatStopsMidRunStopsTheRobot) {
+  if (!HavePython()) GTEST_SKIP() << "python3-rospy / python3-nav-msgs missing (scripts/setup installs them)";
+  ExportRos1("omni_controller");
+  const Node node({"__name:=omni_controller", "_shape:=square", "_speed:=0.5"}, dir / "node.log");
+  const std::string out = dir / "robot.jsonl";
+  const pid_t robot = StartRobot(out, {"--stop-after", "4", "--duration", "12"});
+  ASSERT_TRUE(WaitForMotion(out)) << ReadFile(dir / "node.log") << ReadFile(out + ".stderr");
+  ASSERT_GE(WaitFor(robot, 30.0), 0) << "the test robot did not finish";
+  const RobotLog log = ReadRobotLog(out);
+  ASSERT_FALSE(log.odometry.empty());
+  const double last_odometry = log.odometry.back();
+  int zero_after = 0, moving_before = 0;
+  double fastest = 0.0;
+  for (const auto& c : log.commands) {
+    fastest = std::max(fastest, std::hypot(c.v, c.vn));
+    if (c.t > last_odometry + 0.5) {
+      EXPECT_FALSE(Moving(c)) << "a moving command " << c.t - last_odometry << " s after the last odometry";
+      ++zero_after;
+    } else if (Moving(c)) {
+      ++moving_before;
+    }
+  }
+  EXPECT_GT(moving_before, 50);
+  EXPECT_GT(zero_after, 0);  // the node keeps commanding zero while it holds
+  EXPECT_LE(fastest, 1.0 + 1e-9);
+  EXPECT_TRUE(std::any_of(log.states.begin(), log.states.end(), [](const auto& s) { return s.second == "holding"; }));
+  std::printf("odometry stopped at %.2f s; fastest command %.3f m/s; %d zero commands after\n", last_odometry, fastest,
+              zero_after);
+}
+
+// SIGINT (and SIGTERM) mid-run: the node exits 0 and the last cmd_vel the robot got is zero.
+TEST_F(Ros1, SigintMidRunLeavesAZeroCommand) {
+  if (!HavePython()) GTEST_SKIP() << "python3-rospy / python3-nav-msgs missing (scripts/setup installs them)";
+  ExportRos1("omni_controller");
+  for (const int sig : {SIGINT, SIGTERM}) {
+    const std::string out = dir / ("robot" + std::to_string(sig) + ".jsonl");
+    const pid_t node = Spawn({std::string(OMNITUNE_BIN_DIR) + "/omnitune_ros1_node", "__name:=omni_controller",
+                              "_shape:=square", "_speed:=0.5"},
+                             dir / "node.log");
+    const pid_t robot = StartRobot(out, {"--duration", "30"});
+    ASSERT_TRUE(WaitForMotion(out)) << ReadFile(dir / "node.log");
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    ::kill(node, sig);
+    const int code = WaitFor(node, 10.0);
+    EXPECT_EQ(code, 0) << ReadFile(dir / "node.log");
+    if (code < 0) Stop(node);  // still running: stopped by force (WaitFor has reaped it otherwise)
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    Stop(robot);
+    const RobotLog log = ReadRobotLog(out);
+    ASSERT_FALSE(log.commands.empty());
+    EXPECT_FALSE(Moving(log.commands.back())) << "last cmd_vel " << log.commands.back().v << ", " << log.commands.back().vn;
+  }
+}
+
+// Odometry 1 ms before the node's tick (with the robot's own timing jitter) against 20 ms before:
+// the command's jumps between ticks stay within twice those of the good phase.
+TEST_F(Ros1, OdometryJustBeforeTheTickDoesNotShakeTheCommand) {
+  if (!HavePython()) GTEST_SKIP() << "python3-rospy / python3-nav-msgs missing (scripts/setup installs them)";
+  ExportRos1("omni_controller");
+  const auto jumps = [&](const std::string& before_ms) {
+    const std::string out = dir / ("phase" + before_ms + ".jsonl");
+    const Node node({"__name:=omni_controller", "_shape:=square", "_speed:=0.5"}, dir / "node.log");
+    const pid_t robot = StartRobot(out, {"--before-tick-ms", before_ms, "--duration", "10", "--stop-after", "7"});
+    EXPECT_TRUE(WaitForMotion(out));
+    EXPECT_GE(WaitFor(robot, 40.0), 0);
+    const RobotLog log = ReadRobotLog(out);
+    double first = -1.0, sum = 0.0;
+    int n = 0;
+    for (std::size_t i = 1; i < log.commands.size(); ++i) {
+      const auto &a = log.commands[i - 1], &b = log.commands[i];
+      if (first < 0.0 && Moving(b)) first = b.t;
+      if (first < 0.0 || b.t < first + 2.0 || b.t > first + 6.5) continue;  // phase locked, before the stop
+      sum += std::pow(b.v - a.v, 2) + std::pow(b.vn - a.vn, 2);
+      ++n;
+    }
+    EXPECT_GT(n, 100);
+    return std::sqrt(sum / std::max(n, 1));
+  };
+  const double good = jumps("20"), bad = jumps("1");
+  std::printf("cmd_vel jumps between ticks, RMS: odometry 20 ms before the tick %.4f m/s, 1 ms before %.4f m/s\n", good,
+              bad);
+  EXPECT_LT(bad, 2.0 * good);
+}
+
+// The node stopped for 150 ms (SIGSTOP): no burst of ticks when it resumes.
+TEST_F(Ros1, AStallGivesNoBurstOfTicks) {
+  if (!HavePython()) GTEST_SKIP() << "python3-rospy / python3-nav-msgs missing (scripts/setup installs them)";
+  ExportRos1("omni_controller");
+  const Node node({"__name:=omni_controller", "_shape:=square", "_speed:=0.5"}, dir / "node.log");
+  const std::string out = dir / "stall.jsonl";
+  const pid_t robot = StartRobot(out, {"--duration", "30"});
+  ASSERT_TRUE(WaitForMotion(out));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  const double before = ReadRobotLog(out).commands.back().t;
+  ::kill(node.pid, SIGSTOP);
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  ::kill(node.pid, SIGCONT);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  Stop(robot);
+  const RobotLog log = ReadRobotLog(out);
+  double tightest = 1.0;
+  int after = 0;
+  for (std::size_t i = 1; i < log.commands.size(); ++i) {
+    if (log.commands[i].t <= before) continue;
+    tightest = std::min(tightest, log.commands[i].t - log.commands[i - 1].t);
+    ++after;
+  }
+  EXPECT_GT(after, 10);
+  EXPECT_GT(tightest, 0.005) << "two commands " << tightest * 1e3 << " ms apart after the stall";
+  std::printf("after a 150 ms stall: closest commands %.1f ms apart\n", tightest * 1e3);
+}
+
+// A stamped Path is played on its stamps (0.25 m/s here, ~speed 1), and an empty Path cancels.
+TEST_F(Ros1, StampedPathIsTimedAndAnEmptyPathStops) {
+  if (!HavePython()) GTEST_SKIP() << "python3-rospy / python3-nav-msgs missing (scripts/setup installs them)";
+  ExportRos1("omni_controller");
+  const Node node({"__name:=omni_controller"}, dir / "node.log");
+  const std::string out = dir / "path.jsonl";
+  const pid_t robot = Spawn({"/usr/bin/python3", SourceDir() + "/tests/ros1/test_robot.py", "--out", out, "--duration", "30"},
+                            out + ".stderr");
+  ros::NodeHandle nh;
+  ros::Publisher path_pub = nh.advertise<nav_msgs::Path>("path", 1, true);
+  std::vector<std::pair<double, double>> refs;  // wall time, x
+  ros::Subscriber ref_sub = nh.subscribe<geometry_msgs::PoseStamped>(
+      "reference", 100, [&](const geometry_msgs::PoseStamped::ConstPtr& m) {
+        refs.emplace_back(ros::WallTime::now().toSec(), m->pose.position.x);
+      });
+  std::string state;
+  ros::Subscriber state_sub = nh.subscribe<std_msgs::String>(
+      "omni_controller/state", 10, [&](const std_msgs::String::ConstPtr& m) { state = m->data; });
+  ASSERT_TRUE(SpinUntil([&] { return path_pub.getNumSubscribers() > 0 && ref_sub.getNumPublishers() > 0 && !state.empty(); },
+                        kStartupTimeout))
+      << ReadFile(dir / "node.log");
+  nav_msgs::Path path;
+  path.header.frame_id = "odom";
+  const ros::Time t0 = ros::Time::now();
+  for (int k = 0; k <= 10; ++k) {
+    geometry_msgs::PoseStamped p;
+    p.header.stamp = t0 + ros::Duration(0.4 * k);  // 0.1 m every 0.4 s: 0.25 m/s
+    p.pose.position.x = 0.1 * k;
+    p.pose.orientation.w = 1.0;
+    path.poses.push_back(p);
+  }
+  path_pub.publish(path);
+  ASSERT_TRUE(SpinUntil([&] { return !refs.empty(); }, kTickTimeout)) << ReadFile(dir / "node.log");
+  (void)SpinUntil([] { return false; }, 2.0);
+  const double start = refs.front().first;
+  const auto at = std::find_if(refs.begin(), refs.end(), [&](const auto& r) { return r.first - start >= 1.6; });
+  ASSERT_NE(at, refs.end());
+  EXPECT_NEAR(at->second, 0.25 * (at->first - start), 0.05) << "the reference runs at 0.25 m/s";
+  EXPECT_EQ(state, "running");
+  // Cancel with an empty path: the robot's last command is zero, the state latched "cancelled".
+  path.poses.clear();
+  path_pub.publish(path);
+  ASSERT_TRUE(SpinUntil([&] { return state == "cancelled"; }, kTickTimeout)) << ReadFile(dir / "node.log");
+  (void)SpinUntil([] { return false; }, 0.5);
+  Stop(robot);
+  const RobotLog log = ReadRobotLog(out);
+  ASSERT_FALSE(log.commands.empty());
+  EXPECT_FALSE(Moving(log.commands.back()));
+  // A path in another frame is refused, not reinterpreted.
+  path.header.frame_id = "map";
+  path.poses.resize(3);
+  path_pub.publish(path);
+  (void)SpinUntil([] { return false; }, 0.5);
+  EXPECT_TRUE(Has(ReadFile(dir / "node.log"), "path: frame 'map' is not the odometry's frame 'odom'")) << ReadFile(dir / "node.log");
+}
+
+TEST_F(Ros1, NodeOptionsAreTypeCheckedWithExitCode2) {
+  ExportRos1("opts");
+  const std::string bin = std::string(OMNITUNE_BIN_DIR) + "/omnitune_ros1_node";
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"_speed:=fast"}, "/opts/speed: found the string 'fast', expected a number in (0, 10] [m/s]"},
+      {{"_run_wheel_pi:=yes"}, "/opts/run_wheel_pi: found the string 'yes', expected true or false"},
+      {{"_trigger:=sometimes"}, "/opts/trigger: found the string 'sometimes', expected timer or odometry"},
+      {{"_odometry_timeout:=0.001"}, "odometry_timeout: found 0.001 s, expected in [0.04, 10] s"},
+      {{"_max_linear_speed:=-1"}, "/opts/max_linear_speed: found -1, expected a number in (0, 100] [m/s]"},
+      {{"_shape:=circle"}, "/opts/shape: "},
+  };
+  int k = 0;
+  for (const auto& [args, message] : cases) {
+    std::vector<std::string> argv = {bin, "__name:=opts"};
+    argv.insert(argv.end(), args.begin(), args.end());
+    const std::string log = dir / ("opts" + std::to_string(k++) + ".log");
+    EXPECT_EQ(WaitFor(Spawn(argv, log), kStartupTimeout), 2) << args[0] << ": " << ReadFile(log);
+    EXPECT_TRUE(Has(ReadFile(log), message)) << ReadFile(log);
+    // A private parameter set on the command line stays on the server: clear it for the next case.
+    const std::string name = args[0].substr(1, args[0].find(":=") - 1);
+    (void)std::system(("rosparam delete /opts/" + name + " >/dev/null 2>&1").c_str());
+  }
+  for (const char* period : {"1000.0", "1.0e-09"}) {
+    ASSERT_EQ(std::system(("rosparam set /opts/pose/period " + std::string(period)).c_str()), 0);
+    const std::string log = dir / "period.log";
+    EXPECT_EQ(WaitFor(Spawn({bin, "__name:=opts"}, log), kStartupTimeout), 2) << ReadFile(log);
+    EXPECT_TRUE(Has(ReadFile(log), "/opts/pose/period: found")) << ReadFile(log);
+  }
 }
 
 // ---- ROS 1 bags as a log source --------------------------------------------------------------
