@@ -33,6 +33,34 @@ void ParseBagOptions(const std::string& path, const YAML::Node& read, const std:
     }
     if (bag.where.empty()) bag.where = Where(path, f);
   }
+  if (const YAML::Node j = read["join"]) {
+    const std::string key = prefix + ".join";
+    if (!j.IsMap()) Fail(path, j, key, "expected a mapping {topic: /odom, time: t_odom, fields: {t_odom: header.stamp, ...}}");
+    for (const auto& kv : j) {
+      const std::string k = kv.first.as<std::string>();
+      if (k != "topic" && k != "fields" && k != "time") Fail(path, kv.first, key + "." + k, "unknown key, expected topic, time or fields");
+    }
+    BagOptions second;
+    if (!j["topic"]) Fail(path, j, key + ".topic", "missing, expected the topic to join (e.g. /odom)");
+    if (!j["fields"]) Fail(path, j, key + ".fields", "missing, expected its fields with its time, e.g. {t_odom: header.stamp}");
+    ParseBagOptions(path, j, key, second);  // its topic and fields (a join inside is refused above)
+    BagJoin join;
+    join.topic = second.topic;
+    join.fields = second.fields;
+    join.where = Where(path, j);
+    join.field_where = second.field_where;
+    if (j["time"]) {
+      if (!j["time"].IsScalar()) Fail(path, j["time"], key + ".time", "expected the name of one of its fields");
+      join.time = j["time"].Scalar();
+    }
+    bool found = false;
+    for (const auto& [name, field] : join.fields) found = found || name == join.time;
+    if (!found) {
+      Fail(path, j["time"] ? j["time"] : j, key + ".time",
+           "found '" + join.time + "', expected one of its fields (its time column, e.g. t_odom: header.stamp)");
+    }
+    bag.join = {join};
+  }
 }
 
 }  // namespace omnitune::ident

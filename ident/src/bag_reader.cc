@@ -425,9 +425,84 @@ CsvTable ReadBag(const std::string& path, const BagOptions& options) {
   return ReadBagBytes(Slurp(path), path, options);
 }
 
+namespace {
+
+CsvTable ReadTopic(const Bag& bag, const std::string& path, const BagOptions& options);
+
+// The rows of `rows` with the columns of `other` interpolated at their times (see BagJoin).
+CsvTable JoinByTime(const CsvTable& rows, const CsvTable& other, const BagJoin& join, const std::string& path) {
+  const auto column = [&](const CsvTable& t, const std::string& name, const std::string& what) -> std::size_t {
+    for (std::size_t c = 0; c < t.names.size(); ++c) {
+      if (t.names[c] == name) return c;
+    }
+    throw std::invalid_argument((join.where.empty() ? path : join.where) + ": read.join: " + what + " '" + name +
+                                "' is not one of its fields, expected the field that holds the time (header.stamp)");
+  };
+  const std::size_t on = column(rows, join.on, "the rows' time");
+  const std::size_t at = column(other, join.time, "time");
+  const std::vector<double>& tb = other.columns[at];
+  for (std::size_t j = 1; j < tb.size(); ++j) {
+    if (!(tb[j] >= tb[j - 1])) {
+      throw std::invalid_argument(path + ": message " + std::to_string(j + 1) + " of " + join.topic + ": time " +
+                                  std::to_string(tb[j]) + " s goes back (previous " + std::to_string(tb[j - 1]) +
+                                  " s), expected stamps in order to join by time");
+    }
+  }
+  for (const std::string& name : other.names) {
+    for (const std::string& mine : rows.names) {
+      if (name == mine) {
+        throw std::invalid_argument((join.where.empty() ? path : join.where) + ": read.join.fields." + name +
+                                    ": the rows have a column of that name, expected names of their own");
+      }
+    }
+  }
+  CsvTable out;
+  out.path = rows.path;
+  out.names = rows.names;
+  out.names.insert(out.names.end(), other.names.begin(), other.names.end());
+  out.columns.assign(out.names.size(), {});
+  std::size_t j = 0;
+  for (std::size_t r = 0; r < rows.rows(); ++r) {
+    const double t = rows.columns[on][r];
+    if (tb.empty() || !(t >= tb.front() && t <= tb.back())) continue;
+    while (j + 1 < tb.size() && tb[j + 1] < t) ++j;
+    const std::size_t k = std::min(j + 1, tb.size() - 1);
+    const double span = tb[k] - tb[j];
+    const double f = span > 0.0 ? (t - tb[j]) / span : 0.0;
+    for (std::size_t c = 0; c < rows.names.size(); ++c) out.columns[c].push_back(rows.columns[c][r]);
+    for (std::size_t c = 0; c < other.names.size(); ++c) {
+      const std::vector<double>& v = other.columns[c];
+      out.columns[rows.names.size() + c].push_back(v[j] + f * (v[k] - v[j]));
+    }
+    out.AddRow(rows.line(r));
+  }
+  if (out.rows() == 0) {
+    throw std::invalid_argument(path + ": read.join: no message of " + join.topic + " overlaps the rows in time, expected " +
+                                "the two topics recorded together");
+  }
+  return out;
+}
+
+}  // namespace
+
 CsvTable ReadBagBytes(std::vector<unsigned char> bytes, const std::string& path, const BagOptions& options) {
-  const std::string where = options.where.empty() ? path : options.where;
   const Bag bag = Open(std::move(bytes), path);
+  CsvTable table = ReadTopic(bag, path, options);
+  for (const BagJoin& join : options.join) {
+    BagOptions second;
+    second.topic = join.topic;
+    second.fields = join.fields;
+    second.where = join.where;
+    second.field_where = join.field_where;
+    table = JoinByTime(table, ReadTopic(bag, path, second), join, path);
+  }
+  return table;
+}
+
+namespace {
+
+CsvTable ReadTopic(const Bag& bag, const std::string& path, const BagOptions& options) {
+  const std::string where = options.where.empty() ? path : options.where;
   if (options.topic.empty() || options.fields.empty()) {
     std::set<std::string> all;
     for (const auto& [id, c] : bag.connections) all.insert(c.topic + " (" + c.type + ")");
@@ -532,5 +607,7 @@ CsvTable ReadBagBytes(std::vector<unsigned char> bytes, const std::string& path,
   if (number == 0) Fail(path, "topic " + options.topic + " has no messages");
   return table;
 }
+
+}  // namespace
 
 }  // namespace omnitune::ident

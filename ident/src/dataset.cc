@@ -102,7 +102,7 @@ void ParseRead(const std::string& path, const YAML::Node& node, const std::strin
                ReadSpec& read) {
   CheckKeys(path, node, prefix,
             {"header", "columns", "delimiter", "time", "preset", "skip_lines", "glued_header", "active", "topic",
-             "fields", "sample_period"});
+             "fields", "join", "sample_period"});
   ParseBagOptions(path, node, prefix, read.bag);
   if (node["preset"]) {
     ApplyPreset(path, node["preset"], prefix + ".preset",
@@ -142,6 +142,7 @@ void ParseRead(const std::string& path, const YAML::Node& node, const std::strin
     read.sample_period = GetString(path, node["sample_period"], prefix + ".sample_period");
     CheckNoAssignment(path, node["sample_period"], prefix + ".sample_period", read.sample_period);
   }
+  for (BagJoin& join : read.bag.join) join.on = read.time;  // the rows' time column
 }
 
 // A `from_filename` pattern: RE2 syntax (Perl-like, without look-around or back-references),

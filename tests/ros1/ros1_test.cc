@@ -728,6 +728,60 @@ TEST_F(Ros1, StampedPathIsTimedAndAnEmptyPathStops) {
   EXPECT_TRUE(Has(ReadFile(dir / "node.log"), "path: frame 'map' is not the odometry's frame 'odom'")) << ReadFile(dir / "node.log");
 }
 
+// `rosbag record /odom /reference` of a run goes straight into `omnitune score`: the reference's
+// messages are the rows, the odometry's pose joined at their stamps (read.join).
+TEST_F(Ros1, ARecordedRunIsScoredFromItsBag) {
+  if (!HavePython()) GTEST_SKIP() << "python3-rospy / python3-nav-msgs missing (scripts/setup installs them)";
+  ExportRos1("omni_controller");
+  const std::string bag = dir / "run.bag";
+  const pid_t recorder = Spawn({"rosbag", "record", "-O", bag, "/odom", "/reference", "__name:=run_recorder"},
+                               dir / "record.log");
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // the recorder subscribes first
+  const Node node({"__name:=omni_controller", "_shape:=square", "_speed:=0.5"}, dir / "node.log");
+  const std::string out = dir / "robot.jsonl";
+  const double duration =
+      static_cast<double>(trajectory::GenerateReferenceTrajectory(trajectory::ReferenceShape::kSquare).size()) * 0.04 / 0.5;
+  const pid_t robot = StartRobot(out, {"--duration", std::to_string(duration + 6.0)});
+  ASSERT_TRUE(WaitForMotion(out)) << ReadFile(dir / "node.log");
+  ASSERT_GE(WaitFor(robot, duration + 40.0), 0);
+  Stop(recorder);
+  const auto closed = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while ((!std::filesystem::exists(bag) || std::filesystem::exists(bag + ".active")) && std::chrono::steady_clock::now() < closed) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(std::filesystem::exists(bag)) << ReadFile(dir / "record.log");
+  const std::string manifest = dir / "run.yaml";
+  WriteFile(manifest,
+            "format: omnitune-dataset/1\nname: recorded\n"
+            "robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}\n"
+            "channels:\n  theta_r: 2 * atan2(rqz, rqw)\n  theta: 2 * atan2(qz, qw)\n"
+            "experiments:\n"
+            "  - kind: trajectory_run\n    file: run.bag\n    trajectory: square\n    speed: 0.5\n    window: 5\n"
+            "    pose: [x, y, theta]\n    reference: [x_r, y_r, theta_r]\n"
+            "    read:\n      topic: /reference\n"
+            "      fields: {t: header.stamp, x_r: pose.position.x, y_r: pose.position.y, rqz: pose.orientation.z, "
+            "rqw: pose.orientation.w}\n"
+            "      join:\n        topic: /odom\n        time: t_odom\n"
+            "        fields: {t_odom: header.stamp, x: pose.pose.position.x, y: pose.pose.position.y, "
+            "qz: pose.pose.orientation.z, qw: pose.pose.orientation.w}\n");
+  const CliResult r = RunCli("--json score '" + manifest + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& run = j["runs"][0];
+  const double e_d_avg = run["metrics"]["e_d_avg"].get<double>(), e_d_max = run["metrics"]["e_d_max"].get<double>();
+  std::printf("recorded run scored from its bag: %d samples, e_d_avg %.4f m, e_d_max %.4f m\n",
+              run["metrics"]["samples"].get<int>(), e_d_avg, e_d_max);
+  EXPECT_GT(run["metrics"]["samples"].get<int>(), 100);
+  EXPECT_LT(e_d_avg, 0.05);
+  EXPECT_GT(e_d_avg, 0.0);
+  EXPECT_LT(e_d_max, 0.25);
+  // The join names what is wrong.
+  WriteFile(manifest, Replace(ReadFile(manifest), "time: t_odom", "time: t_nope"));
+  const CliResult bad = RunCli("score '" + manifest + "'");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_TRUE(Has(bad.err, "read.join.time: found 't_nope', expected one of its fields")) << bad.err;
+}
+
 TEST_F(Ros1, NodeOptionsAreTypeCheckedWithExitCode2) {
   ExportRos1("opts");
   const std::string bin = std::string(OMNITUNE_BIN_DIR) + "/omnitune_ros1_node";

@@ -23,6 +23,20 @@
 
 namespace omnitune::ident {
 
+/// A second topic of the same bag joined to the rows by time: each of its fields is linearly
+/// interpolated at the row's time (`on`, a column of the rows) from its own time column (`time`,
+/// one of its fields). Rows outside the second topic's time span are dropped. How a run the ROS 1
+/// node recorded (`rosbag record /odom /reference`) becomes one table: the reference's messages
+/// are the rows, the odometry's pose joined at their stamps.
+struct BagJoin {
+  std::string topic;
+  std::vector<std::pair<std::string, std::string>> fields;
+  std::string time = "t";  ///< which of `fields` is the joined topic's time
+  std::string on = "t";    ///< which column of the rows is their time (the experiment's read.time)
+  std::string where;
+  std::vector<std::string> field_where;
+};
+
 struct BagOptions {
   /// The topic whose messages are the rows (`/motors`).
   std::string topic;
@@ -32,6 +46,8 @@ struct BagOptions {
   /// field's path (same order as `fields`; may be empty).
   std::string where;
   std::vector<std::string> field_where;
+  /// Optional: a second topic joined by time (read.join in a manifest).
+  std::vector<BagJoin> join;
 };
 
 /// True for a file name ending in `.bag`.
