@@ -84,7 +84,7 @@ if(OMNITUNE_HAVE_ROS1)
                        ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
 else()
   add_test(NAME ros1 COMMAND ${CMAKE_COMMAND} -E echo
-           "SKIPPED: ROS 1 not found at configure time (install libroscpp-dev ros-core libnav-msgs-dev libgeometry-msgs-dev libstd-msgs-dev: scripts/setup)")
+           "SKIPPED: ROS 1 not found at configure time (install libroscpp-dev ros-core libnav-msgs-dev libgeometry-msgs-dev libstd-msgs-dev libstd-srvs-dev libdiagnostic-msgs-dev: scripts/setup)")
   set_tests_properties(ros1 PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
 endif()
 

@@ -116,10 +116,14 @@ bool Supervisor::Stale(double now, double clock) const noexcept {
 }
 
 bool Supervisor::ShouldTickAt(double now, double expected) noexcept {
-  if (expected + period_ <= now) {
+  // Overtaken by a newer tick, or right on the heels of the one that ran (a timer that resets
+  // its schedule after a stall fires once more at once): dropped.
+  if (expected + period_ <= now || (has_last_run_ && now - last_run_ < 0.25 * period_)) {
     ++counters_.missed;
     return false;
   }
+  has_last_run_ = true;
+  last_run_ = now;
   return true;
 }
 

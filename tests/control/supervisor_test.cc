@@ -38,8 +38,9 @@ TEST(Supervisor, TimerTicksThatCatchUpAfterAStallAreDroppedAndCounted) {
   EXPECT_FALSE(s.ShouldTickAt(0.185, 0.08));
   EXPECT_FALSE(s.ShouldTickAt(0.1851, 0.12));
   EXPECT_TRUE(s.ShouldTickAt(0.1852, 0.16));  // the newest one due runs
+  EXPECT_FALSE(s.ShouldTickAt(0.18521, 0.1852));  // roscpp's re-anchored tick right after it
   EXPECT_TRUE(s.ShouldTickAt(0.2001, 0.20));
-  EXPECT_EQ(s.counters().missed, 2u);
+  EXPECT_EQ(s.counters().missed, 3u);
 }
 
 TEST(Supervisor, OdometryTriggerKeepsOneTickPerPeriodThroughJitterAndGaps) {

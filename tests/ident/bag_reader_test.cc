@@ -285,8 +285,8 @@ TEST_F(BagReader, DefinitionsThatExpandExponentiallyAreBounded) {
 TEST(BagFuzzSeeds, AreValidBags) {
   const fs::path corpus = fs::path(SourceDir()) / "tests/fuzz/corpus/bag";
   const std::pair<const char*, ident::BagOptions> seeds[] = {
-      {"robot-state", {"/robot", {{"t", "@time"}, {"x", "wheels[1].speed"}}, "", {}}},
-      {"motors-array", {"/motors", {{"t", "@time"}, {"x", "data[0]"}}, "", {}}}};
+      {"robot-state", {"/robot", {{"t", "@time"}, {"x", "wheels[1].speed"}}, "", {}, {}}},
+      {"motors-array", {"/motors", {{"t", "@time"}, {"x", "data[0]"}}, "", {}, {}}}};
   for (const auto& [name, options] : seeds) {
     SCOPED_TRACE(name);
     const std::string text = ReadFile(corpus / name);

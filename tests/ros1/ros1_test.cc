@@ -18,6 +18,9 @@
 #include <signal.h>
 #include <std_msgs/Float64MultiArray.h>
 #include <std_msgs/String.h>
+#include <std_srvs/Trigger.h>
+#include <diagnostic_msgs/DiagnosticArray.h>
+#include <map>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -516,6 +519,7 @@ struct RobotLog {
   };
   std::vector<Command> commands;
   std::vector<double> odometry;  // send times
+  std::vector<std::pair<double, double>> reference_stamps;  // arrival, the node's tick time [s]
   std::vector<std::pair<double, std::string>> states;
 };
 
@@ -529,6 +533,7 @@ RobotLog ReadRobotLog(const std::string& path) {
     if (j.contains("cmd")) log.commands.push_back({j["t"], j["cmd"][0], j["cmd"][1], j["cmd"][2]});
     if (j.contains("odom")) log.odometry.push_back(j["t"]);
     if (j.contains("state")) log.states.emplace_back(j["t"], j["state"]);
+    if (j.contains("reference_stamp")) log.reference_stamps.emplace_back(j["t"], j["reference_stamp"]);
   }
   return log;
 }
@@ -644,7 +649,8 @@ TEST_F(Ros1, OdometryJustBeforeTheTickDoesNotShakeTheCommand) {
   EXPECT_LT(bad, 2.0 * good);
 }
 
-// The node stopped for 150 ms (SIGSTOP): no burst of ticks when it resumes.
+// The node stopped for 150 ms (SIGSTOP): no burst of ticks when it resumes. The ticks' own times
+// (the reference's stamps) are checked, not the arrivals, which a loaded machine may bunch.
 TEST_F(Ros1, AStallGivesNoBurstOfTicks) {
   if (!HavePython()) GTEST_SKIP() << "python3-rospy / python3-nav-msgs missing (scripts/setup installs them)";
   ExportRos1("omni_controller");
@@ -653,23 +659,24 @@ TEST_F(Ros1, AStallGivesNoBurstOfTicks) {
   const pid_t robot = StartRobot(out, {"--duration", "30"});
   ASSERT_TRUE(WaitForMotion(out));
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-  const double before = ReadRobotLog(out).commands.back().t;
   ::kill(node.pid, SIGSTOP);
   std::this_thread::sleep_for(std::chrono::milliseconds(150));
   ::kill(node.pid, SIGCONT);
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   Stop(robot);
   const RobotLog log = ReadRobotLog(out);
-  double tightest = 1.0;
+  double tightest = 1.0, longest = 0.0;
   int after = 0;
-  for (std::size_t i = 1; i < log.commands.size(); ++i) {
-    if (log.commands[i].t <= before) continue;
-    tightest = std::min(tightest, log.commands[i].t - log.commands[i - 1].t);
+  const auto& ticks = log.reference_stamps;
+  for (std::size_t i = 1; i < ticks.size(); ++i) {
+    tightest = std::min(tightest, ticks[i].second - ticks[i - 1].second);
+    longest = std::max(longest, ticks[i].second - ticks[i - 1].second);
     ++after;
   }
   EXPECT_GT(after, 10);
-  EXPECT_GT(tightest, 0.005) << "two commands " << tightest * 1e3 << " ms apart after the stall";
-  std::printf("after a 150 ms stall: closest commands %.1f ms apart\n", tightest * 1e3);
+  EXPECT_GT(longest, 0.12) << "the stall did not show";
+  EXPECT_GE(tightest, 0.01) << "two ticks " << tightest * 1e3 << " ms apart after the stall";
+  std::printf("after a 150 ms stall: closest ticks %.1f ms apart, longest gap %.0f ms\n", tightest * 1e3, longest * 1e3);
 }
 
 // A stamped Path is played on its stamps (0.25 m/s here, ~speed 1), and an empty Path cancels.
@@ -780,6 +787,52 @@ TEST_F(Ros1, ARecordedRunIsScoredFromItsBag) {
   const CliResult bad = RunCli("score '" + manifest + "'");
   EXPECT_EQ(bad.code, 2);
   EXPECT_TRUE(Has(bad.err, "read.join.time: found 't_nope', expected one of its fields")) << bad.err;
+}
+
+// /diagnostics while running (tick rate, state), then the ~cancel service: zero command at once,
+// state "cancelled" in the latched topic and in the diagnostics.
+TEST_F(Ros1, DiagnosticsReportTheRunAndCancelStopsIt) {
+  if (!HavePython()) GTEST_SKIP() << "python3-rospy / python3-nav-msgs missing (scripts/setup installs them)";
+  ExportRos1("omni_controller");
+  const Node node({"__name:=omni_controller", "_shape:=square", "_speed:=0.5"}, dir / "node.log");
+  const std::string out = dir / "cancel.jsonl";
+  const pid_t robot = StartRobot(out, {"--duration", "30"});
+  ros::NodeHandle nh;
+  std::map<std::string, std::string> values;
+  int level = -1;
+  ros::Subscriber diag_sub = nh.subscribe<diagnostic_msgs::DiagnosticArray>(
+      "/diagnostics", 10, [&](const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
+        for (const auto& st : m->status) {
+          if (st.name != "omnitune_ros1_node: /omni_controller") continue;
+          level = st.level;
+          for (const auto& kv : st.values) values[kv.key] = kv.value;
+        }
+      });
+  ASSERT_TRUE(WaitForMotion(out)) << ReadFile(dir / "node.log");
+  values.clear();
+  ASSERT_TRUE(SpinUntil([&] { return values.count("tick rate [Hz]") && values["state"] == "running" &&
+                                      std::stod(values["tick rate [Hz]"]) > 0.0; },
+                        kTickTimeout + 3.0));
+  values.clear();
+  ASSERT_TRUE(SpinUntil([&] { return values.count("tick rate [Hz]"); }, kTickTimeout));
+  const double rate = std::stod(values["tick rate [Hz]"]);
+  EXPECT_NEAR(rate, 25.0, 3.0);  // one tick per 0.04 s pose period
+  EXPECT_EQ(values["watchdog trips"], "0");
+  EXPECT_LT(std::stod(values["distance error [m]"]), 0.05);
+  EXPECT_EQ(level, diagnostic_msgs::DiagnosticStatus::OK);
+  std_srvs::Trigger trigger;
+  ASSERT_TRUE(ros::service::call("/omni_controller/cancel", trigger));
+  EXPECT_TRUE(trigger.response.success);
+  EXPECT_EQ(trigger.response.message, "cancelled (was running)");
+  values.clear();
+  ASSERT_TRUE(SpinUntil([&] { return values.count("state") && values["state"] == "cancelled"; }, kTickTimeout));
+  (void)SpinUntil([] { return false; }, 0.3);
+  Stop(robot);
+  const RobotLog log = ReadRobotLog(out);
+  ASSERT_FALSE(log.commands.empty());
+  EXPECT_FALSE(Moving(log.commands.back()));
+  EXPECT_TRUE(std::any_of(log.states.begin(), log.states.end(), [](const auto& s) { return s.second == "cancelled"; }));
+  std::printf("diagnostics while running: %.1f Hz; cancelled through ~cancel\n", rate);
 }
 
 TEST_F(Ros1, NodeOptionsAreTypeCheckedWithExitCode2) {

@@ -5,7 +5,7 @@ The body follows the commanded body velocity through a first-order lag (tau, rob
 pose integrated in the odom frame every millisecond of wall time; nav_msgs/Odometry (pose and
 robot-frame twist) goes out at --rate Hz. Faults on request: the odometry stops for good
 (--stop-after), pauses (--gap-at/--gap-for), or is phased a given time before the node's own
-ticks (--before-tick-ms, from the arrival times of its cmd_vel). Every cmd_vel and odometry is
+ticks (--before-tick-ms, from the arrival times of its cmd_vel). Every cmd_vel, odometry and reference stamp is
 written as one JSON line (wall time in seconds since the robot started) to --out; the run ends
 after --duration s or on SIGINT/SIGTERM, and the last line is {"end": ...}.
 """
@@ -17,7 +17,7 @@ import sys
 import time
 
 import rospy
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Odometry
 from std_msgs.msg import String
 
@@ -44,7 +44,7 @@ def main():
     stop = {"now": False}
     signal.signal(signal.SIGINT, lambda *_: stop.update(now=True))
     signal.signal(signal.SIGTERM, lambda *_: stop.update(now=True))
-    out = open(a.out, "w")
+    out = open(a.out, "w", buffering=1)  # line-buffered: the test reads it while the robot runs
     t_start = time.monotonic()
     state = {"x": a.x, "y": a.y, "th": a.theta, "v": 0.0, "vn": 0.0, "w": 0.0,
              "cv": 0.0, "cvn": 0.0, "cw": 0.0, "first_cmd": None, "arrivals": []}
@@ -58,11 +58,15 @@ def main():
         out.write(json.dumps({"cmd": [m.linear.x, m.linear.y, m.angular.z], "t": now,
                               "pose": [state["x"], state["y"], state["th"]]}) + "\n")
 
+    def on_reference(m):
+        out.write(json.dumps({"reference_stamp": m.header.stamp.to_sec(), "t": time.monotonic() - t_start}) + "\n")
+
     def on_state(m):
         out.write(json.dumps({"state": m.data, "t": time.monotonic() - t_start}) + "\n")
 
     rospy.Subscriber("cmd_vel", Twist, on_cmd, queue_size=50, tcp_nodelay=True)
     rospy.Subscriber("omni_controller/state", String, on_state, queue_size=10)
+    rospy.Subscriber("reference", PoseStamped, on_reference, queue_size=50, tcp_nodelay=True)
     pub = rospy.Publisher("odom", Odometry, queue_size=10, tcp_nodelay=True)
 
     period = 1.0 / a.rate

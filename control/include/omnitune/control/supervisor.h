@@ -29,9 +29,9 @@
 ///   (stale odometry, zero commanded), kFinished (the reference reached its final pose, zero
 ///   commanded once), kCancelled (Cancel: zero once), kStopped (Shutdown: zero once).
 ///
-/// Tick scheduling (ShouldTickAt): a timer tick whose successor is already due is dropped (a timer
-/// catching up after a stall fires its missed ticks back to back: those are counted as missed,
-/// only the newest runs); the odometry trigger runs one tick per period
+/// Tick scheduling (ShouldTickAt): a timer tick whose successor is already due, or that follows the
+/// last one by less than a quarter period, is dropped (a timer catching up after a stall fires
+/// its missed ticks back to back: those are counted as missed, only the newest runs); the odometry trigger runs one tick per period
 /// on the odometry stamps, within a quarter period of jitter, and re-anchors after a gap, so a gap
 /// is never followed by a burst.
 
@@ -135,7 +135,9 @@ class Supervisor {
 
   /// Timer trigger: whether the timer's tick due at `expected` and fired at `now` runs. A tick
   /// that a newer one has already overtaken (expected + period <= now: a timer catching up
-  /// after a stall) is dropped and counted as missed, so a stall never gives a burst.
+  /// after a stall), or that comes less than a quarter period after the last one that ran (a
+  /// timer that re-anchors its schedule after a stall), is dropped and counted as missed, so a
+  /// stall never gives a burst.
   [[nodiscard]] bool ShouldTickAt(double now, double expected) noexcept;
   /// Odometry trigger: whether the sample with this stamp starts a tick (one per period).
   [[nodiscard]] bool ShouldTickOnOdometry(double stamp) noexcept;
@@ -184,6 +186,8 @@ class Supervisor {
   OdometrySample odometry_;
   std::uint64_t odometry_seq_ = 0, last_tick_seq_ = 0;
   bool has_tick_seq_ = false;
+  bool has_last_run_ = false;
+  double last_run_ = 0.0;      // ShouldTickAt
   bool has_grid_ = false;
   double next_tick_ = 0.0;     // ShouldTickOnOdometry
   BodyVelocity previous_;      // the last command sent
