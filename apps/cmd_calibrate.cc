@@ -169,8 +169,10 @@ void FinishCalibrate(const CalibrateStepResult& r, const std::string& output, co
   const evaluation::CalibrationResult& c = r.result;
   const auto& before = r.before;
   const auto& after = r.after;
-  WriteFileAtomic(output, r.robot_yaml);
-  if (!report.empty()) WriteFileAtomic(report, r.document.dump(2) + "\n");
+  // Both or neither: a report that cannot be written leaves the robot file as it was.
+  std::vector<std::pair<std::string, std::string>> files = {{output, r.robot_yaml}};
+  if (!report.empty()) files.emplace_back(report, r.document.dump(2) + "\n");
+  common::WriteFilesAtomic(files);
   Note(g, "wrote " + output + (report.empty() ? "" : " and " + report));
   if (g.json) {
   PrintJson(r.document);

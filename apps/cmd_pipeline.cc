@@ -296,6 +296,7 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
       throw std::invalid_argument(std::string("--validate-args: ") + e.what());
     }
 
+    if (o->output.empty()) throw std::invalid_argument("-o: found an empty path, expected the output folder");
     fs::path target = fs::absolute(o->output).lexically_normal();
     if (target.filename().empty() && target.has_parent_path()) target = target.parent_path();  // "dir/", "."
     {

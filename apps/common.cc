@@ -128,7 +128,10 @@ bool IsInputError(const std::error_code& code) {
   static const std::errc kInput[] = {std::errc::filename_too_long, std::errc::not_a_directory,
                                      std::errc::is_a_directory, std::errc::no_such_file_or_directory,
                                      std::errc::permission_denied, std::errc::illegal_byte_sequence,
-                                     std::errc::too_many_symbolic_link_levels, std::errc::file_exists};
+                                     std::errc::too_many_symbolic_link_levels, std::errc::file_exists,
+                                     std::errc::read_only_file_system, std::errc::no_space_on_device,
+                                     std::errc::file_too_large, std::errc::operation_not_permitted,
+                                     std::errc::directory_not_empty};
   for (const std::errc e : kInput) {
     if (code == e) return true;
   }

@@ -154,24 +154,59 @@ fs::path FollowLinks(const std::string& path) {
 
 }  // namespace
 
-void WriteFileAtomic(const std::string& path, const std::string& content, LinkAtTarget link) {
+namespace {
+
+// One output of WriteFilesAtomic once its content is safely on disk (or known to go elsewhere).
+struct PendingOutput {
+  enum class Kind { kDescriptor, kSpecial, kTemporary } kind = Kind::kTemporary;
+  std::string path, shown;
+  int fd = -1;               // kDescriptor
+  fs::file_status status;    // kSpecial
+  fs::path tmp, target;      // kTemporary
+  const std::string* content = nullptr;
+};
+
+std::string WriteError(int error) {
+  std::string reason = std::strerror(error);
+  if (error == ENOSPC || error == EDQUOT) reason += ": the disk is full";
+  if (error == EFBIG) reason += ": larger than this process may write (ulimit -f)";
+  return reason;
+}
+
+void RemoveTemporaries(const std::vector<PendingOutput>& pending) {
+  for (const PendingOutput& p : pending) {
+    std::error_code ec;
+    if (p.kind == PendingOutput::Kind::kTemporary && !p.tmp.empty()) fs::remove(p.tmp, ec);
+  }
+}
+
+// Checks one output and, for a regular file, writes its content to a temporary file beside the
+// target (flushed to disk). Throws std::invalid_argument naming the path and the reason.
+PendingOutput Prepare(const std::string& path, const std::string& content, LinkAtTarget link) {
+  PendingOutput out;
+  out.path = path;
+  out.content = &content;
+  if (path.empty()) throw std::invalid_argument("an output path is empty, expected the name of a file");
   // `-o -` is standard output, as in most command-line tools (it made a file named '-').
   if (link == LinkAtTarget::kWriteThrough) {
     const int fd = OutputDescriptor(path);
     if (fd >= 0) {
       RefuseWritingOverAnInput("/proc/self/fd/" + std::to_string(fd));  // `>>models.json`
-      return WriteDescriptor(path, fd, content);
+      out.kind = PendingOutput::Kind::kDescriptor;
+      out.fd = fd;
+      return out;
     }
   }
   // A link named by -o (current.yaml -> versions/v3.yaml) is written through, as a shell
   // redirection would: the file it names gets the new content and the link stays.
   const fs::path target = link == LinkAtTarget::kWriteThrough ? FollowLinks(path) : fs::path(path);
-  const std::string shown = target == fs::path(path)
-                                ? path
-                                : path + " (a link to '" + Excerpt(target.string(), 200) + "')";
+  out.shown = target == fs::path(path) ? path : path + " (a link to '" + Excerpt(target.string(), 200) + "')";
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   if (!fs::is_directory(dir)) {
-    throw std::invalid_argument(shown + ": cannot write, folder '" + dir.string() + "' does not exist");
+    throw std::invalid_argument(out.shown + ": cannot write, folder '" + dir.string() + "' does not exist");
+  }
+  if (target.filename().empty() || target.filename() == "." || target.filename() == "..") {
+    throw std::invalid_argument(out.shown + ": names a folder, expected the path of an output file");
   }
   RefuseWritingOverAnInput(target.string());
   {
@@ -180,37 +215,72 @@ void WriteFileAtomic(const std::string& path, const std::string& content, LinkAt
         link == LinkAtTarget::kWriteThrough ? fs::status(target, ec) : fs::symlink_status(target, ec);
     if (fs::exists(status) && !fs::is_regular_file(status) && !fs::is_symlink(status)) {
       if (fs::is_directory(status)) {
-        throw std::invalid_argument(shown + ": is a folder, expected the path of an output file");
+        throw std::invalid_argument(out.shown + ": is a folder, expected the path of an output file");
       }
-      return WriteSpecialFile(target.string(), status, content);
+      out.kind = PendingOutput::Kind::kSpecial;
+      out.status = status;
+      out.target = target;
+      return out;
     }
   }
+  // The temporary name stays short whatever the target's (a 255-byte file name is allowed).
   std::random_device rd;
-  const fs::path tmp = dir / ("." + target.filename().string() + ".tmp" + std::to_string(rd()));
-  {
-    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) {
-      // The reason as the system gives it: a read-only file system, no permission, or a working
-      // folder that was deleted ("No such file or directory").
-      const int error = errno;
-      throw std::invalid_argument(shown + ": cannot write (" + std::strerror(error) + ")");
+  const std::string stem = target.filename().string().substr(0, 64);
+  out.tmp = dir / ("." + stem + ".tmp" + std::to_string(rd()));
+  out.target = target;
+  const int fd = ::open(out.tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    // The reason as the system gives it: a read-only file system, no permission, or a working
+    // folder that was deleted ("No such file or directory").
+    const int error = errno;
+    out.tmp.clear();
+    throw std::invalid_argument(out.shown + ": cannot write (" + WriteError(error) + ")");
+  }
+  bool ok = WriteAll(fd, content);
+  int error = ok ? 0 : errno;
+  // On disk before the rename, so a crash leaves either the old file or the whole new one.
+  if (ok && ::fsync(fd) != 0) ok = false, error = errno;
+  if (::close(fd) != 0 && ok) ok = false, error = errno;
+  if (!ok) {
+    std::error_code ec;
+    fs::remove(out.tmp, ec);
+    throw std::invalid_argument(out.shown + ": write failed (" + WriteError(error == 0 ? EIO : error) +
+                                "); nothing was replaced");
+  }
+  return out;
+}
+
+}  // namespace
+
+void WriteFilesAtomic(const std::vector<std::pair<std::string, std::string>>& files, LinkAtTarget link) {
+  std::vector<PendingOutput> pending;
+  pending.reserve(files.size());
+  try {
+    for (const auto& [path, content] : files) pending.push_back(Prepare(path, content, link));
+    // Descriptors and devices cannot be staged: written after every file is on disk, before any
+    // file is renamed into place, so a full /dev/full leaves the old files as they were.
+    for (const PendingOutput& p : pending) {
+      if (p.kind == PendingOutput::Kind::kDescriptor) WriteDescriptor(p.path, p.fd, *p.content);
+      if (p.kind == PendingOutput::Kind::kSpecial) WriteSpecialFile(p.target.string(), p.status, *p.content);
     }
-    bool ok = WriteAll(fd, content);
-    // On disk before the rename, so a crash leaves either the old file or the whole new one.
-    ok = ok && ::fsync(fd) == 0;
-    ok = (::close(fd) == 0) && ok;
-    if (!ok) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw std::runtime_error(shown + ": write failed (disk full?)");
+  } catch (...) {
+    RemoveTemporaries(pending);
+    throw;
+  }
+  for (std::size_t i = 0; i < pending.size(); ++i) {
+    PendingOutput& p = pending[i];
+    if (p.kind != PendingOutput::Kind::kTemporary) continue;
+    std::error_code ec;
+    fs::rename(p.tmp, p.target, ec);
+    if (ec) {
+      RemoveTemporaries({pending.begin() + static_cast<std::ptrdiff_t>(i), pending.end()});
+      throw std::invalid_argument(p.shown + ": cannot replace the file (" + ec.message() + ")");
     }
   }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw std::invalid_argument(shown + ": cannot replace the file: " + ec.message());
-  }
+}
+
+void WriteFileAtomic(const std::string& path, const std::string& content, LinkAtTarget link) {
+  WriteFilesAtomic({{path, content}}, link);
 }
 
 namespace {

@@ -1,11 +1,17 @@
 #include "omnitune/ident/plot.h"
 
+#include <fcntl.h>
 #include <plplot.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <limits>
+#include <random>
 #include <stdexcept>
 
 namespace omnitune::ident {
@@ -71,6 +77,66 @@ class Stream {
   PLINT stream_ = 0;
   PLINT previous_ = 0;
 };
+
+// Whether the plot file is whole: cairo does not report a failed write (a full disk leaves an empty
+// or cut PNG behind an exit 0), so the file is read back: a PNG ends with its IEND chunk, an SVG
+// with its closing tag.
+bool Complete(const fs::path& file, const std::string& device) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return false;
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  if (size < 16) return false;
+  const std::streamoff tail = std::min<std::streamoff>(size, 64);
+  std::string end(static_cast<std::size_t>(tail), '\0');
+  in.seekg(size - tail);
+  in.read(end.data(), tail);
+  if (!in) return false;
+  if (device == "pngcairo") {
+    static const unsigned char kIend[] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', 0xAE, 0x42, 0x60, 0x82};
+    return std::memcmp(end.data() + end.size() - sizeof kIend, kIend, sizeof kIend) == 0;
+  }
+  return end.find("</svg>") != std::string::npos;
+}
+
+// Draws into a temporary file beside `path` (same extension, so the same device), checks it is
+// whole, and renames it into place: a plot is written completely or not at all.
+template <typename DrawFn>
+void WritePlotFile(const std::string& path, DrawFn draw) {
+  const fs::path target(path);
+  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  std::random_device rd;
+  const fs::path tmp = dir / (".tmp" + std::to_string(rd()) + "-" + target.stem().string().substr(0, 64) +
+                              target.extension().string());
+  const std::string device = Device(path);
+  // Created here first: PLplot ends the process (exit 1) when it cannot open its output file.
+  {
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) {
+      const int error = errno;
+      throw std::invalid_argument(path + ": cannot write the plot (" + std::strerror(error) + ")");
+    }
+    ::close(fd);
+  }
+  try {
+    draw(tmp.string());
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+  std::error_code ec;
+  if (!Complete(tmp, device)) {
+    fs::remove(tmp, ec);
+    throw std::invalid_argument(path + ": write failed: the plot file came out incomplete (a full disk or a "
+                                "file system that refuses the write); nothing was replaced");
+  }
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw std::invalid_argument(path + ": cannot write the plot (" + ec.message() + ")");
+  }
+}
 
 PLINT ColorIndex(int color) { return static_cast<PLINT>(((color % kColors) + kColors) % kColors + 1); }
 
@@ -229,8 +295,10 @@ extern "C" __attribute__((visibility("default"))) void omnitune_write_plot(
   using namespace omnitune::ident;
   Device(*path);
   CheckTarget(*path, *options);
-  Stream stream(*path, options->width, options->height, 1, 1);
-  Draw(*plot, 1.0);
+  WritePlotFile(*path, [&](const std::string& file) {
+    Stream stream(file, options->width, options->height, 1, 1);
+    Draw(*plot, 1.0);
+  });
 }
 
 extern "C" __attribute__((visibility("default"))) void omnitune_write_plot_grid(
@@ -243,6 +311,8 @@ extern "C" __attribute__((visibility("default"))) void omnitune_write_plot_grid(
   const int n = std::max<int>(1, static_cast<int>(plots->size()));
   const int cols = std::min(columns, n);
   const int rows = (n + cols - 1) / cols;
-  Stream stream(*path, options->width, options->height, cols, rows);
-  for (const auto& p : *plots) Draw(p, cols > 4 ? 0.6 : 0.8);
+  WritePlotFile(*path, [&](const std::string& file) {
+    Stream stream(file, options->width, options->height, cols, rows);
+    for (const auto& p : *plots) Draw(p, cols > 4 ? 0.6 : 0.8);
+  });
 }

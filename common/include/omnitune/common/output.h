@@ -23,6 +23,14 @@ enum class LinkAtTarget { kWriteThrough, kReplace };
 void WriteFileAtomic(const std::string& path, const std::string& content,
                      LinkAtTarget link = LinkAtTarget::kWriteThrough);
 
+/// Several outputs of one command, all or none: every file is checked and its content written to
+/// a temporary file beside it (and flushed) before any is renamed into place; outputs that
+/// cannot be staged (a descriptor, a device) are written after that and before the renames. A
+/// failure (a full disk, a read-only file system, no permission, an empty path) throws
+/// std::invalid_argument naming the path and the system's reason, and replaces nothing.
+void WriteFilesAtomic(const std::vector<std::pair<std::string, std::string>>& files,
+                      LinkAtTarget link = LinkAtTarget::kWriteThrough);
+
 /// The descriptor an output path writes to: stdout for `-`, N for one of this process's own
 /// descriptors (/dev/stdout, /dev/fd/N, /proc/self/fd/N, or a link that ends at one), else -1.
 [[nodiscard]] int OutputDescriptor(const std::string& path);
