@@ -171,7 +171,7 @@ void FinishCalibrate(const CalibrateStepResult& r, const std::string& output, co
   const auto& after = r.after;
   // Both or neither: a report that cannot be written leaves the robot file as it was.
   std::vector<std::pair<std::string, std::string>> files = {{output, r.robot_yaml}};
-  if (!report.empty()) files.emplace_back(report, r.document.dump(2) + "\n");
+  if (!report.empty()) files.emplace_back(report, r.document.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   common::WriteFilesAtomic(files);
   Note(g, "wrote " + output + (report.empty() ? "" : " and " + report));
   if (g.json) {

@@ -405,8 +405,8 @@ void RegisterFleet(CLI::App& app, Registry& reg) {
                                    c["current"].get<double>(), c["unit"].get<std::string>(),
                                    100 * c["change"].get<double>());
         }
-        if (!d["new"].empty()) std::cout << "  new robots: " << d["new"].dump() << "\n";
-        if (!d["missing"].empty()) std::cout << "  missing robots: " << d["missing"].dump() << "\n";
+        if (!d["new"].empty()) std::cout << "  new robots: " << d["new"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+        if (!d["missing"].empty()) std::cout << "  missing robots: " << d["missing"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
       }
     });
     return kExitOk;

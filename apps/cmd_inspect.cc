@@ -91,8 +91,8 @@ void PrintTable(const nlohmann::json& doc, bool brief) {
     const auto& r = doc["robot"];
     std::cout << fmt::format("robot: {} with {} wheels, l = {} m, D = {} m, signs {}\n",
                              r["kinematics"].get<std::string>(), r["wheel_angles"].size(),
-                             r["wheel_distance"].dump(), r["wheel_diameter"].dump(),
-                             r["wheel_signs"].dump());
+                             r["wheel_distance"].dump(), r["wheel_diameter"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
+                             r["wheel_signs"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
   }
   if (brief) {
     // One line per experiment: what it is, how long, how fast it was sampled.
@@ -111,13 +111,13 @@ void PrintTable(const nlohmann::json& doc, bool brief) {
         "\n[{}] {} ({}) {}\n    {} rows, t = {:.3f} .. {:.3f} s, {:.1f} Hz; input {} -> output {}\n",
         e["index"].get<int>(), e["kind"].get<std::string>(), e["motion"].get<std::string>(),
         e["file"].get<std::string>(), e["rows"].get<std::size_t>(), e["t_start"].get<double>(),
-        e["t_end"].get<double>(), e["sample_rate"].get<double>(), e["input"].dump(),
-        e["output"].dump());
+        e["t_end"].get<double>(), e["sample_rate"].get<double>(), e["input"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
+        e["output"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
     if (e.contains("trajectory_run")) {
       const auto& r = e["trajectory_run"];
       std::cout << fmt::format("    trajectory {} at {} m/s, M = {}; pose {}, reference {}\n",
                                r["trajectory"].get<std::string>(), r["speed"].get<double>(), r["M"].get<int>(),
-                               r["pose"].dump(), r["reference"].dump());
+                               r["pose"].dump(), r["reference"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
     }
     std::cout << fmt::format("    {:<24} {:>14} {:>14} {:>14}\n", "channel", "min", "max", "mean");
     for (const auto& c : e["channels"]) {

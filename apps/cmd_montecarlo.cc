@@ -874,7 +874,7 @@ void RegisterMerge(CLI::App& app, Registry& reg) {
       const auto& h = first.doc["header"];
       if (!h.contains("samples") || items.size() != h["samples"].get<std::size_t>()) {
         throw std::invalid_argument(fmt::format("SHARDS: {} runs in all, expected {} samples", items.size(),
-                                                h.value("samples", nlohmann::json()).dump()));
+                                                h.value("samples", nlohmann::json()).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
       }
       for (std::size_t i = 0; i < items.size(); ++i) {
         if (items[i].value("sample", nlohmann::json()) != nlohmann::json(i)) {
@@ -892,8 +892,8 @@ void RegisterMerge(CLI::App& app, Registry& reg) {
       for (std::size_t i = 0; i < items.size(); ++i) {
         if (items[i].value("name", nlohmann::json()) != datasets[i].value("name", nlohmann::json())) {
           throw std::invalid_argument(fmt::format("{}: robot {} of the merge is {}, expected {}", origin[i], i,
-                                                  items[i].value("name", nlohmann::json()).dump(),
-                                                  datasets[i].value("name", nlohmann::json()).dump()));
+                                                  items[i].value("name", nlohmann::json()).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
+                                                  datasets[i].value("name", nlohmann::json()).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
         }
       }
       doc = FleetDocument(h, items);

@@ -505,7 +505,7 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
       WriteFileAtomic(in("report.html"), report.Html(work.string()));
       figure_count = report.Figures().size();
       doc["accepted"] = res.validation->accepted();
-      WriteFileAtomic(in("pipeline.json"), doc.dump(2) + "\n");
+      WriteFileAtomic(in("pipeline.json"), doc.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
     } catch (...) {
       // Bad input the pipeline finds itself, or an error while writing the report: the message
       // is printed while it still names the output folder, then nothing is left behind.

@@ -118,7 +118,7 @@ void RecordRuns(const std::string& dir, const std::vector<evaluation::Validation
 }
 
 void Emit(const GlobalOptions& g, const nlohmann::json& doc, const std::string& output) {
-  if (!output.empty()) WriteFileAtomic(output, doc.dump(2) + "\n");
+  if (!output.empty()) WriteFileAtomic(output, doc.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   if (g.json) PrintJson(doc);
 }
 

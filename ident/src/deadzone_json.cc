@@ -110,7 +110,7 @@ std::string DeadzoneJson(const DeadzoneDocument& d) {
                            {"min_dead_zone", comp.min_dead_zone},
                            {"below_all_trials", comp.status == CompensationStatus::kOk}};
   }
-  return doc.dump(2) + "\n";
+  return doc.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 }  // namespace omnitune::ident

@@ -567,7 +567,7 @@ std::string ModelsJson(const IdentReport& report, const Dataset& dataset) {
                     {"glitches", ToString(report.options.fit.glitches)},
                     {"wheel_rule", ToString(report.options.wheel_rule)},
                     {"body_rule", ToString(report.options.body_rule)}};
-  return doc.dump(2) + "\n";
+  return doc.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 std::string ModelsTable(const IdentReport& report) {

@@ -288,7 +288,7 @@ std::string WriteControllerJson(const ControllerConfig& c) {
     }
     doc["margins"] = m;
   }
-  return doc.dump(2) + "\n";
+  return doc.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 void ValidateControllerConfig(const ControllerConfig& c) {
