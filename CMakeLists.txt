@@ -60,6 +60,8 @@ if(NOT OMNITUNE_CONTROL_ONLY)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)  # plots (cairo driver: pngcairo, svg)
   pkg_check_modules(RE2 REQUIRED IMPORTED_TARGET re2)  # from_filename patterns: linear-time matching
+  find_package(BZip2 REQUIRED)  # bz2-compressed bag chunks (rosbag record --bz2)
+  pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)  # lz4-compressed bag chunks (rosbag record --lz4)
 
   add_subdirectory(common)
   add_subdirectory(ident)

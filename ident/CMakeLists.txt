@@ -10,7 +10,8 @@ target_include_directories(omnitune_ident PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRE
                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(omnitune_ident
   PUBLIC omnitune::control omnitune::common
-  PRIVATE yaml-cpp muparser::muparser nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen PkgConfig::RE2)
+  PRIVATE yaml-cpp muparser::muparser nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen PkgConfig::RE2
+          BZip2::BZip2 PkgConfig::LZ4)
 omnitune_set_warnings(omnitune_ident)
 # The readers below have their own file-local Fail / Where helpers.
 omnitune_unity_build(omnitune_ident ALONE src/csv.cc src/bag_reader.cc src/bag_manifest.cc)

@@ -1,5 +1,8 @@
 #include "omnitune/ident/bag_reader.h"
 
+#include <bzlib.h>
+#include <lz4frame.h>
+
 #include "omnitune/common/input_check.h"
 
 #include <algorithm>
@@ -349,12 +352,78 @@ struct Connection {
 // Every record of the bag, chunks opened, with the connections found on the way.
 struct Bag {
   std::vector<unsigned char> bytes;
+  std::vector<std::vector<unsigned char>> decompressed;  // the compressed chunks' data (records point here)
   std::map<std::uint32_t, Connection> connections;
   std::vector<Record> messages;
 };
 
+// The data of a bz2- or lz4-compressed chunk (rosbag record --bz2 / --lz4). The chunk header's
+// `size` is the uncompressed size: it must be what comes out, and the bag's chunks together may
+// not unpack to more than kMaxUnpackedBytes nor to more than kMaxUnpackRatio times the file, so a
+// small file cannot claim gigabytes.
+constexpr std::size_t kMaxUnpackedBytes = std::size_t{4} << 30;
+constexpr std::size_t kMaxUnpackRatio = 200;
+
+std::vector<unsigned char> Decompress(const std::string& path, const Record& r, const std::string& compression,
+                                      std::size_t file_size, std::size_t* total) {
+  const std::string at = "chunk at byte " + std::to_string(r.offset);
+  if (compression != "bz2" && compression != "lz4") {
+    Fail(path, at + " is compressed with '" + compression + "', expected none, bz2 or lz4");
+  }
+  const std::size_t declared = FieldU32(path, r, "size");
+  const std::size_t budget = std::min(kMaxUnpackedBytes, kMaxUnpackRatio * std::max<std::size_t>(file_size, 4096));
+  if (declared > budget - std::min(budget, *total)) {
+    Fail(path, at + " would unpack to " + std::to_string(declared) + " bytes, more than the bag's bound of " +
+                   std::to_string(budget) + " bytes in all (" + std::to_string(kMaxUnpackRatio) +
+                   " times the file, at most 4 GiB)");
+  }
+  *total += declared;
+  std::vector<unsigned char> out(declared);
+  std::size_t produced = 0;
+  if (compression == "bz2") {
+    unsigned int length = static_cast<unsigned int>(declared);
+    std::vector<char> in(r.data.data, r.data.data + r.data.size);
+    const int rc = BZ2_bzBuffToBuffDecompress(reinterpret_cast<char*>(out.data()), &length, in.data(),
+                                              static_cast<unsigned int>(in.size()), 0, 0);
+    if (rc != BZ_OK) {
+      Fail(path, at + ": bz2 data that does not decompress (" +
+                     (rc == BZ_OUTBUFF_FULL ? std::string("larger than its declared size ") + std::to_string(declared)
+                                            : "error " + std::to_string(rc)) +
+                     ")");
+    }
+    produced = length;
+  } else {
+    LZ4F_dctx* ctx = nullptr;
+    if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION))) Fail(path, at + ": cannot start lz4");
+    std::size_t in_at = 0;
+    bool done = false;
+    while (!done) {
+      std::size_t out_size = declared - produced, in_size = r.data.size - in_at;
+      const std::size_t hint = LZ4F_decompress(ctx, out.data() + produced, &out_size, r.data.data + in_at, &in_size, nullptr);
+      if (LZ4F_isError(hint)) {
+        const std::string why = LZ4F_getErrorName(hint);
+        LZ4F_freeDecompressionContext(ctx);
+        Fail(path, at + ": lz4 data that does not decompress (" + why + ")");
+      }
+      produced += out_size;
+      in_at += in_size;
+      done = hint == 0;
+      if (!done && in_size == 0 && out_size == 0) {
+        LZ4F_freeDecompressionContext(ctx);
+        Fail(path, at + ": lz4 data cut short or larger than its declared size " + std::to_string(declared));
+      }
+    }
+    LZ4F_freeDecompressionContext(ctx);
+  }
+  if (produced != declared) {
+    Fail(path, at + ": unpacks to " + std::to_string(produced) + " bytes, its header says " + std::to_string(declared));
+  }
+  return out;
+}
+
 Bag Open(std::vector<unsigned char> bytes, const std::string& path) {
   Bag bag;
+  std::size_t decompressed_total = 0;
   bag.bytes = std::move(bytes);
   const std::size_t size = bag.bytes.size();
   if (size < kMagicSize || std::memcmp(bag.bytes.data(), kMagic, kMagicSize) != 0) {
@@ -374,12 +443,14 @@ Bag Open(std::vector<unsigned char> bytes, const std::string& path) {
       }
     } else if (op == kOpChunk) {
       const std::string compression = r.header.count("compression") ? r.header.at("compression") : "none";
+      Buffer data = r.data;
+      std::size_t inner_base = static_cast<std::size_t>(r.data.data - bag.bytes.data());
       if (compression != "none") {
-        Fail(path, "chunk at byte " + std::to_string(r.offset) + " is compressed with " + compression +
-                       ", expected an uncompressed bag (record without --bz2/--lz4, or run `rosbag decompress`)");
+        bag.decompressed.push_back(Decompress(path, r, compression, size, &decompressed_total));
+        data = Buffer{bag.decompressed.back().data(), bag.decompressed.back().size()};
+        inner_base = r.offset;  // messages about the records inside name the chunk's byte
       }
-      const std::size_t inner_base = static_cast<std::size_t>(r.data.data - bag.bytes.data());
-      for (Record& inner : Records(path, r.data, inner_base, size)) {
+      for (Record& inner : Records(path, data, inner_base, size)) {
         if (Op(inner) == kOpMessage) {
           bag.messages.push_back(std::move(inner));
         } else if (Op(inner) == kOpConnection) {

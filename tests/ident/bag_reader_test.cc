@@ -157,8 +157,13 @@ TEST_F(BagReader, BadInputNamesWhatExists) {
   o = options;
   o.topic.clear();
   EXPECT_NE(ErrorOf(bag, o).find("read.topic: missing, expected the topic to read from"), std::string::npos);
+  // Compressed chunks are read (bag_compressed_test.cc); one whose data is not what it says, or
+  // with an unknown compression, is an error naming the chunk.
   WriteFile(bag, Bag(2, "bz2"));
-  EXPECT_NE(ErrorOf(bag, options).find("is compressed with bz2, expected an uncompressed bag"), std::string::npos);
+  EXPECT_NE(ErrorOf(bag, options).find(": chunk at byte "), std::string::npos) << ErrorOf(bag, options);
+  WriteFile(bag, Bag(2, "zstd"));
+  EXPECT_NE(ErrorOf(bag, options).find("is compressed with 'zstd', expected none, bz2 or lz4"), std::string::npos)
+      << ErrorOf(bag, options);
   WriteFile(bag, "#ROSBAG V1.2\n");
   EXPECT_NE(ErrorOf(bag, options).find("not a ROS bag version 2.0"), std::string::npos);
 }
