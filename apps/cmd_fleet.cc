@@ -90,8 +90,14 @@ std::vector<RobotEntry> ReadFleetList(const std::string& path) {
         throw std::invalid_argument(where(r[k], key + "." + k) + ": found " + found + ", expected a non-empty string");
       }
     }
+    // A name is printed in tables and messages: escape sequences would reach the terminal.
+    const std::string& name = r["name"].Scalar();
+    if (common::Excerpt(name, name.size() + 1) != name) {
+      throw std::invalid_argument(where(r["name"], key + ".name") + ": found '" + common::Excerpt(name, 64) +
+                                  "', expected printable text (no control characters, UTF-8)");
+    }
     const std::string ds = r["dataset"].Scalar();
-    out.push_back({r["name"].Scalar(), fs::path(ds).is_absolute() ? ds : (base / ds).string()});
+    out.push_back({name, fs::path(ds).is_absolute() ? ds : (base / ds).string()});
   }
   return out;
 }

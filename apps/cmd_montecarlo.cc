@@ -233,7 +233,7 @@ void AddShardOptions(CLI::App* sub, ShardOptions& o) {
                 "With --slurm: run the shards on this machine (every core), one after the other, then merge");
   sub->add_option("--slurm-cpus", o.slurm_cpus, "With --slurm: CPUs per array task (the shard's -j)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 1024));
   sub->add_option("--sbatch-option", o.sbatch_options,
                   "With --slurm: an extra '#SBATCH --OPTION' line, e.g. partition=short or time=00:10:00 (repeatable)");
   sub->add_option("--slurm-prologue", o.prologue,

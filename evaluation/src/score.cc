@@ -136,8 +136,9 @@ RecordedRun ExtractRecordedRun(const ident::ExperimentSpec& x, const ident::Time
   constexpr double kMaxLengthFactor = 20.0;
   if (span > kMaxLengthFactor * needed + 10.0) {
     throw std::invalid_argument(lasts + ", " + ShortNumber(span / needed) + " times as long; expected at most " +
-                                ShortNumber(kMaxLengthFactor) +
-                                " times (is the time in seconds? a manifest's read.time, e.g. 't / 1000', converts it)");
+                                ShortNumber(kMaxLengthFactor) + " times its trajectory plus 10 s (" +
+                                ShortNumber(kMaxLengthFactor * needed + 10.0) +
+                                " s; is the time in seconds? a manifest's read.time, e.g. 't / 1000', converts it)");
   }
   return run;
 }

@@ -516,6 +516,19 @@ Dataset ParseManifest(std::string_view text, const std::string& path, const Mani
              std::to_string(x.output.size()) + " outputs for " + std::to_string(x.input.size()) +
                  " inputs, expected them paired by position (or a single input)");
       }
+      // One channel measured twice would fit one motor's response to two inputs (wheel.K ~ 0).
+      for (const char* key : {"input", "output"}) {
+        const std::vector<std::string>& names = std::string(key) == "input" ? x.input : x.output;
+        for (std::size_t a = 0; a < names.size(); ++a) {
+          for (std::size_t b = 0; b < a; ++b) {
+            if (names[a] == names[b]) {
+              Fail(path, e[key], prefix + "." + key,
+                   "'" + names[a] + "' given twice (positions " + std::to_string(b) + " and " + std::to_string(a) +
+                       "), expected one channel per motor");
+            }
+          }
+        }
+      }
     }
     if (!run && e["window"]) {
       const YAML::Node w = e["window"];
@@ -576,6 +589,14 @@ class ColumnIndex {
     for (const auto& [n, cols] : by_name) {
       for (std::size_t k = 0; k < cols.size(); ++k) {
         const std::string numbered = n + "#" + std::to_string(k + 1);
+        if (cols.size() > 1 && by_name.count(numbered)) {
+          // `pwm#2` would name both the header's own column and the second `pwm`.
+          throw std::invalid_argument(path_ + ": column " + std::to_string(by_name.at(numbered).front() + 1) +
+                                      " is named '" + common::Excerpt(numbered, 40) + "', which also names column " +
+                                      std::to_string(cols[k] + 1) + " (number " + std::to_string(k + 1) +
+                                      " of the columns named '" + common::Excerpt(n, 32) +
+                                      "'), expected header names that do not clash (rename one)");
+        }
         aliases_.emplace(numbered, cols[k]);
         channel_[cols[k]] = cols.size() > 1 ? numbered : n;
       }

@@ -138,6 +138,13 @@ TEST_F(FleetCli, FlagsExactlyTheTwoDegradedRobotsDriftShardsAndBadInput) {
   const auto map = RunCli("fleet --fleet '" + (*dir_ / "map.yaml") + "'");
   EXPECT_EQ(map.code, 2);
   EXPECT_THAT(map.err, HasSubstr("map.yaml:3:12: robots[0].name: found a mapping, expected a non-empty string"));
+  // An escape sequence in a name would reach the terminal in the tables.
+  WriteFile(*dir_ / "esc.yaml",
+            "format: omnitune-fleet-list/1\nrobots:\n  - {name: \"a\\e[2Jb\", dataset: r00/dataset.yaml}\n");
+  const auto esc = RunCli("fleet --fleet '" + (*dir_ / "esc.yaml") + "'");
+  EXPECT_EQ(esc.code, 2);
+  EXPECT_THAT(esc.err, HasSubstr("robots[0].name: found 'a\\x1b[2Jb', expected printable text"));
+  EXPECT_EQ(esc.err.find('\x1b'), std::string::npos);
   WriteFile(*dir_ / "missing.yaml", "format: omnitune-fleet-list/1\nrobots:\n  - {name: gamma, dataset: none/dataset.yaml}\n");
   const auto missing = RunCli("fleet --fleet '" + (*dir_ / "missing.yaml") + "'");
   EXPECT_EQ(missing.code, 2);

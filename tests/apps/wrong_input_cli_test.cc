@@ -1,0 +1,57 @@
+// Input that was accepted although it is wrong (issue 40): now refused with exit 2, naming the
+// key or column.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "testing/cli_expect.h"
+#include "testing/test_util.h"
+
+namespace omnitune::testing {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string StepLog(const std::string& header) {
+  std::string s = header + "\n";
+  for (int k = 0; k < 60; ++k) {
+    s += std::to_string(0.01 * k) + ",12," + (k < 20 ? "100" : "500") + ",2,3," + (k < 22 ? "10" : "40") + "\n";
+  }
+  return s;
+}
+
+std::string Manifest(const std::string& input, const std::string& output) {
+  return "format: omnitune-dataset/1\nname: c\nexperiments:\n  - kind: wheel_step\n    motion: v\n    file: log.csv\n"
+         "    input: " + input + "\n    output: " + output + "\n";
+}
+
+TEST(WrongInputCli, OneChannelGivenTwiceAsOutputsIsRefused) {
+  const TempDir dir;
+  WriteFile(dir / "log.csv", StepLog("t,vbatt,pwm,a,b,o"));
+  WriteFile(dir / "m.yaml", Manifest("[vbatt, pwm]", "[o, o]"));
+  const CliResult r = RunCli("ident " + Quote(dir / "m.yaml") + " -o " + Quote(dir / "out.json"));
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("m.yaml:8:13: experiments[0].output: 'o' given twice (positions 0 and 1)"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.json"));
+}
+
+TEST(WrongInputCli, AHeaderNameThatClashesWithANumberedRepeatIsRefused) {
+  const TempDir dir;
+  WriteFile(dir / "log.csv", StepLog("t,vbatt,pwm,pwm,pwm#2,o"));
+  WriteFile(dir / "m.yaml", Manifest("[pwm#1]", "[o]"));
+  const CliResult r = RunCli("ident " + Quote(dir / "m.yaml") + " -o " + Quote(dir / "out.json"));
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("log.csv: column 5 is named 'pwm#2', which also names column 4"));
+}
+
+TEST(WrongInputCli, AnOutOfRangeCpuCountGetsAShortMessage) {
+  const CliResult r = RunCli("validate --controller x.yaml --slurm-cpus 0");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--slurm-cpus: Value 0 not in range 1 to 1024"));
+  EXPECT_LT(r.err.size(), 200u) << r.err;
+}
+
+}  // namespace
+}  // namespace omnitune::testing
