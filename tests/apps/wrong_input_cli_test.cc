@@ -46,6 +46,16 @@ TEST(WrongInputCli, AHeaderNameThatClashesWithANumberedRepeatIsRefused) {
   EXPECT_THAT(r.err, HasSubstr("log.csv: column 5 is named 'pwm#2', which also names column 4"));
 }
 
+// A trial label that is not UTF-8 ended in exit 3 (json type_error 316) when the document was
+// written: it is written with a replacement character.
+TEST(WrongInputCli, ATrialLabelThatIsNotUtf8IsWrittenNotACrash) {
+  const TempDir dir;
+  WriteFile(dir / "t.csv", "trial,v_V,vn_V,w_V\nA\xff\xfe,1.2,1.3,1.1\nB,1.25,1.35,1.15\nC,1.3,1.3,1.2\n");
+  const CliResult r = RunCli("-q deadzone --table " + Quote(dir / "t.csv") + " -o " + Quote(dir / "dz.json"));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(ReadFile(dir / "dz.json"), HasSubstr("\xef\xbf\xbd"));  // U+FFFD
+}
+
 TEST(WrongInputCli, AnOutOfRangeCpuCountGetsAShortMessage) {
   const CliResult r = RunCli("validate --controller x.yaml --slurm-cpus 0");
   EXPECT_EQ(r.code, 2);
