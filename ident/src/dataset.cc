@@ -1188,7 +1188,9 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
     const double half = 0.5 * series.MedianPeriod();
     if (t0 < series.time().front() - half || t1 > series.time().back() + half) {
       std::ostringstream os;
-      os << x.where << ": " << prefix << ".window: [" << t0 << ", " << t1
+      // A trajectory run's time span is its `span` key; a step experiment's, `window`.
+      os << x.where << ": " << prefix << (x.kind == ExperimentKind::kTrajectoryRun ? ".span" : ".window") << ": ["
+         << t0 << ", " << t1
          << "] s is outside the log's time span [" << series.time().front() << ", " << series.time().back()
          << "] s of "
          << x.path;

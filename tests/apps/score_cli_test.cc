@@ -293,6 +293,14 @@ TEST(ScoreCli, BadRunsAreNamedWithWhatIsMissing) {
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_THAT(r.err, HasSubstr("times as long; expected at most 20 times"));
   EXPECT_THAT(r.err, HasSubstr("run.csv"));
+  // A span outside the log is reported under its own key (it was reported as `window`).
+  WriteFile(dir / "run.csv", FiveDpoLog(260, 1.0));
+  std::string spanned = kRunManifest;
+  spanned.replace(spanned.find(", pose:"), 0, ", span: [0.0, 500.0]");
+  WriteFile(dir / "span.yaml", spanned);
+  r = RunCli("score '" + (dir / "span.yaml") + "'");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("experiments[0].span: [0, 500] s is outside the log's time span")) << r.err;
   // A controller whose pose period does not match the runs' sampling.
   WriteFile(dir / "run.csv", FiveDpoLog(260, 1.0));
   std::string c = omnitune::testing::kPaperControllerYaml;
