@@ -75,6 +75,14 @@ void PrintMargins(const tuning::LoopReport& r, double max_ms) {
   std::cout << '\n';
 }
 
+// The two heading lines of the margins table, one column per figure PrintMargins prints.
+void PrintMarginsHeader() {
+  std::cout << fmt::format("  {:<9} {:>6} {:>9} {:>8} {:>9} {:>9} {:>7} {:>10}   {:>8} {:>7}\n", "loop", "stable",
+                           "GM", "GM", "PM", "DM", "Ms", "BW", "region", "worst Ms");
+  std::cout << fmt::format("  {:<9} {:>6} {:>9} {:>8} {:>9} {:>9} {:>7} {:>10}   {:>8} {:>7}\n", "", "", "[ratio]",
+                           "[dB]", "[deg]", "[s]", "[-]", "[rad/s]", "stable", "[-]");
+}
+
 void PrintTable(const tuning::TuneResult& res, const TuneStepOptions& o) {
   const auto& c = res.config;
   std::cout << fmt::format("wheel PI (IMC, eq. 5): K = {:.6g} rad/s/V, tau = {:.6g} s, L = {:.6g} s\n", c.wheel_pi.K,
@@ -85,8 +93,7 @@ void PrintTable(const tuning::TuneResult& res, const TuneStepOptions& o) {
   if (!c.has_pose) {
     std::cout << "pose loop: none (no body models; the wheel loop only)\n";
     std::cout << fmt::format("margins (discrete, wheel at {} s with ZOH and dead time):\n", c.wheel_pi.period);
-    std::cout << fmt::format("  {:<9} {:>6} {:>9} {:>9} {:>9} {:>7} {:>10}   {:>8} {:>7}\n", "loop", "stable", "GM",
-                             "PM [deg]", "DM [s]", "Ms", "BW [rad/s]", "region", "worst Ms");
+    PrintMarginsHeader();
     PrintMargins(res.wheel, o.opts.max_ms);
     return;
   }
@@ -107,10 +114,7 @@ void PrintTable(const tuning::TuneResult& res, const TuneStepOptions& o) {
   if (res.status == tuning::TuneResult::Status::kInfeasible) return;
   std::cout << fmt::format("margins (discrete, wheel at {} s with ZOH and dead time, pose at {} s):\n",
                            c.wheel_pi.period, c.pose.period);
-  std::cout << fmt::format("  {:<9} {:>6} {:>9} {:>8} {:>9} {:>9} {:>7} {:>10}   {:>8} {:>7}\n", "loop", "stable",
-                           "GM", "GM", "PM", "DM", "Ms", "BW", "region", "worst Ms");
-  std::cout << fmt::format("  {:<9} {:>6} {:>9} {:>8} {:>9} {:>9} {:>7} {:>10}   {:>8} {:>7}\n", "", "", "[ratio]",
-                           "[dB]", "[deg]", "[s]", "[-]", "[rad/s]", "stable", "[-]");
+  PrintMarginsHeader();
   PrintMargins(res.wheel, o.opts.max_ms);
   for (const auto& p : res.pose) PrintMargins(p, o.opts.max_ms);
 }

@@ -188,7 +188,8 @@ FigureFile WriteMarginFigure(const std::string& path, const ControllerConfig& co
   const auto& wp = config.wheel_pi;
   loops.push_back({"wheel PI", WheelPiLoop({wp.K, wp.tau, wp.L}, wp.Kc, wp.Ti, wp.period)});
   const auto& axes = control::kAxisNames;
-  for (std::size_t a = 0; a < 3; ++a) {
+  // A wheel-only controller (motor logs alone) has no pose loops to draw.
+  for (std::size_t a = 0; a < (config.has_pose ? 3u : 0u); ++a) {
     const auto& ax = config.pose.axes[a];
     loops.push_back({std::string("pose ") + axes[a],
                      PosePdLoop({ax.K, ax.tau, ax.L}, ax.Kc, ax.Td, config.pose.period)});
