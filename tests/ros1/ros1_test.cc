@@ -654,29 +654,36 @@ TEST_F(Ros1, OdometryJustBeforeTheTickDoesNotShakeTheCommand) {
 TEST_F(Ros1, AStallGivesNoBurstOfTicks) {
   if (!HavePython()) GTEST_SKIP() << "python3-rospy / python3-nav-msgs missing (scripts/setup installs them)";
   ExportRos1("omni_controller");
-  const Node node({"__name:=omni_controller", "_shape:=square", "_speed:=0.5"}, dir / "node.log");
-  const std::string out = dir / "stall.jsonl";
-  const pid_t robot = StartRobot(out, {"--duration", "30"});
-  ASSERT_TRUE(WaitForMotion(out));
-  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-  ::kill(node.pid, SIGSTOP);
-  std::this_thread::sleep_for(std::chrono::milliseconds(150));
-  ::kill(node.pid, SIGCONT);
-  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-  Stop(robot);
-  const RobotLog log = ReadRobotLog(out);
-  double tightest = 1.0, longest = 0.0;
-  int after = 0;
-  const auto& ticks = log.reference_stamps;
-  for (std::size_t i = 1; i < ticks.size(); ++i) {
-    tightest = std::min(tightest, ticks[i].second - ticks[i - 1].second);
-    longest = std::max(longest, ticks[i].second - ticks[i - 1].second);
-    ++after;
+  // A stall that the ticks' stamps do not show (the machine's scheduling kept the 150 ms from
+  // landing between two ticks) is made again, at most three times; a burst after any is a failure.
+  double longest = 0.0;
+  for (int attempt = 1; attempt <= 3 && longest <= 0.12; ++attempt) {
+    const std::string log_file = dir / ("stall" + std::to_string(attempt) + ".log");
+    const Node node({"__name:=omni_controller", "_shape:=square", "_speed:=0.5"}, log_file);
+    const std::string out = dir / ("stall" + std::to_string(attempt) + ".jsonl");
+    const pid_t robot = StartRobot(out, {"--duration", "30"});
+    ASSERT_TRUE(WaitForMotion(out)) << ReadFile(log_file);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+    ASSERT_EQ(::kill(node.pid, SIGSTOP), 0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    ASSERT_EQ(::kill(node.pid, SIGCONT), 0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+    EXPECT_EQ(WaitFor(node.pid, 0.0), -1) << "the node is not running: " << ReadFile(log_file);
+    Stop(robot);
+    const RobotLog log = ReadRobotLog(out);
+    double tightest = 1.0;
+    const auto& ticks = log.reference_stamps;
+    EXPECT_GT(ticks.size(), 10u);
+    longest = 0.0;
+    for (std::size_t i = 1; i < ticks.size(); ++i) {
+      tightest = std::min(tightest, ticks[i].second - ticks[i - 1].second);
+      longest = std::max(longest, ticks[i].second - ticks[i - 1].second);
+    }
+    EXPECT_GE(tightest, 0.01) << "two ticks " << tightest * 1e3 << " ms apart after the stall";
+    std::printf("attempt %d: after a 150 ms stall, closest ticks %.1f ms apart, longest gap %.0f ms\n", attempt,
+                tightest * 1e3, longest * 1e3);
   }
-  EXPECT_GT(after, 10);
-  EXPECT_GT(longest, 0.12) << "the stall did not show";
-  EXPECT_GE(tightest, 0.01) << "two ticks " << tightest * 1e3 << " ms apart after the stall";
-  std::printf("after a 150 ms stall: closest ticks %.1f ms apart, longest gap %.0f ms\n", tightest * 1e3, longest * 1e3);
+  EXPECT_GT(longest, 0.12) << "the stall never showed in the ticks' stamps";
 }
 
 // A stamped Path is played on its stamps (0.25 m/s here, ~speed 1), and an empty Path cancels.
