@@ -113,8 +113,21 @@ void RegisterIdent(CLI::App& app, Registry& reg) {
   sub->add_option("--body-rule", o->body_rule, "Body model per motion: paper (median), mean or median")
       ->check(CLI::IsMember({"paper", "mean", "median"}));
   sub->add_option("--input-limit", o->input_limit,
-                  "Input magnitude at which a step counts as saturated (0: no check)")
-      ->check(CLI::Range(0, kMaxJobs));
+                  "Input magnitude at which a step counts as saturated, in the input channel's unit (V, or PWM "
+                  "counts; 0: no check)")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            double v = -1.0;
+            try {
+              std::size_t used = 0;
+              v = std::stod(text, &used);
+              if (used != text.size()) v = -1.0;
+            } catch (const std::exception&) {
+              v = -1.0;
+            }
+            return std::isfinite(v) && v >= 0.0 ? "" : "found '" + text + "', expected a number >= 0";
+          },
+          "NUMBER >= 0"));
   sub->add_option("--glitches", o->glitches,
                   "Dropped/doubled encoder samples: conserve (late reads, counts add up: keep all), "
                   "reject (excess reads: drop samples off the model), auto (decide per segment)")

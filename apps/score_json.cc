@@ -20,11 +20,19 @@ std::vector<evaluation::RecordedRun> LoadRecordedRuns(const std::string& manifes
                                                  std::size_t drop_first) {
   const ident::Dataset ds = ident::LoadManifest(manifest);
   std::vector<evaluation::RecordedRun> runs;
+  std::size_t samples = 0;
   for (const auto& x : ds.experiments) {
     if (x.kind != ident::ExperimentKind::kTrajectoryRun) continue;
     runs.push_back(evaluation::ExtractRecordedRun(x, ident::LoadExperiment(ds, x), drop_first));
-    Note(g, fmt::format("loaded {} ({} active samples, {} at {} m/s, M = {})", x.file, runs.back().t.size(),
-                        x.run.trajectory, x.run.speed, x.run.window));
+    samples += runs.back().t.size();
+  }
+  // One line for the lot (a dataset of 58 runs printed 58 lines); the runs are tabled after.
+  if (runs.size() == 1) {
+    const auto& x = runs.front();
+    Note(g, fmt::format("loaded 1 trajectory run ({} active samples, {} at {} m/s, M = {})", x.t.size(), x.trajectory,
+                        x.speed, x.window));
+  } else if (!runs.empty()) {
+    Note(g, fmt::format("loaded {} trajectory runs ({} active samples) from {}", runs.size(), samples, manifest));
   }
   if (runs.empty()) {
     throw std::invalid_argument(manifest + ": experiments: no experiment of kind trajectory_run, expected at least one "

@@ -14,7 +14,7 @@ std::string Where(const std::string& path, const YAML::Node& node) {
 }
 
 void Fail(const std::string& path, const YAML::Node& node, const std::string& key, const std::string& what) {
-  throw std::invalid_argument(Where(path, node) + ": " + key + ": " + what);
+  throw std::invalid_argument(Where(path, node) + ": " + (key.empty() ? "" : key + ": ") + what);
 }
 
 std::string Describe(const YAML::Node& node) {

@@ -390,6 +390,10 @@ Dataset LoadManifest(const std::string& path) {
 
 Dataset ParseManifest(std::string_view text, const std::string& path, const ManifestOptions& options) {
   const YAML::Node root = common::LoadYamlText(text, path, "manifest");
+  if (root.IsNull()) {
+    throw std::invalid_argument(path + ": the file holds no YAML document (empty, or comments only), expected a "
+                                "dataset manifest (format: omnitune-dataset/1 and its experiments; docs/dataset.md)");
+  }
   CheckKeys(path, root, "", {"format", "name", "robot", "read", "channels", "body_velocity", "experiments"}, "");
 
   if (!root["format"]) Fail(path, root, "format", "missing, expected 'omnitune-dataset/1'");

@@ -56,6 +56,22 @@ TEST(WrongInputCli, ATrialLabelThatIsNotUtf8IsWrittenNotACrash) {
   EXPECT_THAT(ReadFile(dir / "dz.json"), HasSubstr("\xef\xbf\xbd"));  // U+FFFD
 }
 
+// Issue 41: an empty manifest said "empty.yaml: : found nothing"; --input-limit took an integer up
+// to 1024 for what may be a voltage or PWM counts.
+TEST(WrongInputCli, AnEmptyManifestAndTheInputLimitSayWhatTheyAre) {
+  const TempDir dir;
+  WriteFile(dir / "empty.yaml", "# nothing here\n");
+  CliResult r = RunCli("ident " + Quote(dir / "empty.yaml") + " -o " + Quote(dir / "m.json"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("empty.yaml: the file holds no YAML document (empty, or comments only)"));
+  const std::string dataset = Quote(SourceDir() + "/datasets/example/dataset.yaml");
+  r = RunCli("-q ident " + dataset + " --input-limit 1023.5 -o " + Quote(dir / "m.json"));
+  EXPECT_EQ(r.code, 0) << r.err;
+  r = RunCli("ident " + dataset + " --input-limit -1 -o " + Quote(dir / "m.json"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--input-limit: found '-1', expected a number >= 0"));
+}
+
 TEST(WrongInputCli, AnOutOfRangeCpuCountGetsAShortMessage) {
   const CliResult r = RunCli("validate --controller x.yaml --slurm-cpus 0");
   EXPECT_EQ(r.code, 2);

@@ -222,6 +222,9 @@ class Ros1 : public ::testing::Test {
     const std::string file = dir / (ns + ".yaml");
     const CliResult r = RunCli("export --controller '" + controller + "' --format ros1 --namespace " + ns + " -o '" + file + "'");
     EXPECT_EQ(r.code, 0) << r.err;
+    // A node's private options given on its command line (`_trigger:=odometry`) stay on the
+    // parameter server after it exits: cleared, so each test's node has only what it is given.
+    (void)std::system(("rosparam delete /" + ns + " >/dev/null 2>&1").c_str());
     EXPECT_EQ(std::system(("rosparam load '" + file + "'").c_str()), 0);
     return file;
   }
@@ -567,32 +570,37 @@ bool HavePython() {
 // zero, and nothing before is above the limits (default 1.5 x 0.5 + 0.25 = 1 m/s).
 TEST_F(Ros1, OdometryThatStopsMidRunStopsTheRobot) {
   if (!HavePython()) GTEST_SKIP() << "python3-rospy / python3-nav-msgs missing (scripts/setup installs them)";
-  ExportRos1("omni_controller");
-  const Node node({"__name:=omni_controller", "_shape:=square", "_speed:=0.5"}, dir / "node.log");
-  const std::string out = dir / "robot.jsonl";
-  const pid_t robot = StartRobot(out, {"--stop-after", "4", "--duration", "12"});
-  ASSERT_TRUE(WaitForMotion(out)) << ReadFile(dir / "node.log") << ReadFile(out + ".stderr");
-  ASSERT_GE(WaitFor(robot, 30.0), 0) << "the test robot did not finish";
-  const RobotLog log = ReadRobotLog(out);
-  ASSERT_FALSE(log.odometry.empty());
-  const double last_odometry = log.odometry.back();
-  int zero_after = 0, moving_before = 0;
-  double fastest = 0.0;
-  for (const auto& c : log.commands) {
-    fastest = std::max(fastest, std::hypot(c.v, c.vn));
-    if (c.t > last_odometry + 0.5) {
-      EXPECT_FALSE(Moving(c)) << "a moving command " << c.t - last_odometry << " s after the last odometry";
-      ++zero_after;
-    } else if (Moving(c)) {
-      ++moving_before;
+  // Both triggers: the timer's ticks see the stale odometry; the odometry trigger has no tick
+  // without odometry, and its wall-clock watchdog must stop the robot.
+  for (const std::string trigger : {"timer", "odometry"}) {
+    SCOPED_TRACE(trigger);
+    ExportRos1("omni_controller");
+    const Node node({"__name:=omni_controller", "_shape:=square", "_speed:=0.5", "_trigger:=" + trigger}, dir / "node.log");
+    const std::string out = dir / ("robot_" + trigger + ".jsonl");
+    const pid_t robot = StartRobot(out, {"--stop-after", "4", "--duration", "12"});
+    ASSERT_TRUE(WaitForMotion(out)) << ReadFile(dir / "node.log") << ReadFile(out + ".stderr");
+    ASSERT_GE(WaitFor(robot, 30.0), 0) << "the test robot did not finish";
+    const RobotLog log = ReadRobotLog(out);
+    ASSERT_FALSE(log.odometry.empty());
+    const double last_odometry = log.odometry.back();
+    int zero_after = 0, moving_before = 0;
+    double fastest = 0.0;
+    for (const auto& c : log.commands) {
+      fastest = std::max(fastest, std::hypot(c.v, c.vn));
+      if (c.t > last_odometry + 0.5) {
+        EXPECT_FALSE(Moving(c)) << "a moving command " << c.t - last_odometry << " s after the last odometry";
+        ++zero_after;
+      } else if (Moving(c)) {
+        ++moving_before;
+      }
     }
+    EXPECT_GT(moving_before, 50);
+    EXPECT_GT(zero_after, 0);  // the node keeps commanding zero while it holds
+    EXPECT_LE(fastest, 1.0 + 1e-9);
+    EXPECT_TRUE(std::any_of(log.states.begin(), log.states.end(), [](const auto& s) { return s.second == "holding"; }));
+    std::printf("trigger %s: odometry stopped at %.2f s; fastest command %.3f m/s; %d zero commands after\n",
+                trigger.c_str(), last_odometry, fastest, zero_after);
   }
-  EXPECT_GT(moving_before, 50);
-  EXPECT_GT(zero_after, 0);  // the node keeps commanding zero while it holds
-  EXPECT_LE(fastest, 1.0 + 1e-9);
-  EXPECT_TRUE(std::any_of(log.states.begin(), log.states.end(), [](const auto& s) { return s.second == "holding"; }));
-  std::printf("odometry stopped at %.2f s; fastest command %.3f m/s; %d zero commands after\n", last_odometry, fastest,
-              zero_after);
 }
 
 // SIGINT (and SIGTERM) mid-run: the node exits 0 and the last cmd_vel the robot got is zero.
