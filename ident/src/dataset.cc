@@ -856,13 +856,21 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
     return !options.only_used || (table.columns[c].size() == rows && used.count(columns.ChannelName(c)) != 0);
   };
 
-  // Time: a column or an expression of columns (then shifted to start at zero), optionally
+  // Time: a column or an expression of columns (then shifted to start at zero, as a bag's stamps
+  // are), optionally
   // rebuilt from the logged sample periods; strictly increasing. A time column is not copied
   // until the end (then moved if it is not also kept as a channel).
   std::vector<double> time_values;
   const std::vector<double>* time_source = &time_values;
   const auto time_col = columns.Find(x.read.time);
-  if (time_col) {
+  if (time_col && IsBagFile(x.path) && rows > 0) {
+    // A bag's times are stamps (seconds since 1970): shifted to start at zero, as a time
+    // expression is, so that step times read as in the CSV of the same run (32.39 s, not
+    // 1682445858.06 s).
+    time_values = table.columns[*time_col];
+    const double t0 = time_values.front();
+    for (double& v : time_values) v -= t0;
+  } else if (time_col) {
     time_source = &table.columns[*time_col];
   } else if (!IsIdentifier(x.read.time) && rows > 0) {
     time_values = EvalOverColumns(x.read.time, table, columns, x.where, prefix + ".read.time");

@@ -233,7 +233,8 @@ TEST_F(BagReader, AManifestReadsABagLikeACsv) {
   WriteFile(bag, Bag(12));
   const ident::TimeSeries ts = ident::LoadExperiment(ds, ds.experiments[0]);
   ASSERT_EQ(ts.size(), 12u);
-  EXPECT_EQ(ts.time()[3], 13.5);
+  EXPECT_EQ(ts.time()[3], 3.0);  // the stamps 10.5, 11.5, ... from the first message: 0, 1, ...
+  EXPECT_EQ(ts.Channel("t")[3], 13.5);  // the stamp itself stays a channel
   EXPECT_EQ(ts.Channel("V")[3], 1.5);
   EXPECT_EQ(ts.Channel("w")[3], 1.0);
   WriteFile(dir / "dataset.yaml", Replace(ReadFile(dir / "dataset.yaml"), "w: wheels[1].speed", "w: wheels[1].sped"));
