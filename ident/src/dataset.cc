@@ -578,7 +578,9 @@ namespace {
 // unambiguous. A bare name that several columns share is an error that lists them.
 class ColumnIndex {
  public:
-  explicit ColumnIndex(const CsvTable& table) : path_(table.path), channel_(table.names.size()) {
+  // `where` (the manifest's experiment, "dataset.yaml:12:5: experiments[2]") leads the messages.
+  explicit ColumnIndex(const CsvTable& table, const std::string& where = "")
+      : path_(where.empty() ? table.path : where + ": " + table.path), channel_(table.names.size()) {
     std::map<std::string, int> lead_count;
     std::map<std::string, std::vector<std::size_t>> by_name;
     std::vector<std::string> leads(table.names.size());
@@ -848,7 +850,7 @@ namespace {
 
 TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable& table, const LoadOptions& options) {
   const std::string prefix = "experiments[" + std::to_string(x.index) + "]";
-  const ColumnIndex columns(table);
+  const ColumnIndex columns(table, x.where + ": " + prefix);
   const std::size_t rows = table.rows();
   const std::set<std::string> used = options.only_used ? UsedChannels(x) : std::set<std::string>{};
   // Whether column c becomes a channel of the series of its own name.

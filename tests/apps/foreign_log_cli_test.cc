@@ -205,6 +205,7 @@ TEST_F(ForeignLog, ABareRepeatedNameIsAnErrorNamingItsColumns) {
   const auto i = RunCli("ident " + Quote(tmp_ / "rover4.yaml") + " -o " + Quote(tmp_ / "m.json"));
   EXPECT_EQ(i.code, 2);
   EXPECT_NE(i.err.find("is ambiguous"), std::string::npos) << i.err;
+  EXPECT_NE(i.err.find("rover4.yaml:"), std::string::npos) << i.err;  // the manifest's line, not only the log
   EXPECT_FALSE(std::filesystem::exists(tmp_ / "m.json"));
 }
 
