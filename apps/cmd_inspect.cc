@@ -18,7 +18,7 @@ nlohmann::json SummariseExperiment(std::size_t i, const ident::ExperimentSpec& x
   const double period = log.MedianPeriod();
   nlohmann::json e = {{"index", i},
                       {"kind", ident::ToString(x.kind)},
-                      {"motion", control::AxisName(x.motion)},
+                      {"motion", x.has_motion ? control::AxisName(x.motion) : "-"},  // motor-only: none
                       {"file", x.file},
                       {"path", x.path},
                       {"rows", log.size()},

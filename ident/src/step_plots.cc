@@ -73,7 +73,7 @@ Plot SegmentPlot(const SegmentReport& s, std::size_t index, bool detailed, bool 
   }
   const std::string state = s.valid ? "" : detailed ? " - not used: " + s.reason : " - not used";
   p.title = detailed ? fmt::format("segment {}: {} {}, {} -> {}, step at {:.2f} s{}", index, ToString(s.kind),
-                                   control::AxisName(s.motion), s.input, s.output, t0, state)
+                                   s.has_motion ? control::AxisName(s.motion) : "no motion", s.input, s.output, t0, state)
                      : fmt::format("{}: {} at {:.1f} s{}", index, s.output, t0, s.valid ? "" : " (not used)");
   if (detailed && fitted) {
     p.subtitle = fmt::format("K = {:.4g}, tau = {:.4g} s, L = {:.4g} s, fit {:.1f} %", f.model.K, f.model.tau,

@@ -72,6 +72,18 @@ TEST(WrongInputCli, AnEmptyManifestAndTheInputLimitSayWhatTheyAre) {
   EXPECT_THAT(r.err, HasSubstr("--input-limit: found '-1', expected a number >= 0"));
 }
 
+// Issue 41: a wheel_step without `motion` (motor logs alone) was shown as motion v by inspect.
+TEST(WrongInputCli, InspectShowsNoMotionForAMotorOnlyExperiment) {
+  const TempDir dir;
+  WriteFile(dir / "log.csv", StepLog("t,vbatt,pwm,a,b,o"));
+  std::string manifest = Manifest("[pwm]", "[o]");
+  manifest.erase(manifest.find("    motion: v\n"), std::string("    motion: v\n").size());
+  WriteFile(dir / "m.yaml", manifest);
+  const CliResult r = RunCli("--json inspect " + Quote(dir / "m.yaml"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("\"motion\": \"-\"")) << r.out;
+}
+
 TEST(WrongInputCli, AnOutOfRangeCpuCountGetsAShortMessage) {
   const CliResult r = RunCli("validate --controller x.yaml --slurm-cpus 0");
   EXPECT_EQ(r.code, 2);
