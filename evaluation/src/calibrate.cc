@@ -1,4 +1,6 @@
 #include "omnitune/evaluation/calibrate.h"
+
+#include <fmt/format.h>
 #include "short_number.h"
 
 #include <nlopt.hpp>
@@ -263,9 +265,25 @@ CalibrationResult Calibrate(const std::vector<RecordedRun>& runs, const Controll
     std::vector<double> xs = x;
     try {
       const nlopt::result r = opt.optimize(xs, value);
-      result.message = r == nlopt::MAXEVAL_REACHED ? "stopped at the evaluation limit"
-                       : r == nlopt::XTOL_REACHED  ? "converged (parameters within 2 ms)"
-                                                   : "converged";
+      if (r == nlopt::MAXEVAL_REACHED) {
+        // Whether the limit cut a search that was still going: the best cost at three quarters
+        // of the evaluations against the final best.
+        const std::size_t at = result.path.size() * 3 / 4;
+        double earlier = result.path.front().cost;
+        for (std::size_t i = 0; i < at && i < result.path.size(); ++i) earlier = std::min(earlier, result.path[i].cost);
+        // As a share of the starting cost (the best cost itself may be near zero).
+        const double gain = result.cost_before > 0.0 ? (earlier - best_cost) / result.cost_before : 0.0;
+        const std::size_t last = result.path.size() - at;
+        result.message = gain <= 1e-3
+                             ? fmt::format("stopped at the evaluation limit ({}), settled: the last {} evaluations "
+                                           "lowered the cost by {:.2g} % of its starting value (parameters not yet within 2 ms)",
+                                           evaluations, last, 100.0 * gain)
+                             : fmt::format("stopped at the evaluation limit ({}) while still improving: the last {} "
+                                           "evaluations lowered the cost by {:.2g} % of its starting value; raise --max-evaluations",
+                                           evaluations, last, 100.0 * gain);
+      } else {
+        result.message = r == nlopt::XTOL_REACHED ? "converged (parameters within 2 ms)" : "converged";
+      }
     } catch (const std::invalid_argument&) {
       throw;
     } catch (const std::exception& e) {

@@ -172,6 +172,12 @@ TEST(CalibrateCli, RecoversAKnownLatencyFromRunsOfTheSimulatedRobot) {
   std::cout << "[ latency ] recovered " << found << " s of " << kLatency << " s\n";
   EXPECT_NEAR(found, kLatency, 0.04);
   EXPECT_THAT(ReadFile(dir / "cal.yaml"), HasSubstr("command_latency: "));
+  // Issue 41: the search's end says whether it converged (or, at the limit, whether it settled).
+  const std::string message = report["message"].get<std::string>();
+  std::cout << "[ message ] " << message << "\n";
+  EXPECT_TRUE(message.rfind("converged", 0) == 0 || message.find("settled") != std::string::npos ||
+              message.find("still improving") != std::string::npos)
+      << message;
 }
 
 TEST(CalibrateCli, ResultsDoNotDependOnTheNumberOfWorkers) {
