@@ -275,12 +275,12 @@ CalibrationResult Calibrate(const std::vector<RecordedRun>& runs, const Controll
         const double gain = result.cost_before > 0.0 ? (earlier - best_cost) / result.cost_before : 0.0;
         const std::size_t last = result.path.size() - at;
         result.message = gain <= 1e-3
-                             ? fmt::format("stopped at the evaluation limit ({}), settled: the last {} evaluations "
+                             ? fmt::format("stopped at the evaluation limit ({}), settled: the last {} evaluation{} "
                                            "lowered the cost by {:.2g} % of its starting value (parameters not yet within 2 ms)",
-                                           evaluations, last, 100.0 * gain)
+                                           evaluations, last, last == 1 ? "" : "s", 100.0 * gain)
                              : fmt::format("stopped at the evaluation limit ({}) while still improving: the last {} "
-                                           "evaluations lowered the cost by {:.2g} % of its starting value; raise --max-evaluations",
-                                           evaluations, last, 100.0 * gain);
+                                           "evaluation{} lowered the cost by {:.2g} % of its starting value; raise --max-evaluations",
+                                           evaluations, last, last == 1 ? "" : "s", 100.0 * gain);
       } else {
         result.message = r == nlopt::XTOL_REACHED ? "converged (parameters within 2 ms)" : "converged";
       }
