@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 
 #include "common.h"
 #include "steps.h"
@@ -51,7 +52,17 @@ IdentStepResult RunIdentStep(const IdentStepOptions& o, const GlobalOptions& g) 
   out.document = ident::ModelsJson(report, out.data.dataset);
   if (!o.plots.empty()) {
     std::size_t pages = 0;
-    for (const auto& f : ident::PlotSegments(report, o.plots)) {
+    ident::SegmentPlotOptions plot_options;
+    plot_options.segments = o.plot_segments;
+    std::unique_ptr<common::Progress> progress;
+    plot_options.progress = [&](std::size_t done, std::size_t total) {
+      if (!progress) progress = std::make_unique<common::Progress>(g.quiet, "plots", total, "figures");
+      progress->Tick();
+      (void)done;
+    };
+    const std::vector<std::string> drawn = ident::PlotSegments(report, o.plots, plot_options);
+    progress.reset();  // its closing line before the notes below
+    for (const auto& f : drawn) {
       if (std::filesystem::path(f).stem().string().rfind("overview", 0) == 0) ++pages;
     }
     constexpr std::size_t kPerPage = 11;  // as ident::PlotSegments pages its overview
@@ -63,10 +74,16 @@ IdentStepResult RunIdentStep(const IdentStepOptions& o, const GlobalOptions& g) 
                                          "(blue dots) and fitted first-order response (red) against the time from "
                                          "the step; \"not used\" tiles are left out of the models.{}",
                                          first, last,
-                                         p == 0 ? " One larger plot per segment: ident/segment_NNN.png." : "")});
+                                         p == 0 && o.plot_segments
+                                             ? " One larger plot per segment: ident/segment_NNN.png."
+                                             : "")});
     }
     RecordFigures(g, out.figures, o.plots);
-    Note(g, fmt::format("  and {} per-segment plots (segment_NNN.png)", report.segments.size()));
+    if (o.plot_segments) {
+      Note(g, fmt::format("  and {} per-segment plots (segment_NNN.png)", report.segments.size()));
+    } else {
+      Note(g, "  (one page per segment as well with --plots-segments)");
+    }
   }
   return out;
 }
@@ -132,7 +149,9 @@ void RegisterIdent(CLI::App& app, Registry& reg) {
                   "Dropped/doubled encoder samples: conserve (late reads, counts add up: keep all), "
                   "reject (excess reads: drop samples off the model), auto (decide per segment)")
       ->check(CLI::IsMember({"auto", "conserve", "reject"}));
-  sub->add_option("--plots", o->plots, "Folder for one plot per segment and an overview (PNG)");
+  sub->add_option("--plots", o->plots, "Folder for the overview pages of the step segments (PNG, 11 segments a page)");
+  sub->add_flag("--plots-segments", o->plot_segments,
+                "With --plots: also one larger page per segment (segment_NNN.png)");
   reg.Add(sub, [o, &reg, output]() -> int {
     RefuseImplicitOverwrite(*output, o->output);
     RefuseOutputOverInput(o->output, {{"dataset", o->manifest}});

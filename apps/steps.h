@@ -39,7 +39,8 @@ struct IdentStepOptions {
   std::string body_rule = "paper";  ///< paper | mean | median
   std::string glitches = "auto";    ///< auto | conserve | reject
   double input_limit = 0.0;         ///< saturation check of the step input (0: none)
-  std::string plots;                ///< folder for the segment plots ("" for none)
+  std::string plots;                ///< folder for the overview pages of the segments ("" for none)
+  bool plot_segments = false;       ///< also one page per segment (--plots-segments)
 };
 
 struct IdentStepResult {

@@ -86,16 +86,26 @@ Plot SegmentPlot(const SegmentReport& s, std::size_t index, bool detailed, bool 
 
 }  // namespace
 
-std::vector<std::string> PlotSegments(const IdentReport& report, const std::string& dir) {
+std::vector<std::string> PlotSegments(const IdentReport& report, const std::string& dir,
+                                      const SegmentPlotOptions& options) {
   namespace fs = std::filesystem;
   if (!fs::is_directory(dir)) throw std::invalid_argument("--plots: '" + dir + "' is not a folder");
+  constexpr std::size_t kPerPageTiles = 11;
+  const std::size_t total = (report.segments.size() + kPerPageTiles - 1) / kPerPageTiles +
+                            (options.segments ? report.segments.size() : 0);
   std::vector<std::string> files;
+  const auto wrote = [&](const std::string& path) {
+    files.push_back(path);
+    if (options.progress) options.progress(files.size(), total);
+  };
   std::vector<Plot> overview;
   for (std::size_t i = 0; i < report.segments.size(); ++i) {
     const auto& s = report.segments[i];
-    const std::string path = (fs::path(dir) / fmt::format("segment_{:03d}.png", i)).string();
-    WritePlot(path, SegmentPlot(s, i, true, true));
-    files.push_back(path);
+    if (options.segments) {
+      const std::string path = (fs::path(dir) / fmt::format("segment_{:03d}.png", i)).string();
+      WritePlot(path, SegmentPlot(s, i, true, true));
+      wrote(path);
+    }
     overview.push_back(SegmentPlot(s, i, false, false));
   }
   // The overview, paged: a key tile and 11 segments per page (4 x 3), at a size where every
@@ -117,7 +127,7 @@ std::vector<std::string> PlotSegments(const IdentReport& report, const std::stri
     const std::string path =
         (fs::path(dir) / (pages == 1 ? std::string("overview.png") : fmt::format("overview_{}.png", page))).string();
     WritePlotGrid(path, tiles, static_cast<int>(kColumns), {1800, 1100});
-    files.push_back(path);
+    wrote(path);
   }
   return files;
 }

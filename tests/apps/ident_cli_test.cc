@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <filesystem>
 #include <string>
 
 #include "testing/cli_expect.h"
@@ -209,10 +210,18 @@ TEST(IdentCli, PlotsOnePerSegmentAndAnOverview) {
   const TempDir tmp;
   WriteFile(tmp / "log.csv", StepLog(true));
   WriteFile(tmp / "d.yaml", Manifest("log.csv"));
-  const auto r = RunCli("ident " + Quote(tmp / "d.yaml") + " -o " + Quote(tmp / "m.json") + " --plots " + Quote(tmp / "plots"));
+  // The overview pages by default (issue 41: 707 segment pages took 34 s on three logs).
+  auto r = RunCli("ident " + Quote(tmp / "d.yaml") + " -o " + Quote(tmp / "m.json") + " --plots " + Quote(tmp / "plots"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ReadFile(tmp / "plots/overview.png").substr(1, 3), "PNG");
+  EXPECT_FALSE(std::filesystem::exists(tmp / "plots/segment_000.png"));
+  EXPECT_NE(r.err.find("plots: 1/1 figures"), std::string::npos) << r.err;  // the progress line's close
+  // Every segment's own page on request.
+  r = RunCli("ident " + Quote(tmp / "d.yaml") + " -o " + Quote(tmp / "m.json") + " --plots " + Quote(tmp / "plots2") +
+             " --plots-segments");
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* f : {"segment_000.png", "segment_001.png", "segment_002.png", "overview.png"}) {
-    const std::string png = ReadFile(tmp / (std::string("plots/") + f));
+    const std::string png = ReadFile(tmp / (std::string("plots2/") + f));
     ASSERT_GT(png.size(), 1000u) << f;
     EXPECT_EQ(png.substr(1, 3), "PNG") << f;
   }

@@ -11,6 +11,7 @@
 #include <array>
 #include <map>
 #include <optional>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -138,10 +139,20 @@ struct IdentReport {
 /// copied from the manifest (scalars when all wheels agree, wheel_angles when not omni3).
 [[nodiscard]] std::string ModelsJson(const IdentReport& report, const Dataset& dataset);
 
-/// Draws every fitted segment (data, kept and rejected samples, model) to
-/// `dir/segment_<NNN>.png` and all of them to `dir/overview.png` (through plot.h). Returns
-/// the files written. Throws std::invalid_argument when `dir` is not a folder.
-std::vector<std::string> PlotSegments(const IdentReport& report, const std::string& dir);
+/// What PlotSegments draws.
+struct SegmentPlotOptions {
+  /// Also one larger page per segment (`segment_<NNN>.png`); the overview pages always.
+  bool segments = false;
+  /// Called after each file (files written so far, files in all), e.g. for a progress line.
+  std::function<void(std::size_t, std::size_t)> progress;
+};
+
+/// Draws the segments (data, kept and rejected samples, model) to `dir/overview.png` (paged as
+/// overview_<k>.png, 11 segments a page) and, with options.segments, each to
+/// `dir/segment_<NNN>.png` (through plot.h). Returns the files written. Throws
+/// std::invalid_argument when `dir` is not a folder.
+std::vector<std::string> PlotSegments(const IdentReport& report, const std::string& dir,
+                                      const SegmentPlotOptions& options = {});
 
 /// Human-readable tables: one line per segment, the statistics, the chosen models.
 [[nodiscard]] std::string ModelsTable(const IdentReport& report);
