@@ -623,6 +623,11 @@ std::string ModelsTable(const IdentReport& report) {
   if (!report.uncertainty.empty()) {
     out += fmt::format("\nuncertainty regions (group mean +/- {:g} standard uncertainties; tune checks the margins on each)\n",
                        report.options.region_sigmas);
+    if (report.options.fit.fit_dead_time) {
+      // Said, because a group's K and tau then differ from its own means in the per-motor table.
+      out += "  with L fitted, every group shares the pooled dead time of its kind: its K and tau are its fits "
+             "conditioned on that L (they trade against it), so they can sit away from the group's own means above\n";
+    }
     out += fmt::format("  {:<5} {:<8} {:<4} {:>3} {:>19} {:>19} {:>19}\n", "kind", "motor", "mot", "n", "K",
                        "tau [s]", "L [s]");
     for (const auto& g : report.uncertainty) {

@@ -46,6 +46,8 @@ TEST(IdentCli, ExampleDatasetWritesTheModelsDocument) {
   const auto r = RunCli("ident " + Quote(SourceDir() + "/datasets/example/dataset.yaml") + " -o " + Quote(out));
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("statistics (wheel"), std::string::npos);
+  // Issue 41: the regions' K and tau are conditioned on the pooled L, and the table says so.
+  EXPECT_NE(r.out.find("every group shares the pooled dead time of its kind"), std::string::npos) << r.out;
   const auto doc = nlohmann::json::parse(ReadFile(out));
   EXPECT_EQ(doc["format"], "omnitune-models/1");
   ASSERT_FALSE(doc["segments"].empty());
