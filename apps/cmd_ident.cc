@@ -55,10 +55,9 @@ IdentStepResult RunIdentStep(const IdentStepOptions& o, const GlobalOptions& g) 
     ident::SegmentPlotOptions plot_options;
     plot_options.segments = o.plot_segments;
     std::unique_ptr<common::Progress> progress;
-    plot_options.progress = [&](std::size_t done, std::size_t total) {
+    plot_options.progress = [&](std::size_t /*done*/, std::size_t total) {
       if (!progress) progress = std::make_unique<common::Progress>(g.quiet, "plots", total, "figures");
       progress->Tick();
-      (void)done;
     };
     const std::vector<std::string> drawn = ident::PlotSegments(report, o.plots, plot_options);
     progress.reset();  // its closing line before the notes below

@@ -2,22 +2,19 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <stdexcept>
 #include <string>
+
+#include "check.h"
 
 namespace omnitune::control {
 namespace {
 
-std::string Number(double x) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", x);
-  return buf;
-}
+using internal::FormatValue;
 
 void RequirePositive(const char* name, double value, const char* unit) {
   if (!(std::isfinite(value) && value > 0.0)) {
-    throw std::invalid_argument(std::string(name) + ": found " + Number(value) + ", expected a finite number > 0 [" +
+    throw std::invalid_argument(std::string(name) + ": found " + FormatValue(value) + ", expected a finite number > 0 [" +
                                 unit + "]");
   }
 }
@@ -42,8 +39,8 @@ const char* ToString(RunState state) noexcept {
 void SupervisorLimits::Validate(double pose_period) const {
   RequirePositive("odometry_timeout", odometry_timeout, "s");
   if (odometry_timeout < pose_period || odometry_timeout > 10.0) {
-    throw std::invalid_argument("odometry_timeout: found " + Number(odometry_timeout) + " s, expected in [" +
-                                Number(pose_period) + ", 10] s (at least one pose period)");
+    throw std::invalid_argument("odometry_timeout: found " + FormatValue(odometry_timeout) + " s, expected in [" +
+                                FormatValue(pose_period) + ", 10] s (at least one pose period)");
   }
   RequirePositive("max_linear_speed", max_linear_speed, "m/s");
   RequirePositive("max_angular_speed", max_angular_speed, "rad/s");
@@ -72,7 +69,7 @@ Supervisor::Supervisor(const PoseControllerParams& params, const SupervisorLimit
 void Supervisor::Load(const Trajectory& trajectory, double speed_scale, int window) {
   trajectory.Validate();
   if (!(std::isfinite(speed_scale) && speed_scale > 0.0)) {
-    throw std::invalid_argument("speed scale: found " + Number(speed_scale) + ", expected a finite number > 0");
+    throw std::invalid_argument("speed scale: found " + FormatValue(speed_scale) + ", expected a finite number > 0");
   }
   if (window != controller_.params().window) controller_.SetWindow(window);
   trajectory_ = trajectory;
@@ -105,7 +102,6 @@ bool Supervisor::OnOdometry(const OdometrySample& sample) noexcept {
   }
   odometry_ = sample;
   has_odometry_ = true;
-  ++odometry_seq_;
   ++counters_.odometry;
   return true;
 }
@@ -157,7 +153,7 @@ SupervisorOutput Supervisor::Zero(RunState state) noexcept {
   return out;
 }
 
-void Supervisor::Hold(double /*now*/) noexcept {
+void Supervisor::Hold() noexcept {
   paused_at_ = last_trajectory_time_;
   ++counters_.watchdog_trips;
 }
@@ -201,7 +197,7 @@ SupervisorOutput Supervisor::Watch(double clock) noexcept {
   SupervisorOutput none;
   none.state = state_;
   if (state_ == RunState::kRunning && has_odometry_ && clock - odometry_.received > limits_.odometry_timeout) {
-    Hold(clock);
+    Hold();
     return Zero(RunState::kHolding);
   }
   if (state_ == RunState::kHolding) return Zero(RunState::kHolding);
@@ -220,7 +216,7 @@ SupervisorOutput Supervisor::Tick(double now, double clock) noexcept {
   if (!running && !loaded_) return none;  // idle, finished, cancelled or stopped: nothing to send
   if (Stale(now, clock)) {
     if (state_ == RunState::kRunning) {
-      Hold(now);
+      Hold();
       return Zero(RunState::kHolding);
     }
     if (state_ == RunState::kHolding) return Zero(RunState::kHolding);
@@ -249,9 +245,9 @@ SupervisorOutput Supervisor::Tick(double now, double clock) noexcept {
   const double mid = p.theta + 0.5 * b.w * age;
   out.pose = {p.x + (b.v * std::cos(mid) - b.vn * std::sin(mid)) * age,
               p.y + (b.v * std::sin(mid) + b.vn * std::cos(mid)) * age, p.theta + b.w * age};
-  out.reused = has_tick_seq_ && last_tick_seq_ == odometry_seq_;
-  has_tick_seq_ = true;
-  last_tick_seq_ = odometry_seq_;
+  // Samples count from 1 and a tick needs one, so the first tick is never "reused".
+  out.reused = last_tick_odometry_ == counters_.odometry;
+  last_tick_odometry_ = counters_.odometry;
 
   const double t = now - clock_offset_;
   last_trajectory_time_ = t;
@@ -306,8 +302,8 @@ PathTrajectory TrajectoryFromPath(const PathInput& path, double speed, double dt
     if (!path.times.empty()) {
       if (!std::isfinite(path.times[i])) throw std::invalid_argument(At(i) + "time not finite");
       if (i > 0 && path.times[i] < path.times[i - 1]) {
-        throw std::invalid_argument(At(i) + "time " + Number(path.times[i] - path.times[0]) +
-                                    " s goes back (previous " + Number(path.times[i - 1] - path.times[0]) + " s)");
+        throw std::invalid_argument(At(i) + "time " + FormatValue(path.times[i] - path.times[0]) +
+                                    " s goes back (previous " + FormatValue(path.times[i - 1] - path.times[0]) + " s)");
       }
     }
   }
@@ -332,9 +328,7 @@ PathTrajectory TrajectoryFromPath(const PathInput& path, double speed, double dt
     out.speed_scale = speed * dt / point_spacing;
     step = point_spacing;
   } else {
-    if (!(span > 0.0)) {
-      if (poses.size() > 1) throw std::invalid_argument("path: stamped poses of zero duration");
-    }
+    if (!(span > 0.0) && poses.size() > 1) throw std::invalid_argument("path: stamped poses of zero duration");
     out.speed = span > 0.0 ? length / span : 0.0;
     out.speed_scale = out.speed > 0.0 ? out.speed * dt / point_spacing : 1.0;
     step = dt / out.speed_scale;
@@ -345,7 +339,7 @@ PathTrajectory TrajectoryFromPath(const PathInput& path, double speed, double dt
   }
   const double count = std::ceil(span / step - 1e-9) + 1.0;
   if (count > static_cast<double>(max_points)) {
-    throw std::invalid_argument("path: " + Number(count) + " points at the trajectory's spacing, expected at most " +
+    throw std::invalid_argument("path: " + FormatValue(count) + " points at the trajectory's spacing, expected at most " +
                                 std::to_string(max_points));
   }
   const std::size_t n = static_cast<std::size_t>(count);

@@ -382,9 +382,10 @@ std::vector<unsigned char> Decompress(const std::string& path, const Record& r, 
   std::size_t produced = 0;
   if (compression == "bz2") {
     unsigned int length = static_cast<unsigned int>(declared);
-    std::vector<char> in(r.data.data, r.data.data + r.data.size);
-    const int rc = BZ2_bzBuffToBuffDecompress(reinterpret_cast<char*>(out.data()), &length, in.data(),
-                                              static_cast<unsigned int>(in.size()), 0, 0);
+    // libbz2 takes the source as char* but only reads it.
+    char* in = const_cast<char*>(reinterpret_cast<const char*>(r.data.data));
+    const int rc = BZ2_bzBuffToBuffDecompress(reinterpret_cast<char*>(out.data()), &length, in,
+                                              static_cast<unsigned int>(r.data.size), 0, 0);
     if (rc != BZ_OK) {
       Fail(path, at + ": bz2 data that does not decompress (" +
                      (rc == BZ_OUTBUFF_FULL ? std::string("larger than its declared size ") + std::to_string(declared)

@@ -523,13 +523,13 @@ Dataset ParseManifest(std::string_view text, const std::string& path, const Mani
       // One channel measured twice would fit one motor's response to two inputs (wheel.K ~ 0).
       for (const char* key : {"input", "output"}) {
         const std::vector<std::string>& names = std::string(key) == "input" ? x.input : x.output;
+        std::map<std::string, std::size_t> first;  // name -> its first position
         for (std::size_t a = 0; a < names.size(); ++a) {
-          for (std::size_t b = 0; b < a; ++b) {
-            if (names[a] == names[b]) {
-              Fail(path, e[key], prefix + "." + key,
-                   "'" + names[a] + "' given twice (positions " + std::to_string(b) + " and " + std::to_string(a) +
-                       "), expected one channel per motor");
-            }
+          const auto [at, fresh] = first.emplace(names[a], a);
+          if (!fresh) {
+            Fail(path, e[key], prefix + "." + key,
+                 "'" + names[a] + "' given twice (positions " + std::to_string(at->second) + " and " +
+                     std::to_string(a) + "), expected one channel per motor");
           }
         }
       }

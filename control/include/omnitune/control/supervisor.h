@@ -167,7 +167,7 @@ class Supervisor {
 
  private:
   SupervisorOutput Zero(RunState state) noexcept;
-  void Hold(double now) noexcept;
+  void Hold() noexcept;
   void Limit(BodyVelocity* body, bool* limited) const noexcept;
 
   PoseController controller_;
@@ -184,8 +184,7 @@ class Supervisor {
   double last_trajectory_time_ = 0.0;  // of the last running tick
   bool has_odometry_ = false;
   OdometrySample odometry_;
-  std::uint64_t odometry_seq_ = 0, last_tick_seq_ = 0;
-  bool has_tick_seq_ = false;
+  std::uint64_t last_tick_odometry_ = 0;  // counters_.odometry at the last running tick
   bool has_last_run_ = false;
   double last_run_ = 0.0;      // ShouldTickAt
   bool has_grid_ = false;
