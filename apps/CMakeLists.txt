@@ -1,14 +1,13 @@
-# Thin command-line front end: parse arguments, read files, call the libraries, print.
+# The command line: binds the options of every subcommand and calls the workflow.
 file(GLOB OMNITUNE_APP_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cc")
-add_library(omnitune_app STATIC common.cc report.cc score_json.cc ${OMNITUNE_APP_SOURCES})
+add_library(omnitune_app STATIC common.cc options.cc ${OMNITUNE_APP_SOURCES})
 target_include_directories(omnitune_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(omnitune_app PUBLIC OMNITUNE_VERSION="${PROJECT_VERSION}")
 target_link_libraries(omnitune_app PUBLIC
-  omnitune::control omnitune::common omnitune::ident omnitune::tuning omnitune::evaluation omnitune::plant
-  CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json yaml-cpp)
+  omnitune::workflow omnitune::control omnitune::common omnitune::ident omnitune::tuning omnitune::evaluation
+  omnitune::plant CLI11::CLI11 fmt::fmt)
 omnitune_set_warnings(omnitune_app)
-# The front end parses, prints and builds documents; the work is in the libraries. -O2 instead of
-# the Release -O3 shortens the first build; docs/building.md has both measurements.
+# The front end only parses options; -O2 instead of the Release -O3 shortens the first build.
 target_compile_options(omnitune_app PRIVATE $<$<CONFIG:Release>:-O2>)
 omnitune_unity_build(omnitune_app)
 # The modules loaded on demand are built with anything that links the front end.

@@ -1,40 +1,13 @@
 // omnitune export --controller controller.yaml --format ros2|ros1|header|json [-o FILE] [--force]
 #include <iostream>
+#include <memory>
 
 #include "common.h"
-#include "steps.h"
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/tuning/export.h"
+#include "omnitune/workflow/steps.h"
 
 namespace omnitune::app {
-
-ExportStepResult RunExportStep(const tuning::ControllerConfig& c, const ExportStepOptions& o, const GlobalOptions&) {
-  const tuning::ExportCheck check = tuning::CheckForExport(c);
-  for (const auto& w : check.warnings) Warn(w);
-  if (!check.accepted) {
-    for (const auto& f : check.failures) Warn(f);
-    if (!o.force) {
-      Warn("export: the margins recomputed from " + o.source + " fail their acceptance; nothing written " +
-           "(re-run tune, or --force to export anyway)");
-      return {};
-    }
-    Warn("export: --force: exporting although the margins fail");
-  }
-  control::WriteOptions w;
-  w.tool_version = OMNITUNE_VERSION;
-  w.source = o.source;
-  w.notes = check.notes;
-  w.ros2_node = o.node;
-  // ROS 1 has no `/**`: a namespace defaults to the node name unless that is a ROS 2 wildcard.
-  w.ros1_namespace = o.ros1_namespace ? *o.ros1_namespace : (o.node.find('*') == std::string::npos ? o.node : "");
-  w.header_prefix = o.prefix;
-  ExportStepResult out;
-  out.written = true;
-  const tuning::ExportFormat* format = tuning::FindExportFormat(o.format);
-  if (!format) throw std::invalid_argument("--format: found '" + o.format + "', expected " + tuning::ExportFormatChoices());
-  out.text = format->write(c, w);
-  return out;
-}
 
 void RegisterExport(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand("export", "Write the robot runtime's configuration from a controller configuration");

@@ -1,42 +1,13 @@
 // omnitune score DATASET.yaml: the tracking metrics of recorded trajectory runs, the e_h(M)
 // curves per trajectory and speed, and the closed-loop identification of the body velocity.
-#include <fmt/format.h>
-
-#include <filesystem>
-#include <iostream>
+#include <memory>
+#include <optional>
 
 #include "common.h"
-#include "omnitune/common/statistics.h"
 #include "omnitune/tuning/inputs.h"
-#include "omnitune/evaluation/score.h"
-#include "score_json.h"
-#include "steps.h"
+#include "omnitune/workflow/steps.h"
 
 namespace omnitune::app {
-
-ScoreStepResult RunScoreStep(const std::string& dataset, const tuning::ModelsInput* models, bool drop_first_row,
-                             const std::string& plots, const GlobalOptions& g) {
-  ScoreStepResult out;
-  out.runs = LoadRecordedRuns(dataset, g, drop_first_row ? 1 : 0);
-  const auto& runs = out.runs;
-  for (const auto& r : runs) out.scored.push_back(evaluation::ScoreRun(r));
-  const auto& scored = out.scored;
-  out.document = ScoreJson(dataset, runs, scored, models);
-  if (!plots.empty()) {
-    std::vector<evaluation::RunTrace> traces;
-    std::vector<evaluation::CurveSample> samples;
-    for (std::size_t i = 0; i < runs.size(); ++i) {
-      traces.push_back(evaluation::TraceOf(runs[i]));
-      samples.push_back({runs[i].trajectory, runs[i].speed, runs[i].window, scored[i].metrics.e_h,
-                         scored[i].metrics.e_h_paper});
-    }
-    out.figures = evaluation::WriteRunFigures(plots, "recorded", traces);
-    const std::string curves = (std::filesystem::path(plots) / "score_e_h.png").string();
-    out.figures.push_back(evaluation::WriteCurveFigure(curves, evaluation::BuildCurves(samples), "recorded runs"));
-    RecordFigures(g, out.figures, plots);
-  }
-  return out;
-}
 
 void RegisterScore(CLI::App& app, Registry& reg) {
   auto* sub = app.add_subcommand(
@@ -67,8 +38,7 @@ void RegisterScore(CLI::App& app, Registry& reg) {
     }
     const ScoreStepResult r = RunScoreStep(o->dataset, models ? &*models : nullptr, o->drop_first_row, o->plots,
                                            reg.global);
-    const nlohmann::json& doc = r.document;
-    EmitDocument(reg.global, doc, o->output, [&]() { PrintScoreTables(doc); });
+    FinishScore(r, o->output, reg.global);
     return kExitOk;
   });
 }

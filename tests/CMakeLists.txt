@@ -60,6 +60,7 @@ omnitune_module_tests(ident omnitune::ident yaml-cpp nlohmann_json::nlohmann_jso
 omnitune_module_tests(tuning omnitune::tuning omnitune::evaluation omnitune::ident yaml-cpp nlohmann_json::nlohmann_json)
 omnitune_module_tests(plant omnitune::plant omnitune::ident yaml-cpp)
 omnitune_module_tests(apps omnitune_app nlohmann_json::nlohmann_json yaml-cpp)
+omnitune_module_tests(workflow omnitune::workflow nlohmann_json::nlohmann_json)
 
 # An outside project that finds the installed package and links omnitune::control alone.
 add_test(NAME consumer_find_package

@@ -23,6 +23,7 @@
 #include <unordered_map>
 
 #include "bag_manifest.h"
+#include "omnitune/ident/log_reader.h"
 
 namespace omnitune::ident {
 
@@ -835,7 +836,7 @@ CsvOptions CsvFor(const ExperimentSpec& x, const LoadOptions& options) {
 }  // namespace
 
 TimeSeries LoadExperiment(const Dataset& dataset, const ExperimentSpec& x, const LoadOptions& options) {
-  CsvTable table = IsBagFile(x.path) ? ReadBag(x.path, x.read.bag) : ReadCsv(x.path, CsvFor(x, options));
+  CsvTable table = LogReaderFor(x.path).read(x.path, x.read, CsvFor(x, options));
   common::NoteInputFile(x.path);
   return BuildSeries(dataset, x, table, options);
 }
@@ -865,10 +866,9 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
   std::vector<double> time_values;
   const std::vector<double>* time_source = &time_values;
   const auto time_col = columns.Find(x.read.time);
-  if (time_col && IsBagFile(x.path) && rows > 0) {
-    // A bag's times are stamps (seconds since 1970): shifted to start at zero, as a time
-    // expression is, so that step times read as in the CSV of the same run (32.39 s, not
-    // 1682445858.06 s).
+  if (time_col && LogReaderFor(x.path).absolute_stamps && rows > 0) {
+    // Stamps (seconds since 1970, as a bag's): shifted to start at zero, as a time expression
+    // is, so that step times read as in the CSV of the same run (32.39 s, not 1682445858.06 s).
     time_values = table.columns[*time_col];
     const double t0 = time_values.front();
     for (double& v : time_values) v -= t0;

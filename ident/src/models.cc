@@ -1,5 +1,6 @@
 #include "omnitune/ident/models.h"
 #include "omnitune/common/parallel.h"
+#include "omnitune/common/statistics.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -54,7 +55,7 @@ ParameterStatistics Stats(const std::vector<const SegmentReport*>& segs) {
   return {Summarise(K), Summarise(tau), Summarise(L)};
 }
 
-constexpr double kZ95 = 1.959963984540054;
+using common::kZ95;
 
 // Mean of the per-motion means (the paper's Table 1 rule) over the motions present; the pooled
 // mean when no segment has a motion.

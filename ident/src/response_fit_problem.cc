@@ -22,7 +22,7 @@ using common::SummaryStatistics;
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kZ95 = 1.959963984540054;
+using common::kZ95;
 
 // Residuals y_k - K x_k of the simulated model; parameters p = {K, tau, L}. With a scale > 0
 // each residual carries its own Cauchy loss, 0.5 r^2 = log(1 + (e / scale)^2) (a Ceres loss

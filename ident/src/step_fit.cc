@@ -51,7 +51,7 @@ using internal::SolveProblem;
 using internal::StepCost;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kZ95 = 1.959963984540054;  // two-sided 95 % normal quantile
+using common::kZ95;
 // RMS of a standard normal truncated at +/- 3.5 (the default band): sigma = RMS / this.
 constexpr double kTruncatedRms = 0.9935;
 // RMS of a standard normal truncated at +/- 3.

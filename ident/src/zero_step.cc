@@ -16,7 +16,7 @@ using common::SummaryStatistics;
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kZ95 = 1.959963984540054;
+using common::kZ95;
 
 DeadZoneSummary Summary(const std::vector<const ZeroStepDeadZone*>& steps, std::size_t min_steps) {
   DeadZoneSummary d;

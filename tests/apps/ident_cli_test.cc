@@ -181,7 +181,7 @@ TEST(IdentCli, BadInputFailsCleanlyWithExitTwo) {
   EXPECT_EQ(ReadFile(tmp / "m.json"), "old");
 }
 
-// The logs are read in parallel (apps/common.cc LoadDataset), but what the user sees is that of
+// The logs are read in parallel (workflow::LoadDataset), but what the user sees is that of
 // reading them in order: with two bad logs of four, a note for each log before the first bad
 // one, then the first bad one's error (never the later one's), exit 2, the old file kept.
 TEST(IdentCli, ParallelReadingReportsAsInOrder) {

@@ -6,6 +6,9 @@
 
 namespace omnitune::common {
 
+/// The two-sided 95 % quantile of the standard normal distribution.
+inline constexpr double kZ95 = 1.959963984540054;
+
 struct SummaryStatistics {
   std::size_t n = 0;
   double mean = 0.0;

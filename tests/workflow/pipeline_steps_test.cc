@@ -1,4 +1,4 @@
-// The pipeline composed of the library's steps (apps/steps.h): the step functions give what the
+// The pipeline composed of the library's steps (workflow/steps.h): the step functions give what the
 // subcommands write, a step that fails inside the pipeline gives its own message and exit code
 // and leaves no folder behind, and the documents name the output folder, never the temporary one.
 #include <gmock/gmock.h>
@@ -8,10 +8,10 @@
 #include <stdexcept>
 #include <string>
 
-#include "steps.h"
+#include "omnitune/workflow/steps.h"
 #include "testing/test_util.h"
 
-namespace omnitune::app {
+namespace omnitune::workflow {
 namespace {
 
 namespace fs = std::filesystem;
@@ -122,4 +122,4 @@ TEST(PipelineSteps, ARejectedValidationGivesExitOneWithTheReport) {
 }
 
 }  // namespace
-}  // namespace omnitune::app
+}  // namespace omnitune::workflow

@@ -1,25 +1,22 @@
-// validate --samples: Monte-Carlo validation over the identified spread; shards, Slurm, merge.
+// validate --samples: Monte-Carlo validation over the identified spread, its document, and its
+// kind of sharded job (the shard document and how merge checks it).
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <filesystem>
 #include <iostream>
 #include <map>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include "montecarlo.h"
+#include "json_io.h"
+#include "sharded_job.h"
+#include "omnitune/workflow/montecarlo.h"
 #include "omnitune/tuning/inputs.h"
 #include "omnitune/common/input_check.h"
 #include "omnitune/evaluation/monte_carlo.h"
 #include "omnitune/evaluation/parallel.h"
 #include "omnitune/trajectory/reference.h"
 
-namespace omnitune::app {
-
-namespace fs = std::filesystem;
+namespace omnitune::workflow {
 
 namespace {
 
@@ -47,21 +44,6 @@ nlohmann::json SpreadJson(const evaluation::PlantSpread& s) {
           {"latency", s.latency}};
 }
 
-std::string Shell(const std::string& arg) {
-  if (!arg.empty() && arg.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-./=,:+@%") ==
-                          std::string::npos) {
-    return arg;
-  }
-  std::string out = "'";
-  for (char c : arg) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-std::string JoinShell(const std::vector<std::string>& args) {
-  std::string out;
-  for (const auto& a : args) out += (out.empty() ? "" : " ") + Shell(a);
-  return out;
-}
 
 std::string ShortNumber(double v) { return fmt::format("{}", v); }
 
@@ -83,7 +65,7 @@ std::string ReplayCommand(const nlohmann::json& h, std::size_t index) {
                      "--loop-spread", ShortNumber(h["spread"]["latency"].get<double>()), "--samples",
                      std::to_string(h["samples"].get<std::size_t>()), "--seed",
                      std::to_string(h["seed"].get<std::uint64_t>()), "--replay", std::to_string(index)});
-  return JoinShell(a);
+  return ShellLine(a);
 }
 
 nlohmann::json SampleJson(const evaluation::MonteCarloSample& s, bool passed, const plant::RobotDescription& drawn) {
@@ -149,6 +131,8 @@ void ApplyHorizon(std::vector<evaluation::ValidationCase>& cases, double horizon
     c.reference = poses;
   }
 }
+
+namespace {
 
 nlohmann::json MonteCarloDocument(const nlohmann::json& header, const nlohmann::json& runs, std::size_t keep_worst) {
   nlohmann::json doc = header;
@@ -223,216 +207,10 @@ nlohmann::json MonteCarloDocument(const nlohmann::json& header, const nlohmann::
   return doc;
 }
 
-void AddShardOptions(CLI::App* sub, ShardOptions& o) {
-  sub->add_option("--shard", o.shard, "Run shard i of n (i/n, 0-based) and write a shard document for 'omnitune merge'");
-  sub->add_option("--slurm", o.slurm,
-                  "Write a Slurm job array (one task per shard) and a dependent merge job into this folder");
-  sub->add_option("--shards", o.shards, "Number of shards (array tasks) with --slurm or --local-shards");
-  sub->add_flag("--submit", o.submit, "With --slurm: submit the jobs with sbatch (otherwise print the commands)");
-  sub->add_flag("--local-shards", o.local,
-                "With --slurm: run the shards on this machine (every core), one after the other, then merge");
-  sub->add_option("--slurm-cpus", o.slurm_cpus, "With --slurm: CPUs per array task (the shard's -j)")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 1024));
-  sub->add_option("--sbatch-option", o.sbatch_options,
-                  "With --slurm: an extra '#SBATCH --OPTION' line, e.g. partition=short or time=00:10:00 (repeatable)");
-  sub->add_option("--slurm-prologue", o.prologue,
-                  "With --slurm: a shell line run before each job's command, e.g. 'module load bullet' (repeatable)");
-}
-
-void ParseShard(const std::string& text, std::size_t* index, std::size_t* count) {
-  const auto slash = text.find('/');
-  std::size_t i = 0, n = 0;
-  bool ok = slash != std::string::npos && slash > 0 && slash + 1 < text.size();
-  if (ok) {
-    try {
-      std::size_t a = 0, b = 0;
-      const std::string left = text.substr(0, slash), right = text.substr(slash + 1);
-      ok = left.find_first_not_of("0123456789") == std::string::npos &&
-           right.find_first_not_of("0123456789") == std::string::npos;
-      if (ok) {
-        i = std::stoul(left, &a);
-        n = std::stoul(right, &b);
-      }
-    } catch (const std::exception&) {
-      ok = false;
-    }
-  }
-  if (!ok || n == 0 || i >= n) {
-    throw std::invalid_argument("--shard: '" + common::Excerpt(text) + "', expected i/n with 0 <= i < n");
-  }
-  *index = i;
-  *count = n;
-}
-
-std::vector<std::string> JobCommand(const std::vector<std::string>& argv) {
-  static const std::vector<std::string> kWithValue = {"--shard",  "--slurm", "--shards", "--slurm-cpus",
-                                                      "--sbatch-option", "--slurm-prologue", "-o", "--output",
-                                                      "-j",       "--jobs"};
-  static const std::vector<std::string> kFlags = {"--submit", "--local-shards", "--json"};
-  std::vector<std::string> out;
-  for (std::size_t i = 1; i < argv.size(); ++i) {
-    const std::string& a = argv[i];
-    if (std::find(kFlags.begin(), kFlags.end(), a) != kFlags.end()) continue;
-    if (std::find(kWithValue.begin(), kWithValue.end(), a) != kWithValue.end()) {
-      ++i;
-      continue;
-    }
-    bool joined = false;
-    for (const auto& w : kWithValue) {
-      if (w.size() > 2 && a.rfind(w + "=", 0) == 0) joined = true;
-    }
-    if (a.size() > 2 && (a.rfind("-o", 0) == 0 || a.rfind("-j", 0) == 0) && a[1] != '-') joined = true;
-    if (!joined) out.push_back(a);
-  }
-  return out;
-}
-
-namespace {
-
-std::string SelfExe() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string("omnitune") : p.string();
-}
-
-// Runs a shell command, returns its exit status and its stdout.
-int RunCapture(const std::string& command, std::string* out) {
-  FILE* p = ::popen(command.c_str(), "r");
-  if (p == nullptr) return -1;
-  char buf[512];
-  while (std::fgets(buf, sizeof buf, p) != nullptr) *out += buf;
-  const int status = ::pclose(p);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
 }  // namespace
 
-int WriteSlurmJob(const GlobalOptions& g, const ShardOptions& o, std::size_t shards,
-                  const std::vector<std::string>& command, const std::string& output) {
-  if (output.empty()) throw std::invalid_argument("--slurm: needs -o (the merged document's path)");
-  RefuseWritingOverAnInput(output);  // the merge job would replace an input of this run
-  if (shards == 0) throw std::invalid_argument("--slurm: needs --shards N (N >= 1 array tasks)");
-  const std::string dir = fs::absolute(o.slurm).lexically_normal().string();
-  const std::string cwd = fs::current_path().string();
-  const std::string exe = SelfExe();
-  const std::string out_abs = fs::absolute(output).lexically_normal().string();
-  // A job script is lines of shell: a path with a line break would end a comment or a command
-  // there and run the rest.
-  for (const auto& [what, path] : {std::pair<const char*, const std::string&>{"--slurm", dir}, {"the working folder", cwd},
-                                   {"-o", out_abs}, {"the omnitune executable", exe}}) {
-    if (path.find_first_of("\n\r") != std::string::npos) {
-      throw std::invalid_argument(std::string(what) + ": '" + common::Excerpt(path, 200) +
-                                  "' holds a line break, which a job script cannot carry; expected a path without one");
-    }
-  }
-  std::error_code ec;
-  fs::create_directories(o.slurm, ec);
-  if (ec || !fs::is_directory(o.slurm)) throw std::invalid_argument("--slurm: cannot create folder '" + o.slurm + "'");
-  std::string extra;
-  for (const auto& opt : o.sbatch_options) {
-    if (opt.empty() || opt.find('\n') != std::string::npos) {
-      throw std::invalid_argument("--sbatch-option: '" + common::Excerpt(opt) + "', expected one line");
-    }
-    extra += "#SBATCH --" + (opt.rfind("--", 0) == 0 ? opt.substr(2) : opt) + "\n";
-  }
-  std::string prologue;
-  for (const auto& line : o.prologue) {
-    if (line.find('\n') != std::string::npos) {
-      throw std::invalid_argument("--slurm-prologue: '" + common::Excerpt(line) + "', expected one line");
-    }
-    prologue += line + "\n";
-  }
-  std::vector<std::string> task = {exe};
-  task.insert(task.end(), command.begin(), command.end());
-  const std::string array = fmt::format(
-      "#!/bin/sh\n"
-      "# omnitune: {} shards of one job; each array task runs one shard.\n"
-      "#SBATCH --job-name=omnitune-shards\n"
-      "#SBATCH --array=0-{}\n"
-      "#SBATCH --cpus-per-task={}\n"
-      "#SBATCH --chdir={}\n"
-      "#SBATCH --output={}/task_%a.log\n"
-      "{}"
-      "set -e\n"
-      "{}"
-      "exec {} --shard \"$SLURM_ARRAY_TASK_ID/{}\" -j \"${{SLURM_CPUS_PER_TASK:-{}}}\" -o {}/shard_$SLURM_ARRAY_TASK_ID.json\n",
-      shards, shards - 1, o.slurm_cpus, Shell(cwd), Shell(dir), extra, prologue, JoinShell(task), shards, o.slurm_cpus,
-      Shell(dir));
-  std::vector<std::string> merge_cmd = {exe, "merge", "-o", out_abs};
-  std::string merge_line = JoinShell(merge_cmd);
-  merge_line += fmt::format(" {}/shard_*.json", Shell(dir));
-  const std::string merge = fmt::format(
-      "#!/bin/sh\n"
-      "# omnitune: merges the {} shards into {}.\n"
-      "#SBATCH --job-name=omnitune-merge\n"
-      "#SBATCH --cpus-per-task=1\n"
-      "#SBATCH --chdir={}\n"
-      "#SBATCH --output={}/merge.log\n"
-      "{}"
-      "set -e\n"
-      "{}"
-      "exec {}\n",
-      shards, out_abs, Shell(cwd), Shell(dir), extra, prologue, merge_line);
-  const std::string array_path = (fs::path(dir) / "array.sbatch").string();
-  const std::string merge_path = (fs::path(dir) / "merge.sbatch").string();
-  WriteFileAtomic(array_path, array);
-  WriteFileAtomic(merge_path, merge);
-  Note(g, fmt::format("wrote {} and {}", array_path, merge_path));
-  if (!o.submit) {
-    std::cout << fmt::format("# submit with:\njob=$(sbatch --parsable {})\nsbatch --dependency=afterok:$job {}\n",
-                             Shell(array_path), Shell(merge_path));
-    return kExitOk;
-  }
-  // sbatch --parsable prints "<job id>[;<cluster>]"; anything else is refused before it could reach
-  // the next command line, and sbatch's own reason (stderr too) is in the message.
-  const auto submit = [&](const std::string& args, const std::string& script) {
-    std::string printed;
-    const int status = RunCapture("sbatch --parsable " + args + Shell(script) + " 2>&1", &printed);
-    const std::string reason = common::Excerpt(printed.substr(0, printed.find_last_not_of(" \n") + 1), 400);
-    if (status != 0) {
-      throw std::invalid_argument("--submit: sbatch " + (status == 127 ? std::string("not found") : "refused " + script) +
-                                  " (exit " + std::to_string(status) + "): " + reason);
-    }
-    const std::string id = printed.substr(0, printed.find_first_of(";\n"));
-    if (id.empty() || id.size() > 20 || id.find_first_not_of("0123456789") != std::string::npos) {
-      throw std::invalid_argument("--submit: sbatch printed '" + reason + "' for " + script +
-                                  ", expected a job id (digits); nothing more submitted");
-    }
-    return id;
-  };
-  const std::string id = submit("", array_path);
-  const std::string merge_id = submit("--dependency=afterok:" + id + " ", merge_path);
-  std::cout << fmt::format("submitted array job {} ({} tasks) and merge job {} (after it) -> {}\n", id, shards,
-                           merge_id, out_abs);
-  return kExitOk;
-}
 
-void AddMonteCarloOptions(CLI::App* sub, MonteCarloFlags& o) {
-  sub->add_option("--samples", o.samples,
-                  "Monte-Carlo: run N plants drawn from the identified spread (needs --models); sample i plays case "
-                  "i mod (trajectories x speeds)");
-  sub->add_option("--models", o.models, "With --samples: ident's models.json (K, tau, L spread)");
-  sub->add_option("--deadzone", o.deadzone, "With --samples: deadzone.json (dead-zone spread)");
-  sub->add_option("--floor-friction-spread", o.floor_friction_spread,
-                  "With --samples: relative std of the floor friction (log-normal)")
-      ->capture_default_str();
-  sub->add_option("--loop-spread", o.loop_spread,
-                  "With --samples: relative std of each loop latency and of the reference lag (log-normal)")
-      ->capture_default_str();
-  sub->add_option("--horizon", o.horizon, "Play only the first S seconds of each trajectory [s] (0: all)")
-      ->capture_default_str();
-  sub->add_option("--min-pass-share", o.min_pass_share,
-                  "With --samples: acceptance, the smallest share of runs that pass, in [0, 1]")
-      ->capture_default_str();
-  sub->add_option("--keep-worst", o.keep_worst, "With --samples: worst runs kept for replay")->capture_default_str();
-  sub->add_option("--replay", o.replay, "With --samples: run sample I alone (a worst run's replay)");
-  sub->add_option("--write-robot", o.write_robot, "With --replay: write the drawn robot description (YAML)");
-  AddShardOptions(sub, o.shard);
-}
-
-int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCarloJob job) {
-  const GlobalOptions& g = reg.global;
+int RunMonteCarloValidate(const GlobalOptions& g, const MonteCarloFlags& f, MonteCarloJob job) {
   if (f.models.empty()) throw std::invalid_argument("--samples: needs --models models.json (the identified spread)");
   if (!f.shard.slurm.empty() && (!f.shard.shard.empty() || f.replay >= 0)) {
     throw std::invalid_argument(std::string("--slurm: not with ") + (f.replay >= 0 ? "--replay" : "--shard") +
@@ -511,7 +289,7 @@ int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCa
                           s.draw.seed));
     }
     nlohmann::json doc = {{"format", "omnitune-montecarlo-replay/1"}, {"header", header}, {"run", rec}};
-    EmitDocument(g, doc, job.output, [&]() {
+    EmitDocument(g, DocumentText(doc), job.output, [&]() {
       const auto& m = s.result.metrics;
       const auto& c = header["cases"][s.case_index];
       std::cout << fmt::format("sample {} (seed {}): {} at {} m/s, M = {}: {}\n", i, s.draw.seed,
@@ -548,57 +326,31 @@ int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCa
     }
     return runs;
   };
-  const auto shard_doc = [&](std::size_t i, std::size_t n, evaluation::SampleRange range, const nlohmann::json& runs) {
-    return nlohmann::json{{"format", kShardFormat},
-                          {"header", header},
-                          {"keep_worst", f.keep_worst},
-                          {"shard", {{"index", i}, {"count", n}, {"first", range.first}, {"last", range.last}}},
-                          {"runs", runs}};
-  };
-
-  const ShardOptions& so = f.shard;
-  if (!so.shard.empty()) {
-    std::size_t i = 0, n = 0;
-    ParseShard(so.shard, &i, &n);
-    const evaluation::SampleRange range = evaluation::ShardRange(f.samples, i, n);
-    if (job.output.empty()) throw std::invalid_argument("--shard: needs -o (the shard document)");
-    Note(g, fmt::format("validate: shard {}/{}: samples {} to {} on {} worker(s)", i, n, range.first, range.last - 1,
-                        common::WorkerCount(job.jobs, range.last - range.first)));
-    const nlohmann::json doc = shard_doc(i, n, range, run_range(range));
-    WriteFileAtomic(job.output, common::DumpJson(doc) + "\n");
-    Note(g, "wrote " + job.output);
-    return kExitOk;
-  }
-  if (!so.slurm.empty() && !so.local) {
-    (void)evaluation::ShardRange(f.samples, 0, so.shards == 0 ? 1 : so.shards);
-    return WriteSlurmJob(g, so, so.shards, JobCommand(g.argv), job.output);
-  }
-
-  nlohmann::json runs = nlohmann::json::array();
-  if (so.local) {
-    // The shards of the Slurm job, here: each on every core, written, read back and merged.
-    if (so.slurm.empty() || so.shards == 0) throw std::invalid_argument("--local-shards: needs --slurm DIR and --shards N");
-    (void)evaluation::ShardRange(f.samples, 0, so.shards);
-    std::error_code ec;
-    fs::create_directories(so.slurm, ec);
-    if (ec || !fs::is_directory(so.slurm)) throw std::invalid_argument("--slurm: cannot create folder '" + so.slurm + "'");
-    for (std::size_t i = 0; i < so.shards; ++i) {
-      const evaluation::SampleRange range = evaluation::ShardRange(f.samples, i, so.shards);
-      Note(g, fmt::format("validate: shard {}/{} (samples {} to {})", i, so.shards, range.first, range.last - 1));
-      const std::string path = (fs::path(so.slurm) / fmt::format("shard_{}.json", i)).string();
-      WriteFileAtomic(path, common::DumpJson(shard_doc(i, so.shards, range, run_range(range))) + "\n");
-      const nlohmann::json shard = ReadJsonFile(path);
-      for (const auto& r : shard.at("runs")) runs.push_back(r);
+  ShardedJob sharded;
+  sharded.shard_format = kShardFormat;
+  sharded.list = "runs";
+  sharded.header = header;
+  sharded.extra = {{"keep_worst", f.keep_worst}};
+  sharded.count = f.samples;
+  sharded.run = run_range;
+  sharded.on_shard = [&](std::size_t i, std::size_t n, evaluation::SampleRange range, bool local) {
+    if (local) {
+      Note(g, fmt::format("validate: shard {}/{} (samples {} to {})", i, n, range.first, range.last - 1));
+    } else {
+      Note(g, fmt::format("validate: shard {}/{}: samples {} to {} on {} worker(s)", i, n, range.first, range.last - 1,
+                          common::WorkerCount(job.jobs, range.last - range.first)));
     }
-  } else {
+  };
+  sharded.on_whole = [&]() {
     Note(g, fmt::format("validate: {} Monte-Carlo samples over {} cases on {} worker(s)", f.samples, job.cases.size(),
                         common::WorkerCount(job.jobs, f.samples)));
-    // Through the text form, exactly as a shard's runs reach merge.
-    runs = nlohmann::json::parse(common::DumpJson(run_range({0, f.samples})));
-  }
+  };
+  nlohmann::json runs;
+  int code = kExitOk;
+  if (!RunShards(g, f.shard, sharded, job.output, &runs, &code)) return code;
   const nlohmann::json doc = MonteCarloDocument(header, runs, f.keep_worst);
   const double pass_share = doc["summary"]["pass_share"].get<double>();
-  EmitDocument(g, doc, job.output, [&]() {
+  EmitDocument(g, DocumentText(doc), job.output, [&]() {
     const auto& s = doc["summary"];
     std::cout << fmt::format("Monte-Carlo validation: {} samples (seed {}), {} cases, {} plant\n", f.samples, job.seed,
                              job.cases.size(), job.plant);
@@ -649,44 +401,9 @@ int RunMonteCarloValidate(const Registry& reg, const MonteCarloFlags& f, MonteCa
   return kExitOk;
 }
 
+
+
 namespace {
-
-// The shape merge relies on, checked before any value is used: a shard file is input like any
-// other, and a run whose `case` is past the header's cases indexed past the end of a vector.
-class ShardShape {
- public:
-  explicit ShardShape(std::string path) : path_(std::move(path)) {}
-
-  enum class Kind { kString, kNumber, kUnsigned, kBool, kObject, kArray, kAny };
-
-  const nlohmann::json& Need(const nlohmann::json& parent, const std::string& where, const char* key, Kind kind) const {
-    if (!parent.is_object()) Fail(where, "expected an object");
-    const auto it = parent.find(key);
-    const std::string at = where.empty() ? key : where + "." + key;
-    if (it == parent.end()) Fail(at, "missing");
-    const nlohmann::json& v = *it;
-    const bool ok = kind == Kind::kString     ? v.is_string()
-                    : kind == Kind::kNumber   ? v.is_number()
-                    : kind == Kind::kUnsigned ? v.is_number_unsigned()
-                    : kind == Kind::kBool     ? v.is_boolean()
-                    : kind == Kind::kObject   ? v.is_object()
-                    : kind == Kind::kArray    ? v.is_array()
-                                              : true;
-    if (!ok) {
-      static const char* const names[] = {"a string", "a number", "a non-negative integer", "true or false",
-                                          "an object", "a list", "a value"};
-      Fail(at, "found " + common::Describe(v) + ", expected " + names[static_cast<int>(kind)]);
-    }
-    return v;
-  }
-
-  [[noreturn]] void Fail(const std::string& where, const std::string& what) const {
-    throw std::invalid_argument(path_ + ": " + where + ": " + what);
-  }
-
- private:
-  std::string path_;
-};
 
 void CheckMonteCarloHeader(const ShardShape& x, const nlohmann::json& h) {
   using K = ShardShape::Kind;
@@ -759,151 +476,34 @@ void CheckMonteCarloRun(const ShardShape& x, const nlohmann::json& r, std::size_
   }
 }
 
-void CheckFleetHeader(const ShardShape& x, const nlohmann::json& h) {
-  using K = ShardShape::Kind;
-  const auto& options = x.Need(h, "header", "options", K::kObject);
-  for (const char* key : {"z_max", "min_relative", "drift"}) x.Need(options, "header.options", key, K::kNumber);
-  const auto& datasets = x.Need(h, "header", "datasets", K::kArray);
-  for (std::size_t i = 0; i < datasets.size(); ++i) {
-    x.Need(datasets[i], "header.datasets[" + std::to_string(i) + "]", "name", K::kString);
-  }
-  if (h.contains("previous")) x.Need(h, "header", "previous", K::kString);
-}
-
-void CheckFleetRobot(const ShardShape& x, const nlohmann::json& r, std::size_t k) {
-  using K = ShardShape::Kind;
-  const std::string at = "robots[" + std::to_string(k) + "]";
-  if (!r.is_object()) x.Fail(at, "found " + common::Describe(r) + ", expected a robot record (object)");
-  x.Need(r, at, "name", K::kString);
-  x.Need(r, at, "parameters", K::kObject);
-}
-
 }  // namespace
 
-void RegisterMerge(CLI::App& app, Registry& reg) {
-  auto* sub = app.add_subcommand("merge", "Merge the shard documents of a split job (validate --samples, fleet)");
-  struct Opts {
-    std::vector<std::string> shards;
-    std::string output;
+ShardKind MonteCarloShardKind() {
+  ShardKind k;
+  k.shard_format = kShardFormat;
+  k.list = "runs";
+  k.check_header = [](const ShardShape& x, const nlohmann::json& first) {
+    CheckMonteCarloHeader(x, first["header"]);
+    if (first.contains("keep_worst")) (void)x.Need(first, "", "keep_worst", ShardShape::Kind::kUnsigned);
   };
-  auto o = std::make_shared<Opts>();
-  sub->add_option("SHARDS", o->shards, "Shard documents (JSON), in any order")->required();
-  sub->add_option("-o,--output", o->output, "The merged document");
-  reg.Add(sub, [o, &reg]() -> int {
-    struct Shard {
-      std::string path;
-      nlohmann::json doc;
-    };
-    std::vector<Shard> shards;
-    for (const auto& p : o->shards) {
-      RequireFile(p, "SHARDS");
-      shards.push_back({p, ReadJsonFile(p)});
+  k.check_item = [](const ShardShape& x, const nlohmann::json& r, std::size_t index, const nlohmann::json& first) {
+    CheckMonteCarloRun(x, r, index, first["header"]["cases"].size(), first["header"]["acceptance"]);
+  };
+  k.document = [](const nlohmann::json& first, const nlohmann::json& items, const std::vector<std::string>& origin) {
+    const auto& h = first["header"];
+    if (!h.contains("samples") || items.size() != h["samples"].get<std::size_t>()) {
+      throw std::invalid_argument(fmt::format("SHARDS: {} runs in all, expected {} samples", items.size(),
+                                              h.value("samples", nlohmann::json()).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
     }
-    const auto& first = shards.front();
-    const std::string format = first.doc.is_object() ? first.doc.value("format", "") : "";
-    if (format != kShardFormat && format != "omnitune-fleet-shard/1") {
-      throw std::invalid_argument(first.path + ": format: '" + common::Excerpt(format) +
-                                  "', expected omnitune-montecarlo-shard/1 or omnitune-fleet-shard/1");
-    }
-    const char* list = format == kShardFormat ? "runs" : "robots";
-    std::size_t count = 0;
-    // By index: a map, not a vector of `count` slots, since the count is the file's word (a count of
-    // 2^64 - 1 asked for a vector that size).
-    std::map<std::size_t, const Shard*> by_index;
-    for (const auto& s : shards) {
-      const auto& d = s.doc;
-      if (!d.is_object() || d.value("format", "") != format) {
-        throw std::invalid_argument(s.path + ": format: expected " + format + " like " + first.path);
-      }
-      for (const char* key : {"header", "shard", list}) {
-        if (!d.contains(key)) throw std::invalid_argument(s.path + ": key '" + key + "' missing");
-      }
-      if (d["header"] != first.doc["header"] || d.value("keep_worst", nlohmann::json()) != first.doc.value("keep_worst", nlohmann::json())) {
-        throw std::invalid_argument(s.path + ": header: differs from " + first.path + "'s (shards of another job?)");
-      }
-      const auto& sh = d["shard"];
-      if (!sh.contains("index") || !sh["index"].is_number_unsigned() || !sh.contains("count") ||
-          !sh["count"].is_number_unsigned()) {
-        throw std::invalid_argument(s.path + ": shard: expected index and count (non-negative integers)");
-      }
-      const auto n = sh["count"].get<std::size_t>(), i = sh["index"].get<std::size_t>();
-      if (count == 0) count = n;
-      if (n != count || i >= n) {
-        throw std::invalid_argument(fmt::format("{}: shard: {}/{}, expected i/{} with i < {}", s.path, i, n, count, count));
-      }
-      if (const auto at = by_index.find(i); at != by_index.end()) {
-        throw std::invalid_argument(fmt::format("{}: shard {}/{} also in {}", s.path, i, n, at->second->path));
-      }
-      by_index[i] = &s;
-    }
-    // The first index without a shard: a gap among the given ones, or the one after them.
-    std::size_t expected = 0;
-    for (const auto& [i, s] : by_index) {
-      if (i != expected) break;
-      ++expected;
-    }
-    if (expected < count) throw std::invalid_argument(fmt::format("SHARDS: shard {}/{} missing", expected, count));
-    const bool montecarlo = format == kShardFormat;
-    if (montecarlo) {
-      CheckMonteCarloHeader(ShardShape(first.path), first.doc["header"]);
-      if (first.doc.contains("keep_worst")) {
-        (void)ShardShape(first.path).Need(first.doc, "", "keep_worst", ShardShape::Kind::kUnsigned);
-      }
-    } else {
-      CheckFleetHeader(ShardShape(first.path), first.doc["header"]);
-    }
-    const std::size_t n_cases = montecarlo ? first.doc["header"]["cases"].size() : 0;
-    nlohmann::json items = nlohmann::json::array();
-    std::vector<std::string> origin;  // per item: "<shard file>: <list>[k]", for messages
-    for (const auto& [index, s] : by_index) {
-      const ShardShape x(s->path);
-      if (!s->doc[list].is_array()) x.Fail(list, "found " + common::Describe(s->doc[list]) + ", expected a list");
-      std::size_t k = 0;
-      for (const auto& r : s->doc[list]) {
-        if (montecarlo) {
-          CheckMonteCarloRun(x, r, k++, n_cases, first.doc["header"]["acceptance"]);
-        } else {
-          CheckFleetRobot(x, r, k++);
-        }
-        items.push_back(r);
-        origin.push_back(fmt::format("{}: {}[{}]", s->path, list, k - 1));
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      if (items[i].value("sample", nlohmann::json()) != nlohmann::json(i)) {
+        throw std::invalid_argument(fmt::format("{}: run {} of the merge is sample {}, expected {}", origin[i], i,
+                                                items[i].value("sample", nlohmann::json()).dump(), i));
       }
     }
-    nlohmann::json doc;
-    if (format == kShardFormat) {
-      const auto& h = first.doc["header"];
-      if (!h.contains("samples") || items.size() != h["samples"].get<std::size_t>()) {
-        throw std::invalid_argument(fmt::format("SHARDS: {} runs in all, expected {} samples", items.size(),
-                                                h.value("samples", nlohmann::json()).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
-      }
-      for (std::size_t i = 0; i < items.size(); ++i) {
-        if (items[i].value("sample", nlohmann::json()) != nlohmann::json(i)) {
-          throw std::invalid_argument(fmt::format("{}: run {} of the merge is sample {}, expected {}", origin[i], i,
-                                                  items[i].value("sample", nlohmann::json()).dump(), i));
-        }
-      }
-      doc = MonteCarloDocument(h, items, first.doc.value("keep_worst", std::size_t{5}));
-    } else {
-      const auto& h = first.doc["header"];
-      const auto& datasets = h.value("datasets", nlohmann::json::array());
-      if (items.size() != datasets.size()) {
-        throw std::invalid_argument(fmt::format("SHARDS: {} robots in all, expected {}", items.size(), datasets.size()));
-      }
-      for (std::size_t i = 0; i < items.size(); ++i) {
-        if (items[i].value("name", nlohmann::json()) != datasets[i].value("name", nlohmann::json())) {
-          throw std::invalid_argument(fmt::format("{}: robot {} of the merge is {}, expected {}", origin[i], i,
-                                                  items[i].value("name", nlohmann::json()).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
-                                                  datasets[i].value("name", nlohmann::json()).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
-        }
-      }
-      doc = FleetDocument(h, items);
-    }
-    EmitDocument(reg.global, doc, o->output, [&]() {
-      std::cout << fmt::format("merged {} shards ({} {}) into {}\n", count, items.size(), list,
-                               o->output.empty() ? "(no -o given)" : o->output);
-    });
-    return kExitOk;
-  });
+    return MonteCarloDocument(h, items, first.value("keep_worst", std::size_t{5}));
+  };
+  return k;
 }
 
-}  // namespace omnitune::app
+}  // namespace omnitune::workflow

@@ -6,11 +6,11 @@
 #include <string>
 #include <vector>
 
-#include "common.h"
+#include "omnitune/workflow/context.h"
 #include "omnitune/tuning/inputs.h"
 #include "omnitune/evaluation/score.h"
 
-namespace omnitune::app {
+namespace omnitune::workflow {
 
 /// Loads a manifest and extracts its trajectory runs (std::invalid_argument if it has none).
 [[nodiscard]] std::vector<evaluation::RecordedRun> LoadRecordedRuns(const std::string& manifest, const GlobalOptions& g,
@@ -28,7 +28,7 @@ namespace omnitune::app {
                                        const std::vector<evaluation::ScoredRun>& scored,
                                        const tuning::ModelsInput* models);
 
-/// Human-readable tables of a score document on stdout.
-void PrintScoreTables(const nlohmann::json& doc);
+/// The human-readable tables of a score document.
+[[nodiscard]] std::string ScoreTables(const nlohmann::json& doc);
 
-}  // namespace omnitune::app
+}  // namespace omnitune::workflow

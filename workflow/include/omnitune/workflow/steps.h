@@ -1,21 +1,18 @@
 #pragma once
-// The steps of the chain as functions: options in, typed results out. Each CLI subcommand
-// (cmd_*.cc) parses its arguments into the options, calls its step, then prints and writes
-// files through the Print/Finish functions below; `pipeline` calls the same functions and
-// passes each step's result to the next (docs/architecture.md).
+// The steps of the chain as functions: options in, typed results out. Each subcommand of the
+// command line binds its arguments to the options, calls its step, then prints and writes files
+// through the Print/Finish functions below; the pipeline (pipeline.h) calls the same functions
+// and passes each step's result to the next.
 //
 // A step throws std::invalid_argument on bad input (the caller maps it to exit code 2) and
 // returns what it computed; the Finish functions decide the exit code (0 done, 1 rejected)
-// and write the step's documents.
-
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
+// and write the step's documents. Documents are held as their JSON text.
 
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "common.h"
+#include "omnitune/workflow/context.h"
 #include "omnitune/ident/deadzone_json.h"
 #include "omnitune/ident/models.h"
 #include "omnitune/plant/robot.h"
@@ -28,7 +25,7 @@
 #include "omnitune/tuning/tune.h"
 #include "omnitune/evaluation/validation.h"
 
-namespace omnitune::app {
+namespace omnitune::workflow {
 
 // ---- ident ------------------------------------------------------------------------------
 
@@ -97,9 +94,6 @@ struct TuneStepOptions {
   bool wheel_period_given = false;  ///< --wheel-period given (else the models' sample period)
   tuning::TuneOptions opts;
 };
-/// The options of `tune` except --models, --deadzone and -o; the caller sets
-/// wheel_period_given from the returned option after parsing.
-CLI::Option* AddTuneOptions(CLI::App* sub, TuneStepOptions& o);
 
 struct TuneStepResult {
   tuning::TuneResult result;
@@ -125,8 +119,6 @@ struct RunOptions {
   std::uint64_t seed = 1;
   int jobs = 0;
 };
-/// The options of RunOptions except --controller and --robot (`with_files` adds them).
-void AddRunOptions(CLI::App* sub, RunOptions& o, bool with_files = true);
 
 /// A controller, a robot and the cases to run.
 struct Loaded {
@@ -135,6 +127,8 @@ struct Loaded {
   std::vector<evaluation::ValidationCase> cases;
   evaluation::ValidationOptions options;
 };
+/// Reads o.controller and o.robot (the built-in robot when empty) and prepares the cases.
+[[nodiscard]] Loaded LoadRuns(const RunOptions& o);
 /// The cases of `o` for `config` on `robot`.
 [[nodiscard]] Loaded PrepareRuns(const RunOptions& o, tuning::ControllerConfig config, plant::RobotDescription robot);
 
@@ -146,8 +140,6 @@ struct ValidateStepOptions : RunOptions {
   bool compare_paper = false;
   std::string paper_controller;
 };
-/// The options of `validate` without the Monte-Carlo ones and without -o.
-void AddValidateOptions(CLI::App* sub, ValidateStepOptions& o);
 /// What validate checks of its cases before it reads a controller: the trajectory names, the
 /// speeds, the horizon, the windows and each run's simulated time. `pipeline` calls it before its
 /// first step, so that a bad --validate-args stops it before ident runs.
@@ -158,7 +150,7 @@ struct ValidateStepResult {
   std::vector<evaluation::ValidationResult> paper;  ///< with compare_paper: the authors' best per run
   std::vector<std::string> failures;            ///< failed acceptance checks
   double ours_sum = 0.0, paper_sum = 0.0;
-  nlohmann::json document;  ///< omnitune-validation/1
+  std::string document;  ///< omnitune-validation/1
   std::vector<evaluation::FigureFile> figures;
   [[nodiscard]] bool accepted() const { return failures.empty(); }
 };
@@ -172,10 +164,19 @@ struct ValidateStepResult {
 struct SweepStepOptions : RunOptions {
   int m_min = 3, m_max = 22;
 };
+/// The best window of one case of a sweep (a row of the sweep document's `best`).
+struct SweepBest {
+  std::string trajectory;
+  double speed = 0.0;        ///< [m/s]
+  int M = 0;                 ///< [points]
+  double time_window = 0.0;  ///< M x point spacing / speed [s]
+  double e_h = 0.0;
+};
 struct SweepStepResult {
   std::vector<evaluation::ValidationResult> all;   ///< every case at every M
   std::vector<evaluation::ValidationResult> best;  ///< per case, the M of least e_h
-  nlohmann::json document;                     ///< omnitune-sweep/1
+  std::vector<SweepBest> best_windows;             ///< per case, its row of the document
+  std::string document;  ///< omnitune-sweep/1
   std::vector<evaluation::FigureFile> figures;
 };
 [[nodiscard]] SweepStepResult RunSweepStep(const SweepStepOptions& o, const Loaded& l, const GlobalOptions& g);
@@ -187,12 +188,18 @@ struct SweepStepResult {
 struct ScoreStepResult {
   std::vector<evaluation::RecordedRun> runs;
   std::vector<evaluation::ScoredRun> scored;
-  nlohmann::json document;  ///< omnitune-score/1
+  std::vector<evaluation::ScoreCurve> curves;  ///< e_h(M) per trajectory and speed
+  /// Per pose axis with a closed-loop model and step models to compare: the comparison's note.
+  std::vector<std::pair<std::string, std::string>> closed_loop_notes;
+  std::string document;  ///< omnitune-score/1
+  std::string tables;    ///< what score prints without --json
   std::vector<evaluation::FigureFile> figures;
 };
 /// Scores the dataset's trajectory runs (`models` may be null); plots into `plots` when set.
 [[nodiscard]] ScoreStepResult RunScoreStep(const std::string& dataset, const tuning::ModelsInput* models,
                                            bool drop_first_row, const std::string& plots, const GlobalOptions& g);
+/// Writes the document to `output` (when given) and prints the tables (or the document with --json).
+void FinishScore(const ScoreStepResult& r, const std::string& output, const GlobalOptions& g);
 
 struct ReplayCli {
   std::string dataset, controller, robot, output, plant = "bullet", feedforward;
@@ -208,7 +215,7 @@ struct CalibrateStepOptions : ReplayCli {
 struct CalibrateStepResult {
   evaluation::CalibrationResult result;
   std::vector<evaluation::CurvePrediction> before, after;
-  nlohmann::json document;  ///< omnitune-calibration/1 (names o.output as the robot file)
+  std::string document;  ///< omnitune-calibration/1 (names o.output as the robot file)
   std::string robot_yaml;   ///< the calibrated omnitune-robot/1 text
 };
 [[nodiscard]] CalibrateStepResult RunCalibrateStep(const CalibrateStepOptions& o, const GlobalOptions& g);
@@ -232,10 +239,4 @@ struct ExportStepResult {
 [[nodiscard]] ExportStepResult RunExportStep(const tuning::ControllerConfig& c, const ExportStepOptions& o,
                                              const GlobalOptions& g);
 
-// ---- errors -----------------------------------------------------------------------------
-
-/// Inside a catch block: prints the current exception as `omnitune <command>: error: ...`
-/// (the message Main prints) and returns its exit code (2 bad input, 3 internal).
-[[nodiscard]] int ReportCommandError(const std::string& command);
-
-}  // namespace omnitune::app
+}  // namespace omnitune::workflow

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-namespace omnitune::app {
+namespace omnitune::workflow {
 
 class ReportDocument {
  public:
@@ -40,4 +40,4 @@ class ReportDocument {
   std::vector<Block> blocks_;
 };
 
-}  // namespace omnitune::app
+}  // namespace omnitune::workflow

@@ -1,13 +1,13 @@
-#include "score_json.h"
+#include "score_document.h"
 
 #include <fmt/format.h>
 
 #include <cmath>
-#include <iostream>
+#include <sstream>
 
 #include "omnitune/common/statistics.h"
 
-namespace omnitune::app {
+namespace omnitune::workflow {
 
 namespace {
 
@@ -146,17 +146,18 @@ nlohmann::json ScoreJson(const std::string& dataset, const std::vector<evaluatio
   return doc;
 }
 
-void PrintScoreTables(const nlohmann::json& doc) {
-  std::cout << fmt::format("{:<22} {:<10} {:>7} {:>3} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7} {:>9}\n", "file",
+std::string ScoreTables(const nlohmann::json& doc) {
+  std::ostringstream out;
+  out << fmt::format("{:<22} {:<10} {:>7} {:>3} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7} {:>9}\n", "file",
                            "trajectory", "speed", "M", "e_d_avg", "e_d_max", "e_t_avg", "e_t_max", "th_avg", "th_max",
                            "e_h", "e_h_paper");
-  std::cout << fmt::format("{:<22} {:<10} {:>7} {:>3} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7} {:>9}\n", "", "",
+  out << fmt::format("{:<22} {:<10} {:>7} {:>3} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7} {:>9}\n", "", "",
                            "[m/s]", "", "[m]", "[m]", "[m]", "[m]", "[deg]", "[deg]", "[-]", "[-]");
   for (const auto& r : doc["runs"]) {
     const auto& m = r["metrics"];
     std::string file = r["file"].get<std::string>();
     if (file.size() > 22) file = "..." + file.substr(file.size() - 19);
-    std::cout << fmt::format("{:<22} {:<10} {:>7.2f} {:>3} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.2f} {:>9.2f} "
+    out << fmt::format("{:<22} {:<10} {:>7.2f} {:>3} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.2f} {:>9.2f} "
                              "{:>7.2f} {:>9.3f}\n",
                              file, r["trajectory"].get<std::string>(), r["speed"].get<double>(),
                              r["window"].get<int>(), m["e_d_avg"].get<double>(), m["e_d_max"].get<double>(),
@@ -164,26 +165,26 @@ void PrintScoreTables(const nlohmann::json& doc) {
                              m["e_theta_avg_deg"].get<double>(), m["e_theta_max_deg"].get<double>(),
                              m["e_h"].get<double>(), m["e_h_paper"].get<double>());
   }
-  std::cout << "\nbest window per trajectory and speed (e_h: eq. 16 as intended; e_h_paper: the authors' variant)\n";
-  std::cout << fmt::format("{:<12} {:>7} {:>6} {:>9} {:>10} {:>11} {:>11}\n", "trajectory", "speed", "runs",
+  out << "\nbest window per trajectory and speed (e_h: eq. 16 as intended; e_h_paper: the authors' variant)\n";
+  out << fmt::format("{:<12} {:>7} {:>6} {:>9} {:>10} {:>11} {:>11}\n", "trajectory", "speed", "runs",
                            "optimal M", "e_h min", "optimal M", "e_h_paper");
-  std::cout << fmt::format("{:<12} {:>7} {:>6} {:>9} {:>10} {:>11} {:>11}\n", "", "[m/s]", "", "(e_h)", "[-]",
+  out << fmt::format("{:<12} {:>7} {:>6} {:>9} {:>10} {:>11} {:>11}\n", "", "[m/s]", "", "(e_h)", "[-]",
                            "(e_h_paper)", "min [-]");
   for (const auto& c : doc["curves"]) {
-    std::cout << fmt::format("{:<12} {:>7.2f} {:>6} {:>9} {:>10.3f} {:>11} {:>11.3f}\n",
+    out << fmt::format("{:<12} {:>7.2f} {:>6} {:>9} {:>10.3f} {:>11} {:>11.3f}\n",
                              c["trajectory"].get<std::string>(), c["speed"].get<double>(), c["points"].size(),
                              c["optimal_M"].get<int>(), c["e_h_min"].get<double>(), c["optimal_M_paper"].get<int>(),
                              c["e_h_paper_min"].get<double>());
   }
   if (!doc["closed_loop"].empty()) {
-    std::cout << "\nclosed loop, commanded -> measured body velocity (median over runs)\n";
-    std::cout << fmt::format("{:<4} {:>4} {:>8} {:>9} {:>9} {:>10} {:>10}   {}\n", "axis", "n", "K [-]", "tau [s]",
+    out << "\nclosed loop, commanded -> measured body velocity (median over runs)\n";
+    out << fmt::format("{:<4} {:>4} {:>8} {:>9} {:>9} {:>10} {:>10}   {}\n", "axis", "n", "K [-]", "tau [s]",
                              "L [s]", "step tau", "step L", "difference");
     for (int a = 0; a < 3; ++a) {
       if (!doc["closed_loop"].contains(control::kAxisNames[a])) continue;
       const auto& x = doc["closed_loop"][control::kAxisNames[a]];
       const bool step = x.contains("step_model");
-      std::cout << fmt::format("{:<4} {:>4} {:>8.3f} {:>9.3f} {:>9.3f} {:>10} {:>10}   {}\n", control::kAxisNames[a],
+      out << fmt::format("{:<4} {:>4} {:>8.3f} {:>9.3f} {:>9.3f} {:>10} {:>10}   {}\n", control::kAxisNames[a],
                                x["n"].get<std::size_t>(), x["K"].get<double>(), x["tau"].get<double>(),
                                x["L"].get<double>(),
                                step ? fmt::format("{:.3f}", x["step_model"]["tau"].get<double>()) : "-",
@@ -191,6 +192,7 @@ void PrintScoreTables(const nlohmann::json& doc) {
                                step ? x["difference"]["note"].get<std::string>() : "(no --models to compare)");
     }
   }
+  return out.str();
 }
 
-}  // namespace omnitune::app
+}  // namespace omnitune::workflow

@@ -5,7 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace omnitune::app {
+namespace omnitune::workflow {
 
 namespace {
 
@@ -180,4 +180,4 @@ std::string ReportDocument::Html(const std::string& folder) const {
   return h.str();
 }
 
-}  // namespace omnitune::app
+}  // namespace omnitune::workflow

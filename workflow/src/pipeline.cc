@@ -1,0 +1,527 @@
+// omnitune pipeline DATASET.yaml -o OUTDIR: ident, deadzone, tune, validate and export in one
+// run, into a fresh folder that replaces OUTDIR only when every step has run. Each step is the
+// function its subcommand calls (steps.h); the typed result of one step is the input of the
+// next, and the report is built from those results.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <random>
+
+#include "omnitune/workflow/context.h"
+#include "report.h"
+#include "score_document.h"
+#include "json_io.h"
+#include "omnitune/workflow/pipeline.h"
+#include "omnitune/workflow/steps.h"
+#include "omnitune/common/input_check.h"
+#include "omnitune/ident/dataset.h"
+#include "omnitune/tuning/export.h"
+
+namespace omnitune::workflow {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// True when `inner` is `outer` or lies inside it (both made absolute, symbolic links resolved
+// where they exist).
+bool Inside(const fs::path& inner, const fs::path& outer) {
+  std::error_code ec;
+  const fs::path a = fs::weakly_canonical(fs::absolute(inner), ec);
+  const fs::path b = fs::weakly_canonical(fs::absolute(outer), ec);
+  auto ai = a.begin();
+  for (auto bi = b.begin(); bi != b.end(); ++bi, ++ai) {
+    if (bi->empty()) continue;  // a trailing separator
+    if (ai == a.end() || *ai != *bi) return false;
+  }
+  return true;
+}
+
+// The output folder is replaced as a whole, so it must be new, empty, or an earlier pipeline
+// output (it holds pipeline.json), and hold none of this run's inputs: `-o .` beside the
+// dataset, or `-o` naming the dataset's folder, would otherwise delete the logs.
+void CheckPipelineOutput(const fs::path& target, const std::vector<std::pair<std::string, std::string>>& inputs) {
+  const std::string name = common::Excerpt(target.string(), 200);
+  for (const auto& [what, input] : inputs) {
+    if (!input.empty() && Inside(input, target)) {
+      throw std::invalid_argument("-o: '" + name + "' holds the " + what + " '" + common::Excerpt(input, 200) +
+                                  "'; the pipeline replaces its output folder as a whole, expected a folder "
+                                  "outside the inputs");
+    }
+  }
+  std::error_code ec;
+  const fs::file_status status = fs::symlink_status(target, ec);
+  if (!fs::exists(status)) return;
+  if (!fs::is_directory(status)) {
+    throw std::invalid_argument("-o: '" + name + "' exists and is not a folder, expected a new folder or an "
+                                "earlier pipeline output");
+  }
+  if (!fs::is_empty(target, ec) && !fs::is_regular_file(target / "pipeline.json", ec)) {
+    throw std::invalid_argument("-o: '" + name + "' is a folder that the pipeline did not write (no "
+                                "pipeline.json in it); not replacing it, expected a new or empty folder or an "
+                                "earlier pipeline output");
+  }
+}
+
+// What the steps of one pipeline run gave; empty optionals for steps that did not run.
+struct PipelineResults {
+  std::string manifest, plant;
+  std::optional<IdentStepResult> ident;
+  tuning::ModelsInput models;                 ///< ident's models, as tune reads them
+  std::optional<DeadzoneStepResult> deadzone;  ///< when the analysis was accepted
+  std::optional<TuneStepResult> tune;
+  std::optional<ScoreStepResult> score;
+  std::optional<CalibrateStepResult> calibration;
+  std::optional<ValidateStepResult> validation;
+  std::optional<SweepStepResult> sweep;
+};
+
+// The report: what each step chose and the figures they drew, from the steps' results.
+ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, const std::string& controller_yaml) {
+  ReportDocument doc_r;
+  // The figures a step drew, relative to the report's folder.
+  const auto add_figures = [&](const std::vector<evaluation::FigureFile>& figures) {
+    for (const auto& f : figures) doc_r.Figure(fs::relative(fs::path(f.path), work).generic_string(), f.caption);
+  };
+  const auto f4 = [](double v) { return fmt::format("{:.4f}", v); };
+  doc_r.Heading(1, "omnitune pipeline report");
+  doc_r.Paragraph("Dataset: `" + res.manifest + "`. Every figure is a PNG file in `figures/` beside this report; "
+                  "report.html holds the same content with the figures embedded.");
+  doc_r.Heading(2, "Identified models");
+  {
+    std::vector<std::vector<std::string>> rows;
+    const auto& mw = res.models.wheel;
+    rows.push_back({"wheel", "voltage [V] -> wheel speed [rad/s]", f4(mw.K) + " rad/s/V", f4(mw.tau), f4(mw.L)});
+    for (std::size_t a = 0; a < 3; ++a) {
+      const auto& m = res.models.body[a];
+      rows.push_back({std::string("body ") + control::kAxisNames[a], "reference -> body speed", f4(m.K) + " (-)",
+                      f4(m.tau), f4(m.L)});
+    }
+    doc_r.Table({"model", "input -> output", "K", "tau [s]", "L [s]"}, rows);
+  }
+  doc_r.Paragraph("The fitted steps (the first-order model K e^(-Ls) / (tau s + 1) against the logged output):");
+  add_figures(res.ident->figures);
+  if (res.deadzone) {
+    const ident::DeadzoneDocument& dz = res.deadzone->document;
+    doc_r.Heading(2, "Dead zone");
+    // By motion name, as the document lists them.
+    std::map<std::string, const common::SummaryStatistics*> by_name;
+    for (const auto& [motion, st] : dz.statistics) by_name[control::AxisName(motion)] = &st;
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& [motion, st] : by_name) {
+      rows.push_back({motion, std::to_string(st->n), f4(st->median), f4(st->min), f4(st->max)});
+    }
+    doc_r.Table({"motion", "trials", "median [V]", "min [V]", "max [V]"}, rows);
+    if (dz.compensation.status != ident::CompensationStatus::kNoTrials) {
+      doc_r.Paragraph(fmt::format("Compensation: V0 = {:.4f} V, Vd = {:.4f} V.", dz.compensation.V0,
+                                  dz.compensation.Vd));
+    }
+    add_figures(res.deadzone->figures);
+  }
+  doc_r.Heading(2, "Controller");
+  doc_r.Code("yaml", controller_yaml);
+  doc_r.Paragraph("The margins of every loop on its design model:");
+  add_figures(res.tune->figures);
+  if (res.score) {
+    doc_r.Heading(2, "Recorded trajectory runs (score.json)");
+    std::vector<std::vector<std::string>> rows;
+    for (const auto& c : res.score->curves) {
+      rows.push_back({c.trajectory, fmt::format("{}", c.speed), std::to_string(c.points.size()),
+                      std::to_string(c.optimal_M_paper), fmt::format("{:.3f}", c.e_h_paper_min),
+                      std::to_string(c.optimal_M), fmt::format("{:.3f}", c.e_h_min)});
+    }
+    doc_r.Table({"trajectory", "speed [m/s]", "runs", "optimal M (e_h_paper)", "e_h_paper min [-]",
+                 "optimal M (e_h)", "e_h min [-]"},
+                rows);
+    for (const auto& [axis, note] : res.score->closed_loop_notes) doc_r.Paragraph("Closed loop, " + axis + ": " + note);
+    add_figures(res.score->figures);
+    if (res.calibration) {
+      const evaluation::CalibrationResult& cal = res.calibration->result;
+      doc_r.Heading(2, "Calibrated loop (robot.yaml, used by the validation below)");
+      std::vector<std::vector<std::string>> prow;
+      const std::pair<const char*, double plant::LoopParams::*> fields[] = {
+          {"command_latency", &plant::LoopParams::command_latency},
+          {"pose_latency", &plant::LoopParams::pose_latency},
+          {"reference_lag", &plant::LoopParams::reference_lag}};
+      for (const auto& [name, field] : fields) prow.push_back({name, f4(cal.before.*field), f4(cal.after.*field)});
+      doc_r.Table({"parameter", "before [s]", "after [s]"}, prow);
+      doc_r.Paragraph(fmt::format("Cost {:.4f} -> {:.4f} over {} evaluations.", cal.cost_before, cal.cost_after,
+                                  cal.evaluations));
+      std::vector<std::vector<std::string>> crow;
+      for (const auto& c : res.calibration->after) {
+        crow.push_back({c.trajectory, fmt::format("{}", c.speed), std::to_string(c.real_optimal_M),
+                        std::to_string(c.sim_optimal_M), fmt::format("{:.1f} %", 100.0 * c.median_curve_error)});
+      }
+      doc_r.Table({"trajectory", "speed [m/s]", "real optimal M", "simulated optimal M",
+                   "median error of e_h_paper(M)"},
+                  crow);
+    }
+  }
+  const ValidateStepResult& v = *res.validation;
+  doc_r.Heading(2, "Validation (" + res.plant + " plant)");
+  {
+    std::vector<std::vector<std::string>> rows;
+    for (std::size_t i = 0; i < v.runs.size(); ++i) {
+      const auto& r = v.runs[i];
+      const auto& m = r.metrics;
+      rows.push_back({std::to_string(i), trajectory::ToString(r.run.shape), fmt::format("{}", r.run.speed),
+                      std::to_string(r.window), f4(m.e_d_avg), f4(m.e_d_max), f4(m.e_t_avg),
+                      fmt::format("{:.2f}", m.e_theta_max_deg), fmt::format("{:.3f}", m.e_h)});
+    }
+    doc_r.Table({"run", "trajectory", "speed [m/s]", "M [points]", "e_d,avg [m]", "e_d,max [m]", "e_t,avg [m]",
+                 "e_theta,max [deg]", "e_h [-]"},
+                rows);
+  }
+  if (!v.paper.empty() && v.paper_sum > 0.0) {
+    doc_r.Heading(3, "Beside the authors' controller (paper feed-forward at its best M)");
+    std::vector<std::vector<std::string>> rows;
+    for (std::size_t i = 0; i < v.runs.size(); ++i) {
+      const auto& r = v.runs[i];
+      const auto& p = v.paper[i];
+      rows.push_back({trajectory::ToString(r.run.shape), fmt::format("{}", r.run.speed), std::to_string(r.window),
+                      fmt::format("{:.3f}", r.metrics.e_h), std::to_string(p.window),
+                      fmt::format("{:.3f}", p.metrics.e_h),
+                      fmt::format("{:+.1f} %", 100.0 * (r.metrics.e_h / p.metrics.e_h - 1.0))});
+    }
+    doc_r.Table({"trajectory", "speed [m/s]", "M", "e_h [-]", "M (paper)", "e_h (paper) [-]", "change"}, rows);
+    const auto n = static_cast<double>(v.runs.size());
+    doc_r.Paragraph(fmt::format("Mean e_h {:.3f} against {:.3f} ({:+.1f} %).", v.ours_sum / n, v.paper_sum / n,
+                                100.0 * (v.ours_sum / v.paper_sum - 1.0)));
+  }
+  doc_r.Paragraph(std::string("Accepted: ") + (v.accepted() ? "yes" : "no"));
+  add_figures(v.figures);
+  if (res.sweep) {
+    doc_r.Heading(2, "Sweep of the window size M (sweep.json)");
+    std::vector<std::vector<std::string>> rows;
+    for (const SweepBest& b : res.sweep->best_windows) {
+      rows.push_back({b.trajectory, fmt::format("{}", b.speed), std::to_string(b.M), fmt::format("{:.3f}", b.time_window),
+                      fmt::format("{:.3f}", b.e_h)});
+    }
+    doc_r.Table({"trajectory", "speed [m/s]", "best M [points]", "time window [s]", "e_h [-]"}, rows);
+    add_figures(res.sweep->figures);
+  }
+  return doc_r;
+}
+
+// One run of the pipeline: the steps in order, each the function its subcommand calls, each
+// result handed to the next; files go to a work folder that replaces the output folder at the end.
+class PipelineRun {
+ public:
+  PipelineRun(const PipelineOptions& o, const GlobalOptions& g) : o_(o), g_(g) {}
+
+  int Run() {
+    Prepare();
+    return Execute();
+  }
+
+ private:
+  // What the pipeline checks before any step: the dataset, the input files, the steps' options,
+  // the validation cases and the output folder; then it creates the work folder.
+  void Prepare() {
+    dataset_ = ident::LoadManifest(o_.manifest);  // bad input fails here, before any output
+    if (!o_.robot.empty()) RequireFile(o_.robot, "--robot");
+    if (!o_.runs_controller.empty()) RequireFile(o_.runs_controller, "--runs-controller");
+    any_runs_ = std::any_of(dataset_.experiments.begin(), dataset_.experiments.end(),
+                            [](const auto& x) { return x.kind == ident::ExperimentKind::kTrajectoryRun; });
+    if (!o_.runs_controller.empty() && !any_runs_) {
+      throw std::invalid_argument(o_.manifest + ": --runs-controller given but the dataset has no trajectory_run "
+                                  "experiment to calibrate on");
+    }
+    validate_options_.plant = o_.plant;
+    if (o_.step_options) o_.step_options(tune_options_, validate_options_, horizon_);
+    // validate runs last: its cases are checked now, before ident, deadzone and tune have run.
+    try {
+      CheckValidatePlan(validate_options_, horizon_);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("--validate-args: ") + e.what());
+    }
+
+    if (o_.output.empty()) throw std::invalid_argument("-o: found an empty path, expected the output folder");
+    target_ = fs::absolute(o_.output).lexically_normal();
+    if (target_.filename().empty() && target_.has_parent_path()) target_ = target_.parent_path();  // "dir/", "."
+    std::vector<std::pair<std::string, std::string>> inputs = {
+        {"dataset manifest", o_.manifest},
+        {"--robot", o_.robot},
+        {"--runs-controller", o_.runs_controller},
+        {"--tune-args --dataset", tune_options_.dataset},
+        {"--validate-args --paper-controller", validate_options_.paper_controller},
+        {"--validate-args --record folder", validate_options_.record}};
+    for (const auto& x : dataset_.experiments) {
+      inputs.emplace_back("log", x.path);
+      if (!x.run.reference_path.empty()) inputs.emplace_back("reference trajectory", x.run.reference_path);
+    }
+    CheckPipelineOutput(target_, inputs);
+    if (!fs::is_directory(target_.parent_path())) {
+      throw std::invalid_argument("-o: folder '" + target_.parent_path().string() + "' does not exist");
+    }
+    work_ = target_.parent_path() / ("." + target_.filename().string() + ".tmp" + std::to_string(random_()));
+    fs::create_directories(work_ / "figures");
+  }
+
+  // Files are written to the work folder; documents and messages name the output folder.
+  std::string In(const char* name) const { return (work_ / name).string(); }
+  std::string Shown(const char* name) const { return (target_ / name).string(); }
+
+  // Runs one step; a step that throws gives the message and exit code its subcommand gives.
+  int Step(const std::string& name, const std::function<int()>& body) {
+    Note(g_, "pipeline: " + name);
+    // Steps that print tables get a heading; exports print only their "wrote" line.
+    if (!g_.json && name.rfind("export", 0) != 0) std::cout << "\n== " << name << " ==\n" << std::flush;
+    int code = kExitInternal;
+    try {
+      code = body();
+    } catch (...) {
+      code = ReportCommandError(name.substr(0, name.find(' ')));
+    }
+    doc_["steps"].push_back({{"step", name}, {"exit_code", code}});
+    return code;
+  }
+
+  int Ident() {
+    const int code = Step("ident", [&] {
+      IdentStepOptions io;
+      io.manifest = o_.manifest;
+      io.dead_time = o_.dead_time;
+      io.plots = figures_ + "/ident";
+      res_.ident = RunIdentStep(io, sg_);
+      PrintIdent(*res_.ident, sg_);
+      return FinishIdent(*res_.ident, o_.manifest, In("models.json"), sg_);
+    });
+    if (code != kExitOk) return code;
+    // tune needs a body model per pose axis: say which body steps the dataset lacks, naming the
+    // manifest (not the models file of a folder that will not exist).
+    std::string missing;
+    for (const char* axis : control::kAxisNames) {
+      if (res_.ident->report.body_model.count(axis) == 0) missing += std::string(missing.empty() ? "" : ", ") + axis;
+    }
+    if (!missing.empty()) {
+      throw std::invalid_argument(o_.manifest + ": no valid body_step experiment for motion " + missing +
+                                  ": the pose loops need a body model for each of v, vn and w (add body_step "
+                                  "experiments for them); nothing written");
+    }
+    // The models as tune reads them from models.json.
+    res_.models = tuning::ParseModels(res_.ident->document, Shown("models.json"));
+    return kExitOk;
+  }
+
+  int Deadzone() {
+    const bool any_dz = std::any_of(dataset_.experiments.begin(), dataset_.experiments.end(),
+                                    [](const auto& x) { return x.kind == ident::ExperimentKind::kDeadzone; });
+    if (!any_dz) {
+      Note(g_, "pipeline: no deadzone experiments; tuning without dead-zone compensation");
+      return kExitOk;
+    }
+    std::optional<DeadzoneStepResult> dz;
+    const int c = Step("deadzone", [&] {
+      DeadzoneStepOptions d;
+      d.manifest = o_.manifest;
+      d.plots = figures_ + "/deadzone";
+      dz = RunDeadzoneStep(d, sg_);
+      return FinishDeadzone(*dz, false, In("deadzone.json"), sg_);
+    });
+    if (c == kExitOk) {
+      res_.deadzone = std::move(dz);
+    } else if (c == kExitRejected) {
+      Warn("pipeline: dead-zone analysis rejected; tuning without compensation");
+    } else {
+      return c;
+    }
+    return kExitOk;
+  }
+
+  int Tune() {
+    return Step("tune", [&] {
+      tune_options_.plots = figures_;
+      std::optional<tuning::DeadzoneInput> dz;
+      if (res_.deadzone) dz = DeadzoneInputOf(*res_.deadzone, Shown("deadzone.json"));
+      res_.tune = RunTuneStep(tune_options_, res_.models, dz, sg_);
+      PrintTune(*res_.tune, tune_options_, sg_);
+      return FinishTune(*res_.tune, tune_options_, In("controller.yaml"), sg_);
+    });
+  }
+
+  // Scores the recorded runs and, with --runs-controller, calibrates the plant on them.
+  int ScoreAndCalibrate() {
+    int code = Step("score", [&] {
+      res_.score = RunScoreStep(o_.manifest, &res_.models, false, figures_, sg_);
+      FinishScore(*res_.score, In("score.json"), sg_);
+      return kExitOk;
+    });
+    if (code == kExitOk && !o_.runs_controller.empty()) {
+      code = Step("calibrate", [&] {
+        CalibrateStepOptions c;
+        c.dataset = o_.manifest;
+        c.controller = o_.runs_controller;
+        c.robot = o_.robot;
+        c.plant = o_.plant;
+        c.max_evaluations = o_.calibrate_evaluations;
+        c.output = Shown("robot.yaml");
+        res_.calibration = RunCalibrateStep(c, sg_);
+        FinishCalibrate(*res_.calibration, In("robot.yaml"), In("calibration.json"), sg_);
+        calibrated_ = res_.calibration->result.robot;
+        return kExitOk;
+      });
+    } else if (code == kExitOk) {
+      Note(g_, "pipeline: trajectory runs scored; give --runs-controller (the controller they were recorded with) "
+               "to calibrate the simulated loop on them before validating");
+    }
+    return code;
+  }
+
+  // The robot of the validation: the calibrated one, else --robot, else the built-in one.
+  plant::RobotDescription Robot() const {
+    if (calibrated_) return *calibrated_;
+    return o_.robot.empty() ? plant::Default5dpoRobot() : plant::LoadRobot(o_.robot);
+  }
+
+  int Validate() {
+    return Step("validate", [&] {
+      ValidateStepOptions& v = validate_options_;
+      v.controller = Shown("controller.yaml");
+      v.output = In("validation.json");
+      v.plots = figures_;
+      res_.validation = RunValidateStep(v, PrepareRuns(v, res_.tune->result.config, Robot()), horizon_, sg_);
+      return FinishValidate(*res_.validation, v, sg_);
+    });
+  }
+
+  int Sweep() {
+    return Step("sweep", [&] {
+      SweepStepOptions s;
+      static_cast<RunOptions&>(s) = validate_options_;  // trajectories, speeds, seed, jobs, feed-forward, plant
+      s.output = In("sweep.json");
+      const Loaded l = PrepareRuns(s, res_.tune->result.config, Robot());
+      res_.sweep = RunSweepStep(s, l, sg_);
+      return FinishSweep(*res_.sweep, s, sg_);
+    });
+  }
+
+  int Exports() {
+    int code = kExitOk;
+    for (const tuning::ExportFormat& f : tuning::ExportFormats()) {
+      const char* format = f.name;
+      const char* file = f.pipeline_file;
+      if (code != kExitOk) break;
+      code = Step("export " + std::string(format), [&, format = format, file = file] {
+        ExportStepOptions e;
+        e.format = format;
+        e.source = Shown("controller.yaml");
+        const ExportStepResult r = RunExportStep(res_.tune->result.config, e, sg_);
+        if (!r.written) return kExitRejected;
+        WriteFileAtomic(In(file), r.text);
+        Note(sg_, "wrote " + In(file) + " (" + format + ")");
+        return kExitOk;
+      });
+    }
+    return code;
+  }
+
+  // The steps in order; then the report, and the work folder replaces the output folder.
+  int Execute() {
+    figures_ = In("figures");
+    SetDisplayedFolder(work_.string(), target_.string());
+    // The steps print their tables (into steps.log when the pipeline prints its JSON document).
+    sg_ = g_;
+    sg_.json = false;
+    doc_ = {{"format", "omnitune-pipeline/1"}, {"dataset", o_.manifest}, {"output", target_.string()},
+            {"steps", nlohmann::json::array()}};
+    std::ofstream sink;
+    std::streambuf* saved = nullptr;
+    const auto restore = [&]() {
+      if (saved != nullptr) std::cout.rdbuf(saved);
+      saved = nullptr;
+    };
+    auto fail = [&](int code) {
+      restore();
+      std::error_code ec;
+      fs::remove_all(work_, ec);
+      SetDisplayedFolder("", "");
+      return code;
+    };
+
+    int validation = kExitOk;
+    std::size_t figure_count = 0;
+    try {
+      if (g_.json) {
+        sink.open(In("steps.log"));
+        saved = std::cout.rdbuf(sink.rdbuf());
+      }
+      res_.manifest = o_.manifest;
+      res_.plant = o_.plant;
+      int code = Ident();
+      if (code == kExitOk) code = Deadzone();
+      if (code == kExitOk) code = Tune();
+      if (code == kExitOk && any_runs_) code = ScoreAndCalibrate();
+      if (code == kExitOk) {
+        validation = Validate();
+        if (validation != kExitOk && validation != kExitRejected) code = validation;
+      }
+      if (code == kExitOk && o_.sweep) code = Sweep();
+      if (code == kExitOk) code = Exports();
+      restore();
+      if (code != kExitOk) {
+        Warn("pipeline: a step failed (exit code " + std::to_string(code) + "); " + target_.string() +
+             " left as it was");
+        return fail(code);
+      }
+
+      const ReportDocument report = BuildReport(res_, work_, tuning::WriteControllerYaml(res_.tune->result.config));
+      WriteFileAtomic(In("report.md"), report.Markdown());
+      WriteFileAtomic(In("report.html"), report.Html(work_.string()));
+      figure_count = report.Figures().size();
+      doc_["accepted"] = res_.validation->accepted();
+      WriteFileAtomic(In("pipeline.json"), DocumentText(doc_) + "\n");
+    } catch (...) {
+      // Bad input the pipeline finds itself, or an error while writing the report: the message
+      // is printed while it still names the output folder, then nothing is left behind.
+      const int code = ReportCommandError("pipeline");
+      return fail(code);
+    }
+    SetDisplayedFolder("", "");
+
+    // Replace the output folder as a whole.
+    std::error_code ec;
+    const fs::path old = target_.parent_path() / ("." + target_.filename().string() + ".old" + std::to_string(random_()));
+    if (fs::exists(target_)) fs::rename(target_, old, ec);
+    fs::rename(work_, target_, ec);
+    if (ec) throw std::runtime_error("cannot move the results to " + target_.string() + ": " + ec.message());
+    fs::remove_all(old, ec);
+    if (g_.json) {
+      PrintJson(doc_);
+    } else {
+      std::cout << "\nwrote " << target_.string() << " (report.md and report.html with " << figure_count
+                << " figures, models.json, controller.yaml, exports)\n";
+    }
+    return validation;
+  }
+
+  const PipelineOptions& o_;
+  const GlobalOptions& g_;
+  GlobalOptions sg_;  // the steps' options: tables, never the JSON document
+  ident::Dataset dataset_;
+  bool any_runs_ = false;
+  TuneStepOptions tune_options_;
+  ValidateStepOptions validate_options_;
+  double horizon_ = 0.0;
+  fs::path target_, work_;
+  std::string figures_;
+  std::random_device random_;
+  nlohmann::json doc_;
+  PipelineResults res_;
+  std::optional<plant::RobotDescription> calibrated_;
+};
+
+}  // namespace
+
+int RunPipeline(const PipelineOptions& o, const GlobalOptions& g) {
+  PipelineRun run(o, g);
+  return run.Run();
+}
+
+}  // namespace omnitune::workflow
