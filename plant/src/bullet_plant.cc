@@ -357,16 +357,19 @@ class BulletPlant final : public Plant {
     double radius = 0.0;
   };
 
-  void Build(const Pose2& pose) {
-    // Tear down in reverse order of dependencies.
-    if (world_) {
-      for (auto& w : wheels_) {
-        world_->removeConstraint(w.hinge.get());
-        world_->removeRigidBody(w.body.get());
-      }
-      world_->removeRigidBody(chassis_.get());
-      world_->removeRigidBody(ground_.get());
+  // Takes the bodies and joints out of the world, in reverse order of their dependencies.
+  void TearDown() {
+    if (!world_) return;
+    for (auto& w : wheels_) {
+      world_->removeConstraint(w.hinge.get());
+      world_->removeRigidBody(w.body.get());
     }
+    world_->removeRigidBody(chassis_.get());
+    world_->removeRigidBody(ground_.get());
+  }
+
+  void Build(const Pose2& pose) {
+    TearDown();
     wheels_.clear();
     wheel_stuck_.assign(robot_.wheels.size(), true);
     roller_stuck_.assign(robot_.wheels.size(), true);
@@ -563,16 +566,7 @@ class BulletPlant final : public Plant {
   std::vector<Wheel> wheels_;
 
  public:
-  ~BulletPlant() override {
-    if (world_) {
-      for (auto& w : wheels_) {
-        world_->removeConstraint(w.hinge.get());
-        world_->removeRigidBody(w.body.get());
-      }
-      world_->removeRigidBody(chassis_.get());
-      world_->removeRigidBody(ground_.get());
-    }
-  }
+  ~BulletPlant() override { TearDown(); }
 };
 
 }  // namespace
