@@ -104,6 +104,21 @@ std::size_t CsvTable::line(std::size_t r) const noexcept {
 
 void CsvTable::AddRun(std::size_t line_no) { line_runs_.emplace_back(rows_, line_no - rows_); }
 
+void CsvTable::KeepRows(const std::vector<bool>& keep) {
+  CsvTable out;
+  out.path = path;
+  out.names = names;
+  out.columns.resize(columns.size());
+  for (std::size_t r = 0; r < rows_; ++r) {
+    if (!keep[r]) continue;
+    out.AddRow(line(r));
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      if (columns[c].size() == rows_) out.columns[c].push_back(columns[c][r]);
+    }
+  }
+  *this = std::move(out);
+}
+
 namespace {
 
 // Reads a file block by block and hands out its lines (without the newline); a line longer

@@ -852,6 +852,54 @@ namespace {
 TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable& table, const LoadOptions& options) {
   const std::string prefix = "experiments[" + std::to_string(x.index) + "]";
   const ColumnIndex columns(table, x.where + ": " + prefix);
+  // Rows whose logged sample period is 0 or missing (a driver's first row, before it has a
+  // previous sample) have no period, and a speed computed from it is not finite: they are left
+  // out, and the time they stood for is kept from the time stamps.
+  std::vector<double> period;
+  std::vector<double> dropped_before;  // per kept row: stamp time of the rows left out just before it
+  std::string dropped_note;
+  if (!x.read.sample_period.empty() && table.rows() > 0) {
+    period = EvalOverColumns(x.read.sample_period, table, columns, x.where, prefix + ".read.sample_period");
+    std::vector<bool> keep(table.rows(), true);
+    std::size_t left_out = 0;
+    std::string lines;
+    for (std::size_t r = 0; r < table.rows(); ++r) {
+      if (!(period[r] == 0.0 || std::isnan(period[r]))) continue;
+      keep[r] = false;
+      if (left_out < 5) lines += (left_out == 0 ? "" : ", ") + std::to_string(table.line(r));
+      ++left_out;
+    }
+    if (left_out > 0) {
+      if (left_out == table.rows()) {
+        throw std::invalid_argument(x.path + ": " + prefix + ".read.sample_period: '" +
+                                    common::Excerpt(x.read.sample_period) +
+                                    "' is 0 or missing on every row, expected the logged periods [s]");
+      }
+      std::vector<double> stamps;
+      if (const auto tc = columns.Find(x.read.time)) {
+        stamps = table.columns[*tc];
+      } else if (!IsIdentifier(x.read.time)) {
+        stamps = EvalOverColumns(x.read.time, table, columns, x.where, prefix + ".read.time");
+      }
+      std::vector<double> kept_period;
+      double gap = 0.0;
+      for (std::size_t r = 0; r < table.rows(); ++r) {
+        if (!keep[r]) {
+          // A left-out row after the first kept one stood for the time from its predecessor.
+          if (!kept_period.empty() && r > 0 && !stamps.empty()) gap += stamps[r] - stamps[r - 1];
+          continue;
+        }
+        kept_period.push_back(period[r]);
+        dropped_before.push_back(gap);
+        gap = 0.0;
+      }
+      table.KeepRows(keep);
+      period = std::move(kept_period);
+      dropped_note = x.path + ": " + std::to_string(left_out) + " row" + (left_out == 1 ? "" : "s") +
+                     " with a logged sample period of 0 or none left out (line" + (left_out == 1 ? " " : "s ") +
+                     lines + (left_out > 5 ? ", ..." : "") + ")";
+    }
+  }
   const std::size_t rows = table.rows();
   const std::set<std::string> used = options.only_used ? UsedChannels(x) : std::set<std::string>{};
   // Whether column c becomes a channel of the series of its own name.
@@ -884,8 +932,6 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
   }
   const std::size_t time_column = time_col ? *time_col + 1 : 0;  // for messages (0: an expression)
   if (!x.read.sample_period.empty() && rows > 0) {
-    const std::vector<double> period =
-        EvalOverColumns(x.read.sample_period, table, columns, x.where, prefix + ".read.sample_period");
     if (time_source != &time_values) {
       time_values = *time_source;
       time_source = &time_values;
@@ -897,7 +943,7 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
            << common::Excerpt(x.read.sample_period) << "' is " << period[r] << " s, expected a period in (0, 1000) s";
         throw std::invalid_argument(os.str());
       }
-      time_values[r] = time_values[r - 1] + period[r];
+      time_values[r] = time_values[r - 1] + (dropped_before.empty() ? 0.0 : dropped_before[r]) + period[r];
     }
   }
   const std::vector<double>& t = *time_source;
@@ -930,6 +976,7 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
   }
 
   TimeSeries series(x.path);
+  if (!dropped_note.empty()) series.AddNote(dropped_note);
 
   // Channels taken from the file name become constants.
   std::vector<ChannelDef> defs = x.channels;

@@ -38,7 +38,9 @@ constexpr std::array<double, 4> kTau = {0.12, 0.10, 0.14, 0.11};  // [s]
 // One log: `levels` [pwm] each held `hold` s, the same on the four motors. Time stamps are the
 // driver's receive times: the true sample time plus up to +/- 4 ms of jitter (seeded), split
 // into secs (from an epoch near 1.7e9 s) and nsecs; sample_period is the firmware's true period.
-std::string MotorLog(const std::vector<double>& levels, double hold, unsigned seed) {
+// With zero_first_period, the first row logs a sample period of 0 (a driver that has no previous
+// sample yet) and an angular speed of 0.
+std::string MotorLog(const std::vector<double>& levels, double hold, unsigned seed, bool zero_first_period = false) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> jitter(-0.004, 0.004);
   std::string csv = "secs,nsecs";
@@ -73,8 +75,9 @@ std::string MotorLog(const std::vector<double>& levels, double hold, unsigned se
       csv += cell;
       for (int m = 0; m < 4; ++m) {
         const auto i = static_cast<std::size_t>(m);
-        std::snprintf(cell, sizeof cell, ",%.4f,%.0f,%.0f,%.0f,%.4f", kPeriod, pwm, delta[i], kTicksPerRev,
-                      delta[i] * 2.0 * M_PI / kTicksPerRev / kPeriod);
+        const double period = zero_first_period && k == 0 ? 0.0 : kPeriod;
+        std::snprintf(cell, sizeof cell, ",%.4f,%.0f,%.0f,%.0f,%.4f", period, pwm, delta[i], kTicksPerRev,
+                      period > 0.0 ? delta[i] * 2.0 * M_PI / kTicksPerRev / period : 0.0);
         csv += cell;
       }
       csv += "\n";
@@ -226,7 +229,7 @@ TEST_F(ForeignLog, FileNamePatternAndSamplePeriodErrorsAreLocated) {
   EXPECT_NE(r.err.find("channels.vbatt.from_filename: pattern 'batt-[0-9.]+' has no group"), std::string::npos) << r.err;
 
   m = ForeignManifest();
-  m.replace(m.find("sample_period: 'sample_period#1'"), 32, "sample_period: 'sample_period#1 - 0.02'");
+  m.replace(m.find("sample_period: 'sample_period#1'"), 32, "sample_period: 'sample_period#1 - 0.03'");
   WriteFile(tmp_ / "rover4.yaml", m);
   r = RunCli("inspect " + Quote(tmp_ / "rover4.yaml"));
   EXPECT_EQ(r.code, 2);
@@ -234,4 +237,32 @@ TEST_F(ForeignLog, FileNamePatternAndSamplePeriodErrorsAreLocated) {
   EXPECT_NE(r.err.find("expected a period in (0, 1000) s"), std::string::npos) << r.err;
 }
 
+// The driver's first row logs a sample period of 0 (no previous sample), so that row's speed
+// (encoder_delta / sample_period) is not finite: the reader leaves out rows whose logged period
+// is 0 or missing, says so, and the manifest of docs/dataset.md needs no guard (issue 36).
+TEST_F(ForeignLog, RowsWithALoggedPeriodOfZeroAreLeftOutAndNamed) {
+  const double a = 60.0;
+  WriteFile(tmp_ / "steps_batt-12.3.csv", MotorLog({0, a, 2 * a, 0, -a, -2 * a, 0}, 2.0, 7, true));
+  auto r = RunCli("inspect -b " + Quote(tmp_ / "rover4.yaml"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("steps_batt-12.3.csv: 1 row with a logged sample period of 0 or none left out (line 2)"),
+            std::string::npos)
+      << r.err;
+  r = RunCli("ident " + Quote(tmp_ / "rover4.yaml") + " -o " + Quote(tmp_ / "models.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json models = nlohmann::json::parse(ReadFile(tmp_ / "models.json"));
+  for (int m = 0; m < 4; ++m) {
+    const auto& fit = models["motors"]["w" + std::to_string(m + 1)]["model"];
+    EXPECT_NEAR(fit["K"].get<double>(), kGain[static_cast<std::size_t>(m)], 0.1 * kGain[static_cast<std::size_t>(m)]);
+  }
+  // A period of 0 on every row is no log of periods at all: bad input, named.
+  std::string m = ForeignManifest();
+  m.replace(m.find("sample_period: 'sample_period#1'"), 32, "sample_period: 'sample_period#1 * 0'");
+  WriteFile(tmp_ / "rover4.yaml", m);
+  r = RunCli("inspect " + Quote(tmp_ / "rover4.yaml"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("is 0 or missing on every row"), std::string::npos) << r.err;
+}
+
 }  // namespace
+

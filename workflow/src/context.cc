@@ -112,6 +112,7 @@ LoadedDataset LoadDataset(const std::string& manifest, const GlobalOptions& g, c
     if (errors[i]) std::rethrow_exception(errors[i]);
     out.logs.push_back(std::move(logs[i]));
     Note(g, "loaded " + out.dataset.experiments[i].file + " (" + std::to_string(out.logs.back().size()) + " samples)");
+    for (const std::string& note : out.logs.back().notes()) Note(g, "  " + note);
   }
   return out;
 }

@@ -66,11 +66,13 @@ nlohmann::json Summarise(const std::string& manifest, const GlobalOptions& g) {
   const std::size_t n = dataset.experiments.size();
   std::vector<nlohmann::json> entries(n);
   std::vector<std::size_t> rows(n, 0);
+  std::vector<std::vector<std::string>> notes(n);
   std::vector<std::exception_ptr> errors(n);
   common::ParallelFor(n, 0, [&](std::size_t i) {
     try {
       const ident::TimeSeries log = ident::LoadExperiment(dataset, dataset.experiments[i]);
       rows[i] = log.size();
+      notes[i] = log.notes();
       entries[i] = SummariseExperiment(i, dataset.experiments[i], log);
     } catch (...) {
       errors[i] = std::current_exception();
@@ -80,6 +82,7 @@ nlohmann::json Summarise(const std::string& manifest, const GlobalOptions& g) {
   for (std::size_t i = 0; i < n; ++i) {
     if (errors[i]) std::rethrow_exception(errors[i]);
     Note(g, "loaded " + dataset.experiments[i].file + " (" + std::to_string(rows[i]) + " samples)");
+    for (const std::string& note : notes[i]) Note(g, "  " + note);
     doc["experiments"].push_back(std::move(entries[i]));
   }
   return doc;

@@ -50,6 +50,8 @@ struct CsvTable {
     if (line_runs_.empty() || line_runs_.back().second != line - rows_) AddRun(line);
     ++rows_;
   }
+  /// Keeps the data rows r with keep[r] (keep.size() == rows()), with their lines.
+  void KeepRows(const std::vector<bool>& keep);
 
  private:
   void AddRun(std::size_t line);

@@ -36,12 +36,17 @@ class TimeSeries {
   /// Median sample period [s] (0 with fewer than two samples).
   [[nodiscard]] double MedianPeriod() const;
 
+  /// What reading the log changed in it (rows left out, and why), for the user.
+  [[nodiscard]] const std::vector<std::string>& notes() const noexcept { return notes_; }
+  void AddNote(std::string note) { notes_.push_back(std::move(note)); }
+
  private:
   std::string source_;
   std::vector<double> time_;
   std::vector<std::string> names_;
   std::vector<std::vector<double>> values_;
   std::unordered_map<std::string, std::size_t> index_;
+  std::vector<std::string> notes_;
 };
 
 }  // namespace omnitune::ident
