@@ -61,6 +61,8 @@ omnitune_module_tests(tuning omnitune::tuning omnitune::evaluation omnitune::ide
 omnitune_module_tests(plant omnitune::plant omnitune::ident yaml-cpp)
 omnitune_module_tests(apps omnitune_app nlohmann_json::nlohmann_json yaml-cpp)
 omnitune_module_tests(workflow omnitune::workflow nlohmann_json::nlohmann_json)
+# The firmware export compiled for an ATmega2560 and a Cortex-M4F and run in simavr and QEMU.
+omnitune_module_tests(firmware omnitune::tuning omnitune::control)
 
 # An outside project that finds the installed package and links omnitune::control alone.
 add_test(NAME consumer_find_package

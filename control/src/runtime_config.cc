@@ -61,7 +61,35 @@ bool ParsePaperAccelerationScale(const char* text, PaperAccelerationScale* scale
   return ParseEnum(text, {PaperAccelerationScale::kTimeScaleSquaredOver25, PaperAccelerationScale::kTimeScale}, scale);
 }
 
+namespace {
+
+// A controller of the motors alone (kinematics "motors"): a count and a sign per motor.
+std::optional<Problem> CheckMotorsOnly(const WheelLayout& robot) {
+  const std::size_t n = robot.wheel_signs.size();
+  if (n < 1 || n > static_cast<std::size_t>(kMaxWheels)) {
+    return Problem{"robot.motors", "found " + std::to_string(n) + ", expected 1 to " + std::to_string(kMaxWheels)};
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (robot.wheel_signs[i] != 1.0 && robot.wheel_signs[i] != -1.0) {
+      return Problem{"robot.wheel_signs[" + std::to_string(i) + "]",
+                     "found " + Num(robot.wheel_signs[i]) + ", expected 1 or -1"};
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
 std::optional<Problem> RuntimeConfig::Check() const {
+  if (robot.kinematics == kMotorsOnly) {
+    if (auto p = CheckMotorsOnly(robot)) return p;
+  } else if (auto p = CheckWheels()) {
+    return p;
+  }
+  return CheckLoops();
+}
+
+std::optional<Problem> RuntimeConfig::CheckWheels() const {
   const std::size_t n = robot.wheel_angles_deg.size();
   if (n < 3 || n > static_cast<std::size_t>(kMaxWheels)) {
     return Problem{"robot.wheel_angles_deg",
@@ -89,6 +117,10 @@ std::optional<Problem> RuntimeConfig::Check() const {
   } catch (const std::invalid_argument& e) {
     return Problem{"robot", e.what()};
   }
+  return std::nullopt;
+}
+
+std::optional<Problem> RuntimeConfig::CheckLoops() const {
   for (const auto& [key, x] : {std::pair{"wheel_pi.K", wheel_pi.K}, {"wheel_pi.tau", wheel_pi.tau}, {"wheel_pi.L", wheel_pi.L},
                                {"wheel_pi.tau_cl", wheel_pi.tau_cl}}) {
     if (auto p = Finite(key, x)) return p;

@@ -76,7 +76,11 @@ TEST(WheelOnly, MotorLogsGiveAWheelController) {
                                     Quote(dir / "c.yaml")}) {
     const auto r = RunCli(cmd);
     EXPECT_EQ(r.code, 2) << cmd << "\n" << r.err;
-    EXPECT_TRUE(Has(r.err, "pose: missing: this controller has only the wheel loop")) << r.err;
+    // validate reads the controller for its pose loop; export names the format that needs it
+    // (and the one a wheel-only controller takes: firmware).
+    EXPECT_TRUE(Has(r.err, "pose: missing: this controller has only the wheel loop") ||
+                Has(r.err, "has only the wheel loops (tuned without body models), and this format needs the pose loop"))
+        << r.err;
   }
 }
 

@@ -65,6 +65,7 @@ TEST(SettingsSchema, EverySettingSurvivesEveryDocumentAndForm) {
     EXPECT_EQ(control::SettingValue(spec, ParseControllerConfig(WriteControllerJson(c), "c.json").settings), value);
     for (const ExportFormat& format : ExportFormats()) {
       SCOPED_TRACE(format.name);
+      if (format.write == nullptr) continue;  // a folder of sources (firmware): tests/firmware
       control::WriteOptions w;
       const std::string text = format.write(c, w);
       control::LoadOptions load;
@@ -120,6 +121,12 @@ TEST(Registries, EveryExportFormatReloadsAsTheRuntimeConfiguration) {
     EXPECT_TRUE(names.insert(format.name).second);
     EXPECT_TRUE(files.insert(format.pipeline_file).second);
     EXPECT_EQ(FindExportFormat(format.name), &format);
+    if (format.write == nullptr) {
+      // The firmware sources are no runtime file: tests/firmware compiles and runs them.
+      EXPECT_NE(format.write_files, nullptr);
+      EXPECT_EQ(format.write_files(c, {}).size(), 2u);
+      continue;
+    }
     control::LoadOptions load;
     if (std::string(format.name) == "header") load.format = control::RuntimeFileFormat::kHeader;
     const control::RuntimeConfig back = control::ParseRuntimeConfig(format.write(c, {}), format.pipeline_file, load);

@@ -199,15 +199,26 @@ struct Reader {
 std::string WriteControllerYaml(const ControllerConfig& c) {
   std::string s = fmt::format("format: {}\n", kControllerFormat);
   const auto& r = c.robot;
-  s += fmt::format("robot: {{kinematics: {}", r.kinematics);
-  if (r.kinematics != "omni3") s += ", wheel_angles: " + List(r.wheel_angles_deg);
-  s += fmt::format(", wheel_distance: {}, wheel_diameter: {}, wheel_signs: {}}}\n", ScalarOrList(r.wheel_distance),
-                   ScalarOrList(r.wheel_diameter), List(r.wheel_signs));
+  if (r.kinematics == control::kMotorsOnly) {
+    s += fmt::format("robot: {{kinematics: {}, motors: {}}}\n", r.kinematics, r.size());
+  } else {
+    s += fmt::format("robot: {{kinematics: {}", r.kinematics);
+    if (r.kinematics != "omni3") s += ", wheel_angles: " + List(r.wheel_angles_deg);
+    s += fmt::format(", wheel_distance: {}, wheel_diameter: {}, wheel_signs: {}}}\n", ScalarOrList(r.wheel_distance),
+                     ScalarOrList(r.wheel_diameter), List(r.wheel_signs));
+  }
   const auto& pi = c.wheel_pi;
   s += fmt::format("wheel_pi: {{K: {}, tau: {}, L: {}, tau_cl: {}, Kc: {}, Ti: {}, period: {}, v_max: {}}}\n",
                    Num(pi.K), Num(pi.tau), Num(pi.L), Num(pi.tau_cl), Num(pi.Kc), Num(pi.Ti), Num(pi.period),
                    Num(pi.v_max));
   s += fmt::format("dead_zone: {{V0: {}, Vd: {}}}\n", Num(c.dead_zone.V0), Num(c.dead_zone.Vd));
+  if (!c.motor_pi.empty()) {
+    s += "motor_pi:\n";
+    for (const MotorPi& m : c.motor_pi) {
+      s += fmt::format("  - {{name: {}, K: {}, tau: {}, L: {}, tau_cl: {}, Kc: {}, Ti: {}}}\n", m.name, Num(m.K),
+                       Num(m.tau), Num(m.L), Num(m.tau_cl), Num(m.Kc), Num(m.Ti));
+    }
+  }
   if (c.has_pose) {
     s += fmt::format("pose:\n  period: {}\n  settling_time: {}\n", Num(c.pose.period), Num(c.pose.settling_time));
     for (std::size_t a = 0; a < 3; ++a) {
@@ -248,18 +259,29 @@ std::string WriteControllerJson(const ControllerConfig& c) {
   const auto& r = c.robot;
   nlohmann::ordered_json robot;
   robot["kinematics"] = r.kinematics;
-  if (r.kinematics != "omni3") robot["wheel_angles"] = r.wheel_angles_deg;
-  const auto scalar_or_list = [](const std::vector<double>& v) {
-    return !v.empty() && AllEqual(v) ? nlohmann::ordered_json(v.front()) : nlohmann::ordered_json(v);
-  };
-  robot["wheel_distance"] = scalar_or_list(r.wheel_distance);
-  robot["wheel_diameter"] = scalar_or_list(r.wheel_diameter);
-  robot["wheel_signs"] = r.wheel_signs;
+  if (r.kinematics == control::kMotorsOnly) {
+    robot["motors"] = r.size();
+  } else {
+    if (r.kinematics != "omni3") robot["wheel_angles"] = r.wheel_angles_deg;
+    const auto scalar_or_list = [](const std::vector<double>& v) {
+      return !v.empty() && AllEqual(v) ? nlohmann::ordered_json(v.front()) : nlohmann::ordered_json(v);
+    };
+    robot["wheel_distance"] = scalar_or_list(r.wheel_distance);
+    robot["wheel_diameter"] = scalar_or_list(r.wheel_diameter);
+    robot["wheel_signs"] = r.wheel_signs;
+  }
   doc["robot"] = robot;
   const auto& pi = c.wheel_pi;
   doc["wheel_pi"] = {{"K", pi.K},   {"tau", pi.tau},       {"L", pi.L},          {"tau_cl", pi.tau_cl},
                      {"Kc", pi.Kc}, {"Ti", pi.Ti},         {"period", pi.period}, {"v_max", pi.v_max}};
   doc["dead_zone"] = {{"V0", c.dead_zone.V0}, {"Vd", c.dead_zone.Vd}};
+  if (!c.motor_pi.empty()) {
+    doc["motor_pi"] = nlohmann::ordered_json::array();
+    for (const MotorPi& m : c.motor_pi) {
+      doc["motor_pi"].push_back({{"name", m.name}, {"K", m.K}, {"tau", m.tau}, {"L", m.L}, {"tau_cl", m.tau_cl},
+                                 {"Kc", m.Kc}, {"Ti", m.Ti}});
+    }
+  }
   nlohmann::ordered_json pose;
   pose["period"] = c.pose.period;
   pose["settling_time"] = c.pose.settling_time;
@@ -298,10 +320,28 @@ void ValidateControllerConfig(const ControllerConfig& c) {
   const auto finite = [](double v, const std::string& key) {
     if (!std::isfinite(v)) throw std::invalid_argument(fmt::format("{}: found {}, expected a finite number", key, v));
   };
-  try {
-    c.robot.KinematicsParams().Validate();
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string("robot: ") + e.what());
+  if (c.robot.kinematics != control::kMotorsOnly) {
+    try {
+      c.robot.KinematicsParams().Validate();
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("robot: ") + e.what());
+    }
+  } else if (c.has_pose) {
+    throw std::invalid_argument("robot.kinematics: 'motors' has no geometry for the pose loop, expected omni3 or omni");
+  }
+  if (!c.motor_pi.empty() && c.motor_pi.size() != c.robot.size()) {
+    throw std::invalid_argument(fmt::format("motor_pi: found {} motors, expected {} (one per motor of robot)",
+                                            c.motor_pi.size(), c.robot.size()));
+  }
+  for (std::size_t i = 0; i < c.motor_pi.size(); ++i) {
+    const MotorPi& m = c.motor_pi[i];
+    const std::string k = fmt::format("motor_pi[{}].", i);
+    positive(m.K, k + "K");
+    positive(m.tau, k + "tau");
+    positive(m.Kc, k + "Kc");
+    positive(m.Ti, k + "Ti");
+    positive(m.tau_cl, k + "tau_cl");
+    if (!(m.L >= 0.0) || !std::isfinite(m.L)) throw std::invalid_argument(fmt::format("{}L: found {}, expected >= 0 s", k, m.L));
   }
   positive(c.wheel_pi.Kc, "wheel_pi.Kc");
   positive(c.wheel_pi.Ti, "wheel_pi.Ti");
@@ -408,7 +448,7 @@ ControllerConfig ReadControllerConfig(const std::string& path, bool allow_wheel_
 ControllerConfig ParseControllerConfig(std::string_view text, const std::string& path, bool allow_wheel_only) {
   const YAML::Node root = common::LoadYamlText(text, path, "controller configuration");
   const Reader rd{path};
-  rd.Map(root, "", {"format", "robot", "wheel_pi", "dead_zone"}, {"pose", "feedforward", "runtime", "margins"});
+  rd.Map(root, "", {"format", "robot", "wheel_pi", "dead_zone"}, {"motor_pi", "pose", "feedforward", "runtime", "margins"});
   const bool has_pose = static_cast<bool>(root["pose"]);
   if (!has_pose && !allow_wheel_only) {
     rd.Fail(root, "pose",
@@ -421,7 +461,21 @@ ControllerConfig ParseControllerConfig(std::string_view text, const std::string&
     rd.Fail(root["format"], "format", fmt::format("found '{}', expected {}", root["format"].Scalar(), kControllerFormat));
   }
   ControllerConfig c;
-  {
+  const YAML::Node robot_node = root["robot"];
+  const bool motors_only = robot_node.IsMap() && robot_node["kinematics"] && robot_node["kinematics"].IsScalar() &&
+                           robot_node["kinematics"].Scalar() == control::kMotorsOnly;
+  if (motors_only) {
+    // The wheel loops alone: a motor count, no geometry.
+    const YAML::Node& n = robot_node;
+    rd.Map(n, "robot", {"kinematics", "motors"});
+    if (has_pose) rd.Fail(n["kinematics"], "robot.kinematics", "'motors' has no geometry for the pose loop, expected omni3 or omni");
+    const double motors = rd.Double(n, "robot", "motors");
+    if (!(motors >= 1.0 && motors <= control::kMaxWheels) || motors != std::floor(motors)) {
+      rd.Fail(n["motors"], "robot.motors", fmt::format("found {}, expected a whole number from 1 to {}", motors, control::kMaxWheels));
+    }
+    c.robot.kinematics = control::kMotorsOnly;
+    c.robot.wheel_signs.assign(static_cast<std::size_t>(motors), 1.0);
+  } else {
     const YAML::Node n = root["robot"];
     rd.Map(n, "robot", {"kinematics", "wheel_distance", "wheel_diameter", "wheel_signs"}, {"wheel_angles"});
     auto& r = c.robot;
@@ -436,7 +490,7 @@ ControllerConfig ParseControllerConfig(std::string_view text, const std::string&
       count = n["wheel_angles"].size();
       r.wheel_angles_deg = rd.PerWheel(n, "robot", "wheel_angles", count);
     } else {
-      rd.Fail(n["kinematics"], "robot.kinematics", "found '" + r.kinematics + "', expected omni3 or omni");
+      rd.Fail(n["kinematics"], "robot.kinematics", "found '" + r.kinematics + "', expected omni3, omni or motors");
     }
     r.wheel_distance = rd.PerWheel(n, "robot", "wheel_distance", count);
     r.wheel_diameter = rd.PerWheel(n, "robot", "wheel_diameter", count);
@@ -468,6 +522,28 @@ ControllerConfig ParseControllerConfig(std::string_view text, const std::string&
     if (c.dead_zone.V0 < 0.0) rd.Fail(n["V0"], "dead_zone.V0", fmt::format("found {}, expected >= 0 V", c.dead_zone.V0));
     if (c.dead_zone.Vd < 0.0 || c.dead_zone.Vd > c.dead_zone.V0) {
       rd.Fail(n["Vd"], "dead_zone.Vd", fmt::format("found {}, expected 0 <= Vd <= V0 = {}", c.dead_zone.Vd, c.dead_zone.V0));
+    }
+  }
+  if (root["motor_pi"]) {
+    const YAML::Node list = root["motor_pi"];
+    if (!list.IsSequence()) rd.Fail(list, "motor_pi", "found " + common::yaml::Describe(list) + ", expected a list, one entry per motor");
+    if (list.size() != c.robot.size()) {
+      rd.Fail(list, "motor_pi", fmt::format("found {} motors, expected {} (one per motor of robot)", list.size(), c.robot.size()));
+    }
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const YAML::Node n = list[i];
+      const std::string k = fmt::format("motor_pi[{}]", i);
+      rd.Map(n, k, {"name", "K", "tau", "L", "tau_cl", "Kc", "Ti"});
+      MotorPi m;
+      m.name = rd.String(n, k, "name");
+      m.K = rd.Positive(n, k, "K");
+      m.tau = rd.Positive(n, k, "tau");
+      m.L = rd.Double(n, k, "L");
+      if (!(m.L >= 0.0)) rd.Fail(n["L"], k + ".L", fmt::format("found {}, expected >= 0 s", m.L));
+      m.tau_cl = rd.Positive(n, k, "tau_cl");
+      m.Kc = rd.Positive(n, k, "Kc");
+      m.Ti = rd.Positive(n, k, "Ti");
+      c.motor_pi.push_back(m);
     }
   }
   c.has_pose = has_pose;

@@ -1,4 +1,5 @@
 #include "omnitune/tuning/export.h"
+#include "omnitune/tuning/firmware.h"
 
 #include <fmt/format.h>
 
@@ -69,7 +70,13 @@ ExportCheck CheckForExport(const ControllerConfig& c) {
   const LoopMargins wheel =
       ComputeMargins(WheelPiLoop(model("wheel_pi", pi.K, pi.tau, pi.L), pi.Kc, pi.Ti, pi.period));
   Judge("wheel PI loop", wheel, max_ms, c.margins ? &c.margins->wheel_pi : nullptr, &out);
-  for (std::size_t a = 0; a < 3; ++a) {
+  for (std::size_t i = 0; i < c.motor_pi.size(); ++i) {
+    const MotorPi& m = c.motor_pi[i];
+    const LoopMargins mm = ComputeMargins(
+        WheelPiLoop(model(fmt::format("motor_pi[{}]", i), m.K, m.tau, m.L), m.Kc, m.Ti, pi.period));
+    Judge("wheel PI loop of " + m.name, mm, max_ms, nullptr, &out);
+  }
+  for (std::size_t a = 0; a < 3 && c.has_pose; ++a) {
     const PoseAxisConfig& x = c.pose.axes[a];
     const std::string key = std::string("pose.") + control::kAxisNames[a];
     const LoopMargins m = ComputeMargins(PosePdLoop(model(key, x.K, x.tau, x.L), x.Kc, x.Td, c.pose.period));
@@ -104,6 +111,8 @@ const std::vector<ExportFormat>& ExportFormats() {
        [](const ControllerConfig& c, const control::WriteOptions& o) { return ExportHeader(c, o); }},
       {"json", "JSON", "omni_controller.json",
        [](const ControllerConfig& c, const control::WriteOptions& o) { return ExportJson(c, o); }},
+      {"firmware", "C99 sources of the wheel loops for a microcontroller (a folder; float, or Q16.16 with --fixed-point)",
+       "firmware", nullptr, &ExportFirmware, true},
   };
   return formats;
 }

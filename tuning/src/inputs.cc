@@ -195,6 +195,14 @@ ModelsInput ParseModels(std::string_view document, const std::string& path) {
       Fail(path, "model.wheel.sample_period", fmt::format("found {}, expected a period in (0, 10] s", in.wheel_sample_period));
     }
   }
+  if (doc.contains("motors")) {
+    const json& motors = doc["motors"];
+    if (!motors.is_object()) Fail(path, "motors", "found " + common::Describe(motors) + ", expected an object by motor");
+    for (const auto& [name, m] : motors.items()) {
+      const std::string key = "motors." + name;
+      in.motors.push_back({name, ReadModel(path, Child(path, m, key, "model"), key + ".model")});
+    }
+  }
   in.has_body = model.contains("body");
   if (in.has_body) {
     const json& body = model["body"];
@@ -289,6 +297,7 @@ ModelsInput ParseModels(std::string_view document, const std::string& path) {
         const std::string motion = text("motion");
         const std::string motor = text("motor");
         RegionBox b;
+        b.motor = motor;
         b.name = motor.empty() ? std::string(kind) + " " + (motion.empty() ? "all" : motion)
                                : motor + (motion.empty() ? "" : " in " + motion);
         const auto range = [&](const char* p, double& lo, double& hi) {
@@ -330,9 +339,9 @@ ModelsInput ParseModels(std::string_view document, const std::string& path) {
       }
     }
   }
-  if (in.wheel_region.empty() && in.wheel_spread) in.wheel_region.push_back({"fitted spread", *in.wheel_spread, std::nullopt, {}, 2.0});
+  if (in.wheel_region.empty() && in.wheel_spread) in.wheel_region.push_back({"fitted spread", "", *in.wheel_spread, std::nullopt, {}, 2.0});
   for (std::size_t a = 0; a < 3; ++a) {
-    if (in.body_region[a].empty() && in.body_spread[a]) in.body_region[a].push_back({"fitted spread", *in.body_spread[a], std::nullopt, {}, 2.0});
+    if (in.body_region[a].empty() && in.body_spread[a]) in.body_region[a].push_back({"fitted spread", "", *in.body_spread[a], std::nullopt, {}, 2.0});
   }
   return in;
 }

@@ -172,6 +172,102 @@ void CheckLoop(const LoopReport& r, const TuneOptions& options, TuneResult& res)
   }
 }
 
+// Why each motor needs its own gains: the pooled model outside a motor's uncertainty region
+// (its K or tau range), or "" when every motor's region holds it (or there is one motor).
+std::string PerMotorReason(const ModelsInput& models) {
+  if (models.motors.size() < 2) return "";
+  std::string why;
+  for (const MotorModelInput& m : models.motors) {
+    bool any = false;
+    ParameterSpread box{};
+    for (const RegionBox& b : models.wheel_region) {
+      if (b.motor != m.name) continue;
+      if (!any) {
+        box = b.range;
+        any = true;
+        continue;
+      }
+      box.K_min = std::min(box.K_min, b.range.K_min);
+      box.K_max = std::max(box.K_max, b.range.K_max);
+      box.tau_min = std::min(box.tau_min, b.range.tau_min);
+      box.tau_max = std::max(box.tau_max, b.range.tau_max);
+    }
+    if (!any) continue;
+    const double K = models.wheel.K, tau = models.wheel.tau;
+    if (K < box.K_min || K > box.K_max) {
+      why += fmt::format("{}{}: K {:.4g}..{:.4g} rad/s/V excludes the pooled {:.4g}", why.empty() ? "" : "; ", m.name,
+                         box.K_min, box.K_max, K);
+    } else if (tau < box.tau_min || tau > box.tau_max) {
+      why += fmt::format("{}{}: tau {:.4g}..{:.4g} s excludes the pooled {:.4g} s", why.empty() ? "" : "; ", m.name,
+                         box.tau_min, box.tau_max, tau);
+    }
+  }
+  return why.empty() ? "" : "the motors' models differ by more than their uncertainty (" + why + ")";
+}
+
+// When the wheel loops fail their margins: the closed-loop speed that would pass, as the option
+// to give (--pi-speedup, or --tau-cl when that was given), found by bisection on the slow-down
+// factor s in (0, 1] (speed-up x s, or tau_cl / s).
+void SuggestWheelSpeed(const ModelsInput& models, const TuneOptions& options, const std::vector<MotorPi>& motor_pi,
+                       TuneResult& res) {
+  const bool by_tau_cl = options.pi.tau_cl > 0.0;
+  const auto pi_for = [&](double value) {
+    ImcPiOptions pi;
+    if (by_tau_cl) {
+      pi.tau_cl = value;
+    } else {
+      pi.speedup = value;
+    }
+    return pi;
+  };
+  const auto passes = [&](double value, double* worst) {
+    const ImcPiOptions pi = pi_for(value);
+    *worst = 0.0;
+    bool ok = true;
+    const auto check = [&](const FirstOrderModel& model, const std::vector<RegionBox>& region, const std::string& name) {
+      const ImcPiResult g = TuneImcPi(model, pi);
+      const LoopReport r = Report(name, model, region, options.max_ms, [&](const FirstOrderModel& x) {
+        return WheelPiLoop(x, g.Kc, g.Ti, options.wheel_period);
+      });
+      const bool spread = options.check_spread && !r.corners.empty();
+      const double ms = spread ? std::max(r.worst_ms, r.nominal.peak_sensitivity) : r.nominal.peak_sensitivity;
+      *worst = std::max(*worst, ms);
+      ok = ok && r.nominal.stable && (!spread || r.spread_stable) && ms <= options.max_ms;
+    };
+    check(models.wheel, models.wheel_region, "wheel_pi");
+    for (const MotorPi& m : motor_pi) {
+      std::vector<RegionBox> region;
+      for (const RegionBox& b : models.wheel_region) {
+        if (b.motor == m.name) region.push_back(b);
+      }
+      check({m.K, m.tau, m.L}, region, m.name);
+    }
+    return ok;
+  };
+  const auto value_at = [&](double slow) { return by_tau_cl ? options.pi.tau_cl / slow : options.pi.speedup * slow; };
+  double worst = 0.0;
+  double lo = 1e-2, hi = 1.0;  // lo passes, hi fails
+  if (!passes(value_at(lo), &worst)) {
+    res.messages.push_back("no slower wheel loop passes either (a closed loop 100 times slower fails too): check the "
+                           "models and --wheel-period");
+    return;
+  }
+  for (int i = 0; i < 40; ++i) {
+    const double mid = std::sqrt(lo * hi);
+    (passes(value_at(mid), &worst) ? lo : hi) = mid;
+  }
+  // Three significant digits, rounded towards the slower side so that the value still passes.
+  const double exact = value_at(lo);
+  const double scale = std::pow(10.0, 2 - std::floor(std::log10(exact)));
+  double value = by_tau_cl ? std::ceil(exact * scale) / scale : std::floor(exact * scale) / scale;
+  if (!passes(value, &worst)) {
+    value = exact;
+    (void)passes(value, &worst);
+  }
+  res.messages.push_back(fmt::format("the wheel loops pass with {} {} (a slower closed loop: worst Ms {:.3f} <= {:.3g})",
+                                     by_tau_cl ? "--tau-cl" : "--pi-speedup", value, worst, options.max_ms));
+}
+
 }  // namespace
 
 void TuneOptions::Validate() const {
@@ -238,6 +334,16 @@ TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& d
     c.has_pose = false;
     res.notes.push_back(models.path + ": no model.body (no body_step experiments): the wheel loop only, no pose loop "
                         "or feed-forward");
+    const std::string per_motor = PerMotorReason(models);
+    if (!per_motor.empty() && models.motors.size() == robot.size()) {
+      res.notes.push_back("per-motor wheel gains (motor_pi): " + per_motor);
+      for (const MotorModelInput& m : models.motors) {
+        const ImcPiResult pi = TuneImcPi(m.model, options.pi);
+        c.motor_pi.push_back({m.name, m.model.K, m.model.tau, m.model.L, pi.tau_cl, pi.Kc, pi.Ti});
+      }
+    } else if (models.motors.size() > 1) {
+      res.notes.push_back("one wheel gain set for every motor: the pooled model lies within every motor's uncertainty region");
+    }
     ValidateControllerConfig(c);
     res.wheel = Report("wheel_pi", models.wheel, models.wheel_region, options.max_ms, [&](const FirstOrderModel& m) {
       return WheelPiLoop(m, res.pi.Kc, res.pi.Ti, options.wheel_period);
@@ -245,6 +351,17 @@ TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& d
     mc.wheel_pi = Figures(res.wheel);
     c.margins = mc;
     CheckLoop(res.wheel, options, res);
+    for (const MotorPi& m : c.motor_pi) {
+      std::vector<RegionBox> region;
+      for (const RegionBox& b : models.wheel_region) {
+        if (b.motor == m.name) region.push_back(b);
+      }
+      res.motors.push_back(Report(m.name, {m.K, m.tau, m.L}, region, options.max_ms, [&](const FirstOrderModel& x) {
+        return WheelPiLoop(x, m.Kc, m.Ti, options.wheel_period);
+      }));
+      CheckLoop(res.motors.back(), options, res);
+    }
+    if (res.status == TuneResult::Status::kMarginsFailed) SuggestWheelSpeed(models, options, c.motor_pi, res);
     return res;
   }
 

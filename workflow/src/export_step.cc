@@ -9,6 +9,16 @@
 namespace omnitune::workflow {
 
 ExportStepResult RunExportStep(const tuning::ControllerConfig& c, const ExportStepOptions& o, const GlobalOptions&) {
+  const tuning::ExportFormat* format = tuning::FindExportFormat(o.format);
+  if (!format) throw std::invalid_argument("--format: found '" + o.format + "', expected " + tuning::ExportFormatChoices());
+  if (!c.has_pose && !format->wheel_only) {
+    throw std::invalid_argument("--format " + o.format + ": " + o.source +
+                                " has only the wheel loops (tuned without body models), and this format needs the pose "
+                                "loop; expected --format firmware, or body_step experiments identified and tuned again");
+  }
+  if (o.fixed_point && format->write_files == nullptr) {
+    throw std::invalid_argument("--fixed-point: only for --format firmware");
+  }
   const tuning::ExportCheck check = tuning::CheckForExport(c);
   for (const auto& w : check.warnings) Warn(w);
   if (!check.accepted) {
@@ -28,11 +38,14 @@ ExportStepResult RunExportStep(const tuning::ControllerConfig& c, const ExportSt
   // ROS 1 has no `/**`: a namespace defaults to the node name unless that is a ROS 2 wildcard.
   w.ros1_namespace = o.ros1_namespace ? *o.ros1_namespace : (o.node.find('*') == std::string::npos ? o.node : "");
   w.header_prefix = o.prefix;
+  w.fixed_point = o.fixed_point;
   ExportStepResult out;
+  if (format->write_files != nullptr) {
+    out.files = format->write_files(c, w);
+  } else {
+    out.text = format->write(c, w);
+  }
   out.written = true;
-  const tuning::ExportFormat* format = tuning::FindExportFormat(o.format);
-  if (!format) throw std::invalid_argument("--format: found '" + o.format + "', expected " + tuning::ExportFormatChoices());
-  out.text = format->write(c, w);
   return out;
 }
 

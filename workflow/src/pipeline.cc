@@ -22,6 +22,7 @@
 #include "omnitune/common/input_check.h"
 #include "omnitune/ident/dataset.h"
 #include "omnitune/tuning/export.h"
+#include "omnitune/tuning/firmware.h"
 
 namespace omnitune::workflow {
 
@@ -98,7 +99,12 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
     std::vector<std::vector<std::string>> rows;
     const auto& mw = res.models.wheel;
     rows.push_back({"wheel", "voltage [V] -> wheel speed [rad/s]", f4(mw.K) + " rad/s/V", f4(mw.tau), f4(mw.L)});
-    for (std::size_t a = 0; a < 3; ++a) {
+    for (const auto& m : res.models.motors) {
+      if (res.models.has_body) break;  // the motors' own models matter to the wheel-only chain
+      rows.push_back({"motor " + m.name, "voltage [V] -> wheel speed [rad/s]", f4(m.model.K) + " rad/s/V",
+                      f4(m.model.tau), f4(m.model.L)});
+    }
+    for (std::size_t a = 0; a < 3 && res.models.has_body; ++a) {
       const auto& m = res.models.body[a];
       rows.push_back({std::string("body ") + control::kAxisNames[a], "reference -> body speed", f4(m.K) + " (-)",
                       f4(m.tau), f4(m.L)});
@@ -162,6 +168,22 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
                    "median error of e_h_paper(M)"},
                   crow);
     }
+  }
+  if (!res.validation) {
+    // The wheel loops alone (no body models): no pose loop to validate on trajectories.
+    const tuning::ControllerConfig& c = res.tune->result.config;
+    doc_r.Heading(2, "Wheel loops for the firmware (firmware/)");
+    std::vector<std::vector<std::string>> rows;
+    for (const tuning::FirmwareMotor& m : tuning::FirmwareMotors(c)) {
+      rows.push_back({m.name, fmt::format("{:.6g}", m.Kc), fmt::format("{:.6g}", m.Ti)});
+    }
+    doc_r.Table({"motor", "Kc [V/(rad/s)]", "Ti [s]"}, rows);
+    doc_r.Paragraph(fmt::format("Period {} s, saturation {} V, dead zone V0 = {:.4f} V, Vd = {:.4f} V. "
+                                "firmware/omnitune_wheel_loop.h and .c hold these loops in C99 (32-bit float).",
+                                c.wheel_pi.period, c.wheel_pi.v_max, c.dead_zone.V0, c.dead_zone.Vd));
+    doc_r.Paragraph(std::string("Accepted (the margins of every wheel loop): ") +
+                    (res.tune->result.status == tuning::TuneResult::Status::kOk ? "yes" : "no"));
+    return doc_r;
   }
   const ValidateStepResult& v = *res.validation;
   doc_r.Heading(2, "Validation (" + res.plant + " plant)");
@@ -233,6 +255,13 @@ class PipelineRun {
       throw std::invalid_argument(o_.manifest + ": --runs-controller given but the dataset has no trajectory_run "
                                   "experiment to calibrate on");
     }
+    // Motor logs alone (no body_step experiment): the wheel loops only, for the firmware.
+    wheel_only_ = std::none_of(dataset_.experiments.begin(), dataset_.experiments.end(),
+                               [](const auto& x) { return x.kind == ident::ExperimentKind::kBodyStep; });
+    if (wheel_only_ && any_runs_) {
+      throw std::invalid_argument(o_.manifest + ": trajectory_run experiments but no body_step experiment: the runs "
+                                  "need the pose loop, whose body models come from body_step experiments");
+    }
     validate_options_.plant = o_.plant;
     if (o_.step_options) o_.step_options(tune_options_, validate_options_, horizon_);
     // validate runs last: its cases are checked now, before ident, deadzone and tune have run.
@@ -294,6 +323,10 @@ class PipelineRun {
       return FinishIdent(*res_.ident, o_.manifest, In("models.json"), sg_);
     });
     if (code != kExitOk) return code;
+    if (wheel_only_) {
+      res_.models = tuning::ParseModels(res_.ident->document, Shown("models.json"));
+      return kExitOk;
+    }
     // tune needs a body model per pose axis: say which body steps the dataset lacks, naming the
     // manifest (not the models file of a folder that will not exist).
     std::string missing;
@@ -408,14 +441,20 @@ class PipelineRun {
       const char* format = f.name;
       const char* file = f.pipeline_file;
       if (code != kExitOk) break;
+      if (!res_.tune->result.config.has_pose && !f.wheel_only) continue;  // a format of the pose loop
       code = Step("export " + std::string(format), [&, format = format, file = file] {
         ExportStepOptions e;
         e.format = format;
         e.source = Shown("controller.yaml");
         const ExportStepResult r = RunExportStep(res_.tune->result.config, e, sg_);
         if (!r.written) return kExitRejected;
-        WriteFileAtomic(In(file), r.text);
-        Note(sg_, "wrote " + In(file) + " (" + format + ")");
+        if (!r.files.empty()) {
+          WriteTree(In(file), r.files);
+          Note(sg_, "wrote " + std::to_string(r.files.size()) + " files to " + In(file) + " (" + format + ")");
+        } else {
+          WriteFileAtomic(In(file), r.text);
+          Note(sg_, "wrote " + In(file) + " (" + format + ")");
+        }
         return kExitOk;
       });
     }
@@ -454,15 +493,19 @@ class PipelineRun {
       }
       res_.manifest = o_.manifest;
       res_.plant = o_.plant;
+      if (wheel_only_) {
+        Note(g_, "pipeline: no body_step experiments: the wheel loops only (ident, deadzone, tune, the firmware "
+                 "export; no validation on trajectories)");
+      }
       int code = Ident();
       if (code == kExitOk) code = Deadzone();
       if (code == kExitOk) code = Tune();
       if (code == kExitOk && any_runs_) code = ScoreAndCalibrate();
-      if (code == kExitOk) {
+      if (code == kExitOk && !wheel_only_) {
         validation = Validate();
         if (validation != kExitOk && validation != kExitRejected) code = validation;
       }
-      if (code == kExitOk && o_.sweep) code = Sweep();
+      if (code == kExitOk && o_.sweep && !wheel_only_) code = Sweep();
       if (code == kExitOk) code = Exports();
       restore();
       if (code != kExitOk) {
@@ -475,7 +518,7 @@ class PipelineRun {
       WriteFileAtomic(In("report.md"), report.Markdown());
       WriteFileAtomic(In("report.html"), report.Html(work_.string()));
       figure_count = report.Figures().size();
-      doc_["accepted"] = res_.validation->accepted();
+      doc_["accepted"] = res_.validation ? res_.validation->accepted() : true;
       WriteFileAtomic(In("pipeline.json"), DocumentText(doc_) + "\n");
     } catch (...) {
       // Bad input the pipeline finds itself, or an error while writing the report: the message
@@ -506,6 +549,7 @@ class PipelineRun {
   GlobalOptions sg_;  // the steps' options: tables, never the JSON document
   ident::Dataset dataset_;
   bool any_runs_ = false;
+  bool wheel_only_ = false;  // no body_step experiment: the wheel loops alone
   TuneStepOptions tune_options_;
   ValidateStepOptions validate_options_;
   double horizon_ = 0.0;

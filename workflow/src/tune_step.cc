@@ -17,7 +17,40 @@ namespace {
 
 std::string G(double x) { return std::isinf(x) ? "inf" : fmt::format("{:.4g}", x); }
 
+control::WheelLayout GeometryFrom(const TuneStepOptions& o, const tuning::ModelsInput& models, const GlobalOptions& g);
+std::string MotorNames(const tuning::ModelsInput& models);
+
+// The robot of the controller: the geometry given, else the models' (ident wrote it from the
+// manifest); a wheel-only controller without either is the motors alone, counted from the models.
 control::WheelLayout RobotFrom(const TuneStepOptions& o, const tuning::ModelsInput& models, const GlobalOptions& g) {
+  control::WheelLayout r = GeometryFrom(o, models, g);
+  if (!models.has_body && r.size() == 0) {
+    r.kinematics = control::kMotorsOnly;
+    r.wheel_signs.assign(std::max<std::size_t>(models.motors.size(), 1), 1.0);
+    Note(g, fmt::format("wheel loops only: {} motor{} from {} (no robot geometry needed)", r.size(),
+                        r.size() == 1 ? "" : "s", models.path));
+  }
+  if (!models.motors.empty() && r.size() != models.motors.size()) {
+    const bool given = !o.robot_distance.empty() || !o.robot_diameter.empty() || !o.dataset.empty();
+    const std::string what = fmt::format("the robot has {} wheels, but the models have {} motors ({})", r.size(),
+                                         models.motors.size(), MotorNames(models));
+    if (given) {
+      throw std::invalid_argument((o.dataset.empty() ? std::string("--robot-*") : "--dataset") + ": " + what +
+                                  "; expected one motor per wheel");
+    }
+    // The manifest's robot beside logs of some of its motors: one gain set serves every wheel.
+    Warn(models.path + ": " + what + ": one gain set for every wheel, no per-motor gains");
+  }
+  return r;
+}
+
+std::string MotorNames(const tuning::ModelsInput& models) {
+  std::string names;
+  for (const auto& m : models.motors) names += (names.empty() ? "" : ", ") + m.name;
+  return names;
+}
+
+control::WheelLayout GeometryFrom(const TuneStepOptions& o, const tuning::ModelsInput& models, const GlobalOptions& g) {
   if (!o.robot_distance.empty() || !o.robot_diameter.empty()) {
     if (o.robot_distance.empty() || o.robot_diameter.empty()) {
       throw std::invalid_argument("--robot-wheel-distance and --robot-wheel-diameter go together");
@@ -58,6 +91,7 @@ control::WheelLayout RobotFrom(const TuneStepOptions& o, const tuning::ModelsInp
     return *ds.robot;
   }
   if (models.robot) return *models.robot;
+  if (!models.has_body) return {};  // the wheel loops need no geometry
   throw std::invalid_argument(models.path +
                               ": robot: missing (ident writes it from the manifest); give --dataset DATASET.yaml or "
                               "--robot-wheel-distance and --robot-wheel-diameter");
@@ -91,10 +125,20 @@ void PrintTable(const tuning::TuneResult& res, const TuneStepOptions& o) {
                            c.wheel_pi.tau_cl, c.wheel_pi.Kc, c.wheel_pi.Ti, c.wheel_pi.period, c.wheel_pi.v_max);
   std::cout << fmt::format("dead zone: V0 = {:.6g} V, Vd = {:.6g} V\n", c.dead_zone.V0, c.dead_zone.Vd);
   if (!c.has_pose) {
+    if (!c.motor_pi.empty()) {
+      std::cout << "per-motor wheel PI (each motor's own model):\n";
+      std::cout << fmt::format("  {:<6} {:>10} {:>9} {:>9} {:>10} {:>13} {:>9}\n", "motor", "K [rad/s/V]", "tau [s]",
+                               "L [s]", "tau_cl [s]", "Kc [V/(rad/s)]", "Ti [s]");
+      for (const auto& m : c.motor_pi) {
+        std::cout << fmt::format("  {:<6} {:>10.6g} {:>9.6g} {:>9.6g} {:>10.6g} {:>13.6g} {:>9.6g}\n", m.name, m.K, m.tau,
+                                 m.L, m.tau_cl, m.Kc, m.Ti);
+      }
+    }
     std::cout << "pose loop: none (no body models; the wheel loop only)\n";
     std::cout << fmt::format("margins (discrete, wheel at {} s with ZOH and dead time):\n", c.wheel_pi.period);
     PrintMarginsHeader();
     PrintMargins(res.wheel, o.opts.max_ms);
+    for (const auto& m : res.motors) PrintMargins(m, o.opts.max_ms);
     return;
   }
   std::cout << fmt::format("pose PD (Bessel poles, eqs. 6-8): T_sett = {} s, body gain {}, period {} s\n",

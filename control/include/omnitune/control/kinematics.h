@@ -69,16 +69,24 @@ struct OmniKinematicsParams {
 /// dataset's `robot:` section, the models and controller documents' `robot` block, the runtime
 /// file's `robot.*` keys and the robot description's `wheels:` section. Entry i of every list
 /// is wheel i.
+/// The kinematics name of a controller of the motors alone (no body geometry): its layout has a
+/// sign per motor and no angles, distances or diameters.
+inline constexpr const char* kMotorsOnly = "motors";
+
 struct WheelLayout {
   /// "omni3": the paper's three wheels at -60, 60 and 180 deg (kOmni3AnglesDeg); "omni": N omni
-  /// wheels at the angles given.
+  /// wheels at the angles given; "motors" (kMotorsOnly): N motors without geometry (wheel loops
+  /// only; wheel_signs holds one entry per motor).
   std::string kinematics = "omni3";
   std::vector<double> wheel_angles_deg;  ///< mounting angles alpha [deg]
   std::vector<double> wheel_distance;    ///< l [m]
   std::vector<double> wheel_diameter;    ///< D [m]
   std::vector<double> wheel_signs;       ///< +1 / -1
 
-  [[nodiscard]] std::size_t size() const noexcept { return wheel_angles_deg.size(); }
+  /// Wheels (motors with kinematics "motors").
+  [[nodiscard]] std::size_t size() const noexcept {
+    return kinematics == kMotorsOnly ? wheel_signs.size() : wheel_angles_deg.size();
+  }
   /// Appends a wheel to every list.
   void Add(double angle_deg, double distance, double diameter, double sign);
   /// The kinematics parameters (degrees to radians, alpha * pi / 180). The lists must have one

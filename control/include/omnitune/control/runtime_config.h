@@ -104,6 +104,10 @@ struct RuntimeConfig {
   [[nodiscard]] std::optional<Problem> Check() const;
   /// Throws std::invalid_argument "key: found ..., expected ..." for the first problem.
   void Validate() const;
+
+ private:
+  [[nodiscard]] std::optional<Problem> CheckWheels() const;
+  [[nodiscard]] std::optional<Problem> CheckLoops() const;
 };
 
 /// Kinematics of the configured robot (degrees to radians).

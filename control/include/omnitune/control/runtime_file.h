@@ -100,6 +100,8 @@ struct WriteOptions {
   std::string ros1_namespace = "omni_controller";
   /// Header identifier prefix (a C identifier).
   std::string header_prefix = "omnitune";
+  /// Firmware export (tuning/firmware.h): Q16.16 fixed point instead of 32-bit float.
+  bool fixed_point = false;
 };
 
 /// The writers validate the configuration and the names (std::invalid_argument naming the key or

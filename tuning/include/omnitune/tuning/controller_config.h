@@ -70,10 +70,20 @@ struct MarginsConfig {
 /// The controller document: the runtime's configuration (robot, wheel_pi, dead_zone, pose,
 /// feedforward and the runtime settings, one aggregate with the runtime file's) plus what only
 /// the design carries.
+/// One motor's own wheel PI (the document's `motor_pi` list): its model and IMC gains, for motors
+/// whose models differ by more than their uncertainty (the firmware export's per-motor loops).
+struct MotorPi {
+  std::string name;  ///< the motor's output channel in the models ("w1")
+  double K = 0.0, tau = 0.0, L = 0.0;  ///< its model [rad/s/V], [s], [s]
+  double tau_cl = 0.0, Kc = 0.0, Ti = 0.0;  ///< [s], [V/(rad/s)], [s]
+};
+
 struct ControllerConfig : control::RuntimeConfig {
   /// False for a wheel-only controller (tuned from wheel models alone): `pose`, `feedforward`
   /// and the pose margins are then absent from the document and meaningless here.
   bool has_pose = true;
+  /// Per-motor wheel PIs, one per motor in order (empty: every motor takes `wheel_pi`).
+  std::vector<MotorPi> motor_pi;
   std::optional<MarginsConfig> margins;
 };
 

@@ -15,6 +15,7 @@
 /// gains in the file (the stored margins block is not trusted: gains may have been edited).
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "omnitune/control/runtime_file.h"
@@ -51,8 +52,14 @@ struct ExportCheck {
 struct ExportFormat {
   const char* name;
   const char* description;
-  const char* pipeline_file;
+  const char* pipeline_file;  ///< a file, or the folder of a format that writes several files
+  /// The one file's text (nullptr for a format of several files).
   std::string (*write)(const ControllerConfig& config, const control::WriteOptions& options);
+  /// The files (name, text) of a format written into a folder, else nullptr.
+  std::vector<std::pair<std::string, std::string>> (*write_files)(const ControllerConfig& config,
+                                                                  const control::WriteOptions& options) = nullptr;
+  /// True when it takes a controller of the wheel loops alone (no pose loop).
+  bool wheel_only = false;
 };
 /// Every format, in the order `export --help` and the pipeline list them (tuning/src/export.cc).
 /// A new format is a writer and a row there.

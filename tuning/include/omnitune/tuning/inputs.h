@@ -28,6 +28,7 @@ struct ParameterSpread {
 /// (models.json `uncertainty`: one motor in one motion, or one body motion).
 struct RegionBox {
   std::string name;  ///< "w1 in v", "body v", or "fitted spread" (old files)
+  std::string motor;  ///< the group's motor ("w1"), "" for a pooled group
   ParameterSpread range;
   /// When the file gives it: the group's mean (K, tau, L), the covariance of that mean
   /// (row-major) and the region's size in standard uncertainties (`uncertainty.sigmas`); the
@@ -55,8 +56,16 @@ struct WheelSegmentFit {
   std::optional<double> K_half_width, tau_half_width, L_half_width;
 };
 
+/// One motor's wheel model (`motors.<name>.model`: the fit of its own wheel steps).
+struct MotorModelInput {
+  std::string name;  ///< the output channel of the motor ("w1")
+  FirstOrderModel model;
+};
+
 struct ModelsInput {
   std::string path;
+  /// `motors`, by name: one entry per motor of the wheel steps (empty in files without it).
+  std::vector<MotorModelInput> motors;
   FirstOrderModel wheel;                      ///< model.wheel
   std::array<FirstOrderModel, 3> body;        ///< model.body.{v, vn, w} (when has_body)
   /// False when the file has no model.body (motor-only logs): tune gives the wheel loop only.

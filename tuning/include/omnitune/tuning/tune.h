@@ -71,6 +71,8 @@ struct TuneResult {
   std::array<BesselPdResult, 3> pd;
   LoopReport wheel;
   std::array<LoopReport, 3> pose;
+  /// With per-motor gains (config.motor_pi): each motor's loop, on its own model and region.
+  std::vector<LoopReport> motors;
 };
 
 /// Tunes every loop. Throws std::invalid_argument for invalid options or models; an infeasible

@@ -230,11 +230,14 @@ struct ExportStepOptions {
   std::string node = "omni_controller", prefix = "omnitune";
   std::optional<std::string> ros1_namespace;  ///< default: the node name (unless a wildcard)
   bool force = false;
+  bool fixed_point = false;  ///< firmware: Q16.16 instead of float
   std::string source;  ///< the controller file named in the output
 };
 struct ExportStepResult {
   bool written = false;  ///< false: the margins fail and no force (exit 1)
-  std::string text;
+  std::string text;      ///< a one-file format's text
+  /// A folder format's files (name, text), e.g. the firmware sources.
+  std::vector<std::pair<std::string, std::string>> files;
 };
 [[nodiscard]] ExportStepResult RunExportStep(const tuning::ControllerConfig& c, const ExportStepOptions& o,
                                              const GlobalOptions& g);
