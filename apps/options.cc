@@ -28,7 +28,11 @@ CLI::Option* AddTuneOptions(CLI::App* sub, TuneStepOptions& o) {
                                        "Wheel PI loop period [s] (default: the sample period of the wheel steps, "
                                        "else 0.01)");
   sub->add_option("--pose-period", t.pd.period, "Pose loop period [s]")->capture_default_str();
-  sub->add_option("--v-max", t.v_max, "Wheel voltage saturation [V]")->capture_default_str();
+  sub->add_option("--v-max", t.v_max,
+                  "Wheel voltage saturation [V] (default for the wheel loops alone: the supply voltage in the logs, "
+                  "else 24)")
+      ->capture_default_str()
+      ->each([&o](const std::string&) { o.v_max_given = true; });
   sub->add_option("--max-ms", t.max_ms, "Largest acceptable peak sensitivity Ms")->capture_default_str();
   sub->add_flag("--nominal-only", o.nominal_only, "Check the margins of the nominal models only, not over the fitted spread");
   sub->add_flag("--force", o.force, "Write the configuration even when the margins fail (exit code stays 1)");

@@ -771,6 +771,7 @@ std::set<std::string> UsedChannels(const ExperimentSpec& x) {
   } else {
     add(x.input);
     add(x.output);
+    if (x.kind == ExperimentKind::kWheelStep) used.insert(std::begin(kSupplyChannelNames), std::end(kSupplyChannelNames));
   }
   return used;
 }

@@ -335,6 +335,20 @@ IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs
   }
   IdentReport report;
   report.options = options;
+  // The supply voltage, from the first supply channel the wheel-step logs carry.
+  for (const char* name : kSupplyChannelNames) {
+    std::vector<double> values;
+    for (std::size_t e = 0; e < logs.size(); ++e) {
+      if (dataset.experiments[e].kind != ExperimentKind::kWheelStep || !logs[e].HasChannel(name)) continue;
+      for (double v : logs[e].Channel(name)) {
+        if (std::isfinite(v) && v > 0.0) values.push_back(v);
+      }
+    }
+    if (values.empty()) continue;
+    report.supply_channel = name;
+    report.supply_voltage = common::Median(values);
+    break;
+  }
   for (std::size_t e = 0; e < logs.size(); ++e) {
     const ExperimentSpec& x = dataset.experiments[e];
     if (x.kind == ExperimentKind::kDeadzone) {
@@ -514,6 +528,9 @@ std::string ModelsJson(const IdentReport& report, const Dataset& dataset) {
     motors[motor] = {{"model", Json(m.model)}, {"statistics", st}};
   }
   doc["motors"] = motors;
+  if (!report.supply_channel.empty()) {
+    doc["supply_voltage"] = {{"channel", report.supply_channel}, {"value", report.supply_voltage}};
+  }
   nlohmann::json unc = {{"sigmas", report.options.region_sigmas},
                         {"wheel", nlohmann::json::array()},
                         {"body", nlohmann::json::array()}};

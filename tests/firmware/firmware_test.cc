@@ -220,6 +220,25 @@ TEST_F(FirmwareChain, PipelineOnMotorLogsWritesPerMotorFirmware) {
     EXPECT_NEAR(c.motor_pi[m].tau, kTau[m], 0.25 * kTau[m]) << m;
   }
   EXPECT_THAT(ReadFile(Out("report.md")), HasSubstr("Wheel loops for the firmware"));
+  // The saturation is the supply voltage the logs give (vbatt, from the file names).
+  EXPECT_DOUBLE_EQ(c.wheel_pi.v_max, kVbatt);
+}
+
+// Margins that fail name the closed-loop speed that would pass, and that value passes.
+TEST_F(FirmwareChain, FailingWheelMarginsNameTheSpeedUpThatPasses) {
+  ASSERT_EQ(pipeline_->code, 0) << pipeline_->err;
+  const CliResult fast = RunCli("tune --models " + Quoted(Out("models.json")) + " --pi-speedup 6 -o " +
+                                Quoted(*dir_ / "fast.yaml"));
+  EXPECT_EQ(fast.code, 1) << fast.err;
+  EXPECT_THAT(fast.err, HasSubstr("wheel PI loop of w2"));
+  const std::string key = "the wheel loops pass with --pi-speedup ";
+  const std::size_t at = fast.err.find(key);
+  ASSERT_NE(at, std::string::npos) << fast.err;
+  const std::string value = fast.err.substr(at + key.size(), fast.err.find(' ', at + key.size()) - at - key.size());
+  EXPECT_LT(std::stod(value), 6.0);
+  const CliResult slow = RunCli("-q tune --models " + Quoted(Out("models.json")) + " --pi-speedup " + value + " -o " +
+                                Quoted(*dir_ / "slow.yaml"));
+  EXPECT_EQ(slow.code, 0) << slow.err;
 }
 
 TEST_F(FirmwareChain, SimavrAtmega2560FloatLoopsMatchWheelPi) {

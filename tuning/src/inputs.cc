@@ -203,6 +203,17 @@ ModelsInput ParseModels(std::string_view document, const std::string& path) {
       in.motors.push_back({name, ReadModel(path, Child(path, m, key, "model"), key + ".model")});
     }
   }
+  if (doc.contains("supply_voltage")) {
+    const json& sv = doc["supply_voltage"];
+    if (!sv.is_object()) Fail(path, "supply_voltage", "found " + common::Describe(sv) + ", expected {channel, value}");
+    in.supply_voltage = Number(path, Child(path, sv, "supply_voltage", "value"), "supply_voltage.value");
+    if (!(in.supply_voltage > 0.0 && in.supply_voltage <= 1000.0)) {
+      Fail(path, "supply_voltage.value", fmt::format("found {}, expected a voltage in (0, 1000] V", in.supply_voltage));
+    }
+    const json& ch = Child(path, sv, "supply_voltage", "channel");
+    if (!ch.is_string()) Fail(path, "supply_voltage.channel", "found " + common::Describe(ch) + ", expected a name");
+    in.supply_channel = ch.get<std::string>();
+  }
   in.has_body = model.contains("body");
   if (in.has_body) {
     const json& body = model["body"];

@@ -153,7 +153,9 @@ MarginFigures Figures(const LoopReport& r) {
 
 // The acceptance of one loop: nominal stability and Ms, then over the uncertainty region.
 void CheckLoop(const LoopReport& r, const TuneOptions& options, TuneResult& res) {
-  const std::string what = r.name == "wheel_pi" ? "wheel PI loop" : "pose loop " + r.name;
+  const std::string what = r.name == "wheel_pi"           ? std::string("wheel PI loop")
+                           : control::ParseAxis(r.name)     ? "pose loop " + r.name
+                                                            : "wheel PI loop of " + r.name;
   if (!r.nominal.stable) {
     res.status = TuneResult::Status::kMarginsFailed;
     res.messages.push_back(fmt::format("{} is unstable (largest closed-loop pole |z| = {:.4f})", what,

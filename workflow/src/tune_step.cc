@@ -176,6 +176,20 @@ TuneStepResult RunTuneStep(const TuneStepOptions& o, const tuning::ModelsInput& 
     opts.wheel_period = models.wheel_sample_period;  // the rate the wheel data were logged at
     Note(g, fmt::format("wheel loop period {} s (the sample period of the wheel steps)", opts.wheel_period));
   }
+  if (!o.v_max_given && models.supply_voltage > 0.0) {
+    if (!models.has_body) {
+      opts.v_max = models.supply_voltage;  // the motors' supply, as logged
+      Note(g, fmt::format("saturation {:.4g} V (the median of {} in the wheel-step logs; --v-max to change it)",
+                          opts.v_max, models.supply_channel));
+    } else {
+      Note(g, fmt::format("the wheel-step logs give a supply of {:.4g} V ({}); the saturation stays {} V (--v-max)",
+                          models.supply_voltage, models.supply_channel, opts.v_max));
+    }
+  } else if (!o.v_max_given && !models.has_body) {
+    Note(g, fmt::format("no supply voltage in the logs (a channel named vbatt, supply_voltage, ...): saturation {} V "
+                        "assumed; give --v-max the motors' supply voltage",
+                        opts.v_max));
+  }
   const control::WheelLayout robot = RobotFrom(o, models, g);
   if (!o.plots.empty()) MakePlotsFolder(o.plots);
   TuneStepResult out;

@@ -20,6 +20,12 @@
 
 namespace omnitune::ident {
 
+/// Channel (or column) names that carry the supply voltage of the motors [V] (a battery's):
+/// ident reports the median of the first one a wheel-step log has, which tune takes as --v-max.
+inline constexpr const char* kSupplyChannelNames[] = {"supply_voltage", "vbatt", "v_batt", "vbat",
+                                                      "battery_voltage", "v_supply", "vsupply"};
+
+
 enum class ExperimentKind {
   kWheelStep,  ///< open-loop voltage steps of the wheel motors: input voltage, output wheel speed
   kBodyStep,   ///< closed-loop body-velocity reference steps: input reference, output v/vn/w

@@ -126,6 +126,10 @@ struct IdentReport {
   StepDeadZoneReport step_dead_zone;
   /// Experiments skipped (dead-zone staircases are not step experiments), with why.
   std::vector<std::string> notes;
+  /// The motors' supply voltage [V]: the median of a supply channel (kSupplyChannelNames) over
+  /// the wheel-step logs that have one, and its name ("" when no log has one).
+  std::string supply_channel;
+  double supply_voltage = 0.0;
 
   [[nodiscard]] std::size_t valid_count() const;
 };

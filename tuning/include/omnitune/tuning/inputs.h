@@ -66,6 +66,9 @@ struct ModelsInput {
   std::string path;
   /// `motors`, by name: one entry per motor of the wheel steps (empty in files without it).
   std::vector<MotorModelInput> motors;
+  /// `supply_voltage.value` [V] and its channel: the motors' supply in the logs (0 and "": absent).
+  double supply_voltage = 0.0;
+  std::string supply_channel;
   FirstOrderModel wheel;                      ///< model.wheel
   std::array<FirstOrderModel, 3> body;        ///< model.body.{v, vn, w} (when has_body)
   /// False when the file has no model.body (motor-only logs): tune gives the wheel loop only.

@@ -92,6 +92,7 @@ struct TuneStepOptions {
   bool force = false;          ///< write the configuration although the margins fail
   bool nominal_only = false;   ///< margins of the nominal models only
   bool wheel_period_given = false;  ///< --wheel-period given (else the models' sample period)
+  bool v_max_given = false;  ///< --v-max given (else, for the wheel loops alone, the logs' supply voltage)
   tuning::TuneOptions opts;
 };
 
