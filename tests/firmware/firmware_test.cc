@@ -241,7 +241,7 @@ TEST_F(FirmwareChain, FailingWheelMarginsNameTheSpeedUpThatPasses) {
   EXPECT_EQ(slow.code, 0) << slow.err;
 }
 
-TEST_F(FirmwareChain, SimavrAtmega2560FloatLoopsMatchWheelPi) {
+TEST_F(FirmwareChain, simavr_ATmega2560_FloatLoopsMatchWheelPi) {
   ASSERT_EQ(pipeline_->code, 0) << pipeline_->err;
   if (const std::string why = Skip({"avr-gcc", "simavr"}); !why.empty()) GTEST_SKIP() << why;
   const std::vector<std::string> lines = RunOnTarget("avr", Out("firmware"), false);
@@ -255,7 +255,7 @@ TEST_F(FirmwareChain, SimavrAtmega2560FloatLoopsMatchWheelPi) {
             << " ticks; " << lines[lines.size() - 2] << " (worst, mean per tick of 4 motors)\n";
 }
 
-TEST_F(FirmwareChain, SimavrAtmega2560FixedPointLoopsMatchWheelPi) {
+TEST_F(FirmwareChain, simavr_ATmega2560_FixedPointLoopsMatchWheelPi) {
   ASSERT_EQ(pipeline_->code, 0) << pipeline_->err;
   if (const std::string why = Skip({"avr-gcc", "simavr"}); !why.empty()) GTEST_SKIP() << why;
   const CliResult e = RunCli("-q export --controller " + Quoted(Out("controller.yaml")) + " --format firmware --fixed-point -o " +
@@ -272,7 +272,7 @@ TEST_F(FirmwareChain, SimavrAtmega2560FixedPointLoopsMatchWheelPi) {
             << " ticks; " << lines[lines.size() - 2] << " (worst, mean per tick of 4 motors)\n";
 }
 
-TEST_F(FirmwareChain, QemuCortexM4FloatLoopsMatchWheelPi) {
+TEST_F(FirmwareChain, qemu_CortexM4F_FloatLoopsMatchWheelPi) {
   ASSERT_EQ(pipeline_->code, 0) << pipeline_->err;
   if (const std::string why = Skip({"arm-none-eabi-gcc", "qemu-system-arm"}); !why.empty()) GTEST_SKIP() << why;
   const std::vector<std::string> lines = RunOnTarget("arm", Out("firmware"), false);
@@ -285,7 +285,7 @@ TEST_F(FirmwareChain, QemuCortexM4FloatLoopsMatchWheelPi) {
   std::cout << "[ qemu    ] Cortex-M4F float: worst |V_mcu - V_WheelPi| = " << worst << " V over " << ticks << " ticks\n";
 }
 
-TEST_F(FirmwareChain, QemuCortexM4FixedPointLoopsMatchWheelPi) {
+TEST_F(FirmwareChain, qemu_CortexM4F_FixedPointLoopsMatchWheelPi) {
   ASSERT_EQ(pipeline_->code, 0) << pipeline_->err;
   if (const std::string why = Skip({"arm-none-eabi-gcc", "qemu-system-arm"}); !why.empty()) GTEST_SKIP() << why;
   const CliResult e = RunCli("-q export --controller " + Quoted(Out("controller.yaml")) + " --format firmware --fixed-point -o " +
