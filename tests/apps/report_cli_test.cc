@@ -109,6 +109,15 @@ TEST_F(PipelineReport, EveryFigureExistsIsAPngOfASensibleSizeAndIsInBothReports)
   EXPECT_THAT(md, HasSubstr("| e_d,max [m] |"));
   EXPECT_THAT(md, HasSubstr("| tau [s] |"));
   EXPECT_THAT(md, HasSubstr("| wheel |"));
+  // The controller as tables of gains and margins with units, the acceptance with its criterion,
+  // the terms defined and the robot the runs were simulated on (issue 41).
+  EXPECT_THAT(md, HasSubstr("| loop | gains | design |"));
+  EXPECT_THAT(md, HasSubstr("V/(rad/s)"));
+  EXPECT_THAT(md, HasSubstr("| GM [dB] | PM [deg] | DM [s] | Ms [-] |"));
+  EXPECT_THAT(md, HasSubstr("Accepted: yes (every run finished with e_d,max <= 0.250 m)"));
+  EXPECT_THAT(md, HasSubstr("square-th is the square with heading changes"));
+  EXPECT_THAT(md, HasSubstr("simulated runs of the built-in 5DPO robot"));
+  EXPECT_THAT(md, HasSubstr("| square | 1.00 | 10 |"));  // speeds with their decimals
   // The terminal: no empty export headings, a "wrote" line per export, no temporary folder.
   EXPECT_THAT(out_text_, Not(HasSubstr("== export")));
   EXPECT_THAT(err_, HasSubstr("omni_controller.ros2.yaml (ros2)"));

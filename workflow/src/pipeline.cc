@@ -73,6 +73,8 @@ void CheckPipelineOutput(const fs::path& target, const std::vector<std::pair<std
 // What the steps of one pipeline run gave; empty optionals for steps that did not run.
 struct PipelineResults {
   std::string manifest, plant;
+  std::string validation_robot;  ///< which robot the validation ran on, in words
+  std::string acceptance;        ///< the validation's criterion, in words
   std::optional<IdentStepResult> ident;
   tuning::ModelsInput models;                 ///< ident's models, as tune reads them
   std::optional<DeadzoneStepResult> deadzone;  ///< when the analysis was accepted
@@ -82,6 +84,58 @@ struct PipelineResults {
   std::optional<ValidateStepResult> validation;
   std::optional<SweepStepResult> sweep;
 };
+
+// The gains of every loop with their units, and the margins the tune step checked.
+void ControllerTables(const tuning::TuneResult& t, ReportDocument& doc) {
+  const tuning::ControllerConfig& c = t.config;
+  const auto g = [](double v) { return fmt::format("{:.4g}", v); };
+  std::vector<std::vector<std::string>> rows;
+  const auto& pi = c.wheel_pi;
+  rows.push_back({"wheel PI (IMC, eq. 5)", "Kc = " + g(pi.Kc) + " V/(rad/s), Ti = " + g(pi.Ti) + " s",
+                  "tau_cl = " + g(pi.tau_cl) + " s, period " + g(pi.period) + " s, |V| <= " + g(pi.v_max) + " V"});
+  for (const tuning::MotorPi& m : c.motor_pi) {
+    rows.push_back({"wheel PI of " + m.name, "Kc = " + g(m.Kc) + " V/(rad/s), Ti = " + g(m.Ti) + " s",
+                    "its own model: K = " + g(m.K) + " rad/s/V, tau = " + g(m.tau) + " s, L = " + g(m.L) + " s"});
+  }
+  rows.push_back({"dead-zone compensation (Algorithm 1)", "V0 = " + g(c.dead_zone.V0) + " V, Vd = " + g(c.dead_zone.Vd) + " V",
+                  c.dead_zone.V0 > 0.0 ? "from deadzone.json" : "none (no dead-zone trials)"});
+  if (c.has_pose) {
+    for (std::size_t a = 0; a < 3; ++a) {
+      const auto& x = c.pose.axes[a];
+      rows.push_back({std::string("pose PD ") + control::kAxisNames[a] + " (Bessel poles, eqs. 6-8)",
+                      "Kc = " + g(x.Kc) + " 1/s, Td = " + g(x.Td) + " s",
+                      "settling time " + g(c.pose.settling_time) + " s, period " + g(c.pose.period) + " s"});
+    }
+    std::string windows;
+    for (const auto& w : c.feedforward.window_sizes) {
+      windows += fmt::format("{}M = {} at {:.2f} m/s", windows.empty() ? "" : ", ", w.M, w.speed);
+    }
+    rows.push_back({"feed-forward (eq. 9)",
+                    std::string("mode ") + control::ToString(c.feedforward.mode) + ", window " +
+                        g(c.feedforward.time_window) + " s",
+                    windows + " (points " + g(c.feedforward.point_spacing) + " m apart)"});
+  }
+  doc.Table({"loop", "gains", "design"}, rows);
+  std::vector<std::vector<std::string>> margins;
+  const auto row = [&](const tuning::LoopReport& r, const std::string& name) {
+    const auto& m = r.nominal;
+    margins.push_back({name, m.stable ? "yes" : "NO", fmt::format("{:.3g}", m.gain_margin_db),
+                       fmt::format("{:.4g}", m.phase_margin_deg), fmt::format("{:.4g}", m.delay_margin),
+                       fmt::format("{:.3f}", m.peak_sensitivity),
+                       r.corners.empty() ? "-" : fmt::format("{:.3f}{}", r.worst_ms, r.spread_stable ? "" : " (unstable)")});
+  };
+  row(t.wheel, "wheel PI");
+  for (const auto& m : t.motors) row(m, "wheel PI of " + m.name);
+  if (c.has_pose) {
+    for (std::size_t a = 0; a < 3; ++a) row(t.pose[a], std::string("pose ") + control::kAxisNames[a]);
+  }
+  doc.Table({"loop", "stable", "GM [dB]", "PM [deg]", "DM [s]", "Ms [-]", "worst Ms over the uncertainty region [-]"},
+            margins);
+  doc.Paragraph(fmt::format("Accepted when every loop is stable with Ms <= {:.3g}, nominally and over the region of "
+                            "its identified models (Ms: the peak of the sensitivity; GM, PM, DM: gain, phase and delay "
+                            "margins of the discrete loop with its dead time).",
+                            c.margins ? c.margins->max_ms : 2.0));
+}
 
 // The report: what each step chose and the figures they drew, from the steps' results.
 ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, const std::string& controller_yaml) {
@@ -131,14 +185,16 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
     add_figures(res.deadzone->figures);
   }
   doc_r.Heading(2, "Controller");
-  doc_r.Code("yaml", controller_yaml);
+  ControllerTables(res.tune->result, doc_r);
   doc_r.Paragraph("The margins of every loop on its design model:");
   add_figures(res.tune->figures);
+  doc_r.Paragraph("The controller file (controller.yaml), which the exports are written from:");
+  doc_r.Code("yaml", controller_yaml);
   if (res.score) {
     doc_r.Heading(2, "Recorded trajectory runs (score.json)");
     std::vector<std::vector<std::string>> rows;
     for (const auto& c : res.score->curves) {
-      rows.push_back({c.trajectory, fmt::format("{}", c.speed), std::to_string(c.points.size()),
+      rows.push_back({c.trajectory, fmt::format("{:.2f}", c.speed), std::to_string(c.points.size()),
                       std::to_string(c.optimal_M_paper), fmt::format("{:.3f}", c.e_h_paper_min),
                       std::to_string(c.optimal_M), fmt::format("{:.3f}", c.e_h_min)});
     }
@@ -161,7 +217,7 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
                                   cal.evaluations));
       std::vector<std::vector<std::string>> crow;
       for (const auto& c : res.calibration->after) {
-        crow.push_back({c.trajectory, fmt::format("{}", c.speed), std::to_string(c.real_optimal_M),
+        crow.push_back({c.trajectory, fmt::format("{:.2f}", c.speed), std::to_string(c.real_optimal_M),
                         std::to_string(c.sim_optimal_M), fmt::format("{:.1f} %", 100.0 * c.median_curve_error)});
       }
       doc_r.Table({"trajectory", "speed [m/s]", "real optimal M", "simulated optimal M",
@@ -187,12 +243,20 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
   }
   const ValidateStepResult& v = *res.validation;
   doc_r.Heading(2, "Validation (" + res.plant + " plant)");
+  doc_r.Paragraph("The tuned controller on simulated runs of " + res.validation_robot + ". " +
+                  "e_d is the distance from the robot to the reference point of the same instant and e_t the "
+                  "distance to the reference path [m]; e_theta the heading error [deg]; e_h = (e_d,avg + e_t,avg + "
+                  "e_d,max + e_t,max) / 0.025 m + (e_theta,avg + e_theta,max) / 2.5 deg, the tracking index of the "
+                  "paper's eq. 16 as intended (smaller is better; the authors' variant, e_h_paper, is in "
+                  "validation.json). "
+                  "square-th is the square with heading changes, eight the figure eight. M is the feed-forward "
+                  "window in trajectory points.");
   {
     std::vector<std::vector<std::string>> rows;
     for (std::size_t i = 0; i < v.runs.size(); ++i) {
       const auto& r = v.runs[i];
       const auto& m = r.metrics;
-      rows.push_back({std::to_string(i), trajectory::ToString(r.run.shape), fmt::format("{}", r.run.speed),
+      rows.push_back({std::to_string(i), trajectory::ToString(r.run.shape), fmt::format("{:.2f}", r.run.speed),
                       std::to_string(r.window), f4(m.e_d_avg), f4(m.e_d_max), f4(m.e_t_avg),
                       fmt::format("{:.2f}", m.e_theta_max_deg), fmt::format("{:.3f}", m.e_h)});
     }
@@ -206,7 +270,7 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
     for (std::size_t i = 0; i < v.runs.size(); ++i) {
       const auto& r = v.runs[i];
       const auto& p = v.paper[i];
-      rows.push_back({trajectory::ToString(r.run.shape), fmt::format("{}", r.run.speed), std::to_string(r.window),
+      rows.push_back({trajectory::ToString(r.run.shape), fmt::format("{:.2f}", r.run.speed), std::to_string(r.window),
                       fmt::format("{:.3f}", r.metrics.e_h), std::to_string(p.window),
                       fmt::format("{:.3f}", p.metrics.e_h),
                       fmt::format("{:+.1f} %", 100.0 * (r.metrics.e_h / p.metrics.e_h - 1.0))});
@@ -216,13 +280,13 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
     doc_r.Paragraph(fmt::format("Mean e_h {:.3f} against {:.3f} ({:+.1f} %).", v.ours_sum / n, v.paper_sum / n,
                                 100.0 * (v.ours_sum / v.paper_sum - 1.0)));
   }
-  doc_r.Paragraph(std::string("Accepted: ") + (v.accepted() ? "yes" : "no"));
+  doc_r.Paragraph(std::string("Accepted: ") + (v.accepted() ? "yes" : "no") + " (" + res.acceptance + ")");
   add_figures(v.figures);
   if (res.sweep) {
     doc_r.Heading(2, "Sweep of the window size M (sweep.json)");
     std::vector<std::vector<std::string>> rows;
     for (const SweepBest& b : res.sweep->best_windows) {
-      rows.push_back({b.trajectory, fmt::format("{}", b.speed), std::to_string(b.M), fmt::format("{:.3f}", b.time_window),
+      rows.push_back({b.trajectory, fmt::format("{:.2f}", b.speed), std::to_string(b.M), fmt::format("{:.3f}", b.time_window),
                       fmt::format("{:.3f}", b.e_h)});
     }
     doc_r.Table({"trajectory", "speed [m/s]", "best M [points]", "time window [s]", "e_h [-]"}, rows);
@@ -419,6 +483,14 @@ class PipelineRun {
       v.controller = Shown("controller.yaml");
       v.output = In("validation.json");
       v.plots = figures_;
+      res_.validation_robot = calibrated_ ? "the robot calibrated on the recorded runs (robot.yaml)"
+                              : o_.robot.empty()
+                                  ? "the built-in 5DPO robot (the simulated robot the bundled dataset was recorded "
+                                    "from; accepted here speaks of that simulation, not of a real robot: give "
+                                    "--runs-controller with recorded runs to validate on a robot calibrated to them)"
+                                  : "the robot of " + o_.robot;
+      res_.acceptance = fmt::format("every run finished with e_d,max <= {:.3f} m", v.max_distance) +
+                        (v.max_e_h > 0.0 ? fmt::format(" and e_h <= {:.2f}", v.max_e_h) : std::string());
       res_.validation = RunValidateStep(v, PrepareRuns(v, res_.tune->result.config, Robot()), horizon_, sg_);
       return FinishValidate(*res_.validation, v, sg_);
     });
