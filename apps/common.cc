@@ -283,6 +283,8 @@ int Main(int argc, char** argv) {
   app.option_defaults()->always_capture_default();
 
   RegisterInspect(app, reg);
+  RegisterCheck(app, reg);
+  RegisterExperiment(app, reg);
   RegisterIdent(app, reg);
   RegisterDeadzone(app, reg);
   RegisterTune(app, reg);

@@ -39,6 +39,8 @@ void RegisterScore(CLI::App& app, Registry& reg);
 void RegisterCalibrate(CLI::App& app, Registry& reg);
 void RegisterMerge(CLI::App& app, Registry& reg);
 void RegisterFleet(CLI::App& app, Registry& reg);
+void RegisterCheck(CLI::App& app, Registry& reg);
+void RegisterExperiment(CLI::App& app, Registry& reg);
 
 /// Runs the whole command line; returns the process exit code.
 int Main(int argc, char** argv);

@@ -42,4 +42,34 @@ struct AutotuneCommandOptions : RunOptions {
 };
 int RunAutotune(const AutotuneCommandOptions& o, const GlobalOptions& g);
 
+/// omnitune check: whether the dataset can determine what the chain identifies, per experiment
+/// and parameter (omnitune-check/1); 0 when everything the chain needs is identifiable, 1 naming
+/// what is not and what to record instead.
+struct CheckOptions {
+  std::string manifest;
+  std::string output;      ///< the document (omnitune-check/1), "" for none
+  double min_snr = 10.0;   ///< a step's size over the noise of its holds, at least
+  double min_hold_taus = 4.0;  ///< a hold's length in time constants, at least
+  double min_transient_samples = 3.0;  ///< samples per time constant, at least
+  double max_K_width = 0.10;    ///< 95 % half-width of K over K, at most (a warning above)
+  double max_tau_width = 0.25;  ///< the same for tau
+};
+int RunCheck(const CheckOptions& o, const GlobalOptions& g);
+
+/// omnitune experiment: the identification experiments for a robot within stated limits, as a
+/// plan (omnitune-plan/1) that simulate plays: wheel steps per motion between two non-zero
+/// levels, dead-zone staircases, body steps per axis.
+struct ExperimentOptions {
+  std::string robot;           ///< robot description ("" for the built-in 5DPO robot)
+  std::string output;          ///< the plan
+  double max_voltage = 0.0;    ///< largest motor voltage [V] (0: 80 % of the supply)
+  double max_speed = 0.5;      ///< largest body speed [m/s]
+  double max_angular_speed = 3.0;  ///< largest body rotation speed [rad/s]
+  double max_wheel_speed = 0.0;    ///< largest wheel speed [rad/s] (0: none)
+  double area = 4.0;           ///< side of the square floor area available [m]
+  double max_time = 900.0;     ///< longest total recording [s]
+  std::uint64_t seed = 1;
+};
+int RunExperiment(const ExperimentOptions& o, const GlobalOptions& g);
+
 }  // namespace omnitune::workflow
