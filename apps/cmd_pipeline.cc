@@ -63,12 +63,13 @@ void RegisterPipeline(CLI::App& app, Registry& reg) {
                 "in the report");
   reg.Add(sub, [o, &reg]() -> int {
     // The steps' extra options, parsed by the steps' own definitions before any work.
-    o->step_options = [o](TuneStepOptions& tune, ValidateStepOptions& validate, double& horizon) {
+    // By a plain pointer: the options own this function, and a shared_ptr here would never free them.
+    o->step_options = [opts = o.get()](TuneStepOptions& tune, ValidateStepOptions& validate, double& horizon) {
       CLI::Option* wheel_period = nullptr;
       ParseStepArgs(
-          "--tune-args", "tune", o->tune_args, [&](CLI::App* p) { wheel_period = AddTuneOptions(p, tune); },
+          "--tune-args", "tune", opts->tune_args, [&](CLI::App* p) { wheel_period = AddTuneOptions(p, tune); },
           [&]() { tune.wheel_period_given = wheel_period->count() > 0; });
-      ParseStepArgs("--validate-args", "validate", o->validate_args, [&](CLI::App* p) {
+      ParseStepArgs("--validate-args", "validate", opts->validate_args, [&](CLI::App* p) {
         AddRunOptions(p, validate, false);
         AddValidateOptions(p, validate);
         p->add_option("--horizon", horizon, "Play only the first S seconds of each trajectory [s] (0: all)");

@@ -78,7 +78,7 @@ TEST(CliMessages, DeadzoneWithoutOutputDoesNotReplaceAnExistingFile) {
 
 TEST(CliMessages, HelpShowsDefaultsAndTheGlobalFlags) {
   for (const char* cmd : {"inspect", "ident", "deadzone", "tune", "simulate", "validate", "sweep", "autotune",
-                          "export", "score", "calibrate", "pipeline"}) {
+                          "export", "score", "calibrate", "pipeline", "check", "experiment"}) {
     const auto r = RunCli(std::string(cmd) + " --help");
     EXPECT_EQ(r.code, 0) << cmd;
     EXPECT_THAT(r.out, HasSubstr("--json")) << cmd;

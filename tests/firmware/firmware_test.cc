@@ -197,6 +197,8 @@ class FirmwareChain : public ::testing::Test {
     return "";
   }
 
+  void Verify(const std::string& target, bool fixed, const std::string& label);
+
   static TempDir* dir_;
   static CliResult* pipeline_;
 };
@@ -241,62 +243,39 @@ TEST_F(FirmwareChain, FailingWheelMarginsNameTheSpeedUpThatPasses) {
   EXPECT_EQ(slow.code, 0) << slow.err;
 }
 
-TEST_F(FirmwareChain, simavr_ATmega2560_FloatLoopsMatchWheelPi) {
+// The firmware on one target against WheelPi: float (the pipeline's sources) or Q16.16 (an
+// export with --fixed-point), every voltage within the arithmetic's tolerance; the figures on stdout.
+void FirmwareChain::Verify(const std::string& target, bool fixed, const std::string& label) {
   ASSERT_EQ(pipeline_->code, 0) << pipeline_->err;
-  if (const std::string why = Skip({"avr-gcc", "simavr"}); !why.empty()) GTEST_SKIP() << why;
-  const std::vector<std::string> lines = RunOnTarget("avr", Out("firmware"), false);
-  ASSERT_FALSE(lines.empty());
+  const std::vector<std::string> tools = target == "avr" ? std::vector<std::string>{"avr-gcc", "simavr"}
+                                                         : std::vector<std::string>{"arm-none-eabi-gcc", "qemu-system-arm"};
+  if (const std::string why = Skip(tools); !why.empty()) GTEST_SKIP() << why;
+  std::string fw = Out("firmware");
+  if (fixed) {
+    fw = *dir_ / ("fw-q16-" + target);
+    const CliResult e = RunCli("-q export --controller " + Quoted(Out("controller.yaml")) +
+                               " --format firmware --fixed-point -o " + Quoted(fw));
+    ASSERT_EQ(e.code, 0) << e.err;
+    EXPECT_THAT(ReadFile(fw + "/omnitune_wheel_loop.h"), HasSubstr("Q16.16"));
+  }
+  const std::vector<std::string> lines = RunOnTarget(target, fw, fixed);
+  ASSERT_GE(lines.size(), 2u);
   EXPECT_EQ(lines.back(), "end");
   std::size_t ticks = 0;
-  const double worst = WorstDifference(lines, false, &ticks);
+  const double worst = WorstDifference(lines, fixed, &ticks);
   EXPECT_EQ(ticks, kTicks);
-  EXPECT_LT(worst, kFloatTolerance);
-  std::cout << "[ simavr  ] ATmega2560 float: worst |V_mcu - V_WheelPi| = " << worst << " V over " << ticks
-            << " ticks; " << lines[lines.size() - 2] << " (worst, mean per tick of 4 motors)\n";
+  EXPECT_LT(worst, fixed ? kFixedTolerance : kFloatTolerance);
+  std::cout << "[ " << label << " ] worst |V_mcu - V_WheelPi| = " << worst << " V over " << ticks << " ticks; "
+            << lines[lines.size() - 2] << " (worst, mean per tick of 4 motors; 0 where the simulator counts none)\n";
 }
 
-TEST_F(FirmwareChain, simavr_ATmega2560_FixedPointLoopsMatchWheelPi) {
-  ASSERT_EQ(pipeline_->code, 0) << pipeline_->err;
-  if (const std::string why = Skip({"avr-gcc", "simavr"}); !why.empty()) GTEST_SKIP() << why;
-  const CliResult e = RunCli("-q export --controller " + Quoted(Out("controller.yaml")) + " --format firmware --fixed-point -o " +
-                             Quoted(*dir_ / "fw-q16"));
-  ASSERT_EQ(e.code, 0) << e.err;
-  EXPECT_THAT(ReadFile(*dir_ / "fw-q16/omnitune_wheel_loop.h"), HasSubstr("Q16.16"));
-  const std::vector<std::string> lines = RunOnTarget("avr", *dir_ / "fw-q16", true);
-  ASSERT_FALSE(lines.empty());
-  std::size_t ticks = 0;
-  const double worst = WorstDifference(lines, true, &ticks);
-  EXPECT_EQ(ticks, kTicks);
-  EXPECT_LT(worst, kFixedTolerance);
-  std::cout << "[ simavr  ] ATmega2560 Q16.16: worst |V_mcu - V_WheelPi| = " << worst << " V over " << ticks
-            << " ticks; " << lines[lines.size() - 2] << " (worst, mean per tick of 4 motors)\n";
-}
+TEST_F(FirmwareChain, simavr_ATmega2560_FloatLoopsMatchWheelPi) { Verify("avr", false, "simavr ATmega2560 float"); }
 
-TEST_F(FirmwareChain, qemu_CortexM4F_FloatLoopsMatchWheelPi) {
-  ASSERT_EQ(pipeline_->code, 0) << pipeline_->err;
-  if (const std::string why = Skip({"arm-none-eabi-gcc", "qemu-system-arm"}); !why.empty()) GTEST_SKIP() << why;
-  const std::vector<std::string> lines = RunOnTarget("arm", Out("firmware"), false);
-  ASSERT_FALSE(lines.empty());
-  EXPECT_EQ(lines.back(), "end");
-  std::size_t ticks = 0;
-  const double worst = WorstDifference(lines, false, &ticks);
-  EXPECT_EQ(ticks, kTicks);
-  EXPECT_LT(worst, kFloatTolerance);
-  std::cout << "[ qemu    ] Cortex-M4F float: worst |V_mcu - V_WheelPi| = " << worst << " V over " << ticks << " ticks\n";
-}
+TEST_F(FirmwareChain, simavr_ATmega2560_FixedPointLoopsMatchWheelPi) { Verify("avr", true, "simavr ATmega2560 Q16.16"); }
 
-TEST_F(FirmwareChain, qemu_CortexM4F_FixedPointLoopsMatchWheelPi) {
-  ASSERT_EQ(pipeline_->code, 0) << pipeline_->err;
-  if (const std::string why = Skip({"arm-none-eabi-gcc", "qemu-system-arm"}); !why.empty()) GTEST_SKIP() << why;
-  const CliResult e = RunCli("-q export --controller " + Quoted(Out("controller.yaml")) + " --format firmware --fixed-point -o " +
-                             Quoted(*dir_ / "fw-q16-arm"));
-  ASSERT_EQ(e.code, 0) << e.err;
-  const std::vector<std::string> lines = RunOnTarget("arm", *dir_ / "fw-q16-arm", true);
-  std::size_t ticks = 0;
-  const double worst = WorstDifference(lines, true, &ticks);
-  EXPECT_EQ(ticks, kTicks);
-  EXPECT_LT(worst, kFixedTolerance);
-}
+TEST_F(FirmwareChain, qemu_CortexM4F_FloatLoopsMatchWheelPi) { Verify("arm", false, "qemu Cortex-M4F float"); }
+
+TEST_F(FirmwareChain, qemu_CortexM4F_FixedPointLoopsMatchWheelPi) { Verify("arm", true, "qemu Cortex-M4F Q16.16"); }
 
 // Bad input: gains that Q16.16 cannot hold are exit 2 naming the gain and the bound; a motor
 // list that does not match the robot's motors is exit 2 naming the key.

@@ -222,11 +222,15 @@ void SuggestWheelSpeed(const ModelsInput& models, const TuneOptions& options, co
     }
     return pi;
   };
-  const auto passes = [&](double value, double* worst) {
+  // With `regions`, the loops are checked over their uncertainty regions as tune checks them;
+  // without, on the nominal models only (a cheap first bisection).
+  const auto passes = [&](double value, double* worst, bool regions = true) {
     const ImcPiOptions pi = pi_for(value);
     *worst = 0.0;
     bool ok = true;
-    const auto check = [&](const FirstOrderModel& model, const std::vector<RegionBox>& region, const std::string& name) {
+    const std::vector<RegionBox> none;
+    const auto check = [&](const FirstOrderModel& model, const std::vector<RegionBox>& all, const std::string& name) {
+      const std::vector<RegionBox>& region = regions ? all : none;
       const ImcPiResult g = TuneImcPi(model, pi);
       const LoopReport r = Report(name, model, region, options.max_ms, [&](const FirstOrderModel& x) {
         return WheelPiLoop(x, g.Kc, g.Ti, options.wheel_period);
@@ -254,10 +258,13 @@ void SuggestWheelSpeed(const ModelsInput& models, const TuneOptions& options, co
                            "models and --wheel-period");
     return;
   }
-  for (int i = 0; i < 40; ++i) {
+  // Bisection on the nominal margins (14 halvings of the factor's logarithm: 0.03 % apart), then
+  // slower by 5 % steps until the loops pass over their regions too.
+  for (int i = 0; i < 14; ++i) {
     const double mid = std::sqrt(lo * hi);
-    (passes(value_at(mid), &worst) ? lo : hi) = mid;
+    (passes(value_at(mid), &worst, false) ? lo : hi) = mid;
   }
+  for (int i = 0; i < 60 && lo > 1e-2 && !passes(value_at(lo), &worst); ++i) lo *= 0.95;
   // Three significant digits, rounded towards the slower side so that the value still passes.
   const double exact = value_at(lo);
   const double scale = std::pow(10.0, 2 - std::floor(std::log10(exact)));
