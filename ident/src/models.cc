@@ -686,6 +686,35 @@ std::string ModelsTable(const IdentReport& report) {
     out += fmt::format("  body {:<3} ({}): K = {:.4f}  tau = {:.4f} s  L = {:.4f} s\n", motion,
                        ToString(report.options.body_rule), m.K, m.tau, m.L);
   }
+  // Whether the data support a dead time: its pooled region against 0 and one sample period.
+  if (report.options.fit.fit_dead_time) {
+    for (const char* kind : {"wheel", "body"}) {
+      const auto g = std::find_if(report.uncertainty.begin(), report.uncertainty.end(),
+                                  [&](const UncertaintyGroup& u) { return u.kind == kind; });
+      if (g == report.uncertainty.end()) continue;
+      std::vector<double> periods;
+      for (const SegmentReport& seg : report.segments) {
+        if (seg.valid && (seg.kind == ExperimentKind::kWheelStep) == (std::string(kind) == "wheel")) {
+          periods.push_back(seg.fit.sample_period);
+        }
+      }
+      const double T = periods.empty() ? 0.0 : common::Median(periods);
+      const ParameterRegion& L = g->L;
+      if (L.lo <= 0.0) {
+        out += fmt::format("  dead time ({}): L = {:.4f} s, its region {:.4f}..{:.4f} s reaches 0: these data do not "
+                           "determine it; --dead-time zero fits K and tau alone\n",
+                           kind, L.mean, L.lo, L.hi);
+      } else if (L.mean < T) {
+        out += fmt::format("  dead time ({}): L = {:.4f} s is above 0 but below one sample period ({:.4g} s): the "
+                           "sampling barely separates it from tau; compare with --dead-time zero\n",
+                           kind, L.mean, T);
+      } else {
+        out += fmt::format("  dead time ({}): L = {:.4f} s (region {:.4f}..{:.4f} s) is above 0 and above one sample "
+                           "period ({:.4g} s): the data support it (--dead-time zero would fold it into tau)\n",
+                           kind, L.mean, L.lo, L.hi, T);
+      }
+    }
+  }
   return out;
 }
 

@@ -179,6 +179,9 @@ TEST_F(ForeignLog, RowsWithALoggedPeriodOfZeroAreLeftOutAndNamed) {
       << r.err;
   r = RunCli("ident " + Quote(tmp_ / "rover4.yaml") + " -o " + Quote(tmp_ / "models.json"));
   ASSERT_EQ(r.code, 0) << r.err;
+  // These motors have no dead time, and ident says the data cannot tell one (issue 41).
+  EXPECT_NE(r.out.find("dead time (wheel): L = 0.0000 s"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("these data do not determine it; --dead-time zero fits K and tau alone"), std::string::npos);
   const nlohmann::json models = nlohmann::json::parse(ReadFile(tmp_ / "models.json"));
   for (int m = 0; m < 4; ++m) {
     const auto& fit = models["motors"]["w" + std::to_string(m + 1)]["model"];
