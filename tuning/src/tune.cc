@@ -174,27 +174,30 @@ void CheckLoop(const LoopReport& r, const TuneOptions& options, TuneResult& res)
   }
 }
 
+// The boxes of the wheel region that belong to motor `name`.
+std::vector<RegionBox> MotorRegion(const ModelsInput& models, const std::string& name) {
+  std::vector<RegionBox> region;
+  for (const RegionBox& b : models.wheel_region) {
+    if (b.motor == name) region.push_back(b);
+  }
+  return region;
+}
+
 // Why each motor needs its own gains: the pooled model outside a motor's uncertainty region
 // (its K or tau range), or "" when every motor's region holds it (or there is one motor).
 std::string PerMotorReason(const ModelsInput& models) {
   if (models.motors.size() < 2) return "";
   std::string why;
   for (const MotorModelInput& m : models.motors) {
-    bool any = false;
-    ParameterSpread box{};
-    for (const RegionBox& b : models.wheel_region) {
-      if (b.motor != m.name) continue;
-      if (!any) {
-        box = b.range;
-        any = true;
-        continue;
-      }
+    const std::vector<RegionBox> region = MotorRegion(models, m.name);
+    if (region.empty()) continue;
+    ParameterSpread box = region.front().range;
+    for (const RegionBox& b : region) {
       box.K_min = std::min(box.K_min, b.range.K_min);
       box.K_max = std::max(box.K_max, b.range.K_max);
       box.tau_min = std::min(box.tau_min, b.range.tau_min);
       box.tau_max = std::max(box.tau_max, b.range.tau_max);
     }
-    if (!any) continue;
     const double K = models.wheel.K, tau = models.wheel.tau;
     if (K < box.K_min || K > box.K_max) {
       why += fmt::format("{}{}: K {:.4g}..{:.4g} rad/s/V excludes the pooled {:.4g}", why.empty() ? "" : "; ", m.name,
@@ -241,13 +244,7 @@ void SuggestWheelSpeed(const ModelsInput& models, const TuneOptions& options, co
       ok = ok && r.nominal.stable && (!spread || r.spread_stable) && ms <= options.max_ms;
     };
     check(models.wheel, models.wheel_region, "wheel_pi");
-    for (const MotorPi& m : motor_pi) {
-      std::vector<RegionBox> region;
-      for (const RegionBox& b : models.wheel_region) {
-        if (b.motor == m.name) region.push_back(b);
-      }
-      check({m.K, m.tau, m.L}, region, m.name);
-    }
+    for (const MotorPi& m : motor_pi) check({m.K, m.tau, m.L}, MotorRegion(models, m.name), m.name);
     return ok;
   };
   const auto value_at = [&](double slow) { return by_tau_cl ? options.pi.tau_cl / slow : options.pi.speedup * slow; };
@@ -361,11 +358,8 @@ TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& d
     c.margins = mc;
     CheckLoop(res.wheel, options, res);
     for (const MotorPi& m : c.motor_pi) {
-      std::vector<RegionBox> region;
-      for (const RegionBox& b : models.wheel_region) {
-        if (b.motor == m.name) region.push_back(b);
-      }
-      res.motors.push_back(Report(m.name, {m.K, m.tau, m.L}, region, options.max_ms, [&](const FirstOrderModel& x) {
+      res.motors.push_back(Report(m.name, {m.K, m.tau, m.L}, MotorRegion(models, m.name), options.max_ms,
+                                  [&](const FirstOrderModel& x) {
         return WheelPiLoop(x, m.Kc, m.Ti, options.wheel_period);
       }));
       CheckLoop(res.motors.back(), options, res);

@@ -9,6 +9,7 @@
 #include "omnitune/control/kinematics.h"
 #include "omnitune/plant/plan.h"
 #include "omnitune/plant/robot.h"
+#include "omnitune/tuning/imc_pi.h"
 #include "omnitune/workflow/commands.h"
 
 namespace omnitune::workflow {
@@ -62,7 +63,6 @@ int RunExperiment(const ExperimentOptions& o, const GlobalOptions& g) {
   plan += "# Record them with the robot on the floor, away from obstacles; simulate plays them.\n";
   plan += "format: omnitune-plan/1\nname: " + robot.name + "-identification\n";
   plan += fmt::format("seed: {}\nexperiments:\n", o.seed);
-  double total = 0.0;
   const double reach = 0.8 * o.area;  // the run must stay inside the area with a margin
   for (const control::Axis axis : {control::Axis::kV, control::Axis::kVn, control::Axis::kW}) {
     const char* name = control::AxisName(axis);
@@ -96,7 +96,6 @@ int RunExperiment(const ExperimentOptions& o, const GlobalOptions& g) {
     plan += fmt::format("  - {{kind: wheel_step, motion: {}, file: motors/wheel_{}.csv, levels: [{}, {}, {}], hold: {}, "
                         "lead: 0.5}}\n",
                         name, name, N(high), N(low), N(high), N(hold));
-    total += 3.0 * hold + 1.0;
   }
   // Dead-zone staircases: from half the predicted dead zone to three times it (translations
   // carry the rollers' friction as well), two trials per motion.
@@ -107,10 +106,10 @@ int RunExperiment(const ExperimentOptions& o, const GlobalOptions& g) {
     plan += fmt::format("  - {{kind: deadzone, motion: {}, file: \"deadzone/deadzone_{}_{{n}}.csv\", repeat: 2, start: {}, "
                         "step: {}, stop: {}, hold: 0.5, rest: 0.2, lead: 1.0}}\n",
                         name, name, N(dz_start), N(dz_step), N(dz_stop));
-    total += 2.0 * ((std::floor((dz_stop - dz_start) / dz_step) + 1.0) * 0.7 + 2.0);
   }
-  // Body steps (closed loop, the wheel PI of the predicted model): 30 % and 80 % of the limit.
-  const double Kc = tau / (K * tau / 1.5), Ti = tau;
+  // Body steps (closed loop, the IMC wheel PI of the predicted model): 30 % and 80 % of the limit.
+  const tuning::ImcPiResult pi = tuning::TuneImcPi({K, tau, 0.0});
+  const double Kc = pi.Kc, Ti = pi.Ti;
   for (const control::Axis axis : {control::Axis::kV, control::Axis::kVn, control::Axis::kW}) {
     const char* name = control::AxisName(axis);
     const bool turn = axis == control::Axis::kW;
@@ -127,18 +126,20 @@ int RunExperiment(const ExperimentOptions& o, const GlobalOptions& g) {
     plan += fmt::format("  - {{kind: body_step, motion: {}, file: body/body_{}.csv, levels: [{}, {}, {}, {}], hold: {}, "
                         "lead: 0.5, controller: {{Kc: {}, Ti: {}, v_max: {}}}}}\n",
                         name, name, N(a), N(b), N(a), N(b), N(body_hold), N(Kc), N(Ti), N(v_limit));
-    total += 4.0 * body_hold + 1.0;
   }
+  // The plan as simulate will read it; its experiments' durations bound the recording.
+  const plant::Plan parsed = plant::ParsePlan(plan, o.output.empty() ? "plan.yaml" : o.output);
+  double total = 0.0;
+  for (const plant::PlannedExperiment& x : parsed.experiments) total += x.repeat * x.Duration();
   if (total > o.max_time) {
     throw std::invalid_argument(fmt::format("--max-time: the experiments take {:.0f} s, more than {} s", total,
                                             N(o.max_time)));
   }
-  (void)plant::ParsePlan(plan, o.output.empty() ? "plan.yaml" : o.output);  // what simulate will read
   if (o.output.empty()) {
     std::cout << plan;
   } else {
     WriteFileAtomic(o.output, plan);
-    Note(g, fmt::format("wrote {} ({} experiments, about {:.0f} s of recording)", o.output, 9, total));
+    Note(g, fmt::format("wrote {} ({} experiments, {:.0f} s of recording)", o.output, parsed.experiments.size(), total));
   }
   return kExitOk;
 }

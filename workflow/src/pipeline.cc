@@ -153,10 +153,12 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
     std::vector<std::vector<std::string>> rows;
     const auto& mw = res.models.wheel;
     rows.push_back({"wheel", "voltage [V] -> wheel speed [rad/s]", f4(mw.K) + " rad/s/V", f4(mw.tau), f4(mw.L)});
-    for (const auto& m : res.models.motors) {
-      if (res.models.has_body) break;  // the motors' own models matter to the wheel-only chain
-      rows.push_back({"motor " + m.name, "voltage [V] -> wheel speed [rad/s]", f4(m.model.K) + " rad/s/V",
-                      f4(m.model.tau), f4(m.model.L)});
+    if (!res.models.has_body) {
+      // The motors' own models: the wheel-only chain's gains may be per motor.
+      for (const auto& m : res.models.motors) {
+        rows.push_back({"motor " + m.name, "voltage [V] -> wheel speed [rad/s]", f4(m.model.K) + " rad/s/V",
+                        f4(m.model.tau), f4(m.model.L)});
+      }
     }
     for (std::size_t a = 0; a < 3 && res.models.has_body; ++a) {
       const auto& m = res.models.body[a];
