@@ -478,8 +478,8 @@ Dataset ParseManifest(std::string_view text, const std::string& path, const Mani
         const auto motion = control::ParseAxis(m);
         if (!motion) Fail(path, e["motion"], prefix + ".motion", "unknown motion '" + m + "', expected v, vn or w");
         x.motion = *motion;
-      } else if (x.kind == ExperimentKind::kWheelStep) {
-        x.has_motion = false;  // motor-only runs: grouped by motor
+      } else if (x.kind == ExperimentKind::kWheelStep || x.kind == ExperimentKind::kDeadzone) {
+        x.has_motion = false;  // motor-only runs: grouped by motor (steps) or as "motors" (dead zone)
       } else {
         Fail(path, e, prefix + ".motion", "missing, expected v, vn or w");
       }

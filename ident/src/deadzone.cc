@@ -431,16 +431,19 @@ DeadzoneTrialResult AnalyseDeadzone(const TimeSeries& log, const std::vector<std
   return analyser.Analyse();
 }
 
-std::map<control::Axis, SummaryStatistics> SummariseDeadzones(
-    const std::vector<std::pair<control::Axis, double>>& dead_zones) {
-  std::map<control::Axis, std::vector<double>> by_motion;
+std::string DeadzoneGroup(bool has_motion, control::Axis motion) {
+  return has_motion ? control::AxisName(motion) : kMotorsGroup;
+}
+
+std::map<std::string, SummaryStatistics> SummariseDeadzones(const std::vector<std::pair<std::string, double>>& dead_zones) {
+  std::map<std::string, std::vector<double>> by_motion;
   for (const auto& [motion, v] : dead_zones) by_motion[motion].push_back(v);
-  std::map<control::Axis, SummaryStatistics> out;
+  std::map<std::string, SummaryStatistics> out;
   for (auto& [motion, values] : by_motion) out[motion] = Summarise(std::move(values));
   return out;
 }
 
-CompensationResult ComputeCompensation(const std::map<control::Axis, SummaryStatistics>& statistics,
+CompensationResult ComputeCompensation(const std::map<std::string, SummaryStatistics>& statistics,
                                        const CompensationOptions& options) {
   options.Validate();
   CompensationResult r;
@@ -471,7 +474,7 @@ CompensationResult ComputeCompensation(const std::map<control::Axis, SummaryStat
     r.message = fmt::format(
         "V0 = {:.4f} V is not below every trial's dead zone (smallest: {:.4f} V, motion {}): the "
         "robot may not be able to stop there; lower --v0-ratio",
-        r.V0, r.min_dead_zone, control::AxisName(r.min_motion));
+        r.V0, r.min_dead_zone, r.min_motion);
   }
   return r;
 }

@@ -21,7 +21,7 @@ nlohmann::json TrialJson(std::size_t experiment, const ExperimentSpec& x,
   nlohmann::json t = {{"experiment", experiment},
                       {"source", "log"},
                       {"file", x.file},
-                      {"motion", control::AxisName(x.motion)},
+                      {"motion", DeadzoneGroup(x.has_motion, x.motion)},
                       {"channel", r.channel},
                       {"input", r.input},
                       {"dead_zone", Number(r.dead_zone, r.ok())},
@@ -98,14 +98,14 @@ std::string DeadzoneJson(const DeadzoneDocument& d) {
                              {"reason", ""}});
   }
   doc["statistics"] = nlohmann::json::object();
-  for (const auto& [motion, st] : d.statistics) doc["statistics"][control::AxisName(motion)] = StatsJson(st);
+  for (const auto& [group, st] : d.statistics) doc["statistics"][group] = StatsJson(st);
   const CompensationResult& comp = d.compensation;
   if (comp.status != CompensationStatus::kNoTrials) {
     doc["compensation"] = {{"V0", comp.V0},
                            {"Vd", comp.Vd},
                            {"v0_ratio", d.compensation_options.v0_ratio},
                            {"reduction", d.compensation_options.reduction},
-                           {"from_motion", control::AxisName(comp.from_motion)},
+                           {"from_motion", comp.from_motion},
                            {"median", comp.median},
                            {"min_dead_zone", comp.min_dead_zone},
                            {"below_all_trials", comp.status == CompensationStatus::kOk}};

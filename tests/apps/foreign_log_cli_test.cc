@@ -107,6 +107,32 @@ TEST_F(ForeignLog, DeadzoneReadsTheStaircase) {
   EXPECT_NEAR(t["dead_zone"].get<double>(), 24.0 / kPwmMax * kVbatt, 1e-6);
 }
 
+// Issue 41: motor-only staircases need no `motion` (deadzone required one); their trials are
+// counted in the group "motors", which then sets V0 and Vd.
+TEST_F(ForeignLog, DeadzoneWithoutMotionCountsTheMotorsGroup) {
+  std::string m = ForeignManifest();
+  const std::string with = "{kind: deadzone, motion: v, ";
+  ASSERT_NE(m.find(with), std::string::npos);
+  m.replace(m.find(with), with.size(), "{kind: deadzone, ");
+  WriteFile(tmp_ / "rover4.yaml", m);
+  const auto r = RunCli("-q deadzone " + Quote(tmp_ / "rover4.yaml") + " -o " + Quote(tmp_ / "dz.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("motors"), std::string::npos) << r.out;
+  const auto doc = nlohmann::json::parse(ReadFile(tmp_ / "dz.json"));
+  ASSERT_EQ(doc["trials"].size(), 1u);
+  EXPECT_EQ(doc["trials"][0]["motion"], "motors");
+  ASSERT_TRUE(doc["statistics"].contains("motors")) << doc["statistics"].dump();
+  EXPECT_EQ(doc["statistics"].size(), 1u);
+  EXPECT_EQ(doc["compensation"]["from_motion"], "motors");
+  EXPECT_NEAR(doc["compensation"]["V0"].get<double>(), 0.8 * 24.0 / kPwmMax * kVbatt, 1e-6);
+  // The rest of the chain reads it.
+  ASSERT_EQ(RunCli("-q ident " + Quote(tmp_ / "rover4.yaml") + " -o " + Quote(tmp_ / "models.json")).code, 0);
+  const auto t = RunCli("-q tune --models " + Quote(tmp_ / "models.json") + " --deadzone " + Quote(tmp_ / "dz.json") +
+                        " -o " + Quote(tmp_ / "controller.yaml"));
+  EXPECT_EQ(t.code, 0) << t.err;
+  EXPECT_NE(ReadFile(tmp_ / "controller.yaml").find("V0: "), std::string::npos);
+}
+
 // The whole chain a user of such a robot runs, from the manifest alone: ident, deadzone, then the
 // wheel-only tune (no body steps): the wheel PI at the data's 50 Hz with the compensation.
 TEST_F(ForeignLog, TheChainEndsInAWheelControllerWithCompensation) {

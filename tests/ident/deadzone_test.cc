@@ -353,11 +353,11 @@ TEST(Deadzone, BadArgumentsThrow) {
 
 // ---- statistics and compensation (paper Table 2, section 3.2) ----
 
-std::map<control::Axis, SummaryStatistics> PaperTable2() {
+std::map<std::string, SummaryStatistics> PaperTable2() {
   // n, mean, std, median, min, max of the carpet trials (paper Table 2).
-  return {{control::Axis::kV, {10, 3.4490, 0.2883, 3.5162, 2.7019, 3.6581}},
-          {control::Axis::kVn, {10, 3.3955, 0.1390, 3.5010, 3.2317, 3.5061}},
-          {control::Axis::kW, {10, 1.6299, 0.1828, 1.6288, 1.3563, 2.0418}}};
+  return {{"v", {10, 3.4490, 0.2883, 3.5162, 2.7019, 3.6581}},
+          {"vn", {10, 3.3955, 0.1390, 3.5010, 3.2317, 3.5061}},
+          {"w", {10, 1.6299, 0.1828, 1.6288, 1.3563, 2.0418}}};
 }
 
 // The paper prints four decimals.
@@ -366,7 +366,7 @@ constexpr double kPaperDigits = 5e-5;
 TEST(DeadzoneCompensation, ReproducesThePaper) {
   const auto c = ComputeCompensation(PaperTable2());
   EXPECT_EQ(c.status, CompensationStatus::kOk) << c.message;
-  EXPECT_EQ(c.from_motion, control::Axis::kW);
+  EXPECT_EQ(c.from_motion, "w");
   EXPECT_NEAR(c.V0, 1.3030, kPaperDigits);
   EXPECT_NEAR(c.Vd, 0.5212, kPaperDigits);
   EXPECT_NEAR(c.min_dead_zone, 1.3563, 1e-12);
@@ -392,16 +392,13 @@ TEST(DeadzoneCompensation, WarnsWhenV0IsNotBelowEveryTrial) {
 }
 
 TEST(DeadzoneCompensation, FromTrials) {
-  const std::vector<std::pair<control::Axis, double>> trials = {{control::Axis::kV, 3.5},
-                                                         {control::Axis::kV, 3.6},
-                                                         {control::Axis::kV, 3.4},
-                                                         {control::Axis::kW, 1.7},
-                                                         {control::Axis::kW, 1.5}};
+  const std::vector<std::pair<std::string, double>> trials = {
+      {"v", 3.5}, {"v", 3.6}, {"v", 3.4}, {"w", 1.7}, {"w", 1.5}};
   const auto stats = SummariseDeadzones(trials);
   ASSERT_EQ(stats.size(), 2u);
-  EXPECT_EQ(stats.at(control::Axis::kV).n, 3u);
-  EXPECT_NEAR(stats.at(control::Axis::kV).median, 3.5, 1e-12);
-  EXPECT_NEAR(stats.at(control::Axis::kW).median, 1.6, 1e-12);
+  EXPECT_EQ(stats.at("v").n, 3u);
+  EXPECT_NEAR(stats.at("v").median, 3.5, 1e-12);
+  EXPECT_NEAR(stats.at("w").median, 1.6, 1e-12);
   const auto c = ComputeCompensation(stats);
   EXPECT_NEAR(c.V0, 0.8 * 1.6, 1e-12);
   EXPECT_EQ(c.status, CompensationStatus::kOk);
@@ -527,7 +524,7 @@ TEST(DeadzoneReal, RubberFloorTrialsAgainstTheAuthorsReading) {
   ASSERT_EQ(author.size(), 30u);
 
   std::map<control::Axis, std::vector<double>> ours, theirs;
-  std::vector<std::pair<control::Axis, double>> trials;
+  std::vector<std::pair<std::string, double>> trials;
   int same = 0, one_below = 0, two_below = 0, above = 0;
   double largest = 0.0;
   for (const auto& x : ds.experiments) {
@@ -565,7 +562,7 @@ TEST(DeadzoneReal, RubberFloorTrialsAgainstTheAuthorsReading) {
                 diff);
     ours[x.motion].push_back(r.dead_zone);
     theirs[x.motion].push_back(a);
-    trials.emplace_back(x.motion, r.dead_zone);
+    trials.emplace_back(control::AxisName(x.motion), r.dead_zone);
     // Where we disagree, the authors' level is one at which the robot moved (our breakaway or
     // above), never one at which we saw it move less.
     if (diff != 0) {
@@ -592,19 +589,19 @@ TEST(DeadzoneReal, RubberFloorTrialsAgainstTheAuthorsReading) {
   const auto stats = SummariseDeadzones(trials);
   for (const auto& [motion, values] : theirs) {
     const double their_median = Summarise(values).median;
-    const double our_median = stats.at(motion).median;
+    const double our_median = stats.at(control::AxisName(motion)).median;
     std::printf("  %-3s median ours %.4f V, authors %.4f V\n", control::AxisName(motion), our_median,
                 their_median);
     EXPECT_LE(std::abs(our_median - their_median), 0.14) << control::AxisName(motion);  // within one level
   }
-  EXPECT_NEAR(stats.at(control::Axis::kV).median, Summarise(theirs[control::Axis::kV]).median, 1e-3);
-  EXPECT_NEAR(stats.at(control::Axis::kVn).median, Summarise(theirs[control::Axis::kVn]).median, 1e-3);
-  EXPECT_LT(stats.at(control::Axis::kW).median, Summarise(theirs[control::Axis::kW]).median - 0.1);
+  EXPECT_NEAR(stats.at("v").median, Summarise(theirs[control::Axis::kV]).median, 1e-3);
+  EXPECT_NEAR(stats.at("vn").median, Summarise(theirs[control::Axis::kVn]).median, 1e-3);
+  EXPECT_LT(stats.at("w").median, Summarise(theirs[control::Axis::kW]).median - 0.1);
 
   const auto c = ComputeCompensation(stats);
-  EXPECT_EQ(c.from_motion, control::Axis::kW);
+  EXPECT_EQ(c.from_motion, "w");
   EXPECT_EQ(c.status, CompensationStatus::kOk) << c.message;
-  EXPECT_NEAR(c.V0, 0.8 * stats.at(control::Axis::kW).median, 1e-12);
+  EXPECT_NEAR(c.V0, 0.8 * stats.at("w").median, 1e-12);
 }
 
 }  // namespace

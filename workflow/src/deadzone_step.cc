@@ -82,7 +82,7 @@ DeadzoneStepResult RunDeadzoneStep(const DeadzoneStepOptions& o, const GlobalOpt
   DeadzoneStepResult out;
   ident::DeadzoneDocument& document = out.document;
   document.compensation_options = o.compensation;
-  std::vector<std::pair<control::Axis, double>> dead_zones;
+  std::vector<std::pair<std::string, double>> dead_zones;
   std::vector<std::string>& failures = out.failures;
 
   if (!o.manifest.empty()) {
@@ -97,6 +97,7 @@ DeadzoneStepResult RunDeadzoneStep(const DeadzoneStepOptions& o, const GlobalOpt
       Note(g, "loaded " + x.file + " (" + std::to_string(log.size()) + " samples)");
       const ident::DeadzoneTrialResult r =
           ident::AnalyseDeadzone(log, x.input, x.output, o.analysis);
+      const std::string group = ident::DeadzoneGroup(x.has_motion, x.motion);
       document.logged.push_back({x, r});
       if (!o.plots.empty()) {
         // Numbered as the rows of the trials table (the trial's place among the dead-zone trials).
@@ -104,21 +105,21 @@ DeadzoneStepResult RunDeadzoneStep(const DeadzoneStepOptions& o, const GlobalOpt
         const std::string stem = std::filesystem::path(x.file).stem().string();
         const std::string png =
             (std::filesystem::path(o.plots) /
-             fmt::format("deadzone_{:02}_{}_{}.png", row, control::AxisName(x.motion), stem))
+             fmt::format("deadzone_{:02}_{}_{}.png", row, group, stem))
                 .string();
         ident::WriteDeadzonePlot(
-            png, fmt::format("trial {}: {} staircase, {}", row, control::AxisName(x.motion), x.file), log, x.input,
+            png, fmt::format("trial {}: {} staircase, {}", row, group, x.file), log, x.input,
             x.output, r);
         plots.push_back(
             {png, r.ok() ? fmt::format("Dead-zone trial {} ({} staircase, {}): top, the input voltages with the dead "
                                        "zone ({:.3f} V) and breakaway ({:.3f} V) read from {} for both signs; bottom, "
                                        "the wheel speeds with the at-rest band and each hold's verdict.",
-                                       row, control::AxisName(x.motion), x.file, r.dead_zone, r.breakaway, r.channel)
+                                       row, group, x.file, r.dead_zone, r.breakaway, r.channel)
                          : fmt::format("Dead-zone trial {} ({} staircase, {}): no dead zone read ({}).", row,
-                                       control::AxisName(x.motion), x.file, r.message)});
+                                       group, x.file, r.message)});
       }
       if (r.ok()) {
-        dead_zones.emplace_back(x.motion, r.dead_zone);
+        dead_zones.emplace_back(group, r.dead_zone);
       } else {
         failures.push_back(fmt::format("experiment {} ({}): {} [{}]", x.index, x.where, r.message,
                                        ident::ToString(r.status)));
@@ -137,7 +138,7 @@ DeadzoneStepResult RunDeadzoneStep(const DeadzoneStepOptions& o, const GlobalOpt
     document.table_file = o.table;
     document.table = ident::ReadDeadzoneTable(o.table);
     for (const auto& row : document.table) {
-      dead_zones.emplace_back(row.motion, row.voltage);
+      dead_zones.emplace_back(control::AxisName(row.motion), row.voltage);
     }
   }
 

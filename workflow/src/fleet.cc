@@ -125,17 +125,17 @@ nlohmann::json RobotRecord(const RobotEntry& robot, bool fit_dead_time) {
       p["body." + motion + ".tau"] = m.tau;
       p["body." + motion + ".L"] = m.L;
     }
-    std::vector<std::pair<control::Axis, double>> dead_zones;
+    std::vector<std::pair<std::string, double>> dead_zones;
     std::size_t trials = 0;
     for (std::size_t i = 0; i < data.dataset.experiments.size(); ++i) {
       const auto& x = data.dataset.experiments[i];
       if (x.kind != ident::ExperimentKind::kDeadzone) continue;
       ++trials;
       const ident::DeadzoneTrialResult r = ident::AnalyseDeadzone(data.logs[i], x.input, x.output, {});
-      if (r.ok()) dead_zones.emplace_back(x.motion, r.dead_zone);
+      if (r.ok()) dead_zones.emplace_back(ident::DeadzoneGroup(x.has_motion, x.motion), r.dead_zone);
     }
     for (const auto& [motion, s] : ident::SummariseDeadzones(dead_zones)) {
-      p[std::string("dead_zone.") + control::AxisName(motion)] = s.median;
+      p["dead_zone." + motion] = s.median;
     }
     return {{"name", robot.name},
             {"dataset", robot.dataset},

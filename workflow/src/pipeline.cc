@@ -173,11 +173,9 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
     const ident::DeadzoneDocument& dz = res.deadzone->document;
     doc_r.Heading(2, "Dead zone");
     // By motion name, as the document lists them.
-    std::map<std::string, const common::SummaryStatistics*> by_name;
-    for (const auto& [motion, st] : dz.statistics) by_name[control::AxisName(motion)] = &st;
     std::vector<std::vector<std::string>> rows;
-    for (const auto& [motion, st] : by_name) {
-      rows.push_back({motion, std::to_string(st->n), f4(st->median), f4(st->min), f4(st->max)});
+    for (const auto& [motion, st] : dz.statistics) {
+      rows.push_back({motion, std::to_string(st.n), f4(st.median), f4(st.min), f4(st.max)});
     }
     doc_r.Table({"motion", "trials", "median [V]", "min [V]", "max [V]"}, rows);
     if (dz.compensation.status != ident::CompensationStatus::kNoTrials) {

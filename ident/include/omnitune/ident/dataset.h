@@ -87,8 +87,9 @@ struct ExperimentSpec {
   std::size_t index = 0;
   ExperimentKind kind = ExperimentKind::kWheelStep;
   control::Axis motion = control::Axis::kV;
-  /// False when a wheel_step experiment gives no `motion` (motor-only runs): its segments are
-  /// grouped by motor only, and `motion` is then meaningless.
+  /// False when a wheel_step or deadzone experiment gives no `motion` (motor-only runs): its
+  /// segments are grouped by motor only, its dead zone in the group "motors" (DeadzoneGroup),
+  /// and `motion` is then meaningless.
   bool has_motion = true;
   std::string file;  ///< as written in the manifest
   std::string path;  ///< resolved against the manifest's folder

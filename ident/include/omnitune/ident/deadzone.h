@@ -148,10 +148,15 @@ struct DeadzoneTrialResult {
                                                   const std::vector<std::string>& outputs,
                                                   const DeadzoneOptions& options = {});
 
-/// Paper Table 2: statistics of the trials' dead zones [V] per type of motion (motions without
-/// trials are absent).
-[[nodiscard]] std::map<control::Axis, SummaryStatistics> SummariseDeadzones(
-    const std::vector<std::pair<control::Axis, double>>& dead_zones);
+/// The group a dead-zone trial is counted in: its motion's name ("v", "vn", "w"), or
+/// kMotorsGroup for a trial without a motion (motor-only staircases).
+inline constexpr const char* kMotorsGroup = "motors";
+[[nodiscard]] std::string DeadzoneGroup(bool has_motion, control::Axis motion);
+
+/// Paper Table 2: statistics of the trials' dead zones [V] per group (DeadzoneGroup: per type
+/// of motion, "motors" for trials without one; groups without trials are absent).
+[[nodiscard]] std::map<std::string, SummaryStatistics> SummariseDeadzones(
+    const std::vector<std::pair<std::string, double>>& dead_zones);
 
 /// Parameters of the compensation block (paper Algorithm 1, section 3.2).
 struct CompensationOptions {
@@ -176,16 +181,16 @@ struct CompensationResult {
   std::string message;
   double V0 = 0.0;                  ///< [V]
   double Vd = 0.0;                  ///< [V]
-  control::Axis from_motion = control::Axis::kW;  ///< the motion with the smallest median
+  std::string from_motion;          ///< the group (motion) with the smallest median
   double median = 0.0;              ///< that median [V]
   double min_dead_zone = 0.0;       ///< smallest trial dead zone over all motions [V]
-  control::Axis min_motion = control::Axis::kW;   ///< the motion of that trial
+  std::string min_motion;           ///< the group (motion) of that trial
 };
 
 /// V0 and Vd from the per-motion statistics (SummariseDeadzones, or the paper's Table 2):
 /// the smallest median sets V0, the smallest `min` is checked against it. Throws
 /// std::invalid_argument on invalid options.
 [[nodiscard]] CompensationResult ComputeCompensation(
-    const std::map<control::Axis, SummaryStatistics>& statistics, const CompensationOptions& options = {});
+    const std::map<std::string, SummaryStatistics>& statistics, const CompensationOptions& options = {});
 
 }  // namespace omnitune::ident

@@ -30,7 +30,7 @@ struct DeadzoneDocument {
   std::vector<DeadzoneLoggedTrial> logged;  ///< first in "trials"
   std::string table_file;                   ///< the --table file ("" for none)
   std::vector<DeadzoneTableRow> table;      ///< then its rows
-  std::map<control::Axis, SummaryStatistics> statistics;
+  std::map<std::string, SummaryStatistics> statistics;  ///< by DeadzoneGroup
   CompensationOptions compensation_options;
   CompensationResult compensation;  ///< written unless its status is kNoTrials
 };
