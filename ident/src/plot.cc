@@ -166,7 +166,7 @@ void Draw(const Plot& plot, double char_scale) {
   if (!(y1 > y0)) y1 = y0 + 1.0;
 
   const bool legend = std::any_of(plot.series.begin(), plot.series.end(), [](const auto& s) { return !s.label.empty(); });
-  std::size_t longest = 0;
+  std::size_t longest = legend ? plot.legend_chars : 0;
   for (const auto& s : plot.series) longest = std::max(longest, s.label.size());
   pladv(0);
   plschr(0.0, char_scale);

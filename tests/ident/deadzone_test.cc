@@ -12,6 +12,7 @@
 
 #include "ident/deadzone_sim.h"
 #include "omnitune/ident/dataset.h"
+#include "omnitune/ident/deadzone_plot.h"
 #include "omnitune/ident/deadzone_table.h"
 #include "testing/test_util.h"
 
@@ -241,6 +242,36 @@ TEST(Deadzone, VnLikeTrialReportsTheDoubleVoltageWheel) {
   EXPECT_NEAR(r.dead_zone, dz, kLevelFuzz);
   EXPECT_NEAR(r.breakaway, ba, kLevelFuzz);
   EXPECT_EQ(r.direction, 1);  // the sign of the first driven input, V1
+}
+
+// Issue 41: the figure of a vn trial. Wheels 1 and 2 get the same voltage (one line, "V1 = V2"),
+// wheel 3 turns backwards and decides: its holds' dots sit below zero with its trace (they were
+// |median|, mirrored above it); both panels reserve one legend width (their boxes line up).
+TEST(Deadzone, FigureOfAVnTrial) {
+  SimStaircase s;
+  s.levels = Ladder(1.2, 0.07, 10);
+  const auto ts = ToTimeSeries(
+      Simulate(s, {SimWheel{3.2, -1.0, 1.0}, SimWheel{3.2, -1.0, 1.0}, SimWheel{3.2, -1.0, -2.0}}));
+  const auto r = AnalyseDeadzone(ts, Names("V", 3), Names("w", 3));
+  ASSERT_TRUE(r.ok()) << r.message;
+  const std::vector<Plot> panels = DeadzonePlots("vn trial", ts, Names("V", 3), Names("w", 3), r);
+  ASSERT_EQ(panels.size(), 2u);
+  std::vector<std::string> inputs;
+  for (const auto& series : panels[0].series) {
+    if (series.label.rfind("V", 0) == 0) inputs.push_back(series.label);
+  }
+  EXPECT_EQ(inputs, (std::vector<std::string>{"V1 = V2", "V3"}));
+  EXPECT_EQ(panels[0].legend_chars, panels[1].legend_chars);
+  EXPECT_GT(panels[0].legend_chars, 0u);
+  std::size_t moving = 0;
+  for (const auto& series : panels[1].series) {
+    if (series.label != "hold moving") continue;
+    for (double y : series.y) {
+      EXPECT_LT(y, 0.0);
+      ++moving;
+    }
+  }
+  EXPECT_GT(moving, 0u);
 }
 
 TEST(Deadzone, BothDirectionsReportTheSmallerDeadZone) {

@@ -8,6 +8,7 @@
 /// fit, markers are filled dots large enough to see at the size written, and axis ranges come
 /// from the data unless a plot fixes them.
 
+#include <cstddef>
 #include <limits>
 #include <string>
 #include <vector>
@@ -45,6 +46,9 @@ struct Plot {
   bool equal_aspect = false;
   /// Only the title and the legend of `series` (a key tile for a grid of plots without legends).
   bool legend_only = false;
+  /// Room for legend entries of at least this many characters: plots stacked in one column with
+  /// the same value have boxes of the same width, so their x axes line up.
+  std::size_t legend_chars = 0;
 };
 
 struct PlotFileOptions {
