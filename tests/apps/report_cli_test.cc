@@ -115,7 +115,26 @@ TEST_F(PipelineReport, EveryFigureExistsIsAPngOfASensibleSizeAndIsInBothReports)
   EXPECT_THAT(md, HasSubstr("V/(rad/s)"));
   EXPECT_THAT(md, HasSubstr("| GM [dB] | PM [deg] | DM [s] | Ms [-] |"));
   EXPECT_THAT(md, HasSubstr("Accepted: yes (every run finished with e_d,max <= 0.250 m)"));
-  EXPECT_THAT(md, HasSubstr("square-th is the square with heading changes"));
+  EXPECT_THAT(md, HasSubstr("| square, square-th, eight | the paper's trajectories: the square, the square with "
+                            "heading changes"));
+  EXPECT_THAT(md, HasSubstr("| e_h | tracking index:"));
+  // The first screen answers "what are my gains, are they safe, how good is the tracking":
+  // the summary (robot, data, verdict with its criterion, gains, margins, tracking) comes before
+  // the definitions, and both before any figure.
+  const std::size_t summary = md.find("## Summary"), gains = md.find("| loop | gains | design |"),
+                    margins = md.find("| GM [dB] |"), tracking = md.find("### Tracking"),
+                    definitions = md.find("## Definitions"), figure = md.find("![");
+  EXPECT_LT(summary, gains);
+  EXPECT_LT(gains, margins);
+  EXPECT_LT(margins, tracking);
+  EXPECT_LT(tracking, definitions);
+  EXPECT_LT(definitions, figure);
+  EXPECT_THAT(md, HasSubstr("| verdict | ACCEPTED: the margins pass (every loop stable with Ms <= 2"));
+  EXPECT_THAT(md, HasSubstr("the tracking passes (every run finished with e_d,max <= 0.250 m, on the built-in 5DPO robot)"));
+  EXPECT_THAT(md, HasSubstr("| robot | 3 omni wheels at -60, 60, 180 deg (kinematics: omni3)"));
+  EXPECT_THAT(md, HasSubstr("3 wheel-step logs, 3 body-step logs, 6 dead-zone staircase logs"));
+  // The wheel model pools motions of different tau: the report says how far apart they are.
+  EXPECT_THAT(md, HasSubstr("Per motion the mean wheel tau is v "));
   EXPECT_THAT(md, HasSubstr("simulated runs of the built-in 5DPO robot"));
   EXPECT_THAT(md, HasSubstr("| square | 1.00 | 10 |"));  // speeds with their decimals
   // The terminal: no empty export headings, a "wrote" line per export, no temporary folder.

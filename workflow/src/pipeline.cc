@@ -75,6 +75,7 @@ struct PipelineResults {
   std::string manifest, plant;
   std::string validation_robot;  ///< which robot the validation ran on, in words
   std::string acceptance;        ///< the validation's criterion, in words
+  std::string data;              ///< the dataset's experiments, counted by kind, in words
   std::optional<IdentStepResult> ident;
   tuning::ModelsInput models;                 ///< ident's models, as tune reads them
   std::optional<DeadzoneStepResult> deadzone;  ///< when the analysis was accepted
@@ -85,8 +86,8 @@ struct PipelineResults {
   std::optional<SweepStepResult> sweep;
 };
 
-// The gains of every loop with their units, and the margins the tune step checked.
-void ControllerTables(const tuning::TuneResult& t, ReportDocument& doc) {
+// The gains of every loop with their units.
+void GainsTable(const tuning::TuneResult& t, ReportDocument& doc) {
   const tuning::ControllerConfig& c = t.config;
   const auto g = [](double v) { return fmt::format("{:.4g}", v); };
   std::vector<std::vector<std::string>> rows;
@@ -116,6 +117,11 @@ void ControllerTables(const tuning::TuneResult& t, ReportDocument& doc) {
                     windows + " (points " + g(c.feedforward.point_spacing) + " m apart)"});
   }
   doc.Table({"loop", "gains", "design"}, rows);
+}
+
+// The margins the tune step checked, with the criterion.
+void MarginsTable(const tuning::TuneResult& t, ReportDocument& doc) {
+  const tuning::ControllerConfig& c = t.config;
   std::vector<std::vector<std::string>> margins;
   const auto row = [&](const tuning::LoopReport& r, const std::string& name) {
     const auto& m = r.nominal;
@@ -137,6 +143,122 @@ void ControllerTables(const tuning::TuneResult& t, ReportDocument& doc) {
                             c.margins ? c.margins->max_ms : 2.0));
 }
 
+// The dataset's experiments counted by kind: "4 wheel-step logs, 3 body-step logs, ...".
+std::string ExperimentCounts(const ident::Dataset& d) {
+  std::map<ident::ExperimentKind, std::size_t> n;
+  for (const auto& x : d.experiments) ++n[x.kind];
+  const std::pair<ident::ExperimentKind, const char*> kinds[] = {
+      {ident::ExperimentKind::kWheelStep, "wheel-step"},
+      {ident::ExperimentKind::kBodyStep, "body-step"},
+      {ident::ExperimentKind::kDeadzone, "dead-zone staircase"},
+      {ident::ExperimentKind::kTrajectoryRun, "trajectory-run"}};
+  std::string out;
+  for (const auto& [kind, name] : kinds) {
+    if (n[kind] == 0) continue;
+    out += fmt::format("{}{} {} log{}", out.empty() ? "" : ", ", n[kind], name, n[kind] == 1 ? "" : "s");
+  }
+  return out.empty() ? "no experiments" : out;
+}
+
+// The robot as the controller describes it, in words.
+std::string RobotInWords(const control::WheelLayout& r) {
+  const auto list = [](const std::vector<double>& v, const char* unit) {
+    bool same = true;
+    for (double x : v) same = same && x == v.front();
+    if (v.empty()) return std::string("-");
+    if (same) return fmt::format("{:.4g} {}", v.front(), unit);
+    std::string s;
+    for (double x : v) s += fmt::format("{}{:.4g}", s.empty() ? "" : ", ", x);
+    return s + " " + unit;
+  };
+  if (r.kinematics == control::kMotorsOnly) {
+    return fmt::format("{} motors, no geometry (kinematics: motors; the wheel loops only)", r.size());
+  }
+  std::string angles;
+  for (double a : r.wheel_angles_deg) angles += fmt::format("{}{:g}", angles.empty() ? "" : ", ", a);
+  return fmt::format("{} omni wheels at {} deg (kinematics: {}), wheel distance l = {}, wheel diameter D = {}",
+                     r.size(), angles, r.kinematics, list(r.wheel_distance, "m"), list(r.wheel_diameter, "m"));
+}
+
+// The report's first screen: robot, data, the verdict with its criterion, the gains and margins,
+// the tracking (beside the authors' controller when compared).
+void Summary(const PipelineResults& res, ReportDocument& doc) {
+  const tuning::TuneResult& t = res.tune->result;
+  const bool margins_ok = t.status == tuning::TuneResult::Status::kOk;
+  const bool tracking_ok = !res.validation || res.validation->accepted();
+  doc.Heading(2, "Summary");
+  std::size_t used = res.ident->report.valid_count();
+  doc.Table({"item", "this run"},
+            {{"robot", RobotInWords(t.config.robot)},
+             {"data", "`" + res.manifest + "`: " + res.data + "; " + std::to_string(used) + " of " +
+                          std::to_string(res.ident->report.segments.size()) + " step segments used"},
+             {"verdict", std::string(margins_ok && tracking_ok ? "ACCEPTED" : "NOT ACCEPTED") + ": " +
+                             (margins_ok ? "the margins pass" : "the margins fail") +
+                             fmt::format(" (every loop stable with Ms <= {:.3g}, nominally and over the uncertainty "
+                                         "region of its models)",
+                                         t.config.margins ? t.config.margins->max_ms : 2.0) +
+                             (res.validation ? std::string(tracking_ok ? "; the tracking passes (" : "; the tracking fails (") +
+                                                   res.acceptance + ", on " + res.validation_robot.substr(0, res.validation_robot.find(" (")) + ")"
+                                             : std::string("; no trajectory validation (wheel loops only)"))}});
+  doc.Heading(3, "Gains");
+  GainsTable(t, doc);
+  doc.Heading(3, "Margins");
+  MarginsTable(t, doc);
+  if (!res.validation) return;
+  const ValidateStepResult& v = *res.validation;
+  doc.Heading(3, "Tracking");
+  const bool paper = !v.paper.empty() && v.paper_sum > 0.0;
+  std::vector<std::vector<std::string>> rows;
+  for (std::size_t i = 0; i < v.runs.size(); ++i) {
+    const auto& r = v.runs[i];
+    std::vector<std::string> row = {trajectory::ToString(r.run.shape), fmt::format("{:.2f}", r.run.speed),
+                                    std::to_string(r.window), fmt::format("{:.1f}", 1000.0 * r.metrics.e_d_max),
+                                    fmt::format("{:.2f}", r.metrics.e_theta_max_deg), fmt::format("{:.3f}", r.metrics.e_h)};
+    if (paper) {
+      row.push_back(fmt::format("{:.3f}", v.paper[i].metrics.e_h));
+      row.push_back(fmt::format("{:+.1f} %", 100.0 * (r.metrics.e_h / v.paper[i].metrics.e_h - 1.0)));
+    }
+    rows.push_back(row);
+  }
+  std::vector<std::string> header = {"trajectory", "speed [m/s]", "M [points]", "e_d,max [mm]", "e_theta,max [deg]",
+                                     "e_h [-]"};
+  if (paper) {
+    header.push_back("e_h, authors' controller [-]");
+    header.push_back("change");
+  }
+  doc.Table(header, rows);
+  doc.Paragraph("Simulated on " + res.validation_robot + "; the metrics are defined below, the runs' figures are in "
+                "the Validation section.");
+}
+
+// What every metric and name of the report means.
+void Definitions(const PipelineResults& res, ReportDocument& doc) {
+  doc.Heading(2, "Definitions");
+  std::vector<std::vector<std::string>> rows = {
+      {"K, tau, L", "gain, time constant [s] and dead time [s] of the first-order model K e^(-Ls) / (tau s + 1)"},
+      {"Kc, Ti", "the wheel PI's gain [V/(rad/s)] and integral time [s] (IMC rule, paper eq. 5)"},
+      {"Kc, Td", "a pose PD's gain [1/s] and derivative time [s] (Bessel poles, paper eqs. 6-8)"},
+      {"V0, Vd", "dead-zone compensation (paper Algorithm 1) [V]: a command above Vd in size is raised by V0 - Vd; "
+                 "inside [-Vd, Vd] the output is a line through 0 that meets +/-V0 at the band's edges"},
+      {"GM, PM, DM", "gain margin [dB], phase margin [deg] and delay margin [s] of the discrete loop with its dead time"},
+      {"Ms", "the peak of the sensitivity |1 / (1 + loop)|: 2 means the loop tolerates a gain change of 2 or "
+             "a phase change of 29 deg; the worst Ms is taken over the uncertainty region of the identified models"}};
+  if (res.validation) {
+    const std::vector<std::vector<std::string>> tracking = {
+        {"e_d", "distance from the robot to the reference point of the same instant [m]"},
+        {"e_t", "distance from the robot to the reference path [m]"},
+        {"e_theta", "heading error [deg]"},
+        {"e_h", "tracking index: (e_d,avg + e_t,avg + e_d,max + e_t,max) / 0.025 m + (e_theta,avg + e_theta,max) / "
+                "2.5 deg, the paper's eq. 16 as intended (smaller is better; the authors' variant, e_h_paper, is in "
+                "validation.json)"},
+        {"M", "the feed-forward window in trajectory points (paper eq. 9); time window = M x point spacing / speed"},
+        {"square, square-th, eight", "the paper's trajectories: the square, the square with heading changes at its "
+                                     "corners, the figure eight"}};
+    rows.insert(rows.end(), tracking.begin(), tracking.end());
+  }
+  doc.Table({"name", "meaning"}, rows);
+}
+
 // The report: what each step chose and the figures they drew, from the steps' results.
 ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, const std::string& controller_yaml) {
   ReportDocument doc_r;
@@ -146,8 +268,10 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
   };
   const auto f4 = [](double v) { return fmt::format("{:.4f}", v); };
   doc_r.Heading(1, "omnitune pipeline report");
-  doc_r.Paragraph("Dataset: `" + res.manifest + "`. Every figure is a PNG file in `figures/` beside this report; "
-                  "report.html holds the same content with the figures embedded.");
+  Summary(res, doc_r);
+  Definitions(res, doc_r);
+  doc_r.Paragraph("Every figure is a PNG file in `figures/` beside this report; report.html holds the same content "
+                  "with the figures embedded.");
   doc_r.Heading(2, "Identified models");
   {
     std::vector<std::vector<std::string>> rows;
@@ -167,6 +291,33 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
     }
     doc_r.Table({"model", "input -> output", "K", "tau [s]", "L [s]"}, rows);
   }
+  {
+    // The wheel model pools motions whose wheels may respond differently: say how far apart.
+    const auto wheel = res.ident->report.statistics.find("wheel");
+    std::vector<std::pair<std::string, ident::ParameterStatistics>> motions;
+    if (wheel != res.ident->report.statistics.end()) {
+      for (const auto& [motion, st] : wheel->second) {
+        if (motion != "all" && st.tau.n > 0) motions.emplace_back(motion, st);
+      }
+    }
+    if (motions.size() > 1) {
+      std::string list;
+      double lo = motions.front().second.tau.mean, hi = lo;
+      for (const auto& [motion, st] : motions) {
+        list += fmt::format("{}{} {:.3f} s (K {:.3f})", list.empty() ? "" : ", ", motion, st.tau.mean, st.K.mean);
+        lo = std::min(lo, st.tau.mean);
+        hi = std::max(hi, st.tau.mean);
+      }
+      doc_r.Paragraph(fmt::format(
+          "The wheel model pools the wheel steps of every motion (rule {}). Per motion the mean wheel tau is {}: "
+          "a spread of {:.0f} % about the pooled {:.3f} s. The wheel PI is designed on the pooled model; its margins "
+          "are also checked on every motor's and motion's uncertainty region (the worst Ms of the margins table), "
+          "so the spread is inside the acceptance; a motion with a smaller tau than the design closes faster and "
+          "with less phase margin than the nominal row shows.",
+          ident::ToString(res.ident->report.options.wheel_rule), list, 100.0 * (hi - lo) / res.models.wheel.tau,
+          res.models.wheel.tau));
+    }
+  }
   doc_r.Paragraph("The fitted steps (the first-order model K e^(-Ls) / (tau s + 1) against the logged output):");
   add_figures(res.ident->figures);
   if (res.deadzone) {
@@ -185,8 +336,7 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
     add_figures(res.deadzone->figures);
   }
   doc_r.Heading(2, "Controller");
-  ControllerTables(res.tune->result, doc_r);
-  doc_r.Paragraph("The margins of every loop on its design model:");
+  doc_r.Paragraph("The gains and margins are in the summary above. The margins of every loop on its design model:");
   add_figures(res.tune->figures);
   doc_r.Paragraph("The controller file (controller.yaml), which the exports are written from:");
   doc_r.Code("yaml", controller_yaml);
@@ -243,14 +393,8 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
   }
   const ValidateStepResult& v = *res.validation;
   doc_r.Heading(2, "Validation (" + res.plant + " plant)");
-  doc_r.Paragraph("The tuned controller on simulated runs of " + res.validation_robot + ". " +
-                  "e_d is the distance from the robot to the reference point of the same instant and e_t the "
-                  "distance to the reference path [m]; e_theta the heading error [deg]; e_h = (e_d,avg + e_t,avg + "
-                  "e_d,max + e_t,max) / 0.025 m + (e_theta,avg + e_theta,max) / 2.5 deg, the tracking index of the "
-                  "paper's eq. 16 as intended (smaller is better; the authors' variant, e_h_paper, is in "
-                  "validation.json). "
-                  "square-th is the square with heading changes, eight the figure eight. M is the feed-forward "
-                  "window in trajectory points.");
+  doc_r.Paragraph("The tuned controller on simulated runs of " + res.validation_robot +
+                  ". The metrics are defined in the Definitions section.");
   {
     std::vector<std::vector<std::string>> rows;
     for (std::size_t i = 0; i < v.runs.size(); ++i) {
@@ -565,6 +709,7 @@ class PipelineRun {
       }
       res_.manifest = o_.manifest;
       res_.plant = o_.plant;
+      res_.data = ExperimentCounts(dataset_);
       if (wheel_only_) {
         Note(g_, "pipeline: no body_step experiments: the wheel loops only (ident, deadzone, tune, the firmware "
                  "export; no validation on trajectories)");
