@@ -17,3 +17,15 @@ target_link_libraries(omnitune_workflow
   PUBLIC omnitune::evaluation omnitune::tuning omnitune::plant omnitune::ident omnitune::trajectory omnitune::control
          omnitune::common
   PRIVATE Threads::Threads fmt::fmt nlohmann_json::nlohmann_json yaml-cpp)
+# report.html's chart script (workflow/src/report_charts.js) as a string constant, read at
+# configure time and again whenever the script changes.
+file(READ "${CMAKE_CURRENT_SOURCE_DIR}/src/report_charts.js" OMNITUNE_REPORT_CHARTS_JS)
+string(FIND "${OMNITUNE_REPORT_CHARTS_JS}" ")omnitune_js\"" OMNITUNE_JS_DELIMITER)
+if(NOT OMNITUNE_JS_DELIMITER EQUAL -1)
+  message(FATAL_ERROR "report_charts.js contains the raw-string delimiter )omnitune_js\"")
+endif()
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/report_charts.js")
+file(CONFIGURE OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/generated/report_charts_js.h"
+     CONTENT "#pragma once\n// Generated from workflow/src/report_charts.js by workflow/CMakeLists.txt.\nnamespace omnitune::workflow {\ninline constexpr const char* kReportChartsJs = R\"omnitune_js(@OMNITUNE_REPORT_CHARTS_JS@)omnitune_js\";\n}  // namespace omnitune::workflow\n"
+     @ONLY)
+target_include_directories(omnitune_workflow PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")

@@ -108,10 +108,12 @@ std::vector<FigureFile> WriteRunFigures(const std::string& dir, const std::strin
     heading.y_label = "theta - theta_ref [deg]";
     const std::string file = (fs::path(dir) / fmt::format("{}_{:02d}.png", stem, i)).string();
     ident::WritePlotGrid(file, {path, distance, heading}, 3, {1800, 640});
-    files.push_back({file, fmt::format("Run {}: {}. Left, the path (robot solid, reference dashed); middle, the "
-                                       "distance to the reference over time (largest {:.1f} mm); right, the heading "
-                                       "error.",
-                                       i, r.title, 1e3 * e_max)});
+    files.push_back({file,
+                     fmt::format("Run {}: {}. Left, the path (robot solid, reference dashed); middle, the "
+                                 "distance to the reference over time (largest {:.1f} mm); right, the heading "
+                                 "error.",
+                                 i, r.title, 1e3 * e_max),
+                     {path, distance, heading}});
   }
   return files;
 }
@@ -174,9 +176,11 @@ FigureFile WriteCurveFigure(const std::string& path, const std::vector<ScoreCurv
   const int columns = static_cast<int>(std::min<std::size_t>(3, panels.size()));
   const int rows = (static_cast<int>(panels.size()) + columns - 1) / columns;
   ident::WritePlotGrid(path, panels, columns, {std::max(900, 600 * columns), 520 * rows});
-  return {path, fmt::format("{}(M) of the {}, one panel per trajectory, one curve per speed; the dot marks the "
-                            "best M ({}).",
-                            metric, what, best.empty() ? "none" : best)};
+  return {path,
+          fmt::format("{}(M) of the {}, one panel per trajectory, one curve per speed; the dot marks the "
+                      "best M ({}).",
+                      metric, what, best.empty() ? "none" : best),
+          panels};
 }
 
 FigureFile WriteMarginFigure(const std::string& path, const ControllerConfig& config) {
@@ -253,7 +257,8 @@ FigureFile WriteMarginFigure(const std::string& path, const ControllerConfig& co
   return {path, fmt::format("Nyquist plots of the four loops (wheel PI at {:g} s, pose PD at {:g} s, discrete with "
                             "ZOH and the models' dead time). A loop meets the Ms bound of {:g} when its curve stays "
                             "outside the red dashed circle around -1 ({}).",
-                            wp.period, config.pose.period, max_ms, summary)};
+                            wp.period, config.pose.period, max_ms, summary),
+          panels};
 }
 
 }  // namespace omnitune::evaluation

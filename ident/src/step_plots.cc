@@ -86,11 +86,17 @@ Plot SegmentPlot(const SegmentReport& s, std::size_t index, bool detailed, bool 
 
 }  // namespace
 
+std::vector<Plot> SegmentOverviewTiles(const IdentReport& report) {
+  std::vector<Plot> tiles;
+  for (std::size_t i = 0; i < report.segments.size(); ++i) tiles.push_back(SegmentPlot(report.segments[i], i, false, false));
+  return tiles;
+}
+
 std::vector<std::string> PlotSegments(const IdentReport& report, const std::string& dir,
                                       const SegmentPlotOptions& options) {
   namespace fs = std::filesystem;
   if (!fs::is_directory(dir)) throw std::invalid_argument("--plots: '" + dir + "' is not a folder");
-  constexpr std::size_t kPerPageTiles = 11;
+  constexpr std::size_t kPerPageTiles = kOverviewTilesPerPage;
   const std::size_t total = (report.segments.size() + kPerPageTiles - 1) / kPerPageTiles +
                             (options.segments ? report.segments.size() : 0);
   std::vector<std::string> files;
@@ -110,7 +116,7 @@ std::vector<std::string> PlotSegments(const IdentReport& report, const std::stri
   }
   // The overview, paged: a key tile and 11 segments per page (4 x 3), at a size where every
   // tile reads.
-  constexpr std::size_t kColumns = 4, kPerPage = 11;
+  constexpr std::size_t kColumns = 4, kPerPage = kOverviewTilesPerPage;
   Plot key;
   key.legend_only = true;
   key.title = "overview of the step segments";

@@ -102,6 +102,13 @@ TEST_F(PipelineReport, EveryFigureExistsIsAPngOfASensibleSizeAndIsInBothReports)
   for (const char* kind : {"overvi", "deadzo", "margin", "valida", "sweep_"}) EXPECT_EQ(kinds.count(kind), 1u) << kind;
   EXPECT_EQ(html.find("src=\"figures/"), std::string::npos) << "report.html must not depend on files beside it";
   EXPECT_THAT(html, HasSubstr("data:image/png;base64,"));
+  // Interactive charts of the step fits, the validation paths and the e_h(M) curves (issue 41),
+  // with their data and the script in the page itself (no file or network beside it).
+  for (const char* panel : {"time after the step [s]", "x [m]", "window size M [points]"}) {
+    EXPECT_THAT(html, HasSubstr("&quot;x_label&quot;:&quot;" + std::string(panel))) << panel;
+  }
+  EXPECT_THAT(html, HasSubstr("Interactive charts of report.html"));
+  EXPECT_THAT(html, Not(HasSubstr("<script src=")));
   // What each figure shows, with units in the tables.
   const std::string md = ReadFile(out_ + "/report.md");
   EXPECT_THAT(md, HasSubstr("Nyquist"));
@@ -152,12 +159,30 @@ TEST_F(PipelineReport, EveryFigureLoadsInHeadlessChromium) {
   const std::string cmd = std::string("timeout 120 ") + chromium +
                           " --headless --no-sandbox --disable-gpu --no-first-run --disable-extensions"
                           " --proxy-server=127.0.0.1:9 --user-data-dir='" + (profile.path() / "profile").string() +
-                          "' --dump-dom 'file://" + out_ + "/report.html' >'" + dom + "' 2>/dev/null";
+                          "' --dump-dom 'file://" + out_ + "/report.html#selftest' >'" + dom + "' 2>/dev/null";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   const std::string page = ReadFile(dom);
   const std::size_t figures = MarkdownFigures().size();
   EXPECT_THAT(page, HasSubstr("data-figures-loaded=\"all\""));
   EXPECT_THAT(page, HasSubstr("data-figures-count=\"" + std::to_string(figures) + "\""));
+  // The interactive charts (issue 41): every panel drawn as SVG, and the first one answers a
+  // hover (the nearest point's values in the tip) and a drag zoom (a narrower x range).
+  const std::string html = ReadFile(out_ + "/report.html");
+  std::size_t charts = 0;
+  for (std::size_t at = html.find("<div class=\"chart\" data-height="); at != std::string::npos;
+       at = html.find("<div class=\"chart\" data-height=", at + 1)) {
+    ++charts;
+  }
+  EXPECT_GE(charts, 20u);
+  EXPECT_THAT(page, HasSubstr("data-charts-count=\"" + std::to_string(charts) + "\""));
+  EXPECT_THAT(page, HasSubstr("data-charts-rendered=\"all\""));
+  EXPECT_THAT(page, HasSubstr("data-selftest=\"hover ok, zoom ok, tip time after the step [s] = "));
+  std::size_t svgs = 0;
+  for (std::size_t at = page.find("class=\"chart-svg\""); at != std::string::npos; at = page.find("class=\"chart-svg\"", at + 1)) {
+    ++svgs;
+  }
+  EXPECT_EQ(svgs, charts);
+  EXPECT_THAT(page, HasSubstr("<polyline"));
 }
 
 }  // namespace

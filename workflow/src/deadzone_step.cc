@@ -107,16 +107,16 @@ DeadzoneStepResult RunDeadzoneStep(const DeadzoneStepOptions& o, const GlobalOpt
             (std::filesystem::path(o.plots) /
              fmt::format("deadzone_{:02}_{}_{}.png", row, group, stem))
                 .string();
-        ident::WriteDeadzonePlot(
-            png, fmt::format("trial {}: {} staircase, {}", row, group, x.file), log, x.input,
-            x.output, r);
+        const std::string title = fmt::format("trial {}: {} staircase, {}", row, group, x.file);
+        ident::WriteDeadzonePlot(png, title, log, x.input, x.output, r);
         plots.push_back(
             {png, r.ok() ? fmt::format("Dead-zone trial {} ({} staircase, {}): top, the input voltages with the dead "
                                        "zone ({:.3f} V) and breakaway ({:.3f} V) read from {} for both signs; bottom, "
                                        "the wheel speeds with the at-rest band and each hold's verdict.",
                                        row, group, x.file, r.dead_zone, r.breakaway, r.channel)
                          : fmt::format("Dead-zone trial {} ({} staircase, {}): no dead zone read ({}).", row,
-                                       group, x.file, r.message)});
+                                       group, x.file, r.message),
+             ident::DeadzonePlots(title, log, x.input, x.output, r)});
       }
       if (r.ok()) {
         dead_zones.emplace_back(group, r.dead_zone);

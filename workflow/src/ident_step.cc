@@ -65,7 +65,8 @@ IdentStepResult RunIdentStep(const IdentStepOptions& o, const GlobalOptions& g) 
     for (const auto& f : drawn) {
       if (std::filesystem::path(f).stem().string().rfind("overview", 0) == 0) ++pages;
     }
-    constexpr std::size_t kPerPage = 11;  // as ident::PlotSegments pages its overview
+    constexpr std::size_t kPerPage = ident::kOverviewTilesPerPage;
+    const std::vector<ident::Plot> tiles = ident::SegmentOverviewTiles(report);
     for (std::size_t p = 0; p < pages; ++p) {
       const std::size_t first = p * kPerPage, last = std::min(report.segments.size(), first + kPerPage) - 1;
       const std::string name = pages == 1 ? "overview.png" : fmt::format("overview_{}.png", p + 1);
@@ -76,7 +77,9 @@ IdentStepResult RunIdentStep(const IdentStepOptions& o, const GlobalOptions& g) 
                                          first, last,
                                          p == 0 && o.plot_segments
                                              ? " One larger plot per segment: ident/segment_NNN.png."
-                                             : "")});
+                                             : ""),
+                             std::vector<ident::Plot>(tiles.begin() + static_cast<std::ptrdiff_t>(first),
+                                                      tiles.begin() + static_cast<std::ptrdiff_t>(last + 1))});
     }
     RecordFigures(g, out.figures, o.plots);
     if (o.plot_segments) {

@@ -264,7 +264,7 @@ ReportDocument BuildReport(const PipelineResults& res, const fs::path& work, con
   ReportDocument doc_r;
   // The figures a step drew, relative to the report's folder.
   const auto add_figures = [&](const std::vector<evaluation::FigureFile>& figures) {
-    for (const auto& f : figures) doc_r.Figure(fs::relative(fs::path(f.path), work).generic_string(), f.caption);
+    for (const auto& f : figures) doc_r.Figure(fs::relative(fs::path(f.path), work).generic_string(), f.caption, f.panels);
   };
   const auto f4 = [](double v) { return fmt::format("{:.4f}", v); };
   doc_r.Heading(1, "omnitune pipeline report");

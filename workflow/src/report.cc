@@ -1,9 +1,15 @@
 #include "report.h"
 
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+
+#include "report_charts_js.h"  // kReportChartsJs: workflow/src/report_charts.js, embedded at build time
 
 namespace omnitune::workflow {
 
@@ -82,20 +88,77 @@ std::string Cell(const std::string& s) {
   return out;
 }
 
+// A value for the page: five significant digits (what a reader can see), null when not finite.
+nlohmann::json ChartNumber(double v) {
+  if (!std::isfinite(v)) return nullptr;
+  return std::stod(fmt::format("{:.5g}", v));
+}
+
+nlohmann::json ChartLimit(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+// The panels as the chart script reads them; long series thinned to at most `points` samples
+// (every k-th, the last one kept).
+std::string PanelsJson(const std::vector<ident::Plot>& panels, std::size_t points) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const ident::Plot& p : panels) {
+    if (p.legend_only) continue;
+    nlohmann::json series = nlohmann::json::array();
+    for (const ident::PlotSeries& s : p.series) {
+      const std::size_t n = std::min(s.x.size(), s.y.size());
+      const std::size_t stride = n > points ? (n + points - 1) / points : 1;
+      nlohmann::json x = nlohmann::json::array(), y = nlohmann::json::array();
+      for (std::size_t k = 0; k < n; k += stride) {
+        x.push_back(ChartNumber(s.x[k]));
+        y.push_back(ChartNumber(s.y[k]));
+      }
+      if (n > 0 && (n - 1) % stride != 0) {
+        x.push_back(ChartNumber(s.x[n - 1]));
+        y.push_back(ChartNumber(s.y[n - 1]));
+      }
+      series.push_back({{"x", x},
+                        {"y", y},
+                        {"label", s.label},
+                        {"style", s.style == ident::PlotStyle::kMarkers ? "markers" : "line"},
+                        {"color", s.color},
+                        {"width", s.width},
+                        {"dashed", s.dashed}});
+    }
+    out.push_back({{"title", p.title},
+                   {"subtitle", p.subtitle},
+                   {"x_label", p.x_label},
+                   {"y_label", p.y_label},
+                   {"x_min", ChartLimit(p.x_min)},
+                   {"x_max", ChartLimit(p.x_max)},
+                   {"y_min", ChartLimit(p.y_min)},
+                   {"y_max", ChartLimit(p.y_max)},
+                   {"equal_aspect", p.equal_aspect},
+                   {"series", series}});
+  }
+  return out.empty() ? std::string() : out.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 }  // namespace
 
 void ReportDocument::Heading(int level, const std::string& text) {
-  blocks_.push_back({Block::Kind::kHeading, level, text, "", {}, {}});
+  blocks_.push_back({Block::Kind::kHeading, level, text, "", "", {}, {}, 0});
 }
-void ReportDocument::Paragraph(const std::string& text) { blocks_.push_back({Block::Kind::kParagraph, 0, text, "", {}, {}}); }
+void ReportDocument::Paragraph(const std::string& text) { blocks_.push_back({Block::Kind::kParagraph, 0, text, "", "", {}, {}, 0}); }
 void ReportDocument::Table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
-  blocks_.push_back({Block::Kind::kTable, 0, "", "", header, rows});
+  blocks_.push_back({Block::Kind::kTable, 0, "", "", "", header, rows, 0});
 }
 void ReportDocument::Code(const std::string& language, const std::string& text) {
-  blocks_.push_back({Block::Kind::kCode, 0, text, language, {}, {}});
+  blocks_.push_back({Block::Kind::kCode, 0, text, language, "", {}, {}, 0});
 }
-void ReportDocument::Figure(const std::string& file, const std::string& caption) {
-  blocks_.push_back({Block::Kind::kFigure, 0, file, caption, {}, {}});
+void ReportDocument::Figure(const std::string& file, const std::string& caption, const std::vector<ident::Plot>& panels) {
+  Block b{Block::Kind::kFigure, 0, file, caption, PanelsJson(panels, kChartPoints), {}, {}, 0};
+  for (const auto& p : panels) b.charts += p.legend_only ? 0 : 1;
+  blocks_.push_back(std::move(b));
+}
+
+std::size_t ReportDocument::Charts() const {
+  std::size_t n = 0;
+  for (const auto& b : blocks_) n += b.charts;
+  return n;
 }
 
 std::vector<std::string> ReportDocument::Figures() const {
@@ -140,7 +203,14 @@ std::string ReportDocument::Html(const std::string& folder) const {
        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}"
        "th{background:#eee}td:first-child,th:first-child{text-align:left}\n"
        "figure{margin:1.5em 0}figure img{max-width:100%;border:1px solid #ddd}figcaption{font-style:italic;"
-       "color:#444;margin-top:.3em}\npre{background:#f6f6f6;padding:.6em;overflow-x:auto}\n</style>\n</head>\n"
+       "color:#444;margin-top:.3em}\npre{background:#f6f6f6;padding:.6em;overflow-x:auto}\n"
+       ".charts{display:grid;grid-template-columns:repeat(auto-fill,minmax(340px,1fr));gap:8px}"
+       ".chart{position:relative;border:1px solid #ddd;padding:2px}.chart-svg{display:block;cursor:crosshair;"
+       "user-select:none}.chart-tip{position:absolute;display:none;background:#fffbe6;border:1px solid #999;"
+       "padding:2px 5px;font-size:12px;pointer-events:none;white-space:nowrap}.chart-legend{font-size:12px;"
+       "padding:2px 4px}.chart-key{margin-right:12px;cursor:pointer}.chart-key i{display:inline-block;width:12px;"
+       "height:3px;margin-right:4px;vertical-align:middle}.hint{color:#777;font-size:90%}"
+       "details summary{cursor:pointer;color:#555;font-size:90%}\n</style>\n</head>\n"
        "<body data-figures-loaded=\"pending\">\n";
   for (const auto& b : blocks_) {
     switch (b.kind) {
@@ -165,9 +235,23 @@ std::string ReportDocument::Html(const std::string& folder) const {
         if (!in) throw std::runtime_error("report: cannot read the figure " + p.string());
         std::ostringstream bytes;
         bytes << in.rdbuf();
-        h << "<figure><img src=\"data:image/png;base64," << Base64(bytes.str()) << "\" alt=\"" << Escape(ShortLabel(b.extra))
-          << "\" data-file=\"" << Escape(b.text) << "\"><figcaption>" << InlineHtml(b.extra)
-          << "</figcaption></figure>\n";
+        const std::string img = "<img src=\"data:image/png;base64," + Base64(bytes.str()) + "\" alt=\"" +
+                                Escape(ShortLabel(b.extra)) + "\" data-file=\"" + Escape(b.text) + "\">";
+        if (b.panels.empty()) {
+          h << "<figure>" << img << "<figcaption>" << InlineHtml(b.extra) << "</figcaption></figure>\n";
+          break;
+        }
+        // The panels as charts, from the JSON array: one div per panel, its plot as an attribute.
+        const nlohmann::json panels = nlohmann::json::parse(b.panels);
+        h << "<figure class=\"interactive\"><div class=\"charts\">";
+        for (const auto& panel : panels) {
+          h << "<div class=\"chart\" data-height=\"" << (panels.size() > 4 ? 240 : 320) << "\" data-plot=\""
+            << Escape(panel.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)) << "\"></div>";
+        }
+        h << "</div><figcaption>" << InlineHtml(b.extra)
+          << " <span class=\"hint\">(drag to zoom, double-click to return, hover for values, click a legend "
+             "entry to hide it)</span></figcaption><details><summary>the same figure as an image (PNG, "
+          << Escape(b.text) << ")</summary>" << img << "</details></figure>\n";
         break;
       }
     }
@@ -176,7 +260,9 @@ std::string ReportDocument::Html(const std::string& folder) const {
   h << "<script>\nwindow.addEventListener('load',function(){var imgs=Array.prototype.slice.call(document.images);\n"
        "var bad=imgs.filter(function(i){return !(i.complete&&i.naturalWidth>0);}).length;\n"
        "document.body.setAttribute('data-figures-count',String(imgs.length));\n"
-       "document.body.setAttribute('data-figures-loaded',bad===0?'all':'missing '+bad);});\n</script>\n</body>\n</html>\n";
+       "document.body.setAttribute('data-figures-loaded',bad===0?'all':'missing '+bad);});\n</script>\n";
+  if (Charts() > 0) h << "<script>\n" << kReportChartsJs << "</script>\n";
+  h << "</body>\n</html>\n";
   return h.str();
 }
 

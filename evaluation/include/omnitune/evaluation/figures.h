@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "omnitune/control/trajectory.h"
+#include "omnitune/ident/plot.h"
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/evaluation/score.h"
 #include "omnitune/evaluation/validation.h"
@@ -26,6 +27,9 @@ namespace omnitune::evaluation {
 struct FigureFile {
   std::string path;
   std::string caption;
+  /// The panels drawn in the file, as data (for report.html's interactive charts); empty when
+  /// the writer does not give them.
+  std::vector<ident::Plot> panels;
 };
 
 /// One run to draw: robot and reference poses at the same ticks (world frame).

@@ -17,6 +17,7 @@
 
 #include "omnitune/ident/dataset.h"
 #include "omnitune/ident/first_order.h"
+#include "omnitune/ident/plot.h"
 #include "omnitune/common/statistics.h"
 #include "omnitune/ident/step_fit.h"
 #include "omnitune/ident/step_segment.h"
@@ -157,6 +158,11 @@ struct SegmentPlotOptions {
 /// std::invalid_argument when `dir` is not a folder.
 std::vector<std::string> PlotSegments(const IdentReport& report, const std::string& dir,
                                       const SegmentPlotOptions& options = {});
+
+/// The overview's tiles, one per segment in report order (kOverviewTilesPerPage to a page), as
+/// data for other renderers (report.html's interactive charts).
+inline constexpr std::size_t kOverviewTilesPerPage = 11;
+[[nodiscard]] std::vector<Plot> SegmentOverviewTiles(const IdentReport& report);
 
 /// Human-readable tables: one line per segment, the statistics, the chosen models.
 [[nodiscard]] std::string ModelsTable(const IdentReport& report);
