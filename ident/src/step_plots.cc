@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "omnitune/ident/models.h"
+#include "omnitune/common/parallel.h"
 #include "omnitune/ident/plot.h"
 
 namespace omnitune::ident {
@@ -96,24 +97,15 @@ std::vector<std::string> PlotSegments(const IdentReport& report, const std::stri
                                       const SegmentPlotOptions& options) {
   namespace fs = std::filesystem;
   if (!fs::is_directory(dir)) throw std::invalid_argument("--plots: '" + dir + "' is not a folder");
-  constexpr std::size_t kPerPageTiles = kOverviewTilesPerPage;
-  const std::size_t total = (report.segments.size() + kPerPageTiles - 1) / kPerPageTiles +
-                            (options.segments ? report.segments.size() : 0);
-  std::vector<std::string> files;
-  const auto wrote = [&](const std::string& path) {
-    files.push_back(path);
-    if (options.progress) options.progress(files.size(), total);
+  // Every file to draw, as (path, tiles, columns, size): the overview pages, then (on request)
+  // one page per segment. Each is drawn on its own, so they can be drawn in parallel.
+  struct Page {
+    std::string path;
+    std::vector<Plot> tiles;
+    int columns = 1;
+    PlotFileOptions size;
   };
-  std::vector<Plot> overview;
-  for (std::size_t i = 0; i < report.segments.size(); ++i) {
-    const auto& s = report.segments[i];
-    if (options.segments) {
-      const std::string path = (fs::path(dir) / fmt::format("segment_{:03d}.png", i)).string();
-      WritePlot(path, SegmentPlot(s, i, true, true));
-      wrote(path);
-    }
-    overview.push_back(SegmentPlot(s, i, false, false));
-  }
+  std::vector<Page> pages;
   // The overview, paged: a key tile and 11 segments per page (4 x 3), at a size where every
   // tile reads.
   constexpr std::size_t kColumns = 4, kPerPage = kOverviewTilesPerPage;
@@ -124,17 +116,40 @@ std::vector<std::string> PlotSegments(const IdentReport& report, const std::stri
   key.series = {{{0.0}, {0.0}, "logged output", PlotStyle::kMarkers, 2},
                 {{0.0}, {0.0}, "glitch left out of the fit", PlotStyle::kMarkers, 4, 1.4},
                 {{0.0}, {0.0}, "first-order fit", PlotStyle::kLine, 1}};
-  const std::size_t pages = (overview.size() + kPerPage - 1) / kPerPage;
+  const std::vector<Plot> overview = SegmentOverviewTiles(report);
+  const std::size_t page_count = (overview.size() + kPerPage - 1) / kPerPage;
   for (std::size_t first = 0, page = 1; first < overview.size(); first += kPerPage, ++page) {
     std::vector<Plot> tiles = {key};
     tiles.insert(tiles.end(), overview.begin() + static_cast<std::ptrdiff_t>(first),
                  overview.begin() + static_cast<std::ptrdiff_t>(std::min(overview.size(), first + kPerPage)));
-    if (pages > 1) tiles.front().title += fmt::format(", page {} of {}", page, pages);
+    if (page_count > 1) tiles.front().title += fmt::format(", page {} of {}", page, page_count);
     const std::string path =
-        (fs::path(dir) / (pages == 1 ? std::string("overview.png") : fmt::format("overview_{}.png", page))).string();
-    WritePlotGrid(path, tiles, static_cast<int>(kColumns), {1800, 1100});
-    wrote(path);
+        (fs::path(dir) / (page_count == 1 ? std::string("overview.png") : fmt::format("overview_{}.png", page))).string();
+    pages.push_back({path, std::move(tiles), static_cast<int>(kColumns), {1800, 1100}});
   }
+  if (options.segments) {
+    for (std::size_t i = 0; i < report.segments.size(); ++i) {
+      pages.push_back({(fs::path(dir) / fmt::format("segment_{:03d}.png", i)).string(),
+                       {SegmentPlot(report.segments[i], i, true, true)}, 1, {}});
+    }
+  }
+  std::size_t written = 0;
+  common::ProcessParallelFor(
+      pages.size(), options.processes,
+      [&](std::size_t k) {
+        const Page& p = pages[k];
+        if (p.tiles.size() == 1) {
+          WritePlot(p.path, p.tiles.front(), p.size);
+        } else {
+          WritePlotGrid(p.path, p.tiles, p.columns, p.size);
+        }
+      },
+      [&](std::size_t) {
+        ++written;
+        if (options.progress) options.progress(written, pages.size());
+      });
+  std::vector<std::string> files;
+  for (const Page& p : pages) files.push_back(p.path);
   return files;
 }
 

@@ -20,4 +20,16 @@ namespace omnitune::common {
 /// same whatever the thread count; jobs of higher indices not yet started are skipped.
 void ParallelFor(std::size_t n, int threads, const std::function<void(std::size_t)>& job);
 
+/// ParallelFor for jobs that cannot share a process (a library with global state, such as
+/// PLplot): job(i) for every i in [0, n) in WorkerCount(processes, n) forked worker processes,
+/// worker w taking i = w, w + workers, ...; done(i) is called in this process as each job
+/// finishes (for a progress line). One worker, or n <= 1, runs the jobs here in order: the plain
+/// path. Jobs must keep their results in files (a worker's memory is its own). The calling
+/// process must have no other thread running. If jobs throw, the exception of the lowest failing
+/// index is rethrown here with its message (from workers, std::invalid_argument stays one and
+/// anything else becomes std::runtime_error; the one-process path rethrows the job's own); a
+/// worker that dies, or ends before reporting its jobs, is a std::runtime_error.
+void ProcessParallelFor(std::size_t n, int processes, const std::function<void(std::size_t)>& job,
+                        const std::function<void(std::size_t)>& done = {});
+
 }  // namespace omnitune::common

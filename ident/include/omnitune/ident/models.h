@@ -150,12 +150,16 @@ struct SegmentPlotOptions {
   bool segments = false;
   /// Called after each file (files written so far, files in all), e.g. for a progress line.
   std::function<void(std::size_t, std::size_t)> progress;
+  /// Worker processes drawing the files (common::ProcessParallelFor; PLplot keeps global state,
+  /// so threads cannot share it): 0 every core, 1 one after the other in this process.
+  int processes = 0;
 };
 
 /// Draws the segments (data, kept and rejected samples, model) to `dir/overview.png` (paged as
 /// overview_<k>.png, 11 segments a page) and, with options.segments, each to
-/// `dir/segment_<NNN>.png` (through plot.h). Returns the files written. Throws
-/// std::invalid_argument when `dir` is not a folder.
+/// `dir/segment_<NNN>.png` (through plot.h), in options.processes worker processes. Returns the
+/// files written (overview pages first). Throws std::invalid_argument when `dir` is not a folder
+/// or a file cannot be written.
 std::vector<std::string> PlotSegments(const IdentReport& report, const std::string& dir,
                                       const SegmentPlotOptions& options = {});
 
