@@ -241,9 +241,38 @@ namespace {
 // Fits every segment long enough to fit, spread over `options.threads` threads (0: every core);
 // each fit writes its own report, so the result does not depend on the thread count.
 void FitSegments(std::vector<SegmentReport>& segments, const IdentOptions& options) {
+  // L = 0 within the same model and solver as the fit with L free (the dead time bounded to a
+  // microsecond), so that the two differ only in the dead time.
+  StepFitOptions zero_l = options.fit;
+  zero_l.dead_time_max = 1e-6;
   common::ParallelFor(segments.size(), options.threads, [&](std::size_t i) {
     SegmentReport& r = segments[i];
-    if (r.segment.end - r.segment.begin >= 5) r.fit = FitStep(r.data, options.fit);
+    if (r.segment.end - r.segment.begin < 5) return;
+    r.fit = FitStep(r.data, options.fit);
+    // The same segment without a dead time, for the model choice (DeadTimeChoice).
+    if (options.fit.fit_dead_time && r.fit.valid) {
+      const StepFitResult z = FitStep(r.data, zero_l);
+      const std::size_t n = r.data.y.size();
+      if (z.y_hat.size() != n || r.fit.y_hat.size() != n) return;
+      // Residuals in units of the holds' noise floor, each scored ln(1 + z^2): z^2 (the Gaussian
+      // -2 log-likelihood) for residuals of the noise's size, growing slowly for encoder spikes,
+      // which would otherwise decide the comparison.
+      const double scale = std::max({r.fit.hold_sigma, 0.1 * r.fit.noise_sigma,
+                                     1e-9 * std::abs(r.fit.model.K * (r.data.u_after - r.data.u_before))});
+      if (!(scale > 0.0) || !std::isfinite(scale)) return;
+      double free = 0.0, zero = 0.0;
+      std::size_t both = 0;
+      for (std::size_t k = 0; k < n; ++k) {
+        if (!std::isfinite(r.data.y[k])) continue;
+        const double e1 = (r.data.y[k] - r.fit.y_hat[k]) / scale, e0 = (r.data.y[k] - z.y_hat[k]) / scale;
+        free += std::log1p(e1 * e1);
+        zero += std::log1p(e0 * e0);
+        ++both;
+      }
+      r.score_free_l = free;
+      r.score_zero_l = zero;
+      r.compared = both;
+    }
   });
   for (SegmentReport& r : segments) {
     if (!r.segment.valid) {
@@ -425,6 +454,27 @@ IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs
       }
     }
     if (options.fit.fit_dead_time) {
+      const auto choose = [&](const std::string& motion, const std::string& motor,
+                              const std::vector<const SegmentReport*>& segs) {
+        DeadTimeChoice c{KindKey(kind), motion, motor, 0, 0.0, ""};
+        for (const SegmentReport* s : segs) {
+          if (!std::isfinite(s->score_free_l) || !std::isfinite(s->score_zero_l) || s->compared == 0) continue;
+          c.delta_aic += s->score_zero_l - s->score_free_l - 2.0;
+          ++c.segments;
+        }
+        if (c.segments == 0) return;
+        c.verdict = c.delta_aic >= kDeadTimeSupported      ? "supported"
+                    : c.delta_aic < kDeadTimeNotSupported ? "not supported"
+                                                          : "weak";
+        report.dead_time.push_back(c);
+      };
+      if (kind == ExperimentKind::kWheelStep) {
+        for (const auto& [key, segs] : by_motor_motion) choose(key.second, key.first, segs);
+      } else {
+        for (const auto& [motion, segs] : by_motion) choose(motion, "", segs);
+      }
+    }
+    if (options.fit.fit_dead_time) {
       const UncertaintyGroup all = Group(KindKey(kind), "", "", pooled, options.region_sigmas);
       for (auto& g : report.uncertainty) {
         if (g.kind == KindKey(kind)) ShareDeadTime(g, all, options.region_sigmas);
@@ -547,6 +597,21 @@ std::string ModelsJson(const IdentReport& report, const Dataset& dataset) {
                            {"L", region(g.L)}});
   }
   doc["uncertainty"] = unc;
+  if (!report.dead_time.empty()) {
+    nlohmann::json choice = {{"criterion", "dAIC = AIC(L = 0) - AIC(L free), summed over the group's segments"},
+                             {"supported_at", kDeadTimeSupported},
+                             {"not_supported_below", kDeadTimeNotSupported},
+                             {"groups", nlohmann::json::array()}};
+    for (const DeadTimeChoice& g : report.dead_time) {
+      choice["groups"].push_back({{"kind", g.kind},
+                                  {"motion", g.motion.empty() ? nlohmann::json(nullptr) : nlohmann::json(g.motion)},
+                                  {"motor", g.motor.empty() ? nlohmann::json(nullptr) : nlohmann::json(g.motor)},
+                                  {"segments", g.segments},
+                                  {"delta_aic", g.delta_aic},
+                                  {"verdict", g.verdict}});
+    }
+    doc["dead_time_choice"] = choice;
+  }
   {
     const StepDeadZoneReport& dz = report.step_dead_zone;
     const auto summary = [](const DeadZoneSummary& d) {
@@ -713,6 +778,35 @@ std::string ModelsTable(const IdentReport& report) {
                            "period ({:.4g} s): the data support it (--dead-time zero would fold it into tau)\n",
                            kind, L.mean, L.lo, L.hi, T);
       }
+    }
+  }
+  if (!report.dead_time.empty()) {
+    out += fmt::format("\ndead time by group (each segment fitted with L free and with L = 0; dAIC = AIC(L = 0) - "
+                       "AIC(L free) over the group: >= {:g} supported, < {:g} not supported, L = 0 fits as well)\n",
+                       kDeadTimeSupported, kDeadTimeNotSupported);
+    out += "  kind  motor    mot  seg        dAIC  verdict\n";
+    std::size_t supported = 0;
+    for (const DeadTimeChoice& c : report.dead_time) {
+      out += fmt::format("  {:<5} {:<8} {:<4} {:>3} {:>11.1f}  {}\n", c.kind, c.motor.empty() ? "-" : c.motor,
+                         c.motion.empty() ? "-" : c.motion, c.segments, c.delta_aic, c.verdict);
+      supported += c.verdict == "supported" ? 1u : 0u;
+    }
+    // The pooled regions say whether the dead time is consistent across segments; the criterion
+    // whether the fits improve with it. Both are stated: they can differ when the L = 0 fits take
+    // the delay into tau.
+    const bool consistent = std::any_of(report.uncertainty.begin(), report.uncertainty.end(),
+                                        [](const UncertaintyGroup& u) { return u.L.lo > 0.0; });
+    if (supported == report.dead_time.size()) {
+      out += "  every group's fits improve with the dead time: keep it fitted\n";
+    } else if (supported == 0 && consistent) {
+      out += "  no group's fits improve markedly with a dead time, though its estimate is consistent across segments "
+             "(its region above 0): the L = 0 fits take it into tau; either model serves (--dead-time zero is the "
+             "simpler, fitted L keeps the delay the loops see)\n";
+    } else if (supported == 0) {
+      out += "  no group's data support a dead time: --dead-time zero gives the simpler model\n";
+    } else {
+      out += fmt::format("  {} of {} groups support a dead time; the others fit as well without one\n", supported,
+                         report.dead_time.size());
     }
   }
   return out;

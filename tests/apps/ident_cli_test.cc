@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <random>
 #include <string>
 
 #include "testing/cli_expect.h"
@@ -206,6 +207,58 @@ TEST(IdentCli, ParallelReadingReportsAsInOrder) {
     EXPECT_LT(r.err.rfind("loaded "), r.err.find("bad_a.csv:4")) << r.err;
   }
   EXPECT_EQ(ReadFile(tmp / "m.json"), "old");
+}
+
+// Issue 41: ident compares each group's fits with L free and with L = 0 (an information
+// criterion) and says which the data support: a motor with a 40 ms delay, and the same without.
+std::string DelayedStepLog(int delay_samples, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  std::string csv = "t,u,y\n";
+  const double a = std::exp(-0.01 / 0.12);
+  std::vector<double> u(1200, 0.0);
+  for (std::size_t k = 0; k < u.size(); ++k) u[k] = k < 100 ? 0.5 : k < 400 ? 2.0 : k < 700 ? 3.5 : k < 1000 ? 1.0 : 2.5;
+  double x = 0.5;
+  for (std::size_t k = 0; k < u.size(); ++k) {
+    csv += std::to_string(0.01 * static_cast<double>(k)) + "," + std::to_string(u[k]) + "," +
+           std::to_string(2.5 * x + noise(rng)) + "\n";
+    const std::size_t j = k >= static_cast<std::size_t>(delay_samples) ? k - static_cast<std::size_t>(delay_samples) : 0;
+    x = a * x + (1.0 - a) * u[j];
+  }
+  return csv;
+}
+
+TEST(IdentCli, SaysPerGroupWhetherTheDataSupportADeadTime) {
+  const TempDir tmp;
+  for (const int delay : {4, 0}) {
+    SCOPED_TRACE(delay);
+    WriteFile(tmp / "log.csv", DelayedStepLog(delay, 11));
+    WriteFile(tmp / "d.yaml", Manifest("log.csv"));
+    const auto r = RunCli("ident " + Quote(tmp / "d.yaml") + " -o " + Quote(tmp / "m.json"));
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("dead time by group"), std::string::npos) << r.out;
+    const auto doc = nlohmann::json::parse(ReadFile(tmp / "m.json"));
+    ASSERT_TRUE(doc.contains("dead_time_choice")) << doc.dump();
+    const auto& groups = doc["dead_time_choice"]["groups"];
+    ASSERT_EQ(groups.size(), 1u);
+    EXPECT_EQ(groups[0]["motor"], "y");
+    EXPECT_EQ(groups[0]["segments"], 4);
+    const double d_aic = groups[0]["delta_aic"];
+    if (delay > 0) {
+      EXPECT_EQ(groups[0]["verdict"], "supported") << d_aic;
+      EXPECT_GT(d_aic, 50.0);
+      EXPECT_NE(r.out.find("every group's fits improve with the dead time: keep it fitted"), std::string::npos) << r.out;
+    } else {
+      EXPECT_EQ(groups[0]["verdict"], "not supported") << d_aic;
+      EXPECT_LT(d_aic, 2.0);
+      EXPECT_NE(r.out.find("--dead-time zero gives the simpler model"), std::string::npos) << r.out;
+    }
+  }
+  // With the dead time fixed at zero there is nothing to compare.
+  const auto r = RunCli("ident " + Quote(tmp / "d.yaml") + " -o " + Quote(tmp / "m.json") + " --dead-time zero");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out.find("dead time by group"), std::string::npos) << r.out;
+  EXPECT_FALSE(nlohmann::json::parse(ReadFile(tmp / "m.json")).contains("dead_time_choice"));
 }
 
 TEST(IdentCli, PlotsOnePerSegmentAndAnOverview) {

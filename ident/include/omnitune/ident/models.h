@@ -9,6 +9,7 @@
 ///   body,  rule paper / median: the per-motion median (Table 3); rule mean: per-motion mean.
 
 #include <array>
+#include <limits>
 #include <map>
 #include <optional>
 #include <functional>
@@ -67,7 +68,31 @@ struct SegmentReport {
   std::string reason;  ///< the first reason it is not ("" when valid)
   /// Fit data kept for plots: time, input and output of the fit window.
   StepFitData data;
+  /// With the dead time fitted, the model choice of DeadTimeChoice: the segment fitted again
+  /// with L = 0 (bounded to 1 us in the same solver), and both fits' scores over the `compared`
+  /// samples, sum ln(1 + (e / s)^2), e the residual and s the holds' noise floor (hold_sigma);
+  /// NaN and 0 otherwise.
+  double score_free_l = std::numeric_limits<double>::quiet_NaN();
+  double score_zero_l = std::numeric_limits<double>::quiet_NaN();
+  std::size_t compared = 0;
 };
+
+/// Whether one group's data support a dead time: an Akaike information criterion of its valid
+/// segments fitted with L free against L = 0, summed over the segments,
+///   dAIC = sum_i (S0_i - S1_i) - 2 m
+/// with S the score sum_k ln(1 + (e_k / s_i)^2) of a fit's residuals e_k in units of the
+/// segment's noise floor s_i (the -2 log-likelihood of a Cauchy error, close to the Gaussian z^2
+/// for residuals of the noise's size and robust to encoder spikes), m segments, one parameter
+/// each. dAIC >= kDeadTimeSupported: the data support the dead time; dAIC < kDeadTimeNotSupported:
+/// L = 0 fits as well (the simpler model); between: weak support.
+struct DeadTimeChoice {
+  std::string kind, motion, motor;  ///< the group, as UncertaintyGroup
+  std::size_t segments = 0;
+  double delta_aic = 0.0;
+  std::string verdict;  ///< "supported", "weak" or "not supported"
+};
+inline constexpr double kDeadTimeSupported = 10.0;
+inline constexpr double kDeadTimeNotSupported = 2.0;
 
 struct ParameterStatistics {
   SummaryStatistics K, tau, L;
@@ -120,6 +145,8 @@ struct IdentReport {
   std::map<std::string, MotorReport> motors;
   /// Uncertainty regions, wheel groups first (by motor, then motion), then body motions.
   std::vector<UncertaintyGroup> uncertainty;
+  /// With the dead time fitted: per group of `uncertainty`, whether its data support it.
+  std::vector<DeadTimeChoice> dead_time;
   IdentOptions options;
   /// The dead zone implied by the wheel steps from and to zero (zero_step.h): each fitted step
   /// whose fit passes the validity criteria, against its motor's gain (the pooled wheel gain
