@@ -79,11 +79,14 @@ if(OMNITUNE_HAVE_ROS1)
                         omnitune::ident omnitune_ros1 nlohmann_json::nlohmann_json)
   target_compile_definitions(omnitune_ros1_tests PRIVATE OMNITUNE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
   omnitune_set_warnings(omnitune_ros1_tests)
-  add_dependencies(omnitune_ros1_tests omnitune omnitune_ros1_node)
-  # One process: the suite shares one roscore; RUN_SERIAL keeps its timing away from the
-  # parallel Bullet tests. Every wait inside is bounded; 300 s is the outer bound.
-  add_test(NAME ros1 COMMAND omnitune_ros1_tests)
-  set_tests_properties(ros1 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+  add_dependencies(omnitune_ros1_tests omnitune omnitune_ros1_node omnitune_ros1_sim)
+  # One process per test: the suite shares one roscore; RUN_SERIAL keeps its timing away from
+  # the parallel Bullet tests. Every wait inside is bounded; 300 s is the outer bound. The
+  # identification experiments on the simulated robot (issue 39) are their own test,
+  # ros1_experiment (ctest -R experiment).
+  add_test(NAME ros1 COMMAND omnitune_ros1_tests --gtest_filter=-Ros1.Experiment*)
+  add_test(NAME ros1_experiment COMMAND omnitune_ros1_tests --gtest_filter=Ros1.Experiment*)
+  set_tests_properties(ros1 ros1_experiment PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
                        ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
 else()
   add_test(NAME ros1 COMMAND ${CMAKE_COMMAND} -E echo

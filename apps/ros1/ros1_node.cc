@@ -14,6 +14,7 @@
 //             [V], with ~run_wheel_pi), ~state (std_msgs/String, latched), /diagnostics
 //             (diagnostic_msgs/DiagnosticArray, 1 Hz).
 // Services: ~cancel (std_srvs/Trigger): stop the trajectory, zero command.
+// With ~plan the node plays an identification plan instead (ros1_player.h).
 // Exit codes as the omnitune tool: 2 for bad parameters (the message names the key), 3 internal.
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <geometry_msgs/PoseStamped.h>
@@ -41,6 +42,7 @@
 #include "omnitune/trajectory/reference.h"
 #include "ros1_options.h"
 #include "ros1_params.h"
+#include "ros1_player.h"
 
 namespace omnitune::ros1 {
 namespace {
@@ -364,6 +366,12 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, omnitune::ros1::OnSignal);
   try {
     ros::NodeHandle nh, pnh("~");
+    // Plan mode (~plan): play identification experiments instead of the controller.
+    if (omnitune::ros1::PlanModeRequested(pnh)) {
+      const int code = omnitune::ros1::PlayPlan(nh, pnh, omnitune::ros1::g_stop);
+      ros::shutdown();
+      return code;
+    }
     omnitune::ros1::Node node(nh, pnh);
     while (ros::ok() && !omnitune::ros1::g_stop) ros::getGlobalCallbackQueue()->callAvailable(ros::WallDuration(0.002));
     // Stop the robot before leaving: the zero command, then time for it to be sent.

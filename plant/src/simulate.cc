@@ -133,80 +133,87 @@ std::uint64_t TrialSeed(std::uint64_t plan_seed, std::size_t index, int trial) n
   return MixSeed(MixSeed(plan_seed) ^ k);
 }
 
-ExperimentLog RunExperiment(const RobotDescription& robot, const PlannedExperiment& e, int trial,
-                            std::uint64_t seed, PlantKind kind) {
-  robot.Validate();
+ExperimentFirmware::ExperimentFirmware(const RobotDescription& robot, const PlannedExperiment& e, int trial,
+                                       std::uint64_t seed)
+    : robot_(robot), experiment_(e), kin_((robot.Validate(), robot.KinematicsParams())) {
   const double T = robot.sample_period;
   const int n = static_cast<int>(robot.wheels.size());
-  const control::OmniKinematics kin(robot.KinematicsParams());
-  const control::WheelVector pattern = MotionPattern(robot, e.motion);
-
-  ExperimentLog log;
-  log.kind = e.kind;
-  log.motion = e.motion;
-  log.file = e.FileOf(trial);
-  log.trial = trial;
-  log.seed = seed;
+  pattern_ = MotionPattern(robot, e.motion);
+  log_.kind = e.kind;
+  log_.motion = e.motion;
+  log_.file = e.FileOf(trial);
+  log_.trial = trial;
+  log_.seed = seed;
   for (int i = 0; i < n; ++i) {
-    if (pattern[i] != 0.0) log.driven.push_back(i);
+    if (pattern_[i] != 0.0) log_.driven.push_back(i);
   }
+  control::WheelPiParams pi_params = e.pi;
+  pi_params.period = T;
+  if (e.kind == PlanKind::kBodyStep) {
+    for (int i = 0; i < n; ++i) pis_.emplace_back(pi_params);
+  }
+  ticks_to_speed_ = 2.0 * kPi / robot.TicksPerWheelRev() / T;
+  schedule_ = MakeSchedule(e, T).values;
+}
 
+control::WheelVector ExperimentFirmware::Step(const std::vector<std::int64_t>& counts, double vbatt) {
+  const std::size_t k = done();
+  if (k >= samples()) throw std::logic_error("ExperimentFirmware::Step after the last sample");
+  const int n = static_cast<int>(robot_.wheels.size());
+  if (counts.size() != static_cast<std::size_t>(n)) {
+    throw std::invalid_argument(fmt::format("encoder counts: found {} values, expected one per wheel ({})",
+                                            counts.size(), n));
+  }
+  const double level = schedule_[k];
+  control::WheelVector cmd(n), wref = control::WheelVector::Zero(n);
+  control::BodyVelocity bref;
+  if (experiment_.kind == PlanKind::kBodyStep) {
+    bref = UnitMotion(experiment_.motion, level);
+    wref = kin_.WheelSpeeds(bref);
+    for (int i = 0; i < n; ++i) {
+      cmd[i] = pis_[static_cast<std::size_t>(i)]
+                   .Update(wref[i], static_cast<double>(counts[static_cast<std::size_t>(i)]) * ticks_to_speed_)
+                   .voltage;
+    }
+  } else {
+    cmd = pattern_ * level;
+  }
+  control::WheelVector volts(n);
+  std::vector<int> pwm(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    pwm[static_cast<std::size_t>(i)] = control::VoltageToPwm(cmd[i], vbatt, robot_.pwm_max);
+    volts[i] = pwm[static_cast<std::size_t>(i)] * robot_.supply_voltage / robot_.pwm_max;
+  }
+  log_.t.push_back(static_cast<double>(k) * robot_.sample_period);
+  log_.counts.push_back(counts);
+  log_.pwm.push_back(pwm);
+  log_.wheel_ref.push_back(wref);
+  log_.body_ref.push_back(bref);
+  log_.vbatt.push_back(vbatt);
+  log_.voltage.push_back(volts);
+  return volts;
+}
+
+ExperimentLog RunExperiment(const RobotDescription& robot, const PlannedExperiment& e, int trial,
+                            std::uint64_t seed, PlantKind kind) {
+  ExperimentFirmware firmware(robot, e, trial, seed);
   std::unique_ptr<Plant> plant = MakePlant(kind, robot, seed);
   EncoderReader encoders(robot, MixSeed(seed ^ 0xE5C0DE5ull));
   Random vbatt_rng(MixSeed(seed ^ 0xBA77ull));
-  control::WheelPiParams pi_params = e.pi;
-  pi_params.period = T;
-  std::vector<control::WheelPi> pis;
-  if (e.kind == PlanKind::kBodyStep) {
-    for (int i = 0; i < n; ++i) pis.emplace_back(pi_params);
-  }
-  const double ticks_to_speed = 2.0 * kPi / robot.TicksPerWheelRev() / T;
-  const Schedule schedule = MakeSchedule(e, T);
-
-  control::WheelVector volts(n);
-  for (std::size_t k = 0; k < schedule.values.size(); ++k) {
+  ExperimentLog& log = firmware.log();
+  while (!firmware.finished()) {
     const PlantState& s = plant->state();
-    const double t = static_cast<double>(k) * T;
     const std::vector<std::int64_t> counts = encoders.Read(s);
     double vbatt = robot.supply_voltage + robot.vbatt_noise * vbatt_rng.Normal();
     if (robot.vbatt_resolution > 0)
       vbatt = std::round(vbatt / robot.vbatt_resolution) * robot.vbatt_resolution;
-
-    const double level = schedule.values[k];
-    control::WheelVector cmd(n), wref = control::WheelVector::Zero(n);
-    control::BodyVelocity bref;
-    if (e.kind == PlanKind::kBodyStep) {
-      bref = UnitMotion(e.motion, level);
-      wref = kin.WheelSpeeds(bref);
-      for (int i = 0; i < n; ++i) {
-        cmd[i] = pis[static_cast<std::size_t>(i)]
-                     .Update(wref[i], static_cast<double>(counts[static_cast<std::size_t>(i)]) *
-                                          ticks_to_speed)
-                     .voltage;
-      }
-    } else {
-      cmd = pattern * level;
-    }
-    std::vector<int> pwm(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) {
-      pwm[static_cast<std::size_t>(i)] = control::VoltageToPwm(cmd[i], vbatt, robot.pwm_max);
-      volts[i] = pwm[static_cast<std::size_t>(i)] * robot.supply_voltage / robot.pwm_max;
-    }
-
-    log.t.push_back(t);
-    log.counts.push_back(counts);
-    log.pwm.push_back(pwm);
-    log.wheel_ref.push_back(wref);
-    log.body_ref.push_back(bref);
-    log.vbatt.push_back(vbatt);
     log.true_wheel_speed.push_back(s.wheel_speed);
     log.true_velocity.push_back(s.velocity_R);
     log.true_pose.push_back(s.pose_W);
-    log.voltage.push_back(volts);
-
-    plant->Step(volts, T);
+    const control::WheelVector volts = firmware.Step(counts, vbatt);
+    plant->Step(volts, robot.sample_period);
   }
-  return log;
+  return std::move(log);
 }
 
 std::string FormatLog(const RobotDescription& robot, const ExperimentLog& log) {
@@ -275,16 +282,13 @@ std::string FormatLog(const RobotDescription& robot, const ExperimentLog& log) {
   return out;
 }
 
-namespace {
-
-std::string Manifest(const RobotDescription& robot, const Plan& plan,
-                     const std::vector<ExperimentLog>& logs, const std::string& robot_label,
-                     const std::string& plan_label) {
+std::string PlanManifest(const RobotDescription& robot, const Plan& plan, const std::vector<ExperimentLog>& logs,
+                         const std::string& robot_label, const std::string& plan_label, const std::string& recorded_by) {
   const std::size_t n = robot.wheels.size();
   const std::string to_speed =
       fmt::format("2 * _pi / {} / {}", Num(robot.TicksPerWheelRev()), Num(robot.sample_period));
   std::string m;
-  m += "# Recorded in the Bullet simulation by omnitune simulate";
+  m += "# " + recorded_by;
   if (!robot_label.empty()) m += " --robot " + robot_label;
   if (!plan_label.empty()) m += " --plan " + plan_label;
   m += fmt::format("\n# (robot '{}', plan '{}', seed {}).\n", robot.name, plan.name, plan.seed);
@@ -346,7 +350,65 @@ std::string Manifest(const RobotDescription& robot, const Plan& plan,
   return m;
 }
 
-}  // namespace
+void CheckPlanLimits(const RobotDescription& robot, const Plan& plan, const PlanLimits& limits) {
+  const std::pair<const char*, double> named[] = {{"max_voltage", limits.max_voltage},
+                                                  {"max_speed", limits.max_speed},
+                                                  {"max_angular_speed", limits.max_angular_speed},
+                                                  {"max_wheel_speed", limits.max_wheel_speed},
+                                                  {"area", limits.area}};
+  for (const auto& [name, value] : named) {
+    if (!(value > 0.0) || !std::isfinite(value)) {
+      throw std::invalid_argument(fmt::format("~{}: found {}, expected a limit > 0 (a plan is not played without "
+                                              "its limits)",
+                                              name, value));
+    }
+  }
+  const control::OmniKinematics kin(robot.KinematicsParams());
+  for (std::size_t i = 0; i < plan.experiments.size(); ++i) {
+    const PlannedExperiment& e = plan.experiments[i];
+    const std::string at = fmt::format("{}experiments[{}] ({} {})", e.where.empty() ? "" : e.where + ": ", i,
+                                       ToString(e.kind), control::AxisName(e.motion));
+    const auto fail = [&](const std::string& what) { throw std::invalid_argument(at + ": " + what); };
+    if (e.kind == PlanKind::kWheelStep || e.kind == PlanKind::kDeadzone) {
+      const control::WheelVector pattern = MotionPattern(robot, e.motion);
+      const double peak = e.kind == PlanKind::kDeadzone
+                              ? e.stop
+                              : *std::max_element(e.levels.begin(), e.levels.end(),
+                                                  [](double a, double b) { return std::fabs(a) < std::fabs(b); });
+      const double v = std::fabs(peak) * pattern.cwiseAbs().maxCoeff();
+      if (v > limits.max_voltage) {
+        fail(fmt::format("asks for {:.4g} V, more than ~max_voltage = {:.4g} V", v, limits.max_voltage));
+      }
+      continue;
+    }
+    // body_step: the references and where they take the robot.
+    const bool turn = e.motion == control::Axis::kW;
+    double travel = 0.0;
+    for (int c = 0; c < e.cycles; ++c) {
+      for (double level : e.levels) {
+        const double limit = turn ? limits.max_angular_speed : limits.max_speed;
+        if (std::fabs(level) > limit) {
+          fail(fmt::format("a reference of {:.4g} {}, more than ~{} = {:.4g}", level, turn ? "rad/s" : "m/s",
+                           turn ? "max_angular_speed" : "max_speed", limit));
+        }
+        control::BodyVelocity b;
+        (turn ? b.w : e.motion == control::Axis::kV ? b.v : b.vn) = level;
+        const double wheel = kin.WheelSpeeds(b).cwiseAbs().maxCoeff();
+        if (wheel > limits.max_wheel_speed) {
+          fail(fmt::format("a reference of {:.4g} {} asks a wheel for {:.4g} rad/s, more than ~max_wheel_speed = "
+                           "{:.4g} rad/s",
+                           level, turn ? "rad/s" : "m/s", wheel, limits.max_wheel_speed));
+        }
+        travel += level * e.hold;
+      }
+    }
+    if (!turn && std::fabs(travel) > 0.5 * limits.area) {
+      fail(fmt::format("travels {:.3g} m from the start, more than the area's half side of {:.3g} m (~area = {:.3g} "
+                       "m)",
+                       std::fabs(travel), 0.5 * limits.area, limits.area));
+    }
+  }
+}
 
 SimulatedDataset SimulatePlan(const RobotDescription& robot, const Plan& plan, PlantKind plant,
                               const std::string& robot_label, const std::string& plan_label) {
@@ -393,7 +455,8 @@ SimulatedDataset SimulatePlan(const RobotDescription& robot, const Plan& plan, P
       out.logs.push_back(std::move(log));
     }
   }
-  out.files.emplace_back("dataset.yaml", Manifest(robot, plan, out.logs, robot_label, plan_label));
+  out.files.emplace_back("dataset.yaml", PlanManifest(robot, plan, out.logs, robot_label, plan_label,
+                                                      "Recorded in the Bullet simulation by omnitune simulate"));
   return out;
 }
 

@@ -53,8 +53,9 @@ constexpr const char* kRun =
 TEST(FileSystemCli, AFullDiskGivesExit2WithTheReasonAndNoPartialFile) {
   if (!CanMountPrivately()) GTEST_SKIP() << "unshare -r -m (util-linux) cannot mount a private tmpfs here";
   const TempDir dir;
-  // 120 KiB free: the models file fits, the plots do not.
-  const std::string out = InMount(dir, 400, 120,
+  // 90 KiB free: the models and dead-zone files fit (21 and 11 KB), the plots do not (the
+  // dead-zone trial's PNG is 100 KB).
+  const std::string out = InMount(dir, 400, 90,
                                   std::string(kRun) +
                                       "cd \"$M\"\n"
                                       "run ident ident \"$D\" -o m.json --plots p\n"

@@ -16,6 +16,7 @@
 #include <ros/callback_queue.h>
 #include <ros/ros.h>
 #include <signal.h>
+#include <std_msgs/Bool.h>
 #include <std_msgs/Float64MultiArray.h>
 #include <std_msgs/String.h>
 #include <std_srvs/Trigger.h>
@@ -1148,6 +1149,194 @@ TEST_F(Ros1, BagRecordedFromTheSimulatedRobotGivesTheSameModelsAsTheCsvLogs) {
   EXPECT_EQ(r.code, 2);
   EXPECT_TRUE(Has(r.err, truncated + ": truncated bag")) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "bad.json"));  // nothing half-written
+}
+
+
+// ---- identification experiments on the robot (issue 39) -----------------------------------
+
+// The simulated robot behind topics (omnitune_ros1_sim, the Bullet plant, lock step with /clock)
+// and the nodes on simulated time: `/use_sim_time` is set for them and cleared afterwards.
+struct SimTime {
+  SimTime() { (void)std::system("rosparam set /use_sim_time true"); }
+  ~SimTime() { (void)std::system("rosparam delete /use_sim_time >/dev/null 2>&1"); }
+};
+
+pid_t StartSim(const std::string& log, const std::string& name) {
+  return Spawn({std::string(OMNITUNE_BIN_DIR) + "/omnitune_ros1_sim", "__name:=" + name,
+                "_robot:=" + SourceDir() + "/plant/robots/5dpo-msl.yaml"},
+               log);
+}
+
+std::vector<std::string> PlayerArgs(const std::string& name, const std::string& plan, const std::string& output) {
+  return {std::string(OMNITUNE_BIN_DIR) + "/omnitune_ros1_node", "__name:=" + name, "_plan:=" + plan,
+          "_robot:=" + SourceDir() + "/plant/robots/5dpo-msl.yaml", "_output:=" + output};
+}
+
+std::vector<std::string> WithLimits(std::vector<std::string> args, const std::string& max_voltage = "22.6") {
+  for (const std::string& a : {"_max_voltage:=" + max_voltage, std::string("_max_speed:=0.5"),
+                               std::string("_max_angular_speed:=3.0"), std::string("_max_wheel_speed:=30.0"),
+                               std::string("_area:=6.0")}) {
+    args.push_back(a);
+  }
+  return args;
+}
+
+// The first-order models of a models.json: {name: {K, tau + L}}.
+std::map<std::string, std::pair<double, double>> ModelsOf(const std::string& file) {
+  const auto doc = nlohmann::json::parse(ReadFile(file));
+  std::map<std::string, std::pair<double, double>> out;
+  const auto add = [&](const std::string& name, const nlohmann::json& m) {
+    out[name] = {m["K"].get<double>(), m["tau"].get<double>() + m["L"].get<double>()};
+  };
+  add("wheel", doc["model"]["wheel"]);
+  for (const auto& [axis, m] : doc["model"]["body"].items()) add("body " + axis, m);
+  return out;
+}
+
+// The whole path from "here is my robot" to a tuned controller on it, over a real roscore:
+// `experiment` designs the plan, the node plays it on the simulated robot and records the logs
+// and manifest, `check` passes them, the models they give match those of `simulate` on the same
+// plan, `pipeline` accepts them; then the node runs the tuned controller on the same simulated
+// robot, `rosbag record` keeps the run, and `score` of that bag agrees with `validate`.
+TEST_F(Ros1, ExperimentPlanPlayedOnTheSimulatedRobotToATunedControllerAndBack) {
+  const std::string robot = SourceDir() + "/plant/robots/5dpo-msl.yaml";
+  const std::string plan = dir / "plan.yaml";
+  CliResult r = RunCli("-q experiment --robot '" + robot + "' --area 6 -o '" + plan + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const SimTime sim_time;
+  const std::string rec = dir / "rec";
+  {
+    const pid_t sim = StartSim(dir / "sim.log", "exp_sim");
+    ASSERT_GT(sim, 0);
+    const auto started = std::chrono::steady_clock::now();
+    const pid_t player = Spawn(WithLimits(PlayerArgs("exp_player", plan, rec)), dir / "player.log");
+    const int code = WaitFor(player, 240.0);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    Stop(sim);
+    ASSERT_EQ(code, 0) << ReadFile(dir / "player.log");
+    std::printf("plan played on the simulated robot over ROS 1 in %.1f s wall\n", wall);
+  }
+  ASSERT_TRUE(std::filesystem::exists(rec + "/dataset.yaml")) << ReadFile(dir / "player.log");
+  EXPECT_TRUE(Has(ReadFile(dir / "player.log"), "returning to the start pose"));
+  r = RunCli("-q check '" + rec + "/dataset.yaml'");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  // The models from the ROS recording against those of simulate on the same plan: K and the
+  // step's lag tau + L within 3 % (tau and L trade against each other within one sample).
+  r = RunCli("-q simulate --robot '" + robot + "' --plan '" + plan + "' -o '" + (dir / "sim") + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  ASSERT_EQ(RunCli("-q ident '" + rec + "/dataset.yaml' -o '" + (dir / "rec_models.json") + "'").code, 0);
+  ASSERT_EQ(RunCli("-q ident '" + (dir / "sim/dataset.yaml") + "' -o '" + (dir / "sim_models.json") + "'").code, 0);
+  const auto ros_models = ModelsOf(dir / "rec_models.json"), sim_models = ModelsOf(dir / "sim_models.json");
+  ASSERT_EQ(ros_models.size(), 4u);
+  for (const auto& [name, m] : ros_models) {
+    const auto& s = sim_models.at(name);
+    std::printf("  %-8s K %.4f / %.4f (%+.2f %%), tau + L %.4f / %.4f s (%+.2f %%)  [ROS / simulate]\n", name.c_str(),
+                m.first, s.first, 100.0 * (m.first / s.first - 1.0), m.second, s.second,
+                100.0 * (m.second / s.second - 1.0));
+    EXPECT_NEAR(m.first / s.first, 1.0, 0.03) << name;
+    EXPECT_NEAR(m.second / s.second, 1.0, 0.03) << name;
+  }
+  const std::string pipe = dir / "pipe";
+  r = RunCli("-q pipeline '" + rec + "/dataset.yaml' --robot '" + robot + "' -o '" + pipe + "'");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  ASSERT_TRUE(Has(ReadFile(pipe + "/report.md"), "| verdict | ACCEPTED"));
+
+  // The tuned controller on the same simulated robot, its run recorded.
+  (void)std::system("rosparam delete /omni_controller >/dev/null 2>&1");
+  ASSERT_EQ(std::system(("rosparam load '" + pipe + "/omni_controller.ros1.yaml'").c_str()), 0);
+  const std::string bag = dir / "run.bag";
+  const pid_t recorder = Spawn({"rosbag", "record", "-O", bag, "/odom", "/reference", "__name:=exp_recorder"},
+                               dir / "record.log");
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // the recorder subscribes first
+  std::string state;
+  ros::NodeHandle nh;
+  ros::Subscriber state_sub = nh.subscribe<std_msgs::String>(
+      "omni_controller/state", 10, [&](const std_msgs::String::ConstPtr& m) { state = m->data; });
+  const pid_t sim = StartSim(dir / "sim2.log", "exp_sim2");
+  {
+    const Node node({"__name:=omni_controller", "_trajectory:=square", "_speed:=0.5", "_run_wheel_pi:=true"},
+                    dir / "controller.log");
+    ASSERT_TRUE(SpinUntil([&] { return state == "finished"; }, 120.0)) << state << ReadFile(dir / "controller.log");
+    (void)SpinUntil([] { return false; }, 0.5);
+  }
+  Stop(recorder);
+  Stop(sim);
+  const auto closed = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while ((!std::filesystem::exists(bag) || std::filesystem::exists(bag + ".active")) &&
+         std::chrono::steady_clock::now() < closed) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(std::filesystem::exists(bag)) << ReadFile(dir / "record.log");
+  const std::string manifest = dir / "run.yaml";
+  WriteFile(manifest,
+            "format: omnitune-dataset/1\nname: recorded\n"
+            "robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}\n"
+            "channels:\n  theta_r: 2 * atan2(rqz, rqw)\n  theta: 2 * atan2(qz, qw)\n"
+            "experiments:\n"
+            "  - kind: trajectory_run\n    file: run.bag\n    trajectory: square\n    speed: 0.5\n    window: 5\n"
+            "    pose: [x, y, theta]\n    reference: [x_r, y_r, theta_r]\n"
+            "    read:\n      topic: /reference\n"
+            "      fields: {t: header.stamp, x_r: pose.position.x, y_r: pose.position.y, rqz: pose.orientation.z, "
+            "rqw: pose.orientation.w}\n"
+            "      join:\n        topic: /odom\n        time: t_odom\n"
+            "        fields: {t_odom: header.stamp, x: pose.pose.position.x, y: pose.pose.position.y, "
+            "qz: pose.pose.orientation.z, qw: pose.pose.orientation.w}\n");
+  r = RunCli("--json score '" + manifest + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto scored = nlohmann::json::parse(r.out)["runs"][0]["metrics"];
+  r = RunCli("--json validate --controller '" + pipe + "/controller.yaml' --robot '" + robot +
+             "' --trajectory square --speeds 0.5");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto validated = nlohmann::json::parse(r.out)["runs"][0]["metrics"];
+  for (const char* metric : {"e_d_avg", "e_d_max", "e_t_avg", "e_h", "e_h_paper"}) {
+    const double a = scored[metric].get<double>(), b = validated[metric].get<double>();
+    std::printf("  %-9s ROS run %.4f, validate %.4f (%+.1f %%)\n", metric, a, b, 100.0 * (a / b - 1.0));
+    EXPECT_NEAR(a / b, 1.0, 0.10) << metric;
+  }
+}
+
+// The plan mode's safety: no limits, no run; a plan beyond a limit is refused naming the
+// experiment; an emergency stop zeroes the voltages and keeps the finished logs only.
+TEST_F(Ros1, ExperimentPlayerRefusesPlansWithoutLimitsAndStopsOnEstop) {
+  const std::string plan = dir / "plan.yaml";
+  ASSERT_EQ(RunCli("-q experiment --area 6 -o '" + plan + "'").code, 0);
+  pid_t p = Spawn(PlayerArgs("exp_nolimits", plan, dir / "rec0"), dir / "nolimits.log");
+  EXPECT_EQ(WaitFor(p, kStartupTimeout), 2);
+  EXPECT_TRUE(Has(ReadFile(dir / "nolimits.log"),
+                  "missing the limits ~max_voltage, ~max_speed, ~max_angular_speed, ~max_wheel_speed, ~area"))
+      << ReadFile(dir / "nolimits.log");
+  p = Spawn(WithLimits(PlayerArgs("exp_low", plan, dir / "rec1"), "3"), dir / "low.log");
+  EXPECT_EQ(WaitFor(p, kStartupTimeout), 2);
+  EXPECT_TRUE(Has(ReadFile(dir / "low.log"), "experiments[0] (wheel_step v): asks for 4.8 V, more than ~max_voltage = 3 V"))
+      << ReadFile(dir / "low.log");
+  EXPECT_FALSE(std::filesystem::exists(dir / "rec1"));
+
+  const SimTime sim_time;
+  ros::NodeHandle nh;
+  ros::Publisher estop = nh.advertise<std_msgs::Bool>("estop", 1, true);
+  std::string state;
+  std::vector<double> last;
+  ros::Subscriber state_sub = nh.subscribe<std_msgs::String>(
+      "exp_estop/state", 10, [&](const std_msgs::String::ConstPtr& m) { state = m->data; });
+  ros::Subscriber volt_sub = nh.subscribe<std_msgs::Float64MultiArray>(
+      "wheel_voltages", 100, [&](const std_msgs::Float64MultiArray::ConstPtr& m) { last = m->data; });
+  const pid_t sim = StartSim(dir / "sim.log", "exp_sim3");
+  p = Spawn(WithLimits(PlayerArgs("exp_estop", plan, dir / "rec2")), dir / "estop.log");
+  // Into the third trial (the first two logs written), then the emergency stop.
+  ASSERT_TRUE(SpinUntil([&] { return Has(state, "playing 3/"); }, 120.0)) << state << ReadFile(dir / "estop.log");
+  std_msgs::Bool stop;
+  stop.data = true;
+  estop.publish(stop);
+  EXPECT_EQ(WaitFor(p, 30.0), 1) << ReadFile(dir / "estop.log");
+  (void)SpinUntil([] { return false; }, 0.5);
+  Stop(sim);
+  EXPECT_EQ(state, "stopped: emergency stop (estop)");
+  ASSERT_FALSE(last.empty());
+  for (double v : last) EXPECT_EQ(v, 0.0);
+  EXPECT_TRUE(std::filesystem::exists(dir / "rec2/motors/wheel_v.csv"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "rec2/motors/wheel_vn.csv"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "rec2/motors/wheel_w.csv"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "rec2/dataset.yaml"));  // no manifest of a stopped plan
 }
 
 }  // namespace

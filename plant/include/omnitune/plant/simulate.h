@@ -59,6 +59,42 @@ struct ExperimentLog {
 [[nodiscard]] std::uint64_t TrialSeed(std::uint64_t plan_seed, std::size_t index,
                                       int trial) noexcept;
 
+/// The robot's side of one planned trial, sample by sample, as the firmware does it: from the
+/// encoder counts read at t_k (and the battery voltage) to the voltages held until t_{k+1} (the
+/// open-loop levels, or the wheel PI on the body references), with the log row recorded. It
+/// holds no plant: RunExperiment drives it with a simulated one, the ROS 1 node with a robot
+/// behind topics (apps/ros1), so both record the same log of the same plan.
+class ExperimentFirmware {
+ public:
+  /// Throws std::invalid_argument if robot or experiment do not validate.
+  ExperimentFirmware(const RobotDescription& robot, const PlannedExperiment& experiment, int trial,
+                     std::uint64_t seed);
+  /// Samples in the trial (the schedule: lead, levels, lead, one closing 0 V sample).
+  [[nodiscard]] std::size_t samples() const noexcept { return schedule_.size(); }
+  /// Samples done so far.
+  [[nodiscard]] std::size_t done() const noexcept { return log_.t.size(); }
+  [[nodiscard]] bool finished() const noexcept { return done() >= samples(); }
+  /// The schedule's level at sample k: [V] (wheel_step, deadzone) or [m/s, rad/s] (body_step).
+  [[nodiscard]] double Level(std::size_t k) const { return schedule_.at(k); }
+  /// One sample (not after finished()): the counts read now (one per wheel) and the logged battery
+  /// voltage [V]; returns the voltages applied until the next sample [V] (from the PWM, as the
+  /// motor driver applies them).
+  control::WheelVector Step(const std::vector<std::int64_t>& counts, double vbatt);
+  /// The log so far (ground-truth fields empty: the caller knows them or not).
+  [[nodiscard]] const ExperimentLog& log() const noexcept { return log_; }
+  [[nodiscard]] ExperimentLog& log() noexcept { return log_; }
+
+ private:
+  const RobotDescription& robot_;
+  PlannedExperiment experiment_;
+  control::OmniKinematics kin_;
+  control::WheelVector pattern_;
+  std::vector<control::WheelPi> pis_;
+  double ticks_to_speed_ = 0.0;
+  std::vector<double> schedule_;
+  ExperimentLog log_;
+};
+
 /// Runs one trial. Throws std::invalid_argument if robot or experiment do not validate.
 [[nodiscard]] ExperimentLog RunExperiment(const RobotDescription& robot,
                                           const PlannedExperiment& experiment, int trial,
@@ -66,6 +102,29 @@ struct ExperimentLog {
 
 /// The CSV text of a log (layout above).
 [[nodiscard]] std::string FormatLog(const RobotDescription& robot, const ExperimentLog& log);
+
+/// The omnitune-dataset/1 manifest that reads the logs of a plan's trials (`logs` as recorded,
+/// in plan order); `recorded_by` is the header comment's first words ("Recorded in the Bullet
+/// simulation by omnitune simulate").
+[[nodiscard]] std::string PlanManifest(const RobotDescription& robot, const Plan& plan,
+                                       const std::vector<ExperimentLog>& logs, const std::string& robot_label,
+                                       const std::string& plan_label, const std::string& recorded_by);
+
+/// The limits a plan is played within on a robot (the ROS 1 node's required parameters).
+struct PlanLimits {
+  double max_voltage = 0.0;        ///< largest |motor voltage| [V], > 0
+  double max_speed = 0.0;          ///< largest body speed reference [m/s], > 0
+  double max_angular_speed = 0.0;  ///< largest body rotation reference [rad/s], > 0
+  double max_wheel_speed = 0.0;    ///< largest wheel-speed reference [rad/s], > 0
+  double area = 0.0;               ///< side of the square floor area centred on the start [m], > 0
+};
+/// Every experiment of `plan` within `limits` on `robot`: open-loop levels and staircases within
+/// max_voltage, the body steps' references within the speeds (their wheel speeds within
+/// max_wheel_speed) and their travel (the levels times the holds, summed, from the start) within
+/// half the area. Throws std::invalid_argument "plan.yaml:7:5: experiments[6] (body_step v):
+/// travels 1.3 m, more than the area's half side of 1 m (~area = 2 m)" naming the experiment
+/// and the limit; and for a limit that is not > 0.
+void CheckPlanLimits(const RobotDescription& robot, const Plan& plan, const PlanLimits& limits);
 
 /// What `omnitune simulate` writes: (relative path, content), the manifest `dataset.yaml` last.
 struct SimulatedDataset {
