@@ -7,6 +7,7 @@
 #include <map>
 #include <set>
 
+#include "check.h"
 #include "json_io.h"
 #include "omnitune/common/statistics.h"
 #include "omnitune/ident/deadzone.h"
@@ -17,12 +18,7 @@ namespace omnitune::workflow {
 
 namespace {
 
-// One finding: an experiment (or the dataset, experiment -1), the check, and whether it fails.
-struct Finding {
-  long experiment = -1;
-  std::string file, check, detail, advice;
-  enum class Level { kOk, kWarning, kFail } level = Level::kOk;
-};
+using Finding = CheckFinding;
 
 const char* LevelName(Finding::Level l) {
   return l == Finding::Level::kOk ? "ok" : l == Finding::Level::kWarning ? "warning" : "FAIL";
@@ -34,12 +30,9 @@ bool IntendedZeroStep(const ident::SegmentReport& s) {
 
 }  // namespace
 
-int RunCheck(const CheckOptions& o, const GlobalOptions& g) {
-  RequireFile(o.manifest, "dataset");
-  const LoadedDataset data = LoadDataset(o.manifest, g, ident::LoadOptions{true});
+std::vector<CheckFinding> CheckIdentifiability(const LoadedDataset& data, const ident::IdentReport& report,
+                                               const CheckOptions& o) {
   const ident::Dataset& ds = data.dataset;
-  ident::IdentOptions options;
-  const ident::IdentReport report = ident::Identify(ds, data.logs, options);
   std::vector<Finding> findings;
   const auto add = [&](long e, const std::string& check, Finding::Level level, const std::string& detail,
                        const std::string& advice = "") {
@@ -187,7 +180,15 @@ int RunCheck(const CheckOptions& o, const GlobalOptions& g) {
   } else {
     add(-1, "body steps", Finding::Level::kOk, "none: the wheel loops alone (no pose loop)");
   }
+  return findings;
+}
 
+int RunCheck(const CheckOptions& o, const GlobalOptions& g) {
+  RequireFile(o.manifest, "dataset");
+  const LoadedDataset data = LoadDataset(o.manifest, g, ident::LoadOptions{true});
+  ident::IdentOptions options;
+  const ident::IdentReport report = ident::Identify(data.dataset, data.logs, options);
+  const std::vector<Finding> findings = CheckIdentifiability(data, report, o);
   const bool failed = std::any_of(findings.begin(), findings.end(), [](const Finding& f) {
     return f.level == Finding::Level::kFail;
   });

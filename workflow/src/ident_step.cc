@@ -9,6 +9,7 @@
 #include "option_values.h"
 #include "omnitune/workflow/context.h"
 #include "omnitune/workflow/steps.h"
+#include "check.h"
 #include "omnitune/ident/models.h"
 #include "omnitune/ident/plot.h"
 
@@ -50,6 +51,21 @@ IdentStepResult RunIdentStep(const IdentStepOptions& o, const GlobalOptions& g) 
   out.report = ident::Identify(out.data.dataset, out.data.logs, options);
   const ident::IdentReport& report = out.report;
   for (const auto& note : report.notes) Note(g, note);
+  // The checks of `omnitune check` on these fits: what the data cannot determine, as warnings
+  // (ident still fits what it can; check gives the whole table and the exit code).
+  {
+    const std::vector<CheckFinding> findings = CheckIdentifiability(out.data, report, CheckOptions{});
+    std::size_t failed = 0;
+    for (const CheckFinding& f : findings) {
+      if (f.level != CheckFinding::Level::kFail) continue;
+      ++failed;
+      Warn("ident: check: " + (f.experiment >= 0 ? "experiment " + std::to_string(f.experiment) + " (" + f.file + ")"
+                                                   : std::string("dataset")) +
+           ": " + f.check + ": " + f.detail + (f.advice.empty() ? "" : "; " + f.advice));
+    }
+    if (failed > 0) Warn(fmt::format("ident: check: {} finding(s) say these data cannot determine part of the models "
+                                     "(omnitune check {} for the whole table)", failed, o.manifest));
+  }
   out.document = ident::ModelsJson(report, out.data.dataset);
   if (!o.plots.empty()) {
     std::size_t pages = 0;
