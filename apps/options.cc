@@ -14,7 +14,12 @@ CLI::Option* AddTuneOptions(CLI::App* sub, TuneStepOptions& o) {
   auto& t = o.opts;
   sub->add_option("--pi-speedup", t.pi.speedup, "Wheel PI: tau_cl = tau / speed-up")->capture_default_str();
   sub->add_option("--tau-cl", t.pi.tau_cl, "Wheel PI: closed-loop time constant [s] (overrides --pi-speedup)");
-  sub->add_option("--settling-time", t.pd.settling_time, "Pose PD: settling time T_sett [s]")->capture_default_str();
+  t.settling_time_is_default = true;
+  sub->add_option("--settling-time", t.pd.settling_time,
+                  "Pose PD: settling time T_sett [s] (default 0.7, the paper's; a robot it does not suit gets the "
+                  "feasible value nearest to it, with a note)")
+      ->capture_default_str()
+      ->each([&t](const std::string&) { t.settling_time_is_default = false; });
   sub->add_option("--body-gain", o.body_gain, "Pose PD body gain: unit (K = 1, the paper) or fitted (median K)")
       ->check(CLI::IsMember({"unit", "fitted"}))->capture_default_str();
   sub->add_option("--bessel-poles", o.poles, "Bessel poles: table (printed, 4 digits) or computed (polynomial)")

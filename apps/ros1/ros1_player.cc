@@ -303,7 +303,7 @@ class Player {
     common::WriteFilesAtomic(
         {{(std::filesystem::path(output_) / "dataset.yaml").string(),
           plant::PlanManifest(robot_, plan_, logs_, robot_label_, plan_label_,
-                              "Recorded on ROS 1 by omnitune_ros1_node in plan mode")}},
+                              "Recorded on ROS 1 by omnitune_ros1_node in plan mode")}},  // a real robot: no simulated_robot
         common::LinkAtTarget::kReplace);
     done_ = true;
     Zero();

@@ -2,6 +2,7 @@
 # (robot '5dpo-msl', plan 'sim-5dpo', seed 2024).
 format: omnitune-dataset/1
 name: sim-5dpo
+simulated_robot: '../../plant/robots/5dpo-msl.yaml'  # the robot the logs come from: pipeline validates on it
 robot:
   kinematics: omni3
   wheel_distance: 0.191367

@@ -27,6 +27,12 @@
 
 namespace omnitune::ident {
 
+std::string LeadingIdentifier(const std::string& name) {
+  std::size_t k = 0;
+  while (k < name.size() && (std::isalnum(static_cast<unsigned char>(name[k])) || name[k] == '_')) ++k;
+  return name.substr(0, k);
+}
+
 namespace fs = std::filesystem;
 
 const char* ToString(ExperimentKind kind) noexcept {
@@ -395,7 +401,8 @@ Dataset ParseManifest(std::string_view text, const std::string& path, const Mani
     throw std::invalid_argument(path + ": the file holds no YAML document (empty, or comments only), expected a "
                                 "dataset manifest (format: omnitune-dataset/1 and its experiments; docs/dataset.md)");
   }
-  CheckKeys(path, root, "", {"format", "name", "robot", "read", "channels", "body_velocity", "experiments"}, "");
+  CheckKeys(path, root, "",
+            {"format", "name", "robot", "simulated_robot", "read", "channels", "body_velocity", "experiments"}, "");
 
   if (!root["format"]) Fail(path, root, "format", "missing, expected 'omnitune-dataset/1'");
   const std::string format = GetString(path, root["format"], "format");
@@ -407,6 +414,17 @@ Dataset ParseManifest(std::string_view text, const std::string& path, const Mani
   ds.path = path;
   if (root["name"]) ds.name = GetString(path, root["name"], "name");
   if (root["robot"]) ds.robot = ParseRobot(path, root["robot"]);
+  if (root["simulated_robot"]) {
+    const std::string file = GetString(path, root["simulated_robot"], "simulated_robot");
+    try {
+      common::CheckPath(file, "");
+    } catch (const std::invalid_argument& ex) {
+      Fail(path, root["simulated_robot"], "simulated_robot", ex.what());
+    }
+    const fs::path p(file);
+    ds.simulated_robot =
+        p.is_absolute() ? p.string() : (fs::path(path).parent_path() / p).lexically_normal().string();
+  }
 
   ReadSpec read;
   if (root["read"]) ParseRead(path, root["read"], "read", read);
@@ -904,8 +922,12 @@ TimeSeries BuildSeries(const Dataset& dataset, const ExperimentSpec& x, CsvTable
   const std::size_t rows = table.rows();
   const std::set<std::string> used = options.only_used ? UsedChannels(x) : std::set<std::string>{};
   // Whether column c becomes a channel of the series of its own name.
+  // (A column headed `vbatt (V)` is also kept for a used `vbatt`, its leading identifier.)
   const auto keep_column = [&](std::size_t c) {
-    return !options.only_used || (table.columns[c].size() == rows && used.count(columns.ChannelName(c)) != 0);
+    if (!options.only_used) return true;
+    if (table.columns[c].size() != rows) return false;
+    const std::string& name = columns.ChannelName(c);
+    return used.count(name) != 0 || used.count(LeadingIdentifier(name)) != 0;
   };
 
   // Time: a column or an expression of columns (then shifted to start at zero, as a bag's stamps

@@ -368,8 +368,14 @@ IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs
   for (const char* name : kSupplyChannelNames) {
     std::vector<double> values;
     for (std::size_t e = 0; e < logs.size(); ++e) {
-      if (dataset.experiments[e].kind != ExperimentKind::kWheelStep || !logs[e].HasChannel(name)) continue;
-      for (double v : logs[e].Channel(name)) {
+      if (dataset.experiments[e].kind != ExperimentKind::kWheelStep) continue;
+      // The channel of that name, or a column headed by it ("vbatt (V)").
+      std::string found = logs[e].HasChannel(name) ? name : "";
+      for (const std::string& c : logs[e].channel_names()) {
+        if (found.empty() && LeadingIdentifier(c) == name) found = c;
+      }
+      if (found.empty()) continue;
+      for (double v : logs[e].Channel(found)) {
         if (std::isfinite(v) && v > 0.0) values.push_back(v);
       }
     }

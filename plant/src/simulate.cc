@@ -283,7 +283,8 @@ std::string FormatLog(const RobotDescription& robot, const ExperimentLog& log) {
 }
 
 std::string PlanManifest(const RobotDescription& robot, const Plan& plan, const std::vector<ExperimentLog>& logs,
-                         const std::string& robot_label, const std::string& plan_label, const std::string& recorded_by) {
+                         const std::string& robot_label, const std::string& plan_label, const std::string& recorded_by,
+                         const std::string& robot_file) {
   const std::size_t n = robot.wheels.size();
   const std::string to_speed =
       fmt::format("2 * _pi / {} / {}", Num(robot.TicksPerWheelRev()), Num(robot.sample_period));
@@ -294,6 +295,11 @@ std::string PlanManifest(const RobotDescription& robot, const Plan& plan, const 
   m += fmt::format("\n# (robot '{}', plan '{}', seed {}).\n", robot.name, plan.name, plan.seed);
   m += "format: omnitune-dataset/1\n";
   m += "name: " + (plan.name.empty() ? std::string("simulated") : plan.name) + "\n";
+  if (!robot_file.empty()) {
+    std::string quoted;
+    for (char ch : robot_file) quoted += ch == '\'' ? std::string("''") : std::string(1, ch);
+    m += "simulated_robot: '" + quoted + "'  # the robot the logs come from: pipeline validates on it\n";
+  }
   m += "robot:\n";
   auto list = [&](const std::vector<double>& v) {
     bool same = true;
@@ -411,7 +417,8 @@ void CheckPlanLimits(const RobotDescription& robot, const Plan& plan, const Plan
 }
 
 SimulatedDataset SimulatePlan(const RobotDescription& robot, const Plan& plan, PlantKind plant,
-                              const std::string& robot_label, const std::string& plan_label) {
+                              const std::string& robot_label, const std::string& plan_label,
+                              const std::string& robot_file) {
   robot.Validate();
   plan.Validate();
   // A voltage step above the supply only saturates the PWM: the log would not hold the step the
@@ -456,7 +463,8 @@ SimulatedDataset SimulatePlan(const RobotDescription& robot, const Plan& plan, P
     }
   }
   out.files.emplace_back("dataset.yaml", PlanManifest(robot, plan, out.logs, robot_label, plan_label,
-                                                      "Recorded in the Bullet simulation by omnitune simulate"));
+                                                      "Recorded in the Bullet simulation by omnitune simulate",
+                                                      robot_file));
   return out;
 }
 

@@ -137,12 +137,12 @@ TEST_F(PipelineReport, EveryFigureExistsIsAPngOfASensibleSizeAndIsInBothReports)
   EXPECT_LT(tracking, definitions);
   EXPECT_LT(definitions, figure);
   EXPECT_THAT(md, HasSubstr("| verdict | ACCEPTED: the margins pass (every loop stable with Ms <= 2"));
-  EXPECT_THAT(md, HasSubstr("the tracking passes (every run finished with e_d,max <= 0.250 m, on the built-in 5DPO robot)"));
+  EXPECT_THAT(md, HasSubstr("the tracking passes (every run finished with e_d,max <= 0.250 m, on the robot the dataset was simulated from)"));
   EXPECT_THAT(md, HasSubstr("| robot | 3 omni wheels at -60, 60, 180 deg (kinematics: omni3)"));
   EXPECT_THAT(md, HasSubstr("3 wheel-step logs, 3 body-step logs, 6 dead-zone staircase logs"));
   // The wheel model pools motions of different tau: the report says how far apart they are.
   EXPECT_THAT(md, HasSubstr("Per motion the mean wheel tau is v "));
-  EXPECT_THAT(md, HasSubstr("simulated runs of the built-in 5DPO robot"));
+  EXPECT_THAT(md, HasSubstr("simulated runs of the robot the dataset was simulated from"));
   EXPECT_THAT(md, HasSubstr("| square | 1.00 | 10 |"));  // speeds with their decimals
   // The terminal: no empty export headings, a "wrote" line per export, no temporary folder.
   EXPECT_THAT(out_text_, Not(HasSubstr("== export")));

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <string>
+#include <utility>
 
 #include "slurp.h"
 #include "testing/test_util.h"
@@ -18,25 +20,46 @@ using omnitune::plant::testing::Slurp;
 using omnitune::testing::SourceDir;
 using omnitune::testing::TempDir;
 
+// Without its simulated_robot line (a path relative to where the manifest was written).
+std::string WithoutRobotPath(const std::string& text) {
+  const std::size_t at = text.find("\nsimulated_robot: ");
+  if (at == std::string::npos) return text;
+  return text.substr(0, at) + text.substr(text.find('\n', at + 1));
+}
+
 TEST(SimDataset, RegeneratesBitForBit) {
-  const TempDir tmp;
   const std::string src = SourceDir();
-  // The command of datasets/sim-5dpo/README.md, into a scratch folder.
-  const auto r =
-      RunOmnitune("simulate --quiet --robot '" + src + "/plant/robots/5dpo-msl.yaml' --plan '" +
-                  src + "/datasets/sim-5dpo/plan.yaml' -o '" + tmp.path().string() + "'");
-  ASSERT_EQ(r.code, 0) << r.err;
-  const fs::path committed = fs::path(src) / "datasets/sim-5dpo";
-  int compared = 0;
-  for (const auto& entry : fs::recursive_directory_iterator(tmp.path())) {
-    if (!entry.is_regular_file()) continue;
-    const fs::path rel = fs::relative(entry.path(), tmp.path());
-    ASSERT_TRUE(fs::exists(committed / rel)) << rel << " is not committed";
-    EXPECT_TRUE(Slurp(entry.path().string()) == Slurp((committed / rel).string()))
-        << rel << " differs";
-    ++compared;
+  // The commands of datasets/sim-5dpo/README.md and datasets/sim-omni4/README.md, into scratch
+  // folders.
+  for (const auto& [dataset, robot] : {std::pair<std::string, std::string>{"sim-5dpo", "5dpo-msl"},
+                                       std::pair<std::string, std::string>{"sim-omni4", "omni4-rf"}}) {
+    SCOPED_TRACE(dataset);
+    const TempDir tmp;
+    const auto r = RunOmnitune("simulate --quiet --robot '" + src + "/plant/robots/" + robot + ".yaml' --plan '" + src +
+                               "/datasets/" + dataset + "/plan.yaml' -o '" + tmp.path().string() + "'");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const fs::path committed = fs::path(src) / "datasets" / dataset;
+    int compared = 0;
+    for (const auto& entry : fs::recursive_directory_iterator(tmp.path())) {
+      if (!entry.is_regular_file()) continue;
+      const fs::path rel = fs::relative(entry.path(), tmp.path());
+      ASSERT_TRUE(fs::exists(committed / rel)) << rel << " is not committed";
+      EXPECT_TRUE(WithoutRobotPath(Slurp(entry.path().string())) == WithoutRobotPath(Slurp((committed / rel).string())))
+          << rel << " differs";
+      ++compared;
+    }
+    EXPECT_EQ(compared, 13);  // 12 logs and the manifest
   }
-  EXPECT_EQ(compared, 13);  // 12 logs and the manifest
+}
+
+// The manifest of a simulated dataset names the robot it was recorded from.
+TEST(SimDataset, NamesTheRobotItWasRecordedFrom) {
+  for (const auto& [dataset, robot] : {std::pair<std::string, std::string>{"sim-5dpo", "5dpo-msl"},
+                                       std::pair<std::string, std::string>{"sim-omni4", "omni4-rf"}}) {
+    const ident::Dataset ds = ident::LoadManifest(SourceDir() + "/datasets/" + dataset + "/dataset.yaml");
+    EXPECT_EQ(fs::weakly_canonical(ds.simulated_robot), fs::weakly_canonical(SourceDir() + "/plant/robots/" + robot + ".yaml"))
+        << dataset;
+  }
 }
 
 TEST(SimDataset, LoadsWithTheDatasetReader) {

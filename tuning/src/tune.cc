@@ -370,13 +370,37 @@ TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& d
 
   // Pose PD (eqs. 6-8) per axis.
   c.pose.period = options.pd.period;
-  c.pose.settling_time = options.pd.settling_time;
   std::array<FirstOrderModel, 3> design;
   for (std::size_t a = 0; a < 3; ++a) {
     design[a] = models.body[a];
     design[a].Validate(std::string("model.body.") + control::kAxisNames[a]);
     if (options.body_gain == BodyGain::kUnit) design[a].K = 1.0;
-    res.pd[a] = TuneBesselPd(design[a], options.pd);
+  }
+  BesselPdOptions pd = options.pd;
+  if (options.settling_time_is_default) {
+    // The default is the paper's, for the paper's robot: a faster or slower robot may need
+    // another. Inside the range every axis allows, the value nearest to the default.
+    double lo = 0.0, hi = std::numeric_limits<double>::infinity();
+    bool infeasible = false;
+    for (std::size_t a = 0; a < 3; ++a) {
+      const BesselPdResult r = TuneBesselPd(design[a], pd);
+      infeasible = infeasible || r.status != BesselPdResult::Status::kOk;
+      lo = std::max(lo, std::isfinite(r.min_settling_time) ? r.min_settling_time : 0.0);
+      hi = std::min(hi, r.max_settling_time);
+    }
+    if (infeasible && hi > lo) {
+      const double margin = 0.1 * (hi - lo);
+      const double chosen = std::clamp(pd.settling_time, lo + margin, hi - margin);
+      res.notes.push_back(fmt::format("the default settling time of {:.3g} s is infeasible for these body models; "
+                                      "{:.3g} s chosen (every axis allows {:.3g} s to {:.3g} s); give "
+                                      "--settling-time to choose",
+                                      pd.settling_time, chosen, lo, hi));
+      pd.settling_time = chosen;
+    }
+  }
+  c.pose.settling_time = pd.settling_time;
+  for (std::size_t a = 0; a < 3; ++a) {
+    res.pd[a] = TuneBesselPd(design[a], pd);
     c.pose.axes[a] = {design[a].K, design[a].tau, res.pd[a].Kc, res.pd[a].Td, design[a].L};
     if (res.pd[a].status != BesselPdResult::Status::kOk) {
       res.status = TuneResult::Status::kInfeasible;

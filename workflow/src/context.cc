@@ -19,9 +19,19 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// One printable, bounded line, whatever a message quotes.
+// A printable, bounded message, whatever it quotes: the lines a message is made of (a list of
+// problems, one per line) stay lines, every other control character is shown escaped.
 std::string Bounded(const std::string& message) {
-  return common::Excerpt(message, common::kMaxMessageBytes);
+  std::string out;
+  std::size_t start = 0;
+  while (start <= message.size() && out.size() < common::kMaxMessageBytes) {
+    const std::size_t end = std::min(message.find('\n', start), message.size());
+    if (!out.empty()) out += '\n';
+    out += common::Excerpt(message.substr(start, end - start), common::kMaxMessageBytes - out.size());
+    start = end + 1;
+  }
+  if (start <= message.size()) out += "... (" + std::to_string(message.size()) + " bytes)";
+  return out;
 }
 
 bool IsInputError(const std::error_code& code) {

@@ -456,6 +456,9 @@ class PipelineRun {
   void Prepare() {
     dataset_ = ident::LoadManifest(o_.manifest);  // bad input fails here, before any output
     if (!o_.robot.empty()) RequireFile(o_.robot, "--robot");
+    if (o_.robot.empty() && !dataset_.simulated_robot.empty()) {
+      RequireFile(dataset_.simulated_robot, o_.manifest + ": simulated_robot");
+    }
     if (!o_.runs_controller.empty()) RequireFile(o_.runs_controller, "--runs-controller");
     any_runs_ = std::any_of(dataset_.experiments.begin(), dataset_.experiments.end(),
                             [](const auto& x) { return x.kind == ident::ExperimentKind::kTrajectoryRun; });
@@ -618,7 +621,8 @@ class PipelineRun {
   // The robot of the validation: the calibrated one, else --robot, else the built-in one.
   plant::RobotDescription Robot() const {
     if (calibrated_) return *calibrated_;
-    return o_.robot.empty() ? plant::Default5dpoRobot() : plant::LoadRobot(o_.robot);
+    if (!o_.robot.empty()) return plant::LoadRobot(o_.robot);
+    return dataset_.simulated_robot.empty() ? plant::Default5dpoRobot() : plant::LoadRobot(dataset_.simulated_robot);
   }
 
   int Validate() {
@@ -627,12 +631,15 @@ class PipelineRun {
       v.controller = Shown("controller.yaml");
       v.output = In("validation.json");
       v.plots = figures_;
-      res_.validation_robot = calibrated_ ? "the robot calibrated on the recorded runs (robot.yaml)"
-                              : o_.robot.empty()
-                                  ? "the built-in 5DPO robot (the simulated robot the bundled dataset was recorded "
-                                    "from; accepted here speaks of that simulation, not of a real robot: give "
-                                    "--runs-controller with recorded runs to validate on a robot calibrated to them)"
-                                  : "the robot of " + o_.robot;
+      res_.validation_robot =
+          calibrated_ ? "the robot calibrated on the recorded runs (robot.yaml)"
+          : !o_.robot.empty() ? "the robot of " + o_.robot
+          : !dataset_.simulated_robot.empty()
+              ? "the robot the dataset was simulated from (" + dataset_.simulated_robot +
+                    ", the manifest's simulated_robot; accepted here speaks of that simulation, not of a real robot)"
+              : "the built-in 5DPO robot (the simulated robot the bundled dataset was recorded "
+                "from; accepted here speaks of that simulation, not of a real robot: give "
+                "--runs-controller with recorded runs to validate on a robot calibrated to them)";
       res_.acceptance = fmt::format("every run finished with e_d,max <= {:.3f} m", v.max_distance) +
                         (v.max_e_h > 0.0 ? fmt::format(" and e_h <= {:.2f}", v.max_e_h) : std::string());
       res_.validation = RunValidateStep(v, PrepareRuns(v, res_.tune->result.config, Robot()), horizon_, sg_);

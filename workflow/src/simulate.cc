@@ -25,9 +25,13 @@ int RunSimulate(const SimulateOptions& o, const GlobalOptions& g) {
   RefuseReplacingAForeignManifest("-o", o.output, "by omnitune simulate", "omnitune simulate");
   Note(g, fmt::format("simulating {} experiment(s) of plan '{}' on robot '{}'",
                                plan.experiments.size(), plan.name, robot.name));
+  // The robot file as the manifest's folder reaches it, so the pipeline validates on it.
+  std::error_code ec;
+  const fs::path robot_file = fs::relative(fs::absolute(o.robot), fs::absolute(o.output), ec);
   const plant::SimulatedDataset data = plant::SimulatePlan(
       robot, plan, PlantKindOption(o.plant),
-      fs::path(o.robot).filename().string(), fs::path(o.plan).filename().string());
+      fs::path(o.robot).filename().string(), fs::path(o.plan).filename().string(),
+      ec || robot_file.empty() ? fs::absolute(o.robot).lexically_normal().string() : robot_file.generic_string());
   // Every log first, the manifest last: a failure leaves no manifest pointing at missing logs.
   nlohmann::json doc = {{"format", "omnitune-simulate/1"},
                         {"output", o.output},

@@ -181,6 +181,13 @@ TuneStepResult RunTuneStep(const TuneStepOptions& o, const tuning::ModelsInput& 
       opts.v_max = models.supply_voltage;  // the motors' supply, as logged
       Note(g, fmt::format("saturation {:.4g} V (the median of {} in the wheel-step logs; --v-max to change it)",
                           opts.v_max, models.supply_channel));
+    } else if (models.supply_voltage < opts.v_max) {
+      // The default saturation (the paper's 24 V) above the supply would let the loops wind up
+      // on voltages the motors never get.
+      opts.v_max = models.supply_voltage;
+      Note(g, fmt::format("saturation {:.4g} V: the supply the wheel-step logs give ({}), below the default; "
+                          "--v-max to change it",
+                          opts.v_max, models.supply_channel));
     } else {
       Note(g, fmt::format("the wheel-step logs give a supply of {:.4g} V ({}); the saturation stays {} V (--v-max)",
                           models.supply_voltage, models.supply_channel, opts.v_max));

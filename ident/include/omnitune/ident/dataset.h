@@ -22,6 +22,10 @@ namespace omnitune::ident {
 
 /// Channel (or column) names that carry the supply voltage of the motors [V] (a battery's):
 /// ident reports the median of the first one a wheel-step log has, which tune takes as --v-max.
+/// The identifier a column header starts with ("vbatt" of "vbatt (V)"; the whole name when it
+/// is one).
+[[nodiscard]] std::string LeadingIdentifier(const std::string& name);
+
 inline constexpr const char* kSupplyChannelNames[] = {"supply_voltage", "vbatt", "v_batt", "vbat",
                                                       "battery_voltage", "v_supply", "vsupply"};
 
@@ -109,6 +113,10 @@ struct Dataset {
   std::string path;  ///< the manifest file
   std::string name;
   std::optional<control::WheelLayout> robot;
+  /// `simulated_robot`: the robot description (omnitune-robot/1) a simulated dataset was recorded
+  /// from, resolved against the manifest's folder ("" when not given); the pipeline validates on
+  /// it unless --robot names another.
+  std::string simulated_robot;
   std::vector<ExperimentSpec> experiments;
 };
 

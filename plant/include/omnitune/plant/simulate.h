@@ -106,9 +106,12 @@ class ExperimentFirmware {
 /// The omnitune-dataset/1 manifest that reads the logs of a plan's trials (`logs` as recorded,
 /// in plan order); `recorded_by` is the header comment's first words ("Recorded in the Bullet
 /// simulation by omnitune simulate").
+/// `robot_file`, when given, is written as `simulated_robot` (the robot description the logs were
+/// recorded from, relative to the manifest's folder).
 [[nodiscard]] std::string PlanManifest(const RobotDescription& robot, const Plan& plan,
                                        const std::vector<ExperimentLog>& logs, const std::string& robot_label,
-                                       const std::string& plan_label, const std::string& recorded_by);
+                                       const std::string& plan_label, const std::string& recorded_by,
+                                       const std::string& robot_file = "");
 
 /// The limits a plan is played within on a robot (the ROS 1 node's required parameters).
 struct PlanLimits {
@@ -134,9 +137,11 @@ struct SimulatedDataset {
 
 /// Runs every trial of the plan and formats the logs and the manifest. `robot_label` and
 /// `plan_label` go into the manifest's header comment.
+/// `robot_file` as PlanManifest's.
 [[nodiscard]] SimulatedDataset SimulatePlan(const RobotDescription& robot, const Plan& plan,
                                             PlantKind plant = PlantKind::kBullet,
                                             const std::string& robot_label = "",
-                                            const std::string& plan_label = "");
+                                            const std::string& plan_label = "",
+                                            const std::string& robot_file = "");
 
 }  // namespace omnitune::plant

@@ -27,6 +27,10 @@ enum class BodyGain {
 struct TuneOptions {
   ImcPiOptions pi;                     ///< --pi-speedup / --tau-cl
   BesselPdOptions pd;                  ///< --settling-time, pole source, pose period (--pose-period)
+  /// pd.settling_time is the default (the paper's 0.7 s), not the user's: when it is infeasible
+  /// for the models, the settling time inside every axis's feasible range nearest to it (a tenth
+  /// of the range in from its ends) is used instead, with a note.
+  bool settling_time_is_default = false;
   BodyGain body_gain = BodyGain::kUnit;  ///< --body-gain
   double wheel_period = 0.01;          ///< wheel loop period [s] (--wheel-period), in [1e-4, 10]
   double v_max = 24.0;                 ///< wheel voltage saturation [V] (--v-max), > 0
