@@ -223,7 +223,9 @@ TEST(PipelineCli, CalibratesOnTheDatasetsTrajectoryRunsBeforeValidating) {
     manifest += line + "\n";
   }
   WriteFile((data / "dataset.yaml").string(), manifest);
+  // The copied manifest's simulated_robot no longer reaches the robot file: --robot names it.
   const auto r = RunCli("-q pipeline '" + (data / "dataset.yaml").string() + "' -o '" + (dir / "out") +
+                        "' --robot '" + omnitune::testing::SourceDir() + "/plant/robots/5dpo-msl.yaml" +
                         "' --runs-controller '" + (dir / "c.yaml") +
                         "' --calibrate-evaluations 8 --validate-args=--trajectory,square,--speeds,1.0");
   ASSERT_EQ(r.code, 0) << r.err;

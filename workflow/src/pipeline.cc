@@ -456,8 +456,11 @@ class PipelineRun {
   void Prepare() {
     dataset_ = ident::LoadManifest(o_.manifest);  // bad input fails here, before any output
     if (!o_.robot.empty()) RequireFile(o_.robot, "--robot");
-    if (o_.robot.empty() && !dataset_.simulated_robot.empty()) {
-      RequireFile(dataset_.simulated_robot, o_.manifest + ": simulated_robot");
+    if (o_.robot.empty() && !dataset_.simulated_robot.empty() && !fs::is_regular_file(dataset_.simulated_robot)) {
+      throw std::invalid_argument(o_.manifest + ": simulated_robot: file '" + common::Excerpt(dataset_.simulated_robot, 200) +
+                                  "' not found (the robot description the logs were simulated from, relative to the "
+                                  "manifest; a copied dataset no longer reaches it): give --robot ROBOT.yaml, or fix "
+                                  "the path");
     }
     if (!o_.runs_controller.empty()) RequireFile(o_.runs_controller, "--runs-controller");
     any_runs_ = std::any_of(dataset_.experiments.begin(), dataset_.experiments.end(),
