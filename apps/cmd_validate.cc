@@ -45,7 +45,9 @@ void RegisterAutotune(CLI::App& app, Registry& reg) {
   sub->add_option("--max-window", o->max_window, "Largest time window [s]")->capture_default_str();
   sub->add_flag("--window-only", o->window_only, "Keep the settling time; search the time window only");
   sub->add_flag("--search-lead", o->search_lead,
-                "Also search the feed-forward lead [s] (anticipates the loop's delay on a calibrated robot)");
+                "Search the feed-forward lead [s] as well (the default on a robot whose loop has a delay: latency "
+                "or lag, as a calibrated one has)");
+  sub->add_flag("--no-search-lead", o->no_search_lead, "Keep the configuration's feed-forward lead");
   sub->add_option("--max-lead", o->max_lead, "Largest feed-forward lead [s]")->capture_default_str();
   sub->add_option("--lead-start", o->lead_start,
                   "Where the lead search starts [s] (default: the configuration's lead, else the robot's loop delay)");

@@ -33,10 +33,12 @@ std::string PipelineController(const TempDir& dir) {
 TEST(TrackingCli, AutotuneFindsALeadOnTheCalibratedRobot) {
   TempDir dir;
   const std::string c = PipelineController(dir);
+  // The calibrated robot's loop has a delay: autotune searches the lead by default (issue 37).
   const auto r = RunCli("--json autotune --controller '" + c + "' --robot '" + RealRobotFile() +
-                        "' --feedforward full --search-lead --trajectory square --speeds 1.0 --max-evaluations 12 -o '" +
+                        "' --feedforward full --trajectory square --speeds 1.0 --max-evaluations 12 -o '" +
                         (dir / "tuned.yaml") + "'");
   ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("the feed-forward lead is searched as well (--no-search-lead keeps it)"));
   EXPECT_THAT(r.err, HasSubstr("simulated runs"));
   EXPECT_THAT(r.err, HasSubstr("wrote"));
   const auto doc = nlohmann::json::parse(r.out);
@@ -46,6 +48,15 @@ TEST(TrackingCli, AutotuneFindsALeadOnTheCalibratedRobot) {
   const auto e = RunCli("export --controller '" + (dir / "tuned.yaml") + "' --format json -o '" + (dir / "rt.json") + "'");
   EXPECT_EQ(e.code, 0) << e.err;
   EXPECT_THAT(ReadFile(dir / "rt.json"), HasSubstr("\"lead\""));
+  // --no-search-lead keeps the configuration's lead (0); both flags at once is exit 2.
+  const auto kept = RunCli("--json autotune --controller '" + c + "' --robot '" + RealRobotFile() +
+                           "' --feedforward full --no-search-lead --trajectory square --speeds 1.0 --max-evaluations 4");
+  ASSERT_EQ(kept.code, 0) << kept.err;
+  EXPECT_EQ(nlohmann::json::parse(kept.out)["runtime"]["feedforward_lead"].get<double>(), 0.0);
+  const auto both = RunCli("autotune --controller '" + c + "' --robot '" + RealRobotFile() +
+                           "' --search-lead --no-search-lead --trajectory square --speeds 1.0");
+  EXPECT_EQ(both.code, 2) << both.err;
+  EXPECT_THAT(both.err, HasSubstr("--search-lead, --no-search-lead: give one of them"));
 }
 
 TEST(TrackingCli, ValidateSetsTheAuthorsControllerBeside) {
@@ -65,7 +76,8 @@ TEST(TrackingCli, ValidateSetsTheAuthorsControllerBeside) {
   EXPECT_TRUE(doc.contains("paper_comparison"));
 }
 
-// Issue 17's acceptance (about 3 minutes on 2 cores, so behind OMNITUNE_LONG_TESTS=1): over the
+// Issue 17's acceptance, with autotune's defaults (issue 37: the lead is searched on a robot whose
+// loop has a delay) (about 3 minutes on 2 cores, so behind OMNITUNE_LONG_TESTS=1): over the
 // three trajectories at three speeds, mean e_h at least 25 % below the authors' controller with
 // the best M per case from a sweep, no case worse, every pose loop's Ms within 2.
 TEST(TrackingCli, TunedLeadBeatsTheAuthorsControllerByAQuarter) {
@@ -87,7 +99,7 @@ TEST(TrackingCli, TunedLeadBeatsTheAuthorsControllerByAQuarter) {
     their_mean += b["e_h"].get<double>() / 9.0;
   }
   const auto tuned = RunCli("--json autotune --controller '" + c + "' --robot '" + RealRobotFile() +
-                            "' --feedforward full --search-lead --max-evaluations 40 -o '" + (dir / "tuned.yaml") + "'");
+                            "' --feedforward full --max-evaluations 40 -o '" + (dir / "tuned.yaml") + "'");  // the lead by default
   ASSERT_EQ(tuned.code, 0) << tuned.err;
   const auto v = RunCli("-q --json validate --controller '" + (dir / "tuned.yaml") + "' --robot '" + RealRobotFile() +
                         "' --feedforward full");

@@ -419,7 +419,18 @@ int RunAutotune(const AutotuneCommandOptions& o, const GlobalOptions& g) {
   opts.min_window = o.min_window;
   opts.max_window = o.max_window;
   opts.search_settling_time = !o.window_only;
-  opts.search_lead = o.search_lead;
+  if (o.search_lead && o.no_search_lead) {
+    throw std::invalid_argument("--search-lead, --no-search-lead: give one of them (neither: searched when the robot's "
+                                "loop has a delay)");
+  }
+  const plant::LoopParams& loop = l.robot.loop;
+  const double delay = loop.command_latency + loop.pose_latency + loop.reference_lag;
+  opts.search_lead = o.search_lead || (!o.no_search_lead && delay > 0.0);
+  if (!o.search_lead && !o.no_search_lead && delay > 0.0) {
+    Note(g, fmt::format("autotune: the robot's loop has {:.3g} s of delay (latency {:.3g} + {:.3g} s, reference lag "
+                        "{:.3g} s): the feed-forward lead is searched as well (--no-search-lead keeps it)",
+                        delay, loop.command_latency, loop.pose_latency, loop.reference_lag));
+  }
   opts.max_lead = o.max_lead;
   opts.lead_start = o.lead_start;
   opts.max_ms = o.max_ms;

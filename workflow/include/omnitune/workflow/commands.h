@@ -37,7 +37,10 @@ struct AutotuneCommandOptions : RunOptions {
   int grid_points = 8;
   double min_window = 0.1, max_window = 1.0;
   bool window_only = false;
+  /// The feed-forward lead: searched when forced (--search-lead), never when --no-search-lead,
+  /// else when the robot's loop has a delay (command or pose latency, reference lag).
   bool search_lead = false;
+  bool no_search_lead = false;
   double max_lead = 0.4, max_ms = 0.0, max_saturation = 0.05, lead_start = -1.0;
 };
 int RunAutotune(const AutotuneCommandOptions& o, const GlobalOptions& g);
