@@ -16,7 +16,7 @@ using common::SummaryStatistics;
 
 namespace {
 
-[[noreturn]] void Bad(const std::string& field, double value, const std::string& constraint) {
+[[noreturn]] void BadSegmentOption(const std::string& field, double value, const std::string& constraint) {
   throw std::invalid_argument("SegmentOptions." + field + " = " + std::to_string(value) +
                               ": expected " + constraint);
 }
@@ -78,14 +78,14 @@ std::string GapReason(const std::vector<double>& t, std::size_t b, std::size_t e
 }  // namespace
 
 void SegmentOptions::Validate() const {
-  if (!(jump_fraction > 0.0 && jump_fraction < 1.0)) Bad("jump_fraction", jump_fraction, "a value in (0, 1)");
-  if (!(jump_min >= 0.0) || !std::isfinite(jump_min)) Bad("jump_min", jump_min, ">= 0");
-  if (ripple_samples < 0 || ripple_samples > 50) Bad("ripple_samples", ripple_samples, "0 .. 50");
-  if (!(zero_fraction >= 0.0 && zero_fraction < 1.0)) Bad("zero_fraction", zero_fraction, "a value in [0, 1)");
-  if (!(input_limit >= 0.0) || !std::isfinite(input_limit)) Bad("input_limit", input_limit, ">= 0 (0: no limit)");
-  if (min_samples < 5) Bad("min_samples", static_cast<double>(min_samples), ">= 5");
+  if (!(jump_fraction > 0.0 && jump_fraction < 1.0)) BadSegmentOption("jump_fraction", jump_fraction, "a value in (0, 1)");
+  if (!(jump_min >= 0.0) || !std::isfinite(jump_min)) BadSegmentOption("jump_min", jump_min, ">= 0");
+  if (ripple_samples < 0 || ripple_samples > 50) BadSegmentOption("ripple_samples", ripple_samples, "0 .. 50");
+  if (!(zero_fraction >= 0.0 && zero_fraction < 1.0)) BadSegmentOption("zero_fraction", zero_fraction, "a value in [0, 1)");
+  if (!(input_limit >= 0.0) || !std::isfinite(input_limit)) BadSegmentOption("input_limit", input_limit, ">= 0 (0: no limit)");
+  if (min_samples < 5) BadSegmentOption("min_samples", static_cast<double>(min_samples), ">= 5");
   if (!(max_gap_factor == 0.0 || (max_gap_factor > 1.0 && std::isfinite(max_gap_factor)))) {
-    Bad("max_gap_factor", max_gap_factor, "> 1 (0: any gap)");
+    BadSegmentOption("max_gap_factor", max_gap_factor, "> 1 (0: any gap)");
   }
 }
 

@@ -18,6 +18,7 @@ namespace {
 
 using ::omnitune::testing::kAuthorsRealController;
 using ::omnitune::testing::ReadFile;
+using ::omnitune::testing::Replace;
 using ::omnitune::testing::RealRunsManifest;
 using ::omnitune::testing::RealSquareRun;
 using ::omnitune::testing::RealSquareRuns;
@@ -268,6 +269,78 @@ TEST(ScoreCli, ReadsTheAuthorsLoggerFormat) {
   ASSERT_EQ(doc["runs"].size(), 1u);
   EXPECT_EQ(doc["runs"][0]["metrics"]["samples"], 260);  // the glued first row counts
   EXPECT_NEAR(doc["runs"][0]["metrics"]["e_d_avg"].get<double>(), 0.001, 1e-9);
+}
+
+// Issue 37: the controller the runs were recorded with, from the logger's header, so that
+// calibrating on recorded runs needs no hand-made controller file.
+TEST(ScoreCli, WritesTheControllerTheRunsWereRecordedWith) {
+  TempDir dir;
+  WriteFile(dir / "run.csv", FiveDpoLog(260, 1.0));
+  const std::string robot =
+      "robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}\n";
+  WriteFile(dir / "d.yaml", std::string(kRunManifest) + robot);
+  auto r = RunCli("-q score '" + (dir / "d.yaml") + "' --write-controller '" + (dir / "c.yaml") + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string c = ReadFile(dir / "c.yaml");
+  EXPECT_THAT(c, HasSubstr("v: {K: 1.0, tau: 0.1, Kc: 5.0, Td: 0.07}"));
+  EXPECT_THAT(c, HasSubstr("w: {K: 1.0, tau: 0.1, Kc: 5.0, Td: 0.01}"));
+  EXPECT_THAT(c, HasSubstr("period: 0.04"));  // Tctrl 25 Hz
+  EXPECT_THAT(c, HasSubstr("mode: paper"));
+  EXPECT_THAT(c, HasSubstr("window_sizes: [{speed: 1.0, M: 8}]"));  // Nfuture
+  EXPECT_THAT(c, HasSubstr("not in the logs"));
+  // It loads as the controller of predict and calibrate.
+  r = RunCli("-q predict '" + (dir / "d.yaml") + "' --controller '" + (dir / "c.yaml") + "'");
+  EXPECT_EQ(r.code, 0) << r.err;
+  // A manifest without the robot section, a log without the header, runs of two controllers:
+  // exit 2 naming what is wrong, nothing written.
+  WriteFile(dir / "norobot.yaml", kRunManifest);
+  r = RunCli("score '" + (dir / "norobot.yaml") + "' --write-controller '" + (dir / "c2.yaml") + "'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("robot: missing"));
+  std::string plain = FiveDpoLog(260, 1.0);
+  plain = plain.substr(plain.find("time (s)"));
+  WriteFile(dir / "plain.csv", plain);
+  std::string m = std::string(kRunManifest) + robot;
+  m.replace(m.find("file: run.csv"), std::string("file: run.csv").size(), "file: plain.csv");
+  WriteFile(dir / "plain.yaml", Replace(m, "read: {preset: 5dpo-trajectory-log}\n", ""));
+  r = RunCli("score '" + (dir / "plain.yaml") + "' --write-controller '" + (dir / "c2.yaml") + "'");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("plain.csv: no controller in the log's header"));
+  std::string other = FiveDpoLog(260, 1.0);
+  other.replace(other.find("kc:,5,5,5,"), std::string("kc:,5,5,5,").size(), "kc:,6,5,5,");
+  WriteFile(dir / "other.csv", other);
+  WriteFile(dir / "two.yaml",
+            std::string(kRunManifest) +
+                "  - {kind: trajectory_run, file: other.csv, trajectory: square, speed: 1.0, window: 8, pose: [px, py, "
+                "pth], reference: [px_r, py_r, pth_r]}\n" + robot);
+  r = RunCli("score '" + (dir / "two.yaml") + "' --write-controller '" + (dir / "c2.yaml") + "'");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("kc v = 6 differs from 5 in run.csv"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "c2.yaml"));
+}
+
+// On the authors' real runs the written controller is the one the calibrate tests write by hand:
+// predictions with either are the same.
+TEST(ScoreCli, TheRealRunsControllerPredictsAsTheHandWrittenOne) {
+  OMNITUNE_REQUIRE_REAL_DATA(real);
+  TempDir dir;
+  const auto runs = RealSquareRuns(real);
+  std::string manifest = RealRunsManifest(runs, [](const RealSquareRun& r) { return r.speed == 0.75 && r.M % 4 == 0; });
+  manifest += "robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}\n";
+  WriteFile(dir / "runs.yaml", manifest);
+  auto r = RunCli("-q score '" + (dir / "runs.yaml") + "' --write-controller '" + (dir / "logged.yaml") + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  WriteFile(dir / "hand.yaml", kAuthorsRealController);
+  const auto a = RunCli("-q --json predict '" + (dir / "runs.yaml") + "' --controller '" + (dir / "logged.yaml") + "'");
+  const auto b = RunCli("-q --json predict '" + (dir / "runs.yaml") + "' --controller '" + (dir / "hand.yaml") + "'");
+  ASSERT_EQ(a.code, 0) << a.err;
+  ASSERT_EQ(b.code, 0) << b.err;
+  const auto ca = nlohmann::json::parse(a.out)["curves"], cb = nlohmann::json::parse(b.out)["curves"];
+  ASSERT_EQ(ca.size(), cb.size());
+  for (std::size_t i = 0; i < ca.size(); ++i) {
+    EXPECT_EQ(ca[i]["sim_optimal_M"], cb[i]["sim_optimal_M"]);
+    EXPECT_EQ(ca[i]["median_curve_relative_error"], cb[i]["median_curve_relative_error"]);
+  }
 }
 
 TEST(ScoreCli, BadRunsAreNamedWithWhatIsMissing) {

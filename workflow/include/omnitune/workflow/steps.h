@@ -196,6 +196,16 @@ struct ScoreStepResult {
   std::string tables;    ///< what score prints without --json
   std::vector<evaluation::FigureFile> figures;
 };
+/// The controller the dataset's trajectory runs were recorded with, from their logs' headers (the
+/// 5DPO logger writes the pose loop's rate, body models and PD gains and the window M;
+/// ident::ReadLoggedController), as an omnitune-controller/1 document for calibrate and predict:
+/// the robot from the manifest, feed-forward `paper`, the window per speed from the runs; the
+/// wheel PI (the paper's) and the dead-zone compensation (the authors' firmware's, V0 = 1.5 V,
+/// Vd = 1.0 V) are not logged (a comment in the document says so).
+/// Throws std::invalid_argument naming the run when a log has no header, the runs disagree, or
+/// the manifest has no robot section.
+[[nodiscard]] std::string RecordedControllerYaml(const std::string& dataset);
+
 /// Scores the dataset's trajectory runs (`models` may be null); plots into `plots` when set.
 [[nodiscard]] ScoreStepResult RunScoreStep(const std::string& dataset, const tuning::ModelsInput* models,
                                            bool drop_first_row, const std::string& plots, const GlobalOptions& g);
