@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
 
 #include "report_charts_js.h"  // kReportChartsJs: workflow/src/report_charts.js, embedded at build time
 
@@ -80,6 +81,19 @@ std::string ShortLabel(const std::string& caption) {
   std::string out;
   for (char c : s) out += (c == '[' || c == ']') ? '(' : c;
   return out;
+}
+
+// A cell that reads as a number (with a sign, a percent or an exponent): right-aligned in HTML.
+bool Numeric(const std::string& s) {
+  bool digit = false;
+  for (char c : s) {
+    if (c >= '0' && c <= '9') {
+      digit = true;
+    } else if (std::string_view("+-.eE %").find(c) == std::string_view::npos) {
+      return false;
+    }
+  }
+  return digit;
 }
 
 std::string Cell(const std::string& s) {
@@ -200,8 +214,8 @@ std::string ReportDocument::Html(const std::string& folder) const {
   std::ostringstream h;
   h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>omnitune pipeline report</title>\n"
        "<style>\nbody{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}\n"
-       "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}"
-       "th{background:#eee}td:first-child,th:first-child{text-align:left}\n"
+       "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;text-align:left}"
+       "th{background:#eee}td.n{text-align:right}\n"
        "figure{margin:1.5em 0}figure img{max-width:100%;border:1px solid #ddd}figcaption{font-style:italic;"
        "color:#444;margin-top:.3em}\npre{background:#f6f6f6;padding:.6em;overflow-x:auto}\n"
        ".charts{display:grid;grid-template-columns:repeat(auto-fill,minmax(340px,1fr));gap:8px}"
@@ -223,7 +237,7 @@ std::string ReportDocument::Html(const std::string& folder) const {
         h << "</tr>\n";
         for (const auto& r : b.rows) {
           h << "<tr>";
-          for (const auto& c : r) h << "<td>" << InlineHtml(c) << "</td>";
+          for (const auto& c : r) h << (Numeric(c) ? "<td class=\"n\">" : "<td>") << InlineHtml(c) << "</td>";
           h << "</tr>\n";
         }
         h << "</table>\n";
