@@ -751,6 +751,32 @@ TEST_F(Ros1, StampedPathIsTimedAndAnEmptyPathStops) {
   EXPECT_TRUE(Has(ReadFile(dir / "node.log"), "path: frame 'map' is not the odometry's frame 'odom'")) << ReadFile(dir / "node.log");
 }
 
+// True once `rosbag record` (stopped) has closed `bag` (no `.active` file left), within 10 s.
+bool BagClosed(const std::string& bag) {
+  const auto closed = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while ((!std::filesystem::exists(bag) || std::filesystem::exists(bag + ".active")) &&
+         std::chrono::steady_clock::now() < closed) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return std::filesystem::exists(bag);
+}
+
+// The manifest of a recorded square run at 0.5 m/s, M = 5, in run.bag beside it: the reference's
+// messages are the rows, the odometry's pose joined at their stamps.
+constexpr const char* kRecordedSquareManifest =
+    "format: omnitune-dataset/1\nname: recorded\n"
+    "robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}\n"
+    "channels:\n  theta_r: 2 * atan2(rqz, rqw)\n  theta: 2 * atan2(qz, qw)\n"
+    "experiments:\n"
+    "  - kind: trajectory_run\n    file: run.bag\n    trajectory: square\n    speed: 0.5\n    window: 5\n"
+    "    pose: [x, y, theta]\n    reference: [x_r, y_r, theta_r]\n"
+    "    read:\n      topic: /reference\n"
+    "      fields: {t: header.stamp, x_r: pose.position.x, y_r: pose.position.y, rqz: pose.orientation.z, "
+    "rqw: pose.orientation.w}\n"
+    "      join:\n        topic: /odom\n        time: t_odom\n"
+    "        fields: {t_odom: header.stamp, x: pose.pose.position.x, y: pose.pose.position.y, "
+    "qz: pose.pose.orientation.z, qw: pose.pose.orientation.w}\n";
+
 // `rosbag record /odom /reference` of a run goes straight into `omnitune score`: the reference's
 // messages are the rows, the odometry's pose joined at their stamps (read.join).
 TEST_F(Ros1, ARecordedRunIsScoredFromItsBag) {
@@ -768,25 +794,9 @@ TEST_F(Ros1, ARecordedRunIsScoredFromItsBag) {
   ASSERT_TRUE(WaitForMotion(out)) << ReadFile(dir / "node.log");
   ASSERT_GE(WaitFor(robot, duration + 40.0), 0);
   Stop(recorder);
-  const auto closed = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while ((!std::filesystem::exists(bag) || std::filesystem::exists(bag + ".active")) && std::chrono::steady_clock::now() < closed) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  ASSERT_TRUE(std::filesystem::exists(bag)) << ReadFile(dir / "record.log");
+  ASSERT_TRUE(BagClosed(bag)) << ReadFile(dir / "record.log");
   const std::string manifest = dir / "run.yaml";
-  WriteFile(manifest,
-            "format: omnitune-dataset/1\nname: recorded\n"
-            "robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}\n"
-            "channels:\n  theta_r: 2 * atan2(rqz, rqw)\n  theta: 2 * atan2(qz, qw)\n"
-            "experiments:\n"
-            "  - kind: trajectory_run\n    file: run.bag\n    trajectory: square\n    speed: 0.5\n    window: 5\n"
-            "    pose: [x, y, theta]\n    reference: [x_r, y_r, theta_r]\n"
-            "    read:\n      topic: /reference\n"
-            "      fields: {t: header.stamp, x_r: pose.position.x, y_r: pose.position.y, rqz: pose.orientation.z, "
-            "rqw: pose.orientation.w}\n"
-            "      join:\n        topic: /odom\n        time: t_odom\n"
-            "        fields: {t_odom: header.stamp, x: pose.pose.position.x, y: pose.pose.position.y, "
-            "qz: pose.pose.orientation.z, qw: pose.pose.orientation.w}\n");
+  WriteFile(manifest, kRecordedSquareManifest);
   const CliResult r = RunCli("--json score '" + manifest + "'");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
@@ -1262,26 +1272,9 @@ TEST_F(Ros1, ExperimentPlanPlayedOnTheSimulatedRobotToATunedControllerAndBack) {
   }
   Stop(recorder);
   Stop(sim);
-  const auto closed = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while ((!std::filesystem::exists(bag) || std::filesystem::exists(bag + ".active")) &&
-         std::chrono::steady_clock::now() < closed) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  ASSERT_TRUE(std::filesystem::exists(bag)) << ReadFile(dir / "record.log");
+  ASSERT_TRUE(BagClosed(bag)) << ReadFile(dir / "record.log");
   const std::string manifest = dir / "run.yaml";
-  WriteFile(manifest,
-            "format: omnitune-dataset/1\nname: recorded\n"
-            "robot: {kinematics: omni3, wheel_distance: 0.191367, wheel_diameter: 0.098566, wheel_signs: [-1, -1, -1]}\n"
-            "channels:\n  theta_r: 2 * atan2(rqz, rqw)\n  theta: 2 * atan2(qz, qw)\n"
-            "experiments:\n"
-            "  - kind: trajectory_run\n    file: run.bag\n    trajectory: square\n    speed: 0.5\n    window: 5\n"
-            "    pose: [x, y, theta]\n    reference: [x_r, y_r, theta_r]\n"
-            "    read:\n      topic: /reference\n"
-            "      fields: {t: header.stamp, x_r: pose.position.x, y_r: pose.position.y, rqz: pose.orientation.z, "
-            "rqw: pose.orientation.w}\n"
-            "      join:\n        topic: /odom\n        time: t_odom\n"
-            "        fields: {t_odom: header.stamp, x: pose.pose.position.x, y: pose.pose.position.y, "
-            "qz: pose.pose.orientation.z, qw: pose.pose.orientation.w}\n");
+  WriteFile(manifest, kRecordedSquareManifest);
   r = RunCli("--json score '" + manifest + "'");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto scored = nlohmann::json::parse(r.out)["runs"][0]["metrics"];

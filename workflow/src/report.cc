@@ -112,8 +112,8 @@ nlohmann::json ChartLimit(double v) { return std::isfinite(v) ? nlohmann::json(v
 
 // The panels as the chart script reads them; long series thinned to at most `points` samples
 // (every k-th, the last one kept).
-std::string PanelsJson(const std::vector<ident::Plot>& panels, std::size_t points) {
-  nlohmann::json out = nlohmann::json::array();
+std::vector<std::string> PanelsJson(const std::vector<ident::Plot>& panels, std::size_t points) {
+  std::vector<std::string> out;
   for (const ident::Plot& p : panels) {
     if (p.legend_only) continue;
     nlohmann::json series = nlohmann::json::array();
@@ -137,7 +137,7 @@ std::string PanelsJson(const std::vector<ident::Plot>& panels, std::size_t point
                         {"width", s.width},
                         {"dashed", s.dashed}});
     }
-    out.push_back({{"title", p.title},
+    const nlohmann::json plot = {{"title", p.title},
                    {"subtitle", p.subtitle},
                    {"x_label", p.x_label},
                    {"y_label", p.y_label},
@@ -146,32 +146,31 @@ std::string PanelsJson(const std::vector<ident::Plot>& panels, std::size_t point
                    {"y_min", ChartLimit(p.y_min)},
                    {"y_max", ChartLimit(p.y_max)},
                    {"equal_aspect", p.equal_aspect},
-                   {"series", series}});
+                   {"series", series}};
+    out.push_back(plot.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
   }
-  return out.empty() ? std::string() : out.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  return out;
 }
 
 }  // namespace
 
 void ReportDocument::Heading(int level, const std::string& text) {
-  blocks_.push_back({Block::Kind::kHeading, level, text, "", "", {}, {}, 0});
+  blocks_.push_back({Block::Kind::kHeading, level, text, "", {}, {}, {}});
 }
-void ReportDocument::Paragraph(const std::string& text) { blocks_.push_back({Block::Kind::kParagraph, 0, text, "", "", {}, {}, 0}); }
+void ReportDocument::Paragraph(const std::string& text) { blocks_.push_back({Block::Kind::kParagraph, 0, text, "", {}, {}, {}}); }
 void ReportDocument::Table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
-  blocks_.push_back({Block::Kind::kTable, 0, "", "", "", header, rows, 0});
+  blocks_.push_back({Block::Kind::kTable, 0, "", "", {}, header, rows});
 }
 void ReportDocument::Code(const std::string& language, const std::string& text) {
-  blocks_.push_back({Block::Kind::kCode, 0, text, language, "", {}, {}, 0});
+  blocks_.push_back({Block::Kind::kCode, 0, text, language, {}, {}, {}});
 }
 void ReportDocument::Figure(const std::string& file, const std::string& caption, const std::vector<ident::Plot>& panels) {
-  Block b{Block::Kind::kFigure, 0, file, caption, PanelsJson(panels, kChartPoints), {}, {}, 0};
-  for (const auto& p : panels) b.charts += p.legend_only ? 0 : 1;
-  blocks_.push_back(std::move(b));
+  blocks_.push_back({Block::Kind::kFigure, 0, file, caption, PanelsJson(panels, kChartPoints), {}, {}});
 }
 
 std::size_t ReportDocument::Charts() const {
   std::size_t n = 0;
-  for (const auto& b : blocks_) n += b.charts;
+  for (const auto& b : blocks_) n += b.panels.size();
   return n;
 }
 
@@ -255,12 +254,11 @@ std::string ReportDocument::Html(const std::string& folder) const {
           h << "<figure>" << img << "<figcaption>" << InlineHtml(b.extra) << "</figcaption></figure>\n";
           break;
         }
-        // The panels as charts, from the JSON array: one div per panel, its plot as an attribute.
-        const nlohmann::json panels = nlohmann::json::parse(b.panels);
+        // The panels as charts: one div per panel, its plot as an attribute.
         h << "<figure class=\"interactive\"><div class=\"charts\">";
-        for (const auto& panel : panels) {
-          h << "<div class=\"chart\" data-height=\"" << (panels.size() > 4 ? 240 : 320) << "\" data-plot=\""
-            << Escape(panel.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)) << "\"></div>";
+        for (const std::string& panel : b.panels) {
+          h << "<div class=\"chart\" data-height=\"" << (b.panels.size() > 4 ? 240 : 320) << "\" data-plot=\""
+            << Escape(panel) << "\"></div>";
         }
         h << "</div><figcaption>" << InlineHtml(b.extra)
           << " <span class=\"hint\">(drag to zoom, double-click to return, hover for values, click a legend "

@@ -46,10 +46,9 @@ class ReportDocument {
     enum class Kind { kHeading, kParagraph, kTable, kCode, kFigure } kind;
     int level = 0;
     std::string text, extra;  // heading/paragraph/code text (extra: code language); figure file and caption
-    std::string panels;       // a figure's panels as a JSON array of plots ("" for none)
+    std::vector<std::string> panels;  // a figure's panels, one JSON plot each (none: a plain image)
     std::vector<std::string> header;
     std::vector<std::vector<std::string>> rows;
-    std::size_t charts = 0;  // panels of a figure
   };
   std::vector<Block> blocks_;
 };
