@@ -121,4 +121,46 @@ std::vector<double> GetPerWheel(const std::string& path, const YAML::Node& node,
   return GetList(path, node, key);
 }
 
+MecanumValues GetMecanum(const std::string& path, const YAML::Node& map, const std::string& prefix,
+                         const MecanumKeys& keys, ValueProblem half_problem, ValueProblem roller_problem,
+                         RollerPattern rollers_of) {
+  constexpr std::size_t n = 4;
+  MecanumValues m;
+  const auto half = [&](const std::string& key) {
+    const YAML::Node node = Require(path, map, prefix, key, "a length [m]");
+    const double x = GetDouble(path, node, Join(prefix, key));
+    if (const std::string p = half_problem(x); !p.empty()) Fail(path, node, Join(prefix, key), p);
+    return x;
+  };
+  m.half_length = half(keys.half_length);
+  m.half_width = half(keys.half_width);
+  const YAML::Node rollers = map[keys.rollers];
+  const std::string rollers_key = Join(prefix, keys.rollers);
+  const bool listed = rollers && rollers.IsSequence();
+  m.roller_angles_deg = listed ? GetPerWheel(path, rollers, rollers_key, n)
+                               : rollers_of(rollers ? GetDouble(path, rollers, rollers_key) : 45.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (const std::string p = roller_problem(m.roller_angles_deg[i]); !p.empty()) {
+      Fail(path, listed ? rollers[i] : rollers, listed ? rollers_key + "[" + std::to_string(i) + "]" : rollers_key, p);
+    }
+  }
+  const std::string diameter_key = Join(prefix, keys.diameter), signs_key = Join(prefix, keys.signs);
+  const YAML::Node diameter = Require(path, map, prefix, keys.diameter, "a wheel diameter [m] or one per wheel");
+  m.diameter = GetPerWheel(path, diameter, diameter_key, n);
+  m.signs = map[keys.signs] ? GetPerWheel(path, map[keys.signs], signs_key, n) : std::vector<double>(n, 1.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto at = [&](const YAML::Node& node) { return node.IsSequence() ? node[i] : node; };
+    const std::string idx = "[" + std::to_string(i) + "]";
+    if (!(m.diameter[i] >= 0.005 && m.diameter[i] <= 2.0)) {
+      Fail(path, at(diameter), diameter_key + (diameter.IsSequence() ? idx : ""),
+           "found " + Describe(at(diameter)) + ", expected a wheel diameter in [0.005, 2] m");
+    }
+    if (m.signs[i] != 1.0 && m.signs[i] != -1.0) {
+      const YAML::Node s = map[keys.signs];
+      Fail(path, at(s), signs_key + (s.IsSequence() ? idx : ""), "found " + Describe(at(s)) + ", expected +1 or -1");
+    }
+  }
+  return m;
+}
+
 }  // namespace omnitune::common::yaml

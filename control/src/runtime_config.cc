@@ -112,6 +112,20 @@ std::optional<Problem> RuntimeConfig::CheckWheels() const {
       return Problem{"robot.wheel_signs" + idx, "found " + Num(robot.wheel_signs[i]) + ", expected 1 or -1"};
     }
   }
+  if (robot.IsMecanum()) {
+    if (robot.roller_angles_deg.size() != 4 || n != 4) {
+      return Problem{"robot.roller_angles_deg", "found " + std::to_string(robot.roller_angles_deg.size()) +
+                                                    " roller angles for " + std::to_string(n) + " wheels, expected 4 and 4"};
+    }
+    for (std::size_t i = 0; i < 4; ++i) {
+      if (std::string p = MecanumRollerProblem(robot.roller_angles_deg[i]); !p.empty()) {
+        return Problem{"robot.roller_angles_deg[" + std::to_string(i) + "]", std::move(p)};
+      }
+    }
+  } else if (!robot.roller_angles_deg.empty()) {
+    return Problem{"robot.roller_angles_deg", "found roller angles on a robot of kinematics " + robot.kinematics +
+                                                  ", expected them on mecanum robots only"};
+  }
   try {
     KinematicsParamsFrom(*this).Validate();
   } catch (const std::invalid_argument& e) {

@@ -139,6 +139,9 @@ std::vector<Field> Fields(RuntimeConfig& c, Scratch& s) {
   list("robot.wheel_distance", "wheel_distance", &c.robot.wheel_distance, true, "centre to wheel [m]");
   list("robot.wheel_diameter", "wheel_diameter", &c.robot.wheel_diameter, true, "wheel diameter [m]");
   list("robot.wheel_signs", "wheel_signs", &c.robot.wheel_signs, true, "measured wheel-speed sign (+1 / -1)");
+  list("robot.roller_angles_deg", "roller_angles_deg", &c.robot.roller_angles_deg, false,
+       "mecanum only: floor roller from the axle [deg]; the wheels (front-left, front-right, rear-left, "
+       "rear-right) at the angles and distances above roll along X");
   dbl("wheel_pi.Kc", "wheel_pi_Kc", &c.wheel_pi.Kc, true, "proportional gain [V/(rad/s)]");
   dbl("wheel_pi.Ti", "wheel_pi_Ti", &c.wheel_pi.Ti, true, "integral time [s]");
   dbl("wheel_pi.period", "wheel_pi_period", &c.wheel_pi.period, true, "loop period [s]");
@@ -1071,6 +1074,28 @@ RuntimeConfig RuntimeConfigFromTable(const ConfigTable& table, const std::string
   const bool omni3 = c.robot.size() == 3 && std::equal(c.robot.wheel_angles_deg.begin(), c.robot.wheel_angles_deg.end(),
                                                       std::begin(kOmni3AnglesDeg));
   c.robot.kinematics = omni3 ? "omni3" : "omni";
+  if (!c.robot.roller_angles_deg.empty()) {
+    // A mecanum robot: its wheels at the corners (+-L, +-W) of a rectangle, in kMecanumCorners order.
+    const auto& a = c.robot.wheel_angles_deg;
+    const auto& l = c.robot.wheel_distance;
+    if (a.size() != 4 || l.size() != 4 || c.robot.roller_angles_deg.size() != 4) {
+      fail_at("robot.roller_angles_deg", "found a mecanum table with " + std::to_string(a.size()) +
+                                             " wheels, expected 4 wheel angles, distances and roller angles");
+    }
+    const double half_length = l[0] * std::cos(a[0] * kDegree), half_width = l[0] * std::sin(a[0] * kDegree);
+    for (std::size_t i = 0; i < 4; ++i) {
+      const double x = l[i] * std::cos(a[i] * kDegree), y = l[i] * std::sin(a[i] * kDegree);
+      const double tol = 1e-9 * (half_length + half_width);
+      if (!(std::fabs(x - kMecanumCorners[i][0] * half_length) <= tol && std::fabs(y - kMecanumCorners[i][1] * half_width) <= tol)) {
+        fail_at("robot.wheel_angles_deg[" + std::to_string(i) + "]",
+                "the mecanum wheels (robot.roller_angles_deg given) must sit at (+-half_length, +-half_width) in the order "
+                "front-left, front-right, rear-left, rear-right; wheel " + std::to_string(i + 1) + " does not");
+      }
+    }
+    c.robot.kinematics = kMecanum;
+    c.robot.half_length = half_length;
+    c.robot.half_width = half_width;
+  }
   c.feedforward.window_sizes.clear();
   for (std::size_t k = 0; k < s.speeds.size(); ++k) c.feedforward.window_sizes.push_back({s.speeds[k], s.ms[k]});
   const auto& specs = RuntimeSettingSpecs();

@@ -282,11 +282,39 @@ void ParseChannels(const std::string& path, const YAML::Node& node, const std::s
   if (channels.size() > kMaxChannels) too_many(channels.size(), " with the manifest's " + std::to_string(inherited));
 }
 
+}  // namespace
+
+void ReadMecanumBlock(const std::string& path, const YAML::Node& node, control::WheelLayout* robot) {
+  for (const char* key : {"wheel_angles", "wheel_distance"}) {
+    if (node[key]) {
+      common::yaml::Fail(path, node[key], std::string("robot.") + key,
+                         "a mecanum robot's wheels sit at (+-half_length, +-half_width), expected those keys instead");
+    }
+  }
+  common::yaml::MecanumKeys keys;
+  keys.diameter = "wheel_diameter";
+  keys.signs = "wheel_signs";
+  auto m = common::yaml::GetMecanum(path, node, "robot", keys, control::MecanumHalfSizeProblem,
+                                    control::MecanumRollerProblem, control::MecanumRollers);
+  robot->SetMecanum(m.half_length, m.half_width, std::move(m.roller_angles_deg), std::move(m.diameter),
+                    std::move(m.signs));
+}
+
+namespace {
+
 control::WheelLayout ParseRobot(const std::string& path, const YAML::Node& node) {
   CheckKeys(path, node, "robot",
-            {"kinematics", "wheel_distance", "wheel_diameter", "wheel_signs", "wheel_angles"});
+            {"kinematics", "wheel_distance", "wheel_diameter", "wheel_signs", "wheel_angles", "half_length",
+             "half_width", "roller_angles"});
   control::WheelLayout robot;
   if (node["kinematics"]) robot.kinematics = GetString(path, node["kinematics"], "robot.kinematics");
+  if (robot.kinematics == control::kMecanum) {
+    ReadMecanumBlock(path, node, &robot);
+    return robot;
+  }
+  for (const char* key : {"half_length", "half_width", "roller_angles"}) {
+    if (node[key]) Fail(path, node[key], std::string("robot.") + key, "is a mecanum key, expected kinematics: mecanum");
+  }
   std::size_t n = 3;
   if (robot.kinematics == "omni3") {
     robot.wheel_angles_deg = {-60.0, 60.0, 180.0};
@@ -301,7 +329,7 @@ control::WheelLayout ParseRobot(const std::string& path, const YAML::Node& node)
     robot.wheel_angles_deg = GetPerWheel(path, node["wheel_angles"], "robot.wheel_angles", n);
   } else {
     Fail(path, node["kinematics"], "robot.kinematics",
-         "unknown kinematics '" + robot.kinematics + "', expected omni3 or omni");
+         "unknown kinematics '" + robot.kinematics + "', expected omni3, omni or mecanum");
   }
   for (const char* key : {"wheel_distance", "wheel_diameter"}) {
     if (!node[key]) Fail(path, node, std::string("robot.") + key, "missing, expected a length [m]");

@@ -513,10 +513,16 @@ std::string ModelsJson(const IdentReport& report, const Dataset& dataset) {
   if (dataset.robot) {
     const control::WheelLayout& r = *dataset.robot;
     nlohmann::json robot = {{"kinematics", r.kinematics},
-                            {"wheel_distance", PerWheel(r.wheel_distance)},
                             {"wheel_diameter", PerWheel(r.wheel_diameter)},
                             {"wheel_signs", r.wheel_signs}};
-    if (r.kinematics != "omni3") robot["wheel_angles"] = r.wheel_angles_deg;
+    if (r.IsMecanum()) {
+      robot["half_length"] = r.half_length;
+      robot["half_width"] = r.half_width;
+      robot["roller_angles"] = r.roller_angles_deg;
+    } else {
+      robot["wheel_distance"] = PerWheel(r.wheel_distance);
+      if (r.kinematics != "omni3") robot["wheel_angles"] = r.wheel_angles_deg;
+    }
     doc["robot"] = robot;
   }
   doc["segments"] = nlohmann::json::array();

@@ -23,6 +23,9 @@ constexpr double kWheelStickSpeed = 0.01;   // [rad/s] wheel relative to chassis
 constexpr double kWheelBreakSpeed = 0.1;    // [rad/s]
 constexpr double kRollerStickSpeed = 1e-3;  // [m/s] slip along the axle
 constexpr double kRollerBreakSpeed = 5e-3;  // [m/s]
+// Static deflection of a wheel's contact under its share of the weight (robots of four or more
+// wheels) [m].
+constexpr double kWheelDeflection = 0.002;
 // Time the robot settles on its wheels at Reset before t = 0.
 constexpr double kSettleTime = 0.2;
 // Near rest the solver gets more iterations: the chain chassis (heavy) - wheel (light) - floor
@@ -355,6 +358,9 @@ class BulletPlant final : public Plant {
     std::unique_ptr<btHingeConstraint> hinge;
     btVector3 axis_R;  // measured-positive rotation axis in the chassis frame
     double radius = 0.0;
+    // Angle [rad] about the floor normal from the axle to the direction the floor roller rolls
+    // freely: 0 for omni wheels (rollers across the rim), gamma - 90 deg for mecanum wheels.
+    double free_rotation = 0.0;
   };
 
   // Takes the bodies and joints out of the world, in reverse order of their dependencies.
@@ -430,13 +436,19 @@ class BulletPlant final : public Plant {
     solver_->wheels.assign(n, ContactFriction{});
     wheels_.resize(n);
     const double axle_inertia = robot_.AxleInertia();
+    const control::OmniKinematicsParams kinematics = robot_.KinematicsParams();
     for (std::size_t i = 0; i < n; ++i) {
       const control::WheelLayout& g = robot_.wheels;
+      const control::OmniWheel& spec = kinematics.wheels[i];
       Wheel& w = wheels_[i];
       const double a = g.wheel_angles_deg[i] * control::kPi / 180.0;
       w.radius = g.wheel_diameter[i] / 2.0;
       const btVector3 radial(std::cos(a), std::sin(a), 0.0);
-      w.axis_R = g.wheel_signs[i] * radial;
+      // The axle is the rolling direction turned by +90 deg: the radial direction of an omni wheel.
+      const double axle_angle = spec.DriveAngle() + control::kPi / 2.0;
+      const btVector3 axle = spec.IsOmni() ? radial : btVector3(std::cos(axle_angle), std::sin(axle_angle), 0.0);
+      w.axis_R = g.wheel_signs[i] * axle;
+      w.free_rotation = spec.IsOmni() ? 0.0 : spec.roller_angle - control::kPi / 2.0;
       const btVector3 pivot_R = g.wheel_distance[i] * radial + btVector3(0, 0, w.radius - h);
       // Wheel frame: local x along the measured-positive axle, local z up.
       const btVector3 x = w.axis_R, z(0, 0, 1), y = z.cross(x);
@@ -451,6 +463,17 @@ class BulletPlant final : public Plant {
       wi.m_friction = robot_.floor_friction;
       wi.m_restitution = 0.0;
       w.body = std::make_unique<btRigidBody>(wi);
+      if (n > 3) {
+        // More than three wheels on a rigid plane is a table with four legs: the solver may put
+        // the weight on one diagonal and leave the other wheels without grip. A compliant
+        // contact (tyre and suspension, 2 mm under its share of the weight, about critically
+        // damped) shares the load as a real chassis does.
+        const double wheels = static_cast<double>(n);
+        const double share = (robot_.chassis_mass + wheels * robot_.wheel_mass) * kGravity / wheels;
+        const double stiffness = share / kWheelDeflection;
+        const double damping = 2.0 * std::sqrt(stiffness * share / kGravity);
+        w.body->setContactStiffnessAndDamping(stiffness, damping);
+      }
       w.body->setUserIndex(static_cast<int>(i));
       w.body->setActivationState(DISABLE_DEACTIVATION);
       world_->addRigidBody(w.body.get(), kWheelGroup, kGroundGroup);
@@ -493,6 +516,7 @@ class BulletPlant final : public Plant {
       btVector3 axle = axis_W;
       axle.setZ(0);
       axle.normalize();
+      if (w.free_rotation != 0.0) axle = axle.rotate(btVector3(0, 0, 1), w.free_rotation);
       ContactFriction& f = solver_->wheels[i];
       f.axle_W = axle;
       f.mu_roll = robot_.floor_friction;

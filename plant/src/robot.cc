@@ -193,7 +193,7 @@ void RobotDescription::Validate() const {
   try {
     KinematicsParams().Validate();
   } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string("wheels.angles: ") + e.what());
+    throw std::invalid_argument(std::string(wheels.IsMecanum() ? "wheels.roller_angles: " : "wheels.angles: ") + e.what());
   }
 }
 
@@ -255,30 +255,10 @@ struct Reader {
 
 }  // namespace
 
-RobotDescription LoadRobot(const std::string& path) {
-  std::error_code exists_error;
-  if (!std::filesystem::exists(path, exists_error))
-    throw std::invalid_argument(path + ": robot description not found");
-  return ParseRobot(common::ReadTextFile(path, "robot description", common::kMaxConfigBytes), path);
-}
+namespace {
 
-RobotDescription ParseRobot(std::string_view text, const std::string& path) {
-  const YAML::Node root = common::LoadYamlText(text, path, "robot description");
-  yaml::CheckKeys(path, root, "",
-                  {"format", "name", "wheels", "chassis", "gearbox", "motor", "supply", "encoder",
-                   "floor", "physics", "loop"});
-  const YAML::Node format = yaml::Require(path, root, "", "format", "'omnitune-robot/1'");
-  if (yaml::GetString(path, format, "format") != "omnitune-robot/1") {
-    Fail(path, format, "format",
-         "found " + yaml::Describe(format) + ", expected 'omnitune-robot/1'");
-  }
-  const Reader r{path};
-  RobotDescription d;
-  d.path = path;
-  if (root["name"]) d.name = yaml::GetString(path, root["name"], "name");
-
-  const YAML::Node w = r.Section(
-      root, "wheels", {"count", "angles", "distance", "diameter", "signs", "mass", "inertia"});
+// wheels: of kinematics omni (N omni wheels at their mounting angles).
+void ReadOmniWheels(const std::string& path, const YAML::Node& w, control::WheelLayout* layout) {
   const YAML::Node angles =
       yaml::Require(path, w, "wheels", "angles", "the list of mounting angles [deg]");
   const std::vector<double> a = yaml::GetList(path, angles, "wheels.angles");
@@ -321,9 +301,74 @@ RobotDescription ParseRobot(std::string_view text, const std::string& path) {
     if (signs[i] != 1.0 && signs[i] != -1.0)
       Fail(path, at("signs"), "wheels.signs" + idx,
            "found " + yaml::Describe(at("signs")) + ", expected +1 or -1");
-    d.wheels.Add(a[i], dist[i], diam[i], signs[i]);
+    layout->Add(a[i], dist[i], diam[i], signs[i]);
   }
-  d.wheels.kinematics = d.IsOmni3() ? "omni3" : "omni";
+}
+
+// wheels: of kinematics mecanum (four wheels at the corners of a rectangle, rolling along X).
+void ReadMecanumWheels(const std::string& path, const YAML::Node& w, control::WheelLayout* layout) {
+  for (const char* key : {"angles", "distance"}) {
+    if (w[key]) {
+      Fail(path, w[key], std::string("wheels.") + key,
+           "a mecanum robot's wheels sit at (+-half_length, +-half_width), expected those keys instead");
+    }
+  }
+  if (w["count"] && !(w["count"].IsScalar() && w["count"].Scalar() == "4")) {
+    Fail(path, w["count"], "wheels.count", "found " + yaml::Describe(w["count"]) + ", expected 4 for mecanum");
+  }
+  yaml::MecanumKeys keys;
+  keys.diameter = "diameter";
+  keys.signs = "signs";
+  auto m = yaml::GetMecanum(path, w, "wheels", keys, control::MecanumHalfSizeProblem, control::MecanumRollerProblem,
+                            control::MecanumRollers);
+  layout->SetMecanum(m.half_length, m.half_width, std::move(m.roller_angles_deg), std::move(m.diameter),
+                     std::move(m.signs));
+}
+
+}  // namespace
+
+RobotDescription LoadRobot(const std::string& path) {
+  std::error_code exists_error;
+  if (!std::filesystem::exists(path, exists_error))
+    throw std::invalid_argument(path + ": robot description not found");
+  return ParseRobot(common::ReadTextFile(path, "robot description", common::kMaxConfigBytes), path);
+}
+
+RobotDescription ParseRobot(std::string_view text, const std::string& path) {
+  const YAML::Node root = common::LoadYamlText(text, path, "robot description");
+  yaml::CheckKeys(path, root, "",
+                  {"format", "name", "wheels", "chassis", "gearbox", "motor", "supply", "encoder",
+                   "floor", "physics", "loop"});
+  const YAML::Node format = yaml::Require(path, root, "", "format", "'omnitune-robot/1'");
+  if (yaml::GetString(path, format, "format") != "omnitune-robot/1") {
+    Fail(path, format, "format",
+         "found " + yaml::Describe(format) + ", expected 'omnitune-robot/1'");
+  }
+  const Reader r{path};
+  RobotDescription d;
+  d.path = path;
+  if (root["name"]) d.name = yaml::GetString(path, root["name"], "name");
+
+  const YAML::Node w = r.Section(root, "wheels",
+                                 {"count", "kinematics", "angles", "distance", "diameter", "signs", "mass", "inertia",
+                                  "half_length", "half_width", "roller_angles"});
+  std::string kinematics = "omni";
+  if (w["kinematics"]) {
+    kinematics = yaml::GetString(path, w["kinematics"], "wheels.kinematics");
+    if (kinematics != "omni" && kinematics != "omni3" && kinematics != control::kMecanum) {
+      Fail(path, w["kinematics"], "wheels.kinematics",
+           "found " + yaml::Describe(w["kinematics"]) + ", expected omni (wheels at the angles given) or mecanum");
+    }
+  }
+  if (kinematics == control::kMecanum) {
+    ReadMecanumWheels(path, w, &d.wheels);
+  } else {
+    for (const char* key : {"half_length", "half_width", "roller_angles"}) {
+      if (w[key]) Fail(path, w[key], std::string("wheels.") + key, "is a mecanum key, expected wheels.kinematics: mecanum");
+    }
+    ReadOmniWheels(path, w, &d.wheels);
+    d.wheels.kinematics = d.IsOmni3() ? "omni3" : "omni";
+  }
   d.wheel_mass = r.Positive(w, "wheels", "mass", "kg");
   d.wheel_inertia = r.Positive(w, "wheels", "inertia", "kg m^2");
 
@@ -442,10 +487,15 @@ std::string WriteRobotYaml(const RobotDescription& d) {
     }
     os << "name: \"" << quoted << "\"\n";
   }
-  os << "wheels:\n  count: " << d.wheels.size() << "\n"
-     << "  angles: " << list(d.wheels.wheel_angles_deg) << "  # deg\n"
-     << "  distance: " << list(d.wheels.wheel_distance) << "  # m\n"
-     << "  diameter: " << list(d.wheels.wheel_diameter) << "  # m\n"
+  os << "wheels:\n  count: " << d.wheels.size() << "\n";
+  if (d.wheels.IsMecanum()) {
+    os << "  kinematics: mecanum\n  half_length: " << d.wheels.half_length << "  # m\n  half_width: "
+       << d.wheels.half_width << "  # m\n  roller_angles: " << list(d.wheels.roller_angles_deg) << "  # deg\n";
+  } else {
+    os << "  angles: " << list(d.wheels.wheel_angles_deg) << "  # deg\n"
+       << "  distance: " << list(d.wheels.wheel_distance) << "  # m\n";
+  }
+  os << "  diameter: " << list(d.wheels.wheel_diameter) << "  # m\n"
      << "  signs: " << list(d.wheels.wheel_signs) << "\n"
      << "  mass: " << d.wheel_mass << "  # kg\n  inertia: " << d.wheel_inertia << "  # kg m^2\n"
      << "chassis:\n  mass: " << d.chassis_mass << "  # kg\n  yaw_inertia: " << d.chassis_yaw_inertia

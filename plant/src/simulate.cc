@@ -309,13 +309,18 @@ std::string PlanManifest(const RobotDescription& robot, const Plan& plan, const 
     for (std::size_t i = 0; i < n; ++i) s += (i ? ", " : "") + Num(v[i]);
     return s + "]";
   };
-  if (robot.IsOmni3()) {
+  if (robot.wheels.IsMecanum()) {
+    m += "  kinematics: mecanum\n";
+    m += "  half_length: " + Num(robot.wheels.half_length) + "\n";
+    m += "  half_width: " + Num(robot.wheels.half_width) + "\n";
+    m += "  roller_angles: " + list(robot.wheels.roller_angles_deg) + "\n";
+  } else if (robot.IsOmni3()) {
     m += "  kinematics: omni3\n";
   } else {
     m += "  kinematics: omni\n";
     m += "  wheel_angles: " + list(robot.wheels.wheel_angles_deg) + "\n";
   }
-  m += "  wheel_distance: " + list(robot.wheels.wheel_distance) + "\n";
+  if (!robot.wheels.IsMecanum()) m += "  wheel_distance: " + list(robot.wheels.wheel_distance) + "\n";
   m += "  wheel_diameter: " + list(robot.wheels.wheel_diameter) + "\n";
   m += "  wheel_signs: " + list(robot.wheels.wheel_signs) + "\n";
   m += "channels:\n";

@@ -124,5 +124,54 @@ TEST(OmniKinematics, RejectsBadLayouts) {
   ExpectInvalid(p, "do not span");
 }
 
+// A mecanum robot (front-left, front-right, rear-left, rear-right at (+-L, +-W)), rollers in an X:
+// the textbook map r phi_i = v -+ vn -+ (L + W) w of each wheel, from the general roller
+// constraint.
+WheelLayout MecanumLayout(double L, double W, double D, std::vector<double> rollers = MecanumRollers(45.0)) {
+  WheelLayout m;
+  m.SetMecanum(L, W, std::move(rollers), std::vector<double>(4, D), std::vector<double>(4, 1.0));
+  return m;
+}
+
+TEST(MecanumKinematics, IsTheTextbookMap) {
+  const double L = 0.25, W = 0.2, D = 0.1, r = D / 2.0;
+  const OmniKinematics kin(MecanumLayout(L, W, D).KinematicsParams());
+  Eigen::Matrix<double, 4, 3> expected;
+  expected << 1, -1, -(L + W),  //
+      1, 1, L + W,              //
+      1, 1, -(L + W),           //
+      1, -1, L + W;
+  expected /= r;
+  EXPECT_TRUE(kin.jacobian().isApprox(expected, 1e-12)) << kin.jacobian();
+  ExpectRoundTrips(kin);
+  // The over-determined inverse: a wheel at odds with the others leaves a residual, and the
+  // least-squares body velocity is the one that explains the wheels best.
+  WheelVector wheels = kin.WheelSpeeds({0.5, 0.0, 0.0});
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(wheels[i], 0.5 / r, 1e-12);
+}
+
+TEST(MecanumKinematics, PositionsFollowTheHalfSizes) {
+  const WheelLayout m = MecanumLayout(0.3, 0.2, 0.1);
+  ASSERT_EQ(m.size(), 4u);
+  EXPECT_NEAR(m.wheel_angles_deg[0], std::atan2(0.2, 0.3) * 180.0 / kPi, 1e-12);
+  EXPECT_NEAR(m.wheel_angles_deg[3], -180.0 + std::atan2(0.2, 0.3) * 180.0 / kPi, 1e-12);
+  for (double l : m.wheel_distance) EXPECT_NEAR(l, std::hypot(0.3, 0.2), 1e-15);
+}
+
+TEST(MecanumKinematics, RejectsSingularRollers) {
+  for (const double bad : {0.0, 90.0, 2.0, -89.0}) {
+    try {
+      OmniKinematics kin(MecanumLayout(0.2, 0.2, 0.1, MecanumRollers(bad)).KinematicsParams());
+      ADD_FAILURE() << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("roller_angle"), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(MecanumRollerProblem(bad).empty()) << bad;
+  }
+  // Rollers in an O (all four the same way round) cannot turn the robot.
+  ExpectInvalid(MecanumLayout(0.2, 0.2, 0.1, {45, 45, 45, 45}).KinematicsParams(), "rollers do not span");
+  EXPECT_TRUE(MecanumRollerProblem(-45.0).empty());
+}
+
 }  // namespace
 }  // namespace omnitune::control

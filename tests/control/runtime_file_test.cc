@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "omnitune/control/kinematics.h"
 #include "omnitune/control/runtime_config.h"
 #include "omnitune/control/runtime_file.h"
 
@@ -89,6 +90,31 @@ TEST(RuntimeFile, EveryFormatRoundTripsBitForBit) {
     o.ros2_node = "/base/omni_controller";
     ExpectSame(ParseRuntimeConfig(WriteRuntimeRos2(c, o), "a.yaml"), c);
   }
+}
+
+// A mecanum robot: the wheels' positions (derived from the half sizes) and the roller angles
+// are written; read back, the layout is mecanum again with the same half sizes and map.
+TEST(RuntimeFile, MecanumRoundTrips) {
+  RuntimeConfig c = PaperConfig();
+  c.robot.SetMecanum(0.235, 0.15, MecanumRollers(45.0), std::vector<double>(4, 0.1), std::vector<double>(4, 1.0));
+  for (const std::string& text : {WriteRuntimeRos2(c), WriteRuntimeJson(c), WriteRuntimeHeader(c)}) {
+    const RuntimeConfig back = ParseRuntimeConfig(text, text.front() == '{' ? "a.json" : text.front() == '/' ? "a.h" : "a.yaml");
+    EXPECT_EQ(back.robot.kinematics, "mecanum");
+    EXPECT_NEAR(back.robot.half_length, 0.235, 1e-15);
+    EXPECT_NEAR(back.robot.half_width, 0.15, 1e-15);
+    EXPECT_EQ(back.robot.roller_angles_deg, c.robot.roller_angles_deg);
+    const OmniKinematics a(c.robot.KinematicsParams()), b(back.robot.KinematicsParams());
+    EXPECT_TRUE(a.jacobian().isApprox(b.jacobian(), 1e-14));
+  }
+  // The positions must be a mecanum rectangle, and a roller angle of 90 deg is singular.
+  const std::string yaml = WriteRuntimeRos2(c);
+  EXPECT_NE(Message(Replace(yaml, "roller_angles_deg: [45.0, -45.0, -45.0, 45.0]", "roller_angles_deg: [45.0, -45.0, 90.0, 45.0]"),
+                    "a.yaml")
+                .find("robot.roller_angles_deg[2]: found 90 deg"),
+            std::string::npos)
+      << yaml;
+  // An omni robot writes no roller angles (its file is as before).
+  EXPECT_EQ(WriteRuntimeRos2(PaperConfig()).find("roller_angles"), std::string::npos);
 }
 
 TEST(RuntimeFile, EmptyWindowTableRoundTrips) {

@@ -29,10 +29,11 @@ std::string WithoutRobotPath(const std::string& text) {
 
 TEST(SimDataset, RegeneratesBitForBit) {
   const std::string src = SourceDir();
-  // The commands of datasets/sim-5dpo/README.md and datasets/sim-omni4/README.md, into scratch
+  // The commands of the READMEs of datasets/sim-5dpo, sim-omni4 and sim-mecanum, into scratch
   // folders.
   for (const auto& [dataset, robot] : {std::pair<std::string, std::string>{"sim-5dpo", "5dpo-msl"},
-                                       std::pair<std::string, std::string>{"sim-omni4", "omni4-rf"}}) {
+                                       std::pair<std::string, std::string>{"sim-omni4", "omni4-rf"},
+                                       std::pair<std::string, std::string>{"sim-mecanum", "mecanum-yb"}}) {
     SCOPED_TRACE(dataset);
     const TempDir tmp;
     const auto r = RunOmnitune("simulate --quiet --robot '" + src + "/plant/robots/" + robot + ".yaml' --plan '" + src +
@@ -55,7 +56,8 @@ TEST(SimDataset, RegeneratesBitForBit) {
 // The manifest of a simulated dataset names the robot it was recorded from.
 TEST(SimDataset, NamesTheRobotItWasRecordedFrom) {
   for (const auto& [dataset, robot] : {std::pair<std::string, std::string>{"sim-5dpo", "5dpo-msl"},
-                                       std::pair<std::string, std::string>{"sim-omni4", "omni4-rf"}}) {
+                                       std::pair<std::string, std::string>{"sim-omni4", "omni4-rf"},
+                                       std::pair<std::string, std::string>{"sim-mecanum", "mecanum-yb"}}) {
     const ident::Dataset ds = ident::LoadManifest(SourceDir() + "/datasets/" + dataset + "/dataset.yaml");
     EXPECT_EQ(fs::weakly_canonical(ds.simulated_robot), fs::weakly_canonical(SourceDir() + "/plant/robots/" + robot + ".yaml"))
         << dataset;

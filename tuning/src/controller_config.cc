@@ -201,6 +201,11 @@ std::string WriteControllerYaml(const ControllerConfig& c) {
   const auto& r = c.robot;
   if (r.kinematics == control::kMotorsOnly) {
     s += fmt::format("robot: {{kinematics: {}, motors: {}}}\n", r.kinematics, r.size());
+  } else if (r.IsMecanum()) {
+    s += fmt::format("robot: {{kinematics: {}, half_length: {}, half_width: {}, roller_angles: {}, wheel_diameter: {}, "
+                     "wheel_signs: {}}}\n",
+                     r.kinematics, Num(r.half_length), Num(r.half_width), List(r.roller_angles_deg),
+                     ScalarOrList(r.wheel_diameter), List(r.wheel_signs));
   } else {
     s += fmt::format("robot: {{kinematics: {}", r.kinematics);
     if (r.kinematics != "omni3") s += ", wheel_angles: " + List(r.wheel_angles_deg);
@@ -223,8 +228,9 @@ std::string WriteControllerYaml(const ControllerConfig& c) {
     s += fmt::format("pose:\n  period: {}\n  settling_time: {}\n", Num(c.pose.period), Num(c.pose.settling_time));
     for (std::size_t a = 0; a < 3; ++a) {
       const auto& x = c.pose.axes[a];
-      s += fmt::format("  {}: {{K: {}, tau: {}, Kc: {}, Td: {}{}}}\n", control::kAxisNames[a], Num(x.K), Num(x.tau), Num(x.Kc),
-                       Num(x.Td), x.L > 0.0 ? ", L: " + Num(x.L) : std::string());
+      s += fmt::format("  {}: {{K: {}, tau: {}, Kc: {}, Td: {}{}{}}}\n", control::kAxisNames[a], Num(x.K), Num(x.tau), Num(x.Kc),
+                       Num(x.Td), x.L > 0.0 ? ", L: " + Num(x.L) : std::string(),
+                       x.settling_time > 0.0 ? ", settling_time: " + Num(x.settling_time) : std::string());
     }
     const auto& ff = c.feedforward;
     s += fmt::format("feedforward: {{mode: {}, time_window: {}, point_spacing: {}, window_sizes: [", control::ToString(ff.mode),
@@ -259,13 +265,19 @@ std::string WriteControllerJson(const ControllerConfig& c) {
   const auto& r = c.robot;
   nlohmann::ordered_json robot;
   robot["kinematics"] = r.kinematics;
+  const auto scalar_or_list = [](const std::vector<double>& v) {
+    return !v.empty() && AllEqual(v) ? nlohmann::ordered_json(v.front()) : nlohmann::ordered_json(v);
+  };
   if (r.kinematics == control::kMotorsOnly) {
     robot["motors"] = r.size();
+  } else if (r.IsMecanum()) {
+    robot["half_length"] = r.half_length;
+    robot["half_width"] = r.half_width;
+    robot["roller_angles"] = r.roller_angles_deg;
+    robot["wheel_diameter"] = scalar_or_list(r.wheel_diameter);
+    robot["wheel_signs"] = r.wheel_signs;
   } else {
     if (r.kinematics != "omni3") robot["wheel_angles"] = r.wheel_angles_deg;
-    const auto scalar_or_list = [](const std::vector<double>& v) {
-      return !v.empty() && AllEqual(v) ? nlohmann::ordered_json(v.front()) : nlohmann::ordered_json(v);
-    };
     robot["wheel_distance"] = scalar_or_list(r.wheel_distance);
     robot["wheel_diameter"] = scalar_or_list(r.wheel_diameter);
     robot["wheel_signs"] = r.wheel_signs;
@@ -289,6 +301,7 @@ std::string WriteControllerJson(const ControllerConfig& c) {
     const auto& x = c.pose.axes[a];
     pose[control::kAxisNames[a]] = {{"K", x.K}, {"tau", x.tau}, {"Kc", x.Kc}, {"Td", x.Td}};
     if (x.L > 0.0) pose[control::kAxisNames[a]]["L"] = x.L;
+    if (x.settling_time > 0.0) pose[control::kAxisNames[a]]["settling_time"] = x.settling_time;
   }
   if (c.has_pose) doc["pose"] = pose;
   nlohmann::ordered_json ff;
@@ -477,11 +490,19 @@ ControllerConfig ParseControllerConfig(std::string_view text, const std::string&
     c.robot.wheel_signs.assign(static_cast<std::size_t>(motors), 1.0);
   } else {
     const YAML::Node n = root["robot"];
-    rd.Map(n, "robot", {"kinematics", "wheel_distance", "wheel_diameter", "wheel_signs"}, {"wheel_angles"});
+    const bool mecanum = n && n.IsMap() && n["kinematics"] && n["kinematics"].IsScalar() &&
+                         n["kinematics"].Scalar() == control::kMecanum;
+    if (mecanum) {
+      rd.Map(n, "robot", {"kinematics", "half_length", "half_width", "wheel_diameter", "wheel_signs"}, {"roller_angles"});
+    } else {
+      rd.Map(n, "robot", {"kinematics", "wheel_distance", "wheel_diameter", "wheel_signs"}, {"wheel_angles"});
+    }
     auto& r = c.robot;
     r.kinematics = rd.String(n, "robot", "kinematics");
     std::size_t count = 3;
-    if (r.kinematics == "omni3") {
+    if (mecanum) {
+      ident::ReadMecanumBlock(rd.path, n, &r);
+    } else if (r.kinematics == "omni3") {
       r.wheel_angles_deg = n["wheel_angles"] ? rd.PerWheel(n, "robot", "wheel_angles", 3) : std::vector<double>{-60.0, 60.0, 180.0};
     } else if (r.kinematics == "omni") {
       if (!n["wheel_angles"] || !n["wheel_angles"].IsSequence()) {
@@ -490,11 +511,13 @@ ControllerConfig ParseControllerConfig(std::string_view text, const std::string&
       count = n["wheel_angles"].size();
       r.wheel_angles_deg = rd.PerWheel(n, "robot", "wheel_angles", count);
     } else {
-      rd.Fail(n["kinematics"], "robot.kinematics", "found '" + r.kinematics + "', expected omni3, omni or motors");
+      rd.Fail(n["kinematics"], "robot.kinematics", "found '" + r.kinematics + "', expected omni3, omni, mecanum or motors");
     }
-    r.wheel_distance = rd.PerWheel(n, "robot", "wheel_distance", count);
-    r.wheel_diameter = rd.PerWheel(n, "robot", "wheel_diameter", count);
-    r.wheel_signs = rd.PerWheel(n, "robot", "wheel_signs", count);
+    if (!mecanum) {
+      r.wheel_distance = rd.PerWheel(n, "robot", "wheel_distance", count);
+      r.wheel_diameter = rd.PerWheel(n, "robot", "wheel_diameter", count);
+      r.wheel_signs = rd.PerWheel(n, "robot", "wheel_signs", count);
+    }
     try {
       r.KinematicsParams().Validate();
     } catch (const std::invalid_argument& e) {
@@ -555,7 +578,8 @@ ControllerConfig ParseControllerConfig(std::string_view text, const std::string&
     for (std::size_t a = 0; a < 3; ++a) {
       const std::string k = std::string("pose.") + control::kAxisNames[a];
       const YAML::Node x = n[control::kAxisNames[a]];
-      rd.Map(x, k, {"K", "tau", "Kc", "Td"}, {"L"});
+      rd.Map(x, k, {"K", "tau", "Kc", "Td"}, {"L", "settling_time"});
+      if (x["settling_time"]) c.pose.axes[a].settling_time = rd.Positive(x, k, "settling_time");
       c.pose.axes[a].K = rd.Positive(x, k, "K");
       c.pose.axes[a].tau = rd.Positive(x, k, "tau");
       c.pose.axes[a].Kc = rd.Positive(x, k, "Kc");

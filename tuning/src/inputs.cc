@@ -143,9 +143,10 @@ control::WheelLayout ReadRobotJson(const std::string& path, const nlohmann::json
   for (const auto& [k, v] : node.items()) {
     (void)v;
     if (k != "kinematics" && k != "wheel_distance" && k != "wheel_diameter" && k != "wheel_signs" &&
-        k != "wheel_angles") {
+        k != "wheel_angles" && k != "half_length" && k != "half_width" && k != "roller_angles") {
       Fail(path, key + "." + k,
-           "unknown key, expected kinematics, wheel_distance, wheel_diameter, wheel_signs or wheel_angles");
+           "unknown key, expected kinematics, wheel_distance, wheel_diameter, wheel_signs, wheel_angles or (mecanum) "
+           "half_length, half_width, roller_angles");
     }
   }
   control::WheelLayout r;
@@ -154,7 +155,26 @@ control::WheelLayout ReadRobotJson(const std::string& path, const nlohmann::json
     r.kinematics = node["kinematics"].get<std::string>();
   }
   std::size_t n = 3;
-  if (r.kinematics == "omni3") {
+  if (r.kinematics == control::kMecanum) {
+    const auto half = [&](const char* name) {
+      const double x = Number(path, Child(path, node, key, name), key + "." + name);
+      if (const std::string p = control::MecanumHalfSizeProblem(x); !p.empty()) Fail(path, key + "." + name, p);
+      return x;
+    };
+    const double half_length = half("half_length"), half_width = half("half_width");
+    const std::vector<double> rollers =
+        node.contains("roller_angles") ? PerWheel(path, node["roller_angles"], key + ".roller_angles", 4)
+                                       : control::MecanumRollers(45.0);
+    for (std::size_t i = 0; i < 4; ++i) {
+      if (const std::string p = control::MecanumRollerProblem(rollers[i]); !p.empty()) {
+        Fail(path, fmt::format("{}.roller_angles[{}]", key, i), p);
+      }
+    }
+    r.SetMecanum(half_length, half_width, rollers,
+                 PerWheel(path, Child(path, node, key, "wheel_diameter"), key + ".wheel_diameter", 4),
+                 node.contains("wheel_signs") ? PerWheel(path, node["wheel_signs"], key + ".wheel_signs", 4)
+                                              : std::vector<double>(4, 1.0));
+  } else if (r.kinematics == "omni3") {
     r.wheel_angles_deg = {-60.0, 60.0, 180.0};
     if (node.contains("wheel_angles")) r.wheel_angles_deg = PerWheel(path, node["wheel_angles"], key + ".wheel_angles", 3);
   } else if (r.kinematics == "omni") {
@@ -164,12 +184,14 @@ control::WheelLayout ReadRobotJson(const std::string& path, const nlohmann::json
     n = node["wheel_angles"].size();
     r.wheel_angles_deg = PerWheel(path, node["wheel_angles"], key + ".wheel_angles", n);
   } else {
-    Fail(path, key + ".kinematics", "found '" + r.kinematics + "', expected omni3 or omni");
+    Fail(path, key + ".kinematics", "found '" + r.kinematics + "', expected omni3, omni or mecanum");
   }
-  r.wheel_distance = PerWheel(path, Child(path, node, key, "wheel_distance"), key + ".wheel_distance", n);
-  r.wheel_diameter = PerWheel(path, Child(path, node, key, "wheel_diameter"), key + ".wheel_diameter", n);
-  r.wheel_signs = node.contains("wheel_signs") ? PerWheel(path, node["wheel_signs"], key + ".wheel_signs", n)
-                                               : std::vector<double>(n, 1.0);
+  if (!r.IsMecanum()) {
+    r.wheel_distance = PerWheel(path, Child(path, node, key, "wheel_distance"), key + ".wheel_distance", n);
+    r.wheel_diameter = PerWheel(path, Child(path, node, key, "wheel_diameter"), key + ".wheel_diameter", n);
+    r.wheel_signs = node.contains("wheel_signs") ? PerWheel(path, node["wheel_signs"], key + ".wheel_signs", n)
+                                                 : std::vector<double>(n, 1.0);
+  }
   try {
     r.KinematicsParams().Validate();
   } catch (const std::invalid_argument& e) {

@@ -377,31 +377,77 @@ TuneResult Tune(const ModelsInput& models, const std::optional<DeadzoneInput>& d
     if (options.body_gain == BodyGain::kUnit) design[a].K = 1.0;
   }
   BesselPdOptions pd = options.pd;
+  std::array<BesselPdOptions, 3> axis_pd = {pd, pd, pd};
   if (options.settling_time_is_default) {
     // The default is the paper's, for the paper's robot: a faster or slower robot may need
     // another. Inside the range every axis allows, the value nearest to the default.
     double lo = 0.0, hi = std::numeric_limits<double>::infinity();
     bool infeasible = false;
+    std::array<BesselPdResult, 3> at_default;
     for (std::size_t a = 0; a < 3; ++a) {
-      const BesselPdResult r = TuneBesselPd(design[a], pd);
-      infeasible = infeasible || r.status != BesselPdResult::Status::kOk;
-      lo = std::max(lo, std::isfinite(r.min_settling_time) ? r.min_settling_time : 0.0);
-      hi = std::min(hi, r.max_settling_time);
+      at_default[a] = TuneBesselPd(design[a], pd);
+      infeasible = infeasible || at_default[a].status != BesselPdResult::Status::kOk;
+      lo = std::max(lo, std::isfinite(at_default[a].min_settling_time) ? at_default[a].min_settling_time : 0.0);
+      hi = std::min(hi, at_default[a].max_settling_time);
     }
+    const auto nominal_ms = [&](std::size_t a, const BesselPdOptions& o) {
+      const BesselPdResult r = TuneBesselPd(design[a], o);
+      if (r.status != BesselPdResult::Status::kOk) return std::numeric_limits<double>::infinity();
+      const LoopMargins m = ComputeMargins(PosePdLoop(design[a], r.Kc, r.Td, o.period));
+      return m.stable ? m.peak_sensitivity : std::numeric_limits<double>::infinity();
+    };
+    bool common = false;
     if (infeasible && hi > lo) {
       const double margin = 0.1 * (hi - lo);
       const double chosen = std::clamp(pd.settling_time, lo + margin, hi - margin);
-      res.notes.push_back(fmt::format("the default settling time of {:.3g} s is infeasible for these body models; "
-                                      "{:.3g} s chosen (every axis allows {:.3g} s to {:.3g} s); give "
-                                      "--settling-time to choose",
-                                      pd.settling_time, chosen, lo, hi));
-      pd.settling_time = chosen;
+      BesselPdOptions o = pd;
+      o.settling_time = chosen;
+      common = true;
+      for (std::size_t a = 0; a < 3; ++a) common = common && nominal_ms(a, o) <= options.max_ms;
+      if (common) {
+        res.notes.push_back(fmt::format("the default settling time of {:.3g} s is infeasible for these body models; "
+                                        "{:.3g} s chosen (every axis allows {:.3g} s to {:.3g} s); give "
+                                        "--settling-time to choose",
+                                        pd.settling_time, chosen, lo, hi));
+        pd.settling_time = chosen;
+        axis_pd = {pd, pd, pd};
+      }
+    }
+    if (infeasible && !common) {
+      // No settling time suits every axis (a robot whose yaw is much faster than its
+      // translation, or whose margins fail at the common value): each axis takes, inside its own
+      // feasible range, the value nearest to the default whose nominal margins pass.
+      std::string chosen;
+      for (std::size_t a = 0; a < 3; ++a) {
+        const BesselPdResult& r = at_default[a];
+        const double a_lo = std::isfinite(r.min_settling_time) ? r.min_settling_time : 0.0;
+        const double a_hi = std::isfinite(r.max_settling_time) ? r.max_settling_time : std::max(pd.settling_time, 2.0 * a_lo);
+        if (!(a_hi > a_lo)) continue;  // reported as infeasible below
+        const double margin = 0.05 * (a_hi - a_lo);
+        const double nearest = std::clamp(pd.settling_time, a_lo + margin, a_hi - margin);
+        constexpr int kSteps = 40;
+        double best = nearest, best_distance = std::numeric_limits<double>::infinity();
+        for (int k = 0; k <= kSteps; ++k) {
+          BesselPdOptions o = pd;
+          o.settling_time = a_lo + margin + (a_hi - a_lo - 2.0 * margin) * k / kSteps;
+          const double distance = std::fabs(o.settling_time - nearest);
+          if (distance < best_distance && nominal_ms(a, o) <= options.max_ms) best = o.settling_time, best_distance = distance;
+        }
+        axis_pd[a].settling_time = best;
+        chosen += fmt::format("{}{} {:.3g} s", a ? ", " : "", control::kAxisNames[a], best);
+      }
+      res.notes.push_back(fmt::format("the default settling time of {:.3g} s is infeasible for these body models and no "
+                                      "one value suits every axis with its margins; per axis: {}; give "
+                                      "--settling-time to choose one for all",
+                                      pd.settling_time, chosen));
+      pd.settling_time = axis_pd[0].settling_time;
     }
   }
   c.pose.settling_time = pd.settling_time;
   for (std::size_t a = 0; a < 3; ++a) {
-    res.pd[a] = TuneBesselPd(design[a], pd);
-    c.pose.axes[a] = {design[a].K, design[a].tau, res.pd[a].Kc, res.pd[a].Td, design[a].L};
+    res.pd[a] = TuneBesselPd(design[a], axis_pd[a]);
+    c.pose.axes[a] = {design[a].K, design[a].tau, res.pd[a].Kc, res.pd[a].Td, design[a].L,
+                      axis_pd[a].settling_time != pd.settling_time ? axis_pd[a].settling_time : 0.0};
     if (res.pd[a].status != BesselPdResult::Status::kOk) {
       res.status = TuneResult::Status::kInfeasible;
       res.messages.push_back(fmt::format("--settling-time: axis {}: {}", control::kAxisNames[a], res.pd[a].message));

@@ -62,6 +62,11 @@ nlohmann::json Summarise(const std::string& manifest, const GlobalOptions& g) {
     doc["robot"] = {{"kinematics", r.kinematics}, {"wheel_angles", r.wheel_angles_deg},
                     {"wheel_distance", r.wheel_distance}, {"wheel_diameter", r.wheel_diameter},
                     {"wheel_signs", r.wheel_signs}};
+    if (r.IsMecanum()) {
+      doc["robot"]["half_length"] = r.half_length;
+      doc["robot"]["half_width"] = r.half_width;
+      doc["robot"]["roller_angles"] = r.roller_angles_deg;
+    }
   }
   const std::size_t n = dataset.experiments.size();
   std::vector<nlohmann::json> entries(n);

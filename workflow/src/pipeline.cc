@@ -105,7 +105,8 @@ void GainsTable(const tuning::TuneResult& t, ReportDocument& doc) {
       const auto& x = c.pose.axes[a];
       rows.push_back({std::string("pose PD ") + control::kAxisNames[a] + " (Bessel poles, eqs. 6-8)",
                       "Kc = " + g(x.Kc) + " 1/s, Td = " + g(x.Td) + " s",
-                      "settling time " + g(c.pose.settling_time) + " s, period " + g(c.pose.period) + " s"});
+                      "settling time " + g(x.settling_time > 0.0 ? x.settling_time : c.pose.settling_time) + " s, period " +
+                          g(c.pose.period) + " s"});
     }
     std::string windows;
     for (const auto& w : c.feedforward.window_sizes) {

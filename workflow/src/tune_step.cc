@@ -65,7 +65,10 @@ control::WheelLayout GeometryFrom(const TuneStepOptions& o, const tuning::Models
       r.wheel_angles_deg = o.robot_angles;
       n = o.robot_angles.size();
     } else {
-      throw std::invalid_argument("--robot-kinematics: found '" + r.kinematics + "', expected omni3 or omni");
+      throw std::invalid_argument("--robot-kinematics: found '" + r.kinematics + "', expected omni3 or omni" +
+                                  (r.kinematics == control::kMecanum
+                                       ? " (a mecanum robot's geometry comes from the dataset's robot: block)"
+                                       : ""));
     }
     const auto per_wheel = [n](const std::vector<double>& v, const char* opt, double def) {
       if (v.empty()) return std::vector<double>(n, def);

@@ -53,4 +53,32 @@ void CheckKeys(const std::string& path, const YAML::Node& map, const std::string
 [[nodiscard]] std::vector<double> GetPerWheel(const std::string& path, const YAML::Node& node,
                                               const std::string& key, std::size_t n);
 
+/// The keys of a mecanum robot's geometry in one document (they differ between the robot
+/// description and the `robot:` blocks).
+struct MecanumKeys {
+  std::string half_length = "half_length";
+  std::string half_width = "half_width";
+  std::string rollers = "roller_angles";
+  std::string diameter;
+  std::string signs;
+};
+
+/// A mecanum robot's geometry as read: four wheels (front-left, front-right, rear-left,
+/// rear-right).
+struct MecanumValues {
+  double half_length = 0.0, half_width = 0.0;  // [m]
+  std::vector<double> roller_angles_deg, diameter, signs;
+};
+
+/// Reads the mecanum keys of the mapping `map` (under `prefix`): half_length and half_width
+/// (required), the roller angles (optional: one magnitude, expanded by `rollers_of`, or four
+/// signed values; 45 when absent), the diameter (required, one or four) and the signs (optional,
+/// +1 or -1, one or four). `half_problem` and `roller_problem` say what is wrong with a value
+/// (empty when nothing); a problem fails at the value's node.
+using ValueProblem = std::string (*)(double);
+using RollerPattern = std::vector<double> (*)(double);
+[[nodiscard]] MecanumValues GetMecanum(const std::string& path, const YAML::Node& map, const std::string& prefix,
+                                       const MecanumKeys& keys, ValueProblem half_problem,
+                                       ValueProblem roller_problem, RollerPattern rollers_of);
+
 }  // namespace omnitune::common::yaml

@@ -13,6 +13,18 @@
 /// three-wheeled robot has alpha = (-60, 60, 180) degrees; the 5DPO robot logs s_i = -1.
 /// The inverse (body velocity from wheel speeds) is the least-squares solution for N > 3.
 ///
+/// Mecanum wheels (and any wheel whose rolling direction is not the tangent) are the general
+/// case: wheel i at p_i = l_i (cos alpha_i, sin alpha_i) rolls the robot along u_i at positive
+/// speed; the roller touching the floor has its axis a_i at the roller angle gamma_i from the
+/// axle (u_i turned by +90 deg), counter-clockwise seen from above. The roller turns freely
+/// across its axis and does not slide along it, so the contact point's velocity and the rim's
+/// agree along a_i:
+///
+///   v_i = a_i . (v - w p_i,y, vn + w p_i,x) / (a_i . u_i),   a_i . u_i = -sin(gamma_i)
+///
+/// An omni wheel is gamma = 90 deg (rollers along u) with u the clockwise tangent, which gives
+/// eq. 3 again; gamma = 0 (rollers along the axle) cannot drive at all.
+///
 /// Sousa, Costa, Sobreira, Moreira, "A Feed Forward Trajectory Control Algorithm for
 /// Omnidirectional Robots", eq. 3-4.
 
@@ -50,11 +62,23 @@ struct OmniWheel {
   double diameter = 0.0;
   /// Direction sign s of the measured wheel speed, +1 or -1.
   double sign = 1.0;
+  /// Angle [rad] from the clockwise tangent (sin alpha, -cos alpha) to the rolling direction u;
+  /// 0 for omni wheels. A mecanum wheel rolls along the robot's X axis: pi/2 - alpha.
+  double drive_offset = 0.0;
+  /// Roller angle gamma [rad] from the axle to the floor roller's axis; pi/2 for omni wheels,
+  /// +-pi/4 for mecanum wheels. Its sine must not vanish.
+  double roller_angle = kPi / 2.0;
+
+  /// The rolling direction u [rad from X] and whether the wheel is a plain omni wheel.
+  [[nodiscard]] double DriveAngle() const noexcept { return mount_angle - kPi / 2.0 + drive_offset; }
+  [[nodiscard]] bool IsOmni() const noexcept { return drive_offset == 0.0 && roller_angle == kPi / 2.0; }
 };
 
 struct OmniKinematicsParams {
   /// Between 3 and kMaxWheels wheels; their rolling directions must span the plane motion.
   std::vector<OmniWheel> wheels;
+  /// The wheels are a mecanum robot's (for the messages only).
+  bool mecanum = false;
 
   /// The paper's three-wheeled layout (alpha = -60, 60, 180 deg), common l and D, given signs.
   [[nodiscard]] static OmniKinematicsParams Omni3(
@@ -72,16 +96,31 @@ struct OmniKinematicsParams {
 /// The kinematics name of a controller of the motors alone (no body geometry): its layout has a
 /// sign per motor and no angles, distances or diameters.
 inline constexpr const char* kMotorsOnly = "motors";
+/// The kinematics name of a four-wheeled mecanum robot.
+inline constexpr const char* kMecanum = "mecanum";
 
 struct WheelLayout {
   /// "omni3": the paper's three wheels at -60, 60 and 180 deg (kOmni3AnglesDeg); "omni": N omni
   /// wheels at the angles given; "motors" (kMotorsOnly): N motors without geometry (wheel loops
   /// only; wheel_signs holds one entry per motor).
+  /// "mecanum" (kMecanum): four mecanum wheels, front-left, front-right, rear-left, rear-right,
+  /// at (+-half_length, +-half_width), rolling along X, with roller_angles_deg; wheel_angles_deg
+  /// and wheel_distance then hold the wheels' positions in polar form (MecanumPositions).
   std::string kinematics = "omni3";
   std::vector<double> wheel_angles_deg;  ///< mounting angles alpha [deg]
   std::vector<double> wheel_distance;    ///< l [m]
   std::vector<double> wheel_diameter;    ///< D [m]
   std::vector<double> wheel_signs;       ///< +1 / -1
+  double half_length = 0.0;                ///< mecanum: centre to axle line, along X [m]
+  double half_width = 0.0;                 ///< mecanum: centre to wheel plane, along Y [m]
+  std::vector<double> roller_angles_deg;   ///< mecanum: gamma per wheel [deg] (kMecanumRollersDeg)
+
+  [[nodiscard]] bool IsMecanum() const noexcept { return kinematics == kMecanum; }
+  /// Mecanum: fills wheel_angles_deg and wheel_distance from half_length and half_width.
+  void MecanumPositions();
+  /// Makes this a mecanum layout (four wheels, lists in kMecanumWheelNames order).
+  void SetMecanum(double half_length_m, double half_width_m, std::vector<double> rollers_deg,
+                  std::vector<double> diameters, std::vector<double> signs);
 
   /// Wheels (motors with kinematics "motors").
   [[nodiscard]] std::size_t size() const noexcept {
@@ -96,6 +135,23 @@ struct WheelLayout {
 
 /// The mounting angles [deg] of kinematics "omni3".
 inline constexpr double kOmni3AnglesDeg[3] = {-60.0, 60.0, 180.0};
+/// The usual mecanum rollers (front-left, front-right, rear-left, rear-right) [deg]: seen from
+/// above the floor rollers form an X, and the robot turns and strafes. A single roller angle
+/// given as a magnitude gets these signs.
+inline constexpr double kMecanumRollersDeg[4] = {45.0, -45.0, -45.0, 45.0};
+/// Signs x, y of the mecanum wheels' positions, in the order above.
+inline constexpr double kMecanumCorners[4][2] = {{1, 1}, {1, -1}, {-1, 1}, {-1, -1}};
+/// The mecanum names of the wheels, in that order.
+inline constexpr const char* kMecanumWheelNames[4] = {"front-left", "front-right", "rear-left", "rear-right"};
+
+/// The four roller angles [deg] of a single roller angle given as a magnitude: the signs of
+/// kMecanumRollersDeg times it.
+[[nodiscard]] std::vector<double> MecanumRollers(double magnitude_deg);
+/// What is wrong with a mecanum roller angle [deg] (empty when nothing): its magnitude must lie
+/// in [5, 85] deg; 0 (rollers along the axle) and 90 (plain omni wheels) make the map singular.
+[[nodiscard]] std::string MecanumRollerProblem(double roller_deg);
+/// What is wrong with a mecanum half length or half width [m] (empty when nothing).
+[[nodiscard]] std::string MecanumHalfSizeProblem(double half_size);
 
 /// Forward and inverse omni kinematics. Construction allocates; the conversions never do.
 class OmniKinematics {

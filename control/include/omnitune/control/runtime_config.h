@@ -63,6 +63,9 @@ struct PoseAxisConfig {
   /// Body model dead time [s], >= 0: not used by the controller and not in the runtime file, but
   /// part of the loop `tune` judged the margins on (the controller document's optional `L`).
   double L = 0.0;
+  /// Design settling time of this axis [s] when it is not the pose's (tune may choose one per
+  /// axis); 0: the pose's settling_time. Informational, not in the runtime file.
+  double settling_time = 0.0;
 };
 
 struct PoseConfig {

@@ -18,7 +18,17 @@
 #include "omnitune/ident/csv.h"
 #include "omnitune/ident/timeseries.h"
 
+namespace YAML {
+class Node;
+}
+
 namespace omnitune::ident {
+
+/// Reads a mecanum `robot:` block (kinematics: mecanum; half_length, half_width [m]; roller_angles
+/// [deg], one magnitude or four; wheel_diameter [m]; wheel_signs) of the document `path`: the
+/// one reader of the dataset's and the controller document's robot blocks. Throws
+/// std::invalid_argument at the key at fault.
+void ReadMecanumBlock(const std::string& path, const YAML::Node& node, control::WheelLayout* robot);
 
 /// Channel (or column) names that carry the supply voltage of the motors [V] (a battery's):
 /// ident reports the median of the first one a wheel-step log has, which tune takes as --v-max.
