@@ -2,6 +2,7 @@
 #include "omnitune/common/parallel.h"
 #include "omnitune/common/statistics.h"
 
+#include <Eigen/Dense>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -288,6 +289,32 @@ void FitSegments(std::vector<SegmentReport>& segments, const IdentOptions& optio
 
 namespace {
 
+// The kinematic residual of every wheel-step segment of an over-actuated robot (see
+// SegmentReport::kinematic_residual): the wheel speeds' robust levels over the second half of
+// the segment's new level, against the body motion that explains them best.
+void KinematicResiduals(const Dataset& dataset, const std::vector<TimeSeries>& logs, std::vector<SegmentReport>& segments) {
+  if (!dataset.robot || dataset.robot->kinematics == control::kMotorsOnly || dataset.robot->size() <= 3) return;
+  const control::OmniKinematics kin(dataset.robot->KinematicsParams());
+  const auto& J = kin.jacobian();
+  const Eigen::MatrixXd projector =
+      Eigen::MatrixXd::Identity(J.rows(), J.rows()) - J * (J.transpose() * J).inverse() * J.transpose();
+  for (SegmentReport& r : segments) {
+    const ExperimentSpec& x = dataset.experiments[r.experiment];
+    if (r.kind != ExperimentKind::kWheelStep || !x.has_motion || x.output.size() != dataset.robot->size()) continue;
+    const TimeSeries& log = logs[r.experiment];
+    const std::size_t from = r.segment.begin + (r.segment.end - r.segment.begin) / 2, to = r.segment.end;
+    if (to <= from + 2) continue;
+    Eigen::VectorXd w(static_cast<Eigen::Index>(x.output.size()));
+    for (std::size_t k = 0; k < x.output.size(); ++k) {
+      const std::vector<double>& y = log.Channel(x.output[k]);
+      w[static_cast<Eigen::Index>(k)] = RobustLevel(std::vector<double>(y.begin() + static_cast<std::ptrdiff_t>(from),
+                                                                        y.begin() + static_cast<std::ptrdiff_t>(to)));
+    }
+    if (!w.allFinite() || !(w.norm() > 0.0)) continue;
+    r.kinematic_residual = (projector * w).norm() / w.norm();
+  }
+}
+
 bool IsZeroStep(const SegmentReport& s) {
   return s.kind == ExperimentKind::kWheelStep && (s.segment.reason == "step from zero" || s.segment.reason == "step to zero");
 }
@@ -420,7 +447,15 @@ IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs
       }
     }
   }
+  KinematicResiduals(dataset, logs, report.segments);
   FitSegments(report.segments, options);
+  for (SegmentReport& r : report.segments) {
+    if (!r.valid || !(r.kinematic_residual > kMaxKinematicResidual)) continue;
+    r.valid = false;
+    r.reason = fmt::format("wheels disagree with the kinematics (residual {:.1f} % of the wheel speeds: a wheel slips "
+                           "or an encoder lies)",
+                           100.0 * r.kinematic_residual);
+  }
 
   // Statistics over the valid segments, per kind and motion.
   for (ExperimentKind kind : {ExperimentKind::kWheelStep, ExperimentKind::kBodyStep}) {
@@ -559,6 +594,9 @@ std::string ModelsJson(const IdentReport& report, const Dataset& dataset) {
                                {"step_snr", Num(std::isfinite(f.model.K) ? f.step_snr : std::nan(""))},
                                {"valid", s.valid},
                                {"reason", s.reason}});
+    if (std::isfinite(s.kinematic_residual)) {
+      doc["segments"].back()["kinematic_residual"] = s.kinematic_residual;
+    }
   }
   nlohmann::json stats = nlohmann::json::object();
   for (const auto& [kind, table] : report.statistics) {

@@ -155,3 +155,49 @@ TEST(MecanumPipeline, ASingularRollerAngleIsNamed) {
 }
 
 }  // namespace
+
+namespace {
+
+// A copy of the shipped mecanum manifest whose logs stay where they are.
+std::string MecanumManifestElsewhere() {
+  std::string manifest = ReadFile(SourceDir() + "/datasets/sim-mecanum/dataset.yaml");
+  for (const char* folder : {"motors/", "deadzone/", "body/"}) {
+    for (std::size_t at = manifest.find(std::string("file: ") + folder); at != std::string::npos;
+         at = manifest.find(std::string("file: ") + folder, at + 1)) {
+      manifest.insert(at + 6, SourceDir() + "/datasets/sim-mecanum/");
+    }
+  }
+  const std::string robot = "simulated_robot: '../../plant/robots/mecanum-yb.yaml'";
+  manifest.replace(manifest.find(robot), robot.size(), "simulated_robot: '" + SourceDir() + "/plant/robots/mecanum-yb.yaml'");
+  return manifest;
+}
+
+// Over-actuation: four wheel speeds for three body velocities. On the simulated robot one body
+// motion explains every step's wheel speeds; an encoder that lies (a wrong resolution on w2)
+// leaves a residual, and ident leaves those steps out and says so.
+TEST(MecanumPipeline, AWheelAtOddsWithTheOthersIsLeftOut) {
+  const TempDir tmp;
+  std::string manifest = MecanumManifestElsewhere();
+  WriteFile(tmp / "good.yaml", manifest);
+  const auto good = RunCli("ident " + Quote(tmp / "good.yaml") + " -o " + Quote(tmp / "good.json"));
+  ASSERT_EQ(good.code, 0) << good.err;
+  EXPECT_NE(good.err.find("kinematic residual of the wheel steps (4 wheels for 3 body velocities): median 0."),
+            std::string::npos)
+      << good.err;
+  EXPECT_NE(good.err.find("; 0 segment(s) above 3 % left out"), std::string::npos) << good.err;
+  const std::string key = "  w2: o2 * ";
+  ASSERT_NE(manifest.find(key), std::string::npos) << manifest;
+  manifest.replace(manifest.find(key), key.size(), "  w2: 0.85 * o2 * ");
+  WriteFile(tmp / "bad.yaml", manifest);
+  const auto bad = RunCli("ident " + Quote(tmp / "bad.yaml") + " -o " + Quote(tmp / "bad.json"));
+  ASSERT_EQ(bad.code, 0) << bad.err;
+  EXPECT_EQ(bad.err.find("; 0 segment(s) above 3 % left out"), std::string::npos) << bad.err;
+  const auto doc = nlohmann::json::parse(ReadFile(tmp / "bad.json"));
+  std::size_t flagged = 0;
+  for (const auto& s : doc["segments"]) {
+    flagged += s["reason"].get<std::string>().rfind("wheels disagree with the kinematics", 0) == 0;
+  }
+  EXPECT_GE(flagged, 16u);  // every wheel of the two non-zero steps of at least two experiments
+}
+
+}  // namespace

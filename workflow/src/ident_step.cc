@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -11,6 +12,7 @@
 #include "omnitune/workflow/steps.h"
 #include "check.h"
 #include "omnitune/ident/models.h"
+#include "omnitune/common/statistics.h"
 #include "omnitune/ident/plot.h"
 
 namespace omnitune::workflow {
@@ -51,6 +53,25 @@ IdentStepResult RunIdentStep(const IdentStepOptions& o, const GlobalOptions& g) 
   out.report = ident::Identify(out.data.dataset, out.data.logs, options);
   const ident::IdentReport& report = out.report;
   for (const auto& note : report.notes) Note(g, note);
+  {
+    // An over-actuated robot: how well one body motion explains the wheel speeds of each step.
+    std::vector<double> residuals;
+    const ident::SegmentReport* worst = nullptr;
+    std::size_t left_out = 0;
+    for (const auto& s : report.segments) {
+      if (!std::isfinite(s.kinematic_residual) || s.segment.u_after == 0.0) continue;
+      residuals.push_back(s.kinematic_residual);
+      if (!worst || s.kinematic_residual > worst->kinematic_residual) worst = &s;
+      left_out += s.kinematic_residual > ident::kMaxKinematicResidual && s.reason.rfind("wheels disagree", 0) == 0;
+    }
+    if (worst) {
+      Note(g, fmt::format("kinematic residual of the wheel steps ({} wheels for 3 body velocities): median {:.2f} %, "
+                          "largest {:.2f} % ({} at {:.2f} s); {} segment(s) above {:.0f} % left out",
+                          out.data.dataset.robot->size(), 100.0 * common::Median(residuals),
+                          100.0 * worst->kinematic_residual, worst->file, worst->segment.t_step,
+                          left_out, 100.0 * ident::kMaxKinematicResidual));
+    }
+  }
   // The checks of `omnitune check` on these fits: what the data cannot determine, as warnings
   // (ident still fits what it can; check gives the whole table and the exit code).
   {

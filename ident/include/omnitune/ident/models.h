@@ -75,7 +75,17 @@ struct SegmentReport {
   double score_free_l = std::numeric_limits<double>::quiet_NaN();
   double score_zero_l = std::numeric_limits<double>::quiet_NaN();
   std::size_t compared = 0;
+  /// Over-actuated robots (more wheels than the three body velocities), wheel steps with a
+  /// motion: the share of the wheel speeds held after the step that no body motion explains,
+  /// |w - J J+ w| / |w| (J the kinematics). A wheel that slips or an encoder that lies shows
+  /// here (with four wheels the residual has one dimension, shared by every wheel, so it does
+  /// not say which); above kMaxKinematicResidual the segment is left out. NaN when not computed.
+  double kinematic_residual = std::numeric_limits<double>::quiet_NaN();
 };
+
+/// Largest kinematic residual of a wheel-step segment that ident uses (a share of the wheel
+/// speeds).
+inline constexpr double kMaxKinematicResidual = 0.03;
 
 /// Whether one group's data support a dead time: an Akaike information criterion of its valid
 /// segments fitted with L free against L = 0, summed over the segments,
