@@ -136,7 +136,8 @@ struct WheelLayout {
 /// The mounting angles [deg] of kinematics "omni3".
 inline constexpr double kOmni3AnglesDeg[3] = {-60.0, 60.0, 180.0};
 /// The usual mecanum rollers (front-left, front-right, rear-left, rear-right) [deg]: seen from
-/// above the floor rollers form an X, and the robot turns and strafes. A single roller angle
+/// above the floor rollers' axes form a diamond (each across its diagonal; the top rollers then
+/// form an X), and the robot turns and strafes. A single roller angle
 /// given as a magnitude gets these signs.
 inline constexpr double kMecanumRollersDeg[4] = {45.0, -45.0, -45.0, 45.0};
 /// Signs x, y of the mecanum wheels' positions, in the order above.
