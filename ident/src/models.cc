@@ -449,13 +449,6 @@ IdentReport Identify(const Dataset& dataset, const std::vector<TimeSeries>& logs
   }
   KinematicResiduals(dataset, logs, report.segments);
   FitSegments(report.segments, options);
-  for (SegmentReport& r : report.segments) {
-    if (!r.valid || !(r.kinematic_residual > kMaxKinematicResidual)) continue;
-    r.valid = false;
-    r.reason = fmt::format("wheels disagree with the kinematics (residual {:.1f} % of the wheel speeds: a wheel slips "
-                           "or an encoder lies)",
-                           100.0 * r.kinematic_residual);
-  }
 
   // Statistics over the valid segments, per kind and motion.
   for (ExperimentKind kind : {ExperimentKind::kWheelStep, ExperimentKind::kBodyStep}) {

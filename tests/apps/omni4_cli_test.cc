@@ -174,8 +174,8 @@ std::string MecanumManifestElsewhere() {
 
 // Over-actuation: four wheel speeds for three body velocities. On the simulated robot one body
 // motion explains every step's wheel speeds; an encoder that lies (a wrong resolution on w2)
-// leaves a residual, and ident leaves those steps out and says so.
-TEST(MecanumPipeline, AWheelAtOddsWithTheOthersIsLeftOut) {
+// leaves a residual, and ident flags those steps and says so.
+TEST(MecanumPipeline, AWheelAtOddsWithTheOthersIsFlagged) {
   const TempDir tmp;
   std::string manifest = MecanumManifestElsewhere();
   WriteFile(tmp / "good.yaml", manifest);
@@ -184,20 +184,21 @@ TEST(MecanumPipeline, AWheelAtOddsWithTheOthersIsLeftOut) {
   EXPECT_NE(good.err.find("kinematic residual of the wheel steps (4 wheels for 3 body velocities): median 0."),
             std::string::npos)
       << good.err;
-  EXPECT_NE(good.err.find("; 0 segment(s) above 3 % left out"), std::string::npos) << good.err;
+  EXPECT_NE(good.err.find("; 0 segment(s) above 3 %"), std::string::npos) << good.err;
   const std::string key = "  w2: o2 * ";
   ASSERT_NE(manifest.find(key), std::string::npos) << manifest;
   manifest.replace(manifest.find(key), key.size(), "  w2: 0.85 * o2 * ");
   WriteFile(tmp / "bad.yaml", manifest);
   const auto bad = RunCli("ident " + Quote(tmp / "bad.yaml") + " -o " + Quote(tmp / "bad.json"));
   ASSERT_EQ(bad.code, 0) << bad.err;
-  EXPECT_EQ(bad.err.find("; 0 segment(s) above 3 % left out"), std::string::npos) << bad.err;
+  EXPECT_EQ(bad.err.find("; 0 segment(s) above 3 %"), std::string::npos) << bad.err;
   const auto doc = nlohmann::json::parse(ReadFile(tmp / "bad.json"));
   std::size_t flagged = 0;
   for (const auto& s : doc["segments"]) {
-    flagged += s["reason"].get<std::string>().rfind("wheels disagree with the kinematics", 0) == 0;
+    flagged += s.contains("kinematic_residual") && s["kinematic_residual"].get<double>() > 0.03;
   }
   EXPECT_GE(flagged, 16u);  // every wheel of the two non-zero steps of at least two experiments
+  EXPECT_NE(bad.err.find("have wheel speeds no body motion explains"), std::string::npos) << bad.err;
 }
 
 }  // namespace

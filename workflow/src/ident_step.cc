@@ -62,14 +62,20 @@ IdentStepResult RunIdentStep(const IdentStepOptions& o, const GlobalOptions& g) 
       if (!std::isfinite(s.kinematic_residual) || s.segment.u_after == 0.0) continue;
       residuals.push_back(s.kinematic_residual);
       if (!worst || s.kinematic_residual > worst->kinematic_residual) worst = &s;
-      left_out += s.kinematic_residual > ident::kMaxKinematicResidual && s.reason.rfind("wheels disagree", 0) == 0;
+      left_out += s.kinematic_residual > ident::kMaxKinematicResidual;
     }
     if (worst) {
       Note(g, fmt::format("kinematic residual of the wheel steps ({} wheels for 3 body velocities): median {:.2f} %, "
-                          "largest {:.2f} % ({} at {:.2f} s); {} segment(s) above {:.0f} % left out",
+                          "largest {:.2f} % ({} at {:.2f} s); {} segment(s) above {:.0f} %",
                           out.data.dataset.robot->size(), 100.0 * common::Median(residuals),
                           100.0 * worst->kinematic_residual, worst->file, worst->segment.t_step,
                           left_out, 100.0 * ident::kMaxKinematicResidual));
+      if (left_out > 0) {
+        Warn(fmt::format("ident: {} wheel-step segment(s) have wheel speeds no body motion explains (kinematic residual "
+                         "above {:.0f} %): a wheel slips, an encoder lies, or the wheels turned off the floor; see "
+                         "kinematic_residual in the models file",
+                         left_out, 100.0 * ident::kMaxKinematicResidual));
+      }
     }
   }
   // The checks of `omnitune check` on these fits: what the data cannot determine, as warnings

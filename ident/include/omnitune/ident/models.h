@@ -79,12 +79,12 @@ struct SegmentReport {
   /// motion: the share of the wheel speeds held after the step that no body motion explains,
   /// |w - J J+ w| / |w| (J the kinematics). A wheel that slips or an encoder that lies shows
   /// here (with four wheels the residual has one dimension, shared by every wheel, so it does
-  /// not say which); above kMaxKinematicResidual the segment is left out. NaN when not computed.
+  /// not say which); above kMaxKinematicResidual ident flags the segment (wheel steps recorded
+  /// with the wheels off the floor have no such constraint, so it is not left out). NaN when not computed.
   double kinematic_residual = std::numeric_limits<double>::quiet_NaN();
 };
 
-/// Largest kinematic residual of a wheel-step segment that ident uses (a share of the wheel
-/// speeds).
+/// Kinematic residual above which ident flags a wheel-step segment (a share of the wheel speeds).
 inline constexpr double kMaxKinematicResidual = 0.03;
 
 /// Whether one group's data support a dead time: an Akaike information criterion of its valid
