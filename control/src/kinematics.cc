@@ -106,12 +106,12 @@ void WheelLayout::SetMecanum(double half_length_m, double half_width_m, std::vec
 
 OmniKinematicsParams WheelLayout::KinematicsParams() const {
   OmniKinematicsParams p;
+  p.mecanum = IsMecanum();
   for (std::size_t i = 0; i < wheel_angles_deg.size(); ++i) {
     OmniWheel w{wheel_angles_deg[i] * kPi / 180.0, wheel_distance[i], wheel_diameter[i], wheel_signs[i]};
     if (IsMecanum()) {
       w.drive_offset = kPi / 2.0 - w.mount_angle;  // rolls along X
       w.roller_angle = (i < roller_angles_deg.size() ? roller_angles_deg[i] : 0.0) * kPi / 180.0;
-      p.mecanum = true;
     }
     p.wheels.push_back(w);
   }

@@ -13,9 +13,21 @@
 namespace {
 
 using omnitune::testing::Quote;
+using omnitune::testing::SourceDir;
+
+// A shipped dataset's manifest whose experiments name their logs by absolute path, so that a
+// copy elsewhere still reads them.
+std::string WithAbsoluteFiles(std::string manifest, const std::string& dataset) {
+  for (const char* folder : {"motors/", "deadzone/", "body/"}) {
+    for (std::size_t at = manifest.find(std::string("file: ") + folder); at != std::string::npos;
+         at = manifest.find(std::string("file: ") + folder, at + 1)) {
+      manifest.insert(at + 6, SourceDir() + "/datasets/" + dataset + "/");
+    }
+  }
+  return manifest;
+}
 using omnitune::testing::ReadFile;
 using omnitune::testing::RunCli;
-using omnitune::testing::SourceDir;
 using omnitune::testing::TempDir;
 using omnitune::testing::WriteFile;
 
@@ -50,12 +62,7 @@ TEST(Omni4Pipeline, AMissingSimulatedRobotIsNamed) {
   ASSERT_NE(manifest.find(key), std::string::npos);
   manifest.replace(manifest.find(key), key.size(), "simulated_robot: 'nowhere.yaml'");
   // The logs stay where they are: the experiments' files are made absolute.
-  for (const char* folder : {"motors/", "deadzone/", "body/"}) {
-    for (std::size_t at = manifest.find(std::string("file: ") + folder); at != std::string::npos;
-         at = manifest.find(std::string("file: ") + folder, at + 1)) {
-      manifest.insert(at + 6, SourceDir() + "/datasets/sim-omni4/");
-    }
-  }
+  manifest = WithAbsoluteFiles(manifest, "sim-omni4");
   WriteFile(tmp / "d.yaml", manifest);
   const auto r = RunCli("pipeline " + Quote(tmp / "d.yaml") + " -o " + Quote(tmp / "out"));
   EXPECT_EQ(r.code, 2) << r.err;
@@ -160,13 +167,7 @@ namespace {
 
 // A copy of the shipped mecanum manifest whose logs stay where they are.
 std::string MecanumManifestElsewhere() {
-  std::string manifest = ReadFile(SourceDir() + "/datasets/sim-mecanum/dataset.yaml");
-  for (const char* folder : {"motors/", "deadzone/", "body/"}) {
-    for (std::size_t at = manifest.find(std::string("file: ") + folder); at != std::string::npos;
-         at = manifest.find(std::string("file: ") + folder, at + 1)) {
-      manifest.insert(at + 6, SourceDir() + "/datasets/sim-mecanum/");
-    }
-  }
+  std::string manifest = WithAbsoluteFiles(ReadFile(SourceDir() + "/datasets/sim-mecanum/dataset.yaml"), "sim-mecanum");
   const std::string robot = "simulated_robot: '../../plant/robots/mecanum-yb.yaml'";
   manifest.replace(manifest.find(robot), robot.size(), "simulated_robot: '" + SourceDir() + "/plant/robots/mecanum-yb.yaml'");
   return manifest;

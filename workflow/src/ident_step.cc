@@ -57,24 +57,24 @@ IdentStepResult RunIdentStep(const IdentStepOptions& o, const GlobalOptions& g) 
     // An over-actuated robot: how well one body motion explains the wheel speeds of each step.
     std::vector<double> residuals;
     const ident::SegmentReport* worst = nullptr;
-    std::size_t left_out = 0;
+    std::size_t flagged = 0;
     for (const auto& s : report.segments) {
       if (!std::isfinite(s.kinematic_residual) || s.segment.u_after == 0.0) continue;
       residuals.push_back(s.kinematic_residual);
       if (!worst || s.kinematic_residual > worst->kinematic_residual) worst = &s;
-      left_out += s.kinematic_residual > ident::kMaxKinematicResidual;
+      flagged += s.kinematic_residual > ident::kMaxKinematicResidual;
     }
     if (worst) {
       Note(g, fmt::format("kinematic residual of the wheel steps ({} wheels for 3 body velocities): median {:.2f} %, "
                           "largest {:.2f} % ({} at {:.2f} s); {} segment(s) above {:.0f} %",
                           out.data.dataset.robot->size(), 100.0 * common::Median(residuals),
                           100.0 * worst->kinematic_residual, worst->file, worst->segment.t_step,
-                          left_out, 100.0 * ident::kMaxKinematicResidual));
-      if (left_out > 0) {
+                          flagged, 100.0 * ident::kMaxKinematicResidual));
+      if (flagged > 0) {
         Warn(fmt::format("ident: {} wheel-step segment(s) have wheel speeds no body motion explains (kinematic residual "
                          "above {:.0f} %): a wheel slips, an encoder lies, or the wheels turned off the floor; see "
                          "kinematic_residual in the models file",
-                         left_out, 100.0 * ident::kMaxKinematicResidual));
+                         flagged, 100.0 * ident::kMaxKinematicResidual));
       }
     }
   }
