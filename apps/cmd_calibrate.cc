@@ -10,15 +10,21 @@ namespace omnitune::app {
 void RegisterCalibrate(CLI::App& app, Registry& reg) {
   {
     auto* sub = app.add_subcommand(
-        "calibrate", "Fit the simulated loop (latencies, reference lag) so that it reproduces recorded trajectory runs");
+        "calibrate", "Fit the simulated robot to recorded logs: its physics to step logs, its loop (latencies, reference lag) to trajectory runs");
     auto o = std::make_shared<CalibrateStepOptions>();
     AddReplayOptions(sub, *o);
     sub->add_option("-o,--output", o->output, "Calibrated robot description (omnitune-robot/1 YAML)")->required();
     sub->add_option("--report", o->report, "Calibration report (omnitune-calibration/1 JSON)");
-    sub->add_option("--fit", o->fit, "Loop parameters to fit: command_latency, pose_latency, reference_lag")
+    sub->add_option("--fit", o->fit,
+                    "Parameters to fit: the loop's (command_latency, pose_latency, reference_lag; on the trajectory "
+                    "runs) and the plant's (chassis_mass, yaw_inertia, motor_resistance, rotor_inertia, "
+                    "viscous_friction, roller_friction, floor_friction; on the wheel and body step logs, first)")
         ->delimiter(',')
         ->capture_default_str();
     sub->add_option("--max-evaluations", o->max_evaluations, "Largest number of cost evaluations (each replays every run)")
+        ->capture_default_str();
+    sub->add_option("--max-iterations", o->max_iterations,
+                    "Largest number of Levenberg-Marquardt iterations of the plant parameters")
         ->capture_default_str();
     sub->add_option("--max-latency", o->max_latency, "Upper bound of the latencies [s]")->capture_default_str();
     sub->add_option("--max-reference-lag", o->max_lag, "Upper bound of the reference lag [s]")->capture_default_str();

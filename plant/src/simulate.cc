@@ -70,6 +70,10 @@ struct Schedule {
 
 Schedule MakeSchedule(const PlannedExperiment& e, double T) {
   Schedule s;
+  if (!e.schedule.empty()) {
+    s.values = e.schedule;
+    return s;
+  }
   auto samples = [T](double seconds) { return static_cast<int>(std::lround(seconds / T)); };
   const int lead = samples(e.lead);
   const int hold = std::max(1, samples(e.hold));

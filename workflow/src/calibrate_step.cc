@@ -1,12 +1,16 @@
 // omnitune calibrate / predict: the simulated closed loop against recorded trajectory runs.
 #include <fmt/format.h>
 
+#include <cmath>
 #include <iostream>
 
 #include "option_values.h"
 #include "omnitune/workflow/context.h"
 #include "omnitune/plant/robot.h"
 #include "omnitune/evaluation/calibrate.h"
+#include "omnitune/evaluation/physics_calibration.h"
+#include "omnitune/control/runtime_config.h"
+#include "omnitune/ident/dataset.h"
 #include "omnitune/tuning/controller_config.h"
 #include "json_io.h"
 #include "score_document.h"
@@ -24,15 +28,17 @@ struct Replay {
   evaluation::CalibrationOptions options;
 };
 
-Replay LoadReplay(const ReplayCli& o, const GlobalOptions& g) {
+Replay LoadReplay(const ReplayCli& o, const GlobalOptions& g, bool need_runs = true) {
   RequireFile(o.dataset, "dataset");
   RequireFile(o.controller, "--controller");
   if (!o.robot.empty()) RequireFile(o.robot, "--robot");
   Replay r;
   r.config = tuning::ReadControllerConfig(o.controller);
   r.robot = o.robot.empty() ? plant::Default5dpoRobot() : plant::LoadRobot(o.robot);
-  r.runs = LoadRecordedRuns(o.dataset, g);
-  evaluation::CheckRunsMatchController(r.runs, r.config);
+  if (need_runs) {
+    r.runs = LoadRecordedRuns(o.dataset, g);
+    evaluation::CheckRunsMatchController(r.runs, r.config);
+  }
   r.options.plant = PlantKindOption(o.plant);
   r.options.seed = o.seed;
   r.options.threads = o.jobs;
@@ -86,20 +92,119 @@ void PrintPrediction(const std::vector<evaluation::CurvePrediction>& curves) {
   }
 }
 
+
+nlohmann::json PhysicsJson(const evaluation::PhysicsCalibrationResult& p) {
+  nlohmann::json params = nlohmann::json::array();
+  for (const auto& q : p.parameters) {
+    params.push_back({{"name", evaluation::ToString(q.parameter)},
+                      {"unit", evaluation::UnitOf(q.parameter)},
+                      {"before", q.before},
+                      {"after", q.after},
+                      {"ci95", {q.lo, q.hi}},
+                      {"log_uncertainty_before", q.log_uncertainty},
+                      {"determined", q.determined},
+                      {"at_bound", q.at_bound},
+                      {"note", q.note}});
+  }
+  nlohmann::json steps = nlohmann::json::array();
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  for (const auto& s : p.steps) {
+    steps.push_back({{"experiment", s.experiment}, {"file", s.file}, {"kind", s.kind}, {"motion", s.motion},
+                     {"output", s.output}, {"t_step", s.t_step}, {"real_lag", s.real_lag}, {"real_K", s.real_K},
+                     {"sigma_lag", s.sigma_lag}, {"sigma_K", s.sigma_K}, {"before_lag", num(s.before_lag)},
+                     {"before_K", num(s.before_K)}, {"after_lag", num(s.after_lag)}, {"after_K", num(s.after_K)}});
+  }
+  return {{"parameters", params},          {"confounded", p.confounded},
+          {"singular_values", p.singular_values}, {"steps", steps},
+          {"notes", p.notes},               {"cost_before", p.cost_before},
+          {"cost_after", p.cost_after},     {"iterations", p.iterations},
+          {"replays", p.replays},           {"converged", p.converged},
+          {"message", p.message}};
+}
+
+void PrintPhysics(const evaluation::PhysicsCalibrationResult& p) {
+  std::cout << fmt::format("{:<18} {:>10} {:>12} {:>12} {:>25}  {}\n", "plant parameter", "unit", "before", "after",
+                           "95 % interval", "status");
+  for (const auto& q : p.parameters) {
+    const std::string status = !q.determined ? q.note : q.at_bound ? q.note : "fitted";
+    const std::string interval = q.determined ? fmt::format("{:.4g} .. {:.4g}", q.lo, q.hi) : "-";
+    std::cout << fmt::format("{:<18} {:>10} {:>12.5g} {:>12.5g} {:>25}  {}\n", evaluation::ToString(q.parameter),
+                             evaluation::UnitOf(q.parameter), q.before, q.after, interval, status);
+  }
+  for (const auto& c : p.confounded) std::cout << "confounded: " << c << '\n';
+  std::cout << fmt::format("physics cost {:.4f} -> {:.4f} (mean squared weighted residual) after {} iterations, {} "
+                           "replays of the step logs: {}\n\n",
+                           p.cost_before, p.cost_after, p.iterations, p.replays, p.message);
+  std::cout << fmt::format("{:<26} {:>5} {:>4} {:>6} {:>8} {:>9} {:>9} {:>9} {:>7} {:>7} {:>7}\n", "step log", "kind",
+                           "mot", "output", "t [s]", "real [s]", "before", "after", "real K", "before", "after");
+  std::cout << fmt::format("{:<26} {:>5} {:>4} {:>6} {:>8} {:>9} {:>9} {:>9} {:>7} {:>7} {:>7}\n", "", "", "", "",
+                           "", "tau + L", "[s]", "[s]", "", "", "");
+  auto cell = [](double v, int width, int digits) {
+    return std::isfinite(v) ? fmt::format("{:>{}.{}f}", v, width, digits) : fmt::format("{:>{}}", "-", width);
+  };
+  for (const auto& s : p.steps) {
+    const std::string file = s.file.size() > 26 ? "..." + s.file.substr(s.file.size() - 23) : s.file;
+    std::cout << fmt::format("{:<26} {:>5} {:>4} {:>6} {:>8.2f} ", file, s.kind == "body_step" ? "body" : "wheel",
+                             s.motion, s.output, s.t_step)
+              << cell(s.real_lag, 9, 4) << ' ' << cell(s.before_lag, 9, 4) << ' ' << cell(s.after_lag, 9, 4) << ' '
+              << cell(s.real_K, 7, 3) << ' ' << cell(s.before_K, 7, 3) << ' ' << cell(s.after_K, 7, 3) << '\n';
+  }
+  std::cout << '\n';
+}
+
 }  // namespace
 
 CalibrateStepResult RunCalibrateStep(const CalibrateStepOptions& o, const GlobalOptions& g) {
   CalibrateStepResult out;
-  Replay r = LoadReplay(o, g);
-  r.options.parameters.clear();
+  std::vector<evaluation::LoopParameter> loop;
+  std::vector<evaluation::PlantParameter> physical;
   for (const auto& name : o.fit) {
-    const auto p = evaluation::ParseLoopParameter(name);
-    if (!p) {
+    if (const auto p = evaluation::ParseLoopParameter(name)) {
+      loop.push_back(*p);
+    } else if (const auto q = evaluation::ParsePlantParameter(name)) {
+      physical.push_back(*q);
+    } else {
+      std::string plants;
+      for (auto q2 : evaluation::kAllPlantParameters) plants += std::string(", ") + evaluation::ToString(q2);
       throw std::invalid_argument("--fit: unknown parameter '" + name +
-                                  "', expected command_latency, pose_latency or reference_lag");
+                                  "', expected command_latency, pose_latency or reference_lag (the loop, fitted on "
+                                  "trajectory runs) or a plant parameter (fitted on step logs): " + plants.substr(2));
     }
-    r.options.parameters.push_back(*p);
   }
+  Replay r = LoadReplay(o, g, !loop.empty());
+  if (!physical.empty()) {
+    const ident::Dataset ds = ident::LoadManifest(o.dataset);
+    std::vector<ident::TimeSeries> logs(ds.experiments.size());
+    std::size_t steps = 0;
+    for (std::size_t i = 0; i < ds.experiments.size(); ++i) {
+      const auto& x = ds.experiments[i];
+      if (x.kind != ident::ExperimentKind::kWheelStep && x.kind != ident::ExperimentKind::kBodyStep) continue;
+      logs[i] = ident::LoadExperiment(ds, x);
+      ++steps;
+    }
+    evaluation::PhysicsCalibrationOptions po;
+    po.parameters = physical;
+    po.pi = control::WheelPiParamsFrom(r.config);
+    po.plant = r.options.plant;
+    po.seed = r.options.seed;
+    po.threads = r.options.threads;
+    po.max_iterations = o.max_iterations;
+    po.progress = [&g](int replays, double cost) {
+      Note(g, fmt::format("calibrate: physics: {:>3} replays of the step logs, cost {:.4f}", replays, cost));
+    };
+    Note(g, fmt::format("calibrate: physics: {} step logs, up to {} Levenberg-Marquardt iterations", steps,
+                        o.max_iterations));
+    out.physics = evaluation::CalibratePhysics(ds, logs, r.robot, po);
+    for (const auto& note : out.physics->notes) Note(g, "calibrate: physics: " + note);
+    r.robot = out.physics->robot;  // the loop is fitted on the fitted plant
+  }
+  out.loop_fitted = !loop.empty();
+  if (loop.empty()) {
+    out.result.robot = r.robot;
+    out.result.before = out.result.after = r.robot.loop;
+    out.result.message = "the loop was not fitted (no loop parameter in --fit)";
+  } else {
+  r.options.parameters = loop;
   r.options.max_evaluations = o.max_evaluations;
   r.options.max_latency = o.max_latency;
   r.options.max_reference_lag = o.max_lag;
@@ -110,15 +215,16 @@ CalibrateStepResult RunCalibrateStep(const CalibrateStepOptions& o, const Global
   };
   Note(g, fmt::format("calibrate: {} runs, up to {} evaluations", r.runs.size(), o.max_evaluations));
   out.result = evaluation::Calibrate(r.runs, r.config, r.robot, r.options);
-  const evaluation::CalibrationResult& c = out.result;
   std::vector<evaluation::TrackingMetrics> real, sim_before, sim_after;
-  for (const auto& x : c.runs) {
+  for (const auto& x : out.result.runs) {
     real.push_back(x.real);
     sim_before.push_back(x.before);
     sim_after.push_back(x.after);
   }
   out.before = evaluation::CompareCurves(r.runs, real, sim_before);
   out.after = evaluation::CompareCurves(r.runs, real, sim_after);
+  }
+  const evaluation::CalibrationResult& c = out.result;
   const auto& before = out.before;
   const auto& after = out.after;
 
@@ -147,11 +253,24 @@ CalibrateStepResult RunCalibrateStep(const CalibrateStepOptions& o, const Global
                   {"curves_before", PredictionJson(before)},
                   {"curves_after", PredictionJson(after)},
                   {"runs", runs},
-                  {"path", path}});
-  out.robot_yaml = "# Calibrated by omnitune calibrate from " + o.dataset + " with " + o.controller +
-                     "\n# (" + std::to_string(c.runs.size()) + " runs, cost " + fmt::format("{:.4f}", c.cost_before) +
-                     " -> " + fmt::format("{:.4f}", c.cost_after) + "); loop: is what changed.\n" +
-                     plant::WriteRobotYaml(c.robot);
+                  {"path", path},
+                  {"loop_fitted", out.loop_fitted},
+                  {"physics", out.physics ? PhysicsJson(*out.physics) : nlohmann::json(nullptr)}});
+  std::string header = "# Calibrated by omnitune calibrate from " + o.dataset + " with " + o.controller + "\n";
+  if (out.physics) {
+    std::string changed;
+    for (const auto& q : out.physics->parameters) {
+      if (q.determined) changed += (changed.empty() ? "" : ", ") + std::string(evaluation::ToString(q.parameter));
+    }
+    header += fmt::format("# physics on {} step fits ({}), cost {:.4f} -> {:.4f}: {}\n", out.physics->steps.size(),
+                          out.physics->message, out.physics->cost_before, out.physics->cost_after,
+                          changed.empty() ? std::string("nothing changed") : changed + " changed");
+  }
+  if (out.loop_fitted) {
+    header += "# loop on " + std::to_string(c.runs.size()) + " runs, cost " + fmt::format("{:.4f}", c.cost_before) +
+              " -> " + fmt::format("{:.4f}", c.cost_after) + ": the loop section changed\n";
+  }
+  out.robot_yaml = header + plant::WriteRobotYaml(c.robot);
   return out;
 }
 
@@ -169,6 +288,8 @@ void FinishCalibrate(const CalibrateStepResult& r, const std::string& output, co
     std::cout << r.document << '\n';
     return;
   }
+  if (r.physics) PrintPhysics(*r.physics);
+  if (!r.loop_fitted) return;
   std::cout << fmt::format("{:<18} {:>12} {:>12}\n", "loop parameter", "before [s]", "after [s]");
   const std::pair<const char*, double plant::LoopParams::*> fields[] = {
       {"command_latency", &plant::LoopParams::command_latency},

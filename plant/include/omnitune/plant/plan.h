@@ -43,6 +43,9 @@ struct PlannedExperiment {
   double stop = 4.0;           ///< deadzone last level [V], >= start
   double rest = 1.0;           ///< deadzone [s] at 0 V after each level, >= 0
   control::WheelPiParams pi;   ///< body_step wheel PI (defaults: the paper's gains)
+  /// Set in code only (the replay of a recorded step, evaluation/physics_calibration.h): the level
+  /// of every sample, replacing levels, hold, cycles and lead (no closing 0 V sample either).
+  std::vector<double> schedule;
   std::string where;           ///< "plan.yaml:12:5" for messages
 
   /// The file name of trial n (1-based).

@@ -17,6 +17,7 @@
 #include "omnitune/ident/models.h"
 #include "omnitune/plant/robot.h"
 #include "omnitune/evaluation/calibrate.h"
+#include "omnitune/evaluation/physics_calibration.h"
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/tuning/export.h"
 #include "omnitune/evaluation/figures.h"
@@ -221,9 +222,14 @@ struct CalibrateStepOptions : ReplayCli {
   std::string report;
   std::vector<std::string> fit = {"command_latency", "reference_lag"};
   int max_evaluations = 30;
+  int max_iterations = 12;  ///< Levenberg-Marquardt iterations of the physics fit
   double max_latency = 0.3, max_lag = 0.5;
 };
 struct CalibrateStepResult {
+  /// The physics fitted on the step logs (when --fit names plant parameters), first.
+  std::optional<evaluation::PhysicsCalibrationResult> physics;
+  /// False when --fit names no loop parameter: `result` then holds the robot only.
+  bool loop_fitted = true;
   evaluation::CalibrationResult result;
   std::vector<evaluation::CurvePrediction> before, after;
   std::string document;  ///< omnitune-calibration/1 (names o.output as the robot file)
