@@ -26,6 +26,10 @@ void RegisterCalibrate(CLI::App& app, Registry& reg) {
     sub->add_option("--max-iterations", o->max_iterations,
                     "Largest number of Levenberg-Marquardt iterations of the plant parameters")
         ->capture_default_str();
+    sub->add_option("--folds", o->folds,
+                    "Held-out folds of the loop fit: none, speed (leave one speed out), trajectory (leave one "
+                    "trajectory out), auto (each where the runs have more than one)")
+        ->capture_default_str();
     sub->add_option("--max-latency", o->max_latency, "Upper bound of the latencies [s]")->capture_default_str();
     sub->add_option("--max-reference-lag", o->max_lag, "Upper bound of the reference lag [s]")->capture_default_str();
     reg.Add(sub, [o, &reg]() -> int {

@@ -17,6 +17,55 @@ double Median(std::vector<double> v) {
   return 0.5 * (*std::max_element(v.begin(), v.begin() + mid) + hi);
 }
 
+double WeightedMedianBySort(std::vector<std::pair<double, double>> pairs) {
+  if (pairs.empty()) return std::numeric_limits<double>::quiet_NaN();
+  double total = 0.0;
+  for (const auto& p : pairs) total += p.second;
+  std::sort(pairs.begin(), pairs.end());
+  double acc = 0.0;
+  for (const auto& [value, weight] : pairs) {
+    acc += weight;
+    if (acc >= 0.5 * total) return value;
+  }
+  return pairs.back().first;
+}
+
+double WeightedMedian(std::vector<std::pair<double, double>>& pairs) {
+  if (pairs.empty()) return std::numeric_limits<double>::quiet_NaN();
+  double total = 0.0;
+  for (const auto& p : pairs) total += p.second;
+  double need = 0.5 * total;  // weight still to reach within [lo, hi)
+  std::size_t lo = 0, hi = pairs.size();
+  while (hi - lo > 1) {
+    // Pivot: the median of three values; then a three-way partition of [lo, hi) into values below,
+    // equal to and above it.
+    const double a = pairs[lo].first, b = pairs[lo + (hi - lo) / 2].first, c = pairs[hi - 1].first;
+    const double pivot = std::max(std::min(a, b), std::min(std::max(a, b), c));
+    std::size_t lt = lo, i = lo, gt = hi;
+    while (i < gt) {
+      if (pairs[i].first < pivot) {
+        std::swap(pairs[lt++], pairs[i++]);
+      } else if (pairs[i].first > pivot) {
+        std::swap(pairs[i], pairs[--gt]);
+      } else {
+        ++i;
+      }
+    }
+    double below = 0.0, equal = 0.0;
+    for (std::size_t k = lo; k < lt; ++k) below += pairs[k].second;
+    for (std::size_t k = lt; k < gt; ++k) equal += pairs[k].second;
+    if (lt > lo && below >= need) {
+      hi = lt;
+    } else if (below + equal >= need || gt == hi) {
+      return pivot;
+    } else {
+      need -= below + equal;
+      lo = gt;
+    }
+  }
+  return pairs[lo].first;
+}
+
 SummaryStatistics Summarise(std::vector<double> values) {
   SummaryStatistics s;
   s.n = values.size();

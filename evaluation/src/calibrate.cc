@@ -19,6 +19,10 @@ namespace {
 
 // A run that did not finish its trajectory in simulation (unstable loop) costs this much.
 constexpr double kFailedRunCost = 100.0;
+constexpr double kCostTolerance = 2e-3;
+constexpr std::size_t kStallWindow = 8;
+constexpr std::size_t kMinEvaluations = 12;
+constexpr double kStallGain = 5e-4;
 
 double& Field(plant::LoopParams& loop, LoopParameter p) {
   switch (p) {
@@ -228,9 +232,39 @@ CalibrationResult Calibrate(const std::vector<RecordedRun>& runs, const Controll
   result.path.push_back({1, base.loop, first.cost});
   if (options.progress) options.progress(1, base.loop, first.cost);
 
+  // A start from the data for a lag or latency the base robot does not have: the real closed
+  // loop's first-order fit per axis (command to measured velocity) against the base replay's. A
+  // lag in the wheel references shows in tau, a command latency in the dead time L: their
+  // differences (medians over the axis fits) start the search near the valley along which the two
+  // trade, with smaller steps, instead of wandering down it from the origin.
+  bool seeded = false;
+  for (std::size_t k = 0; k < n; ++k) {
+    const LoopParameter p = options.parameters[k];
+    if ((p != LoopParameter::kReferenceLag && p != LoopParameter::kCommandLatency) || x[k] != 0.0) continue;
+    std::vector<double> gaps;
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      if (!real[i].closed_loop || !first.sim[i].closed_loop) continue;
+      for (std::size_t a = 0; a < 3; ++a) {
+        const auto& fr = real[i].closed_loop->axes[a];
+        const auto& fs = first.sim[i].closed_loop->axes[a];
+        if (!UsableClosedLoopFit(fr) || !UsableClosedLoopFit(fs)) continue;
+        gaps.push_back(p == LoopParameter::kReferenceLag ? fr.model.tau - fs.model.tau : fr.model.L - fs.model.L);
+      }
+    }
+    if (gaps.size() < 3) continue;
+    x[k] = std::clamp(common::Median(gaps), lower[k], upper[k]);
+    if (x[k] <= 0.0) continue;
+    seeded = true;
+    result.start += fmt::format("{}started from {} {:.4f} s (the real closed loop's {} minus the base replay's, median "
+                                "over {} axis fits)",
+                                result.start.empty() ? "" : "; ", ToString(p), x[k],
+                                p == LoopParameter::kReferenceLag ? "tau" : "dead time", gaps.size());
+  }
+
   struct Context {
     std::function<double(const std::vector<double>&)> f;
   } ctx;
+  std::vector<double> best_so_far = {first.cost};
   ctx.f = [&](const std::vector<double>& v) {
     robot.loop = loop_at(v);
     const Evaluation e = Evaluate(runs, real, config, robot, options, mode);
@@ -243,6 +277,13 @@ CalibrationResult Calibrate(const std::vector<RecordedRun>& runs, const Controll
       best_x = v;
       best = e;
     }
+    best_so_far.push_back(best_cost);
+    // Settled: the last kStallWindow evaluations lowered the best cost by less than kStallGain of
+    // the starting cost (the replays' noise is about that size; the simplex would go on probing).
+    const std::size_t m = best_so_far.size();
+    if (m >= kMinEvaluations && best_so_far[m - 1 - kStallWindow] - best_cost < kStallGain * result.cost_before) {
+      throw nlopt::forced_stop();
+    }
     return cost;
   };
   if (options.max_evaluations > 1) {
@@ -252,10 +293,13 @@ CalibrationResult Calibrate(const std::vector<RecordedRun>& runs, const Controll
     opt.set_lower_bounds(lower);
     opt.set_upper_bounds(upper);
     std::vector<double> step(n);
-    for (std::size_t k = 0; k < n; ++k) step[k] = 0.25 * (upper[k] - lower[k]);
+    for (std::size_t k = 0; k < n; ++k) step[k] = (seeded ? 0.1 : 0.25) * (upper[k] - lower[k]);
     opt.set_initial_step(step);
     opt.set_maxeval(options.max_evaluations - 1);
     opt.set_xtol_abs(0.002);  // 2 ms: a fifth of a wheel period
+    // Or the cost settled: its relative change below 0.2 % (the replays' contact events put noise
+    // of that order into it, so a finer stop only spends evaluations).
+    opt.set_ftol_rel(kCostTolerance);
     opt.set_min_objective(
         [](const std::vector<double>& v, std::vector<double>& /*grad*/, void* data) {
           return static_cast<Context*>(data)->f(v);
@@ -282,10 +326,16 @@ CalibrationResult Calibrate(const std::vector<RecordedRun>& runs, const Controll
                                            "evaluation{} lowered the cost by {:.2g} % of its starting value; raise --max-evaluations",
                                            evaluations, last, last == 1 ? "" : "s", 100.0 * gain);
       } else {
-        result.message = r == nlopt::XTOL_REACHED ? "converged (parameters within 2 ms)" : "converged";
+        result.message = r == nlopt::XTOL_REACHED   ? "converged (parameters within 2 ms)"
+                         : r == nlopt::FTOL_REACHED ? "converged (the cost changed by less than 0.2 %)"
+                                                    : "converged";
       }
     } catch (const std::invalid_argument&) {
       throw;
+    } catch (const nlopt::forced_stop&) {
+      result.message = fmt::format("converged (settled: the last {} evaluations lowered the cost by less than {:.2g} % "
+                                   "of its starting value)",
+                                   kStallWindow, 100.0 * kStallGain);
     } catch (const std::exception& e) {
       result.message = std::string("the search stopped early: ") + e.what();
     }

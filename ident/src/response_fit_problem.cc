@@ -16,6 +16,7 @@
 namespace omnitune::ident {
 
 using common::Median;
+using common::WeightedMedian;
 using common::Summarise;
 using common::SummaryStatistics;
 
@@ -69,16 +70,9 @@ double GridCost(const std::vector<double>& u, const std::vector<double>& y, doub
     *K = 1.0;
     return std::numeric_limits<double>::infinity();
   }
-  std::sort(ratios.begin(), ratios.end());
-  double acc = 0.0;
-  *K = ratios.back().first;
-  for (const auto& [ratio, w] : ratios) {
-    acc += w;
-    if (acc >= 0.5 * total) {
-      *K = ratio;
-      break;
-    }
-  }
+  // The weighted median by selection (common::WeightedMedianBySort is the sorting reference): this
+  // grid runs some 650 times per fit, and a full sort each time was a quarter of calibrate's time.
+  *K = WeightedMedian(ratios);
   double cost = 0.0;
   for (std::size_t k = 0; k < x.size(); ++k) cost += std::abs(y[k] - *K * x[k]);
   return cost;

@@ -26,6 +26,7 @@ using ::omnitune::testing::RunCli;
 using ::omnitune::testing::TempDir;
 using ::omnitune::testing::WriteFile;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 struct Table5Row {
   double speed;
@@ -179,6 +180,45 @@ TEST(CalibrateCli, RecoversAKnownLatencyFromRunsOfTheSimulatedRobot) {
   EXPECT_TRUE(message.rfind("converged", 0) == 0 || message.find("settled") != std::string::npos ||
               message.find("still improving") != std::string::npos)
       << message;
+}
+
+// Issue 37: held-out folds inside calibrate. Runs of a delayed simulated robot at two speeds:
+// --folds speed fits the loop once without each speed and predicts that speed's runs, labelled;
+// a grouping with one value, or an unknown one, is exit 2 before any replay.
+TEST(CalibrateCli, FoldsHoldOutEachSpeed) {
+  TempDir dir;
+  WriteFile(dir / "c.yaml", omnitune::testing::kPaperControllerYaml);
+  const std::string base = ReadFile(omnitune::testing::SourceDir() + "/plant/robots/5dpo-msl.yaml");
+  WriteFile(dir / "delayed.yaml", base + "loop: {command_latency: 0.06}\n");
+  ASSERT_EQ(RunCli("-q validate --controller '" + (dir / "c.yaml") + "' --robot '" + (dir / "delayed.yaml") +
+                   "' --trajectory square --speeds 0.75,1.0 --windows 4,8 --max-distance-error 10 --record '" +
+                   (dir / "runs") + "'")
+                .code,
+            0);
+  const std::string data = dir / "runs" + std::string("/dataset.yaml");
+  const std::string common = "calibrate '" + data + "' --controller '" + (dir / "c.yaml") +
+                             "' --fit command_latency --max-evaluations 6 -o '" + (dir / "cal.yaml") + "'";
+  const auto r = RunCli(common + " --folds speed --report '" + (dir / "cal.json") + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto report = nlohmann::json::parse(ReadFile(dir / "cal.json"));
+  ASSERT_EQ(report["folds"].size(), 2u) << report["folds"].dump();
+  for (const auto& f : report["folds"]) {
+    EXPECT_EQ(f["kind"], "speed");
+    EXPECT_EQ(f["train_runs"].get<int>() + f["test_runs"].get<int>(), 4);
+    ASSERT_EQ(f["curves"].size(), 1u);
+    const double speed = f["curves"][0]["speed"].get<double>();
+    EXPECT_EQ(f["held_out"].get<std::string>(), speed == 0.75 ? "0.75 m/s" : "1.00 m/s");
+    EXPECT_GT(f["loop"]["command_latency"].get<double>(), 0.0) << f.dump();
+  }
+  EXPECT_THAT(r.out, HasSubstr("held out: 0.75 m/s"));
+  EXPECT_THAT(r.out, HasSubstr("held out: 1.00 m/s"));
+  auto bad = RunCli(common + " --folds trajectory");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("every run has the same trajectory (square)"));
+  bad = RunCli(common + " --folds speeds");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("--folds: 'speeds', expected none, speed, trajectory or auto"));
+  EXPECT_THAT(bad.err, Not(HasSubstr("evaluation")));
 }
 
 TEST(CalibrateCli, ResultsDoNotDependOnTheNumberOfWorkers) {

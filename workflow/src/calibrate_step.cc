@@ -1,7 +1,9 @@
 // omnitune calibrate / predict: the simulated closed loop against recorded trajectory runs.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <iostream>
 
 #include "option_values.h"
@@ -152,10 +154,78 @@ void PrintPhysics(const evaluation::PhysicsCalibrationResult& p) {
   std::cout << '\n';
 }
 
+// Leave-one-group-out: the loop fitted on the other groups' runs predicts the group's.
+std::vector<CalibrationFold> RunFolds(const Replay& r, const CalibrateStepOptions& o, const GlobalOptions& g) {
+  std::vector<CalibrationFold> folds;
+  if (o.folds == "none") return folds;
+  struct Grouping {
+    const char* kind;
+    std::function<std::string(const evaluation::RecordedRun&)> key;
+  };
+  const Grouping groupings[] = {
+      {"speed", [](const evaluation::RecordedRun& x) { return fmt::format("{:.2f} m/s", x.speed); }},
+      {"trajectory", [](const evaluation::RecordedRun& x) { return x.trajectory; }}};
+  for (const Grouping& grouping : groupings) {
+    if (o.folds != "auto" && o.folds != grouping.kind) continue;
+    std::vector<std::string> keys;
+    for (const auto& x : r.runs) {
+      const std::string k = grouping.key(x);
+      if (std::find(keys.begin(), keys.end(), k) == keys.end()) keys.push_back(k);
+    }
+    if (keys.size() < 2) {
+      if (o.folds != "auto") {
+        throw std::invalid_argument(fmt::format("--folds {}: every run has the same {} ({}): nothing to hold out",
+                                                grouping.kind, grouping.kind, keys.empty() ? "-" : keys.front()));
+      }
+      continue;
+    }
+    for (const std::string& k : keys) {
+      std::vector<evaluation::RecordedRun> train, test;
+      for (const auto& x : r.runs) (grouping.key(x) == k ? test : train).push_back(x);
+      evaluation::CalibrationOptions fo = r.options;
+      fo.progress = [&g, &k](int n, const plant::LoopParams& l, double cost) {
+        Note(g, fmt::format("calibrate: fold without {}: evaluation {:>3}: command latency {:.4f} s, reference lag "
+                            "{:.4f} s: cost {:.4f}",
+                            k, n, l.command_latency, l.reference_lag, cost));
+      };
+      const evaluation::CalibrationResult c = evaluation::Calibrate(train, r.config, r.robot, fo);
+      CalibrationFold f;
+      f.kind = grouping.kind;
+      f.held_out = k;
+      f.train_runs = train.size();
+      f.test_runs = test.size();
+      f.loop = c.after;
+      f.evaluations = c.evaluations;
+      f.message = c.message;
+      f.curves = evaluation::PredictRuns(test, r.config, c.robot, fo).curves;
+      folds.push_back(std::move(f));
+    }
+  }
+  return folds;
+}
+
+nlohmann::json FoldsJson(const std::vector<CalibrationFold>& folds) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& f : folds) {
+    out.push_back({{"kind", f.kind},
+                   {"held_out", f.held_out},
+                   {"train_runs", f.train_runs},
+                   {"test_runs", f.test_runs},
+                   {"loop", LoopJson(f.loop)},
+                   {"evaluations", f.evaluations},
+                   {"message", f.message},
+                   {"curves", PredictionJson(f.curves)}});
+  }
+  return out;
+}
+
 }  // namespace
 
 CalibrateStepResult RunCalibrateStep(const CalibrateStepOptions& o, const GlobalOptions& g) {
   CalibrateStepResult out;
+  if (o.folds != "none" && o.folds != "speed" && o.folds != "trajectory" && o.folds != "auto") {
+    throw std::invalid_argument("--folds: '" + o.folds + "', expected none, speed, trajectory or auto");
+  }
   std::vector<evaluation::LoopParameter> loop;
   std::vector<evaluation::PlantParameter> physical;
   for (const auto& name : o.fit) {
@@ -223,6 +293,7 @@ CalibrateStepResult RunCalibrateStep(const CalibrateStepOptions& o, const Global
   }
   out.before = evaluation::CompareCurves(r.runs, real, sim_before);
   out.after = evaluation::CompareCurves(r.runs, real, sim_after);
+  out.folds = RunFolds(r, o, g);
   }
   const evaluation::CalibrationResult& c = out.result;
   const auto& before = out.before;
@@ -250,11 +321,13 @@ CalibrateStepResult RunCalibrateStep(const CalibrateStepOptions& o, const Global
                   {"cost_after", c.cost_after},
                   {"evaluations", c.evaluations},
                   {"message", c.message},
+                  {"start", c.start},
                   {"curves_before", PredictionJson(before)},
                   {"curves_after", PredictionJson(after)},
                   {"runs", runs},
                   {"path", path},
                   {"loop_fitted", out.loop_fitted},
+                  {"folds", FoldsJson(out.folds)},
                   {"physics", out.physics ? PhysicsJson(*out.physics) : nlohmann::json(nullptr)}});
   std::string header = "# Calibrated by omnitune calibrate from " + o.dataset + " with " + o.controller + "\n";
   if (out.physics) {
@@ -298,6 +371,7 @@ void FinishCalibrate(const CalibrateStepResult& r, const std::string& output, co
   for (const auto& [name, field] : fields) {
     std::cout << fmt::format("{:<18} {:>12.4f} {:>12.4f}\n", name, c.before.*field, c.after.*field);
   }
+  if (!c.start.empty()) std::cout << c.start << '\n';
   std::cout << fmt::format("cost {:.4f} -> {:.4f} after {} evaluations ({})\n\n", c.cost_before, c.cost_after,
                            c.evaluations, c.message);
   std::cout << fmt::format("{:<24} {:>6} {:>3} {:>10} {:>10} {:>10}\n", "run", "speed", "M", "real e_h_p",
@@ -311,6 +385,12 @@ void FinishCalibrate(const CalibrateStepResult& r, const std::string& output, co
   PrintPrediction(before);
   std::cout << "after calibration:\n";
   PrintPrediction(after);
+  for (const auto& f : r.folds) {
+    std::cout << fmt::format("\nheld out: {} (the loop fitted on the other {} runs: command latency {:.4f} s, "
+                             "reference lag {:.4f} s; {})\n",
+                             f.held_out, f.train_runs, f.loop.command_latency, f.loop.reference_lag, f.message);
+    PrintPrediction(f.curves);
+  }
 }
 
 

@@ -2,6 +2,7 @@
 /// Summary statistics of a sample (the paper's Tables 1-3 report n, mean, std, median, min, max).
 
 #include <cstddef>
+#include <utility>
 #include <vector>
 
 namespace omnitune::common {
@@ -21,6 +22,13 @@ struct SummaryStatistics {
 /// Median of `values` (the mean of the two middle values for an even count; NaN when empty).
 /// Linear time (selection, no full sort).
 [[nodiscard]] double Median(std::vector<double> values);
+
+/// Weighted median of (value, weight > 0) pairs: the smallest value v whose pairs with values
+/// <= v carry at least half of the total weight (NaN when empty). Expected linear time
+/// (three-way quickselect); WeightedMedianBySort is the plain reference (a full sort, then the
+/// running sum), kept for the tests. The pairs are reordered.
+[[nodiscard]] double WeightedMedian(std::vector<std::pair<double, double>>& pairs);
+[[nodiscard]] double WeightedMedianBySort(std::vector<std::pair<double, double>> pairs);
 
 /// Statistics of `values` (all zero when empty).
 [[nodiscard]] SummaryStatistics Summarise(std::vector<double> values);

@@ -106,6 +106,7 @@ struct CalibrationResult {
   double cost_before = 0.0, cost_after = 0.0;
   int evaluations = 0;
   std::string message;  ///< NLopt's stop reason
+  std::string start;    ///< where the search started, when not from the base robot's loop
   std::vector<CalibrationRun> runs;
   std::vector<CalibrationStep> path;  ///< every evaluation, in order
 };

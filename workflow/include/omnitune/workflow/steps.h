@@ -224,6 +224,20 @@ struct CalibrateStepOptions : ReplayCli {
   int max_evaluations = 30;
   int max_iterations = 12;  ///< Levenberg-Marquardt iterations of the physics fit
   double max_latency = 0.3, max_lag = 0.5;
+  /// Held-out folds of the loop fit: "none", "speed" (leave one speed out), "trajectory" (leave
+  /// one trajectory out), "auto" (each of the two where the runs have more than one).
+  std::string folds = "none";
+};
+/// One held-out fold: the loop fitted without the runs of one speed (or trajectory), and the
+/// prediction of those runs by it.
+struct CalibrationFold {
+  std::string kind;      ///< "speed" or "trajectory"
+  std::string held_out;  ///< "0.75 m/s", or the trajectory
+  std::size_t train_runs = 0, test_runs = 0;
+  plant::LoopParams loop;
+  int evaluations = 0;
+  std::string message;
+  std::vector<evaluation::CurvePrediction> curves;  ///< of the held-out runs
 };
 struct CalibrateStepResult {
   /// The physics fitted on the step logs (when --fit names plant parameters), first.
@@ -231,6 +245,7 @@ struct CalibrateStepResult {
   /// False when --fit names no loop parameter: `result` then holds the robot only.
   bool loop_fitted = true;
   evaluation::CalibrationResult result;
+  std::vector<CalibrationFold> folds;
   std::vector<evaluation::CurvePrediction> before, after;
   std::string document;  ///< omnitune-calibration/1 (names o.output as the robot file)
   std::string robot_yaml;   ///< the calibrated omnitune-robot/1 text
