@@ -178,6 +178,21 @@ TEST(CalibratePhysics, BadRequestsAreExit2AndWriteNothing) {
   EXPECT_EQ(r.code, 2) << r.out << r.err;
   EXPECT_NE(r.err.find("sampled every 0.02 s"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(tmp / "r.yaml"));
+  // Wheel voltages that do not follow the motion's wheel pattern (the v motion drives wheels 1 and
+  // 2 in opposite directions; V3 is 0) cannot be replayed: that log is left out, named, the rest
+  // fitted.
+  std::string odd = std::regex_replace(ReadFile(data), std::regex("simulated_robot:[^\n]*\n"), "");
+  odd = std::regex_replace(odd, std::regex("file: (motors|body|deadzone)/"), "file: " + SourceDir() + "/datasets/sim-5dpo/$1/");
+  odd = Replace(odd, "file: " + SourceDir() + "/datasets/sim-5dpo/motors/run_pwm_v.csv\n    input: [V1, V2]",
+                "file: " + SourceDir() + "/datasets/sim-5dpo/motors/run_pwm_v.csv\n    input: [V1, V3]");
+  WriteFile(tmp / "odd.yaml", odd);
+  r = RunCli("calibrate " + Quote(tmp / "odd.yaml") + " --controller " + Quote(controller) +
+             " --fit chassis_mass --max-iterations 1 -o " + Quote(tmp / "odd-robot.yaml"));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("run_pwm_v.csv: cannot replay this step log: its voltages do not follow the wheel pattern of "
+                       "motion v"),
+            std::string::npos)
+      << r.err;
 }
 
 // The real 5DPO body steps (closed-loop wheel PI): the fit runs on them, lowers the cost, and the
