@@ -288,14 +288,16 @@ struct Problem {
   std::size_t residuals() const { return 2 * targets.size(); }
 
   // The step fits of every target on `robot`: (lag, K), NaN when no valid replay step matches.
-  std::vector<ReplayFit> Replay(const plant::RobotDescription& robot) const {
+  // The logs are replayed on `threads` workers (each replay has its own seed, so the result does
+  // not depend on them).
+  std::vector<ReplayFit> Replay(const plant::RobotDescription& robot, int threads) const {
     std::vector<ident::TimeSeries> sim(real.size());
-    for (std::size_t i = 0; i < real.size(); ++i) {
+    common::ParallelFor(real.size(), threads, [&](std::size_t i) {
       sim[i] = ReplayStepLog(dataset, dataset.experiments[i], real[i], robot, options->pi, options->plant,
                              options->seed + i);
-    }
+    });
     ident::IdentOptions io = options->ident;
-    io.threads = 1;
+    io.threads = threads;
     const ident::IdentReport report = ident::Identify(dataset, sim, io);
     std::vector<ReplayFit> out(targets.size());
     for (std::size_t t = 0; t < targets.size(); ++t) {
@@ -367,7 +369,8 @@ struct Evaluator {
       std::vector<ReplayFit> fits;
       try {
         robot.Validate();
-        fits = problem.Replay(robot);
+        // One point (a trial step) replays its logs in parallel; a Jacobian's points run side by side.
+        fits = problem.Replay(robot, points == 1 ? threads : 1);
       } catch (const std::invalid_argument&) {
         // A robot the plant refuses (a physics step too long for the wheel's time constant):
         // every step unreproduced.
@@ -497,7 +500,7 @@ PhysicsCalibrationResult CalibratePhysics(const ident::Dataset& dataset, const s
   // turn, or the reverse) tell the dead zone, not the dynamics: the dry friction there is a cliff
   // that a local fit cannot cross, and the gain of a step from a stalled level is meaningless.
   {
-    const std::vector<ReplayFit> at_base = problem.Replay(base);
+    const std::vector<ReplayFit> at_base = problem.Replay(base, options.threads);
     result.replays += 1;
     std::vector<Target> kept;
     std::size_t stalled = 0;
@@ -665,8 +668,8 @@ PhysicsCalibrationResult CalibratePhysics(const ident::Dataset& dataset, const s
   result.replays += fit.replays;
 
   // The steps before and after.
-  const auto before = problem.Replay(base);
-  const auto after = problem.Replay(result.robot);
+  const auto before = problem.Replay(base, options.threads);
+  const auto after = problem.Replay(result.robot, options.threads);
   result.replays += 2;
   for (std::size_t t = 0; t < problem.targets.size(); ++t) {
     const Target& g = problem.targets[t];

@@ -142,6 +142,12 @@ TEST(CalibratePhysics, FixesAndNamesWhatTheLogsCannotDetermine) {
   EXPECT_NE(r.out.find("floor_friction"), std::string::npos);
   EXPECT_NE(r.out.find("not determined"), std::string::npos) << r.out;
   EXPECT_NE(ReadFile(tmp / "r.yaml").find("floor:\n  friction: 0.80000000000000004\n"), std::string::npos);
+  // The fit does not depend on the number of workers.
+  const auto one = RunCli("-q calibrate " + Quote(SourceDir() + "/datasets/sim-5dpo/dataset.yaml") + " --controller " +
+                          Quote(Controller(tmp)) + " --fit chassis_mass,floor_friction -j 1 -o " +
+                          Quote(tmp / "r1.yaml") + " --report " + Quote(tmp / "report1.json"));
+  ASSERT_EQ(one.code, 0) << one.err;
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(tmp / "report1.json"))["physics"].dump(), report["physics"].dump());
 }
 
 TEST(CalibratePhysics, BadRequestsAreExit2AndWriteNothing) {
