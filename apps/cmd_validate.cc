@@ -55,6 +55,16 @@ void RegisterAutotune(CLI::App& app, Registry& reg) {
       ->capture_default_str();
   sub->add_option("--max-saturation", o->max_saturation, "Cap on the mean share of saturated wheel ticks")
       ->capture_default_str();
+  sub->add_option("--draws", o->draws,
+                  "Monte-Carlo objective: also run every case on N plants drawn from the spread of --models "
+                  "(0: the robot only)")
+      ->capture_default_str();
+  sub->add_option("--models", o->models, "ident's models.json: the spread the plants are drawn from (with --draws)");
+  sub->add_option("--deadzone", o->deadzone, "deadzone's deadzone.json: the dead zone's spread (with --draws)");
+  sub->add_option("--floor-friction-spread", o->floor_friction_spread, "Relative spread of the floor friction")
+      ->capture_default_str();
+  sub->add_option("--loop-spread", o->loop_spread, "Relative spread of the loop's latencies and lag")
+      ->capture_default_str();
   reg.Add(sub, [o, &reg]() -> int { return RunAutotune(*o, reg.global); });
 }
 

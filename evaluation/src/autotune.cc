@@ -48,6 +48,10 @@ void AutotuneOptions::Validate() const {
   if (!(max_saturation > 0.0 && max_saturation <= 1.0)) {
     throw std::invalid_argument("autotune: --max-saturation must be in (0, 1]");
   }
+  if (draws < 0 || draws > 64) {
+    throw std::invalid_argument(fmt::format("autotune: --draws: found {}, expected 0 to 64", draws));
+  }
+  if (draws > 0) spread.Validate();
 }
 
 ControllerConfig Retune(const ControllerConfig& config, double settling_time, double time_window) {
@@ -105,27 +109,54 @@ double MeanHeuristic(const std::vector<ValidationResult>& runs) {
   return sum / static_cast<double>(runs.size());
 }
 
-std::vector<ValidationResult> RunAll(const ControllerConfig& config, const plant::RobotDescription& robot,
+// The plants of the objective: the nominal robot, then the drawn ones, each with its seed.
+struct Plants {
+  std::vector<plant::RobotDescription> robots;
+  std::vector<std::uint64_t> seeds;
+};
+
+Plants MakePlants(const plant::RobotDescription& robot, const AutotuneOptions& options) {
+  Plants p;
+  p.robots.push_back(robot);
+  p.seeds.push_back(options.validation.seed);
+  for (int d = 0; d < options.draws; ++d) {
+    const PlantDraw draw = DrawPlant(options.spread, options.draw_seed, static_cast<std::size_t>(d));
+    p.robots.push_back(ApplyDraw(robot, draw));
+    p.seeds.push_back(draw.seed);
+  }
+  return p;
+}
+
+// Run k of an evaluation: case k % cases on plant k / cases (the nominal runs come first).
+ValidationResult RunOne(const ControllerConfig& config, const Plants& plants, const AutotuneOptions& options,
+                        std::size_t k) {
+  const std::size_t n = options.cases.size();
+  ValidationCase c = options.cases[k % n];
+  c.window = 0;  // from the configuration's time window
+  ValidationOptions vo = options.validation;
+  vo.seed = plants.seeds[k / n];
+  return RunValidation(config, plants.robots[k / n], c, vo);
+}
+
+std::vector<ValidationResult> RunAll(const ControllerConfig& config, const Plants& plants,
                                      const AutotuneOptions& options) {
   // The slowest runs (the lowest speeds take longest) start first, so that the last worker to
   // finish is not left with a long run alone; each run writes its own slot, in case order.
-  std::vector<std::size_t> order(options.cases.size());
+  const std::size_t n = options.cases.size();
+  std::vector<std::size_t> order(n * plants.robots.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return options.cases[a].speed < options.cases[b].speed; });
-  std::vector<ValidationResult> runs(options.cases.size());
-  common::ParallelFor(order.size(), options.threads, [&](std::size_t k) {
-    const std::size_t i = order[k];
-    ValidationCase c = options.cases[i];
-    c.window = 0;  // from the configuration's time window
-    runs[i] = RunValidation(config, robot, c, options.validation);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return options.cases[a % n].speed < options.cases[b % n].speed;
   });
+  std::vector<ValidationResult> runs(order.size());
+  common::ParallelFor(order.size(), options.threads,
+                      [&](std::size_t k) { runs[order[k]] = RunOne(config, plants, options, order[k]); });
   return runs;
 }
 
 struct Search {
   const ControllerConfig* start = nullptr;
-  const plant::RobotDescription* robot = nullptr;
+  const Plants* plants = nullptr;
   const AutotuneOptions* options = nullptr;
   double max_ms = 2.0;
   int settling_index = -1, lead_index = -1;  // positions in x (-1: not searched)
@@ -206,7 +237,7 @@ double Objective(const std::vector<double>& x, std::vector<double>& /*grad*/, vo
       runs = it->second;
     } else {
       try {
-        runs = RunAll(c.config, *s->robot, *s->options);
+        runs = RunAll(c.config, *s->plants, *s->options);
         simulated = true;
         s->cache.emplace(key, runs);
       } catch (const std::invalid_argument& e) {
@@ -236,29 +267,28 @@ void EvaluateBatch(Search& s, const std::vector<std::vector<double>>& points) {
       }
     }
   }
-  std::vector<std::pair<std::size_t, std::size_t>> jobs;  // (point, case)
+  const std::size_t per_point = cases.size() * s.plants->robots.size();
+  std::vector<std::pair<std::size_t, std::size_t>> jobs;  // (point, run: case on a plant)
   for (std::size_t p = 0; p < points.size(); ++p) {
     if (!candidates[p].note.empty() || same_as[p] < points.size() || s.cache.count(s.Key(candidates[p].config))) {
       continue;
     }
-    for (std::size_t c = 0; c < cases.size(); ++c) jobs.emplace_back(p, c);
+    for (std::size_t c = 0; c < per_point; ++c) jobs.emplace_back(p, c);
   }
   std::stable_sort(jobs.begin(), jobs.end(), [&](const auto& a, const auto& b) {
-    return cases[a.second].speed < cases[b.second].speed;
+    return cases[a.second % cases.size()].speed < cases[b.second % cases.size()].speed;
   });
   std::vector<std::vector<ValidationResult>> runs(points.size());
   std::vector<bool> simulated(points.size(), false);
   for (const auto& job : jobs) {
-    if (!simulated[job.first]) runs[job.first].resize(cases.size());
+    if (!simulated[job.first]) runs[job.first].resize(per_point);
     simulated[job.first] = true;
   }
-  std::vector<std::vector<std::string>> failure(points.size(), std::vector<std::string>(cases.size()));
+  std::vector<std::vector<std::string>> failure(points.size(), std::vector<std::string>(per_point));
   common::ParallelFor(jobs.size(), s.options->threads, [&](std::size_t k) {
     const auto [p, c] = jobs[k];
-    ValidationCase vc = cases[c];
-    vc.window = 0;  // from the configuration's time window
     try {
-      runs[p][c] = RunValidation(candidates[p].config, *s.robot, vc, s.options->validation);
+      runs[p][c] = RunOne(candidates[p].config, *s.plants, *s.options, c);
     } catch (const std::invalid_argument& e) {
       failure[p][c] = e.what();  // each job writes its own slot
     }
@@ -292,7 +322,8 @@ AutotuneResult Autotune(const ControllerConfig& config, const plant::RobotDescri
                         const AutotuneOptions& options) {
   options.Validate();
   AutotuneResult result;
-  const std::vector<ValidationResult> initial_runs = RunAll(config, robot, options);
+  const Plants plants = MakePlants(robot, options);
+  const std::vector<ValidationResult> initial_runs = RunAll(config, plants, options);
   result.initial_objective = MeanHeuristic(initial_runs);
 
   // Settling times every axis can meet.
@@ -332,7 +363,7 @@ AutotuneResult Autotune(const ControllerConfig& config, const plant::RobotDescri
   AutotuneOptions opts = options;
   opts.search_settling_time = search_settling;
   search.start = &config;
-  search.robot = &robot;
+  search.plants = &plants;
   search.options = &opts;
   search.max_ms = options.max_ms > 0.0 ? options.max_ms : (config.margins ? config.margins->max_ms : 2.0);
   search.best = result.initial_objective;
@@ -393,12 +424,21 @@ AutotuneResult Autotune(const ControllerConfig& config, const plant::RobotDescri
   // The runs of the result are those of its evaluation (or of the starting point): the
   // simulation is deterministic, so running them again would give the same numbers.
   const bool improved = result.status == AutotuneResult::Status::kImproved;
-  result.runs = improved ? std::move(search.best_runs) : initial_runs;
-  result.saturation = MeanSaturation(result.runs);
+  std::vector<ValidationResult> all = improved ? std::move(search.best_runs) : initial_runs;
+  result.saturation = MeanSaturation(all);
+  const std::size_t n = options.cases.size();
+  if (options.draws > 0 && all.size() > n) {
+    const std::vector<ValidationResult> drawn(all.begin() + static_cast<std::ptrdiff_t>(n), all.end());
+    result.drawn_objective = MeanHeuristic(drawn);
+  }
+  all.resize(n);  // the nominal runs are the first
+  result.runs = std::move(all);
+  result.nominal_objective = MeanHeuristic(result.runs);
   result.worst_pose_ms = WorstPoseMs(result.config);
-  int simulated = static_cast<int>(options.cases.size());  // the starting point
+  const int per_point = static_cast<int>(n * plants.robots.size());
+  int simulated = per_point;  // the starting point
   for (const auto& visited : search.path) {
-    if (visited.simulated) simulated += static_cast<int>(options.cases.size());
+    if (visited.simulated) simulated += per_point;
   }
   result.simulations = simulated;
   return result;

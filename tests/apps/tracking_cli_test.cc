@@ -6,6 +6,8 @@
 
 #include <cstdlib>
 #include <map>
+#include <regex>
+#include <string>
 
 #include "testing/test_util.h"
 #include "tuning/paper_fixtures.h"
@@ -57,6 +59,41 @@ TEST(TrackingCli, AutotuneFindsALeadOnTheCalibratedRobot) {
                            "' --search-lead --no-search-lead --trajectory square --speeds 1.0");
   EXPECT_EQ(both.code, 2) << both.err;
   EXPECT_THAT(both.err, HasSubstr("--search-lead, --no-search-lead: give one of them"));
+}
+
+// Issue 37: the Monte-Carlo objective. With --draws N and ident's models, every evaluation also
+// runs each case on N plants drawn from the models' spread (the same plants at every evaluation);
+// the output gives the objective on the robot and on the draws, the run count includes them.
+TEST(TrackingCli, AutotuneWithDrawnPlants) {
+  TempDir dir;
+  const std::string c = PipelineController(dir);
+  const std::string models = dir / "pipe/models.json";
+  const std::string common = "autotune --controller '" + c + "' --robot '" + RealRobotFile() +
+                             "' --feedforward full --trajectory square --speeds 1.0 --max-evaluations 4 "
+                             "--grid-points 0 --no-search-lead";
+  const auto r = RunCli(common + " --draws 2 --models '" + models + "' -o '" + (dir / "mc.yaml") + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("Monte-Carlo objective: every case on the robot and on 2 drawn plants"));
+  EXPECT_THAT(r.out, HasSubstr("on the 2 drawn plants"));
+  // 3 runs (the robot and 2 draws) per simulated point, the starting point included.
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.out, m, std::regex("; ([0-9]+) simulated runs"))) << r.out;
+  EXPECT_EQ(std::stoi(m[1]) % 3, 0) << r.out;
+  // The same command twice: the same controller (the draws are seeded).
+  const auto again = RunCli(common + " --draws 2 --models '" + models + "' -o '" + (dir / "mc2.yaml") + "'");
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_EQ(ReadFile(dir / "mc.yaml"), ReadFile(dir / "mc2.yaml"));
+  // Both or neither; a missing models file is named.
+  auto bad = RunCli(common + " --draws 2");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("--draws, --models: the Monte-Carlo objective needs both"));
+  bad = RunCli(common + " --draws 2 --models '" + (dir / "none.json") + "'");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("none.json"));
+  bad = RunCli(common + " --draws 65 --models '" + models + "'");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("--draws: found 65, expected 0 to 64"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "none.yaml"));
 }
 
 TEST(TrackingCli, ValidateSetsTheAuthorsControllerBeside) {

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <functional>
 #include <iostream>
+#include <optional>
 #include <string>
 
 #include "option_values.h"
@@ -16,6 +17,8 @@
 #include "omnitune/workflow/steps.h"
 #include "omnitune/plant/robot.h"
 #include "omnitune/evaluation/autotune.h"
+#include "omnitune/evaluation/monte_carlo.h"
+#include "omnitune/tuning/inputs.h"
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/evaluation/parallel.h"
 #include "omnitune/evaluation/validation.h"
@@ -435,6 +438,33 @@ int RunAutotune(const AutotuneCommandOptions& o, const GlobalOptions& g) {
   opts.lead_start = o.lead_start;
   opts.max_ms = o.max_ms;
   opts.max_saturation = o.max_saturation;
+  if (o.draws != 0 || !o.models.empty() || !o.deadzone.empty()) {
+    if (o.draws <= 0 || o.models.empty()) {
+      throw std::invalid_argument("--draws, --models: the Monte-Carlo objective needs both (--draws N plants drawn "
+                                  "from the spread of ident's models.json)");
+    }
+    if (!(o.floor_friction_spread >= 0.0 && o.floor_friction_spread <= 1.0)) {
+      throw std::invalid_argument(fmt::format("--floor-friction-spread: {}, expected 0 to 1", o.floor_friction_spread));
+    }
+    if (!(o.loop_spread >= 0.0 && o.loop_spread <= 1.0)) {
+      throw std::invalid_argument(fmt::format("--loop-spread: {}, expected 0 to 1", o.loop_spread));
+    }
+    RequireFile(o.models, "--models");
+    const tuning::ModelsInput models = tuning::ReadModels(o.models);
+    std::optional<tuning::DeadzoneInput> deadzone;
+    if (!o.deadzone.empty()) {
+      RequireFile(o.deadzone, "--deadzone");
+      deadzone = tuning::ReadDeadzone(o.deadzone, /*require_compensation=*/false);
+    }
+    opts.draws = o.draws;
+    opts.spread = evaluation::SpreadFromInputs(models, deadzone ? &*deadzone : nullptr, o.floor_friction_spread,
+                                               o.loop_spread);
+    opts.draw_seed = o.seed;
+    Note(g, fmt::format("autotune: Monte-Carlo objective: every case on the robot and on {} drawn plants (K {:.1f} %, "
+                        "tau {:.1f} %, L {:.3f} s, dead zone {:.1f} %, floor friction {:.0f} %, loop {:.0f} %)",
+                        o.draws, 100.0 * opts.spread.K, 100.0 * opts.spread.tau, opts.spread.L,
+                        100.0 * opts.spread.dead_zone, 100.0 * opts.spread.floor_friction, 100.0 * opts.spread.latency));
+  }
   Note(g, fmt::format("autotune: {} cases per evaluation, up to {} evaluations ({} on a window grid first), "
                                "on {} worker(s)",
                                opts.cases.size(), opts.max_evaluations,
@@ -471,6 +501,10 @@ int RunAutotune(const AutotuneCommandOptions& o, const GlobalOptions& g) {
                              "simulated runs\n",
                              r.settling_time, r.time_window, r.lead, r.objective, r.initial_objective,
                              r.worst_pose_ms, 100.0 * r.saturation, r.simulations);
+    if (opts.draws > 0) {
+      std::cout << fmt::format("Monte-Carlo objective: mean e_h {:.3f} on the robot, {:.3f} on the {} drawn plants\n",
+                               r.nominal_objective, r.drawn_objective, opts.draws);
+    }
     PrintRuns(r.runs);
     if (!r.message.empty()) std::cout << r.message << "\n";
     PrintMarginsOf(r.config, "margins (re-checked on the new gains, design models):");

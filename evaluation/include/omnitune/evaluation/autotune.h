@@ -16,12 +16,14 @@
 /// share of saturated wheel-voltage ticks at most max_saturation. The PD stays a Bessel design.
 
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "omnitune/evaluation/validation.h"
 
 #include "omnitune/evaluation/design.h"
+#include "omnitune/evaluation/monte_carlo.h"
 
 namespace omnitune::evaluation {
 
@@ -52,6 +54,13 @@ struct AutotuneOptions {
   double max_ms = 0.0;
   /// Bound on the mean share of saturated wheel ticks over the cases, in (0, 1].
   double max_saturation = 0.05;
+  /// Monte-Carlo objective: every evaluation also runs each case on `draws` plants drawn from
+  /// `spread` around the robot (DrawPlant(spread, draw_seed, d), d = 0 .. draws - 1, the same
+  /// plants at every evaluation), and the objective is the mean e_h over the nominal and the drawn
+  /// runs, so that the gains are not fitted to one nominal robot. 0: the nominal robot only.
+  int draws = 0;
+  PlantSpread spread;
+  std::uint64_t draw_seed = 1;
 
   void Validate() const;
   /// Worker threads for the runs of one evaluation (0: every hardware thread); the result does
@@ -85,7 +94,11 @@ struct AutotuneResult {
     bool simulated = false;  ///< the cases were run (false: rejected before, e.g. by the Ms bound)
   };
   std::vector<Step> path;
-  std::vector<ValidationResult> runs;  ///< the cases run with `config`
+  std::vector<ValidationResult> runs;  ///< the cases run with `config` (on the nominal robot)
+  /// With draws: the objective's parts, mean e_h of `config` on the nominal robot and on the
+  /// drawn plants (NaN without draws).
+  double nominal_objective = 0.0;
+  double drawn_objective = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Starts from `config`; throws std::invalid_argument for invalid options or configuration.

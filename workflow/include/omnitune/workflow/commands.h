@@ -42,6 +42,10 @@ struct AutotuneCommandOptions : RunOptions {
   bool search_lead = false;
   bool no_search_lead = false;
   double max_lead = 0.4, max_ms = 0.0, max_saturation = 0.05, lead_start = -1.0;
+  /// Monte-Carlo objective: plants drawn from the spread of --models (and --deadzone).
+  int draws = 0;
+  std::string models, deadzone;
+  double floor_friction_spread = 0.1, loop_spread = 0.2;
 };
 int RunAutotune(const AutotuneCommandOptions& o, const GlobalOptions& g);
 
