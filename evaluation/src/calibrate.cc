@@ -155,6 +155,39 @@ double RunCost(const ScoredRun& real, const ScoredRun& sim) {
 
 namespace {
 
+// The terms of RunCost as residuals (sqrt(w) ln(sim / real)), in fixed slots: 7 measures, then one
+// per axis (0 where either closed-loop fit is unusable); a run that did not finish: every slot 3.
+std::vector<double> RunResiduals(const ScoredRun& real, const ScoredRun& sim, bool completed) {
+  std::vector<double> r(10, 0.0);
+  if (!completed) {
+    std::fill(r.begin(), r.end(), 3.0);
+    return r;
+  }
+  auto lr = [](double b, double a) {
+    constexpr double kFloor = 1e-6;
+    return std::log((std::max(b, 0.0) + kFloor) / (std::max(a, 0.0) + kFloor));
+  };
+  const TrackingMetrics& a = real.metrics;
+  const TrackingMetrics& b = sim.metrics;
+  const double half = std::sqrt(0.5), two = std::sqrt(2.0);
+  r[0] = lr(b.e_d_avg, a.e_d_avg);
+  r[1] = lr(b.e_d_max, a.e_d_max);
+  r[2] = lr(b.e_t_point_avg, a.e_t_point_avg);
+  r[3] = lr(b.e_t_point_max, a.e_t_point_max);
+  r[4] = half * lr(b.e_theta_avg_deg, a.e_theta_avg_deg);
+  r[5] = half * lr(b.e_theta_max_deg, a.e_theta_max_deg);
+  r[6] = two * lr(b.e_h_paper, a.e_h_paper);
+  if (real.closed_loop && sim.closed_loop) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      const auto& fr = real.closed_loop->axes[k];
+      const auto& fs = sim.closed_loop->axes[k];
+      if (!UsableClosedLoopFit(fr) || !UsableClosedLoopFit(fs)) continue;
+      r[7 + k] = lr(fs.model.tau + fs.model.L, fr.model.tau + fr.model.L);
+    }
+  }
+  return r;
+}
+
 struct Evaluation {
   double cost = 0.0;
   std::vector<ScoredRun> sim;
@@ -347,6 +380,89 @@ CalibrationResult Calibrate(const std::vector<RecordedRun>& runs, const Controll
   result.robot = base;
   result.robot.loop = result.after;
   result.cost_after = best_cost;
+
+  // What the runs determine at the solution: one more replay of every run per parameter, a step of
+  // 10 ms inward from a bound.
+  if (options.max_evaluations > 1) {
+    auto residuals = [&](const Evaluation& e) {
+      std::vector<double> r;
+      for (std::size_t i = 0; i < runs.size(); ++i) {
+        const std::vector<double> ri = RunResiduals(real[i], e.sim[i], e.completed[i]);
+        r.insert(r.end(), ri.begin(), ri.end());
+      }
+      return r;
+    };
+    const std::vector<double> r0 = residuals(best);
+    const std::size_t m = r0.size();
+    std::vector<std::vector<double>> J(n, std::vector<double>(m));
+    std::vector<double> h(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      constexpr double kStep = 0.01;
+      h[k] = best_x[k] + kStep <= upper[k] ? kStep : -kStep;
+      std::vector<double> xk = best_x;
+      xk[k] += h[k];
+      robot.loop = loop_at(xk);
+      const std::vector<double> rk = residuals(Evaluate(runs, real, config, robot, options, mode));
+      for (std::size_t j = 0; j < m; ++j) J[k][j] = (rk[j] - r0[j]) / h[k];
+    }
+    // J^T J (n x n, n <= 3) and its inverse by Gauss-Jordan; a singular one: undetermined.
+    std::vector<std::vector<double>> A(n, std::vector<double>(2 * n, 0.0));
+    for (std::size_t a = 0; a < n; ++a) {
+      for (std::size_t b = 0; b < n; ++b) {
+        for (std::size_t j = 0; j < m; ++j) A[a][b] += J[a][j] * J[b][j];
+      }
+      A[a][n + a] = 1.0;
+    }
+    bool singular = false;
+    for (std::size_t c = 0; c < n && !singular; ++c) {
+      std::size_t pivot = c;
+      for (std::size_t r = c + 1; r < n; ++r) {
+        if (std::abs(A[r][c]) > std::abs(A[pivot][c])) pivot = r;
+      }
+      const double scale = std::abs(A[c][c]) + std::abs(A[pivot][c]);
+      if (!(std::abs(A[pivot][c]) > 1e-12 * std::max(scale, 1e-300))) {
+        singular = true;
+        break;
+      }
+      std::swap(A[c], A[pivot]);
+      const double d = A[c][c];
+      for (double& v : A[c]) v /= d;
+      for (std::size_t r = 0; r < n; ++r) {
+        if (r == c) continue;
+        const double f = A[r][c];
+        for (std::size_t q = 0; q < 2 * n; ++q) A[r][q] -= f * A[c][q];
+      }
+    }
+    double ssr = 0.0;
+    for (double v : r0) ssr += v * v;
+    const double s2 = ssr / std::max<double>(1.0, static_cast<double>(m) - static_cast<double>(n));
+    for (std::size_t k = 0; k < n; ++k) {
+      LoopParameterFit f;
+      f.parameter = options.parameters[k];
+      f.value = best_x[k];
+      f.sigma = singular ? std::numeric_limits<double>::infinity() : std::sqrt(std::max(0.0, s2 * A[k][n + k]));
+      f.lo = std::max(lower[k], f.value - common::kZ95 * f.sigma);
+      f.hi = std::min(upper[k], f.value + common::kZ95 * f.sigma);
+      f.at_lower = f.value <= lower[k] + 1e-6;
+      f.at_upper = f.value >= upper[k] - 1e-6;
+      f.determined = f.sigma <= 0.25 * (upper[k] - lower[k]);
+      result.fits.push_back(f);
+    }
+    if (!singular) {
+      for (std::size_t a = 0; a < n; ++a) {
+        for (std::size_t b = a + 1; b < n; ++b) {
+          const double c = A[a][n + b] / std::sqrt(A[a][n + a] * A[b][n + b]);
+          if (std::isfinite(c) && std::abs(c) > 0.9) {
+            result.confounded.push_back(fmt::format("{} and {} (correlation {:+.2f}: the runs determine a "
+                                                    "combination of the two better than either)",
+                                                    ToString(options.parameters[a]), ToString(options.parameters[b]), c));
+          }
+        }
+      }
+    }
+    evaluations += static_cast<int>(n);
+    result.evaluations = evaluations;
+  }
 
   const Evaluation& last = best;
   for (std::size_t i = 0; i < runs.size(); ++i) {

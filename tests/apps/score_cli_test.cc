@@ -174,6 +174,15 @@ TEST(CalibrateCli, RecoversAKnownLatencyFromRunsOfTheSimulatedRobot) {
   std::cout << "[ latency ] recovered " << found << " s of " << kLatency << " s\n";
   EXPECT_NEAR(found, kLatency, 0.04);
   EXPECT_THAT(ReadFile(dir / "cal.yaml"), HasSubstr("command_latency: "));
+  // Issue 37: the solution's interval (one more replay per parameter) holds the truth, and the
+  // output says where the search ended.
+  ASSERT_EQ(report["fits"].size(), 1u) << report.dump();
+  const auto& fit = report["fits"][0];
+  EXPECT_EQ(fit["name"], "command_latency");
+  EXPECT_LE(fit["ci95"][0].get<double>(), kLatency + 0.005) << fit.dump();
+  EXPECT_GE(fit["ci95"][1].get<double>(), kLatency - 0.005) << fit.dump();
+  EXPECT_FALSE(fit["at_lower_bound"].get<bool>());
+  EXPECT_TRUE(fit["determined"].get<bool>());
   // Issue 41: the search's end says whether it converged (or, at the limit, whether it settled).
   const std::string message = report["message"].get<std::string>();
   std::cout << "[ message ] " << message << "\n";

@@ -95,6 +95,17 @@ void PrintPrediction(const std::vector<evaluation::CurvePrediction>& curves) {
 }
 
 
+nlohmann::json FitsJson(const std::vector<evaluation::LoopParameterFit>& fits) {
+  nlohmann::json out = nlohmann::json::array();
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  for (const auto& f : fits) {
+    out.push_back({{"name", evaluation::ToString(f.parameter)}, {"value", f.value}, {"sigma", num(f.sigma)},
+                   {"ci95", {f.lo, f.hi}}, {"at_lower_bound", f.at_lower}, {"at_upper_bound", f.at_upper},
+                   {"determined", f.determined}});
+  }
+  return out;
+}
+
 nlohmann::json PhysicsJson(const evaluation::PhysicsCalibrationResult& p) {
   nlohmann::json params = nlohmann::json::array();
   for (const auto& q : p.parameters) {
@@ -322,6 +333,8 @@ CalibrateStepResult RunCalibrateStep(const CalibrateStepOptions& o, const Global
                   {"evaluations", c.evaluations},
                   {"message", c.message},
                   {"start", c.start},
+                  {"fits", FitsJson(c.fits)},
+                  {"confounded", c.confounded},
                   {"curves_before", PredictionJson(before)},
                   {"curves_after", PredictionJson(after)},
                   {"runs", runs},
@@ -371,6 +384,14 @@ void FinishCalibrate(const CalibrateStepResult& r, const std::string& output, co
   for (const auto& [name, field] : fields) {
     std::cout << fmt::format("{:<18} {:>12.4f} {:>12.4f}\n", name, c.before.*field, c.after.*field);
   }
+  for (const auto& f : c.fits) {
+    std::string where;
+    if (f.at_lower) where = "; at its lower bound: the runs ask for none (or less)";
+    if (f.at_upper) where = "; at its upper bound: the runs ask for more (raise the bound, or check the model)";
+    std::cout << fmt::format("{:<18} {:.4f} s, 95 % interval {:.4f} .. {:.4f} s{}{}\n", evaluation::ToString(f.parameter),
+                             f.value, f.lo, f.hi, f.determined ? "" : "; not determined by the runs", where);
+  }
+  for (const auto& x : c.confounded) std::cout << "confounded: " << x << '\n';
   if (!c.start.empty()) std::cout << c.start << '\n';
   std::cout << fmt::format("cost {:.4f} -> {:.4f} after {} evaluations ({})\n\n", c.cost_before, c.cost_after,
                            c.evaluations, c.message);

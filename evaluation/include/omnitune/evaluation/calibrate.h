@@ -100,6 +100,17 @@ struct CalibrationStep {
   double cost = 0.0;
 };
 
+/// What the runs say about one fitted loop parameter at the solution: from a forward-difference
+/// Jacobian of the per-run, per-measure log ratios (one more replay of every run per parameter),
+/// its standard uncertainty and 95 % interval (the residual variance scaling), and whether the
+/// search ended at a bound of its box.
+struct LoopParameterFit {
+  LoopParameter parameter{};
+  double value = 0.0, sigma = 0.0, lo = 0.0, hi = 0.0;  ///< [s]
+  bool at_lower = false, at_upper = false;
+  bool determined = true;  ///< sigma at most a quarter of the box
+};
+
 struct CalibrationResult {
   plant::RobotDescription robot;  ///< the base robot with the fitted loop parameters
   plant::LoopParams before, after;
@@ -109,6 +120,10 @@ struct CalibrationResult {
   std::string start;    ///< where the search started, when not from the base robot's loop
   std::vector<CalibrationRun> runs;
   std::vector<CalibrationStep> path;  ///< every evaluation, in order
+  /// The fitted parameters at the solution (empty when nothing was searched), and the pairs whose
+  /// estimates correlate beyond 0.9 ("command_latency and reference_lag (correlation -0.95)").
+  std::vector<LoopParameterFit> fits;
+  std::vector<std::string> confounded;
 };
 
 /// Fits the loop parameters of `base` to `runs`. Throws std::invalid_argument for bad options,
