@@ -1,11 +1,13 @@
 #include "omnitune/evaluation/calibrate.h"
 
 #include <fmt/format.h>
+#include "fit_support.h"
 #include "short_number.h"
 
 #include <nlopt.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -33,10 +35,38 @@ double& Field(plant::LoopParams& loop, LoopParameter p) {
   return loop.command_latency;
 }
 
-double LogRatio2(double sim, double real) {
+double LogRatio(double sim, double real) {
   constexpr double kFloor = 1e-6;  // metrics can be 0 (e.g. heading held exactly)
-  const double r = std::log((std::max(sim, 0.0) + kFloor) / (std::max(real, 0.0) + kFloor));
-  return r * r;
+  return std::log((std::max(sim, 0.0) + kFloor) / (std::max(real, 0.0) + kFloor));
+}
+
+// The terms of a run's cost (see the header): the log ratios of the 7 measures, then of the
+// closed-loop lag per axis (0 where either fit is unusable), and their weights.
+constexpr std::size_t kTerms = 10;
+constexpr std::array<double, kTerms> kTermWeights = {1.0, 1.0, 1.0, 1.0, 0.5, 0.5, 2.0, 1.0, 1.0, 1.0};
+
+std::array<double, kTerms> RunTerms(const ScoredRun& real, const ScoredRun& sim) {
+  const TrackingMetrics& a = real.metrics;
+  const TrackingMetrics& b = sim.metrics;
+  std::array<double, kTerms> r = {LogRatio(b.e_d_avg, a.e_d_avg),
+                                  LogRatio(b.e_d_max, a.e_d_max),
+                                  LogRatio(b.e_t_point_avg, a.e_t_point_avg),
+                                  LogRatio(b.e_t_point_max, a.e_t_point_max),
+                                  LogRatio(b.e_theta_avg_deg, a.e_theta_avg_deg),
+                                  LogRatio(b.e_theta_max_deg, a.e_theta_max_deg),
+                                  LogRatio(b.e_h_paper, a.e_h_paper),
+                                  0.0,
+                                  0.0,
+                                  0.0};
+  if (real.closed_loop && sim.closed_loop) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      const auto& fr = real.closed_loop->axes[k];
+      const auto& fs = sim.closed_loop->axes[k];
+      if (!UsableClosedLoopFit(fr) || !UsableClosedLoopFit(fs)) continue;
+      r[7 + k] = LogRatio(fs.model.tau + fs.model.L, fr.model.tau + fr.model.L);
+    }
+  }
+  return r;
 }
 
 
@@ -59,14 +89,7 @@ std::optional<LoopParameter> ParseLoopParameter(const std::string& name) noexcep
 }
 
 void CalibrationOptions::Validate() const {
-  if (parameters.empty()) throw std::invalid_argument("calibrate: no parameter to fit, expected at least one");
-  for (std::size_t i = 0; i < parameters.size(); ++i) {
-    for (std::size_t j = i + 1; j < parameters.size(); ++j) {
-      if (parameters[i] == parameters[j]) {
-        throw std::invalid_argument(std::string("calibrate: parameter ") + ToString(parameters[i]) + " given twice");
-      }
-    }
-  }
+  fit_support::RequireDistinct(parameters, "calibrate: no parameter to fit, expected at least one");
   if (!(max_latency > 0.0 && max_latency <= 1.0)) {
     throw std::invalid_argument("calibrate: max_latency = " + ShortNumber(max_latency) + " s, expected in (0, 1]");
   }
@@ -136,56 +159,22 @@ RecordedRun AsRecordedRun(const RecordedRun& real, const ValidationResult& sim) 
 }
 
 double RunCost(const ScoredRun& real, const ScoredRun& sim) {
-  const TrackingMetrics& a = real.metrics;
-  const TrackingMetrics& b = sim.metrics;
-  double cost = LogRatio2(b.e_d_avg, a.e_d_avg) + LogRatio2(b.e_d_max, a.e_d_max) +
-                LogRatio2(b.e_t_point_avg, a.e_t_point_avg) + LogRatio2(b.e_t_point_max, a.e_t_point_max) +
-                0.5 * LogRatio2(b.e_theta_avg_deg, a.e_theta_avg_deg) +
-                0.5 * LogRatio2(b.e_theta_max_deg, a.e_theta_max_deg) + 2.0 * LogRatio2(b.e_h_paper, a.e_h_paper);
-  if (real.closed_loop && sim.closed_loop) {
-    for (std::size_t k = 0; k < 3; ++k) {
-      const auto& fr = real.closed_loop->axes[k];
-      const auto& fs = sim.closed_loop->axes[k];
-      if (!UsableClosedLoopFit(fr) || !UsableClosedLoopFit(fs)) continue;
-      cost += LogRatio2(fs.model.tau + fs.model.L, fr.model.tau + fr.model.L);
-    }
-  }
+  const std::array<double, kTerms> r = RunTerms(real, sim);
+  double cost = 0.0;
+  for (std::size_t i = 0; i < kTerms; ++i) cost += kTermWeights[i] * (r[i] * r[i]);
   return cost;
 }
 
 namespace {
 
-// The terms of RunCost as residuals (sqrt(w) ln(sim / real)), in fixed slots: 7 measures, then one
-// per axis (0 where either closed-loop fit is unusable); a run that did not finish: every slot 3.
+// The terms of RunCost as residuals, sqrt(w) ln(sim / real); a run that did not finish: every
+// slot 3.
 std::vector<double> RunResiduals(const ScoredRun& real, const ScoredRun& sim, bool completed) {
-  std::vector<double> r(10, 0.0);
-  if (!completed) {
-    std::fill(r.begin(), r.end(), 3.0);
-    return r;
-  }
-  auto lr = [](double b, double a) {
-    constexpr double kFloor = 1e-6;
-    return std::log((std::max(b, 0.0) + kFloor) / (std::max(a, 0.0) + kFloor));
-  };
-  const TrackingMetrics& a = real.metrics;
-  const TrackingMetrics& b = sim.metrics;
-  const double half = std::sqrt(0.5), two = std::sqrt(2.0);
-  r[0] = lr(b.e_d_avg, a.e_d_avg);
-  r[1] = lr(b.e_d_max, a.e_d_max);
-  r[2] = lr(b.e_t_point_avg, a.e_t_point_avg);
-  r[3] = lr(b.e_t_point_max, a.e_t_point_max);
-  r[4] = half * lr(b.e_theta_avg_deg, a.e_theta_avg_deg);
-  r[5] = half * lr(b.e_theta_max_deg, a.e_theta_max_deg);
-  r[6] = two * lr(b.e_h_paper, a.e_h_paper);
-  if (real.closed_loop && sim.closed_loop) {
-    for (std::size_t k = 0; k < 3; ++k) {
-      const auto& fr = real.closed_loop->axes[k];
-      const auto& fs = sim.closed_loop->axes[k];
-      if (!UsableClosedLoopFit(fr) || !UsableClosedLoopFit(fs)) continue;
-      r[7 + k] = lr(fs.model.tau + fs.model.L, fr.model.tau + fr.model.L);
-    }
-  }
-  return r;
+  std::vector<double> out(kTerms, 3.0);
+  if (!completed) return out;
+  const std::array<double, kTerms> r = RunTerms(real, sim);
+  for (std::size_t i = 0; i < kTerms; ++i) out[i] = std::sqrt(kTermWeights[i]) * r[i];
+  return out;
 }
 
 struct Evaluation {
@@ -405,42 +394,21 @@ CalibrationResult Calibrate(const std::vector<RecordedRun>& runs, const Controll
       const std::vector<double> rk = residuals(Evaluate(runs, real, config, robot, options, mode));
       for (std::size_t j = 0; j < m; ++j) J[k][j] = (rk[j] - r0[j]) / h[k];
     }
-    // J^T J (n x n, n <= 3) and its inverse by Gauss-Jordan; a singular one: undetermined.
-    std::vector<std::vector<double>> A(n, std::vector<double>(2 * n, 0.0));
-    for (std::size_t a = 0; a < n; ++a) {
-      for (std::size_t b = 0; b < n; ++b) {
-        for (std::size_t j = 0; j < m; ++j) A[a][b] += J[a][j] * J[b][j];
-      }
-      A[a][n + a] = 1.0;
-    }
-    bool singular = false;
-    for (std::size_t c = 0; c < n && !singular; ++c) {
-      std::size_t pivot = c;
-      for (std::size_t r = c + 1; r < n; ++r) {
-        if (std::abs(A[r][c]) > std::abs(A[pivot][c])) pivot = r;
-      }
-      const double scale = std::abs(A[c][c]) + std::abs(A[pivot][c]);
-      if (!(std::abs(A[pivot][c]) > 1e-12 * std::max(scale, 1e-300))) {
-        singular = true;
-        break;
-      }
-      std::swap(A[c], A[pivot]);
-      const double d = A[c][c];
-      for (double& v : A[c]) v /= d;
-      for (std::size_t r = 0; r < n; ++r) {
-        if (r == c) continue;
-        const double f = A[r][c];
-        for (std::size_t q = 0; q < 2 * n; ++q) A[r][q] -= f * A[c][q];
-      }
-    }
     double ssr = 0.0;
     for (double v : r0) ssr += v * v;
     const double s2 = ssr / std::max<double>(1.0, static_cast<double>(m) - static_cast<double>(n));
+    Eigen::MatrixXd jac(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(n));
     for (std::size_t k = 0; k < n; ++k) {
+      for (std::size_t j = 0; j < m; ++j) jac(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k)) = J[k][j];
+    }
+    const Eigen::MatrixXd cov = fit_support::Covariance(jac, 1.0);  // times s2 below
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto ik = static_cast<Eigen::Index>(k);
       LoopParameterFit f;
       f.parameter = options.parameters[k];
       f.value = best_x[k];
-      f.sigma = singular ? std::numeric_limits<double>::infinity() : std::sqrt(std::max(0.0, s2 * A[k][n + k]));
+      f.sigma = cov(ik, ik) >= fit_support::kUndetermined ? std::numeric_limits<double>::infinity()
+                                                          : std::sqrt(std::max(0.0, s2 * cov(ik, ik)));
       f.lo = std::max(lower[k], f.value - common::kZ95 * f.sigma);
       f.hi = std::min(upper[k], f.value + common::kZ95 * f.sigma);
       f.at_lower = f.value <= lower[k] + 1e-6;
@@ -448,15 +416,15 @@ CalibrationResult Calibrate(const std::vector<RecordedRun>& runs, const Controll
       f.determined = f.sigma <= 0.25 * (upper[k] - lower[k]);
       result.fits.push_back(f);
     }
-    if (!singular) {
-      for (std::size_t a = 0; a < n; ++a) {
-        for (std::size_t b = a + 1; b < n; ++b) {
-          const double c = A[a][n + b] / std::sqrt(A[a][n + a] * A[b][n + b]);
-          if (std::isfinite(c) && std::abs(c) > 0.9) {
-            result.confounded.push_back(fmt::format("{} and {} (correlation {:+.2f}: the runs determine a "
-                                                    "combination of the two better than either)",
-                                                    ToString(options.parameters[a]), ToString(options.parameters[b]), c));
-          }
+    for (std::size_t a = 0; a < n; ++a) {
+      for (std::size_t b = a + 1; b < n; ++b) {
+        const auto ia = static_cast<Eigen::Index>(a), ib = static_cast<Eigen::Index>(b);
+        if (!std::isfinite(result.fits[a].sigma) || !std::isfinite(result.fits[b].sigma)) continue;
+        const double c = cov(ia, ib) / std::sqrt(cov(ia, ia) * cov(ib, ib));
+        if (std::isfinite(c) && std::abs(c) > 0.9) {
+          result.confounded.push_back(fmt::format("{} and {} (correlation {:+.2f}: the runs determine a "
+                                                  "combination of the two better than either)",
+                                                  ToString(options.parameters[a]), ToString(options.parameters[b]), c));
         }
       }
     }

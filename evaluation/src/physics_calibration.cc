@@ -13,6 +13,8 @@
 #include "omnitune/control/kinematics.h"
 #include "omnitune/plant/plan.h"
 #include "omnitune/plant/simulate.h"
+#include "fit_support.h"
+#include "omnitune/common/statistics.h"
 #include "short_number.h"
 
 namespace omnitune::evaluation {
@@ -93,14 +95,7 @@ void SetPlantValue(plant::RobotDescription& robot, PlantParameter p, double valu
 }
 
 void PhysicsCalibrationOptions::Validate() const {
-  if (parameters.empty()) throw std::invalid_argument("calibrate: no plant parameter to fit");
-  for (std::size_t i = 0; i < parameters.size(); ++i) {
-    for (std::size_t j = i + 1; j < parameters.size(); ++j) {
-      if (parameters[i] == parameters[j]) {
-        throw std::invalid_argument(std::string("calibrate: parameter ") + ToString(parameters[i]) + " given twice");
-      }
-    }
-  }
+  fit_support::RequireDistinct(parameters, "calibrate: no plant parameter to fit");
   if (max_iterations < 1 || max_iterations > 1000) {
     throw std::invalid_argument("calibrate: max_iterations = " + std::to_string(max_iterations) +
                                 ", expected in [1, 1000]");
@@ -118,11 +113,17 @@ namespace {
   throw std::invalid_argument(x.where + ": " + x.path + ": cannot replay this step log: " + why);
 }
 
-}  // namespace
+// What a replay runs: the experiment with the log's inputs over the span that moves
+// [begin, end), and the wheel of every input (wheel step) or body_velocity channel (body step).
+struct ReplayPlan {
+  plant::PlannedExperiment experiment;
+  std::vector<int> wheel_of;
+  std::size_t begin = 0, end = 0;
+};
 
-ident::TimeSeries ReplayStepLog(const ident::Dataset& dataset, const ident::ExperimentSpec& x,
-                                const ident::TimeSeries& real, const plant::RobotDescription& robot,
-                                const control::WheelPiParams& pi, plant::PlantKind kind, std::uint64_t seed) {
+// Every check of ReplayStepLog, before any simulation (throws std::invalid_argument naming the file).
+ReplayPlan PlanReplay(const ident::Dataset& dataset, const ident::ExperimentSpec& x, const ident::TimeSeries& real,
+                      const plant::RobotDescription& robot, const control::WheelPiParams& pi) {
   if (x.kind != ident::ExperimentKind::kWheelStep && x.kind != ident::ExperimentKind::kBodyStep) {
     Unreplayable(x, "only wheel_step and body_step experiments are replayed");
   }
@@ -137,7 +138,8 @@ ident::TimeSeries ReplayStepLog(const ident::Dataset& dataset, const ident::Expe
   const int n = static_cast<int>(robot.wheels.size());
   const control::WheelVector pattern = plant::MotionPattern(robot, x.motion);
 
-  plant::PlannedExperiment e;
+  ReplayPlan plan;
+  plant::PlannedExperiment& e = plan.experiment;
   e.kind = x.kind == ident::ExperimentKind::kBodyStep ? plant::PlanKind::kBodyStep : plant::PlanKind::kWheelStep;
   e.motion = x.motion;
   e.file = x.file;
@@ -148,8 +150,7 @@ ident::TimeSeries ReplayStepLog(const ident::Dataset& dataset, const ident::Expe
   e.pi.period = T;
   e.schedule.resize(rows);
 
-  // The wheel of every input (wheel step) or body_velocity channel (body step).
-  std::vector<int> wheel_of;
+  std::vector<int>& wheel_of = plan.wheel_of;
   if (e.kind == plant::PlanKind::kWheelStep) {
     if (x.input.size() != x.output.size()) {
       Unreplayable(x, fmt::format("{} inputs for {} outputs, expected one voltage per wheel speed", x.input.size(),
@@ -194,6 +195,7 @@ ident::TimeSeries ReplayStepLog(const ident::Dataset& dataset, const ident::Expe
     if (static_cast<int>(x.body_velocity.size()) != n) {
       Unreplayable(x, fmt::format("{} body_velocity channels for a robot with {} wheels", x.body_velocity.size(), n));
     }
+    if (!dataset.robot) Unreplayable(x, "the dataset has no robot section to compute the body velocity");
     const std::vector<double>& ref = real.Channel(x.input[0]);
     for (std::size_t k = 0; k < rows; ++k) {
       if (!std::isfinite(ref[k])) Unreplayable(x, fmt::format("the reference is not a number at t = {} s", real.time()[k]));
@@ -214,16 +216,29 @@ ident::TimeSeries ReplayStepLog(const ident::Dataset& dataset, const ident::Expe
   }
   if (first == rows) Unreplayable(x, "its input is zero throughout");
   const auto pad = [T](double seconds) { return static_cast<std::size_t>(std::lround(seconds / T)); };
-  const std::size_t begin = first > pad(1.0) ? first - pad(1.0) : 0;
-  const std::size_t end = std::min(rows, last + pad(3.0) + 1);
-  std::vector<double> full = std::move(e.schedule);
-  e.schedule.assign(full.begin() + static_cast<std::ptrdiff_t>(begin), full.begin() + static_cast<std::ptrdiff_t>(end));
+  plan.begin = first > pad(1.0) ? first - pad(1.0) : 0;
+  plan.end = std::min(rows, last + pad(3.0) + 1);
+  e.schedule = std::vector<double>(e.schedule.begin() + static_cast<std::ptrdiff_t>(plan.begin),
+                                   e.schedule.begin() + static_cast<std::ptrdiff_t>(plan.end));
+  return plan;
+}
+
+}  // namespace
+
+ident::TimeSeries ReplayStepLog(const ident::Dataset& dataset, const ident::ExperimentSpec& x,
+                                const ident::TimeSeries& real, const plant::RobotDescription& robot,
+                                const control::WheelPiParams& pi, plant::PlantKind kind, std::uint64_t seed) {
+  const ReplayPlan plan = PlanReplay(dataset, x, real, robot, pi);
+  const plant::PlannedExperiment& e = plan.experiment;
+  const std::vector<int>& wheel_of = plan.wheel_of;
+  const std::size_t rows = real.size(), begin = plan.begin, end = plan.end;
+  const int n = static_cast<int>(robot.wheels.size());
+  const double T = robot.sample_period;
   const plant::ExperimentLog log = plant::RunExperiment(robot, e, 1, seed, kind);
-  e.schedule = std::move(full);
   ident::TimeSeries out(real.source() + " (replayed)");
   out.set_time(real.time());
   for (const auto& name : x.input) out.SetChannel(name, real.Channel(name));
-  const double to_speed = 2.0 * 3.14159265358979323846 / robot.TicksPerWheelRev() / T;  // rad/s per tick
+  const double to_speed = 2.0 * control::kPi / robot.TicksPerWheelRev() / T;  // rad/s per tick
   const std::vector<std::string>& speed_channels =
       e.kind == plant::PlanKind::kWheelStep ? x.output : x.body_velocity;
   std::vector<std::vector<double>> speeds(speed_channels.size(), std::vector<double>(rows, 0.0));
@@ -233,7 +248,6 @@ ident::TimeSeries ReplayStepLog(const ident::Dataset& dataset, const ident::Expe
     }
   }
   if (e.kind == plant::PlanKind::kBodyStep) {
-    if (!dataset.robot) Unreplayable(x, "the dataset has no robot section to compute the body velocity");
     const control::OmniKinematics kin(dataset.robot->KinematicsParams());
     std::vector<std::vector<double>> body(3, std::vector<double>(rows));
     control::WheelVector w(n);
@@ -410,21 +424,6 @@ struct LmFunction {
   }
 };
 
-// Covariance (log scale) of the parameters from the weighted Jacobian, s2 the residual variance;
-// a pseudo-inverse where J^T J is singular (infinite variance along the null directions).
-Eigen::MatrixXd Covariance(const Eigen::MatrixXd& J, double s2) {
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinV);
-  const Eigen::VectorXd& s = svd.singularValues();
-  const Eigen::MatrixXd& V = svd.matrixV();
-  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(J.cols(), J.cols());
-  const double smax = s.size() > 0 ? s[0] : 0.0;
-  for (Eigen::Index k = 0; k < s.size(); ++k) {
-    const double inv = s[k] > 1e-9 * smax && s[k] > 0.0 ? 1.0 / (s[k] * s[k]) : 1e30;
-    cov += inv * V.col(k) * V.col(k).transpose();
-  }
-  return s2 * cov;
-}
-
 std::string StatusText(ceres::TinySolver<LmFunction>::Status status, int iterations, int max_iterations) {
   using S = ceres::TinySolver<LmFunction>;
   switch (status) {
@@ -459,7 +458,7 @@ PhysicsCalibrationResult CalibratePhysics(const ident::Dataset& dataset, const s
     const ident::ExperimentSpec& x = dataset.experiments[i];
     if (x.kind != ident::ExperimentKind::kWheelStep && x.kind != ident::ExperimentKind::kBodyStep) continue;
     try {
-      (void)ReplayStepLog(dataset, x, logs[i], base, options.pi, options.plant, options.seed);
+      (void)PlanReplay(dataset, x, logs[i], base, options.pi);
     } catch (const std::invalid_argument& e) {
       result.notes.push_back(std::string(e.what()) + "; left out of the physics fit");
       continue;
@@ -499,6 +498,8 @@ PhysicsCalibrationResult CalibratePhysics(const ident::Dataset& dataset, const s
   // Steps the base robot's replay stalls on (its wheels stand still at a level where the real ones
   // turn, or the reverse) tell the dead zone, not the dynamics: the dry friction there is a cliff
   // that a local fit cannot cross, and the gain of a step from a stalled level is meaningless.
+  // The base replay's fits of the steps kept are the "before" of the result.
+  std::vector<ReplayFit> before;
   {
     const std::vector<ReplayFit> at_base = problem.Replay(base, options.threads);
     result.replays += 1;
@@ -517,6 +518,7 @@ PhysicsCalibrationResult CalibratePhysics(const ident::Dataset& dataset, const s
                        stalls(g.y_after, f.y_after, scale);
       if (!bad) {
         kept.push_back(g);
+        before.push_back(f);
         continue;
       }
       ++stalled;
@@ -562,12 +564,12 @@ PhysicsCalibrationResult CalibratePhysics(const ident::Dataset& dataset, const s
     const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J0);
     for (Eigen::Index k = 0; k < svd.singularValues().size(); ++k) result.singular_values.push_back(svd.singularValues()[k]);
   }
-  const Eigen::MatrixXd cov0 = Covariance(J0, 1.0);
+  const Eigen::MatrixXd cov0 = fit_support::Covariance(J0, 1.0);
   for (std::size_t a = 0; a < p_all; ++a) {
     for (std::size_t b = a + 1; b < p_all; ++b) {
       const auto ia = static_cast<Eigen::Index>(a), ib = static_cast<Eigen::Index>(b);
       const double c = cov0(ia, ib) / std::sqrt(cov0(ia, ia) * cov0(ib, ib));
-      if (std::isfinite(c) && std::abs(c) > kConfoundedCorrelation && cov0(ia, ia) < 1e20 && cov0(ib, ib) < 1e20) {
+      if (std::isfinite(c) && std::abs(c) > kConfoundedCorrelation && cov0(ia, ia) < fit_support::kUndetermined && cov0(ib, ib) < fit_support::kUndetermined) {
         result.confounded.push_back(fmt::format("{} and {} (correlation {:+.2f}: the logs determine a combination "
                                                 "of the two better than either)",
                                                 ToString(options.parameters[a]), ToString(options.parameters[b]), c));
@@ -585,7 +587,7 @@ PhysicsCalibrationResult CalibratePhysics(const ident::Dataset& dataset, const s
   while (!free_idx.empty()) {
     Eigen::MatrixXd J(J0.rows(), static_cast<Eigen::Index>(free_idx.size()));
     for (std::size_t k = 0; k < free_idx.size(); ++k) J.col(static_cast<Eigen::Index>(k)) = J0.col(static_cast<Eigen::Index>(free_idx[k]));
-    const Eigen::MatrixXd cov = Covariance(J, 1.0);
+    const Eigen::MatrixXd cov = fit_support::Covariance(J, 1.0);
     std::size_t worst = 0;
     double worst_u = -1.0;
     for (std::size_t k = 0; k < free_idx.size(); ++k) {
@@ -599,7 +601,7 @@ PhysicsCalibrationResult CalibratePhysics(const ident::Dataset& dataset, const s
     if (worst_u <= kMaxLogUncertainty) break;
     PlantParameterResult& q = params[free_idx[worst]];
     q.determined = false;
-    q.note = worst_u > 1e10 ? "not determined: the logs do not change with it; fixed at its base value"
+    q.note = worst_u * worst_u > fit_support::kUndetermined ? "not determined: the logs do not change with it; fixed at its base value"
                             : fmt::format("not determined: standard uncertainty x{:.2f} (ln {:.2f}, limit {:.2f}); fixed at "
                                           "its base value",
                                           std::exp(std::min(worst_u, 50.0)), worst_u, kMaxLogUncertainty);
@@ -649,7 +651,7 @@ PhysicsCalibrationResult CalibratePhysics(const ident::Dataset& dataset, const s
   const Eigen::MatrixXd J1 = Evaluator::Jacobian(m1, fit.step);
   const double dof = std::max<double>(1.0, static_cast<double>(r1.size()) - static_cast<double>(x.size()));
   const double s2 = std::max(1.0, r1.squaredNorm() / dof);
-  const Eigen::MatrixXd cov1 = Covariance(J1, s2);
+  const Eigen::MatrixXd cov1 = fit_support::Covariance(J1, s2);
   result.robot = fit.RobotAt(x);
   result.cost_after = r1.squaredNorm() / static_cast<double>(r1.size());
   for (std::size_t k = 0; k < free_idx.size(); ++k) {
@@ -667,10 +669,9 @@ PhysicsCalibrationResult CalibratePhysics(const ident::Dataset& dataset, const s
   result.parameters = params;
   result.replays += fit.replays;
 
-  // The steps before and after.
-  const auto before = problem.Replay(base, options.threads);
+  // The steps after (before: the base replay above).
   const auto after = problem.Replay(result.robot, options.threads);
-  result.replays += 2;
+  result.replays += 1;
   for (std::size_t t = 0; t < problem.targets.size(); ++t) {
     const Target& g = problem.targets[t];
     const ident::ExperimentSpec& spec = problem.dataset.experiments[g.experiment];

@@ -113,6 +113,27 @@ nlohmann::json DistributionJson(const std::vector<double>& values, const char* u
 
 }  // namespace
 
+void CheckSpreadFlags(double floor_friction_spread, double loop_spread) {
+  if (!(floor_friction_spread >= 0.0 && floor_friction_spread <= 1.0)) {
+    throw std::invalid_argument(fmt::format("--floor-friction-spread: {}, expected 0 to 1", floor_friction_spread));
+  }
+  if (!(loop_spread >= 0.0 && loop_spread <= 1.0)) {
+    throw std::invalid_argument(fmt::format("--loop-spread: {}, expected 0 to 1", loop_spread));
+  }
+}
+
+evaluation::PlantSpread ReadPlantSpread(const std::string& models_path, const std::string& deadzone_path,
+                                        double floor_friction_spread, double loop_spread) {
+  RequireFile(models_path, "--models");
+  const tuning::ModelsInput models = tuning::ReadModels(models_path);
+  std::optional<tuning::DeadzoneInput> deadzone;
+  if (!deadzone_path.empty()) {
+    RequireFile(deadzone_path, "--deadzone");
+    deadzone = tuning::ReadDeadzone(deadzone_path, /*require_compensation=*/false);
+  }
+  return evaluation::SpreadFromInputs(models, deadzone ? &*deadzone : nullptr, floor_friction_spread, loop_spread);
+}
+
 void ApplyHorizon(std::vector<evaluation::ValidationCase>& cases, double horizon) {
   if (horizon == 0.0) return;
   if (!(horizon > 0.0) || !std::isfinite(horizon)) {
@@ -226,24 +247,12 @@ int RunMonteCarloValidate(const GlobalOptions& g, const MonteCarloFlags& f, Mont
   if (!(f.min_pass_share >= 0.0 && f.min_pass_share <= 1.0)) {
     throw std::invalid_argument(fmt::format("--min-pass-share: {}, expected 0 to 1", f.min_pass_share));
   }
-  if (!(f.floor_friction_spread >= 0.0 && f.floor_friction_spread <= 1.0)) {
-    throw std::invalid_argument(fmt::format("--floor-friction-spread: {}, expected 0 to 1", f.floor_friction_spread));
-  }
-  if (!(f.loop_spread >= 0.0 && f.loop_spread <= 1.0)) {
-    throw std::invalid_argument(fmt::format("--loop-spread: {}, expected 0 to 1", f.loop_spread));
-  }
+  CheckSpreadFlags(f.floor_friction_spread, f.loop_spread);
   ApplyHorizon(job.cases, f.horizon);
   evaluation::MonteCarloOptions mc;
   mc.samples = f.samples;
   mc.seed = job.seed;
-  RequireFile(f.models, "--models");
-  const tuning::ModelsInput models = tuning::ReadModels(f.models);
-  std::optional<tuning::DeadzoneInput> deadzone;
-  if (!f.deadzone.empty()) {
-    RequireFile(f.deadzone, "--deadzone");
-    deadzone = tuning::ReadDeadzone(f.deadzone, /*require_compensation=*/false);
-  }
-  mc.spread = evaluation::SpreadFromInputs(models, deadzone ? &*deadzone : nullptr, f.floor_friction_spread, f.loop_spread);
+  mc.spread = ReadPlantSpread(f.models, f.deadzone, f.floor_friction_spread, f.loop_spread);
   mc.cases = job.cases;
   mc.validation = job.options;
   mc.threads = job.jobs;

@@ -6,7 +6,6 @@
 #include <filesystem>
 #include <functional>
 #include <iostream>
-#include <optional>
 #include <string>
 
 #include "option_values.h"
@@ -17,8 +16,6 @@
 #include "omnitune/workflow/steps.h"
 #include "omnitune/plant/robot.h"
 #include "omnitune/evaluation/autotune.h"
-#include "omnitune/evaluation/monte_carlo.h"
-#include "omnitune/tuning/inputs.h"
 #include "omnitune/tuning/controller_config.h"
 #include "omnitune/evaluation/parallel.h"
 #include "omnitune/evaluation/validation.h"
@@ -443,22 +440,9 @@ int RunAutotune(const AutotuneCommandOptions& o, const GlobalOptions& g) {
       throw std::invalid_argument("--draws, --models: the Monte-Carlo objective needs both (--draws N plants drawn "
                                   "from the spread of ident's models.json)");
     }
-    if (!(o.floor_friction_spread >= 0.0 && o.floor_friction_spread <= 1.0)) {
-      throw std::invalid_argument(fmt::format("--floor-friction-spread: {}, expected 0 to 1", o.floor_friction_spread));
-    }
-    if (!(o.loop_spread >= 0.0 && o.loop_spread <= 1.0)) {
-      throw std::invalid_argument(fmt::format("--loop-spread: {}, expected 0 to 1", o.loop_spread));
-    }
-    RequireFile(o.models, "--models");
-    const tuning::ModelsInput models = tuning::ReadModels(o.models);
-    std::optional<tuning::DeadzoneInput> deadzone;
-    if (!o.deadzone.empty()) {
-      RequireFile(o.deadzone, "--deadzone");
-      deadzone = tuning::ReadDeadzone(o.deadzone, /*require_compensation=*/false);
-    }
+    CheckSpreadFlags(o.floor_friction_spread, o.loop_spread);
     opts.draws = o.draws;
-    opts.spread = evaluation::SpreadFromInputs(models, deadzone ? &*deadzone : nullptr, o.floor_friction_spread,
-                                               o.loop_spread);
+    opts.spread = ReadPlantSpread(o.models, o.deadzone, o.floor_friction_spread, o.loop_spread);
     opts.draw_seed = o.seed;
     Note(g, fmt::format("autotune: Monte-Carlo objective: every case on the robot and on {} drawn plants (K {:.1f} %, "
                         "tau {:.1f} %, L {:.3f} s, dead zone {:.1f} %, floor friction {:.0f} %, loop {:.0f} %)",

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "omnitune/evaluation/monte_carlo.h"
 #include "omnitune/evaluation/validation.h"
 #include "omnitune/plant/robot.h"
 #include "omnitune/tuning/controller_config.h"
@@ -47,5 +48,13 @@ int RunMonteCarloValidate(const GlobalOptions& g, const MonteCarloFlags& flags, 
 
 /// Cuts every case's reference to the first `horizon` seconds at its speed (0: whole).
 void ApplyHorizon(std::vector<evaluation::ValidationCase>& cases, double horizon);
+
+/// The spread flags of a Monte-Carlo draw (validate --samples, autotune --draws): exit 2 for
+/// --floor-friction-spread or --loop-spread outside [0, 1].
+void CheckSpreadFlags(double floor_friction_spread, double loop_spread);
+/// The plant spread from ident's models (and deadzone's document when `deadzone` is not empty),
+/// each file checked and named.
+[[nodiscard]] evaluation::PlantSpread ReadPlantSpread(const std::string& models, const std::string& deadzone,
+                                                      double floor_friction_spread, double loop_spread);
 
 }  // namespace omnitune::workflow
